@@ -1,0 +1,63 @@
+cmake_minimum_required(VERSION 3.25)
+project(lfm VERSION 0.1.0 LANGUAGES CXX)
+
+# lfm: a reference implementation of Light Field Mapping (Chen et al., SIGGRAPH 2002)
+# and an exact multi-pass rasterizer. Layout: raster/ (library lfm::raster), ref/ (library
+# lfm::ref and the `lfm` program in ref/cli/), tests/ (doctest tests, tests/gl/ the OpenGL
+# cross-check, tests/bench/ benchmarks).
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+include(GNUInstallDirs)
+
+# Determinism: IEEE float semantics everywhere. No -ffast-math, no FMA contraction (a fused
+# multiply-add rounds once where the reference model rounds twice), no -march=native in the
+# default build. LFM_NATIVE=ON gives a separate native build for benchmarks only.
+option(LFM_NATIVE "Build with -march=native (benchmarks only; not portable)" OFF)
+option(LFM_WITH_GL "Build the OSMesa/EGL cross-check (tests/gl)" ON)
+option(LFM_BUILD_TESTS "Build the doctest test suite" ON)
+add_compile_options(-Wall -Wextra -ffp-contract=off -fno-fast-math)
+if(LFM_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(PkgConfig REQUIRED)
+# OpenImageIO's CMake package in Debian 12 names OpenCV's include dir; pkg-config does not.
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(CGAL REQUIRED)
+find_package(tinyobjloader REQUIRED)
+find_package(spectra REQUIRED)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+add_subdirectory(raster)
+if(LFM_WITH_GL)
+  pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+  pkg_check_modules(EGL IMPORTED_TARGET egl)
+  add_subdirectory(tests/gl)
+endif()
+add_subdirectory(ref)
+
+if(LFM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# Installation: find_package(lfm) gives lfm::raster and lfm::ref.
+include(CMakePackageConfigHelpers)
+install(EXPORT lfmTargets NAMESPACE lfm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/lfm)
+configure_package_config_file(cmake/lfmConfig.cmake.in ${CMAKE_BINARY_DIR}/lfmConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/lfm)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/lfmConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/lfmConfig.cmake ${CMAKE_BINARY_DIR}/lfmConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/lfm)

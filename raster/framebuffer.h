@@ -1,0 +1,31 @@
+// The framebuffer raster/ renders into: RGBA8 colour, 24-bit unsigned normalized depth, and
+// a per-pixel count of the fragments written (what a GL stencil buffer with INCR on depth pass
+// counts), which tells which pixels a frame covers and how many passes touched each.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+namespace lfm::raster {
+
+// Depth buffer: unsigned normalized with this many bits (GL_DEPTH_COMPONENT24, the depth
+// format every implementation offers); window z in [0, 1] maps to [0, 2^bits - 1].
+inline constexpr int kDepthBits = 24;
+inline constexpr std::uint32_t kDepthMax = (1u << kDepthBits) - 1;
+
+struct Framebuffer {
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> color;   // width * height * 4, RGBA, row 0 = bottom (y = 0)
+  std::vector<std::uint32_t> depth;  // width * height, 0 .. kDepthMax
+  std::vector<std::uint8_t> writes;  // width * height, fragments written, saturating at 255
+
+  Framebuffer() = default;
+  Framebuffer(int w, int h, const std::uint8_t clear_rgba[4], std::uint32_t clear_depth);
+
+  std::uint8_t* pixel(int x, int y) { return &color[(static_cast<std::size_t>(y) * width + x) * 4]; }
+  const std::uint8_t* pixel(int x, int y) const {
+    return &color[(static_cast<std::size_t>(y) * width + x) * 4];
+  }
+};
+
+}  // namespace lfm::raster
