@@ -45,6 +45,7 @@ if(LFM_WITH_GL)
   pkg_check_modules(EGL IMPORTED_TARGET egl)
   add_subdirectory(tests/gl)
 endif()
+add_subdirectory(tests/bench)
 add_subdirectory(ref)
 
 if(LFM_BUILD_TESTS)

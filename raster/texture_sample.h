@@ -43,7 +43,8 @@ inline int nearest_index(double s, int size) {
 // Fixed-point texel coordinate with `frac_bits` fractional bits for the bilinear footprint.
 inline std::int64_t bilinear_fixed(double s, int size, int frac_bits) {
   const double u = std::clamp(s, -kTexcoordClamp, kTexcoordClamp) * size - 0.5;
-  return static_cast<std::int64_t>(std::floor(std::ldexp(u, frac_bits) + 0.5));
+  // Scaling by 2^frac_bits is exact; floor(x + 1/2) rounds half up.
+  return static_cast<std::int64_t>(std::floor(u * static_cast<double>(std::int64_t{1} << frac_bits) + 0.5));
 }
 
 inline float texel_to_float(std::uint8_t v) {

@@ -17,7 +17,7 @@ install(FILES ${LFM_REF_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ref)
 # subcommands (see cli/command.h), so the CLI stays thin and files do not collide.
 file(GLOB LFM_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(lfm ${LFM_CLI_SOURCES})
-target_link_libraries(lfm PRIVATE lfm_ref lfm_raster CLI11::CLI11 PkgConfig::OIIO)
+target_link_libraries(lfm PRIVATE lfm_ref lfm_raster lfm_bench CLI11::CLI11 PkgConfig::OIIO)
 if(LFM_WITH_GL)
   target_link_libraries(lfm PRIVATE lfm_gl)
   target_compile_definitions(lfm PRIVATE LFM_WITH_GL=1)

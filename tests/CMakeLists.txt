@@ -7,16 +7,16 @@ file(GLOB LFM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.
 foreach(src ${LFM_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  # raster_* tests need only the rasterizer library: they stay buildable while ref/ changes.
+  # raster_* tests need only the rasterizer (and the GL harness's scenes): they stay
+  # buildable while ref/ changes.
   if(name MATCHES "^raster_")
     target_link_libraries(${name} PRIVATE lfm_test_main lfm_raster)
   else()
     target_link_libraries(${name} PRIVATE lfm_test_main lfm_ref lfm_raster)
-    add_dependencies(${name} lfm)
-    if(LFM_WITH_GL)
-      target_link_libraries(${name} PRIVATE lfm_gl)
-      target_compile_definitions(${name} PRIVATE LFM_WITH_GL=1)
-    endif()
+  endif()
+  if(LFM_WITH_GL)
+    target_link_libraries(${name} PRIVATE lfm_gl)
+    target_compile_definitions(${name} PRIVATE LFM_WITH_GL=1)
   endif()
   target_compile_definitions(${name} PRIVATE LFM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     LFM_BINARY_DIR="${PROJECT_BINARY_DIR}" LFM_EXE="${CMAKE_BINARY_DIR}/lfm")
