@@ -19,6 +19,13 @@ namespace {
 // band fragments are processed in submission order, so the result never depends on threads.
 constexpr int kBandRows = 16;
 
+constexpr std::uint8_t kTileClear = 0, kTileCached = 1, kTileStored = 2;
+
+// Moves the colour tile holding (px, py) into softpipe's cache (sp_tile_cache.c
+// sp_find_cached_tile): the tile in its slot is written back as 8-bit values, and the new
+// tile is read from 8-bit values, or set to the float clear colour if it was never loaded.
+void touch_tile(struct Frame& frame, int px, int py);
+
 // One fragment: its pixel, its primitive and, for exact interpolation, its corner weights.
 struct Fragment {
   int px, py;
@@ -37,6 +44,12 @@ struct Frame {
   // entry; entry k's primitives start at plane_first[pass][k].
   std::vector<std::vector<TexcoordPlanes>> planes;
   std::vector<std::vector<std::uint32_t>> plane_first;
+  // softpipe's colour tile cache, simulated when two tiles of the framebuffer share a slot
+  // (then fragments run in submission order on one thread).
+  bool tile_cache = false;
+  int tiles_x = 0;
+  std::vector<std::uint8_t> tile_state;  // kTileClear, kTileCached, kTileStored
+  std::vector<int> slot_tile;            // tile held by each cache slot, -1 for none
 };
 
 // Visits every pixel of `prim` in rows [row0, row1] that its coverage model covers, in
@@ -138,12 +151,60 @@ void shade(Frame& frame, const Pass& pass, std::size_t k, const Fragment& f) {
   }
   const FragmentColor color = combine(frame.profile, pass.combine, pass.rgb_scale, t0, t1);
   const std::size_t i = static_cast<std::size_t>(f.py) * frame.fb.width + f.px;
-  if (frame.profile.blend == BlendArithmetic::float_buffer)
+  if (frame.profile.blend == BlendArithmetic::float_buffer) {
+    if (frame.tile_cache) touch_tile(frame, f.px, f.py);
     blend_float(pass.blend, color, &frame.color_float[i * 4]);
+  }
   else
     blend(frame.profile, pass.blend, color, &frame.fb.color[i * 4]);
   std::uint8_t& n = frame.fb.writes[i];
   if (n < 255) ++n;
+}
+
+template <typename Pixel>
+void for_tile_pixels(const Frame& frame, int tile, Pixel&& pixel) {
+  const int size = frame.profile.float_tile_size;
+  const int x0 = (tile % frame.tiles_x) * size, y0 = (tile / frame.tiles_x) * size;
+  for (int y = y0; y < std::min(y0 + size, frame.fb.height); ++y)
+    for (int x = x0; x < std::min(x0 + size, frame.fb.width); ++x)
+      pixel((static_cast<std::size_t>(y) * frame.fb.width + x) * 4);
+}
+
+void write_back_tile(Frame& frame, int tile) {
+  for_tile_pixels(frame, tile, [&](std::size_t i) {
+    for (int c = 0; c < 4; ++c) frame.fb.color[i + c] = float_to_unorm8(frame.profile, frame.color_float[i + c]);
+  });
+  frame.tile_state[tile] = kTileStored;
+}
+
+void touch_tile(Frame& frame, int px, int py) {
+  const Profile& p = frame.profile;
+  const int tx = px / p.float_tile_size, ty = py / p.float_tile_size;
+  const int tile = ty * frame.tiles_x + tx;
+  if (frame.tile_state[tile] == kTileCached) return;
+  const int slot = (tx + ty * p.float_tile_row_stride) % p.float_tile_slots;
+  if (frame.slot_tile[slot] >= 0) write_back_tile(frame, frame.slot_tile[slot]);
+  if (frame.tile_state[tile] == kTileStored)
+    for_tile_pixels(frame, tile, [&](std::size_t i) {
+      for (int c = 0; c < 4; ++c) frame.color_float[i + c] = texel_to_float(frame.fb.color[i + c]);
+    });
+  // A tile never loaded still holds the float clear colour (color_float's initial value).
+  frame.tile_state[tile] = kTileCached;
+  frame.slot_tile[slot] = tile;
+}
+
+// True when two tiles of a width x height framebuffer map to the same cache slot.
+bool tiles_conflict(const Profile& p, int width, int height) {
+  const int tx = (width + p.float_tile_size - 1) / p.float_tile_size;
+  const int ty = (height + p.float_tile_size - 1) / p.float_tile_size;
+  std::vector<char> used(p.float_tile_slots, 0);
+  for (int y = 0; y < ty; ++y)
+    for (int x = 0; x < tx; ++x) {
+      char& u = used[(x + y * p.float_tile_row_stride) % p.float_tile_slots];
+      if (u) return true;
+      u = 1;
+    }
+  return false;
 }
 
 // The depth test of GL spec 17.3.4 for the three modes a pass can name.
@@ -307,24 +368,40 @@ Framebuffer execute(const DrawList& list, const Profile& profile, const ExecuteO
       frame.color_float[i] = static_cast<float>(list.clear_color[i % 4]) / 255.0f;
   }
   if (profile.interpolation != Interpolation::exact_double) setup_pass_planes(frame);
+  frame.tile_cache = profile.blend == BlendArithmetic::float_buffer &&
+                     tiles_conflict(profile, list.width, list.height);
+  if (frame.tile_cache) {
+    frame.tiles_x = (list.width + profile.float_tile_size - 1) / profile.float_tile_size;
+    const int tiles_y = (list.height + profile.float_tile_size - 1) / profile.float_tile_size;
+    frame.tile_state.assign(static_cast<std::size_t>(frame.tiles_x) * tiles_y, kTileClear);
+    frame.slot_tile.assign(profile.float_tile_slots, -1);
+  }
   int threads = options.threads > 0 ? options.threads
                                     : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const int bands = (list.height + kBandRows - 1) / kBandRows;
+  // With the tile cache simulated, the whole frame is one band: fragments in submission order.
+  const int band_rows = frame.tile_cache ? list.height : kBandRows;
+  const int bands = (list.height + band_rows - 1) / band_rows;
   threads = std::max(1, std::min(threads, bands));
   std::vector<std::vector<std::int32_t>> entry_of;
-  const bool fused = options.executor == Executor::fused && fused_applies(list, entry_of);
+  const bool fused = options.executor == Executor::fused && !frame.tile_cache &&
+                     fused_applies(list, entry_of);
   for_each_band(bands, threads, [&](int band) {
-    const int row0 = band * kBandRows;
-    const int row1 = std::min(list.height - 1, row0 + kBandRows - 1);
+    const int row0 = band * band_rows;
+    const int row1 = std::min(list.height - 1, row0 + band_rows - 1);
     if (fused) {
       run_fused_band(frame, entry_of, row0, row1);
     } else {
       for (const Pass& pass : list.passes) run_pass(frame, pass, row0, row1);
     }
   });
-  if (profile.blend == BlendArithmetic::float_buffer)
+  if (frame.tile_cache) {
+    // glFinish flushes the cache: every cached tile is written back.
+    for (std::size_t t = 0; t < frame.tile_state.size(); ++t)
+      if (frame.tile_state[t] == kTileCached) write_back_tile(frame, static_cast<int>(t));
+  } else if (profile.blend == BlendArithmetic::float_buffer) {
     for (std::size_t i = 0; i < frame.color_float.size(); ++i)
       frame.fb.color[i] = float_to_unorm8(profile, frame.color_float[i]);
+  }
   return std::move(frame.fb);
 }
 

@@ -28,6 +28,7 @@ const Profile& profile_llvmpipe() {
         "8.8 fixed-point bilinear with 8-bit lerps, float products, 8-bit saturating blending";
     q.clip = ClipModel::mesa_float;
     q.viewport = ViewportArithmetic::fused_mul_add;
+    q.vertex_order = VertexOrder::llvmpipe;
     q.fill_rule = FillRule::bottom_left;
     q.interpolation = Interpolation::plane_llvmpipe;
     q.addressing = TexelAddressing::fixed_point_float;
@@ -81,6 +82,9 @@ std::string check_profile(const Profile& p) {
     return "float_weights addressing needs float32 products";
   if (p.blend == BlendArithmetic::float_buffer && p.product != ProductRounding::float32)
     return "a float colour buffer needs float32 products";
+  if (p.float_tile_size < 2 || p.float_tile_size % 2 || p.float_tile_slots < 1 ||
+      p.float_tile_row_stride < 0)
+    return "float_tile_size must be even and >= 2, float_tile_slots >= 1, row stride >= 0";
   if (p.clip == ClipModel::guard_band_double && !(p.guard_band >= 1.0f && p.guard_band <= 512.0f))
     return "guard_band must be in [1, 512]";
   return {};

@@ -38,6 +38,15 @@ enum class ViewportArithmetic : std::uint8_t {
   fused_mul_add,
 };
 
+// The order in which a triangle's vertices reach coefficient setup (it changes the float
+// rounding of plane equations, not coverage).
+enum class VertexOrder : std::uint8_t {
+  as_submitted,  // the draw-list (or clipper's fan) order
+  // llvmpipe lp_setup_tri.c triangle_both: the first two vertices swapped when the triangle
+  // is counter-clockwise in GL window space (clockwise in llvmpipe's y-down raster).
+  llvmpipe,
+};
+
 // How a triangle's coverage is decided.
 enum class Coverage : std::uint8_t {
   // Integer edge functions on vertices snapped to subpixel_bits, evaluated at the pixel's
@@ -120,8 +129,8 @@ enum class BlendArithmetic : std::uint8_t {
   // dst converted to float, dst +/- src in float, clamped, quantized back every fragment.
   float_clamp,
   // The colour buffer stays float between fragments and passes, quantized to 8 bits only when
-  // the frame is read back (softpipe's float tile cache, sp_tile_cache.c, for framebuffers
-  // whose tiles never evict each other: up to 320 x 640 pixels).
+  // the frame is read back or its tile is evicted from softpipe's tile cache (sp_tile_cache.c,
+  // simulated: see float_tile_* below).
   float_buffer,
 };
 
@@ -139,6 +148,7 @@ struct Profile {
   ClipModel clip = ClipModel::guard_band_double;
   float guard_band = 512.0f;  // 512 * 8192 px * 2^8 subpixels < 2^31
   ViewportArithmetic viewport = ViewportArithmetic::mul_add;
+  VertexOrder vertex_order = VertexOrder::as_submitted;
   Coverage coverage = Coverage::edge_functions;
   int subpixel_bits = 8;  // D3D11 and llvmpipe FIXED_ORDER: 8
   SnapRounding snap = SnapRounding::nearest_even;
@@ -158,6 +168,12 @@ struct Profile {
   ProductRounding product = ProductRounding::exact;
   FloatToUnorm8 to_unorm8 = FloatToUnorm8::round_nearest;
   BlendArithmetic blend = BlendArithmetic::unorm8_saturate;
+  // float_buffer's tile cache (sp_tile_cache.h: TILE_SIZE 64, NUM_ENTRIES 50, slot
+  // (tile_x + 5 tile_y) % 50): tiles that share a slot evict each other, and an evicted tile
+  // is stored as 8 bits.
+  int float_tile_size = 64;
+  int float_tile_slots = 50;
+  int float_tile_row_stride = 5;
 };
 
 // Checks that a profile's fields fit together (for example exact_double interpolation needs

@@ -192,9 +192,9 @@ bool setup_edge_functions(const Profile& profile, Primitive& out) {
   std::int64_t area2 = (out.X[1] - out.X[0]) * (out.Y[2] - out.Y[0]) -
                        (out.X[2] - out.X[0]) * (out.Y[1] - out.Y[0]);
   if (area2 == 0) return false;
-  if (area2 < 0) {
-    // Counter-clockwise by swapping the first two vertices, as llvmpipe's triangle_both does
-    // (the float vertices handed to coefficient setup are swapped too).
+  if (profile.vertex_order == VertexOrder::llvmpipe && area2 > 0) {
+    // llvmpipe's triangle_both swaps the first two vertices of a triangle that is clockwise
+    // in its y-down raster (counter-clockwise here); coefficient setup sees the swapped order.
     std::swap(out.vertex[0], out.vertex[1]);
     std::swap(out.xw[0], out.xw[1]);
     std::swap(out.yw[0], out.yw[1]);
@@ -205,16 +205,19 @@ bool setup_edge_functions(const Profile& profile, Primitive& out) {
     std::swap(out.corner_weight[0], out.corner_weight[1]);
     area2 = -area2;
   }
-  out.area2 = area2;
+  // Edge functions positive inside whatever the vertex order: for a clockwise order, negate.
+  const std::int64_t sign = area2 > 0 ? 1 : -1;
+  out.area2 = area2 * sign;
   for (int i = 0; i < 3; ++i) {
     const int a = (i + 1) % 3, b = (i + 2) % 3;
     const std::int64_t dx = out.X[b] - out.X[a];
     const std::int64_t dy = out.Y[b] - out.Y[a];
     EdgeFunction& e = out.edge[i];
-    e.a = -dy;
-    e.b = dx;
-    e.c = dy * out.X[a] - dx * out.Y[a];
-    e.bias = edge_inclusive(profile.fill_rule, dx, dy) ? 0 : 1;
+    e.a = -dy * sign;
+    e.b = dx * sign;
+    e.c = (dy * out.X[a] - dx * out.Y[a]) * sign;
+    // The rule speaks of the counter-clockwise traversal of the edge.
+    e.bias = edge_inclusive(profile.fill_rule, dx * sign, dy * sign) ? 0 : 1;
   }
   const std::int64_t one = std::int64_t{1} << profile.subpixel_bits;
   const std::int64_t h = sample_point(profile, 0);
