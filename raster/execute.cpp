@@ -152,7 +152,6 @@ void shade(Frame& frame, const Pass& pass, std::size_t k, const Fragment& f) {
   const FragmentColor color = combine(frame.profile, pass.combine, pass.rgb_scale, t0, t1);
   const std::size_t i = static_cast<std::size_t>(f.py) * frame.fb.width + f.px;
   if (frame.profile.blend == BlendArithmetic::float_buffer) {
-    if (frame.tile_cache) touch_tile(frame, f.px, f.py);
     blend_float(pass.blend, color, &frame.color_float[i * 4]);
   }
   else
@@ -236,6 +235,10 @@ void run_pass(Frame& frame, const Pass& pass, int row0, int row1) {
     for (std::uint32_t p = frame.setup.first[tri]; p < frame.setup.first[tri + 1]; ++p) {
       const Primitive& prim = frame.setup.primitives[p];
       rasterize(frame, prim, row0, row1, [&](int px, int py, const std::int64_t* e) {
+        // softpipe looks the colour tile up for every rasterized quad, also those the depth
+        // test then kills (sp_quad_blend.c fetches the tile of a batch's first quad); measured:
+        // touching only for passing fragments leaves whole tiles off by one.
+        if (frame.tile_cache) touch_tile(frame, px, py);
         if (pass.depth != DepthMode::off) {
           std::uint32_t& stored = frame.fb.depth[static_cast<std::size_t>(py) * frame.fb.width + px];
           if (!depth_test(pass.depth, fragment_depth(frame.profile, prim, e, px, py), stored)) return;
