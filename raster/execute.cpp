@@ -133,7 +133,8 @@ SampledTexel sample_unit(const Frame& frame, const Texture& tex, double s, doubl
     out.q = sample_texture(tex, frame.profile, s, t, out.f);
   } else {
     out.q = sample_texture(tex, frame.profile, s, t);
-    for (int c = 0; c < 4; ++c) out.f[c] = texel_to_float(out.q.rgba[c]);
+    if (frame.profile.product == ProductRounding::float32)
+      for (int c = 0; c < 4; ++c) out.f[c] = texel_to_float(out.q.rgba[c]);
   }
   return out;
 }

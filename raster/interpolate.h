@@ -37,8 +37,18 @@ inline CornerWeights corner_weights(const Primitive& prim, const std::int64_t e[
   return out;
 }
 
+// Round half to even for |x| < 2^51 without a library call: adding and subtracting 1.5 * 2^52
+// leaves the nearest integer (IEEE round-to-nearest-even; no -ffast-math in this build).
+inline double round_half_even(double x) {
+  constexpr double kMagic = 6755399441055744.0;  // 1.5 * 2^52
+  volatile double t = x + kMagic;  // volatile: keep the two roundings apart under any optimizer
+  return t - kMagic;
+}
+
 inline std::uint32_t unorm24_from_double(double z) {
-  const double scaled = std::nearbyint(z * static_cast<double>(kDepthMax));
+  if (!(z > 0.0)) return 0;  // also NaN
+  if (z >= 1.0) return kDepthMax;
+  const double scaled = round_half_even(z * static_cast<double>(kDepthMax));
   if (!(scaled > 0)) return 0;
   if (scaled >= static_cast<double>(kDepthMax)) return kDepthMax;
   return static_cast<std::uint32_t>(scaled);

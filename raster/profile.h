@@ -188,4 +188,13 @@ const std::vector<const Profile*>& all_profiles();
 // Throws std::invalid_argument naming the known profiles if `name` is not one of them.
 const Profile& profile_by_name(std::string_view name);
 
+// A shipped profile with some fields changed, for accuracy studies: "NAME" or
+// "NAME:field=value,field=value", e.g. "llvmpipe:bilinear=exact_sum,fill_rule=top_left".
+// Fields and values are spelled as in this header (enum values without the type name).
+// Throws std::invalid_argument naming the field or value that is not known.
+Profile parse_profile(std::string_view spec);
+
+// "field=value" for every field of `p`, one per line, in declaration order.
+std::string describe_profile(const Profile& p);
+
 }  // namespace lfm::raster

@@ -27,8 +27,14 @@ struct Texel {
 
 inline Texel fetch_texel(const Texture& tex, int i, int j) {
   const int c = tex.channels();
-  const std::uint8_t* p = &tex.texels[(static_cast<std::size_t>(j) * tex.width + i) * c];
+  const std::uint8_t* p = tex.texels.data() + (static_cast<std::size_t>(j) * tex.width + i) * c;
   return Texel{{p[0], p[1], p[2], c == 4 ? p[3] : std::uint8_t{255}}};
+}
+
+// floor(x) as an integer, for |x| < 2^62 (std::floor is a library call on baseline x86-64).
+inline std::int64_t floor_to_int(double x) {
+  const auto i = static_cast<std::int64_t>(x);
+  return i - static_cast<std::int64_t>(x < static_cast<double>(i));
 }
 
 inline int clamp_index(std::int64_t i, int size) {
@@ -37,14 +43,14 @@ inline int clamp_index(std::int64_t i, int size) {
 
 inline int nearest_index(double s, int size) {
   const double u = std::clamp(s, -kTexcoordClamp, kTexcoordClamp) * size;
-  return clamp_index(static_cast<std::int64_t>(std::floor(u)), size);
+  return clamp_index(floor_to_int(u), size);
 }
 
 // Fixed-point texel coordinate with `frac_bits` fractional bits for the bilinear footprint.
 inline std::int64_t bilinear_fixed(double s, int size, int frac_bits) {
   const double u = std::clamp(s, -kTexcoordClamp, kTexcoordClamp) * size - 0.5;
   // Scaling by 2^frac_bits is exact; floor(x + 1/2) rounds half up.
-  return static_cast<std::int64_t>(std::floor(u * static_cast<double>(std::int64_t{1} << frac_bits) + 0.5));
+  return floor_to_int(u * static_cast<double>(std::int64_t{1} << frac_bits) + 0.5);
 }
 
 inline float texel_to_float(std::uint8_t v) {

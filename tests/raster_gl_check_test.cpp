@@ -346,4 +346,47 @@ TEST_CASE("raster softpipe profile against OSMesa softpipe on random scenes") {
 
 }  // namespace
 
+TEST_CASE("edges through pixel centres: each profile's fill rule matches its driver") {
+  // The random scenes almost never put a pixel centre exactly on a horizontal edge, so the fill
+  // rule is checked here: the square [0.5, 4.5]^2 has pixel centres on all four sides. Measured:
+  // llvmpipe takes the bottom and left sides (bottom-left in GL window coordinates), softpipe
+  // the bottom and right sides.
+  const int size = 16;
+  raster::DrawList l;
+  l.width = l.height = size;
+  l.viewport = {0, 0, size, size};
+  auto vertex = [&](double x, double y) {
+    l.positions.push_back({static_cast<float>(x / (size / 2.0) - 1), static_cast<float>(y / (size / 2.0) - 1), 0, 1});
+    return static_cast<std::uint32_t>(l.positions.size() - 1);
+  };
+  const auto a = vertex(0.5, 0.5), b = vertex(4.5, 0.5), c = vertex(4.5, 4.5), d = vertex(0.5, 4.5);
+  l.triangles = {{a, b, c}, {a, c, d}};
+  raster::Texture t;
+  t.width = t.height = 1;
+  t.texels = {200, 200, 200};
+  l.textures.push_back(t);
+  raster::Pass p;
+  p.triangles = {0, 1};
+  p.texture0 = 0;
+  p.texcoord0.resize(6);
+  p.depth = raster::DepthMode::off;
+  l.passes.push_back(p);
+  for (const char* name : {"llvmpipe", "softpipe"}) {
+    std::optional<gl::GlSession> session;
+    try {
+      session.emplace(gl::driver_by_name(name));
+    } catch (const std::exception& e) {
+      MESSAGE("skipped ", name, ": ", e.what());
+      continue;
+    }
+    const gl::GlImage g = session->render(l);
+    const raster::Framebuffer ours = raster::execute(l, raster::profile_by_name(name));
+    CHECK_MESSAGE(std::vector<std::uint8_t>(g.writes) == ours.writes, name);
+    int covered = 0;
+    for (auto w : g.writes) covered += w > 0;
+    CHECK(covered == 16);
+    CHECK(g.writes[0] == (std::string(name) == "llvmpipe" ? 1 : 0));  // pixel (0, 0)
+  }
+}
+
 #endif  // LFM_WITH_GL

@@ -61,7 +61,7 @@ const lfm::cli::Command reg{
       return [o] {
         using namespace lfm;
         const raster::DrawList list = bench::lfm_like_frame(o->size, o->triangles, o->passes);
-        const raster::Profile& profile = raster::profile_by_name(o->profile);
+        const raster::Profile profile = raster::parse_profile(o->profile);
         nlohmann::json out;
         out["size"] = o->size;
         out["triangles"] = list.triangles.size();

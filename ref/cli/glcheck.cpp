@@ -146,7 +146,7 @@ const lfm::cli::Command reg{
           ->check(CLI::NonNegativeNumber);
       app.add_option("--driver", o->driver, "GL driver")
           ->check(CLI::IsMember({"llvmpipe", "softpipe", "egl"}))->capture_default_str();
-      app.add_option("--profile", o->profile, "raster profile (exact, llvmpipe, softpipe)")
+      app.add_option("--profile", o->profile, "raster profile: exact, llvmpipe or softpipe, optionally NAME:field=value,... (see lfm profiles)")
           ->capture_default_str();
       app.add_option("--executor", o->executor, "raster executor")
           ->check(CLI::IsMember({"plain", "fused"}))->capture_default_str();
@@ -160,7 +160,7 @@ const lfm::cli::Command reg{
           ->capture_default_str()->check(CLI::Range(0.0, 1.0));
       return [o] {
         const int count = parse_scene_count(o->scenes);
-        const lfm::raster::Profile& profile = lfm::raster::profile_by_name(o->profile);
+        const lfm::raster::Profile profile = lfm::raster::parse_profile(o->profile);
         lfm::gl::GlSession session(lfm::gl::driver_by_name(o->driver));
         lfm::gl::CrossCheckOptions options;
         options.seed = o->seed;

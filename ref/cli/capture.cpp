@@ -1,0 +1,229 @@
+// lfm capture / truth / visibility / bench capture: the emulated scanner and visibility stage.
+#include "ref/calibration.h"
+#include "ref/capture.h"
+#include "ref/case.h"
+#include "ref/cli/command.h"
+#include "ref/frames.h"
+#include "ref/mesh.h"
+#include "ref/visibility.h"
+
+#include <nlohmann/json.hpp>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <thread>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+int default_threads() { return std::max(1u, std::thread::hardware_concurrency()); }
+
+double peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss / 1024.0;  // Linux reports kilobytes
+}
+
+// A capture folder (mesh.obj + calibration.txt) or a case file (its mesh and rig cameras).
+struct Input {
+  lfm::Mesh mesh;
+  lfm::Calibration calib;
+};
+Input load_input(const std::string& path) {
+  Input in;
+  if (fs::is_directory(path)) {
+    in.mesh = lfm::ParseSDF((fs::path(path) / "mesh.obj").string());
+    in.calib = lfm::ReadCalibFile((fs::path(path) / "calibration.txt").string());
+  } else {
+    const lfm::Case c = lfm::read_case(path);
+    in.mesh = lfm::ParseSDF(c.mesh_path);
+    in.calib.views = lfm::rig_cameras(c, in.mesh);
+  }
+  return in;
+}
+
+nlohmann::json stats_json(const lfm::Visibility& vis) {
+  const lfm::VisibilityStats s = lfm::visibility_stats(vis);
+  nlohmann::json j;
+  j["views"] = vis.views;
+  j["triangles"] = vis.triangles;
+  j["triangles_per_view"] = {{"min", s.min_per_view}, {"max", s.max_per_view},
+                             {"mean", s.mean_per_view}, {"counts", vis.triangles_per_view()}};
+  nlohmann::json hist = nlohmann::json::array();
+  for (std::size_t i = 0; i < s.histogram_counts.size(); ++i)
+    hist.push_back({{"views_from", s.histogram_edges[i]},
+                    {"views_to", s.histogram_edges[i + 1] - 1},
+                    {"triangles", s.histogram_counts[i]}});
+  j["views_per_triangle"] = {{"min", s.min_per_triangle},   {"max", s.max_per_triangle},
+                             {"mean", s.mean_per_triangle}, {"unseen", s.triangles_unseen},
+                             {"histogram", hist},           {"counts", vis.views_per_triangle()}};
+  return j;
+}
+
+void print_stats(const lfm::Visibility& vis) {
+  const lfm::VisibilityStats s = lfm::visibility_stats(vis);
+  std::printf("%d views, %d triangles\n", vis.views, vis.triangles);
+  std::printf("triangles per view: min %d, mean %.1f, max %d\n", s.min_per_view, s.mean_per_view,
+              s.max_per_view);
+  std::printf("views per triangle: min %d, mean %.1f, max %d; %d triangles seen by no view\n",
+              s.min_per_triangle, s.mean_per_triangle, s.max_per_triangle, s.triangles_unseen);
+  std::printf("histogram of views per triangle:\n");
+  for (std::size_t i = 0; i < s.histogram_counts.size(); ++i)
+    std::printf("  %4d..%-4d views: %d triangles\n", s.histogram_edges[i],
+                s.histogram_edges[i + 1] - 1, s.histogram_counts[i]);
+  const std::vector<int> pv = vis.triangles_per_view();
+  std::printf("triangles per view:");
+  for (int v = 0; v < vis.views; ++v) std::printf("%s%d", v % 20 ? " " : "\n  ", pv[v]);
+  std::printf("\n");
+}
+
+struct CaptureOpts {
+  std::string case_file, out;
+  int threads = default_threads();
+  bool json = false;
+};
+const lfm::cli::Command capture_cmd{
+    "", "capture", "emulate a 3D scan: render a case's rig into mesh + images + calibration",
+    [](CLI::App& app) -> lfm::cli::Command::Action {
+      auto o = std::make_shared<CaptureOpts>();
+      app.add_option("CASE", o->case_file, "case file (cases/*.json)")->required();
+      app.add_option("--out", o->out, "output folder (created)")->required();
+      app.add_option("--threads", o->threads, "worker threads (output does not depend on it)")
+          ->check(CLI::PositiveNumber);
+      app.add_flag("--json", o->json, "print one JSON object with the counts and time");
+      return [o] {
+        const lfm::Case c = lfm::read_case(o->case_file);
+        const lfm::CaptureStats st =
+            lfm::capture(c, o->out, o->threads, lfm::cli::progress_enabled());
+        if (o->json)
+          std::cout << nlohmann::json{{"case", c.name}, {"out", o->out}, {"views", st.views},
+                                      {"capture_s", st.seconds}}
+                           .dump()
+                    << "\n";
+        else
+          std::printf("%s: %d views written to %s in %.2f s\n", c.name.c_str(), st.views,
+                      o->out.c_str(), st.seconds);
+        return lfm::cli::kExitOk;
+      };
+    }};
+
+struct TruthOpts {
+  std::string case_file, camera, out;
+};
+const lfm::cli::Command truth_cmd{
+    "", "truth", "render the ground-truth image of a case for any camera",
+    [](CLI::App& app) -> lfm::cli::Command::Action {
+      auto o = std::make_shared<TruthOpts>();
+      app.add_option("CASE", o->case_file, "case file (cases/*.json)")->required();
+      app.add_option("--camera", o->camera,
+                     "a render_cameras name, or a rig camera index (then the image equals the "
+                     "captured one)")
+          ->required();
+      app.add_option("--out", o->out, "image file: .png/.bmp/.jpg 8-bit sRGB, .exr floats")
+          ->required();
+      return [o] {
+        const lfm::Case c = lfm::read_case(o->case_file);
+        const lfm::Scene scene = lfm::make_scene(c);
+        const lfm::CameraView view = lfm::find_camera(c, scene.mesh, o->camera);
+        lfm::write_truth(scene, view, o->out);
+        return lfm::cli::kExitOk;
+      };
+    }};
+
+struct VisOpts {
+  std::string input;
+  int threads = default_threads();
+  bool json = false, no_rays = false;
+};
+const lfm::cli::Command visibility_cmd{
+    "", "visibility", "which views see which triangles (CalcVisibility) and summary counts",
+    [](CLI::App& app) -> lfm::cli::Command::Action {
+      auto o = std::make_shared<VisOpts>();
+      app.add_option("INPUT", o->input, "capture folder (mesh.obj, calibration.txt) or case file")
+          ->required();
+      app.add_option("--threads", o->threads, "worker threads")->check(CLI::PositiveNumber);
+      app.add_flag("--json", o->json, "print one JSON object");
+      app.add_flag("--no-exact-rays", o->no_rays, "skip rule 4b (AABB-tree rays), depth buffer only");
+      return [o] {
+        const Input in = load_input(o->input);
+        const lfm::VertexFrames frames = lfm::GenVerInfo(in.mesh);
+        lfm::VisibilityOptions opt;
+        opt.threads = o->threads;
+        opt.exact_rays = !o->no_rays;
+        opt.progress = lfm::cli::progress_enabled();
+        const lfm::Visibility vis = lfm::CalcVisibility(in.mesh, frames, in.calib, opt);
+        if (o->json)
+          std::cout << stats_json(vis).dump() << "\n";
+        else
+          print_stats(vis);
+        return lfm::cli::kExitOk;
+      };
+    }};
+
+struct BenchOpts {
+  std::string case_file = std::string(LFM_SOURCE_DIR) + "/cases/bunny.json";
+  int threads = default_threads();
+  bool json = false, keep = false;
+  std::string out;
+};
+const lfm::cli::Command bench_capture_cmd{
+    "bench", "capture", "time capture and visibility of a case (default: the bunny)",
+    [](CLI::App& app) -> lfm::cli::Command::Action {
+      auto o = std::make_shared<BenchOpts>();
+      app.add_option("--case", o->case_file, "case file")->capture_default_str();
+      app.add_option("--threads", o->threads, "worker threads")->check(CLI::PositiveNumber);
+      app.add_option("--out", o->out, "capture folder to write and keep (default: a temporary one)");
+      app.add_flag("--json", o->json, "print one JSON object");
+      return [o] {
+        const lfm::Case c = lfm::read_case(o->case_file);
+        const bool temporary = o->out.empty();
+        const fs::path dir = temporary ? fs::temp_directory_path() /
+                                             ("lfm_bench_capture_" + std::to_string(::getpid()))
+                                       : fs::path(o->out);
+        const lfm::CaptureStats st =
+            lfm::capture(c, dir.string(), o->threads, lfm::cli::progress_enabled());
+        const auto t0 = std::chrono::steady_clock::now();
+        const Input in = load_input(dir.string());
+        const lfm::VertexFrames frames = lfm::GenVerInfo(in.mesh);
+        lfm::VisibilityOptions opt;
+        opt.threads = o->threads;
+        opt.progress = lfm::cli::progress_enabled();
+        const lfm::Visibility vis = lfm::CalcVisibility(in.mesh, frames, in.calib, opt);
+        const double vis_s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (temporary) {
+          std::error_code ec;
+          fs::remove_all(dir, ec);
+        }
+        const lfm::VisibilityStats s = lfm::visibility_stats(vis);
+        const double peak = peak_rss_mb();
+        if (o->json) {
+          std::cout << nlohmann::json{{"case", c.name},
+                                      {"views", st.views},
+                                      {"triangles", vis.triangles},
+                                      {"width", c.rig.width},
+                                      {"height", c.rig.height},
+                                      {"threads", o->threads},
+                                      {"capture_s", st.seconds},
+                                      {"visibility_s", vis_s},
+                                      {"peak_mb", peak},
+                                      {"mean_views_per_triangle", s.mean_per_triangle},
+                                      {"mean_triangles_per_view", s.mean_per_view}}
+                           .dump()
+                    << "\n";
+        } else {
+          std::printf("%s: %d views %dx%d, %d triangles, %d threads\n", c.name.c_str(), st.views,
+                      c.rig.width, c.rig.height, vis.triangles, o->threads);
+          std::printf("capture_s %.3f\nvisibility_s %.3f\npeak_mb %.1f\n", st.seconds, vis_s, peak);
+        }
+        return lfm::cli::kExitOk;
+      };
+    }};
+
+}  // namespace

@@ -1,0 +1,317 @@
+// `lfm factor` (one matrix, step by step), `lfm stability` (the stability map) and
+// `lfm bench factor`. Thin: parsing and printing only; the methods live in ref/factor*.cpp.
+#include "ref/cli/command.h"
+#include "ref/factor_bench.h"
+#include "ref/factorization.h"
+#include "ref/matrix_io.h"
+#include "ref/stability.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+using namespace lfm::factor;
+using nlohmann::json;
+
+std::string matrix_text(const Eigen::MatrixXd& m, const std::string& indent = "  ") {
+  std::vector<std::string> cells(static_cast<size_t>(m.size()));
+  size_t width = 1;
+  for (Eigen::Index j = 0; j < m.cols(); ++j)
+    for (Eigen::Index i = 0; i < m.rows(); ++i) {
+      std::string s = lfm::format_value(m(i, j));
+      width = std::max(width, s.size());
+      cells[static_cast<size_t>(i * m.cols() + j)] = std::move(s);
+    }
+  std::ostringstream os;
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    os << indent;
+    for (Eigen::Index j = 0; j < m.cols(); ++j) {
+      const std::string& s = cells[static_cast<size_t>(i * m.cols() + j)];
+      os << (j ? " " : "") << std::string(width - s.size(), ' ') << s;
+    }
+    os << "\n";
+  }
+  return os.str();
+}
+
+std::string vector_text(const Eigen::VectorXd& v) {
+  std::string s = "[";
+  for (Eigen::Index i = 0; i < v.size(); ++i) s += (i ? " " : "") + lfm::format_value(v(i));
+  return s + "]";
+}
+
+json rows_json(const Eigen::MatrixXd& m) {
+  json rows = json::array();
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    json row = json::array();
+    for (Eigen::Index j = 0; j < m.cols(); ++j) row.push_back(m(i, j));
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+json vec_json(const Eigen::VectorXd& v) {
+  json a = json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v(i));
+  return a;
+}
+
+// One trace step, as text for people.
+void print_step(const TraceStep& s) {
+  switch (s.kind) {
+    case TraceStep::Kind::svd_result:
+      std::printf("svd: singular values %s\nleft singular vectors U (signs before the sign rule):\n%s"
+                  "right singular vectors V:\n%s",
+                  vector_text(s.values).c_str(), matrix_text(s.surface).c_str(),
+                  matrix_text(s.view).c_str());
+      break;
+    case TraceStep::Kind::power_step:
+      std::printf("power term %d iteration %d: v = %s  rayleigh u^T R v = %s  change %.3g\n",
+                  s.term + 1, s.iteration, vector_text(s.vector).c_str(),
+                  lfm::format_value(s.rayleigh, 10).c_str(), s.change);
+      break;
+    case TraceStep::Kind::power_term:
+      std::printf("power term %d accepted after %d iterations: sigma = %s; deflated, residual "
+                  "relative error %.6g\n",
+                  s.term + 1, s.iteration, lfm::format_value(s.rayleigh, 10).c_str(),
+                  s.rel_error);
+      break;
+    case TraceStep::Kind::nmf_init:
+    case TraceStep::Kind::nmf_step:
+      if (s.kind == TraceStep::Kind::nmf_init)
+        std::printf("nmf start: relative error %.9g\n", s.rel_error);
+      else
+        std::printf("nmf iteration %d: relative error %.9g (decrease %.3g of itself)\n",
+                    s.iteration, s.rel_error, s.change);
+      std::printf("  W (surface):\n%s  H (view):\n%s", matrix_text(s.surface, "    ").c_str(),
+                  matrix_text(s.view, "    ").c_str());
+      break;
+    case TraceStep::Kind::note: std::printf("note: %s\n", s.text.c_str()); break;
+  }
+}
+
+json step_json(const TraceStep& s) {
+  json j;
+  switch (s.kind) {
+    case TraceStep::Kind::svd_result:
+      j = {{"kind", "svd"}, {"singular_values", vec_json(s.values)},
+           {"u", rows_json(s.surface)}, {"v", rows_json(s.view)}};
+      break;
+    case TraceStep::Kind::power_step:
+    case TraceStep::Kind::power_term:
+      j = {{"kind", s.kind == TraceStep::Kind::power_step ? "power_step" : "power_term"},
+           {"term", s.term + 1}, {"iteration", s.iteration}, {"rayleigh", s.rayleigh},
+           {"change", s.change}, {"v", vec_json(s.vector)}};
+      if (s.kind == TraceStep::Kind::power_term) j["rel_error"] = s.rel_error;
+      break;
+    case TraceStep::Kind::nmf_init:
+    case TraceStep::Kind::nmf_step:
+      j = {{"kind", s.kind == TraceStep::Kind::nmf_init ? "nmf_init" : "nmf_step"},
+           {"iteration", s.iteration}, {"rel_error", s.rel_error}, {"decrease", s.change},
+           {"w", rows_json(s.surface)}, {"h", rows_json(s.view)}};
+      break;
+    case TraceStep::Kind::note: j = {{"kind", "note"}, {"text", s.text}}; break;
+  }
+  return j;
+}
+
+struct FactorArgs {
+  std::string file, method = "svd", solver = "fast", init = "nndsvd", nmf_algo = "hals";
+  int rank = 1, max_iter = 0;
+  double tol = 0;
+  bool trace = false, json = false;
+};
+
+int run_factor(const FactorArgs& args) {
+  const Eigen::MatrixXd a = lfm::read_matrix_text(args.file);
+  FactorOptions o;
+  o.method = parse_method(args.method);
+  o.solver = parse_solver(args.solver);
+  o.nmf_init = parse_nmf_init(args.init);
+  o.nmf_algo = parse_nmf_algo(args.nmf_algo);
+  o.rank = args.rank;
+  o.max_iter = args.max_iter;
+  o.tol = args.tol;
+  json trace = json::array();
+  if (args.trace) {
+    if (args.json)
+      o.trace = [&](const TraceStep& s) { trace.push_back(step_json(s)); };
+    else
+      o.trace = print_step;
+  }
+  if (!args.json)
+    std::printf("matrix %s (%lld x %lld):\n%s", args.file.c_str(),
+                static_cast<long long>(a.rows()), static_cast<long long>(a.cols()),
+                matrix_text(a).c_str());
+  const Factorization f = factorize(a, o);
+  const Eigen::MatrixXd rec = f.reconstruction();
+  const FactorDiagnostics& d = f.diag;
+  if (args.json) {
+    json j = {{"file", args.file},
+              {"rows", a.rows()},
+              {"cols", a.cols()},
+              {"method", d.method},
+              {"solver", d.solver},
+              {"rank", d.rank},
+              {"iterations", d.iterations},
+              {"term_iterations", d.term_iterations},
+              {"converged", d.converged},
+              {"fallback", d.fallback},
+              {"note", d.note},
+              {"rel_error", d.rel_error},
+              {"bound", d.eckart_young_bound},
+              {"term_energy", f.term_energy},
+              {"singular_values", vec_json(d.singular_values)},
+              {"sign_rule", kSignRule},
+              {"surface", rows_json(f.surface)},
+              {"view", rows_json(f.view)},
+              {"reconstruction", rows_json(rec)}};
+    if (args.trace) j["trace"] = std::move(trace);
+    std::cout << j.dump(2) << "\n";
+    return lfm::cli::kExitOk;
+  }
+  std::printf("method %s (%s), K = %d: %d iteration(s), %s\n", d.method.c_str(),
+              d.solver.c_str(), d.rank, d.iterations,
+              d.converged ? "converged" : "NOT converged");
+  if (!d.fallback.empty()) std::printf("fallback: %s\n", d.fallback.c_str());
+  if (!d.note.empty()) std::printf("note: %s\n", d.note.c_str());
+  std::printf("surface factors (%lld x %d, unit columns):\n%s",
+              static_cast<long long>(f.surface.rows()), d.rank, matrix_text(f.surface).c_str());
+  std::printf("view factors (%lld x %d, carry the scale; sign rule: %s):\n%s",
+              static_cast<long long>(f.view.rows()), d.rank, kSignRule,
+              matrix_text(f.view).c_str());
+  std::printf("term energy (share of ||A||_F^2):");
+  for (double e : f.term_energy) std::printf(" %s", lfm::format_value(e, 6).c_str());
+  std::printf("\nreconstruction surface * view^T:\n%s", matrix_text(rec).c_str());
+  std::printf("residual A - reconstruction:\n%s", matrix_text(a - rec).c_str());
+  // Printed like every other value (an error within 1e-9 of 0 prints as 0); --json has bits.
+  std::printf("relative Frobenius error ||A - S V^T|| / ||A||: %s\n",
+              lfm::format_value(d.rel_error, 9).c_str());
+  std::printf("Eckart-Young bound (best any rank-%d method can do): %s\n", d.rank,
+              lfm::format_value(d.eckart_young_bound, 9).c_str());
+  return lfm::cli::kExitOk;
+}
+
+const lfm::cli::Command factor_cmd{
+    "", "factor",
+    "factorize one small matrix (text file) step by step: svd, nmf or power iteration",
+    [](CLI::App& app) -> lfm::cli::Command::Action {
+      auto a = std::make_shared<FactorArgs>();
+      app.add_option("FILE", a->file,
+                     "matrix text file: one row per line, whitespace separated, '#' comments")
+          ->required();
+      app.add_option("--method", a->method, "svd | nmf | power")->capture_default_str();
+      app.add_option("--rank,-k", a->rank, "number of terms K (>= 1)")
+          ->capture_default_str()
+          ->check(CLI::Range(1, 1 << 20));
+      app.add_option("--solver", a->solver, "svd solver: dense (BDCSVD) | fast (subspace "
+                                            "iteration)")->capture_default_str();
+      app.add_option("--init", a->init, "nmf start: nndsvd | random")->capture_default_str();
+      app.add_option("--nmf-algo", a->nmf_algo, "nmf updates: hals | mu")->capture_default_str();
+      app.add_option("--max-iter", a->max_iter, "iteration limit (0: the method's default)");
+      app.add_option("--tol", a->tol, "stopping tolerance (0: the method's default)");
+      app.add_flag("--trace", a->trace, "print every step");
+      app.add_flag("--json", a->json, "print one JSON object");
+      return [a] { return run_factor(*a); };
+    }};
+
+const lfm::cli::Command stability_cmd{
+    "", "stability",
+    "stability map: where each factorization method converges, degrades or fails",
+    [](CLI::App& app) -> lfm::cli::Command::Action {
+      auto as_json = std::make_shared<bool>(false);
+      auto reduced = std::make_shared<bool>(false);
+      app.add_flag("--json", *as_json, "print one JSON object");
+      app.add_flag("--reduced", *reduced, "the small sweep the test runs");
+      return [as_json, reduced] {
+        StabilityOptions so;
+        so.reduced = *reduced;
+        const std::vector<StabilityResult> rs = run_stability(so);
+        if (*as_json) {
+          json cases = json::array();
+          for (const StabilityResult& r : rs)
+            cases.push_back({{"family", r.family}, {"case", r.name},
+                             {"parameter", r.parameter}, {"method", r.method},
+                             {"solver", r.solver}, {"rank", r.rank}, {"status", r.status},
+                             {"converged", r.converged}, {"rel_error", r.rel_error},
+                             {"bound", r.bound}, {"iterations", r.iterations},
+                             {"fallback", r.fallback}, {"note", r.note}, {"error", r.error}});
+          json j = {{"degrade_factor", kDegradeFactor},
+                    {"error_floor", kErrorFloor},
+                    {"results", std::move(cases)}};
+          std::cout << j.dump(2) << "\n";
+          return lfm::cli::kExitOk;
+        }
+        std::printf("%-14s %-22s %2s %-11s %-10s %5s %-11s %-11s %s\n", "family", "case", "K",
+                    "method", "status", "iters", "rel_error", "bound", "fallback / note");
+        for (const StabilityResult& r : rs) {
+          std::string extra = r.fallback;
+          if (!r.note.empty()) extra += (extra.empty() ? "" : "; ") + r.note;
+          if (!r.error.empty()) extra += (extra.empty() ? "" : "; ") + r.error;
+          std::printf("%-14s %-22s %2d %-11s %-10s %5d %-11.4g %-11.4g %s%s\n", r.family.c_str(),
+                      r.name.c_str(), r.rank, (r.method + "/" + r.solver).c_str(),
+                      r.status.c_str(), r.iterations, r.rel_error, r.bound,
+                      r.converged ? "" : "[not converged] ", extra.c_str());
+        }
+        return lfm::cli::kExitOk;
+      };
+    }};
+
+const lfm::cli::Command bench_cmd{
+    "bench", "factor",
+    "time svd (dense, fast), nmf and power on 1000x1024 and 1000x256 matrices, K = 1..4",
+    [](CLI::App& app) -> lfm::cli::Command::Action {
+      auto as_json = std::make_shared<bool>(false);
+      auto reps = std::make_shared<int>(3);
+      app.add_flag("--json", *as_json, "print one JSON object with `runs`");
+      app.add_option("--repetitions", *reps, "repetitions per run (the median is reported)")
+          ->capture_default_str();
+      return [as_json, reps] {
+        FactorBenchOptions bo;
+        bo.repetitions = *reps;
+        if (lfm::cli::progress_enabled())
+          bo.progress = [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); };
+        const std::vector<FactorBenchRun> runs = run_factor_bench(bo);
+        if (*as_json) {
+          json arr = json::array();
+          for (const FactorBenchRun& r : runs) {
+            json j = {{"method", r.method}, {"solver", r.solver}, {"rows", r.rows},
+                      {"cols", r.cols}, {"rank", r.rank}, {"seconds", r.seconds},
+                      {"gflops", r.gflops}, {"ratio_to_dense", r.ratio_to_dense},
+                      {"rel_error", r.rel_error}, {"bound", r.bound},
+                      {"iterations", r.iterations}, {"converged", r.converged},
+                      {"fallback", r.fallback}};
+            if (r.method == "nmf") {
+              j["seconds_to_1pct"] = r.seconds_to_1pct;
+              j["ratio_1pct_to_fast_svd"] = r.ratio_1pct_to_fast_svd;
+            }
+            arr.push_back(std::move(j));
+          }
+          json out = {{"bench", "factor"}, {"repetitions", *reps}, {"runs", std::move(arr)}};
+          std::cout << out.dump(2) << "\n";
+          return lfm::cli::kExitOk;
+        }
+        std::printf("%-10s %2s %-11s %10s %8s %10s %12s %12s %6s %s\n", "size", "K", "method",
+                    "seconds", "GFLOP/s", "dense/this", "rel_error", "bound", "iters",
+                    "nmf: s to 1% (x fast svd)");
+        for (const FactorBenchRun& r : runs) {
+          std::string size = std::to_string(r.rows) + "x" + std::to_string(r.cols);
+          std::printf("%-10s %2d %-11s %10.5f %8.2f %10.1f %12.6g %12.6g %6d", size.c_str(),
+                      r.rank, (r.method + "/" + r.solver).c_str(), r.seconds, r.gflops,
+                      r.ratio_to_dense, r.rel_error, r.bound, r.iterations);
+          if (r.method == "nmf")
+            std::printf(" %.5f (%.2fx)", r.seconds_to_1pct, r.ratio_1pct_to_fast_svd);
+          std::printf("\n");
+        }
+        return lfm::cli::kExitOk;
+      };
+    }};
+
+}  // namespace

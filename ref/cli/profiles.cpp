@@ -1,0 +1,28 @@
+// `lfm profiles`: the shipped hardware profiles and every field's value.
+#include "raster/profile.h"
+#include "ref/cli/command.h"
+
+#include <cstdio>
+#include <memory>
+
+namespace {
+
+const lfm::cli::Command reg{
+    "", "profiles", "list the rasterizer profiles and their fields (PROFILE[:field=value,...])",
+    [](CLI::App& app) -> lfm::cli::Command::Action {
+      auto spec = std::make_shared<std::string>();
+      app.add_option("PROFILE", *spec, "a profile, optionally with overrides; all when omitted");
+      return [spec] {
+        using namespace lfm::raster;
+        if (!spec->empty()) {
+          const Profile p = parse_profile(*spec);
+          std::printf("%s\n%s", p.name.c_str(), describe_profile(p).c_str());
+          return 0;
+        }
+        for (const Profile* p : all_profiles())
+          std::printf("%s: %s\n%s\n", p->name.c_str(), p->description.c_str(), describe_profile(*p).c_str());
+        return 0;
+      };
+    }};
+
+}  // namespace

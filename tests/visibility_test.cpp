@@ -1,0 +1,143 @@
+// CalcVisibility (visibility.h): the rule, on scenes whose answers are worked out by hand.
+#include "ref/capture.h"
+#include "ref/io_util.h"
+#include "ref/case.h"
+#include "ref/frames.h"
+#include "ref/mesh.h"
+#include "ref/visibility.h"
+
+#include <doctest/doctest.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <cstdlib>
+
+#include <string>
+#include <vector>
+
+namespace {
+
+std::string case_path(const std::string& name) { return std::string(LFM_SOURCE_DIR) + "/cases/" + name; }
+
+lfm::Visibility visibility_of(const lfm::Mesh& m, const std::vector<lfm::CameraView>& views,
+                              bool exact_rays = true, int threads = 1) {
+  lfm::Calibration c;
+  c.views = views;
+  lfm::VisibilityOptions o;
+  o.exact_rays = exact_rays;
+  o.threads = threads;
+  return lfm::CalcVisibility(m, lfm::GenVerInfo(m), c, o);
+}
+
+}  // namespace
+
+TEST_CASE("occluder case: the visible sets equal the ones computed by hand") {
+  // meshes/occluder.obj: plate squares k = 0..3 (x in [-2 + k, -1 + k], triangles 2k, 2k + 1)
+  // in z = 0; occluder (triangles 8, 9) in z = 1 over x in [0.5, 2.5], y in [-1.5, 1.5].
+  // A ray from camera (cx, 0, cz) through occluder point (x0, y0, 1) meets z = 0 at
+  // x = cx + cz / (cz - 1) (x0 - cx), so the occluder hides these x ranges of the plate:
+  //   A (0, 0, 10):  [0.556, 2.78]  -> square 2 partly, 3 fully hidden
+  //   C (-3, 0, 6):  [1.2, 3.6]     -> square 3 partly hidden
+  //   D (4, 0, 6):   [-0.2, 2.2]    -> squares 1 partly, 2 and 3 fully hidden
+  // (y is scaled by the same factor, 1.11 or 1.2 times 1.5 > 1: the whole plate height).
+  //   B (0, 0, -10): behind everything, every triangle faces away.
+  //   F (-1.5, 0, 4) looking at (-1.5, 0, 0), 32 degrees: half-width 1.14 at the plate, so
+  //     only square 0 (x offsets +-0.5, y +-1) lies inside the image; the occluder is outside.
+  const lfm::Case c = lfm::read_case(case_path("occluder.json"));
+  const lfm::Mesh m = lfm::ParseSDF(c.mesh_path);
+  REQUIRE(m.triangles.size() == 10);
+  const auto views = lfm::rig_cameras(c, m);
+  REQUIRE(views.size() == 5);
+  const std::vector<std::vector<int>> expected = {
+      {0, 1, 2, 3, 8, 9},        // A
+      {},                        // B
+      {0, 1, 2, 3, 4, 5, 8, 9},  // C
+      {0, 1, 8, 9},              // D
+      {0, 1},                    // F
+  };
+  for (bool rays : {true, false}) {
+    const lfm::Visibility vis = visibility_of(m, views, rays);
+    for (int v = 0; v < 5; ++v) {
+      INFO("view " << v << " exact_rays " << rays);
+      CHECK(vis.visible_triangles(v) == expected[v]);
+    }
+    CHECK(vis.views_of_triangle(0) == std::vector<int>{0, 2, 3, 4});
+    CHECK(vis.views_of_triangle(7) == std::vector<int>{});
+    const lfm::VisibilityStats s = lfm::visibility_stats(vis);
+    CHECK(s.triangles_unseen == 2);  // square 3 (triangles 6, 7)
+    CHECK(s.max_per_view == 8);
+  }
+}
+
+TEST_CASE("cube seen along an axis: only the facing side - edge-on sides are not front-facing") {
+  const lfm::Mesh m = lfm::ParseSDF(case_path("meshes/cube.obj"));
+  const lfm::CameraView v = lfm::look_at_camera({0, 0, 8}, {0, 0, 0}, {0, 1, 0}, 40, 64, 64);
+  const lfm::Visibility vis = visibility_of(m, {v});
+  CHECK(vis.visible_triangles(0) == std::vector<int>{2, 3});  // the +z face
+}
+
+TEST_CASE("lens distortion moves a corner out of the image") {
+  lfm::Mesh m;
+  m.vertices = {{-0.5, -0.5, 0}, {1.6, -0.5, 0}, {-0.5, 0.5, 0}};
+  m.triangles = {{0, 1, 2}};
+  lfm::CameraView v = lfm::look_at_camera({0, 0, 5}, {0, 0, 0}, {0, 1, 0}, 40, 64, 64);
+  REQUIRE(v.project(m.vertices[1])->x() < 63);
+  CHECK(visibility_of(m, {v}).visible_triangles(0) == std::vector<int>{0});
+  v.k1 = 2.0;  // r^2 = 0.1124: radial factor 1.22 pushes u from 59.6 to 66
+  REQUIRE(v.project(m.vertices[1])->x() > 63);
+  CHECK(visibility_of(m, {v}).visible_triangles(0).empty());
+}
+
+TEST_CASE("an occluder thinner than the sample spacing is found by the exact rays") {
+  // A big triangle with its centroid at the origin, and a tiny triangle (1e-3 across, about
+  // 0.01 pixel) at (0, 0, 4) on the centroid's ray to the camera at (0, 0, 8). The origin
+  // projects to (31.5, 31.5), a quarter pixel diagonal away from the nearest samples.
+  lfm::Mesh m;
+  m.vertices = {{-1, -1, 0}, {2, -1, 0}, {-1, 2, 0}, {-5e-4, -5e-4, 4}, {5e-4, -5e-4, 4}, {0, 5e-4, 4}};
+  m.triangles = {{0, 1, 2}, {3, 4, 5}};
+  const lfm::CameraView v = lfm::look_at_camera({0, 0, 8}, {0, 0, 0}, {0, 1, 0}, 40, 64, 64);
+  CHECK(visibility_of(m, {v}, false).visible_triangles(0) == std::vector<int>{0});
+  CHECK(visibility_of(m, {v}, true).visible_triangles(0).empty());
+  // The tiny triangle covers no sample: not visible (no pixel of it in the view).
+  CHECK(!visibility_of(m, {v}, true)(0, 1));
+}
+
+TEST_CASE("bunny: independent of the thread count - every triangle seen, occlusion happens") {
+  lfm::Case c = lfm::read_case(case_path("bunny.json"));
+  c.rig.count = 24;
+  c.rig.width = c.rig.height = 128;
+  const lfm::Mesh m = lfm::ParseSDF(c.mesh_path);
+  const auto views = lfm::rig_cameras(c, m);
+  const lfm::Visibility a = visibility_of(m, views, true, 1);
+  const lfm::Visibility b = visibility_of(m, views, true, 2);
+  CHECK(a.visible == b.visible);
+  const lfm::VisibilityStats s = lfm::visibility_stats(a);
+  CHECK(s.triangles_unseen == 0);
+  // Front-facing-and-inside alone would give about half the triangles per view; occlusion
+  // (ears, legs) must remove some: count the front-facing ones and compare.
+  const lfm::VertexFrames f = lfm::GenVerInfo(m);
+  int front = 0, visible = 0;
+  for (int v = 0; v < 24; ++v)
+    for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+      const auto& tri = m.triangles[t];
+      const Eigen::Vector3d g = (m.vertices[tri[0]] + m.vertices[tri[1]] + m.vertices[tri[2]]) / 3.0;
+      front += (views[v].center() - g).dot(f.face_normals[t]) > 0;
+      visible += a(v, static_cast<int>(t));
+    }
+  CHECK(visible < front);
+  CHECK(visible > 0.7 * front);
+}
+
+TEST_CASE("lfm visibility --json on the occluder case reports the hand-computed counts") {
+  const std::string out = std::string(LFM_BINARY_DIR) + "/visibility_test_occluder.json";
+  REQUIRE(std::system((std::string(LFM_EXE) + " visibility " + case_path("occluder.json") +
+                       " --json > " + out).c_str()) == 0);
+  const nlohmann::json j = nlohmann::json::parse(lfm::read_file(out));
+  std::remove(out.c_str());
+  CHECK(j["views"] == 5);
+  CHECK(j["triangles"] == 10);
+  CHECK(j["triangles_per_view"]["counts"] == nlohmann::json::array({6, 0, 8, 4, 2}));
+  CHECK(j["views_per_triangle"]["counts"] ==
+        nlohmann::json::array({4, 4, 2, 2, 1, 1, 0, 0, 3, 3}));  // A C D F; A C; C; -; A C D
+  CHECK(j["views_per_triangle"]["unseen"] == 2);
+}
