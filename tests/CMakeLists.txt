@@ -23,3 +23,10 @@ foreach(src ${LFM_TEST_SOURCES})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   doctest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_BINARY_DIR} ADD_LABELS 1)
 endforeach()
+
+# find_package(lfm) from an installed copy gives lfm::raster and lfm::ref.
+add_test(NAME install_and_find_package
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR}
+          -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install
+          -DWORK_DIR=${CMAKE_BINARY_DIR}/install-check -P ${CMAKE_CURRENT_SOURCE_DIR}/install/install_check.cmake)
+set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 600)
