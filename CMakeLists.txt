@@ -25,6 +25,13 @@ add_compile_options(-Wall -Wextra -ffp-contract=off -fno-fast-math)
 if(LFM_NATIVE)
   add_compile_options(-march=native)
 endif()
+# A separate fuzzing build (clang): every library instrumented for libFuzzer, ASan and UBSan;
+# tests/gl/CMakeLists.txt adds the lfm_fuzz_draw_list target.
+option(LFM_FUZZ "Build the libFuzzer target lfm_fuzz_draw_list (needs clang)" OFF)
+if(LFM_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

@@ -23,3 +23,12 @@ target_link_libraries(lfm_gl PUBLIC lfm_raster PRIVATE PkgConfig::OIIO)
 # The worker this build made; an installed lfm finds the one installed beside it first.
 target_compile_definitions(lfm_gl PRIVATE LFM_GL_WORKER_PATH="$<TARGET_FILE:lfm_gl_worker>")
 add_dependencies(lfm_gl lfm_gl_worker)
+
+# The libFuzzer target for the draw-list reader and the rasterizer (clang only):
+#   CXX=clang++ cmake -S . -B build-fuzz -DLFM_FUZZ=ON -DLFM_BUILD_TESTS=OFF
+#   cmake --build build-fuzz --target lfm_fuzz_draw_list && build-fuzz/lfm_fuzz_draw_list -max_total_time=60
+if(LFM_FUZZ)
+  add_executable(lfm_fuzz_draw_list ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/main.cpp)
+  target_link_options(lfm_fuzz_draw_list PRIVATE -fsanitize=fuzzer)
+  target_link_libraries(lfm_fuzz_draw_list PRIVATE lfm_gl lfm_raster)
+endif()
