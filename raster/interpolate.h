@@ -119,11 +119,14 @@ inline std::uint32_t fragment_depth(const Profile& profile, const Primitive& pri
       return static_cast<std::uint32_t>(std::lrint(z * static_cast<float>(kDepthMax)));
     }
     case Interpolation::plane_softpipe: {
-      // sp_quad_depth_test.c convert_quad_depth: (unsigned)(z * scale), truncation.
+      // sp_quad_depth_test.c convert_quad_depth: (unsigned)(z * scale), truncation. On x86-64
+      // GCC converts through a 64-bit signed integer, so a negative product wraps to a large
+      // value (no clamp: depth clamping is off), and the test then compares that value.
       const float v = eval_softpipe(prim.z_plane, px, py) * static_cast<float>(kDepthMax);
-      if (!(v > 0.0f)) return 0;
-      if (v >= static_cast<float>(kDepthMax)) return kDepthMax;
-      return static_cast<std::uint32_t>(v);
+      if (std::isnan(v)) return 0;
+      const float lim = 9.2e18f;  // keep the conversion defined
+      const auto wide = static_cast<std::int64_t>(v < -lim ? -lim : (v > lim ? lim : v));
+      return static_cast<std::uint32_t>(wide);
     }
   }
   return 0;

@@ -32,8 +32,9 @@
 
 namespace lfm {
 
-// Three quotients k / (S - 1), each correctly rounded, sum to 1 within 2 ulp.
-inline constexpr double kHatSumTolerance = 4e-16;
+// Three quotients k / (S - 1), each correctly rounded (half an ulp of 1 each), plus two
+// roundings of their sum: 5 half-ulps of 1 = 5.6e-16; 1e-15 leaves a margin.
+inline constexpr double kHatSumTolerance = 1e-15;
 // Each weighted part is a float rounding of hat x sample (relative error 2^-24); their sum,
 // formed in double, is within 3 x 2^-24 of the sample: 4 x FLT_EPSILON leaves a margin.
 inline constexpr double kPartSumTolerance = 4 * 1.1920929e-07;

@@ -1,0 +1,182 @@
+// lfm process / bench process: the whole pipeline from a case or capture to a bundle.
+#include "ref/bundle.h"
+#include "ref/cli/command.h"
+#include "ref/process.h"
+#include "ref/resampling.h"
+
+#include <nlohmann/json.hpp>
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <thread>
+#include <unistd.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+double peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss / 1024.0;
+}
+
+int default_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
+
+struct ProcessArgs {
+  std::string input, out, capture_dir, method = "svd", solver = "fast";
+  double tol = 0;
+  int max_iter = 0;
+  int rank = 3, view_res = lfm::kProcessViewResolution, threads = default_threads();
+  std::vector<int> sizes = lfm::default_size_classes();
+  bool triangle_centred = false, no_float = false, json = false;
+};
+
+void add_common(CLI::App& app, ProcessArgs& a) {
+  app.add_option("--method", a.method, "svd, nmf or power")->capture_default_str();
+  app.add_option("--rank", a.rank, "K, the number of terms")->check(CLI::Range(1, 16))->capture_default_str();
+  app.add_option("--tol", a.tol, "stopping tolerance (0: the method's pipeline default)");
+  app.add_option("--max-iter", a.max_iter, "iteration cap (0: the method's pipeline default)");
+  app.add_option("--solver", a.solver, "svd solver: fast or dense")->capture_default_str();
+  app.add_option("--view-res", a.view_res, "view-map resolution N: 8, 16 or 32")->capture_default_str();
+  app.add_option("--sizes", a.sizes, "triangle size classes, ascending (comma separated)")
+      ->delimiter(',')
+      ->capture_default_str();
+  app.add_flag("--triangle-centred", a.triangle_centred, "one matrix per triangle instead of per vertex");
+  app.add_option("--threads", a.threads, "worker threads (outputs do not depend on it)")
+      ->check(CLI::PositiveNumber);
+  app.add_flag("--json", a.json, "print one JSON object");
+}
+
+lfm::ProcessOptions options_of(const ProcessArgs& a) {
+  lfm::ProcessOptions o;
+  o.resample.sizes = a.sizes;
+  o.resample.view_resolution = a.view_res;
+  o.resample.partition =
+      a.triangle_centred ? lfm::Partition::kTriangleCentred : lfm::Partition::kVertexCentred;
+  o.resample.threads = a.threads;
+  o.resample.progress = lfm::cli::progress_enabled();
+  lfm::check_size_classes(o.resample.sizes);
+  lfm::check_view_resolution(o.resample.view_resolution);
+  o.factor.method = lfm::factor::parse_method(a.method);
+  o.factor.solver = lfm::factor::parse_solver(a.solver);
+  o.factor.rank = a.rank;
+  o.factor.tol = a.tol;
+  o.factor.max_iter = a.max_iter;
+  o.float_atlases = !a.no_float;
+  return o;
+}
+
+json times_json(const lfm::StageTimes& t) {
+  return {{"capture_s", t.capture_s}, {"load_s", t.load_s},     {"visibility_s", t.visibility_s},
+          {"resample_s", t.resample_s}, {"factor_s", t.factor_s}, {"tile_s", t.tile_s},
+          {"write_s", t.write_s},     {"total_s", t.total()}};
+}
+
+json bundle_summary(const lfm::Bundle& b) {
+  int term_passes = 0;
+  for (const auto& p : b.passes) term_passes += p.kind == lfm::BundlePass::Kind::term;
+  json scales = json::array();
+  for (const auto& t : b.terms) scales.push_back(t.rgb_scale);
+  return {{"name", b.name},
+          {"method", b.method},
+          {"rank", b.rank},
+          {"partition", b.partition},
+          {"triangles", b.mesh.triangles.size()},
+          {"owners", b.frames.size()},
+          {"surface_atlas", {b.surface_atlas_width, b.surface_atlas_height}},
+          {"view_atlas", {b.view_atlas_width, b.view_atlas_height}},
+          {"passes", b.passes.size()},
+          {"term_passes", term_passes},
+          {"rgb_scales", scales},
+          {"factor_rel_error", b.factor_rel_error},
+          {"clamped_values", b.clamped_values}};
+}
+
+int run_process(const ProcessArgs& a) {
+  const lfm::ProcessOptions o = options_of(a);
+  lfm::StageTimes times;
+  std::optional<lfm::Case> c;
+  const fs::path capture_dir = a.capture_dir.empty() ? lfm::default_capture_dir(a.out) : fs::path(a.capture_dir);
+  lfm::ResampledLightField lf = lfm::resample_input(a.input, capture_dir, o.resample, &c, &times);
+  const lfm::Bundle b = lfm::bundle_light_field(lf, c, o, &times, nullptr, true);
+  const auto t0 = std::chrono::steady_clock::now();
+  lfm::write_bundle(b, a.out, o.float_atlases);
+  times.write_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (a.json) {
+    json j = bundle_summary(b);
+    j["out"] = a.out;
+    j["times"] = times_json(times);
+    j["peak_mb"] = peak_rss_mb();
+    std::cout << j.dump() << "\n";
+  } else {
+    int term_passes = 0;
+    for (const auto& p : b.passes) term_passes += p.kind == lfm::BundlePass::Kind::term;
+    std::printf("bundle %s: %s K=%d, %zu triangles, %d term passes, light-field error %.4f, "
+                "surface atlas %dx%d, view atlas %dx%d\n",
+                a.out.c_str(), b.method.c_str(), b.rank, b.mesh.triangles.size(), term_passes,
+                b.factor_rel_error, b.surface_atlas_width, b.surface_atlas_height,
+                b.view_atlas_width, b.view_atlas_height);
+    std::printf("capture %.1f s, visibility %.1f s, resample %.1f s, factor %.1f s, tile %.1f s, "
+                "write %.1f s; total %.1f s, peak %.0f MB\n",
+                times.capture_s, times.visibility_s, times.resample_s, times.factor_s, times.tile_s,
+                times.write_s, times.total(), peak_rss_mb());
+  }
+  return lfm::cli::kExitOk;
+}
+
+const lfm::cli::Command process_cmd{
+    "", "process",
+    "run every stage from a case or capture to a bundle (mesh, atlases, pass plan)",
+    [](CLI::App& app) -> lfm::cli::Command::Action {
+      auto a = std::make_shared<ProcessArgs>();
+      app.add_option("INPUT", a->input, "case file (captured first) or capture folder")->required();
+      app.add_option("--out", a->out, "bundle folder (created)")->required();
+      app.add_option("--capture-dir", a->capture_dir, "where a case is captured (default OUT/capture)");
+      app.add_flag("--no-float-atlases", a->no_float, "do not write float/*.exr (no render --float)");
+      add_common(app, *a);
+      return [a] { return run_process(*a); };
+    }};
+
+const lfm::cli::Command bench_process_cmd{
+    "bench", "process",
+    "time every stage of the pipeline on a case (default: the bunny, svd K=3); no files kept",
+    [](CLI::App& app) -> lfm::cli::Command::Action {
+      auto a = std::make_shared<ProcessArgs>();
+      a->input = "cases/bunny.json";
+      app.add_option("--case", a->input, "case file")->capture_default_str();
+      add_common(app, *a);
+      return [a] {
+        const fs::path tmp = fs::temp_directory_path() /
+                             ("lfm-bench-process-" + std::to_string(::getpid()));
+        const lfm::ProcessOptions o = options_of(*a);
+        lfm::StageTimes times;
+        std::optional<lfm::Case> c;
+        int status = lfm::cli::kExitOk;
+        try {
+          lfm::ResampledLightField lf =
+              lfm::resample_input(a->input, tmp / "capture", o.resample, &c, &times);
+          const lfm::Bundle b = lfm::bundle_light_field(lf, c, o, &times, nullptr, true);
+          const auto t0 = std::chrono::steady_clock::now();
+          lfm::write_bundle(b, tmp / "bundle", o.float_atlases);
+          times.write_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          json j = {{"bench", "process"}, {"case", a->input}, {"threads", a->threads},
+                    {"bundle", bundle_summary(b)}, {"peak_mb", peak_rss_mb()}};
+          j.update(times_json(times));
+          if (a->json) std::cout << j.dump() << "\n";
+          else std::cout << j.dump(2) << "\n";
+        } catch (...) {
+          fs::remove_all(tmp);
+          throw;
+        }
+        fs::remove_all(tmp);
+        return status;
+      };
+    }};
+
+}  // namespace

@@ -1,0 +1,289 @@
+// lfm resample / check / bench resample: the resampling stage, its checker and its benchmark.
+// Thin: parsing and printing; the stage lives in ref/resampling.cpp and its neighbours.
+#include "ref/capture.h"
+#include "ref/case.h"
+#include "ref/check.h"
+#include "ref/cli/command.h"
+#include "ref/decomposition.h"
+#include "ref/mesh.h"
+#include "ref/resample_io.h"
+#include "ref/resampling.h"
+
+#include <nlohmann/json.hpp>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <thread>
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+int default_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
+
+double peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss / 1024.0;  // Linux reports kilobytes
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+struct ResampleArgs {
+  std::string input, out;
+  int view_res = lfm::kDefaultViewResolution;
+  std::vector<int> sizes = lfm::default_size_classes();
+  bool triangle_centred = false, keep = false, json = false;
+  int threads = default_threads();
+};
+
+lfm::ResampleOptions options_of(const ResampleArgs& a) {
+  lfm::ResampleOptions o;
+  o.sizes = a.sizes;
+  o.view_resolution = a.view_res;
+  o.partition = a.triangle_centred ? lfm::Partition::kTriangleCentred : lfm::Partition::kVertexCentred;
+  o.threads = a.threads;
+  o.progress = lfm::cli::progress_enabled();
+  lfm::check_size_classes(o.sizes);
+  lfm::check_view_resolution(o.view_resolution);
+  return o;
+}
+
+int run_resample(const ResampleArgs& a) {
+  const lfm::ResampleOptions opt = options_of(a);
+  fs::path capture_dir = a.input;
+  double capture_s = 0;
+  if (!fs::is_directory(a.input)) {
+    const lfm::Case c = lfm::read_case(a.input);
+    capture_dir = fs::path(a.out) / "capture";
+    capture_s = lfm::capture(c, capture_dir.string(), a.threads, opt.progress).seconds;
+  }
+  lfm::ResampleTiming timing;
+  const lfm::ResampledLightField lf = lfm::resample_capture(capture_dir, opt, &timing);
+  const auto t0 = std::chrono::steady_clock::now();
+  lfm::write_resample_outputs(lf, a.out, a.keep, a.threads);
+  const double write_s = seconds_since(t0);
+  const lfm::ResampleDiagnostics& d = lf.diag;
+  if (a.json) {
+    json j = json::parse(lfm::diagnostics_json(lf, a.keep));
+    j["out"] = a.out;
+    j["capture"] = capture_dir.string();
+    j["timing"] = {{"capture_s", capture_s},        {"load_s", timing.load_s},
+                   {"visibility_s", timing.visibility_s}, {"resample_s", timing.resample_s},
+                   {"texture_s", d.texture_seconds}, {"view_map_s", d.view_map_seconds},
+                   {"write_s", write_s}};
+    j["peak_mb"] = peak_rss_mb();
+    std::cout << j.dump() << "\n";
+  } else {
+    std::printf("resampled %d triangles x %d views (%zu texels, %zu samples) into %s\n",
+                d.triangles, d.views, d.texels, d.samples, a.out.c_str());
+    std::printf("size classes:");
+    for (std::size_t k = 0; k < lf.sizes.size(); ++k)
+      std::printf(" %d: %d", lf.sizes[k], d.size_class_counts[k]);
+    std::printf("; %d triangles seen by no view\n", d.triangles_unseen);
+    std::printf("%zu view maps (%s), %dx%d: %d delaunay, %d single_view, %d two_views, "
+                "%d collinear, %d no_views; views per map min %d mean %.1f max %d\n",
+                lf.view_maps.size(), a.triangle_centred ? "per triangle" : "per vertex",
+                lf.view_resolution, lf.view_resolution, d.fallback_counts[0], d.fallback_counts[2],
+                d.fallback_counts[3], d.fallback_counts[4], d.fallback_counts[1],
+                d.views_per_map_min, d.views_per_map_mean, d.views_per_map_max);
+    std::printf("visibility %.2f s, resampling %.2f s, writing %.2f s, peak %.0f MB\n",
+                timing.visibility_s, timing.resample_s, write_s, peak_rss_mb());
+  }
+  return lfm::cli::kExitOk;
+}
+
+const lfm::cli::Command resample_cmd{
+    "", "resample",
+    "resample a capture (or a case, captured first) into normalized triangles and view maps",
+    [](CLI::App& app) -> lfm::cli::Command::Action {
+      auto a = std::make_shared<ResampleArgs>();
+      app.add_option("INPUT", a->input, "capture folder (mesh.obj, calibration.txt, images/) or case file")
+          ->required();
+      app.add_option("--out", a->out, "output folder (created; a case is captured into OUT/capture)")
+          ->required();
+      app.add_option("--view-res", a->view_res, "view-map resolution N: 8, 16 or 32")->capture_default_str();
+      app.add_option("--sizes", a->sizes, "triangle size classes, ascending (comma separated)")
+          ->delimiter(',')
+          ->capture_default_str();
+      app.add_flag("--triangle-centred", a->triangle_centred,
+                   "one matrix per triangle (unweighted) instead of per vertex");
+      app.add_flag("--keep-intermediate", a->keep,
+                   "also write every texture and matrix as .lfmat files (textures/, matrices/)");
+      app.add_option("--threads", a->threads, "worker threads (outputs do not depend on it)")
+          ->check(CLI::PositiveNumber);
+      app.add_flag("--json", a->json, "print one JSON object (diagnostics and timings)");
+      return [a] { return run_resample(*a); };
+    }};
+
+struct CheckArgs {
+  std::string dir;
+  bool json = false;
+  int threads = default_threads();
+};
+
+const lfm::cli::Command check_cmd{
+    "", "check", "CheckResampling: validate a resampling output folder (exit 0 only if all holds)",
+    [](CLI::App& app) -> lfm::cli::Command::Action {
+      auto a = std::make_shared<CheckArgs>();
+      app.add_option("DIR", a->dir, "folder written by lfm resample")->required();
+      app.add_option("--threads", a->threads, "worker threads")->check(CLI::PositiveNumber);
+      app.add_flag("--json", a->json, "print one JSON object");
+      return [a] {
+        lfm::CheckOptions o;
+        o.threads = a->threads;
+        const lfm::CheckReport r = lfm::CheckResampling(a->dir, o);
+        if (a->json) {
+          std::cout << json{{"dir", a->dir},
+                            {"ok", r.ok},
+                            {"owners", r.owners},
+                            {"owners_delaunay", r.owners_delaunay},
+                            {"owners_fallback", r.owners_fallback},
+                            {"owners_without_views", r.owners_without_views},
+                            {"fallbacks",
+                             {{"single_view", r.fallback_counts[2]},
+                              {"two_views", r.fallback_counts[3]},
+                              {"collinear", r.fallback_counts[4]},
+                              {"no_views", r.fallback_counts[1]}}},
+                            {"textures_checked", r.textures_checked},
+                            {"samples_checked", r.samples_checked},
+                            {"matrices_checked", r.matrices_checked},
+                            {"matrix_entries_checked", r.matrix_entries_checked},
+                            {"matrix_files_checked", r.matrix_files_checked},
+                            {"texture_files_checked", r.texture_files_checked},
+                            {"max_part_sum_error", r.max_part_sum_error},
+                            {"max_matrix_error", r.max_matrix_error},
+                            {"failure_count", r.failure_count},
+                            {"failures", r.failures},
+                            {"summary", r.summary()}}
+                           .dump()
+                    << "\n";
+        } else {
+          std::printf("%s: %s\n", a->dir.c_str(), r.summary().c_str());
+        }
+        return r.ok ? lfm::cli::kExitOk : lfm::cli::kExitFailure;
+      };
+    }};
+
+struct BenchArgs {
+  std::string case_file = std::string(LFM_SOURCE_DIR) + "/cases/bunny.json";
+  int threads = default_threads();
+  bool json = false, no_subdivided = false;
+  std::vector<int> sizes = lfm::default_size_classes();
+  int view_res = lfm::kDefaultViewResolution;
+};
+
+// One benchmark run on a capture folder: resampling, then every matrix assembled (streamed).
+json bench_one(const std::string& label, const fs::path& capture_dir, const lfm::ResampleOptions& o) {
+  lfm::ResampleTiming timing;
+  const lfm::ResampledLightField lf = lfm::resample_capture(capture_dir, o, &timing);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::atomic<std::size_t> entries{0};
+  lfm::for_each_matrix(lf, o.threads, [&](const lfm::LightFieldMatrix& m) {
+    entries += static_cast<std::size_t>(m.row_count()) * m.column_count();
+  });
+  const double decomp_s = seconds_since(t0);
+  const lfm::ResampleDiagnostics& d = lf.diag;
+  std::size_t tri_views = 0;
+  for (const auto& t : lf.textures) tri_views += t.views.size();
+  return {{"mesh", label},
+          {"triangles", d.triangles},
+          {"vertices", d.vertices},
+          {"views", d.views},
+          {"triangle_views", tri_views},
+          {"texels", d.texels},
+          {"samples", d.samples},
+          {"size_class_counts", d.size_class_counts},
+          {"fallbacks", d.fallback_counts},
+          {"visibility_s", timing.visibility_s},
+          {"resample_s", timing.resample_s},
+          {"texture_s", d.texture_seconds},
+          {"view_map_s", d.view_map_seconds},
+          {"decomp_s", decomp_s},
+          {"matrix_entries_per_channel", entries.load()},
+          {"resample_ns_per_triangle_view", tri_views ? timing.resample_s * 1e9 / tri_views : 0.0},
+          {"resample_ns_per_sample", d.samples ? timing.resample_s * 1e9 / d.samples : 0.0},
+          {"peak_mb", peak_rss_mb()}};
+}
+
+const lfm::cli::Command bench_resample_cmd{
+    "bench", "resample",
+    "time resampling (and assembling every matrix) on the bunny and on a subdivided bunny",
+    [](CLI::App& app) -> lfm::cli::Command::Action {
+      auto a = std::make_shared<BenchArgs>();
+      app.add_option("--case", a->case_file, "case file")->capture_default_str();
+      app.add_option("--threads", a->threads, "worker threads")->check(CLI::PositiveNumber);
+      app.add_flag("--no-subdivided", a->no_subdivided, "skip the subdivided mesh");
+      app.add_option("--sizes", a->sizes,
+                     "size classes (one class, e.g. 8, fixes texels per triangle: then cost ~ "
+                     "triangles x views)")
+          ->delimiter(',')
+          ->capture_default_str();
+      app.add_option("--view-res", a->view_res, "view-map resolution N")->capture_default_str();
+      app.add_flag("--json", a->json, "print one JSON object with `runs`");
+      return [a] {
+        const lfm::Case c = lfm::read_case(a->case_file);
+        const fs::path tmp = fs::temp_directory_path() / ("lfm_bench_resample_" + std::to_string(::getpid()));
+        struct Cleanup {
+          fs::path p;
+          ~Cleanup() {
+            std::error_code ec;
+            fs::remove_all(p, ec);
+          }
+        } cleanup{tmp};
+        lfm::ResampleOptions o;
+        o.threads = a->threads;
+        o.progress = lfm::cli::progress_enabled();
+        o.sizes = a->sizes;
+        o.view_resolution = a->view_res;
+        lfm::check_size_classes(o.sizes);
+        lfm::check_view_resolution(o.view_resolution);
+        json runs = json::array();
+        // Captures are not timed: they stand for the photographs a real scan provides.
+        lfm::capture(c, (tmp / "base").string(), a->threads, o.progress);
+        runs.push_back(bench_one("original", tmp / "base", o));
+        if (!a->no_subdivided) {
+          lfm::Case sub = c;
+          const lfm::Mesh fine = lfm::subdivide_midpoint(lfm::ParseSDF(c.mesh_path));
+          fs::create_directories(tmp);
+          sub.mesh_path = (tmp / "subdivided.obj").string();
+          lfm::write_obj(fine, sub.mesh_path);
+          lfm::capture(sub, (tmp / "fine").string(), a->threads, o.progress);
+          runs.push_back(bench_one("subdivided", tmp / "fine", o));
+        }
+        if (a->json) {
+          std::cout << json{{"bench", "resample"}, {"case", c.name}, {"threads", a->threads},
+                            {"view_resolution", o.view_resolution}, {"sizes", o.sizes},
+                            {"resample_s", runs[0]["resample_s"]}, {"peak_mb", runs[0]["peak_mb"]},
+                            {"runs", runs}}
+                           .dump()
+                    << "\n";
+        } else {
+          std::printf("%s, %d threads, view maps %dx%d\n", c.name.c_str(), a->threads,
+                      o.view_resolution, o.view_resolution);
+          std::printf("%-11s %9s %7s %11s %11s %9s %8s %8s %9s %10s %8s\n", "mesh", "triangles",
+                      "views", "tri x view", "samples", "visib_s", "resamp_s", "decomp_s",
+                      "ns/tri-vw", "ns/sample", "peak_mb");
+          for (const auto& r : runs)
+            std::printf("%-11s %9d %7d %11zu %11zu %9.2f %8.2f %8.2f %9.1f %10.2f %8.0f\n",
+                        r["mesh"].get<std::string>().c_str(), r["triangles"].get<int>(),
+                        r["views"].get<int>(), r["triangle_views"].get<std::size_t>(),
+                        r["samples"].get<std::size_t>(), r["visibility_s"].get<double>(),
+                        r["resample_s"].get<double>(), r["decomp_s"].get<double>(),
+                        r["resample_ns_per_triangle_view"].get<double>(),
+                        r["resample_ns_per_sample"].get<double>(), r["peak_mb"].get<double>());
+        }
+        return lfm::cli::kExitOk;
+      };
+    }};
+
+}  // namespace
