@@ -9,6 +9,12 @@ target_include_directories(lfm_ref PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(lfm_ref PUBLIC lfm_raster Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE PkgConfig::OIIO CGAL::CGAL tinyobjloader::tinyobjloader Spectra::Spectra)
+# SHA-256 of the golden images (golden.cpp): OpenSSL's libcrypto, found with pkg-config and
+# linked by its full path, not as PkgConfig::CRYPTO: the exported static lfm_ref then names a
+# library file that a find_package(lfm) consumer links without an imported target.
+pkg_check_modules(CRYPTO REQUIRED libcrypto)
+target_include_directories(lfm_ref PRIVATE ${CRYPTO_INCLUDE_DIRS})
+target_link_libraries(lfm_ref PRIVATE ${CRYPTO_LINK_LIBRARIES})
 install(TARGETS lfm_ref EXPORT lfmTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(FILES ${LFM_REF_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ref)

@@ -105,6 +105,7 @@ Atlas read_atlas(const Reader& rd, const json& name, const std::string& field, c
   a.file = rd.text(name, field);
   if (a.file.find("..") != std::string::npos || a.file.empty() || a.file[0] == '/')
     rd.fail(field, "'" + a.file + "' must be a file name inside the bundle");
+  if (!fs::exists(dir / a.file)) rd.fail(field, a.file + " does not exist in the bundle folder");
   const Image img = read_image((dir / a.file).string());
   if (img.width != w || img.height != h || img.channels < 3)
     rd.fail(field, a.file + " is " + std::to_string(img.width) + "x" + std::to_string(img.height) +
@@ -136,7 +137,8 @@ Atlas read_atlas(const Reader& rd, const json& name, const std::string& field, c
 
 void write_bundle(const Bundle& b, const fs::path& dir, bool float_atlases) {
   fs::create_directories(dir);
-  if (float_atlases) fs::create_directories(dir / "float");
+  fs::remove(dir / kBundleManifest);  // first: a failed rewrite must not leave the old one
+  if (float_atlases) fs::create_directories(dir / "float"); else fs::remove_all(dir / "float");
   json terms = json::array();
   for (const BundleTerm& t : b.terms) {
     for (int s = 0; s < 2; ++s) {
@@ -227,7 +229,7 @@ Bundle read_bundle(const fs::path& dir, bool load_float) {
   } catch (const std::exception& e) {
     throw std::runtime_error(mpath.string() + ": not valid JSON: " + e.what());
   }
-  if (!m.is_object() || m.value("format", "") != "lfm-bundle")
+  if (!m.is_object() || !m.contains("format") || m.at("format") != "lfm-bundle")
     rd.fail("format", "expected \"lfm-bundle\"");
   const int version = rd.integer(rd.get(m, "version", ""), "version", 1, 1 << 20);
   if (version != kBundleVersion)
@@ -392,8 +394,9 @@ Bundle read_bundle(const fs::path& dir, bool load_float) {
     }
   }
   if (m.contains("stats") && m["stats"].is_object()) {
-    b.factor_rel_error = m["stats"].value("factor_rel_error", 0.0);
-    b.clamped_values = m["stats"].value("clamped_values", 0);
+    const json& st = m["stats"];
+    if (st.contains("factor_rel_error")) b.factor_rel_error = rd.number(st["factor_rel_error"], "stats.factor_rel_error");
+    if (st.contains("clamped_values")) b.clamped_values = rd.integer(st["clamped_values"], "stats.clamped_values", 0, INT32_MAX);
   }
   return b;
 }

@@ -37,6 +37,7 @@
 #include "raster/profile.h"
 #include "ref/bundle.h"
 #include "ref/image_io.h"
+#include "ref/verify.h"
 
 #include <string>
 #include <vector>
@@ -109,5 +110,12 @@ struct PlanCoverage {
   std::vector<std::uint8_t> ambiguous;   // centre within kCoverageAmbiguityPx of a visible edge
 };
 PlanCoverage plan_coverage(const Bundle& bundle, const CameraView& camera, int threads = 0);
+
+// verify.h's map for a frame of the plan: covered = a visible triangle, passes and ambiguous
+// from plan_coverage (an ambiguous pixel gets the largest pass count of its 3x3
+// neighbourhood: another correct rasterizer may draw it with the neighbouring triangle's
+// passes), background = the bundle's. bundle_tolerance_map (verify.h) is this on a
+// bundle read from disk.
+ToleranceMap plan_tolerance_map(const Bundle& bundle, const CameraView& camera, int threads = 0);
 
 }  // namespace lfm

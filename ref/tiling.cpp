@@ -267,8 +267,10 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
       term.surface[sg] = make_atlas(b.surface_atlas_width, b.surface_atlas_height, true);
       term.view[sg] = make_atlas(b.view_atlas_width, b.view_atlas_height, true);
     }
-    auto store = [&](Atlas* parts, int w, int x, int y, int c, double v) {
-      if (v > 1 + kClipSlack || v < -1 - kClipSlack) ++clamped;
+    // own: the value is a factor value (not an extrapolated or copied texel): only those count
+    // as clipped.
+    auto store = [&](Atlas* parts, int w, int x, int y, int c, double v, bool own) {
+      if (own && (v > 1 + kClipSlack || v < -1 - kClipSlack)) ++clamped;
       const std::size_t idx = (static_cast<std::size_t>(y) * w + x) * 3 + c;
       const double pos = std::max(v, 0.0), neg = std::max(-v, 0.0);
       parts[0].values[idx] = static_cast<float>(pos);
@@ -290,8 +292,10 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
               if (of.surface[c].rows() > 0)
                 for (int q = 0; q < src.count; ++q)
                   v += src.weight[q] * static_cast<double>(of.surface[c](r0 + src.texel[q], k));
+              const bool own = ii >= 0 && jj >= 0 && ii + jj <= S - 1;
               store(term.surface.data(), b.surface_atlas_width, bx + ii, by + jj, c,
-                    v * alpha[at(o, k, c)]);
+                    (factors.method == factor::Method::nmf ? std::max(v, 0.0) : v) * alpha[at(o, k, c)],
+                    own);
             }
           }
       }
@@ -306,7 +310,9 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
                                    ? static_cast<double>(of.view[c](tile_src[v * tile + u], k)) *
                                          beta[at(o, k, c)]
                                    : 0.0;
-            store(term.view.data(), b.view_atlas_width, tx + u, ty + v, c, val);
+            const int i = u - 1, j = v - 1;
+            const bool own = i >= 0 && j >= 0 && i < N && j < N && view_cell_used(j * N + i, N);
+            store(term.view.data(), b.view_atlas_width, tx + u, ty + v, c, val, own);
           }
     }
     const char* sign_name[2] = {"pos", "neg"};

@@ -10,7 +10,10 @@
 // filled so that bilinear filtering inside the triangle sees only the triangle's own values:
 //  - i + j = S with i, j >= 1 (reached by bilinear filtering along the hypotenuse): the linear
 //    extrapolation V(i-1, j) + V(i, j-1) - V(i-1, j-1), so bilinear filtering of a function
-//    linear over the texel triangle reproduces it up to the hypotenuse;
+//    linear over the texel triangle reproduces it up to the hypotenuse (for NMF clamped at 0,
+//    so that the bundle stays additive: slot 0's hat weight is 0 on the hypotenuse, and the
+//    extrapolation can dip below it; measured cost with render_float: at most 0.38 LSB at the
+//    default size classes);
 //  - every other texel outside the triangle (the 1-texel gutter, the corner beyond): the value
 //    of the nearest texel (clamp i, j to [0, S - 1], then lower the larger of the two until
 //    i + j <= S - 1).
@@ -33,7 +36,8 @@
 // byte range, which spends the two factors' 8 bits equally (the product's relative
 // quantization error is the sum of the two factors'). s_k is the smallest of 1, 2, 4 with
 // a b <= s_k for every owner and channel; when a b exceeds 4 the values above 1 are clipped
-// (counted in Bundle::clamped_values).
+// (Bundle::clamped_values counts the clipped factor values: normalized-triangle texels and used
+// view cells; extrapolated and copied texels may clip too, uncounted).
 //
 // Signs. Each stored factor is split into its positive part max(v, 0) and negative part
 // max(-v, 0), quantized separately: byte = round(255 clamp(part, 0, 1)) (round half up, in

@@ -1,40 +1,88 @@
-// `lfm demo`: what `./build.sh demo` runs. Renders an LFM-like multi-pass frame with each
-// shipped profile and writes the images into the output folder.
-#include "raster/execute.h"
+// `lfm demo`: what `./build.sh demo` runs. The bunny case end to end: the emulated scanner
+// captures it, every stage runs up to a bundle, and the bundle is rendered at the case's
+// held-out cameras (never captured) with the exact profile, next to the ground truth.
+#include "raster/profile.h"
+#include "ref/capture.h"
 #include "ref/cli/command.h"
-#include "ref/framebuffer_image.h"
+#include "ref/eval.h"
 #include "ref/image_io.h"
-#include "tests/bench/raster_frames.h"
+#include "ref/process.h"
+#include "ref/render.h"
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <thread>
 
 namespace {
 
+namespace fs = std::filesystem;
+
 struct Options {
   std::string out = "out";
-  int size = 512;
+  std::string case_file = "cases/bunny.json";
+  std::string method = "svd";
+  int rank = 3;
 };
 
 const lfm::cli::Command reg{
-    "", "demo", "render the demonstration scene into a folder (what ./build.sh demo runs)",
+    "", "demo",
+    "the bunny case end to end: capture, every stage, a bundle, renders at held-out cameras",
     [](CLI::App& app) -> lfm::cli::Command::Action {
       auto o = std::make_shared<Options>();
-      app.add_option("--out", o->out, "output folder (created)");
-      app.add_option("--size", o->size, "image size in pixels")->check(CLI::Range(16, 4096));
+      app.add_option("--out", o->out, "output folder (created)")->capture_default_str();
+      app.add_option("--case", o->case_file, "case file")->capture_default_str();
+      app.add_option("--method", o->method, "svd, nmf or power")->capture_default_str();
+      app.add_option("--rank", o->rank, "K")->check(CLI::Range(1, 16))->capture_default_str();
       return [o] {
         using namespace lfm;
-        std::filesystem::create_directories(o->out);
-        const raster::DrawList list = bench::lfm_like_frame(o->size, 3674, 9);
-        std::printf("demo: an LFM-like frame, %zu triangles x %zu product passes, %dx%d\n",
-                    list.triangles.size(), list.passes.size(), o->size, o->size);
-        for (const raster::Profile* p : raster::all_profiles()) {
-          const raster::Framebuffer fb = raster::execute(list, *p);
-          const std::string path = (std::filesystem::path(o->out) / (p->name + ".png")).string();
-          write_image(path, framebuffer_to_image(fb, true));
-          std::printf("  %-9s %s\n", p->name.c_str(), path.c_str());
+        const auto t0 = std::chrono::steady_clock::now();
+        const fs::path out = o->out;
+        fs::create_directories(out);
+        ProcessOptions po;
+        po.resample.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+        po.resample.progress = cli::progress_enabled();
+        po.factor.method = factor::parse_method(o->method);
+        po.factor.rank = o->rank;
+        StageTimes times;
+        std::optional<Case> c;
+        std::printf("demo: %s, %s K=%d\n", o->case_file.c_str(), o->method.c_str(), o->rank);
+        ResampledLightField lf = resample_input(o->case_file, out / "capture", po.resample, &c, &times);
+        std::printf("  captured %zu views into %s (%.1f s); resampled %zu triangles (%.1f s)\n",
+                    static_cast<std::size_t>(lf.views),
+                    (out / "capture").c_str(), times.capture_s, lf.mesh.triangles.size(),
+                    times.visibility_s + times.resample_s);
+        const Bundle b = bundle_light_field(lf, c, po, &times, nullptr, true);
+        write_bundle(b, out / "bundle", true);
+        std::printf("  factorized and tiled (%.1f s): light-field error %.4f, bundle in %s\n",
+                    times.factor_s + times.tile_s, b.factor_rel_error, (out / "bundle").c_str());
+        const Scene scene = make_scene(*c);
+        for (const NamedCamera& cam : b.cameras) {
+          const ImageU8 ours = render_frame(b, cam.view, raster::profile_exact());
+          const ImageU8 truth = render_view(scene, cam.view).to_u8();
+          const fs::path p = out / (cam.name + ".png"), t = out / (cam.name + ".truth.png");
+          write_image(p.string(), ours);
+          write_image(t.string(), truth);
+          // PSNR over the pixels the object covers in either image (eval.h's rule).
+          const PlanCoverage pc = plan_coverage(b, cam.view);
+          double sse = 0, n = 0;
+          for (std::size_t i = 0; i < pc.triangle.size(); ++i) {
+            const std::uint8_t* tp = &truth.pixels[i * 3];
+            const bool bg = tp[0] == b.background[0] && tp[1] == b.background[1] && tp[2] == b.background[2];
+            if (pc.triangle[i] < 0 && bg) continue;
+            for (int ch = 0; ch < 3; ++ch) {
+              const double d = double(tp[ch]) - ours.pixels[i * 3 + ch];
+              sse += d * d;
+            }
+            n += 3;
+          }
+          std::printf("  %-11s %s  (ground truth %s, PSNR %.2f dB)\n", cam.name.c_str(), p.c_str(),
+                      t.c_str(), psnr_from_sse(sse, n));
         }
+        std::printf("demo: done in %.1f s; images are in %s/\n",
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                    out.c_str());
         return 0;
       };
     }};

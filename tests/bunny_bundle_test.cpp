@@ -1,0 +1,114 @@
+// The bunny case end to end, as issue 6 asks: its bundle rendered by our rasterizer and by
+// real OpenGL (OSMesa llvmpipe and softpipe) from the same draw lists, and `lfm verify
+// --tolerance auto` against deliberately broken renderers. One test case: processing the
+// bunny takes half a minute, and every check below shares that bundle.
+#include "raster/execute.h"
+#include "raster/profile.h"
+#include "ref/process.h"
+#include "ref/render.h"
+#include "ref/verify.h"
+#ifdef LFM_WITH_GL
+#include "tests/gl/gl_render.h"
+#endif
+
+#include <doctest/doctest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+lfm::ImageU8 gl_to_image(int w, int h, const std::vector<std::uint8_t>& rgba) {
+  lfm::ImageU8 img;
+  img.width = w;
+  img.height = h;
+  img.channels = 3;
+  img.pixels.resize(static_cast<std::size_t>(w) * h * 3);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < 3; ++c)
+        img.pixels[(static_cast<std::size_t>(h - 1 - y) * w + x) * 3 + c] =
+            rgba[(static_cast<std::size_t>(y) * w + x) * 4 + c];
+  return img;
+}
+
+lfm::VerifyResult verify_auto(const lfm::ImageU8& expected, const lfm::ImageU8& actual,
+                              const lfm::ToleranceMap& map) {
+  lfm::VerifyOptions o;
+  o.auto_tolerance = true;
+  o.position_deviation = lfm::kDefaultAmbiguousDeviation;
+  o.background = *map.background;
+  return lfm::verify_images(expected, actual, o, &map);
+}
+
+}  // namespace
+
+TEST_CASE("bunny bundle: Mesa drivers match their profiles, verify --tolerance auto passes them "
+          "under exact and catches every seeded fault") {
+  const fs::path tmp = fs::temp_directory_path() / ("lfm-bunny-bundle-test-" + std::to_string(::getpid()));
+  lfm::ProcessOptions po;
+  po.resample.threads = 2;
+  po.factor.method = lfm::factor::Method::svd;
+  po.factor.rank = 3;
+  po.float_atlases = false;
+  lfm::StageTimes times;
+  std::optional<lfm::Case> c;
+  lfm::ResampledLightField lf = lfm::resample_input(std::string(LFM_SOURCE_DIR) + "/cases/bunny.json",
+                                                    tmp / "capture", po.resample, &c, &times);
+  const lfm::Bundle b = lfm::bundle_light_field(lf, c, po, &times, nullptr, true);
+  fs::remove_all(tmp);
+  REQUIRE(b.cameras.size() >= 3);
+  bool has_subtract = false;
+  for (const auto& p : b.passes) has_subtract |= p.blend == lfm::raster::Blend::reverse_subtract;
+  REQUIRE(has_subtract);  // svd terms are signed: the add-for-subtract fault applies
+
+  const lfm::CameraView& front = lfm::bundle_camera(b, "front");
+  const lfm::ImageU8 expected = lfm::render_frame(b, front, lfm::raster::profile_exact());
+  const lfm::ToleranceMap map = lfm::plan_tolerance_map(b, front);
+
+  // Seeded faults: each must be detected (warn or fail), and the table is printed.
+  std::printf("fault                  status  max_diff  over_threshold\n");
+  for (lfm::RenderFault f : lfm::all_faults()) {
+    const lfm::ImageU8 broken = lfm::render_frame(b, front, lfm::raster::profile_exact(), f);
+    const lfm::VerifyResult r = verify_auto(expected, broken, map);
+    std::printf("%-22s %-7s %8d %15lld\n", std::string(lfm::to_string(f)).c_str(),
+                r.status == lfm::VerifyStatus::kPass ? "MISSED" : "caught", r.max_diff,
+                static_cast<long long>(r.over_threshold));
+    CHECK_MESSAGE(r.status != lfm::VerifyStatus::kPass, "fault not detected: ", lfm::to_string(f));
+  }
+  // The fault-free renderer itself passes (the check can pass at all).
+  CHECK(verify_auto(expected, lfm::render_frame(b, front, lfm::raster::profile_exact()), map).status ==
+        lfm::VerifyStatus::kPass);
+
+#ifdef LFM_WITH_GL
+  for (const char* driver : {"llvmpipe", "softpipe"}) {
+    lfm::gl::GlSession session(lfm::gl::driver_by_name(driver));
+    const lfm::raster::Profile& profile = lfm::raster::profile_by_name(driver);
+    for (const lfm::NamedCamera& cam : b.cameras) {
+      CAPTURE(driver);
+      CAPTURE(cam.name);
+      const lfm::raster::DrawList list = lfm::build_draw_list(b, cam.view);
+      const lfm::gl::GlImage gl = session.render(list);
+      const lfm::raster::Framebuffer ours = lfm::raster::execute(list, profile);
+      // Under the matching profile: identical colour and identical fragment counts.
+      std::size_t differing = 0;
+      for (std::size_t i = 0; i < ours.color.size(); i += 4)
+        differing += ours.color[i] != gl.color[i] || ours.color[i + 1] != gl.color[i + 1] ||
+                     ours.color[i + 2] != gl.color[i + 2];
+      CHECK(differing == 0);
+      CHECK(ours.writes == gl.writes);
+      // Under exact: lfm verify --tolerance auto passes (no false alarm).
+      const lfm::ImageU8 exact = lfm::render_frame(b, cam.view, lfm::raster::profile_exact());
+      const lfm::VerifyResult r =
+          verify_auto(exact, gl_to_image(gl.width, gl.height, gl.color), lfm::plan_tolerance_map(b, cam.view));
+      std::printf("%-9s %-11s exact vs GL: %s, max diff %d, identical %.4f, PSNR %.2f dB\n", driver,
+                  cam.name.c_str(), r.status == lfm::VerifyStatus::kPass ? "pass" : "FAIL", r.max_diff,
+                  r.identical_fraction, r.psnr_db.value_or(999));
+      CHECK(r.status == lfm::VerifyStatus::kPass);
+    }
+  }
+#endif
+}
