@@ -12,7 +12,7 @@ PACKAGES=(
   build-essential cmake pkg-config
   libeigen3-dev libcgal-dev libcgal-demo libspectra-dev
   libopenimageio-dev openimageio-tools
-  libtinyobjloader-dev nlohmann-json3-dev libcli11-dev doctest-dev
+  libtinyobjloader-dev nlohmann-json3-dev libcli11-dev doctest-dev libssl-dev
   libosmesa6-dev libegl-dev libgl-dev libegl-mesa0
   gnuplot-nox
 )

@@ -30,3 +30,9 @@ add_test(NAME install_and_find_package
           -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install
           -DWORK_DIR=${CMAKE_BINARY_DIR}/install-check -P ${CMAKE_CURRENT_SOURCE_DIR}/install/install_check.cmake)
 set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 600)
+
+# The committed golden/ regenerates byte for byte from cases/ (every case, bunny included).
+add_test(NAME golden_check
+  COMMAND $<TARGET_FILE:lfm> golden --check --out ${PROJECT_SOURCE_DIR}/golden
+          --cases-dir ${PROJECT_SOURCE_DIR}/cases)
+set_tests_properties(golden_check PROPERTIES TIMEOUT 900 LABELS golden)
