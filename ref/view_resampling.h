@@ -14,8 +14,9 @@
 //    it) gets the barycentric weights of the Delaunay triangle containing it (CGAL's
 //    Delaunay_triangulation_2, exact predicates); a cell outside the hull gets the linear blend
 //    of the two end points of the hull edge nearest to c, at the point of that edge nearest to
-//    c (ties: the first hull edge in CGAL's order, which is deterministic for a fixed insertion
-//    order). Barycentric interpolation reproduces functions linear in (x, y) exactly inside
+//    c (ties: the hull edge whose (first, second) view-slot pair is smallest, with the edge's
+//    slots in counter-clockwise hull order, so the rule does not depend on where CGAL's
+//    circulator starts). Barycentric interpolation reproduces functions linear in (x, y) exactly inside
 //    the hull; outside it, the light field is extended constant along the normal to the hull.
 //  - Fallbacks (a normal situation on real data: views only from one side, few photographs):
 //    kNoViews     no view sees the whole ring: the map has no used cell (a matrix with zero

@@ -1,6 +1,7 @@
 // `lfm factor` (one matrix, step by step), `lfm stability` (the stability map) and
 // `lfm bench factor`. Thin: parsing and printing only; the methods live in ref/factor*.cpp.
 #include "ref/cli/command.h"
+#include "ref/resample_io.h"
 #include "ref/factor_bench.h"
 #include "ref/factorization.h"
 #include "ref/matrix_io.h"
@@ -124,13 +125,24 @@ json step_json(const TraceStep& s) {
 
 struct FactorArgs {
   std::string file, method = "svd", solver = "fast", init = "nndsvd", nmf_algo = "hals";
-  int rank = 1, max_iter = 0;
+  int rank = 1, max_iter = 0, channel = 0;
   double tol = 0;
   bool trace = false, json = false;
 };
 
+// Text mode prints matrices of at most this many entries (step-by-step study of small
+// matrices); larger ones (a vertex's light-field matrix) are summarized, --json has them all.
+constexpr Eigen::Index kMaxPrintedEntries = 400;
+std::string shown(const Eigen::MatrixXd& m) {
+  if (m.size() <= kMaxPrintedEntries) return matrix_text(m);
+  return "  (" + std::to_string(m.rows()) + " x " + std::to_string(m.cols()) +
+         " entries, not printed; --json prints them)\n";
+}
+
 int run_factor(const FactorArgs& args) {
-  const Eigen::MatrixXd a = lfm::read_matrix_text(args.file);
+  // A text matrix, or one channel of a light-field matrix file (.lfmat, lfm resample
+  // --keep-intermediate).
+  const Eigen::MatrixXd a = lfm::read_matrix_for_factor(args.file, args.channel);
   FactorOptions o;
   o.method = parse_method(args.method);
   o.solver = parse_solver(args.solver);
@@ -149,7 +161,7 @@ int run_factor(const FactorArgs& args) {
   if (!args.json)
     std::printf("matrix %s (%lld x %lld):\n%s", args.file.c_str(),
                 static_cast<long long>(a.rows()), static_cast<long long>(a.cols()),
-                matrix_text(a).c_str());
+                shown(a).c_str());
   const Factorization f = factorize(a, o);
   const Eigen::MatrixXd rec = f.reconstruction();
   const FactorDiagnostics& d = f.diag;
@@ -183,14 +195,14 @@ int run_factor(const FactorArgs& args) {
   if (!d.fallback.empty()) std::printf("fallback: %s\n", d.fallback.c_str());
   if (!d.note.empty()) std::printf("note: %s\n", d.note.c_str());
   std::printf("surface factors (%lld x %d, unit columns):\n%s",
-              static_cast<long long>(f.surface.rows()), d.rank, matrix_text(f.surface).c_str());
+              static_cast<long long>(f.surface.rows()), d.rank, shown(f.surface).c_str());
   std::printf("view factors (%lld x %d, carry the scale; sign rule: %s):\n%s",
               static_cast<long long>(f.view.rows()), d.rank, kSignRule,
-              matrix_text(f.view).c_str());
+              shown(f.view).c_str());
   std::printf("term energy (share of ||A||_F^2):");
   for (double e : f.term_energy) std::printf(" %s", lfm::format_value(e, 6).c_str());
-  std::printf("\nreconstruction surface * view^T:\n%s", matrix_text(rec).c_str());
-  std::printf("residual A - reconstruction:\n%s", matrix_text(a - rec).c_str());
+  std::printf("\nreconstruction surface * view^T:\n%s", shown(rec).c_str());
+  std::printf("residual A - reconstruction:\n%s", shown(a - rec).c_str());
   // Printed like every other value (an error within 1e-9 of 0 prints as 0); --json has bits.
   std::printf("relative Frobenius error ||A - S V^T|| / ||A||: %s\n",
               lfm::format_value(d.rel_error, 9).c_str());
@@ -205,8 +217,12 @@ const lfm::cli::Command factor_cmd{
     [](CLI::App& app) -> lfm::cli::Command::Action {
       auto a = std::make_shared<FactorArgs>();
       app.add_option("FILE", a->file,
-                     "matrix text file: one row per line, whitespace separated, '#' comments")
+                     "matrix text file (one row per line, whitespace separated, '#' comments) or "
+                     "a .lfmat file from lfm resample --keep-intermediate")
           ->required();
+      app.add_option("--channel", a->channel, "channel of a .lfmat file: 0 R, 1 G, 2 B")
+          ->check(CLI::Range(0, 2))
+          ->capture_default_str();
       app.add_option("--method", a->method, "svd | nmf | power")->capture_default_str();
       app.add_option("--rank,-k", a->rank, "number of terms K (>= 1)")
           ->capture_default_str()
