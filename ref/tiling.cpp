@@ -234,24 +234,25 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
   std::vector<double> alpha(static_cast<std::size_t>(owners) * K * 3, 0.0), beta(alpha.size(), 0.0);
   auto at = [&](int o, int k, int c) { return (static_cast<std::size_t>(o) * K + k) * 3 + c; };
   b.terms.resize(K);
+  // a = max |surface column|, b = max |view column| of every owner and channel of term k
+  // (0, 0 for an owner without views).
+  std::vector<std::array<double, 2>> peaks(static_cast<std::size_t>(owners) * 3);
   for (int k = 0; k < K; ++k) {
     double max_product = 0;
     for (int o = 0; o < owners; ++o)
       for (int c = 0; c < 3; ++c) {
         const auto& of = factors.owners[o];
+        auto& p = peaks[static_cast<std::size_t>(o) * 3 + c];
+        p = {0, 0};
         if (of.surface[c].rows() == 0 || of.view[c].rows() == 0) continue;
-        const double a = of.surface[c].col(k).cwiseAbs().maxCoeff();
-        const double bb = of.view[c].col(k).cwiseAbs().maxCoeff();
-        max_product = std::max(max_product, a * bb);
+        p = {of.surface[c].col(k).cwiseAbs().maxCoeff(), of.view[c].col(k).cwiseAbs().maxCoeff()};
+        max_product = std::max(max_product, p[0] * p[1]);
       }
     const int s = rgb_scale_for(max_product);
     b.terms[k].rgb_scale = s;
     for (int o = 0; o < owners; ++o)
       for (int c = 0; c < 3; ++c) {
-        const auto& of = factors.owners[o];
-        if (of.surface[c].rows() == 0 || of.view[c].rows() == 0) continue;
-        const double a = of.surface[c].col(k).cwiseAbs().maxCoeff();
-        const double bb = of.view[c].col(k).cwiseAbs().maxCoeff();
+        const auto [a, bb] = peaks[static_cast<std::size_t>(o) * 3 + c];
         if (a == 0 || bb == 0) continue;
         alpha[at(o, k, c)] = std::sqrt(bb / (a * s));
         beta[at(o, k, c)] = std::sqrt(a / (bb * s));

@@ -1,5 +1,6 @@
 // lfm process / bench process: the whole pipeline from a case or capture to a bundle.
 #include "ref/bundle.h"
+#include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
 #include "ref/process.h"
 #include "ref/resampling.h"
@@ -20,13 +21,8 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-double peak_rss_mb() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return u.ru_maxrss / 1024.0;
-}
-
-int default_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
+using lfm::cli::default_threads;
+using lfm::cli::peak_rss_mb;
 
 struct ProcessArgs {
   std::string input, out, capture_dir, method = "svd", solver = "fast";

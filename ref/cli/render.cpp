@@ -2,6 +2,7 @@
 #include "raster/profile.h"
 #include "ref/bundle.h"
 #include "ref/calibration.h"
+#include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
 #include "ref/image_io.h"
 #include "ref/render.h"
@@ -19,53 +20,9 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-struct CameraArgs {
-  std::string camera;
-  std::vector<double> look_at;  // ex ey ez tx ty tz [ux uy uz]
-  double fov = 36;
-  std::string size;             // WxH
-};
-
-void add_camera_options(CLI::App& app, CameraArgs& a) {
-  app.add_option("--camera", a.camera, "a camera of the bundle (its case's render cameras)");
-  app.add_option("--look-at", a.look_at, "eye x,y,z, target x,y,z [, up x,y,z] (comma separated)")
-      ->delimiter(',')
-      ->expected(6, 9);
-  app.add_option("--fov", a.fov, "horizontal field of view in degrees (with --look-at)")->capture_default_str();
-  app.add_option("--size", a.size, "image size WxH (default: the camera's; 512x512 with --look-at)");
-}
-
-std::pair<int, int> parse_size(const std::string& s) {
-  int w = 0, h = 0;
-  char x = 0;
-  if (std::sscanf(s.c_str(), "%d%c%d", &w, &x, &h) != 3 || (x != 'x' && x != 'X') || w < 1 || h < 1 ||
-      w > lfm::raster::kMaxFramebufferSize || h > lfm::raster::kMaxFramebufferSize)
-    throw std::runtime_error("--size '" + s + "': expected WxH, each in 1.." +
-                             std::to_string(lfm::raster::kMaxFramebufferSize));
-  return {w, h};
-}
-
-lfm::CameraView camera_of(const lfm::Bundle& b, const CameraArgs& a) {
-  if (a.camera.empty() == a.look_at.empty())
-    throw std::runtime_error("give exactly one of --camera NAME and --look-at ...");
-  lfm::CameraView cam;
-  if (!a.camera.empty()) {
-    cam = lfm::bundle_camera(b, a.camera);
-  } else {
-    const Eigen::Vector3d eye(a.look_at[0], a.look_at[1], a.look_at[2]);
-    const Eigen::Vector3d target(a.look_at[3], a.look_at[4], a.look_at[5]);
-    const Eigen::Vector3d up = a.look_at.size() == 9
-                                   ? Eigen::Vector3d(a.look_at[6], a.look_at[7], a.look_at[8])
-                                   : Eigen::Vector3d(0, 1, 0);
-    auto [w, h] = a.size.empty() ? std::pair<int, int>{512, 512} : parse_size(a.size);
-    cam = lfm::look_at_camera(eye, target, up, a.fov, w, h);
-  }
-  if (!a.size.empty()) {
-    auto [w, h] = parse_size(a.size);
-    if (w != cam.width || h != cam.height) cam = lfm::resize_camera(cam, w, h);
-  }
-  return cam;
-}
+using lfm::cli::CameraArgs;
+using lfm::cli::add_camera_options;
+using lfm::cli::camera_of;
 
 struct RenderArgs {
   std::string bundle, out, profile = "exact", fault = "none", dump_dir;

@@ -4,6 +4,7 @@
 #include "raster/execute.h"
 #include "raster/profile.h"
 #include "ref/bundle.h"
+#include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
 #include "ref/process.h"
 #include "ref/render.h"
@@ -27,19 +28,9 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-std::pair<int, int> parse_wh(const std::string& s) {
-  int w = 0, h = 0;
-  char x = 0;
-  if (std::sscanf(s.c_str(), "%d%c%d", &w, &x, &h) != 3 || (x != 'x' && x != 'X') || w < 1 ||
-      h < 1 || w > lfm::raster::kMaxFramebufferSize || h > lfm::raster::kMaxFramebufferSize)
-    throw std::runtime_error("--size '" + s + "': expected WxH");
-  return {w, h};
-}
-
 struct ExportArgs {
-  std::string bundle, camera, size, out, fault = "none";
-  std::vector<double> look_at;
-  double fov = 36;
+  std::string bundle, out, fault = "none";
+  lfm::cli::CameraArgs cam;
 };
 
 const lfm::cli::Command export_cmd{
@@ -48,30 +39,12 @@ const lfm::cli::Command export_cmd{
     [](CLI::App& app) -> lfm::cli::Command::Action {
       auto a = std::make_shared<ExportArgs>();
       app.add_option("BUNDLE", a->bundle, "bundle folder")->required();
-      app.add_option("--camera", a->camera, "a camera of the bundle");
-      app.add_option("--look-at", a->look_at, "eye x,y,z, target x,y,z [, up x,y,z]")
-          ->delimiter(',')
-          ->expected(6, 9);
-      app.add_option("--fov", a->fov, "horizontal field of view (with --look-at)")->capture_default_str();
-      app.add_option("--size", a->size, "WxH (default: the camera's)");
+      lfm::cli::add_camera_options(app, a->cam);
       app.add_option("--fault", a->fault, "a deliberate fault (see lfm render --fault)")->capture_default_str();
       app.add_option("--out", a->out, "draw-list file (.drawlist)")->required();
       return [a] {
         const lfm::Bundle b = lfm::read_bundle(a->bundle);
-        if (a->camera.empty() == a->look_at.empty())
-          throw std::runtime_error("give exactly one of --camera NAME and --look-at ...");
-        lfm::CameraView cam;
-        if (!a->camera.empty()) {
-          cam = lfm::bundle_camera(b, a->camera);
-        } else {
-          const auto& v = a->look_at;
-          const Eigen::Vector3d up = v.size() == 9 ? Eigen::Vector3d(v[6], v[7], v[8]) : Eigen::Vector3d(0, 1, 0);
-          cam = lfm::look_at_camera({v[0], v[1], v[2]}, {v[3], v[4], v[5]}, up, a->fov, 512, 512);
-        }
-        if (!a->size.empty()) {
-          auto [w, h] = parse_wh(a->size);
-          cam = lfm::resize_camera(cam, w, h);
-        }
+        const lfm::CameraView cam = lfm::cli::camera_of(b, a->cam);
         const lfm::raster::DrawList list = lfm::build_draw_list(b, cam, lfm::parse_fault(a->fault));
         lfm::raster::write_draw_list(list, a->out);
         std::printf("wrote %s: %dx%d, %zu triangles, %zu passes, %zu textures\n", a->out.c_str(),
@@ -115,7 +88,7 @@ const lfm::cli::Command bench_render_cmd{
           lfm::ProcessOptions o;
           o.factor.rank = a->rank;
           o.float_atlases = false;
-          o.resample.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+          o.resample.threads = lfm::cli::default_threads();
           lfm::StageTimes t;
           std::optional<lfm::Case> c;
           try {
@@ -129,7 +102,7 @@ const lfm::cli::Command bench_render_cmd{
         } else {
           b = lfm::read_bundle(a->bundle);
         }
-        auto [w, h] = parse_wh(a->size);
+        auto [w, h] = lfm::cli::parse_size(a->size);
         const lfm::CameraView cam = lfm::resize_camera(lfm::bundle_camera(b, a->camera), w, h);
         const lfm::raster::DrawList list = lfm::build_draw_list(b, cam);
         const lfm::raster::Profile profile = lfm::raster::parse_profile(a->profile);
