@@ -36,3 +36,8 @@ add_test(NAME golden_check
   COMMAND $<TARGET_FILE:lfm> golden --check --out ${PROJECT_SOURCE_DIR}/golden
           --cases-dir ${PROJECT_SOURCE_DIR}/cases)
 set_tests_properties(golden_check PROPERTIES TIMEOUT 900 LABELS golden)
+
+# The fused exact kernel has AVX2 and SSE2 paths chosen at run time; run the executor test
+# (fused == plain on 300 cross-check scenes, every profile) once more on the SSE2 path.
+add_test(NAME raster_executor_test_sse2 COMMAND raster_executor_test)
+set_tests_properties(raster_executor_test_sse2 PROPERTIES ENVIRONMENT LFM_RASTER_ISA=sse2 TIMEOUT 900)
