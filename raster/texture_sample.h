@@ -153,9 +153,10 @@ inline Texel sample_texture(const Texture& tex, const Profile& profile, double s
     }
     return out;
   }
-  const int w00 = (one - wu) * (one - wv), w10 = wu * (one - wv);
-  const int w01 = (one - wu) * wv, w11 = wu * wv;
-  const int half = 1 << (2 * n - 1);
+  // In 64 bits: with 12 weight bits the four weights sum to 2^24 and 255 x 2^24 exceeds int.
+  const std::int64_t w00 = std::int64_t{one - wu} * (one - wv), w10 = std::int64_t{wu} * (one - wv);
+  const std::int64_t w01 = std::int64_t{one - wu} * wv, w11 = std::int64_t{wu} * wv;
+  const std::int64_t half = std::int64_t{1} << (2 * n - 1);
   for (int c = 0; c < 4; ++c)
     out.rgba[c] = static_cast<std::uint8_t>(
         (t00.rgba[c] * w00 + t10.rgba[c] * w10 + t01.rgba[c] * w01 + t11.rgba[c] * w11 + half) >>
