@@ -8,7 +8,6 @@
 
 #include <unistd.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -23,24 +22,19 @@ namespace {
 // A pooled PSNR of identical images is infinite; reported as this (JSON has no infinity).
 constexpr double kInfinitePsnr = 999;
 
-double since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 struct Truth {
   std::string name;
   CameraView view;
   ImageU8 image;
 };
 
-struct Score {
-  double sse = 0, samples = 0;
-};
+using Score = FrameScore;
 
-// Squared error over the counted pixels (see eval.h).
-Score score(const ImageU8& truth, const ImageU8& ours, const PlanCoverage& pc,
-            const std::array<std::uint8_t, 3>& bg) {
-  Score s;
+}  // namespace
+
+FrameScore score_frame(const ImageU8& truth, const ImageU8& ours, const PlanCoverage& pc,
+                       const std::array<std::uint8_t, 3>& bg) {
+  FrameScore s;
   const std::size_t n = static_cast<std::size_t>(truth.width) * truth.height;
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint8_t* t = &truth.pixels[i * 3];
@@ -54,6 +48,8 @@ Score score(const ImageU8& truth, const ImageU8& ours, const PlanCoverage& pc,
   }
   return s;
 }
+
+namespace {
 
 ImageU8 to_u8(const Image& f) {
   ImageU8 out;
@@ -131,7 +127,7 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
       for (const Truth& tr : truths) {
         const ImageU8 ours = render_frame(b, tr.view, profile, RenderFault::none, options.threads);
         const PlanCoverage pc = plan_coverage(b, tr.view, options.threads);
-        const Score s = score(tr.image, ours, pc, bg);
+        const Score s = score_frame(tr.image, ours, pc, bg);
         EvalCamera ec;
         ec.camera = tr.name;
         ec.psnr_db = psnr_from_sse(s.sse, s.samples);
@@ -139,7 +135,7 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
         total.sse += s.sse;
         total.samples += s.samples;
         if (options.with_float) {
-          const Score sf = score(tr.image, to_u8(render_float(b, tr.view, options.threads)), pc, bg);
+          const Score sf = score_frame(tr.image, to_u8(render_float(b, tr.view, options.threads)), pc, bg);
           ec.psnr_float_db = psnr_from_sse(sf.sse, sf.samples);
           total_f.sse += sf.sse;
           total_f.samples += sf.samples;

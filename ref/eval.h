@@ -21,6 +21,11 @@
 #pragma once
 
 #include "ref/factorization.h"
+#include "ref/image_io.h"
+#include "ref/render.h"
+
+#include <array>
+#include <cstdint>
 
 #include <string>
 #include <vector>
@@ -77,5 +82,14 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
 
 // PSNR from a sum of squared 8-bit differences over `samples` values (infinite -> 999).
 double psnr_from_sse(double sse, double samples);
+
+// Squared 8-bit differences of one frame over its counted pixels (the rule above: covered in
+// `coverage` or not `background` in the truth), and how many values they cover.
+struct FrameScore {
+  double sse = 0, samples = 0;
+  double psnr_db() const { return psnr_from_sse(sse, samples); }
+};
+FrameScore score_frame(const ImageU8& truth, const ImageU8& ours, const PlanCoverage& coverage,
+                       const std::array<std::uint8_t, 3>& background);
 
 }  // namespace lfm

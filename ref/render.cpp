@@ -1,5 +1,7 @@
 #include "ref/render.h"
 
+#include "ref/framebuffer_image.h"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -55,7 +57,9 @@ struct BuiltList {
   std::vector<int> bundle_pass;                 // per draw-list pass: index into Bundle::passes
 };
 
-BuiltList build(const Bundle& b, const CameraView& cam, RenderFault fault) {
+// copy_texels false: the textures keep their sizes but no texels (the list is not executed:
+// plan_coverage and render_float need only positions, coordinates and atlas pointers).
+BuiltList build(const Bundle& b, const CameraView& cam, RenderFault fault, bool copy_texels = true) {
   BuiltList out;
   DrawList& L = out.list;
   L.width = cam.width;
@@ -89,7 +93,14 @@ BuiltList build(const Bundle& b, const CameraView& cam, RenderFault fault) {
     for (int s = 0; s < 2; ++s) {
       auto add = [&](const Atlas& a) {
         if (!a.present()) return -1;
-        L.textures.push_back(texture_of(a));
+        if (copy_texels) {
+          L.textures.push_back(texture_of(a));
+        } else {
+          raster::Texture sized;
+          sized.width = a.width;
+          sized.height = a.height;
+          L.textures.push_back(std::move(sized));
+        }
         out.atlas_of_texture.push_back(&a);
         return static_cast<int>(L.textures.size()) - 1;
       };
@@ -315,23 +326,6 @@ CameraView resize_camera(const CameraView& c, int width, int height) {
   return r;
 }
 
-ImageU8 framebuffer_image(const raster::Framebuffer& fb) {
-  ImageU8 img;
-  img.width = fb.width;
-  img.height = fb.height;
-  img.channels = 3;
-  img.pixels.resize(static_cast<std::size_t>(fb.width) * fb.height * 3);
-  for (int y = 0; y < fb.height; ++y)
-    for (int x = 0; x < fb.width; ++x) {
-      const std::uint8_t* p = fb.pixel(x, y);
-      std::uint8_t* q = &img.pixels[(static_cast<std::size_t>(fb.height - 1 - y) * fb.width + x) * 3];
-      q[0] = p[0];
-      q[1] = p[1];
-      q[2] = p[2];
-    }
-  return img;
-}
-
 ImageU8 render_frame(const Bundle& bundle, const CameraView& camera, const raster::Profile& profile,
                      RenderFault fault, int threads, std::vector<ImageU8>* after_each_pass) {
   BuiltList built = build(bundle, camera, fault);
@@ -342,10 +336,10 @@ ImageU8 render_frame(const Bundle& bundle, const CameraView& camera, const raste
     DrawList partial = built.list;
     for (std::size_t n = 1; n <= built.list.passes.size(); ++n) {
       partial.passes.assign(built.list.passes.begin(), built.list.passes.begin() + n);
-      after_each_pass->push_back(framebuffer_image(raster::execute(partial, profile, eo)));
+      after_each_pass->push_back(framebuffer_to_image(raster::execute(partial, profile, eo), true));
     }
   }
-  return framebuffer_image(raster::execute(built.list, profile, eo));
+  return framebuffer_to_image(raster::execute(built.list, profile, eo), true);
 }
 
 namespace {
@@ -377,7 +371,7 @@ Image render_float(const Bundle& bundle, const CameraView& camera, int threads) 
           throw std::invalid_argument(
               "render --float needs the float atlases (read the bundle with them; written by "
               "lfm process unless --no-float-atlases)");
-  const BuiltList built = build(bundle, camera, RenderFault::none);
+  const BuiltList built = build(bundle, camera, RenderFault::none, false);
   const DrawList& L = built.list;
   const std::vector<std::int32_t> ids = triangle_ids(L, threads);
   const int W = L.width, H = L.height;
@@ -434,7 +428,7 @@ Image render_float(const Bundle& bundle, const CameraView& camera, int threads) 
 }
 
 PlanCoverage plan_coverage(const Bundle& bundle, const CameraView& camera, int threads) {
-  const BuiltList built = build(bundle, camera, RenderFault::none);
+  const BuiltList built = build(bundle, camera, RenderFault::none, false);
   const DrawList& L = built.list;
   PlanCoverage pc;
   pc.width = L.width;

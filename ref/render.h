@@ -86,9 +86,6 @@ raster::DrawList build_draw_list(const Bundle& bundle, const CameraView& camera,
 // image covers the same field of view).
 CameraView resize_camera(const CameraView& camera, int width, int height);
 
-// The framebuffer as an RGB8 image, top row first (image files' order).
-ImageU8 framebuffer_image(const raster::Framebuffer& fb);
-
 // One frame under a profile.
 ImageU8 render_frame(const Bundle& bundle, const CameraView& camera, const raster::Profile& profile,
                      RenderFault fault = RenderFault::none, int threads = 0,

@@ -4,6 +4,7 @@
 // bunny takes half a minute, and every check below shares that bundle.
 #include "raster/execute.h"
 #include "raster/profile.h"
+#include "ref/framebuffer_image.h"
 #include "ref/process.h"
 #include "ref/render.h"
 #include "ref/verify.h"
@@ -20,20 +21,6 @@
 namespace {
 
 namespace fs = std::filesystem;
-
-lfm::ImageU8 gl_to_image(int w, int h, const std::vector<std::uint8_t>& rgba) {
-  lfm::ImageU8 img;
-  img.width = w;
-  img.height = h;
-  img.channels = 3;
-  img.pixels.resize(static_cast<std::size_t>(w) * h * 3);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x)
-      for (int c = 0; c < 3; ++c)
-        img.pixels[(static_cast<std::size_t>(h - 1 - y) * w + x) * 3 + c] =
-            rgba[(static_cast<std::size_t>(y) * w + x) * 4 + c];
-  return img;
-}
 
 lfm::VerifyResult verify_auto(const lfm::ImageU8& expected, const lfm::ImageU8& actual,
                               const lfm::ToleranceMap& map) {
@@ -103,7 +90,7 @@ TEST_CASE("bunny bundle: Mesa drivers match their profiles, verify --tolerance a
       // Under exact: lfm verify --tolerance auto passes (no false alarm).
       const lfm::ImageU8 exact = lfm::render_frame(b, cam.view, lfm::raster::profile_exact());
       const lfm::VerifyResult r =
-          verify_auto(exact, gl_to_image(gl.width, gl.height, gl.color), lfm::plan_tolerance_map(b, cam.view));
+          verify_auto(exact, lfm::bottom_up_rgba_to_image(gl.width, gl.height, gl.color.data(), true), lfm::plan_tolerance_map(b, cam.view));
       std::printf("%-9s %-11s exact vs GL: %s, max diff %d, identical %.4f, PSNR %.2f dB\n", driver,
                   cam.name.c_str(), r.status == lfm::VerifyStatus::kPass ? "pass" : "FAIL", r.max_diff,
                   r.identical_fraction, r.psnr_db.value_or(999));

@@ -6,6 +6,7 @@
 #include "raster/execute.h"
 #include "raster/profile.h"
 #include "ref/process.h"
+#include "ref/framebuffer_image.h"
 #include "ref/render.h"
 
 #include <doctest/doctest.h>
@@ -482,7 +483,7 @@ TEST_CASE("render_frame: the same bytes for 1 and 2 threads and for the plain an
         lfm::raster::ExecuteOptions eo;
         eo.executor = ex;
         eo.threads = threads;
-        CHECK(lfm::framebuffer_image(lfm::raster::execute(L, *prof, eo)).pixels == one.pixels);
+        CHECK(lfm::framebuffer_to_image(lfm::raster::execute(L, *prof, eo), true).pixels == one.pixels);
       }
     // The pass-by-pass images end with the frame.
     std::vector<lfm::ImageU8> steps;
@@ -531,7 +532,7 @@ TEST_CASE("render_float agrees with the exact profile on covered pixels, plan_co
       eo.executor = lfm::raster::Executor::plain;
       eo.threads = 1;
       const lfm::raster::Framebuffer fb = lfm::raster::execute(L, lfm::raster::profile_exact(), eo);
-      const lfm::ImageU8 exact = lfm::framebuffer_image(fb);
+      const lfm::ImageU8 exact = lfm::framebuffer_to_image(fb, true);
       const lfm::Image ideal = lfm::render_float(b, cam, 2);
       const lfm::PlanCoverage pc = lfm::plan_coverage(b, cam, 2);
       REQUIRE(ideal.width == W);

@@ -2,6 +2,7 @@
 #include "ref/calibration.h"
 #include "ref/capture.h"
 #include "ref/case.h"
+#include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
 #include "ref/frames.h"
 #include "ref/mesh.h"
@@ -22,13 +23,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-int default_threads() { return std::max(1u, std::thread::hardware_concurrency()); }
-
-double peak_rss_mb() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return u.ru_maxrss / 1024.0;  // Linux reports kilobytes
-}
+using lfm::cli::default_threads;
+using lfm::cli::peak_rss_mb;
 
 // A capture folder (mesh.obj + calibration.txt) or a case file (its mesh and rig cameras).
 struct Input {

@@ -65,20 +65,9 @@ const lfm::cli::Command reg{
           write_image(p.string(), ours);
           write_image(t.string(), truth);
           // PSNR over the pixels the object covers in either image (eval.h's rule).
-          const PlanCoverage pc = plan_coverage(b, cam.view);
-          double sse = 0, n = 0;
-          for (std::size_t i = 0; i < pc.triangle.size(); ++i) {
-            const std::uint8_t* tp = &truth.pixels[i * 3];
-            const bool bg = tp[0] == b.background[0] && tp[1] == b.background[1] && tp[2] == b.background[2];
-            if (pc.triangle[i] < 0 && bg) continue;
-            for (int ch = 0; ch < 3; ++ch) {
-              const double d = double(tp[ch]) - ours.pixels[i * 3 + ch];
-              sse += d * d;
-            }
-            n += 3;
-          }
+          const FrameScore s = score_frame(truth, ours, plan_coverage(b, cam.view), b.background);
           std::printf("  %-11s %s  (ground truth %s, PSNR %.2f dB)\n", cam.name.c_str(), p.c_str(),
-                      t.c_str(), psnr_from_sse(sse, n));
+                      t.c_str(), s.psnr_db());
         }
         std::printf("demo: done in %.1f s; images are in %s/\n",
                     std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),

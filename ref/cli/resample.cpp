@@ -3,6 +3,7 @@
 #include "ref/capture.h"
 #include "ref/case.h"
 #include "ref/check.h"
+#include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
 #include "ref/decomposition.h"
 #include "ref/mesh.h"
@@ -26,13 +27,8 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-int default_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
-
-double peak_rss_mb() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return u.ru_maxrss / 1024.0;  // Linux reports kilobytes
-}
+using lfm::cli::default_threads;
+using lfm::cli::peak_rss_mb;
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
