@@ -99,13 +99,18 @@ struct Reader {
 };
 
 Atlas read_atlas(const Reader& rd, const json& name, const std::string& field, const fs::path& dir,
-                 int w, int h, bool load_float) {
+                 int w, int h, bool load_float, bool load_texels) {
   Atlas a;
   if (name.is_null()) return a;
   a.file = rd.text(name, field);
   if (a.file.find("..") != std::string::npos || a.file.empty() || a.file[0] == '/')
     rd.fail(field, "'" + a.file + "' must be a file name inside the bundle");
   if (!fs::exists(dir / a.file)) rd.fail(field, a.file + " does not exist in the bundle folder");
+  if (!load_texels) {
+    a.width = w;
+    a.height = h;
+    return a;
+  }
   const Image img = read_image((dir / a.file).string());
   if (img.width != w || img.height != h || img.channels < 3)
     rd.fail(field, a.file + " is " + std::to_string(img.width) + "x" + std::to_string(img.height) +
@@ -214,7 +219,7 @@ void write_bundle(const Bundle& b, const fs::path& dir, bool float_atlases) {
   write_file_atomic((dir / kBundleManifest).string(), m.dump(1) + "\n");
 }
 
-Bundle read_bundle(const fs::path& dir, bool load_float) {
+Bundle read_bundle(const fs::path& dir, bool load_float, bool load_texels) {
   const fs::path mpath = dir / kBundleManifest;
   Reader rd{mpath.string()};
   std::ifstream in(mpath, std::ios::binary);
@@ -330,10 +335,10 @@ Bundle read_bundle(const fs::path& dir, bool load_float) {
     for (int sg = 0; sg < 2; ++sg) {
       term.surface[sg] = read_atlas(rd, rd.get(s, sign_names[sg], f + ".surface."),
                                     f + ".surface." + sign_names[sg], dir, b.surface_atlas_width,
-                                    b.surface_atlas_height, floats);
+                                    b.surface_atlas_height, floats, load_texels);
       term.view[sg] = read_atlas(rd, rd.get(v, sign_names[sg], f + ".view."),
                                  f + ".view." + sign_names[sg], dir, b.view_atlas_width,
-                                 b.view_atlas_height, floats);
+                                 b.view_atlas_height, floats, load_texels);
     }
     b.terms.push_back(std::move(term));
   }

@@ -108,7 +108,9 @@ struct Bundle {
 void write_bundle(const Bundle& b, const std::filesystem::path& dir, bool float_atlases);
 // Reads a bundle, validating every count, index and reference; throws std::runtime_error
 // naming the file and the field. load_float: read float/*.exr too (throws if absent).
-Bundle read_bundle(const std::filesystem::path& dir, bool load_float = false);
+// load_texels false: atlases get their file names and sizes but no texels (the files must
+// exist; they are not decoded), for users of the geometry and the plan only (verify's map).
+Bundle read_bundle(const std::filesystem::path& dir, bool load_float = false, bool load_texels = true);
 
 // Bundle camera by name; throws listing the names.
 const CameraView& bundle_camera(const Bundle& b, const std::string& name);

@@ -517,7 +517,7 @@ ToleranceMap plan_tolerance_map(const Bundle& b, const CameraView& cam, int thre
 
 ToleranceMap bundle_tolerance_map(const std::filesystem::path& bundle, const std::string& camera,
                                   int width, int height) {
-  const Bundle b = read_bundle(bundle);
+  const Bundle b = read_bundle(bundle, false, /*load_texels=*/false);  // geometry and plan only
   CameraView cam = bundle_camera(b, camera);
   if (cam.width != width || cam.height != height) cam = resize_camera(cam, width, height);
   return plan_tolerance_map(b, cam);
