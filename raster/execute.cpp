@@ -17,7 +17,9 @@
 #include <immintrin.h>
 #endif
 #include <stdexcept>
+#include <new>
 #include <thread>
+#include <vector>
 
 namespace lfm::raster {
 
@@ -26,6 +28,29 @@ namespace {
 // The framebuffer is split into bands of rows; one thread owns a band at a time, and within a
 // band fragments are processed in submission order, so the result never depends on threads.
 constexpr int kBandRows = 16;
+
+// Per-thread scratch lives in whole cache lines of its own: two threads' small buffers that
+// shared a line would make every write of one evict the other's copy (false sharing). With
+// glibc's allocator where the buffers landed depended on unrelated earlier allocations, so
+// the 2-thread fused frame took 30% longer or not depending on the command line's length.
+constexpr std::size_t kCacheLine = 64;
+
+template <typename T>
+struct CacheLineAllocator {
+  using value_type = T;
+  CacheLineAllocator() = default;
+  template <typename U>
+  CacheLineAllocator(const CacheLineAllocator<U>&) {}
+  static std::size_t bytes(std::size_t n) { return (n * sizeof(T) + kCacheLine - 1) / kCacheLine * kCacheLine; }
+  T* allocate(std::size_t n) {
+    return static_cast<T*>(::operator new(bytes(n), std::align_val_t{kCacheLine}));
+  }
+  void deallocate(T* p, std::size_t n) { ::operator delete(p, bytes(n), std::align_val_t{kCacheLine}); }
+  template <typename U>
+  bool operator==(const CacheLineAllocator<U>&) const { return true; }
+};
+template <typename T>
+using ScratchVector = std::vector<T, CacheLineAllocator<T>>;
 
 constexpr std::uint8_t kTileClear = 0, kTileCached = 1, kTileStored = 2;
 
@@ -795,15 +820,15 @@ void run_fused_band_exact(Frame& frame, const std::vector<ExactPass>& passes,
     CornerWeights cw;
   };
   struct Scratch {
-    std::vector<std::uint32_t> prim, covered;
-    std::vector<Winner> winner;
-    std::vector<Tap> taps;
-    std::vector<std::uint8_t> active;
-    std::vector<std::size_t> entries;
+    ScratchVector<std::uint32_t> prim, covered;
+    ScratchVector<Winner> winner;
+    ScratchVector<Tap> taps;
+    ScratchVector<std::uint8_t> active;
+    ScratchVector<std::size_t> entries;
   };
   thread_local Scratch scratch;
-  std::vector<std::uint32_t>& winner_prim = scratch.prim;
-  std::vector<Winner>& winner = scratch.winner;
+  ScratchVector<std::uint32_t>& winner_prim = scratch.prim;
+  ScratchVector<Winner>& winner = scratch.winner;
   winner_prim.assign(count, ~0u);
   if (winner.size() < count) winner.resize(count);
   bool tie = false;
@@ -843,18 +868,18 @@ void run_fused_band_exact(Frame& frame, const std::vector<ExactPass>& passes,
   }
   // Software pipelining over the covered pixels: the lookups of pixel m + 1 are addressed
   // (and their texels prefetched) before pixel m is filtered, combined and blended.
-  std::vector<std::uint32_t>& covered = scratch.covered;
+  ScratchVector<std::uint32_t>& covered = scratch.covered;
   covered.clear();
   for (std::size_t j = 0; j < count; ++j)
     if (winner_prim[j] != ~0u) covered.push_back(static_cast<std::uint32_t>(j));
-  std::vector<Tap>& taps = scratch.taps;  // two pixels' lookups, two per pass
-  std::vector<std::uint8_t>& active = scratch.active;
+  ScratchVector<Tap>& taps = scratch.taps;  // two pixels' lookups, two per pass
+  ScratchVector<std::uint8_t>& active = scratch.active;
   taps.resize(4 * npass);
   active.resize(2 * npass);
 #if defined(LFM_RASTER_AVX2)
   static const bool avx2 = use_avx2();
 #endif
-  std::vector<std::size_t>& entries = scratch.entries;
+  ScratchVector<std::size_t>& entries = scratch.entries;
   entries.resize(npass);
   auto address_pixel = [&](std::uint32_t j, Tap* t, std::uint8_t* act) {
     const std::uint32_t tri = frame.setup.primitives[winner_prim[j]].triangle;

@@ -183,7 +183,8 @@ TEST_CASE("texture addressing: nearest picks floor(s * size), clamp to edge beyo
   tex.height = 1;
   tex.format = TextureFormat::rgb8;
   tex.filter = Filter::nearest;
-  for (int i = 0; i < 5; ++i) tex.texels.insert(tex.texels.end(), {std::uint8_t(10 * i), 0, 0});
+  tex.texels.assign(15, 0);
+  for (int i = 0; i < 5; ++i) tex.texels[3 * i] = static_cast<std::uint8_t>(10 * i);
   const Profile& p = profile_exact();
   CHECK(sample_texture(tex, p, 0.0, 0.5).rgba[0] == 0);
   CHECK(sample_texture(tex, p, 0.2, 0.5).rgba[0] == 10);  // exactly on the texel boundary

@@ -357,7 +357,10 @@ TEST_CASE("resampling is byte-identical whatever the thread count") {
       o.view_resolution = 8;
       const lfm::ResampledLightField lf =
           lfm::ResampleLF(s.mesh, frames, s.calib, vis, [&](int u) { return s.images[u]; }, o);
-      const fs::path f = dir / ("t" + std::to_string(threads) + ".lfr");
+      std::string name = "t";
+      name += std::to_string(threads);
+      name += ".lfr";
+      const fs::path f = dir / name;
       lfm::write_resampled(lf, f);
       bytes.push_back(lfm::read_file(f));
     }
