@@ -214,7 +214,10 @@ void write_bundle(const Bundle& b, const fs::path& dir, bool float_atlases) {
       {"passes", passes},
       {"cameras", cameras},
       {"float_atlases", float_atlases},
-      {"stats", {{"factor_rel_error", b.factor_rel_error}, {"clamped_values", b.clamped_values}}},
+      {"stats",
+       {{"factor_rel_error", b.factor_rel_error},
+        {"clamped_values", b.clamped_values},
+        {"clamped_extrapolated", b.clamped_extrapolated}}},
   };
   write_file_atomic((dir / kBundleManifest).string(), m.dump(1) + "\n");
 }
@@ -402,6 +405,8 @@ Bundle read_bundle(const fs::path& dir, bool load_float, bool load_texels) {
     const json& st = m["stats"];
     if (st.contains("factor_rel_error")) b.factor_rel_error = rd.number(st["factor_rel_error"], "stats.factor_rel_error");
     if (st.contains("clamped_values")) b.clamped_values = rd.integer(st["clamped_values"], "stats.clamped_values", 0, INT32_MAX);
+    if (st.contains("clamped_extrapolated"))
+      b.clamped_extrapolated = rd.integer(st["clamped_extrapolated"], "stats.clamped_extrapolated", 0, INT32_MAX);
   }
   return b;
 }

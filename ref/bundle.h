@@ -101,6 +101,7 @@ struct Bundle {
   // Statistics written to the manifest (informational).
   double factor_rel_error = 0;      // light-field relative error of the float factors
   int clamped_values = 0;           // factor values clipped to [0, 1] (term max product > 4)
+  int clamped_extrapolated = 0;     // hypotenuse-extrapolated texels clipped (tiling.h)
 };
 
 // Writes BUNDLE as described above (creates the folder; files already there are replaced).

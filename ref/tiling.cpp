@@ -260,7 +260,7 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
   }
 
   // Fill the atlases.
-  int clamped = 0;
+  int clamped = 0, clamped_extrapolated = 0;
   const std::vector<int> tile_src = view_tile_sources(N);
   for (int k = 0; k < K; ++k) {
     BundleTerm& term = b.terms[k];
@@ -268,10 +268,14 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
       term.surface[sg] = make_atlas(b.surface_atlas_width, b.surface_atlas_height, true);
       term.view[sg] = make_atlas(b.view_atlas_width, b.view_atlas_height, true);
     }
-    // own: the value is a factor value (not an extrapolated or copied texel): only those count
-    // as clipped.
-    auto store = [&](Atlas* parts, int w, int x, int y, int c, double v, bool own) {
-      if (own && (v > 1 + kClipSlack || v < -1 - kClipSlack)) ++clamped;
+    // What a stored value is: a factor value, a hypotenuse extrapolation, or a copy of one of
+    // those (a copy's clipping was already counted with its source).
+    enum class Kind { own, extrapolated, copy };
+    auto store = [&](Atlas* parts, int w, int x, int y, int c, double v, Kind kind) {
+      if (v > 1 + kClipSlack || v < -1 - kClipSlack) {
+        if (kind == Kind::own) ++clamped;
+        else if (kind == Kind::extrapolated) ++clamped_extrapolated;
+      }
       const std::size_t idx = (static_cast<std::size_t>(y) * w + x) * 3 + c;
       const double pos = std::max(v, 0.0), neg = std::max(-v, 0.0);
       parts[0].values[idx] = static_cast<float>(pos);
@@ -296,7 +300,7 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
               const bool own = ii >= 0 && jj >= 0 && ii + jj <= S - 1;
               store(term.surface.data(), b.surface_atlas_width, bx + ii, by + jj, c,
                     (factors.method == factor::Method::nmf ? std::max(v, 0.0) : v) * alpha[at(o, k, c)],
-                    own);
+                    own ? Kind::own : src.count > 1 ? Kind::extrapolated : Kind::copy);
             }
           }
       }
@@ -313,7 +317,7 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
                                    : 0.0;
             const int i = u - 1, j = v - 1;
             const bool own = i >= 0 && j >= 0 && i < N && j < N && view_cell_used(j * N + i, N);
-            store(term.view.data(), b.view_atlas_width, tx + u, ty + v, c, val, own);
+            store(term.view.data(), b.view_atlas_width, tx + u, ty + v, c, val, own ? Kind::own : Kind::copy);
           }
     }
     const char* sign_name[2] = {"pos", "neg"};
@@ -332,6 +336,7 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
     }
   }
   b.clamped_values = clamped;
+  b.clamped_extrapolated = clamped_extrapolated;
 
   // Pass plan.
   b.passes.push_back(BundlePass{BundlePass::Kind::depth, 0, 0, Sign::pos, Sign::pos,

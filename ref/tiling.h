@@ -37,7 +37,8 @@
 // quantization error is the sum of the two factors'). s_k is the smallest of 1, 2, 4 with
 // a b <= s_k for every owner and channel; when a b exceeds 4 the values above 1 are clipped
 // (Bundle::clamped_values counts the clipped factor values: normalized-triangle texels and used
-// view cells; extrapolated and copied texels may clip too, uncounted).
+// view cells; Bundle::clamped_extrapolated the clipped hypotenuse extrapolations, which can
+// leave [-1, 1] even where no factor value does; copied texels repeat a counted value).
 //
 // Signs. Each stored factor is split into its positive part max(v, 0) and negative part
 // max(-v, 0), quantized separately: byte = round(255 clamp(part, 0, 1)) (round half up, in

@@ -123,6 +123,7 @@ void check_bundle_equal(const lfm::Bundle& a, const lfm::Bundle& r, bool floats)
   }
   CHECK(r.factor_rel_error == a.factor_rel_error);
   CHECK(r.clamped_values == a.clamped_values);
+  CHECK(r.clamped_extrapolated == a.clamped_extrapolated);
 }
 
 // The message of read_bundle's error ("" when it reads); an exception of another type than

@@ -445,6 +445,61 @@ TEST_CASE("TileToImage: a term whose products exceed 4 is clipped at scale 4 and
       if (a->present()) CHECK(*std::max_element(a->rgb.begin(), a->rgb.end()) == 255);
 }
 
+// The clipped-value counters, recounted from the unclipped float atlases: every factor value
+// (block texels i + j <= S - 1, used view cells) and every hypotenuse extrapolation (block
+// texels with more than one source) beyond [-1, 1]; copies (gutters, view borders) repeat a
+// counted value and are not counted again.
+TEST_CASE("TileToImage: clamped_values and clamped_extrapolated count exactly the clipped values of each kind") {
+  constexpr double kSlack = 1e-6;  // tiling.cpp's kClipSlack: float rounding of a value at 1
+  for (double gain : {0.3, 3.0, 12.0}) {
+    INFO("gain " << gain);
+    const lfm::ResampledLightField lf = grid_field(lfm::Partition::kVertexCentred, gain, 9);
+    const lfm::LightFieldFactors f = factor_field(lf, lfm::factor::Method::svd, 2);
+    const lfm::Bundle b = lfm::TileToImage(lf, lfm::GenVerInfo(lf.mesh), f);
+    auto clipped = [&](const std::array<lfm::Atlas, 2>& parts, int x, int y, int c) {
+      const double v = signed_value(parts, x, y, c);
+      return v > 1 + kSlack || v < -1 - kSlack;
+    };
+    int own = 0, extrapolated = 0;
+    for (const lfm::BundleTerm& term : b.terms) {
+      if (!term.surface[0].present() && !term.surface[1].present()) continue;
+      for (std::size_t t = 0; t < b.triangle_size.size(); ++t) {
+        const int S = b.triangle_size[t];
+        for (int j = 0; j < b.slots; ++j) {
+          const auto [bx, by] = b.surface_blocks[t][j];
+          for (int jj = -1; jj <= S; ++jj)
+            for (int ii = -1; ii <= S; ++ii) {
+              const bool is_own = ii >= 0 && jj >= 0 && ii + jj <= S - 1;
+              const bool is_extrapolated = !is_own && lfm::block_texel_source(ii, jj, S).count > 1;
+              for (int c = 0; c < 3; ++c)
+                if (clipped(term.surface, bx + ii, by + jj, c)) {
+                  own += is_own;
+                  extrapolated += is_extrapolated;
+                }
+            }
+        }
+      }
+      const int N = b.view_resolution;
+      for (const auto& [tx, ty] : b.view_tiles)
+        for (int cell = 0; cell < N * N; ++cell) {
+          if (!lfm::view_cell_used(cell, N)) continue;
+          for (int c = 0; c < 3; ++c) own += clipped(term.view, tx + 1 + cell % N, ty + 1 + cell / N, c);
+        }
+    }
+    CHECK(b.clamped_values == own);
+    CHECK(b.clamped_extrapolated == extrapolated);
+    if (gain == 0.3) CHECK(own + extrapolated == 0);
+    if (gain == 3.0) {  // scale 4 covers every factor value, yet some hypotenuse texels leave [-1, 1]
+      CHECK(own == 0);
+      CHECK(extrapolated > 0);
+    }
+    if (gain == 12.0) {
+      CHECK(own > 0);
+      CHECK(extrapolated > 0);
+    }
+  }
+}
+
 namespace {
 
 // The pass plan tiling.h documents, from which parts are present.

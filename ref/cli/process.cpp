@@ -91,7 +91,8 @@ json bundle_summary(const lfm::Bundle& b) {
           {"term_passes", term_passes},
           {"rgb_scales", scales},
           {"factor_rel_error", b.factor_rel_error},
-          {"clamped_values", b.clamped_values}};
+          {"clamped_values", b.clamped_values},
+          {"clamped_extrapolated", b.clamped_extrapolated}};
 }
 
 int run_process(const ProcessArgs& a) {
