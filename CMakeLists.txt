@@ -33,6 +33,17 @@ if(LFM_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# A separate sanitizer build of the whole test suite (g++): AddressSanitizer and
+# UndefinedBehaviorSanitizer, any undefined behaviour fatal. Run it with
+#   cmake -S . -B build-asan -DLFM_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
+#   cmake --build build-asan -j2 && ASAN_OPTIONS=detect_leaks=0 ctest --test-dir build-asan
+# (leak checking off: Mesa's drivers keep allocations until exit by design).
+option(LFM_SANITIZE "Build everything with -fsanitize=address,undefined (tests only)" OFF)
+if(LFM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
@@ -54,6 +65,17 @@ if(LFM_WITH_GL)
 endif()
 add_subdirectory(tests/bench)
 add_subdirectory(ref)
+if(LFM_SANITIZE)
+  # Instrumented static libraries need the sanitizer runtimes wherever they are linked, and
+  # code that includes their headers must be compiled the same way: Eigen allocates
+  # differently under __SANITIZE_ADDRESS__ (Memory.h), so a matrix made by the library and
+  # freed by uninstrumented inline code is a bad free. A find_package(lfm) consumer of an
+  # installed sanitizer build gets both.
+  foreach(target lfm_raster lfm_ref)
+    target_compile_options(${target} INTERFACE -fsanitize=address,undefined)
+    target_link_options(${target} INTERFACE -fsanitize=address,undefined)
+  endforeach()
+endif()
 
 if(LFM_BUILD_TESTS)
   enable_testing()

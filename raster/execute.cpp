@@ -45,7 +45,7 @@ struct CacheLineAllocator {
   T* allocate(std::size_t n) {
     return static_cast<T*>(::operator new(bytes(n), std::align_val_t{kCacheLine}));
   }
-  void deallocate(T* p, std::size_t n) { ::operator delete(p, bytes(n), std::align_val_t{kCacheLine}); }
+  void deallocate(T* p, std::size_t) { ::operator delete(p, std::align_val_t{kCacheLine}); }
   template <typename U>
   bool operator==(const CacheLineAllocator<U>&) const { return true; }
 };

@@ -1,12 +1,15 @@
-// Replays fixed-seed mutations of valid draw lists through the fuzz entry point (the same
-// function the libFuzzer target calls): bit flips, truncations, and numbers replaced by NaN,
-// infinities, huge, tiny and negative values. No input may crash, and every list that
-// validates must execute with the plain and fused executors agreeing.
+// Replays fixed-seed mutations of valid draw lists through the fuzz entry points (the same
+// functions the libFuzzer targets call), in the wire format and the .drawlist file format:
+// bit flips, truncations, and numbers replaced by NaN, infinities, huge, tiny and negative
+// values. No input may crash, and every list that validates must execute with the plain and
+// fused executors agreeing.
+#include "raster/draw_list_io.h"
 #include "tests/gl/fuzz_draw_list.h"
 #include "tests/gl/random_scenes.h"
 
 #include <doctest/doctest.h>
 
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -14,20 +17,26 @@
 
 using namespace lfm;
 
-TEST_CASE("fuzz replay: mutated draw lists are refused or executed, never a crash") {
-  std::mt19937_64 rng(20261212);
+namespace {
+
+using Entry = gl::FuzzOutcome (*)(const std::uint8_t*, std::size_t);
+
+// 60 scenes x 8 mutations of `encode(scene)` through `entry`; returns the outcome counts.
+template <typename Encode>
+std::array<int, 4> replay(Encode&& encode, Entry entry, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
   const float specials[] = {std::numeric_limits<float>::quiet_NaN(),
                             std::numeric_limits<float>::infinity(),
                             -std::numeric_limits<float>::infinity(), 1e30f, -1e30f, 1e-30f,
                             0.0f, -0.0f, 1.0f, -1.0f, 65536.0f, 0.5f};
-  int outcomes[4] = {0, 0, 0, 0};
+  std::array<int, 4> outcomes{0, 0, 0, 0};
   for (int scene = 0; scene < 60; ++scene) {
     raster::DrawList list = gl::random_scene(3, scene);
     if (static_cast<long>(list.width) * list.height > gl::kFuzzMaxPixels) {
       list.width = std::min(list.width, 100);
       list.height = std::min(list.height, 100);
     }
-    const std::vector<std::uint8_t> base = gl::draw_list_bytes(list);
+    const std::vector<std::uint8_t> base = encode(list);
     for (int m = 0; m < 8; ++m) {
       std::vector<std::uint8_t> bytes = base;
       switch (m % 4) {
@@ -47,13 +56,27 @@ TEST_CASE("fuzz replay: mutated draw lists are refused or executed, never a cras
           for (std::size_t k = rng() % bytes.size(), n = 0; k < bytes.size() && n < 12; ++k, ++n)
             bytes[k] = static_cast<std::uint8_t>(rng());
       }
-      const gl::FuzzOutcome o = gl::fuzz_draw_list_bytes(bytes.data(), bytes.size());
-      ++outcomes[static_cast<int>(o)];
+      ++outcomes[static_cast<int>(entry(bytes.data(), bytes.size()))];
     }
   }
   MESSAGE("unreadable ", outcomes[0], ", invalid ", outcomes[1], ", too large ", outcomes[2],
           ", executed ", outcomes[3]);
+  return outcomes;
+}
+
+}  // namespace
+
+TEST_CASE("fuzz replay, wire format: mutated draw lists are refused or executed, never a crash") {
+  const std::array<int, 4> o = replay(gl::draw_list_bytes, gl::fuzz_draw_list_bytes, 20261212);
   // The replay must reach the rasterizer, not only the reader's refusals.
-  CHECK(outcomes[static_cast<int>(gl::FuzzOutcome::executed)] > 50);
-  CHECK(outcomes[static_cast<int>(gl::FuzzOutcome::unreadable)] > 0);
+  CHECK(o[static_cast<int>(gl::FuzzOutcome::executed)] > 50);
+  CHECK(o[static_cast<int>(gl::FuzzOutcome::unreadable)] > 0);
+}
+
+TEST_CASE("fuzz replay, .drawlist files: mutated files are refused or executed, never a crash") {
+  const std::array<int, 4> o = replay(raster::encode_draw_list, gl::fuzz_draw_list_file_bytes, 20261213);
+  CHECK(o[static_cast<int>(gl::FuzzOutcome::executed)] > 50);
+  CHECK(o[static_cast<int>(gl::FuzzOutcome::unreadable)] > 0);
+  // decode_draw_list validates what it reads: a file never yields an invalid list.
+  CHECK(o[static_cast<int>(gl::FuzzOutcome::invalid)] == 0);
 }

@@ -1,5 +1,6 @@
 #include "tests/gl/fuzz_draw_list.h"
 
+#include "raster/draw_list_io.h"
 #include "raster/execute.h"
 #include "tests/gl/gl_wire.h"
 
@@ -14,15 +15,10 @@ std::vector<std::uint8_t> draw_list_bytes(const raster::DrawList& list) {
   return w.bytes();
 }
 
-FuzzOutcome fuzz_draw_list_bytes(const std::uint8_t* data, std::size_t size) {
-  raster::DrawList list;
-  try {
-    const std::vector<std::uint8_t> bytes(data, data + size);
-    wire::Reader r(bytes);
-    list = wire::get_draw_list(r);
-  } catch (const std::exception&) {
-    return FuzzOutcome::unreadable;
-  }
+namespace {
+
+// Validates, applies the work caps, and executes under every profile with both executors.
+FuzzOutcome execute_checked(const raster::DrawList& list) {
   if (!raster::validate(list).empty()) return FuzzOutcome::invalid;
   long texels = 0;
   for (const raster::Texture& t : list.textures) texels += static_cast<long>(t.width) * t.height;
@@ -37,6 +33,30 @@ FuzzOutcome fuzz_draw_list_bytes(const std::uint8_t* data, std::size_t size) {
       throw std::logic_error("plain and fused executors disagree under profile " + profile->name);
   }
   return FuzzOutcome::executed;
+}
+
+}  // namespace
+
+FuzzOutcome fuzz_draw_list_bytes(const std::uint8_t* data, std::size_t size) {
+  raster::DrawList list;
+  try {
+    const std::vector<std::uint8_t> bytes(data, data + size);
+    wire::Reader r(bytes);
+    list = wire::get_draw_list(r);
+  } catch (const std::exception&) {
+    return FuzzOutcome::unreadable;
+  }
+  return execute_checked(list);
+}
+
+FuzzOutcome fuzz_draw_list_file_bytes(const std::uint8_t* data, std::size_t size) {
+  raster::DrawList list;
+  try {
+    list = raster::decode_draw_list(data, size, "fuzz.drawlist");
+  } catch (const std::runtime_error&) {  // the documented refusal; anything else is a bug
+    return FuzzOutcome::unreadable;
+  }
+  return execute_checked(list);
 }
 
 }  // namespace lfm::gl
