@@ -1,4 +1,5 @@
 // lfm eval: PSNR of the whole pipeline against ground truth at held-out cameras.
+#include "ref/chart.h"
 #include "ref/cli/command.h"
 #include "ref/eval.h"
 
@@ -6,6 +7,7 @@
 
 #include <cstdio>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <thread>
 
@@ -13,10 +15,37 @@ namespace {
 
 using nlohmann::json;
 
+// Accuracy against cost: PSNR of every vertex-centred run against its factorization time and
+// against the passes it renders with, one line per method through its ranks.
+lfm::Chart eval_chart(const lfm::EvalReport& r, const std::string& profile) {
+  lfm::Chart c;
+  c.title = "lfm eval " + r.case_name + ": PSNR at " + std::to_string(r.cameras.size()) +
+            " held-out cameras (" + profile + " profile)";
+  lfm::ChartPanel time{"accuracy against factorization time", "factorization time (s, log)",
+                       "PSNR (dB)", true, false, {}};
+  lfm::ChartPanel passes{"accuracy against rendering cost", "term passes per frame", "PSNR (dB)",
+                         false, false, {}};
+  std::map<std::string, std::size_t> index;  // method -> series, in first-seen order
+  for (const auto& run : r.runs) {
+    if (run.partition != "vertex-centred") continue;
+    auto [it, added] = index.emplace(run.method, time.series.size());
+    if (added) {
+      time.series.push_back({run.method, {}});
+      passes.series.push_back({run.method, {}});
+    }
+    const std::string label = "K=" + std::to_string(run.rank);
+    time.series[it->second].points.push_back({std::max(run.factor_s, 1e-6), run.psnr_db, label});
+    passes.series[it->second].points.push_back({static_cast<double>(run.term_passes), run.psnr_db, label});
+  }
+  c.panels = {time, passes};
+  return c;
+}
+
 struct EvalArgs {
   std::string case_file;
   lfm::EvalOptions o;
   bool no_seams = false, no_float = false, json = false;
+  std::string chart;
 };
 
 const lfm::cli::Command eval_cmd{
@@ -34,6 +63,8 @@ const lfm::cli::Command eval_cmd{
       app.add_flag("--no-float", a->no_float, "skip the float (unquantized) renders");
       app.add_option("--threads", a->o.threads, "threads")->check(CLI::PositiveNumber);
       app.add_flag("--json", a->json, "print one JSON object");
+      app.add_option("--chart", a->chart,
+                     "also draw PSNR against factorization time and against passes (SVG, gnuplot)");
       return [a] {
         a->o.seams = !a->no_seams;
         a->o.with_float = !a->no_float;
@@ -80,6 +111,8 @@ const lfm::cli::Command eval_cmd{
                         s.partition.c_str(), s.method.c_str(), s.rank, s.seam_rmse, s.seam_pairs,
                         s.interior_rmse, s.interior_pairs);
         }
+        // Drawn after the results are out, so a chart that cannot be drawn loses nothing.
+        if (!a->chart.empty()) lfm::write_chart_svg(eval_chart(r, a->o.profile), a->chart);
         return lfm::cli::kExitOk;
       };
     }};

@@ -1,5 +1,6 @@
 // `lfm factor` (one matrix, step by step), `lfm stability` (the stability map) and
 // `lfm bench factor`. Thin: parsing and printing only; the methods live in ref/factor*.cpp.
+#include "ref/chart.h"
 #include "ref/cli/command.h"
 #include "ref/resample_io.h"
 #include "ref/factor_bench.h"
@@ -9,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -280,21 +282,53 @@ const lfm::cli::Command stability_cmd{
       };
     }};
 
+// Speed against accuracy: per matrix size, every method's relative error against its seconds,
+// one line per method and solver through the ranks K (an exact method's points lie on the
+// Eckart-Young bound, so the lines show mostly what each costs to get there).
+lfm::Chart factor_chart(const std::vector<FactorBenchRun>& runs) {
+  lfm::Chart c;
+  c.title = "lfm bench factor: relative error against time (median of repetitions)";
+  std::vector<std::pair<int, int>> sizes;
+  for (const FactorBenchRun& r : runs)
+    if (std::find(sizes.begin(), sizes.end(), std::make_pair(r.rows, r.cols)) == sizes.end())
+      sizes.emplace_back(r.rows, r.cols);
+  for (const auto& [rows, cols] : sizes) {
+    lfm::ChartPanel panel{std::to_string(rows) + " x " + std::to_string(cols), "seconds (log)",
+                          "relative error", true, false, {}};
+    for (const FactorBenchRun& r : runs) {
+      if (r.rows != rows || r.cols != cols) continue;
+      const std::string name = r.method + "/" + r.solver;
+      auto it = std::find_if(panel.series.begin(), panel.series.end(),
+                             [&](const lfm::ChartSeries& s) { return s.name == name; });
+      if (it == panel.series.end()) it = panel.series.insert(panel.series.end(), {name, {}});
+      it->points.push_back({std::max(r.seconds, 1e-9), r.rel_error, "K=" + std::to_string(r.rank)});
+    }
+    c.panels.push_back(panel);
+  }
+  return c;
+}
+
 const lfm::cli::Command bench_cmd{
     "bench", "factor",
     "time svd (dense, fast), nmf and power on 1000x1024 and 1000x256 matrices, K = 1..4",
     [](CLI::App& app) -> lfm::cli::Command::Action {
       auto as_json = std::make_shared<bool>(false);
       auto reps = std::make_shared<int>(3);
+      auto chart = std::make_shared<std::string>();
       app.add_flag("--json", *as_json, "print one JSON object with `runs`");
       app.add_option("--repetitions", *reps, "repetitions per run (the median is reported)")
           ->capture_default_str();
-      return [as_json, reps] {
+      app.add_option("--chart", *chart, "also draw relative error against time per size (SVG, gnuplot)");
+      return [as_json, reps, chart] {
         FactorBenchOptions bo;
         bo.repetitions = *reps;
         if (lfm::cli::progress_enabled())
           bo.progress = [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); };
         const std::vector<FactorBenchRun> runs = run_factor_bench(bo);
+        // Drawn after the results are printed, so a chart that cannot be drawn loses nothing.
+        auto draw = [&] {
+          if (!chart->empty()) lfm::write_chart_svg(factor_chart(runs), *chart);
+        };
         if (*as_json) {
           json arr = json::array();
           for (const FactorBenchRun& r : runs) {
@@ -312,6 +346,8 @@ const lfm::cli::Command bench_cmd{
           }
           json out = {{"bench", "factor"}, {"repetitions", *reps}, {"runs", std::move(arr)}};
           std::cout << out.dump(2) << "\n";
+          std::cout.flush();
+          draw();
           return lfm::cli::kExitOk;
         }
         std::printf("%-10s %2s %-11s %10s %8s %10s %12s %12s %6s %s\n", "size", "K", "method",
@@ -326,6 +362,8 @@ const lfm::cli::Command bench_cmd{
             std::printf(" %.5f (%.2fx)", r.seconds_to_1pct, r.ratio_1pct_to_fast_svd);
           std::printf("\n");
         }
+        std::fflush(stdout);
+        draw();
         return lfm::cli::kExitOk;
       };
     }};

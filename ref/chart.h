@@ -1,0 +1,46 @@
+// Charts of accuracy against cost (`lfm eval --chart`, `lfm bench factor --chart`): a plain
+// description of panels of labelled points, drawn by gnuplot (installed by build.sh) into an
+// SVG file. Drawing is the one thing done outside this program: the chart's numbers are
+// exactly those of the command's --json output.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace lfm {
+
+struct ChartPoint {
+  double x = 0, y = 0;
+  std::string label;  // written beside the point ("K=2"), may be empty
+};
+
+struct ChartSeries {
+  std::string name;  // the legend entry
+  std::vector<ChartPoint> points;  // joined by lines in this order
+};
+
+struct ChartPanel {
+  std::string title, x_label, y_label;
+  bool log_x = false, log_y = false;  // logarithmic axes need every value > 0
+  std::vector<ChartSeries> series;
+};
+
+struct Chart {
+  std::string title;
+  std::vector<ChartPanel> panels;  // side by side, left to right
+  int panel_width = 560, height = 440;  // pixels of the SVG canvas per panel / in all
+};
+
+// The gnuplot script that draws `chart` into `svg_path` (data inline). Throws
+// std::invalid_argument naming the panel, series and point for a NaN or infinite value, a
+// value <= 0 on a logarithmic axis, or an empty chart; text is reduced to printable ASCII
+// without quotes or backslashes so that it cannot break the script.
+std::string gnuplot_script(const Chart& chart, const std::filesystem::path& svg_path);
+
+// Draws `chart` into `svg_path` atomically (a temporary SVG beside it, renamed when gnuplot
+// succeeded). Throws std::runtime_error when gnuplot cannot be started ("install gnuplot-nox")
+// or fails (with its message), std::invalid_argument as gnuplot_script does.
+void write_chart_svg(const Chart& chart, const std::filesystem::path& svg_path);
+
+}  // namespace lfm
