@@ -16,8 +16,8 @@
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
 #endif
-#include <stdexcept>
 #include <new>
+#include <stdexcept>
 #include <thread>
 #include <vector>
 

@@ -2,6 +2,7 @@
 
 #include "ref/io_util.h"
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -10,7 +11,6 @@
 #include <sstream>
 #include <stdexcept>
 #include <sys/wait.h>
-#include <unistd.h>
 
 extern char** environ;
 
@@ -57,6 +57,12 @@ void check_value(double v, bool log_axis, const ChartPanel& panel, const ChartSe
 }
 
 }  // namespace
+
+ChartSeries& series_named(ChartPanel& panel, const std::string& name) {
+  for (ChartSeries& s : panel.series)
+    if (s.name == name) return s;
+  return panel.series.emplace_back(ChartSeries{name, {}});
+}
 
 std::string gnuplot_script(const Chart& chart, const std::filesystem::path& svg_path) {
   if (chart.panels.empty()) throw std::invalid_argument("chart '" + chart.title + "' has no panels");

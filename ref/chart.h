@@ -26,6 +26,10 @@ struct ChartPanel {
   std::vector<ChartSeries> series;
 };
 
+// The panel's series called `name`, appended (empty) the first time: series keep the order
+// in which their names were first seen.
+ChartSeries& series_named(ChartPanel& panel, const std::string& name);
+
 struct Chart {
   std::string title;
   std::vector<ChartPanel> panels;  // side by side, left to right

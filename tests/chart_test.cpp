@@ -122,3 +122,16 @@ TEST_CASE("write_chart_svg: gnuplot draws a complete SVG with every legend entry
   CHECK(!fs::exists(missing));
   fs::remove_all(dir);
 }
+
+TEST_CASE("series_named: one series per name, in first-seen order") {
+  lfm::ChartPanel p;
+  lfm::series_named(p, "svd").points.push_back({1, 2, "K=1"});
+  lfm::series_named(p, "nmf").points.push_back({1, 3, "K=1"});
+  lfm::series_named(p, "svd").points.push_back({2, 4, "K=2"});
+  REQUIRE(p.series.size() == 2);
+  CHECK(p.series[0].name == "svd");
+  CHECK(p.series[0].points.size() == 2);
+  CHECK(p.series[0].points[1].label == "K=2");
+  CHECK(p.series[1].name == "nmf");
+  CHECK(p.series[1].points.size() == 1);
+}

@@ -461,8 +461,7 @@ TEST_CASE("TileToImage: clamped_values and clamped_extrapolated count exactly th
       return v > 1 + kSlack || v < -1 - kSlack;
     };
     int own = 0, extrapolated = 0;
-    for (const lfm::BundleTerm& term : b.terms) {
-      if (!term.surface[0].present() && !term.surface[1].present()) continue;
+    for (const lfm::BundleTerm& term : b.terms) {  // absent parts read as 0 (signed_value)
       for (std::size_t t = 0; t < b.triangle_size.size(); ++t) {
         const int S = b.triangle_size[t];
         for (int j = 0; j < b.slots; ++j) {

@@ -7,7 +7,6 @@
 
 #include <cstdio>
 #include <iostream>
-#include <map>
 #include <memory>
 #include <thread>
 
@@ -25,17 +24,12 @@ lfm::Chart eval_chart(const lfm::EvalReport& r, const std::string& profile) {
                        "PSNR (dB)", true, false, {}};
   lfm::ChartPanel passes{"accuracy against rendering cost", "term passes per frame", "PSNR (dB)",
                          false, false, {}};
-  std::map<std::string, std::size_t> index;  // method -> series, in first-seen order
   for (const auto& run : r.runs) {
     if (run.partition != "vertex-centred") continue;
-    auto [it, added] = index.emplace(run.method, time.series.size());
-    if (added) {
-      time.series.push_back({run.method, {}});
-      passes.series.push_back({run.method, {}});
-    }
     const std::string label = "K=" + std::to_string(run.rank);
-    time.series[it->second].points.push_back({std::max(run.factor_s, 1e-6), run.psnr_db, label});
-    passes.series[it->second].points.push_back({static_cast<double>(run.term_passes), run.psnr_db, label});
+    lfm::series_named(time, run.method).points.push_back({std::max(run.factor_s, 1e-6), run.psnr_db, label});
+    lfm::series_named(passes, run.method)
+        .points.push_back({static_cast<double>(run.term_passes), run.psnr_db, label});
   }
   c.panels = {time, passes};
   return c;

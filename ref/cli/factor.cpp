@@ -295,14 +295,10 @@ lfm::Chart factor_chart(const std::vector<FactorBenchRun>& runs) {
   for (const auto& [rows, cols] : sizes) {
     lfm::ChartPanel panel{std::to_string(rows) + " x " + std::to_string(cols), "seconds (log)",
                           "relative error", true, false, {}};
-    for (const FactorBenchRun& r : runs) {
-      if (r.rows != rows || r.cols != cols) continue;
-      const std::string name = r.method + "/" + r.solver;
-      auto it = std::find_if(panel.series.begin(), panel.series.end(),
-                             [&](const lfm::ChartSeries& s) { return s.name == name; });
-      if (it == panel.series.end()) it = panel.series.insert(panel.series.end(), {name, {}});
-      it->points.push_back({std::max(r.seconds, 1e-9), r.rel_error, "K=" + std::to_string(r.rank)});
-    }
+    for (const FactorBenchRun& r : runs)
+      if (r.rows == rows && r.cols == cols)
+        lfm::series_named(panel, r.method + "/" + r.solver)
+            .points.push_back({std::max(r.seconds, 1e-9), r.rel_error, "K=" + std::to_string(r.rank)});
     c.panels.push_back(panel);
   }
   return c;
@@ -325,10 +321,6 @@ const lfm::cli::Command bench_cmd{
         if (lfm::cli::progress_enabled())
           bo.progress = [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); };
         const std::vector<FactorBenchRun> runs = run_factor_bench(bo);
-        // Drawn after the results are printed, so a chart that cannot be drawn loses nothing.
-        auto draw = [&] {
-          if (!chart->empty()) lfm::write_chart_svg(factor_chart(runs), *chart);
-        };
         if (*as_json) {
           json arr = json::array();
           for (const FactorBenchRun& r : runs) {
@@ -345,25 +337,24 @@ const lfm::cli::Command bench_cmd{
             arr.push_back(std::move(j));
           }
           json out = {{"bench", "factor"}, {"repetitions", *reps}, {"runs", std::move(arr)}};
-          std::cout << out.dump(2) << "\n";
-          std::cout.flush();
-          draw();
-          return lfm::cli::kExitOk;
-        }
-        std::printf("%-10s %2s %-11s %10s %8s %10s %12s %12s %6s %s\n", "size", "K", "method",
-                    "seconds", "GFLOP/s", "dense/this", "rel_error", "bound", "iters",
-                    "nmf: s to 1% (x fast svd)");
-        for (const FactorBenchRun& r : runs) {
-          std::string size = std::to_string(r.rows) + "x" + std::to_string(r.cols);
-          std::printf("%-10s %2d %-11s %10.5f %8.2f %10.1f %12.6g %12.6g %6d", size.c_str(),
-                      r.rank, (r.method + "/" + r.solver).c_str(), r.seconds, r.gflops,
-                      r.ratio_to_dense, r.rel_error, r.bound, r.iterations);
-          if (r.method == "nmf")
-            std::printf(" %.5f (%.2fx)", r.seconds_to_1pct, r.ratio_1pct_to_fast_svd);
-          std::printf("\n");
+          std::cout << out.dump(2) << std::endl;
+        } else {
+          std::printf("%-10s %2s %-11s %10s %8s %10s %12s %12s %6s %s\n", "size", "K", "method",
+                      "seconds", "GFLOP/s", "dense/this", "rel_error", "bound", "iters",
+                      "nmf: s to 1% (x fast svd)");
+          for (const FactorBenchRun& r : runs) {
+            std::string size = std::to_string(r.rows) + "x" + std::to_string(r.cols);
+            std::printf("%-10s %2d %-11s %10.5f %8.2f %10.1f %12.6g %12.6g %6d", size.c_str(),
+                        r.rank, (r.method + "/" + r.solver).c_str(), r.seconds, r.gflops,
+                        r.ratio_to_dense, r.rel_error, r.bound, r.iterations);
+            if (r.method == "nmf")
+              std::printf(" %.5f (%.2fx)", r.seconds_to_1pct, r.ratio_1pct_to_fast_svd);
+            std::printf("\n");
+          }
         }
         std::fflush(stdout);
-        draw();
+        // Drawn after the results are printed, so a chart that cannot be drawn loses nothing.
+        if (!chart->empty()) lfm::write_chart_svg(factor_chart(runs), *chart);
         return lfm::cli::kExitOk;
       };
     }};

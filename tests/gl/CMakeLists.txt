@@ -27,7 +27,8 @@ add_dependencies(lfm_gl lfm_gl_worker)
 # The libFuzzer targets for the draw-list readers and the rasterizer (clang only): the wire
 # format (lfm_fuzz_draw_list) and the .drawlist file format (lfm_fuzz_draw_list_file):
 #   CXX=clang++ cmake -S . -B build-fuzz -DLFM_FUZZ=ON -DLFM_BUILD_TESTS=OFF
-#   cmake --build build-fuzz --target lfm_fuzz_draw_list && build-fuzz/lfm_fuzz_draw_list -max_total_time=60
+#   cmake --build build-fuzz --target lfm_fuzz_draw_list lfm_fuzz_draw_list_file
+#   build-fuzz/lfm_fuzz_draw_list -max_total_time=60 CORPUS_DIR  (or lfm_fuzz_draw_list_file)
 if(LFM_FUZZ)
   foreach(target lfm_fuzz_draw_list lfm_fuzz_draw_list_file)
     add_executable(${target} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/main.cpp)
