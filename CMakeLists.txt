@@ -2,9 +2,9 @@ cmake_minimum_required(VERSION 3.25)
 project(lfm VERSION 0.1.0 LANGUAGES CXX)
 
 # lfm: a reference implementation of Light Field Mapping (Chen et al., SIGGRAPH 2002)
-# and an exact multi-pass rasterizer. Layout: raster/ (library lfm::raster), ref/ (library
-# lfm::ref and the `lfm` program in ref/cli/), tests/ (doctest tests, tests/gl/ the OpenGL
-# cross-check, tests/bench/ benchmarks).
+# and an exact multi-pass rasterizer. Layout: raster/ (library lfm::raster, the bottom layer),
+# ref/ (library lfm::ref, grouped by pipeline phase; ref/gl/ the OpenGL harness, ref/bench/
+# the benchmark workloads, ref/cli/ the `lfm` program), tests/ (doctest tests only).
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -19,14 +19,14 @@ include(GNUInstallDirs)
 # multiply-add rounds once where the reference model rounds twice), no -march=native in the
 # default build. LFM_NATIVE=ON gives a separate native build for benchmarks only.
 option(LFM_NATIVE "Build with -march=native (benchmarks only; not portable)" OFF)
-option(LFM_WITH_GL "Build the OSMesa/EGL cross-check (tests/gl)" ON)
+option(LFM_WITH_GL "Build the OSMesa/EGL cross-check (ref/gl)" ON)
 option(LFM_BUILD_TESTS "Build the doctest test suite" ON)
 add_compile_options(-Wall -Wextra -ffp-contract=off -fno-fast-math)
 if(LFM_NATIVE)
   add_compile_options(-march=native)
 endif()
 # A separate fuzzing build (clang): every library instrumented for libFuzzer, ASan and UBSan;
-# tests/gl/CMakeLists.txt adds the lfm_fuzz_draw_list target.
+# ref/gl/CMakeLists.txt adds the lfm_fuzz_draw_list target.
 option(LFM_FUZZ "Build the libFuzzer target lfm_fuzz_draw_list (needs clang)" OFF)
 if(LFM_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined)
@@ -57,13 +57,11 @@ find_package(spectra REQUIRED)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
-add_subdirectory(raster)
 if(LFM_WITH_GL)
   pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
   pkg_check_modules(EGL IMPORTED_TARGET egl)
-  add_subdirectory(tests/gl)
 endif()
-add_subdirectory(tests/bench)
+add_subdirectory(raster)
 add_subdirectory(ref)
 if(LFM_SANITIZE)
   # Instrumented static libraries need the sanitizer runtimes wherever they are linked, and
@@ -85,7 +83,7 @@ endif()
 # Installation: find_package(lfm) gives lfm::raster and lfm::ref.
 include(CMakePackageConfigHelpers)
 install(EXPORT lfmTargets NAMESPACE lfm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/lfm)
-configure_package_config_file(cmake/lfmConfig.cmake.in ${CMAKE_BINARY_DIR}/lfmConfig.cmake
+configure_package_config_file(ref/lfmConfig.cmake.in ${CMAKE_BINARY_DIR}/lfmConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/lfm)
 write_basic_package_version_file(${CMAKE_BINARY_DIR}/lfmConfigVersion.cmake
   COMPATIBILITY SameMajorVersion)

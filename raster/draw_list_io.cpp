@@ -1,8 +1,7 @@
 #include "raster/draw_list_io.h"
 
-#include <unistd.h>
+#include "raster/atomic_file.h"
 
-#include <atomic>
 #include <bit>
 #include <cerrno>
 #include <charconv>
@@ -469,32 +468,7 @@ DrawList decode_draw_list(const std::uint8_t* data, std::size_t size,
 
 void write_draw_list(const DrawList& list, const std::string& path) {
   const std::vector<std::uint8_t> bytes = encode_draw_list(list);
-  static std::atomic<unsigned> counter{0};
-  const std::filesystem::path target(path);
-  std::filesystem::path tmp = target;
-  tmp += ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter.fetch_add(1));
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out)
-      throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno) +
-                               " (does the folder exist and is it writable?)");
-    out.write(reinterpret_cast<const char*>(bytes.data()),
-              static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out) {
-      out.close();
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw std::runtime_error("cannot write " + path + ": write failed (disk full?)");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, target, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    throw std::runtime_error("cannot write " + path + ": rename failed: " + ec.message());
-  }
+  write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 DrawList read_draw_list(const std::string& path) {

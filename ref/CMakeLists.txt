@@ -1,6 +1,23 @@
-# lfm::ref — the LFM stages, one file per stage (see README "Architecture").
-file(GLOB LFM_REF_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-file(GLOB LFM_REF_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.h)
+# lfm::ref — the LFM stages, one file per stage, grouped by phase in the order the data flows
+# (see README "Architecture"). Each folder depends only on the folders above it in this list.
+set(LFM_REF_PHASES
+  base           # files, images, text matrices, charts: no LFM knowledge
+  scene          # case, material, mesh (ParseSDF), calibration (ReadCalibFile), frames (GenVerInfo)
+  scanner        # the emulated scanner: photographs and ground truth from a case
+  resampling     # CalcVisibility, ResampleLF, view maps, decomposition, CheckResampling, files
+  factorization  # SVD/PCA, NMF, power iteration; CalcDecomp over every matrix
+  bundle         # TileToImage and the bundle format
+  render         # a bundle and a camera become a pass plan and a draw list
+  compare        # verify: comparing two images, exactly or within a tolerance
+  pipeline       # the spine: one function per stage, in data-flow order
+  tools)         # built on the stages: golden images, eval, the stability map
+set(LFM_REF_SOURCES)
+foreach(phase ${LFM_REF_PHASES})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${phase}/*.cpp)
+  file(GLOB headers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${phase}/*.h)
+  list(APPEND LFM_REF_SOURCES ${sources})
+  install(FILES ${headers} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ref/${phase})
+endforeach()
 add_library(lfm_ref ${LFM_REF_SOURCES})
 add_library(lfm::ref ALIAS lfm_ref)
 set_target_properties(lfm_ref PROPERTIES EXPORT_NAME ref OUTPUT_NAME lfm_ref)
@@ -17,7 +34,13 @@ target_include_directories(lfm_ref PRIVATE ${CRYPTO_INCLUDE_DIRS})
 target_link_libraries(lfm_ref PRIVATE ${CRYPTO_LINK_LIBRARIES})
 install(TARGETS lfm_ref EXPORT lfmTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(FILES ${LFM_REF_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ref)
+
+# The OpenGL harness (worker program, wire format, random scenes, comparison, cross-check) and
+# the benchmark workloads are part of the tool, not of the tests.
+if(LFM_WITH_GL)
+  add_subdirectory(gl)
+endif()
+add_subdirectory(bench)
 
 # The `lfm` program: one tool, many subcommands. Each ref/cli/*.cpp registers its own
 # subcommands (see cli/command.h), so the CLI stays thin and files do not collide.

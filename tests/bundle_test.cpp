@@ -1,11 +1,11 @@
 // The bundle (bundle.h): write_bundle / read_bundle round trip, the write order that makes a
 // folder with a manifest complete, and corrupted manifests, each refused with a message that
 // names manifest.json and the field (never a crash).
-#include "ref/bundle.h"
-#include "ref/calibration.h"
-#include "ref/frames.h"
-#include "ref/io_util.h"
-#include "ref/tiling.h"
+#include "ref/base/files.h"
+#include "ref/bundle/bundle.h"
+#include "ref/bundle/tiling.h"
+#include "ref/scene/calibration.h"
+#include "ref/scene/frames.h"
 #include "synthetic_light_field.h"
 
 #include <doctest/doctest.h>
@@ -37,7 +37,7 @@ fs::path temp_dir(const std::string& tag) {
 // negative parts, an owner without views, a background and two cameras (one with skew and an
 // off-centre principal point).
 lfm::Bundle make_bundle(int rank = 2, std::uint64_t seed = 31) {
-  const lfm::ResampledLightField lf = lfm::test::grid_field(lfm::Partition::kVertexCentred, 1.0, seed, true);
+  const lfm::ResampledLightField lf = lfm::test::grid_field(lfm::Partition::vertex_centred, 1.0, seed, true);
   const lfm::LightFieldFactors f = lfm::test::factor_field(lf, lfm::factor::Method::svd, rank);
   lfm::Bundle b = lfm::TileToImage(lf, lfm::GenVerInfo(lf.mesh), f);
   b.name = "grid";

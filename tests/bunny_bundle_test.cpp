@@ -4,12 +4,13 @@
 // bunny takes half a minute, and every check below shares that bundle.
 #include "raster/execute.h"
 #include "raster/profile.h"
-#include "ref/framebuffer_image.h"
-#include "ref/process.h"
-#include "ref/render.h"
-#include "ref/verify.h"
+#include "ref/base/framebuffer_image.h"
+#include "ref/compare/plan_tolerance.h"
+#include "ref/compare/verify.h"
+#include "ref/pipeline/pipeline.h"
+#include "ref/render/render.h"
 #ifdef LFM_WITH_GL
-#include "tests/gl/gl_render.h"
+#include "ref/gl/gl_render.h"
 #endif
 
 #include <doctest/doctest.h>
@@ -42,10 +43,10 @@ TEST_CASE("bunny bundle: Mesa drivers match their profiles, verify --tolerance a
   po.factor.rank = 3;
   po.float_atlases = false;
   lfm::StageTimes times;
-  std::optional<lfm::Case> c;
-  lfm::ResampledLightField lf = lfm::resample_input(std::string(LFM_SOURCE_DIR) + "/cases/bunny.json",
-                                                    tmp / "capture", po.resample, &c, &times);
-  const lfm::Bundle b = lfm::bundle_light_field(lf, c, po, &times, nullptr, true);
+  const lfm::PipelineInput in = lfm::read_input(std::string(LFM_SOURCE_DIR) + "/cases/bunny.json",
+                                                tmp / "capture", 2, false, &times);
+  lfm::ResampledLightField lf = lfm::resample_input(in, po.resample, &times);
+  const lfm::Bundle b = lfm::bundle_light_field(lf, in, po, &times, nullptr, true);
   fs::remove_all(tmp);
   REQUIRE(b.cameras.size() >= 3);
   bool has_subtract = false;
@@ -62,13 +63,13 @@ TEST_CASE("bunny bundle: Mesa drivers match their profiles, verify --tolerance a
     const lfm::ImageU8 broken = lfm::render_frame(b, front, lfm::raster::profile_exact(), f);
     const lfm::VerifyResult r = verify_auto(expected, broken, map);
     std::printf("%-22s %-7s %8d %15lld\n", std::string(lfm::to_string(f)).c_str(),
-                r.status == lfm::VerifyStatus::kPass ? "MISSED" : "caught", r.max_diff,
+                r.status == lfm::VerifyStatus::pass ? "MISSED" : "caught", r.max_diff,
                 static_cast<long long>(r.over_threshold));
-    CHECK_MESSAGE(r.status != lfm::VerifyStatus::kPass, "fault not detected: ", lfm::to_string(f));
+    CHECK_MESSAGE(r.status != lfm::VerifyStatus::pass, "fault not detected: ", lfm::to_string(f));
   }
   // The fault-free renderer itself passes (the check can pass at all).
   CHECK(verify_auto(expected, lfm::render_frame(b, front, lfm::raster::profile_exact()), map).status ==
-        lfm::VerifyStatus::kPass);
+        lfm::VerifyStatus::pass);
 
 #ifdef LFM_WITH_GL
   for (const char* driver : {"llvmpipe", "softpipe"}) {
@@ -92,9 +93,9 @@ TEST_CASE("bunny bundle: Mesa drivers match their profiles, verify --tolerance a
       const lfm::VerifyResult r =
           verify_auto(exact, lfm::bottom_up_rgba_to_image(gl.width, gl.height, gl.color.data(), true), lfm::plan_tolerance_map(b, cam.view));
       std::printf("%-9s %-11s exact vs GL: %s, max diff %d, identical %.4f, PSNR %.2f dB\n", driver,
-                  cam.name.c_str(), r.status == lfm::VerifyStatus::kPass ? "pass" : "FAIL", r.max_diff,
+                  cam.name.c_str(), r.status == lfm::VerifyStatus::pass ? "pass" : "FAIL", r.max_diff,
                   r.identical_fraction, r.psnr_db.value_or(999));
-      CHECK(r.status == lfm::VerifyStatus::kPass);
+      CHECK(r.status == lfm::VerifyStatus::pass);
     }
   }
 #endif

@@ -1,6 +1,6 @@
 // ReadCalibFile / WriteCalibFile (calibration.h), the camera model, and image IO (image_io.h).
-#include "ref/calibration.h"
-#include "ref/image_io.h"
+#include "ref/base/image_io.h"
+#include "ref/scene/calibration.h"
 
 #include <doctest/doctest.h>
 

@@ -1,11 +1,11 @@
 // The emulated scanner (capture.h), its materials (material.h) and case files (case.h).
-#include "ref/calibration.h"
-#include "ref/capture.h"
-#include "ref/case.h"
-#include "ref/image_io.h"
-#include "ref/io_util.h"
-#include "ref/material.h"
-#include "ref/mesh.h"
+#include "ref/base/files.h"
+#include "ref/base/image_io.h"
+#include "ref/scanner/capture.h"
+#include "ref/scene/calibration.h"
+#include "ref/scene/case.h"
+#include "ref/scene/material.h"
+#include "ref/scene/mesh.h"
 
 #include <doctest/doctest.h>
 
@@ -113,9 +113,9 @@ TEST_CASE("rendered pixels equal the material at the exact surface point") {
   s.mesh.vertices = {{-1, -1, 0}, {1, -1, 0}, {0, 1, 0}};
   s.mesh.triangles = {{0, 1, 2}};
   s.frames = lfm::GenVerInfo(s.mesh);
-  s.material.pattern = lfm::AlbedoPattern::kConstant;
+  s.material.pattern = lfm::AlbedoPattern::constant;
   s.material.albedo_a = {0.5, 0.4, 0.3};
-  s.material.gloss = lfm::GlossModel::kBlinnPhong;
+  s.material.gloss = lfm::GlossModel::blinn_phong;
   s.material.specular = {0.2, 0.2, 0.2};
   s.material.shininess = 10;
   s.material.lights = {{{0.5, 0.5, 3}, {20, 20, 20}}};
@@ -155,7 +155,7 @@ TEST_CASE("rendered pixels equal the material at the exact surface point") {
 
 TEST_CASE("materials: Lambert, Blinn-Phong and Ward against hand-computed values") {
   lfm::Material m;
-  m.pattern = lfm::AlbedoPattern::kConstant;
+  m.pattern = lfm::AlbedoPattern::constant;
   m.albedo_a = {0.6, 0.6, 0.6};
   m.lights = {{{0, 0, 2}, {8, 8, 8}}};
   const Eigen::Vector3d P(0, 0, 0), n(0, 0, 1);
@@ -167,25 +167,25 @@ TEST_CASE("materials: Lambert, Blinn-Phong and Ward against hand-computed values
   CHECK(lfm::shade(m, P, n, -n, {})[0] == doctest::Approx(0.06));
   m.ambient = {0, 0, 0};
   // Blinn-Phong, view at 60 degrees in the x-z plane: h at 30 degrees, n.h = cos 30.
-  m.gloss = lfm::GlossModel::kBlinnPhong;
+  m.gloss = lfm::GlossModel::blinn_phong;
   m.specular = {0.5, 0.5, 0.5};
   m.shininess = 20;
   const Eigen::Vector3d view(std::sin(kPi / 3), 0, std::cos(kPi / 3));
   const double bp = 0.5 * (20 + 8) / (8 * kPi) * std::pow(std::cos(kPi / 6), 20);
   CHECK(lfm::shade(m, P, n, view, {})[0] == doctest::Approx(2 * (0.6 / kPi + bp)).epsilon(1e-12));
   // Ward (isotropic): tan^2(30 deg) = 1/3, sqrt(n.l n.v) = sqrt(0.5).
-  m.gloss = lfm::GlossModel::kWard;
+  m.gloss = lfm::GlossModel::ward;
   m.roughness = 0.3;
   const double ward = 0.5 * std::exp(-(1.0 / 3) / 0.09) / (4 * kPi * 0.09 * std::sqrt(0.5));
   CHECK(lfm::shade(m, P, n, view, {})[0] == doctest::Approx(2 * (0.6 / kPi + ward)).epsilon(1e-12));
   // Albedo patterns.
-  m.pattern = lfm::AlbedoPattern::kSines;
+  m.pattern = lfm::AlbedoPattern::sines;
   m.albedo_a = {0, 0, 0};
   m.albedo_b = {1, 1, 1};
   m.pattern_scale = 4;
   CHECK(lfm::albedo_at(m, {1, 1, 1})[0] == doctest::Approx(1.0));  // sin(pi/2)^3 = 1
   CHECK(lfm::albedo_at(m, {1, 1, 3})[0] == doctest::Approx(0.0));  // one factor sin(3pi/2) = -1
-  m.pattern = lfm::AlbedoPattern::kChecker;
+  m.pattern = lfm::AlbedoPattern::checker;
   m.pattern_scale = 1;
   CHECK(lfm::albedo_at(m, {0.5, 0.5, 0.5})[0] != lfm::albedo_at(m, {1.5, 0.5, 0.5})[0]);
   CHECK(lfm::albedo_at(m, {0.5, 0.5, 0.5})[0] == lfm::albedo_at(m, {1.5, 1.5, 0.5})[0]);
@@ -214,7 +214,7 @@ TEST_CASE("rig: Fibonacci placement at the distance, hemisphere above, distinct 
   lfm::Case c = lfm::read_case(case_path("bunny.json"));
   const lfm::Mesh mesh = lfm::ParseSDF(c.mesh_path);
   const Eigen::Vector3d target = lfm::bounds(mesh).center();
-  for (auto layout : {lfm::RigLayout::kSphere, lfm::RigLayout::kHemisphere}) {
+  for (auto layout : {lfm::RigLayout::sphere, lfm::RigLayout::hemisphere}) {
     c.rig.layout = layout;
     const auto views = lfm::rig_cameras(c, mesh);
     REQUIRE(views.size() == 300);
@@ -223,7 +223,7 @@ TEST_CASE("rig: Fibonacci placement at the distance, hemisphere above, distinct 
     for (std::size_t i = 0; i < views.size(); ++i) {
       const Eigen::Vector3d d = views[i].center() - target;
       CHECK(d.norm() == doctest::Approx(30.0));
-      if (layout == lfm::RigLayout::kHemisphere) CHECK(d.y() > 0);
+      if (layout == lfm::RigLayout::hemisphere) CHECK(d.y() > 0);
       mean += d / 30.0;
       CHECK(views[i].project(target)->x() == doctest::Approx(255.5));
       for (std::size_t j = 0; j < i; ++j)
@@ -231,8 +231,8 @@ TEST_CASE("rig: Fibonacci placement at the distance, hemisphere above, distinct 
     }
     // A Fibonacci lattice is nearly uniform: no two of 300 points closer than half the mean
     // spacing sqrt(4 pi / 300) (on the unit sphere, times the distance).
-    CHECK(min_sep > 0.5 * 30 * std::sqrt(4 * kPi / 300) * (layout == lfm::RigLayout::kSphere ? 1 : 0.7));
-    if (layout == lfm::RigLayout::kSphere) CHECK(mean.norm() / 300 < 0.01);
+    CHECK(min_sep > 0.5 * 30 * std::sqrt(4 * kPi / 300) * (layout == lfm::RigLayout::sphere ? 1 : 0.7));
+    if (layout == lfm::RigLayout::sphere) CHECK(mean.norm() / 300 < 0.01);
     CHECK(views[7].image == "images/view_0007.png");
   }
 }

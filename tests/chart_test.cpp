@@ -1,8 +1,7 @@
-// ref/chart.h: the gnuplot script holds exactly the given numbers, refuses what it cannot
+// ref/base/chart.h: the gnuplot script holds exactly the given numbers, refuses what it cannot
 // draw, cannot be broken by text, and write_chart_svg writes a complete SVG or nothing.
-#include "ref/chart.h"
-
-#include "ref/io_util.h"
+#include "ref/base/chart.h"
+#include "ref/base/files.h"
 
 #include <doctest/doctest.h>
 

@@ -1,13 +1,14 @@
 // Vertex-centred and triangle-centred matrices (decomposition.h), their files (resample_io.h)
 // and CheckResampling (check.h): hand-made light fields whose every entry is known, and the
 // cube case end to end (capture, resample, write, check, and the check failing on damage).
-#include "ref/capture.h"
-#include "ref/case.h"
-#include "ref/check.h"
-#include "ref/decomposition.h"
-#include "ref/io_util.h"
-#include "ref/resample_io.h"
-#include "ref/resampling.h"
+#include "ref/base/files.h"
+#include "ref/pipeline/pipeline.h"
+#include "ref/resampling/check.h"
+#include "ref/resampling/decomposition.h"
+#include "ref/resampling/resample_io.h"
+#include "ref/resampling/resampling.h"
+#include "ref/scanner/capture.h"
+#include "ref/scene/case.h"
 
 #include <doctest/doctest.h>
 #include <nlohmann/json.hpp>
@@ -57,10 +58,10 @@ lfm::ResampledLightField quad_field(lfm::Partition p, bool same_points_everywher
   }
   lf.value_min = 0;
   lf.value_max = 1;
-  const int owners = p == lfm::Partition::kVertexCentred ? 4 : 2;
+  const int owners = p == lfm::Partition::vertex_centred ? 4 : 2;
   for (int o = 0; o < owners; ++o) {
     std::vector<int> views;
-    if (p == lfm::Partition::kVertexCentred) {
+    if (p == lfm::Partition::vertex_centred) {
       // The views that see every triangle of the ring: vertex 3 has only triangle 1.
       views = o == 3 ? std::vector<int>{0, 1, 2, 3, 4, 5} : std::vector<int>{0, 1, 2, 3, 4};
     } else {
@@ -79,7 +80,7 @@ lfm::ResampledLightField quad_field(lfm::Partition p, bool same_points_everywher
 }  // namespace
 
 TEST_CASE("vertex-centred F_v: row map, column map and every entry hat x blend") {
-  const lfm::ResampledLightField lf = quad_field(lfm::Partition::kVertexCentred, false, 7);
+  const lfm::ResampledLightField lf = quad_field(lfm::Partition::vertex_centred, false, 7);
   CHECK(lfm::matrix_count(lf) == 4);
   for (int v = 0; v < 4; ++v) {
     const lfm::LightFieldMatrix m = lfm::light_field_matrix(lf, v);
@@ -129,10 +130,10 @@ TEST_CASE("vertex-centred F_v: row map, column map and every entry hat x blend")
 TEST_CASE("the three weighted parts of a triangle sum back to its texture") {
   // Same view points at every vertex: all four maps blend alike, so for every column the rows
   // of triangle t in F_a + F_b + F_c equal the blended texture of t (to float rounding).
-  const lfm::ResampledLightField lf = quad_field(lfm::Partition::kVertexCentred, true, 11);
+  const lfm::ResampledLightField lf = quad_field(lfm::Partition::vertex_centred, true, 11);
   const lfm::Decomposition d = lfm::CalcDecomp(lf);
   const lfm::ResampledLightField tc = [&] {
-    lfm::ResampledLightField x = quad_field(lfm::Partition::kTriangleCentred, true, 11);
+    lfm::ResampledLightField x = quad_field(lfm::Partition::triangle_centred, true, 11);
     return x;
   }();
   for (int t = 0; t < 2; ++t) {
@@ -162,7 +163,7 @@ TEST_CASE("the three weighted parts of a triangle sum back to its texture") {
 }
 
 TEST_CASE("triangle-centred matrices are unweighted blends on the triangle's own view map") {
-  const lfm::ResampledLightField lf = quad_field(lfm::Partition::kTriangleCentred, false, 5);
+  const lfm::ResampledLightField lf = quad_field(lfm::Partition::triangle_centred, false, 5);
   CHECK(lfm::matrix_count(lf) == 2);
   for (int t = 0; t < 2; ++t) {
     const lfm::LightFieldMatrix m = lfm::light_field_matrix(lf, t);
@@ -182,29 +183,29 @@ TEST_CASE("triangle-centred matrices are unweighted blends on the triangle's own
 
 TEST_CASE("check_light_field finds damage") {
   SUBCASE("non-finite sample") {
-    lfm::ResampledLightField lf = quad_field(lfm::Partition::kVertexCentred, false, 3);
+    lfm::ResampledLightField lf = quad_field(lfm::Partition::vertex_centred, false, 3);
     lf.textures[1].samples[17] = NAN;
     const auto r = lfm::check_light_field(lf);
     CHECK_FALSE(r.ok);
     CHECK(r.failure_count >= 1);
   }
   SUBCASE("sample outside the value range") {
-    lfm::ResampledLightField lf = quad_field(lfm::Partition::kVertexCentred, false, 3);
+    lfm::ResampledLightField lf = quad_field(lfm::Partition::vertex_centred, false, 3);
     lf.textures[0].samples[2] = 1.5f;
     CHECK_FALSE(lfm::check_light_field(lf).ok);
   }
   SUBCASE("blend weights that do not sum to 1") {
-    lfm::ResampledLightField lf = quad_field(lfm::Partition::kVertexCentred, false, 3);
+    lfm::ResampledLightField lf = quad_field(lfm::Partition::vertex_centred, false, 3);
     lf.view_maps[2].blends[5].weight[0] += 0.01;
     CHECK_FALSE(lfm::check_light_field(lf).ok);
   }
   SUBCASE("a view map holding a view that misses a ring triangle") {
-    lfm::ResampledLightField lf = quad_field(lfm::Partition::kVertexCentred, false, 3);
+    lfm::ResampledLightField lf = quad_field(lfm::Partition::vertex_centred, false, 3);
     lf.textures[0].views = {0, 1, 2, 3, 5};
     CHECK_FALSE(lfm::check_light_field(lf).ok);
   }
   SUBCASE("a size class that breaks the rule") {
-    lfm::ResampledLightField lf = quad_field(lfm::Partition::kVertexCentred, false, 3);
+    lfm::ResampledLightField lf = quad_field(lfm::Partition::vertex_centred, false, 3);
     lf.textures[1].longest_edge_px = 2;  // would be size 4
     CHECK_FALSE(lfm::check_light_field(lf).ok);
   }
@@ -212,13 +213,13 @@ TEST_CASE("check_light_field finds damage") {
 
 TEST_CASE("files: .lfmat and .lfr round trip bit for bit; damaged files are refused") {
   const fs::path dir = temp_dir("io");
-  const lfm::ResampledLightField lf = quad_field(lfm::Partition::kVertexCentred, false, 9);
+  const lfm::ResampledLightField lf = quad_field(lfm::Partition::vertex_centred, false, 9);
   const lfm::LightFieldMatrix m = lfm::light_field_matrix(lf, 2);
   const fs::path mf = dir / "m.lfmat";
-  lfm::write_light_field_matrix(m, lfm::MatrixFileKind::kVertexCentred, mf);
+  lfm::write_light_field_matrix(m, lfm::MatrixFileKind::vertex_centred, mf);
   lfm::MatrixFileKind kind;
   const lfm::LightFieldMatrix back = lfm::read_light_field_matrix(mf, &kind);
-  CHECK(kind == lfm::MatrixFileKind::kVertexCentred);
+  CHECK(kind == lfm::MatrixFileKind::vertex_centred);
   CHECK(back.owner == 2);
   CHECK(back.columns == m.columns);
   for (int ch = 0; ch < 3; ++ch) CHECK(back.channel[ch] == m.channel[ch]);
@@ -262,16 +263,16 @@ TEST_CASE("files: .lfmat and .lfr round trip bit for bit; damaged files are refu
 TEST_CASE("cube case end to end: resample, keep intermediates, lfm check passes; damage fails") {
   const fs::path dir = temp_dir("cube");
   const lfm::Case c = lfm::read_case(std::string(LFM_SOURCE_DIR) + "/cases/cube.json");
-  lfm::capture(c, (dir / "capture").string(), 2);
+  const lfm::PipelineInput in = lfm::read_input(c.file, dir / "capture", 2, false);
   lfm::ResampleOptions o;
   o.sizes = {4, 8, 16};  // keeps the kept matrices small (the cube's faces are large)
   o.view_resolution = 8;
   o.threads = 2;
-  for (lfm::Partition p : {lfm::Partition::kVertexCentred, lfm::Partition::kTriangleCentred}) {
+  for (lfm::Partition p : {lfm::Partition::vertex_centred, lfm::Partition::triangle_centred}) {
     o.partition = p;
-    const lfm::ResampledLightField lf = lfm::resample_capture(dir / "capture", o);
+    const lfm::ResampledLightField lf = lfm::resample_input(in, o);
     CHECK(lf.diag.triangles_unseen == 0);
-    const fs::path out = dir / (p == lfm::Partition::kVertexCentred ? "vc" : "tc");
+    const fs::path out = dir / (p == lfm::Partition::vertex_centred ? "vc" : "tc");
     lfm::write_resample_outputs(lf, out, true, 2);
     const lfm::CheckReport r = lfm::CheckResampling(out);
     INFO(r.summary());
@@ -294,13 +295,13 @@ TEST_CASE("cube case end to end: resample, keep intermediates, lfm check passes;
     CHECK_FALSE(lfm::CheckResampling(vc).ok);
   }
   SUBCASE("a missing matrix file") {
-    fs::remove(vc / lfm::matrix_file_name(lfm::Partition::kVertexCentred, 3));
+    fs::remove(vc / lfm::matrix_file_name(lfm::Partition::vertex_centred, 3));
     const auto r = lfm::CheckResampling(vc);
     CHECK_FALSE(r.ok);
     CHECK(r.failures.front().find("vertex_00003") != std::string::npos);
   }
   SUBCASE("a changed matrix entry") {
-    const fs::path f = vc / lfm::matrix_file_name(lfm::Partition::kVertexCentred, 1);
+    const fs::path f = vc / lfm::matrix_file_name(lfm::Partition::vertex_centred, 1);
     std::string bytes = lfm::read_file(f);
     bytes[bytes.size() - 7] ^= 0x10;
     lfm::write_file_atomic(f, bytes);

@@ -1,11 +1,10 @@
 // Factorization stage: every method against the Eckart-Young bound, NMF's guarantees, power
 // iteration against SVD, bad input, determinism across runs and threads, the sign rule, the
 // hand-made matrices in cases/matrices, and the text matrix format.
-#include "ref/factorization.h"
-
-#include "ref/factor_detail.h"
-#include "ref/matrix_io.h"
-#include "ref/stability.h"
+#include "ref/base/matrix_io.h"
+#include "ref/factorization/factor_detail.h"
+#include "ref/factorization/factorization.h"
+#include "ref/tools/stability.h"
 
 #include <doctest/doctest.h>
 

@@ -1,13 +1,13 @@
-// Golden images (ref/golden.h): SHA-256, the golden-folder comparison, the cameras of a case,
+// Golden images (ref/tools/golden.h): SHA-256, the golden-folder comparison, the cameras of a case,
 // and generation of the small cases independent of thread count and run order. The real
 // `lfm golden --check` of the committed golden/ (bunny included) is a separate ctest test.
-#include "ref/calibration.h"
-#include "ref/capture.h"
-#include "ref/case.h"
-#include "ref/golden.h"
-#include "ref/image_io.h"
-#include "ref/io_util.h"
-#include "ref/mesh.h"
+#include "ref/base/files.h"
+#include "ref/base/image_io.h"
+#include "ref/scanner/capture.h"
+#include "ref/scene/calibration.h"
+#include "ref/scene/case.h"
+#include "ref/scene/mesh.h"
+#include "ref/tools/golden.h"
 
 #include <doctest/doctest.h>
 

@@ -1,6 +1,6 @@
 // ParseSDF (mesh.h) cleaning rules and GenVerInfo (frames.h) normals and frames.
-#include "ref/frames.h"
-#include "ref/mesh.h"
+#include "ref/scene/frames.h"
+#include "ref/scene/mesh.h"
 
 #include <doctest/doctest.h>
 

@@ -2,7 +2,7 @@
 // profile and thread count; invalid draw lists are refused with a message, degenerate
 // geometry is dropped, never a crash.
 #include "raster/execute.h"
-#include "tests/gl/random_scenes.h"
+#include "ref/gl/random_scenes.h"
 
 #include <doctest/doctest.h>
 

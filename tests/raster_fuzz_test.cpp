@@ -4,8 +4,8 @@
 // values. No input may crash, and every list that validates must execute with the plain and
 // fused executors agreeing.
 #include "raster/draw_list_io.h"
-#include "tests/gl/fuzz_draw_list.h"
-#include "tests/gl/random_scenes.h"
+#include "ref/gl/fuzz_draw_list.h"
+#include "ref/gl/random_scenes.h"
 
 #include <doctest/doctest.h>
 

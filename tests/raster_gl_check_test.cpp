@@ -6,11 +6,11 @@
 
 #include "raster/execute.h"
 #include "raster/profile.h"
-#include "tests/gl/compare.h"
-#include "tests/gl/cross_check.h"
-#include "tests/gl/gl_render.h"
-#include "tests/gl/gl_wire.h"
-#include "tests/gl/random_scenes.h"
+#include "ref/gl/compare.h"
+#include "ref/gl/cross_check.h"
+#include "ref/gl/gl_render.h"
+#include "ref/gl/gl_wire.h"
+#include "ref/gl/random_scenes.h"
 
 #include <doctest/doctest.h>
 

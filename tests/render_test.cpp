@@ -5,9 +5,9 @@
 // actually wrote. The cube case (captured and processed in ~0.2 s) gives a real bundle.
 #include "raster/execute.h"
 #include "raster/profile.h"
-#include "ref/process.h"
-#include "ref/framebuffer_image.h"
-#include "ref/render.h"
+#include "ref/base/framebuffer_image.h"
+#include "ref/pipeline/pipeline.h"
+#include "ref/render/render.h"
 
 #include <doctest/doctest.h>
 
@@ -76,10 +76,10 @@ lfm::Bundle cube_bundle(lfm::factor::Method method = lfm::factor::Method::svd) {
   po.resample.threads = 2;
   po.factor.method = method;
   po.factor.rank = 2;
-  std::optional<lfm::Case> c;
-  lfm::ResampledLightField lf = lfm::resample_input(std::string(LFM_SOURCE_DIR) + "/cases/cube.json",
-                                                    dir / "capture", po.resample, &c, nullptr);
-  lfm::Bundle b = lfm::bundle_light_field(lf, c, po, nullptr);
+  const lfm::PipelineInput in =
+      lfm::read_input(std::string(LFM_SOURCE_DIR) + "/cases/cube.json", dir / "capture", 2, false);
+  lfm::ResampledLightField lf = lfm::resample_input(in, po.resample);
+  lfm::Bundle b = lfm::bundle_light_field(lf, in, po);
   fs::remove_all(dir);
   b.background = {10, 20, 30};
   return b;

@@ -2,15 +2,15 @@
 // projection with distortion and bilinear sampling against images whose values are known at
 // every point; a diffuse plane whose resampled texels and matrix columns match the analytic
 // albedo x shading; determinism across thread counts.
-#include "ref/calibration.h"
-#include "ref/decomposition.h"
-#include "ref/frames.h"
-#include "ref/image_io.h"
-#include "ref/io_util.h"
-#include "ref/material.h"
-#include "ref/resample_io.h"
-#include "ref/resampling.h"
-#include "ref/visibility.h"
+#include "ref/base/files.h"
+#include "ref/base/image_io.h"
+#include "ref/resampling/decomposition.h"
+#include "ref/resampling/resample_io.h"
+#include "ref/resampling/resampling.h"
+#include "ref/resampling/visibility.h"
+#include "ref/scene/calibration.h"
+#include "ref/scene/frames.h"
+#include "ref/scene/material.h"
 
 #include <doctest/doctest.h>
 
@@ -235,12 +235,12 @@ struct DiffuseScene {
 DiffuseScene diffuse_scene() {
   DiffuseScene s;
   s.mesh = plane_grid(8, 2.0, s.z0);
-  s.material.pattern = lfm::AlbedoPattern::kSines;
+  s.material.pattern = lfm::AlbedoPattern::sines;
   s.material.albedo_a = {0.7, 0.5, 0.3};
   s.material.albedo_b = {0.2, 0.3, 0.6};
   s.material.pattern_scale = 3.0;
   s.material.ambient = {0.05, 0.05, 0.05};
-  s.material.gloss = lfm::GlossModel::kNone;
+  s.material.gloss = lfm::GlossModel::none;
   s.material.lights = {{{1, 2, 6}, {30, 30, 30}}};
   const double polar[] = {4, 18, 30}, pi = 3.14159265358979323846;
   for (int k = 0; k < 9; ++k) {
@@ -350,7 +350,7 @@ TEST_CASE("resampling is byte-identical whatever the thread count") {
   fs::create_directories(dir);
   std::vector<std::string> bytes;
   for (int threads : {1, 3}) {
-    for (lfm::Partition p : {lfm::Partition::kVertexCentred, lfm::Partition::kTriangleCentred}) {
+    for (lfm::Partition p : {lfm::Partition::vertex_centred, lfm::Partition::triangle_centred}) {
       lfm::ResampleOptions o;
       o.threads = threads;
       o.partition = p;

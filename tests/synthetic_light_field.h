@@ -2,9 +2,9 @@
 // every texel, view and view-map point is chosen here (no capture), factorized in milliseconds.
 #pragma once
 
-#include "ref/factor_light_field.h"
-#include "ref/resampling.h"
-#include "ref/view_resampling.h"
+#include "ref/factorization/factor_light_field.h"
+#include "ref/resampling/resampling.h"
+#include "ref/resampling/view_resampling.h"
 
 #include <cmath>
 #include <cstdint>
@@ -50,7 +50,7 @@ inline ResampledLightField grid_field(Partition p, double gain, std::uint64_t se
   }
   lf.value_min = 0;
   lf.value_max = static_cast<float>(gain);
-  const int owners = p == Partition::kVertexCentred ? static_cast<int>(lf.mesh.vertices.size()) : nt;
+  const int owners = p == Partition::vertex_centred ? static_cast<int>(lf.mesh.vertices.size()) : nt;
   for (int o = 0; o < owners; ++o) {
     std::vector<int> views = {0, 1, 2, 3, 4, 5};
     if (blind_vertex && o == 0) views.clear();

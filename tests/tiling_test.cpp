@@ -2,12 +2,12 @@
 // view tiles, the RGB_SCALE choice, and whole bundles made from hand-made light fields: the
 // scale rule (stored bytes reproduce surface x view within the quantization bound), the sign
 // split, the pass plan and the atlas layout.
-#include "ref/decomposition.h"
-#include "ref/factor_light_field.h"
-#include "ref/frames.h"
-#include "ref/resampling.h"
-#include "ref/tiling.h"
-#include "ref/view_resampling.h"
+#include "ref/bundle/tiling.h"
+#include "ref/factorization/factor_light_field.h"
+#include "ref/resampling/decomposition.h"
+#include "ref/resampling/resampling.h"
+#include "ref/resampling/view_resampling.h"
+#include "ref/scene/frames.h"
 #include "synthetic_light_field.h"
 
 #include <doctest/doctest.h>
@@ -90,7 +90,7 @@ std::map<std::pair<int, int>, int> row_map(const lfm::ResampledLightField& lf, i
 }
 
 int slot_owner(const lfm::ResampledLightField& lf, int t, int j) {
-  return lf.partition == lfm::Partition::kVertexCentred ? lf.mesh.triangles[t][j] : t;
+  return lf.partition == lfm::Partition::vertex_centred ? lf.mesh.triangles[t][j] : t;
 }
 
 }  // namespace
@@ -308,7 +308,7 @@ TEST_CASE("TileToImage: stored bytes times RGB_SCALE reproduce surface x view wi
   // where |alpha g|, |beta h| <= sqrt(a b / s) <= 1 unless the term is clipped.
   // gain 0.3: products below 1 (scale 1); gain 3: term 0 needs scale 4 (a b up to ~3).
   for (double gain : {0.3, 3.0}) {
-    const lfm::ResampledLightField lf = grid_field(lfm::Partition::kVertexCentred, gain, 5, true);
+    const lfm::ResampledLightField lf = grid_field(lfm::Partition::vertex_centred, gain, 5, true);
     const lfm::VertexFrames frames = lfm::GenVerInfo(lf.mesh);
     const lfm::LightFieldFactors f = factor_field(lf, lfm::factor::Method::svd, 2);
     const lfm::Bundle b = lfm::TileToImage(lf, frames, f);
@@ -435,7 +435,7 @@ TEST_CASE("TileToImage: stored bytes times RGB_SCALE reproduce surface x view wi
 }
 
 TEST_CASE("TileToImage: a term whose products exceed 4 is clipped at scale 4 and counted") {
-  const lfm::ResampledLightField lf = grid_field(lfm::Partition::kVertexCentred, 12.0, 9);
+  const lfm::ResampledLightField lf = grid_field(lfm::Partition::vertex_centred, 12.0, 9);
   const lfm::LightFieldFactors f = factor_field(lf, lfm::factor::Method::svd, 1);
   const lfm::Bundle b = lfm::TileToImage(lf, lfm::GenVerInfo(lf.mesh), f);
   CHECK(b.terms[0].rgb_scale == 4);
@@ -453,7 +453,7 @@ TEST_CASE("TileToImage: clamped_values and clamped_extrapolated count exactly th
   constexpr double kSlack = 1e-6;  // tiling.cpp's kClipSlack: float rounding of a value at 1
   for (double gain : {0.3, 3.0, 12.0}) {
     INFO("gain " << gain);
-    const lfm::ResampledLightField lf = grid_field(lfm::Partition::kVertexCentred, gain, 9);
+    const lfm::ResampledLightField lf = grid_field(lfm::Partition::vertex_centred, gain, 9);
     const lfm::LightFieldFactors f = factor_field(lf, lfm::factor::Method::svd, 2);
     const lfm::Bundle b = lfm::TileToImage(lf, lfm::GenVerInfo(lf.mesh), f);
     auto clipped = [&](const std::array<lfm::Atlas, 2>& parts, int x, int y, int c) {
@@ -562,7 +562,7 @@ void check_plan(const lfm::Bundle& b) {
 }  // namespace
 
 TEST_CASE("TileToImage: parts present exactly where values of that sign are, and the pass plan order") {
-  const lfm::ResampledLightField lf = grid_field(lfm::Partition::kVertexCentred, 1.0, 13);
+  const lfm::ResampledLightField lf = grid_field(lfm::Partition::vertex_centred, 1.0, 13);
   const lfm::LightFieldFactors f = factor_field(lf, lfm::factor::Method::svd, 3);
   const lfm::Bundle b = lfm::TileToImage(lf, lfm::GenVerInfo(lf.mesh), f);
   REQUIRE(b.terms.size() == 3);
@@ -627,7 +627,7 @@ TEST_CASE("TileToImage: parts present exactly where values of that sign are, and
 }
 
 TEST_CASE("TileToImage, method nmf: no negative parts, no subtractive passes") {
-  const lfm::ResampledLightField lf = grid_field(lfm::Partition::kVertexCentred, 1.0, 17);
+  const lfm::ResampledLightField lf = grid_field(lfm::Partition::vertex_centred, 1.0, 17);
   const lfm::LightFieldFactors f = factor_field(lf, lfm::factor::Method::nmf, 2);
   const lfm::Bundle b = lfm::TileToImage(lf, lfm::GenVerInfo(lf.mesh), f);
   CHECK(b.method == "nmf");
@@ -670,11 +670,11 @@ TEST_CASE("TileToImage, method nmf: no negative parts, no subtractive passes") {
 }
 
 TEST_CASE("TileToImage: atlas layout - blocks inside, disjoint, shelf order, view tiles row by row") {
-  for (lfm::Partition p : {lfm::Partition::kVertexCentred, lfm::Partition::kTriangleCentred}) {
+  for (lfm::Partition p : {lfm::Partition::vertex_centred, lfm::Partition::triangle_centred}) {
     const lfm::ResampledLightField lf = grid_field(p, 1.0, 21, false, 4, 3);
     const lfm::LightFieldFactors f = factor_field(lf, lfm::factor::Method::svd, 2);
     const lfm::Bundle b = lfm::TileToImage(lf, lfm::GenVerInfo(lf.mesh), f);
-    const bool vc = p == lfm::Partition::kVertexCentred;
+    const bool vc = p == lfm::Partition::vertex_centred;
     INFO(b.partition);
     const int nt = static_cast<int>(lf.mesh.triangles.size());
     const int W = b.surface_atlas_width, H = b.surface_atlas_height;
@@ -763,8 +763,8 @@ TEST_CASE("TileToImage: atlas layout - blocks inside, disjoint, shelf order, vie
 }
 
 TEST_CASE("TileToImage: factors of another light field are refused") {
-  const lfm::ResampledLightField vc = grid_field(lfm::Partition::kVertexCentred, 1.0, 3);
-  const lfm::ResampledLightField tc = grid_field(lfm::Partition::kTriangleCentred, 1.0, 3);
+  const lfm::ResampledLightField vc = grid_field(lfm::Partition::vertex_centred, 1.0, 3);
+  const lfm::ResampledLightField tc = grid_field(lfm::Partition::triangle_centred, 1.0, 3);
   const lfm::LightFieldFactors f = factor_field(vc, lfm::factor::Method::svd, 1);
   CHECK_THROWS_AS(lfm::TileToImage(tc, lfm::GenVerInfo(tc.mesh), f), std::invalid_argument);
   lfm::LightFieldFactors fewer = f;

@@ -1,7 +1,7 @@
-// lfm verify: the image comparator (ref/verify.h) and its command (ref/cli/verify.cpp).
-#include "ref/image_io.h"
-#include "ref/io_util.h"
-#include "ref/verify.h"
+// lfm verify: the image comparator (ref/compare/verify.h) and its command (ref/cli/verify.cpp).
+#include "ref/base/files.h"
+#include "ref/base/image_io.h"
+#include "ref/compare/verify.h"
 
 #include <OpenImageIO/imageio.h>
 #include <doctest/doctest.h>
@@ -99,7 +99,7 @@ TEST_CASE("identical images pass in every mode, with statistics over the object 
                                  std::pair{fixed(3), (const lfm::ToleranceMap*)nullptr},
                                  std::pair{autot, &m}, std::pair{exact, &m}}) {
     const lfm::VerifyResult r = lfm::verify_images(e, e, opt, map);
-    CHECK(r.status == lfm::VerifyStatus::kPass);
+    CHECK(r.status == lfm::VerifyStatus::pass);
     CHECK(lfm::verify_exit_code(r.status) == 0);
     CHECK(r.counted_pixels == 30);
     CHECK(r.identical_pixels == 30);
@@ -122,12 +122,12 @@ TEST_CASE("one pixel off by threshold + 1 fails and is located exactly; threshol
     c[1] = std::uint8_t(c[1] + threshold);
     set(a, 13, 7, c);
     lfm::VerifyResult r = lfm::verify_images(e, a, fixed(threshold), nullptr);
-    CHECK(r.status == lfm::VerifyStatus::kPass);  // difference == threshold passes
+    CHECK(r.status == lfm::VerifyStatus::pass);  // difference == threshold passes
     CHECK(r.max_diff == threshold);
     c[1] = std::uint8_t(c[1] + 1);
     set(a, 13, 7, c);
     r = lfm::verify_images(e, a, fixed(threshold), nullptr);
-    CHECK(r.status == lfm::VerifyStatus::kFail);
+    CHECK(r.status == lfm::VerifyStatus::fail);
     CHECK(r.over_threshold == 1);
     CHECK(r.max_diff == threshold + 1);
     CHECK(r.max_diff_at.x == 13);
@@ -146,7 +146,7 @@ TEST_CASE("one pixel off by threshold + 1 fails and is located exactly; threshol
   set(a, 0, 0, {0, 0, 1});
   lfm::VerifyOptions exact;
   exact.exact = true;
-  CHECK(lfm::verify_images(e, a, exact, nullptr).status == lfm::VerifyStatus::kFail);
+  CHECK(lfm::verify_images(e, a, exact, nullptr).status == lfm::VerifyStatus::fail);
 }
 
 TEST_CASE("the auto threshold follows the map's pass count per pixel") {
@@ -166,11 +166,11 @@ TEST_CASE("the auto threshold follows the map's pass count per pixel") {
     Rgb c = get(e, x, 2);
     c[2] = std::uint8_t(c[2] - expected_threshold);
     set(a, x, 2, c);
-    CHECK(lfm::verify_images(e, a, o, &m).status == lfm::VerifyStatus::kPass);
+    CHECK(lfm::verify_images(e, a, o, &m).status == lfm::VerifyStatus::pass);
     c[2] = std::uint8_t(c[2] - 1);
     set(a, x, 2, c);
     const lfm::VerifyResult r = lfm::verify_images(e, a, o, &m);
-    CHECK(r.status == lfm::VerifyStatus::kFail);
+    CHECK(r.status == lfm::VerifyStatus::fail);
     CHECK(r.first_failure->threshold == expected_threshold);
     CHECK(r.threshold_min == lfm::kAutoBaseLsb);
     CHECK(r.threshold_max == hand[w - 1]);
@@ -193,19 +193,19 @@ TEST_CASE("position deviation: an edge moved by one pixel passes only at ambiguo
   for (int y = 0; y < h; ++y)
     for (int x : {15, 16}) m.ambiguous[std::size_t(y) * w + x] = 1;
   lfm::VerifyResult r = lfm::verify_images(e, a, fixed(2, 1), &m);
-  CHECK(r.status == lfm::VerifyStatus::kPass);
+  CHECK(r.status == lfm::VerifyStatus::pass);
   CHECK(r.deviation_passes == h);
   CHECK(r.over_threshold == 0);
   CHECK(r.max_diff == 200 - 20);  // statistics still see the difference (channel R)
   // The same shift where the map says the edge is unambiguous fails.
   std::fill(m.ambiguous.begin(), m.ambiguous.end(), 0);
   r = lfm::verify_images(e, a, fixed(2, 1), &m);
-  CHECK(r.status == lfm::VerifyStatus::kFail);
+  CHECK(r.status == lfm::VerifyStatus::fail);
   CHECK(r.over_threshold == h);
   CHECK(r.deviation_passes == 0);
   // Without a map deviation applies everywhere when P > 0, and not at all with P = 0.
-  CHECK(lfm::verify_images(e, a, fixed(2, 1), nullptr).status == lfm::VerifyStatus::kPass);
-  CHECK(lfm::verify_images(e, a, fixed(2, 0), nullptr).status == lfm::VerifyStatus::kFail);
+  CHECK(lfm::verify_images(e, a, fixed(2, 1), nullptr).status == lfm::VerifyStatus::pass);
+  CHECK(lfm::verify_images(e, a, fixed(2, 0), nullptr).status == lfm::VerifyStatus::fail);
 
   // A silhouette edge: ACTUAL covers one more column than EXPECTED and the map.
   lfm::ImageU8 es = solid(w, h, {0, 0, 0}), as = solid(w, h, {0, 0, 0});
@@ -218,13 +218,13 @@ TEST_CASE("position deviation: an edge moved by one pixel passes only at ambiguo
   for (int y = 0; y < h; ++y)
     for (int x : {15, 16}) ms.ambiguous[std::size_t(y) * w + x] = 1;
   r = lfm::verify_images(es, as, fixed(2, 1), &ms);
-  CHECK(r.status == lfm::VerifyStatus::kPass);
+  CHECK(r.status == lfm::VerifyStatus::pass);
   CHECK(r.deviation_passes == h);
   CHECK(r.outside_coverage == 0);
   CHECK(r.counted_pixels == 17 * h);
   std::fill(ms.ambiguous.begin(), ms.ambiguous.end(), 0);
   r = lfm::verify_images(es, as, fixed(2, 1), &ms);
-  CHECK(r.status == lfm::VerifyStatus::kFail);
+  CHECK(r.status == lfm::VerifyStatus::fail);
   CHECK(r.outside_coverage == h);
   CHECK(r.over_threshold == h);
 }
@@ -236,11 +236,11 @@ TEST_CASE("position deviation is bilateral: a missing detail fails although its 
   const lfm::ImageU8 a = e;
   set(e, 4, 4, {250, 250, 250});
   lfm::VerifyResult r = lfm::verify_images(e, a, fixed(2, 1), nullptr);
-  CHECK(r.status == lfm::VerifyStatus::kFail);
+  CHECK(r.status == lfm::VerifyStatus::fail);
   CHECK(r.deviation_passes == 0);
   // The other way round (an extra dot in ACTUAL) fails too.
   r = lfm::verify_images(a, e, fixed(2, 1), nullptr);
-  CHECK(r.status == lfm::VerifyStatus::kFail);
+  CHECK(r.status == lfm::VerifyStatus::fail);
 }
 
 TEST_CASE("a stray fragment outside the coverage is an error even within threshold") {
@@ -251,7 +251,7 @@ TEST_CASE("a stray fragment outside the coverage is an error even within thresho
   set(a, 60, 120, {1, 0, 0});
   const lfm::ToleranceMap m = map_covering(w, h, 0, 0, w, 100);
   const lfm::VerifyResult r = lfm::verify_images(e, a, fixed(3), &m);
-  CHECK(r.status == lfm::VerifyStatus::kFail);
+  CHECK(r.status == lfm::VerifyStatus::fail);
   CHECK(r.outside_coverage == 1);
   CHECK(r.over_threshold == 1);
   REQUIRE(r.first_failure);
@@ -259,7 +259,7 @@ TEST_CASE("a stray fragment outside the coverage is an error even within thresho
   CHECK(r.first_failure->x == 60);
   CHECK(r.first_failure->y == 120);
   // Without a map the same pixel is just a difference of 1 on a non-background pixel.
-  CHECK(lfm::verify_images(e, a, fixed(3), nullptr).status == lfm::VerifyStatus::kPass);
+  CHECK(lfm::verify_images(e, a, fixed(3), nullptr).status == lfm::VerifyStatus::pass);
 }
 
 TEST_CASE("the empty background does not change the statistics") {
@@ -327,11 +327,11 @@ TEST_CASE("warn: few pixels over threshold, each within twice it") {
   };
   const int twice = lfm::kWarnThresholdFactor * thr;
   lfm::VerifyResult r = with_diffs({{10, twice}});
-  CHECK(r.status == lfm::VerifyStatus::kWarn);
+  CHECK(r.status == lfm::VerifyStatus::warn);
   CHECK(lfm::verify_exit_code(r.status) == 1);
-  CHECK(with_diffs({{10, twice + 1}}).status == lfm::VerifyStatus::kFail);
-  CHECK(with_diffs({{10, thr + 1}, {20, thr + 1}}).status == lfm::VerifyStatus::kFail);
-  CHECK(with_diffs({{10, thr}, {20, thr}}).status == lfm::VerifyStatus::kPass);
+  CHECK(with_diffs({{10, twice + 1}}).status == lfm::VerifyStatus::fail);
+  CHECK(with_diffs({{10, thr + 1}, {20, thr + 1}}).status == lfm::VerifyStatus::fail);
+  CHECK(with_diffs({{10, thr}, {20, thr}}).status == lfm::VerifyStatus::pass);
 }
 
 TEST_CASE("contradictory or out-of-range options are usage errors") {
@@ -359,7 +359,7 @@ TEST_CASE("size mismatch is status 3 and leaves no diff image") {
   const lfm::ImageU8 e = solid(10, 10, {5, 5, 5}), a = solid(10, 11, {5, 5, 5});
   lfm::ImageU8 diff = solid(1, 1, {1, 1, 1});
   const lfm::VerifyResult r = lfm::verify_images(e, a, fixed(0), nullptr, &diff);
-  CHECK(r.status == lfm::VerifyStatus::kSizeMismatch);
+  CHECK(r.status == lfm::VerifyStatus::size_mismatch);
   CHECK(lfm::verify_exit_code(r.status) == lfm::kVerifyExitSizeMismatch);
   CHECK(r.actual_height == 11);
   CHECK(diff.pixels.empty());

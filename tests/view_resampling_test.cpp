@@ -1,5 +1,5 @@
 // View resampling (view_resampling.h): grid, Delaunay blend, outside-hull rule and fallbacks.
-#include "ref/view_resampling.h"
+#include "ref/resampling/view_resampling.h"
 
 #include <doctest/doctest.h>
 
@@ -114,7 +114,7 @@ TEST_CASE("a light field linear in the view direction is reproduced at every cel
       const auto pts = disk_points(g, count, radius);
       const auto views = iota_views(count);
       const lfm::ViewMap m = lfm::build_view_map(views, pts, n);
-      REQUIRE(m.fallback == lfm::ViewMapFallback::kDelaunay);
+      REQUIRE(m.fallback == lfm::ViewMapFallback::delaunay);
       REQUIRE(m.cells == lfm::used_view_cells(n));
       REQUIRE(m.blends.size() == m.cells.size());
       const double a = 2 * unit(g) - 1, b = 2 * unit(g) - 1, c = 2 * unit(g) - 1;
@@ -146,13 +146,13 @@ TEST_CASE("fallbacks: no view, one view, two views, collinear views, duplicates"
   const int n = 16;
   SUBCASE("no views") {
     const lfm::ViewMap m = lfm::build_view_map({}, {}, n);
-    CHECK(m.fallback == lfm::ViewMapFallback::kNoViews);
+    CHECK(m.fallback == lfm::ViewMapFallback::no_views);
     CHECK(m.cells.empty());
     CHECK(m.blends.empty());
   }
   SUBCASE("one view: every used cell takes it") {
     const lfm::ViewMap m = lfm::build_view_map({7}, {{0.2, -0.1}}, n);
-    CHECK(m.fallback == lfm::ViewMapFallback::kSingleView);
+    CHECK(m.fallback == lfm::ViewMapFallback::single_view);
     CHECK(m.cells == lfm::used_view_cells(n));
     for (const auto& b : m.blends) {
       CHECK(b.slot[0] == 0);
@@ -167,7 +167,7 @@ TEST_CASE("fallbacks: no view, one view, two views, collinear views, duplicates"
       const double xs[] = {-0.5, 0.375, -0.125, 0.25, 0.0};
       for (int k = 0; k < count; ++k) pts.push_back({xs[k], 0.5 * xs[k] - 0.125});
       const lfm::ViewMap m = lfm::build_view_map(iota_views(count), pts, n);
-      CHECK(m.fallback == (count == 2 ? lfm::ViewMapFallback::kTwoViews : lfm::ViewMapFallback::kCollinear));
+      CHECK(m.fallback == (count == 2 ? lfm::ViewMapFallback::two_views : lfm::ViewMapFallback::collinear));
       // A function linear along the line is reproduced at each cell's projection, clamped to the
       // extreme points.
       const auto vals = values_at(pts, 0.3, 1.7, 0.0);
@@ -188,11 +188,11 @@ TEST_CASE("fallbacks: no view, one view, two views, collinear views, duplicates"
   SUBCASE("exact duplicates are dropped, the lower slot kept") {
     const std::vector<Eigen::Vector2d> two = {{0.1, 0.1}, {0.1, 0.1}, {-0.3, 0.2}};
     const lfm::ViewMap m2 = lfm::build_view_map({0, 4, 9}, two, n);
-    CHECK(m2.fallback == lfm::ViewMapFallback::kTwoViews);
+    CHECK(m2.fallback == lfm::ViewMapFallback::two_views);
     CHECK(m2.duplicate_views == 1);
     const std::vector<Eigen::Vector2d> four = {{0.1, 0.1}, {-0.3, 0.2}, {0.1, 0.1}, {0.0, -0.4}};
     const lfm::ViewMap m4 = lfm::build_view_map({0, 1, 2, 3}, four, n);
-    CHECK(m4.fallback == lfm::ViewMapFallback::kDelaunay);
+    CHECK(m4.fallback == lfm::ViewMapFallback::delaunay);
     CHECK(m4.duplicate_views == 1);
     for (const auto& b : m4.blends)
       for (int k = 0; k < 3; ++k) CHECK((b.slot[k] != 2 || b.weight[k] == 0));

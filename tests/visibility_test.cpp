@@ -1,10 +1,10 @@
 // CalcVisibility (visibility.h): the rule, on scenes whose answers are worked out by hand.
-#include "ref/capture.h"
-#include "ref/io_util.h"
-#include "ref/case.h"
-#include "ref/frames.h"
-#include "ref/mesh.h"
-#include "ref/visibility.h"
+#include "ref/base/files.h"
+#include "ref/resampling/visibility.h"
+#include "ref/scanner/capture.h"
+#include "ref/scene/case.h"
+#include "ref/scene/frames.h"
+#include "ref/scene/mesh.h"
 
 #include <doctest/doctest.h>
 #include <nlohmann/json.hpp>

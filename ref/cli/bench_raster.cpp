@@ -1,10 +1,10 @@
 // `lfm bench raster`: the exact rasterizer's fused and plain executors against Mesa's
 // llvmpipe and softpipe on the same LFM-like draw list, side by side in one run.
 #include "raster/execute.h"
+#include "ref/bench/raster_frames.h"
 #include "ref/cli/command.h"
-#include "tests/bench/raster_frames.h"
 #ifdef LFM_WITH_GL
-#include "tests/gl/gl_render.h"
+#include "ref/gl/gl_render.h"
 #endif
 
 #include <nlohmann/json.hpp>

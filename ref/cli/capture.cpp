@@ -1,12 +1,13 @@
 // lfm capture / truth / visibility / bench capture: the emulated scanner and visibility stage.
-#include "ref/calibration.h"
-#include "ref/capture.h"
-#include "ref/case.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
-#include "ref/frames.h"
-#include "ref/mesh.h"
-#include "ref/visibility.h"
+#include "ref/pipeline/pipeline.h"
+#include "ref/resampling/visibility.h"
+#include "ref/scanner/capture.h"
+#include "ref/scene/calibration.h"
+#include "ref/scene/case.h"
+#include "ref/scene/frames.h"
+#include "ref/scene/mesh.h"
 
 #include <nlohmann/json.hpp>
 #include <sys/resource.h>
@@ -27,21 +28,8 @@ using lfm::cli::default_threads;
 using lfm::cli::peak_rss_mb;
 
 // A capture folder (mesh.obj + calibration.txt) or a case file (its mesh and rig cameras).
-struct Input {
-  lfm::Mesh mesh;
-  lfm::Calibration calib;
-};
-Input load_input(const std::string& path) {
-  Input in;
-  if (fs::is_directory(path)) {
-    in.mesh = lfm::ParseSDF((fs::path(path) / "mesh.obj").string());
-    in.calib = lfm::ReadCalibFile((fs::path(path) / "calibration.txt").string());
-  } else {
-    const lfm::Case c = lfm::read_case(path);
-    in.mesh = lfm::ParseSDF(c.mesh_path);
-    in.calib.views = lfm::rig_cameras(c, in.mesh);
-  }
-  return in;
+lfm::PipelineInput load_input(const std::string& path) {
+  return lfm::is_case_file(path) ? lfm::case_geometry(lfm::read_case(path)) : lfm::read_capture(path);
 }
 
 nlohmann::json stats_json(const lfm::Visibility& vis) {
@@ -147,13 +135,12 @@ const lfm::cli::Command visibility_cmd{
       app.add_flag("--json", o->json, "print one JSON object");
       app.add_flag("--no-exact-rays", o->no_rays, "skip rule 4b (AABB-tree rays), depth buffer only");
       return [o] {
-        const Input in = load_input(o->input);
-        const lfm::VertexFrames frames = lfm::GenVerInfo(in.mesh);
+        const lfm::PipelineInput in = load_input(o->input);
         lfm::VisibilityOptions opt;
         opt.threads = o->threads;
         opt.exact_rays = !o->no_rays;
         opt.progress = lfm::cli::progress_enabled();
-        const lfm::Visibility vis = lfm::CalcVisibility(in.mesh, frames, in.calib, opt);
+        const lfm::Visibility vis = lfm::CalcVisibility(in.mesh, in.frames, in.calibration, opt);
         if (o->json)
           std::cout << stats_json(vis).dump() << "\n";
         else
@@ -182,15 +169,14 @@ const lfm::cli::Command bench_capture_cmd{
         const fs::path dir = temporary ? fs::temp_directory_path() /
                                              ("lfm_bench_capture_" + std::to_string(::getpid()))
                                        : fs::path(o->out);
-        const lfm::CaptureStats st =
-            lfm::capture(c, dir.string(), o->threads, lfm::cli::progress_enabled());
+        lfm::StageTimes times;
+        const lfm::PipelineInput in =
+            lfm::capture_case(c, dir, o->threads, lfm::cli::progress_enabled(), &times);
         const auto t0 = std::chrono::steady_clock::now();
-        const Input in = load_input(dir.string());
-        const lfm::VertexFrames frames = lfm::GenVerInfo(in.mesh);
         lfm::VisibilityOptions opt;
         opt.threads = o->threads;
         opt.progress = lfm::cli::progress_enabled();
-        const lfm::Visibility vis = lfm::CalcVisibility(in.mesh, frames, in.calib, opt);
+        const lfm::Visibility vis = lfm::CalcVisibility(in.mesh, in.frames, in.calibration, opt);
         const double vis_s =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (temporary) {
@@ -201,12 +187,12 @@ const lfm::cli::Command bench_capture_cmd{
         const double peak = peak_rss_mb();
         if (o->json) {
           std::cout << nlohmann::json{{"case", c.name},
-                                      {"views", st.views},
+                                      {"views", static_cast<int>(in.calibration.views.size())},
                                       {"triangles", vis.triangles},
                                       {"width", c.rig.width},
                                       {"height", c.rig.height},
                                       {"threads", o->threads},
-                                      {"capture_s", st.seconds},
+                                      {"capture_s", times.capture_s},
                                       {"visibility_s", vis_s},
                                       {"peak_mb", peak},
                                       {"mean_views_per_triangle", s.mean_per_triangle},
@@ -214,9 +200,9 @@ const lfm::cli::Command bench_capture_cmd{
                            .dump()
                     << "\n";
         } else {
-          std::printf("%s: %d views %dx%d, %d triangles, %d threads\n", c.name.c_str(), st.views,
+          std::printf("%s: %d views %dx%d, %d triangles, %d threads\n", c.name.c_str(), static_cast<int>(in.calibration.views.size()),
                       c.rig.width, c.rig.height, vis.triangles, o->threads);
-          std::printf("capture_s %.3f\nvisibility_s %.3f\npeak_mb %.1f\n", st.seconds, vis_s, peak);
+          std::printf("capture_s %.3f\nvisibility_s %.3f\npeak_mb %.1f\n", times.capture_s, vis_s, peak);
         }
         return lfm::cli::kExitOk;
       };

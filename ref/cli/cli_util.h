@@ -2,9 +2,9 @@
 // the camera options of the viewer commands (render, export-draws).
 #pragma once
 
-#include "ref/bundle.h"
-#include "ref/calibration.h"
-#include "ref/render.h"
+#include "ref/bundle/bundle.h"
+#include "ref/render/render.h"
+#include "ref/scene/calibration.h"
 
 #include <CLI/CLI.hpp>
 #include <sys/resource.h>

@@ -2,12 +2,12 @@
 // captures it, every stage runs up to a bundle, and the bundle is rendered at the case's
 // held-out cameras (never captured) with the exact profile, next to the ground truth.
 #include "raster/profile.h"
-#include "ref/capture.h"
+#include "ref/base/image_io.h"
 #include "ref/cli/command.h"
-#include "ref/eval.h"
-#include "ref/image_io.h"
-#include "ref/process.h"
-#include "ref/render.h"
+#include "ref/pipeline/pipeline.h"
+#include "ref/render/render.h"
+#include "ref/scanner/capture.h"
+#include "ref/tools/eval.h"
 
 #include <chrono>
 #include <cstdio>
@@ -46,18 +46,19 @@ const lfm::cli::Command reg{
         po.factor.method = factor::parse_method(o->method);
         po.factor.rank = o->rank;
         StageTimes times;
-        std::optional<Case> c;
         std::printf("demo: %s, %s K=%d\n", o->case_file.c_str(), o->method.c_str(), o->rank);
-        ResampledLightField lf = resample_input(o->case_file, out / "capture", po.resample, &c, &times);
+        const PipelineInput in = read_input(o->case_file, out / "capture", po.resample.threads,
+                                            po.resample.progress, &times);
+        ResampledLightField lf = resample_input(in, po.resample, &times);
         std::printf("  captured %zu views into %s (%.1f s); resampled %zu triangles (%.1f s)\n",
                     static_cast<std::size_t>(lf.views),
                     (out / "capture").c_str(), times.capture_s, lf.mesh.triangles.size(),
                     times.visibility_s + times.resample_s);
-        const Bundle b = bundle_light_field(lf, c, po, &times, nullptr, true);
+        const Bundle b = bundle_light_field(lf, in, po, &times, nullptr, true);
         write_bundle(b, out / "bundle", true);
         std::printf("  factorized and tiled (%.1f s): light-field error %.4f, bundle in %s\n",
                     times.factor_s + times.tile_s, b.factor_rel_error, (out / "bundle").c_str());
-        const Scene scene = make_scene(*c);
+        const Scene scene = make_scene(*in.scene_case);
         for (const NamedCamera& cam : b.cameras) {
           const ImageU8 ours = render_frame(b, cam.view, raster::profile_exact());
           const ImageU8 truth = render_view(scene, cam.view).to_u8();

@@ -5,9 +5,9 @@
 #include "raster/draw_list_io.h"
 #include "raster/execute.h"
 #include "raster/profile.h"
+#include "ref/base/framebuffer_image.h"
+#include "ref/base/image_io.h"
 #include "ref/cli/command.h"
-#include "ref/framebuffer_image.h"
-#include "ref/image_io.h"
 
 #include <nlohmann/json.hpp>
 

@@ -1,7 +1,7 @@
 // lfm eval: PSNR of the whole pipeline against ground truth at held-out cameras.
-#include "ref/chart.h"
+#include "ref/base/chart.h"
 #include "ref/cli/command.h"
-#include "ref/eval.h"
+#include "ref/tools/eval.h"
 
 #include <nlohmann/json.hpp>
 

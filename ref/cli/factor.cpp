@@ -1,12 +1,12 @@
 // `lfm factor` (one matrix, step by step), `lfm stability` (the stability map) and
 // `lfm bench factor`. Thin: parsing and printing only; the methods live in ref/factor*.cpp.
-#include "ref/chart.h"
+#include "ref/base/chart.h"
+#include "ref/base/matrix_io.h"
+#include "ref/bench/factor_bench.h"
 #include "ref/cli/command.h"
-#include "ref/resample_io.h"
-#include "ref/factor_bench.h"
-#include "ref/factorization.h"
-#include "ref/matrix_io.h"
-#include "ref/stability.h"
+#include "ref/factorization/factorization.h"
+#include "ref/resampling/resample_io.h"
+#include "ref/tools/stability.h"
 
 #include <nlohmann/json.hpp>
 

@@ -1,12 +1,12 @@
 // lfm glcheck: raster/ against real OpenGL (README "OpenGL cross-check"), on deterministic
-// random scenes (the work is tests/gl/cross_check.h; this file parses and prints), or on
+// random scenes (the work is ref/gl/cross_check.h; this file parses and prints), or on
 // draw-list files (--draws, raster/draw_list_io.h), each compared exactly; --export-scene
 // writes a random scene as a draw-list file.
 #ifdef LFM_WITH_GL
 
 #include "raster/draw_list_io.h"
 #include "ref/cli/command.h"
-#include "tests/gl/cross_check.h"
+#include "ref/gl/cross_check.h"
 
 #include <nlohmann/json.hpp>
 

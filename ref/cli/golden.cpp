@@ -1,7 +1,7 @@
-// lfm golden: regenerate golden/ from cases/, or check it (--check). See ref/golden.h.
+// lfm golden: regenerate golden/ from cases/, or check it (--check). See ref/tools/golden.h.
 #include "raster/profile.h"
 #include "ref/cli/command.h"
-#include "ref/golden.h"
+#include "ref/tools/golden.h"
 
 #include <nlohmann/json.hpp>
 #include <unistd.h>

@@ -1,9 +1,9 @@
 // lfm process / bench process: the whole pipeline from a case or capture to a bundle.
-#include "ref/bundle.h"
+#include "ref/bundle/bundle.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
-#include "ref/process.h"
-#include "ref/resampling.h"
+#include "ref/pipeline/pipeline.h"
+#include "ref/resampling/resampling.h"
 
 #include <nlohmann/json.hpp>
 #include <sys/resource.h>
@@ -54,7 +54,7 @@ lfm::ProcessOptions options_of(const ProcessArgs& a) {
   o.resample.sizes = a.sizes;
   o.resample.view_resolution = a.view_res;
   o.resample.partition =
-      a.triangle_centred ? lfm::Partition::kTriangleCentred : lfm::Partition::kVertexCentred;
+      a.triangle_centred ? lfm::Partition::triangle_centred : lfm::Partition::vertex_centred;
   o.resample.threads = a.threads;
   o.resample.progress = lfm::cli::progress_enabled();
   lfm::check_size_classes(o.resample.sizes);
@@ -97,14 +97,10 @@ json bundle_summary(const lfm::Bundle& b) {
 
 int run_process(const ProcessArgs& a) {
   const lfm::ProcessOptions o = options_of(a);
-  lfm::StageTimes times;
-  std::optional<lfm::Case> c;
   const fs::path capture_dir = a.capture_dir.empty() ? lfm::default_capture_dir(a.out) : fs::path(a.capture_dir);
-  lfm::ResampledLightField lf = lfm::resample_input(a.input, capture_dir, o.resample, &c, &times);
-  const lfm::Bundle b = lfm::bundle_light_field(lf, c, o, &times, nullptr, true);
-  const auto t0 = std::chrono::steady_clock::now();
-  lfm::write_bundle(b, a.out, o.float_atlases);
-  times.write_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const lfm::ProcessResult r = lfm::process(a.input, capture_dir, a.out, o);
+  const lfm::Bundle& b = r.bundle;
+  const lfm::StageTimes& times = r.times;
   if (a.json) {
     json j = bundle_summary(b);
     j["out"] = a.out;
@@ -152,16 +148,11 @@ const lfm::cli::Command bench_process_cmd{
         const fs::path tmp = fs::temp_directory_path() /
                              ("lfm-bench-process-" + std::to_string(::getpid()));
         const lfm::ProcessOptions o = options_of(*a);
-        lfm::StageTimes times;
-        std::optional<lfm::Case> c;
         int status = lfm::cli::kExitOk;
         try {
-          lfm::ResampledLightField lf =
-              lfm::resample_input(a->input, tmp / "capture", o.resample, &c, &times);
-          const lfm::Bundle b = lfm::bundle_light_field(lf, c, o, &times, nullptr, true);
-          const auto t0 = std::chrono::steady_clock::now();
-          lfm::write_bundle(b, tmp / "bundle", o.float_atlases);
-          times.write_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          const lfm::ProcessResult r = lfm::process(a->input, tmp / "capture", tmp / "bundle", o);
+          const lfm::Bundle& b = r.bundle;
+          const lfm::StageTimes& times = r.times;
           json j = {{"bench", "process"}, {"case", a->input}, {"threads", a->threads},
                     {"bundle", bundle_summary(b)}, {"peak_mb", peak_rss_mb()}};
           j.update(times_json(times));

@@ -1,11 +1,11 @@
 // lfm render / bench render: the viewer, a bundle and a camera through raster/.
 #include "raster/profile.h"
-#include "ref/bundle.h"
-#include "ref/calibration.h"
+#include "ref/base/image_io.h"
+#include "ref/bundle/bundle.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
-#include "ref/image_io.h"
-#include "ref/render.h"
+#include "ref/render/render.h"
+#include "ref/scene/calibration.h"
 
 #include <nlohmann/json.hpp>
 

@@ -3,13 +3,13 @@
 #include "raster/draw_list_io.h"
 #include "raster/execute.h"
 #include "raster/profile.h"
-#include "ref/bundle.h"
+#include "ref/bundle/bundle.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
-#include "ref/process.h"
-#include "ref/render.h"
+#include "ref/pipeline/pipeline.h"
+#include "ref/render/render.h"
 #ifdef LFM_WITH_GL
-#include "tests/gl/gl_render.h"
+#include "ref/gl/gl_render.h"
 #endif
 
 #include <nlohmann/json.hpp>
@@ -89,11 +89,11 @@ const lfm::cli::Command bench_render_cmd{
           o.factor.rank = a->rank;
           o.float_atlases = false;
           o.resample.threads = lfm::cli::default_threads();
-          lfm::StageTimes t;
-          std::optional<lfm::Case> c;
           try {
-            lfm::ResampledLightField lf = lfm::resample_input(a->case_file, tmp / "capture", o.resample, &c, &t);
-            b = lfm::bundle_light_field(lf, c, o, &t, nullptr, true);
+            const lfm::PipelineInput in =
+                lfm::read_input(a->case_file, tmp / "capture", o.resample.threads, o.resample.progress);
+            lfm::ResampledLightField lf = lfm::resample_input(in, o.resample);
+            b = lfm::bundle_light_field(lf, in, o, nullptr, nullptr, true);
           } catch (...) {
             fs::remove_all(tmp);
             throw;

@@ -1,14 +1,15 @@
 // lfm resample / check / bench resample: the resampling stage, its checker and its benchmark.
-// Thin: parsing and printing; the stage lives in ref/resampling.cpp and its neighbours.
-#include "ref/capture.h"
-#include "ref/case.h"
-#include "ref/check.h"
+// Thin: parsing and printing; the stage lives in ref/resampling/resampling.cpp and its neighbours.
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
-#include "ref/decomposition.h"
-#include "ref/mesh.h"
-#include "ref/resample_io.h"
-#include "ref/resampling.h"
+#include "ref/pipeline/pipeline.h"
+#include "ref/resampling/check.h"
+#include "ref/resampling/decomposition.h"
+#include "ref/resampling/resample_io.h"
+#include "ref/resampling/resampling.h"
+#include "ref/scanner/capture.h"
+#include "ref/scene/case.h"
+#include "ref/scene/mesh.h"
 
 #include <nlohmann/json.hpp>
 #include <sys/resource.h>
@@ -46,7 +47,7 @@ lfm::ResampleOptions options_of(const ResampleArgs& a) {
   lfm::ResampleOptions o;
   o.sizes = a.sizes;
   o.view_resolution = a.view_res;
-  o.partition = a.triangle_centred ? lfm::Partition::kTriangleCentred : lfm::Partition::kVertexCentred;
+  o.partition = a.triangle_centred ? lfm::Partition::triangle_centred : lfm::Partition::vertex_centred;
   o.threads = a.threads;
   o.progress = lfm::cli::progress_enabled();
   lfm::check_size_classes(o.sizes);
@@ -56,15 +57,11 @@ lfm::ResampleOptions options_of(const ResampleArgs& a) {
 
 int run_resample(const ResampleArgs& a) {
   const lfm::ResampleOptions opt = options_of(a);
-  fs::path capture_dir = a.input;
-  double capture_s = 0;
-  if (!fs::is_directory(a.input)) {
-    const lfm::Case c = lfm::read_case(a.input);
-    capture_dir = fs::path(a.out) / "capture";
-    capture_s = lfm::capture(c, capture_dir.string(), a.threads, opt.progress).seconds;
-  }
-  lfm::ResampleTiming timing;
-  const lfm::ResampledLightField lf = lfm::resample_capture(capture_dir, opt, &timing);
+  lfm::StageTimes timing;
+  const lfm::PipelineInput in =
+      lfm::read_input(a.input, lfm::default_capture_dir(a.out), a.threads, opt.progress, &timing);
+  const fs::path capture_dir = in.capture_dir;
+  const lfm::ResampledLightField lf = lfm::resample_input(in, opt, &timing);
   const auto t0 = std::chrono::steady_clock::now();
   lfm::write_resample_outputs(lf, a.out, a.keep, a.threads);
   const double write_s = seconds_since(t0);
@@ -73,7 +70,7 @@ int run_resample(const ResampleArgs& a) {
     json j = json::parse(lfm::diagnostics_json(lf, a.keep));
     j["out"] = a.out;
     j["capture"] = capture_dir.string();
-    j["timing"] = {{"capture_s", capture_s},        {"load_s", timing.load_s},
+    j["timing"] = {{"capture_s", timing.capture_s}, {"load_s", timing.load_s},
                    {"visibility_s", timing.visibility_s}, {"resample_s", timing.resample_s},
                    {"texture_s", d.texture_seconds}, {"view_map_s", d.view_map_seconds},
                    {"write_s", write_s}};
@@ -89,8 +86,9 @@ int run_resample(const ResampleArgs& a) {
     std::printf("%zu view maps (%s), %dx%d: %d delaunay, %d single_view, %d two_views, "
                 "%d collinear, %d no_views; views per map min %d mean %.1f max %d\n",
                 lf.view_maps.size(), a.triangle_centred ? "per triangle" : "per vertex",
-                lf.view_resolution, lf.view_resolution, d.fallback_counts[0], d.fallback_counts[2],
-                d.fallback_counts[3], d.fallback_counts[4], d.fallback_counts[1],
+                lf.view_resolution, lf.view_resolution, d.fallbacks(lfm::ViewMapFallback::delaunay),
+                d.fallbacks(lfm::ViewMapFallback::single_view), d.fallbacks(lfm::ViewMapFallback::two_views),
+                d.fallbacks(lfm::ViewMapFallback::collinear), d.fallbacks(lfm::ViewMapFallback::no_views),
                 d.views_per_map_min, d.views_per_map_mean, d.views_per_map_max);
     std::printf("visibility %.2f s, resampling %.2f s, writing %.2f s, peak %.0f MB\n",
                 timing.visibility_s, timing.resample_s, write_s, peak_rss_mb());
@@ -146,10 +144,10 @@ const lfm::cli::Command check_cmd{
                             {"owners_fallback", r.owners_fallback},
                             {"owners_without_views", r.owners_without_views},
                             {"fallbacks",
-                             {{"single_view", r.fallback_counts[2]},
-                              {"two_views", r.fallback_counts[3]},
-                              {"collinear", r.fallback_counts[4]},
-                              {"no_views", r.fallback_counts[1]}}},
+                             {{"single_view", r.fallbacks(lfm::ViewMapFallback::single_view)},
+                              {"two_views", r.fallbacks(lfm::ViewMapFallback::two_views)},
+                              {"collinear", r.fallbacks(lfm::ViewMapFallback::collinear)},
+                              {"no_views", r.fallbacks(lfm::ViewMapFallback::no_views)}}},
                             {"textures_checked", r.textures_checked},
                             {"samples_checked", r.samples_checked},
                             {"matrices_checked", r.matrices_checked},
@@ -179,9 +177,9 @@ struct BenchArgs {
 };
 
 // One benchmark run on a capture folder: resampling, then every matrix assembled (streamed).
-json bench_one(const std::string& label, const fs::path& capture_dir, const lfm::ResampleOptions& o) {
-  lfm::ResampleTiming timing;
-  const lfm::ResampledLightField lf = lfm::resample_capture(capture_dir, o, &timing);
+json bench_one(const std::string& label, const lfm::PipelineInput& in, const lfm::ResampleOptions& o) {
+  lfm::StageTimes timing;
+  const lfm::ResampledLightField lf = lfm::resample_input(in, o, &timing);
   const auto t0 = std::chrono::steady_clock::now();
   std::atomic<std::size_t> entries{0};
   lfm::for_each_matrix(lf, o.threads, [&](const lfm::LightFieldMatrix& m) {
@@ -245,16 +243,14 @@ const lfm::cli::Command bench_resample_cmd{
         lfm::check_view_resolution(o.view_resolution);
         json runs = json::array();
         // Captures are not timed: they stand for the photographs a real scan provides.
-        lfm::capture(c, (tmp / "base").string(), a->threads, o.progress);
-        runs.push_back(bench_one("original", tmp / "base", o));
+        runs.push_back(bench_one("original", lfm::capture_case(c, tmp / "base", a->threads, o.progress), o));
         if (!a->no_subdivided) {
           lfm::Case sub = c;
           const lfm::Mesh fine = lfm::subdivide_midpoint(lfm::ParseSDF(c.mesh_path));
           fs::create_directories(tmp);
           sub.mesh_path = (tmp / "subdivided.obj").string();
           lfm::write_obj(fine, sub.mesh_path);
-          lfm::capture(sub, (tmp / "fine").string(), a->threads, o.progress);
-          runs.push_back(bench_one("subdivided", tmp / "fine", o));
+          runs.push_back(bench_one("subdivided", lfm::capture_case(sub, tmp / "fine", a->threads, o.progress), o));
         }
         if (a->json) {
           std::cout << json{{"bench", "resample"}, {"case", c.name}, {"threads", a->threads},

@@ -1,11 +1,12 @@
-// lfm verify: compare a render against a golden image (ref/verify.h has the rules).
-// Exit statuses: ref/verify.h kVerifyExit* (0 pass, 1 warn, 2 fail, 3 size mismatch, 4 file
+// lfm verify: compare a render against a golden image (ref/compare/verify.h has the rules).
+// Exit statuses: ref/compare/verify.h kVerifyExit* (0 pass, 1 warn, 2 fail, 3 size mismatch, 4 file
 // error, 5 usage error). So that every usage error of this command exits 5, not CLI11's codes
 // (which main.cpp would return), the registered subcommand takes its arguments unparsed
 // (prefix_command) and this file parses them with its own CLI::App.
+#include "ref/base/image_io.h"
 #include "ref/cli/command.h"
-#include "ref/image_io.h"
-#include "ref/verify.h"
+#include "ref/compare/plan_tolerance.h"
+#include "ref/compare/verify.h"
 
 #include <nlohmann/json.hpp>
 
@@ -147,7 +148,7 @@ int run_verify(const VerifyArgs& a, const lfm::VerifyOptions& options) {
     return file_error(a, "unreadable", a.bundle, a.bundle + ": " + e.what());
   }
   if (!a.diff.empty()) {
-    if (r.status == lfm::VerifyStatus::kSizeMismatch) {
+    if (r.status == lfm::VerifyStatus::size_mismatch) {
       std::fprintf(stderr, "%s: sizes differ, no diff image written to %s\n", kName,
                    a.diff.c_str());
     } else {

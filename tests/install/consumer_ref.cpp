@@ -1,5 +1,5 @@
 // Links lfm::ref from the installed package and runs one factorization.
-#include <ref/factorization.h>
+#include <ref/factorization/factorization.h>
 
 #include <cstdio>
 

@@ -1,0 +1,124 @@
+#include "ref/base/image_io.h"
+
+#include "ref/base/files.h"
+
+#include <OpenImageIO/imageio.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+
+namespace lfm {
+namespace {
+
+std::string lower_ext(const std::string& path) {
+  std::string e = std::filesystem::path(path).extension().string();
+  std::transform(e.begin(), e.end(), e.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return e;
+}
+
+bool float_format(const std::string& path) {
+  const std::string e = lower_ext(path);
+  return e == ".exr" || e == ".hdr" || e == ".tif" || e == ".tiff";
+}
+
+// Writes pixels of `type` through OpenImageIO to a temporary name, then renames it.
+void write_pixels(const std::string& path, int w, int h, int ch, OIIO::TypeDesc type,
+                  const void* data) {
+  const std::string ext = lower_ext(path);
+  // The plugin is chosen from the target's extension; the temporary name has another one.
+  auto out = OIIO::ImageOutput::create(ext.empty() ? path : ext.substr(1));
+  if (!out)
+    throw std::runtime_error("cannot write " + path + ": OpenImageIO has no writer for '" + ext +
+                             "' (" + OIIO::geterror() + ")");
+  OIIO::ImageSpec spec(w, h, ch, type);
+  // PNG: fast deflate level; the bytes stay deterministic for a given zlib.
+  spec.attribute("png:compressionLevel", 3);
+  // OpenEXR (and TIFF) headers get the time of writing unless DateTime is set: an empty one
+  // keeps the file a function of its pixels alone, so reruns give byte-identical files.
+  if (float_format(path)) spec.attribute("DateTime", "");
+  Temporary tmp(path);
+  if (!out->open(tmp.path().string(), spec))
+    throw std::runtime_error("cannot write " + path + ": " + out->geterror() +
+                             " (does the folder exist and is it writable?)");
+  if (!out->write_image(type, data) || !out->close())
+    throw std::runtime_error("cannot write " + path + ": " + out->geterror());
+  tmp.commit();
+}
+
+}  // namespace
+
+double srgb_encode(double l) {
+  if (!(l > 0)) return 0.0;
+  if (l >= 1) return 1.0;
+  return l <= 0.0031308 ? 12.92 * l : 1.055 * std::pow(l, 1.0 / 2.4) - 0.055;
+}
+
+double srgb_decode(double e) {
+  if (!(e > 0)) return 0.0;
+  if (e >= 1) return 1.0;
+  return e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4);
+}
+
+std::uint8_t linear_to_srgb8(double linear) {
+  return static_cast<std::uint8_t>(std::lround(srgb_encode(linear) * 255.0));
+}
+
+Image read_image(const std::string& path) {
+  if (!std::filesystem::exists(path)) throw std::runtime_error(path + ": image file does not exist");
+  auto in = OIIO::ImageInput::open(path);
+  if (!in)
+    throw std::runtime_error(path + ": OpenImageIO cannot read it (" + OIIO::geterror() + ")");
+  const OIIO::ImageSpec& spec = in->spec();
+  Image img;
+  img.width = spec.width;
+  img.height = spec.height;
+  img.channels = spec.nchannels;
+  img.pixels.resize(static_cast<std::size_t>(img.width) * img.height * img.channels);
+  // OpenImageIO converts integer formats to float by value / max (k / 255 for 8 bits).
+  if (!in->read_image(0, 0, 0, img.channels, OIIO::TypeDesc::FLOAT, img.pixels.data())) {
+    const std::string err = in->geterror();
+    throw std::runtime_error(path + ": reading pixels failed (" + err + ")");
+  }
+  in->close();
+  for (std::size_t i = 0; i < img.pixels.size(); ++i)
+    if (!std::isfinite(img.pixels[i])) {
+      const std::size_t p = i / img.channels;
+      throw std::runtime_error(path + ": pixel (" + std::to_string(p % img.width) + ", " +
+                               std::to_string(p / img.width) + ") channel " +
+                               std::to_string(i % img.channels) + " is not a finite number");
+    }
+  return img;
+}
+
+void write_image(const std::string& path, const Image& image) {
+  for (float v : image.pixels)
+    if (!std::isfinite(v)) throw std::runtime_error("cannot write " + path + ": image has NaN/Inf");
+  if (float_format(path)) {
+    write_pixels(path, image.width, image.height, image.channels, OIIO::TypeDesc::FLOAT,
+                 image.pixels.data());
+    return;
+  }
+  ImageU8 q{image.width, image.height, image.channels, {}};
+  q.pixels.resize(image.pixels.size());
+  for (std::size_t i = 0; i < q.pixels.size(); ++i)
+    q.pixels[i] = static_cast<std::uint8_t>(
+        std::lround(std::clamp(static_cast<double>(image.pixels[i]), 0.0, 1.0) * 255.0));
+  write_image(path, q);
+}
+
+void write_image(const std::string& path, const ImageU8& image) {
+  if (float_format(path)) {
+    Image f{image.width, image.height, image.channels, {}};
+    f.pixels.resize(image.pixels.size());
+    for (std::size_t i = 0; i < f.pixels.size(); ++i) f.pixels[i] = image.pixels[i] / 255.0f;
+    write_pixels(path, f.width, f.height, f.channels, OIIO::TypeDesc::FLOAT, f.pixels.data());
+    return;
+  }
+  write_pixels(path, image.width, image.height, image.channels, OIIO::TypeDesc::UINT8,
+               image.pixels.data());
+}
+
+}  // namespace lfm

@@ -1,0 +1,425 @@
+#include "ref/bundle/bundle.h"
+
+#include "ref/base/files.h"
+#include "ref/base/image_io.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace lfm {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string_view to_string(Sign s) { return s == Sign::pos ? "pos" : "neg"; }
+
+namespace {
+
+const char* blend_name(raster::Blend b) {
+  switch (b) {
+    case raster::Blend::none: return "none";
+    case raster::Blend::add: return "add";
+    case raster::Blend::reverse_subtract: return "reverse_subtract";
+  }
+  return "none";
+}
+
+json camera_json(const NamedCamera& c) {
+  const CameraView& v = c.view;
+  json r = json::array();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r.push_back(v.R(i, j));
+  return {{"name", c.name}, {"width", v.width}, {"height", v.height}, {"fx", v.fx},
+          {"fy", v.fy},     {"cx", v.cx},       {"cy", v.cy},         {"skew", v.skew},
+          {"rotation", r},  {"translation", {v.t.x(), v.t.y(), v.t.z()}}};
+}
+
+std::string float_name(const std::string& png) {
+  return "float/" + png.substr(0, png.size() - 4) + ".exr";
+}
+
+void write_atlas(const Atlas& a, const fs::path& dir, bool float_atlases) {
+  if (!a.present()) return;
+  ImageU8 img;
+  img.width = a.width;
+  img.height = a.height;
+  img.channels = 3;
+  img.pixels = a.rgb;
+  write_image((dir / a.file).string(), img);
+  if (float_atlases) {
+    if (a.values.empty())
+      throw std::runtime_error("write_bundle: " + a.file + " has no float values to write");
+    Image f;
+    f.width = a.width;
+    f.height = a.height;
+    f.channels = 3;
+    f.pixels = a.values;
+    write_image((dir / float_name(a.file)).string(), f);
+  }
+}
+
+// Reading with the manifest's name in every message.
+struct Reader {
+  std::string file;
+  [[noreturn]] void fail(const std::string& field, const std::string& what) const {
+    throw std::runtime_error(file + ": " + field + ": " + what);
+  }
+  const json& get(const json& j, const char* key, const std::string& where) const {
+    if (!j.is_object() || !j.contains(key)) fail(where + key, "missing");
+    return j.at(key);
+  }
+  int integer(const json& j, const std::string& field, int lo, int hi) const {
+    if (!j.is_number_integer()) fail(field, "expected an integer");
+    const long long v = j.get<long long>();
+    if (v < lo || v > hi)
+      fail(field, std::to_string(v) + " outside [" + std::to_string(lo) + ", " +
+                      std::to_string(hi) + "]");
+    return static_cast<int>(v);
+  }
+  double number(const json& j, const std::string& field) const {
+    if (!j.is_number()) fail(field, "expected a number");
+    const double v = j.get<double>();
+    if (!std::isfinite(v)) fail(field, "not finite");
+    return v;
+  }
+  std::string text(const json& j, const std::string& field) const {
+    if (!j.is_string()) fail(field, "expected a string");
+    return j.get<std::string>();
+  }
+  const json& array(const json& j, const std::string& field, std::size_t n = SIZE_MAX) const {
+    if (!j.is_array()) fail(field, "expected an array");
+    if (n != SIZE_MAX && j.size() != n)
+      fail(field, "has " + std::to_string(j.size()) + " entries, expected " + std::to_string(n));
+    return j;
+  }
+};
+
+Atlas read_atlas(const Reader& rd, const json& name, const std::string& field, const fs::path& dir,
+                 int w, int h, bool load_float, bool load_texels) {
+  Atlas a;
+  if (name.is_null()) return a;
+  a.file = rd.text(name, field);
+  if (a.file.find("..") != std::string::npos || a.file.empty() || a.file[0] == '/')
+    rd.fail(field, "'" + a.file + "' must be a file name inside the bundle");
+  if (!fs::exists(dir / a.file)) rd.fail(field, a.file + " does not exist in the bundle folder");
+  if (!load_texels) {
+    a.width = w;
+    a.height = h;
+    return a;
+  }
+  const Image img = read_image((dir / a.file).string());
+  if (img.width != w || img.height != h || img.channels < 3)
+    rd.fail(field, a.file + " is " + std::to_string(img.width) + "x" + std::to_string(img.height) +
+                       " with " + std::to_string(img.channels) + " channels, expected " +
+                       std::to_string(w) + "x" + std::to_string(h) + " RGB");
+  a.width = w;
+  a.height = h;
+  a.rgb.resize(static_cast<std::size_t>(w) * h * 3);
+  for (std::size_t p = 0; p < static_cast<std::size_t>(w) * h; ++p)
+    for (int c = 0; c < 3; ++c)
+      a.rgb[p * 3 + c] = static_cast<std::uint8_t>(
+          std::lround(std::clamp(img.pixels[p * img.channels + c], 0.0f, 1.0f) * 255.0f));
+  if (load_float) {
+    const std::string fname = float_name(a.file);
+    if (!fs::exists(dir / fname))
+      rd.fail(field, fname + " is missing (the bundle was written with --no-float-atlases; "
+                             "rerun lfm process without it to render with --float)");
+    const Image f = read_image((dir / fname).string());
+    if (f.width != w || f.height != h || f.channels < 3)
+      rd.fail(field, fname + " does not match " + a.file + "'s size");
+    a.values.resize(a.rgb.size());
+    for (std::size_t p = 0; p < static_cast<std::size_t>(w) * h; ++p)
+      for (int c = 0; c < 3; ++c) a.values[p * 3 + c] = f.pixels[p * f.channels + c];
+  }
+  return a;
+}
+
+}  // namespace
+
+void write_bundle(const Bundle& b, const fs::path& dir, bool float_atlases) {
+  fs::create_directories(dir);
+  fs::remove(dir / kBundleManifest);  // first: a failed rewrite must not leave the old one
+  if (float_atlases) fs::create_directories(dir / "float"); else fs::remove_all(dir / "float");
+  json terms = json::array();
+  for (const BundleTerm& t : b.terms) {
+    for (int s = 0; s < 2; ++s) {
+      write_atlas(t.surface[s], dir, float_atlases);
+      write_atlas(t.view[s], dir, float_atlases);
+    }
+    auto names = [](const std::array<Atlas, 2>& a) {
+      json j;
+      j["pos"] = a[0].present() ? json(a[0].file) : json(nullptr);
+      j["neg"] = a[1].present() ? json(a[1].file) : json(nullptr);
+      return j;
+    };
+    terms.push_back({{"rgb_scale", t.rgb_scale}, {"surface", names(t.surface)},
+                     {"view", names(t.view)}});
+  }
+  json vertices = json::array(), triangles = json::array();
+  for (const auto& v : b.mesh.vertices) vertices.push_back({v.x(), v.y(), v.z()});
+  for (const auto& t : b.mesh.triangles) triangles.push_back({t[0], t[1], t[2]});
+  json frames = json::array();
+  for (const OwnerFrame& f : b.frames)
+    frames.push_back({f.x.x(), f.x.y(), f.x.z(), f.y.x(), f.y.y(), f.y.z(), f.z.x(), f.z.y(),
+                      f.z.z()});
+  json tiles = json::array();
+  for (const auto& t : b.view_tiles) tiles.push_back({t[0], t[1]});
+  json blocks = json::array();
+  for (std::size_t t = 0; t < b.surface_blocks.size(); ++t) {
+    json slots = json::array();
+    for (int j = 0; j < b.slots; ++j) slots.push_back({b.surface_blocks[t][j][0], b.surface_blocks[t][j][1]});
+    blocks.push_back(slots);
+  }
+  json passes = json::array();
+  for (const BundlePass& p : b.passes) {
+    if (p.kind == BundlePass::Kind::depth) {
+      passes.push_back({{"kind", "depth"}});
+      continue;
+    }
+    passes.push_back({{"kind", "term"},
+                      {"term", p.term},
+                      {"slot", p.slot},
+                      {"surface", std::string(to_string(p.surface_sign))},
+                      {"view", std::string(to_string(p.view_sign))},
+                      {"blend", blend_name(p.blend)}});
+  }
+  json cameras = json::array();
+  for (const NamedCamera& c : b.cameras) cameras.push_back(camera_json(c));
+  json m = {
+      {"format", "lfm-bundle"},
+      {"version", kBundleVersion},
+      {"name", b.name},
+      {"method", b.method},
+      {"rank", b.rank},
+      {"partition", b.partition},
+      {"slots", b.slots},
+      {"background", {b.background[0], b.background[1], b.background[2]}},
+      {"mesh", {{"vertices", vertices}, {"triangles", triangles}}},
+      {"owners", {{"count", b.frames.size()}, {"frames", frames}}},
+      {"view_maps",
+       {{"resolution", b.view_resolution},
+        {"tile", b.view_resolution + 2},
+        {"atlas", {b.view_atlas_width, b.view_atlas_height}},
+        {"tiles", tiles}}},
+      {"surface_maps",
+       {{"sizes", b.sizes},
+        {"atlas", {b.surface_atlas_width, b.surface_atlas_height}},
+        {"triangle_size", b.triangle_size},
+        {"blocks", blocks}}},
+      {"terms", terms},
+      {"passes", passes},
+      {"cameras", cameras},
+      {"float_atlases", float_atlases},
+      {"stats",
+       {{"factor_rel_error", b.factor_rel_error},
+        {"clamped_values", b.clamped_values},
+        {"clamped_extrapolated", b.clamped_extrapolated}}},
+  };
+  write_file_atomic((dir / kBundleManifest).string(), m.dump(1) + "\n");
+}
+
+Bundle read_bundle(const fs::path& dir, bool load_float, bool load_texels) {
+  const fs::path mpath = dir / kBundleManifest;
+  Reader rd{mpath.string()};
+  std::ifstream in(mpath, std::ios::binary);
+  if (!in)
+    throw std::runtime_error(mpath.string() +
+                             ": cannot open (is this a bundle folder written by lfm process?)");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  json m;
+  try {
+    m = json::parse(ss.str());
+  } catch (const std::exception& e) {
+    throw std::runtime_error(mpath.string() + ": not valid JSON: " + e.what());
+  }
+  if (!m.is_object() || !m.contains("format") || m.at("format") != "lfm-bundle")
+    rd.fail("format", "expected \"lfm-bundle\"");
+  const int version = rd.integer(rd.get(m, "version", ""), "version", 1, 1 << 20);
+  if (version != kBundleVersion)
+    rd.fail("version", "this lfm reads version " + std::to_string(kBundleVersion) + ", not " +
+                           std::to_string(version));
+  Bundle b;
+  b.name = rd.text(rd.get(m, "name", ""), "name");
+  b.method = rd.text(rd.get(m, "method", ""), "method");
+  b.rank = rd.integer(rd.get(m, "rank", ""), "rank", 1, 1024);
+  b.partition = rd.text(rd.get(m, "partition", ""), "partition");
+  if (b.partition != "vertex-centred" && b.partition != "triangle-centred")
+    rd.fail("partition", "expected vertex-centred or triangle-centred");
+  b.slots = rd.integer(rd.get(m, "slots", ""), "slots", 1, 3);
+  if (b.slots != (b.partition == "vertex-centred" ? 3 : 1))
+    rd.fail("slots", "does not match the partition");
+  const json& bg = rd.array(rd.get(m, "background", ""), "background", 3);
+  for (int c = 0; c < 3; ++c) b.background[c] = static_cast<std::uint8_t>(rd.integer(bg[c], "background", 0, 255));
+
+  const json& mesh = rd.get(m, "mesh", "");
+  const json& verts = rd.array(rd.get(mesh, "vertices", "mesh."), "mesh.vertices");
+  for (std::size_t i = 0; i < verts.size(); ++i) {
+    const std::string f = "mesh.vertices[" + std::to_string(i) + "]";
+    const json& v = rd.array(verts[i], f, 3);
+    b.mesh.vertices.emplace_back(rd.number(v[0], f), rd.number(v[1], f), rd.number(v[2], f));
+  }
+  const int nv = static_cast<int>(b.mesh.vertices.size());
+  const json& tris = rd.array(rd.get(mesh, "triangles", "mesh."), "mesh.triangles");
+  for (std::size_t i = 0; i < tris.size(); ++i) {
+    const std::string f = "mesh.triangles[" + std::to_string(i) + "]";
+    const json& t = rd.array(tris[i], f, 3);
+    b.mesh.triangles.push_back({rd.integer(t[0], f, 0, nv - 1), rd.integer(t[1], f, 0, nv - 1),
+                                rd.integer(t[2], f, 0, nv - 1)});
+  }
+  const int nt = static_cast<int>(b.mesh.triangles.size());
+  const int owners = b.slots == 3 ? nv : nt;
+
+  const json& ow = rd.get(m, "owners", "");
+  const json& frames = rd.array(rd.get(ow, "frames", "owners."), "owners.frames", owners);
+  for (int o = 0; o < owners; ++o) {
+    const std::string f = "owners.frames[" + std::to_string(o) + "]";
+    const json& a = rd.array(frames[o], f, 9);
+    OwnerFrame fr;
+    double v[9];
+    for (int k = 0; k < 9; ++k) v[k] = rd.number(a[k], f);
+    fr.x = {v[0], v[1], v[2]};
+    fr.y = {v[3], v[4], v[5]};
+    fr.z = {v[6], v[7], v[8]};
+    b.frames.push_back(fr);
+  }
+
+  const json& vm = rd.get(m, "view_maps", "");
+  b.view_resolution = rd.integer(rd.get(vm, "resolution", "view_maps."), "view_maps.resolution", 1, 1024);
+  const json& va = rd.array(rd.get(vm, "atlas", "view_maps."), "view_maps.atlas", 2);
+  b.view_atlas_width = rd.integer(va[0], "view_maps.atlas", 1, raster::kMaxTextureSize);
+  b.view_atlas_height = rd.integer(va[1], "view_maps.atlas", 1, raster::kMaxTextureSize);
+  const int tile = b.view_resolution + 2;
+  const json& tiles = rd.array(rd.get(vm, "tiles", "view_maps."), "view_maps.tiles", owners);
+  for (int o = 0; o < owners; ++o) {
+    const std::string f = "view_maps.tiles[" + std::to_string(o) + "]";
+    const json& t = rd.array(tiles[o], f, 2);
+    b.view_tiles.push_back({rd.integer(t[0], f, 0, b.view_atlas_width - tile),
+                            rd.integer(t[1], f, 0, b.view_atlas_height - tile)});
+  }
+
+  const json& sm = rd.get(m, "surface_maps", "");
+  const json& sizes = rd.array(rd.get(sm, "sizes", "surface_maps."), "surface_maps.sizes");
+  for (const json& s : sizes) b.sizes.push_back(rd.integer(s, "surface_maps.sizes", 2, 1024));
+  const json& sa = rd.array(rd.get(sm, "atlas", "surface_maps."), "surface_maps.atlas", 2);
+  b.surface_atlas_width = rd.integer(sa[0], "surface_maps.atlas", 1, raster::kMaxTextureSize);
+  b.surface_atlas_height = rd.integer(sa[1], "surface_maps.atlas", 1, raster::kMaxTextureSize);
+  const json& ts = rd.array(rd.get(sm, "triangle_size", "surface_maps."), "surface_maps.triangle_size", nt);
+  const json& bl = rd.array(rd.get(sm, "blocks", "surface_maps."), "surface_maps.blocks", nt);
+  b.surface_blocks.resize(nt);
+  for (int t = 0; t < nt; ++t) {
+    const std::string f = "surface_maps.triangle_size[" + std::to_string(t) + "]";
+    const int S = rd.integer(ts[t], f, 2, 1024);
+    b.triangle_size.push_back(S);
+    const std::string fb = "surface_maps.blocks[" + std::to_string(t) + "]";
+    const json& slots = rd.array(bl[t], fb, b.slots);
+    for (int j = 0; j < b.slots; ++j) {
+      const json& o = rd.array(slots[j], fb, 2);
+      // The block spans [origin - 1, origin + S] on both axes.
+      b.surface_blocks[t][j] = {rd.integer(o[0], fb, 1, b.surface_atlas_width - S - 1),
+                                rd.integer(o[1], fb, 1, b.surface_atlas_height - S - 1)};
+    }
+  }
+
+  const json& terms = rd.array(rd.get(m, "terms", ""), "terms", b.rank);
+  const bool floats = load_float;
+  for (int k = 0; k < b.rank; ++k) {
+    const std::string f = "terms[" + std::to_string(k) + "]";
+    BundleTerm term;
+    term.rgb_scale = rd.integer(rd.get(terms[k], "rgb_scale", f + "."), f + ".rgb_scale", 1, 4);
+    if (term.rgb_scale == 3) rd.fail(f + ".rgb_scale", "must be 1, 2 or 4");
+    const json& s = rd.get(terms[k], "surface", f + ".");
+    const json& v = rd.get(terms[k], "view", f + ".");
+    const char* sign_names[2] = {"pos", "neg"};
+    for (int sg = 0; sg < 2; ++sg) {
+      term.surface[sg] = read_atlas(rd, rd.get(s, sign_names[sg], f + ".surface."),
+                                    f + ".surface." + sign_names[sg], dir, b.surface_atlas_width,
+                                    b.surface_atlas_height, floats, load_texels);
+      term.view[sg] = read_atlas(rd, rd.get(v, sign_names[sg], f + ".view."),
+                                 f + ".view." + sign_names[sg], dir, b.view_atlas_width,
+                                 b.view_atlas_height, floats, load_texels);
+    }
+    b.terms.push_back(std::move(term));
+  }
+
+  const json& passes = rd.array(rd.get(m, "passes", ""), "passes");
+  for (std::size_t i = 0; i < passes.size(); ++i) {
+    const std::string f = "passes[" + std::to_string(i) + "]";
+    const std::string kind = rd.text(rd.get(passes[i], "kind", f + "."), f + ".kind");
+    BundlePass p;
+    if (kind == "depth") {
+      p.kind = BundlePass::Kind::depth;
+      p.blend = raster::Blend::none;
+      b.passes.push_back(p);
+      continue;
+    }
+    if (kind != "term") rd.fail(f + ".kind", "expected depth or term");
+    p.term = rd.integer(rd.get(passes[i], "term", f + "."), f + ".term", 0, b.rank - 1);
+    p.slot = rd.integer(rd.get(passes[i], "slot", f + "."), f + ".slot", 0, b.slots - 1);
+    auto sign = [&](const char* key) {
+      const std::string s = rd.text(rd.get(passes[i], key, f + "."), f + "." + key);
+      if (s == "pos") return Sign::pos;
+      if (s == "neg") return Sign::neg;
+      rd.fail(f + "." + key, "expected pos or neg");
+    };
+    p.surface_sign = sign("surface");
+    p.view_sign = sign("view");
+    const std::string blend = rd.text(rd.get(passes[i], "blend", f + "."), f + ".blend");
+    if (blend == "add") p.blend = raster::Blend::add;
+    else if (blend == "reverse_subtract") p.blend = raster::Blend::reverse_subtract;
+    else rd.fail(f + ".blend", "expected add or reverse_subtract");
+    if (!b.terms[p.term].surface[static_cast<int>(p.surface_sign)].present() ||
+        !b.terms[p.term].view[static_cast<int>(p.view_sign)].present())
+      rd.fail(f, "uses an atlas the term does not have");
+    b.passes.push_back(p);
+  }
+  if (b.passes.empty() || b.passes[0].kind != BundlePass::Kind::depth)
+    rd.fail("passes", "must start with the depth pass");
+
+  if (m.contains("cameras")) {
+    const json& cams = rd.array(m.at("cameras"), "cameras");
+    for (std::size_t i = 0; i < cams.size(); ++i) {
+      const std::string f = "cameras[" + std::to_string(i) + "]";
+      NamedCamera c;
+      c.name = rd.text(rd.get(cams[i], "name", f + "."), f + ".name");
+      CameraView& v = c.view;
+      v.width = rd.integer(rd.get(cams[i], "width", f + "."), f + ".width", 1, raster::kMaxFramebufferSize);
+      v.height = rd.integer(rd.get(cams[i], "height", f + "."), f + ".height", 1, raster::kMaxFramebufferSize);
+      v.fx = rd.number(rd.get(cams[i], "fx", f + "."), f + ".fx");
+      v.fy = rd.number(rd.get(cams[i], "fy", f + "."), f + ".fy");
+      v.cx = rd.number(rd.get(cams[i], "cx", f + "."), f + ".cx");
+      v.cy = rd.number(rd.get(cams[i], "cy", f + "."), f + ".cy");
+      v.skew = rd.number(rd.get(cams[i], "skew", f + "."), f + ".skew");
+      const json& r = rd.array(rd.get(cams[i], "rotation", f + "."), f + ".rotation", 9);
+      for (int k = 0; k < 9; ++k) v.R(k / 3, k % 3) = rd.number(r[k], f + ".rotation");
+      const json& t = rd.array(rd.get(cams[i], "translation", f + "."), f + ".translation", 3);
+      for (int k = 0; k < 3; ++k) v.t[k] = rd.number(t[k], f + ".translation");
+      b.cameras.push_back(c);
+    }
+  }
+  if (m.contains("stats") && m["stats"].is_object()) {
+    const json& st = m["stats"];
+    if (st.contains("factor_rel_error")) b.factor_rel_error = rd.number(st["factor_rel_error"], "stats.factor_rel_error");
+    if (st.contains("clamped_values")) b.clamped_values = rd.integer(st["clamped_values"], "stats.clamped_values", 0, INT32_MAX);
+    if (st.contains("clamped_extrapolated"))
+      b.clamped_extrapolated = rd.integer(st["clamped_extrapolated"], "stats.clamped_extrapolated", 0, INT32_MAX);
+  }
+  return b;
+}
+
+const CameraView& bundle_camera(const Bundle& b, const std::string& name) {
+  std::string names;
+  for (const NamedCamera& c : b.cameras) {
+    if (c.name == name) return c.view;
+    names += (names.empty() ? "" : ", ") + c.name;
+  }
+  throw std::runtime_error("bundle has no camera '" + name + "' (it has: " +
+                           (names.empty() ? std::string("none") : names) +
+                           "); use --look-at for any other view");
+}
+
+}  // namespace lfm

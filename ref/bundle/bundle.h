@@ -1,0 +1,119 @@
+// The bundle: what `lfm process` produces and every renderer loads (ours, `lfm render`, and any
+// GPU implementation). A folder:
+//   BUNDLE/manifest.json             everything but the texels (format: README "Bundle format")
+//   BUNDLE/surface_T_S.png           term T's surface atlas, sign part S (pos | neg), RGB8
+//   BUNDLE/view_T_S.png              term T's view-map atlas, sign part S, RGB8
+//   BUNDLE/float/surface_T_S.exr     the same atlases before quantization (float RGB), for
+//   BUNDLE/float/view_T_S.exr        `lfm render --float`; absent with --no-float-atlases
+// Atlas texel (x, y) is pixel (x, y) of the PNG counting rows from the top of the file; a GL
+// renderer uploads the PNG rows in file order with glTexImage2D, so texel row y is at texture
+// coordinate t = (y + 0.5) / height. Every file is written to a temporary name and renamed;
+// manifest.json is written last, so a folder with a manifest is complete.
+//
+// The data model (ref/bundle/tiling.h says how the numbers are made):
+//  - owners: the matrices of the decomposition, one per vertex (vertex-centred) or per
+//    triangle (triangle-centred); each has a frame (x, y, z axes, world space) and a view-map
+//    tile of (N + 2) x (N + 2) texels in every view atlas.
+//  - slots: each triangle is drawn once per slot: 3 slots (its corners' vertices, in corner
+//    order) when vertex-centred, 1 (itself) when triangle-centred. Slot j of triangle t has a
+//    block of (S + 2) x (S + 2) texels in every surface atlas, at the same place in every
+//    term's atlases.
+//  - terms: K terms; term k's passes multiply a surface atlas by a view atlas (MODULATE) with
+//    the term's RGB_SCALE.
+//  - passes: the ordered pass plan (render.h builds a draw list from it).
+#pragma once
+
+#include "raster/draw_list.h"
+#include "ref/scene/calibration.h"
+#include "ref/scene/mesh.h"
+
+#include <Eigen/Core>
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace lfm {
+
+inline constexpr int kBundleVersion = 1;
+inline constexpr const char* kBundleManifest = "manifest.json";
+
+enum class Sign : std::uint8_t { pos = 0, neg = 1 };
+std::string_view to_string(Sign s);  // "pos", "neg"
+
+struct Atlas {
+  std::string file;  // relative to the bundle ("surface_0_pos.png"); empty: the part is absent
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> rgb;  // width * height * 3, row 0 = atlas row 0 (file top row)
+  std::vector<float> values;      // the same layout before quantization; may be empty
+  bool present() const { return width > 0; }
+};
+
+struct BundleTerm {
+  int rgb_scale = 1;                  // 1, 2 or 4 (ARB_texture_env_combine RGB_SCALE)
+  std::array<Atlas, 2> surface, view; // [Sign]
+};
+
+// One pass of the plan. kind depth: the depth pre-pass (draws every triangle with a black
+// 1x1 texture, no blending, depth LESS with writes). kind term: term `term`, slot `slot`,
+// surface part surface_sign times view part view_sign, blended with `blend`, depth EQUAL.
+struct BundlePass {
+  enum class Kind : std::uint8_t { depth, term };
+  Kind kind = Kind::term;
+  int term = 0, slot = 0;
+  Sign surface_sign = Sign::pos, view_sign = Sign::pos;
+  raster::Blend blend = raster::Blend::add;
+};
+
+struct OwnerFrame {
+  Eigen::Vector3d x = Eigen::Vector3d::UnitX(), y = Eigen::Vector3d::UnitY(),
+                  z = Eigen::Vector3d::UnitZ();
+};
+
+struct NamedCamera {
+  std::string name;
+  CameraView view;  // distortion-free pinhole (calibration.h conventions)
+};
+
+struct Bundle {
+  std::string name;                 // the case's name
+  std::string method;               // "svd", "nmf", "power"
+  int rank = 0;                     // K
+  std::string partition;            // "vertex-centred" | "triangle-centred"
+  int slots = 3;                    // 3 (vertex-centred) or 1
+  Mesh mesh;
+  std::vector<OwnerFrame> frames;   // per owner
+  int view_resolution = 0;          // N
+  std::vector<std::array<int, 2>> view_tiles;  // per owner: texel origin of its (N+2)^2 tile
+  int view_atlas_width = 0, view_atlas_height = 0;
+  std::vector<int> sizes;           // size classes
+  std::vector<int> triangle_size;   // per triangle: S
+  // Per triangle and slot: texel (x, y) of the block's texel (0, 0), i.e. the origin of its
+  // (S + 2)^2 block plus (1, 1).
+  std::vector<std::array<std::array<int, 2>, 3>> surface_blocks;
+  int surface_atlas_width = 0, surface_atlas_height = 0;
+  std::vector<BundleTerm> terms;
+  std::vector<BundlePass> passes;
+  std::array<std::uint8_t, 3> background{0, 0, 0};  // clear colour
+  std::vector<NamedCamera> cameras;                  // the case's render cameras
+  // Statistics written to the manifest (informational).
+  double factor_rel_error = 0;      // light-field relative error of the float factors
+  int clamped_values = 0;           // factor values clipped to [0, 1] (term max product > 4)
+  int clamped_extrapolated = 0;     // hypotenuse-extrapolated texels clipped (tiling.h)
+};
+
+// Writes BUNDLE as described above (creates the folder; files already there are replaced).
+// float_atlases: also write float/*.exr.
+void write_bundle(const Bundle& b, const std::filesystem::path& dir, bool float_atlases);
+// Reads a bundle, validating every count, index and reference; throws std::runtime_error
+// naming the file and the field. load_float: read float/*.exr too (throws if absent).
+// load_texels false: atlases get their file names and sizes but no texels (the files must
+// exist; they are not decoded), for users of the geometry and the plan only (verify's map).
+Bundle read_bundle(const std::filesystem::path& dir, bool load_float = false, bool load_texels = true);
+
+// Bundle camera by name; throws listing the names.
+const CameraView& bundle_camera(const Bundle& b, const std::string& name);
+
+}  // namespace lfm

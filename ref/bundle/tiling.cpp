@@ -1,0 +1,363 @@
+#include "ref/bundle/tiling.h"
+
+#include "raster/draw_list.h"
+#include "ref/resampling/view_resampling.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace lfm {
+
+namespace {
+
+std::uint8_t quantize(double v) {
+  const double c = std::clamp(v, 0.0, 1.0);
+  return static_cast<std::uint8_t>(std::floor(c * 255.0 + 0.5));
+}
+
+// Values above this count as clipped (a float rounding above 1 is not a clip).
+constexpr double kClipSlack = 1e-6;
+
+struct Shelf {
+  int width = 0, height = 0;
+  std::vector<std::array<int, 2>> origins;  // per block, in input order
+};
+
+// Shelf packing of square blocks given in packing order.
+Shelf pack_shelves(const std::vector<int>& sides) {
+  double area = 0;
+  int widest = 0;
+  for (int s : sides) {
+    area += static_cast<double>(s) * s;
+    widest = std::max(widest, s);
+  }
+  int width = std::max(widest, static_cast<int>(std::ceil(std::sqrt(area))));
+  width = (width + 3) / 4 * 4;
+  Shelf out;
+  out.width = width;
+  out.origins.resize(sides.size());
+  int x = 0, y = 0, shelf_h = 0;
+  for (std::size_t k = 0; k < sides.size(); ++k) {
+    if (x + sides[k] > width) {
+      y += shelf_h;
+      x = 0;
+      shelf_h = 0;
+    }
+    out.origins[k] = {x, y};
+    x += sides[k];
+    shelf_h = std::max(shelf_h, sides[k]);
+  }
+  out.height = y + shelf_h;
+  return out;
+}
+
+void check_atlas_size(const char* what, int w, int h) {
+  if (w > raster::kMaxTextureSize || h > raster::kMaxTextureSize)
+    throw std::runtime_error(std::string("TileToImage: the ") + what + " atlas would be " +
+                             std::to_string(w) + "x" + std::to_string(h) + " texels, above " +
+                             std::to_string(raster::kMaxTextureSize) +
+                             "; use smaller size classes (--sizes) or a lower --view-res");
+}
+
+Atlas make_atlas(int w, int h, bool keep_float) {
+  Atlas a;
+  a.width = w;
+  a.height = h;
+  a.rgb.assign(static_cast<std::size_t>(w) * h * 3, 0);
+  if (keep_float) a.values.assign(static_cast<std::size_t>(w) * h * 3, 0.0f);
+  return a;
+}
+
+bool all_zero(const Atlas& a) {
+  return std::all_of(a.rgb.begin(), a.rgb.end(), [](std::uint8_t v) { return v == 0; }) &&
+         std::all_of(a.values.begin(), a.values.end(), [](float v) { return v == 0.0f; });
+}
+
+}  // namespace
+
+BlockTexelSource block_texel_source(int i, int j, int size) {
+  BlockTexelSource s;
+  if (i >= 0 && j >= 0 && i + j <= size - 1) {
+    s.count = 1;
+    s.texel[0] = texel_index(i, j, size);
+    s.weight[0] = 1;
+    return s;
+  }
+  if (i >= 1 && j >= 1 && i + j == size && i <= size - 1 && j <= size - 1) {
+    s.count = 3;
+    s.texel = {texel_index(i - 1, j, size), texel_index(i, j - 1, size),
+               texel_index(i - 1, j - 1, size)};
+    s.weight = {1, 1, -1};
+    return s;
+  }
+  int ci = std::clamp(i, 0, size - 1), cj = std::clamp(j, 0, size - 1);
+  while (ci + cj > size - 1) {
+    if (ci >= cj) --ci;
+    else --cj;
+  }
+  s.count = 1;
+  s.texel[0] = texel_index(ci, cj, size);
+  s.weight[0] = 1;
+  return s;
+}
+
+std::vector<int> view_tile_sources(int resolution) {
+  const int n = resolution, t = n + 2;
+  const std::vector<int> used = used_view_cells(n);
+  std::vector<int> col_of(static_cast<std::size_t>(n) * n, -1);
+  for (std::size_t k = 0; k < used.size(); ++k) col_of[used[k]] = static_cast<int>(k);
+  std::vector<int> out(static_cast<std::size_t>(t) * t, -1);
+  for (int v = 0; v < t; ++v)
+    for (int u = 0; u < t; ++u) {
+      const int i = u - 1, j = v - 1;
+      if (i >= 0 && j >= 0 && i < n && j < n && col_of[j * n + i] >= 0) {
+        out[v * t + u] = col_of[j * n + i];
+        continue;
+      }
+      long best = -1;
+      int best_col = -1;
+      for (std::size_t k = 0; k < used.size(); ++k) {
+        const long di = (used[k] % n) - i, dj = (used[k] / n) - j;
+        const long d = di * di + dj * dj;
+        if (best < 0 || d < best) {
+          best = d;
+          best_col = static_cast<int>(k);
+        }
+      }
+      out[v * t + u] = best_col;
+    }
+  return out;
+}
+
+int rgb_scale_for(double max_product) {
+  for (int s : kRgbScales)
+    if (max_product <= s) return s;
+  return kRgbScales.back();
+}
+
+Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
+                   const LightFieldFactors& factors, const TilingOptions& options) {
+  const bool vc = lf.partition == Partition::vertex_centred;
+  const int nt = static_cast<int>(lf.mesh.triangles.size());
+  const int owners = matrix_count(lf);
+  if (static_cast<int>(factors.owners.size()) != owners || factors.partition != lf.partition)
+    throw std::invalid_argument("TileToImage: the factors do not belong to this light field (" +
+                                std::to_string(factors.owners.size()) + " owners, expected " +
+                                std::to_string(owners) + ")");
+  if (vc && static_cast<int>(frames.normals.size()) != static_cast<int>(lf.mesh.vertices.size()))
+    throw std::invalid_argument("TileToImage: frames do not belong to this mesh");
+  const int K = factors.rank, N = lf.view_resolution, tile = N + 2;
+  const std::vector<int> used = used_view_cells(N);
+
+  Bundle b;
+  b.method = std::string(factor::to_string(factors.method));
+  b.rank = K;
+  b.partition = vc ? "vertex-centred" : "triangle-centred";
+  b.slots = vc ? 3 : 1;
+  b.mesh = lf.mesh;
+  b.view_resolution = N;
+  b.sizes = lf.sizes;
+  b.factor_rel_error = factors.rel_error;
+
+  // Frames per owner.
+  b.frames.resize(owners);
+  for (int o = 0; o < owners; ++o) {
+    OwnerFrame& f = b.frames[o];
+    if (vc) {
+      f.x = frames.tangents[o];
+      f.y = frames.bitangents[o];
+      f.z = frames.normals[o];
+    } else {
+      f.z = frames.face_normals[o];
+      f.x = tangent_for_normal(f.z, frames.reference_axis);
+      f.y = f.z.cross(f.x);
+    }
+  }
+
+  // Owner of each triangle slot and the row offset of the triangle in that owner's matrix.
+  std::vector<std::array<int, 3>> slot_owner(nt), slot_row(nt);
+  for (int t = 0; t < nt; ++t)
+    for (int j = 0; j < b.slots; ++j) {
+      const int o = vc ? lf.mesh.triangles[t][j] : t;
+      slot_owner[t][j] = o;
+      int off = 0;
+      if (vc)
+        for (int u : lf.rings[o]) {
+          if (u == t) break;
+          off += lf.textures[u].texels();
+        }
+      slot_row[t][j] = off;
+    }
+  for (int o = 0; o < owners; ++o) {
+    const ViewMap& vm = lf.view_maps[o];
+    if (!vm.cells.empty() && vm.cells != used)
+      throw std::invalid_argument("TileToImage: owner " + std::to_string(o) +
+                                  "'s view map does not use the disk cells of its grid");
+    for (int c = 0; c < kLightFieldChannels; ++c)
+      if (factors.owners[o].view[c].rows() != static_cast<Eigen::Index>(vm.cells.size()) ||
+          factors.owners[o].surface[c].cols() != K)
+        throw std::invalid_argument("TileToImage: owner " + std::to_string(o) +
+                                    "'s factors do not match its matrix");
+  }
+
+  // Surface layout.
+  b.triangle_size.resize(nt);
+  std::vector<std::array<int, 2>> order;  // (triangle, slot)
+  for (int t = 0; t < nt; ++t) {
+    b.triangle_size[t] = lf.textures[t].size;
+    for (int j = 0; j < b.slots; ++j) order.push_back({t, j});
+  }
+  std::stable_sort(order.begin(), order.end(), [&](const auto& p, const auto& q) {
+    return b.triangle_size[p[0]] > b.triangle_size[q[0]];
+  });
+  std::vector<int> sides;
+  for (const auto& p : order) sides.push_back(b.triangle_size[p[0]] + 2);
+  const Shelf shelf = pack_shelves(sides);
+  check_atlas_size("surface", shelf.width, shelf.height);
+  b.surface_atlas_width = shelf.width;
+  b.surface_atlas_height = shelf.height;
+  b.surface_blocks.assign(nt, {{{0, 0}, {0, 0}, {0, 0}}});
+  for (std::size_t k = 0; k < order.size(); ++k)
+    b.surface_blocks[order[k][0]][order[k][1]] = {shelf.origins[k][0] + 1, shelf.origins[k][1] + 1};
+
+  // View layout.
+  const int cols = std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(owners)))));
+  b.view_atlas_width = cols * tile;
+  b.view_atlas_height = std::max(1, (owners + cols - 1) / cols) * tile;
+  check_atlas_size("view-map", b.view_atlas_width, b.view_atlas_height);
+  b.view_tiles.resize(owners);
+  for (int o = 0; o < owners; ++o) b.view_tiles[o] = {(o % cols) * tile, (o / cols) * tile};
+
+  // Scales: per term, the RGB_SCALE; per owner, term and channel, alpha and beta.
+  std::vector<double> alpha(static_cast<std::size_t>(owners) * K * 3, 0.0), beta(alpha.size(), 0.0);
+  auto at = [&](int o, int k, int c) { return (static_cast<std::size_t>(o) * K + k) * 3 + c; };
+  b.terms.resize(K);
+  // a = max |surface column|, b = max |view column| of every owner and channel of term k
+  // (0, 0 for an owner without views).
+  std::vector<std::array<double, 2>> peaks(static_cast<std::size_t>(owners) * 3);
+  for (int k = 0; k < K; ++k) {
+    double max_product = 0;
+    for (int o = 0; o < owners; ++o)
+      for (int c = 0; c < 3; ++c) {
+        const auto& of = factors.owners[o];
+        auto& p = peaks[static_cast<std::size_t>(o) * 3 + c];
+        p = {0, 0};
+        if (of.surface[c].rows() == 0 || of.view[c].rows() == 0) continue;
+        p = {of.surface[c].col(k).cwiseAbs().maxCoeff(), of.view[c].col(k).cwiseAbs().maxCoeff()};
+        max_product = std::max(max_product, p[0] * p[1]);
+      }
+    const int s = rgb_scale_for(max_product);
+    b.terms[k].rgb_scale = s;
+    for (int o = 0; o < owners; ++o)
+      for (int c = 0; c < 3; ++c) {
+        const auto [a, bb] = peaks[static_cast<std::size_t>(o) * 3 + c];
+        if (a == 0 || bb == 0) continue;
+        alpha[at(o, k, c)] = std::sqrt(bb / (a * s));
+        beta[at(o, k, c)] = std::sqrt(a / (bb * s));
+      }
+  }
+
+  // Fill the atlases.
+  int clamped = 0, clamped_extrapolated = 0;
+  const std::vector<int> tile_src = view_tile_sources(N);
+  for (int k = 0; k < K; ++k) {
+    BundleTerm& term = b.terms[k];
+    for (int sg = 0; sg < 2; ++sg) {
+      term.surface[sg] = make_atlas(b.surface_atlas_width, b.surface_atlas_height, true);
+      term.view[sg] = make_atlas(b.view_atlas_width, b.view_atlas_height, true);
+    }
+    // What a stored value is: a factor value, a hypotenuse extrapolation, or a copy of one of
+    // those (a copy's clipping was already counted with its source).
+    enum class Kind { own, extrapolated, copy };
+    auto store = [&](Atlas* parts, int w, int x, int y, int c, double v, Kind kind) {
+      if (v > 1 + kClipSlack || v < -1 - kClipSlack) {
+        if (kind == Kind::own) ++clamped;
+        else if (kind == Kind::extrapolated) ++clamped_extrapolated;
+      }
+      const std::size_t idx = (static_cast<std::size_t>(y) * w + x) * 3 + c;
+      const double pos = std::max(v, 0.0), neg = std::max(-v, 0.0);
+      parts[0].values[idx] = static_cast<float>(pos);
+      parts[1].values[idx] = static_cast<float>(neg);
+      parts[0].rgb[idx] = quantize(pos);
+      parts[1].rgb[idx] = quantize(neg);
+    };
+    for (int t = 0; t < nt; ++t) {
+      const int S = b.triangle_size[t];
+      for (int j = 0; j < b.slots; ++j) {
+        const int o = slot_owner[t][j], r0 = slot_row[t][j];
+        const auto& of = factors.owners[o];
+        const auto [bx, by] = b.surface_blocks[t][j];
+        for (int jj = -1; jj <= S; ++jj)
+          for (int ii = -1; ii <= S; ++ii) {
+            const BlockTexelSource src = block_texel_source(ii, jj, S);
+            for (int c = 0; c < 3; ++c) {
+              double v = 0;
+              if (of.surface[c].rows() > 0)
+                for (int q = 0; q < src.count; ++q)
+                  v += src.weight[q] * static_cast<double>(of.surface[c](r0 + src.texel[q], k));
+              const bool own = ii >= 0 && jj >= 0 && ii + jj <= S - 1;
+              store(term.surface.data(), b.surface_atlas_width, bx + ii, by + jj, c,
+                    (factors.method == factor::Method::nmf ? std::max(v, 0.0) : v) * alpha[at(o, k, c)],
+                    own ? Kind::own : src.count > 1 ? Kind::extrapolated : Kind::copy);
+            }
+          }
+      }
+    }
+    for (int o = 0; o < owners; ++o) {
+      const auto& of = factors.owners[o];
+      const auto [tx, ty] = b.view_tiles[o];
+      for (int v = 0; v < tile; ++v)
+        for (int u = 0; u < tile; ++u)
+          for (int c = 0; c < 3; ++c) {
+            const double val = of.view[c].rows() > 0
+                                   ? static_cast<double>(of.view[c](tile_src[v * tile + u], k)) *
+                                         beta[at(o, k, c)]
+                                   : 0.0;
+            const int i = u - 1, j = v - 1;
+            const bool own = i >= 0 && j >= 0 && i < N && j < N && view_cell_used(j * N + i, N);
+            store(term.view.data(), b.view_atlas_width, tx + u, ty + v, c, val, own ? Kind::own : Kind::copy);
+          }
+    }
+    const char* sign_name[2] = {"pos", "neg"};
+    for (int sg = 0; sg < 2; ++sg) {
+      for (Atlas* a : {&term.surface[sg], &term.view[sg]}) {
+        if (all_zero(*a)) {
+          *a = Atlas{};
+          continue;
+        }
+        if (!options.keep_float) a->values.clear();
+      }
+      if (term.surface[sg].present())
+        term.surface[sg].file = "surface_" + std::to_string(k) + "_" + sign_name[sg] + ".png";
+      if (term.view[sg].present())
+        term.view[sg].file = "view_" + std::to_string(k) + "_" + sign_name[sg] + ".png";
+    }
+  }
+  b.clamped_values = clamped;
+  b.clamped_extrapolated = clamped_extrapolated;
+
+  // Pass plan.
+  b.passes.push_back(BundlePass{BundlePass::Kind::depth, 0, 0, Sign::pos, Sign::pos,
+                                raster::Blend::none});
+  auto add_pass = [&](int k, int j, Sign s, Sign v, raster::Blend blend) {
+    if (!b.terms[k].surface[static_cast<int>(s)].present() ||
+        !b.terms[k].view[static_cast<int>(v)].present())
+      return;
+    b.passes.push_back(BundlePass{BundlePass::Kind::term, k, j, s, v, blend});
+  };
+  for (int k = 0; k < K; ++k)
+    for (int j = 0; j < b.slots; ++j) {
+      add_pass(k, j, Sign::pos, Sign::pos, raster::Blend::add);
+      add_pass(k, j, Sign::neg, Sign::neg, raster::Blend::add);
+    }
+  for (int k = 0; k < K; ++k)
+    for (int j = 0; j < b.slots; ++j) {
+      add_pass(k, j, Sign::pos, Sign::neg, raster::Blend::reverse_subtract);
+      add_pass(k, j, Sign::neg, Sign::pos, raster::Blend::reverse_subtract);
+    }
+  return b;
+}
+
+}  // namespace lfm

@@ -1,0 +1,43 @@
+#include "ref/compare/plan_tolerance.h"
+
+#include "ref/render/render.h"
+
+#include <algorithm>
+
+namespace lfm {
+
+ToleranceMap plan_tolerance_map(const Bundle& b, const CameraView& cam, int threads) {
+  const PlanCoverage pc = plan_coverage(b, cam, threads);
+  ToleranceMap m;
+  m.width = pc.width;
+  m.height = pc.height;
+  m.covered.resize(pc.triangle.size());
+  for (std::size_t i = 0; i < pc.triangle.size(); ++i) m.covered[i] = pc.triangle[i] >= 0;
+  // An ambiguous pixel may be drawn, in another correct rasterizer, by the triangle next to
+  // it: it gets the largest pass count of its 3x3 neighbourhood.
+  m.passes = pc.passes;
+  for (int y = 0; y < pc.height; ++y)
+    for (int x = 0; x < pc.width; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * pc.width + x;
+      if (!pc.ambiguous[i]) continue;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int xx = x + dx, yy = y + dy;
+          if (xx < 0 || yy < 0 || xx >= pc.width || yy >= pc.height) continue;
+          m.passes[i] = std::max(m.passes[i], pc.passes[static_cast<std::size_t>(yy) * pc.width + xx]);
+        }
+    }
+  m.ambiguous = pc.ambiguous;
+  m.background = b.background;
+  return m;
+}
+
+ToleranceMap bundle_tolerance_map(const std::filesystem::path& bundle, const std::string& camera,
+                                  int width, int height) {
+  const Bundle b = read_bundle(bundle, false, /*load_texels=*/false);  // geometry and plan only
+  CameraView cam = bundle_camera(b, camera);
+  if (cam.width != width || cam.height != height) cam = resize_camera(cam, width, height);
+  return plan_tolerance_map(b, cam);
+}
+
+}  // namespace lfm

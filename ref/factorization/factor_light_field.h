@@ -1,0 +1,63 @@
+// Stage CalcDecomp, second half: every light-field matrix of a ResampledLightField
+// (decomposition.h) factorized by one method (factorization.h), channel by channel.
+//
+// For owner o (a vertex, or a triangle when triangle-centred) and colour channel c, the matrix
+// F_o^c (rows: texels of o's ring, columns: used view-map cells) is approximated by
+//   F_o^c ~ sum_k surface_o^c(:, k) * view_o^c(:, k)^T,      k = 0 .. K-1
+// with the factorization's own normalization (unit surface columns, terms by energy, the sign
+// rule). Each channel is factorized on its own: the three channels of term k are unrelated
+// factorizations that a renderer evaluates together because texture products are per channel
+// (ARB_texture_env_combine MODULATE multiplies R by R, G by G, B by B).
+//
+// Matrices are assembled one at a time per thread (for_each_matrix) and dropped once
+// factorized; only the factors are kept (rows x K + columns x K floats per channel).
+// Deterministic: each owner is factorized by itself with the method's fixed seed; results are
+// stored by owner index, so the output does not depend on the thread count.
+#pragma once
+
+#include "ref/factorization/factorization.h"
+#include "ref/resampling/decomposition.h"
+#include "ref/resampling/resampling.h"
+
+#include <Eigen/Core>
+
+#include <array>
+#include <functional>
+#include <vector>
+
+namespace lfm {
+
+struct OwnerFactors {
+  // Per channel: surface (rows x K) and view (used cells x K), as floats (the light field's
+  // own precision; the factorization ran in double).
+  std::array<Eigen::MatrixXf, kLightFieldChannels> surface, view;
+  std::array<double, kLightFieldChannels> norm{0, 0, 0};   // ||F_o^c||_F
+  std::array<double, kLightFieldChannels> error{0, 0, 0};  // ||F_o^c - surface view^T||_F
+  std::array<double, kLightFieldChannels> bound{0, 0, 0};  // Eckart-Young error (-1: not computed)
+};
+
+struct LightFieldFactors {
+  factor::Method method = factor::Method::svd;
+  int rank = 0;
+  Partition partition = Partition::vertex_centred;
+  std::vector<OwnerFactors> owners;  // matrix_count(lf) entries, owner order
+  // Over every owner and channel: sqrt(sum error^2 / sum norm^2).
+  double rel_error = 0;
+  double rel_bound = -1;             // the same with the Eckart-Young errors (-1: not computed)
+  int not_converged = 0;             // (owner, channel) factorizations that did not converge
+  int fallbacks = 0;                 // ... that took a fallback (dense SVD for tiny matrices)
+  double flops = 0;
+};
+
+struct FactorLightFieldOptions {
+  factor::FactorOptions factor;  // method, rank, solver, ...; trace is ignored
+  int threads = 1;
+  bool progress = false;  // base/progress.h display on stderr (a terminal only)
+};
+
+// Throws std::invalid_argument for a bad rank; owners without views (no columns) get empty
+// factors.
+LightFieldFactors FactorLightField(const ResampledLightField& lf,
+                                   const FactorLightFieldOptions& options);
+
+}  // namespace lfm

@@ -1,0 +1,110 @@
+// Rank-1 power iteration with deflation, one term at a time: the method of the LFM paper's
+// appendix (Chen et al. 2002). For term t: v <- R^T R v / ||R^T R v|| on the residual
+// R = A - sum_{s<t} u_s sigma_s v_s^T, until v stops changing; then R -= u sigma v^T.
+// It converges at the rate (sigma_{t+1} / sigma_t)^2 per iteration, so where two singular
+// values are (nearly) equal it does not converge within max_iter: it says so (diag.converged
+// false, diag.note) instead of pretending, and keeps the last iterate.
+#include "ref/factorization/factor_detail.h"
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+namespace lfm::factor::detail {
+
+namespace {
+constexpr double kExhaustedPerTol = 10;
+}  // namespace
+
+RawFactors power(const Eigen::MatrixXd& a, int k, const FactorOptions& opts, double scale) {
+  const Eigen::Index m = a.rows(), n = a.cols();
+  const int max_iter = opts.max_iter > 0 ? opts.max_iter : kDefaultMaxIterPower;
+  const double tol = opts.tol > 0 ? opts.tol : kDefaultTolPower;
+  const double a_energy = a.squaredNorm();
+  RawFactors out;
+  out.surface = Eigen::MatrixXd::Zero(m, k);
+  out.view = Eigen::MatrixXd::Zero(n, k);
+  out.singular_values = Eigen::VectorXd::Zero(k);
+  out.term_iterations.assign(static_cast<size_t>(k), 0);
+  out.converged = true;
+  Eigen::MatrixXd r = a;
+  Rng rng(opts.seed);
+  const double step_flops = 4.0 * static_cast<double>(m) * static_cast<double>(n);
+  for (int t = 0; t < k; ++t) {
+    // An exhausted residual (K > rank) leaves the remaining terms empty. Each deflation leaves
+    // errors of about tol * sigma_t behind (the vector is known to tol), so a residual below
+    // kExhaustedPerTol * tol * ||A|| is that debris, not a term: stop, converged.
+    if (r.norm() <= kExhaustedPerTol * tol * std::sqrt(a_energy)) break;
+    Eigen::VectorXd v = rng.normal_matrix(n, 1).col(0);
+    v.normalize();  // a Gaussian vector is nonzero with probability 1; norm > 0 here
+    Eigen::VectorXd u(m), w(n);
+    double sigma = 0, change = 0;
+    bool term_converged = false;
+    int it = 0;
+    while (it < max_iter) {
+      ++it;
+      u.noalias() = r * v;
+      sigma = u.norm();  // the Rayleigh quotient u^T R v for the unit u = Rv/||Rv||
+      if (!(sigma > 0)) break;  // v fell into R's null space: the term is empty
+      u /= sigma;
+      w.noalias() = r.transpose() * u;
+      const double wn = w.norm();
+      if (!(wn > 0)) break;
+      w /= wn;
+      change = (w - v).norm();
+      v = w;
+      out.flops += step_flops;
+      if (opts.trace) {
+        TraceStep step;
+        step.kind = TraceStep::Kind::power_step;
+        step.term = t;
+        step.iteration = it;
+        step.rayleigh = sigma * scale;
+        step.change = change;
+        step.vector = v;
+        opts.trace(step);
+      }
+      if (change <= tol) {
+        term_converged = true;
+        break;
+      }
+    }
+    u.noalias() = r * v;
+    sigma = u.norm();
+    out.flops += 2.0 * static_cast<double>(m) * static_cast<double>(n);
+    out.term_iterations[t] = it;
+    out.iterations += it;
+    if (!(sigma > 0)) break;
+    u /= sigma;
+    if (!term_converged) {
+      out.converged = false;
+      char buf[160];
+      std::snprintf(buf, sizeof buf,
+                    "term %d did not converge in %d iterations (last change %.3g > tol %.3g): "
+                    "sigma_%d is not separated from sigma_%d",
+                    t + 1, it, change, tol, t + 1, t + 2);
+      out.note += (out.note.empty() ? "" : "; ") + std::string(buf);
+    }
+    out.surface.col(t) = u;
+    out.view.col(t) = sigma * v;
+    out.singular_values(t) = sigma;
+    r.noalias() -= u * (sigma * v).transpose();
+    if (opts.trace) {
+      TraceStep step;
+      step.kind = TraceStep::Kind::power_term;
+      step.term = t;
+      step.iteration = it;
+      step.rayleigh = sigma * scale;
+      step.change = change;
+      step.vector = v;
+      step.rel_error = std::sqrt(r.squaredNorm() / a_energy);
+      opts.trace(step);
+    }
+  }
+  if (k > std::min(m, n))
+    out.fallback = "K > min(rows, cols): terms beyond " + std::to_string(std::min(m, n)) +
+                   " are zero";
+  return out;
+}
+
+}  // namespace lfm::factor::detail

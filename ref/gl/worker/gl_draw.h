@@ -1,0 +1,44 @@
+// Drawing a raster::DrawList with fixed-function GL state that mirrors the draw list
+// semantics of raster/draw_list.h one to one (README "OpenGL cross-check" tabulates it).
+#pragma once
+
+#include "raster/draw_list.h"
+#include "ref/gl/worker/gl_functions.h"
+
+#include <cstdint>
+#include <vector>
+
+namespace lfm::gl {
+
+struct ReadBack {
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> color;   // RGBA, row 0 = bottom
+  std::vector<std::uint8_t> writes;  // stencil: fragments written per pixel
+};
+
+// Textures, vertex buffers and the framebuffer object of one draw list, created on
+// construction (the current context must stay current) and deleted on destruction.
+// Throws std::runtime_error when the list exceeds the context's limits or GL reports an error.
+class PreparedList {
+ public:
+  PreparedList(const GlFunctions& gl, const raster::DrawList& list);
+  ~PreparedList();
+  PreparedList(const PreparedList&) = delete;
+  PreparedList& operator=(const PreparedList&) = delete;
+
+  void draw_frame();  // clear, then every pass in order
+  ReadBack read_back();
+
+ private:
+  void set_fixed_state();
+  void set_pass_state(const raster::Pass& pass);
+  void check(const char* where);
+
+  const GlFunctions& gl_;
+  const raster::DrawList& list_;
+  std::vector<GLuint> textures_;
+  std::vector<GLuint> buffers_;  // one per pass: positions, texcoord0, texcoord1 (unrolled)
+  GLuint fbo_ = 0, color_rb_ = 0, depth_stencil_rb_ = 0;
+};
+
+}  // namespace lfm::gl

@@ -1,0 +1,162 @@
+#include "ref/pipeline/pipeline.h"
+
+#include "ref/base/image_io.h"
+#include "ref/bundle/tiling.h"
+#include "ref/resampling/visibility.h"
+#include "ref/scanner/capture.h"
+
+#include <chrono>
+#include <stdexcept>
+
+namespace lfm {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// The files every capture folder has (scanner/capture.h).
+constexpr const char* kCaptureMesh = "mesh.obj";
+constexpr const char* kCaptureCalibration = "calibration.txt";
+
+}  // namespace
+
+bool is_case_file(const std::string& input) {
+  return fs::is_regular_file(input) && fs::path(input).extension() == ".json";
+}
+
+fs::path default_capture_dir(const fs::path& out) { return out / "capture"; }
+
+PipelineInput capture_case(Case c, const fs::path& capture_dir, int threads, bool progress,
+                           StageTimes* times) {
+  auto t0 = Clock::now();
+  // The scanner's scene already holds the cleaned mesh and its frames; mesh.obj is written
+  // from that mesh exactly (write_obj: %.17g), so reading it back would give the same.
+  Scene scene = make_scene(c);
+  capture(scene, c, capture_dir.string(), std::max(1, threads), progress);
+  if (times) times->capture_s = since(t0);
+  t0 = Clock::now();
+  PipelineInput in;
+  in.mesh = std::move(scene.mesh);
+  in.frames = std::move(scene.frames);
+  in.scene_case = std::move(c);
+  in.capture_dir = capture_dir;
+  in.calibration = ReadCalibFile((capture_dir / kCaptureCalibration).string());
+  if (times) times->load_s = since(t0);
+  return in;
+}
+
+PipelineInput read_capture(const fs::path& capture_dir, StageTimes* times) {
+  const auto t0 = Clock::now();
+  PipelineInput in;
+  in.capture_dir = capture_dir;
+  const fs::path mesh_path = capture_dir / kCaptureMesh, calib_path = capture_dir / kCaptureCalibration;
+  if (!fs::exists(mesh_path) || !fs::exists(calib_path))
+    throw std::runtime_error(capture_dir.string() + " is not a capture folder (needs mesh.obj and "
+                             "calibration.txt; run lfm capture CASE.json --out DIR first)");
+  in.mesh = ParseSDF(mesh_path.string());
+  in.frames = GenVerInfo(in.mesh);
+  in.calibration = ReadCalibFile(calib_path.string());
+  if (times) times->load_s = since(t0);
+  return in;
+}
+
+PipelineInput case_geometry(const Case& c) {
+  PipelineInput in;
+  in.scene_case = c;
+  in.mesh = ParseSDF(c.mesh_path);
+  in.frames = GenVerInfo(in.mesh);
+  in.calibration.views = rig_cameras(c, in.mesh);
+  return in;
+}
+
+PipelineInput read_input(const std::string& input, const fs::path& capture_dir, int threads,
+                         bool progress, StageTimes* times) {
+  if (is_case_file(input)) return capture_case(read_case(input), capture_dir, threads, progress, times);
+  if (fs::is_directory(input)) return read_capture(input, times);
+  throw std::runtime_error(input + ": neither a case file (.json) nor a capture folder");
+}
+
+ResampledLightField resample_input(const PipelineInput& in, const ResampleOptions& options,
+                                   StageTimes* times) {
+  auto t0 = Clock::now();
+  VisibilityOptions vo;
+  vo.threads = options.threads;
+  vo.progress = options.progress;
+  const Visibility vis = CalcVisibility(in.mesh, in.frames, in.calibration, vo);
+  if (times) times->visibility_s = since(t0);
+  t0 = Clock::now();
+  const ImageSource images = [&](int u) {
+    return read_image((in.capture_dir / in.calibration.views[u].image).string());
+  };
+  ResampledLightField lf = ResampleLF(in.mesh, in.frames, in.calibration, vis, images, options);
+  if (times) times->resample_s = since(t0);
+  return lf;
+}
+
+LightFieldFactors factor_light_field(const ResampledLightField& lf, const ProcessOptions& options,
+                                     StageTimes* times) {
+  const auto t0 = Clock::now();
+  FactorLightFieldOptions fo;
+  fo.factor = options.factor;
+  fo.factor.compute_bound = false;
+  if (fo.factor.method == factor::Method::nmf) {
+    if (fo.factor.tol == 0) fo.factor.tol = kProcessNmfTol;
+    if (fo.factor.max_iter == 0) fo.factor.max_iter = kProcessNmfMaxIter;
+  }
+  fo.threads = std::max(1, options.resample.threads);
+  fo.progress = options.resample.progress;
+  LightFieldFactors factors = FactorLightField(lf, fo);
+  if (times) times->factor_s = since(t0);
+  return factors;
+}
+
+Bundle tile_light_field(const ResampledLightField& lf, const PipelineInput& in,
+                        const LightFieldFactors& factors, const ProcessOptions& options,
+                        StageTimes* times) {
+  const auto t0 = Clock::now();
+  TilingOptions to;
+  to.keep_float = options.float_atlases;
+  Bundle b = TileToImage(lf, in.frames, factors, to);
+  if (in.scene_case) {
+    const Case& c = *in.scene_case;
+    b.name = c.name;
+    for (int k = 0; k < 3; ++k) b.background[k] = linear_to_srgb8(c.background[k]);
+    for (const CameraSpec& cs : c.render_cameras)
+      b.cameras.push_back({cs.name, find_camera(c, lf.mesh, cs.name)});
+  } else {
+    b.name = "capture";
+  }
+  if (times) times->tile_s = since(t0);
+  return b;
+}
+
+Bundle bundle_light_field(ResampledLightField& lf, const PipelineInput& in,
+                          const ProcessOptions& options, StageTimes* times,
+                          LightFieldFactors* factors_out, bool release_samples) {
+  LightFieldFactors factors = factor_light_field(lf, options, times);
+  if (release_samples)
+    for (TriangleTexture& t : lf.textures) std::vector<float>().swap(t.samples);
+  Bundle b = tile_light_field(lf, in, factors, options, times);
+  if (factors_out) *factors_out = std::move(factors);
+  return b;
+}
+
+ProcessResult process(const std::string& input, const fs::path& capture_dir, const fs::path& out,
+                      const ProcessOptions& options) {
+  ProcessResult r;
+  const PipelineInput in =
+      read_input(input, capture_dir, options.resample.threads, options.resample.progress, &r.times);
+  ResampledLightField lf = resample_input(in, options.resample, &r.times);
+  r.bundle = bundle_light_field(lf, in, options, &r.times, nullptr, true);
+  const auto t0 = Clock::now();
+  write_bundle(r.bundle, out, options.float_atlases);
+  r.times.write_s = since(t0);
+  return r;
+}
+
+}  // namespace lfm

@@ -1,0 +1,128 @@
+// The pipeline's spine: one function per stage of the original programs, in data-flow order,
+// and the one struct (PipelineInput) that carries what later stages need. `lfm process`,
+// `resample`, `eval`, `golden`, `demo` and the benchmarks all run the pipeline through these
+// functions, so the order of the stages, the "capture the case first" rule and the pipeline's
+// defaults exist once:
+//
+//   read_input          [capture (a case only)], ParseSDF, GenVerInfo, ReadCalibFile
+//   resample_input      CalcVisibility, ResampleLF
+//   factor_light_field  CalcDecomp: every vertex (or triangle) matrix factorized
+//   tile_light_field    TileToImage: atlases, the pass plan, the case's cameras
+//   process             all of the above, then write_bundle
+//
+// Every stage's result stays available, so `lfm eval` and the benchmarks can factorize one
+// resampled light field with several methods without resampling again, and a test can stop
+// between any two stages.
+#pragma once
+
+#include "ref/bundle/bundle.h"
+#include "ref/factorization/factor_light_field.h"
+#include "ref/factorization/factorization.h"
+#include "ref/resampling/resampling.h"
+#include "ref/scene/calibration.h"
+#include "ref/scene/case.h"
+#include "ref/scene/frames.h"
+#include "ref/scene/mesh.h"
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+namespace lfm {
+
+// NMF stopping rule inside the pipeline (lfm process, eval, golden), unless --tol / --max-iter
+// say otherwise: the atlases are 8-bit, so a factorization converged to a relative error
+// decrease of 1e-6 (factorization.h's default, for studying NMF itself) buys nothing visible.
+// Measured on three bunny vertex matrices (~1200-2100 x 812, K = 3): at tol 1e-3 / 100 sweeps
+// the light-field error is within 4% of itself at convergence (0.6165% vs 0.5934% on vertex
+// 5) for 1/28 of the time.
+inline constexpr double kProcessNmfTol = 1e-3;
+inline constexpr int kProcessNmfMaxIter = 100;
+// View-map resolution of the pipeline (lfm process, eval, golden) unless --view-res says
+// otherwise. Measured on the bunny (300 views, about 95 per vertex map; svd K = 3, held-out
+// camera "front"): PSNR against ground truth 31.20 dB at N = 16, 31.25 dB at N = 32, for 1/6
+// of the factorization time (19 s against 116 s). A 16 x 16 grid already samples the view
+// map about twice as densely as the views themselves (cell 0.125 against a mean view spacing
+// of sqrt(pi / 95) = 0.18 in view-map units); 32 models more than the capture holds.
+inline constexpr int kProcessViewResolution = 16;
+
+struct ProcessOptions {
+  // Threads and progress are taken from here; the view resolution defaults to the pipeline's.
+  ResampleOptions resample = [] {
+    ResampleOptions r;
+    r.view_resolution = kProcessViewResolution;
+    return r;
+  }();
+  factor::FactorOptions factor;  // method and rank; compute_bound is forced off (a dense SVD
+                                 // of every matrix would cost more than the whole pipeline)
+  bool float_atlases = true;     // keep float atlases (write_bundle writes them)
+};
+
+// Seconds per stage; a stage that did not run stays 0.
+struct StageTimes {
+  double capture_s = 0, load_s = 0, visibility_s = 0, resample_s = 0, factor_s = 0,
+         tile_s = 0, write_s = 0;
+  double total() const {
+    return capture_s + load_s + visibility_s + resample_s + factor_s + tile_s + write_s;
+  }
+};
+
+// What the stages after reading need, computed once per run.
+struct PipelineInput {
+  std::optional<Case> scene_case;    // set when the input was a case file
+  std::filesystem::path capture_dir; // mesh.obj, calibration.txt and the photographs
+  Mesh mesh;                         // ParseSDF
+  VertexFrames frames;               // GenVerInfo: visibility, resampling and tiling use these
+  Calibration calibration;           // ReadCalibFile
+};
+
+// True when `input` names a case file (*.json) rather than a capture folder.
+bool is_case_file(const std::string& input);
+
+// The default folder a case is captured into when processed: OUT/capture.
+std::filesystem::path default_capture_dir(const std::filesystem::path& out);
+
+// Reads a capture folder (scanner/capture.h layout), or captures a case file into
+// `capture_dir` (created) first: the only place where a case becomes photographs on the way
+// into the pipeline. Throws naming the input when it is neither.
+PipelineInput read_input(const std::string& input, const std::filesystem::path& capture_dir,
+                         int threads, bool progress, StageTimes* times = nullptr);
+// read_input's two branches: the emulated scanner on a case, and a capture folder read.
+PipelineInput capture_case(Case c, const std::filesystem::path& capture_dir, int threads,
+                           bool progress, StageTimes* times = nullptr);
+PipelineInput read_capture(const std::filesystem::path& capture_dir, StageTimes* times = nullptr);
+// A case's geometry without photographs: its mesh, frames and rig cameras (capture_dir stays
+// empty), for stages that need no images (`lfm visibility CASE`).
+PipelineInput case_geometry(const Case& c);
+
+// CalcVisibility and ResampleLF; photographs are read as they are needed.
+ResampledLightField resample_input(const PipelineInput& in, const ResampleOptions& options,
+                                   StageTimes* times = nullptr);
+
+// CalcDecomp over every matrix with the pipeline's NMF stopping rule (kProcessNmf*).
+LightFieldFactors factor_light_field(const ResampledLightField& lf, const ProcessOptions& options,
+                                     StageTimes* times = nullptr);
+
+// TileToImage, named after the case, with its render cameras and background when the input
+// was a case.
+Bundle tile_light_field(const ResampledLightField& lf, const PipelineInput& in,
+                        const LightFieldFactors& factors, const ProcessOptions& options,
+                        StageTimes* times = nullptr);
+
+// factor_light_field then tile_light_field. With release_samples, the resampled textures'
+// samples are freed once factorized (the tiling needs only the light field's layout), which
+// lowers the pipeline's peak memory.
+Bundle bundle_light_field(ResampledLightField& lf, const PipelineInput& in,
+                          const ProcessOptions& options, StageTimes* times = nullptr,
+                          LightFieldFactors* factors_out = nullptr, bool release_samples = false);
+
+// The whole pipeline (`lfm process`, `lfm bench process`): every stage, then write_bundle into
+// `out`. The case, if any, is captured into `capture_dir`.
+struct ProcessResult {
+  Bundle bundle;
+  StageTimes times;
+};
+ProcessResult process(const std::string& input, const std::filesystem::path& capture_dir,
+                      const std::filesystem::path& out, const ProcessOptions& options);
+
+}  // namespace lfm

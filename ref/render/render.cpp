@@ -1,0 +1,482 @@
+#include "ref/render/render.h"
+
+#include "raster/parallel.h"
+#include "ref/base/framebuffer_image.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <thread>
+
+namespace lfm {
+
+namespace {
+
+using raster::DrawList;
+using raster::TexCoord;
+
+constexpr std::array<std::pair<RenderFault, const char*>, 7> kFaultNames = {{
+    {RenderFault::none, "none"},
+    {RenderFault::drop_pass, "drop-pass"},
+    {RenderFault::swap_term_textures, "swap-term-textures"},
+    {RenderFault::add_for_subtract, "add-for-subtract"},
+    {RenderFault::half_pixel_offset, "half-pixel-offset"},
+    {RenderFault::mirror_view_map, "mirror-view-map"},
+    {RenderFault::slot_rect_off_by_one, "slot-rect-off-by-one"},
+}};
+
+raster::Texture texture_of(const Atlas& a) {
+  raster::Texture t;
+  t.width = a.width;
+  t.height = a.height;
+  t.format = raster::TextureFormat::rgb8;
+  t.filter = raster::Filter::bilinear;
+  t.texels = a.rgb;
+  return t;
+}
+
+int hardware_threads(int threads) {
+  return threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+// Runs body(row) for rows 0..h-1 on `threads` threads (0: all); each row writes only its own.
+template <class F>
+void for_rows(int h, int threads, F body) {
+  parallel_for(h, hardware_threads(threads), [&](int y) { body(y); });
+}
+
+struct BuiltList {
+  DrawList list;
+  std::vector<const Atlas*> atlas_of_texture;  // per draw-list texture (nullptr: black)
+  std::vector<int> bundle_pass;                 // per draw-list pass: index into Bundle::passes
+};
+
+// copy_texels false: the textures keep their sizes but no texels (the list is not executed:
+// plan_coverage and render_float need only positions, coordinates and atlas pointers).
+BuiltList build(const Bundle& b, const CameraView& cam, RenderFault fault, bool copy_texels = true) {
+  BuiltList out;
+  DrawList& L = out.list;
+  L.width = cam.width;
+  L.height = cam.height;
+  L.viewport = {0, 0, cam.width, cam.height};
+  L.clear_color = {b.background[0], b.background[1], b.background[2], 0};
+  L.clear_depth = 1.0f;
+  const DepthRange range = depth_range(b.mesh, cam);
+  const double half_px_x = 1.0 / cam.width, half_px_y = 1.0 / cam.height;  // NDC of 0.5 px
+  for (const auto& v : b.mesh.vertices) {
+    raster::ClipPosition p = clip_position(cam, range, v);
+    if (fault == RenderFault::half_pixel_offset) {
+      p.x = static_cast<float>(p.x + half_px_x * p.w);
+      p.y = static_cast<float>(p.y + half_px_y * p.w);
+    }
+    L.positions.push_back(p);
+  }
+  const int nt = static_cast<int>(b.mesh.triangles.size());
+  for (const auto& t : b.mesh.triangles)
+    L.triangles.push_back({static_cast<std::uint32_t>(t[0]), static_cast<std::uint32_t>(t[1]),
+                           static_cast<std::uint32_t>(t[2])});
+
+  // Textures: 0 = black 1x1; then every present atlas.
+  raster::Texture black;
+  black.width = black.height = 1;
+  black.texels = {0, 0, 0};
+  L.textures.push_back(black);
+  out.atlas_of_texture.push_back(nullptr);
+  std::vector<std::array<int, 2>> surface_tex(b.rank, {-1, -1}), view_tex(b.rank, {-1, -1});
+  for (int k = 0; k < b.rank; ++k)
+    for (int s = 0; s < 2; ++s) {
+      auto add = [&](const Atlas& a) {
+        if (!a.present()) return -1;
+        if (copy_texels) {
+          L.textures.push_back(texture_of(a));
+        } else {
+          raster::Texture sized;
+          sized.width = a.width;
+          sized.height = a.height;
+          L.textures.push_back(std::move(sized));
+        }
+        out.atlas_of_texture.push_back(&a);
+        return static_cast<int>(L.textures.size()) - 1;
+      };
+      surface_tex[k][s] = add(b.terms[k].surface[s]);
+      view_tex[k][s] = add(b.terms[k].view[s]);
+    }
+
+  // Per slot: surface coordinates (the same for every term) and view coordinates.
+  const Eigen::Vector3d C = cam.center();
+  const double Ws = b.surface_atlas_width, Hs = b.surface_atlas_height;
+  const double Wv = b.view_atlas_width, Hv = b.view_atlas_height, N = b.view_resolution;
+  std::vector<std::vector<TexCoord>> tc0(b.slots), tc1(b.slots);
+  for (int j = 0; j < b.slots; ++j) {
+    tc0[j].resize(static_cast<std::size_t>(nt) * 3);
+    tc1[j].resize(static_cast<std::size_t>(nt) * 3);
+    for (int t = 0; t < nt; ++t) {
+      const double S = b.triangle_size[t];
+      double bx = b.surface_blocks[t][j][0], by = b.surface_blocks[t][j][1];
+      if (fault == RenderFault::slot_rect_off_by_one && j == 0) bx += 1;
+      const double corner[3][2] = {{0.5, 0.5}, {S - 0.5, 0.5}, {0.5, S - 0.5}};
+      const auto& tri = b.mesh.triangles[t];
+      const int owner = b.slots == 3 ? tri[j] : t;
+      const OwnerFrame& fr = b.frames[owner];
+      const double tx = b.view_tiles[owner][0], ty = b.view_tiles[owner][1];
+      for (int c = 0; c < 3; ++c) {
+        tc0[j][t * 3 + c] = {static_cast<float>((bx + corner[c][0]) / Ws),
+                             static_cast<float>((by + corner[c][1]) / Hs)};
+        const Eigen::Vector3d d = (C - b.mesh.vertices[tri[c]]).normalized();
+        double x = d.dot(fr.x);
+        const double y = d.dot(fr.y);
+        if (fault == RenderFault::mirror_view_map) x = -x;
+        tc1[j][t * 3 + c] = {static_cast<float>((tx + 1 + (x + 1) * N / 2) / Wv),
+                             static_cast<float>((ty + 1 + (y + 1) * N / 2) / Hv)};
+      }
+    }
+  }
+  std::vector<std::uint32_t> all(nt);
+  for (int t = 0; t < nt; ++t) all[t] = static_cast<std::uint32_t>(t);
+
+  for (std::size_t pi = 0; pi < b.passes.size(); ++pi) {
+    const BundlePass& bp = b.passes[pi];
+    raster::Pass p;
+    p.triangles = all;
+    if (bp.kind == BundlePass::Kind::depth) {
+      p.texture0 = 0;
+      p.combine = raster::Combine::texture0;
+      p.blend = raster::Blend::none;
+      p.depth = raster::DepthMode::less_write;
+      p.texcoord0.assign(static_cast<std::size_t>(nt) * 3, TexCoord{0.5f, 0.5f});
+    } else {
+      p.texture0 = surface_tex[bp.term][static_cast<int>(bp.surface_sign)];
+      p.texture1 = view_tex[bp.term][static_cast<int>(bp.view_sign)];
+      p.texcoord0 = tc0[bp.slot];
+      p.texcoord1 = tc1[bp.slot];
+      p.combine = raster::Combine::modulate;
+      p.rgb_scale = b.terms[bp.term].rgb_scale;
+      p.blend = bp.blend;
+      p.depth = raster::DepthMode::equal;
+    }
+    L.passes.push_back(std::move(p));
+    out.bundle_pass.push_back(static_cast<int>(pi));
+  }
+
+  auto first_term_pass = [&](int term) {
+    for (std::size_t i = 0; i < b.passes.size(); ++i)
+      if (b.passes[i].kind == BundlePass::Kind::term && b.passes[i].term == term)
+        return static_cast<int>(i);
+    return -1;
+  };
+  switch (fault) {
+    case RenderFault::drop_pass: {
+      const int i = first_term_pass(0);
+      if (i < 0) throw std::invalid_argument("fault drop-pass: the bundle has no term pass");
+      L.passes.erase(L.passes.begin() + i);
+      out.bundle_pass.erase(out.bundle_pass.begin() + i);
+      break;
+    }
+    case RenderFault::swap_term_textures: {
+      const int i = first_term_pass(0), j = first_term_pass(1);
+      if (i < 0 || j < 0)
+        throw std::invalid_argument("fault swap-term-textures needs a bundle with two terms");
+      std::swap(L.passes[i].texture1, L.passes[j].texture1);
+      break;
+    }
+    case RenderFault::add_for_subtract: {
+      int changed = 0;
+      for (raster::Pass& p : L.passes)
+        if (p.blend == raster::Blend::reverse_subtract) {
+          p.blend = raster::Blend::add;
+          ++changed;
+        }
+      if (changed == 0)
+        throw std::invalid_argument(
+            "fault add-for-subtract needs a bundle with a subtractive pass (method svd or power)");
+      break;
+    }
+    default: break;
+  }
+  return out;
+}
+
+// Draw list that writes each pixel's visible triangle + 1 as a 24-bit colour.
+constexpr int kIdTextureWidth = 4096;
+
+std::vector<std::int32_t> triangle_ids(const DrawList& frame, int threads) {
+  DrawList L;
+  L.width = frame.width;
+  L.height = frame.height;
+  L.viewport = frame.viewport;
+  L.clear_color = {0, 0, 0, 0};
+  L.positions = frame.positions;
+  L.triangles = frame.triangles;
+  const int nt = static_cast<int>(frame.triangles.size());
+  if (nt + 1 >= (1 << 24)) throw std::runtime_error("plan_coverage: more than 2^24 - 2 triangles");
+  raster::Texture id;
+  id.width = std::min(kIdTextureWidth, nt + 1);
+  id.height = (nt + 1 + id.width - 1) / id.width;
+  id.filter = raster::Filter::nearest;
+  id.texels.assign(static_cast<std::size_t>(id.width) * id.height * 3, 0);
+  raster::Pass p;
+  p.texture0 = 0;
+  p.combine = raster::Combine::texture0;
+  p.blend = raster::Blend::none;
+  p.depth = raster::DepthMode::less_write;
+  for (int t = 0; t < nt; ++t) {
+    const int k = t + 1, x = k % id.width, y = k / id.width;
+    id.texels[(static_cast<std::size_t>(y) * id.width + x) * 3 + 0] = k & 255;
+    id.texels[(static_cast<std::size_t>(y) * id.width + x) * 3 + 1] = (k >> 8) & 255;
+    id.texels[(static_cast<std::size_t>(y) * id.width + x) * 3 + 2] = (k >> 16) & 255;
+    p.triangles.push_back(static_cast<std::uint32_t>(t));
+    const TexCoord c{static_cast<float>((x + 0.5) / id.width), static_cast<float>((y + 0.5) / id.height)};
+    p.texcoord0.insert(p.texcoord0.end(), {c, c, c});
+  }
+  L.textures.push_back(std::move(id));
+  L.passes.push_back(std::move(p));
+  raster::ExecuteOptions eo;
+  eo.threads = threads;
+  const raster::Framebuffer fb = raster::execute(L, raster::profile_exact(), eo);
+  std::vector<std::int32_t> ids(static_cast<std::size_t>(L.width) * L.height, -1);
+  for (int y = 0; y < L.height; ++y)
+    for (int x = 0; x < L.width; ++x) {
+      const std::uint8_t* px = fb.pixel(x, y);
+      const int k = px[0] | (px[1] << 8) | (px[2] << 16);
+      ids[static_cast<std::size_t>(L.height - 1 - y) * L.width + x] = k - 1;
+    }
+  return ids;
+}
+
+struct Window {
+  double x = 0, y = 0, w = 0;
+};
+Window window_of(const raster::ClipPosition& p, int W, int H) {
+  return {(static_cast<double>(p.x) / p.w + 1) * W / 2, (static_cast<double>(p.y) / p.w + 1) * H / 2,
+          static_cast<double>(p.w)};
+}
+
+}  // namespace
+
+std::string_view to_string(RenderFault f) {
+  for (const auto& [v, n] : kFaultNames)
+    if (v == f) return n;
+  return "none";
+}
+
+RenderFault parse_fault(std::string_view s) {
+  std::string names;
+  for (const auto& [v, n] : kFaultNames) {
+    if (s == n) return v;
+    names += (names.empty() ? "" : ", ") + std::string(n);
+  }
+  throw std::invalid_argument("unknown fault '" + std::string(s) + "' (expected one of: " + names + ")");
+}
+
+const std::vector<RenderFault>& all_faults() {
+  static const std::vector<RenderFault> v = {
+      RenderFault::drop_pass,         RenderFault::swap_term_textures, RenderFault::add_for_subtract,
+      RenderFault::half_pixel_offset, RenderFault::mirror_view_map,    RenderFault::slot_rect_off_by_one};
+  return v;
+}
+
+DepthRange depth_range(const Mesh& mesh, const CameraView& camera) {
+  double zmin = INFINITY, zmax = -INFINITY;
+  for (const auto& v : mesh.vertices) {
+    const double z = camera.to_camera(v).z();
+    zmin = std::min(zmin, z);
+    zmax = std::max(zmax, z);
+  }
+  DepthRange r;
+  if (!(zmax > 0)) return {1, 2};  // nothing in front of the camera: any valid range
+  r.far = zmax * (1 + kDepthMargin);
+  r.near = zmin > 0 ? zmin * (1 - kDepthMargin) : 0;
+  r.near = std::max(r.near, kMinNearFraction * r.far);
+  return r;
+}
+
+raster::ClipPosition clip_position(const CameraView& cam, const DepthRange& r,
+                                   const Eigen::Vector3d& world) {
+  const Eigen::Vector3d p = cam.to_camera(world);
+  const double X = p.x(), Y = p.y(), Z = p.z();
+  const double W = cam.width, H = cam.height, n = r.near, f = r.far;
+  raster::ClipPosition c;
+  c.x = static_cast<float>((2 / W) * (cam.fx * X + cam.skew * Y + (cam.cx + 0.5) * Z) - Z);
+  c.y = static_cast<float>(Z - (2 / H) * (cam.fy * Y + (cam.cy + 0.5) * Z));
+  c.z = static_cast<float>(((f + n) * Z - 2 * f * n) / (f - n));
+  c.w = static_cast<float>(Z);
+  return c;
+}
+
+raster::DrawList build_draw_list(const Bundle& bundle, const CameraView& camera, RenderFault fault) {
+  return build(bundle, camera, fault).list;
+}
+
+CameraView resize_camera(const CameraView& c, int width, int height) {
+  CameraView r = c;
+  const double sx = static_cast<double>(width) / c.width, sy = static_cast<double>(height) / c.height;
+  r.fx = c.fx * sx;
+  r.skew = c.skew * sx;
+  r.cx = (c.cx + 0.5) * sx - 0.5;
+  r.fy = c.fy * sy;
+  r.cy = (c.cy + 0.5) * sy - 0.5;
+  r.width = width;
+  r.height = height;
+  return r;
+}
+
+ImageU8 render_frame(const Bundle& bundle, const CameraView& camera, const raster::Profile& profile,
+                     RenderFault fault, int threads, std::vector<ImageU8>* after_each_pass) {
+  BuiltList built = build(bundle, camera, fault);
+  raster::ExecuteOptions eo;
+  eo.threads = threads;
+  if (after_each_pass) {
+    after_each_pass->clear();
+    DrawList partial = built.list;
+    for (std::size_t n = 1; n <= built.list.passes.size(); ++n) {
+      partial.passes.assign(built.list.passes.begin(), built.list.passes.begin() + n);
+      after_each_pass->push_back(framebuffer_to_image(raster::execute(partial, profile, eo), true));
+    }
+  }
+  return framebuffer_to_image(raster::execute(built.list, profile, eo), true);
+}
+
+namespace {
+
+float bilinear(const Atlas& a, double s, double t, int c) {
+  const double u = s * a.width - 0.5, v = t * a.height - 0.5;
+  const double fu = std::floor(u), fv = std::floor(v);
+  const double au = u - fu, av = v - fv;
+  auto texel = [&](double x, double y) {
+    const int xi = std::clamp(static_cast<int>(x), 0, a.width - 1);
+    const int yi = std::clamp(static_cast<int>(y), 0, a.height - 1);
+    return static_cast<double>(a.values[(static_cast<std::size_t>(yi) * a.width + xi) * 3 + c]);
+  };
+  // Clamp before converting: a coordinate far outside the atlas must not overflow int.
+  const double x0 = std::clamp(fu, -1.0, static_cast<double>(a.width));
+  const double y0 = std::clamp(fv, -1.0, static_cast<double>(a.height));
+  const double v00 = texel(x0, y0), v10 = texel(x0 + 1, y0), v01 = texel(x0, y0 + 1),
+               v11 = texel(x0 + 1, y0 + 1);
+  return static_cast<float>((1 - av) * ((1 - au) * v00 + au * v10) + av * ((1 - au) * v01 + au * v11));
+}
+
+}  // namespace
+
+Image render_float(const Bundle& bundle, const CameraView& camera, int threads) {
+  for (const BundleTerm& t : bundle.terms)
+    for (int s = 0; s < 2; ++s)
+      for (const Atlas* a : {&t.surface[s], &t.view[s]})
+        if (a->present() && a->values.empty())
+          throw std::invalid_argument(
+              "render --float needs the float atlases (read the bundle with them; written by "
+              "lfm process unless --no-float-atlases)");
+  const BuiltList built = build(bundle, camera, RenderFault::none, false);
+  const DrawList& L = built.list;
+  const std::vector<std::int32_t> ids = triangle_ids(L, threads);
+  const int W = L.width, H = L.height;
+  Image img;
+  img.width = W;
+  img.height = H;
+  img.channels = 3;
+  img.pixels.assign(static_cast<std::size_t>(W) * H * 3, 0.0f);
+  for_rows(H, threads, [&](int row) {
+    const double py = H - 1 - row + 0.5;  // GL window y of this image row's centres
+    for (int x = 0; x < W; ++x) {
+      float* out = &img.pixels[(static_cast<std::size_t>(row) * W + x) * 3];
+      const int t = ids[static_cast<std::size_t>(row) * W + x];
+      if (t < 0) {
+        for (int c = 0; c < 3; ++c) out[c] = bundle.background[c] / 255.0f;
+        continue;
+      }
+      const auto& tri = L.triangles[t];
+      Window v[3];
+      for (int k = 0; k < 3; ++k) v[k] = window_of(L.positions[tri[k]], W, H);
+      const double px = x + 0.5;
+      auto edge = [&](const Window& a, const Window& b) {
+        return (b.x - a.x) * (py - a.y) - (b.y - a.y) * (px - a.x);
+      };
+      double l[3] = {edge(v[1], v[2]), edge(v[2], v[0]), edge(v[0], v[1])};
+      double sum = 0;
+      for (int k = 0; k < 3; ++k) {
+        l[k] /= v[k].w;
+        sum += l[k];
+      }
+      if (sum == 0) continue;
+      for (double& lk : l) lk /= sum;
+      double acc[3] = {0, 0, 0};
+      for (std::size_t pi = 1; pi < L.passes.size(); ++pi) {
+        const raster::Pass& p = L.passes[pi];
+        const Atlas* sa = built.atlas_of_texture[p.texture0];
+        const Atlas* va = built.atlas_of_texture[p.texture1];
+        double s0 = 0, t0 = 0, s1 = 0, t1 = 0;
+        for (int k = 0; k < 3; ++k) {
+          s0 += l[k] * p.texcoord0[t * 3 + k].s;
+          t0 += l[k] * p.texcoord0[t * 3 + k].t;
+          s1 += l[k] * p.texcoord1[t * 3 + k].s;
+          t1 += l[k] * p.texcoord1[t * 3 + k].t;
+        }
+        const double sign = p.blend == raster::Blend::reverse_subtract ? -1 : 1;
+        for (int c = 0; c < 3; ++c)
+          acc[c] += sign * p.rgb_scale * static_cast<double>(bilinear(*sa, s0, t0, c)) *
+                    static_cast<double>(bilinear(*va, s1, t1, c));
+      }
+      for (int c = 0; c < 3; ++c) out[c] = static_cast<float>(acc[c]);
+    }
+  });
+  return img;
+}
+
+PlanCoverage plan_coverage(const Bundle& bundle, const CameraView& camera, int threads) {
+  const BuiltList built = build(bundle, camera, RenderFault::none, false);
+  const DrawList& L = built.list;
+  PlanCoverage pc;
+  pc.width = L.width;
+  pc.height = L.height;
+  pc.triangle = triangle_ids(L, threads);
+  const std::size_t n = static_cast<std::size_t>(L.width) * L.height;
+  std::uint16_t term_passes = 0;
+  for (const BundlePass& p : bundle.passes)
+    if (p.kind == BundlePass::Kind::term) ++term_passes;
+  pc.passes.assign(n, 0);
+  pc.ambiguous.assign(n, 0);
+  std::vector<std::uint8_t> visible(L.triangles.size(), 0);
+  for (std::size_t i = 0; i < n; ++i)
+    if (pc.triangle[i] >= 0) {
+      pc.passes[i] = term_passes;
+      visible[pc.triangle[i]] = 1;
+    }
+  const int W = L.width, H = L.height;
+  const double eps = kCoverageAmbiguityPx;
+  auto mark = [&](int x, int gl_y) {
+    if (x >= 0 && x < W && gl_y >= 0 && gl_y < H) pc.ambiguous[static_cast<std::size_t>(H - 1 - gl_y) * W + x] = 1;
+  };
+  for (std::size_t t = 0; t < L.triangles.size(); ++t) {
+    if (!visible[t]) continue;
+    Window v[3];
+    bool behind = false;
+    for (int k = 0; k < 3; ++k) {
+      v[k] = window_of(L.positions[L.triangles[t][k]], W, H);
+      behind |= !(v[k].w > 0);
+    }
+    if (behind) {  // clipped by the near plane: its edges are not the drawn edges
+      for (std::size_t i = 0; i < n; ++i)
+        if (pc.triangle[i] == static_cast<std::int32_t>(t)) pc.ambiguous[i] = 1;
+      continue;
+    }
+    for (int k = 0; k < 3; ++k) {
+      const Window& a = v[k];
+      const Window& b = v[(k + 1) % 3];
+      const int x0 = static_cast<int>(std::floor(std::min(a.x, b.x) - eps - 0.5));
+      const int x1 = static_cast<int>(std::ceil(std::max(a.x, b.x) + eps - 0.5));
+      const int y0 = static_cast<int>(std::floor(std::min(a.y, b.y) - eps - 0.5));
+      const int y1 = static_cast<int>(std::ceil(std::max(a.y, b.y) + eps - 0.5));
+      const double dx = b.x - a.x, dy = b.y - a.y, len2 = dx * dx + dy * dy;
+      for (int y = std::max(y0, 0); y <= std::min(y1, H - 1); ++y)
+        for (int x = std::max(x0, 0); x <= std::min(x1, W - 1); ++x) {
+          const double cx = x + 0.5, cy = y + 0.5;
+          double u = len2 > 0 ? ((cx - a.x) * dx + (cy - a.y) * dy) / len2 : 0;
+          u = std::clamp(u, 0.0, 1.0);
+          const double ex = a.x + u * dx - cx, ey = a.y + u * dy - cy;
+          if (ex * ex + ey * ey <= eps * eps) mark(x, y);
+        }
+    }
+  }
+  return pc;
+}
+
+}  // namespace lfm

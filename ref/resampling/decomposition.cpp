@@ -1,0 +1,129 @@
+#include "ref/resampling/decomposition.h"
+
+#include "raster/parallel.h"
+
+#include <stdexcept>
+#include <string>
+
+namespace lfm {
+
+namespace {
+
+int corner_of(const Mesh& mesh, int vertex, int triangle) {
+  const auto& tri = mesh.triangles[triangle];
+  for (int k = 0; k < 3; ++k)
+    if (tri[k] == vertex) return k;
+  return -1;
+}
+
+double corner_hat(const TriangleTexture& tex, int corner, int texel) {
+  const auto ij = texel_coords(texel, tex.size);
+  return texel_hat_weights(ij[0], ij[1], tex.size)[corner];
+}
+
+void check_owner(const ResampledLightField& lf, int owner) {
+  if (owner < 0 || owner >= matrix_count(lf))
+    throw std::out_of_range("light-field matrix owner " + std::to_string(owner) +
+                            " out of range (0.." + std::to_string(matrix_count(lf) - 1) + ")");
+}
+
+}  // namespace
+
+int matrix_count(const ResampledLightField& lf) { return static_cast<int>(lf.view_maps.size()); }
+
+double hat_weight(const ResampledLightField& lf, int vertex, int triangle, int texel) {
+  const int corner = corner_of(lf.mesh, vertex, triangle);
+  return corner < 0 ? 0.0 : corner_hat(lf.textures[triangle], corner, texel);
+}
+
+std::vector<MatrixRow> matrix_rows(const ResampledLightField& lf, int owner) {
+  check_owner(lf, owner);
+  std::vector<MatrixRow> rows;
+  const bool by_vertex = lf.partition == Partition::vertex_centred;
+  const std::vector<int> single{owner};
+  for (int t : by_vertex ? lf.rings[owner] : single) {
+    const TriangleTexture& tex = lf.textures[t];
+    const int corner = by_vertex ? corner_of(lf.mesh, owner, t) : -1;
+    for (int k = 0; k < tex.texels(); ++k)
+      rows.push_back({t, k, corner < 0 ? 1.0f : static_cast<float>(corner_hat(tex, corner, k))});
+  }
+  return rows;
+}
+
+LightFieldMatrix light_field_matrix(const ResampledLightField& lf, int owner) {
+  check_owner(lf, owner);
+  const bool by_vertex = lf.partition == Partition::vertex_centred;
+  const ViewMap& map = lf.view_maps[owner];
+  LightFieldMatrix m;
+  m.partition = lf.partition;
+  m.owner = owner;
+  m.resolution = map.resolution;
+  m.rows = matrix_rows(lf, owner);
+  m.columns = map.cells;
+  const Eigen::Index nr = m.row_count(), nc = m.column_count();
+  for (auto& ch : m.channel) ch.resize(nr, nc);
+  const std::vector<int> single{owner};
+  Eigen::Index row0 = 0;
+  std::vector<double> hats;
+  for (int t : by_vertex ? lf.rings[owner] : single) {
+    const TriangleTexture& tex = lf.textures[t];
+    const int nk = tex.texels();
+    const int corner = by_vertex ? corner_of(lf.mesh, owner, t) : -1;
+    hats.resize(nk);
+    for (int k = 0; k < nk; ++k) hats[k] = corner < 0 ? 1.0 : corner_hat(tex, corner, k);
+    // The map's view slots as slots of this triangle's texture.
+    std::vector<int> slot(map.views.size());
+    for (std::size_t s = 0; s < map.views.size(); ++s) {
+      slot[s] = tex.slot_of(map.views[s]);
+      if (slot[s] < 0)
+        throw std::logic_error("view map of owner " + std::to_string(owner) + " uses view " +
+                               std::to_string(map.views[s]) + " that does not see triangle " +
+                               std::to_string(t));
+    }
+    for (Eigen::Index c = 0; c < nc; ++c) {
+      const CellBlend& b = map.blends[c];
+      const float* t0 = tex.texture(slot[b.slot[0]]);
+      const float* t1 = tex.texture(slot[b.slot[1]]);
+      const float* t2 = tex.texture(slot[b.slot[2]]);
+      const double w0 = b.weight[0], w1 = b.weight[1], w2 = b.weight[2];
+      for (int ch = 0; ch < kLightFieldChannels; ++ch) {
+        float* col = m.channel[ch].data() + c * nr + row0;
+        for (int k = 0; k < nk; ++k) {
+          const int i = k * kLightFieldChannels + ch;
+          col[k] = static_cast<float>(hats[k] * (w0 * t0[i] + w1 * t1[i] + w2 * t2[i]));
+        }
+      }
+    }
+    row0 += nk;
+  }
+  return m;
+}
+
+void for_each_matrix(const ResampledLightField& lf, int threads,
+                     const std::function<void(const LightFieldMatrix&)>& visit) {
+  parallel_for(matrix_count(lf), threads,
+                       [&](int o) { visit(light_field_matrix(lf, o)); });
+}
+
+Decomposition CalcDecomp(const ResampledLightField& lf, int threads) {
+  Decomposition d;
+  d.partition = lf.partition;
+  d.matrices.resize(matrix_count(lf));
+  parallel_for(matrix_count(lf), threads,
+                       [&](int o) { d.matrices[o] = light_field_matrix(lf, o); });
+  return d;
+}
+
+std::vector<float> weighted_texture(const TriangleTexture& tex, int slot, int corner) {
+  const int nk = tex.texels();
+  std::vector<float> out(static_cast<std::size_t>(nk) * kLightFieldChannels);
+  const float* src = tex.texture(slot);
+  for (int k = 0; k < nk; ++k) {
+    const double h = corner_hat(tex, corner, k);
+    for (int ch = 0; ch < kLightFieldChannels; ++ch)
+      out[k * kLightFieldChannels + ch] = static_cast<float>(h * src[k * kLightFieldChannels + ch]);
+  }
+  return out;
+}
+
+}  // namespace lfm

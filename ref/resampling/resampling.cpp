@@ -1,0 +1,291 @@
+#include "ref/resampling/resampling.h"
+
+#include "raster/parallel.h"
+#include "ref/base/progress.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <limits>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+
+namespace lfm {
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Hat weights of every texel of size class S, in texel order (3 per texel).
+std::vector<double> hat_table(int size) {
+  std::vector<double> w;
+  w.reserve(static_cast<std::size_t>(texel_count(size)) * 3);
+  for (int j = 0; j < size; ++j)
+    for (int i = 0; i + j <= size - 1; ++i) {
+      const auto h = texel_hat_weights(i, j, size);
+      w.insert(w.end(), h.begin(), h.end());
+    }
+  return w;
+}
+
+}  // namespace
+
+std::array<int, 2> texel_coords(int index, int size) {
+  int j = 0;
+  while (j + 1 < size && texel_index(0, j + 1, size) <= index) ++j;
+  return {index - texel_index(0, j, size), j};
+}
+
+std::array<double, 3> texel_hat_weights(int i, int j, int size) {
+  const double d = size - 1;
+  return {(size - 1 - i - j) / d, i / d, j / d};
+}
+
+void check_size_classes(const std::vector<int>& sizes) {
+  if (sizes.empty()) throw std::invalid_argument("size classes: the set is empty (e.g. 8,16,32,64)");
+  for (std::size_t k = 0; k < sizes.size(); ++k) {
+    if (sizes[k] < 2 || sizes[k] > kMaxSizeClass)
+      throw std::invalid_argument("size class " + std::to_string(sizes[k]) + " is out of range [2, " +
+                                  std::to_string(kMaxSizeClass) + "]");
+    if (k > 0 && sizes[k] <= sizes[k - 1])
+      throw std::invalid_argument("size classes must be ascending and distinct (got " +
+                                  std::to_string(sizes[k - 1]) + " before " +
+                                  std::to_string(sizes[k]) + ")");
+  }
+}
+
+int size_class_for(double longest_edge_px, const std::vector<int>& sizes) {
+  for (int s : sizes)
+    if (s - 1 >= longest_edge_px) return s;
+  return sizes.back();
+}
+
+int TriangleTexture::slot_of(int view) const {
+  const auto it = std::lower_bound(views.begin(), views.end(), view);
+  return it != views.end() && *it == view ? static_cast<int>(it - views.begin()) : -1;
+}
+
+std::vector<std::vector<int>> vertex_rings(const Mesh& mesh) {
+  std::vector<std::vector<int>> rings(mesh.vertices.size());
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      auto& r = rings[mesh.triangles[t][k]];
+      if (r.empty() || r.back() != static_cast<int>(t)) r.push_back(static_cast<int>(t));
+    }
+  return rings;
+}
+
+Eigen::Vector2d view_map_point(const Eigen::Vector3d& origin, const Eigen::Vector3d& camera_center,
+                               const Eigen::Vector3d& x_axis, const Eigen::Vector3d& y_axis) {
+  const Eigen::Vector3d d = (camera_center - origin).normalized();
+  return {d.dot(x_axis), d.dot(y_axis)};
+}
+
+std::array<float, 3> sample_bilinear(const Image& image, double u, double v) {
+  u = std::clamp(u, 0.0, image.width - 1.0);
+  v = std::clamp(v, 0.0, image.height - 1.0);
+  const int x0 = std::min(static_cast<int>(u), image.width - 2 < 0 ? 0 : image.width - 2);
+  const int y0 = std::min(static_cast<int>(v), image.height - 2 < 0 ? 0 : image.height - 2);
+  const int x1 = std::min(x0 + 1, image.width - 1), y1 = std::min(y0 + 1, image.height - 1);
+  const double fx = u - x0, fy = v - y0;
+  std::array<float, 3> out{};
+  for (int c = 0; c < 3; ++c) {
+    const int ch = image.channels >= 3 ? c : 0;
+    const double a = image.at(x0, y0, ch), b = image.at(x1, y0, ch);
+    const double d = image.at(x0, y1, ch), e = image.at(x1, y1, ch);
+    const double top = a + fx * (b - a), bottom = d + fx * (e - d);
+    out[c] = static_cast<float>(top + fy * (bottom - top));
+  }
+  return out;
+}
+
+ResampledLightField ResampleLF(const Mesh& mesh, const VertexFrames& frames,
+                               const Calibration& calib, const Visibility& vis,
+                               const ImageSource& images, const ResampleOptions& options) {
+  check_size_classes(options.sizes);
+  check_view_resolution(options.view_resolution);
+  const int nv = static_cast<int>(calib.views.size());
+  const int nt = static_cast<int>(mesh.triangles.size());
+  const int nverts = static_cast<int>(mesh.vertices.size());
+  if (vis.views != nv || vis.triangles != nt)
+    throw std::invalid_argument("ResampleLF: visibility is for " + std::to_string(vis.views) +
+                                " views x " + std::to_string(vis.triangles) +
+                                " triangles, but the calibration has " + std::to_string(nv) +
+                                " views and the mesh " + std::to_string(nt) + " triangles");
+  if (static_cast<int>(frames.normals.size()) != nverts ||
+      static_cast<int>(frames.face_normals.size()) != nt)
+    throw std::invalid_argument("ResampleLF: vertex frames do not belong to this mesh");
+
+  ResampledLightField lf;
+  lf.partition = options.partition;
+  lf.views = nv;
+  lf.view_resolution = options.view_resolution;
+  lf.sizes = options.sizes;
+  lf.mesh = mesh;
+  lf.rings = vertex_rings(mesh);
+  lf.textures.resize(nt);
+
+  // Per triangle: its views (ascending), hence each (view, triangle) pair's slot.
+  for (int u = 0; u < nv; ++u)
+    for (int t = 0; t < nt; ++t)
+      if (vis(u, t)) lf.textures[t].views.push_back(u);
+
+  const auto t0 = std::chrono::steady_clock::now();
+  // Size classes (each triangle independently).
+  parallel_for(nt, options.threads, [&](int t) {
+    TriangleTexture& tex = lf.textures[t];
+    const auto& tri = mesh.triangles[t];
+    if (!tex.views.empty()) tex.largest_view = tex.views.front();
+    for (int u : tex.views) {
+      const CameraView& cam = calib.views[u];
+      std::array<Eigen::Vector2d, 3> px;
+      for (int k = 0; k < 3; ++k) {
+        const auto p = cam.project(mesh.vertices[tri[k]]);
+        if (!p) throw std::runtime_error("ResampleLF: triangle " + std::to_string(t) +
+                                         " is marked visible in view " + std::to_string(u) +
+                                         " but a corner is behind the camera");
+        px[k] = *p;
+      }
+      const double len = std::max({(px[1] - px[0]).norm(), (px[2] - px[1]).norm(),
+                                   (px[0] - px[2]).norm()});
+      if (len > tex.longest_edge_px) {
+        tex.longest_edge_px = len;
+        tex.largest_view = u;
+      }
+    }
+    tex.size = tex.views.empty() ? options.sizes.front()
+                                 : size_class_for(tex.longest_edge_px, options.sizes);
+    tex.samples.assign(tex.views.size() * static_cast<std::size_t>(tex.texels()) *
+                           kLightFieldChannels,
+                       0.0f);
+  });
+
+  std::vector<std::vector<double>> hats(options.sizes.size());
+  for (std::size_t k = 0; k < options.sizes.size(); ++k) hats[k] = hat_table(options.sizes[k]);
+  auto hat_of = [&](int size) -> const std::vector<double>& {
+    return hats[std::lower_bound(options.sizes.begin(), options.sizes.end(), size) -
+                options.sizes.begin()];
+  };
+
+  // Textures: one photograph at a time; each (view, triangle) pair writes its own slot.
+  std::vector<float> view_min(nv, std::numeric_limits<float>::infinity());
+  std::vector<float> view_max(nv, -std::numeric_limits<float>::infinity());
+  Progress progress("resample", nv, "photographs", options.progress);
+  parallel_for(nv, options.threads, [&](int u) {
+    const CameraView& cam = calib.views[u];
+    const Image img = images(u);
+    if (img.width != cam.width || img.height != cam.height || img.channels < 1)
+      throw std::runtime_error("ResampleLF: image of view " + std::to_string(u) + " ('" +
+                               cam.image + "') is " + std::to_string(img.width) + "x" +
+                               std::to_string(img.height) + " with " +
+                               std::to_string(img.channels) + " channels, but the calibration says " +
+                               std::to_string(cam.width) + "x" + std::to_string(cam.height));
+    for (float x : img.pixels) {
+      if (!std::isfinite(x))
+        throw std::runtime_error("ResampleLF: image of view " + std::to_string(u) + " ('" +
+                                 cam.image + "') has a non-finite pixel");
+      view_min[u] = std::min(view_min[u], x);
+      view_max[u] = std::max(view_max[u], x);
+    }
+    for (int t = 0; t < nt; ++t) {
+      if (!vis(u, t)) continue;
+      TriangleTexture& tex = lf.textures[t];
+      const int slot = tex.slot_of(u);
+      const auto& tri = mesh.triangles[t];
+      const Eigen::Vector3d& a = mesh.vertices[tri[0]];
+      const Eigen::Vector3d& b = mesh.vertices[tri[1]];
+      const Eigen::Vector3d& c = mesh.vertices[tri[2]];
+      const std::vector<double>& w = hat_of(tex.size);
+      float* out = tex.samples.data() +
+                   static_cast<std::size_t>(slot) * tex.texels() * kLightFieldChannels;
+      for (int k = 0; k < tex.texels(); ++k) {
+        const Eigen::Vector3d p = w[3 * k] * a + w[3 * k + 1] * b + w[3 * k + 2] * c;
+        const auto uv = cam.project(p);
+        if (!uv) throw std::runtime_error("ResampleLF: a texel of triangle " + std::to_string(t) +
+                                          " is behind camera " + std::to_string(u));
+        const auto s = sample_bilinear(img, uv->x(), uv->y());
+        for (int ch = 0; ch < kLightFieldChannels; ++ch) out[k * kLightFieldChannels + ch] = s[ch];
+      }
+    }
+  }, [&](int d) { progress.update(d); });
+  lf.diag.texture_seconds = seconds_since(t0);
+  lf.value_min = std::numeric_limits<float>::infinity();
+  lf.value_max = -std::numeric_limits<float>::infinity();
+  for (int u = 0; u < nv; ++u) {
+    lf.value_min = std::min(lf.value_min, view_min[u]);
+    lf.value_max = std::max(lf.value_max, view_max[u]);
+  }
+  if (nv == 0) lf.value_min = lf.value_max = 0;
+
+  // View maps.
+  const auto t1 = std::chrono::steady_clock::now();
+  const bool by_vertex = options.partition == Partition::vertex_centred;
+  lf.view_maps.resize(by_vertex ? nverts : nt);
+  parallel_for(static_cast<int>(lf.view_maps.size()), options.threads, [&](int o) {
+    std::vector<int> views;
+    Eigen::Vector3d origin, x_axis, y_axis;
+    if (by_vertex) {
+      const auto& ring = lf.rings[o];
+      if (!ring.empty()) {
+        views = lf.textures[ring[0]].views;
+        for (std::size_t k = 1; k < ring.size(); ++k) {
+          const auto& other = lf.textures[ring[k]].views;
+          std::vector<int> both;
+          std::set_intersection(views.begin(), views.end(), other.begin(), other.end(),
+                                std::back_inserter(both));
+          views.swap(both);
+        }
+      }
+      origin = mesh.vertices[o];
+      x_axis = frames.tangents[o];
+      y_axis = frames.bitangents[o];
+    } else {
+      views = lf.textures[o].views;
+      const auto& tri = mesh.triangles[o];
+      origin = (mesh.vertices[tri[0]] + mesh.vertices[tri[1]] + mesh.vertices[tri[2]]) / 3.0;
+      const Eigen::Vector3d n = frames.face_normals[o];
+      x_axis = tangent_for_normal(n, frames.reference_axis);
+      y_axis = n.cross(x_axis);
+    }
+    std::vector<Eigen::Vector2d> points;
+    points.reserve(views.size());
+    for (int u : views)
+      points.push_back(view_map_point(origin, calib.views[u].center(), x_axis, y_axis));
+    lf.view_maps[o] = build_view_map(views, points, options.view_resolution);
+  });
+  lf.diag.view_map_seconds = seconds_since(t1);
+
+  // Diagnostics (sequential, fixed order).
+  ResampleDiagnostics& d = lf.diag;
+  d.views = nv;
+  d.triangles = nt;
+  d.vertices = nverts;
+  d.size_class_counts.assign(options.sizes.size(), 0);
+  for (const TriangleTexture& tex : lf.textures) {
+    if (tex.views.empty()) ++d.triangles_unseen;
+    ++d.size_class_counts[std::lower_bound(options.sizes.begin(), options.sizes.end(), tex.size) -
+                          options.sizes.begin()];
+    d.texels += tex.texels();
+    d.samples += static_cast<std::size_t>(tex.texels()) * tex.views.size();
+  }
+  double sum = 0;
+  d.views_per_map_min = lf.view_maps.empty() ? 0 : std::numeric_limits<int>::max();
+  for (const ViewMap& m : lf.view_maps) {
+    ++d.fallback_counts[static_cast<int>(m.fallback)];
+    d.duplicate_views += m.duplicate_views;
+    const int n = static_cast<int>(m.views.size());
+    sum += n;
+    d.views_per_map_min = std::min(d.views_per_map_min, n);
+    d.views_per_map_max = std::max(d.views_per_map_max, n);
+  }
+  d.views_per_map_mean = lf.view_maps.empty() ? 0 : sum / lf.view_maps.size();
+  return lf;
+}
+
+}  // namespace lfm

@@ -1,0 +1,233 @@
+// The only translation unit of the resampling stage that includes CGAL (slow to compile).
+#include "ref/resampling/view_resampling.h"
+
+#include <CGAL/Delaunay_triangulation_2.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Triangulation_vertex_base_with_info_2.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+#include <utility>
+
+namespace lfm {
+
+namespace {
+
+using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+using VertexBase = CGAL::Triangulation_vertex_base_with_info_2<int, Kernel>;
+using FaceBase = CGAL::Triangulation_face_base_2<Kernel>;
+using Tds = CGAL::Triangulation_data_structure_2<VertexBase, FaceBase>;
+using Delaunay = CGAL::Delaunay_triangulation_2<Kernel, Tds>;
+using Point = Kernel::Point_2;
+
+double cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
+
+// Weights of the closest point of segment a-b to c (slots sa, sb), and its squared distance.
+struct SegmentHit {
+  CellBlend blend;
+  double dist2 = 0;
+};
+SegmentHit nearest_on_segment(const Eigen::Vector2d& a, const Eigen::Vector2d& b, int sa, int sb,
+                              const Eigen::Vector2d& c) {
+  const Eigen::Vector2d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  double s = len2 > 0 ? (c - a).dot(ab) / len2 : 0.0;
+  s = std::clamp(s, 0.0, 1.0);
+  SegmentHit h;
+  h.blend.slot = {sa, sb, sa};
+  h.blend.weight = {1 - s, s, 0};
+  h.dist2 = (c - (a + s * ab)).squaredNorm();
+  return h;
+}
+
+// Barycentric weights of c in triangle (a, b, d): each the ratio of a sub-area to the whole,
+// clamped at 0 (c may sit on an edge by the exact predicate yet a rounding below it) and
+// renormalized so that they sum to 1.
+std::array<double, 3> barycentric(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                                  const Eigen::Vector2d& d, const Eigen::Vector2d& c) {
+  const double area = cross(b - a, d - a);
+  std::array<double, 3> w = {cross(b - c, d - c) / area, cross(d - c, a - c) / area,
+                             cross(a - c, b - c) / area};
+  for (double& x : w) x = std::max(0.0, x);
+  const double sum = w[0] + w[1] + w[2];
+  for (double& x : w) x /= sum;
+  return w;
+}
+
+// Segment rule (header): the distinct points in `slots` are collinear (or just two).
+void fill_segment_rule(ViewMap& m, const std::vector<int>& slots) {
+  const Eigen::Vector2d p0 = m.points[slots[0]];
+  int far = slots[1];
+  for (int s : slots)
+    if ((m.points[s] - p0).squaredNorm() > (m.points[far] - p0).squaredNorm()) far = s;
+  const Eigen::Vector2d dir = (m.points[far] - p0).normalized();
+  std::vector<std::pair<double, int>> order;
+  for (int s : slots) order.push_back({(m.points[s] - p0).dot(dir), s});
+  std::stable_sort(order.begin(), order.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (int cell : m.cells) {
+    const double t = (view_cell_center(cell, m.resolution) - p0).dot(dir);
+    CellBlend b;
+    if (t <= order.front().first) {
+      b.slot = {order.front().second, order.front().second, order.front().second};
+      b.weight = {1, 0, 0};
+    } else if (t >= order.back().first) {
+      b.slot = {order.back().second, order.back().second, order.back().second};
+      b.weight = {1, 0, 0};
+    } else {
+      std::size_t k = 0;
+      while (k + 2 < order.size() && t > order[k + 1].first) ++k;
+      const double s = (t - order[k].first) / (order[k + 1].first - order[k].first);
+      b.slot = {order[k].second, order[k + 1].second, order[k].second};
+      b.weight = {1 - s, s, 0};
+    }
+    m.blends.push_back(b);
+    ++m.cells_outside_hull;
+  }
+}
+
+}  // namespace
+
+std::string_view to_string(ViewMapFallback f) {
+  switch (f) {
+    case ViewMapFallback::delaunay: return "delaunay";
+    case ViewMapFallback::no_views: return "no_views";
+    case ViewMapFallback::single_view: return "single_view";
+    case ViewMapFallback::two_views: return "two_views";
+    case ViewMapFallback::collinear: return "collinear";
+  }
+  return "?";
+}
+
+ViewMapFallback view_map_fallback_from_string(std::string_view s) {
+  for (ViewMapFallback f : {ViewMapFallback::delaunay, ViewMapFallback::no_views,
+                            ViewMapFallback::single_view, ViewMapFallback::two_views,
+                            ViewMapFallback::collinear})
+    if (to_string(f) == s) return f;
+  throw std::invalid_argument("unknown view-map fallback '" + std::string(s) +
+                              "' (expected delaunay, no_views, single_view, two_views, collinear)");
+}
+
+Eigen::Vector2d view_cell_center(int cell, int resolution) {
+  const int i = cell % resolution, j = cell / resolution;
+  return {-1.0 + (2.0 * i + 1.0) / resolution, -1.0 + (2.0 * j + 1.0) / resolution};
+}
+
+bool view_cell_used(int cell, int resolution) {
+  return view_cell_center(cell, resolution).squaredNorm() <= 1.0;
+}
+
+std::vector<int> used_view_cells(int resolution) {
+  std::vector<int> cells;
+  for (int c = 0; c < resolution * resolution; ++c)
+    if (view_cell_used(c, resolution)) cells.push_back(c);
+  return cells;
+}
+
+void check_view_resolution(int resolution) {
+  if (std::find(kViewResolutions.begin(), kViewResolutions.end(), resolution) ==
+      kViewResolutions.end())
+    throw std::invalid_argument("view-map resolution " + std::to_string(resolution) +
+                                " is not supported (use 8, 16 or 32)");
+}
+
+ViewMap build_view_map(const std::vector<int>& views, const std::vector<Eigen::Vector2d>& points,
+                       int resolution) {
+  check_view_resolution(resolution);
+  if (views.size() != points.size())
+    throw std::invalid_argument("build_view_map: " + std::to_string(views.size()) + " views but " +
+                                std::to_string(points.size()) + " points");
+  ViewMap m;
+  m.resolution = resolution;
+  m.views = views;
+  m.points = points;
+  for (std::size_t k = 0; k < points.size(); ++k)
+    if (!std::isfinite(points[k].x()) || !std::isfinite(points[k].y()))
+      throw std::invalid_argument("build_view_map: view " + std::to_string(views[k]) +
+                                  " has a non-finite view-map point");
+  if (views.empty()) {
+    m.fallback = ViewMapFallback::no_views;
+    return m;
+  }
+  // Distinct points, in slot order (exact duplicates keep the first slot).
+  std::vector<int> by_coord(points.size());
+  std::iota(by_coord.begin(), by_coord.end(), 0);
+  std::stable_sort(by_coord.begin(), by_coord.end(), [&](int a, int b) {
+    return std::make_pair(points[a].x(), points[a].y()) <
+           std::make_pair(points[b].x(), points[b].y());
+  });
+  std::vector<char> keep(points.size(), 1);
+  for (std::size_t k = 1; k < by_coord.size(); ++k)
+    if (points[by_coord[k]] == points[by_coord[k - 1]]) keep[by_coord[k]] = 0;
+  std::vector<int> distinct;
+  for (std::size_t k = 0; k < points.size(); ++k)
+    if (keep[k]) distinct.push_back(static_cast<int>(k));
+  m.duplicate_views = static_cast<int>(points.size() - distinct.size());
+  m.cells = used_view_cells(resolution);
+  m.blends.reserve(m.cells.size());
+
+  if (distinct.size() == 1) {
+    m.fallback = ViewMapFallback::single_view;
+    CellBlend b;
+    b.slot = {distinct[0], distinct[0], distinct[0]};
+    b.weight = {1, 0, 0};
+    m.blends.assign(m.cells.size(), b);
+    m.cells_outside_hull = static_cast<int>(m.cells.size());
+    return m;
+  }
+  Delaunay dt;
+  if (distinct.size() >= 3) {
+    for (int s : distinct) {
+      auto vh = dt.insert(Point(points[s].x(), points[s].y()));
+      vh->info() = s;
+    }
+  }
+  if (distinct.size() == 2 || dt.dimension() < 2) {
+    m.fallback = distinct.size() == 2 ? ViewMapFallback::two_views : ViewMapFallback::collinear;
+    fill_segment_rule(m, distinct);
+    return m;
+  }
+  m.fallback = ViewMapFallback::delaunay;
+  // Hull edges, sorted by their slots so the tie rule does not depend on circulator start.
+  std::vector<std::pair<int, int>> hull;
+  {
+    auto fc = dt.incident_faces(dt.infinite_vertex()), done = fc;
+    do {
+      const int i = fc->index(dt.infinite_vertex());
+      hull.push_back({fc->vertex(Delaunay::cw(i))->info(), fc->vertex(Delaunay::ccw(i))->info()});
+    } while (++fc != done);
+    std::sort(hull.begin(), hull.end());
+  }
+  Delaunay::Face_handle hint;
+  for (int cell : m.cells) {
+    const Eigen::Vector2d c = view_cell_center(cell, resolution);
+    Delaunay::Locate_type lt;
+    int li = 0;
+    const Delaunay::Face_handle f = dt.locate(Point(c.x(), c.y()), lt, li, hint);
+    if (lt != Delaunay::OUTSIDE_CONVEX_HULL && lt != Delaunay::OUTSIDE_AFFINE_HULL &&
+        !dt.is_infinite(f)) {
+      hint = f;
+      CellBlend b;
+      b.slot = {f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()};
+      b.weight = barycentric(points[b.slot[0]], points[b.slot[1]], points[b.slot[2]], c);
+      m.blends.push_back(b);
+      ++m.cells_inside_hull;
+      continue;
+    }
+    SegmentHit best;
+    best.dist2 = INFINITY;
+    for (const auto& [sa, sb] : hull) {
+      const SegmentHit h = nearest_on_segment(points[sa], points[sb], sa, sb, c);
+      if (h.dist2 < best.dist2) best = h;
+    }
+    m.blends.push_back(best.blend);
+    ++m.cells_outside_hull;
+  }
+  return m;
+}
+
+}  // namespace lfm

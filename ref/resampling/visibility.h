@@ -1,0 +1,89 @@
+// Stage CalcVisibility: which images see which triangles. The seed's rule: a triangle counts
+// as seen by an image only if it is fully unoccluded there. Precisely, triangle t is visible in
+// view v when all of these hold:
+//  1. in front: its three corners have camera depth z > kNearPlaneZ;
+//  2. front-facing: (C_v - centroid) . face_normal > 0 (C_v the camera centre);
+//  3. entirely inside the image: its three corners project (with the view's lens distortion)
+//     into [0, W - 1] x [0, H - 1], the rectangle of pixel centres, so that bilinear lookups
+//     anywhere in the triangle use pixels of this image only;
+//  4. fully unoccluded, tested two ways:
+//     a. depth buffer: the view is rasterized (surface_ids.h rasterize_triangle, both sides of
+//        every triangle, undistorted pinhole: occlusion is a property of rays, not of the lens)
+//        at kVisibilitySamples points per pixel; t must cover at least one of them, and at
+//        every sample it covers the nearest surface must be t itself or lie no nearer than
+//        t's depth there times (1 - kOcclusionDepthTolerance) (a tie with an edge neighbour);
+//     b. exact rays (occlusion.h, a CGAL AABB tree): segments from points of t toward the camera centre —
+//        its 3 corners pulled kCornerInset of the way to the centroid, and the centroid —
+//        starting kRayStartOffset * (bounding-box diagonal) off t toward the camera, must hit
+//        no triangle. This catches occluders thinner than the sample spacing at the corners.
+// A triangle smaller than the sample spacing (it covers no sample) is not visible in that view:
+// the view holds no pixel of it.
+//
+// Does not implement: partial visibility (a triangle is seen whole or not at all, as in the
+// seed), transparency, curved edges under strong lens distortion (rule 3 tests the corners).
+#pragma once
+
+#include "ref/scene/calibration.h"
+#include "ref/scene/frames.h"
+#include "ref/scene/mesh.h"
+#include "ref/scene/occlusion.h"
+
+#include <Eigen/Core>
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace lfm {
+
+// 2x2 ordered grid: a triangle must hide at least one sample per half pixel to count as
+// covering, so an occluder wider than half a pixel is always found by rule 4a.
+inline constexpr std::array<std::array<double, 2>, 4> kVisibilitySamples = {
+    {{-0.25, -0.25}, {0.25, -0.25}, {-0.25, 0.25}, {0.25, 0.25}}};
+// Depths agree within this relative amount on a shared edge: both triangles interpolate the
+// same two corners in double (error ~1e-15 relative); a real occluder is far in front of that.
+inline constexpr double kOcclusionDepthTolerance = 1e-9;
+// Corner sample points sit this fraction of the way from each corner to the centroid, so the
+// ray does not start on the edge shared with a neighbour that legitimately touches it.
+inline constexpr double kCornerInset = 1e-3;
+// Rays start this fraction of the bounding-box diagonal toward the camera, off the triangle's
+// own plane (double rounding of the start point is ~1e-16 of the model size).
+inline constexpr double kRayStartOffset = 1e-7;
+
+struct Visibility {
+  int views = 0, triangles = 0;
+  std::vector<std::uint8_t> visible;  // views * triangles, visible[v * triangles + t] = 0 / 1
+  bool operator()(int view, int triangle) const {
+    return visible[static_cast<std::size_t>(view) * triangles + triangle] != 0;
+  }
+  std::vector<int> triangles_per_view() const;
+  std::vector<int> views_per_triangle() const;
+  std::vector<int> visible_triangles(int view) const;  // sorted
+  std::vector<int> views_of_triangle(int triangle) const;  // sorted
+};
+
+struct VisibilityOptions {
+  int threads = 1;
+  bool exact_rays = true;  // rule 4b
+  bool progress = false;
+};
+
+Visibility CalcVisibility(const Mesh& mesh, const VertexFrames& frames, const Calibration& calib,
+                          const VisibilityOptions& options = {});
+
+// Summary for reports: per-view triangle counts and per-triangle view counts.
+struct VisibilityStats {
+  int min_per_view = 0, max_per_view = 0;
+  double mean_per_view = 0;
+  int min_per_triangle = 0, max_per_triangle = 0;
+  double mean_per_triangle = 0;
+  int triangles_unseen = 0;  // seen by no view: the light field has no data for them
+  // histogram of views per triangle: bin i counts triangles with views in
+  // [edges[i], edges[i + 1]), last bin closed.
+  std::vector<int> histogram_edges, histogram_counts;
+};
+VisibilityStats visibility_stats(const Visibility& vis);
+
+}  // namespace lfm

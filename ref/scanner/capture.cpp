@@ -1,0 +1,237 @@
+#include "ref/scanner/capture.h"
+
+#include "raster/parallel.h"
+#include "ref/base/progress.h"
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <stdexcept>
+
+namespace lfm {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Ray (origin o, direction d) against triangle (a, b, c): Moller & Trumbore 1997. Returns the
+// barycentrics of the hit (clamped into the triangle: the rasterizer found the sample inside,
+// so only rounding can put it outside).
+Eigen::Vector3d ray_barycentrics(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                                 const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                 const Eigen::Vector3d& c) {
+  const Eigen::Vector3d e1 = b - a, e2 = c - a;
+  const Eigen::Vector3d pv = d.cross(e2);
+  const double det = e1.dot(pv);
+  if (det == 0) return {1.0 / 3, 1.0 / 3, 1.0 / 3};  // edge-on: any point of it
+  const Eigen::Vector3d tv = o - a;
+  double u = tv.dot(pv) / det;
+  const Eigen::Vector3d qv = tv.cross(e1);
+  double v = d.dot(qv) / det;
+  u = std::clamp(u, 0.0, 1.0);
+  v = std::clamp(v, 0.0, 1.0);
+  if (u + v > 1) {
+    const double s = u + v;
+    u /= s;
+    v /= s;
+  }
+  return {1 - u - v, u, v};
+}
+
+std::string view_image_name(int i) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "images/view_%04d.png", i);
+  return buf;
+}
+
+Eigen::Vector3d rig_target(const Case& c, const Mesh& mesh) {
+  return c.rig.target ? *c.rig.target : bounds(mesh).center();
+}
+
+CameraView spec_camera(const Case& c, const Mesh& mesh, const CameraSpec& s) {
+  const Eigen::Vector3d target = s.target ? *s.target : rig_target(c, mesh);
+  if (!((target - s.position).norm() > 0))
+    throw std::runtime_error(c.file + ": camera '" + s.name + "' sits on its target");
+  return look_at_camera(s.position, target, s.up ? *s.up : c.rig.up,
+                        s.fov_deg ? *s.fov_deg : c.rig.fov_deg, s.width ? *s.width : c.rig.width,
+                        s.height ? *s.height : c.rig.height);
+}
+
+}  // namespace
+
+Scene make_scene(const Case& c) {
+  Scene s;
+  s.mesh = ParseSDF(c.mesh_path);
+  s.frames = GenVerInfo(s.mesh);
+  s.material = c.material;
+  s.background = c.background;
+  if (c.material.self_shadowing && !c.material.lights.empty())
+    s.shadows = std::make_shared<OcclusionTester>(s.mesh);
+  s.shadow_offset = kShadowRayOffset * bounds(s.mesh).diagonal();
+  return s;
+}
+
+EncodedImage render_view(const Scene& scene, const CameraView& view) {
+  if (view.has_distortion())
+    throw std::runtime_error("render_view: camera '" + view.image +
+                             "' has lens distortion; the scanner renders pinhole cameras only");
+  thread_local SurfaceIdBuffer ids;  // scratch only: fully rewritten for every view
+  render_surface_ids(scene.mesh, view, kSupersamplePattern, ids);
+  const Eigen::Vector3d C = view.center();
+  const Eigen::Matrix3d Rt = view.R.transpose();
+  const Mesh& m = scene.mesh;
+  const std::size_t nl = scene.material.lights.size();
+  std::vector<char> lit(nl, 1);
+  EncodedImage img;
+  img.width = view.width;
+  img.height = view.height;
+  img.rgb.resize(static_cast<std::size_t>(view.width) * view.height * 3);
+  for (int y = 0; y < view.height; ++y)
+    for (int x = 0; x < view.width; ++x) {
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      for (int s = 0; s < ids.samples; ++s) {
+        const std::int32_t t = ids.triangle[ids.index(x, y, s)];
+        if (t < 0) {
+          sum += scene.background;
+          continue;
+        }
+        const double yn = (y + kSupersamplePattern[s][1] - view.cy) / view.fy;
+        const double xn = (x + kSupersamplePattern[s][0] - view.cx - view.skew * yn) / view.fx;
+        const Eigen::Vector3d d = Rt * Eigen::Vector3d(xn, yn, 1.0);
+        const auto& tri = m.triangles[t];
+        const Eigen::Vector3d b =
+            ray_barycentrics(C, d, m.vertices[tri[0]], m.vertices[tri[1]], m.vertices[tri[2]]);
+        const Eigen::Vector3d P =
+            b[0] * m.vertices[tri[0]] + b[1] * m.vertices[tri[1]] + b[2] * m.vertices[tri[2]];
+        Eigen::Vector3d n = b[0] * scene.frames.normals[tri[0]] +
+                            b[1] * scene.frames.normals[tri[1]] +
+                            b[2] * scene.frames.normals[tri[2]];
+        Eigen::Vector3d fn = scene.frames.face_normals[t];
+        const Eigen::Vector3d to_cam = (C - P).normalized();
+        if (fn.dot(to_cam) < 0) {  // the back side: a two-sided surface
+          n = -n;
+          fn = -fn;
+        }
+        const double len = n.norm();
+        n = len > 0 ? Eigen::Vector3d(n / len) : fn;
+        if (scene.shadows) {
+          for (std::size_t i = 0; i < nl; ++i) {
+            const Eigen::Vector3d& L = scene.material.lights[i].position;
+            const double side = fn.dot(L - P) >= 0 ? 1.0 : -1.0;
+            lit[i] = !scene.shadows->segment_blocked(P + side * scene.shadow_offset * fn, L);
+          }
+        }
+        sum += shade(scene.material, P, n, to_cam, lit);
+      }
+      const Eigen::Vector3d avg = sum / ids.samples;
+      double* out = &img.rgb[(static_cast<std::size_t>(y) * view.width + x) * 3];
+      for (int k = 0; k < 3; ++k) out[k] = srgb_encode(avg[k]);
+    }
+  return img;
+}
+
+ImageU8 EncodedImage::to_u8() const {
+  ImageU8 q{width, height, 3, {}};
+  q.pixels.resize(rgb.size());
+  for (std::size_t i = 0; i < rgb.size(); ++i)
+    q.pixels[i] = static_cast<std::uint8_t>(std::lround(std::clamp(rgb[i], 0.0, 1.0) * 255.0));
+  return q;
+}
+
+Image EncodedImage::to_float() const {
+  Image f{width, height, 3, {}};
+  f.pixels.resize(rgb.size());
+  for (std::size_t i = 0; i < rgb.size(); ++i) f.pixels[i] = static_cast<float>(rgb[i]);
+  return f;
+}
+
+std::vector<CameraView> rig_cameras(const Case& c, const Mesh& mesh) {
+  std::vector<CameraView> views;
+  const RigSpec& rig = c.rig;
+  if (rig.layout == RigLayout::list) {
+    for (const auto& s : rig.cameras) views.push_back(spec_camera(c, mesh, s));
+  } else {
+    const Eigen::Vector3d target = rig_target(c, mesh);
+    const Eigen::Vector3d up = rig.up;
+    const Eigen::Vector3d e1 = tangent_for_normal(up, 0);
+    const Eigen::Vector3d e2 = up.cross(e1);
+    const double golden = kPi * (3 - std::sqrt(5.0));
+    const int n = rig.count;
+    for (int i = 0; i < n; ++i) {
+      const double z = rig.layout == RigLayout::sphere ? 1 - (2.0 * i + 1) / n : 1 - (i + 0.5) / n;
+      const double r = std::sqrt(std::max(0.0, 1 - z * z));
+      const double phi = golden * i;
+      const Eigen::Vector3d dir = r * std::cos(phi) * e1 + r * std::sin(phi) * e2 + z * up;
+      views.push_back(look_at_camera(target + rig.distance * dir, target, up, rig.fov_deg,
+                                     rig.width, rig.height));
+    }
+  }
+  for (std::size_t i = 0; i < views.size(); ++i) views[i].image = view_image_name(static_cast<int>(i));
+  return views;
+}
+
+CameraView find_camera(const Case& c, const Mesh& mesh, const std::string& key) {
+  for (const auto& s : c.render_cameras)
+    if (s.name == key) {
+      CameraView v = spec_camera(c, mesh, s);
+      v.image = s.name;
+      return v;
+    }
+  if (!key.empty() && std::all_of(key.begin(), key.end(), [](char ch) { return ch >= '0' && ch <= '9'; })) {
+    const long long i = std::stoll(key);
+    if (i < c.rig.count) return rig_cameras(c, mesh)[static_cast<std::size_t>(i)];
+    throw std::runtime_error(c.file + ": rig camera index " + key + " out of range (the rig has " +
+                             std::to_string(c.rig.count) + " cameras)");
+  }
+  std::string names;
+  for (const auto& s : c.render_cameras) names += (names.empty() ? "" : ", ") + s.name;
+  throw std::runtime_error(c.file + ": no render camera named '" + key + "' (render_cameras: " +
+                           (names.empty() ? std::string("none") : names) +
+                           "; or give a rig camera index 0.." + std::to_string(c.rig.count - 1) +
+                           ")");
+}
+
+CaptureStats capture(const Case& c, const std::string& out_dir, int threads, bool progress) {
+  return capture(make_scene(c), c, out_dir, threads, progress);
+}
+
+CaptureStats capture(const Scene& scene, const Case& c, const std::string& out_dir, int threads,
+                     bool progress) {
+  const auto start = std::chrono::steady_clock::now();
+  if (threads < 1) throw std::invalid_argument("capture: --threads must be at least 1");
+  const std::vector<CameraView> views = rig_cameras(c, scene.mesh);
+  const std::filesystem::path dir(out_dir);
+  std::filesystem::create_directories(dir / "images");
+  write_obj(scene.mesh, (dir / "mesh.obj").string());
+
+  Progress bar("capture", static_cast<long>(views.size()), "views", progress);
+  parallel_for(static_cast<int>(views.size()), threads, [&](int i) {
+    const EncodedImage img = render_view(scene, views[i]);
+    write_image((dir / views[i].image).string(), img.to_u8());
+  }, [&](int done) { bar.update(done); });
+
+  Calibration calib;
+  calib.views = views;
+  WriteCalibFile(calib, (dir / "calibration.txt").string());
+  CaptureStats st;
+  st.views = static_cast<int>(views.size());
+  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return st;
+}
+
+void write_truth(const Scene& scene, const CameraView& view, const std::string& path) {
+  const EncodedImage img = render_view(scene, view);
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
+  if (ext == ".exr" || ext == ".hdr" || ext == ".tif" || ext == ".tiff")
+    write_image(path, img.to_float());
+  else
+    write_image(path, img.to_u8());
+}
+
+}  // namespace lfm

@@ -1,0 +1,479 @@
+// ParseSDF: OBJ through tinyobjloader, OFF/PLY/STL through CGAL's polygon-soup IO, then one
+// cleaning routine (rules in mesh.h) for every format.
+#include "ref/scene/mesh.h"
+
+#include "ref/base/files.h"
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/IO/polygon_soup_io.h>
+#include <tiny_obj_loader.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+#include <unordered_map>
+
+namespace lfm {
+namespace {
+
+// At most this many concrete examples per report: enough to find the element, short to read.
+constexpr std::size_t kMaxNotes = 8;
+
+[[noreturn]] void fail(const std::string& file, const std::string& what) {
+  throw std::runtime_error(file + ": " + what);
+}
+
+void note(MeshReport* r, const std::string& s) {
+  if (r && r->notes.size() < kMaxNotes) r->notes.push_back(s);
+}
+
+std::string lower_extension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
+bool parse_double(std::string_view tok, double& v) {
+  const char* b = tok.data();
+  const char* e = tok.data() + tok.size();
+  if (b != e && *b == '+') ++b;
+  auto [p, ec] = std::from_chars(b, e, v);
+  return ec == std::errc() && p == e;
+}
+
+std::vector<std::string_view> split_ws(std::string_view line) {
+  std::vector<std::string_view> out;
+  std::size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && std::isspace(static_cast<unsigned char>(line[i]))) ++i;
+    std::size_t j = i;
+    while (j < line.size() && !std::isspace(static_cast<unsigned char>(line[j]))) ++j;
+    if (j > i) out.push_back(line.substr(i, j - i));
+    i = j;
+  }
+  return out;
+}
+
+// tinyobjloader turns an unparsable coordinate ("nan", "1e999") into 0 without a warning, so
+// the `v` lines are checked here first: the error then names the line and the vertex.
+// It also rounds some 17-digit coordinates differently from the nearest double, so these
+// exactly parsed (std::from_chars) values replace its own: write_obj -> ParseSDF is exact.
+std::vector<Eigen::Vector3d> read_obj_vertex_lines(const std::string& path) {
+  std::vector<Eigen::Vector3d> out;
+  std::ifstream in(path);
+  if (!in) fail(path, "cannot open the file (does it exist and is it readable?)");
+  std::string line;
+  std::size_t line_no = 0, vertex = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    auto toks = split_ws(line);
+    if (toks.empty() || toks[0] != "v") continue;
+    if (toks.size() < 4)
+      fail(path, "line " + std::to_string(line_no) + ": vertex " + std::to_string(vertex) +
+                     " has fewer than 3 coordinates");
+    Eigen::Vector3d p;
+    for (int k = 0; k < 3; ++k) {
+      double v;
+      if (!parse_double(toks[1 + k], v) || !std::isfinite(v))
+        fail(path, "line " + std::to_string(line_no) + ": vertex " + std::to_string(vertex) +
+                       " coordinate " + "xyz"[k] + " = '" + std::string(toks[1 + k]) +
+                       "' is not a finite number");
+      p[k] = v;
+    }
+    out.push_back(p);
+    ++vertex;
+  }
+  return out;
+}
+
+void read_obj(const std::string& path, std::vector<Eigen::Vector3d>& points,
+              std::vector<std::vector<long long>>& polygons) {
+  const std::vector<Eigen::Vector3d> exact = read_obj_vertex_lines(path);
+  tinyobj::ObjReaderConfig config;
+  config.triangulate = false;  // one triangulation rule for all formats (mesh.h rule 2)
+  config.vertex_color = false;
+  config.mtl_search_path = "";
+  tinyobj::ObjReader reader;
+  if (!reader.ParseFromFile(path, config)) {
+    std::string err = reader.Error();
+    while (!err.empty() && err.back() == '\n') err.pop_back();
+    fail(path, "not a readable OBJ file: " + (err.empty() ? std::string("unknown error") : err));
+  }
+  if (reader.GetAttrib().vertices.size() != 3 * exact.size())
+    fail(path, "tinyobjloader found " + std::to_string(reader.GetAttrib().vertices.size() / 3) +
+                   " vertices, the line scan " + std::to_string(exact.size()) +
+                   " (a 'v' line continued with '\\'?)");
+  points = exact;
+  for (const auto& shape : reader.GetShapes()) {
+    std::size_t offset = 0;
+    for (unsigned char n : shape.mesh.num_face_vertices) {
+      std::vector<long long> poly(n);
+      for (unsigned k = 0; k < n; ++k) poly[k] = shape.mesh.indices[offset + k].vertex_index;
+      offset += n;
+      polygons.push_back(std::move(poly));
+    }
+  }
+}
+
+// When CGAL rejects an OFF file it says nothing: this scan finds the first line that is wrong
+// so the error names it. It accepts what CGAL accepts for the common variants (OFF, COFF,
+// NOFF, CNOFF, STOFF; trailing colour or normal values).
+std::string diagnose_off(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return "cannot open the file (does it exist and is it readable?)";
+  std::string line;
+  std::size_t line_no = 0;
+  auto next_tokens = [&](std::vector<std::string_view>& toks, std::string& store) -> bool {
+    while (std::getline(in, store)) {
+      ++line_no;
+      auto hash = store.find('#');
+      if (hash != std::string::npos) store.resize(hash);
+      toks = split_ws(store);
+      if (!toks.empty()) return true;
+    }
+    return false;
+  };
+  std::vector<std::string_view> toks;
+  if (!next_tokens(toks, line)) return "empty file";
+  std::size_t t = 0;
+  const std::string head(toks[0]);
+  if (head.size() >= 3 && head.compare(head.size() - 3, 3, "OFF") == 0) {
+    t = 1;
+    if (head.find('4') != std::string::npos || head.find('n') != std::string::npos)
+      return "line " + std::to_string(line_no) + ": OFF variant '" + head +
+             "' (4D or n-dimensional) is not supported";
+  } else if (head == "OFF" || head.empty()) {
+    t = 1;
+  }
+  if (toks.size() <= t) {
+    if (!next_tokens(toks, line)) return "missing the vertex/face counts line";
+    t = 0;
+  }
+  double nvd = 0, nfd = 0;
+  if (toks.size() < t + 2 || !parse_double(toks[t], nvd) || !parse_double(toks[t + 1], nfd) ||
+      nvd < 0 || nfd < 0 || nvd > 1e12 || nfd > 1e12)
+    return "line " + std::to_string(line_no) + ": expected the counts 'vertices faces edges'";
+  const auto nv = static_cast<std::size_t>(nvd), nf = static_cast<std::size_t>(nfd);
+  for (std::size_t i = 0; i < nv; ++i) {
+    if (!next_tokens(toks, line))
+      return "file ends after " + std::to_string(i) + " of " + std::to_string(nv) +
+             " vertices (header line promises more)";
+    if (toks.size() < 3)
+      return "line " + std::to_string(line_no) + ": vertex " + std::to_string(i) +
+             " has fewer than 3 coordinates";
+    for (int k = 0; k < 3; ++k) {
+      double v;
+      if (!parse_double(toks[k], v) || !std::isfinite(v))
+        return "line " + std::to_string(line_no) + ": vertex " + std::to_string(i) +
+               " coordinate " + "xyz"[k] + " = '" + std::string(toks[k]) +
+               "' is not a finite number";
+    }
+  }
+  for (std::size_t i = 0; i < nf; ++i) {
+    if (!next_tokens(toks, line))
+      return "file ends after " + std::to_string(i) + " of " + std::to_string(nf) +
+             " faces (header line promises more)";
+    double nd;
+    if (!parse_double(toks[0], nd) || nd < 0 || nd > 1e6 ||
+        toks.size() < 1 + static_cast<std::size_t>(nd))
+      return "line " + std::to_string(line_no) + ": face " + std::to_string(i) +
+             " does not list as many corner indices as it declares";
+    for (std::size_t k = 0; k < static_cast<std::size_t>(nd); ++k) {
+      double idx;
+      if (!parse_double(toks[1 + k], idx) || idx < 0 || idx >= nvd || idx != std::floor(idx))
+        return "line " + std::to_string(line_no) + ": face " + std::to_string(i) + " corner " +
+               std::to_string(k) + " index '" + std::string(toks[1 + k]) +
+               "' is not a vertex index in [0, " + std::to_string(nv) + ")";
+    }
+  }
+  return "CGAL's OFF reader rejected the file (no malformed line found by lfm's scan; "
+         "is it a binary OFF or an unusual variant?)";
+}
+
+void read_with_cgal(const std::string& path, std::vector<Eigen::Vector3d>& points,
+                    std::vector<std::vector<long long>>& polygons) {
+  using Point = CGAL::Exact_predicates_inexact_constructions_kernel::Point_3;
+  std::vector<Point> pts;
+  std::vector<std::vector<std::size_t>> polys;
+  if (!std::filesystem::exists(path)) fail(path, "file does not exist");
+  bool ok = false;
+  try {
+    ok = CGAL::IO::read_polygon_soup(path, pts, polys);
+  } catch (const std::exception& e) {
+    fail(path, std::string("CGAL could not read it: ") + e.what());
+  }
+  if (!ok) {
+    if (lower_extension(path) == ".off") fail(path, diagnose_off(path));
+    fail(path, "CGAL could not read it as " + lower_extension(path).substr(1) +
+                   " (malformed header, truncated data or unsupported property layout)");
+  }
+  points.resize(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    points[i] = Eigen::Vector3d(pts[i].x(), pts[i].y(), pts[i].z());
+  polygons.reserve(polys.size());
+  for (const auto& p : polys) polygons.emplace_back(p.begin(), p.end());
+}
+
+struct Vec3Hash {
+  std::size_t operator()(const Eigen::Vector3d& v) const {
+    std::size_t h = 0;
+    for (int k = 0; k < 3; ++k) {
+      double c = v[k] == 0.0 ? 0.0 : v[k];  // +0 and -0 are the same position
+      std::uint64_t bits;
+      std::memcpy(&bits, &c, sizeof bits);
+      h ^= std::hash<std::uint64_t>{}(bits) + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+    }
+    return h;
+  }
+};
+struct Vec3Eq {
+  bool operator()(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+    return a[0] == b[0] && a[1] == b[1] && a[2] == b[2];
+  }
+};
+
+}  // namespace
+
+std::string MeshReport::summary() const {
+  std::ostringstream s;
+  s << file << ": " << input_vertices << " vertices, " << input_faces << " faces read; "
+    << vertices << " vertices, " << triangles << " triangles kept.";
+  if (faces_triangulated) s << " " << faces_triangulated << " polygons fan-triangulated.";
+  if (faces_dropped_too_few_corners)
+    s << " " << faces_dropped_too_few_corners << " faces with < 3 corners dropped.";
+  if (duplicate_vertices_merged) s << " " << duplicate_vertices_merged << " duplicate vertices merged.";
+  if (degenerate_triangles_removed)
+    s << " " << degenerate_triangles_removed << " degenerate triangles removed.";
+  if (duplicate_triangles_removed)
+    s << " " << duplicate_triangles_removed << " duplicate triangles removed.";
+  if (unreferenced_vertices_removed)
+    s << " " << unreferenced_vertices_removed << " unreferenced vertices removed.";
+  if (boundary_edges) s << " Open: " << boundary_edges << " boundary edges.";
+  if (non_manifold_edges) s << " " << non_manifold_edges << " non-manifold edges.";
+  if (inconsistent_orientation_edges)
+    s << " " << inconsistent_orientation_edges << " inconsistently oriented edges.";
+  return s.str();
+}
+
+Bounds bounds(const Mesh& mesh) {
+  Bounds b{Eigen::Vector3d::Constant(0.0), Eigen::Vector3d::Constant(0.0)};
+  if (mesh.vertices.empty()) return b;
+  b.lo = b.hi = mesh.vertices[0];
+  for (const auto& v : mesh.vertices) {
+    b.lo = b.lo.cwiseMin(v);
+    b.hi = b.hi.cwiseMax(v);
+  }
+  return b;
+}
+
+EdgeStats edge_stats(const Mesh& mesh) {
+  // key: (min, max) vertex; value: (uses, uses in the min->max direction)
+  std::map<std::pair<int, int>, std::pair<int, int>> edges;
+  for (const auto& t : mesh.triangles)
+    for (int k = 0; k < 3; ++k) {
+      int a = t[k], b = t[(k + 1) % 3];
+      auto& e = edges[{std::min(a, b), std::max(a, b)}];
+      ++e.first;
+      if (a < b) ++e.second;
+    }
+  EdgeStats s;
+  for (const auto& [key, e] : edges) {
+    if (e.first == 1) ++s.boundary;
+    if (e.first > 2) ++s.non_manifold;
+    if (e.first == 2 && e.second != 1) ++s.inconsistent;
+  }
+  return s;
+}
+
+Mesh clean_polygon_soup(const std::vector<Eigen::Vector3d>& points,
+                        const std::vector<std::vector<long long>>& polygons,
+                        const std::string& file, MeshReport* report) {
+  MeshReport local;
+  MeshReport& r = report ? *report : local;
+  r = MeshReport{};
+  r.file = file;
+  r.input_vertices = points.size();
+  r.input_faces = polygons.size();
+  const long long nv = static_cast<long long>(points.size());
+
+  // Rules 1-3.
+  std::vector<std::array<int, 3>> tris;
+  std::vector<char> used(points.size(), 0);
+  for (std::size_t f = 0; f < polygons.size(); ++f) {
+    const auto& p = polygons[f];
+    for (std::size_t k = 0; k < p.size(); ++k)
+      if (p[k] < 0 || p[k] >= nv)
+        fail(file, "face " + std::to_string(f) + " corner " + std::to_string(k) +
+                       " refers to vertex " + std::to_string(p[k]) + ", but the file has " +
+                       std::to_string(nv) + " vertices (index out of range)");
+    if (p.size() < 3) {
+      ++r.faces_dropped_too_few_corners;
+      note(&r, "face " + std::to_string(f) + " has " + std::to_string(p.size()) +
+                   " corners: dropped");
+      continue;
+    }
+    if (p.size() > 3) ++r.faces_triangulated;
+    for (std::size_t k = 1; k + 1 < p.size(); ++k)
+      tris.push_back({static_cast<int>(p[0]), static_cast<int>(p[k]), static_cast<int>(p[k + 1])});
+    for (long long i : p) used[static_cast<std::size_t>(i)] = 1;
+  }
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (used[i])
+      for (int k = 0; k < 3; ++k)
+        if (!std::isfinite(points[i][k]))
+          fail(file, "vertex " + std::to_string(i) + " coordinate " + "xyz"[k] +
+                         " is not a finite number (NaN or Inf) and a face uses it");
+
+  // Rule 4: merge bit-identical positions (first occurrence wins, so the result is
+  // independent of hashing order).
+  std::vector<int> remap(points.size());
+  {
+    std::unordered_map<Eigen::Vector3d, int, Vec3Hash, Vec3Eq> first;
+    first.reserve(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      if (!used[i]) {
+        remap[i] = static_cast<int>(i);
+        continue;
+      }
+      auto [it, inserted] = first.emplace(points[i], static_cast<int>(i));
+      remap[i] = it->second;
+      if (!inserted) {
+        ++r.duplicate_vertices_merged;
+        if (r.duplicate_vertices_merged <= 2)
+          note(&r, "vertex " + std::to_string(i) + " duplicates vertex " +
+                       std::to_string(it->second) + ": merged");
+      }
+    }
+  }
+  for (auto& t : tris)
+    for (int& v : t) v = remap[static_cast<std::size_t>(v)];
+
+  // Rule 5.
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (used[i]) {
+      lo = lo.cwiseMin(points[i]);
+      hi = hi.cwiseMax(points[i]);
+    }
+  const double diag2 = tris.empty() ? 0.0 : (hi - lo).squaredNorm();
+  const double min_area = kDegenerateAreaRelative * diag2;
+  std::vector<std::array<int, 3>> kept;
+  kept.reserve(tris.size());
+  std::map<std::array<int, 3>, std::size_t> seen;
+  for (std::size_t i = 0; i < tris.size(); ++i) {
+    const auto& t = tris[i];
+    const double area = 0.5 * (points[t[1]] - points[t[0]]).cross(points[t[2]] - points[t[0]]).norm();
+    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || !(area > min_area)) {
+      ++r.degenerate_triangles_removed;
+      if (r.degenerate_triangles_removed <= 2)
+        note(&r, "triangle " + std::to_string(i) + " (vertices " + std::to_string(t[0]) + " " +
+                     std::to_string(t[1]) + " " + std::to_string(t[2]) +
+                     ") has zero area: removed");
+      continue;
+    }
+    std::array<int, 3> key = t;
+    std::sort(key.begin(), key.end());
+    if (!seen.emplace(key, i).second) {
+      ++r.duplicate_triangles_removed;
+      if (r.duplicate_triangles_removed <= 2)
+        note(&r, "triangle " + std::to_string(i) + " repeats triangle " +
+                     std::to_string(seen[key]) + ": removed");
+      continue;
+    }
+    kept.push_back(t);
+  }
+  if (kept.empty())
+    fail(file, "no usable triangle: " + std::to_string(polygons.size()) + " faces, " +
+                   std::to_string(r.degenerate_triangles_removed) +
+                   " of the triangles are degenerate (zero area or repeated corners)");
+
+  // Rule 6.
+  Mesh mesh;
+  std::vector<int> new_index(points.size(), -1);
+  for (const auto& t : kept)
+    for (int v : t) new_index[static_cast<std::size_t>(v)] = 0;
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (new_index[i] == 0) {
+      new_index[i] = static_cast<int>(mesh.vertices.size());
+      mesh.vertices.push_back(points[i]);
+    }
+  r.unreferenced_vertices_removed =
+      points.size() - mesh.vertices.size() - r.duplicate_vertices_merged;
+  mesh.triangles.reserve(kept.size());
+  for (const auto& t : kept)
+    mesh.triangles.push_back({new_index[t[0]], new_index[t[1]], new_index[t[2]]});
+
+  // Rule 7.
+  const EdgeStats es = edge_stats(mesh);
+  r.boundary_edges = es.boundary;
+  r.non_manifold_edges = es.non_manifold;
+  r.inconsistent_orientation_edges = es.inconsistent;
+  r.vertices = mesh.vertices.size();
+  r.triangles = mesh.triangles.size();
+  return mesh;
+}
+
+Mesh ParseSDF(const std::string& path, MeshReport* report) {
+  const std::string ext = lower_extension(path);
+  std::vector<Eigen::Vector3d> points;
+  std::vector<std::vector<long long>> polygons;
+  if (ext == ".obj") {
+    read_obj(path, points, polygons);
+  } else if (ext == ".off" || ext == ".ply" || ext == ".stl") {
+    read_with_cgal(path, points, polygons);
+  } else {
+    fail(path, "unknown mesh format '" + ext + "' (use .obj, .off, .ply or .stl)");
+  }
+  if (polygons.empty()) fail(path, "the file has no faces (a mesh needs triangles)");
+  return clean_polygon_soup(points, polygons, path, report);
+}
+
+void write_obj(const Mesh& mesh, const std::string& path) {
+  std::string out;
+  out.reserve(mesh.vertices.size() * 64 + mesh.triangles.size() * 24);
+  out += "# lfm mesh: " + std::to_string(mesh.vertices.size()) + " vertices, " +
+         std::to_string(mesh.triangles.size()) + " triangles\n";
+  char buf[128];
+  for (const auto& v : mesh.vertices) {
+    std::snprintf(buf, sizeof buf, "v %.17g %.17g %.17g\n", v[0], v[1], v[2]);
+    out += buf;
+  }
+  for (const auto& t : mesh.triangles) {
+    std::snprintf(buf, sizeof buf, "f %d %d %d\n", t[0] + 1, t[1] + 1, t[2] + 1);
+    out += buf;
+  }
+  write_file_atomic(path, out);
+}
+
+Mesh subdivide_midpoint(const Mesh& mesh) {
+  Mesh out;
+  out.vertices = mesh.vertices;
+  std::map<std::pair<int, int>, int> midpoint;
+  auto mid = [&](int a, int b) {
+    const std::pair<int, int> key{std::min(a, b), std::max(a, b)};
+    auto it = midpoint.find(key);
+    if (it != midpoint.end()) return it->second;
+    const int idx = static_cast<int>(out.vertices.size());
+    out.vertices.push_back(0.5 * (mesh.vertices[a] + mesh.vertices[b]));
+    midpoint.emplace(key, idx);
+    return idx;
+  };
+  for (const auto& t : mesh.triangles) {
+    const int ab = mid(t[0], t[1]), bc = mid(t[1], t[2]), ca = mid(t[2], t[0]);
+    out.triangles.push_back({t[0], ab, ca});
+    out.triangles.push_back({ab, t[1], bc});
+    out.triangles.push_back({ca, bc, t[2]});
+    out.triangles.push_back({ab, bc, ca});
+  }
+  return out;
+}
+
+}  // namespace lfm

@@ -1,0 +1,196 @@
+// The house rules of the source tree (README "Architecture"), checked on the files themselves
+// so that a change that breaks them fails CI instead of a reader's patience:
+//  - shipped code (ref/, raster/) never includes a file under tests/, and no CMake file outside
+//    tests/ names tests/;
+//  - raster/ includes nothing from ref/ (any renderer's test suite can link it alone);
+//  - ref/'s phase folders depend only on the phases before them (the order of ref/CMakeLists.txt
+//    LFM_REF_PHASES), then bench/, gl/ and cli/ on top;
+//  - no include cycle between files (a file's header and source count as one unit);
+//  - no source file in ref/ or raster/ over kMaxSourceLines lines;
+//  - the top level holds only what the project was specified with;
+//  - every repository path the README names in backticks exists.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// Longest source file allowed in ref/ and raster/ (issue 10): a stage that needs more is
+// doing two things.
+constexpr int kMaxSourceLines = 700;
+
+// ref/'s phases in data-flow order (ref/CMakeLists.txt), then the folders built on all of them.
+const std::vector<std::string> kLayers = {"base",     "scene",  "scanner", "resampling",
+                                          "factorization", "bundle", "render", "compare",
+                                          "pipeline", "tools",  "bench",   "gl", "cli"};
+
+const fs::path kRoot = LFM_SOURCE_DIR;
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+bool is_source(const fs::path& p) { return p.extension() == ".h" || p.extension() == ".cpp"; }
+
+// Every .h/.cpp under ref/ and raster/, relative to the root ("ref/scene/mesh.h").
+std::vector<std::string> shipped_sources() {
+  std::vector<std::string> out;
+  for (const char* top : {"ref", "raster"})
+    for (const auto& e : fs::recursive_directory_iterator(kRoot / top))
+      if (e.is_regular_file() && is_source(e.path()))
+        out.push_back(fs::relative(e.path(), kRoot).generic_string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// The project includes of a file: #include "x/y.h" lines.
+std::vector<std::string> project_includes(const std::string& file) {
+  static const std::regex include_re(R"re(^\s*#\s*include\s+"([^"]+)")re");
+  std::vector<std::string> out;
+  std::istringstream in(read_text(kRoot / file));
+  std::string line;
+  std::smatch m;
+  while (std::getline(in, line))
+    if (std::regex_search(line, m, include_re)) out.push_back(m[1]);
+  return out;
+}
+
+std::string unit_of(const std::string& file) { return fs::path(file).replace_extension().generic_string(); }
+
+// "ref/scene/mesh.h" -> "scene"; raster files -> "raster".
+std::string layer_of(const std::string& file) {
+  if (file.rfind("raster/", 0) == 0) return "raster";
+  const auto a = file.find('/'), b = file.find('/', a + 1);
+  return b == std::string::npos ? "" : file.substr(a + 1, b - a - 1);
+}
+
+int layer_rank(const std::string& layer) {
+  if (layer == "raster") return -1;
+  const auto it = std::find(kLayers.begin(), kLayers.end(), layer);
+  return it == kLayers.end() ? 1000 : static_cast<int>(it - kLayers.begin());
+}
+
+}  // namespace
+
+TEST_CASE("shipped code never reaches into tests/, and raster/ never into ref/") {
+  for (const std::string& f : shipped_sources())
+    for (const std::string& inc : project_includes(f)) {
+      INFO(f << " includes " << inc);
+      CHECK(inc.rfind("tests/", 0) != 0);
+      if (f.rfind("raster/", 0) == 0) CHECK(inc.rfind("raster/", 0) == 0);
+    }
+  for (const auto& e : fs::recursive_directory_iterator(kRoot))
+    if (e.path().filename() == "CMakeLists.txt") {
+      const std::string rel = fs::relative(e.path(), kRoot).generic_string();
+      if (rel.rfind("tests/", 0) == 0 || rel.rfind("build", 0) == 0) continue;
+      std::string text = read_text(e.path());
+      // add_subdirectory(tests) at the top level is how ctest finds the suite.
+      text = std::regex_replace(text, std::regex(R"(add_subdirectory\(tests\))"), "");
+      INFO(rel << " names tests/");
+      CHECK(text.find("tests/") == std::string::npos);
+      CHECK(std::regex_search(text, std::regex(R"(\btests\b\s*/)")) == false);
+    }
+}
+
+TEST_CASE("ref/ phases depend only on earlier phases") {
+  for (const std::string& f : shipped_sources()) {
+    const std::string from = layer_of(f);
+    if (from == "raster") continue;
+    REQUIRE_MESSAGE(layer_rank(from) < 1000, f << " is in no known phase folder of ref/");
+    for (const std::string& inc : project_includes(f)) {
+      const std::string to = layer_of(inc);
+      if (to == from) continue;
+      INFO(f << " (" << from << ") includes " << inc << " (" << to << ")");
+      CHECK(layer_rank(to) < layer_rank(from));
+    }
+  }
+}
+
+TEST_CASE("no include cycle between files") {
+  // Unit graph: a.h and a.cpp are one unit; an edge for every include of another unit.
+  std::map<std::string, std::set<std::string>> edges;
+  const std::vector<std::string> files = shipped_sources();
+  const std::set<std::string> known(files.begin(), files.end());
+  for (const std::string& f : files)
+    for (const std::string& inc : project_includes(f))
+      if (known.count(inc) && unit_of(inc) != unit_of(f)) edges[unit_of(f)].insert(unit_of(inc));
+  std::map<std::string, int> state;  // 0 new, 1 on the stack, 2 done
+  std::vector<std::string> stack;
+  std::string cycle;
+  std::function<void(const std::string&)> visit = [&](const std::string& u) {
+    state[u] = 1;
+    stack.push_back(u);
+    for (const std::string& v : edges[u]) {
+      if (!cycle.empty()) break;
+      if (state[v] == 1) {
+        for (auto it = std::find(stack.begin(), stack.end(), v); it != stack.end(); ++it) cycle += *it + " -> ";
+        cycle += v;
+      } else if (state[v] == 0) {
+        visit(v);
+      }
+    }
+    stack.pop_back();
+    state[u] = 2;
+  };
+  for (const auto& [u, _] : edges)
+    if (state[u] == 0 && cycle.empty()) visit(u);
+  INFO("cycle: " << cycle);
+  CHECK(cycle.empty());
+}
+
+TEST_CASE("no source file in ref/ or raster/ is longer than the limit") {
+  for (const std::string& f : shipped_sources()) {
+    const std::string text = read_text(kRoot / f);
+    const int lines = static_cast<int>(std::count(text.begin(), text.end(), '\n'));
+    INFO(f << ": " << lines << " lines");
+    CHECK(lines <= kMaxSourceLines);
+  }
+}
+
+TEST_CASE("the top level holds only what the project was specified with") {
+  const std::set<std::string> allowed = {"CMakeLists.txt", "README.md", "build.sh", "ref",
+                                         "raster",         "cases",     "golden",   "tests"};
+  for (const auto& e : fs::directory_iterator(kRoot)) {
+    const std::string name = e.path().filename().string();
+    // Dotfiles and .ci/ are allowed; build folders and the demo's out/ are ignored outputs.
+    if (name[0] == '.' || name.rfind("build", 0) == 0 || name == "out") continue;
+    INFO("top-level entry " << name);
+    CHECK(allowed.count(name) == 1);
+  }
+}
+
+TEST_CASE("every repository path the README names exists") {
+  const std::string readme = read_text(kRoot / "README.md");
+  REQUIRE(!readme.empty());
+  // `ref/...`, `raster/...`, `tests/...`, `cases/...`, `golden/...`, `.ci/...` in backticks,
+  // possibly followed by words (a command line): the first word is the path.
+  static const std::regex path_re(R"(`((?:ref|raster|tests|cases|golden|\.ci)/[A-Za-z0-9_./*-]*))");
+  int checked = 0;
+  for (auto it = std::sregex_iterator(readme.begin(), readme.end(), path_re); it != std::sregex_iterator(); ++it) {
+    std::string p = (*it)[1];
+    while (!p.empty() && (p.back() == '.' || p.back() == ',')) p.pop_back();
+    if (p.find('*') != std::string::npos) {  // a glob names a folder: that folder must exist
+      p = p.substr(0, p.find('*'));
+      p = p.substr(0, p.rfind('/') + 1);
+    }
+    if (p.find("/OUT") != std::string::npos || p.find("/NAME") != std::string::npos) continue;
+    INFO("README names " << p);
+    CHECK(fs::exists(kRoot / p));
+    ++checked;
+  }
+  CHECK(checked > 20);
+}
