@@ -97,7 +97,8 @@ TEST_CASE("shipped code never reaches into tests/, and raster/ never into ref/")
     if (e.path().filename() == "CMakeLists.txt") {
       const std::string rel = fs::relative(e.path(), kRoot).generic_string();
       if (rel.rfind("tests/", 0) == 0 || rel.rfind("build", 0) == 0) continue;
-      std::string text = read_text(e.path());
+      // Comments may name tests/; commands may not.
+      std::string text = std::regex_replace(read_text(e.path()), std::regex("#[^\n]*"), "");
       // add_subdirectory(tests) at the top level is how ctest finds the suite.
       text = std::regex_replace(text, std::regex(R"(add_subdirectory\(tests\))"), "");
       INFO(rel << " names tests/");
@@ -187,7 +188,11 @@ TEST_CASE("every repository path the README names exists") {
       p = p.substr(0, p.find('*'));
       p = p.substr(0, p.rfind('/') + 1);
     }
-    if (p.find("/OUT") != std::string::npos || p.find("/NAME") != std::string::npos) continue;
+    // "ref/x.{h,cpp}" names ref/x.h and ref/x.cpp; a placeholder segment (CASE, CAMERA) names
+    // no file.
+    const std::size_t end = (*it).position(1) + (*it).length(1);
+    if (end < readme.size() && readme[end] == '{') p += p.back() == '.' ? "h" : ".h";
+    if (std::regex_search(p, std::regex("/[A-Z][A-Z_]+(/|\\.|$)"))) continue;
     INFO("README names " << p);
     CHECK(fs::exists(kRoot / p));
     ++checked;

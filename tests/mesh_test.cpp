@@ -138,15 +138,13 @@ TEST_CASE("errors name the file, the element and what is wrong") {
     const std::string f = d.write("range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 7\n");
     const std::string e = error_of(f);
     CHECK(contains(e, "range.obj"));
-    CHECK(contains(e, "face 1"));
-    CHECK(contains(e, "out of range"));
+    CHECK(contains(e, "line 5: face 2 corner 3 refers to vertex 7"));  // the file's numbering
   }
   {
     const std::string f = d.write("nan.obj", "v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n");
     const std::string e = error_of(f);
     CHECK(contains(e, "nan.obj"));
-    CHECK(contains(e, "line 2"));
-    CHECK(contains(e, "vertex 1"));
+    CHECK(contains(e, "line 2: vertex 2 coordinate y"));  // OBJ counts vertices from 1
     CHECK(contains(e, "finite"));
   }
   {
@@ -323,4 +321,44 @@ TEST_CASE("truncated and corrupted OFF and OBJ files load or throw, never crash"
   }
   CHECK(loaded > 0);
   CHECK(refused > 0);
+}
+
+TEST_CASE("OBJ errors name the line and the file's own index; short faces and unknown lines are reported") {
+  TempDir d;
+  // `f 1 2 7` on line 5 refers past the 3 vertices: the message quotes the file's 1-based index.
+  const std::string bad = d.write("bad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 7\n");
+  const std::string e = error_of(bad);
+  CHECK(contains(e, bad));
+  CHECK(contains(e, "line 5"));
+  CHECK(contains(e, "face 2 corner 3"));
+  CHECK(contains(e, "refers to vertex 7"));
+  CHECK(contains(e, "has 3 vertices"));
+  // A relative index reaching before the first vertex, and an index that is not a number.
+  CHECK(contains(error_of(d.write("neg.obj", "v 0 0 0\nv 1 0 0\nf -1 -2 -3\nv 0 1 0\n")),
+                 "line 3: face 1 corner 3 ('-3') counts back 3 vertices, but only 2"));
+  CHECK(contains(error_of(d.write("nan.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 x 3\n")),
+                 "line 4: face 1 corner 2 ('x') is not a vertex index"));
+  CHECK(contains(error_of(d.write("zero.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n")),
+                 "corner 1 ('0') is not a vertex index"));
+  // Relative indices inside the range and v/vt/vn corners are fine.
+  {
+    MeshReport r;
+    const Mesh m = lfm::ParseSDF(
+        d.write("rel.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf -3/1 -2/1 -1/1\n"), &r);
+    CHECK(m.triangles.size() == 1);
+    CHECK(r.warnings().empty());
+  }
+  // A face with two corners is dropped and counted, with its line; a line that is no OBJ
+  // statement is counted and named.
+  MeshReport r;
+  const Mesh m = lfm::ParseSDF(
+      d.write("short.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\nfrobnicate 1 2\nf 1 2 3\n"), &r);
+  CHECK(m.triangles.size() == 1);
+  CHECK(r.input_faces == 2);
+  CHECK(r.faces_dropped_too_few_corners == 1);
+  CHECK(r.lines_not_understood == 1);
+  const std::string w = r.warnings();
+  CHECK(contains(w, "line 4: face 1 has 2 corners: dropped"));
+  CHECK(contains(w, "line 5: 'frobnicate 1 2' is not an OBJ statement"));
+  CHECK(contains(r.summary(), "1 faces with < 3 corners dropped"));
 }

@@ -83,16 +83,18 @@ const lfm::cli::Command capture_cmd{
       app.add_flag("--json", o->json, "print one JSON object with the counts and time");
       return [o] {
         const lfm::Case c = lfm::read_case(o->case_file);
-        const lfm::CaptureStats st =
-            lfm::capture(c, o->out, o->threads, lfm::cli::progress_enabled());
+        lfm::StageTimes times;
+        const lfm::PipelineInput in =
+            lfm::capture_case(c, o->out, o->threads, lfm::cli::progress_enabled(), &times);
+        const int views = static_cast<int>(in.calibration.views.size());
         if (o->json)
-          std::cout << nlohmann::json{{"case", c.name}, {"out", o->out}, {"views", st.views},
-                                      {"capture_s", st.seconds}}
+          std::cout << nlohmann::json{{"case", c.name}, {"out", o->out}, {"views", views},
+                                      {"capture_s", times.capture_s}}
                            .dump()
                     << "\n";
         else
-          std::printf("%s: %d views written to %s in %.2f s\n", c.name.c_str(), st.views,
-                      o->out.c_str(), st.seconds);
+          std::printf("%s: %d views written to %s in %.2f s\n", c.name.c_str(), views,
+                      o->out.c_str(), times.capture_s);
         return lfm::cli::kExitOk;
       };
     }};

@@ -6,6 +6,7 @@
 #include "ref/scanner/capture.h"
 
 #include <chrono>
+#include <cstdio>
 #include <stdexcept>
 
 namespace lfm {
@@ -23,6 +24,12 @@ double since(Clock::time_point t0) {
 constexpr const char* kCaptureMesh = "mesh.obj";
 constexpr const char* kCaptureCalibration = "calibration.txt";
 
+// Dropped faces and ignored lines of a mesh file are never silent: one line on stderr.
+void warn_mesh(const MeshReport& report) {
+  const std::string w = report.warnings();
+  if (!w.empty()) std::fprintf(stderr, "lfm: warning: %s\n", w.c_str());
+}
+
 }  // namespace
 
 bool is_case_file(const std::string& input) {
@@ -36,7 +43,9 @@ PipelineInput capture_case(Case c, const fs::path& capture_dir, int threads, boo
   auto t0 = Clock::now();
   // The scanner's scene already holds the cleaned mesh and its frames; mesh.obj is written
   // from that mesh exactly (write_obj: %.17g), so reading it back would give the same.
-  Scene scene = make_scene(c);
+  MeshReport report;
+  Scene scene = make_scene(c, &report);
+  warn_mesh(report);
   capture(scene, c, capture_dir.string(), std::max(1, threads), progress);
   if (times) times->capture_s = since(t0);
   t0 = Clock::now();
@@ -58,7 +67,9 @@ PipelineInput read_capture(const fs::path& capture_dir, StageTimes* times) {
   if (!fs::exists(mesh_path) || !fs::exists(calib_path))
     throw std::runtime_error(capture_dir.string() + " is not a capture folder (needs mesh.obj and "
                              "calibration.txt; run lfm capture CASE.json --out DIR first)");
-  in.mesh = ParseSDF(mesh_path.string());
+  MeshReport report;
+  in.mesh = ParseSDF(mesh_path.string(), &report);
+  warn_mesh(report);
   in.frames = GenVerInfo(in.mesh);
   in.calibration = ReadCalibFile(calib_path.string());
   if (times) times->load_s = since(t0);

@@ -63,9 +63,9 @@ CameraView spec_camera(const Case& c, const Mesh& mesh, const CameraSpec& s) {
 
 }  // namespace
 
-Scene make_scene(const Case& c) {
+Scene make_scene(const Case& c, MeshReport* mesh_report) {
   Scene s;
-  s.mesh = ParseSDF(c.mesh_path);
+  s.mesh = ParseSDF(c.mesh_path, mesh_report);
   s.frames = GenVerInfo(s.mesh);
   s.material = c.material;
   s.background = c.background;

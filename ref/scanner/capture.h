@@ -68,7 +68,7 @@ struct Scene {
   std::shared_ptr<const OcclusionTester> shadows;  // set when material.self_shadowing
   double shadow_offset = 0;                        // kShadowRayOffset * bounding-box diagonal
 };
-Scene make_scene(const Case& c);
+Scene make_scene(const Case& c, MeshReport* mesh_report = nullptr);
 
 // sRGB-encoded RGB in [0, 1], double, row 0 = top (before quantization).
 struct EncodedImage {

@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <unordered_map>
@@ -62,41 +63,112 @@ std::vector<std::string_view> split_ws(std::string_view line) {
   return out;
 }
 
+// OBJ statements lfm knows (the OBJ spec's keywords); any other line is counted and noted,
+// never skipped silently. Only v and f matter to a mesh; the others are read and ignored.
+bool known_obj_statement(std::string_view t) {
+  static const char* const known[] = {
+      "v", "vt", "vn", "vp", "f", "fo", "l", "p", "g", "o", "s", "mg", "mtllib", "usemtl",
+      "usemap", "maplib", "lod", "bevel", "c_interp", "d_interp", "shadow_obj", "trace_obj",
+      "ctech", "stech", "cstype", "deg", "bmat", "step", "curv", "curv2", "surf", "parm",
+      "trim", "hole", "scrv", "sp", "end", "con", "call", "csh"};
+  for (const char* k : known)
+    if (t == k) return true;
+  return false;
+}
+
+// What the line scan of an OBJ file finds before tinyobjloader parses it.
+struct ObjScan {
+  std::vector<Eigen::Vector3d> vertices;  // exactly parsed `v` lines
+  std::vector<std::size_t> face_lines;     // line number of every `f` line, in file order
+  std::size_t faces_too_few_corners = 0;
+  std::vector<std::string> face_notes;     // "line 4: face 1 has 2 corners: dropped"
+  std::size_t lines_not_understood = 0;
+  std::string first_not_understood;        // "line 7: 'foo bar'"
+};
+
 // tinyobjloader turns an unparsable coordinate ("nan", "1e999") into 0 without a warning, so
 // the `v` lines are checked here first: the error then names the line and the vertex.
 // It also rounds some 17-digit coordinates differently from the nearest double, so these
 // exactly parsed (std::from_chars) values replace its own: write_obj -> ParseSDF is exact.
-std::vector<Eigen::Vector3d> read_obj_vertex_lines(const std::string& path) {
-  std::vector<Eigen::Vector3d> out;
+// Face corners are checked here too, so an error names the line and the file's own index
+// (OBJ counts vertices from 1; a negative index counts back from the last vertex so far).
+ObjScan scan_obj(const std::string& path) {
+  ObjScan scan;
   std::ifstream in(path);
   if (!in) fail(path, "cannot open the file (does it exist and is it readable?)");
   std::string line;
-  std::size_t line_no = 0, vertex = 0;
+  std::size_t line_no = 0;
+  struct Pending {
+    std::size_t line;
+    long long index;
+    std::string token;
+    std::size_t face, corner;
+  };
+  std::vector<Pending> positive;  // checked once the vertex count is known
   while (std::getline(in, line)) {
     ++line_no;
     auto toks = split_ws(line);
-    if (toks.empty() || toks[0] != "v") continue;
-    if (toks.size() < 4)
-      fail(path, "line " + std::to_string(line_no) + ": vertex " + std::to_string(vertex) +
-                     " has fewer than 3 coordinates");
-    Eigen::Vector3d p;
-    for (int k = 0; k < 3; ++k) {
-      double v;
-      if (!parse_double(toks[1 + k], v) || !std::isfinite(v))
-        fail(path, "line " + std::to_string(line_no) + ": vertex " + std::to_string(vertex) +
-                       " coordinate " + "xyz"[k] + " = '" + std::string(toks[1 + k]) +
-                       "' is not a finite number");
-      p[k] = v;
+    if (toks.empty() || toks[0][0] == '#') continue;
+    if (toks[0] == "v") {
+      const std::size_t vertex = scan.vertices.size();
+      if (toks.size() < 4)
+        fail(path, "line " + std::to_string(line_no) + ": vertex " + std::to_string(vertex + 1) +
+                       " has fewer than 3 coordinates");
+      Eigen::Vector3d p;
+      for (int k = 0; k < 3; ++k) {
+        double v;
+        if (!parse_double(toks[1 + k], v) || !std::isfinite(v))
+          fail(path, "line " + std::to_string(line_no) + ": vertex " + std::to_string(vertex + 1) +
+                         " coordinate " + "xyz"[k] + " = '" + std::string(toks[1 + k]) +
+                         "' is not a finite number");
+        p[k] = v;
+      }
+      scan.vertices.push_back(p);
+    } else if (toks[0] == "f") {
+      const std::size_t face = scan.face_lines.size();
+      scan.face_lines.push_back(line_no);
+      const std::size_t corners = toks.size() - 1;
+      if (corners < 3) {
+        ++scan.faces_too_few_corners;
+        if (scan.face_notes.size() < kMaxNotes)
+          scan.face_notes.push_back("line " + std::to_string(line_no) + ": face " +
+                                    std::to_string(face + 1) + " has " + std::to_string(corners) +
+                                    " corner" + (corners == 1 ? "" : "s") + ": dropped");
+      }
+      for (std::size_t k = 0; k < corners; ++k) {
+        const std::string_view tok = toks[1 + k];
+        const std::string_view num = tok.substr(0, tok.find('/'));
+        long long idx = 0;
+        const auto [end, ec] = std::from_chars(num.data(), num.data() + num.size(), idx);
+        const std::string where = "line " + std::to_string(line_no) + ": face " +
+                                  std::to_string(face + 1) + " corner " + std::to_string(k + 1) +
+                                  " ('" + std::string(tok) + "')";
+        if (ec != std::errc() || end != num.data() + num.size() || idx == 0)
+          fail(path, where + " is not a vertex index (OBJ indices are 1, 2, ... or -1, -2, ...)");
+        if (idx < 0 && -idx > static_cast<long long>(scan.vertices.size()))
+          fail(path, where + " counts back " + std::to_string(-idx) + " vertices, but only " +
+                         std::to_string(scan.vertices.size()) + " come before this line");
+        if (idx > 0) positive.push_back({line_no, idx, std::string(tok), face, k});
+      }
+    } else if (!known_obj_statement(toks[0])) {
+      if (scan.lines_not_understood++ == 0) {
+        std::string text = line.substr(0, 60);
+        scan.first_not_understood = "line " + std::to_string(line_no) + ": '" + text + "'";
+      }
     }
-    out.push_back(p);
-    ++vertex;
   }
-  return out;
+  for (const Pending& p : positive)
+    if (p.index > static_cast<long long>(scan.vertices.size()))
+      fail(path, "line " + std::to_string(p.line) + ": face " + std::to_string(p.face + 1) +
+                     " corner " + std::to_string(p.corner + 1) + " refers to vertex " +
+                     std::to_string(p.index) + ", but the file has " +
+                     std::to_string(scan.vertices.size()) + " vertices (OBJ counts from 1)");
+  return scan;
 }
 
-void read_obj(const std::string& path, std::vector<Eigen::Vector3d>& points,
-              std::vector<std::vector<long long>>& polygons) {
-  const std::vector<Eigen::Vector3d> exact = read_obj_vertex_lines(path);
+ObjScan read_obj(const std::string& path, std::vector<Eigen::Vector3d>& points,
+                 std::vector<std::vector<long long>>& polygons) {
+  ObjScan scan = scan_obj(path);
   tinyobj::ObjReaderConfig config;
   config.triangulate = false;  // one triangulation rule for all formats (mesh.h rule 2)
   config.vertex_color = false;
@@ -107,20 +179,21 @@ void read_obj(const std::string& path, std::vector<Eigen::Vector3d>& points,
     while (!err.empty() && err.back() == '\n') err.pop_back();
     fail(path, "not a readable OBJ file: " + (err.empty() ? std::string("unknown error") : err));
   }
-  if (reader.GetAttrib().vertices.size() != 3 * exact.size())
+  if (reader.GetAttrib().vertices.size() != 3 * scan.vertices.size())
     fail(path, "tinyobjloader found " + std::to_string(reader.GetAttrib().vertices.size() / 3) +
-                   " vertices, the line scan " + std::to_string(exact.size()) +
+                   " vertices, the line scan " + std::to_string(scan.vertices.size()) +
                    " (a 'v' line continued with '\\'?)");
-  points = exact;
+  points = scan.vertices;
   for (const auto& shape : reader.GetShapes()) {
     std::size_t offset = 0;
     for (unsigned char n : shape.mesh.num_face_vertices) {
       std::vector<long long> poly(n);
       for (unsigned k = 0; k < n; ++k) poly[k] = shape.mesh.indices[offset + k].vertex_index;
       offset += n;
-      polygons.push_back(std::move(poly));
+      if (n >= 3) polygons.push_back(std::move(poly));  // shorter faces: counted by the scan
     }
   }
+  return scan;
 }
 
 // When CGAL rejects an OFF file it says nothing: this scan finds the first line that is wrong
@@ -242,6 +315,18 @@ struct Vec3Eq {
 
 }  // namespace
 
+std::string MeshReport::warnings() const {
+  if (!faces_dropped_too_few_corners && !lines_not_understood) return "";
+  std::ostringstream s;
+  s << file << ":";
+  if (faces_dropped_too_few_corners) s << " " << faces_dropped_too_few_corners << " faces with < 3 corners dropped;";
+  if (lines_not_understood) s << " " << lines_not_understood << " lines not understood, ignored;";
+  for (const std::string& n : notes) s << " " << n << ";";
+  std::string out = s.str();
+  out.pop_back();
+  return out;
+}
+
 std::string MeshReport::summary() const {
   std::ostringstream s;
   s << file << ": " << input_vertices << " vertices, " << input_faces << " faces read; "
@@ -249,6 +334,7 @@ std::string MeshReport::summary() const {
   if (faces_triangulated) s << " " << faces_triangulated << " polygons fan-triangulated.";
   if (faces_dropped_too_few_corners)
     s << " " << faces_dropped_too_few_corners << " faces with < 3 corners dropped.";
+  if (lines_not_understood) s << " " << lines_not_understood << " lines not understood, ignored.";
   if (duplicate_vertices_merged) s << " " << duplicate_vertices_merged << " duplicate vertices merged.";
   if (degenerate_triangles_removed)
     s << " " << degenerate_triangles_removed << " degenerate triangles removed.";
@@ -425,15 +511,25 @@ Mesh ParseSDF(const std::string& path, MeshReport* report) {
   const std::string ext = lower_extension(path);
   std::vector<Eigen::Vector3d> points;
   std::vector<std::vector<long long>> polygons;
+  std::optional<ObjScan> obj;
   if (ext == ".obj") {
-    read_obj(path, points, polygons);
+    obj = read_obj(path, points, polygons);
   } else if (ext == ".off" || ext == ".ply" || ext == ".stl") {
     read_with_cgal(path, points, polygons);
   } else {
     fail(path, "unknown mesh format '" + ext + "' (use .obj, .off, .ply or .stl)");
   }
   if (polygons.empty()) fail(path, "the file has no faces (a mesh needs triangles)");
-  return clean_polygon_soup(points, polygons, path, report);
+  Mesh mesh = clean_polygon_soup(points, polygons, path, report);
+  if (obj && report) {
+    // Faces tinyobjloader kept with < 3 corners were never passed on: the scan counted them.
+    report->input_faces = obj->face_lines.size();
+    report->faces_dropped_too_few_corners += obj->faces_too_few_corners;
+    for (const std::string& n : obj->face_notes) note(report, n);
+    report->lines_not_understood = obj->lines_not_understood;
+    if (obj->lines_not_understood) note(report, obj->first_not_understood + " is not an OBJ statement: ignored");
+  }
+  return mesh;
 }
 
 void write_obj(const Mesh& mesh, const std::string& path) {

@@ -62,6 +62,7 @@ struct MeshReport {
   std::size_t input_faces = 0;               // polygons in the file
   std::size_t faces_triangulated = 0;        // polygons with more than 3 corners
   std::size_t faces_dropped_too_few_corners = 0;
+  std::size_t lines_not_understood = 0;       // OBJ lines that are no OBJ statement (ignored)
   std::size_t duplicate_vertices_merged = 0;
   std::size_t degenerate_triangles_removed = 0;
   std::size_t duplicate_triangles_removed = 0;
@@ -74,6 +75,9 @@ struct MeshReport {
 
   // One-paragraph human-readable summary (what was repaired, what was only reported).
   std::string summary() const;
+  // Parts of the file that were dropped or ignored (not repairs of geometry): a reader that
+  // goes on should tell the user, with warnings() as the text ("" when there are none).
+  std::string warnings() const;
 };
 
 // Reads `path` and applies the cleaning rules above. Throws std::runtime_error naming the
