@@ -298,7 +298,10 @@ VerifyResult verify_images(const ImageU8& expected, const ImageU8& actual,
   }
   if (r.rmse > 0) r.psnr_db = 20.0 * std::log10(kPeak / r.rmse);
 
-  if (r.over_threshold == 0)
+  r.mean_over_limit = options.auto_tolerance && r.mean_abs_diff > kAutoMeanLsb;
+  if (r.mean_over_limit)
+    r.status = VerifyStatus::fail;
+  else if (r.over_threshold == 0)
     r.status = VerifyStatus::pass;
   else if (all_within_warn_band &&
            double(r.over_threshold) <= kWarnFraction * double(r.counted_pixels))
@@ -371,6 +374,7 @@ nlohmann::json verify_result_json(const VerifyResult& r) {
   j["deviation_passes"] = r.deviation_passes;
   j["outside_coverage"] = r.outside_coverage;
   j["mean_abs_diff"] = r.mean_abs_diff;
+  j["mean_over_limit"] = r.mean_over_limit;
   j["rmse"] = r.rmse;
   j["psnr_db"] = r.psnr_db ? nlohmann::json(*r.psnr_db) : nlohmann::json(nullptr);
   j["histogram"] = r.histogram;
@@ -434,6 +438,11 @@ std::string verify_summary(const VerifyResult& r) {
                 static_cast<long long>(r.over_threshold), static_cast<long long>(r.deviation_passes),
                 static_cast<long long>(r.outside_coverage));
   s += line;
+  if (r.mean_over_limit) {
+    std::snprintf(line, sizeof line, "  mean abs diff %.4f is over the auto limit %.1f (a systematic error)\n",
+                  r.mean_abs_diff, kAutoMeanLsb);
+    s += line;
+  }
   if (r.first_failure) {
     const PixelFailure& f = *r.first_failure;
     std::snprintf(line, sizeof line, "  first failure (%d, %d): expected %s actual %s threshold %d%s\n",

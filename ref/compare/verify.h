@@ -34,6 +34,15 @@
 //   most 5 / 6, where the auto threshold is 12; a linear bound (31) would let real faults
 //   through (a slot's atlas rectangle off by one texel differs by up to 20).
 //
+// Mean bound (auto only): the mean absolute difference over counted pixels and channels must
+// not exceed kAutoMeanLsb. The per-pixel threshold has to allow the worst rounding drift of a
+// correct implementation at every pixel; over a whole image those drifts mostly cancel, while a
+// fault that shifts a texture, a coordinate or a pass moves whole regions by a few units each.
+// Measured (README "Verifying"): correct implementations (OSMesa llvmpipe / softpipe against the
+// exact profile) have means 0.35-0.67 on the bunny's three cameras and 0.30-0.48 on the cube;
+// `slot-rect-off-by-one` on the cube stays under every per-pixel threshold (max 9, threshold 12:
+// the cube's atlases are nearly flat within a checker square) but has mean 1.76.
+//
 // Position deviation (dEQP intThresholdPositionDeviationCompare): a pixel over its threshold
 // passes when BOTH its expected colour is within threshold of some actual pixel within
 // Chebyshev distance P AND its actual colour is within threshold of some expected pixel within
@@ -47,7 +56,8 @@
 // - warn: pixels over threshold exist, but none is outside coverage, each one's largest channel
 //   difference is at most twice its threshold, and their number is at most kWarnFraction of the
 //   counted pixels;
-// - fail: anything else; size_mismatch: the two images differ in width or height.
+// - fail: anything else, or (auto) the mean bound is exceeded (`mean_over_limit`);
+//   size_mismatch: the two images differ in width or height.
 //
 // Diff image (same size, RGB8, row 0 = top), colour key:
 //   dark grey (32,32,32) not counted (background in both / not covered)
@@ -85,6 +95,8 @@ inline int auto_threshold(int passes) {
   const int t = kAutoBaseLsb + static_cast<int>(std::ceil(kAutoSqrtPassLsb * std::sqrt(static_cast<double>(passes))));
   return t < 255 ? t : 255;
 }
+// Mean absolute difference allowed with --tolerance auto (see "Mean bound" above).
+inline constexpr double kAutoMeanLsb = 1.0;
 // Position deviation used at ambiguous pixels with --tolerance auto when --position-deviation
 // is not given: one pixel, the largest move an edge decided the other way can cause.
 inline constexpr int kDefaultAmbiguousDeviation = 1;
@@ -157,6 +169,7 @@ struct VerifyResult {
   std::int64_t deviation_passes = 0;        // over threshold, passed by position deviation
   std::int64_t outside_coverage = 0;
   double mean_abs_diff = 0, rmse = 0;       // over counted pixels x 3 channels
+  bool mean_over_limit = false;             // auto: mean_abs_diff > kAutoMeanLsb (a fail)
   std::optional<double> psnr_db;            // peak 255; empty when rmse == 0 (infinite)
   std::array<std::int64_t, kHistogramLowerEdges.size()> histogram{};
   int threshold_min = 0, threshold_max = 0;  // over counted pixels (auto varies)
