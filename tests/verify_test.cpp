@@ -608,3 +608,33 @@ TEST_CASE("the lfm verify command end to end: exit statuses, JSON, diff file") {
   CHECK(exit_status(exe + " verify --help" + out) == 0);
   CHECK(contains(lfm::read_file(d.path / "out.txt"), "--position-deviation"));
 }
+
+TEST_CASE("auto: an error under every pixel's threshold but over the mean bound fails") {
+  const int w = 20, h = 10;
+  lfm::ImageU8 e = solid(w, h, {0, 0, 0});
+  paint_object(e, 0, 0, w, h);
+  lfm::ToleranceMap m = map_covering(w, h, 0, 0, w, h);
+  std::fill(m.passes.begin(), m.passes.end(), std::uint16_t(30));  // threshold 12 everywhere
+  lfm::VerifyOptions o;
+  o.auto_tolerance = true;
+  // Every channel of every pixel off by d: the mean is d, the largest difference d < 12.
+  auto shifted = [&](int d, int every) {
+    lfm::ImageU8 a = e;
+    for (std::size_t i = 0; i < a.pixels.size(); ++i)
+      if (static_cast<int>(i / 3) % every == 0) a.pixels[i] = std::uint8_t(a.pixels[i] + d);
+    return a;
+  };
+  const lfm::VerifyResult one = lfm::verify_images(e, shifted(1, 1), o, &m);
+  CHECK(one.mean_abs_diff == doctest::Approx(1.0));
+  CHECK(one.status == lfm::VerifyStatus::pass);  // exactly at the bound passes
+  CHECK_FALSE(one.mean_over_limit);
+  const lfm::VerifyResult two = lfm::verify_images(e, shifted(2, 1), o, &m);
+  CHECK(two.over_threshold == 0);
+  CHECK(two.mean_over_limit);
+  CHECK(two.status == lfm::VerifyStatus::fail);
+  CHECK(contains(lfm::verify_summary(two), "over the auto limit"));
+  // The same error on a quarter of the pixels has mean 0.5: a local deviation, not a bias.
+  CHECK(lfm::verify_images(e, shifted(2, 4), o, &m).status == lfm::VerifyStatus::pass);
+  // A fixed threshold has no mean bound (the user chose the rule).
+  CHECK(lfm::verify_images(e, shifted(2, 1), fixed(3), nullptr).status == lfm::VerifyStatus::pass);
+}
