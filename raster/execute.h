@@ -3,8 +3,13 @@
 // in pass order). Both produce byte-identical framebuffers for any draw list: they share the
 // setup, rasterization, interpolation, sampling, combine and blend kernels, and the fused
 // executor falls back to pass-by-pass order wherever its shortcut would not be exact.
-// Both run on several threads, deterministically: the framebuffer is split into tiles, each
-// tile owned by one thread, and within a tile fragments are processed in submission order.
+// Both run on several threads, deterministically: the framebuffer is split into bands of rows
+// (bands.h), each band owned by one thread at a time, and within a band fragments are
+// processed in submission order.
+//
+// Implements: execute(), the entry point (raster/execute.cpp: validation, the frame, the
+// choice between the executors, the read-back). The executors themselves are in
+// plain_executor.h and fused_executor.h, their shared data in frame.h.
 #pragma once
 
 #include "raster/draw_list.h"

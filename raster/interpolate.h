@@ -10,11 +10,14 @@
 //   window positions, exactly as those drivers compute and evaluate them (see profile.h).
 #pragma once
 
+#include "raster/draw_list.h"
 #include "raster/framebuffer.h"
-#include "raster/setup.h"
+#include "raster/primitive.h"
+#include "raster/profile.h"
 
 #include <cmath>
 #include <cstdint>
+#include <vector>
 
 namespace lfm::raster {
 

@@ -1,0 +1,138 @@
+// The exact kernel: the fused executor's shading for the exact model's arithmetic. The same
+// operations, in the same order, as texcoord_exact (interpolate.h), sample_texture
+// (texture_sample.h: fixed_point_double addressing, exact_sum bilinear), combine (combine.h:
+// exact products) and blend (blend.h: unorm8_saturate), with every profile and pass choice
+// resolved once per frame instead of once per fragment, and a pixel's colour kept in
+// registers over all of its passes. Its results are those of the shared kernels bit for bit.
+//
+// Implements (this header and exact_kernel.cpp): when the kernel applies, the passes and
+// textures as it reads them, and the scalar texture lookup split in two (addressing, then
+// filtering), which every build uses as the reference and the fallback of its vector code.
+// Does not implement: the per-pixel code (exact_kernel_pixel.h, built from
+// exact_kernel_sse2.h or exact_kernel_portable.h), the AVX2 variants chosen at run time
+// (exact_kernel_avx2.h), the band driver that calls them (fused_executor.h), nor setup,
+// coverage, depth or the winner of a pixel, which the kernel leaves to the shared code.
+#pragma once
+
+#include "raster/draw_list.h"
+#include "raster/profile.h"
+#include "raster/texture_sample.h"
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace lfm::raster {
+
+// The exact kernel needs these profile fields; every other field only matters for setup,
+// coverage and depth, which the kernel leaves to the shared code.
+bool exact_kernel_applies(const Profile& p);
+
+// A texture as the exact kernel reads it.
+struct TexView {
+  const std::uint8_t* texels = nullptr;
+  int width = 0, height = 0;
+  bool rgba = false, bilinear = false;
+  double size[2] = {0, 0};       // width, height
+  double max_index[2] = {0, 0};  // width - 1, height - 1
+  // The last byte offset from which 8 bytes can be loaded (negative for tiny textures).
+  std::ptrdiff_t last_load = -1;
+};
+
+// One pass as the exact kernel reads it.
+struct ExactPass {
+  TexView tex0, tex1;
+  const TexCoord* tc0 = nullptr;  // the pass's texcoord0, three per entry
+  const TexCoord* tc1 = nullptr;
+  bool modulate = false;
+  std::uint32_t rgb_scale = 1;
+  Blend blend = Blend::none;
+  int mode = 0;  // 3 * modulate + blend: selects shade_taps_mode
+  // Both textures side by side, for addressing a MODULATE pass's two lookups at once:
+  // (width0, height0, width1, height1), the largest indices, and (bytes per texel, bytes per
+  // row) of each.
+  double size4[4] = {0, 0, 0, 0};
+  double max4[4] = {0, 0, 0, 0};
+  std::int32_t stride4[4] = {0, 0, 0, 0};
+};
+
+TexView tex_view(const Texture& t);
+
+// The passes of `list` as the exact kernel reads them.
+std::vector<ExactPass> exact_passes(const DrawList& list);
+
+// The fixed-point texel grid: texcoord_frac_bits f and bilinear_weight_bits n, with the
+// powers of two the vectorized addressing multiplies by (all exact).
+struct TexelGrid {
+  int f, n;
+  double scale, inv_scale, inv_weight_step;  // 2^f, 2^-f, 2^-(f - n)
+  bool vector_filter;                         // filter_vec's float step is exact: n <= 8
+  explicit TexelGrid(const Profile& p)
+      : f(p.texcoord_frac_bits),
+        n(p.bilinear_weight_bits),
+        scale(static_cast<double>(std::int64_t{1} << f)),
+        inv_scale(1.0 / scale),
+        inv_weight_step(1.0 / static_cast<double>(std::int64_t{1} << (f - n))),
+        vector_filter(n <= 8) {}
+};
+
+// One texture lookup split in two: where its texels are and with which weights (computed from
+// the texture coordinate), then the filtering. Splitting lets the executor work out every
+// lookup of a pixel, and start loading its texels, before it filters the previous pixel's.
+struct Tap {
+  const std::uint8_t* p0 = nullptr;  // texel (i0, j0)
+  const std::uint8_t* p1 = nullptr;  // texel (i0, j1)
+  std::uint32_t di = 0;              // bytes from texel i0 to texel i1 of the same row
+  int wu = 0, wv = 0;                // bilinear weights of i1 and j1 (nearest: 0, 0)
+};
+
+// The addressing half of sample_texture for fixed_point_double addressing; `f` is
+// texcoord_frac_bits, `n` bilinear_weight_bits.
+inline Tap address_exact(const TexView& tex, double s, double t, int f, int n) {
+  const int ch = tex.rgba ? 4 : 3;
+  const std::size_t row = static_cast<std::size_t>(tex.width) * ch;
+  Tap tap;
+  if (!tex.bilinear) {
+    // Nearest filtering is the bilinear sum with all weight on texel (i0, j0): with weights
+    // 0, 0, (v * 2^2n + 2^(2n-1)) >> 2n is v.
+    const int i = nearest_index(s, tex.width), j = nearest_index(t, tex.height);
+    tap.p0 = tap.p1 = tex.texels + j * row + static_cast<std::size_t>(i) * ch;
+    return tap;
+  }
+  const std::int64_t U = bilinear_fixed(s, tex.width, f);
+  const std::int64_t V = bilinear_fixed(t, tex.height, f);
+  const std::int64_t iu = U >> f, iv = V >> f;  // arithmetic shift: floor
+  tap.wu = static_cast<int>((U & ((std::int64_t{1} << f) - 1)) >> (f - n));
+  tap.wv = static_cast<int>((V & ((std::int64_t{1} << f) - 1)) >> (f - n));
+  const int i0 = clamp_index(iu, tex.width), i1 = clamp_index(iu + 1, tex.width);
+  const int j0 = clamp_index(iv, tex.height), j1 = clamp_index(iv + 1, tex.height);
+  tap.p0 = tex.texels + j0 * row + static_cast<std::size_t>(i0) * ch;
+  tap.p1 = tex.texels + j1 * row + static_cast<std::size_t>(i0) * ch;
+  tap.di = static_cast<std::uint32_t>((i1 - i0) * ch);
+  return tap;
+}
+
+// Starts loading a lookup's two texel rows into the cache.
+inline void prefetch_tap(const Tap& tap) {
+  __builtin_prefetch(tap.p0);
+  __builtin_prefetch(tap.p1);
+}
+
+// The filtering half: exact_sum blending of the four texels, one rounding. An RGB8 texel's
+// alpha is 255, and the weights sum to 2^(2n), so its filtered alpha is 255.
+inline void filter_exact(const Tap& tap, bool rgba, int n, std::uint32_t out[4]) {
+  const int one = 1 << n;
+  const int w00 = (one - tap.wu) * (one - tap.wv), w10 = tap.wu * (one - tap.wv);
+  const int w01 = (one - tap.wu) * tap.wv, w11 = tap.wu * tap.wv;
+  const int half = 1 << (2 * n - 1);
+  const std::uint8_t *p00 = tap.p0, *p10 = tap.p0 + tap.di;
+  const std::uint8_t *p01 = tap.p1, *p11 = tap.p1 + tap.di;
+  for (int c = 0; c < 3; ++c)
+    out[c] = static_cast<std::uint32_t>(
+        (p00[c] * w00 + p10[c] * w10 + p01[c] * w01 + p11[c] * w11 + half) >> (2 * n));
+  out[3] = rgba ? static_cast<std::uint32_t>(
+                      (p00[3] * w00 + p10[3] * w10 + p01[3] * w01 + p11[3] * w11 + half) >> (2 * n))
+                : 255u;
+}
+
+}  // namespace lfm::raster

@@ -1,0 +1,46 @@
+// The exact kernel's AVX2 variants, chosen at run time: on a CPU with AVX2 the fused executor
+// addresses all passes of a pixel with address_pixel_avx2 (a MODULATE pass's two lookups in
+// one 256-bit register) and shades them with shade_pixel_avx2, unless the environment says
+// LFM_RASTER_ISA=sse2. The build stays portable: no -mavx2, only these functions are compiled
+// for AVX2 (function-level target attributes, all in exact_kernel_avx2.cpp, with the SSE2
+// code they inline), and the same double operations as the SSE2 path (floor is vroundpd,
+// exact; no FMA, so every multiply and add still rounds on its own) give the same bits.
+//
+// Implements, where LFM_RASTER_AVX2 is defined (x86-64 with GCC or Clang): the run-time
+// choice and the two per-pixel variants. Does not implement: anything for other builds (the
+// fused executor then uses exact_kernel_pixel.h alone).
+#pragma once
+
+#include "raster/exact_kernel.h"
+#include "raster/interpolate.h"
+
+#include <cstddef>
+#include <cstdint>
+
+#if defined(__SSE2__) && defined(__x86_64__) && defined(__GNUC__)
+#define LFM_RASTER_AVX2 1
+#endif
+
+#if defined(LFM_RASTER_AVX2)
+namespace lfm::raster {
+
+// The AVX2 kernels run when the CPU has AVX2, unless the environment says
+// LFM_RASTER_ISA=sse2: both paths give the same bits, and the test suite runs the executor
+// test both ways (tests/CMakeLists.txt) so the SSE2 path is exercised on AVX2 machines too.
+bool use_avx2();
+
+// The lookups of every pass at one pixel (address_pass for each active pass `p`, act[p] != 0,
+// at entry entry[p], into taps[2p] and taps[2p + 1]), with MODULATE passes addressed two
+// lookups at a time.
+[[gnu::target("avx2")]] void address_pixel_avx2(const ExactPass* passes, std::size_t npass,
+                                               const std::uint8_t* act, const std::size_t* entry,
+                                               const CornerWeights& cw, const TexelGrid& g, Tap* taps);
+
+// The passes of one pixel (shade_taps for each active pass), compiled for AVX2 CPUs; returns
+// the writes of passes after pass 0.
+[[gnu::target("avx2")]] unsigned shade_pixel_avx2(const ExactPass* passes, std::size_t npass,
+                                                  const std::uint8_t* act, const Tap* taps,
+                                                  const TexelGrid& g, std::uint8_t* d);
+
+}  // namespace lfm::raster
+#endif  // LFM_RASTER_AVX2

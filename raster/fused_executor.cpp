@@ -1,0 +1,221 @@
+#include "raster/fused_executor.h"
+
+#include "raster/bands.h"
+#include "raster/exact_kernel_avx2.h"
+#include "raster/exact_kernel_pixel.h"
+#include "raster/interpolate.h"
+#include "raster/plain_executor.h"
+#include "raster/rasterize.h"
+
+#include <algorithm>
+#include <cstddef>
+
+namespace lfm::raster {
+
+bool fused_applies(const DrawList& list, std::vector<std::vector<std::int32_t>>& entry_of) {
+  if (list.passes.empty() || list.passes[0].depth != DepthMode::less_write) return false;
+  std::vector<char> in_pass0(list.triangles.size(), 0);
+  for (std::uint32_t t : list.passes[0].triangles) in_pass0[t] = 1;
+  entry_of.assign(list.passes.size(), {});
+  for (std::size_t p = 1; p < list.passes.size(); ++p) {
+    const Pass& pass = list.passes[p];
+    if (pass.depth != DepthMode::equal) return false;
+    entry_of[p].assign(list.triangles.size(), -1);
+    for (std::size_t k = 0; k < pass.triangles.size(); ++k) {
+      const std::uint32_t t = pass.triangles[k];
+      if (!in_pass0[t] || entry_of[p][t] >= 0) return false;
+      entry_of[p][t] = static_cast<std::int32_t>(k);
+    }
+  }
+  return true;
+}
+
+bool plan_fused(const DrawList& list, const Profile& profile, FusedPlan& plan) {
+  if (!fused_applies(list, plan.entry_of)) return false;
+  plan.exact_kernel = exact_kernel_applies(profile);
+  if (plan.exact_kernel) {
+    plan.exact_passes = exact_passes(list);
+    const std::size_t np = list.passes.size();
+    plan.entry_by_triangle.assign(list.triangles.size() * (np - 1), -1);
+    for (std::size_t p = 1; p < np; ++p)
+      for (std::size_t t = 0; t < list.triangles.size(); ++t)
+        plan.entry_by_triangle[t * (np - 1) + p - 1] = plan.entry_of[p][t];
+  }
+  return true;
+}
+
+void run_fused_band_shared_kernels(Frame& frame, const std::vector<std::vector<std::int32_t>>& entry_of,
+                                   int row0, int row1) {
+  const DrawList& list = frame.list;
+  const int width = frame.fb.width;
+  const std::size_t n = static_cast<std::size_t>(row1 - row0 + 1) * width;
+  // Per pixel of the band: the fragment that won pass 0.
+  std::vector<Fragment> winner(n, Fragment{0, 0, ~0u, {{0, 0, 0}}});
+  bool tie = false;
+  const Pass& first = list.passes[0];
+  for (std::size_t k = 0; k < first.triangles.size(); ++k) {
+    const std::uint32_t tri = first.triangles[k];
+    for (std::uint32_t p = frame.setup.first[tri]; p < frame.setup.first[tri + 1]; ++p) {
+      const Primitive& prim = frame.setup.primitives[p];
+      rasterize(frame.profile, prim, row0, row1, [&](int px, int py, const std::int64_t* e) {
+        std::uint32_t& stored = frame.fb.depth[static_cast<std::size_t>(py) * width + px];
+        const std::uint32_t z = fragment_depth(frame.profile, prim, e, px, py);
+        if (z == stored) tie = true;  // an EQUAL pass would accept this fragment too
+        if (!depth_test(DepthMode::less_write, z, stored)) return;
+        const Fragment f = make_fragment(frame, p, prim, px, py, e);
+        winner[static_cast<std::size_t>(py - row0) * width + px] = f;
+        shade(frame, first, k, f);
+      });
+    }
+  }
+  if (tie) {
+    for (std::size_t p = 1; p < list.passes.size(); ++p) run_pass(frame, list.passes[p], row0, row1);
+    return;
+  }
+  for (const Fragment& f : winner) {
+    if (f.prim == ~0u) continue;
+    const std::uint32_t tri = frame.setup.primitives[f.prim].triangle;
+    for (std::size_t p = 1; p < list.passes.size(); ++p) {
+      const std::int32_t k = entry_of[p][tri];
+      if (k >= 0) shade(frame, list.passes[p], static_cast<std::size_t>(k), f);
+    }
+  }
+}
+
+void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& passes,
+                                 const std::vector<std::int32_t>& entry_by_triangle, int row0, int row1) {
+  const DrawList& list = frame.list;
+  const int width = frame.fb.width;
+  const TexelGrid g(frame.profile);
+  const std::size_t npass = list.passes.size();
+  const std::size_t count = static_cast<std::size_t>(row1 - row0 + 1) * width;
+  // Per pixel of the band: the primitive that won pass 0 (~0u for none), its pass-0 entry and
+  // its corner weights there. Kept per thread from band to band (no allocation per band).
+  struct Winner {
+    std::uint32_t k;
+    CornerWeights cw;
+  };
+  struct Scratch {
+    ScratchVector<std::uint32_t> prim, covered;
+    ScratchVector<Winner> winner;
+    ScratchVector<Tap> taps;
+    ScratchVector<std::uint8_t> active;
+    ScratchVector<std::size_t> entries;
+  };
+  thread_local Scratch scratch;
+  ScratchVector<std::uint32_t>& winner_prim = scratch.prim;
+  ScratchVector<Winner>& winner = scratch.winner;
+  winner_prim.assign(count, ~0u);
+  if (winner.size() < count) winner.resize(count);
+  bool tie = false;
+  const Pass& first = list.passes[0];
+  const bool defer_first = first.blend == Blend::none;
+  for (std::size_t k = 0; k < first.triangles.size(); ++k) {
+    const std::uint32_t tri = first.triangles[k];
+    for (std::uint32_t p = frame.setup.first[tri]; p < frame.setup.first[tri + 1]; ++p) {
+      const Primitive& prim = frame.setup.primitives[p];
+      // exact_double interpolation implies edge_functions coverage (check_profile).
+      rasterize_edges(frame.profile, prim, row0, row1, [&](int px, int py, const std::int64_t* e) {
+        const std::size_t i = static_cast<std::size_t>(py) * width + px;
+        std::uint32_t& stored = frame.fb.depth[i];
+        const std::uint32_t z = fragment_depth(frame.profile, prim, e, px, py);
+        if (z == stored) tie = true;  // an EQUAL pass would accept this fragment too
+        if (!depth_test(DepthMode::less_write, z, stored)) return;
+        const std::size_t j = static_cast<std::size_t>(py - row0) * width + px;
+        winner_prim[j] = p;
+        winner[j] = Winner{static_cast<std::uint32_t>(k), corner_weights(prim, e)};
+        std::uint8_t& nw = frame.fb.writes[i];
+        if (nw < 255) ++nw;
+        if (!defer_first) shade_exact(passes[0], k, winner[j].cw, g, &frame.fb.color[i * 4]);
+      });
+    }
+  }
+  const std::size_t base = static_cast<std::size_t>(row0) * width;
+  auto winner_weights = [&](std::size_t j) {
+    return winner[j].cw;
+  };
+  if (tie) {
+    if (defer_first)
+      for (std::size_t j = 0; j < count; ++j)
+        if (winner_prim[j] != ~0u)
+          shade_exact(passes[0], winner[j].k, winner_weights(j), g, &frame.fb.color[(base + j) * 4]);
+    for (std::size_t p = 1; p < npass; ++p) run_pass(frame, list.passes[p], row0, row1);
+    return;
+  }
+  // Software pipelining over the covered pixels: the lookups of pixel m + 1 are addressed
+  // (and their texels prefetched) before pixel m is filtered, combined and blended.
+  ScratchVector<std::uint32_t>& covered = scratch.covered;
+  covered.clear();
+  for (std::size_t j = 0; j < count; ++j)
+    if (winner_prim[j] != ~0u) covered.push_back(static_cast<std::uint32_t>(j));
+  ScratchVector<Tap>& taps = scratch.taps;  // two pixels' lookups, two per pass
+  ScratchVector<std::uint8_t>& active = scratch.active;
+  taps.resize(4 * npass);
+  active.resize(2 * npass);
+#if defined(LFM_RASTER_AVX2)
+  static const bool avx2 = use_avx2();
+#endif
+  ScratchVector<std::size_t>& entries = scratch.entries;
+  entries.resize(npass);
+  auto address_pixel = [&](std::uint32_t j, Tap* t, std::uint8_t* act) {
+    const std::uint32_t tri = frame.setup.primitives[winner_prim[j]].triangle;
+    const std::int32_t* entry = entry_by_triangle.data() + tri * (npass - 1);
+    act[0] = defer_first;
+    entries[0] = winner[j].k;
+    for (std::size_t p = 1; p < npass; ++p) {
+      act[p] = entry[p - 1] >= 0;
+      entries[p] = static_cast<std::size_t>(entry[p - 1]);
+    }
+#if defined(LFM_RASTER_AVX2)
+    if (avx2) {
+      address_pixel_avx2(passes.data(), npass, act, entries.data(), winner_weights(j), g, t);
+    } else
+#endif
+    {
+      const PixelWeights pw(winner_weights(j));
+      for (std::size_t p = 0; p < npass; ++p)
+        if (act[p]) address_pass(passes[p], entries[p], pw, g, t + 2 * p);
+    }
+    for (std::size_t p = 0; p < npass; ++p) {
+      if (!act[p]) continue;
+      prefetch_tap(t[2 * p]);
+      if (passes[p].modulate) prefetch_tap(t[2 * p + 1]);
+    }
+  };
+  if (!covered.empty()) address_pixel(covered[0], taps.data(), active.data());
+  for (std::size_t m = 0; m < covered.size(); ++m) {
+    const std::size_t cur = m & 1, nxt = cur ^ 1;
+    if (m + 1 < covered.size())
+      address_pixel(covered[m + 1], taps.data() + 2 * npass * nxt, active.data() + npass * nxt);
+    const Tap* t = taps.data() + 2 * npass * cur;
+    const std::uint8_t* act = active.data() + npass * cur;
+    const std::size_t i = base + covered[m];
+    std::uint8_t* d = &frame.fb.color[i * 4];
+    unsigned shaded = 0;
+#if defined(LFM_RASTER_AVX2)
+    if (avx2) {
+      shaded = shade_pixel_avx2(passes.data(), npass, act, t, g, d);
+    } else
+#endif
+    {
+      PixelColor c = load_color(d);
+      for (std::size_t p = 0; p < npass; ++p) {
+        if (!act[p]) continue;
+        shade_taps(passes[p], t + 2 * p, g, c);
+        shaded += p > 0;  // pass 0's write was counted with its depth test
+      }
+      store_color(c, d);
+    }
+    std::uint8_t& nw = frame.fb.writes[i];
+    nw = static_cast<std::uint8_t>(std::min(255u, nw + shaded));
+  }
+}
+
+void run_fused_band(Frame& frame, const FusedPlan& plan, int row0, int row1) {
+  if (plan.exact_kernel)
+    run_fused_band_exact_kernel(frame, plan.exact_passes, plan.entry_by_triangle, row0, row1);
+  else
+    run_fused_band_shared_kernels(frame, plan.entry_of, row0, row1);
+}
+
+}  // namespace lfm::raster
