@@ -4,16 +4,16 @@
 // processed in submission order. Bands share no pixels, so no two threads ever write the same
 // pixel and every band's result is the single-threaded one.
 //
-// Implements: the band size, the band loop on a thread pool, and per-thread scratch memory
+// Implements: the band size, the band loop on the worker pool, and per-thread scratch memory
 // that no two threads share a cache line of. Does not implement: which rows a band holds
 // (execute.cpp: kBandRows rows, or the whole frame when softpipe's tile cache is emulated,
 // see softpipe_tile_cache.h) nor what is done to a band (plain_executor.h, fused_executor.h).
 #pragma once
 
-#include <atomic>
+#include "raster/parallel.h"
+
 #include <cstddef>
 #include <new>
-#include <thread>
 #include <vector>
 
 namespace lfm::raster {
@@ -22,17 +22,11 @@ namespace lfm::raster {
 // in submission order, so the result never depends on threads.
 constexpr int kBandRows = 16;
 
-// Runs `work(band)` for every band on `threads` threads; bands are independent.
+// Runs `work(band)` for every band on `threads` threads (the one worker pool, parallel.h);
+// bands are independent.
 template <typename Work>
 void for_each_band(int bands, int threads, Work&& work) {
-  std::atomic<int> next{0};
-  auto worker = [&] {
-    for (int b = next.fetch_add(1); b < bands; b = next.fetch_add(1)) work(b);
-  };
-  std::vector<std::thread> pool;
-  for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
+  parallel_for(bands, threads, [&](int b) { work(b); });
 }
 
 // Per-thread scratch lives in whole cache lines of its own: two threads' small buffers that

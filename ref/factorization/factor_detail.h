@@ -1,5 +1,6 @@
-// Internal to the factorization stage (ref/factor_*.cpp): the method kernels and the small
-// numerical helpers they share. Not part of the stage's interface (see factorization.h).
+// Internal to the factorization stage (ref/factorization/factor_*.cpp): what the method
+// kernels (factor_svd.h, factor_nmf.h, factor_power.h) return, and the small numerical
+// helpers they share (defined in factor_detail.cpp). Not part of the stage's interface (see factorization.h).
 //
 // Every kernel receives A already scaled by an exact power of two so that max|a_ij| lies in
 // [0.5, 1): squares of the entries can neither overflow nor (for the large entries) underflow,
@@ -8,8 +9,6 @@
 // values in the input's scale. Kernels return exactly K columns (zero columns where a term
 // does not exist) and leave normalization, ordering and signs to factorization.cpp.
 #pragma once
-
-#include "ref/factorization/factorization.h"
 
 #include <Eigen/Core>
 
@@ -31,14 +30,6 @@ struct RawFactors {
   Eigen::VectorXd singular_values;
   double flops = 0;
 };
-
-RawFactors svd_dense(const Eigen::MatrixXd& a, int k, const FactorOptions& opts, double scale);
-RawFactors svd_fast(const Eigen::MatrixXd& a, int k, const FactorOptions& opts, double scale);
-RawFactors nmf(const Eigen::MatrixXd& a, int k, const FactorOptions& opts, double scale);
-RawFactors power(const Eigen::MatrixXd& a, int k, const FactorOptions& opts, double scale);
-
-// The svd solver the options ask for (used by nmf for its NNDSVD start too).
-RawFactors svd(const Eigen::MatrixXd& a, int k, const FactorOptions& opts, double scale);
 
 // Deterministic random numbers: std::mt19937_64 raw draws turned into doubles here, because
 // the std:: distributions' output is implementation-defined.

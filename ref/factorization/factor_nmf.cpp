@@ -13,7 +13,9 @@
 //    convergence is slow. Without the eps they give NaN on a zero row and column (FACTS.md).
 // Stopping criterion: the residual e_t = ||A - W H^T||_F falls below kExactNmf ||A||_F
 // (exact), or one sweep lowers it by no more than tol * e_t, or max_iter sweeps.
-#include "ref/factorization/factor_detail.h"
+#include "ref/factorization/factor_nmf.h"
+
+#include "ref/factorization/factor_svd.h"
 
 #include <algorithm>
 #include <cmath>

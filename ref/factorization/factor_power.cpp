@@ -4,7 +4,7 @@
 // It converges at the rate (sigma_{t+1} / sigma_t)^2 per iteration, so where two singular
 // values are (nearly) equal it does not converge within max_iter: it says so (diag.converged
 // false, diag.note) instead of pretending, and keeps the last iterate.
-#include "ref/factorization/factor_detail.h"
+#include "ref/factorization/factor_power.h"
 
 #include <cmath>
 #include <cstdio>

@@ -5,7 +5,7 @@
 // Why this fast solver and not Lanczos on A^T A: every half step here multiplies by A or A^T
 // and re-orthonormalizes (QR), so the condition number is never squared; an eigen-solver on the
 // Gram matrix loses singular values below ~1.5e-8 sigma_1 (FACTS.md), which graded spectra have.
-#include "ref/factorization/factor_detail.h"
+#include "ref/factorization/factor_svd.h"
 
 #include <Eigen/QR>
 #include <Eigen/SVD>

@@ -4,6 +4,9 @@
 #include "ref/factorization/factorization.h"
 
 #include "ref/factorization/factor_detail.h"
+#include "ref/factorization/factor_nmf.h"
+#include "ref/factorization/factor_power.h"
+#include "ref/factorization/factor_svd.h"
 
 #include <Eigen/QR>
 #include <Eigen/SVD>
@@ -15,53 +18,6 @@
 #include <stdexcept>
 
 namespace lfm::factor {
-
-std::string_view to_string(Method m) {
-  switch (m) {
-    case Method::svd: return "svd";
-    case Method::nmf: return "nmf";
-    case Method::power: return "power";
-  }
-  return "?";
-}
-std::string_view to_string(SvdSolver s) { return s == SvdSolver::dense ? "dense" : "fast"; }
-std::string_view to_string(NmfAlgo a) { return a == NmfAlgo::hals ? "hals" : "mu"; }
-std::string_view to_string(NmfInit i) { return i == NmfInit::nndsvd ? "nndsvd" : "random"; }
-
-namespace {
-[[noreturn]] void bad_choice(std::string_view what, std::string_view got,
-                             std::string_view accepted) {
-  std::ostringstream os;
-  os << "unknown " << what << " '" << got << "' (use one of: " << accepted << ")";
-  throw std::invalid_argument(os.str());
-}
-}  // namespace
-
-Method parse_method(std::string_view s) {
-  if (s == "svd" || s == "pca") return Method::svd;
-  if (s == "nmf") return Method::nmf;
-  if (s == "power") return Method::power;
-  if (s == "factor4" || s == "FACTOR4")
-    throw std::invalid_argument(
-        "method 'factor4' is not implemented: the seed names it but never describes it beyond "
-        "\"similar to SVD\"; use svd, nmf or power (the LFM paper's appendix method)");
-  bad_choice("method", s, "svd, nmf, power");
-}
-SvdSolver parse_solver(std::string_view s) {
-  if (s == "dense") return SvdSolver::dense;
-  if (s == "fast") return SvdSolver::fast;
-  bad_choice("svd solver", s, "dense, fast");
-}
-NmfAlgo parse_nmf_algo(std::string_view s) {
-  if (s == "hals") return NmfAlgo::hals;
-  if (s == "mu") return NmfAlgo::mu;
-  bad_choice("nmf algorithm", s, "hals, mu");
-}
-NmfInit parse_nmf_init(std::string_view s) {
-  if (s == "nndsvd") return NmfInit::nndsvd;
-  if (s == "random") return NmfInit::random;
-  bad_choice("nmf init", s, "nndsvd, random");
-}
 
 namespace {
 
@@ -258,26 +214,4 @@ Factorization factorize(const Eigen::MatrixXf& a, const FactorOptions& opts) {
   return factorize(Eigen::MatrixXd(a.cast<double>()), opts);
 }
 
-namespace detail {
-
-double Rng::normal() {
-  // Box-Muller; 1 - u keeps the logarithm's argument in (0, 1].
-  const double u1 = 1.0 - uniform();
-  const double u2 = uniform();
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * 3.14159265358979323846 * u2);
-}
-
-Eigen::MatrixXd Rng::normal_matrix(Eigen::Index rows, Eigen::Index cols) {
-  Eigen::MatrixXd m(rows, cols);
-  for (Eigen::Index j = 0; j < cols; ++j)
-    for (Eigen::Index i = 0; i < rows; ++i) m(i, j) = normal();
-  return m;
-}
-
-Eigen::MatrixXd orthonormal_basis(const Eigen::MatrixXd& y) {
-  Eigen::HouseholderQR<Eigen::MatrixXd> qr(y);
-  return qr.householderQ() * Eigen::MatrixXd::Identity(y.rows(), y.cols());
-}
-
-}  // namespace detail
 }  // namespace lfm::factor

@@ -1,0 +1,16 @@
+// The power-iteration kernel: rank-1 terms one at a time, with deflation (LFM appendix).
+// Internal to the factorization stage: factorization.h's factorize() is the interface; see
+// factor_detail.h for the contract every kernel keeps (input scaled to max 1, exactly K
+// columns, normalization left to the caller).
+#pragma once
+
+#include "ref/factorization/factor_detail.h"
+#include "ref/factorization/factor_options.h"
+
+#include <Eigen/Core>
+
+namespace lfm::factor::detail {
+
+RawFactors power(const Eigen::MatrixXd& a, int k, const FactorOptions& opts, double scale);
+
+}  // namespace lfm::factor::detail
