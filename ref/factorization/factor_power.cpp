@@ -14,6 +14,20 @@ namespace lfm::factor::detail {
 
 namespace {
 constexpr double kExhaustedPerTol = 10;
+
+void trace_power(const FactorOptions& opts, TraceStep::Kind kind, int term, int iteration,
+                 double rayleigh, double change, const Eigen::VectorXd& v, double rel_error) {
+  if (!opts.trace) return;
+  TraceStep step;
+  step.kind = kind;
+  step.term = term;
+  step.iteration = iteration;
+  step.rayleigh = rayleigh;
+  step.change = change;
+  step.vector = v;
+  step.rel_error = rel_error;
+  opts.trace(step);
+}
 }  // namespace
 
 RawFactors power(const Eigen::MatrixXd& a, int k, const FactorOptions& opts, double scale) {
@@ -54,16 +68,7 @@ RawFactors power(const Eigen::MatrixXd& a, int k, const FactorOptions& opts, dou
       change = (w - v).norm();
       v = w;
       out.flops += step_flops;
-      if (opts.trace) {
-        TraceStep step;
-        step.kind = TraceStep::Kind::power_step;
-        step.term = t;
-        step.iteration = it;
-        step.rayleigh = sigma * scale;
-        step.change = change;
-        step.vector = v;
-        opts.trace(step);
-      }
+      trace_power(opts, TraceStep::Kind::power_step, t, it, sigma * scale, change, v, 0);
       if (change <= tol) {
         term_converged = true;
         break;
@@ -89,17 +94,9 @@ RawFactors power(const Eigen::MatrixXd& a, int k, const FactorOptions& opts, dou
     out.view.col(t) = sigma * v;
     out.singular_values(t) = sigma;
     r.noalias() -= u * (sigma * v).transpose();
-    if (opts.trace) {
-      TraceStep step;
-      step.kind = TraceStep::Kind::power_term;
-      step.term = t;
-      step.iteration = it;
-      step.rayleigh = sigma * scale;
-      step.change = change;
-      step.vector = v;
-      step.rel_error = std::sqrt(r.squaredNorm() / a_energy);
-      opts.trace(step);
-    }
+    if (opts.trace)
+      trace_power(opts, TraceStep::Kind::power_term, t, it, sigma * scale, change, v,
+                  std::sqrt(r.squaredNorm() / a_energy));
   }
   if (k > std::min(m, n))
     out.fallback = "K > min(rows, cols): terms beyond " + std::to_string(std::min(m, n)) +
