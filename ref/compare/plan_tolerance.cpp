@@ -6,8 +6,9 @@
 
 namespace lfm {
 
-ToleranceMap plan_tolerance_map(const Bundle& b, const CameraView& cam, int threads) {
-  const PlanCoverage pc = plan_coverage(b, cam, threads);
+ToleranceMap plan_tolerance_map(const Bundle& b, const CameraView& cam, int threads,
+                                int subpixel_bits) {
+  const PlanCoverage pc = plan_coverage(b, cam, threads, subpixel_bits);
   ToleranceMap m;
   m.width = pc.width;
   m.height = pc.height;

@@ -6,6 +6,7 @@
 
 #include "ref/bundle/bundle.h"
 #include "ref/compare/verify.h"
+#include "ref/render/render.h"
 #include "ref/scene/calibration.h"
 
 #include <filesystem>
@@ -17,7 +18,9 @@ namespace lfm {
 // from plan_coverage (an ambiguous pixel gets the largest pass count of its 3x3
 // neighbourhood: another correct rasterizer may draw it with the neighbouring triangle's
 // passes), background = the bundle's.
-ToleranceMap plan_tolerance_map(const Bundle& bundle, const CameraView& camera, int threads = 0);
+// `subpixel_bits`: the implementation's vertex snapping precision (render.h plan_coverage).
+ToleranceMap plan_tolerance_map(const Bundle& bundle, const CameraView& camera, int threads = 0,
+                                int subpixel_bits = kDefaultSubpixelBits);
 
 // plan_tolerance_map for a bundle read from disk (geometry and plan only, no atlases) and one
 // of its cameras by name, at width x height.

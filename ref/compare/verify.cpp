@@ -238,7 +238,7 @@ VerifyResult verify_images(const ImageU8& expected, const ImageU8& actual,
     if (diff_out) std::copy(c.begin(), c.end(), diff_out->pixels.begin() + 3 * i);
   };
 
-  std::int64_t sum_abs = 0, sum_sq = 0;
+  std::int64_t sum_abs = 0, sum_sq = 0, interior_abs = 0, interior_pixels = 0;
   bool all_within_warn_band = true;
   r.threshold_min = kMaxThreshold;
   r.threshold_max = 0;
@@ -269,6 +269,10 @@ VerifyResult verify_images(const ImageU8& expected, const ImageU8& actual,
         d = std::max(d, dc);
       }
       ++r.histogram[histogram_bin(d)];
+      if (!ambiguous) {
+        ++interior_pixels;
+        for (int c = 0; c < 3; ++c) interior_abs += std::abs(int(e[c]) - int(a[c]));
+      }
       const bool stray = map && !covered && !ambiguous;  // painted, yet outside the object
       if (d == 0 && !stray) ++r.identical_pixels;
       if (!stray && d <= thr) {
@@ -298,7 +302,8 @@ VerifyResult verify_images(const ImageU8& expected, const ImageU8& actual,
   }
   if (r.rmse > 0) r.psnr_db = 20.0 * std::log10(kPeak / r.rmse);
 
-  r.mean_over_limit = options.auto_tolerance && r.mean_abs_diff > kAutoMeanLsb;
+  if (interior_pixels > 0) r.interior_mean_abs_diff = double(interior_abs) / (3.0 * double(interior_pixels));
+  r.mean_over_limit = options.auto_tolerance && r.interior_mean_abs_diff > kAutoMeanLsb;
   if (r.mean_over_limit)
     r.status = VerifyStatus::fail;
   else if (r.over_threshold == 0)
@@ -374,6 +379,7 @@ nlohmann::json verify_result_json(const VerifyResult& r) {
   j["deviation_passes"] = r.deviation_passes;
   j["outside_coverage"] = r.outside_coverage;
   j["mean_abs_diff"] = r.mean_abs_diff;
+  j["interior_mean_abs_diff"] = r.interior_mean_abs_diff;
   j["mean_over_limit"] = r.mean_over_limit;
   j["rmse"] = r.rmse;
   j["psnr_db"] = r.psnr_db ? nlohmann::json(*r.psnr_db) : nlohmann::json(nullptr);
@@ -439,8 +445,9 @@ std::string verify_summary(const VerifyResult& r) {
                 static_cast<long long>(r.outside_coverage));
   s += line;
   if (r.mean_over_limit) {
-    std::snprintf(line, sizeof line, "  mean abs diff %.4f is over the auto limit %.1f (a systematic error)\n",
-                  r.mean_abs_diff, kAutoMeanLsb);
+    std::snprintf(line, sizeof line,
+                  "  mean abs diff away from ambiguous edges %.4f is over the auto limit %.1f (a systematic error)\n",
+                  r.interior_mean_abs_diff, kAutoMeanLsb);
     s += line;
   }
   if (r.first_failure) {

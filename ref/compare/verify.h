@@ -34,7 +34,8 @@
 //   most 5 / 6, where the auto threshold is 12; a linear bound (31) would let real faults
 //   through (a slot's atlas rectangle off by one texel differs by up to 20).
 //
-// Mean bound (auto only): the mean absolute difference over counted pixels and channels must
+// Mean bound (auto only): the mean absolute difference over counted pixels and channels that
+// are not ambiguous (edge pixels another rasterizer may cover differently are left out) must
 // not exceed kAutoMeanLsb. The per-pixel threshold has to allow the worst rounding drift of a
 // correct implementation at every pixel; over a whole image those drifts mostly cancel, while a
 // fault that shifts a texture, a coordinate or a pass moves whole regions by a few units each.
@@ -169,7 +170,8 @@ struct VerifyResult {
   std::int64_t deviation_passes = 0;        // over threshold, passed by position deviation
   std::int64_t outside_coverage = 0;
   double mean_abs_diff = 0, rmse = 0;       // over counted pixels x 3 channels
-  bool mean_over_limit = false;             // auto: mean_abs_diff > kAutoMeanLsb (a fail)
+  double interior_mean_abs_diff = 0;        // the same over counted pixels not ambiguous
+  bool mean_over_limit = false;             // auto: interior_mean_abs_diff > kAutoMeanLsb (a fail)
   std::optional<double> psnr_db;            // peak 255; empty when rmse == 0 (infinite)
   std::array<std::int64_t, kHistogramLowerEdges.size()> histogram{};
   int threshold_min = 0, threshold_max = 0;  // over counted pixels (auto varies)

@@ -421,7 +421,8 @@ Image render_float(const Bundle& bundle, const CameraView& camera, int threads) 
   return img;
 }
 
-PlanCoverage plan_coverage(const Bundle& bundle, const CameraView& camera, int threads) {
+PlanCoverage plan_coverage(const Bundle& bundle, const CameraView& camera, int threads,
+                           int subpixel_bits) {
   const BuiltList built = build(bundle, camera, RenderFault::none, false);
   const DrawList& L = built.list;
   PlanCoverage pc;
@@ -441,7 +442,7 @@ PlanCoverage plan_coverage(const Bundle& bundle, const CameraView& camera, int t
       visible[pc.triangle[i]] = 1;
     }
   const int W = L.width, H = L.height;
-  const double eps = kCoverageAmbiguityPx;
+  const double eps = coverage_ambiguity_px(subpixel_bits);
   auto mark = [&](int x, int gl_y) {
     if (x >= 0 && x < W && gl_y >= 0 && gl_y < H) pc.ambiguous[static_cast<std::size_t>(H - 1 - gl_y) * W + x] = 1;
   };

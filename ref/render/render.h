@@ -53,6 +53,16 @@ inline constexpr double kMinNearFraction = 1e-4;
 // at most 1/512 pixel per axis (1/256 in both), and float vertex transforms differ by far less
 // at the sizes we render; 1/64 is four times that bound.
 inline constexpr double kCoverageAmbiguityPx = 1.0 / 64;
+// Subpixel precision assumed of an implementation under test unless told otherwise: 8 bits,
+// as D3D11 requires and llvmpipe uses (FACTS.md). Vulkan requires only 4
+// (VkPhysicalDeviceLimits::subPixelPrecisionBits; SwiftShader, under Chromium's WebGL, has 4).
+inline constexpr int kDefaultSubpixelBits = 8;
+// The same rule for an implementation that snaps vertices to 2^-bits pixel: four times its
+// snapping step (1/64 at 8 bits, kCoverageAmbiguityPx; 1/4 at 4 bits).
+inline double coverage_ambiguity_px(int subpixel_bits) {
+  const int bits = subpixel_bits < 0 ? 0 : subpixel_bits > 16 ? 16 : subpixel_bits;
+  return 4.0 / static_cast<double>(1u << bits);
+}
 
 // Deliberately broken variants of the renderer, for testing checkers (`lfm render --fault`).
 enum class RenderFault {
@@ -105,6 +115,10 @@ struct PlanCoverage {
   std::vector<std::uint16_t> passes;     // term passes that drew the pixel (0: background)
   std::vector<std::uint8_t> ambiguous;   // centre within kCoverageAmbiguityPx of a visible edge
 };
-PlanCoverage plan_coverage(const Bundle& bundle, const CameraView& camera, int threads = 0);
+// `subpixel_bits` is the vertex snapping precision of the implementation being checked: its
+// edges may sit up to about half a snapping step away from ours, so pixels within
+// coverage_ambiguity_px(subpixel_bits) of a visible edge are ambiguous.
+PlanCoverage plan_coverage(const Bundle& bundle, const CameraView& camera, int threads = 0,
+                           int subpixel_bits = kDefaultSubpixelBits);
 
 }  // namespace lfm

@@ -1,0 +1,43 @@
+// `lfm view`: the bundle viewer as a web page. The original project's viewer drew bundles on
+// the GPU and let the user turn the model (WSAD) and zoom (=/-); this one is a self-contained
+// page (no network, no external scripts) that renders a bundle with WebGL2 exactly as a
+// fixed-function GPU implementation would: per frame, clip positions and view-map coordinates
+// computed in double from the manifest (README "Rendering a frame"), a depth pre-pass, then
+// every term pass of the plan as the MODULATE product of a surface atlas and a view atlas with
+// RGB_SCALE, blended with ONE/ONE ADD or REVERSE_SUBTRACT into an RGBA8 framebuffer object with
+// depth EQUAL. It shares no code with raster/: it is a second, independent implementation that
+// the reference checks (tests/viewer_test.cpp runs it in headless Chromium and compares its
+// pixels with `lfm verify`'s auto tolerance).
+//
+// The folder written: index.html (the page and its script) and bundle.js (the manifest as a
+// JavaScript object and every atlas PNG as a data: URL; data URLs keep WebGL's same-origin
+// rule satisfied when the page is opened from the file system).
+//
+// URL parameters: `?camera=NAME` selects a named camera of the bundle; `?view=JSON` gives a
+// camera with the manifest's camera fields (width, height, fx, fy, cx, cy, skew, rotation,
+// translation); `&keys=wwd=` replays key presses first; `&readback=1` writes the framebuffer's pixels (glReadPixels order: bottom row
+// first, RGBA) base64-encoded into the element #pixels and the WebGL renderer string into
+// #renderer, then sets #status to "done" (or "error: ..."), so that a test reads them with
+// `chromium --headless --dump-dom`.
+//
+// Does not implement: VQ/S3TC-compressed atlases, mipmapping, the float atlases.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+namespace lfm {
+
+struct ViewerStats {
+  std::size_t bytes = 0;  // bundle.js + index.html
+  int atlases = 0;
+};
+
+// Writes the viewer for the bundle folder `bundle` into `out` (created, or replaced whole).
+// Throws naming the file when the bundle is incomplete (no manifest, an atlas missing).
+ViewerStats write_viewer(const std::filesystem::path& bundle, const std::filesystem::path& out);
+
+// The page itself (viewer_page.cpp): HTML, CSS and the WebGL2 renderer in JavaScript.
+const std::string& viewer_page_html();
+
+}  // namespace lfm

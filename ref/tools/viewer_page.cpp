@@ -1,0 +1,369 @@
+// The `lfm view` page (viewer.h): HTML, CSS and a WebGL2 renderer of the bundle format that
+// follows README "Rendering a frame" and "Bundle format" and nothing else.
+#include "ref/tools/viewer.h"
+
+namespace lfm {
+
+const std::string& viewer_page_html() {
+  static const std::string page = R"LFMPAGE(<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>lfm view</title>
+<style>
+body { font: 14px/1.4 sans-serif; margin: 12px; background: #1b1d22; color: #dde; }
+header { margin-bottom: 8px; }
+canvas { border: 1px solid #556; display: block; cursor: grab; }
+select, button { font: inherit; }
+.help { color: #aab; }
+#pixels, #renderer { display: none; }
+#status { color: #aab; }
+</style></head>
+<body>
+<header><b>lfm view</b> <span id="name"></span> &middot; camera <select id="camera"></select>
+<span id="info"></span></header>
+<canvas id="canvas" tabindex="0"></canvas>
+<p class="help">W/S/A/D or drag: turn the model &middot; = / &minus; or the wheel: zoom &middot;
+choosing a camera resets the view. Rendered with WebGL2 as a fixed-function GPU would: a depth
+pre-pass, then every term pass of the plan (surface atlas &times; view atlas &times; RGB_SCALE,
+ONE/ONE add or reverse subtract, depth EQUAL) into an RGBA8 framebuffer object.</p>
+<div id="status">loading</div><pre id="renderer"></pre><pre id="pixels"></pre>
+<script src="bundle.js"></script>
+<script>
+"use strict";
+const B = window.LFM_BUNDLE, ATLAS = window.LFM_ATLASES;
+const params = new URLSearchParams(location.search);
+// Deliberately broken variants, for checking the checker (tests/viewer_test.cpp):
+// rgb-scale-on-unit-0 (RGB_SCALE applied to the surface texel before the product, where
+// fixed-function GL with the scale on unit 0 would clamp it), drop-subtract (reverse-subtract
+// passes left out), mirror-view-map (view-map x mirrored).
+const FAULT = params.get("fault") || "";
+const statusEl = document.getElementById("status");
+
+// ---- Cameras (calibration.h conventions: X_cam = R X + t, pixel centres at integers, v down)
+function toCamera(c, X) {
+  const R = c.rotation, t = c.translation;
+  return [R[0] * X[0] + R[1] * X[1] + R[2] * X[2] + t[0],
+          R[3] * X[0] + R[4] * X[1] + R[5] * X[2] + t[1],
+          R[6] * X[0] + R[7] * X[1] + R[8] * X[2] + t[2]];
+}
+function centreOf(c) {  // C = -R^T t
+  const R = c.rotation, t = c.translation;
+  return [-(R[0] * t[0] + R[3] * t[1] + R[6] * t[2]),
+          -(R[1] * t[0] + R[4] * t[1] + R[7] * t[2]),
+          -(R[2] * t[0] + R[5] * t[1] + R[8] * t[2])];
+}
+// The depth range of a frame (README "Rendering a frame"): n = 0.99 min Z, f = 1.01 max Z over
+// the mesh's vertices, n >= 1e-4 f.
+function depthRange(c) {
+  let zmin = Infinity, zmax = -Infinity;
+  for (const v of B.mesh.vertices) {
+    const z = toCamera(c, v)[2];
+    zmin = Math.min(zmin, z);
+    zmax = Math.max(zmax, z);
+  }
+  if (!(zmax > 0)) return [1, 2];
+  const far = zmax * (1 + 0.01);
+  let near = zmin > 0 ? zmin * (1 - 0.01) : 0;
+  near = Math.max(near, 1e-4 * far);
+  return [near, far];
+}
+
+// ---- Per-frame vertex data: clip positions and texture coordinates, in double, each rounded
+// once to float (Float32Array) as the reference's draw list does.
+const tris = B.mesh.triangles, verts = B.mesh.vertices, nt = tris.length;
+const Ws = B.surface_maps.atlas[0], Hs = B.surface_maps.atlas[1];
+const Wv = B.view_maps.atlas[0], Hv = B.view_maps.atlas[1], N = B.view_maps.resolution;
+function frameData(c) {
+  const [n, f] = depthRange(c);
+  const W = c.width, H = c.height;
+  const clip = verts.map(v => {
+    const p = toCamera(c, v), X = p[0], Y = p[1], Z = p[2];
+    return [(2 / W) * (c.fx * X + c.skew * Y + (c.cx + 0.5) * Z) - Z,
+            Z - (2 / H) * (c.fy * Y + (c.cy + 0.5) * Z),
+            ((f + n) * Z - 2 * f * n) / (f - n), Z];
+  });
+  const pos = new Float32Array(nt * 12);
+  for (let t = 0; t < nt; ++t)
+    for (let k = 0; k < 3; ++k) pos.set(clip[tris[t][k]], (t * 3 + k) * 4);
+  const C = centreOf(c);
+  const uv0 = [], uv1 = [];
+  for (let j = 0; j < B.slots; ++j) {
+    const s0 = new Float32Array(nt * 6), s1 = new Float32Array(nt * 6);
+    for (let t = 0; t < nt; ++t) {
+      const S = B.surface_maps.triangle_size[t];
+      const bx = B.surface_maps.blocks[t][j][0], by = B.surface_maps.blocks[t][j][1];
+      const corner = [[0.5, 0.5], [S - 0.5, 0.5], [0.5, S - 0.5]];
+      const owner = B.slots === 3 ? tris[t][j] : t;
+      const F = B.owners.frames[owner], tile = B.view_maps.tiles[owner];
+      for (let k = 0; k < 3; ++k) {
+        const i = (t * 3 + k) * 2;
+        s0[i] = (bx + corner[k][0]) / Ws;
+        s0[i + 1] = (by + corner[k][1]) / Hs;
+        const P = verts[tris[t][k]];
+        const dx = C[0] - P[0], dy = C[1] - P[1], dz = C[2] - P[2];
+        const len = Math.sqrt(dx * dx + dy * dy + dz * dz);
+        const d = [dx / len, dy / len, dz / len];
+        let x = d[0] * F[0] + d[1] * F[1] + d[2] * F[2];
+        if (FAULT === "mirror-view-map") x = -x;
+        const y = d[0] * F[3] + d[1] * F[4] + d[2] * F[5];
+        s1[i] = (tile[0] + 1 + (x + 1) * N / 2) / Wv;
+        s1[i + 1] = (tile[1] + 1 + (y + 1) * N / 2) / Hv;
+      }
+    }
+    uv0.push(s0);
+    uv1.push(s1);
+  }
+  return {pos, uv0, uv1};
+}
+
+// ---- WebGL2
+const canvas = document.getElementById("canvas");
+const gl = canvas.getContext("webgl2", {antialias: false, depth: false, stencil: false, alpha: false,
+                                         preserveDrawingBuffer: true});
+const VS = `#version 300 es
+in vec4 a_pos; in vec2 a_uv0; in vec2 a_uv1;
+out vec2 v_uv0; out vec2 v_uv1;
+void main() { v_uv0 = a_uv0; v_uv1 = a_uv1; gl_Position = a_pos; }`;
+// Fixed-function MODULATE of unit 0 (surface) by unit 1 (view) with RGB_SCALE on the product,
+// clamped to [0, 1] as the texture combiner clamps; the depth pre-pass draws black.
+const FS = `#version 300 es
+precision highp float;
+uniform sampler2D u_surface; uniform sampler2D u_view; uniform float u_scale; uniform int u_mode;
+in vec2 v_uv0; in vec2 v_uv1; out vec4 o;
+void main() {
+  if (u_mode == 0) { o = vec4(0.0, 0.0, 0.0, 1.0); return; }
+  vec3 s = texture(u_surface, v_uv0).rgb, v = texture(u_view, v_uv1).rgb;
+  if (u_mode == 2) { o = vec4(clamp(s * u_scale, 0.0, 1.0) * v, 1.0); return; }  // fault
+  o = vec4(clamp(s * v * u_scale, 0.0, 1.0), 1.0);
+}`;
+function shader(type, src) {
+  const s = gl.createShader(type);
+  gl.shaderSource(s, src);
+  gl.compileShader(s);
+  if (!gl.getShaderParameter(s, gl.COMPILE_STATUS)) throw new Error(gl.getShaderInfoLog(s));
+  return s;
+}
+let program, loc, textures = {}, fbo = null, fboSize = [0, 0], buffers = null;
+function setupGl() {
+  if (!gl) throw new Error("WebGL2 is not available in this browser");
+  program = gl.createProgram();
+  gl.attachShader(program, shader(gl.VERTEX_SHADER, VS));
+  gl.attachShader(program, shader(gl.FRAGMENT_SHADER, FS));
+  gl.bindAttribLocation(program, 0, "a_pos");
+  gl.bindAttribLocation(program, 1, "a_uv0");
+  gl.bindAttribLocation(program, 2, "a_uv1");
+  gl.linkProgram(program);
+  if (!gl.getProgramParameter(program, gl.LINK_STATUS)) throw new Error(gl.getProgramInfoLog(program));
+  loc = {surface: gl.getUniformLocation(program, "u_surface"), view: gl.getUniformLocation(program, "u_view"),
+         scale: gl.getUniformLocation(program, "u_scale"), mode: gl.getUniformLocation(program, "u_mode")};
+  const dbg = gl.getExtension("WEBGL_debug_renderer_info");
+  document.getElementById("renderer").textContent =
+      dbg ? gl.getParameter(dbg.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER);
+}
+async function loadAtlases() {
+  for (const [name, url] of Object.entries(ATLAS)) {
+    const img = await new Promise((resolve, reject) => {
+      const im = new Image();
+      im.onload = () => resolve(im);
+      im.onerror = () => reject(new Error("atlas " + name + " does not decode"));
+      im.src = url;
+    });
+    const tex = gl.createTexture();
+    gl.bindTexture(gl.TEXTURE_2D, tex);
+    // PNG rows in file order, bytes as stored: no flip, no premultiplication, no colour management.
+    gl.pixelStorei(gl.UNPACK_FLIP_Y_WEBGL, false);
+    gl.pixelStorei(gl.UNPACK_PREMULTIPLY_ALPHA_WEBGL, false);
+    gl.pixelStorei(gl.UNPACK_COLORSPACE_CONVERSION_WEBGL, gl.NONE);
+    gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+    gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGB8, gl.RGB, gl.UNSIGNED_BYTE, img);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.CLAMP_TO_EDGE);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE);
+    textures[name] = tex;
+  }
+}
+function ensureFbo(W, H) {
+  if (fbo && fboSize[0] === W && fboSize[1] === H) return;
+  fbo = gl.createFramebuffer();
+  gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
+  const color = gl.createRenderbuffer();
+  gl.bindRenderbuffer(gl.RENDERBUFFER, color);
+  gl.renderbufferStorage(gl.RENDERBUFFER, gl.RGBA8, W, H);
+  gl.framebufferRenderbuffer(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.RENDERBUFFER, color);
+  const depth = gl.createRenderbuffer();
+  gl.bindRenderbuffer(gl.RENDERBUFFER, depth);
+  gl.renderbufferStorage(gl.RENDERBUFFER, gl.DEPTH_COMPONENT24, W, H);
+  gl.framebufferRenderbuffer(gl.FRAMEBUFFER, gl.DEPTH_ATTACHMENT, gl.RENDERBUFFER, depth);
+  if (gl.checkFramebufferStatus(gl.FRAMEBUFFER) !== gl.FRAMEBUFFER_COMPLETE) throw new Error("incomplete FBO");
+  fboSize = [W, H];
+}
+function upload(data) {
+  const mk = (arr, size, index) => {
+    const b = gl.createBuffer();
+    gl.bindBuffer(gl.ARRAY_BUFFER, b);
+    gl.bufferData(gl.ARRAY_BUFFER, arr, gl.STATIC_DRAW);
+    return {b, size, index};
+  };
+  if (buffers) for (const v of buffers.vaos) gl.deleteVertexArray(v);
+  const pos = mk(data.pos, 4, 0);
+  const vaos = [];
+  for (let j = 0; j < B.slots; ++j) {
+    const vao = gl.createVertexArray();
+    gl.bindVertexArray(vao);
+    for (const a of [pos, mk(data.uv0[j], 2, 1), mk(data.uv1[j], 2, 2)]) {
+      gl.bindBuffer(gl.ARRAY_BUFFER, a.b);
+      gl.enableVertexAttribArray(a.index);
+      gl.vertexAttribPointer(a.index, a.size, gl.FLOAT, false, 0, 0);
+    }
+    vaos.push(vao);
+  }
+  gl.bindVertexArray(null);
+  buffers = {vaos};
+}
+function draw(c) {
+  const W = c.width, H = c.height;
+  canvas.width = W;
+  canvas.height = H;
+  ensureFbo(W, H);
+  upload(frameData(c));
+  gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
+  gl.viewport(0, 0, W, H);
+  gl.disable(gl.DITHER);
+  gl.disable(gl.CULL_FACE);
+  gl.enable(gl.DEPTH_TEST);
+  gl.clearColor(B.background[0] / 255, B.background[1] / 255, B.background[2] / 255, 0);
+  gl.clearDepth(1);
+  gl.depthMask(true);
+  gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
+  gl.useProgram(program);
+  gl.uniform1i(loc.surface, 0);
+  gl.uniform1i(loc.view, 1);
+  for (const p of B.passes) {
+    if (p.kind === "depth") {
+      gl.disable(gl.BLEND);
+      gl.depthFunc(gl.LESS);
+      gl.depthMask(true);
+      gl.uniform1i(loc.mode, 0);
+      gl.bindVertexArray(buffers.vaos[0]);
+    } else {
+      const term = B.terms[p.term];
+      if (FAULT === "drop-subtract" && p.blend !== "add") continue;
+      gl.enable(gl.BLEND);
+      gl.blendFunc(gl.ONE, gl.ONE);
+      gl.blendEquation(p.blend === "add" ? gl.FUNC_ADD : gl.FUNC_REVERSE_SUBTRACT);
+      gl.depthFunc(gl.EQUAL);
+      gl.depthMask(false);
+      gl.uniform1i(loc.mode, FAULT === "rgb-scale-on-unit-0" ? 2 : 1);
+      gl.uniform1f(loc.scale, term.rgb_scale);
+      gl.activeTexture(gl.TEXTURE0);
+      gl.bindTexture(gl.TEXTURE_2D, textures[term.surface[p.surface]]);
+      gl.activeTexture(gl.TEXTURE1);
+      gl.bindTexture(gl.TEXTURE_2D, textures[term.view[p.view]]);
+      gl.bindVertexArray(buffers.vaos[p.slot]);
+    }
+    gl.drawArrays(gl.TRIANGLES, 0, nt * 3);
+  }
+  gl.bindVertexArray(null);
+  gl.bindFramebuffer(gl.READ_FRAMEBUFFER, fbo);
+  gl.bindFramebuffer(gl.DRAW_FRAMEBUFFER, null);
+  gl.blitFramebuffer(0, 0, W, H, 0, 0, W, H, gl.COLOR_BUFFER_BIT, gl.NEAREST);
+  document.getElementById("info").textContent =
+      `${B.method} K=${B.rank}, ${B.passes.length} passes, ${W}x${H}`;
+}
+function readback(c) {
+  const px = new Uint8Array(c.width * c.height * 4);
+  gl.bindFramebuffer(gl.READ_FRAMEBUFFER, fbo);
+  gl.readPixels(0, 0, c.width, c.height, gl.RGBA, gl.UNSIGNED_BYTE, px);
+  let s = "";
+  for (let i = 0; i < px.length; i += 0x8000) s += String.fromCharCode.apply(null, px.subarray(i, i + 0x8000));
+  document.getElementById("pixels").textContent = btoa(s);
+}
+
+// ---- Interaction: orbit about the mesh's bounding-box centre, zoom along the view direction.
+let camera = null;
+const target = (() => {
+  const lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
+  for (const v of verts) for (let k = 0; k < 3; ++k) { lo[k] = Math.min(lo[k], v[k]); hi[k] = Math.max(hi[k], v[k]); }
+  return [0, 1, 2].map(k => 0.5 * (lo[k] + hi[k]));
+})();
+function rotateAbout(axis, angle) {  // turns the camera about `axis` (world) through `target`
+  const [ux, uy, uz] = axis, c = Math.cos(angle), s = Math.sin(angle), C1 = 1 - c;
+  const Q = [c + ux * ux * C1, ux * uy * C1 - uz * s, ux * uz * C1 + uy * s,
+             uy * ux * C1 + uz * s, c + uy * uy * C1, uy * uz * C1 - ux * s,
+             uz * ux * C1 - uy * s, uz * uy * C1 + ux * s, c + uz * uz * C1];
+  const R = camera.rotation, Cc = centreOf(camera);
+  const rel = [0, 1, 2].map(k => Cc[k] - target[k]);
+  const Cn = [0, 1, 2].map(i => target[i] + Q[3 * i] * rel[0] + Q[3 * i + 1] * rel[1] + Q[3 * i + 2] * rel[2]);
+  const Rn = [];  // R Q^T
+  for (let i = 0; i < 3; ++i)
+    for (let j = 0; j < 3; ++j) Rn.push(R[3 * i] * Q[3 * j] + R[3 * i + 1] * Q[3 * j + 1] + R[3 * i + 2] * Q[3 * j + 2]);
+  setPose(Rn, Cn);
+}
+function setPose(R, Cc) {
+  camera.rotation = R;
+  camera.translation = [0, 1, 2].map(i => -(R[3 * i] * Cc[0] + R[3 * i + 1] * Cc[1] + R[3 * i + 2] * Cc[2]));
+}
+function zoom(factor) {
+  const Cc = centreOf(camera);
+  setPose(camera.rotation, [0, 1, 2].map(k => target[k] + (Cc[k] - target[k]) * factor));
+}
+function up() { const R = camera.rotation; return [-R[3], -R[4], -R[5]]; }     // image up (v is down)
+function right() { const R = camera.rotation; return [R[0], R[1], R[2]]; }
+const step = Math.PI / 36;
+document.addEventListener("keydown", e => {
+  if (!camera) return;
+  const k = e.key.toLowerCase();
+  if (k === "a") rotateAbout(up(), -step); else if (k === "d") rotateAbout(up(), step);
+  else if (k === "w") rotateAbout(right(), -step); else if (k === "s") rotateAbout(right(), step);
+  else if (k === "=" || k === "+") zoom(1 / 1.1); else if (k === "-") zoom(1.1);
+  else return;
+  draw(camera);
+});
+let drag = null;
+canvas.addEventListener("mousedown", e => { drag = [e.clientX, e.clientY]; });
+window.addEventListener("mouseup", () => { drag = null; });
+window.addEventListener("mousemove", e => {
+  if (!drag || !camera) return;
+  const dx = e.clientX - drag[0], dy = e.clientY - drag[1];
+  drag = [e.clientX, e.clientY];
+  if (dx) rotateAbout(up(), dx * 0.01);
+  if (dy) rotateAbout(right(), dy * 0.01);
+  draw(camera);
+});
+canvas.addEventListener("wheel", e => { e.preventDefault(); zoom(e.deltaY > 0 ? 1.1 : 1 / 1.1); draw(camera); });
+
+function copyCamera(c) { return JSON.parse(JSON.stringify(c)); }
+async function main() {
+  document.getElementById("name").textContent = B.name;
+  const select = document.getElementById("camera");
+  for (const c of B.cameras) select.add(new Option(c.name, c.name));
+  setupGl();
+  await loadAtlases();
+  if (params.has("view")) {
+    camera = JSON.parse(params.get("view"));
+    select.add(new Option("(given)", "(given)"));
+    select.value = "(given)";
+  } else {
+    const name = params.get("camera") || (B.cameras.length ? B.cameras[0].name : null);
+    const c = B.cameras.find(x => x.name === name);
+    if (!c) throw new Error(B.cameras.length ? "no camera named " + name : "the bundle names no camera: use ?view=");
+    camera = copyCamera(c);
+    select.value = name;
+  }
+  select.addEventListener("change", () => {
+    const c = B.cameras.find(x => x.name === select.value);
+    if (c) { camera = copyCamera(c); draw(camera); }
+  });
+  draw(camera);
+  // ?keys=...: key presses replayed before the read-back (how a test drives the controls).
+  for (const key of params.get("keys") || "") document.dispatchEvent(new KeyboardEvent("keydown", {key}));
+  if (params.get("readback") === "1") readback(camera);
+  statusEl.textContent = "done";
+}
+main().catch(e => { statusEl.textContent = "error: " + (e && e.message ? e.message : e); });
+</script>
+</body></html>
+)LFMPAGE";
+  return page;
+}
+
+}  // namespace lfm
