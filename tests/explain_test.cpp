@@ -1,0 +1,291 @@
+// lfm explain (issue 13): the page for the cube and the bunny, opened in headless Chromium
+// (Debian's `chromium`, installed by build.sh): every step present, every image loaded, the
+// navigation through every step and back, a screenshot of each step; the pictures checked
+// against the numbers the stages report (the matrix picture's size is the matrix's rows x
+// columns, the highlighted row is the texel the caption names, the pass frames are the pass
+// plan's passes); and damaged bundles answered with what is missing and how to make it.
+#include "ref/base/files.h"
+#include "ref/base/image_io.h"
+#include "ref/bundle/bundle.h"
+#include "ref/pipeline/pipeline.h"
+#include "ref/resampling/decomposition.h"
+#include "ref/tools/explain.h"
+
+#include <doctest/doctest.h>
+#include <nlohmann/json.hpp>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const fs::path kOut = fs::path(LFM_BINARY_DIR) / "explain-test";
+const std::string kSource = LFM_SOURCE_DIR;
+
+struct Run {
+  int status = -1;
+  std::string out;  // stdout and stderr together
+};
+Run run(const std::string& command) {
+  Run r;
+  FILE* p = popen((command + " 2>&1").c_str(), "r");
+  REQUIRE(p != nullptr);
+  std::array<char, 4096> buf{};
+  while (std::size_t n = std::fread(buf.data(), 1, buf.size(), p)) r.out.append(buf.data(), n);
+  const int w = pclose(p);
+  r.status = WIFEXITED(w) ? WEXITSTATUS(w) : -1;
+  return r;
+}
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Headless Chromium with the flags ../shared/FACTS.md gives (the network is closed here).
+Run chromium(const std::string& args) {
+  static int n = 0;
+  const fs::path profile = kOut / ("chromium-profile-" + std::to_string(::getpid()) + "-" + std::to_string(n++));
+  fs::remove_all(profile);
+  fs::create_directories(profile);
+  Run r = run("timeout 90 chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
+              "--disable-background-networking --disable-component-update --disable-sync --hide-scrollbars "
+              "--user-data-dir=" + profile.string() + " --virtual-time-budget=8000 " + args);
+  fs::remove_all(profile);
+  return r;
+}
+
+// The script the test injects into a copy of the page: it reads the page's state, drives the
+// navigation through the page's own links and keys, and leaves its findings in the DOM.
+const char* const kProbe = R"js(<script>
+window.addEventListener('load', function () {
+  function cur() { var c = document.querySelectorAll('section.step.current'); return c.length === 1 ? +c[0].dataset.step : -c.length; }
+  function shown() { return Array.prototype.filter.call(document.querySelectorAll('section.step'), function (s) { return getComputedStyle(s).display !== 'none'; }).length; }
+  function key(k) { document.dispatchEvent(new KeyboardEvent('keydown', { key: k, bubbles: true })); }
+  function click(sel) { var a = document.querySelector('section.step.current ' + sel); if (a) a.click(); }
+  var r = { steps: [], images: [], forward: [], back: [], other: [], shown: [] };
+  document.querySelectorAll('section.step').forEach(function (s) { r.steps.push(+s.dataset.step); });
+  document.querySelectorAll('img').forEach(function (i) { r.images.push([i.getAttribute('src'), i.naturalWidth, i.naturalHeight, i.complete ? 1 : 0]); });
+  r.forward.push(cur()); r.shown.push(shown());
+  for (var k = 0; k < 9; ++k) { key('ArrowRight'); r.forward.push(cur()); r.shown.push(shown()); }
+  for (var k = 0; k < 9; ++k) { click('a[data-go=prev]'); r.back.push(cur()); }
+  click('a[data-go=next]'); r.other.push(cur());
+  click('a[data-go=next]'); r.other.push(cur());
+  key('ArrowLeft'); r.other.push(cur());
+  document.querySelector('#stepbar a[data-step="7"]').click(); r.other.push(cur());
+  click('a[data-go=start]'); r.other.push(cur());
+  key('End'); key('Home'); r.other.push(cur());
+  var m = document.getElementById('matrix'), f = document.getElementById('matrix-figure');
+  r.matrix = [m.naturalWidth, m.naturalHeight, +m.dataset.cols, +m.dataset.rows];
+  r.highlight = [+document.getElementById('mx-row').getAttribute('data-row'), +f.dataset.row, +f.dataset.texel, +f.dataset.triangle];
+  r.caption = f.querySelector('figcaption').textContent;
+  r.passes = [document.querySelectorAll('img.pass-frame').length, +document.getElementById('pass-frames').dataset.passes];
+  var pre = document.createElement('pre');
+  pre.id = 'probe';
+  pre.textContent = JSON.stringify(r);
+  document.body.appendChild(pre);
+});
+</script>)js";
+
+json probe(const fs::path& page) {
+  std::string html = read_text(page / "index.html");
+  REQUIRE(html.find("</body>") != std::string::npos);
+  html.insert(html.rfind("</body>"), kProbe);
+  lfm::write_file_atomic(page / "probe.html", html);
+  const Run r = chromium("--dump-dom file://" + fs::absolute(page / "probe.html").string());
+  fs::remove(page / "probe.html");
+  const std::smatch m = [&] {
+    std::smatch s;
+    std::regex_search(r.out, s, std::regex("<pre id=\"probe\">([^<]*)</pre>"));
+    return s;
+  }();
+  INFO(r.out.substr(0, 2000));
+  REQUIRE(m.size() == 2);
+  std::string text = m[1];
+  for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
+           {"&quot;", "\""}, {"&lt;", "<"}, {"&gt;", ">"}, {"&amp;", "&"}})
+    for (std::size_t p = text.find(from); p != std::string::npos; p = text.find(from, p + 1)) text.replace(p, from.size(), to);
+  return json::parse(text);
+}
+
+// Every browser check of issue 13 on one page; returns nothing, fails where the page is wrong.
+void check_page(const fs::path& page, const std::string& name) {
+  const json numbers = json::parse(read_text(page / lfm::kExplainDataFile));
+  const json r = probe(page);
+  CHECK(r["steps"] == json({1, 2, 3, 4, 5, 6, 7, 8, 9}));
+  // Every image loads (no broken image), and there are many.
+  CHECK(r["images"].size() > 30);
+  for (const json& img : r["images"]) {
+    INFO("image " << img.dump());
+    CHECK(img[1].get<int>() > 0);
+    CHECK(img[2].get<int>() > 0);
+    CHECK(img[3].get<int>() == 1);
+  }
+  // Navigation: the arrow keys reach every step (and stop at the last), Previous goes back to
+  // the first, Next, the step bar and Start go where they say; one step shown at a time.
+  CHECK(r["forward"] == json({1, 2, 3, 4, 5, 6, 7, 8, 9, 9}));
+  CHECK(r["shown"] == json({1, 1, 1, 1, 1, 1, 1, 1, 1, 1}));
+  CHECK(r["back"] == json({8, 7, 6, 5, 4, 3, 2, 1, 1}));
+  CHECK(r["other"] == json({2, 3, 2, 7, 1, 1}));
+  // The matrix picture is the matrix: columns x rows pixels, the stage's sizes.
+  const json& mx = numbers["matrix"];
+  CHECK(r["matrix"] == json({mx["columns"], mx["rows"], mx["columns"], mx["rows"]}));
+  // The highlighted row is the texel the caption names.
+  CHECK(r["highlight"] == json({mx["row"], mx["row"], mx["row_texel"], mx["row_triangle"]}));
+  const std::string caption = r["caption"];
+  const std::string named = "row " + std::to_string(mx["row"].get<int>()) + " = texel (" +
+                            std::to_string(numbers["texel"]["i"].get<int>()) + ", " +
+                            std::to_string(numbers["texel"]["j"].get<int>()) + ") of triangle " +
+                            std::to_string(numbers["triangle"].get<int>());
+  INFO(caption);
+  CHECK(caption.find(named) != std::string::npos);
+  CHECK(numbers["texel"]["index"] == mx["row_texel"]);
+  // One frame per pass of the plan.
+  CHECK(r["passes"] == json({numbers["passes"], numbers["passes"]}));
+  // A screenshot of each step (the README shows two of them).
+  const fs::path shots = kOut / "screenshots";
+  fs::create_directories(shots);
+  for (int s = 1; s <= 9; ++s) {
+    const fs::path png = shots / (name + "-step-" + std::to_string(s) + ".png");
+    fs::remove(png);
+    chromium("--screenshot=" + png.string() + " --window-size=1200,900 'file://" +
+             fs::absolute(page / "index.html").string() + "?step=" + std::to_string(s) + "'");
+    INFO(png);
+    REQUIRE(fs::exists(png));
+    const lfm::Image img = lfm::read_image(png.string());
+    CHECK(img.width == 1200);
+    // Not blank: the step's pictures make many distinct grey levels.
+    std::array<int, 256> seen{};
+    for (std::size_t p = 0; p < img.pixels.size(); p += img.channels) ++seen[static_cast<int>(img.pixels[p] * 255 + 0.5)];
+    int levels = 0;
+    for (int c : seen) levels += c > 0;
+    CHECK(levels > 60);
+  }
+}
+
+lfm::ExplainOptions options(const std::string& input) {
+  lfm::ExplainOptions o;
+  o.input = input;
+  o.matrices_dir = kSource + "/cases/matrices";
+  o.threads = 2;
+  return o;
+}
+
+}  // namespace
+
+TEST_CASE("explain on the cube: the region matrix equals the whole mesh matrix bit for bit and the page shows it") {
+  const lfm::ExplainData d = lfm::explain_prepare(options(kSource + "/cases/cube.json"));
+  fs::create_directories(kOut);
+  lfm::write_explain_page(d, kOut / "cube");
+  // The same stages on the whole mesh (what lfm process runs).
+  lfm::Temporary capture(kOut / "cube-capture");
+  const lfm::PipelineInput in = lfm::read_input(kSource + "/cases/cube.json", capture.path(), 2, false);
+  lfm::ProcessOptions po;
+  po.resample.threads = 2;
+  po.factor.rank = d.rank;
+  lfm::ResampledLightField lf = lfm::resample_input(in, po.resample);
+  const lfm::LightFieldMatrix whole = lfm::light_field_matrix(lf, d.vertex);
+  REQUIRE(whole.row_count() == d.matrix.row_count());
+  REQUIRE(whole.column_count() == d.matrix.column_count());
+  CHECK(whole.columns == d.matrix.columns);
+  for (Eigen::Index r = 0; r < whole.row_count(); ++r) {
+    CHECK(whole.rows[r].triangle == d.region[d.matrix.rows[r].triangle]);
+    CHECK(whole.rows[r].texel == d.matrix.rows[r].texel);
+  }
+  for (int c = 0; c < 3; ++c) CHECK((whole.channel[c].array() == d.matrix.channel[c].array()).all());
+  const std::vector<lfm::MatrixRow> rows = lfm::matrix_rows(lf, d.vertex);
+  CHECK(rows[d.row].triangle == d.triangle);
+  CHECK(rows[d.row].texel == d.texel);
+  // The pass plan of the whole mesh's bundle has as many passes as the frames shown.
+  const lfm::Bundle b = lfm::bundle_light_field(lf, in, po);
+  CHECK(b.passes.size() == d.passes.size());
+  check_page(kOut / "cube", "cube");
+}
+
+TEST_CASE("explain on the bunny: lfm explain CASE prints its choice and writes a complete page") {
+  fs::create_directories(kOut);
+  const Run r = run(std::string(LFM_EXE) + " explain " + kSource + "/cases/bunny.json --out " +
+                    (kOut / "bunny").string() + " --threads 2");
+  INFO(r.out);
+  REQUIRE(r.status == 0);
+  CHECK(r.out.find("(default): seen fully unoccluded by") != std::string::npos);
+  const json numbers = json::parse(read_text(kOut / "bunny" / lfm::kExplainDataFile));
+  CHECK(numbers["default_triangle"] == true);
+  CHECK(numbers["size_class"] == 32);  // the largest class holding 1% of the bunny's triangles
+  CHECK(numbers["view_map"]["fallback"] == "delaunay");
+  check_page(kOut / "bunny", "bunny");
+}
+
+TEST_CASE("explain on a bundle renders its own pass plan and a damaged bundle says what is missing") {
+  fs::create_directories(kOut);
+  const fs::path bundle = kOut / "cube-bundle";
+  fs::remove_all(bundle);
+  const std::string exe = LFM_EXE;
+  REQUIRE(run(exe + " process " + kSource + "/cases/cube.json --out " + bundle.string() + " --threads 2").status == 0);
+  const Run ok = run(exe + " explain " + bundle.string() + " --out " + (kOut / "cube-from-bundle").string());
+  INFO(ok.out);
+  REQUIRE(ok.status == 0);
+  const json numbers = json::parse(read_text(kOut / "cube-from-bundle" / lfm::kExplainDataFile));
+  CHECK(numbers["bundle_is_input"] == true);
+  CHECK(numbers["passes"] == lfm::read_bundle(bundle, false, false).passes.size());
+  const json r = probe(kOut / "cube-from-bundle");
+  CHECK(r["passes"] == json({numbers["passes"], numbers["passes"]}));
+
+  // Damaged copies: each answered with the missing part and how to make it, and the output
+  // folder holds a page saying so (never a blank page).
+  auto damaged = [&](const std::string& tag, const std::function<void(const fs::path&)>& damage,
+                     const std::vector<std::string>& says) {
+    const fs::path copy = kOut / ("damaged-" + tag), page = kOut / ("damaged-" + tag + "-page");
+    fs::remove_all(copy);
+    fs::remove_all(page);
+    fs::copy(bundle, copy, fs::copy_options::recursive);
+    damage(copy);
+    const Run e = run(exe + " explain " + copy.string() + " --out " + page.string());
+    INFO(tag << ": " << e.out);
+    CHECK(e.status == 1);
+    const std::string html = read_text(page / "index.html");
+    for (const std::string& s : says) {
+      CHECK(e.out.find(s) != std::string::npos);
+      CHECK(html.find(s) != std::string::npos);
+    }
+  };
+  damaged("no-capture", [](const fs::path& b) { fs::remove_all(b / "capture"); },
+          {"capture/calibration.txt is missing", "--capture-dir", "lfm process CASE.json --out"});
+  damaged("no-photograph", [](const fs::path& b) { fs::remove(b / "capture/images/view_0003.png"); },
+          {"view_0003.png is missing", "--capture-dir"});
+  damaged("no-manifest", [](const fs::path& b) { fs::remove(b / "manifest.json"); },
+          {"manifest.json is missing", "lfm process CASE.json --out"});
+  damaged("old-version", [](const fs::path& b) {
+    json m = json::parse(read_text(b / "manifest.json"));
+    m["version"] = 0;
+    lfm::write_file_atomic(b / "manifest.json", m.dump());
+  }, {"damaged or was made by an older lfm", "lfm process CASE.json --out"});
+  damaged("no-atlas", [](const fs::path& b) { fs::remove(b / "view_0_pos.png"); },
+          {"view_0_pos.png", "lfm process CASE.json --out"});
+
+  // A missing input names the file and what the argument is.
+  const Run missing = run(exe + " explain " + (kOut / "no-such.json").string() + " --out " + (kOut / "no-page").string());
+  CHECK(missing.status == 1);
+  CHECK(missing.out.find("no-such.json: no such file or folder") != std::string::npos);
+  // A folder that is not an explain page is never replaced.
+  const Run refused = run(exe + " explain " + bundle.string() + " --out " + kSource + "/cases");
+  CHECK(refused.status == 1);
+  CHECK(refused.out.find("is left alone") != std::string::npos);
+  CHECK(fs::exists(kSource + "/cases/cube.json"));
+}
