@@ -9,7 +9,9 @@
 #include "ref/bundle/bundle.h"
 #include "ref/pipeline/pipeline.h"
 #include "ref/resampling/decomposition.h"
+#include "ref/resampling/view_resampling.h"
 #include "ref/tools/explain.h"
+#include "ref/tools/explain_steps.h"
 
 #include <doctest/doctest.h>
 #include <nlohmann/json.hpp>
@@ -17,7 +19,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -95,6 +100,20 @@ window.addEventListener('load', function () {
   r.matrix = [m.naturalWidth, m.naturalHeight, +m.dataset.cols, +m.dataset.rows];
   r.highlight = [+document.getElementById('mx-row').getAttribute('data-row'), +f.dataset.row, +f.dataset.texel, +f.dataset.triangle];
   r.caption = f.querySelector('figcaption').textContent;
+  // Step 2: W S A D and = turn and zoom the wireframe (the script redraws it).
+  window.lfmExplain.show(2);
+  var before = document.getElementById('wf-edges').getAttribute('d'), vb = document.getElementById('wireframe').getAttribute('viewBox');
+  key('d'); key('w'); key('=');
+  r.wire = [before !== document.getElementById('wf-edges').getAttribute('d'), vb !== document.getElementById('wireframe').getAttribute('viewBox')];
+  // Step 5: pointing at the matrix moves the highlight to the row and column under the pointer.
+  window.lfmExplain.show(5);
+  var box = document.getElementById('matrix-box').getBoundingClientRect();
+  document.getElementById('matrix-box').dispatchEvent(new MouseEvent('mousemove', { bubbles: true,
+    clientX: box.left + box.width * 0.3, clientY: box.top + box.height * 0.6 }));
+  r.hover = [+document.getElementById('mx-row').getAttribute('data-row'), +document.getElementById('mx-col').getAttribute('data-col'),
+             document.getElementById('mx-readout').textContent.split('\n')[0]];
+  window.lfmExplain.show(1);
+  r.errors = window.__errors;
   r.passes = [document.querySelectorAll('img.pass-frame').length, +document.getElementById('pass-frames').dataset.passes];
   var pre = document.createElement('pre');
   pre.id = 'probe';
@@ -107,6 +126,9 @@ json probe(const fs::path& page) {
   std::string html = read_text(page / "index.html");
   REQUIRE(html.find("</body>") != std::string::npos);
   html.insert(html.rfind("</body>"), kProbe);
+  // Errors anywhere in the page's script are collected from the start.
+  html.insert(html.find("<head>") + 6, "<script>window.__errors=[];window.addEventListener('error',"
+                                       "function(e){window.__errors.push(String(e.message));});</script>");
   lfm::write_file_atomic(page / "probe.html", html);
   const Run r = chromium("--dump-dom file://" + fs::absolute(page / "probe.html").string());
   fs::remove(page / "probe.html");
@@ -143,6 +165,14 @@ void check_page(const fs::path& page, const std::string& name) {
   CHECK(r["shown"] == json({1, 1, 1, 1, 1, 1, 1, 1, 1, 1}));
   CHECK(r["back"] == json({8, 7, 6, 5, 4, 3, 2, 1, 1}));
   CHECK(r["other"] == json({2, 3, 2, 7, 1, 1}));
+  CHECK(r["errors"] == json::array());
+  CHECK(r["wire"] == json({true, true}));
+  // Hovering: the point at 30% of the width and 60% of the height of the matrix picture.
+  const json& mxs = numbers["matrix"];
+  const int hover_row = static_cast<int>(0.6 * mxs["rows"].get<int>()), hover_col = static_cast<int>(0.3 * mxs["columns"].get<int>());
+  CHECK(std::abs(r["hover"][0].get<int>() - hover_row) <= 1);
+  CHECK(std::abs(r["hover"][1].get<int>() - hover_col) <= 1);
+  CHECK(r["hover"][2].get<std::string>().rfind("row " + std::to_string(r["hover"][0].get<int>()) + ": triangle ", 0) == 0);
   // The matrix picture is the matrix: columns x rows pixels, the stage's sizes.
   const json& mx = numbers["matrix"];
   CHECK(r["matrix"] == json({mx["columns"], mx["rows"], mx["columns"], mx["rows"]}));
@@ -288,4 +318,36 @@ TEST_CASE("explain on a bundle renders its own pass plan and a damaged bundle sa
   CHECK(refused.status == 1);
   CHECK(refused.out.find("is left alone") != std::string::npos);
   CHECK(fs::exists(kSource + "/cases/cube.json"));
+}
+
+TEST_CASE("explain step 4: the triangulation drawn is the one the view map blends came from") {
+  // Points like a vertex's view directions: a jittered spiral in the unit disk, one duplicate.
+  std::vector<int> views;
+  std::vector<Eigen::Vector2d> points;
+  for (int k = 0; k < 90; ++k) {
+    const double r = std::sqrt((k + 0.5) / 90) * 0.97, a = k * 2.399963229728653;
+    views.push_back(k);
+    points.push_back({r * std::cos(a), r * std::sin(a)});
+  }
+  points[40] = points[12];
+  const lfm::ViewMap m = lfm::build_view_map(views, points, 16);
+  REQUIRE(m.fallback == lfm::ViewMapFallback::delaunay);
+  const std::vector<std::array<int, 3>> tris = lfm::view_map_delaunay(points);
+  REQUIRE(!tris.empty());
+  int inside = 0;
+  for (const lfm::CellBlend& b : m.blends) {
+    std::array<int, 3> slots = b.slot;
+    if (slots[0] == slots[1] || slots[1] == slots[2] || slots[0] == slots[2]) continue;  // hull-edge blends
+    std::sort(slots.begin(), slots.end());
+    bool found = false;
+    for (std::array<int, 3> t : tris) {
+      std::sort(t.begin(), t.end());
+      found = found || t == slots;
+    }
+    CHECK(found);
+    ++inside;
+  }
+  CHECK(inside == m.cells_inside_hull);
+  for (const auto& t : tris)
+    for (int s : t) CHECK(s != 40);  // the duplicate point is dropped, as the stage drops it
 }

@@ -37,9 +37,10 @@ int run_explain(ExplainArgs a) {
     d = lfm::explain_prepare(a.o);
   } catch (const std::exception& e) {
     // Never a blank page: the folder says what went wrong too.
+    std::fprintf(stderr, "lfm: error: %s\n", e.what());
     if (lfm::write_explain_error_page(e.what(), a.out))
-      std::fprintf(stderr, "lfm explain: wrote %s/index.html with this message\n", a.out.c_str());
-    throw;
+      std::fprintf(stderr, "lfm explain: %s/index.html says the same\n", a.out.c_str());
+    return lfm::cli::kExitFailure;
   }
   lfm::write_explain_page(d, a.out);
   std::printf("triangle %d%s: %s\n", d.triangle, d.default_triangle ? " (default)" : "", d.why.c_str());

@@ -12,7 +12,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdarg>
 #include <cstdio>
 #include <limits>
 #include <memory>
@@ -378,6 +377,10 @@ ExplainData explain_prepare(const ExplainOptions& o) {
   d.texel_i = d.texel_j = static_cast<int>(std::lround((tex.size - 1) / 3.0));
   d.texel = texel_index(d.texel_i, d.texel_j, tex.size);
   d.matrix = light_field_matrix(d.lf, d.vertex);
+  if (d.matrix.column_count() == 0)
+    throw std::runtime_error("triangle " + std::to_string(d.triangle) + ": no view sees the whole ring of any of its "
+                             "vertices, so their view maps have no views and their matrices no columns (fallback "
+                             "no_views); choose another --triangle, or leave it out for a well-observed one");
   for (std::size_t k = 0; k < d.matrix.rows.size(); ++k)
     if (d.matrix.rows[k].triangle == d.sub_triangle && d.matrix.rows[k].texel == d.texel) d.row = static_cast<int>(k);
   d.column = cell_column(d);

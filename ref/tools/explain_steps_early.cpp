@@ -91,9 +91,16 @@ std::string step3(const ExplainData& d, Pictures& pics) {
                         S(side) + " " + S(side) + "\" preserveAspectRatio=\"none\"><polygon points=\"";
   for (const auto& p : px) overlay += num(p.x(), 7) + "," + num(p.y(), 7) + " ";
   overlay += "\" fill=\"none\" stroke=\"#ffd23f\" stroke-width=\"2\" vector-effect=\"non-scaling-stroke\"/>";
-  for (int k = 0; k < 3; ++k)
+  const Eigen::Vector2d mid = (px[0] + px[1] + px[2]) / 3;
+  for (int k = 0; k < 3; ++k) {
     overlay += "<circle cx=\"" + num(px[k].x(), 7) + "\" cy=\"" + num(px[k].y(), 7) + "\" r=\"" + num(3 / scale, 3) +
                "\" fill=\"#ffd23f\"/>";
+    // Corner numbers, 16 screen pixels outside the corner (the view box is in photograph pixels).
+    const Eigen::Vector2d at = px[k] + (px[k] - mid).normalized() * (16 / scale);
+    overlay += "<text x=\"" + num(at.x(), 7) + "\" y=\"" + num(at.y() + 5 / scale, 7) + "\" style=\"font-size:" +
+               num(15 / scale, 3) + "px;stroke-width:" + num(3 / scale, 3) + "px;fill:#000;text-anchor:middle\">" +
+               S(k) + "</text>";
+  }
   overlay += "</svg>";
   const int slot = tex.slot_of(lv);
   const PictureFile texture = pics.add("step3-texture", texture_picture(tex.texture(slot), Sz));
@@ -125,7 +132,7 @@ std::string step3(const ExplainData& d, Pictures& pics) {
   return "<p class=\"intro\">Every triangle is resampled onto a right isosceles triangle of S &times; S texels; S comes "
          "from the view where the triangle is largest, so no photograph's detail is lost.</p><div class=\"figs\">" +
          figure_html("<div class=\"stack\">" + img_html(photo, scale, "the triangle in its largest view") + overlay + "</div>",
-                     "Triangle " + S(d.triangle) + " (yellow) in <b>view " + S(lv) + ", where it is largest</b>: its longest "
+                     "Triangle " + S(d.triangle) + " (yellow, its corners numbered) in <b>view " + S(lv) + ", where it is largest</b>: its longest "
                      "projected edge is L = " + num(tex.longest_edge_px, 4) + " pixels (lens distortion included), the "
                      "largest over the " + S(tex.views.size()) + " views that see it. The photograph, " + S(side) + "&times;" +
                      S(side) + " pixels around it.",

@@ -343,9 +343,12 @@ std::string chart(const std::vector<Series>& series, const std::string& xlabel, 
     if (log_y && std::abs(e - std::round(e)) < 1e-9) label = "1e" + std::to_string(static_cast<int>(std::round(e)));
     s += text(l - 6, Y(v) + 4, label, "tick end") + line(l, Y(v), W - r, Y(v), "grid");
   }
+  double last = -1e300;
   for (int k = 0; k <= 4; ++k) {
-    const double xx = x0 + (x1 - x0) * k / 4;
-    s += text(X(xx), H - b + 16, num(std::round(xx), 4), "tick middle");
+    const double xx = std::round(x0 + (x1 - x0) * k / 4);
+    if (xx == last) continue;  // integer ticks only (indices, iterations)
+    last = xx;
+    s += text(X(xx), H - b + 16, num(xx, 4), "tick middle");
   }
   s += text((l + W - r) / 2, H - 6, xlabel, "small middle") +
        "<text transform=\"translate(14," + f1((t + H - b) / 2) + ") rotate(-90)\" class=\"small middle\">" +
@@ -391,7 +394,7 @@ std::string svg_trace(const ExplainData& d) {
           s.points.push_back({double(t.iteration), t.rel_error});
       series.push_back(std::move(s));
     }
-    return chart(series, "NMF sweep (HALS)", "relative error ||F - G H^T|| / ||F||", true, -1);
+    return chart(series, "NMF sweep (HALS)", "relative error", true, -1);
   }
   if (d.method == "power") {
     // Green channel: every term's Rayleigh quotient (the sigma estimate) by iteration.
