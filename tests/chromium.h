@@ -13,18 +13,21 @@
 
 namespace lfm::test {
 
+inline constexpr int kChromiumSeconds = 120;
+
 inline bool chromium_available() { return std::system("command -v chromium > /dev/null 2>&1") == 0; }
 
-// "chromium --headless ... ARGS URL"; returns stdout (the DOM with --dump-dom), status in *rc.
-inline std::string run_chromium(const std::string& args, const std::string& url, int* rc = nullptr) {
+// "chromium --headless ... ARGS [URL]" (at most kChromiumSeconds); returns stdout (the DOM
+// with --dump-dom), the exit status in *rc.
+inline std::string run_chromium(const std::string& args, const std::string& url = "", int* rc = nullptr) {
   static std::atomic<int> n{0};
   const std::filesystem::path profile = std::filesystem::temp_directory_path() /
       ("lfm-chromium-" + std::to_string(::getpid()) + "-" + std::to_string(n++));
   const std::string cmd =
-      "chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
+      "timeout " + std::to_string(kChromiumSeconds) + " chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
       "--disable-background-networking --disable-component-update --disable-sync "
-      "--enable-unsafe-swiftshader --user-data-dir='" + profile.string() + "' " + args + " '" + url +
-      "' 2>/dev/null";
+      "--enable-unsafe-swiftshader --hide-scrollbars --user-data-dir='" + profile.string() + "' " + args +
+      (url.empty() ? std::string() : " '" + url + "'") + " 2>/dev/null";
   std::string out;
   if (FILE* p = ::popen(cmd.c_str(), "r")) {
     char buf[1 << 16];
