@@ -196,23 +196,42 @@ TEST_CASE("write_bundle: the manifest comes last, so a folder with a manifest is
     CHECK(e.find("manifest.json") != std::string::npos);
     CHECK(e.find("cannot open") != std::string::npos);
   }
-  SUBCASE("a write that fails part way leaves no manifest") {
-    // The last atlas cannot be written (a folder has its name): the write fails after the
-    // first atlases, before the manifest.
-    fs::create_directories(dir / "view_1_neg.png");
-    CHECK_THROWS(lfm::write_bundle(b, dir, false));
-    CHECK(fs::exists(dir / "surface_0_pos.png"));
-    CHECK_FALSE(fs::exists(dir / lfm::kBundleManifest));
-    CHECK(read_error(dir).find("manifest.json") != std::string::npos);
-  }
-  SUBCASE("a failed rewrite of a bundle does not leave the old manifest over new atlases") {
-    // Bundle one (K = 1) is complete; bundle two (K = 2, other data, same layout) replaces
-    // term 0's atlases and then fails on term 1's: the old manifest must not describe them.
+  SUBCASE("a write that fails part way leaves the old bundle as it was, and no temporary") {
+    // Bundle one (K = 1) is complete; bundle two cannot write its last atlas (its name points
+    // into a folder that does not exist): the new bundle is built beside the old one and only
+    // swapped in when complete, so the old one stays whole.
     const lfm::Bundle one = make_bundle(1, 77);
     lfm::write_bundle(one, dir, false);
-    REQUIRE(lfm::read_bundle(dir).rank == 1);
-    fs::create_directories(dir / "surface_1_pos.png");
-    CHECK_THROWS(lfm::write_bundle(b, dir, false));
+    lfm::Bundle two = b;
+    two.terms.back().view[1].file = "no_such_folder/view.png";
+    CHECK_THROWS(lfm::write_bundle(two, dir, false));
+    CHECK(lfm::read_bundle(dir).rank == 1);
+    for (const auto& e : fs::directory_iterator(dir.parent_path()))
+      CHECK(e.path().filename().string().rfind(dir.filename().string() + ".tmp.", 0) != 0);
+  }
+  SUBCASE("a bundle rewritten with fewer terms leaves none of the old atlases; capture/ is kept") {
+    lfm::write_bundle(b, dir, false);
+    REQUIRE(fs::exists(dir / "surface_1_pos.png"));
+    fs::create_directories(dir / lfm::kBundleCaptureFolder);
+    lfm::write_file_atomic(dir / lfm::kBundleCaptureFolder / "calibration.txt", "kept");
+    lfm::write_bundle(make_bundle(1, 77), dir, false);
+    CHECK(lfm::read_bundle(dir).rank == 1);
+    CHECK_FALSE(fs::exists(dir / "surface_1_pos.png"));
+    CHECK(lfm::read_file(dir / lfm::kBundleCaptureFolder / "calibration.txt") == "kept");
+  }
+  SUBCASE("a folder holding other files is refused and left as it was") {
+    fs::create_directories(dir);
+    lfm::write_file_atomic(dir / "notes.txt", "mine");
+    const std::string e = [&] {
+      try {
+        lfm::write_bundle(b, dir, false);
+      } catch (const std::runtime_error& ex) {
+        return std::string(ex.what());
+      }
+      return std::string();
+    }();
+    CHECK(e.find("notes.txt") != std::string::npos);
+    CHECK(lfm::read_file(dir / "notes.txt") == "mine");
     CHECK_FALSE(fs::exists(dir / lfm::kBundleManifest));
   }
   SUBCASE("a bundle rewritten without float atlases leaves none of the old ones") {

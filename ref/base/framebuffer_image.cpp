@@ -1,5 +1,7 @@
 #include "ref/base/framebuffer_image.h"
 
+#include <algorithm>
+
 namespace lfm {
 
 ImageU8 bottom_up_rgba_to_image(int width, int height, const std::uint8_t* rgba, bool rgb_only) {
@@ -19,6 +21,18 @@ ImageU8 bottom_up_rgba_to_image(int width, int height, const std::uint8_t* rgba,
 
 ImageU8 framebuffer_to_image(const raster::Framebuffer& fb, bool rgb_only) {
   return bottom_up_rgba_to_image(fb.width, fb.height, fb.color.data(), rgb_only);
+}
+
+ImageU8 framebuffer_writes_to_image(const raster::Framebuffer& fb) {
+  ImageU8 img;
+  img.width = fb.width;
+  img.height = fb.height;
+  img.channels = 1;
+  img.pixels.resize(static_cast<std::size_t>(fb.width) * fb.height);
+  for (int y = 0; y < fb.height; ++y)
+    std::copy_n(fb.writes.begin() + static_cast<std::ptrdiff_t>(fb.height - 1 - y) * fb.width,
+                fb.width, img.pixels.begin() + static_cast<std::ptrdiff_t>(y) * fb.width);
+  return img;
 }
 
 }  // namespace lfm

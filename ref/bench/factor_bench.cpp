@@ -4,6 +4,8 @@
 #include "ref/factorization/factorization.h"
 #include "ref/tools/stability.h"
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <chrono>
 
@@ -88,6 +90,44 @@ std::vector<FactorBenchRun> run_factor_bench(const FactorBenchOptions& opts) {
     }
   }
   return runs;
+}
+
+nlohmann::json factor_bench_json(const std::vector<FactorBenchRun>& runs, int repetitions) {
+  using nlohmann::json;
+  json arr = json::array();
+  for (const FactorBenchRun& r : runs) {
+    json j = {{"method", r.method}, {"solver", r.solver}, {"rows", r.rows},
+              {"cols", r.cols}, {"rank", r.rank}, {"seconds", r.seconds},
+              {"gflops", r.gflops}, {"ratio_to_dense", r.ratio_to_dense},
+              {"rel_error", r.rel_error}, {"bound", r.bound},
+              {"iterations", r.iterations}, {"converged", r.converged},
+              {"fallback", r.fallback}};
+    if (r.method == "nmf") {
+      j["seconds_to_1pct"] = r.seconds_to_1pct;
+      j["ratio_1pct_to_fast_svd"] = r.ratio_1pct_to_fast_svd;
+    }
+    arr.push_back(std::move(j));
+  }
+  return {{"bench", "factor"}, {"repetitions", repetitions}, {"runs", std::move(arr)}};
+}
+
+Chart factor_bench_chart(const std::vector<FactorBenchRun>& runs) {
+  Chart c;
+  c.title = "lfm bench factor: relative error against time (median of repetitions)";
+  std::vector<std::pair<int, int>> sizes;
+  for (const FactorBenchRun& r : runs)
+    if (std::find(sizes.begin(), sizes.end(), std::make_pair(r.rows, r.cols)) == sizes.end())
+      sizes.emplace_back(r.rows, r.cols);
+  for (const auto& [rows, cols] : sizes) {
+    ChartPanel panel{std::to_string(rows) + " x " + std::to_string(cols), "seconds (log)",
+                     "relative error", true, false, {}};
+    for (const FactorBenchRun& r : runs)
+      if (r.rows == rows && r.cols == cols)
+        series_named(panel, r.method + "/" + r.solver)
+            .points.push_back({std::max(r.seconds, 1e-9), r.rel_error, "K=" + std::to_string(r.rank)});
+    c.panels.push_back(panel);
+  }
+  return c;
 }
 
 }  // namespace lfm::factor

@@ -4,6 +4,10 @@
 // ::flops) and the ratio to the dense BDCSVD time. Speed lives here, never in timed tests.
 #pragma once
 
+#include "ref/base/chart.h"
+
+#include <nlohmann/json_fwd.hpp>
+
 #include <functional>
 #include <string>
 #include <utility>
@@ -35,5 +39,14 @@ struct FactorBenchOptions {
 };
 
 std::vector<FactorBenchRun> run_factor_bench(const FactorBenchOptions& opts);
+
+// `lfm bench factor --json`: {"bench": "factor", "repetitions", "runs": [one object per run;
+// nmf runs add seconds_to_1pct and ratio_1pct_to_fast_svd]}.
+nlohmann::json factor_bench_json(const std::vector<FactorBenchRun>& runs, int repetitions);
+
+// `lfm bench factor --chart`: per matrix size, every method's relative error against its
+// seconds, one line per method and solver through the ranks K (an exact method's points lie on
+// the Eckart-Young bound, so the lines show mostly what each costs to get there).
+Chart factor_bench_chart(const std::vector<FactorBenchRun>& runs);
 
 }  // namespace lfm::factor

@@ -5,7 +5,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "raster/atomic_file.h"
+
+#include <algorithm>
 #include <cmath>
+#include <regex>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -138,12 +142,47 @@ Atlas read_atlas(const Reader& rd, const json& name, const std::string& field, c
   return a;
 }
 
+// `dir` without a trailing separator ("out/" -> "out"): Temporary puts its folder beside it.
+fs::path folder_name(const fs::path& dir) {
+  fs::path d = dir.lexically_normal();
+  if (!d.has_filename() && d.has_parent_path()) d = d.parent_path();
+  return d;
+}
+
+bool bundle_entry(const std::string& name, bool is_dir) {
+  if (name.find(".tmp.") != std::string::npos) return true;  // an lfm temporary, left by a crash
+  if (is_dir) return name == "float" || name == kBundleCaptureFolder;
+  if (name == kBundleManifest) return true;
+  static const std::regex atlas(R"((surface|view)_[0-9]+_(pos|neg)\.png)");
+  return std::regex_match(name, atlas);
+}
+
 }  // namespace
 
-void write_bundle(const Bundle& b, const fs::path& dir, bool float_atlases) {
-  fs::create_directories(dir);
-  fs::remove(dir / kBundleManifest);  // first: a failed rewrite must not leave the old one
-  if (float_atlases) fs::create_directories(dir / "float"); else fs::remove_all(dir / "float");
+void check_bundle_folder(const fs::path& dir_in) {
+  const fs::path dir = folder_name(dir_in);
+  std::error_code ec;
+  if (!fs::exists(dir, ec)) return;
+  if (!fs::is_directory(dir, ec))
+    throw std::runtime_error(dir.string() + " is a file, not a bundle folder; give --out a folder");
+  const fs::path here = fs::weakly_canonical(fs::current_path(ec));
+  const fs::path target = fs::weakly_canonical(dir, ec);
+  if (std::mismatch(target.begin(), target.end(), here.begin(), here.end()).first == target.end())
+    throw std::runtime_error(dir.string() + " is the current folder or holds it; a bundle folder "
+                             "is replaced whole, so give --out a folder of its own");
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    if (!bundle_entry(name, e.is_directory()))
+      throw std::runtime_error(dir.string() + " holds " + name + ", which is not part of a bundle; "
+                               "a bundle folder is replaced whole, so give a new or empty folder "
+                               "(or move " + name + " away)");
+  }
+}
+
+namespace {
+
+void write_bundle_files(const Bundle& b, const fs::path& dir, bool float_atlases) {
+  if (float_atlases) fs::create_directories(dir / "float");
   json terms = json::array();
   for (const BundleTerm& t : b.terms) {
     for (int s = 0; s < 2; ++s) {
@@ -220,6 +259,28 @@ void write_bundle(const Bundle& b, const fs::path& dir, bool float_atlases) {
         {"clamped_extrapolated", b.clamped_extrapolated}}},
   };
   write_file_atomic((dir / kBundleManifest).string(), m.dump(1) + "\n");
+}
+
+}  // namespace
+
+void write_bundle(const Bundle& b, const fs::path& dir_in, bool float_atlases) {
+  const fs::path dir = folder_name(dir_in);
+  check_bundle_folder(dir);
+  if (dir.has_parent_path()) fs::create_directories(dir.parent_path());
+  Temporary staging(dir);  // the new bundle, built beside the old one and swapped in whole
+  fs::create_directories(staging.path());
+  write_bundle_files(b, staging.path(), float_atlases);
+  // The capture a run of `lfm process` made into DIR/capture moves into the new folder.
+  const fs::path capture = dir / kBundleCaptureFolder, moved = staging.path() / kBundleCaptureFolder;
+  const bool carry = fs::is_directory(capture);
+  if (carry) fs::rename(capture, moved);
+  try {
+    staging.commit();
+  } catch (...) {
+    std::error_code ec;
+    if (carry) fs::rename(moved, capture, ec);
+    throw;
+  }
 }
 
 Bundle read_bundle(const fs::path& dir, bool load_float, bool load_texels) {
@@ -398,6 +459,15 @@ Bundle read_bundle(const fs::path& dir, bool load_float, bool load_texels) {
       for (int k = 0; k < 9; ++k) v.R(k / 3, k % 3) = rd.number(r[k], f + ".rotation");
       const json& t = rd.array(rd.get(cams[i], "translation", f + "."), f + ".translation", 3);
       for (int k = 0; k < 3; ++k) v.t[k] = rd.number(t[k], f + ".translation");
+      // The calibration reader's rule (calibration.h camera_problem): a camera the renderer
+      // cannot use is refused here, naming it, rather than drawn as garbage.
+      if (auto p = camera_problem(v)) {
+        const char* key = p->part == CameraPart::focal ? ".fx"
+                          : p->part == CameraPart::size ? ".width"
+                          : p->part == CameraPart::translation ? ".translation"
+                                                               : ".rotation";
+        rd.fail(f + key, "camera '" + c.name + "': " + p->what);
+      }
       b.cameras.push_back(c);
     }
   }
@@ -420,6 +490,31 @@ const CameraView& bundle_camera(const Bundle& b, const std::string& name) {
   throw std::runtime_error("bundle has no camera '" + name + "' (it has: " +
                            (names.empty() ? std::string("none") : names) +
                            "); use --look-at for any other view");
+}
+
+int term_pass_count(const Bundle& b) {
+  int term_passes = 0;
+  for (const auto& p : b.passes) term_passes += p.kind == BundlePass::Kind::term;
+  return term_passes;
+}
+
+json bundle_summary_json(const Bundle& b) {
+  json scales = json::array();
+  for (const auto& t : b.terms) scales.push_back(t.rgb_scale);
+  return {{"name", b.name},
+          {"method", b.method},
+          {"rank", b.rank},
+          {"partition", b.partition},
+          {"triangles", b.mesh.triangles.size()},
+          {"owners", b.frames.size()},
+          {"surface_atlas", {b.surface_atlas_width, b.surface_atlas_height}},
+          {"view_atlas", {b.view_atlas_width, b.view_atlas_height}},
+          {"passes", b.passes.size()},
+          {"term_passes", term_pass_count(b)},
+          {"rgb_scales", scales},
+          {"factor_rel_error", b.factor_rel_error},
+          {"clamped_values", b.clamped_values},
+          {"clamped_extrapolated", b.clamped_extrapolated}};
 }
 
 }  // namespace lfm

@@ -28,6 +28,7 @@
 #include "ref/scene/mesh.h"
 
 #include <Eigen/Core>
+#include <nlohmann/json_fwd.hpp>
 
 #include <array>
 #include <cstdint>
@@ -104,14 +105,33 @@ struct Bundle {
   int clamped_extrapolated = 0;     // hypotenuse-extrapolated texels clipped (tiling.h)
 };
 
-// Writes BUNDLE as described above (creates the folder; files already there are replaced).
-// float_atlases: also write float/*.exr.
+// The folder `lfm process` captures a case into by default (pipeline.h default_capture_dir):
+// not part of the bundle, and kept when the bundle is rewritten.
+inline constexpr const char* kBundleCaptureFolder = "capture";
+
+// Writes BUNDLE as described above. The new bundle is built in a temporary folder beside
+// `dir` and swapped in whole (raster/atomic_file.h Temporary), so `dir` holds the old bundle
+// or the new one, never a mix: nothing of an old bundle (atlases of terms the new one does not
+// have, float/) survives, except its capture/ folder, which moves into the new one.
+// float_atlases: also write float/*.exr. Throws, touching nothing, when `dir` holds files that
+// are not a bundle's (check_bundle_folder).
 void write_bundle(const Bundle& b, const std::filesystem::path& dir, bool float_atlases);
+// Throws std::runtime_error naming the entry when `dir` exists and is not replaceable by
+// write_bundle: not a folder, the current folder (or one above it), or holding anything but
+// manifest.json, surface_*/view_* atlases, float/, capture/ and lfm temporaries (*.tmp.*).
+void check_bundle_folder(const std::filesystem::path& dir);
 // Reads a bundle, validating every count, index and reference; throws std::runtime_error
 // naming the file and the field. load_float: read float/*.exr too (throws if absent).
 // load_texels false: atlases get their file names and sizes but no texels (the files must
 // exist; they are not decoded), for users of the geometry and the plan only (verify's map).
 Bundle read_bundle(const std::filesystem::path& dir, bool load_float = false, bool load_texels = true);
+
+// What `lfm process --json` and `lfm bench process` report of a bundle: {"name", "method",
+// "rank", "partition", "triangles", "owners", "surface_atlas", "view_atlas", "passes",
+// "term_passes", "rgb_scales", "factor_rel_error", "clamped_values", "clamped_extrapolated"}.
+nlohmann::json bundle_summary_json(const Bundle& b);
+// The number of term passes of the plan (every pass but the depth pre-pass).
+int term_pass_count(const Bundle& b);
 
 // Bundle camera by name; throws listing the names.
 const CameraView& bundle_camera(const Bundle& b, const std::string& name);

@@ -1,4 +1,8 @@
-// lfm capture / truth / visibility / bench capture: the emulated scanner and visibility stage.
+// lfm capture / truth / visibility / bench capture: the emulated scanner and visibility stage
+// (ref/scanner/capture.h, ref/resampling/visibility.h; the benchmark is
+// ref/bench/pipeline_bench.h's).
+#include "ref/base/progress.h"
+#include "ref/bench/pipeline_bench.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
 #include "ref/pipeline/pipeline.h"
@@ -10,45 +14,14 @@
 #include "ref/scene/mesh.h"
 
 #include <nlohmann/json.hpp>
-#include <sys/resource.h>
-#include <unistd.h>
 
-#include <chrono>
 #include <cstdio>
-#include <filesystem>
 #include <iostream>
 #include <memory>
-#include <thread>
 
 namespace {
 
-namespace fs = std::filesystem;
-
 using lfm::cli::default_threads;
-using lfm::cli::peak_rss_mb;
-
-// A capture folder (mesh.obj + calibration.txt) or a case file (its mesh and rig cameras).
-lfm::PipelineInput load_input(const std::string& path) {
-  return lfm::is_case_file(path) ? lfm::case_geometry(lfm::read_case(path)) : lfm::read_capture(path);
-}
-
-nlohmann::json stats_json(const lfm::Visibility& vis) {
-  const lfm::VisibilityStats s = lfm::visibility_stats(vis);
-  nlohmann::json j;
-  j["views"] = vis.views;
-  j["triangles"] = vis.triangles;
-  j["triangles_per_view"] = {{"min", s.min_per_view}, {"max", s.max_per_view},
-                             {"mean", s.mean_per_view}, {"counts", vis.triangles_per_view()}};
-  nlohmann::json hist = nlohmann::json::array();
-  for (std::size_t i = 0; i < s.histogram_counts.size(); ++i)
-    hist.push_back({{"views_from", s.histogram_edges[i]},
-                    {"views_to", s.histogram_edges[i + 1] - 1},
-                    {"triangles", s.histogram_counts[i]}});
-  j["views_per_triangle"] = {{"min", s.min_per_triangle},   {"max", s.max_per_triangle},
-                             {"mean", s.mean_per_triangle}, {"unseen", s.triangles_unseen},
-                             {"histogram", hist},           {"counts", vis.views_per_triangle()}};
-  return j;
-}
 
 void print_stats(const lfm::Visibility& vis) {
   const lfm::VisibilityStats s = lfm::visibility_stats(vis);
@@ -79,12 +52,12 @@ const lfm::cli::Command capture_cmd{
       app.add_option("CASE", o->case_file, "case file (cases/*.json)")->required();
       app.add_option("--out", o->out, "output folder (created)")->required();
       app.add_option("--threads", o->threads, "worker threads (output does not depend on it)")
-          ->check(CLI::PositiveNumber);
+          ->check(lfm::cli::kThreadsCheck);
       app.add_flag("--json", o->json, "print one JSON object with the counts and time");
       return [o] {
         const lfm::Case c = lfm::read_case(o->case_file);
         const lfm::CaptureStats st =
-            lfm::capture(c, o->out, o->threads, lfm::cli::progress_enabled());
+            lfm::capture(c, o->out, o->threads, lfm::stderr_is_terminal());
         if (o->json)
           std::cout << nlohmann::json{{"case", c.name}, {"out", o->out}, {"views", st.views},
                                       {"capture_s", st.seconds}}
@@ -131,18 +104,18 @@ const lfm::cli::Command visibility_cmd{
       auto o = std::make_shared<VisOpts>();
       app.add_option("INPUT", o->input, "capture folder (mesh.obj, calibration.txt) or case file")
           ->required();
-      app.add_option("--threads", o->threads, "worker threads")->check(CLI::PositiveNumber);
+      app.add_option("--threads", o->threads, "worker threads")->check(lfm::cli::kThreadsCheck);
       app.add_flag("--json", o->json, "print one JSON object");
       app.add_flag("--no-exact-rays", o->no_rays, "skip rule 4b (AABB-tree rays), depth buffer only");
       return [o] {
-        const lfm::PipelineInput in = load_input(o->input);
+        const lfm::PipelineInput in = lfm::read_geometry(o->input);
         lfm::VisibilityOptions opt;
         opt.threads = o->threads;
         opt.exact_rays = !o->no_rays;
-        opt.progress = lfm::cli::progress_enabled();
+        opt.progress = lfm::stderr_is_terminal();
         const lfm::Visibility vis = lfm::CalcVisibility(in.mesh, in.frames, in.calibration, opt);
         if (o->json)
-          std::cout << stats_json(vis).dump() << "\n";
+          std::cout << lfm::visibility_stats_json(vis).dump() << "\n";
         else
           print_stats(vis);
         return lfm::cli::kExitOk;
@@ -160,49 +133,25 @@ const lfm::cli::Command bench_capture_cmd{
     [](CLI::App& app) -> lfm::cli::Command::Action {
       auto o = std::make_shared<BenchOpts>();
       app.add_option("--case", o->case_file, "case file")->capture_default_str();
-      app.add_option("--threads", o->threads, "worker threads")->check(CLI::PositiveNumber);
+      app.add_option("--threads", o->threads, "worker threads")->check(lfm::cli::kThreadsCheck);
       app.add_option("--out", o->out, "capture folder to write and keep (default: a temporary one)");
       app.add_flag("--json", o->json, "print one JSON object");
       return [o] {
-        const lfm::Case c = lfm::read_case(o->case_file);
-        const bool temporary = o->out.empty();
-        const fs::path dir = temporary ? fs::temp_directory_path() /
-                                             ("lfm_bench_capture_" + std::to_string(::getpid()))
-                                       : fs::path(o->out);
-        lfm::StageTimes times;
-        const lfm::PipelineInput in =
-            lfm::capture_case(c, dir, o->threads, lfm::cli::progress_enabled(), &times);
-        const auto t0 = std::chrono::steady_clock::now();
-        lfm::VisibilityOptions opt;
-        opt.threads = o->threads;
-        opt.progress = lfm::cli::progress_enabled();
-        const lfm::Visibility vis = lfm::CalcVisibility(in.mesh, in.frames, in.calibration, opt);
-        const double vis_s =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        if (temporary) {
-          std::error_code ec;
-          fs::remove_all(dir, ec);
-        }
-        const lfm::VisibilityStats s = lfm::visibility_stats(vis);
-        const double peak = peak_rss_mb();
+        lfm::bench::CaptureBenchOptions bo;
+        bo.case_file = o->case_file;
+        bo.threads = o->threads;
+        bo.out = o->out;
+        bo.progress = lfm::stderr_is_terminal();
+        const nlohmann::json j = lfm::bench::run_capture_bench(bo);
         if (o->json) {
-          std::cout << nlohmann::json{{"case", c.name},
-                                      {"views", static_cast<int>(in.calibration.views.size())},
-                                      {"triangles", vis.triangles},
-                                      {"width", c.rig.width},
-                                      {"height", c.rig.height},
-                                      {"threads", o->threads},
-                                      {"capture_s", times.capture_s},
-                                      {"visibility_s", vis_s},
-                                      {"peak_mb", peak},
-                                      {"mean_views_per_triangle", s.mean_per_triangle},
-                                      {"mean_triangles_per_view", s.mean_per_view}}
-                           .dump()
-                    << "\n";
+          std::cout << j.dump() << "\n";
         } else {
-          std::printf("%s: %d views %dx%d, %d triangles, %d threads\n", c.name.c_str(), static_cast<int>(in.calibration.views.size()),
-                      c.rig.width, c.rig.height, vis.triangles, o->threads);
-          std::printf("capture_s %.3f\nvisibility_s %.3f\npeak_mb %.1f\n", times.capture_s, vis_s, peak);
+          std::printf("%s: %d views %dx%d, %d triangles, %d threads\n",
+                      j["case"].get<std::string>().c_str(), j["views"].get<int>(),
+                      j["width"].get<int>(), j["height"].get<int>(), j["triangles"].get<int>(),
+                      o->threads);
+          std::printf("capture_s %.3f\nvisibility_s %.3f\npeak_mb %.1f\n", j["capture_s"].get<double>(),
+                      j["visibility_s"].get<double>(), j["peak_mb"].get<double>());
         }
         return lfm::cli::kExitOk;
       };

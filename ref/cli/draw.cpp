@@ -7,6 +7,7 @@
 #include "raster/profile.h"
 #include "ref/base/framebuffer_image.h"
 #include "ref/base/image_io.h"
+#include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
 
 #include <nlohmann/json.hpp>
@@ -38,21 +39,8 @@ void require_png(const std::string& option, const std::string& path) {
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   if (ext != ".png")
-    throw std::invalid_argument(option + " " + path +
-                                ": must name a .png file (8-bit lossless: the pixels are exact)");
-}
-
-// The fragment counts as a one-channel image, row 0 = top.
-lfm::ImageU8 writes_image(const lfm::raster::Framebuffer& fb) {
-  lfm::ImageU8 img;
-  img.width = fb.width;
-  img.height = fb.height;
-  img.channels = 1;
-  img.pixels.resize(static_cast<std::size_t>(fb.width) * fb.height);
-  for (int y = 0; y < fb.height; ++y)
-    std::copy_n(fb.writes.begin() + static_cast<std::ptrdiff_t>(fb.height - 1 - y) * fb.width,
-                fb.width, img.pixels.begin() + static_cast<std::ptrdiff_t>(y) * fb.width);
-  return img;
+    throw lfm::cli::UsageError(option + " " + path +
+                               ": must name a .png file (8-bit lossless: the pixels are exact)");
 }
 
 const lfm::cli::Command reg{
@@ -68,7 +56,7 @@ const lfm::cli::Command reg{
       app.add_option("--executor", o->executor, "raster executor")
           ->check(CLI::IsMember({"plain", "fused"}))->capture_default_str();
       app.add_option("--threads", o->threads, "raster threads (0: all cores)")
-          ->capture_default_str()->check(CLI::NonNegativeNumber);
+          ->capture_default_str()->check(lfm::cli::kRasterThreadsCheck);
       app.add_option("--out", o->out, "the frame: RGB8 PNG, top row first, alpha dropped")
           ->required();
       app.add_option("--writes", o->writes,
@@ -78,14 +66,14 @@ const lfm::cli::Command reg{
         using namespace lfm;
         require_png("--out", o->out);
         if (!o->writes.empty()) require_png("--writes", o->writes);
-        const raster::Profile profile = raster::parse_profile(o->profile);
+        const raster::Profile profile = cli::option_value("--profile", [&] { return raster::parse_profile(o->profile); });
         const raster::DrawList list = raster::read_draw_list(o->file);
         raster::ExecuteOptions options;
         options.executor = o->executor == "plain" ? raster::Executor::plain : raster::Executor::fused;
         options.threads = o->threads;
         const raster::Framebuffer fb = raster::execute(list, profile, options);
         write_image(o->out, framebuffer_to_image(fb, true));
-        if (!o->writes.empty()) write_image(o->writes, writes_image(fb));
+        if (!o->writes.empty()) write_image(o->writes, framebuffer_writes_to_image(fb));
         std::int64_t covered = 0;
         for (std::uint8_t w : fb.writes) covered += w != 0;
         if (o->json) {

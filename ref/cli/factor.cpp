@@ -1,9 +1,14 @@
 // `lfm factor` (one matrix, step by step), `lfm stability` (the stability map) and
-// `lfm bench factor`. Thin: parsing and printing only; the methods live in ref/factor*.cpp.
+// `lfm bench factor`. Thin: parsing and printing only; the methods live in
+// ref/factorization/, their JSON in ref/factorization/factor_json.h, the sweep in
+// ref/tools/stability.h and the benchmark in ref/bench/factor_bench.h.
 #include "ref/base/chart.h"
 #include "ref/base/matrix_io.h"
 #include "ref/bench/factor_bench.h"
+#include "ref/base/progress.h"
+#include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
+#include "ref/factorization/factor_json.h"
 #include "ref/factorization/factorization.h"
 #include "ref/resampling/resample_io.h"
 #include "ref/tools/stability.h"
@@ -50,22 +55,6 @@ std::string vector_text(const Eigen::VectorXd& v) {
   return s + "]";
 }
 
-json rows_json(const Eigen::MatrixXd& m) {
-  json rows = json::array();
-  for (Eigen::Index i = 0; i < m.rows(); ++i) {
-    json row = json::array();
-    for (Eigen::Index j = 0; j < m.cols(); ++j) row.push_back(m(i, j));
-    rows.push_back(std::move(row));
-  }
-  return rows;
-}
-
-json vec_json(const Eigen::VectorXd& v) {
-  json a = json::array();
-  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v(i));
-  return a;
-}
-
 // One trace step, as text for people.
 void print_step(const TraceStep& s) {
   switch (s.kind) {
@@ -100,31 +89,6 @@ void print_step(const TraceStep& s) {
   }
 }
 
-json step_json(const TraceStep& s) {
-  json j;
-  switch (s.kind) {
-    case TraceStep::Kind::svd_result:
-      j = {{"kind", "svd"}, {"singular_values", vec_json(s.values)},
-           {"u", rows_json(s.surface)}, {"v", rows_json(s.view)}};
-      break;
-    case TraceStep::Kind::power_step:
-    case TraceStep::Kind::power_term:
-      j = {{"kind", s.kind == TraceStep::Kind::power_step ? "power_step" : "power_term"},
-           {"term", s.term + 1}, {"iteration", s.iteration}, {"rayleigh", s.rayleigh},
-           {"change", s.change}, {"v", vec_json(s.vector)}};
-      if (s.kind == TraceStep::Kind::power_term) j["rel_error"] = s.rel_error;
-      break;
-    case TraceStep::Kind::nmf_init:
-    case TraceStep::Kind::nmf_step:
-      j = {{"kind", s.kind == TraceStep::Kind::nmf_init ? "nmf_init" : "nmf_step"},
-           {"iteration", s.iteration}, {"rel_error", s.rel_error}, {"decrease", s.change},
-           {"w", rows_json(s.surface)}, {"h", rows_json(s.view)}};
-      break;
-    case TraceStep::Kind::note: j = {{"kind", "note"}, {"text", s.text}}; break;
-  }
-  return j;
-}
-
 struct FactorArgs {
   std::string file, method = "svd", solver = "fast", init = "nndsvd", nmf_algo = "hals";
   int rank = 1, max_iter = 0, channel = 0;
@@ -144,19 +108,20 @@ std::string shown(const Eigen::MatrixXd& m) {
 int run_factor(const FactorArgs& args) {
   // A text matrix, or one channel of a light-field matrix file (.lfmat, lfm resample
   // --keep-intermediate).
-  const Eigen::MatrixXd a = lfm::read_matrix_for_factor(args.file, args.channel);
+  using lfm::cli::option_value;
   FactorOptions o;
-  o.method = parse_method(args.method);
-  o.solver = parse_solver(args.solver);
-  o.nmf_init = parse_nmf_init(args.init);
-  o.nmf_algo = parse_nmf_algo(args.nmf_algo);
+  o.method = option_value("--method", [&] { return parse_method(args.method); });
+  o.solver = option_value("--solver", [&] { return parse_solver(args.solver); });
+  o.nmf_init = option_value("--init", [&] { return parse_nmf_init(args.init); });
+  o.nmf_algo = option_value("--nmf-algo", [&] { return parse_nmf_algo(args.nmf_algo); });
+  const Eigen::MatrixXd a = lfm::read_matrix_for_factor(args.file, args.channel);
   o.rank = args.rank;
   o.max_iter = args.max_iter;
   o.tol = args.tol;
   json trace = json::array();
   if (args.trace) {
     if (args.json)
-      o.trace = [&](const TraceStep& s) { trace.push_back(step_json(s)); };
+      o.trace = [&](const TraceStep& s) { trace.push_back(trace_step_json(s)); };
     else
       o.trace = print_step;
   }
@@ -168,25 +133,7 @@ int run_factor(const FactorArgs& args) {
   const Eigen::MatrixXd rec = f.reconstruction();
   const FactorDiagnostics& d = f.diag;
   if (args.json) {
-    json j = {{"file", args.file},
-              {"rows", a.rows()},
-              {"cols", a.cols()},
-              {"method", d.method},
-              {"solver", d.solver},
-              {"rank", d.rank},
-              {"iterations", d.iterations},
-              {"term_iterations", d.term_iterations},
-              {"converged", d.converged},
-              {"fallback", d.fallback},
-              {"note", d.note},
-              {"rel_error", d.rel_error},
-              {"bound", d.eckart_young_bound},
-              {"term_energy", f.term_energy},
-              {"singular_values", vec_json(d.singular_values)},
-              {"sign_rule", kSignRule},
-              {"surface", rows_json(f.surface)},
-              {"view", rows_json(f.view)},
-              {"reconstruction", rows_json(rec)}};
+    json j = factorization_json(args.file, a, f);
     if (args.trace) j["trace"] = std::move(trace);
     std::cout << j.dump(2) << "\n";
     return lfm::cli::kExitOk;
@@ -233,8 +180,10 @@ const lfm::cli::Command factor_cmd{
                                             "iteration)")->capture_default_str();
       app.add_option("--init", a->init, "nmf start: nndsvd | random")->capture_default_str();
       app.add_option("--nmf-algo", a->nmf_algo, "nmf updates: hals | mu")->capture_default_str();
-      app.add_option("--max-iter", a->max_iter, "iteration limit (0: the method's default)");
-      app.add_option("--tol", a->tol, "stopping tolerance (0: the method's default)");
+      app.add_option("--max-iter", a->max_iter, "iteration limit (0: the method's default)")
+          ->check(lfm::cli::integer_at_least(0));
+      app.add_option("--tol", a->tol, "stopping tolerance (0: the method's default)")
+          ->check(lfm::cli::number_at_least(0));
       app.add_flag("--trace", a->trace, "print every step");
       app.add_flag("--json", a->json, "print one JSON object");
       return [a] { return run_factor(*a); };
@@ -253,18 +202,7 @@ const lfm::cli::Command stability_cmd{
         so.reduced = *reduced;
         const std::vector<StabilityResult> rs = run_stability(so);
         if (*as_json) {
-          json cases = json::array();
-          for (const StabilityResult& r : rs)
-            cases.push_back({{"family", r.family}, {"case", r.name},
-                             {"parameter", r.parameter}, {"method", r.method},
-                             {"solver", r.solver}, {"rank", r.rank}, {"status", r.status},
-                             {"converged", r.converged}, {"rel_error", r.rel_error},
-                             {"bound", r.bound}, {"iterations", r.iterations},
-                             {"fallback", r.fallback}, {"note", r.note}, {"error", r.error}});
-          json j = {{"degrade_factor", kDegradeFactor},
-                    {"error_floor", kErrorFloor},
-                    {"results", std::move(cases)}};
-          std::cout << j.dump(2) << "\n";
+          std::cout << stability_json(rs).dump(2) << "\n";
           return lfm::cli::kExitOk;
         }
         std::printf("%-14s %-22s %2s %-11s %-10s %5s %-11s %-11s %s\n", "family", "case", "K",
@@ -282,28 +220,6 @@ const lfm::cli::Command stability_cmd{
       };
     }};
 
-// Speed against accuracy: per matrix size, every method's relative error against its seconds,
-// one line per method and solver through the ranks K (an exact method's points lie on the
-// Eckart-Young bound, so the lines show mostly what each costs to get there).
-lfm::Chart factor_chart(const std::vector<FactorBenchRun>& runs) {
-  lfm::Chart c;
-  c.title = "lfm bench factor: relative error against time (median of repetitions)";
-  std::vector<std::pair<int, int>> sizes;
-  for (const FactorBenchRun& r : runs)
-    if (std::find(sizes.begin(), sizes.end(), std::make_pair(r.rows, r.cols)) == sizes.end())
-      sizes.emplace_back(r.rows, r.cols);
-  for (const auto& [rows, cols] : sizes) {
-    lfm::ChartPanel panel{std::to_string(rows) + " x " + std::to_string(cols), "seconds (log)",
-                          "relative error", true, false, {}};
-    for (const FactorBenchRun& r : runs)
-      if (r.rows == rows && r.cols == cols)
-        lfm::series_named(panel, r.method + "/" + r.solver)
-            .points.push_back({std::max(r.seconds, 1e-9), r.rel_error, "K=" + std::to_string(r.rank)});
-    c.panels.push_back(panel);
-  }
-  return c;
-}
-
 const lfm::cli::Command bench_cmd{
     "bench", "factor",
     "time svd (dense, fast), nmf and power on 1000x1024 and 1000x256 matrices, K = 1..4",
@@ -313,31 +229,16 @@ const lfm::cli::Command bench_cmd{
       auto chart = std::make_shared<std::string>();
       app.add_flag("--json", *as_json, "print one JSON object with `runs`");
       app.add_option("--repetitions", *reps, "repetitions per run (the median is reported)")
-          ->capture_default_str();
+          ->capture_default_str()->check(lfm::cli::integer_at_least(1));
       app.add_option("--chart", *chart, "also draw relative error against time per size (SVG, gnuplot)");
       return [as_json, reps, chart] {
         FactorBenchOptions bo;
         bo.repetitions = *reps;
-        if (lfm::cli::progress_enabled())
+        if (lfm::stderr_is_terminal())
           bo.progress = [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); };
         const std::vector<FactorBenchRun> runs = run_factor_bench(bo);
         if (*as_json) {
-          json arr = json::array();
-          for (const FactorBenchRun& r : runs) {
-            json j = {{"method", r.method}, {"solver", r.solver}, {"rows", r.rows},
-                      {"cols", r.cols}, {"rank", r.rank}, {"seconds", r.seconds},
-                      {"gflops", r.gflops}, {"ratio_to_dense", r.ratio_to_dense},
-                      {"rel_error", r.rel_error}, {"bound", r.bound},
-                      {"iterations", r.iterations}, {"converged", r.converged},
-                      {"fallback", r.fallback}};
-            if (r.method == "nmf") {
-              j["seconds_to_1pct"] = r.seconds_to_1pct;
-              j["ratio_1pct_to_fast_svd"] = r.ratio_1pct_to_fast_svd;
-            }
-            arr.push_back(std::move(j));
-          }
-          json out = {{"bench", "factor"}, {"repetitions", *reps}, {"runs", std::move(arr)}};
-          std::cout << out.dump(2) << std::endl;
+          std::cout << factor_bench_json(runs, *reps).dump(2) << std::endl;
         } else {
           std::printf("%-10s %2s %-11s %10s %8s %10s %12s %12s %6s %s\n", "size", "K", "method",
                       "seconds", "GFLOP/s", "dense/this", "rel_error", "bound", "iters",
@@ -354,7 +255,7 @@ const lfm::cli::Command bench_cmd{
         }
         std::fflush(stdout);
         // Drawn after the results are printed, so a chart that cannot be drawn loses nothing.
-        if (!chart->empty()) lfm::write_chart_svg(factor_chart(runs), *chart);
+        if (!chart->empty()) lfm::write_chart_svg(factor_bench_chart(runs), *chart);
         return lfm::cli::kExitOk;
       };
     }};

@@ -1,10 +1,11 @@
 // lfm golden: regenerate golden/ from cases/, or check it (--check). See ref/tools/golden.h.
 #include "raster/profile.h"
+#include "ref/base/progress.h"
+#include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
 #include "ref/tools/golden.h"
 
 #include <nlohmann/json.hpp>
-#include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
@@ -18,34 +19,16 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-// Exit statuses of lfm golden: 0 generated / identical, 1 --check found differences, and
-// kExitGoldenError when a case cannot be processed or a folder cannot be read or written
-// (1 would read as "differences").
-constexpr int kExitGoldenError = 3;
+// Exit statuses of lfm golden (command.h's scheme): 0 generated / identical, 1 --check found
+// differences, kExitError (3) when a case cannot be processed or a folder cannot be read or
+// written (1 would read as "differences"), 2 a usage error.
+constexpr int kExitGoldenError = lfm::cli::kExitError;
 
 struct GoldenArgs {
   std::string out = "golden", cases, cases_dir = "cases";
-  int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  int threads = lfm::cli::default_threads();
   bool check = false, json = false;
 };
-
-json cases_json(const lfm::GoldenResult& r) {
-  json cases = json::array();
-  for (const auto& c : r.cases) {
-    json images = json::array();
-    for (const auto& im : c.images)
-      images.push_back({{"file", im.file},
-                        {"camera", im.camera.name},
-                        {"kind", lfm::to_string(im.camera.kind)},
-                        {"width", im.width},
-                        {"height", im.height},
-                        {"bytes", im.bytes},
-                        {"sha256", im.sha256}});
-    cases.push_back({{"name", c.name}, {"process_s", c.process_s}, {"render_s", c.render_s},
-                     {"images", images}});
-  }
-  return cases;
-}
 
 int run_golden(const GoldenArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -53,7 +36,7 @@ int run_golden(const GoldenArgs& a) {
       lfm::select_cases(lfm::list_cases(a.cases_dir), a.cases);
   lfm::GoldenOptions o;
   o.threads = a.threads;
-  o.progress = lfm::cli::progress_enabled();
+  o.progress = lfm::stderr_is_terminal();
   json j = {{"mode", a.check ? "check" : "generate"},
             {"out", a.out},
             {"threads", a.threads},
@@ -67,7 +50,7 @@ int run_golden(const GoldenArgs& a) {
   if (!a.check) {
     const lfm::GoldenResult r = lfm::generate_golden(cases, a.out, o);
     if (a.json) {
-      j["cases"] = cases_json(r);
+      j["cases"] = lfm::golden_cases_json(r);
       j["kept"] = r.kept;
       j["files"] = r.files;
       j["bytes"] = r.bytes;
@@ -84,36 +67,15 @@ int run_golden(const GoldenArgs& a) {
     return lfm::cli::kExitOk;
   }
 
-  if (!fs::is_directory(a.out))
-    throw std::runtime_error(a.out + ": no such golden folder (generate it with lfm golden --out " +
-                             a.out + ")");
-  const fs::path tmp = fs::temp_directory_path() / ("lfm-golden-check-" + std::to_string(::getpid()));
-  std::vector<lfm::GoldenDifference> diffs;
-  lfm::GoldenResult r;
-  try {
-    fs::remove_all(tmp);
-    fs::create_directories(tmp);
-    r = lfm::generate_golden(cases, tmp / "golden", o);
-    std::vector<std::string> only;
-    if (!a.cases.empty())
-      for (const auto& c : cases) only.push_back(c.name);
-    diffs = lfm::compare_golden(tmp / "golden", a.out, only);
-  } catch (...) {
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
-    throw;
-  }
-  std::error_code ec;
-  fs::remove_all(tmp, ec);
+  const lfm::GoldenCheck check = lfm::check_golden(cases, a.out, !a.cases.empty(), o);
+  const lfm::GoldenResult& r = check.regenerated;
+  const std::vector<lfm::GoldenDifference>& diffs = check.differences;
   std::size_t images = 0;
   for (const auto& c : r.cases) images += c.images.size();
   if (a.json) {
-    json d = json::array();
-    for (const auto& x : diffs)
-      d.push_back({{"path", x.path}, {"kind", lfm::to_string(x.kind)}, {"detail", x.detail}});
     j["identical"] = diffs.empty();
-    j["differences"] = d;
-    j["cases"] = cases_json(r);
+    j["differences"] = lfm::golden_differences_json(diffs);
+    j["cases"] = lfm::golden_cases_json(r);
     j["images"] = images;
     j["seconds"] = seconds();
     std::cout << j.dump() << "\n";
@@ -145,11 +107,13 @@ const lfm::cli::Command golden_cmd{
                      "the other case folders, checking compares only these");
       app.add_option("--cases-dir", a->cases_dir, "folder of case files")->capture_default_str();
       app.add_option("--threads", a->threads, "worker threads (the images do not depend on it)")
-          ->check(CLI::PositiveNumber);
+          ->check(lfm::cli::kThreadsCheck);
       app.add_flag("--json", a->json, "print one JSON object");
       return [a] {
         try {
           return run_golden(*a);
+        } catch (const lfm::cli::UsageError&) {
+          throw;  // exit 2, as every command
         } catch (const std::exception& e) {
           std::fprintf(stderr, "lfm golden: error: %s\n", e.what());
           if (a->json) std::cout << json{{"error", e.what()}, {"exit_code", kExitGoldenError}}.dump() << "\n";

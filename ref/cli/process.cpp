@@ -1,4 +1,8 @@
-// lfm process / bench process: the whole pipeline from a case or capture to a bundle.
+// lfm process / bench process: the whole pipeline from a case or capture to a bundle
+// (ref/pipeline/pipeline.h process; the benchmark is ref/bench/pipeline_bench.h's).
+#include "ref/base/progress.h"
+#include "ref/bench/pipeline_bench.h"
+#include "ref/bench/timing.h"
 #include "ref/bundle/bundle.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
@@ -6,23 +10,19 @@
 #include "ref/resampling/resampling.h"
 
 #include <nlohmann/json.hpp>
-#include <sys/resource.h>
 
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
-#include <thread>
-#include <unistd.h>
 
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+using lfm::bench::peak_rss_mb;
 using lfm::cli::default_threads;
-using lfm::cli::peak_rss_mb;
 
 struct ProcessArgs {
   std::string input, out, capture_dir, method = "svd", solver = "fast";
@@ -36,8 +36,10 @@ struct ProcessArgs {
 void add_common(CLI::App& app, ProcessArgs& a) {
   app.add_option("--method", a.method, "svd, nmf or power")->capture_default_str();
   app.add_option("--rank", a.rank, "K, the number of terms")->check(CLI::Range(1, 16))->capture_default_str();
-  app.add_option("--tol", a.tol, "stopping tolerance (0: the method's pipeline default)");
-  app.add_option("--max-iter", a.max_iter, "iteration cap (0: the method's pipeline default)");
+  app.add_option("--tol", a.tol, "stopping tolerance (0: the method's pipeline default)")
+      ->check(lfm::cli::number_at_least(0));
+  app.add_option("--max-iter", a.max_iter, "iteration cap (0: the method's pipeline default)")
+      ->check(lfm::cli::integer_at_least(0));
   app.add_option("--solver", a.solver, "svd solver: fast or dense")->capture_default_str();
   app.add_option("--view-res", a.view_res, "view-map resolution N: 8, 16 or 32")->capture_default_str();
   app.add_option("--sizes", a.sizes, "triangle size classes, ascending (comma separated)")
@@ -45,54 +47,28 @@ void add_common(CLI::App& app, ProcessArgs& a) {
       ->capture_default_str();
   app.add_flag("--triangle-centred", a.triangle_centred, "one matrix per triangle instead of per vertex");
   app.add_option("--threads", a.threads, "worker threads (outputs do not depend on it)")
-      ->check(CLI::PositiveNumber);
+      ->check(lfm::cli::kThreadsCheck);
   app.add_flag("--json", a.json, "print one JSON object");
 }
 
 lfm::ProcessOptions options_of(const ProcessArgs& a) {
+  using lfm::cli::option_value;
   lfm::ProcessOptions o;
   o.resample.sizes = a.sizes;
   o.resample.view_resolution = a.view_res;
   o.resample.partition =
       a.triangle_centred ? lfm::Partition::triangle_centred : lfm::Partition::vertex_centred;
   o.resample.threads = a.threads;
-  o.resample.progress = lfm::cli::progress_enabled();
-  lfm::check_size_classes(o.resample.sizes);
-  lfm::check_view_resolution(o.resample.view_resolution);
-  o.factor.method = lfm::factor::parse_method(a.method);
-  o.factor.solver = lfm::factor::parse_solver(a.solver);
+  o.resample.progress = lfm::stderr_is_terminal();
+  option_value("--sizes", [&] { lfm::check_size_classes(o.resample.sizes); return 0; });
+  option_value("--view-res", [&] { lfm::check_view_resolution(o.resample.view_resolution); return 0; });
+  o.factor.method = option_value("--method", [&] { return lfm::factor::parse_method(a.method); });
+  o.factor.solver = option_value("--solver", [&] { return lfm::factor::parse_solver(a.solver); });
   o.factor.rank = a.rank;
   o.factor.tol = a.tol;
   o.factor.max_iter = a.max_iter;
   o.float_atlases = !a.no_float;
   return o;
-}
-
-json times_json(const lfm::StageTimes& t) {
-  return {{"capture_s", t.capture_s}, {"load_s", t.load_s},     {"visibility_s", t.visibility_s},
-          {"resample_s", t.resample_s}, {"factor_s", t.factor_s}, {"tile_s", t.tile_s},
-          {"write_s", t.write_s},     {"total_s", t.total()}};
-}
-
-json bundle_summary(const lfm::Bundle& b) {
-  int term_passes = 0;
-  for (const auto& p : b.passes) term_passes += p.kind == lfm::BundlePass::Kind::term;
-  json scales = json::array();
-  for (const auto& t : b.terms) scales.push_back(t.rgb_scale);
-  return {{"name", b.name},
-          {"method", b.method},
-          {"rank", b.rank},
-          {"partition", b.partition},
-          {"triangles", b.mesh.triangles.size()},
-          {"owners", b.frames.size()},
-          {"surface_atlas", {b.surface_atlas_width, b.surface_atlas_height}},
-          {"view_atlas", {b.view_atlas_width, b.view_atlas_height}},
-          {"passes", b.passes.size()},
-          {"term_passes", term_passes},
-          {"rgb_scales", scales},
-          {"factor_rel_error", b.factor_rel_error},
-          {"clamped_values", b.clamped_values},
-          {"clamped_extrapolated", b.clamped_extrapolated}};
 }
 
 int run_process(const ProcessArgs& a) {
@@ -102,19 +78,17 @@ int run_process(const ProcessArgs& a) {
   const lfm::Bundle& b = r.bundle;
   const lfm::StageTimes& times = r.times;
   if (a.json) {
-    json j = bundle_summary(b);
+    json j = lfm::bundle_summary_json(b);
     j["out"] = a.out;
-    j["times"] = times_json(times);
+    j["times"] = lfm::stage_times_json(times);
     j["peak_mb"] = peak_rss_mb();
     std::cout << j.dump() << "\n";
   } else {
-    int term_passes = 0;
-    for (const auto& p : b.passes) term_passes += p.kind == lfm::BundlePass::Kind::term;
     std::printf("bundle %s: %s K=%d, %zu triangles, %d term passes, light-field error %.4f, "
                 "surface atlas %dx%d, view atlas %dx%d\n",
-                a.out.c_str(), b.method.c_str(), b.rank, b.mesh.triangles.size(), term_passes,
-                b.factor_rel_error, b.surface_atlas_width, b.surface_atlas_height,
-                b.view_atlas_width, b.view_atlas_height);
+                a.out.c_str(), b.method.c_str(), b.rank, b.mesh.triangles.size(),
+                lfm::term_pass_count(b), b.factor_rel_error, b.surface_atlas_width,
+                b.surface_atlas_height, b.view_atlas_width, b.view_atlas_height);
     std::printf("capture %.1f s, visibility %.1f s, resample %.1f s, factor %.1f s, tile %.1f s, "
                 "write %.1f s; total %.1f s, peak %.0f MB\n",
                 times.capture_s, times.visibility_s, times.resample_s, times.factor_s, times.tile_s,
@@ -129,7 +103,8 @@ const lfm::cli::Command process_cmd{
     [](CLI::App& app) -> lfm::cli::Command::Action {
       auto a = std::make_shared<ProcessArgs>();
       app.add_option("INPUT", a->input, "case file (captured first) or capture folder")->required();
-      app.add_option("--out", a->out, "bundle folder (created)")->required();
+      app.add_option("--out", a->out, "bundle folder (created, or replaced whole when it holds a "
+                                      "bundle; its capture/ is kept)")->required();
       app.add_option("--capture-dir", a->capture_dir, "where a case is captured (default OUT/capture)");
       app.add_flag("--no-float-atlases", a->no_float, "do not write float/*.exr (no render --float)");
       add_common(app, *a);
@@ -145,25 +120,10 @@ const lfm::cli::Command bench_process_cmd{
       app.add_option("--case", a->input, "case file")->capture_default_str();
       add_common(app, *a);
       return [a] {
-        const fs::path tmp = fs::temp_directory_path() /
-                             ("lfm-bench-process-" + std::to_string(::getpid()));
-        const lfm::ProcessOptions o = options_of(*a);
-        int status = lfm::cli::kExitOk;
-        try {
-          const lfm::ProcessResult r = lfm::process(a->input, tmp / "capture", tmp / "bundle", o);
-          const lfm::Bundle& b = r.bundle;
-          const lfm::StageTimes& times = r.times;
-          json j = {{"bench", "process"}, {"case", a->input}, {"threads", a->threads},
-                    {"bundle", bundle_summary(b)}, {"peak_mb", peak_rss_mb()}};
-          j.update(times_json(times));
-          if (a->json) std::cout << j.dump() << "\n";
-          else std::cout << j.dump(2) << "\n";
-        } catch (...) {
-          fs::remove_all(tmp);
-          throw;
-        }
-        fs::remove_all(tmp);
-        return status;
+        const json j = lfm::bench::run_process_bench(a->input, options_of(*a));
+        if (a->json) std::cout << j.dump() << "\n";
+        else std::cout << j.dump(2) << "\n";
+        return lfm::cli::kExitOk;
       };
     }};
 

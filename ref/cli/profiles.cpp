@@ -1,5 +1,6 @@
 // `lfm profiles`: the shipped hardware profiles and every field's value.
 #include "raster/profile.h"
+#include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
 
 #include <cstdio>
@@ -15,13 +16,13 @@ const lfm::cli::Command reg{
       return [spec] {
         using namespace lfm::raster;
         if (!spec->empty()) {
-          const Profile p = parse_profile(*spec);
+          const Profile p = lfm::cli::option_value("PROFILE", [&] { return parse_profile(*spec); });
           std::printf("%s\n%s", p.name.c_str(), describe_profile(p).c_str());
-          return 0;
+          return lfm::cli::kExitOk;
         }
         for (const Profile* p : all_profiles())
           std::printf("%s: %s\n%s\n", p->name.c_str(), p->description.c_str(), describe_profile(*p).c_str());
-        return 0;
+        return lfm::cli::kExitOk;
       };
     }};
 

@@ -1,4 +1,4 @@
-// lfm render / bench render: the viewer, a bundle and a camera through raster/.
+// lfm render: the viewer, a bundle and a camera through raster/ (ref/render/render.h).
 #include "raster/profile.h"
 #include "ref/base/image_io.h"
 #include "ref/bundle/bundle.h"
@@ -11,16 +11,15 @@
 
 #include <chrono>
 #include <cstdio>
-#include <filesystem>
 #include <iostream>
 #include <memory>
 
 namespace {
 
-namespace fs = std::filesystem;
 using nlohmann::json;
 
 using lfm::cli::CameraArgs;
+using lfm::cli::UsageError;
 using lfm::cli::add_camera_options;
 using lfm::cli::camera_of;
 
@@ -29,15 +28,33 @@ struct RenderArgs {
   CameraArgs cam;
   bool float_mode = false, json = false;
   int threads = 0;
+  CLI::Option* profile_option = nullptr;
 };
 
+// Every option checked before the bundle is read.
+void check_args(const RenderArgs& a) {
+  lfm::cli::check_camera_args(a.cam);
+  if (a.float_mode) {
+    if (a.profile_option->count() > 0)
+      throw UsageError("--float renders without a profile (ideal float arithmetic); drop --profile "
+                       "or --float");
+    if (a.fault != "none")
+      throw UsageError("--fault applies to the profile renderer, not --float; drop one of them");
+    if (!a.dump_dir.empty())
+      throw UsageError("--dump-passes applies to the profile renderer, not --float; drop one of them");
+  } else {
+    lfm::cli::option_value("--profile", [&] { return lfm::raster::parse_profile(a.profile); });
+    lfm::cli::option_value("--fault", [&] { return lfm::parse_fault(a.fault); });
+  }
+}
+
 int run_render(const RenderArgs& a) {
+  check_args(a);
   const lfm::Bundle b = lfm::read_bundle(a.bundle, a.float_mode);
   const lfm::CameraView cam = camera_of(b, a.cam);
   const auto t0 = std::chrono::steady_clock::now();
   std::string what;
   if (a.float_mode) {
-    if (a.fault != "none") throw std::runtime_error("--fault applies to the profile renderer, not --float");
     lfm::write_image(a.out, lfm::render_float(b, cam, a.threads));
     what = "float";
   } else {
@@ -45,14 +62,7 @@ int run_render(const RenderArgs& a) {
     std::vector<lfm::ImageU8> passes;
     const lfm::ImageU8 img = lfm::render_frame(b, cam, profile, lfm::parse_fault(a.fault), a.threads,
                                                a.dump_dir.empty() ? nullptr : &passes);
-    if (!a.dump_dir.empty()) {
-      fs::create_directories(a.dump_dir);
-      for (std::size_t i = 0; i < passes.size(); ++i) {
-        char name[32];
-        std::snprintf(name, sizeof name, "pass_%03zu.png", i);
-        lfm::write_image((fs::path(a.dump_dir) / name).string(), passes[i]);
-      }
-    }
+    if (!a.dump_dir.empty()) lfm::write_pass_images(a.dump_dir, passes);
     lfm::write_image(a.out, img);
     what = profile.name;
   }
@@ -74,7 +84,9 @@ const lfm::cli::Command render_cmd{
       auto a = std::make_shared<RenderArgs>();
       app.add_option("BUNDLE", a->bundle, "bundle folder (lfm process)")->required();
       add_camera_options(app, a->cam);
-      app.add_option("--profile", a->profile, "rasterizer profile, PROFILE[:field=value,...]")->capture_default_str();
+      a->profile_option = app.add_option("--profile", a->profile,
+                                         "rasterizer profile, PROFILE[:field=value,...] (not with --float)")
+                              ->capture_default_str();
       app.add_flag("--float", a->float_mode,
                    "the same decomposition without quantization or saturation (EXR keeps floats)");
       app.add_option("--dump-passes", a->dump_dir, "write the framebuffer after every pass here");
@@ -83,7 +95,8 @@ const lfm::cli::Command render_cmd{
                      "add-for-subtract, half-pixel-offset, mirror-view-map, slot-rect-off-by-one")
           ->capture_default_str();
       app.add_option("--out", a->out, "image file (PNG, EXR, ...)")->required();
-      app.add_option("--threads", a->threads, "threads (0: all; the image does not depend on it)");
+      app.add_option("--threads", a->threads, "threads (0: all; the image does not depend on it)")
+          ->check(lfm::cli::kRasterThreadsCheck);
       app.add_flag("--json", a->json, "print one JSON object");
       return [a] { return run_render(*a); };
     }};

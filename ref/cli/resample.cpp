@@ -1,39 +1,32 @@
 // lfm resample / check / bench resample: the resampling stage, its checker and its benchmark.
-// Thin: parsing and printing; the stage lives in ref/resampling/resampling.cpp and its neighbours.
+// Thin: parsing and printing; the stage lives in ref/resampling/resampling.cpp and its
+// neighbours, the benchmark in ref/bench/pipeline_bench.h.
+#include "ref/base/progress.h"
+#include "ref/bench/pipeline_bench.h"
+#include "ref/bench/timing.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
 #include "ref/pipeline/pipeline.h"
 #include "ref/resampling/check.h"
-#include "ref/resampling/decomposition.h"
 #include "ref/resampling/resample_io.h"
 #include "ref/resampling/resampling.h"
-#include "ref/scanner/capture.h"
-#include "ref/scene/case.h"
-#include "ref/scene/mesh.h"
 
 #include <nlohmann/json.hpp>
-#include <sys/resource.h>
-#include <unistd.h>
 
-#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
-#include <thread>
 
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+using lfm::bench::peak_rss_mb;
+using lfm::bench::seconds_since;
 using lfm::cli::default_threads;
-using lfm::cli::peak_rss_mb;
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 struct ResampleArgs {
   std::string input, out;
@@ -49,9 +42,9 @@ lfm::ResampleOptions options_of(const ResampleArgs& a) {
   o.view_resolution = a.view_res;
   o.partition = a.triangle_centred ? lfm::Partition::triangle_centred : lfm::Partition::vertex_centred;
   o.threads = a.threads;
-  o.progress = lfm::cli::progress_enabled();
-  lfm::check_size_classes(o.sizes);
-  lfm::check_view_resolution(o.view_resolution);
+  o.progress = lfm::stderr_is_terminal();
+  lfm::cli::option_value("--sizes", [&] { lfm::check_size_classes(o.sizes); return 0; });
+  lfm::cli::option_value("--view-res", [&] { lfm::check_view_resolution(o.view_resolution); return 0; });
   return o;
 }
 
@@ -114,7 +107,7 @@ const lfm::cli::Command resample_cmd{
       app.add_flag("--keep-intermediate", a->keep,
                    "also write every texture and matrix as .lfmat files (textures/, matrices/)");
       app.add_option("--threads", a->threads, "worker threads (outputs do not depend on it)")
-          ->check(CLI::PositiveNumber);
+          ->check(lfm::cli::kThreadsCheck);
       app.add_flag("--json", a->json, "print one JSON object (diagnostics and timings)");
       return [a] { return run_resample(*a); };
     }};
@@ -130,37 +123,14 @@ const lfm::cli::Command check_cmd{
     [](CLI::App& app) -> lfm::cli::Command::Action {
       auto a = std::make_shared<CheckArgs>();
       app.add_option("DIR", a->dir, "folder written by lfm resample")->required();
-      app.add_option("--threads", a->threads, "worker threads")->check(CLI::PositiveNumber);
+      app.add_option("--threads", a->threads, "worker threads")->check(lfm::cli::kThreadsCheck);
       app.add_flag("--json", a->json, "print one JSON object");
       return [a] {
         lfm::CheckOptions o;
         o.threads = a->threads;
         const lfm::CheckReport r = lfm::CheckResampling(a->dir, o);
         if (a->json) {
-          std::cout << json{{"dir", a->dir},
-                            {"ok", r.ok},
-                            {"owners", r.owners},
-                            {"owners_delaunay", r.owners_delaunay},
-                            {"owners_fallback", r.owners_fallback},
-                            {"owners_without_views", r.owners_without_views},
-                            {"fallbacks",
-                             {{"single_view", r.fallbacks(lfm::ViewMapFallback::single_view)},
-                              {"two_views", r.fallbacks(lfm::ViewMapFallback::two_views)},
-                              {"collinear", r.fallbacks(lfm::ViewMapFallback::collinear)},
-                              {"no_views", r.fallbacks(lfm::ViewMapFallback::no_views)}}},
-                            {"textures_checked", r.textures_checked},
-                            {"samples_checked", r.samples_checked},
-                            {"matrices_checked", r.matrices_checked},
-                            {"matrix_entries_checked", r.matrix_entries_checked},
-                            {"matrix_files_checked", r.matrix_files_checked},
-                            {"texture_files_checked", r.texture_files_checked},
-                            {"max_part_sum_error", r.max_part_sum_error},
-                            {"max_matrix_error", r.max_matrix_error},
-                            {"failure_count", r.failure_count},
-                            {"failures", r.failures},
-                            {"summary", r.summary()}}
-                           .dump()
-                    << "\n";
+          std::cout << lfm::check_report_json(a->dir, r).dump() << "\n";
         } else {
           std::printf("%s: %s\n", a->dir.c_str(), r.summary().c_str());
         }
@@ -176,46 +146,13 @@ struct BenchArgs {
   int view_res = lfm::kDefaultViewResolution;
 };
 
-// One benchmark run on a capture folder: resampling, then every matrix assembled (streamed).
-json bench_one(const std::string& label, const lfm::PipelineInput& in, const lfm::ResampleOptions& o) {
-  lfm::StageTimes timing;
-  const lfm::ResampledLightField lf = lfm::resample_input(in, o, &timing);
-  const auto t0 = std::chrono::steady_clock::now();
-  std::atomic<std::size_t> entries{0};
-  lfm::for_each_matrix(lf, o.threads, [&](const lfm::LightFieldMatrix& m) {
-    entries += static_cast<std::size_t>(m.row_count()) * m.column_count();
-  });
-  const double decomp_s = seconds_since(t0);
-  const lfm::ResampleDiagnostics& d = lf.diag;
-  std::size_t tri_views = 0;
-  for (const auto& t : lf.textures) tri_views += t.views.size();
-  return {{"mesh", label},
-          {"triangles", d.triangles},
-          {"vertices", d.vertices},
-          {"views", d.views},
-          {"triangle_views", tri_views},
-          {"texels", d.texels},
-          {"samples", d.samples},
-          {"size_class_counts", d.size_class_counts},
-          {"fallbacks", d.fallback_counts},
-          {"visibility_s", timing.visibility_s},
-          {"resample_s", timing.resample_s},
-          {"texture_s", d.texture_seconds},
-          {"view_map_s", d.view_map_seconds},
-          {"decomp_s", decomp_s},
-          {"matrix_entries_per_channel", entries.load()},
-          {"resample_ns_per_triangle_view", tri_views ? timing.resample_s * 1e9 / tri_views : 0.0},
-          {"resample_ns_per_sample", d.samples ? timing.resample_s * 1e9 / d.samples : 0.0},
-          {"peak_mb", peak_rss_mb()}};
-}
-
 const lfm::cli::Command bench_resample_cmd{
     "bench", "resample",
     "time resampling (and assembling every matrix) on the bunny and on a subdivided bunny",
     [](CLI::App& app) -> lfm::cli::Command::Action {
       auto a = std::make_shared<BenchArgs>();
       app.add_option("--case", a->case_file, "case file")->capture_default_str();
-      app.add_option("--threads", a->threads, "worker threads")->check(CLI::PositiveNumber);
+      app.add_option("--threads", a->threads, "worker threads")->check(lfm::cli::kThreadsCheck);
       app.add_flag("--no-subdivided", a->no_subdivided, "skip the subdivided mesh");
       app.add_option("--sizes", a->sizes,
                      "size classes (one class, e.g. 8, fixes texels per triangle: then cost ~ "
@@ -225,47 +162,25 @@ const lfm::cli::Command bench_resample_cmd{
       app.add_option("--view-res", a->view_res, "view-map resolution N")->capture_default_str();
       app.add_flag("--json", a->json, "print one JSON object with `runs`");
       return [a] {
-        const lfm::Case c = lfm::read_case(a->case_file);
-        const fs::path tmp = fs::temp_directory_path() / ("lfm_bench_resample_" + std::to_string(::getpid()));
-        struct Cleanup {
-          fs::path p;
-          ~Cleanup() {
-            std::error_code ec;
-            fs::remove_all(p, ec);
-          }
-        } cleanup{tmp};
-        lfm::ResampleOptions o;
+        lfm::cli::option_value("--sizes", [&] { lfm::check_size_classes(a->sizes); return 0; });
+        lfm::cli::option_value("--view-res", [&] { lfm::check_view_resolution(a->view_res); return 0; });
+        lfm::bench::ResampleBenchOptions o;
+        o.case_file = a->case_file;
         o.threads = a->threads;
-        o.progress = lfm::cli::progress_enabled();
+        o.subdivided = !a->no_subdivided;
         o.sizes = a->sizes;
         o.view_resolution = a->view_res;
-        lfm::check_size_classes(o.sizes);
-        lfm::check_view_resolution(o.view_resolution);
-        json runs = json::array();
-        // Captures are not timed: they stand for the photographs a real scan provides.
-        runs.push_back(bench_one("original", lfm::capture_case(c, tmp / "base", a->threads, o.progress), o));
-        if (!a->no_subdivided) {
-          lfm::Case sub = c;
-          const lfm::Mesh fine = lfm::subdivide_midpoint(lfm::ParseSDF(c.mesh_path));
-          fs::create_directories(tmp);
-          sub.mesh_path = (tmp / "subdivided.obj").string();
-          lfm::write_obj(fine, sub.mesh_path);
-          runs.push_back(bench_one("subdivided", lfm::capture_case(sub, tmp / "fine", a->threads, o.progress), o));
-        }
+        o.progress = lfm::stderr_is_terminal();
+        const json j = lfm::bench::run_resample_bench(o);
         if (a->json) {
-          std::cout << json{{"bench", "resample"}, {"case", c.name}, {"threads", a->threads},
-                            {"view_resolution", o.view_resolution}, {"sizes", o.sizes},
-                            {"resample_s", runs[0]["resample_s"]}, {"peak_mb", runs[0]["peak_mb"]},
-                            {"runs", runs}}
-                           .dump()
-                    << "\n";
+          std::cout << j.dump() << "\n";
         } else {
-          std::printf("%s, %d threads, view maps %dx%d\n", c.name.c_str(), a->threads,
-                      o.view_resolution, o.view_resolution);
+          std::printf("%s, %d threads, view maps %dx%d\n", j["case"].get<std::string>().c_str(),
+                      a->threads, j["view_resolution"].get<int>(), j["view_resolution"].get<int>());
           std::printf("%-11s %9s %7s %11s %11s %9s %8s %8s %9s %10s %8s\n", "mesh", "triangles",
                       "views", "tri x view", "samples", "visib_s", "resamp_s", "decomp_s",
                       "ns/tri-vw", "ns/sample", "peak_mb");
-          for (const auto& r : runs)
+          for (const auto& r : j["runs"])
             std::printf("%-11s %9d %7d %11zu %11zu %9.2f %8.2f %8.2f %9.1f %10.2f %8.0f\n",
                         r["mesh"].get<std::string>().c_str(), r["triangles"].get<int>(),
                         r["views"].get<int>(), r["triangle_views"].get<std::size_t>(),

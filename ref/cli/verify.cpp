@@ -4,6 +4,7 @@
 // (which main.cpp would return), the registered subcommand takes its arguments unparsed
 // (prefix_command) and this file parses them with its own CLI::App.
 #include "ref/base/image_io.h"
+#include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
 #include "ref/compare/plan_tolerance.h"
 #include "ref/compare/verify.h"
@@ -12,6 +13,7 @@
 
 #include <charconv>
 #include <cstdio>
+#include <string>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -20,7 +22,7 @@
 namespace {
 
 struct VerifyArgs {
-  std::string expected, actual, bundle, camera, tolerance, background, diff;
+  std::string expected, actual, bundle, camera, tolerance, background, diff, size;
   bool exact = false, json = false;
   int position_deviation = 0;
   bool position_deviation_given = false;
@@ -35,6 +37,9 @@ void add_options(CLI::App& app, VerifyArgs& a) {
   app.add_option("--bundle", a.bundle, "bundle the images were rendered from (needs --camera): "
                                        "coverage, pass counts and ambiguous edge pixels");
   app.add_option("--camera", a.camera, "camera of the bundle the images show");
+  app.add_option("--size", a.size, "WxH: the images were rendered with the camera resized to this "
+                                   "size (lfm render --size); without it the images must be the "
+                                   "camera's size (else exit 3)");
   app.add_flag("--exact", a.exact, "pass only when every counted pixel is identical (the default "
                                    "without --bundle)");
   app.add_option("--tolerance", a.tolerance,
@@ -74,10 +79,24 @@ std::array<std::uint8_t, 3> parse_background(const std::string& s) {
   return rgb;
 }
 
+// --size WxH (cli_util.h's rule), or nullopt.
+std::optional<std::pair<int, int>> parse_size(const std::string& s) {
+  try {
+    return lfm::cli::parse_size(s);
+  } catch (const lfm::cli::UsageError&) {
+    return std::nullopt;
+  }
+}
+
 lfm::VerifyOptions make_options(const VerifyArgs& a) {
   if (a.bundle.empty() != a.camera.empty())
     throw lfm::VerifyUsageError("--bundle and --camera go together (the map is the bundle seen "
                                 "from that camera)");
+  if (!a.size.empty() && a.bundle.empty())
+    throw lfm::VerifyUsageError("--size goes with --bundle and --camera (it resizes the camera)");
+  if (!a.size.empty() && !parse_size(a.size))
+    throw lfm::VerifyUsageError("--size '" + a.size + "': expected WxH, each in 1.." +
+                                std::to_string(lfm::raster::kMaxFramebufferSize));
   if (a.exact && !a.tolerance.empty())
     throw lfm::VerifyUsageError("--exact and --tolerance exclude each other");
   lfm::VerifyOptions o;
@@ -115,6 +134,27 @@ int file_error(const VerifyArgs& a, const char* status, const std::string& file,
   return lfm::kVerifyExitFileError;
 }
 
+// Exit 3: the images are not the size of the frame the bundle's camera (or --size) gives.
+int camera_size_mismatch(const VerifyArgs& a, const lfm::ImageU8& expected, const std::string& why,
+                         int camera_width = 0, int camera_height = 0) {
+  if (a.json) {
+    nlohmann::json j{{"status", "size_mismatch"},
+                     {"exit_code", lfm::kVerifyExitSizeMismatch},
+                     {"width", expected.width},
+                     {"height", expected.height},
+                     {"camera", a.camera},
+                     {"error", why}};
+    if (camera_width > 0) {
+      j["camera_width"] = camera_width;
+      j["camera_height"] = camera_height;
+    }
+    std::cout << j.dump() << "\n";
+  } else {
+    std::cout << kName << " SIZE_MISMATCH: " << why << "\n";
+  }
+  return lfm::kVerifyExitSizeMismatch;
+}
+
 int run_verify(const VerifyArgs& a, const lfm::VerifyOptions& options) {
   lfm::ImageU8 expected, actual;
   try {
@@ -128,9 +168,16 @@ int run_verify(const VerifyArgs& a, const lfm::VerifyOptions& options) {
     return file_error(a, "unreadable", a.actual, std::string("ACTUAL ") + e.what());
   }
   std::optional<lfm::ToleranceMap> map;
-  if (!a.bundle.empty()) {
+  const bool same_size = expected.width == actual.width && expected.height == actual.height;
+  if (!a.bundle.empty() && same_size) {  // images of different sizes: verify_images says so
+    const std::string images = std::to_string(expected.width) + "x" + std::to_string(expected.height);
+    if (!a.size.empty() && *parse_size(a.size) != std::make_pair(expected.width, expected.height))
+      return camera_size_mismatch(a, expected, "the images are " + images + " but --size says " + a.size);
     try {
-      map = lfm::bundle_tolerance_map(a.bundle, a.camera, expected.width, expected.height);
+      map = lfm::bundle_tolerance_map(a.bundle, a.camera, expected.width, expected.height,
+                                      !a.size.empty());
+    } catch (const lfm::CameraSizeMismatch& e) {
+      return camera_size_mismatch(a, expected, e.what(), e.camera_width, e.camera_height);
     } catch (const std::exception& e) {
       return file_error(a, "unreadable", a.bundle,
                         "cannot build the tolerance map from bundle " + a.bundle + ", camera " +

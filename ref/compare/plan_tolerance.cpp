@@ -33,10 +33,21 @@ ToleranceMap plan_tolerance_map(const Bundle& b, const CameraView& cam, int thre
 }
 
 ToleranceMap bundle_tolerance_map(const std::filesystem::path& bundle, const std::string& camera,
-                                  int width, int height) {
+                                  int width, int height, bool resize) {
   const Bundle b = read_bundle(bundle, false, /*load_texels=*/false);  // geometry and plan only
   CameraView cam = bundle_camera(b, camera);
-  if (cam.width != width || cam.height != height) cam = resize_camera(cam, width, height);
+  if (cam.width != width || cam.height != height) {
+    if (!resize) {
+      const std::string size = std::to_string(cam.width) + "x" + std::to_string(cam.height);
+      const std::string images = std::to_string(width) + "x" + std::to_string(height);
+      throw CameraSizeMismatch("the images are " + images + " but camera '" + camera + "' of bundle " +
+                                   bundle.string() + " is " + size + " (render at the camera's size, "
+                                   "or give --size " + images + " when the images were rendered with "
+                                   "lfm render --size " + images + ")",
+                               cam.width, cam.height);
+    }
+    cam = resize_camera(cam, width, height);
+  }
   return plan_tolerance_map(b, cam);
 }
 

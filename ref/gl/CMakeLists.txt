@@ -19,7 +19,7 @@ install(TARGETS lfm_gl_worker RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 add_library(lfm_gl STATIC ${LFM_GL_SOURCES})
 target_include_directories(lfm_gl PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(lfm_gl PUBLIC lfm_raster PRIVATE PkgConfig::OIIO)
+target_link_libraries(lfm_gl PUBLIC lfm_raster nlohmann_json::nlohmann_json PRIVATE PkgConfig::OIIO)
 # The worker this build made; an installed lfm finds the one installed beside it first.
 target_compile_definitions(lfm_gl PRIVATE LFM_GL_WORKER_PATH="$<TARGET_FILE:lfm_gl_worker>")
 add_dependencies(lfm_gl lfm_gl_worker)

@@ -6,8 +6,6 @@
 
 namespace lfm::gl {
 
-namespace {
-
 void write_diff_images(const std::filesystem::path& dir, const raster::Framebuffer& ours,
                        const GlImage& gl) {
   std::error_code ec;
@@ -19,7 +17,12 @@ void write_diff_images(const std::filesystem::path& dir, const raster::Framebuff
   write_png_rgb((dir / "diff.png").string(), gl.width, gl.height, mask.data(), 3);
 }
 
-}  // namespace
+std::string default_profile_for(const GlSession& session) {
+  const std::string& r = session.renderer();
+  if (r.find("llvmpipe") != std::string::npos) return "llvmpipe";
+  if (r.find("softpipe") != std::string::npos) return "softpipe";
+  return "exact";
+}
 
 CrossCheckReport cross_check(GlSession& session, const raster::Profile& profile,
                              const CrossCheckOptions& options) {

@@ -9,6 +9,7 @@
 #include "ref/gl/random_scenes.h"
 
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <string>
 #include <vector>
@@ -38,5 +39,15 @@ struct CrossCheckReport {
 
 CrossCheckReport cross_check(GlSession& session, const raster::Profile& profile,
                              const CrossCheckOptions& options);
+
+// DIR/{ours,gl,diff}.png for a frame that differs (compare.h write_png_rgb, diff_mask);
+// creates DIR. Throws std::runtime_error naming the folder or file.
+void write_diff_images(const std::filesystem::path& dir, const raster::Framebuffer& ours,
+                       const GlImage& gl);
+
+// The profile a driver is compared with when none is named (`lfm glcheck` without
+// --profile): the Mesa driver's own (llvmpipe, softpipe; an EGL context is matched by its
+// GL_RENDERER), else "exact" (a GPU: no profile reproduces it, the figures say how far it is).
+std::string default_profile_for(const GlSession& session);
 
 }  // namespace lfm::gl

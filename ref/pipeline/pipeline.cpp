@@ -5,6 +5,8 @@
 #include "ref/resampling/visibility.h"
 #include "ref/scanner/capture.h"
 
+#include <nlohmann/json.hpp>
+
 #include <chrono>
 #include <stdexcept>
 
@@ -72,6 +74,10 @@ PipelineInput case_geometry(const Case& c) {
   in.frames = GenVerInfo(in.mesh);
   in.calibration.views = rig_cameras(c, in.mesh);
   return in;
+}
+
+PipelineInput read_geometry(const std::string& input) {
+  return is_case_file(input) ? case_geometry(read_case(input)) : read_capture(input);
 }
 
 PipelineInput read_input(const std::string& input, const fs::path& capture_dir, int threads,
@@ -148,6 +154,17 @@ Bundle bundle_light_field(ResampledLightField& lf, const PipelineInput& in,
 
 ProcessResult process(const std::string& input, const fs::path& capture_dir, const fs::path& out,
                       const ProcessOptions& options) {
+  // Everything that can be refused is refused before any work: the output folder here, the
+  // case and every one of its cameras in read_input (capture() checks them first).
+  check_bundle_folder(out);
+  const fs::path out_abs = fs::absolute(out).lexically_normal();
+  const fs::path cap_abs = fs::absolute(capture_dir).lexically_normal();
+  const fs::path rel = cap_abs.lexically_relative(out_abs);
+  if (!rel.empty() && *rel.begin() != ".." && rel != fs::path(kBundleCaptureFolder) &&
+      rel != fs::path(kBundleCaptureFolder) / "")
+    throw std::runtime_error("capture folder " + capture_dir.string() + " lies inside the bundle folder " +
+                             out.string() + ", which is replaced whole: use " +
+                             (out / kBundleCaptureFolder).string() + " or a folder outside it");
   ProcessResult r;
   const PipelineInput in =
       read_input(input, capture_dir, options.resample.threads, options.resample.progress, &r.times);
@@ -157,6 +174,12 @@ ProcessResult process(const std::string& input, const fs::path& capture_dir, con
   write_bundle(r.bundle, out, options.float_atlases);
   r.times.write_s = since(t0);
   return r;
+}
+
+nlohmann::json stage_times_json(const StageTimes& t) {
+  return {{"capture_s", t.capture_s}, {"load_s", t.load_s},     {"visibility_s", t.visibility_s},
+          {"resample_s", t.resample_s}, {"factor_s", t.factor_s}, {"tile_s", t.tile_s},
+          {"write_s", t.write_s},     {"total_s", t.total()}};
 }
 
 }  // namespace lfm

@@ -24,6 +24,8 @@
 #include "ref/scene/frames.h"
 #include "ref/scene/mesh.h"
 
+#include <nlohmann/json_fwd.hpp>
+
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -67,6 +69,10 @@ struct StageTimes {
   }
 };
 
+// {"capture_s", "load_s", "visibility_s", "resample_s", "factor_s", "tile_s", "write_s",
+// "total_s"}: `lfm process --json` (times) and `lfm bench process`.
+nlohmann::json stage_times_json(const StageTimes& t);
+
 // What the stages after reading need, computed once per run.
 struct PipelineInput {
   std::optional<Case> scene_case;    // set when the input was a case file
@@ -94,6 +100,8 @@ PipelineInput read_capture(const std::filesystem::path& capture_dir, StageTimes*
 // A case's geometry without photographs: its mesh, frames and rig cameras (capture_dir stays
 // empty), for stages that need no images (`lfm visibility CASE`).
 PipelineInput case_geometry(const Case& c);
+// A case file's geometry (case_geometry) or a capture folder (read_capture): `lfm visibility`.
+PipelineInput read_geometry(const std::string& input);
 
 // CalcVisibility and ResampleLF; photographs are read as they are needed.
 ResampledLightField resample_input(const PipelineInput& in, const ResampleOptions& options,

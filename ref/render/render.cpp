@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <thread>
 
@@ -477,6 +478,15 @@ PlanCoverage plan_coverage(const Bundle& bundle, const CameraView& camera, int t
     }
   }
   return pc;
+}
+
+void write_pass_images(const std::filesystem::path& dir, const std::vector<ImageU8>& passes) {
+  std::filesystem::create_directories(dir);
+  for (std::size_t i = 0; i < passes.size(); ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "pass_%03zu.png", i);
+    write_image((dir / name).string(), passes[i]);
+  }
 }
 
 }  // namespace lfm

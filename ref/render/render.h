@@ -38,6 +38,7 @@
 #include "ref/base/image_io.h"
 #include "ref/bundle/bundle.h"
 
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -89,6 +90,9 @@ CameraView resize_camera(const CameraView& camera, int width, int height);
 ImageU8 render_frame(const Bundle& bundle, const CameraView& camera, const raster::Profile& profile,
                      RenderFault fault = RenderFault::none, int threads = 0,
                      std::vector<ImageU8>* after_each_pass = nullptr);
+// The frames render_frame's after_each_pass collected, as DIR/pass_NNN.png (DIR created):
+// `lfm render --dump-passes`.
+void write_pass_images(const std::filesystem::path& dir, const std::vector<ImageU8>& passes);
 
 // The ideal: the same coverage as the exact profile (the visible triangle per pixel centre),
 // perspective-correct barycentrics in double, bilinear lookups in the float atlases

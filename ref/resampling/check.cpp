@@ -394,4 +394,29 @@ CheckReport CheckResampling(const fs::path& dir, const CheckOptions& options) {
   return r;
 }
 
+nlohmann::json check_report_json(const std::string& dir, const CheckReport& r) {
+  return {{"dir", dir},
+          {"ok", r.ok},
+          {"owners", r.owners},
+          {"owners_delaunay", r.owners_delaunay},
+          {"owners_fallback", r.owners_fallback},
+          {"owners_without_views", r.owners_without_views},
+          {"fallbacks",
+           {{"single_view", r.fallbacks(ViewMapFallback::single_view)},
+            {"two_views", r.fallbacks(ViewMapFallback::two_views)},
+            {"collinear", r.fallbacks(ViewMapFallback::collinear)},
+            {"no_views", r.fallbacks(ViewMapFallback::no_views)}}},
+          {"textures_checked", r.textures_checked},
+          {"samples_checked", r.samples_checked},
+          {"matrices_checked", r.matrices_checked},
+          {"matrix_entries_checked", r.matrix_entries_checked},
+          {"matrix_files_checked", r.matrix_files_checked},
+          {"texture_files_checked", r.texture_files_checked},
+          {"max_part_sum_error", r.max_part_sum_error},
+          {"max_matrix_error", r.max_matrix_error},
+          {"failure_count", r.failure_count},
+          {"failures", r.failures},
+          {"summary", r.summary()}};
+}
+
 }  // namespace lfm

@@ -25,6 +25,8 @@
 
 #include "ref/resampling/resampling.h"
 
+#include <nlohmann/json_fwd.hpp>
+
 #include <cstddef>
 #include <filesystem>
 #include <string>
@@ -76,5 +78,9 @@ CheckReport check_light_field(const ResampledLightField& lf, const CheckOptions&
 // Checks a resampling output folder (resample_io.h): all of the above. Never throws for bad
 // content: a missing or unreadable file is a failure in the report.
 CheckReport CheckResampling(const std::filesystem::path& dir, const CheckOptions& options = {});
+
+// `lfm check DIR --json`: {"dir", "ok", "owners", ..., "failures", "summary"} (README
+// "lfm check DIR"); `dir` as given.
+nlohmann::json check_report_json(const std::string& dir, const CheckReport& report);
 
 }  // namespace lfm

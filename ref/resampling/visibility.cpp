@@ -4,6 +4,8 @@
 #include "ref/base/progress.h"
 #include "ref/scene/surface_ids.h"
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cstdio>
 #include <numeric>
@@ -147,6 +149,24 @@ VisibilityStats visibility_stats(const Visibility& vis) {
         break;
       }
   return s;
+}
+
+nlohmann::json visibility_stats_json(const Visibility& vis) {
+  const VisibilityStats s = visibility_stats(vis);
+  nlohmann::json j;
+  j["views"] = vis.views;
+  j["triangles"] = vis.triangles;
+  j["triangles_per_view"] = {{"min", s.min_per_view}, {"max", s.max_per_view},
+                             {"mean", s.mean_per_view}, {"counts", vis.triangles_per_view()}};
+  nlohmann::json hist = nlohmann::json::array();
+  for (std::size_t i = 0; i < s.histogram_counts.size(); ++i)
+    hist.push_back({{"views_from", s.histogram_edges[i]},
+                    {"views_to", s.histogram_edges[i + 1] - 1},
+                    {"triangles", s.histogram_counts[i]}});
+  j["views_per_triangle"] = {{"min", s.min_per_triangle},   {"max", s.max_per_triangle},
+                             {"mean", s.mean_per_triangle}, {"unseen", s.triangles_unseen},
+                             {"histogram", hist},           {"counts", vis.views_per_triangle()}};
+  return j;
 }
 
 }  // namespace lfm

@@ -29,6 +29,7 @@
 #include "ref/scene/occlusion.h"
 
 #include <Eigen/Core>
+#include <nlohmann/json_fwd.hpp>
 
 #include <array>
 #include <cstdint>
@@ -85,5 +86,8 @@ struct VisibilityStats {
   std::vector<int> histogram_edges, histogram_counts;
 };
 VisibilityStats visibility_stats(const Visibility& vis);
+// `lfm visibility --json`: {"views", "triangles", "triangles_per_view": {"min", "max", "mean",
+// "counts"}, "views_per_triangle": {"min", "max", "mean", "unseen", "histogram", "counts"}}.
+nlohmann::json visibility_stats_json(const Visibility& vis);
 
 }  // namespace lfm

@@ -1,6 +1,7 @@
 #include "ref/scanner/capture.h"
 
 #include "raster/parallel.h"
+#include "ref/base/files.h"
 #include "ref/base/progress.h"
 
 #include <Eigen/Geometry>
@@ -11,6 +12,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <limits>
+#include <new>
 #include <stdexcept>
 
 namespace lfm {
@@ -42,6 +44,13 @@ Eigen::Vector3d ray_barycentrics(const Eigen::Vector3d& o, const Eigen::Vector3d
   return {1 - u - v, u, v};
 }
 
+constexpr const char* kCaptureCalibrationFile = "calibration.txt";
+// Memory of one view while it is rendered: the surface-id buffer (a triangle index and a
+// double depth per sample) and the double RGB image, then the 8-bit one.
+constexpr double kViewBytesPerPixel =
+    static_cast<double>(kSupersamplePattern.size()) * (sizeof(std::int32_t) + sizeof(double)) +
+    3.0 * sizeof(double) + 3.0;
+
 std::string view_image_name(int i) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "images/view_%04d.png", i);
@@ -52,13 +61,19 @@ Eigen::Vector3d rig_target(const Case& c, const Mesh& mesh) {
   return c.rig.target ? *c.rig.target : bounds(mesh).center();
 }
 
-CameraView spec_camera(const Case& c, const Mesh& mesh, const CameraSpec& s) {
+// `what` names the camera in messages: "render camera 'front'", "rig camera 3".
+CameraView spec_camera(const Case& c, const Mesh& mesh, const CameraSpec& s, const std::string& what) {
   const Eigen::Vector3d target = s.target ? *s.target : rig_target(c, mesh);
-  if (!((target - s.position).norm() > 0))
-    throw std::runtime_error(c.file + ": camera '" + s.name + "' sits on its target");
-  return look_at_camera(s.position, target, s.up ? *s.up : c.rig.up,
-                        s.fov_deg ? *s.fov_deg : c.rig.fov_deg, s.width ? *s.width : c.rig.width,
-                        s.height ? *s.height : c.rig.height);
+  const Eigen::Vector3d up = s.up ? *s.up : c.rig.up;
+  const double fov = s.fov_deg ? *s.fov_deg : c.rig.fov_deg;
+  const int w = s.width ? *s.width : c.rig.width, h = s.height ? *s.height : c.rig.height;
+  if (auto p = look_at_problem(s.position, target, up, fov, w, h))
+    throw std::runtime_error(c.file + ": " + what + ": " + p->what);
+  return look_at_camera(s.position, target, up, fov, w, h);
+}
+
+std::string rig_camera_name(const CameraSpec& s, std::size_t i) {
+  return "rig camera " + std::to_string(i) + (s.name.empty() ? "" : " ('" + s.name + "')");
 }
 
 }  // namespace
@@ -153,7 +168,8 @@ std::vector<CameraView> rig_cameras(const Case& c, const Mesh& mesh) {
   std::vector<CameraView> views;
   const RigSpec& rig = c.rig;
   if (rig.layout == RigLayout::list) {
-    for (const auto& s : rig.cameras) views.push_back(spec_camera(c, mesh, s));
+    for (std::size_t i = 0; i < rig.cameras.size(); ++i)
+      views.push_back(spec_camera(c, mesh, rig.cameras[i], rig_camera_name(rig.cameras[i], i)));
   } else {
     const Eigen::Vector3d target = rig_target(c, mesh);
     const Eigen::Vector3d up = rig.up;
@@ -177,7 +193,7 @@ std::vector<CameraView> rig_cameras(const Case& c, const Mesh& mesh) {
 CameraView find_camera(const Case& c, const Mesh& mesh, const std::string& key) {
   for (const auto& s : c.render_cameras)
     if (s.name == key) {
-      CameraView v = spec_camera(c, mesh, s);
+      CameraView v = spec_camera(c, mesh, s, "render camera '" + s.name + "'");
       v.image = s.name;
       return v;
     }
@@ -195,28 +211,52 @@ CameraView find_camera(const Case& c, const Mesh& mesh, const std::string& key) 
                            ")");
 }
 
+void check_case_cameras(const Case& c, const Mesh& mesh) {
+  rig_cameras(c, mesh);
+  for (const auto& s : c.render_cameras) find_camera(c, mesh, s.name);
+}
+
 CaptureStats capture(const Case& c, const std::string& out_dir, int threads, bool progress) {
   return capture(make_scene(c), c, out_dir, threads, progress);
 }
 
 CaptureStats capture(const Scene& scene, const Case& c, const std::string& out_dir, int threads,
                      bool progress) {
+  namespace fs = std::filesystem;
   const auto start = std::chrono::steady_clock::now();
   if (threads < 1) throw std::invalid_argument("capture: --threads must be at least 1");
+  // Every camera first (render cameras too: a case with a bad one is refused before any work).
+  check_case_cameras(c, scene.mesh);
   const std::vector<CameraView> views = rig_cameras(c, scene.mesh);
-  const std::filesystem::path dir(out_dir);
-  std::filesystem::create_directories(dir / "images");
-  write_obj(scene.mesh, (dir / "mesh.obj").string());
-
-  Progress bar("capture", static_cast<long>(views.size()), "views", progress);
-  parallel_for(static_cast<int>(views.size()), threads, [&](int i) {
-    const EncodedImage img = render_view(scene, views[i]);
-    write_image((dir / views[i].image).string(), img.to_u8());
-  }, [&](int done) { bar.update(done); });
-
-  Calibration calib;
-  calib.views = views;
-  WriteCalibFile(calib, (dir / "calibration.txt").string());
+  const fs::path dir(out_dir);
+  CreatedFolder created(dir);  // removed again, with what it holds, if the capture fails
+  {
+    // calibration.txt marks a complete capture: an old one goes first, so that a capture that
+    // fails part way never looks complete.
+    fs::remove(dir / kCaptureCalibrationFile);
+    fs::create_directories(dir / "images");
+    write_obj(scene.mesh, (dir / "mesh.obj").string());
+    Progress bar("capture", static_cast<long>(views.size()), "views", progress);
+    parallel_for(static_cast<int>(views.size()), threads, [&](int i) {
+      try {
+        const EncodedImage img = render_view(scene, views[i]);
+        write_image((dir / views[i].image).string(), img.to_u8());
+      } catch (const std::bad_alloc&) {
+        const CameraView& v = views[i];
+        const double mb = static_cast<double>(v.width) * v.height * kViewBytesPerPixel / (1 << 20);
+        char what[256];
+        std::snprintf(what, sizeof what,
+                      "out of memory rendering view %d: %dx%d pixels need about %.0f MB per view "
+                      "and thread (threads: %d); lower rig.width and rig.height, or --threads",
+                      i, v.width, v.height, mb, threads);
+        throw std::runtime_error(c.file + ": " + what);
+      }
+    }, [&](int done) { bar.update(done); });
+    Calibration calib;
+    calib.views = views;
+    WriteCalibFile(calib, (dir / kCaptureCalibrationFile).string());
+  }
+  created.keep();
   CaptureStats st;
   st.views = static_cast<int>(views.size());
   st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

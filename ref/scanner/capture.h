@@ -83,6 +83,10 @@ EncodedImage render_view(const Scene& scene, const CameraView& view);
 std::vector<CameraView> rig_cameras(const Case& c, const Mesh& mesh);
 // A camera by render-camera name, or by rig index (decimal). Throws listing the names.
 CameraView find_camera(const Case& c, const Mesh& mesh, const std::string& name_or_index);
+// Every camera of the case, rig and render cameras, made once: throws naming the case file and
+// the first camera that is no usable camera (calibration.h look_at_problem), so that a run
+// fails before any work rather than at its end.
+void check_case_cameras(const Case& c, const Mesh& mesh);
 
 struct CaptureStats {
   int views = 0;

@@ -19,6 +19,16 @@ constexpr int kVersion = 1;
 // have (OpenCV's undistortPoints uses 5 by default; the extra ones cost nothing here).
 constexpr int kUndistortIterations = 20;
 
+// An up vector within this sine of the view direction leaves the image without an up.
+constexpr double kParallelUpSine = 1e-9;
+
+// A number as people write it (%g): "20", "-20", "179", "0.5", "nan".
+std::string format_number(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", x);
+  return buf;
+}
+
 std::vector<std::string_view> split_ws(std::string_view line) {
   std::vector<std::string_view> out;
   std::size_t i = 0;
@@ -78,16 +88,79 @@ Eigen::Vector3d CameraView::ray_direction(const Eigen::Vector2d& uv) const {
   return (R.transpose() * Eigen::Vector3d(xy.x(), xy.y(), 1.0)).normalized();
 }
 
+std::string_view to_string(CameraPart part) {
+  switch (part) {
+    case CameraPart::position: return "position";
+    case CameraPart::up: return "up";
+    case CameraPart::fov: return "fov";
+    case CameraPart::size: return "size";
+    case CameraPart::focal: return "focal";
+    case CameraPart::rotation: return "rotation";
+    case CameraPart::translation: return "translation";
+  }
+  return "?";
+}
+
+std::optional<std::string> fov_problem(double fov) {
+  if (!(fov > 0) || !(fov < kMaxFovDeg))
+    return "the field of view must be above 0 and below " + format_number(kMaxFovDeg) +
+           " degrees, not " + format_number(fov);
+  return std::nullopt;
+}
+
+std::optional<std::string> focal_problem(double fx, double fy) {
+  if (!(fx > 0) || !(fy > 0) || !std::isfinite(fx) || !std::isfinite(fy))
+    return "focal lengths fx, fy must be positive, not " + format_number(fx) + ", " + format_number(fy);
+  return std::nullopt;
+}
+
+std::optional<std::string> rotation_problem(const Eigen::Matrix3d& R) {
+  if (!R.allFinite()) return "the rotation has a value that is not a finite number";
+  const Eigen::Matrix3d e = R.transpose() * R - Eigen::Matrix3d::Identity();
+  if (e.cwiseAbs().maxCoeff() > kRotationOrthonormalTolerance || R.determinant() < 0)
+    return std::string("the rotation is not orthonormal with determinant +1");
+  return std::nullopt;
+}
+
+std::optional<CameraProblem> look_at_problem(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
+                                             const Eigen::Vector3d& up, double fov, int width,
+                                             int height) {
+  if (!eye.allFinite() || !target.allFinite())
+    return CameraProblem{CameraPart::position, "the eye and the target must be finite"};
+  if (!((target - eye).norm() > 0))
+    return CameraProblem{CameraPart::position, "the eye sits on the target (they must differ)"};
+  if (!up.allFinite() || !(up.norm() > 0))
+    return CameraProblem{CameraPart::up, "the up vector must be a finite, non-zero vector"};
+  const Eigen::Vector3d forward = (target - eye).normalized();
+  if (forward.cross(up.normalized()).norm() < kParallelUpSine)
+    return CameraProblem{CameraPart::up, "the up vector is parallel to the view direction (the "
+                                         "image has no up; choose an up across the view)"};
+  if (auto p = fov_problem(fov)) return CameraProblem{CameraPart::fov, *p};
+  if (width < 1 || height < 1)
+    return CameraProblem{CameraPart::size, "the image size must be at least 1x1, not " +
+                                               std::to_string(width) + "x" + std::to_string(height)};
+  return std::nullopt;
+}
+
+std::optional<CameraProblem> camera_problem(const CameraView& v) {
+  if (v.width < 1 || v.height < 1)
+    return CameraProblem{CameraPart::size, "the image size must be at least 1x1, not " +
+                                               std::to_string(v.width) + "x" + std::to_string(v.height)};
+  if (auto p = focal_problem(v.fx, v.fy)) return CameraProblem{CameraPart::focal, *p};
+  for (double x : {v.cx, v.cy, v.skew, v.k1, v.k2, v.p1, v.p2, v.k3})
+    if (!std::isfinite(x))
+      return CameraProblem{CameraPart::focal, "an intrinsic or distortion value is not a finite number"};
+  if (auto p = rotation_problem(v.R)) return CameraProblem{CameraPart::rotation, *p};
+  if (!v.t.allFinite()) return CameraProblem{CameraPart::translation, "the translation is not finite"};
+  return std::nullopt;
+}
+
 CameraView look_at_camera(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
                           const Eigen::Vector3d& up, double fov_x_deg, int width, int height) {
+  if (auto p = look_at_problem(eye, target, up, fov_x_deg, width, height))
+    throw std::invalid_argument("look_at_camera: " + std::string(to_string(p->part)) + ": " + p->what);
   const Eigen::Vector3d forward = (target - eye).normalized();
   Eigen::Vector3d right = forward.cross(up);
-  if (right.norm() < 1e-9) {
-    // Looking along `up`: any right vector is as good; take the world axis least along forward.
-    Eigen::Vector3d a = Eigen::Vector3d::UnitX();
-    if (std::abs(forward.x()) > 0.9) a = Eigen::Vector3d::UnitY();
-    right = forward.cross(a);
-  }
   right.normalize();
   const Eigen::Vector3d down = forward.cross(right);
   CameraView v;
@@ -153,10 +226,8 @@ Calibration parse_calibration(const std::string& text, const std::string& file) 
         throw std::runtime_error(where(record_line) + "camera '" + calib.views.back().image +
                                  "' has no '" + k + "' line");
     const CameraView& v = calib.views.back();
-    const Eigen::Matrix3d e = v.R.transpose() * v.R - Eigen::Matrix3d::Identity();
-    if (e.cwiseAbs().maxCoeff() > kRotationOrthonormalTolerance || v.R.determinant() < 0)
-      throw std::runtime_error(where(fields_seen["rotation"]) + "camera '" + v.image +
-                               "': the rotation is not orthonormal with determinant +1");
+    if (auto p = rotation_problem(v.R))
+      throw std::runtime_error(where(fields_seen["rotation"]) + "camera '" + v.image + "': " + *p);
   };
   while (pos <= text.size()) {
     std::size_t end = text.find('\n', pos);
@@ -225,8 +296,7 @@ Calibration parse_calibration(const std::string& text, const std::string& file) 
       v.width = static_cast<int>(vals[0]);
       v.height = static_cast<int>(vals[1]);
     } else if (key == "intrinsics") {
-      if (!(vals[0] > 0) || !(vals[1] > 0))
-        throw std::runtime_error(where(line_no) + "focal lengths fx, fy must be positive");
+      if (auto p = focal_problem(vals[0], vals[1])) throw std::runtime_error(where(line_no) + *p);
       v.fx = vals[0], v.fy = vals[1], v.cx = vals[2], v.cy = vals[3], v.skew = vals[4];
     } else if (key == "distortion") {
       v.k1 = vals[0], v.k2 = vals[1], v.p1 = vals[2], v.p2 = vals[3], v.k3 = vals[4];

@@ -29,8 +29,10 @@
 
 #include <Eigen/Core>
 
+#include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace lfm {
@@ -76,9 +78,48 @@ std::string format_calibration(const Calibration& calib);
 // Atomic (temporary name, then rename).
 void WriteCalibFile(const Calibration& calib, const std::string& path);
 
+// ---- The camera checks every reader and every command applies ------------------------------
+// The calibration reader, the case reader, the bundle reader and the commands that take a
+// camera on the command line (render, export-draws: --look-at, --fov, --size) refuse the same
+// cameras through these functions; each says which part is wrong, so that the caller can name
+// its own line, key or option.
+
+// A look-at camera's horizontal field of view must lie in (0, kMaxFovDeg) degrees (at 180 the
+// focal length is 0).
+inline constexpr double kMaxFovDeg = 179;
+
+enum class CameraPart : std::uint8_t {
+  position,  // the eye (and the target): they coincide, or are not finite
+  up,        // the up vector: zero, not finite, or parallel to the view direction
+  fov,       // the field of view
+  size,      // width or height below 1
+  focal,     // fx or fy not positive, or an intrinsic not finite
+  rotation,  // R not orthonormal with determinant +1 (kRotationOrthonormalTolerance)
+  translation  // t not finite
+};
+std::string_view to_string(CameraPart part);  // "position", "up", "fov", ...
+
+struct CameraProblem {
+  CameraPart part = CameraPart::position;
+  std::string what;  // e.g. "the up vector is parallel to the view direction"
+};
+
+// Why look_at_camera(eye, target, up, fov_x_deg, width, height) would be no usable camera.
+std::optional<CameraProblem> look_at_problem(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
+                                             const Eigen::Vector3d& up, double fov_x_deg,
+                                             int width, int height);
+// Why a camera (as read from a file) is no usable camera: its size, intrinsics, rotation or
+// translation (distortion is any finite set of coefficients).
+std::optional<CameraProblem> camera_problem(const CameraView& view);
+// The parts of camera_problem on their own: empty when fine.
+std::optional<std::string> fov_problem(double fov_x_deg);
+std::optional<std::string> focal_problem(double fx, double fy);
+std::optional<std::string> rotation_problem(const Eigen::Matrix3d& R);
+
 // A distortion-free pinhole camera at `eye` looking at `target`, image up along `up`
 // (projected), horizontal field of view `fov_x_deg` across the full image width; principal
-// point at the image centre ((W - 1) / 2, (H - 1) / 2), square pixels, no skew.
+// point at the image centre ((W - 1) / 2, (H - 1) / 2), square pixels, no skew. Throws
+// std::invalid_argument with look_at_problem's text for a camera it cannot make.
 CameraView look_at_camera(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
                           const Eigen::Vector3d& up, double fov_x_deg, int width, int height);
 

@@ -1,6 +1,7 @@
 #include "ref/scene/case.h"
 
 #include "ref/base/files.h"
+#include "ref/scene/calibration.h"
 
 #include <nlohmann/json.hpp>
 
@@ -81,10 +82,13 @@ struct Reader {
     if (!j.contains("position")) fail(key + ".position", "missing");
     c.position = vec3(j["position"], key + ".position");
     if (j.contains("target")) c.target = vec3(j["target"], key + ".target");
-    if (j.contains("up")) c.up = vec3(j["up"], key + ".up");
+    if (j.contains("up")) {
+      c.up = vec3(j["up"], key + ".up");
+      if (!(c.up->norm() > 0)) fail(key + ".up", "must not be the zero vector");
+    }
     if (j.contains("fov_deg")) {
-      c.fov_deg = positive(j["fov_deg"], key + ".fov_deg");
-      if (*c.fov_deg >= 179) fail(key + ".fov_deg", "must be below 179 degrees");
+      c.fov_deg = number(j["fov_deg"], key + ".fov_deg");
+      if (auto p = fov_problem(*c.fov_deg)) fail(key + ".fov_deg", *p);
     }
     if (j.contains("width")) c.width = integer(j["width"], key + ".width", 1, kMaxImageSide);
     if (j.contains("height")) c.height = integer(j["height"], key + ".height", 1, kMaxImageSide);
@@ -185,8 +189,8 @@ Case read_case(const std::string& path) {
     rig.up.normalize();
   }
   if (!g.contains("fov_deg")) r.fail("rig.fov_deg", "missing");
-  rig.fov_deg = r.positive(g["fov_deg"], "rig.fov_deg");
-  if (rig.fov_deg >= 179) r.fail("rig.fov_deg", "must be below 179 degrees");
+  rig.fov_deg = r.number(g["fov_deg"], "rig.fov_deg");
+  if (auto p = fov_problem(rig.fov_deg)) r.fail("rig.fov_deg", *p);
   if (!g.contains("width") || !g.contains("height")) r.fail("rig.width", "width and height needed");
   rig.width = r.integer(g["width"], "rig.width", 1, kMaxImageSide);
   rig.height = r.integer(g["height"], "rig.height", 1, kMaxImageSide);

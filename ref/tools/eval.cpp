@@ -6,8 +6,10 @@
 #include "ref/scanner/capture.h"
 #include "ref/scene/case.h"
 
+#include <nlohmann/json.hpp>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -216,6 +218,53 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
   }
   fs::remove_all(tmp);
   return rep;
+}
+
+nlohmann::json eval_report_json(const EvalReport& r, const EvalOptions& options) {
+  using nlohmann::json;
+  json runs = json::array();
+  for (const auto& run : r.runs) {
+    json cams = json::array();
+    for (const auto& c : run.cameras) {
+      json jc = {{"camera", c.camera}, {"psnr_db", c.psnr_db}, {"counted_pixels", c.counted_pixels}};
+      if (options.with_float) jc["psnr_float_db"] = c.psnr_float_db;
+      cams.push_back(jc);
+    }
+    json jr = {{"method", run.method},     {"rank", run.rank},
+               {"partition", run.partition}, {"psnr_db", run.psnr_db},
+               {"factor_rel_error", run.factor_rel_error}, {"term_passes", run.term_passes},
+               {"factor_s", run.factor_s}, {"cameras", cams}};
+    if (options.with_float) jr["psnr_float_db"] = run.psnr_float_db;
+    runs.push_back(jr);
+  }
+  json seams = json::array();
+  for (const auto& s : r.seams)
+    seams.push_back({{"partition", s.partition}, {"method", s.method}, {"rank", s.rank},
+                     {"seam_rmse", s.seam_rmse}, {"interior_rmse", s.interior_rmse},
+                     {"seam_pairs", s.seam_pairs}, {"interior_pairs", s.interior_pairs},
+                     {"psnr_db", s.psnr_db}});
+  return {{"case", r.case_name}, {"cameras", r.cameras}, {"profile", options.profile},
+          {"view_resolution", r.view_resolution}, {"capture_s", r.capture_s},
+          {"resample_s", r.resample_s}, {"runs", runs}, {"seams", seams}};
+}
+
+Chart eval_chart(const EvalReport& r, const std::string& profile) {
+  Chart c;
+  c.title = "lfm eval " + r.case_name + ": PSNR at " + std::to_string(r.cameras.size()) +
+            " held-out cameras (" + profile + " profile)";
+  ChartPanel time{"accuracy against factorization time", "factorization time (s, log)",
+                  "PSNR (dB)", true, false, {}};
+  ChartPanel passes{"accuracy against rendering cost", "term passes per frame", "PSNR (dB)",
+                    false, false, {}};
+  for (const auto& run : r.runs) {
+    if (run.partition != "vertex-centred") continue;
+    const std::string label = "K=" + std::to_string(run.rank);
+    series_named(time, run.method).points.push_back({std::max(run.factor_s, 1e-6), run.psnr_db, label});
+    series_named(passes, run.method)
+        .points.push_back({static_cast<double>(run.term_passes), run.psnr_db, label});
+  }
+  c.panels = {time, passes};
+  return c;
 }
 
 }  // namespace lfm

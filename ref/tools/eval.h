@@ -20,13 +20,15 @@
 // continuous across edges.
 #pragma once
 
+#include "ref/base/chart.h"
 #include "ref/base/image_io.h"
 #include "ref/factorization/factorization.h"
 #include "ref/render/render.h"
 
+#include <nlohmann/json_fwd.hpp>
+
 #include <array>
 #include <cstdint>
-
 #include <string>
 #include <vector>
 
@@ -79,6 +81,15 @@ struct EvalReport {
 
 // Throws std::runtime_error when the case has no render cameras (nothing held out to score).
 EvalReport evaluate_case(const std::string& case_file, const EvalOptions& options);
+
+// `lfm eval --json`: {"case", "cameras", "profile", "view_resolution", "capture_s",
+// "resample_s", "runs": [...], "seams": [...]} (README "Accuracy against ground truth");
+// psnr_float_db only when options.with_float.
+nlohmann::json eval_report_json(const EvalReport& report, const EvalOptions& options);
+
+// `lfm eval --chart`: PSNR of every vertex-centred run against its factorization time and
+// against the passes it renders with, one line per method through its ranks.
+Chart eval_chart(const EvalReport& report, const std::string& profile);
 
 // PSNR from a sum of squared 8-bit differences over `samples` values (infinite -> 999).
 double psnr_from_sse(double sse, double samples);

@@ -11,6 +11,7 @@
 #include "ref/scene/case.h"
 #include "ref/scene/mesh.h"
 
+#include <nlohmann/json.hpp>
 #include <openssl/evp.h>
 #include <unistd.h>
 
@@ -530,6 +531,56 @@ std::vector<GoldenDifference> compare_golden(const fs::path& expected, const fs:
     return a.path != b.path ? a.path < b.path : a.kind < b.kind;
   });
   return diffs;
+}
+
+GoldenCheck check_golden(const std::vector<GoldenCase>& cases, const fs::path& golden,
+                         bool only_selected, const GoldenOptions& options) {
+  if (!fs::is_directory(golden))
+    throw std::runtime_error(golden.string() + ": no such golden folder (generate it with lfm golden --out " +
+                             golden.string() + ")");
+  const fs::path tmp = fs::temp_directory_path() / ("lfm-golden-check-" + std::to_string(::getpid()));
+  struct Cleanup {
+    fs::path dir;
+    ~Cleanup() {
+      std::error_code ec;
+      fs::remove_all(dir, ec);
+    }
+  } cleanup{tmp};
+  fs::remove_all(tmp);
+  fs::create_directories(tmp);
+  GoldenCheck check;
+  check.regenerated = generate_golden(cases, tmp / "golden", options);
+  std::vector<std::string> only;
+  if (only_selected)
+    for (const auto& c : cases) only.push_back(c.name);
+  check.differences = compare_golden(tmp / "golden", golden, only);
+  return check;
+}
+
+nlohmann::json golden_cases_json(const GoldenResult& r) {
+  using nlohmann::json;
+  json cases = json::array();
+  for (const auto& c : r.cases) {
+    json images = json::array();
+    for (const auto& im : c.images)
+      images.push_back({{"file", im.file},
+                        {"camera", im.camera.name},
+                        {"kind", to_string(im.camera.kind)},
+                        {"width", im.width},
+                        {"height", im.height},
+                        {"bytes", im.bytes},
+                        {"sha256", im.sha256}});
+    cases.push_back({{"name", c.name}, {"process_s", c.process_s}, {"render_s", c.render_s},
+                     {"images", images}});
+  }
+  return cases;
+}
+
+nlohmann::json golden_differences_json(const std::vector<GoldenDifference>& differences) {
+  nlohmann::json d = nlohmann::json::array();
+  for (const auto& x : differences)
+    d.push_back({{"path", x.path}, {"kind", to_string(x.kind)}, {"detail", x.detail}});
+  return d;
 }
 
 }  // namespace lfm

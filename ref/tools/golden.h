@@ -18,6 +18,8 @@
 // files that differ hold different pixels or only a different encoding.
 #pragma once
 
+#include <nlohmann/json_fwd.hpp>
+
 #include <array>
 #include <cstdint>
 #include <filesystem>
@@ -141,5 +143,21 @@ struct GoldenDifference {
 std::vector<GoldenDifference> compare_golden(const std::filesystem::path& expected,
                                              const std::filesystem::path& actual,
                                              const std::vector<std::string>& only_cases = {});
+
+// `lfm golden --check`: regenerates `cases` into a temporary folder (removed afterwards, also
+// on failure) and compares it with the golden folder `golden` (compare_golden; only_selected:
+// only these cases' folders). Throws naming `golden` when it is not a folder.
+struct GoldenCheck {
+  GoldenResult regenerated;
+  std::vector<GoldenDifference> differences;  // empty: identical
+};
+GoldenCheck check_golden(const std::vector<GoldenCase>& cases, const std::filesystem::path& golden,
+                         bool only_selected, const GoldenOptions& options);
+
+// The per-case part of `lfm golden --json`: [{"name", "process_s", "render_s", "images":
+// [{"file", "camera", "kind", "width", "height", "bytes", "sha256"}]}].
+nlohmann::json golden_cases_json(const GoldenResult& result);
+// GoldenDifference list as JSON: [{"path", "kind", "detail"}].
+nlohmann::json golden_differences_json(const std::vector<GoldenDifference>& differences);
 
 }  // namespace lfm

@@ -3,6 +3,8 @@
 
 #include "ref/factorization/factor_detail.h"
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <cstdio>
 #include <exception>
@@ -173,6 +175,18 @@ std::vector<StabilityResult> run_stability(const StabilityOptions& opts) {
     }
   }
   return results;
+}
+
+nlohmann::json stability_json(const std::vector<StabilityResult>& results) {
+  using nlohmann::json;
+  json cases = json::array();
+  for (const StabilityResult& r : results)
+    cases.push_back({{"family", r.family}, {"case", r.name}, {"parameter", r.parameter},
+                     {"method", r.method}, {"solver", r.solver}, {"rank", r.rank},
+                     {"status", r.status}, {"converged", r.converged}, {"rel_error", r.rel_error},
+                     {"bound", r.bound}, {"iterations", r.iterations}, {"fallback", r.fallback},
+                     {"note", r.note}, {"error", r.error}});
+  return {{"degrade_factor", kDegradeFactor}, {"error_floor", kErrorFloor}, {"results", std::move(cases)}};
 }
 
 }  // namespace lfm::factor

@@ -9,6 +9,7 @@
 #include "ref/factorization/factorization.h"
 
 #include <Eigen/Core>
+#include <nlohmann/json_fwd.hpp>
 
 #include <cstdint>
 #include <string>
@@ -58,5 +59,7 @@ std::vector<StabilityCase> stability_cases(bool reduced);
 // The methods swept: svd/dense, svd/fast, nmf/hals, nmf/mu, power.
 std::vector<FactorOptions> stability_methods();
 std::vector<StabilityResult> run_stability(const StabilityOptions& opts);
+// `lfm stability --json`: {"degrade_factor", "error_floor", "results": [one object per result]}.
+nlohmann::json stability_json(const std::vector<StabilityResult>& results);
 
 }  // namespace lfm::factor
