@@ -1,5 +1,6 @@
 #include "raster/atomic_file.h"
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <array>
@@ -73,8 +74,40 @@ void commit_temporary(const std::filesystem::path& temporary, const std::filesys
   }
 }
 
+namespace {
+
+// Temporaries that an earlier run left beside `target` when it was killed (a folder's
+// temporary cannot be removed from a signal handler: only unlink(2) is async-signal-safe).
+// "<target>.tmp.<pid>.<n>" whose process no longer exists is stale and removed.
+void remove_stale_temporaries(const std::filesystem::path& target) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  const std::string prefix = target.filename().string() + ".tmp.";
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.rfind(prefix, 0) != 0) continue;
+    const std::string rest = name.substr(prefix.size());
+    const std::size_t dot = rest.find('.');
+    if (dot == std::string::npos || dot == 0) continue;
+    pid_t pid = 0;
+    for (std::size_t i = 0; i < dot; ++i) {
+      if (rest[i] < '0' || rest[i] > '9') { pid = -1; break; }
+      pid = pid * 10 + (rest[i] - '0');
+    }
+    if (pid <= 0 || pid == ::getpid()) continue;
+    if (::kill(pid, 0) == 0 || errno != ESRCH) continue;  // still running (or not ours to judge)
+    std::error_code ignored;
+    fs::remove_all(it->path(), ignored);
+  }
+}
+
+}  // namespace
+
 Temporary::Temporary(std::filesystem::path target)
-    : target_(std::move(target)), path_(temporary_path_for(target_)), slot_(register_temporary(path_)) {}
+    : target_(std::move(target)), path_(temporary_path_for(target_)), slot_(register_temporary(path_)) {
+  remove_stale_temporaries(target_);
+}
 
 Temporary::~Temporary() {
   if (!committed_) {

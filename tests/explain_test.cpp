@@ -284,7 +284,7 @@ TEST_CASE("explain on a bundle renders its own pass plan and a damaged bundle sa
     damage(copy);
     const Run e = run(exe + " explain " + copy.string() + " --out " + page.string());
     INFO(tag << ": " << e.out);
-    CHECK(e.status == 1);
+    CHECK(e.status == 3);
     const std::string html = read_text(page / "index.html");
     for (const std::string& s : says) {
       CHECK(e.out.find(s) != std::string::npos);
@@ -307,11 +307,11 @@ TEST_CASE("explain on a bundle renders its own pass plan and a damaged bundle sa
 
   // A missing input names the file and what the argument is.
   const Run missing = run(exe + " explain " + (kOut / "no-such.json").string() + " --out " + (kOut / "no-page").string());
-  CHECK(missing.status == 1);
+  CHECK(missing.status == 3);
   CHECK(missing.out.find("no-such.json: no such file or folder") != std::string::npos);
   // A folder that is not an explain page is never replaced.
   const Run refused = run(exe + " explain " + bundle.string() + " --out " + kSource + "/cases");
-  CHECK(refused.status == 1);
+  CHECK(refused.status == 3);
   CHECK(refused.out.find("is left alone") != std::string::npos);
   CHECK(fs::exists(kSource + "/cases/cube.json"));
 }

@@ -152,3 +152,20 @@ TEST_CASE("an interrupt removes the registered temporaries before the process en
   ::close(pipe_fd[0]);
   ::close(pipe_fd[1]);
 }
+
+TEST_CASE("a rerun removes the temporaries a killed run left beside its target") {
+  TempDir d;
+  const fs::path target = d.path / "bundle";
+  // A process id that cannot be running: above the kernel's pid_max (4194304 at most).
+  const fs::path stale = d.path / "bundle.tmp.99999999.0";
+  fs::create_directories(stale / "inner");
+  std::ofstream(stale / "inner" / "surface_0_pos.png") << "half";
+  const fs::path live = d.path / ("bundle.tmp." + std::to_string(::getppid()) + ".7");  // a live process
+  fs::create_directories(live);
+  {
+    lfm::Temporary t(target);
+    CHECK_FALSE(fs::exists(stale));
+    CHECK(fs::exists(live));  // another running process's temporary is left alone
+  }
+  fs::remove_all(live);
+}

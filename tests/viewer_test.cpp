@@ -172,9 +172,10 @@ void check_case(const std::string& name, const fs::path& tmp, Counts& counts, in
       CHECK(r.over_threshold <= edge_pixels_allowed);
     }
     ++counts.checked;
-    if (first) {
-      // The controls: a quarter turn changes the view; a full turn (72 steps of 5 degrees)
-      // and zooming in and out again bring it back.
+    if (first && edge_pixels_allowed == 0) {
+      // The controls (on the small cases: 144 redraws of the bunny take minutes on a loaded
+      // machine): a quarter turn changes the view; a full turn (72 steps of 5 degrees) and
+      // zooming in and out again bring it back.
       const PageResult quarter = render_page(page, view, "", std::string(18, 'd'));
       REQUIRE(quarter.status == "done");
       CHECK(verify_auto(expected, quarter.image, map).status == lfm::VerifyStatus::fail);

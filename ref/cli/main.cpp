@@ -14,16 +14,6 @@
 
 namespace lfm::cli {
 
-std::vector<Registered>& registry() {
-  static std::vector<Registered> commands;
-  return commands;
-}
-
-Command::Command(std::string parent, std::string name, std::string description, Setup setup) {
-  registry().push_back({std::move(parent), std::move(name), std::move(description),
-                        std::move(setup)});
-}
-
 namespace {
 
 bool is_help(const std::string& a) { return a == "--help" || a == "-h" || a == "--help-all"; }
