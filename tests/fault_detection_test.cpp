@@ -7,6 +7,7 @@
 #include "ref/base/framebuffer_image.h"
 #include "ref/compare/plan_tolerance.h"
 #include "ref/compare/verify.h"
+#include "verify_auto.h"
 #include "ref/pipeline/pipeline.h"
 #include "ref/render/render.h"
 #include "ref/tools/golden.h"
@@ -24,14 +25,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-lfm::VerifyResult verify_auto(const lfm::ImageU8& expected, const lfm::ImageU8& actual,
-                              const lfm::ToleranceMap& map) {
-  lfm::VerifyOptions o;
-  o.auto_tolerance = true;
-  o.position_deviation = lfm::kDefaultAmbiguousDeviation;
-  o.background = *map.background;
-  return lfm::verify_images(expected, actual, o, &map);
-}
+using lfm::test::verify_auto;
 
 struct CaseBundle {
   lfm::Bundle bundle;

@@ -4,6 +4,7 @@
 // compares it with our exact profile. It must pass everywhere, and its deliberately broken
 // variants (?fault=) must fail.
 #include "chromium.h"
+#include "verify_auto.h"
 #include "raster/profile.h"
 #include "ref/base/framebuffer_image.h"
 #include "ref/base/image_io.h"
@@ -104,16 +105,12 @@ PageResult render_page(const fs::path& page, const lfm::CameraView& cam, const s
   return r;
 }
 
+// A 4-bit rasterizer's edges move further than an 8-bit one's: at an edge pixel one covers
+// and the other does not, the nearest pixel of similar colour can be two pixels away
+// (measured: single-triangle view_0000, the hypotenuse pixel (13, 21)).
 lfm::VerifyResult verify_auto(const lfm::ImageU8& expected, const lfm::ImageU8& actual,
                               const lfm::ToleranceMap& map) {
-  lfm::VerifyOptions o;
-  o.auto_tolerance = true;
-  // A 4-bit rasterizer's edges move further than an 8-bit one's: at an edge pixel one covers
-  // and the other does not, the nearest pixel of similar colour can be two pixels away
-  // (measured: single-triangle view_0000, the hypotenuse pixel (13, 21)).
-  o.position_deviation = kSwiftShaderDeviation;
-  o.background = *map.background;
-  return lfm::verify_images(expected, actual, o, &map);
+  return lfm::test::verify_auto(expected, actual, map, kSwiftShaderDeviation);
 }
 
 struct Counts {

@@ -230,4 +230,25 @@ ViewMap build_view_map(const std::vector<int>& views, const std::vector<Eigen::V
   return m;
 }
 
+std::vector<std::array<int, 3>> view_map_delaunay(const std::vector<Eigen::Vector2d>& points) {
+  std::vector<int> by_coord(points.size());
+  std::iota(by_coord.begin(), by_coord.end(), 0);
+  std::stable_sort(by_coord.begin(), by_coord.end(), [&](int a, int b) {
+    return std::make_pair(points[a].x(), points[a].y()) < std::make_pair(points[b].x(), points[b].y());
+  });
+  std::vector<char> keep(points.size(), 1);
+  for (std::size_t k = 1; k < by_coord.size(); ++k)
+    if (points[by_coord[k]] == points[by_coord[k - 1]]) keep[by_coord[k]] = 0;
+  std::vector<std::array<int, 3>> out;
+  if (std::count(keep.begin(), keep.end(), 1) < 3) return out;
+  Delaunay dt;
+  for (std::size_t s = 0; s < points.size(); ++s)
+    if (keep[s]) dt.insert(Point(points[s].x(), points[s].y()))->info() = static_cast<int>(s);
+  if (dt.dimension() < 2) return out;
+  for (auto f = dt.finite_faces_begin(); f != dt.finite_faces_end(); ++f)
+    out.push_back({f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()});
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 }  // namespace lfm

@@ -94,4 +94,11 @@ inline double blend_value(const CellBlend& b, const std::vector<double>& slot_va
          b.weight[2] * slot_values[b.slot[2]];
 }
 
+// The Delaunay triangles of a view map's points (indices into `points`, each triple ascending
+// by CGAL's face order, the list sorted), as the stage triangulates them: the distinct points
+// in ascending slot order (a point bit-identical to an earlier one dropped), the same kernel.
+// Empty when fewer than 3 distinct points or all collinear. For pictures (lfm explain) and
+// tests; ResampleLF uses the triangulation itself for its cell blends.
+std::vector<std::array<int, 3>> view_map_delaunay(const std::vector<Eigen::Vector2d>& points);
+
 }  // namespace lfm

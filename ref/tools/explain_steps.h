@@ -2,6 +2,7 @@
 // the renders of steps 7 and 9, the view-map triangulation of step 4, and the page's pictures.
 #pragma once
 
+#include "ref/resampling/view_resampling.h"
 #include "ref/tools/explain.h"
 
 #include <Eigen/Core>
@@ -12,11 +13,7 @@
 
 namespace lfm {
 
-// Step 4: the Delaunay triangles (slot triples) of a view map's distinct points, built the
-// way view_resampling.cpp builds them (CGAL, exact predicates, the same insertion order and
-// the same duplicate rule), so the picture shows the triangulation the blends came from.
-// Empty when fewer than 3 distinct points or all collinear.
-std::vector<std::array<int, 3>> view_map_delaunay(const std::vector<Eigen::Vector2d>& points);
+// Step 4's triangulation is the stage's own: view_resampling.h view_map_delaunay.
 
 // Steps 7 and 9: fills data.passes, truth, seed_form, mask, the scores, partitions and crop.
 // `region_k` is the region's vertex-centred bundle at the page's rank; the others are the
