@@ -210,12 +210,17 @@ void check_valid(const raster::DrawList& list) {
 
 }  // namespace
 
-GlImage GlSession::render(const raster::DrawList& list) {
+GlImage GlSession::render(const raster::DrawList& list) { return render(list, GlVariant{}); }
+
+GlImage GlSession::render(const raster::DrawList& list, const GlVariant& variant) {
   check_valid(list);
   wire::Writer w;
+  const bool plain = variant.flags() == 0;
+  if (!plain) w.put<std::uint32_t>(variant.flags());
   wire::put_draw_list(w, list);
-  const auto payload =
-      exchange(socket_, driver_, wire::MessageType::render, w, wire::MessageType::image);
+  const auto payload = exchange(socket_, driver_,
+                                plain ? wire::MessageType::render : wire::MessageType::render_variant,
+                                w, wire::MessageType::image);
   wire::Reader r(payload);
   GlImage image;
   image.width = r.get<std::int32_t>();

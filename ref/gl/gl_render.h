@@ -41,6 +41,19 @@ struct GlImage {
   std::string renderer;              // GL_RENDERER
 };
 
+// Deliberate departures from the GL mapping above, to measure what the renderer's spec
+// (README "Writing your own renderer") insists on: each is what a plausible implementation
+// might do instead, and `lfm conform run --variant` renders a kit with it.
+struct GlVariant {
+  // Draw into the context's window-system framebuffer (OSMesa's own buffer, made the list's
+  // size) instead of a framebuffer object; OSMesa only (EGL here has no surface).
+  bool window_framebuffer = false;
+  // GL_RGB_SCALE on unit 0 (the surface texture, REPLACE) instead of unit 1 (the MODULATE):
+  // clamp(scale * surface) * view instead of clamp(scale * surface * view).
+  bool rgb_scale_on_unit0 = false;
+  std::uint32_t flags() const { return (window_framebuffer ? 1u : 0u) | (rgb_scale_on_unit0 ? 2u : 0u); }
+};
+
 class GlSession {
  public:
   // Starts the worker and creates its context; throws std::runtime_error with the worker's
@@ -61,6 +74,8 @@ class GlSession {
   // Throws std::invalid_argument with raster::validate's message for an invalid list, and
   // std::runtime_error for a GL failure (the session stays usable after either).
   GlImage render(const raster::DrawList& list);
+  // The same with a variant (GlVariant{} renders exactly as render(list)).
+  GlImage render(const raster::DrawList& list, const GlVariant& variant);
 
   // Benchmark entry: uploads textures and vertex buffers once, draws one untimed warm-up
   // frame, then `frames` timed frames (clear, all passes, glFinish) and returns each frame's

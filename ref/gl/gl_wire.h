@@ -20,6 +20,7 @@ inline constexpr std::uint32_t kMagic = 0x474d464cu;  // "LFMG"
 enum class MessageType : std::uint32_t {
   render = 1,   // client -> worker: a draw list; answered by image or error
   time = 2,     // client -> worker: int32 frames, then a draw list; answered by times or error
+  render_variant = 3,  // client -> worker: uint32 GlVariant flags, then a draw list; as render
   hello = 10,   // worker -> client once at start: renderer, version, platform strings
   image = 11,   // width, height, colour bytes, stencil (writes) bytes
   times = 12,   // per-frame seconds

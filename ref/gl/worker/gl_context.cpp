@@ -50,11 +50,18 @@ class OsmesaContext final : public GlContext {
   ~OsmesaContext() override {
     if (ctx_) OSMesaDestroyContext(ctx_);
   }
+  void use_window(int width, int height) override {
+    big_window_.assign(static_cast<std::size_t>(width) * height * 4, 0);
+    if (!OSMesaMakeCurrent(ctx_, big_window_.data(), GL_UNSIGNED_BYTE, width, height))
+      throw std::runtime_error("OSMesaMakeCurrent " + std::to_string(width) + "x" +
+                               std::to_string(height) + " failed");
+  }
 
  private:
   static constexpr int kWindow = 4;
   OSMesaContext ctx_ = nullptr;
   std::array<unsigned char, kWindow * kWindow * 4> window_{};
+  std::vector<unsigned char> big_window_;  // use_window's buffer (row 0 = bottom, OSMesa's y up)
 };
 
 #ifdef LFM_HAVE_EGL

@@ -6,6 +6,7 @@
 #include "ref/gl/worker/gl_functions.h"
 
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 namespace lfm::gl {
@@ -15,6 +16,13 @@ class GlContext {
   virtual ~GlContext() = default;
   const GlFunctions& functions() const { return gl_; }
   const std::string& platform() const { return platform_; }
+  // Makes the window-system framebuffer width x height (GlVariant::window_framebuffer);
+  // throws std::runtime_error where the context has none.
+  virtual void use_window(int width, int height) {
+    (void)width;
+    (void)height;
+    throw std::runtime_error(platform_ + " has no window-system framebuffer to draw into");
+  }
 
  protected:
   GlFunctions gl_;

@@ -43,8 +43,9 @@ void PreparedList::check(const char* where) {
   if (e != GL_NO_ERROR) throw std::runtime_error(error_name(e) + " " + where);
 }
 
-PreparedList::PreparedList(const GlFunctions& gl, const raster::DrawList& list)
-    : gl_(gl), list_(list) {
+PreparedList::PreparedList(const GlFunctions& gl, const raster::DrawList& list, bool window,
+                           bool rgb_scale_on_unit0)
+    : gl_(gl), list_(list), window_(window), rgb_scale_on_unit0_(rgb_scale_on_unit0) {
   while (gl_.GetError() != GL_NO_ERROR) {
   }
   GLint max_texture = 0, max_renderbuffer = 0, max_viewport[2] = {0, 0};
@@ -120,6 +121,13 @@ PreparedList::PreparedList(const GlFunctions& gl, const raster::DrawList& list)
   gl_.BindBuffer(GL_ARRAY_BUFFER, 0);
   check("uploading vertex buffers");
 
+  if (window_) {  // framebuffer 0: OSMesa's buffer, single-buffered (GL_FRONT)
+    gl_.BindFramebuffer(GL_FRAMEBUFFER, 0);
+    gl_.DrawBuffer(GL_FRONT);
+    gl_.ReadBuffer(GL_FRONT);
+    check("binding the window-system framebuffer");
+    return;
+  }
   gl_.GenFramebuffers(1, &fbo_);
   gl_.GenRenderbuffers(1, &color_rb_);
   gl_.GenRenderbuffers(1, &depth_stencil_rb_);
@@ -209,7 +217,7 @@ void PreparedList::set_pass_state(const raster::Pass& pass) {
   gl_.TexEnvi(GL_TEXTURE_ENV, GL_COMBINE_ALPHA, GL_REPLACE);
   gl_.TexEnvi(GL_TEXTURE_ENV, GL_SOURCE0_ALPHA, GL_TEXTURE);
   gl_.TexEnvi(GL_TEXTURE_ENV, GL_OPERAND0_ALPHA, GL_SRC_ALPHA);
-  gl_.TexEnvf(GL_TEXTURE_ENV, GL_RGB_SCALE, modulate ? 1.0f : scale);
+  gl_.TexEnvf(GL_TEXTURE_ENV, GL_RGB_SCALE, modulate && !rgb_scale_on_unit0_ ? 1.0f : scale);
   gl_.TexEnvf(GL_TEXTURE_ENV, GL_ALPHA_SCALE, 1.0f);
 
   // Unit 1: previous x texture1, scaled.
@@ -228,7 +236,7 @@ void PreparedList::set_pass_state(const raster::Pass& pass) {
     gl_.TexEnvi(GL_TEXTURE_ENV, GL_OPERAND0_ALPHA, GL_SRC_ALPHA);
     gl_.TexEnvi(GL_TEXTURE_ENV, GL_SOURCE1_ALPHA, GL_TEXTURE);
     gl_.TexEnvi(GL_TEXTURE_ENV, GL_OPERAND1_ALPHA, GL_SRC_ALPHA);
-    gl_.TexEnvf(GL_TEXTURE_ENV, GL_RGB_SCALE, scale);
+    gl_.TexEnvf(GL_TEXTURE_ENV, GL_RGB_SCALE, rgb_scale_on_unit0_ ? 1.0f : scale);
     gl_.TexEnvf(GL_TEXTURE_ENV, GL_ALPHA_SCALE, 1.0f);
   } else {
     gl_.Disable(GL_TEXTURE_2D);

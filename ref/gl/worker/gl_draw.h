@@ -21,7 +21,11 @@ struct ReadBack {
 // Throws std::runtime_error when the list exceeds the context's limits or GL reports an error.
 class PreparedList {
  public:
-  PreparedList(const GlFunctions& gl, const raster::DrawList& list);
+  // window: draw into the current window-system framebuffer (framebuffer 0, which must be the
+  // list's size) instead of a framebuffer object; rgb_scale_on_unit0: GL_RGB_SCALE set on unit
+  // 0 instead of unit 1 (both gl_render.h GlVariant, for measuring the spec's rules).
+  PreparedList(const GlFunctions& gl, const raster::DrawList& list, bool window = false,
+               bool rgb_scale_on_unit0 = false);
   ~PreparedList();
   PreparedList(const PreparedList&) = delete;
   PreparedList& operator=(const PreparedList&) = delete;
@@ -39,6 +43,7 @@ class PreparedList {
   std::vector<GLuint> textures_;
   std::vector<GLuint> buffers_;  // one per pass: positions, texcoord0, texcoord1 (unrolled)
   GLuint fbo_ = 0, color_rb_ = 0, depth_stencil_rb_ = 0;
+  bool window_ = false, rgb_scale_on_unit0_ = false;
 };
 
 }  // namespace lfm::gl

@@ -19,6 +19,8 @@ namespace {
 
 using lfm::gl::wire::MessageType;
 constexpr int kChannel = STDIN_FILENO;
+// render_variant flags (gl_render.h GlVariant::flags).
+constexpr std::uint32_t kWindowFramebuffer = 1, kRgbScaleOnUnit0 = 2;
 
 void send_error(const std::string& message) {
   lfm::gl::wire::Writer w;
@@ -60,9 +62,12 @@ int main(int argc, char** argv) {
       MessageType answer = MessageType::error;
       try {
         wire::Reader r(payload);
-        if (type == MessageType::render) {
+        if (type == MessageType::render || type == MessageType::render_variant) {
+          const std::uint32_t flags = type == MessageType::render ? 0 : r.get<std::uint32_t>();
           const lfm::raster::DrawList list = wire::get_draw_list(r);
-          PreparedList prepared(gl, list);
+          const bool window = (flags & kWindowFramebuffer) != 0;
+          if (window) context->use_window(list.width, list.height);
+          PreparedList prepared(gl, list, window, (flags & kRgbScaleOnUnit0) != 0);
           prepared.draw_frame();
           const ReadBack image = prepared.read_back();
           w.put<std::int32_t>(image.width);
