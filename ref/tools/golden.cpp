@@ -33,7 +33,9 @@ const std::string_view kGoldenReadme = R"(# Golden images
 
 Expected renders of every case in `cases/`, byte for byte, for checking a renderer against:
 ours after a change (`lfm golden --check`), or a GPU implementation of the same bundle
-(`lfm verify`).
+(`lfm verify`, or the conformance kit: `lfm conform export` holds these images as
+`expected/exact/`, with the bundles, every camera's parameters and the renderer's spec;
+README "Writing your own renderer").
 
 How they are made: each case is captured by the emulated scanner, processed with the
 pipeline defaults (svd, K = 3, view-map resolution 16, vertex-centred) and the bundle is
@@ -253,16 +255,16 @@ double since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-GoldenCaseResult generate_case(const GoldenCase& gc, const fs::path& case_dir, const GoldenOptions& o) {
-  GoldenCaseResult r;
-  r.name = gc.name;
+}  // namespace
+
+GoldenBundle process_golden_case(const GoldenCase& gc, const GoldenOptions& o) {
   ProcessOptions po;
   po.resample.threads = std::max(1, o.threads);
   po.resample.progress = o.progress;
   po.factor.method = factor::parse_method(kGoldenMethod);
   po.factor.rank = kGoldenRank;
   po.float_atlases = false;  // the profile renderer reads the 8-bit atlases only
-  auto t0 = std::chrono::steady_clock::now();
+  const auto t0 = std::chrono::steady_clock::now();
   std::optional<PipelineInput> in;
   std::optional<ResampledLightField> lf;
   {
@@ -270,16 +272,25 @@ GoldenCaseResult generate_case(const GoldenCase& gc, const fs::path& case_dir, c
     in.emplace(read_input(gc.file.string(), capture.path, po.resample.threads, po.resample.progress));
     lf.emplace(resample_input(*in, po.resample));
   }
-  const Bundle bundle = bundle_light_field(*lf, *in, po, nullptr, nullptr, true);
-  const Case& c = *in->scene_case;
-  lf.reset();
-  r.process_s = since(t0);
+  GoldenBundle g{bundle_light_field(*lf, *in, po, nullptr, nullptr, true), *in->scene_case, 0};
+  g.process_s = since(t0);
+  return g;
+}
 
-  t0 = std::chrono::steady_clock::now();
+namespace {
+
+GoldenCaseResult generate_case(const GoldenCase& gc, const fs::path& case_dir, const GoldenOptions& o) {
+  GoldenCaseResult r;
+  r.name = gc.name;
+  const GoldenBundle g = process_golden_case(gc, o);
+  const Bundle& bundle = g.bundle;
+  r.process_s = g.process_s;
+
+  const auto t0 = std::chrono::steady_clock::now();
   fs::create_directories(case_dir);
   const raster::Profile& profile = raster::profile_exact();
-  for (const auto& [cam, view] : golden_cameras(c, bundle.mesh)) {
-    const ImageU8 img = render_frame(bundle, view, profile, RenderFault::none, po.resample.threads);
+  for (const auto& [cam, view] : golden_cameras(g.scene_case, bundle.mesh)) {
+    const ImageU8 img = render_frame(bundle, view, profile, RenderFault::none, std::max(1, o.threads));
     const fs::path file = case_dir / (cam.name + ".png");
     write_image(file.string(), img);
     GoldenImage gi;

@@ -18,6 +18,9 @@
 // files that differ hold different pixels or only a different encoding.
 #pragma once
 
+#include "ref/bundle/bundle.h"
+#include "ref/scene/case.h"
+
 #include <array>
 #include <cstdint>
 #include <filesystem>
@@ -27,10 +30,6 @@
 #include <vector>
 
 namespace lfm {
-
-struct Case;
-struct CameraView;
-struct Mesh;
 
 // The pipeline settings of the golden images (ProcessOptions defaults, spelled out so that a
 // change of the defaults does not silently change the images).
@@ -85,6 +84,16 @@ struct GoldenOptions {
   int threads = 1;        // every stage; the images do not depend on it
   bool progress = false;  // per-case lines (and the stages' progress) on stderr
 };
+
+// One case processed as the golden images are (capture into a temporary folder, removed
+// afterwards; resample; svd K = 3 without float atlases), with the case it was read from.
+// `lfm golden` and `lfm conform export` (tools/conform_kit.h) both start here.
+struct GoldenBundle {
+  Bundle bundle;
+  Case scene_case;
+  double process_s = 0;
+};
+GoldenBundle process_golden_case(const GoldenCase& gc, const GoldenOptions& options);
 
 struct GoldenImage {
   std::string file;  // "CASE/CAMERA.png"
