@@ -1,0 +1,383 @@
+// The conformance kit (issue 14): `lfm conform export` is deterministic and its exact images
+// are golden/ byte for byte; the kit, rendered by the project's own implementations (our
+// rasterizer, OSMesa llvmpipe and softpipe through the GL worker), passes `lfm conform check`
+// with max difference 0 under the matching profile and within tolerance under exact; every
+// seeded fault and every spec-breaking variant is reported as failing, with the failing tests
+// named, and the reports and exit statuses are what README "Writing your own renderer" says.
+#include "raster/profile.h"
+#include "ref/base/files.h"
+#include "ref/base/framebuffer_image.h"
+#include "ref/bundle/bundle.h"
+#include "ref/render/render.h"
+#include "ref/tools/conform_check.h"
+#include "ref/tools/conform_kit.h"
+#include "ref/tools/conform_report.h"
+#include "ref/tools/conform_run.h"
+#include "ref/tools/golden.h"
+#ifdef LFM_WITH_GL
+#include "ref/gl/gl_render.h"
+#endif
+
+#include <doctest/doctest.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <set>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kCases = fs::path(LFM_SOURCE_DIR) / "cases";
+const fs::path kGolden = fs::path(LFM_SOURCE_DIR) / "golden";
+
+struct TempDir {
+  fs::path path;
+  explicit TempDir(const std::string& what)
+      : path(fs::temp_directory_path() / ("lfm-conform-test-" + what + "-" + std::to_string(::getpid()))) {
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
+
+std::vector<std::string> files_under(const fs::path& dir) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) out.push_back(e.path().lexically_relative(dir).generic_string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+int run_status(const std::string& cmd) {
+  const int rc = std::system((cmd + " > /dev/null 2>&1").c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+lfm::KitCheckReport check(const lfm::Kit& kit, const std::string& profile, bool reports = false) {
+  lfm::KitCheckOptions o;
+  o.profile = profile;
+  o.reports = reports;
+  lfm::KitCheckReport r = lfm::check_kit(kit, o);
+  if (reports) lfm::write_kit_reports(kit, r);
+  return r;
+}
+
+std::set<std::string> not_passed(const lfm::KitCheckReport& r) {
+  std::set<std::string> s;
+  for (const auto& t : r.results)
+    if (t.status != lfm::KitTestStatus::pass) s.insert(t.test->name);
+  return s;
+}
+
+std::string names(const std::set<std::string>& s) {
+  std::string o;
+  for (const auto& n : s) o += (o.empty() ? "" : " ") + n;
+  return o;
+}
+
+// Every test passes; `zero`: every one with max difference 0.
+void require_all_pass(const lfm::KitCheckReport& r, bool zero) {
+  CHECK(r.exit_code == lfm::kConformExitPass);
+  CHECK_MESSAGE(not_passed(r).empty(), "not passed: ", names(not_passed(r)));
+  for (const auto& t : r.results) {
+    CAPTURE(t.test->name);
+    REQUIRE(t.verify.has_value());
+    if (zero) CHECK(t.verify->max_diff == 0);
+  }
+}
+
+void print_report(const char* what, const lfm::KitCheckReport& r) {
+  std::printf("---- %s\n%s", what, lfm::kit_summary(r).c_str());
+}
+
+
+// The spec's arithmetic (README "Writing your own renderer"), written out from the kit's JSON
+// files alone, as an outside implementer would: it must give render.h's draw list bit for bit.
+// Returns the number of floats that differ.
+std::size_t spec_mismatches(const lfm::Kit& kit, const lfm::KitTest& test) {
+  using nlohmann::json;
+  const json m = json::parse(lfm::read_file(kit.dir / test.bundle / "manifest.json"));
+  const json cameras = json::parse(lfm::read_file(kit.dir / "cases" / test.case_name / "cameras.json"));
+  json cam;
+  for (const json& c : cameras["cameras"])
+    if (c["name"] == test.camera) cam = c;
+  REQUIRE(cam.is_object());
+  double R[9], t[3];
+  for (int i = 0; i < 9; ++i) R[i] = cam["rotation"][i];
+  for (int i = 0; i < 3; ++i) t[i] = cam["translation"][i];
+  const double W = cam["width"], H = cam["height"], fx = cam["fx"], fy = cam["fy"], cx = cam["cx"],
+               cy = cam["cy"], skew = cam["skew"];
+  const json& verts = m["mesh"]["vertices"];
+  std::vector<std::array<double, 3>> P, Xc;
+  double zmin = INFINITY, zmax = -INFINITY;
+  for (const json& v : verts) {
+    const std::array<double, 3> p{v[0].get<double>(), v[1].get<double>(), v[2].get<double>()};
+    std::array<double, 3> c{};
+    for (int i = 0; i < 3; ++i) c[i] = R[3 * i] * p[0] + R[3 * i + 1] * p[1] + R[3 * i + 2] * p[2] + t[i];
+    zmin = std::min(zmin, c[2]);
+    zmax = std::max(zmax, c[2]);
+    P.push_back(p);
+    Xc.push_back(c);
+  }
+  double n = 1, f = 2;
+  if (zmax > 0) {
+    f = zmax * (1 + 0.01);
+    n = std::max(zmin > 0 ? zmin * (1 - 0.01) : 0.0, 1e-4 * f);
+  }
+  const lfm::Bundle b = lfm::read_bundle(kit.dir / test.bundle, false, /*load_texels=*/false);
+  const lfm::raster::DrawList L = lfm::build_draw_list(b, lfm::bundle_camera(b, test.camera));
+  std::size_t bad = 0;
+  auto same = [&](float a, double exact) {
+    const float e = static_cast<float>(exact);  // rounded once, to nearest
+    bad += std::memcmp(&a, &e, sizeof a) != 0;
+  };
+  for (std::size_t i = 0; i < Xc.size(); ++i) {
+    const double X = Xc[i][0], Y = Xc[i][1], Z = Xc[i][2];
+    same(L.positions[i].x, (2 / W) * (fx * X + skew * Y + (cx + 0.5) * Z) - Z);
+    same(L.positions[i].y, Z - (2 / H) * (fy * Y + (cy + 0.5) * Z));
+    same(L.positions[i].z, ((f + n) * Z - 2 * f * n) / (f - n));
+    same(L.positions[i].w, Z);
+  }
+  double C[3];
+  for (int i = 0; i < 3; ++i) C[i] = -(R[i] * t[0] + R[3 + i] * t[1] + R[6 + i] * t[2]);
+  const double Ws = m["surface_maps"]["atlas"][0], Hs = m["surface_maps"]["atlas"][1];
+  const double Wv = m["view_maps"]["atlas"][0], Hv = m["view_maps"]["atlas"][1], N = m["view_maps"]["resolution"];
+  const int slots = m["slots"];
+  const json& tris = m["mesh"]["triangles"];
+  for (std::size_t pi = 0; pi < m["passes"].size(); ++pi) {
+    const json& pass = m["passes"][pi];
+    if (pass["kind"] != "term") continue;
+    const int j = pass["slot"];
+    for (std::size_t tr = 0; tr < tris.size(); ++tr) {
+      const double S = m["surface_maps"]["triangle_size"][tr];
+      const double bx = m["surface_maps"]["blocks"][tr][j][0], by = m["surface_maps"]["blocks"][tr][j][1];
+      const int owner = slots == 3 ? tris[tr][j].get<int>() : static_cast<int>(tr);
+      const json& fr = m["owners"]["frames"][owner];
+      const double tx = m["view_maps"]["tiles"][owner][0], ty = m["view_maps"]["tiles"][owner][1];
+      const double corner[3][2] = {{0.5, 0.5}, {S - 0.5, 0.5}, {0.5, S - 0.5}};
+      for (int c = 0; c < 3; ++c) {
+        const lfm::raster::TexCoord a = L.passes[pi].texcoord0[tr * 3 + c], v = L.passes[pi].texcoord1[tr * 3 + c];
+        same(a.s, (bx + corner[c][0]) / Ws);
+        same(a.t, (by + corner[c][1]) / Hs);
+        const auto& p = P[tris[tr][c].get<int>()];
+        double d[3] = {C[0] - p[0], C[1] - p[1], C[2] - p[2]};
+        const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        for (double& e : d) e /= len;
+        const double x = d[0] * fr[0].get<double>() + d[1] * fr[1].get<double>() + d[2] * fr[2].get<double>();
+        const double y = d[0] * fr[3].get<double>() + d[1] * fr[4].get<double>() + d[2] * fr[5].get<double>();
+        same(v.s, (tx + 1 + (x + 1) * N / 2) / Wv);
+        same(v.t, (ty + 1 + (y + 1) * N / 2) / Hv);
+      }
+    }
+  }
+  return bad;
+}
+
+}  // namespace
+
+TEST_CASE("conform export is deterministic, its exact images are golden/, and check's exit statuses") {
+  TempDir t("export");
+  const auto cases = lfm::select_cases(lfm::list_cases(kCases), "cube,cube-grey,occluder,single-triangle");
+  lfm::KitExportOptions one, two;
+  two.threads = 2;
+  const lfm::KitExportResult a = lfm::export_kit(cases, t.path / "a", one);
+  lfm::export_kit(cases, t.path / "b", two);
+  CHECK(a.tests == 12);
+  const auto fa = files_under(t.path / "a"), fb = files_under(t.path / "b");
+  REQUIRE(fa == fb);
+  for (const std::string& f : fa) {
+    INFO(f);
+    CHECK(lfm::read_file(t.path / "a" / f) == lfm::read_file(t.path / "b" / f));
+  }
+  // expected/exact/CASE/CAMERA.png is golden/CASE/CAMERA.png, and nothing is left out.
+  const lfm::Kit kit = lfm::read_kit(t.path / "a");
+  REQUIRE(kit.tests.size() == 12);
+  for (const lfm::KitTest& test : kit.tests) {
+    INFO(test.name);
+    CHECK(lfm::read_file(kit.dir / test.expected.at("exact")) ==
+          lfm::read_file(kGolden / test.case_name / (test.camera + ".png")));
+    // Every golden camera is a camera of the kit's bundle, with full parameters beside it.
+    const auto cams = nlohmann::json::parse(lfm::read_file(kit.dir / "cases" / test.case_name / "cameras.json"));
+    bool found = false;
+    for (const auto& c : cams["cameras"])
+      if (c["name"] == test.camera) {
+        found = true;
+        CHECK(c["width"] == test.width);
+        CHECK(c["near"].get<double>() > 0);
+        CHECK(c["far"].get<double>() > c["near"].get<double>());
+        CHECK(c["gl_projection"].size() == 16);
+      }
+    CHECK(found);
+  }
+  for (const lfm::KitTest& test : kit.tests) {
+    INFO(test.name);
+    CHECK(spec_mismatches(kit, test) == 0);
+  }
+  // SHA256SUMS covers every other file.
+  const std::string sums = lfm::read_file(kit.dir / lfm::kKitChecksumFile);
+  CHECK(static_cast<std::size_t>(std::count(sums.begin(), sums.end(), '\n')) == fa.size() - 1);
+  CHECK(lfm::select_tests(kit, "cube,occluder/held_out").size() == 4);
+  CHECK_THROWS_AS(lfm::select_tests(kit, "nosuch"), std::runtime_error);
+  // Exporting over something that is not a kit is refused, and leaves it alone.
+  fs::create_directories(t.path / "other");
+  lfm::write_file_atomic(t.path / "other" / "keep.txt", "x");
+  CHECK_THROWS_AS(lfm::export_kit(cases, t.path / "other", one), std::runtime_error);
+  CHECK(fs::exists(t.path / "other" / "keep.txt"));
+
+  // Exit statuses of the CLI: 3 nothing rendered yet, 0 all pass, 2 one broken, 5 usage, 4 no kit.
+  const std::string exe = LFM_EXE, k = (t.path / "a").string();
+  CHECK(run_status(exe + " conform check " + k) == lfm::kConformExitMissing);
+  CHECK(run_status(exe + " conform run " + k + " --driver reference") == 0);
+  CHECK(run_status(exe + " conform check " + k) == lfm::kConformExitPass);
+  CHECK(run_status(exe + " conform run " + k + " --driver reference --fault mirror-view-map --cases cube/corner") == 0);
+  CHECK(run_status(exe + " conform check " + k) == lfm::kConformExitFail);
+  CHECK(run_status(exe + " conform check " + k + " --profile nosuch") == lfm::kConformExitUsage);
+  CHECK(run_status(exe + " conform check " + k + " --nosuch-option") == lfm::kConformExitUsage);
+  CHECK(run_status(exe + " conform run " + k + " --driver reference --fault drop-pass --variant float-matrices") ==
+        lfm::kConformExitUsage);
+  CHECK(run_status(exe + " conform check " + (t.path / "nowhere").string()) == lfm::kConformExitError);
+  // The reports of the last check: one failure, named, in JUnit and HTML.
+  const std::string junit = lfm::read_file(kit.dir / "results" / "junit.xml");
+  CHECK(junit.find("failures=\"1\"") != std::string::npos);
+  CHECK(junit.find("<failure message=") != std::string::npos);
+  const std::string html = lfm::read_file(kit.dir / "results" / "report.html");
+  CHECK(html.find("cube/corner <span class=\"fail\">fail</span>") != std::string::npos);
+  CHECK(html.find("data:image/png;base64,") != std::string::npos);
+  CHECK(html.find("http") == std::string::npos);  // self-contained
+  CHECK(fs::is_regular_file(kit.dir / "results" / "diff" / "cube" / "corner.png"));
+}
+
+TEST_CASE("conform kit end to end: Mesa drivers pass at max difference 0 under their profiles and within "
+          "tolerance under exact, every seeded fault and variant is caught by name") {
+  using clock = std::chrono::steady_clock;
+  TempDir t("e2e");
+  auto t0 = clock::now();
+  lfm::KitExportOptions eo;
+  eo.threads = 2;
+  lfm::export_kit(lfm::list_cases(kCases), t.path / "kit", eo);
+  const lfm::Kit kit = lfm::read_kit(t.path / "kit");
+  std::printf("export: %zu tests in %.1f s\n", kit.tests.size(),
+              std::chrono::duration<double>(clock::now() - t0).count());
+  REQUIRE(kit.tests.size() >= 15);
+  for (const lfm::KitTest& test : kit.tests) {
+    INFO(test.name);
+    CHECK(spec_mismatches(kit, test) == 0);
+  }
+  const std::set<std::string> bunny = {"bunny/close-side", "bunny/front", "bunny/high-left",
+                                       "bunny/view_0000", "bunny/view_0150"};
+
+  // Our own rasterizer (the expected images of the other profiles are its output by
+  // construction: render_frame is build_draw_list then execute).
+  lfm::KitRunOptions ro;
+  lfm::run_kit(kit, ro, lfm::reference_renderer(lfm::raster::profile_exact(), 2));
+  require_all_pass(check(kit, "exact"), true);
+
+  // Seeded faults: every faulted image that differs from the correct one fails, named.
+  for (lfm::RenderFault f : lfm::all_faults()) {
+    CAPTURE(lfm::to_string(f));
+    lfm::KitRunOptions fo;
+    fo.fault = f;
+    const lfm::KitRunResult run = lfm::run_kit(kit, fo, lfm::reference_renderer(lfm::raster::profile_exact(), 2));
+    const lfm::KitCheckReport r = check(kit, "exact");
+    std::set<std::string> changed, failed;
+    for (const auto& res : r.results) {
+      if (res.status == lfm::KitTestStatus::missing) continue;  // the fault does not apply
+      if (res.verify->max_diff > 0) changed.insert(res.test->name);
+      if (res.status == lfm::KitTestStatus::fail) failed.insert(res.test->name);
+    }
+    // README "Verifying": adding the cube's tiny subtracted term at rig view 12 stays within
+    // what rounding allows (max 8, mean 0.34); `conform check --profile exact` cannot see it.
+    std::set<std::string> expected = changed;
+    if (f == lfm::RenderFault::add_for_subtract) {
+      for (const char* c : {"cube/view_0012", "cube-grey/view_0012"}) expected.erase(c);
+    }
+    std::printf("fault %-22s fails %zu of %zu tests (%zu unchanged, %zu skipped): %s\n",
+                std::string(lfm::to_string(f)).c_str(), failed.size(), r.results.size(),
+                r.results.size() - changed.size() - run.skipped.size(), run.skipped.size(), names(failed).c_str());
+    CHECK_MESSAGE(failed == expected, "failed: ", names(failed), "; changed: ", names(changed));
+    CHECK(r.exit_code == lfm::kConformExitFail);
+    for (const std::string& b : bunny) CHECK(failed.count(b) == 1);  // the bunny never hides a fault
+  }
+
+  // Spec-breaking variants of the draw list (any driver): the black depth pre-pass matters on
+  // a non-black background only; float matrices are not bit-exact but stay within tolerance.
+  {
+    lfm::KitRunOptions vo;
+    vo.variant = lfm::KitVariant::depth_pass_no_color;
+    lfm::run_kit(kit, vo, lfm::reference_renderer(lfm::raster::profile_exact(), 2));
+    const lfm::KitCheckReport r = check(kit, "exact");
+    CHECK(names(not_passed(r)) == "cube-grey/corner cube-grey/view_0000 cube-grey/view_0012");
+    vo.variant = lfm::KitVariant::float_matrices;
+    lfm::run_kit(kit, vo, lfm::reference_renderer(lfm::raster::profile_llvmpipe(), 2));
+    const lfm::KitCheckReport fm = check(kit, "llvmpipe");
+    print_report("float-matrices, our llvmpipe profile, check --profile llvmpipe", fm);
+    CHECK(fm.exit_code == lfm::kConformExitFail);
+    CHECK(not_passed(fm).count("bunny/front") == 1);
+    require_all_pass(check(kit, "exact"), false);
+  }
+
+#ifdef LFM_WITH_GL
+  for (const char* driver : {"llvmpipe", "softpipe"}) {
+    CAPTURE(driver);
+    t0 = clock::now();
+    lfm::gl::GlSession session(lfm::gl::driver_by_name(driver));
+    auto gl_renderer = [&session](const lfm::gl::GlVariant& v) -> lfm::KitRenderer {
+      return [&session, v](const lfm::raster::DrawList& list) {
+        const lfm::gl::GlImage img = session.render(list, v);
+        return lfm::bottom_up_rgba_to_image(img.width, img.height, img.color.data(), true);
+      };
+    };
+    lfm::run_kit(kit, ro, gl_renderer({}));
+    require_all_pass(check(kit, driver), true);
+    const lfm::KitCheckReport exact = check(kit, "exact", true);
+    print_report((std::string(driver) + " through OpenGL, check --profile exact").c_str(), exact);
+    require_all_pass(exact, false);
+    CHECK(fs::is_regular_file(kit.dir / "results" / "report.html"));
+    // GL variants: RGB_SCALE on the wrong unit fails the bunny (its terms have RGB_SCALE > 1)
+    // under every rule; the window-system framebuffer is not bit-exact.
+    // (On one bunny camera: the small cases' terms all have RGB_SCALE 1, and README "Writing
+    // your own renderer" has every bunny camera's figures.)
+    const std::set<std::string> front = {"bunny/front"};
+    lfm::KitRunOptions bo;
+    bo.cases = "bunny/front";
+    lfm::gl::GlVariant unit0;
+    unit0.rgb_scale_on_unit0 = true;
+    lfm::run_kit(kit, bo, gl_renderer(unit0));
+    lfm::KitCheckOptions co;
+    co.cases = "bunny/front";
+    const lfm::KitCheckReport u0 = lfm::check_kit(kit, co);
+    print_report((std::string(driver) + " rgb-scale-on-unit0, check --profile exact").c_str(), u0);
+    CHECK(names(not_passed(u0)) == names(front));
+    lfm::gl::GlVariant window;
+    window.window_framebuffer = true;
+    lfm::run_kit(kit, bo, gl_renderer(window));
+    co.profile = driver;
+    const lfm::KitCheckReport w = lfm::check_kit(kit, co);
+    print_report((std::string(driver) + " window-framebuffer, check --profile " + driver).c_str(), w);
+    CHECK(names(not_passed(w)) == names(front));
+    co.profile = "exact";
+    require_all_pass(lfm::check_kit(kit, co), false);  // a few units at most: within tolerance
+    std::printf("%s: %.1f s\n", driver, std::chrono::duration<double>(clock::now() - t0).count());
+  }
+#endif
+}
+
+TEST_CASE("conform: the kit's SPEC.md is the README's section Writing your own renderer, verbatim") {
+  const std::string readme = lfm::read_file(fs::path(LFM_SOURCE_DIR) / "README.md");
+  const std::string spec(lfm::kRendererSpec);
+  REQUIRE(spec.rfind("## Writing your own renderer\n", 0) == 0);
+  CHECK_MESSAGE(readme.find(spec) != std::string::npos,
+                "README.md's section differs from ref/tools/conform_spec.cpp kRendererSpec: edit both");
+  CHECK(std::string(lfm::kKitReadme).find("SPEC.md") != std::string::npos);
+}
