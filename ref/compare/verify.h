@@ -29,9 +29,10 @@
 //   bilinear lookups, its product and its blend differently in a correct implementation, by at
 //   most about one unit either way (FACTS.md: llvmpipe and softpipe differ by 1 after 2
 //   passes), with no common sign between implementations that round to nearest: the
-//   differences add like a random walk, not linearly. Measured (README "Verifying"): the exact
-//   profile against OSMesa llvmpipe / softpipe on bunny bundles, 30 term passes, differs by at
-//   most 5 / 6, where the auto threshold is 12; a linear bound (31) would let real faults
+//   differences add like a random walk, not linearly. Measured (README "Writing your own
+//   renderer", per camera): the exact profile against OSMesa llvmpipe / softpipe on bunny
+//   bundles, 30 term passes, differs by at most 5 away from ambiguous edge pixels, where the
+//   auto threshold is 12 (softpipe's 172 and 159 are silhouette pixels passed by deviation); a linear bound (31) would let real faults
 //   through (a slot's atlas rectangle off by one texel differs by up to 20).
 //
 // Mean bound (auto only): the mean absolute difference over counted pixels and channels must
