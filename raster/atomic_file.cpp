@@ -105,9 +105,7 @@ void remove_stale_temporaries(const std::filesystem::path& target) {
 }  // namespace
 
 Temporary::Temporary(std::filesystem::path target)
-    : target_(std::move(target)), path_(temporary_path_for(target_)), slot_(register_temporary(path_)) {
-  remove_stale_temporaries(target_);
-}
+    : target_(std::move(target)), path_(temporary_path_for(target_)), slot_(register_temporary(path_)) {}
 
 Temporary::~Temporary() {
   if (!committed_) {
@@ -120,6 +118,10 @@ Temporary::~Temporary() {
 void Temporary::commit() {
   namespace fs = std::filesystem;
   std::error_code ec;
+  // Only folders can outlive a killed run (files are unlinked by the interrupt handler), and a
+  // folder is committed rarely: scanning the parent on every file write would cost a directory
+  // listing per file in folders of thousands (resample --keep-intermediate).
+  if (fs::is_directory(path_)) remove_stale_temporaries(target_);
   if (fs::is_directory(path_) && fs::is_directory(target_)) {
     // A folder replaces a folder: the old one steps aside and comes back if the swap fails.
     const fs::path old = temporary_path_for(target_);

@@ -7,8 +7,8 @@
 // Temporaries are registered while they exist: install_interrupt_cleanup() makes SIGINT and
 // SIGTERM remove them (unlink(2) only, async-signal-safe) before the process ends, so an
 // interrupted run leaves no *.tmp.* files behind. A temporary folder (a bundle being built)
-// cannot be removed from a signal handler; the next Temporary for the same target removes the
-// stale ones whose process is gone, so a rerun leaves nothing behind either.
+// cannot be removed from a signal handler; the next folder committed to the same target removes
+// the stale ones whose process is gone, so a rerun leaves nothing behind either.
 //
 // Does not implement: fsync (a power cut may lose a completed file, never expose a partial
 // one), cross-filesystem moves (temporaries always sit beside their target).

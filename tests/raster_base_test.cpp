@@ -153,7 +153,7 @@ TEST_CASE("an interrupt removes the registered temporaries before the process en
   ::close(pipe_fd[1]);
 }
 
-TEST_CASE("a rerun removes the temporaries a killed run left beside its target") {
+TEST_CASE("a rerun that commits a folder removes the temporaries a killed run left beside it") {
   TempDir d;
   const fs::path target = d.path / "bundle";
   // A process id that cannot be running: above the kernel's pid_max (4194304 at most).
@@ -164,8 +164,12 @@ TEST_CASE("a rerun removes the temporaries a killed run left beside its target")
   fs::create_directories(live);
   {
     lfm::Temporary t(target);
+    fs::create_directories(t.path());
+    CHECK(fs::exists(stale));  // a file write or a folder still being built scans nothing
+    t.commit();
     CHECK_FALSE(fs::exists(stale));
     CHECK(fs::exists(live));  // another running process's temporary is left alone
+    CHECK(fs::is_directory(target));
   }
   fs::remove_all(live);
 }

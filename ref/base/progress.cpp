@@ -29,21 +29,22 @@ void Progress::update(long done) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (done <= done_) return;
   done_ = done;
+  redraw_if_due();
+}
+
+void Progress::add(long n) {
+  if (!enabled_) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  done_ += n;
+  redraw_if_due();
+}
+
+void Progress::redraw_if_due() {
   const auto now = std::chrono::steady_clock::now();
   const bool final = done_ >= total_;
   if (!final && std::chrono::duration<double>(now - last_draw_).count() < kRedrawSeconds) return;
   last_draw_ = now;
   draw(done_, final);
-}
-
-void Progress::add(long n) {
-  if (!enabled_) return;
-  long next;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    next = done_ + n;
-  }
-  update(next);
 }
 
 void Progress::draw(long done, bool final) {

@@ -26,6 +26,7 @@ class Progress {
   void add(long n = 1);  // done += n
 
  private:
+  void redraw_if_due();  // under mutex_
   void draw(long done, bool final);
   std::string stage_, unit_;
   long total_ = 0, done_ = 0;

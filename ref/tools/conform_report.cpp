@@ -1,5 +1,7 @@
 #include "ref/tools/conform_report.h"
 
+#include "ref/base/base64.h"
+
 #include "ref/base/files.h"
 #include "ref/base/image_io.h"
 
@@ -22,20 +24,6 @@ std::string escape(const std::string& s) {  // XML and HTML text and attribute v
       case '\'': o += "&apos;"; break;
       default: o += (static_cast<unsigned char>(c) < 0x20 && c != '\n' && c != '\t') ? ' ' : c;
     }
-  }
-  return o;
-}
-
-std::string base64(const std::string& bytes) {
-  static constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string o;
-  o.reserve((bytes.size() + 2) / 3 * 4);
-  for (std::size_t i = 0; i < bytes.size(); i += 3) {
-    const std::size_t n = std::min<std::size_t>(3, bytes.size() - i);
-    std::uint32_t v = 0;
-    for (std::size_t k = 0; k < 3; ++k)
-      v = (v << 8) | (k < n ? static_cast<unsigned char>(bytes[i + k]) : 0u);
-    for (std::size_t k = 0; k < 4; ++k) o += k <= n ? kAlphabet[(v >> (18 - 6 * k)) & 63] : '=';
   }
   return o;
 }
@@ -97,8 +85,7 @@ std::string kit_junit_xml(const KitCheckReport& rep) {
 std::string kit_html_report(const Kit& kit, const KitCheckReport& rep, const fs::path& out) {
   auto img = [](const fs::path& p, int w, const std::string& alt) -> std::string {
     if (p.empty() || !fs::is_regular_file(p)) return "<div class=\"none\">" + escape(alt) + ": none</div>";
-    return "<img alt=\"" + escape(alt) + "\" width=\"" + std::to_string(w) + "\" src=\"data:image/png;base64," +
-           base64(read_file(p)) + "\">";
+    return "<img alt=\"" + escape(alt) + "\" width=\"" + std::to_string(w) + "\" src=\"" + png_data_url(read_file(p)) + "\">";
   };
   std::string h =
       "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>lfm conform check: " +

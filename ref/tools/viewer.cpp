@@ -1,6 +1,7 @@
 #include "ref/tools/viewer.h"
 
 #include "raster/atomic_file.h"
+#include "ref/base/base64.h"
 #include "ref/base/files.h"
 
 #include <nlohmann/json.hpp>
@@ -11,34 +12,6 @@
 namespace lfm {
 
 namespace fs = std::filesystem;
-
-namespace {
-
-std::string base64(const std::string& bytes) {
-  static const char* k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  out.reserve((bytes.size() + 2) / 3 * 4);
-  std::size_t i = 0;
-  for (; i + 2 < bytes.size(); i += 3) {
-    const unsigned v = (static_cast<unsigned char>(bytes[i]) << 16) |
-                       (static_cast<unsigned char>(bytes[i + 1]) << 8) | static_cast<unsigned char>(bytes[i + 2]);
-    out += k[v >> 18];
-    out += k[(v >> 12) & 63];
-    out += k[(v >> 6) & 63];
-    out += k[v & 63];
-  }
-  if (i < bytes.size()) {
-    unsigned v = static_cast<unsigned char>(bytes[i]) << 16;
-    if (i + 1 < bytes.size()) v |= static_cast<unsigned char>(bytes[i + 1]) << 8;
-    out += k[v >> 18];
-    out += k[(v >> 12) & 63];
-    out += i + 1 < bytes.size() ? k[(v >> 6) & 63] : '=';
-    out += '=';
-  }
-  return out;
-}
-
-}  // namespace
 
 ViewerStats write_viewer(const fs::path& bundle, const fs::path& out) {
   const fs::path manifest_path = bundle / "manifest.json";
@@ -67,7 +40,7 @@ ViewerStats write_viewer(const fs::path& bundle, const fs::path& out) {
     const fs::path p = bundle / f;
     if (!fs::exists(p))
       throw std::runtime_error(p.string() + ": atlas named by the manifest is missing (rerun lfm process)");
-    js += "  " + nlohmann::json(f).dump() + ": \"data:image/png;base64," + base64(read_file(p)) + "\",\n";
+    js += "  " + nlohmann::json(f).dump() + ": \"" + png_data_url(read_file(p)) + "\",\n";
   }
   js += "};\n";
   Temporary folder(out);  // built beside the target, swapped in whole

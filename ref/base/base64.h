@@ -1,0 +1,16 @@
+// Base64 (RFC 4648, standard alphabet, padded): how the pages the project writes (the viewer,
+// the conformance report) embed PNG files as data: URLs, which a page opened from the file
+// system may hand to WebGL without breaking the same-origin rule.
+#pragma once
+
+#include <string>
+#include <string_view>
+
+namespace lfm {
+
+std::string base64_encode(std::string_view bytes);
+
+// "data:image/png;base64,..." for the bytes of a PNG file.
+std::string png_data_url(std::string_view png_bytes);
+
+}  // namespace lfm
