@@ -161,11 +161,28 @@ TEST_CASE("materials: Lambert, Blinn-Phong and Ward against hand-computed values
   const Eigen::Vector3d P(0, 0, 0), n(0, 0, 1);
   // Light straight above at distance 2: E = 8 / 4 = 2, n.l = 1.
   CHECK(lfm::shade(m, P, n, n, {})[0] == doctest::Approx(2 * 0.6 / kPi));
-  // Shadowed light: nothing; back-facing view: nothing; ambient stays.
+  // Shadowed light: nothing but ambient. A view behind the shading normal (n . v <= 0, as near
+  // a silhouette where the interpolated normal turns away while the face looks at the camera)
+  // is still lit: facing is the caller's (geometric) decision, the diffuse term does not
+  // depend on v, so there is no dark rim (material.h).
   m.ambient = {0.1, 0.1, 0.1};
   CHECK(lfm::shade(m, P, n, n, {0})[0] == doctest::Approx(0.06));
-  CHECK(lfm::shade(m, P, n, -n, {})[0] == doctest::Approx(0.06));
+  CHECK(lfm::shade(m, P, n, -n, {})[0] == doctest::Approx(0.06 + 2 * 0.6 / kPi));
   m.ambient = {0, 0, 0};
+  // Continuous across n . v = 0 for every lobe (Ward's n . v clamped at kMinViewCosine).
+  m.specular = {0.5, 0.5, 0.5};
+  m.lights = {{{1, 0, 2}, {8, 8, 8}}};
+  for (const lfm::GlossModel g : {lfm::GlossModel::none, lfm::GlossModel::blinn_phong, lfm::GlossModel::ward}) {
+    m.gloss = g;
+    const Eigen::Vector3d above = Eigen::Vector3d(-1, 0, 1e-3).normalized();
+    const Eigen::Vector3d below = Eigen::Vector3d(-1, 0, -1e-3).normalized();
+    const double a = lfm::shade(m, P, n, above, {})[0], b = lfm::shade(m, P, n, below, {})[0];
+    CAPTURE(static_cast<int>(g));
+    CHECK(std::isfinite(a));
+    CHECK(std::abs(a - b) <= 1e-3 * a);
+  }
+  m.lights = {{{0, 0, 2}, {8, 8, 8}}};
+  m.gloss = lfm::GlossModel::none;
   // Blinn-Phong, view at 60 degrees in the x-z plane: h at 30 degrees, n.h = cos 30.
   m.gloss = lfm::GlossModel::blinn_phong;
   m.specular = {0.5, 0.5, 0.5};

@@ -5,6 +5,9 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <vector>
 #include <string>
 
 TEST_CASE("eval scores every method and rank at held-out cameras, and the triangle-centred "
@@ -44,4 +47,105 @@ TEST_CASE("eval scores every method and rank at held-out cameras, and the triang
     CHECK(t.seam_rmse > t.interior_rmse);
     CHECK(t.seam_rmse > 1.2 * v.seam_rmse);
   }
+}
+
+TEST_CASE("region masks: the interior is the pixels whose 5x5 neighbourhood both images cover; "
+          "the band the rest of the object's pixels") {
+  const int W = 14, H = 12;
+  std::vector<std::int32_t> ours(W * H, -1);
+  std::vector<std::uint8_t> covered(W * H, 0), centre(W * H, 0);
+  // Ours: the square x, y in [2, 9]; the truth's centres: the same but pixel (4, 4); the truth's
+  // samples: one more column (x = 10).
+  for (int y = 2; y <= 9; ++y)
+    for (int x = 2; x <= 10; ++x) {
+      if (x <= 9) ours[y * W + x] = 0;
+      if (x <= 9 && !(x == 4 && y == 4)) centre[y * W + x] = 1;
+      covered[y * W + x] = 1;
+    }
+  const lfm::RegionMasks m = lfm::region_masks(ours, covered, centre, W, H);
+  int all = 0, interior = 0, band = 0;
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const std::uint8_t b = m.bits[y * W + x];
+      all += (b & 1) != 0;
+      interior += (b & 2) != 0;
+      band += (b & 4) != 0;
+      CHECK(((b & 2) != 0) + ((b & 4) != 0) == ((b & 1) != 0));  // interior and band split all
+      // Interior exactly where the 5x5 around the pixel lies in [2, 9]^2 and avoids (4, 4).
+      const bool expect = x >= 4 && x <= 7 && y >= 4 && y <= 7 && (std::abs(x - 4) > 2 || std::abs(y - 4) > 2);
+      CHECK(((b & 2) != 0) == expect);
+    }
+  CHECK(all == 8 * 9);       // ours or any truth sample
+  CHECK(interior == 7);      // x = 7 or y = 7 in [4, 7]^2: the 5x5 misses (4, 4)
+  CHECK(band == all - 7);
+
+  // Highlights: the brightest 2% (rounded up) of the interior pixels over every camera.
+  std::vector<std::int32_t> big(20 * 20, 0);
+  std::vector<std::uint8_t> full(20 * 20, 1);
+  std::vector<lfm::RegionMasks> ms = {lfm::region_masks(big, full, full, 20, 20),
+                                      lfm::region_masks(big, full, full, 20, 20)};
+  lfm::ImageU8 a{20, 20, 3, std::vector<std::uint8_t>(20 * 20 * 3, 100)};
+  lfm::ImageU8 b = a;
+  a.pixels[(5 * 20 + 5) * 3 + 1] = 250;  // one bright pixel in camera 0 (green: luma weight 0.7152)
+  for (int i = 0; i < 3; ++i) b.pixels[(8 * 20 + 9) * 3 + i] = 200;  // one in camera 1
+  lfm::mark_highlights(ms, {&a, &b});
+  int hl[2] = {0, 0};
+  for (int k = 0; k < 2; ++k)
+    for (std::size_t i = 0; i < ms[k].bits.size(); ++i) hl[k] += (ms[k].bits[i] & 8) != 0;
+  // 2 x 16 x 16 interior pixels -> ceil(10.24) = 11 highlights: the two bright ones, then ties
+  // broken by camera and pixel index (camera 0 first).
+  CHECK(hl[0] + hl[1] == 11);
+  CHECK((ms[0].bits[5 * 20 + 5] & 8) != 0);
+  CHECK((ms[1].bits[8 * 20 + 9] & 8) != 0);
+  CHECK(hl[0] == 10);
+}
+
+TEST_CASE("the error budget: the stage costs add up, the rows are the runs' figures, and the "
+          "ceiling is the limit of the factorization") {
+  lfm::EvalOptions o;
+  o.methods = {"svd"};
+  o.ranks = {1, 3};
+  o.seams = false;
+  o.threads = 2;
+  o.captured = 2;
+  const lfm::EvalReport r = lfm::evaluate_case(std::string(LFM_SOURCE_DIR) + "/cases/cube.json", o);
+  REQUIRE(r.runs.size() == 2);
+  REQUIRE(r.captured_cameras.size() == 2);
+  for (const lfm::EvalRun& run : r.runs) {
+    CAPTURE(run.rank);
+    const std::vector<lfm::BudgetRow> rows = lfm::eval_budget(r, run, "exact");
+    REQUIRE(rows.size() == 5);
+    CHECK(rows[0].stage == "photographs");
+    CHECK(rows[4].stage == "rasterization");
+    for (int k = 0; k < lfm::kRegionCount; ++k) {
+      CAPTURE(k);
+      double sum = 0;
+      for (std::size_t i = 1; i < rows.size(); ++i) sum += rows[i].cost_db[k];
+      CHECK(sum == doctest::Approx(rows[0].psnr.db[k] - rows[4].psnr.db[k]).epsilon(1e-12));
+      CHECK(rows[0].psnr.db[k] == r.photographs.db[k]);
+      CHECK(rows[1].psnr.db[k] == r.ceiling.db[k]);
+      CHECK(rows[2].psnr.db[k] == run.float_like.db[k]);
+      CHECK(rows[3].psnr.db[k] == run.atlas8_like.db[k]);
+      CHECK(rows[4].psnr.db[k] == run.like.db[k]);
+      CHECK(std::isfinite(rows[4].psnr.db[k]));
+    }
+    // The regions partition the object's pixels; highlights are 2% of the interior.
+    const auto& px = run.like.pixels;
+    CHECK(px[1] + px[2] == px[0]);
+    CHECK(px[3] == static_cast<long long>(std::ceil(0.02 * static_cast<double>(px[1]))));
+    CHECK(px[1] > 300);
+    CHECK(run.captured.pixels[0] > 500);
+    CHECK(run.captured[lfm::Region::all] > 15);
+  }
+  // K = 1 loses to the ceiling; at K = 3 the cube's matrices (rank <= 3) are reproduced
+  // exactly, and the factorized render is the ceiling (render_light_field is what the
+  // factorization converges to, not another rendering).
+  CHECK(r.runs[0].factor_rel_error > 0.01);
+  CHECK(r.runs[1].factor_rel_error < 1e-4);
+  for (int k = 0; k < lfm::kRegionCount; ++k) {
+    CAPTURE(k);
+    CHECK(r.ceiling.db[k] >= r.runs[0].float_like.db[k] - 0.005);
+    CHECK(r.runs[1].float_like.db[k] == doctest::Approx(r.ceiling.db[k]).epsilon(1e-3));
+  }
+  CHECK(r.ceiling[lfm::Region::interior] > r.runs[0].float_like[lfm::Region::interior]);
 }

@@ -8,6 +8,8 @@
 #include "ref/base/framebuffer_image.h"
 #include "ref/pipeline/pipeline.h"
 #include "ref/render/render.h"
+#include "ref/scanner/capture.h"
+#include "ref/scene/case.h"
 
 #include <doctest/doctest.h>
 
@@ -604,4 +606,62 @@ TEST_CASE("render_float agrees with the exact profile on covered pixels, plan_co
       CHECK(sum / (3.0 * compared) <= kFloatVsExactMeanLsb);
     }
   }
+}
+
+TEST_CASE("a capture folder's bundle carries the capture's cameras, and with --case the case's "
+          "held-out cameras; render_light_field is the full-rank float render") {
+  const fs::path dir = temp_dir("capture_cameras");
+  const std::string cube = std::string(LFM_SOURCE_DIR) + "/cases/cube.json";
+  lfm::read_input(cube, dir / "capture", 2, false);  // captures the case
+  lfm::ProcessOptions po;
+  po.resample.sizes = {4, 8, 16};
+  po.resample.view_resolution = 8;
+  po.resample.threads = 2;
+  po.factor.rank = 3;  // the cube's matrices have rank <= 3: reproduced exactly
+  const lfm::PipelineInput in = lfm::read_capture(dir / "capture");
+  CHECK(!in.scene_case);
+  lfm::ResampledLightField lf = lfm::resample_input(in, po.resample);
+  const lfm::Bundle plain = lfm::bundle_light_field(lf, in, po);
+  CHECK(plain.name == "capture");
+  REQUIRE(plain.cameras.size() == in.calibration.views.size());
+  CHECK(plain.cameras[7].name == "view_0007");
+  CHECK(plain.cameras[7].view.center().isApprox(in.calibration.views[7].center()));
+  CHECK_THROWS(lfm::bundle_camera(plain, "corner"));
+
+  po.capture_case = cube;
+  const lfm::Bundle named = lfm::bundle_light_field(lf, in, po);
+  CHECK(named.name == "cube");
+  REQUIRE(named.cameras.size() == in.calibration.views.size() + 1);
+  CHECK(named.cameras[0].name == "corner");
+  CHECK(named.cameras[1].name == "view_0000");
+  // The case's own cameras, as a bundle made from the case has them.
+  const lfm::Case c = lfm::read_case(cube);
+  CHECK(lfm::bundle_camera(named, "corner").center().isApprox(
+      lfm::find_camera(c, lf.mesh, "corner").center()));
+
+  // The ceiling: at an exact rank the float render of the factors and the unfactorized light
+  // field agree to float rounding on every covered pixel; at K = 1 they do not.
+  const lfm::CameraView& cam = lfm::bundle_camera(named, "corner");
+  const lfm::Image ceiling = lfm::render_light_field(named, lf, cam, 2);
+  const lfm::Image full = lfm::render_float(named, cam, 2);
+  po.factor.rank = 1;
+  const lfm::Image one = lfm::render_float(lfm::bundle_light_field(lf, in, po), cam, 2);
+  const lfm::PlanCoverage pc = lfm::plan_coverage(named, cam, 2);
+  double max_full = 0, max_one = 0;
+  int covered = 0;
+  for (std::size_t i = 0; i < pc.triangle.size(); ++i) {
+    if (pc.triangle[i] < 0) continue;
+    ++covered;
+    for (int ch = 0; ch < 3; ++ch) {
+      max_full = std::max(max_full, std::abs(double(ceiling.pixels[i * 3 + ch]) - full.pixels[i * 3 + ch]));
+      max_one = std::max(max_one, std::abs(double(ceiling.pixels[i * 3 + ch]) - one.pixels[i * 3 + ch]));
+    }
+  }
+  CHECK(covered > 500);
+  CHECK(max_full < 1e-4);
+  CHECK(max_one > 1e-2);
+  // Released samples are refused, not rendered as zeros.
+  for (lfm::TriangleTexture& t : lf.textures) std::vector<float>().swap(t.samples);
+  CHECK_THROWS_AS(lfm::render_light_field(named, lf, cam, 2), std::invalid_argument);
+  fs::remove_all(dir);
 }

@@ -73,7 +73,7 @@ const lfm::cli::Command capture_cmd{
     }};
 
 struct TruthOpts {
-  std::string case_file, camera, out;
+  std::string case_file, camera, out, sampling = "supersampled";
 };
 const lfm::cli::Command truth_cmd{
     "", "truth", "render the ground-truth image of a case for any camera",
@@ -86,11 +86,17 @@ const lfm::cli::Command truth_cmd{
           ->required();
       app.add_option("--out", o->out, "image file: .png/.bmp/.jpg 8-bit sRGB, .exr floats")
           ->required();
+      app.add_option("--sampling", o->sampling,
+                     "supersampled (4 samples per pixel, as the photographs) or centre (one at the "
+                     "pixel centre, like the renderer's frame: lfm eval's like-for-like truth)")
+          ->check(CLI::IsMember({"supersampled", "centre"}))
+          ->capture_default_str();
       return [o] {
         const lfm::Case c = lfm::read_case(o->case_file);
         const lfm::Scene scene = lfm::make_scene(c);
         const lfm::CameraView view = lfm::find_camera(c, scene.mesh, o->camera);
-        lfm::write_truth(scene, view, o->out);
+        lfm::write_truth(scene, view, o->out,
+                         o->sampling == "centre" ? lfm::PixelSampling::centre : lfm::PixelSampling::supersampled);
         return lfm::cli::kExitOk;
       };
     }};

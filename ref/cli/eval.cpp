@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <tuple>
 
 namespace {
 
@@ -21,9 +22,37 @@ using nlohmann::json;
 struct EvalArgs {
   std::string case_file;
   lfm::EvalOptions o;
-  bool no_seams = false, no_float = false, json = false;
-  std::string chart;
+  bool no_seams = false, no_float = false, json = false, budget = false;
+  std::string chart, photo_size;
 };
+
+// One budget table: a row per stage, PSNR after it and its cost, per region.
+void print_budget(const std::vector<lfm::BudgetRow>& rows, const std::string& title) {
+  std::printf("\n%s\n", title.c_str());
+  std::printf("  %-14s %-52s", "stage", "");
+  for (int k = 0; k < lfm::kRegionCount; ++k)
+    std::printf(" %17s", std::string(lfm::to_string(static_cast<lfm::Region>(k))).c_str());
+  std::printf("\n  %-14s %-52s", "", "");
+  for (int k = 0; k < lfm::kRegionCount; ++k) std::printf(" %8s %8s", "dB", "cost");
+  std::printf("\n");
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    std::printf("  %-14s %-52s", rows[i].stage.c_str(), rows[i].detail.c_str());
+    for (int k = 0; k < lfm::kRegionCount; ++k) {
+      if (i == 0) std::printf(" %8.2f %8s", rows[i].psnr.db[k], "");
+      else std::printf(" %8.2f %8.2f", rows[i].psnr.db[k], rows[i].cost_db[k]);
+    }
+    std::printf("\n");
+  }
+  std::printf("  %-14s %-52s", "total", "photographs -> frame");
+  for (int k = 0; k < lfm::kRegionCount; ++k) {
+    double sum = 0;
+    for (std::size_t i = 1; i < rows.size(); ++i) sum += rows[i].cost_db[k];
+    std::printf(" %8s %8.2f", "", sum);
+  }
+  std::printf("\n  pixels %-59s", "");
+  for (int k = 0; k < lfm::kRegionCount; ++k) std::printf(" %17lld", rows.back().psnr.pixels[k]);
+  std::printf("\n");
+}
 
 const lfm::cli::Command eval_cmd{
     "", "eval",
@@ -38,6 +67,13 @@ const lfm::cli::Command eval_cmd{
       app.add_option("--profile", a->o.profile, "rasterizer profile")->capture_default_str();
       app.add_option("--view-res", a->o.view_resolution, "view-map resolution: 8, 16 or 32 (0: the pipeline's default)")
           ->check(lfm::cli::integer_at_least(0));
+      app.add_option("--sizes", a->o.sizes, "surface size classes (comma separated; default the pipeline's)")
+          ->delimiter(',');
+      app.add_option("--photo-size", a->photo_size, "photograph size WxH (default the case's rig size; held-out cameras keep theirs)");
+      app.add_option("--captured", a->o.captured, "captured cameras scored against their photographs")
+          ->check(lfm::cli::integer_at_least(0))->capture_default_str();
+      app.add_flag("--budget", a->budget,
+                   "print the error budget: PSNR after each stage and what each stage costs, per region");
       app.add_flag("--no-seams", a->no_seams, "skip the triangle-centred seam comparison");
       app.add_flag("--no-float", a->no_float, "skip the float (unquantized) renders");
       app.add_option("--threads", a->o.threads, "threads")->check(lfm::cli::kThreadsCheck);
@@ -47,6 +83,12 @@ const lfm::cli::Command eval_cmd{
       return [a] {
         a->o.seams = !a->no_seams;
         a->o.with_float = !a->no_float;
+        if (a->budget && a->no_float)
+          throw lfm::cli::UsageError("--budget needs the float renders: leave out --no-float");
+        if (!a->photo_size.empty())
+          std::tie(a->o.photo_width, a->o.photo_height) = lfm::cli::parse_size(a->photo_size, "--photo-size");
+        if (!a->o.sizes.empty())
+          lfm::cli::option_value("--sizes", [&] { lfm::check_size_classes(a->o.sizes); return 0; });
         a->o.progress = lfm::stderr_is_terminal();
         for (const std::string& m : a->o.methods)
           lfm::cli::option_value("--methods", [&] { return lfm::factor::parse_method(m); });
@@ -58,22 +100,48 @@ const lfm::cli::Command eval_cmd{
         if (a->json) {
           std::cout << j.dump() << "\n";
         } else {
-          std::printf("%s: PSNR against ground truth at %zu held-out cameras (%s profile)\n",
-                      r.case_name.c_str(), r.cameras.size(), a->o.profile.c_str());
-          std::printf("  %-6s %-16s %4s %9s %9s %8s %7s\n", "method", "partition", "K", "PSNR dB",
-                      "float dB", "LF err", "passes");
+          std::printf("%s: PSNR (dB) at %zu held-out cameras (%s profile), view maps %dx%d, "
+                      "photographs %dx%d; 'like': against the pixel-centre truth, 'photo': at %zu "
+                      "captured cameras against their photographs\n",
+                      r.case_name.c_str(), r.cameras.size(), a->o.profile.c_str(), r.view_resolution,
+                      r.view_resolution, r.photo_width, r.photo_height, r.captured_cameras.size());
+          std::printf("  %-6s %-16s %3s %7s %7s %7s %7s %7s %7s %7s %7s %8s %6s\n", "method",
+                      "partition", "K", "truth", "float", "like", "inter", "band", "highl", "flt-in",
+                      "photo", "LF err", "passes");
           for (const auto& run : r.runs)
-            std::printf("  %-6s %-16s %4d %9.2f %9.2f %8.4f %7d\n", run.method.c_str(),
-                        run.partition.c_str(), run.rank, run.psnr_db, run.psnr_float_db,
+            std::printf("  %-6s %-16s %3d %7.2f %7.2f %7.2f %7.2f %7.2f %7.2f %7.2f %7.2f %8.4f %6d\n",
+                        run.method.c_str(), run.partition.c_str(), run.rank, run.psnr_db,
+                        run.psnr_float_db, run.like[lfm::Region::all], run.like[lfm::Region::interior],
+                        run.like[lfm::Region::band], run.like[lfm::Region::highlights],
+                        run.float_like[lfm::Region::interior], run.captured[lfm::Region::all],
                         run.factor_rel_error, run.term_passes);
+          std::printf("  ceiling (no factorization): like %.2f, interior %.2f, band %.2f, highlights "
+                      "%.2f; photographs against the like-for-like truth: %.2f\n",
+                      r.ceiling[lfm::Region::all], r.ceiling[lfm::Region::interior],
+                      r.ceiling[lfm::Region::band], r.ceiling[lfm::Region::highlights],
+                      r.photographs[lfm::Region::all]);
           for (const auto& s : r.seams)
             std::printf("  seams %-16s %s K=%d: jump error across edges %.3f (%lld pairs), inside "
                         "triangles %.3f (%lld pairs)\n",
                         s.partition.c_str(), s.method.c_str(), s.rank, s.seam_rmse, s.seam_pairs,
                         s.interior_rmse, s.interior_pairs);
         }
+        std::vector<std::vector<lfm::BudgetRow>> budgets;
+        std::vector<std::string> names;
+        if (a->budget)
+          for (const auto& run : r.runs)
+            if (run.partition == "vertex-centred") {
+              budgets.push_back(lfm::eval_budget(r, run, a->o.profile));
+              names.push_back(run.method + " K=" + std::to_string(run.rank));
+              if (!a->json)
+                print_budget(budgets.back(), "budget of " + names.back() +
+                                                 " (PSNR against the like-for-like truth after each stage; "
+                                                 "cost: the drop from the row before)");
+            }
         // Drawn after the results are out, so a chart that cannot be drawn loses nothing.
-        if (!a->chart.empty()) lfm::write_chart_svg(lfm::eval_chart(r, a->o.profile), a->chart);
+        if (!a->chart.empty())
+          lfm::write_chart_svg(a->budget ? lfm::budget_chart(r, budgets, names) : lfm::eval_chart(r, a->o.profile),
+                               a->chart);
         return lfm::cli::kExitOk;
       };
     }};

@@ -25,7 +25,7 @@ using lfm::bench::peak_rss_mb;
 using lfm::cli::default_threads;
 
 struct ProcessArgs {
-  std::string input, out, capture_dir, method = "svd", solver = "fast";
+  std::string input, out, capture_dir, method = "svd", solver = "fast", capture_case;
   double tol = 0;
   int max_iter = 0;
   int rank = 3, view_res = lfm::kProcessViewResolution, threads = default_threads();
@@ -68,6 +68,7 @@ lfm::ProcessOptions options_of(const ProcessArgs& a) {
   o.factor.tol = a.tol;
   o.factor.max_iter = a.max_iter;
   o.float_atlases = !a.no_float;
+  o.capture_case = a.capture_case;
   return o;
 }
 
@@ -107,8 +108,15 @@ const lfm::cli::Command process_cmd{
                                       "bundle; its capture/ is kept)")->required();
       app.add_option("--capture-dir", a->capture_dir, "where a case is captured (default OUT/capture)");
       app.add_flag("--no-float-atlases", a->no_float, "do not write float/*.exr (no render --float)");
+      app.add_option("--case", a->capture_case,
+                     "with a capture folder: the case whose name, background and render cameras "
+                     "the bundle carries (beside the capture's own cameras)");
       add_common(app, *a);
-      return [a] { return run_process(*a); };
+      return [a] {
+        if (!a->capture_case.empty() && lfm::is_case_file(a->input))
+          throw lfm::cli::UsageError("--case: INPUT is already a case (--case names the case of a capture folder)");
+        return run_process(*a);
+      };
     }};
 
 const lfm::cli::Command bench_process_cmd{

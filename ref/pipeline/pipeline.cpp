@@ -7,8 +7,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <optional>
 #include <stdexcept>
 
 namespace lfm {
@@ -139,15 +141,23 @@ Bundle tile_light_field(const ResampledLightField& lf, const PipelineInput& in,
   TilingOptions to;
   to.keep_float = options.float_atlases;
   Bundle b = TileToImage(lf, in.frames, factors, to);
-  if (in.scene_case) {
-    const Case& c = *in.scene_case;
-    b.name = c.name;
-    for (int k = 0; k < 3; ++k) b.background[k] = linear_to_srgb8(c.background[k]);
-    for (const CameraSpec& cs : c.render_cameras)
-      b.cameras.push_back({cs.name, find_camera(c, lf.mesh, cs.name)});
-  } else {
-    b.name = "capture";
+  std::optional<Case> named;
+  if (!in.scene_case && !options.capture_case.empty()) named = read_case(options.capture_case);
+  const Case* c = in.scene_case ? &*in.scene_case : named ? &*named : nullptr;
+  b.name = c ? c->name : "capture";
+  if (c) {
+    for (int k = 0; k < 3; ++k) b.background[k] = linear_to_srgb8(c->background[k]);
+    for (const CameraSpec& cs : c->render_cameras)
+      b.cameras.push_back({cs.name, find_camera(*c, lf.mesh, cs.name)});
   }
+  if (!in.scene_case)
+    for (const CameraView& v : in.calibration.views)
+      if (!v.has_distortion()) {
+        const std::string name = fs::path(v.image).stem().string();
+        if (std::none_of(b.cameras.begin(), b.cameras.end(),
+                         [&](const NamedCamera& n) { return n.name == name; }))
+          b.cameras.push_back({name, v});
+      }
   if (times) times->tile_s = since(t0);
   return b;
 }
@@ -168,6 +178,7 @@ ProcessResult process(const std::string& input, const fs::path& capture_dir, con
   // Everything that can be refused is refused before any work: the output folder here, the
   // case and every one of its cameras in read_input (capture() checks them first).
   check_bundle_folder(out);
+  if (!is_case_file(input) && !options.capture_case.empty()) read_case(options.capture_case);
   const fs::path out_abs = fs::absolute(out).lexically_normal();
   const fs::path cap_abs = fs::absolute(capture_dir).lexically_normal();
   const fs::path rel = cap_abs.lexically_relative(out_abs);

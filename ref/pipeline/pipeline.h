@@ -58,6 +58,10 @@ struct ProcessOptions {
   factor::FactorOptions factor;  // method and rank; compute_bound is forced off (a dense SVD
                                  // of every matrix would cost more than the whole pipeline)
   bool float_atlases = true;     // keep float atlases (write_bundle writes them)
+  // For a capture folder: a case file whose name, background and render cameras the bundle
+  // carries (`lfm process CAPTURE --case CASE.json`), so that its held-out cameras can be
+  // rendered by name. Ignored when the input is a case.
+  std::string capture_case;
 };
 
 // Seconds per stage; a stage that did not run stays 0.
@@ -112,7 +116,9 @@ LightFieldFactors factor_light_field(const ResampledLightField& lf, const Proces
                                      StageTimes* times = nullptr);
 
 // TileToImage, named after the case, with its render cameras and background when the input
-// was a case.
+// was a case (or options.capture_case names one); a capture folder's bundle also carries the
+// capture's cameras, named after their photographs ("view_0007" for images/view_0007.png;
+// cameras with lens distortion are left out: bundle cameras are pinholes).
 Bundle tile_light_field(const ResampledLightField& lf, const PipelineInput& in,
                         const LightFieldFactors& factors, const ProcessOptions& options,
                         StageTimes* times = nullptr);

@@ -37,6 +37,7 @@
 #include "raster/profile.h"
 #include "ref/base/image_io.h"
 #include "ref/bundle/bundle.h"
+#include "ref/resampling/resampling.h"
 
 #include <filesystem>
 #include <string>
@@ -110,6 +111,18 @@ void write_pass_images(const std::filesystem::path& dir, const std::vector<Image
 // without quantization or clamping. RGB float, top row first; background pixels get the
 // bundle's background. Throws std::invalid_argument when the bundle has no float values.
 Image render_float(const Bundle& bundle, const CameraView& camera, int threads = 0);
+
+// The budget's ceiling (`lfm eval`): the resampled light field itself, drawn with no
+// factorization. Exactly render_float's evaluation of a bundle whose factors reproduced every
+// light-field matrix (rank = columns): per pixel, the same coverage and perspective-correct
+// barycentrics; per slot, the matrix entries bilinearly interpolated at the same surface
+// texel (with the tiling's block fill rule, tiling.h block_texel_source) and the same view-map
+// point (the tile's border rule, view_tile_sources), entries made as decomposition.h makes
+// them (hat weight times the cell's blend of views). `geometry` is any bundle tiled from
+// `lf` (its frames, sizes and tiles); its factors are not read. Throws std::invalid_argument
+// when the bundle was not made from `lf` or the samples were released.
+Image render_light_field(const Bundle& geometry, const ResampledLightField& lf,
+                         const CameraView& camera, int threads = 0);
 
 // What a checker needs to know about a frame of the plan (compare/plan_tolerance.h makes
 // verify.h's ToleranceMap from it). Row 0 = top.

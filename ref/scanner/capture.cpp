@@ -46,10 +46,10 @@ Eigen::Vector3d ray_barycentrics(const Eigen::Vector3d& o, const Eigen::Vector3d
 
 constexpr const char* kCaptureCalibrationFile = "calibration.txt";
 // Memory of one view while it is rendered: the surface-id buffer (a triangle index and a
-// double depth per sample) and the double RGB image, then the 8-bit one.
+// double depth per sample), the double RGB image and its coverage count, then the 8-bit one.
 constexpr double kViewBytesPerPixel =
     static_cast<double>(kSupersamplePattern.size()) * (sizeof(std::int32_t) + sizeof(double)) +
-    3.0 * sizeof(double) + 3.0;
+    3.0 * sizeof(double) + 1.0 + 3.0;
 
 std::string view_image_name(int i) {
   char buf[64];
@@ -90,12 +90,16 @@ Scene make_scene(const Case& c, MeshReport* mesh_report) {
   return s;
 }
 
-EncodedImage render_view(const Scene& scene, const CameraView& view) {
+EncodedImage render_view(const Scene& scene, const CameraView& view, PixelSampling sampling) {
   if (view.has_distortion())
     throw std::runtime_error("render_view: camera '" + view.image +
                              "' has lens distortion; the scanner renders pinhole cameras only");
   thread_local SurfaceIdBuffer ids;  // scratch only: fully rewritten for every view
-  render_surface_ids(scene.mesh, view, kSupersamplePattern, ids);
+  const std::span<const std::array<double, 2>> pattern =
+      sampling == PixelSampling::supersampled
+          ? std::span<const std::array<double, 2>>(kSupersamplePattern)
+          : std::span<const std::array<double, 2>>(kPixelCentrePattern);
+  render_surface_ids(scene.mesh, view, pattern, ids);
   const Eigen::Vector3d C = view.center();
   const Eigen::Matrix3d Rt = view.R.transpose();
   const Mesh& m = scene.mesh;
@@ -105,6 +109,8 @@ EncodedImage render_view(const Scene& scene, const CameraView& view) {
   img.width = view.width;
   img.height = view.height;
   img.rgb.resize(static_cast<std::size_t>(view.width) * view.height * 3);
+  img.samples = ids.samples;
+  img.coverage.assign(static_cast<std::size_t>(view.width) * view.height, 0);
   for (int y = 0; y < view.height; ++y)
     for (int x = 0; x < view.width; ++x) {
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
@@ -114,8 +120,9 @@ EncodedImage render_view(const Scene& scene, const CameraView& view) {
           sum += scene.background;
           continue;
         }
-        const double yn = (y + kSupersamplePattern[s][1] - view.cy) / view.fy;
-        const double xn = (x + kSupersamplePattern[s][0] - view.cx - view.skew * yn) / view.fx;
+        ++img.coverage[static_cast<std::size_t>(y) * view.width + x];
+        const double yn = (y + pattern[s][1] - view.cy) / view.fy;
+        const double xn = (x + pattern[s][0] - view.cx - view.skew * yn) / view.fx;
         const Eigen::Vector3d d = Rt * Eigen::Vector3d(xn, yn, 1.0);
         const auto& tri = m.triangles[t];
         const Eigen::Vector3d b =
@@ -263,8 +270,9 @@ CaptureStats capture(const Scene& scene, const Case& c, const std::string& out_d
   return st;
 }
 
-void write_truth(const Scene& scene, const CameraView& view, const std::string& path) {
-  const EncodedImage img = render_view(scene, view);
+void write_truth(const Scene& scene, const CameraView& view, const std::string& path,
+                 PixelSampling sampling) {
+  const EncodedImage img = render_view(scene, view, sampling);
   std::string ext = std::filesystem::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });

@@ -13,7 +13,8 @@
 // Scanner cameras never distort (a real capture's calibration may; every other stage honours
 // it); render_view refuses a distorted camera rather than render it wrongly.
 //
-// Rendering (render_view): per pixel, kSupersamplePattern's 4 samples (rotated grid) are each
+// Rendering (render_view): per pixel, kSupersamplePattern's 4 samples (or the pixel centre
+// alone, PixelSampling::centre) (rotated grid) are each
 // found on the surface by a z-buffer rasterizer (surface_ids.h render_surface_ids: double precision,
 // perspective-correct, nearest surface wins, ties to the lower triangle index), then shaded
 // analytically at that exact surface point with the exact direction to the camera centre:
@@ -54,6 +55,9 @@ namespace lfm {
 // standard RGSS pattern, which resolves near-horizontal and near-vertical edges in 4 levels.
 inline constexpr std::array<std::array<double, 2>, 4> kSupersamplePattern = {{
     {0.125, -0.375}, {0.375, 0.125}, {-0.125, 0.375}, {-0.375, -0.125}}};
+// One sample at the pixel centre: the like-for-like ground truth of a frame that point-samples
+// coverage and shading at pixel centres, as the rasterizer does (PixelSampling::centre).
+inline constexpr std::array<std::array<double, 2>, 1> kPixelCentrePattern = {{{0.0, 0.0}}};
 // Shadow rays start this fraction of the bounding-box diagonal off the surface, on the light's
 // side: enough to clear double rounding of the surface point (~1e-16 relative), small enough
 // not to skip real occluders.
@@ -70,14 +74,23 @@ struct Scene {
 };
 Scene make_scene(const Case& c, MeshReport* mesh_report = nullptr);
 
+// How render_view samples a pixel: the scanner's photographs average kSupersamplePattern
+// (antialiased silhouettes, as a camera's pixel integrates); `centre` takes the one sample at
+// the pixel centre, which is how the renderer's frame samples, so that a frame and its truth
+// compare like with like at silhouettes (`lfm eval`'s like-for-like truth).
+enum class PixelSampling { supersampled, centre };
+
 // sRGB-encoded RGB in [0, 1], double, row 0 = top (before quantization).
 struct EncodedImage {
   int width = 0, height = 0;
   std::vector<double> rgb;
+  int samples = 0;                    // samples per pixel
+  std::vector<std::uint8_t> coverage; // per pixel: samples that hit the surface (0..samples)
   ImageU8 to_u8() const;   // round(v * 255): the bytes the scanner writes
   Image to_float() const;  // for EXR ground truth
 };
-EncodedImage render_view(const Scene& scene, const CameraView& view);
+EncodedImage render_view(const Scene& scene, const CameraView& view,
+                         PixelSampling sampling = PixelSampling::supersampled);
 
 // The rig's cameras, with image names "images/view_NNNN.png".
 std::vector<CameraView> rig_cameras(const Case& c, const Mesh& mesh);
@@ -102,6 +115,7 @@ CaptureStats capture(const Scene& scene, const Case& c, const std::string& out_d
 
 // Writes the ground-truth image of `view`: 8-bit sRGB for PNG/BMP/JPEG..., encoded floats for
 // EXR/TIFF (image_io.h).
-void write_truth(const Scene& scene, const CameraView& view, const std::string& path);
+void write_truth(const Scene& scene, const CameraView& view, const std::string& path,
+                 PixelSampling sampling = PixelSampling::supersampled);
 
 }  // namespace lfm

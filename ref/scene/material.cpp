@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -39,8 +40,10 @@ Eigen::Vector3d shade(const Material& m, const Eigen::Vector3d& p, const Eigen::
                       const Eigen::Vector3d& v, const std::vector<char>& light_visible) {
   const Eigen::Vector3d albedo = albedo_at(m, p);
   Eigen::Vector3d out = m.ambient.cwiseProduct(albedo);
-  const double nv = n.dot(v);
-  if (!(nv > 0)) return out;
+  // No facing test here: the caller shades the side of the surface it sees (the geometric
+  // normal decides). n . v may be <= 0 on that side near a silhouette, where the interpolated
+  // normal turns away; only Ward's normalization uses it, clamped (kMinViewCosine).
+  const double nv = std::max(n.dot(v), kMinViewCosine);
   for (std::size_t i = 0; i < m.lights.size(); ++i) {
     if (!light_visible.empty() && !light_visible[i]) continue;
     const Eigen::Vector3d d = m.lights[i].position - p;
@@ -58,9 +61,9 @@ Eigen::Vector3d shade(const Material& m, const Eigen::Vector3d& p, const Eigen::
       } else {
         const double a2 = m.roughness * m.roughness;
         const double nh2 = nh * nh;
-        // tan^2(theta_h) = (1 - cos^2) / cos^2; nh > 0 here because n.l > 0 and n.v > 0.
-        const double tan2 = (1 - nh2) / nh2;
-        spec = std::exp(-tan2 / a2) / (4 * kPi * a2 * std::sqrt(nl * nv));
+        // tan^2(theta_h) = (1 - cos^2) / cos^2; the lobe is 0 where h is perpendicular to n.
+        const double tan2 = nh2 > 0 ? (1 - nh2) / nh2 : 0;
+        spec = nh2 > 0 ? std::exp(-tan2 / a2) / (4 * kPi * a2 * std::sqrt(nl * nv)) : 0.0;
       }
     }
     const Eigen::Vector3d brdf = albedo / kPi + spec * m.specular;

@@ -15,7 +15,16 @@
 //                 Akenine-Moller et al., Real-Time Rendering 3rd ed., eq. 7.49)
 //   ward:         ks / (4 pi a^2 sqrt((n . l)(n . v))) * exp(-tan^2(theta_h) / a^2)
 //                 (isotropic Ward 1992, "Measuring and modeling anisotropic reflection", eq. 4)
-// Back-facing directions (n . l <= 0 or n . v <= 0) get no direct light.
+// Facing (which side of the surface is lit and seen) is decided on the geometric normal: the
+// caller passes the shading normal n of the side the camera sees (the scanner flips the
+// interpolated normal with the face, capture.h). The interpolated normal's dot products are
+// then clamped, never tested: a light with n . l <= 0 contributes nothing (n . l clamped at
+// 0, so radiance falls continuously to the shading terminator), and n . v, which can be <= 0
+// near a silhouette where the interpolated normal turns away from the camera although the
+// face looks at it, is used only in Ward's normalization, clamped at kMinViewCosine. So the
+// radiance is continuous up to the silhouette: there is no dark rim where the interpolated
+// normal crosses n . v = 0 (an earlier rule returned ambient light only there, a modelling
+// discontinuity of the ground truth that no light field can follow; issue 11).
 //
 // Procedural albedo (a function of the object-space position p, so it sticks to the surface):
 //   sines:    t = 0.5 + 0.5 sin(2 pi x / s) sin(2 pi y / s) sin(2 pi z / s);  albedo = a + t (b - a)
@@ -31,6 +40,10 @@
 #include <vector>
 
 namespace lfm {
+
+// Lower bound of n . v in Ward's 1 / sqrt((n . l)(n . v)) (which diverges at grazing view):
+// cos 84.3 degrees, where the lobe's normalization reaches about 3x its normal-incidence value.
+inline constexpr double kMinViewCosine = 0.1;
 
 struct PointLight {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();   // object coordinates

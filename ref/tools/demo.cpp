@@ -35,12 +35,15 @@ void demo_in(const DemoOptions& o, const DemoSteps& steps) {
   const Scene scene = make_scene(*in.scene_case);
   for (const NamedCamera& cam : b.cameras) {
     const ImageU8 ours = render_frame(b, cam.view, raster::profile_exact());
-    const ImageU8 truth = render_view(scene, cam.view).to_u8();
+    const EncodedImage truth_render = render_view(scene, cam.view);
+    const ImageU8 truth = truth_render.to_u8();
     const fs::path p = o.out / (cam.name + ".png"), t = o.out / (cam.name + ".truth.png");
     write_image(p.string(), ours);
     write_image(t.string(), truth);
-    // PSNR over the pixels the object covers in either image (eval.h's rule).
-    const FrameScore s = score_frame(truth, ours, plan_coverage(b, cam.view), b.background);
+    // PSNR over the pixels the object covers in either image (eval.h's region "all").
+    const RegionMasks masks = region_masks(plan_coverage(b, cam.view).triangle, truth_render.coverage,
+                                           truth_render.coverage, cam.view.width, cam.view.height);
+    const FrameScore s = score_regions(truth, ours, masks)[static_cast<int>(Region::all)];
     if (steps.rendered) steps.rendered({cam.name, p, t, s.psnr_db()});
   }
 }

@@ -6,7 +6,6 @@
 #include "ref/scanner/capture.h"
 #include "ref/scene/case.h"
 
-#include <nlohmann/json.hpp>
 #include <unistd.h>
 
 #include <algorithm>
@@ -18,38 +17,6 @@
 namespace lfm {
 
 namespace fs = std::filesystem;
-
-namespace {
-
-// A pooled PSNR of identical images is infinite; reported as this (JSON has no infinity).
-constexpr double kInfinitePsnr = 999;
-
-struct Truth {
-  std::string name;
-  CameraView view;
-  ImageU8 image;
-};
-
-using Score = FrameScore;
-
-}  // namespace
-
-FrameScore score_frame(const ImageU8& truth, const ImageU8& ours, const PlanCoverage& pc,
-                       const std::array<std::uint8_t, 3>& bg) {
-  FrameScore s;
-  const std::size_t n = static_cast<std::size_t>(truth.width) * truth.height;
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::uint8_t* t = &truth.pixels[i * 3];
-    const bool truth_bg = t[0] == bg[0] && t[1] == bg[1] && t[2] == bg[2];
-    if (pc.triangle[i] < 0 && truth_bg) continue;
-    for (int c = 0; c < 3; ++c) {
-      const double d = static_cast<double>(t[c]) - ours.pixels[i * 3 + c];
-      s.sse += d * d;
-    }
-    s.samples += 3;
-  }
-  return s;
-}
 
 namespace {
 
@@ -65,114 +32,236 @@ ImageU8 to_u8(const Image& f) {
   return out;
 }
 
-}  // namespace
-
-double psnr_from_sse(double sse, double samples) {
-  if (samples <= 0 || sse <= 0) return kInfinitePsnr;
-  return 10 * std::log10(255.0 * 255.0 / (sse / samples));
+// The bundle with its float atlases replaced by the values its bytes stand for (byte / 255):
+// render_float of it evaluates the quantized atlases without the framebuffer's rounding.
+Bundle dequantized(const Bundle& b) {
+  Bundle q = b;
+  for (BundleTerm& t : q.terms)
+    for (int s = 0; s < 2; ++s)
+      for (Atlas* a : {&t.surface[s], &t.view[s]}) {
+        if (!a->present()) continue;
+        a->values.resize(a->rgb.size());
+        for (std::size_t i = 0; i < a->rgb.size(); ++i) a->values[i] = a->rgb[i] / 255.0f;
+      }
+  return q;
 }
 
-EvalReport evaluate_case(const std::string& case_file, const EvalOptions& options) {
-  const Case c = read_case(case_file);
+// One camera of the evaluation: what is compared with and which pixels count.
+struct Target {
+  std::string name;
+  CameraView view;
+  ImageU8 truth, like;               // as photographed / like-for-like (held-out); photo (captured)
+  std::vector<std::uint8_t> covered, centre;  // truth's hit counts: any sample / pixel centre
+  RegionMasks masks_truth, masks_like;
+};
+
+using Pooled = std::array<FrameScore, kRegionCount>;
+void pool(Pooled& into, const Pooled& s) {
+  for (int r = 0; r < kRegionCount; ++r) into[r].add(s[r]);
+}
+
+// Our coverage of each target (the same for every bundle of the mesh), the region masks and
+// the highlights over all targets of the list.
+void make_masks(std::vector<Target>& targets, const Bundle& b, int threads) {
+  for (Target& t : targets) {
+    const PlanCoverage pc = plan_coverage(b, t.view, threads);
+    t.masks_truth = region_masks(pc.triangle, t.covered, t.centre, pc.width, pc.height);
+    t.masks_like = region_masks(pc.triangle, t.centre, t.centre, pc.width, pc.height);
+  }
+  std::vector<RegionMasks> m_truth, m_like;
+  std::vector<const ImageU8*> luma_of;
+  for (Target& t : targets) {
+    m_truth.push_back(std::move(t.masks_truth));
+    m_like.push_back(std::move(t.masks_like));
+    luma_of.push_back(&t.like);
+  }
+  mark_highlights(m_like, luma_of);
+  // The same highlight pixels for the truth as photographed.
+  for (std::size_t k = 0; k < targets.size(); ++k) {
+    for (std::size_t i = 0; i < m_like[k].bits.size(); ++i)
+      if (m_like[k].bits[i] & 8) m_truth[k].bits[i] |= 8;
+    targets[k].masks_truth = std::move(m_truth[k]);
+    targets[k].masks_like = std::move(m_like[k]);
+  }
+}
+
+// Seam statistics of one frame (eval.h): jumps between 4-adjacent covered pixels.
+void add_seams(const PlanCoverage& pc, const ImageU8& ours, const ImageU8& truth, FrameScore& seam,
+               FrameScore& interior) {
+  const int W = pc.width, H = pc.height;
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * W + x;
+      const int t0 = pc.triangle[i];
+      if (t0 < 0) continue;
+      const int nb[2][2] = {{1, 0}, {0, 1}};
+      for (const auto& d : nb) {
+        const int xx = x + d[0], yy = y + d[1];
+        if (xx >= W || yy >= H) continue;
+        const std::size_t j = static_cast<std::size_t>(yy) * W + xx;
+        const int t1 = pc.triangle[j];
+        if (t1 < 0) continue;
+        FrameScore& dst = t1 != t0 ? seam : interior;
+        for (int ch = 0; ch < 3; ++ch) {
+          const double jo = double(ours.pixels[i * 3 + ch]) - ours.pixels[j * 3 + ch];
+          const double jt = double(truth.pixels[i * 3 + ch]) - truth.pixels[j * 3 + ch];
+          dst.sse += (jo - jt) * (jo - jt);
+        }
+        dst.samples += 3;
+      }
+    }
+}
+
+// The case as evaluated: photographs resized when asked, the held-out cameras keeping the size
+// they had (so that figures at different photograph sizes compare the same frames).
+Case evaluated_case(const std::string& case_file, const EvalOptions& o) {
+  Case c = read_case(case_file);
   if (c.render_cameras.empty())
     throw std::runtime_error(case_file + ": render_cameras is empty: eval scores held-out views, "
                              "add at least one render camera to the case");
+  if (o.photo_width > 0 && o.photo_height > 0) {
+    for (CameraSpec& s : c.render_cameras) {
+      if (!s.width) s.width = c.rig.width;
+      if (!s.height) s.height = c.rig.height;
+    }
+    c.rig.width = o.photo_width;
+    c.rig.height = o.photo_height;
+  }
+  return c;
+}
+
+}  // namespace
+
+EvalReport evaluate_case(const std::string& case_file, const EvalOptions& options) {
+  const Case c = evaluated_case(case_file, options);
   const raster::Profile profile = raster::parse_profile(options.profile);
+  const int threads = std::max(1, options.threads);
   EvalReport rep;
   rep.case_name = c.name;
+  rep.photo_width = c.rig.width;
+  rep.photo_height = c.rig.height;
   const fs::path tmp = fs::temp_directory_path() / ("lfm-eval-" + std::to_string(::getpid()));
   auto log = [&](const std::string& s) {
     if (options.progress) std::fprintf(stderr, "eval: %s\n", s.c_str());
   };
   try {
     ProcessOptions po;
-    po.resample.threads = std::max(1, options.threads);
+    po.resample.threads = threads;
     po.resample.progress = options.progress;
     if (options.view_resolution > 0) po.resample.view_resolution = options.view_resolution;
+    if (!options.sizes.empty()) {
+      check_size_classes(options.sizes);
+      po.resample.sizes = options.sizes;
+    }
     rep.view_resolution = po.resample.view_resolution;
+    rep.sizes = po.resample.sizes;
     po.float_atlases = options.with_float;
     StageTimes times;
     log("capture and resample");
-    const PipelineInput in =
-        read_input(case_file, tmp / "capture", po.resample.threads, po.resample.progress, &times);
+    const PipelineInput in = capture_case(c, tmp / "capture", threads, options.progress, &times);
     ResampledLightField lf = resample_input(in, po.resample, &times);
     rep.capture_s = times.capture_s;
     rep.resample_s = times.visibility_s + times.resample_s;
 
+    log("ground truth");
     const Scene scene = make_scene(c);
-    std::vector<Truth> truths;
+    std::vector<Target> held, captured;
     for (const CameraSpec& spec : c.render_cameras) {
-      Truth t;
+      Target t;
       t.name = spec.name;
       t.view = find_camera(c, lf.mesh, spec.name);
-      t.image = render_view(scene, t.view).to_u8();
-      truths.push_back(std::move(t));
+      const EncodedImage sup = render_view(scene, t.view);
+      const EncodedImage pt = render_view(scene, t.view, PixelSampling::centre);
+      t.truth = sup.to_u8();
+      t.like = pt.to_u8();
+      t.covered = sup.coverage;
+      t.centre = pt.coverage;
+      held.push_back(std::move(t));
       rep.cameras.push_back(spec.name);
     }
-    std::array<std::uint8_t, 3> bg{};
-    for (int k = 0; k < 3; ++k) bg[k] = linear_to_srgb8(c.background[k]);
+    const int nviews = static_cast<int>(in.calibration.views.size());
+    const int ncap = std::clamp(options.captured, 0, nviews);
+    for (int q = 0; q < ncap; ++q) {
+      const int idx = static_cast<int>((2LL * q + 1) * nviews / (2LL * ncap));
+      Target t;
+      t.view = in.calibration.views[idx];
+      t.name = fs::path(t.view.image).stem().string();
+      const Image photo = read_image((in.capture_dir / t.view.image).string());
+      t.truth = to_u8(photo);
+      t.like = t.truth;
+      t.covered = render_view(scene, t.view).coverage;
+      t.centre = render_view(scene, t.view, PixelSampling::centre).coverage;
+      captured.push_back(std::move(t));
+      rep.captured_cameras.push_back(captured.back().name);
+    }
+    bool masks_made = false;
 
     auto run_one = [&](ResampledLightField& field, const std::string& method, int rank,
-                       EvalRun* run, SeamStats* seams) {
+                       EvalRun* run, SeamStats* seams, bool ceiling) {
       ProcessOptions o = po;
       o.factor.method = factor::parse_method(method);
       o.factor.rank = rank;
       StageTimes t;
       const Bundle b = bundle_light_field(field, in, o, &t);
+      if (!masks_made) {
+        make_masks(held, b, threads);
+        make_masks(captured, b, threads);
+        masks_made = true;
+      }
       run->method = method;
       run->rank = rank;
       run->partition = b.partition;
       run->factor_rel_error = b.factor_rel_error;
       run->factor_s = t.factor_s;
-      for (const BundlePass& p : b.passes) run->term_passes += p.kind == BundlePass::Kind::term;
-      Score total, total_f;
-      Score seam, interior;
-      for (const Truth& tr : truths) {
-        const ImageU8 ours = render_frame(b, tr.view, profile, RenderFault::none, options.threads);
-        const PlanCoverage pc = plan_coverage(b, tr.view, options.threads);
-        const Score s = score_frame(tr.image, ours, pc, bg);
+      run->term_passes = term_pass_count(b);
+      const Bundle q8 = options.with_float ? dequantized(b) : Bundle{};
+      Pooled truth{}, like{}, float_like{}, float_truth{}, atlas8{}, cap{}, ceil_like{}, ceil_truth{};
+      FrameScore seam, interior;
+      for (const Target& tr : held) {
+        const ImageU8 ours = render_frame(b, tr.view, profile, RenderFault::none, threads);
+        const Pooled st = score_regions(tr.truth, ours, tr.masks_truth);
+        const Pooled sl = score_regions(tr.like, ours, tr.masks_like);
+        pool(truth, st);
+        pool(like, sl);
         EvalCamera ec;
         ec.camera = tr.name;
-        ec.psnr_db = psnr_from_sse(s.sse, s.samples);
-        ec.counted_pixels = static_cast<long long>(s.samples / 3);
-        total.sse += s.sse;
-        total.samples += s.samples;
+        ec.psnr_db = st[0].psnr_db();
+        ec.like_db = sl[0].psnr_db();
+        ec.interior_db = sl[1].psnr_db();
+        ec.counted_pixels = static_cast<long long>(st[0].samples / 3);
         if (options.with_float) {
-          const Score sf = score_frame(tr.image, to_u8(render_float(b, tr.view, options.threads)), pc, bg);
-          ec.psnr_float_db = psnr_from_sse(sf.sse, sf.samples);
-          total_f.sse += sf.sse;
-          total_f.samples += sf.samples;
+          const ImageU8 f = to_u8(render_float(b, tr.view, threads));
+          const Pooled ft = score_regions(tr.truth, f, tr.masks_truth);
+          ec.psnr_float_db = ft[0].psnr_db();
+          pool(float_truth, ft);
+          pool(float_like, score_regions(tr.like, f, tr.masks_like));
+          pool(atlas8, score_regions(tr.like, to_u8(render_float(q8, tr.view, threads)), tr.masks_like));
         }
+        if (ceiling) {
+          const ImageU8 cl = to_u8(render_light_field(b, field, tr.view, threads));
+          pool(ceil_like, score_regions(tr.like, cl, tr.masks_like));
+          pool(ceil_truth, score_regions(tr.truth, cl, tr.masks_truth));
+        }
+        if (seams) add_seams(plan_coverage(b, tr.view, threads), ours, tr.truth, seam, interior);
         run->cameras.push_back(ec);
-        if (seams) {
-          // Pairs of 4-adjacent covered pixels (right and down neighbours): the jump between
-          // them in our image minus the jump in the truth.
-          const int W = pc.width, H = pc.height;
-          for (int y = 0; y < H; ++y)
-            for (int x = 0; x < W; ++x) {
-              const std::size_t i = static_cast<std::size_t>(y) * W + x;
-              const int t0 = pc.triangle[i];
-              if (t0 < 0) continue;
-              const int nb[2][2] = {{1, 0}, {0, 1}};
-              for (const auto& d : nb) {
-                const int xx = x + d[0], yy = y + d[1];
-                if (xx >= W || yy >= H) continue;
-                const std::size_t j = static_cast<std::size_t>(yy) * W + xx;
-                const int t1 = pc.triangle[j];
-                if (t1 < 0) continue;
-                Score& dst = t1 != t0 ? seam : interior;
-                for (int ch = 0; ch < 3; ++ch) {
-                  const double jo = double(ours.pixels[i * 3 + ch]) - ours.pixels[j * 3 + ch];
-                  const double jt = double(tr.image.pixels[i * 3 + ch]) - tr.image.pixels[j * 3 + ch];
-                  dst.sse += (jo - jt) * (jo - jt);
-                }
-                dst.samples += 3;
-              }
-            }
-        }
       }
-      run->psnr_db = psnr_from_sse(total.sse, total.samples);
-      run->psnr_float_db = options.with_float ? psnr_from_sse(total_f.sse, total_f.samples) : 0;
+      for (const Target& tr : captured)
+        pool(cap, score_regions(tr.truth, render_frame(b, tr.view, profile, RenderFault::none, threads),
+                                tr.masks_truth));
+      run->truth = region_psnr(truth);
+      run->like = region_psnr(like);
+      run->captured = region_psnr(cap);
+      if (options.with_float) {
+        run->float_like = region_psnr(float_like);
+        run->float_truth = region_psnr(float_truth);
+        run->atlas8_like = region_psnr(atlas8);
+      }
+      run->psnr_db = run->truth[Region::all];
+      run->psnr_float_db = options.with_float ? run->float_truth[Region::all] : 0;
+      if (ceiling) {
+        rep.ceiling = region_psnr(ceil_like);
+        rep.ceiling_truth = region_psnr(ceil_truth);
+      }
       if (seams) {
         seams->partition = b.partition;
         seams->method = method;
@@ -186,16 +275,22 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
     };
 
     const bool seams = options.seams && !options.methods.empty();
+    bool first = true;
     for (const std::string& m : options.methods)
       for (int k : options.ranks) {
         log(m + " K=" + std::to_string(k));
         EvalRun run;
         SeamStats vs;
         const bool with_seams = seams && m == options.methods.front();
-        run_one(lf, m, k, &run, with_seams ? &vs : nullptr);
+        run_one(lf, m, k, &run, with_seams ? &vs : nullptr, first);
+        first = false;
         if (with_seams) rep.seams.push_back(vs);
         rep.runs.push_back(std::move(run));
       }
+    // What a photograph at each held-out camera would score against the like-for-like truth.
+    Pooled photos{};
+    for (const Target& tr : held) pool(photos, score_regions(tr.like, tr.truth, tr.masks_like));
+    rep.photographs = region_psnr(photos);
     if (seams) {
       const std::string m = options.methods.front();
       log("seams: triangle-centred resampling");
@@ -207,7 +302,7 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
         log("seams: triangle-centred " + m + " K=" + std::to_string(k));
         EvalRun tr;
         SeamStats ts;
-        run_one(tlf, m, k, &tr, &ts);
+        run_one(tlf, m, k, &tr, &ts, false);
         rep.seams.push_back(ts);
         rep.runs.push_back(std::move(tr));
       }
@@ -218,53 +313,6 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
   }
   fs::remove_all(tmp);
   return rep;
-}
-
-nlohmann::json eval_report_json(const EvalReport& r, const EvalOptions& options) {
-  using nlohmann::json;
-  json runs = json::array();
-  for (const auto& run : r.runs) {
-    json cams = json::array();
-    for (const auto& c : run.cameras) {
-      json jc = {{"camera", c.camera}, {"psnr_db", c.psnr_db}, {"counted_pixels", c.counted_pixels}};
-      if (options.with_float) jc["psnr_float_db"] = c.psnr_float_db;
-      cams.push_back(jc);
-    }
-    json jr = {{"method", run.method},     {"rank", run.rank},
-               {"partition", run.partition}, {"psnr_db", run.psnr_db},
-               {"factor_rel_error", run.factor_rel_error}, {"term_passes", run.term_passes},
-               {"factor_s", run.factor_s}, {"cameras", cams}};
-    if (options.with_float) jr["psnr_float_db"] = run.psnr_float_db;
-    runs.push_back(jr);
-  }
-  json seams = json::array();
-  for (const auto& s : r.seams)
-    seams.push_back({{"partition", s.partition}, {"method", s.method}, {"rank", s.rank},
-                     {"seam_rmse", s.seam_rmse}, {"interior_rmse", s.interior_rmse},
-                     {"seam_pairs", s.seam_pairs}, {"interior_pairs", s.interior_pairs},
-                     {"psnr_db", s.psnr_db}});
-  return {{"case", r.case_name}, {"cameras", r.cameras}, {"profile", options.profile},
-          {"view_resolution", r.view_resolution}, {"capture_s", r.capture_s},
-          {"resample_s", r.resample_s}, {"runs", runs}, {"seams", seams}};
-}
-
-Chart eval_chart(const EvalReport& r, const std::string& profile) {
-  Chart c;
-  c.title = "lfm eval " + r.case_name + ": PSNR at " + std::to_string(r.cameras.size()) +
-            " held-out cameras (" + profile + " profile)";
-  ChartPanel time{"accuracy against factorization time", "factorization time (s, log)",
-                  "PSNR (dB)", true, false, {}};
-  ChartPanel passes{"accuracy against rendering cost", "term passes per frame", "PSNR (dB)",
-                    false, false, {}};
-  for (const auto& run : r.runs) {
-    if (run.partition != "vertex-centred") continue;
-    const std::string label = "K=" + std::to_string(run.rank);
-    series_named(time, run.method).points.push_back({std::max(run.factor_s, 1e-6), run.psnr_db, label});
-    series_named(passes, run.method)
-        .points.push_back({static_cast<double>(run.term_passes), run.psnr_db, label});
-  }
-  c.panels = {time, passes};
-  return c;
 }
 
 }  // namespace lfm

@@ -1,13 +1,42 @@
-// Accuracy of the whole pipeline against ground truth (`lfm eval`): one case is captured and
-// resampled once, then factorized with every requested method and rank, tiled, rendered at
-// the case's held-out render cameras (never captured) and compared with the analytic ground
-// truth of the same cameras (capture.h render_view, 8-bit sRGB as the scanner writes).
+// Accuracy of the whole pipeline against ground truth (`lfm eval`), attributed stage by stage.
+// One case is captured and resampled once, then factorized with every requested method and
+// rank, tiled, rendered and scored (README "Accuracy against ground truth").
 //
-// Counted pixels (per camera): those the object covers in the frame (plan_coverage) or in the
-// truth image (not the case's background colour): empty background never inflates a score.
-// psnr_db = 10 log10(255^2 / MSE), MSE pooled over every counted pixel, channel and camera.
-// psnr_float_db: the same for render_float (no 8-bit quantization, no saturation), so the
-// difference shows what the atlases' 8 bits cost.
+// Cameras. Held-out: the case's render cameras (never photographed), scored against the
+// analytic ground truth (capture.h render_view, 8-bit sRGB as the scanner writes it).
+// Captured: EvalOptions::captured rig cameras, evenly spaced over the rig (index
+// floor((2q + 1) n / (2 Q)), q = 0..Q-1), scored against their photographs as the capture
+// wrote them (the LFM paper's metric: how well the photographs are reproduced).
+//
+// Two truths at every held-out camera:
+//  - `truth`: as photographed (kSupersamplePattern, box filter): what a photograph at that
+//    camera would be, antialiased at silhouettes;
+//  - `like`: the like-for-like truth, one sample at each pixel centre (PixelSampling::centre),
+//    as the frame samples coverage and shading; the budget and the goals use this one.
+//
+// Regions (per camera, then pooled over the cameras):
+//  - all: the object's pixels: covered in our frame (plan_coverage) or in the truth compared
+//    with (any sample on the surface; for photographs: any sample of the scanner's render);
+//  - interior: every pixel of the (2 kInteriorRadius + 1)^2 neighbourhood (inside the image)
+//    covered in our frame and by the truth's pixel-centre sample;
+//  - band: all but interior (the silhouette band);
+//  - highlights: the brightest kHighlightFraction of the interior pixels pooled over the
+//    cameras, by the like-for-like truth's Rec. 709 luma of the 8-bit values (ties: lower
+//    camera, then lower pixel index).
+// psnr = 10 log10(255^2 / MSE), MSE pooled over every pixel of the region, channel and camera;
+// a float render is rounded to 8 bits first (every render is scored as the image it shows).
+//
+// The budget (`lfm eval --budget`), per run, PSNR against the like-for-like truth after each
+// stage, the row's cost the drop from the row before (the costs add up to the first row minus
+// the last):
+//   photographs      the truth as photographed (8-bit, supersampled) at the held-out camera:
+//                    the best the inputs can say about it
+//   resampling       the resampled light field drawn without factorization (render.h
+//                    render_light_field): the ceiling of every factorization
+//   factorization    the factors at rank K in ideal float (render_float)
+//   8-bit atlases    the same float evaluation of the quantized atlases (bytes / 255)
+//   rasterization    the frame under the profile (8-bit framebuffer, rounding and clamping
+//                    after every pass, fixed-point coverage)
 //
 // Seams (Options::seams): the case is also resampled triangle-centred, and both partitions
 // are factorized with every requested rank of the first method. For every pair of 4-adjacent
@@ -34,30 +63,68 @@
 
 namespace lfm {
 
+// The interior's neighbourhood: (2 r + 1)^2 pixels, all covered in both images (the issue's
+// 5 x 5): at least two pixels from any silhouette, so no pixel of it mixes in the background
+// through a photograph's antialiasing or a bilinear read across the texture edge.
+inline constexpr int kInteriorRadius = 2;
+// Highlights: this fraction of the interior's pixels, the brightest.
+inline constexpr double kHighlightFraction = 0.02;
+// Captured cameras scored against their photographs unless told otherwise.
+inline constexpr int kDefaultCapturedCameras = 4;
+
 struct EvalOptions {
   std::vector<std::string> methods = {"svd", "nmf", "power"};
   std::vector<int> ranks = {1, 2, 3};
   std::string profile = "exact";
-  int view_resolution = 0;  // 0: the pipeline's default
+  int view_resolution = 0;        // 0: the pipeline's default
+  std::vector<int> sizes;         // size classes; empty: the pipeline's default
+  int photo_width = 0, photo_height = 0;  // photograph size; 0: the case's rig size
+  int captured = kDefaultCapturedCameras;  // captured cameras scored against photographs
   bool seams = true;
-  bool with_float = true;
+  bool with_float = true;         // the float renders (and so the budget's middle rows)
   int threads = 1;
   bool progress = false;
 };
 
+enum class Region { all = 0, interior = 1, band = 2, highlights = 3 };
+inline constexpr int kRegionCount = 4;
+std::string_view to_string(Region r);  // "all", "interior", "band", "highlights"
+
+// Squared 8-bit differences over `samples` values.
+struct FrameScore {
+  double sse = 0, samples = 0;
+  double psnr_db() const;
+  void add(const FrameScore& o) { sse += o.sse; samples += o.samples; }
+};
+
+// PSNR of each region, and its pixels (pooled over cameras).
+struct RegionPsnr {
+  std::array<double, kRegionCount> db{};
+  std::array<long long, kRegionCount> pixels{};
+  double operator[](Region r) const { return db[static_cast<int>(r)]; }
+};
+
 struct EvalCamera {
   std::string camera;
-  double psnr_db = 0, psnr_float_db = 0;
+  double psnr_db = 0, psnr_float_db = 0;  // all pixels, against `truth`
+  double like_db = 0, interior_db = 0;    // all pixels / interior, against `like`
   long long counted_pixels = 0;
 };
 
 struct EvalRun {
   std::string method, partition = "vertex-centred";
   int rank = 0;
-  double psnr_db = 0, psnr_float_db = 0;  // pooled over cameras
-  double factor_rel_error = 0;
+  double factor_rel_error = 0;  // light-field error of the float factors (relative Frobenius)
   int term_passes = 0;
   double factor_s = 0;
+  RegionPsnr truth;         // the frame (profile) against the truth as photographed
+  RegionPsnr like;          // the frame against the like-for-like truth (budget: rasterization)
+  RegionPsnr float_like;    // render_float (budget: factorization)
+  RegionPsnr atlas8_like;   // float evaluation of the 8-bit atlases (budget: 8-bit atlases)
+  RegionPsnr float_truth;   // render_float against the truth as photographed
+  RegionPsnr captured;      // the frame at the captured cameras against their photographs
+  // The historical figures: all pixels against the truth as photographed.
+  double psnr_db = 0, psnr_float_db = 0;
   std::vector<EvalCamera> cameras;
 };
 
@@ -72,9 +139,15 @@ struct SeamStats {
 
 struct EvalReport {
   std::string case_name;
-  std::vector<std::string> cameras;
+  std::vector<std::string> cameras;           // held out
+  std::vector<std::string> captured_cameras;  // photographed ("view_NNNN")
   int view_resolution = 0;
+  std::vector<int> sizes;
+  int photo_width = 0, photo_height = 0;
   double capture_s = 0, resample_s = 0;
+  RegionPsnr photographs;     // the truth as photographed against the like-for-like truth
+  RegionPsnr ceiling;         // the resampled light field unfactorized, against `like`
+  RegionPsnr ceiling_truth;   // the same against the truth as photographed
   std::vector<EvalRun> runs;
   std::vector<SeamStats> seams;  // vertex-centred per rank, then triangle-centred per rank
 };
@@ -82,10 +155,25 @@ struct EvalReport {
 // Throws std::runtime_error when the case has no render cameras (nothing held out to score).
 EvalReport evaluate_case(const std::string& case_file, const EvalOptions& options);
 
-// `lfm eval --json`: {"case", "cameras", "profile", "view_resolution", "capture_s",
-// "resample_s", "runs": [...], "seams": [...]} (README "Accuracy against ground truth");
-// psnr_float_db only when options.with_float.
+// `lfm eval --json`: {"case", "cameras", "captured_cameras", "profile", "view_resolution",
+// "sizes", "photo_size", "capture_s", "resample_s", "photographs", "ceiling",
+// "ceiling_truth", "runs": [...], "seams": [...]}; a region set is {"all", "interior", "band",
+// "highlights"} in dB plus "pixels" (README "Accuracy against ground truth").
 nlohmann::json eval_report_json(const EvalReport& report, const EvalOptions& options);
+
+// One budget row: PSNR after the stage (per region) and the cost of the stage (the drop from
+// the row before; the first row has none).
+struct BudgetRow {
+  std::string stage, detail;
+  RegionPsnr psnr;
+  std::array<double, kRegionCount> cost_db{};
+};
+// The budget of one vertex-centred run (needs the float renders: options.with_float).
+std::vector<BudgetRow> eval_budget(const EvalReport& report, const EvalRun& run,
+                                   const std::string& profile);
+// The budget as a chart: PSNR after each stage, one line per region.
+Chart budget_chart(const EvalReport& report, const std::vector<std::vector<BudgetRow>>& budgets,
+                   const std::vector<std::string>& run_names);
 
 // `lfm eval --chart`: PSNR of every vertex-centred run against its factorization time and
 // against the passes it renders with, one line per method through its ranks.
@@ -94,13 +182,23 @@ Chart eval_chart(const EvalReport& report, const std::string& profile);
 // PSNR from a sum of squared 8-bit differences over `samples` values (infinite -> 999).
 double psnr_from_sse(double sse, double samples);
 
-// Squared 8-bit differences of one frame over its counted pixels (the rule above: covered in
-// `coverage` or not `background` in the truth), and how many values they cover.
-struct FrameScore {
-  double sse = 0, samples = 0;
-  double psnr_db() const { return psnr_from_sse(sse, samples); }
+// Which pixels of a camera belong to which region (row-major, row 0 = top): bit r set for
+// region r (all = 1, interior = 2, band = 4, highlights = 8).
+struct RegionMasks {
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> bits;
 };
-FrameScore score_frame(const ImageU8& truth, const ImageU8& ours, const PlanCoverage& coverage,
-                       const std::array<std::uint8_t, 3>& background);
+// all/interior/band from our coverage (triangle id per pixel, -1 background) and the truth's
+// per-pixel hit counts `covered` (any sample) and `centre` (the pixel-centre sample);
+// highlights are set afterwards over all cameras (mark_highlights).
+RegionMasks region_masks(const std::vector<std::int32_t>& ours, const std::vector<std::uint8_t>& covered,
+                         const std::vector<std::uint8_t>& centre, int width, int height);
+// Marks the brightest kHighlightFraction of the interior pixels of all cameras, by the luma of
+// `truths` (the same order as `masks`).
+void mark_highlights(std::vector<RegionMasks>& masks, const std::vector<const ImageU8*>& truths);
+// Squared differences per region.
+std::array<FrameScore, kRegionCount> score_regions(const ImageU8& truth, const ImageU8& ours,
+                                                   const RegionMasks& masks);
+RegionPsnr region_psnr(const std::array<FrameScore, kRegionCount>& pooled);
 
 }  // namespace lfm
