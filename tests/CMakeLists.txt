@@ -21,7 +21,13 @@ foreach(src ${LFM_TEST_SOURCES})
   target_compile_definitions(${name} PRIVATE LFM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     LFM_BINARY_DIR="${PROJECT_BINARY_DIR}" LFM_EXE="${CMAKE_BINARY_DIR}/lfm")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-  doctest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_BINARY_DIR} ADD_LABELS 1)
+  if(name STREQUAL "slurm_test")
+    # Without slurm-wlm the test prints SKIPPED: ctest reports it skipped, not passed.
+    doctest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_BINARY_DIR} ADD_LABELS 1
+      PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED: slurm is not installed" TIMEOUT 600)
+  else()
+    doctest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_BINARY_DIR} ADD_LABELS 1)
+  endif()
 endforeach()
 
 # find_package(lfm) from an installed copy gives lfm::raster and lfm::ref.
