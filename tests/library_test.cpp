@@ -253,6 +253,7 @@ TEST_CASE("library growth: the least-squares exponent on log-log") {
     m.status = "ok";
     m.triangles = 1000LL << k;
     m.views = 100;
+    m.texels = 10 * m.triangles;
     m.capture_s = 1e-6 * m.triangles * m.views;                     // linear
     m.visibility_s = 1e-9 * std::pow(double(m.triangles * m.views), 1.5);  // super-linear
     m.load_s = m.resample_s = 1;
@@ -266,9 +267,11 @@ TEST_CASE("library growth: the least-squares exponent on log-log") {
   CHECK(g[0].r2 == doctest::Approx(1));
   CHECK(g[0].points == 5);
   CHECK(g[0].points_large == 4);  // 2000 triangles and more
-  CHECK(g[2].stage == "visibility");
-  CHECK(g[2].exponent == doctest::Approx(1.5));
-  CHECK(g[1].exponent == doctest::Approx(0));  // constant time
+  CHECK(g[0].exponent_texels == doctest::Approx(1));
+  CHECK(g[1].stage == "visibility");
+  CHECK(g[1].exponent == doctest::Approx(1.5));
+  CHECK(g[2].stage == "resample");
+  CHECK(g[2].exponent == doctest::Approx(0));  // constant time
 }
 
 TEST_CASE("lfm library: usage errors exit 2, a missing results file exits 3 naming it") {

@@ -131,11 +131,15 @@ struct GrowthFit {
   double exponent = 0, r2 = 0;
   int points_large = 0;             // meshes with >= kGrowthFitMinTriangles triangles
   double exponent_large = 0, r2_large = 0;
+  // The same fit against texels x views (the resampled samples' upper bound: what the
+  // photographs' resolution, not the triangle count, sets for coarse meshes).
+  double exponent_texels = 0, r2_texels = 0;
 };
 std::vector<GrowthFit> library_growth(const LibraryResult& result);
 
 // `--json` of lfm library and lfm library merge: {"out", "meshes", "ok", "skipped", "failed",
-// "shard", "shards", "growth": [{"stage", "points", "exponent", "r2", ...}]}.
+// "shard", "shards", "growth": [{"stage", "points", "exponent", "r2", "points_large",
+// "exponent_large", "r2_large", "exponent_texels", "r2_texels"}]}.
 nlohmann::json library_summary_json(const LibraryResult& result, const std::filesystem::path& out);
 
 // results.json: (de)serialization, exact (doubles round-trip).

@@ -45,6 +45,7 @@ std::string md(std::string s) {
 }
 
 double triangles_x_views(const LibraryMesh& m) { return double(m.triangles) * m.views; }
+double texels_x_views(const LibraryMesh& m) { return double(m.texels) * m.views; }
 
 std::vector<const LibraryMesh*> used(const LibraryResult& r) {
   std::vector<const LibraryMesh*> u;
@@ -65,7 +66,6 @@ struct Measure {
 std::vector<Measure> time_measures(const LibraryResult& r) {
   std::vector<Measure> v = {
       {"capture", [](const LibraryMesh& m) { return m.capture_s; }},
-      {"load", [](const LibraryMesh& m) { return m.load_s; }},
       {"visibility", [](const LibraryMesh& m) { return m.visibility_s; }},
       {"resample", [](const LibraryMesh& m) { return m.resample_s; }}};
   for (std::size_t i = 0; i < r.settings.size(); ++i) {
@@ -112,15 +112,18 @@ std::vector<GrowthFit> fits(const LibraryResult& r, const std::vector<Measure>& 
   std::vector<GrowthFit> out;
   const auto u = used(r);
   for (const Measure& me : measures) {
-    std::vector<std::pair<double, double>> all, large;
+    std::vector<std::pair<double, double>> all, large, texels;
     for (const LibraryMesh* m : u) {
       all.push_back({triangles_x_views(*m), me.value(*m)});
       if (m->triangles >= kGrowthFitMinTriangles) large.push_back(all.back());
+      texels.push_back({texels_x_views(*m), me.value(*m)});
     }
     GrowthFit g;
     g.stage = me.name;
     fit_loglog(all, g.points, g.exponent, g.r2);
     fit_loglog(large, g.points_large, g.exponent_large, g.r2_large);
+    int n = 0;
+    fit_loglog(texels, n, g.exponent_texels, g.r2_texels);
     out.push_back(g);
   }
   return out;
@@ -129,11 +132,13 @@ std::vector<GrowthFit> fits(const LibraryResult& r, const std::vector<Measure>& 
 std::string fits_table(const std::vector<GrowthFit>& f, const char* what) {
   std::ostringstream s;
   s << "| " << what << " | meshes | exponent | R² | meshes >= " << kGrowthFitMinTriangles
-    << " triangles | exponent | R² |\n|---|---|---|---|---|---|---|\n";
+    << " triangles | exponent | R² | against texels x views: exponent | R² |\n"
+       "|---|---|---|---|---|---|---|---|---|\n";
   for (const GrowthFit& g : f)
     s << "| " << g.stage << " | " << g.points << " | " << fmt("%.3f", g.exponent) << " | "
       << fmt("%.3f", g.r2) << " | " << g.points_large << " | " << fmt("%.3f", g.exponent_large)
-      << " | " << fmt("%.3f", g.r2_large) << " |\n";
+      << " | " << fmt("%.3f", g.r2_large) << " | " << fmt("%.3f", g.exponent_texels) << " | "
+      << fmt("%.3f", g.r2_texels) << " |\n";
   return s.str();
 }
 
@@ -275,10 +280,22 @@ void write_charts(const LibraryResult& r, const fs::path& out) {
   Chart bytes{"lfm library: bundle size (" + n + ")",
               {measure_panel(r, byte_measures(r), "bundle bytes (8-bit atlases, manifest)", "bytes (log)", true)}};
   auto m = time_measures(r);
-  std::vector<Measure> once(m.begin(), m.begin() + 4), per(m.begin() + 4, m.end());
+  std::vector<Measure> once(m.begin(), m.begin() + 3), per(m.begin() + 3, m.end());
   Chart times{"lfm library: seconds per stage (" + n + ")",
               {measure_panel(r, once, "once per mesh", "seconds (log)", true),
                measure_panel(r, per, "per setting, and the total", "seconds (log)", true)}};
+  // A line of slope 1 through the total's first and last mesh's geometric mean: linear growth.
+  {
+    ChartPanel& p = times.panels[1];
+    const auto& total = p.series.back().points;
+    if (total.size() >= 2) {
+      double lx = 0, ly = 0;
+      for (const ChartPoint& q : total) lx += std::log(q.x), ly += std::log(q.y);
+      lx /= total.size(), ly /= total.size();
+      auto at = [&](double x) { return ChartPoint{x, std::exp(ly + std::log(x) - lx), ""}; };
+      series_named(p, "slope 1 (linear)").points = {at(total.front().x), at(total.back().x)};
+    }
+  }
   times.panel_width = 640;
   write_chart_svg(accuracy, out / "accuracy.svg");
   write_chart_svg(bytes, out / "bytes.svg");
@@ -389,7 +406,8 @@ json library_summary_json(const LibraryResult& r, const fs::path& out) {
   for (const GrowthFit& g : library_growth(r))
     growth.push_back({{"stage", g.stage}, {"points", g.points}, {"exponent", g.exponent}, {"r2", g.r2},
                       {"points_large", g.points_large}, {"exponent_large", g.exponent_large},
-                      {"r2_large", g.r2_large}});
+                      {"r2_large", g.r2_large}, {"exponent_texels", g.exponent_texels},
+                      {"r2_texels", g.r2_texels}});
   return {{"out", out.string()}, {"meshes", r.results.size()}, {"ok", ok}, {"skipped", skipped},
           {"failed", failed}, {"shard", r.shard}, {"shards", r.shards}, {"growth", growth}};
 }
