@@ -239,6 +239,13 @@ TEST_CASE("library: shards merge into the one run's tables byte for byte, whatev
   CHECK_THROWS_WITH(lfm::merge_library({t.path / "nothing"}, t.path / "m5"),
                     doctest::Contains("results.json"));
 
+  // A bad --material stops the run before any mesh, naming the file; nothing is written.
+  spit(t.path / "plaid.json", R"({"albedo": {"pattern": "plaid"}})");
+  lfm::LibraryOptions bad = small_options(meshes, t.path / "bad-material");
+  bad.case_options.material_file = t.path / "plaid.json";
+  CHECK_THROWS_WITH(lfm::run_library(bad), doctest::Contains("plaid.json (--material)"));
+  CHECK_FALSE(fs::exists(t.path / "bad-material"));
+
   // --count takes the first meshes of the order.
   lfm::LibraryOptions c = small_options(meshes, t.path / "count");
   c.count = 1;

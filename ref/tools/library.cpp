@@ -197,6 +197,19 @@ LibraryResult run_library(const LibraryOptions& o) {
     if (p % o.shards == o.shard) mine.push_back(p);
 
   const fs::path work = fs::temp_directory_path() / ("lfm-library-" + std::to_string(::getpid()));
+  if (!o.case_options.material_file.empty()) {
+    // A bad --material fails here, naming its file, rather than on every mesh.
+    Mesh tetra;
+    tetra.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    tetra.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+    try {
+      auto_case(tetra, "material-check", work / "material-check", o.case_options);
+    } catch (...) {
+      std::error_code ec;
+      fs::remove_all(work, ec);
+      throw;
+    }
+  }
   CreatedFolder created_out(o.out);
   fs::create_directories(o.out);
   Progress progress("library", static_cast<long>(mine.size()), "meshes", o.progress);
