@@ -6,8 +6,33 @@
 
 namespace lfm {
 
+namespace {
+
+bool has_texels(const Bundle& b) {
+  for (const BundleTerm& t : b.terms)
+    for (const auto* parts : {&t.surface, &t.view})
+      for (const Atlas& a : *parts)
+        if (a.present() && a.rgb.empty()) return false;
+  return true;
+}
+
+}  // namespace
+
+void check_subpixel_bits(int bits, const std::string& what) {
+  if (bits < kMinSubpixelBits)
+    throw std::invalid_argument(what + ": subpixel bits must be at least " + std::to_string(kMinSubpixelBits) +
+                                " (OpenGL ES 3.0 and Vulkan require SUBPIXEL_BITS >= 4), got " +
+                                std::to_string(bits));
+}
+
 ToleranceMap plan_tolerance_map(const Bundle& b, const CameraView& cam, int threads,
                                 int subpixel_bits) {
+  check_subpixel_bits(subpixel_bits, "plan_tolerance_map");
+  subpixel_bits = std::min(subpixel_bits, kDefaultSubpixelBits);
+  const std::vector<raster::Profile> coarser = coarser_rasterizations(subpixel_bits);
+  if (!coarser.empty() && !has_texels(b))
+    throw std::invalid_argument("a tolerance map for " + std::to_string(subpixel_bits) +
+                                " subpixel bits renders the frame at that precision: it needs the bundle's atlases");
   const PlanCoverage pc = plan_coverage(b, cam, threads, subpixel_bits);
   ToleranceMap m;
   m.width = pc.width;
@@ -30,12 +55,15 @@ ToleranceMap plan_tolerance_map(const Bundle& b, const CameraView& cam, int thre
     }
   m.ambiguous = pc.ambiguous;
   m.background = b.background;
+  m.subpixel_bits = subpixel_bits;
+  for (const raster::Profile& p : coarser) m.alternatives.push_back(render_frame(b, cam, p, RenderFault::none, threads));
   return m;
 }
 
 ToleranceMap bundle_tolerance_map(const std::filesystem::path& bundle, const std::string& camera,
-                                  int width, int height, bool resize) {
-  const Bundle b = read_bundle(bundle, false, /*load_texels=*/false);  // geometry and plan only
+                                  int width, int height, bool resize, int subpixel_bits) {
+  // Geometry and plan only, unless the frame must be rendered at a coarser precision.
+  const Bundle b = read_bundle(bundle, false, /*load_texels=*/subpixel_bits < kDefaultSubpixelBits);
   CameraView cam = bundle_camera(b, camera);
   if (cam.width != width || cam.height != height) {
     if (!resize) {
@@ -49,7 +77,7 @@ ToleranceMap bundle_tolerance_map(const std::filesystem::path& bundle, const std
     }
     cam = resize_camera(cam, width, height);
   }
-  return plan_tolerance_map(b, cam);
+  return plan_tolerance_map(b, cam, 0, subpixel_bits);
 }
 
 }  // namespace lfm

@@ -19,9 +19,16 @@ namespace lfm {
 // from plan_coverage (an ambiguous pixel gets the largest pass count of its 3x3
 // neighbourhood: another correct rasterizer may draw it with the neighbouring triangle's
 // passes), background = the bundle's.
-// `subpixel_bits`: the implementation's vertex snapping precision (render.h plan_coverage).
+// `subpixel_bits`: the implementation's declared vertex snapping precision (render.h
+// plan_coverage), kMinSubpixelBits..kDefaultSubpixelBits (more is checked as 8). Below 8 the
+// map's `alternatives` are the frame rendered under render.h coarser_rasterizations (so the
+// bundle must hold its atlases; std::invalid_argument says so when it does not).
 ToleranceMap plan_tolerance_map(const Bundle& bundle, const CameraView& camera, int threads = 0,
                                 int subpixel_bits = kDefaultSubpixelBits);
+
+// Throws std::invalid_argument unless kMinSubpixelBits <= bits (the coarsest precision a
+// conformant OpenGL ES or Vulkan implementation may declare); `what` names where it came from.
+void check_subpixel_bits(int bits, const std::string& what);
 
 // Thrown by bundle_tolerance_map when the camera's viewport is not the images' size.
 class CameraSizeMismatch : public std::runtime_error {
@@ -36,7 +43,9 @@ class CameraSizeMismatch : public std::runtime_error {
 // size (else CameraSizeMismatch naming both sizes: a map of another size would compare the
 // images against a resized frame no renderer drew), unless `resize` is set: then the camera
 // is resized to width x height first, as `lfm render --size` resizes it.
+// `subpixel_bits` as plan_tolerance_map's (below 8 the atlases are read too).
 ToleranceMap bundle_tolerance_map(const std::filesystem::path& bundle, const std::string& camera,
-                                  int width, int height, bool resize = false);
+                                  int width, int height, bool resize = false,
+                                  int subpixel_bits = kDefaultSubpixelBits);
 
 }  // namespace lfm

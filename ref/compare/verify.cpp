@@ -70,6 +70,20 @@ void check_map(const ToleranceMap& m, int w, int h) {
   if (m.covered.size() != n || (!m.passes.empty() && m.passes.size() != n) ||
       (!m.ambiguous.empty() && m.ambiguous.size() != n))
     throw std::invalid_argument("verify: the tolerance map's vectors must have width*height entries");
+  for (const ImageU8& alt : m.alternatives)
+    if (alt.width != w || alt.height != h || alt.channels != 3 || alt.pixels.size() != n * 3)
+      throw std::invalid_argument("verify: the tolerance map's alternative frames must be the images' size, RGB8");
+}
+
+// Pixel i of `a` is within `thr` of pixel i of one of the alternative frames.
+bool matches_alternative(const std::vector<ImageU8>& alternatives, const std::array<std::uint8_t, 3>& a,
+                         std::size_t i, int thr) {
+  for (const ImageU8& alt : alternatives) {
+    int d = 0;
+    for (int c = 0; c < 3; ++c) d = std::max(d, std::abs(int(alt.pixels[i * 3 + c]) - int(a[c])));
+    if (d <= thr) return true;
+  }
+  return false;
 }
 
 }  // namespace
@@ -228,6 +242,7 @@ VerifyResult verify_images(const ImageU8& expected, const ImageU8& actual,
     return r;
   }
   if (map) check_map(*map, r.width, r.height);
+  if (map) r.subpixel_bits = map->subpixel_bits;
   const int w = r.width, h = r.height;
   const Rgb bg = options.background;
   if (diff_out) {
@@ -277,6 +292,11 @@ VerifyResult verify_images(const ImageU8& expected, const ImageU8& actual,
       if (d == 0 && !stray) ++r.identical_pixels;
       if (!stray && d <= thr) {
         paint(i, diff_colour_within(d, thr));
+        continue;
+      }
+      if (!stray && ambiguous && matches_alternative(map->alternatives, a, i, thr)) {
+        ++r.alternative_passes;
+        paint(i, kDiffDeviation);
         continue;
       }
       if (!stray && options.position_deviation > 0 && (!map || ambiguous) &&
@@ -377,6 +397,8 @@ nlohmann::json verify_result_json(const VerifyResult& r) {
                                                       {"channel", r.max_diff_at.channel}};
   j["over_threshold"] = r.over_threshold;
   j["deviation_passes"] = r.deviation_passes;
+  j["alternative_passes"] = r.alternative_passes;
+  j["subpixel_bits"] = r.subpixel_bits;
   j["outside_coverage"] = r.outside_coverage;
   j["mean_abs_diff"] = r.mean_abs_diff;
   j["interior_mean_abs_diff"] = r.interior_mean_abs_diff;
@@ -444,6 +466,12 @@ std::string verify_summary(const VerifyResult& r) {
                 static_cast<long long>(r.over_threshold), static_cast<long long>(r.deviation_passes),
                 static_cast<long long>(r.outside_coverage));
   s += line;
+  if (r.with_map && r.subpixel_bits < 8) {
+    std::snprintf(line, sizeof line,
+                  "  declared subpixel precision %d bits: passed by its rasterization %lld\n", r.subpixel_bits,
+                  static_cast<long long>(r.alternative_passes));
+    s += line;
+  }
   if (r.mean_over_limit) {
     std::snprintf(line, sizeof line,
                   "  mean abs diff away from ambiguous edges %.4f is over the auto limit %.1f (a systematic error)\n",

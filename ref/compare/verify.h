@@ -53,6 +53,14 @@
 // correct rasterizers may decide coverage differently); without a map, everywhere when P > 0.
 // The CLI defaults P to kDefaultAmbiguousDeviation with --tolerance auto, else to 0.
 //
+// Declared precision (a map with `alternatives`): an implementation that snaps vertices more
+// coarsely than 8 subpixel bits (OpenGL ES and Vulkan allow 4; `lfm verify --subpixel-bits`)
+// resolves coverage and visibility differently near edges and where surfaces meet at nearly
+// equal depth. The map then holds the expected frame rendered by our rasterizer at that
+// precision (render.h coarser_rasterizations), and an ambiguous pixel over its threshold also
+// passes when it is within threshold of one of those frames (`alternative_passes`): the colour
+// a correct rasterizer of that precision gives there, not merely a colour seen nearby.
+//
 // Status (exit codes follow idiff: 0 pass, 1 warn, 2 fail, 3 size mismatch, 4 file error):
 // - pass: no pixel over threshold (exact: every counted pixel identical);
 // - warn: pixels over threshold exist, but none is outside coverage, each one's largest channel
@@ -65,7 +73,8 @@
 //   dark grey (32,32,32) not counted (background in both / not covered)
 //   black                identical
 //   blue                 differs within threshold: blue = 96 + 159 * d / threshold
-//   yellow (255,255,0)   over threshold, passed by position deviation only
+//   yellow (255,255,0)   over threshold, passed by position deviation or by the declared
+//                        precision's rasterization only
 //   red                  over threshold: red = 128 + 127 * min(1, (d - threshold) / 32)
 //   magenta (255,0,255)  outside coverage (a stray fragment, see above)
 // where d is the pixel's largest channel difference.
@@ -133,6 +142,10 @@ struct ToleranceMap {
   // VerifyOptions::background unless --background is given (verify_images itself reads only
   // the options).
   std::optional<std::array<std::uint8_t, 3>> background;
+  // EXPECTED as rasterized at the implementation's declared, coarser subpixel precision (one
+  // frame per fill rule; RGB8, the images' size; empty: 8 bits, nothing declared).
+  std::vector<ImageU8> alternatives;
+  int subpixel_bits = 8;  // the precision the map was built for (render.h kDefaultSubpixelBits)
 };
 
 struct VerifyOptions {
@@ -163,12 +176,14 @@ struct VerifyResult {
   int actual_width = 0, actual_height = 0;  // differ from width/height only on size mismatch
   VerifyOptions options;                    // what ran
   bool with_map = false;
+  int subpixel_bits = 8;                    // the map's declared precision (8 without a map)
   std::int64_t counted_pixels = 0, identical_pixels = 0;
   double identical_fraction = 1;            // 1 when nothing is counted
   int max_diff = 0;
   PixelLocation max_diff_at;                // first pixel/channel reaching max_diff
   std::int64_t over_threshold = 0;          // includes outside_coverage
   std::int64_t deviation_passes = 0;        // over threshold, passed by position deviation
+  std::int64_t alternative_passes = 0;      // over threshold, passed by the declared precision's frame
   std::int64_t outside_coverage = 0;
   double mean_abs_diff = 0, rmse = 0;       // over counted pixels x 3 channels
   double interior_mean_abs_diff = 0;        // the same over counted pixels not ambiguous

@@ -200,7 +200,8 @@ BuiltList build(const Bundle& b, const CameraView& cam, RenderFault fault, bool 
 // Draw list that writes each pixel's visible triangle + 1 as a 24-bit colour.
 constexpr int kIdTextureWidth = 4096;
 
-std::vector<std::int32_t> triangle_ids(const DrawList& frame, int threads) {
+std::vector<std::int32_t> triangle_ids(const DrawList& frame, int threads,
+                                       const raster::Profile& profile = raster::profile_exact()) {
   DrawList L;
   L.width = frame.width;
   L.height = frame.height;
@@ -233,7 +234,7 @@ std::vector<std::int32_t> triangle_ids(const DrawList& frame, int threads) {
   L.passes.push_back(std::move(p));
   raster::ExecuteOptions eo;
   eo.threads = threads;
-  const raster::Framebuffer fb = raster::execute(L, raster::profile_exact(), eo);
+  const raster::Framebuffer fb = raster::execute(L, profile, eo);
   std::vector<std::int32_t> ids(static_cast<std::size_t>(L.width) * L.height, -1);
   for (int y = 0; y < L.height; ++y)
     for (int x = 0; x < L.width; ++x) {
@@ -422,6 +423,21 @@ Image render_float(const Bundle& bundle, const CameraView& camera, int threads) 
   return img;
 }
 
+std::vector<raster::Profile> coarser_rasterizations(int subpixel_bits) {
+  std::vector<raster::Profile> out;
+  const raster::Profile& exact = raster::profile_exact();
+  if (subpixel_bits >= exact.subpixel_bits) return out;
+  for (raster::FillRule rule : {raster::FillRule::top_left, raster::FillRule::bottom_left}) {
+    raster::Profile p = exact;
+    p.name = "exact:subpixel_bits=" + std::to_string(subpixel_bits) +
+             (rule == raster::FillRule::top_left ? ",fill_rule=top_left" : ",fill_rule=bottom_left");
+    p.subpixel_bits = std::max(subpixel_bits, kMinSubpixelBits);
+    p.fill_rule = rule;
+    out.push_back(std::move(p));
+  }
+  return out;
+}
+
 PlanCoverage plan_coverage(const Bundle& bundle, const CameraView& camera, int threads,
                            int subpixel_bits) {
   const BuiltList built = build(bundle, camera, RenderFault::none, false);
@@ -442,6 +458,20 @@ PlanCoverage plan_coverage(const Bundle& bundle, const CameraView& camera, int t
       pc.passes[i] = term_passes;
       visible[pc.triangle[i]] = 1;
     }
+  // An implementation that snaps more coarsely than we do may resolve coverage and depth
+  // (its depth planes go through the snapped vertices) differently: where our rasterization at
+  // its declared precision, under either fill rule, sees another triangle or none, the pixel is
+  // ambiguous, may be drawn with all passes, and that triangle's edges count as visible.
+  for (const raster::Profile& p : coarser_rasterizations(subpixel_bits)) {
+    const std::vector<std::int32_t> other = triangle_ids(L, threads, p);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (other[i] == pc.triangle[i]) continue;
+      pc.ambiguous[i] = 1;
+      if (other[i] < 0) continue;
+      pc.passes[i] = term_passes;
+      visible[other[i]] = 1;
+    }
+  }
   const int W = L.width, H = L.height;
   const double eps = coverage_ambiguity_px(subpixel_bits);
   auto mark = [&](int x, int gl_y) {

@@ -58,6 +58,12 @@ inline constexpr double kCoverageAmbiguityPx = 1.0 / 64;
 // as D3D11 requires and llvmpipe uses (FACTS.md). Vulkan requires only 4
 // (VkPhysicalDeviceLimits::subPixelPrecisionBits; SwiftShader, under Chromium's WebGL, has 4).
 inline constexpr int kDefaultSubpixelBits = 8;
+// The coarsest subpixel precision a conformant implementation may declare: OpenGL ES 3.0
+// (table 6.35, SUBPIXEL_BITS) and Vulkan (VkPhysicalDeviceLimits::subPixelPrecisionBits)
+// require at least 4. Chromium builds SwiftShader with exactly 4
+// (SWIFTSHADER_LEGACY_PRECISION=true in its BUILD.gn: src/Vulkan/VkConfig.hpp
+// SUBPIXEL_PRECISION_BITS = 4, else 8); the page reads it back as gl.SUBPIXEL_BITS.
+inline constexpr int kMinSubpixelBits = 4;
 // The same rule for an implementation that snaps vertices to 2^-bits pixel: four times its
 // snapping step (1/64 at 8 bits, kCoverageAmbiguityPx; 1/4 at 4 bits).
 inline double coverage_ambiguity_px(int subpixel_bits) {
@@ -122,7 +128,17 @@ struct PlanCoverage {
 // `subpixel_bits` is the vertex snapping precision of the implementation being checked: its
 // edges may sit up to about half a snapping step away from ours, so pixels within
 // coverage_ambiguity_px(subpixel_bits) of a visible edge are ambiguous.
+// Besides, for subpixel_bits below kDefaultSubpixelBits, every pixel whose visible triangle
+// differs between our rasterization and coarser_rasterizations(subpixel_bits) is ambiguous
+// (such a rasterizer may show there a triangle hidden or absent in ours, or the background).
 PlanCoverage plan_coverage(const Bundle& bundle, const CameraView& camera, int threads = 0,
                            int subpixel_bits = kDefaultSubpixelBits);
+
+// The exact profile as an implementation with `subpixel_bits` (< the exact profile's 8; at
+// least kMinSubpixelBits) would rasterize: vertices snapped to that precision, depth planes
+// through the snapped vertices, under each fill rule GL allows (top_left, bottom_left: the
+// spec requires only that exactly one of two triangles sharing an edge draws a centre on it).
+// Empty for 8 bits or more. compare/plan_tolerance.h renders the frame under each of them.
+std::vector<raster::Profile> coarser_rasterizations(int subpixel_bits);
 
 }  // namespace lfm

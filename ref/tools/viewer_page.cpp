@@ -13,7 +13,7 @@ header { margin-bottom: 8px; }
 canvas { border: 1px solid #556; display: block; cursor: grab; }
 select, button { font: inherit; }
 .help { color: #aab; }
-#pixels, #renderer { display: none; }
+#frames, #webgl { display: none; }
 #status { color: #aab; }
 </style></head>
 <body>
@@ -24,17 +24,18 @@ select, button { font: inherit; }
 choosing a camera resets the view. Rendered with WebGL2 as a fixed-function GPU would: a depth
 pre-pass, then every term pass of the plan (surface atlas &times; view atlas &times; RGB_SCALE,
 ONE/ONE add or reverse subtract, depth EQUAL) into an RGBA8 framebuffer object.</p>
-<div id="status">loading</div><pre id="renderer"></pre><pre id="pixels"></pre>
+<div id="status">loading</div><pre id="webgl"></pre><div id="frames"></div>
 <script src="bundle.js"></script>
 <script>
 "use strict";
 const B = window.LFM_BUNDLE, ATLAS = window.LFM_ATLASES;
 const params = new URLSearchParams(location.search);
-// Deliberately broken variants, for checking the checker (tests/viewer_test.cpp):
-// rgb-scale-on-unit-0 (RGB_SCALE applied to the surface texel before the product, where
+// Deliberately broken variants, for checking the checker (viewer_browser.h viewer_variants):
+// rgb-scale-on-unit0 (RGB_SCALE applied to the surface texel before the product, where
 // fixed-function GL with the scale on unit 0 would clamp it), drop-subtract (reverse-subtract
 // passes left out), mirror-view-map (view-map x mirrored).
-const FAULT = params.get("fault") || "";
+const VARIANT = params.get("variant") || "";
+const VARIANTS = ["", "rgb-scale-on-unit0", "drop-subtract", "mirror-view-map"];
 const statusEl = document.getElementById("status");
 
 // ---- Cameras (calibration.h conventions: X_cam = R X + t, pixel centres at integers, v down)
@@ -102,7 +103,7 @@ function frameData(c) {
         const len = Math.sqrt(dx * dx + dy * dy + dz * dz);
         const d = [dx / len, dy / len, dz / len];
         let x = d[0] * F[0] + d[1] * F[1] + d[2] * F[2];
-        if (FAULT === "mirror-view-map") x = -x;
+        if (VARIANT === "mirror-view-map") x = -x;
         const y = d[0] * F[3] + d[1] * F[4] + d[2] * F[5];
         s1[i] = (tile[0] + 1 + (x + 1) * N / 2) / Wv;
         s1[i + 1] = (tile[1] + 1 + (y + 1) * N / 2) / Hv;
@@ -154,9 +155,21 @@ function setupGl() {
   if (!gl.getProgramParameter(program, gl.LINK_STATUS)) throw new Error(gl.getProgramInfoLog(program));
   loc = {surface: gl.getUniformLocation(program, "u_surface"), view: gl.getUniformLocation(program, "u_view"),
          scale: gl.getUniformLocation(program, "u_scale"), mode: gl.getUniformLocation(program, "u_mode")};
+}
+// What this browser's WebGL is (the backend, its declared subpixel precision, the depth bits
+// of our framebuffer object), for the run's report.
+function webglInfo() {
   const dbg = gl.getExtension("WEBGL_debug_renderer_info");
-  document.getElementById("renderer").textContent =
-      dbg ? gl.getParameter(dbg.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER);
+  gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
+  const info = {
+    renderer: dbg ? gl.getParameter(dbg.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER),
+    vendor: dbg ? gl.getParameter(dbg.UNMASKED_VENDOR_WEBGL) : gl.getParameter(gl.VENDOR),
+    version: gl.getParameter(gl.VERSION),
+    subpixel_bits: gl.getParameter(gl.SUBPIXEL_BITS),
+    depth_bits: gl.getFramebufferAttachmentParameter(gl.FRAMEBUFFER, gl.DEPTH_ATTACHMENT,
+                                                     gl.FRAMEBUFFER_ATTACHMENT_DEPTH_SIZE)};
+  gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+  return info;
 }
 async function loadAtlases() {
   for (const [name, url] of Object.entries(ATLAS)) {
@@ -246,13 +259,13 @@ function draw(c) {
       gl.bindVertexArray(buffers.vaos[0]);
     } else {
       const term = B.terms[p.term];
-      if (FAULT === "drop-subtract" && p.blend !== "add") continue;
+      if (VARIANT === "drop-subtract" && p.blend !== "add") continue;
       gl.enable(gl.BLEND);
       gl.blendFunc(gl.ONE, gl.ONE);
       gl.blendEquation(p.blend === "add" ? gl.FUNC_ADD : gl.FUNC_REVERSE_SUBTRACT);
       gl.depthFunc(gl.EQUAL);
       gl.depthMask(false);
-      gl.uniform1i(loc.mode, FAULT === "rgb-scale-on-unit-0" ? 2 : 1);
+      gl.uniform1i(loc.mode, VARIANT === "rgb-scale-on-unit0" ? 2 : 1);
       gl.uniform1f(loc.scale, term.rgb_scale);
       gl.activeTexture(gl.TEXTURE0);
       gl.bindTexture(gl.TEXTURE_2D, textures[term.surface[p.surface]]);
@@ -269,13 +282,17 @@ function draw(c) {
   document.getElementById("info").textContent =
       `${B.method} K=${B.rank}, ${B.passes.length} passes, ${W}x${H}`;
 }
-function readback(c) {
+// The framebuffer as "W H BASE64" (RGBA, glReadPixels order: bottom row first) in #frame-I.
+function readback(c, index) {
   const px = new Uint8Array(c.width * c.height * 4);
   gl.bindFramebuffer(gl.READ_FRAMEBUFFER, fbo);
   gl.readPixels(0, 0, c.width, c.height, gl.RGBA, gl.UNSIGNED_BYTE, px);
   let s = "";
   for (let i = 0; i < px.length; i += 0x8000) s += String.fromCharCode.apply(null, px.subarray(i, i + 0x8000));
-  document.getElementById("pixels").textContent = btoa(s);
+  const el = document.createElement("pre");
+  el.id = "frame-" + index;
+  el.textContent = `${c.width} ${c.height} ${btoa(s)}`;
+  document.getElementById("frames").appendChild(el);
 }
 
 // ---- Interaction: orbit about the mesh's bounding-box centre, zoom along the view direction.
@@ -332,31 +349,53 @@ window.addEventListener("mousemove", e => {
 canvas.addEventListener("wheel", e => { e.preventDefault(); zoom(e.deltaY > 0 ? 1.1 : 1 / 1.1); draw(camera); });
 
 function copyCamera(c) { return JSON.parse(JSON.stringify(c)); }
+function namedCamera(name) {
+  const c = B.cameras.find(x => x.name === name);
+  if (!c) throw new Error(B.cameras.length ? "no camera named " + name : "the bundle names no camera: use ?view=");
+  return copyCamera(c);
+}
+// ?keys=...: key presses replayed after a camera is chosen (how a test drives the controls).
+function replayKeys() {
+  for (const key of params.get("keys") || "") document.dispatchEvent(new KeyboardEvent("keydown", {key}));
+}
 async function main() {
+  if (!VARIANTS.includes(VARIANT)) throw new Error("unknown variant " + VARIANT + " (" + VARIANTS.slice(1).join(", ") + ")");
   document.getElementById("name").textContent = B.name;
   const select = document.getElementById("camera");
   for (const c of B.cameras) select.add(new Option(c.name, c.name));
   setupGl();
   await loadAtlases();
-  if (params.has("view")) {
+  // ?cameras=[...]: every camera of the list (a name or a camera object) drawn and read back in
+  // turn, as lfm conform run --driver webgl does; the last one stays on screen.
+  const list = params.has("cameras") ? JSON.parse(params.get("cameras")) : null;
+  if (list) {
+    list.forEach((entry, index) => {
+      camera = typeof entry === "string" ? namedCamera(entry) : copyCamera(entry);
+      draw(camera);
+      replayKeys();
+      if (params.get("readback") === "1") readback(camera, index);
+    });
+  } else if (params.has("view")) {
     camera = JSON.parse(params.get("view"));
     select.add(new Option("(given)", "(given)"));
     select.value = "(given)";
   } else {
     const name = params.get("camera") || (B.cameras.length ? B.cameras[0].name : null);
-    const c = B.cameras.find(x => x.name === name);
-    if (!c) throw new Error(B.cameras.length ? "no camera named " + name : "the bundle names no camera: use ?view=");
-    camera = copyCamera(c);
+    camera = namedCamera(name);
     select.value = name;
   }
   select.addEventListener("change", () => {
     const c = B.cameras.find(x => x.name === select.value);
     if (c) { camera = copyCamera(c); draw(camera); }
   });
-  draw(camera);
-  // ?keys=...: key presses replayed before the read-back (how a test drives the controls).
-  for (const key of params.get("keys") || "") document.dispatchEvent(new KeyboardEvent("keydown", {key}));
-  if (params.get("readback") === "1") readback(camera);
+  if (!list) {
+    draw(camera);
+    replayKeys();
+    if (params.get("readback") === "1") readback(camera, 0);
+  }
+  const info = webglInfo();
+  document.getElementById("webgl").textContent = JSON.stringify(info);
+  document.getElementById("info").textContent += ` · ${info.renderer}`;
   statusEl.textContent = "done";
 }
 main().catch(e => { statusEl.textContent = "error: " + (e && e.message ? e.message : e); });
