@@ -13,6 +13,8 @@
 #include "ref/tools/conform_kit.h"
 #include "ref/tools/conform_report.h"
 #include "ref/tools/conform_run.h"
+#include "ref/tools/conform_webgl.h"
+#include "raster/atomic_file.h"
 #include "ref/tools/golden.h"
 #ifdef LFM_WITH_GL
 #include "ref/gl/gl_render.h"
@@ -20,6 +22,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -137,6 +140,7 @@ struct CheckArgs {
   std::string kit, profile = "exact", actual, out, cases;
   bool no_reports = false, json = false;
   int threads = all_threads();
+  int subpixel_bits = 0;
 };
 CheckArgs check_args;
 
@@ -161,10 +165,16 @@ const lfm::cli::Command check_cmd{
           app.add_option("--cases", a.cases, "comma-separated cases or CASE/CAMERA tests (default: all)");
           app.add_flag("--no-reports", a.no_reports, "print the summary only, write no files");
           app.add_option("--threads", a.threads, "threads for the tolerance maps")->check(lfm::cli::kThreadsCheck);
+          app.add_option("--subpixel-bits", a.subpixel_bits,
+                         "the implementation's subpixel precision for the exact rule (default: what "
+                         "ACTUAL/implementation.json declares, else 8; at least 4)");
           app.add_flag("--json", a.json, "print results.json's object instead of the summary");
         },
         [] {
           const CheckArgs& a = check_args;
+          if (a.subpixel_bits != 0 && a.subpixel_bits < lfm::kMinSubpixelBits)
+            throw UsageError("--subpixel-bits must be at least " + std::to_string(lfm::kMinSubpixelBits) +
+                             " (OpenGL ES 3.0 and Vulkan require 4), got " + std::to_string(a.subpixel_bits));
           const auto& profiles = lfm::kit_profiles();
           if (std::find(profiles.begin(), profiles.end(), a.profile) == profiles.end())
             throw UsageError("--profile must be exact, llvmpipe or softpipe, got '" + a.profile + "'");
@@ -176,6 +186,7 @@ const lfm::cli::Command check_cmd{
           o.cases = a.cases;
           o.reports = !a.no_reports;
           o.threads = a.threads;
+          o.subpixel_bits = a.subpixel_bits;
           const lfm::KitCheckReport rep = lfm::check_kit(kit, o);
           if (o.reports) lfm::write_kit_reports(kit, rep);
           if (a.json)
@@ -200,25 +211,29 @@ RunArgs run_args;
 const lfm::cli::Command run_cmd{
     "conform", "run",
     "render the kit with this project's implementations into KIT/actual: --driver reference "
-    "(raster/ under --profile) or llvmpipe|softpipe|egl (OpenGL); --fault, --variant break it on purpose",
+    "(raster/ under --profile), llvmpipe|softpipe|egl (OpenGL) or webgl (the lfm view page in "
+    "headless Chromium); --fault, --variant break it on purpose",
     parsed_command(
         "run",
         "Render every test of KIT into KIT/actual/CASE/CAMERA.png with --driver: reference (our "
         "rasterizer under --profile), or OpenGL through the GL worker (llvmpipe, softpipe: OSMesa; "
-        "egl: a GPU, else Mesa surfaceless). --fault (lfm render's list) and --variant (README "
-        "\"Writing your own renderer\") render a deliberately broken implementation. Exit status: "
-        "0 done, 4 error (no such driver, unreadable kit), 5 usage error.",
+        "egl: a GPU, else Mesa surfaceless), or webgl: the WebGL2 viewer of lfm view in headless "
+        "Chromium. --fault (lfm render's list) and --variant (README \"Writing your own "
+        "renderer\") render a deliberately broken implementation. Writes the run report "
+        "ACTUAL/implementation.json (webgl: the browser's renderer and SUBPIXEL_BITS). Exit "
+        "status: 0 done, 4 error (no such driver, unreadable kit, no browser), 5 usage error.",
         [](CLI::App& app) {
           RunArgs& a = run_args;
           app.add_option("KIT", a.kit, "kit folder (lfm conform export)")->required();
-          app.add_option("--driver", a.driver, "reference, llvmpipe, softpipe or egl")->required();
+          app.add_option("--driver", a.driver, "reference, llvmpipe, softpipe, egl or webgl")->required();
           app.add_option("--profile", a.profile, "the reference driver's profile: exact, llvmpipe, softpipe")
               ->capture_default_str();
           app.add_option("--fault", a.fault, "render a seeded fault (lfm render --fault's names)")->capture_default_str();
           app.add_option("--variant", a.variant,
                          "render a departure from the spec: float-matrices, double-matrix, "
                          "float-view-coords, depth-pass-no-color, and (GL drivers) "
-                         "window-framebuffer, rgb-scale-on-unit0")
+                         "window-framebuffer, rgb-scale-on-unit0; webgl: rgb-scale-on-unit0, "
+                         "drop-subtract, mirror-view-map")
               ->capture_default_str();
           app.add_option("--actual", a.actual, "folder to write into (default KIT/actual)");
           app.add_option("--cases", a.cases, "comma-separated cases or CASE/CAMERA tests (default: all)");
@@ -228,17 +243,27 @@ const lfm::cli::Command run_cmd{
         [] {
           const RunArgs& a = run_args;
           lfm::KitRunOptions o;
+          const bool webgl = a.driver == "webgl";
           try {
             o.fault = lfm::parse_fault(a.fault);
-            o.variant = lfm::parse_variant(a.variant);
+            if (!webgl) o.variant = lfm::parse_variant(a.variant);  // the page has its own list
           } catch (const std::invalid_argument& e) {
             throw UsageError(e.what());
           }
+          if (webgl) {
+            const auto& vs = lfm::viewer_variants();
+            if (a.variant != "none" && std::find(vs.begin(), vs.end(), a.variant) == vs.end())
+              throw UsageError("--driver webgl: the viewer page has no variant '" + a.variant +
+                               "' (rgb-scale-on-unit0, drop-subtract, mirror-view-map)");
+            if (o.fault != lfm::RenderFault::none)
+              throw UsageError("--driver webgl: the page renders the bundle itself, --fault needs the draw list");
+            if (a.profile != "exact") throw UsageError("--profile is the reference driver's; webgl is itself");
+          }
           if (o.fault != lfm::RenderFault::none && o.variant != lfm::KitVariant::none)
             throw UsageError("--fault and --variant exclude each other");
-          const bool gl = a.driver != "reference";
-          if (a.driver != "reference" && a.driver != "llvmpipe" && a.driver != "softpipe" && a.driver != "egl")
-            throw UsageError("--driver must be reference, llvmpipe, softpipe or egl, got '" + a.driver + "'");
+          const bool gl = a.driver != "reference" && !webgl;
+          if (a.driver != "reference" && a.driver != "llvmpipe" && a.driver != "softpipe" && a.driver != "egl" && !webgl)
+            throw UsageError("--driver must be reference, llvmpipe, softpipe, egl or webgl, got '" + a.driver + "'");
           if (!gl && lfm::variant_needs_gl(o.variant))
             throw UsageError("--variant " + a.variant + " changes GL state: give a GL --driver");
           if (gl && a.profile != "exact")
@@ -257,7 +282,13 @@ const lfm::cli::Command run_cmd{
           o.progress = lfm::stderr_is_terminal();
           json info = {{"driver", a.driver}, {"fault", a.fault}, {"variant", a.variant}};
           lfm::KitRunResult r;
-          if (!gl) {
+          if (webgl) {
+            const lfm::KitWebglRun w = lfm::run_kit_webgl(kit, o, a.variant);
+            r = w.run;
+            info["renderer"] = w.webgl.renderer;
+            info["webgl"] = lfm::webgl_info_json(w.webgl);
+            info["subpixel_bits"] = w.webgl.subpixel_bits;  // the declaration conform check reads
+          } else if (!gl) {
             info["profile"] = a.profile;
             r = lfm::run_kit(kit, o, lfm::reference_renderer(*profile, a.threads));
           } else {
@@ -278,11 +309,15 @@ const lfm::cli::Command run_cmd{
 #endif
           }
           const fs::path actual = a.actual.empty() ? fs::path(a.kit) / lfm::kKitActualDir : fs::path(a.actual);
+          info["images"] = r.images;
+          info["skipped"] = r.skipped;
+          info["actual"] = actual.string();
+          info["seconds"] = r.seconds;
+          // The run report, also the implementation's declaration for conform check (replaced by
+          // every run, so that a webgl run's subpixel_bits never outlives it).
+          fs::create_directories(actual);
+          lfm::write_file_atomic(actual / lfm::kKitImplementationFile, info.dump(1) + "\n");
           if (a.json) {
-            info["images"] = r.images;
-            info["skipped"] = r.skipped;
-            info["actual"] = actual.string();
-            info["seconds"] = r.seconds;
             std::cout << info.dump() << "\n";
           } else {
             for (const std::string& s : r.skipped) std::printf("skipped %s\n", s.c_str());

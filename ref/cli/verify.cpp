@@ -26,6 +26,7 @@ struct VerifyArgs {
   bool exact = false, json = false;
   int position_deviation = 0;
   bool position_deviation_given = false;
+  int subpixel_bits = 0;  // 0: not given (8)
 };
 
 constexpr const char* kName = "lfm verify";
@@ -53,6 +54,9 @@ void add_options(CLI::App& app, VerifyArgs& a) {
                  "R,G,B background colour, 0..255 each (default: the bundle's, else 0,0,0): "
                  "pixels of it in both images are not counted, or with --bundle are strays "
                  "when they differ from it outside the coverage");
+  app.add_option("--subpixel-bits", a.subpixel_bits,
+                 "the implementation's declared subpixel precision (its GL_SUBPIXEL_BITS), 4..8 "
+                 "(default 8; needs --bundle, whose atlases render the frame at that precision)");
   app.add_option("--diff", a.diff, "write a colour-coded difference image (key: README)");
   app.add_flag("--json", a.json, "print one JSON object on stdout");
 }
@@ -99,6 +103,12 @@ lfm::VerifyOptions make_options(const VerifyArgs& a) {
                                 std::to_string(lfm::raster::kMaxFramebufferSize));
   if (a.exact && !a.tolerance.empty())
     throw lfm::VerifyUsageError("--exact and --tolerance exclude each other");
+  if (a.subpixel_bits != 0 && a.bundle.empty())
+    throw lfm::VerifyUsageError("--subpixel-bits goes with --bundle and --camera (it changes the map)");
+  if (a.subpixel_bits != 0 && a.subpixel_bits < lfm::kMinSubpixelBits)
+    throw lfm::VerifyUsageError("--subpixel-bits must be at least " + std::to_string(lfm::kMinSubpixelBits) +
+                                " (OpenGL ES 3.0 and Vulkan require SUBPIXEL_BITS >= 4), got " +
+                                std::to_string(a.subpixel_bits));
   lfm::VerifyOptions o;
   if (!a.background.empty()) o.background = parse_background(a.background);
   if (a.tolerance == "auto") {
@@ -175,7 +185,7 @@ int run_verify(const VerifyArgs& a, const lfm::VerifyOptions& options) {
       return camera_size_mismatch(a, expected, "the images are " + images + " but --size says " + a.size);
     try {
       map = lfm::bundle_tolerance_map(a.bundle, a.camera, expected.width, expected.height,
-                                      !a.size.empty());
+                                      !a.size.empty(), a.subpixel_bits ? a.subpixel_bits : lfm::kDefaultSubpixelBits);
     } catch (const lfm::CameraSizeMismatch& e) {
       return camera_size_mismatch(a, expected, e.what(), e.camera_width, e.camera_height);
     } catch (const std::exception& e) {

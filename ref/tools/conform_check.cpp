@@ -2,6 +2,7 @@
 
 #include "ref/bundle/bundle.h"
 #include "ref/compare/plan_tolerance.h"
+#include "ref/render/render.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -70,7 +71,21 @@ KitCheckReport check_kit(const Kit& kit, const KitCheckOptions& o) {
   rep.kit = kit.dir;
   rep.actual = o.actual.empty() ? kit.dir / kKitActualDir : o.actual;
   rep.out = o.out.empty() ? kit.dir / kKitResultsDir : o.out;
-  std::map<std::string, std::shared_ptr<const Bundle>> bundles;  // geometry and plan only
+  rep.subpixel_bits = kDefaultSubpixelBits;
+  rep.subpixel_source = "default";
+  if (o.subpixel_bits > 0) {
+    check_subpixel_bits(o.subpixel_bits, "--subpixel-bits");
+    rep.subpixel_bits = o.subpixel_bits;
+    rep.subpixel_source = "--subpixel-bits";
+  } else if (const std::optional<int> declared = declared_subpixel_bits(rep.actual)) {
+    rep.subpixel_bits = *declared;
+    rep.subpixel_source = (rep.actual / kKitImplementationFile).string();
+  }
+  rep.subpixel_bits = std::min(rep.subpixel_bits, kDefaultSubpixelBits);
+  // Only the exact rule models another rasterizer; the Mesa profiles are compared identically.
+  const int bits = o.profile == "exact" ? rep.subpixel_bits : kDefaultSubpixelBits;
+  // Geometry and plan only, unless the frame is rendered at a coarser precision (atlases too).
+  std::map<std::string, std::shared_ptr<const Bundle>> bundles;
   for (const KitTest* t : select_tests(kit, o.cases)) {
     KitTestResult r;
     r.test = t;
@@ -104,12 +119,16 @@ KitCheckReport check_kit(const Kit& kit, const KitCheckOptions& o) {
       rep.results.push_back(std::move(r));
       continue;
     }
-    std::shared_ptr<const Bundle>& b = bundles[t->bundle];
-    if (!b) b = std::make_shared<const Bundle>(read_bundle(kit.dir / t->bundle, false, /*load_texels=*/false));
+    if (!bundles.count(t->bundle)) {
+      bundles.clear();  // one bundle in memory at a time (the kit lists a case's tests together)
+      bundles[t->bundle] =
+          std::make_shared<const Bundle>(read_bundle(kit.dir / t->bundle, false, bits < kDefaultSubpixelBits));
+    }
+    const std::shared_ptr<const Bundle>& b = bundles[t->bundle];
     const CameraView& cam = bundle_camera(*b, t->camera);
     if (cam.width != expected.width || cam.height != expected.height)
       throw std::runtime_error(t->name + ": the kit's expected image is not the camera's size");
-    const ToleranceMap map = plan_tolerance_map(*b, cam, o.threads);
+    const ToleranceMap map = plan_tolerance_map(*b, cam, o.threads, bits);
     for (std::uint8_t a : map.ambiguous) r.ambiguous_pixels += a;
     const VerifyResult v = verify_images(expected, r.actual, options_for(o.profile, map), &map, &r.diff);
     switch (v.status) {
@@ -147,6 +166,10 @@ std::string kit_summary(const KitCheckReport& rep) {
   std::snprintf(line, sizeof line, "lfm conform check %s --profile %s (actual images: %s)\n",
                 rep.kit.string().c_str(), rep.profile.c_str(), rep.actual.string().c_str());
   s += line;
+  if (rep.profile == "exact") {
+    std::snprintf(line, sizeof line, "  subpixel precision %d bits (%s)\n", rep.subpixel_bits, rep.subpixel_source.c_str());
+    s += line;
+  }
   std::size_t width = 4;
   for (const KitTestResult& r : rep.results) width = std::max(width, r.test->name.size());
   std::snprintf(line, sizeof line, "  %-*s  %-7s %-5s %4s %4s %5s %8s %8s %6s %6s\n", static_cast<int>(width),
@@ -220,6 +243,8 @@ json kit_report_json(const KitCheckReport& rep) {
           {"missing", rep.missing},
           {"total", rep.results.size()},
           {"exit_code", rep.exit_code},
+          {"subpixel_bits", rep.subpixel_bits},
+          {"subpixel_bits_source", rep.subpixel_source},
           {"tests", tests}};
 }
 

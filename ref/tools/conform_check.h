@@ -46,6 +46,9 @@ struct KitCheckOptions {
   std::string cases;               // select_tests filter; empty: all
   bool reports = true;             // write OUT (diffs, actual copies, junit, html, json)
   int threads = 0;                 // tolerance maps (0: all cores)
+  // The implementation's subpixel precision for the exact rule (plan_tolerance.h): 0 = what
+  // ACTUAL/implementation.json declares (conform_kit.h declared_subpixel_bits), else 8.
+  int subpixel_bits = 0;
 };
 
 struct KitTestResult {
@@ -64,6 +67,8 @@ struct KitTestResult {
 struct KitCheckReport {
   std::string profile;
   std::filesystem::path kit, actual, out;
+  int subpixel_bits = 8;       // what the exact rule was built for
+  std::string subpixel_source; // "default", "--subpixel-bits", or the declaration's file
   std::vector<KitTestResult> results;
   int passed = 0, warned = 0, failed = 0, missing = 0;
   int exit_code = kConformExitPass;

@@ -48,6 +48,13 @@ const char* kAutoWhy =
     "visible edge (another rasterizer may cover it the other way) may match a neighbour within "
     "1 pixel in both images; a pixel outside the pass plan's coverage that either image paints "
     "fails whatever its value";
+const char* kSubpixelWhy =
+    "an implementation that snaps vertices to fewer than 8 subpixel bits (OpenGL ES 3.0 and "
+    "Vulkan allow 4: GL_SUBPIXEL_BITS, subPixelPrecisionBits; SwiftShader under Chromium has 4) "
+    "moves edges and depth planes further: the ambiguity band grows to 4 snapping steps, every "
+    "pixel whose visible triangle differs when our rasterizer snaps to the declared precision "
+    "(either fill rule) is ambiguous, and an ambiguous pixel also passes when it matches that "
+    "rasterization's frame within its threshold";
 const char* kExactWhy =
     "the expected image is our rasterizer under the profile that reproduces this Mesa driver's "
     "fixed-function arithmetic bit for bit (raster/profile.h; Mesa 22.3.6): the driver must give "
@@ -86,9 +93,33 @@ bool is_kit(const fs::path& dir) {
 
 }  // namespace
 
+std::optional<int> declared_subpixel_bits(const fs::path& actual_dir) {
+  const fs::path f = actual_dir / kKitImplementationFile;
+  if (!fs::exists(f)) return std::nullopt;
+  json j;
+  try {
+    j = json::parse(read_file(f));
+  } catch (const json::exception& e) {
+    throw std::runtime_error(f.string() + ": not JSON (" + e.what() + ")");
+  }
+  if (!j.is_object()) throw std::runtime_error(f.string() + ": must be a JSON object");
+  if (!j.contains("subpixel_bits")) return std::nullopt;
+  const json& b = j["subpixel_bits"];
+  if (!b.is_number_integer() || b.get<int>() < kMinSubpixelBits)
+    throw std::runtime_error(f.string() + ": subpixel_bits must be an integer of at least " +
+                             std::to_string(kMinSubpixelBits) + " (OpenGL ES 3.0 and Vulkan require 4), got " + b.dump());
+  return b.get<int>();
+}
+
 json kit_tolerance_json(std::string_view profile, int term_passes) {
   if (profile == "exact")
     return {{"mode", "auto"},
+            {"subpixel_bits", {{"default", kDefaultSubpixelBits},
+                               {"min", kMinSubpixelBits},
+                               {"declared_by", std::string("actual/") + kKitImplementationFile +
+                                                   " subpixel_bits, or conform check --subpixel-bits"},
+                               {"ambiguity_px", "4 / 2^bits"},
+                               {"why", kSubpixelWhy}}},
             {"threshold", auto_threshold(term_passes)},
             {"base_lsb", kAutoBaseLsb},
             {"per_sqrt_pass_lsb", kAutoSqrtPassLsb},

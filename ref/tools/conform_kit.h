@@ -13,6 +13,9 @@
 // and, written by others:
 //   KIT/actual/CASE/CAMERA.png         the implementation under test (any format OpenImageIO
 //                                      reads: CAMERA.png first, else the one file CAMERA.*)
+//   KIT/actual/implementation.json     optional: what the implementation declares of itself
+//                                      (`subpixel_bits`: its GL_SUBPIXEL_BITS; `lfm conform
+//                                      run` writes its run report here)
 //   KIT/results/                       `lfm conform check`'s diff images and reports
 // The tests are golden/'s (tools/golden.h golden_cameras): per case its render cameras, rig
 // cameras 0 and count/2 (view_NNNN), and held_out for a case without render cameras. Every
@@ -29,6 +32,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -44,6 +48,14 @@ inline constexpr const char* kKitChecksumFile = "SHA256SUMS";
 inline constexpr const char* kKitCamerasFile = "cameras.json";
 inline constexpr const char* kKitActualDir = "actual";    // the implementation under test's images
 inline constexpr const char* kKitResultsDir = "results";  // lfm conform check's output
+// ACTUAL/implementation.json: the implementation's declaration and run report (a JSON object;
+// conform check reads only `subpixel_bits`, an integer of at least render.h kMinSubpixelBits).
+inline constexpr const char* kKitImplementationFile = "implementation.json";
+
+// The subpixel precision ACTUAL/implementation.json declares, or nullopt when there is no such
+// file or it declares none. Throws std::runtime_error naming the file when it is not a JSON
+// object or `subpixel_bits` is not an integer of at least kMinSubpixelBits.
+std::optional<int> declared_subpixel_bits(const std::filesystem::path& actual_dir);
 
 // The profiles expected images exist for, in this order; the first is the default.
 const std::vector<std::string>& kit_profiles();
