@@ -21,8 +21,20 @@ foreach(src ${LFM_TEST_SOURCES})
   target_compile_definitions(${name} PRIVATE LFM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     LFM_BINARY_DIR="${PROJECT_BINARY_DIR}" LFM_EXE="${CMAKE_BINARY_DIR}/lfm")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-  doctest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_BINARY_DIR} ADD_LABELS 1)
+  # The tests that check implementations through the conformance kit share one export.
+  if(name STREQUAL "conform_test" OR name STREQUAL "viewer_test")
+    doctest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_BINARY_DIR} ADD_LABELS 1
+      PROPERTIES FIXTURES_REQUIRED conform_kit)
+  else()
+    doctest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_BINARY_DIR} ADD_LABELS 1)
+  endif()
 endforeach()
+
+# The conformance kit of every case (tests/test_kit.h), exported once for the tests above.
+add_test(NAME conform_kit_export
+  COMMAND $<TARGET_FILE:lfm> conform export --out ${CMAKE_BINARY_DIR}/test-kit
+          --cases-dir ${PROJECT_SOURCE_DIR}/cases --threads 2)
+set_tests_properties(conform_kit_export PROPERTIES FIXTURES_SETUP conform_kit TIMEOUT 900)
 
 # find_package(lfm) from an installed copy gives lfm::raster and lfm::ref.
 add_test(NAME install_and_find_package

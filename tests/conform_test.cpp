@@ -14,6 +14,7 @@
 #include "ref/tools/conform_report.h"
 #include "ref/tools/conform_run.h"
 #include "ref/tools/golden.h"
+#include "test_kit.h"
 #ifdef LFM_WITH_GL
 #include "ref/gl/gl_render.h"
 #endif
@@ -28,6 +29,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <set>
 #include <string>
 
@@ -189,16 +191,27 @@ std::size_t spec_mismatches(const lfm::Kit& kit, const lfm::KitTest& test) {
 TEST_CASE("conform export is deterministic, its exact images are golden/, and check's exit statuses") {
   TempDir t("export");
   const auto cases = lfm::select_cases(lfm::list_cases(kCases), "cube,cube-grey,occluder,single-triangle");
-  lfm::KitExportOptions one, two;
-  two.threads = 2;
+  // One export with one thread against the shared kit's (two threads, every case): the files of
+  // these cases are the same bytes, and so are their tests in the manifest.
+  lfm::KitExportOptions one;
   const lfm::KitExportResult a = lfm::export_kit(cases, t.path / "a", one);
-  lfm::export_kit(cases, t.path / "b", two);
   CHECK(a.tests == 12);
-  const auto fa = files_under(t.path / "a"), fb = files_under(t.path / "b");
-  REQUIRE(fa == fb);
+  const lfm::Kit& shared = lfm::test::shared_kit();
+  const auto fa = files_under(t.path / "a");
+  std::size_t compared = 0;
   for (const std::string& f : fa) {
     INFO(f);
-    CHECK(lfm::read_file(t.path / "a" / f) == lfm::read_file(t.path / "b" / f));
+    if (f == lfm::kKitManifestFile || f == lfm::kKitChecksumFile) continue;  // name every test of the kit
+    CHECK(lfm::read_file(t.path / "a" / f) == lfm::read_file(shared.dir / f));
+    ++compared;
+  }
+  CHECK(compared + 2 == fa.size());
+  {
+    const auto ma = nlohmann::json::parse(lfm::read_file(t.path / "a" / lfm::kKitManifestFile));
+    std::map<std::string, nlohmann::json> in_shared;
+    for (const auto& e : shared.manifest["tests"]) in_shared[e["name"]] = e;
+    for (const auto& e : ma["tests"]) CHECK(e == in_shared.at(e["name"]));
+    CHECK(ma["profiles"] == shared.manifest["profiles"]);
   }
   // expected/exact/CASE/CAMERA.png is golden/CASE/CAMERA.png, and nothing is left out.
   const lfm::Kit kit = lfm::read_kit(t.path / "a");
@@ -220,10 +233,7 @@ TEST_CASE("conform export is deterministic, its exact images are golden/, and ch
       }
     CHECK(found);
   }
-  for (const lfm::KitTest& test : kit.tests) {
-    INFO(test.name);
-    CHECK(spec_mismatches(kit, test) == 0);
-  }
+  // (spec_mismatches: every test of the kit, in the end-to-end test case.)
   // SHA256SUMS covers every other file.
   const std::string sums = lfm::read_file(kit.dir / lfm::kKitChecksumFile);
   CHECK(static_cast<std::size_t>(std::count(sums.begin(), sums.end(), '\n')) == fa.size() - 1);
@@ -261,14 +271,9 @@ TEST_CASE("conform export is deterministic, its exact images are golden/, and ch
 TEST_CASE("conform kit end to end: Mesa drivers pass at max difference 0 under their profiles and within "
           "tolerance under exact, every seeded fault and variant is caught by name") {
   using clock = std::chrono::steady_clock;
-  TempDir t("e2e");
   auto t0 = clock::now();
-  lfm::KitExportOptions eo;
-  eo.threads = 2;
-  lfm::export_kit(lfm::list_cases(kCases), t.path / "kit", eo);
-  const lfm::Kit kit = lfm::read_kit(t.path / "kit");
-  std::printf("export: %zu tests in %.1f s\n", kit.tests.size(),
-              std::chrono::duration<double>(clock::now() - t0).count());
+  const lfm::test::KitCopy copy("e2e");  // the shared kit (tests/test_kit.h)
+  const lfm::Kit kit = copy.kit();
   REQUIRE(kit.tests.size() >= 15);
   for (const lfm::KitTest& test : kit.tests) {
     INFO(test.name);
