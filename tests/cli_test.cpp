@@ -302,6 +302,34 @@ TEST_CASE("verify: images of another size than the bundle camera's viewport are 
   }
 }
 
+// A renderer that snaps vertices to 4 subpixel bits (OpenGL ES's minimum; SwiftShader under
+// Chromium): our rasterizer under exact:subpixel_bits=4 stands in for it. The 8-bit rule fails
+// it at the hypotenuse of single-triangle's rig view 0 (a pixel the coarser snapping covers
+// with another colour), `--subpixel-bits 4` models it and passes, and still catches a fault.
+TEST_CASE("verify --subpixel-bits: the rule for an implementation's declared precision") {
+  TempDir t("verify_subpixel");
+  REQUIRE(run_lfm(t, "conform export --out K --cases single-triangle --cases-dir " + kSource + "/cases").status == kOk);
+  const std::string b = "--bundle K/cases/single-triangle/bundle --camera view_0000";
+  const std::string expected = "K/expected/exact/single-triangle/view_0000.png";
+  REQUIRE(run_lfm(t, "render K/cases/single-triangle/bundle --camera view_0000 --profile exact:subpixel_bits=4 "
+                     "--out four.png").status == kOk);
+  CHECK(run_lfm(t, "verify " + expected + " four.png " + b).status == 2);
+  Run r = run_lfm(t, "verify " + expected + " four.png " + b + " --subpixel-bits 4 --json");
+  CHECK(r.status == 0);
+  const json j = json::parse(r.out);
+  CHECK(j["subpixel_bits"] == 4);
+  CHECK(j["alternative_passes"].get<int>() >= 1);
+  REQUIRE(run_lfm(t, "render K/cases/single-triangle/bundle --camera view_0000 --profile exact:subpixel_bits=4 "
+                     "--fault mirror-view-map --out four-fault.png").status == kOk);
+  CHECK(run_lfm(t, "verify " + expected + " four-fault.png " + b + " --subpixel-bits 4").status == 2);
+  r = run_lfm(t, "verify " + expected + " four.png " + b + " --subpixel-bits 3");
+  CHECK(r.status == 5);
+  CHECK(contains(r.err, "--subpixel-bits must be at least 4"));
+  r = run_lfm(t, "verify " + expected + " four.png --subpixel-bits 4");
+  CHECK(r.status == 5);
+  CHECK(contains(r.err, "--subpixel-bits goes with --bundle"));
+}
+
 #ifdef LFM_WITH_GL
 TEST_CASE("glcheck with its defaults passes: each driver is compared with its own profile") {
   TempDir t("glcheck");

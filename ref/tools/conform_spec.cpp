@@ -26,6 +26,8 @@ one test per case and camera, listed in `manifest.json` as `CASE/CAMERA`. Writte
     actual/CASE/CAMERA.png             YOUR images: render every test of manifest.json at the
                                        camera's size, top row first, any format OpenImageIO
                                        reads (CAMERA.png first, else the one CAMERA.*)
+    actual/implementation.json         optional: {"subpixel_bits": N}, your GL_SUBPIXEL_BITS
+                                       when it is below 8 (SPEC.md "Declared precision")
     results/                           written by lfm conform check
 
 Check, from a build of lfm:
@@ -40,10 +42,11 @@ missing), and writes results/diff/CASE/CAMERA.png, results/junit.xml, results/re
 status: 0 every test passed, 1 warnings only, 2 a test failed, 3 tests missing (none failed),
 4 error, 5 usage error.
 
-    lfm conform run KIT --driver llvmpipe|softpipe|egl|reference [--fault F] [--variant V]
+    lfm conform run KIT --driver llvmpipe|softpipe|egl|webgl|reference [--fault F] [--variant V]
 
-renders the kit with lfm's own implementations (OpenGL through its GL worker, or its
-rasterizer), correct or deliberately broken, into actual/.
+renders the kit with lfm's own implementations (OpenGL through its GL worker, its WebGL2
+viewer in headless Chromium, or its rasterizer), correct or deliberately broken, into actual/,
+with its run report actual/implementation.json.
 )KIT";
 
 const std::string_view kRendererSpec = R"SPEC(## Writing your own renderer
@@ -60,8 +63,8 @@ with Mesa 22.3.6 (OSMesa) and 2 shared cores; KIT is a folder written by
 
 ```
 build/lfm conform export --out KIT [--cases cube,bunny] [--cases-dir cases] [--threads N] [--json]
-build/lfm conform check KIT [--profile exact|llvmpipe|softpipe] [--actual DIR] [--out DIR] [--cases C] [--no-reports] [--json]
-build/lfm conform run KIT --driver reference|llvmpipe|softpipe|egl [--profile P] [--fault F] [--variant V] [--actual DIR] [--cases C]
+build/lfm conform check KIT [--profile exact|llvmpipe|softpipe] [--subpixel-bits N] [--actual DIR] [--out DIR] [--cases C] [--no-reports] [--json]
+build/lfm conform run KIT --driver reference|llvmpipe|softpipe|egl|webgl [--profile P] [--fault F] [--variant V] [--actual DIR] [--cases C]
 ```
 
 **Export** processes every case of `cases/` exactly as `golden/` is made (captured by the
@@ -76,6 +79,7 @@ emulated scanner, svd, K = 3, view maps 16×16, vertex-centred, 8-bit atlases on
 | `expected/PROFILE/CASE/CAMERA.png` | our rasterizer (`raster/`) under PROFILE = `exact`, `llvmpipe`, `softpipe`: RGB8, top row first. `expected/exact/` is `golden/` byte for byte |
 | `SHA256SUMS` | every other file, `sha256sum -c` format |
 | `actual/CASE/CAMERA.png` | **written by the implementation under test** (not by export): any format OpenImageIO reads (`CAMERA.png` first, else the one `CAMERA.*`), 8 or more bits, RGB or RGBA (alpha ignored), top row first, the camera's size |
+| `actual/implementation.json` | optional, **written by the implementation under test** (and by `conform run`, as its run report): a JSON object; `conform check` reads `subpixel_bits`, the implementation's declared subpixel precision (its `GL_SUBPIXEL_BITS`, an integer of at least 4), and builds the exact rule for it (below) |
 | `results/` | written by `conform check` |
 
 Two exports are identical byte for byte (no time stamps, sorted JSON keys, PNGs through the
@@ -94,8 +98,24 @@ from the test's bundle and camera), under the profile's rule:
 | `exact` (default) | `golden/` | `lfm verify --tolerance auto`: per channel 1 + ceil(2·sqrt(term passes)) = 12 at the kit's 30 term passes, mean absolute difference ≤ 1.0, position deviation of 1 pixel only at *ambiguous* pixels (centre within 1/64 pixel of a visible edge), any painted pixel outside the plan's coverage fails | any correct implementation of this spec (a GPU, WebGL, another rasterizer) rounds its bilinear lookups, products and blends differently from ours, by about one unit per pass with no common sign, and may cover an edge pixel the other way |
 | `llvmpipe`, `softpipe` | our rasterizer under the profile that reproduces that Mesa driver bit for bit | identical (`--exact` with the map) | the profile *is* the driver's arithmetic: any difference is a change in Mesa, in the GL state or in the draw list |
 
+**Declared precision.** The exact rule assumes 8 subpixel bits (D3D11, llvmpipe). OpenGL ES
+3.0 and Vulkan allow an implementation as few as 4 (`GL_SUBPIXEL_BITS`,
+`subPixelPrecisionBits`); Chromium's WebGL on SwiftShader has 4. Snapped that coarsely, vertices
+move edges and the depth planes through them far enough that a pixel near an edge may show
+another triangle than ours (even one hidden everywhere in our frame) or none. An
+implementation declares its precision in `actual/implementation.json` (`"subpixel_bits": N`),
+or the checker gives `--subpixel-bits N` (which wins); `conform check` prints which it used.
+For N < 8: the ambiguity band is 4 snapping steps (1/4 pixel at 4 bits), every pixel whose
+visible triangle differs when our rasterizer snaps to N bits (either fill rule) is ambiguous,
+and an ambiguous pixel over threshold also passes when it matches our frame rendered at N bits
+within its threshold (`alternative_passes` in `results.json`; verify's `--subpixel-bits`).
+Nothing else changes: the thresholds, the mean bound and the rule away from edges are the
+8-bit ones, and the Mesa profiles are compared identically whatever is declared. A declaration
+below 4 is refused (exit 4 naming the file; `--subpixel-bits` below 4 is a usage error).
+
 The expected images of all three profiles are exported, so that checking needs no
-rasterizer and no atlas, and an outsider can compare with any tool; `lfm verify
+rasterizer and no atlas (at a declared precision below 8, check reads the atlases to render
+the frame at it), and an outsider can compare with any tool; `lfm verify
 KIT/expected/exact/CASE/CAMERA.png KIT/actual/CASE/CAMERA.png --bundle KIT/cases/CASE/bundle
 --camera CAMERA` is the same comparison as `--profile exact` for one test. Check prints a
 dEQP-style summary: per test the result, the mode, the threshold, the largest difference
@@ -119,8 +139,14 @@ failed; 4 error (no kit, unreadable kit, reports not writable); 5 usage error. `
 GL worker (`ref/gl/gl_render.h` `GlSession`: OSMesa, or EGL on a GPU, else Mesa
 surfaceless), from the draw list `ref/render/render.h` `build_draw_list` makes. On a machine
 with a GPU, `build/lfm conform run KIT --driver egl` then `build/lfm conform check KIT` is
-the command to run. `--fault F` (the list of `lfm render --fault`) and `--variant V` (the
-mistakes measured below) render a deliberately broken implementation.
+the command to run. `--driver webgl` renders the kit with this project's WebGL2 viewer (`lfm
+view`, README "The WebGL viewer") in headless Chromium, one page load per case, and records in
+`actual/implementation.json` the backend the browser used (`renderer`, `webgl`) and its
+`subpixel_bits`. `--fault F` (the list of `lfm render --fault`) and `--variant V` (the
+mistakes measured below; with `webgl` the page's own: `rgb-scale-on-unit0`, `drop-subtract`,
+`mirror-view-map`) render a deliberately broken implementation. Every run writes
+`actual/implementation.json` (driver, variant, fault, renderer, images, seconds; GL drivers
+their GL renderer and version), replacing an older one.
 
 Measured, every test of the kit:
 
@@ -131,9 +157,10 @@ Measured, every test of the kit:
 | the same runs, `lfm conform check KIT --profile exact` | 17 of 17 pass within tolerance (figures per camera below) |
 | `lfm conform run KIT --driver egl` on this machine (no GPU: EGL surfaceless, llvmpipe), `lfm conform check KIT --profile llvmpipe` | 17 of 17 pass, max difference 0 (no GPU has been measured: none was lent to this work) |
 | `lfm conform run KIT --driver reference --fault F`, `lfm conform check KIT` for each of the six faults | every faulted image fails, named by test, except `add-for-subtract` at `cube/view_0012` and `cube-grey/view_0012` (see below) |
+| `lfm conform run KIT --driver webgl` (17 s), `lfm conform check KIT --profile exact` | 17 of 17 pass, 0 pixels over threshold, under the rule for the 4 subpixel bits the browser declares (ANGLE on SwiftShader; with `--subpixel-bits 8`: 7 fail) |
 
 `tests/conform_test.cpp` runs all of this, the Mesa drivers and the faults included, and the
-exit statuses; "Verifying another implementation" has the comparator's rules in full.
+exit statuses (`tests/viewer_test.cpp` the WebGL rows); "Verifying another implementation" has the comparator's rules in full.
 
 ### The bundle (`KIT/cases/CASE/bundle/`)
 
