@@ -71,8 +71,10 @@ TEST_CASE("base64_decode inverts base64_encode and refuses what is not base64") 
   CHECK_THROWS_AS(lfm::base64_decode("YWJjZ"), std::invalid_argument);
 }
 
-TEST_CASE("the WebGL2 viewer passes the kit: conform run --driver webgl, then conform check --profile exact, "
-          "no pixel over threshold on any test; its broken variants fail by name") {
+// (No semicolon in a test name: CMake's lists split the name doctest_discover_tests registers,
+// and ctest would then run a filter that matches nothing.)
+TEST_CASE("the WebGL2 viewer passes the kit: conform run --driver webgl then conform check --profile exact "
+          "with no pixel over threshold on any test and its broken variants fail by name") {
   REQUIRE_MESSAGE(lfm::chromium_available(), "chromium is not installed (build.sh installs it)");
   const lfm::test::KitCopy copy("viewer");
   const std::string kit = copy.dir.string();
@@ -144,7 +146,7 @@ TEST_CASE("the WebGL2 viewer passes the kit: conform run --driver webgl, then co
   }
 }
 
-TEST_CASE("the viewer's controls: a quarter turn changes the view, a full turn and zooming in and out come back") {
+TEST_CASE("the viewer's controls: a quarter turn changes the view and a full turn with zooming in and out comes back") {
   REQUIRE_MESSAGE(lfm::chromium_available(), "chromium is not installed (build.sh installs it)");
   const lfm::Kit& kit = lfm::test::shared_kit();
   const fs::path tmp = fs::temp_directory_path() / ("lfm-viewer-controls-" + std::to_string(::getpid()));
