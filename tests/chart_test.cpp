@@ -96,7 +96,7 @@ TEST_CASE("gnuplot_script: quotes, backslashes, macros and newlines in text cann
   CHECK(g.find("set output '/tmp/it''s.svg'") != std::string::npos);
 }
 
-TEST_CASE("write_chart_svg: gnuplot draws a complete SVG with every legend entry; a failure leaves nothing") {
+TEST_CASE("write_chart_svg: gnuplot draws a complete SVG with every legend entry, a failure leaves nothing") {
   const fs::path dir = scratch_dir("svg");
   const fs::path out = dir / "chart.svg";
   lfm::write_chart_svg(two_panel_chart(), out);

@@ -92,7 +92,7 @@ constexpr int kOk = 0, kFailure = 1, kUsage = 2, kError = 3;
 
 }  // namespace
 
-TEST_CASE("unknown commands and options are usage errors (exit 2) with a message; --help exits 0") {
+TEST_CASE("unknown commands and options are usage errors (exit 2) with a message, --help exits 0") {
   TempDir t("usage");
   Run r = run_lfm(t, "frobnicate");
   CHECK(r.status == kUsage);

@@ -211,7 +211,7 @@ TEST_CASE("check_light_field finds damage") {
   }
 }
 
-TEST_CASE("files: .lfmat and .lfr round trip bit for bit; damaged files are refused") {
+TEST_CASE("files: .lfmat and .lfr round trip bit for bit, damaged files are refused") {
   const fs::path dir = temp_dir("io");
   const lfm::ResampledLightField lf = quad_field(lfm::Partition::vertex_centred, false, 9);
   const lfm::LightFieldMatrix m = lfm::light_field_matrix(lf, 2);
@@ -260,7 +260,7 @@ TEST_CASE("files: .lfmat and .lfr round trip bit for bit; damaged files are refu
   fs::remove_all(dir);
 }
 
-TEST_CASE("cube case end to end: resample, keep intermediates, lfm check passes; damage fails") {
+TEST_CASE("cube case end to end: resample, keep intermediates, lfm check passes, damage fails") {
   const fs::path dir = temp_dir("cube");
   const lfm::Case c = lfm::read_case(std::string(LFM_SOURCE_DIR) + "/cases/cube.json");
   const lfm::PipelineInput in = lfm::read_input(c.file, dir / "capture", 2, false);

@@ -49,7 +49,7 @@ TEST_CASE("eval scores every method and rank at held-out cameras, and the triang
   }
 }
 
-TEST_CASE("region masks: the interior is the pixels whose 5x5 neighbourhood both images cover; "
+TEST_CASE("region masks: the interior is the pixels whose 5x5 neighbourhood both images cover, "
           "the band the rest of the object's pixels") {
   const int W = 14, H = 12;
   std::vector<std::int32_t> ours(W * H, -1);

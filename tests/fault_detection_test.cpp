@@ -50,7 +50,7 @@ CaseBundle bundle_of(const std::string& name) {
 
 }  // namespace
 
-TEST_CASE("every seeded fault that changes an image is caught on every small case; no false alarm") {
+TEST_CASE("every seeded fault that changes an image is caught on every small case, no false alarm") {
   int caught = 0, unchanged = 0;
   for (const char* name : {"cube", "occluder", "single-triangle"}) {
     const CaseBundle cb = bundle_of(name);

@@ -199,3 +199,27 @@ TEST_CASE("every repository path the README names exists") {
   }
   CHECK(checked > 20);
 }
+
+TEST_CASE("every test case name survives ctest: no ';' (CMake splits the name there and ctest "
+          "then runs a filter that matches nothing, reporting a pass)") {
+  // TEST_CASE( followed by one or more adjacent string literals.
+  const std::regex test_case(R"re(TEST_CASE\(((?:\s*"(?:[^"\\]|\\.)*")+))re");
+  const std::regex literal(R"re("((?:[^"\\]|\\.)*)")re");
+  int names = 0;
+  for (const auto& e : fs::directory_iterator(kRoot / "tests")) {
+    if (!e.is_regular_file() || e.path().extension() != ".cpp") continue;
+    const std::string text = read_text(e.path());
+    for (auto m = std::sregex_iterator(text.begin(), text.end(), test_case); m != std::sregex_iterator(); ++m) {
+      const std::string lits = (*m)[1].str();
+      std::string name;
+      for (auto l = std::sregex_iterator(lits.begin(), lits.end(), literal); l != std::sregex_iterator(); ++l)
+        name += (*l)[1].str();
+      ++names;
+      CAPTURE(e.path().filename().string());
+      CAPTURE(name);
+      CHECK(name.find(';') == std::string::npos);
+      CHECK(!name.empty());
+    }
+  }
+  CHECK(names > 100);
+}

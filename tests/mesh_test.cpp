@@ -323,7 +323,7 @@ TEST_CASE("truncated and corrupted OFF and OBJ files load or throw, never crash"
   CHECK(refused > 0);
 }
 
-TEST_CASE("OBJ errors name the line and the file's own index; short faces and unknown lines are reported") {
+TEST_CASE("OBJ errors name the line and the file's own index, short faces and unknown lines are reported") {
   TempDir d;
   // `f 1 2 7` on line 5 refers past the 3 vertices: the message quotes the file's 1-based index.
   const std::string bad = d.write("bad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 7\n");

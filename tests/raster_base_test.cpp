@@ -96,7 +96,7 @@ TEST_CASE("write_file_atomic replaces the whole file or nothing, and names the p
   CHECK(temporaries_under(d.path) == 0);
 }
 
-TEST_CASE("Temporary: removed unless committed; a folder replaces a folder whole") {
+TEST_CASE("Temporary: removed unless committed, a folder replaces a folder whole") {
   TempDir d;
   const fs::path target = d.path / "bundle";
   fs::create_directories(target);

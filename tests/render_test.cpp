@@ -609,7 +609,7 @@ TEST_CASE("render_float agrees with the exact profile on covered pixels, plan_co
 }
 
 TEST_CASE("a capture folder's bundle carries the capture's cameras, and with --case the case's "
-          "held-out cameras; render_light_field is the full-rank float render") {
+          "held-out cameras, render_light_field is the full-rank float render") {
   const fs::path dir = temp_dir("capture_cameras");
   const std::string cube = std::string(LFM_SOURCE_DIR) + "/cases/cube.json";
   lfm::read_input(cube, dir / "capture", 2, false);  // captures the case

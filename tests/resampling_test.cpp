@@ -145,7 +145,7 @@ TEST_CASE("size class rule") {
   CHECK_THROWS_AS(lfm::check_size_classes({}), std::invalid_argument);
 }
 
-TEST_CASE("hand-made triangle: the largest view sets the size; every texel is sampled where "
+TEST_CASE("hand-made triangle: the largest view sets the size, every texel is sampled where "
           "its surface point projects, distortion included") {
   lfm::Mesh m;
   m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};

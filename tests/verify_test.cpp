@@ -113,7 +113,7 @@ TEST_CASE("identical images pass in every mode, with statistics over the object 
   }
 }
 
-TEST_CASE("one pixel off by threshold + 1 fails and is located exactly; threshold itself passes") {
+TEST_CASE("one pixel off by threshold + 1 fails and is located exactly, threshold itself passes") {
   lfm::ImageU8 e = solid(20, 12, {0, 0, 0});
   paint_object(e, 0, 0, 20, 12);
   for (int threshold : {0, 2, 7}) {

@@ -30,13 +30,14 @@ struct HeldOutTruth {
   std::string name;
   CameraView view;
   ImageU8 image;
+  std::vector<std::uint8_t> covered;  // samples on the surface per pixel (render_view)
 };
 
 // The one place the library takes its accuracy from (tools/eval.h, `lfm eval`'s definitions:
 // counted pixels, pooled PSNR, the exact profile): a new column of eval's (EvalRun) becomes a
 // column here and in library_report.cpp's tables.
-void library_accuracy(const Bundle& b, const std::vector<HeldOutTruth>& truths,
-                      const std::array<std::uint8_t, 3>& background, int threads, LibraryRun& run) {
+void library_accuracy(const Bundle& b, const std::vector<HeldOutTruth>& truths, int threads,
+                      LibraryRun& run) {
   static const raster::Profile profile = raster::parse_profile("exact");
   EvalRun e;
   e.method = b.method;
@@ -47,7 +48,10 @@ void library_accuracy(const Bundle& b, const std::vector<HeldOutTruth>& truths,
   FrameScore total;
   for (const HeldOutTruth& t : truths) {
     const ImageU8 ours = render_frame(b, t.view, profile, RenderFault::none, threads);
-    const FrameScore s = score_frame(t.image, ours, plan_coverage(b, t.view, threads), background);
+    // eval.h's region "all" against the truth as photographed.
+    const RegionMasks masks = region_masks(plan_coverage(b, t.view, threads).triangle, t.covered,
+                                           t.covered, t.view.width, t.view.height);
+    const FrameScore s = score_regions(t.image, ours, masks)[static_cast<int>(Region::all)];
     e.cameras.push_back({t.name, s.psnr_db(), 0, static_cast<long long>(s.samples / 3)});
     total.sse += s.sse;
     total.samples += s.samples;
@@ -115,12 +119,12 @@ LibraryMesh run_mesh(const fs::path& file, int position, const LibraryOptions& o
     const Scene scene = make_scene(c);
     std::vector<HeldOutTruth> truths;
     for (const CameraSpec& spec : c.render_cameras) {
-      HeldOutTruth t{spec.name, find_camera(c, lf.mesh, spec.name), {}};
-      t.image = render_view(scene, t.view).to_u8();
+      HeldOutTruth t{spec.name, find_camera(c, lf.mesh, spec.name), {}, {}};
+      const EncodedImage truth = render_view(scene, t.view);
+      t.image = truth.to_u8();
+      t.covered = truth.coverage;
       truths.push_back(std::move(t));
     }
-    std::array<std::uint8_t, 3> background{};
-    for (int k = 0; k < 3; ++k) background[k] = linear_to_srgb8(c.background[k]);
 
     for (const LibrarySetting& s : o.settings) {
       ProcessOptions po;
@@ -141,7 +145,7 @@ LibraryMesh run_mesh(const fs::path& file, int position, const LibraryOptions& o
       run.write_s = seconds_since(t0);
       run.bundle_bytes = folder_bytes(bundle_dir);
       fs::remove_all(bundle_dir);
-      library_accuracy(b, truths, background, o.threads, run);
+      library_accuracy(b, truths, o.threads, run);
       m.runs.push_back(run);
     }
     m.status = "ok";
