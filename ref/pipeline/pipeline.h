@@ -45,7 +45,11 @@ inline constexpr int kProcessNmfMaxIter = 100;
 // camera "front"): PSNR against ground truth 31.20 dB at N = 16, 31.25 dB at N = 32, for 1/6
 // of the factorization time (19 s against 116 s). A 16 x 16 grid already samples the view
 // map about twice as densely as the views themselves (cell 0.125 against a mean view spacing
-// of sqrt(pi / 95) = 0.18 in view-map units); 32 models more than the capture holds.
+// of sqrt(pi / 95) = 0.18 in view-map units). On the error budget (lfm eval --budget, svd
+// K = 3, like-for-like truth; README "Accuracy") N = 32 is worth more than the all-pixel
+// figure said: interior 37.75 against 37.34 dB, highlights 28.30 against 27.36 dB (its
+// ceiling 30.36 against 28.90), for 4x the view atlas and about 3x the factorization time;
+// kept at 16 until the factorization is fast enough to afford 32 in every run (issue 12).
 inline constexpr int kProcessViewResolution = 16;
 
 struct ProcessOptions {
