@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "raster/atomic_file.h"
+#include "raster/parallel.h"
 
 #include <algorithm>
 #include <cmath>
@@ -13,6 +14,8 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 namespace lfm {
 
@@ -46,24 +49,25 @@ std::string float_name(const std::string& png) {
   return "float/" + png.substr(0, png.size() - 4) + ".exr";
 }
 
-void write_atlas(const Atlas& a, const fs::path& dir, bool float_atlases) {
-  if (!a.present()) return;
-  ImageU8 img;
-  img.width = a.width;
-  img.height = a.height;
-  img.channels = 3;
-  img.pixels = a.rgb;
-  write_image((dir / a.file).string(), img);
-  if (float_atlases) {
-    if (a.values.empty())
-      throw std::runtime_error("write_bundle: " + a.file + " has no float values to write");
-    Image f;
-    f.width = a.width;
-    f.height = a.height;
-    f.channels = 3;
-    f.pixels = a.values;
-    write_image((dir / float_name(a.file)).string(), f);
+// One file of an atlas: its PNG (float_file false) or its float/*.exr twin.
+void write_atlas_file(const Atlas& a, const fs::path& dir, bool float_file) {
+  if (!float_file) {
+    ImageU8 img;
+    img.width = a.width;
+    img.height = a.height;
+    img.channels = 3;
+    img.pixels = a.rgb;
+    write_image((dir / a.file).string(), img);
+    return;
   }
+  if (a.values.empty())
+    throw std::runtime_error("write_bundle: " + a.file + " has no float values to write");
+  Image f;
+  f.width = a.width;
+  f.height = a.height;
+  f.channels = 3;
+  f.pixels = a.values;
+  write_image((dir / float_name(a.file)).string(), f);
 }
 
 // Reading with the manifest's name in every message.
@@ -181,14 +185,20 @@ void check_bundle_folder(const fs::path& dir_in) {
 
 namespace {
 
-void write_bundle_files(const Bundle& b, const fs::path& dir, bool float_atlases) {
+void write_bundle_files(const Bundle& b, const fs::path& dir, bool float_atlases, int threads) {
   if (float_atlases) fs::create_directories(dir / "float");
+  // Every atlas file is independent of the others (PNG and EXR encoding is most of the
+  // writing time), so they are written in parallel; the bytes do not depend on the order.
+  std::vector<std::pair<const Atlas*, bool>> files;
+  for (const BundleTerm& t : b.terms)
+    for (int s = 0; s < 2; ++s)
+      for (const Atlas* a : {&t.surface[s], &t.view[s]})
+        if (a->present())
+          for (int f = 0; f < (float_atlases ? 2 : 1); ++f) files.push_back({a, f == 1});
+  parallel_for(static_cast<int>(files.size()), threads,
+               [&](int i) { write_atlas_file(*files[i].first, dir, files[i].second); });
   json terms = json::array();
   for (const BundleTerm& t : b.terms) {
-    for (int s = 0; s < 2; ++s) {
-      write_atlas(t.surface[s], dir, float_atlases);
-      write_atlas(t.view[s], dir, float_atlases);
-    }
     auto names = [](const std::array<Atlas, 2>& a) {
       json j;
       j["pos"] = a[0].present() ? json(a[0].file) : json(nullptr);
@@ -263,13 +273,13 @@ void write_bundle_files(const Bundle& b, const fs::path& dir, bool float_atlases
 
 }  // namespace
 
-void write_bundle(const Bundle& b, const fs::path& dir_in, bool float_atlases) {
+void write_bundle(const Bundle& b, const fs::path& dir_in, bool float_atlases, int threads) {
   const fs::path dir = folder_name(dir_in);
   check_bundle_folder(dir);
   if (dir.has_parent_path()) fs::create_directories(dir.parent_path());
   Temporary staging(dir);  // the new bundle, built beside the old one and swapped in whole
   fs::create_directories(staging.path());
-  write_bundle_files(b, staging.path(), float_atlases);
+  write_bundle_files(b, staging.path(), float_atlases, threads);
   // The capture a run of `lfm process` made into DIR/capture moves into the new folder.
   const fs::path capture = dir / kBundleCaptureFolder, moved = staging.path() / kBundleCaptureFolder;
   const bool carry = fs::is_directory(capture);

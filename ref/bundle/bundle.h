@@ -114,8 +114,10 @@ inline constexpr const char* kBundleCaptureFolder = "capture";
 // or the new one, never a mix: nothing of an old bundle (atlases of terms the new one does not
 // have, float/) survives, except its capture/ folder, which moves into the new one.
 // float_atlases: also write float/*.exr. Throws, touching nothing, when `dir` holds files that
-// are not a bundle's (check_bundle_folder).
-void write_bundle(const Bundle& b, const std::filesystem::path& dir, bool float_atlases);
+// are not a bundle's (check_bundle_folder). The atlas files are written `threads` at a time
+// (raster/parallel.h); the files do not depend on it.
+void write_bundle(const Bundle& b, const std::filesystem::path& dir, bool float_atlases,
+                  int threads = 1);
 // Throws std::runtime_error naming the entry when `dir` exists and is not replaceable by
 // write_bundle: not a folder, the current folder (or one above it), or holding anything but
 // manifest.json, surface_*/view_* atlases, float/, capture/ and lfm temporaries (*.tmp.*).

@@ -32,11 +32,11 @@ LightFieldFactors FactorLightField(const ResampledLightField& lf,
         of.view[c] = Eigen::MatrixXf::Zero(m.column_count(), K);
         continue;
       }
-      const Eigen::MatrixXd a = m.channel[c].cast<double>();
-      const factor::Factorization f = factor::factorize(a, fo);
+      // The float overload widens while it scales: no double copy of the matrix here.
+      const factor::Factorization f = factor::factorize(m.channel[c], fo);
       of.surface[c] = f.surface.cast<float>();
       of.view[c] = f.view.cast<float>();
-      of.norm[c] = a.norm();
+      of.norm[c] = f.diag.norm;
       of.error[c] = f.diag.rel_error * of.norm[c];
       of.bound[c] = f.diag.eckart_young_bound < 0 ? -1 : f.diag.eckart_young_bound * of.norm[c];
       if (!f.diag.converged) ++not_converged[m.owner];

@@ -36,6 +36,10 @@ constexpr double kExactNmf = 1e-13;
 // The cheap residual ||A||^2 - 2 tr(W^T A H) + tr(W^T W H^T H) cancels catastrophically below
 // this relative size (its rounding is ~eps ||A||^2): compute the residual directly there.
 constexpr double kCheapResidualFloor = 1e-12;
+// The NNDSVD start's fast-svd tolerance (factor_svd.h): a start needs the leading singular
+// vectors roughly, not to the 1e-10 of factor_options.h (HALS moves away from them at once);
+// 1e-4 saves one to two power steps per matrix.
+constexpr double kNndsvdStartTol = 1e-4;
 
 // Accelerated HALS (Gillis & Glineur 2012, "Accelerated multiplicative updates and
 // hierarchical ALS algorithms for nonnegative matrix factorization", section 3): the products
@@ -75,7 +79,7 @@ void nndsvd_start(const Eigen::MatrixXd& a, int k, const FactorOptions& opts, do
   FactorOptions svd_opts = opts;
   svd_opts.trace = nullptr;
   svd_opts.max_iter = 0;
-  svd_opts.tol = 0;
+  svd_opts.tol = kNndsvdStartTol;
   const int r = static_cast<int>(std::min<Eigen::Index>(k, std::min(a.rows(), a.cols())));
   RawFactors s = svd(a, r, svd_opts, scale);
   out.flops += s.flops;

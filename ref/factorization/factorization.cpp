@@ -21,13 +21,15 @@ namespace lfm::factor {
 
 namespace {
 
-void check_input(const Eigen::MatrixXd& a, int rank) {
+template <class Matrix>
+void check_input(const Matrix& a, int rank) {
   if (rank < 1)
     throw std::invalid_argument("rank K = " + std::to_string(rank) +
                                 " is not allowed: ask for K >= 1 terms");
   if (a.rows() == 0 || a.cols() == 0)
     throw std::invalid_argument("empty matrix (" + std::to_string(a.rows()) + " x " +
                                 std::to_string(a.cols()) + "): nothing to factorize");
+  if (a.allFinite()) return;  // one vectorized pass; the loop below only names the entry
   for (Eigen::Index j = 0; j < a.cols(); ++j)
     for (Eigen::Index i = 0; i < a.rows(); ++i)
       if (!std::isfinite(a(i, j))) {
@@ -39,8 +41,9 @@ void check_input(const Eigen::MatrixXd& a, int rank) {
 }
 
 // The power of two that brings max|a| into [0.5, 1); 1 for the zero matrix.
-double power_of_two_scale(const Eigen::MatrixXd& a) {
-  const double m = a.cwiseAbs().maxCoeff();
+template <class Matrix>
+double power_of_two_scale(const Matrix& a) {
+  const double m = static_cast<double>(a.cwiseAbs().maxCoeff());
   if (m == 0) return 1;
   int e = 0;
   std::frexp(m, &e);  // m = f * 2^e, f in [0.5, 1)
@@ -137,12 +140,17 @@ double eckart_young_bound(const Eigen::MatrixXd& a, int rank) {
   return std::sqrt(tail / an2);
 }
 
-Factorization factorize(const Eigen::MatrixXd& a_in, const FactorOptions& opts) {
+namespace {
+
+// factorize() for double or float input: float entries widen exactly, so both give the
+// same bits as the double matrix; the float path saves the caller a widened copy.
+template <class Matrix>
+Factorization factorize_scaled(const Matrix& a_in, const FactorOptions& opts) {
   check_input(a_in, opts.rank);
   const int k = opts.rank;
   const double scale = power_of_two_scale(a_in);
   // Exact: a power of two (subnormals aside); a multiply, as a division costs ten times more.
-  const Eigen::MatrixXd a = a_in * (1.0 / scale);
+  const Eigen::MatrixXd a = a_in.template cast<double>() * (1.0 / scale);
   const double a_energy = a.squaredNorm();
 
   Factorization f;
@@ -177,15 +185,17 @@ Factorization factorize(const Eigen::MatrixXd& a_in, const FactorOptions& opts) 
   // Structural zeros: a zero row (column) of A is zero in every optimal surface (view) factor
   // of every method here (u = A v / sigma; NMF and power likewise), but rounding in the QR and
   // SVD steps leaves ~1e-17 there. Restore the exact zeros, so a zero row stays zero.
-  // One column-major pass (row-wise tests would stride through the whole matrix per row).
+  // One column-major pass (row-wise tests would stride through the whole matrix per row),
+  // without branches, so the compiler can vectorize it.
   std::vector<char> row_nonzero(static_cast<size_t>(a.rows()), 0);
   for (Eigen::Index j = 0; j < a.cols(); ++j) {
-    bool col_nonzero = false;
-    for (Eigen::Index i = 0; i < a.rows(); ++i)
-      if (a(i, j) != 0) {
-        row_nonzero[static_cast<size_t>(i)] = 1;
-        col_nonzero = true;
-      }
+    const double* col = a.col(j).data();
+    char col_nonzero = 0;
+    for (Eigen::Index i = 0; i < a.rows(); ++i) {
+      const char nz = col[i] != 0;
+      row_nonzero[static_cast<size_t>(i)] |= nz;
+      col_nonzero |= nz;
+    }
     if (!col_nonzero) raw.view.row(j).setZero();
   }
   for (Eigen::Index i = 0; i < a.rows(); ++i)
@@ -200,6 +210,9 @@ Factorization factorize(const Eigen::MatrixXd& a_in, const FactorOptions& opts) 
   f.diag.singular_values = raw.singular_values * scale;
   f.diag.rel_error =
       a_energy == 0 ? 0.0 : residual_norm(a, raw.surface, raw.view) / std::sqrt(a_energy);
+  // ||a_in||_F = scale ||a||_F exactly: the squares scale by a power of four, the square root
+  // by a power of two.
+  f.diag.norm = std::sqrt(a_energy) * scale;
   f.diag.eckart_young_bound = opts.compute_bound ? eckart_young_bound(a, k) : -1.0;
   f.surface = std::move(raw.surface);
   f.view = raw.view * scale;
@@ -210,8 +223,14 @@ Factorization factorize(const Eigen::MatrixXd& a_in, const FactorOptions& opts) 
   return f;
 }
 
+}  // namespace
+
+Factorization factorize(const Eigen::MatrixXd& a, const FactorOptions& opts) {
+  return factorize_scaled(a, opts);
+}
+
 Factorization factorize(const Eigen::MatrixXf& a, const FactorOptions& opts) {
-  return factorize(Eigen::MatrixXd(a.cast<double>()), opts);
+  return factorize_scaled(a, opts);
 }
 
 }  // namespace lfm::factor

@@ -44,6 +44,7 @@ struct FactorDiagnostics {
   std::string fallback;     // "" when none; otherwise what was done instead and why
   std::string note;         // "" or why the method did not converge (no fallback taken)
   double rel_error = 0;     // ||A - surface view^T||_F / ||A||_F (0 for the zero matrix)
+  double norm = 0;          // ||A||_F
   double eckart_young_bound = 0;  // rel. error of the truncated SVD at this K (-1: not computed)
   Eigen::VectorXd singular_values;  // the top singular values the method saw (svd, nmf init)
   double flops = 0;         // floating-point operations in the matrix products (counted)

@@ -125,6 +125,7 @@ LightFieldFactors factor_light_field(const ResampledLightField& lf, const Proces
     if (fo.factor.tol == 0) fo.factor.tol = kProcessNmfTol;
     if (fo.factor.max_iter == 0) fo.factor.max_iter = kProcessNmfMaxIter;
   }
+  if (fo.factor.method == factor::Method::svd && fo.factor.tol == 0) fo.factor.tol = kProcessSvdTol;
   fo.threads = std::max(1, options.resample.threads);
   fo.progress = options.resample.progress;
   LightFieldFactors factors = FactorLightField(lf, fo);
@@ -182,7 +183,7 @@ ProcessResult process(const std::string& input, const fs::path& capture_dir, con
   ResampledLightField lf = resample_input(in, options.resample, &r.times);
   r.bundle = bundle_light_field(lf, in, options, &r.times, nullptr, true);
   const auto t0 = Clock::now();
-  write_bundle(r.bundle, out, options.float_atlases);
+  write_bundle(r.bundle, out, options.float_atlases, std::max(1, options.resample.threads));
   r.times.write_s = since(t0);
   return r;
 }

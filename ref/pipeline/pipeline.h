@@ -40,6 +40,13 @@ namespace lfm {
 // 5) for 1/28 of the time.
 inline constexpr double kProcessNmfTol = 1e-3;
 inline constexpr int kProcessNmfMaxIter = 100;
+// Fast-svd stopping rule inside the pipeline, unless --tol says otherwise: stop when the
+// captured energy grows by less than 1e-4 of the tail energy in the block (factorization's
+// default 1e-10 is for studying the solver). The energy missed is then below 1e-4 of the
+// optimal error^2. Measured on every 30th bunny vertex matrix (K = 3, N = 16): relative error
+// 7e-10 above the Eckart-Young bound on average, 1.7e-7 at worst, with 2.25 power steps
+// instead of 3.98 (the two-step minimum of factor_options.h still holds).
+inline constexpr double kProcessSvdTol = 1e-4;
 // View-map resolution of the pipeline (lfm process, eval, golden) unless --view-res says
 // otherwise. Measured on the bunny (300 views, about 95 per vertex map; svd K = 3, held-out
 // camera "front"): PSNR against ground truth 31.20 dB at N = 16, 31.25 dB at N = 32, for 1/6
@@ -107,7 +114,7 @@ PipelineInput read_geometry(const std::string& input);
 ResampledLightField resample_input(const PipelineInput& in, const ResampleOptions& options,
                                    StageTimes* times = nullptr);
 
-// CalcDecomp over every matrix with the pipeline's NMF stopping rule (kProcessNmf*).
+// CalcDecomp over every matrix with the pipeline's stopping rules (kProcessNmf*, kProcessSvdTol).
 LightFieldFactors factor_light_field(const ResampledLightField& lf, const ProcessOptions& options,
                                      StageTimes* times = nullptr);
 
