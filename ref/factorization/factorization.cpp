@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
@@ -144,11 +145,37 @@ namespace {
 
 // factorize() for double or float input: float entries widen exactly, so both give the
 // same bits as the double matrix; the float path saves the caller a widened copy.
+// max |a_ij| over the matrix, and whether every entry is finite, in one pass without
+// branches (the compiler vectorizes it; check_input names a bad entry afterwards).
+template <class Matrix>
+double max_abs_checked(const Matrix& a, bool& finite) {
+  using Scalar = typename Matrix::Scalar;
+  const Scalar* p = a.data();
+  const Eigen::Index n = a.size();
+  Scalar best = 0;
+  int bad = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Scalar v = std::abs(p[i]);
+    bad |= !(v <= std::numeric_limits<Scalar>::max());  // Inf and NaN
+    best = v > best ? v : best;
+  }
+  finite = bad == 0;
+  return static_cast<double>(best);
+}
+
 template <class Matrix>
 Factorization factorize_scaled(const Matrix& a_in, const FactorOptions& opts) {
-  check_input(a_in, opts.rank);
+  bool finite = false;
+  const double max_abs = a_in.size() > 0 ? max_abs_checked(a_in, finite) : 0.0;
+  if (!finite || opts.rank < 1 || a_in.size() == 0) check_input(a_in, opts.rank);  // throws
   const int k = opts.rank;
-  const double scale = power_of_two_scale(a_in);
+  // The power of two that brings max|a| into [0.5, 1); 1 for the zero matrix.
+  double scale = 1;
+  if (max_abs > 0) {
+    int e = 0;
+    std::frexp(max_abs, &e);  // max_abs = f * 2^e, f in [0.5, 1)
+    scale = std::ldexp(1.0, e);
+  }
   // Exact: a power of two (subnormals aside); a multiply, as a division costs ten times more.
   const Eigen::MatrixXd a = a_in.template cast<double>() * (1.0 / scale);
   const double a_energy = a.squaredNorm();

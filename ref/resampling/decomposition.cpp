@@ -65,6 +65,7 @@ LightFieldMatrix light_field_matrix(const ResampledLightField& lf, int owner) {
   const std::vector<int> single{owner};
   Eigen::Index row0 = 0;
   std::vector<double> hats;
+  std::vector<float> planar;
   for (int t : by_vertex ? lf.rings[owner] : single) {
     const TriangleTexture& tex = lf.textures[t];
     const int nk = tex.texels();
@@ -80,18 +81,29 @@ LightFieldMatrix light_field_matrix(const ResampledLightField& lf, int owner) {
                                std::to_string(map.views[s]) + " that does not see triangle " +
                                std::to_string(t));
     }
+    // The map's views of this texture, one plane per channel (planar[(s * 3 + ch) * nk + k]),
+    // so that the loop over texels below reads and writes contiguous memory.
+    planar.resize(map.views.size() * kLightFieldChannels * static_cast<std::size_t>(nk));
+    for (std::size_t s = 0; s < map.views.size(); ++s) {
+      const float* src = tex.texture(slot[s]);
+      for (int ch = 0; ch < kLightFieldChannels; ++ch) {
+        float* dst = planar.data() + (s * kLightFieldChannels + ch) * nk;
+        for (int k = 0; k < nk; ++k) dst[k] = src[k * kLightFieldChannels + ch];
+      }
+    }
+    auto plane = [&](int s, int ch) {
+      return planar.data() + (static_cast<std::size_t>(s) * kLightFieldChannels + ch) * nk;
+    };
     for (Eigen::Index c = 0; c < nc; ++c) {
       const CellBlend& b = map.blends[c];
-      const float* t0 = tex.texture(slot[b.slot[0]]);
-      const float* t1 = tex.texture(slot[b.slot[1]]);
-      const float* t2 = tex.texture(slot[b.slot[2]]);
       const double w0 = b.weight[0], w1 = b.weight[1], w2 = b.weight[2];
       for (int ch = 0; ch < kLightFieldChannels; ++ch) {
+        const float* t0 = plane(b.slot[0], ch);
+        const float* t1 = plane(b.slot[1], ch);
+        const float* t2 = plane(b.slot[2], ch);
         float* col = m.channel[ch].data() + c * nr + row0;
-        for (int k = 0; k < nk; ++k) {
-          const int i = k * kLightFieldChannels + ch;
-          col[k] = static_cast<float>(hats[k] * (w0 * t0[i] + w1 * t1[i] + w2 * t2[i]));
-        }
+        for (int k = 0; k < nk; ++k)
+          col[k] = static_cast<float>(hats[k] * (w0 * t0[k] + w1 * t1[k] + w2 * t2[k]));
       }
     }
     row0 += nk;

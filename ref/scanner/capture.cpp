@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -105,8 +106,23 @@ EncodedImage render_view(const Scene& scene, const CameraView& view) {
   img.width = view.width;
   img.height = view.height;
   img.rgb.resize(static_cast<std::size_t>(view.width) * view.height * 3);
+  // A pixel whose samples all miss the mesh (most of a photograph) gets the background,
+  // averaged and encoded exactly as the loop below would: computed once per view.
+  std::array<double, 3> background_encoded{};
+  {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (int s = 0; s < ids.samples; ++s) sum += scene.background;
+    const Eigen::Vector3d avg = sum / ids.samples;
+    for (int k = 0; k < 3; ++k) background_encoded[k] = srgb_encode(avg[k]);
+  }
   for (int y = 0; y < view.height; ++y)
     for (int x = 0; x < view.width; ++x) {
+      double* out = &img.rgb[(static_cast<std::size_t>(y) * view.width + x) * 3];
+      const std::int32_t* pixel_ids = &ids.triangle[ids.index(x, y, 0)];
+      if (std::all_of(pixel_ids, pixel_ids + ids.samples, [](std::int32_t t) { return t < 0; })) {
+        for (int k = 0; k < 3; ++k) out[k] = background_encoded[k];
+        continue;
+      }
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
       for (int s = 0; s < ids.samples; ++s) {
         const std::int32_t t = ids.triangle[ids.index(x, y, s)];
@@ -143,7 +159,6 @@ EncodedImage render_view(const Scene& scene, const CameraView& view) {
         sum += shade(scene.material, P, n, to_cam, lit);
       }
       const Eigen::Vector3d avg = sum / ids.samples;
-      double* out = &img.rgb[(static_cast<std::size_t>(y) * view.width + x) * 3];
       for (int k = 0; k < 3; ++k) out[k] = srgb_encode(avg[k]);
     }
   return img;
@@ -152,8 +167,13 @@ EncodedImage render_view(const Scene& scene, const CameraView& view) {
 ImageU8 EncodedImage::to_u8() const {
   ImageU8 q{width, height, 3, {}};
   q.pixels.resize(rgb.size());
-  for (std::size_t i = 0; i < rgb.size(); ++i)
-    q.pixels[i] = static_cast<std::uint8_t>(std::lround(std::clamp(rgb[i], 0.0, 1.0) * 255.0));
+  for (std::size_t i = 0; i < rgb.size(); ++i) {
+    // std::lround of v in [0, 255] (round half away from zero), without the library call:
+    // v - floor(v) is exact for such v.
+    const double v = std::clamp(rgb[i], 0.0, 1.0) * 255.0;
+    const int whole = static_cast<int>(v);
+    q.pixels[i] = static_cast<std::uint8_t>(whole + (v - whole >= 0.5 ? 1 : 0));
+  }
   return q;
 }
 
