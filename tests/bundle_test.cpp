@@ -141,6 +141,23 @@ std::string read_error(const fs::path& dir, bool load_float = false) {
 
 }  // namespace
 
+TEST_CASE("write_bundle: the files do not depend on the number of writing threads") {
+  const fs::path dir = temp_dir("threads");
+  const lfm::Bundle b = make_bundle();
+  lfm::write_bundle(b, dir / "one", true, 1);
+  lfm::write_bundle(b, dir / "two", true, 2);
+  int files = 0;
+  for (const auto& e : fs::recursive_directory_iterator(dir / "one")) {
+    if (!e.is_regular_file()) continue;
+    const fs::path rel = fs::relative(e.path(), dir / "one");
+    CAPTURE(rel.string());
+    REQUIRE(fs::exists(dir / "two" / rel));
+    CHECK(lfm::read_file(e.path()) == lfm::read_file(dir / "two" / rel));
+    ++files;
+  }
+  CHECK(files > 4);  // the manifest, PNG atlases and their EXR twins
+}
+
 TEST_CASE("write_bundle / read_bundle: every field survives, atlases byte-identical, floats exact") {
   const fs::path dir = temp_dir("roundtrip");
   const lfm::Bundle b = make_bundle();

@@ -213,6 +213,22 @@ TEST_CASE("power matches svd where singular values are separated") {
   }
 }
 
+TEST_CASE("power: slow terms start from the Gram matrix and still end at svd's factors") {
+  // sigma_{i+1} / sigma_i = 0.95: about 220 iterations per term on R alone at tol 1e-10; the
+  // Gram start (factor_power.cpp) leaves R a few iterations per term after the first.
+  Eigen::VectorXd s(40);
+  for (Eigen::Index i = 0; i < s.size(); ++i) s(i) = std::pow(0.95, static_cast<double>(i));
+  const Eigen::MatrixXd a = matrix_with_spectrum(200, 80, s, 71);
+  const Factorization p = factorize(a, opts_for(Method::power, 3));
+  FactorOptions dense = opts_for(Method::svd, 3);
+  dense.solver = SvdSolver::dense;
+  const Factorization d = factorize(a, dense);
+  CHECK(p.diag.converged);
+  CHECK(p.diag.iterations < 100);
+  CHECK((p.reconstruction() - d.reconstruction()).norm() <= kPowerVsSvdTol * a.norm());
+  CHECK(p.diag.rel_error <= d.diag.rel_error * (1 + kPowerVsSvdTol));
+}
+
 TEST_CASE("power reports non-convergence where singular values are not separated") {
   Eigen::VectorXd s(20);
   for (Eigen::Index i = 0; i < s.size(); ++i)
