@@ -200,8 +200,9 @@ TEST_CASE("every repository path the README names exists") {
   CHECK(checked > 20);
 }
 
-TEST_CASE("every test case name survives ctest: no ';' (CMake splits the name there and ctest "
-          "then runs a filter that matches nothing, reporting a pass)") {
+// No ';' in a name: CMake splits the name there and ctest then runs a filter that matches
+// nothing, reporting a pass.
+TEST_CASE("every test case name survives ctest: no semicolon in it") {
   // TEST_CASE( followed by one or more adjacent string literals.
   const std::regex test_case(R"re(TEST_CASE\(((?:\s*"(?:[^"\\]|\\.)*")+))re");
   const std::regex literal(R"re("((?:[^"\\]|\\.)*)")re");
