@@ -276,6 +276,35 @@ bool pixel_barycentrics(const DrawList& L, int t, double px, double py, double l
   return true;
 }
 
+// The ideal renderers' pixel walk (render_float, render_light_field): an RGB float image of
+// the list's size, background where no triangle is visible, otherwise shade(t, l, out) with
+// the visible triangle and the pixel centre's perspective-correct barycentrics.
+template <class Shade>
+Image shade_visible_pixels(const DrawList& L, const std::array<std::uint8_t, 3>& background,
+                           int threads, Shade shade) {
+  const std::vector<std::int32_t> ids = triangle_ids(L, threads);
+  const int W = L.width, H = L.height;
+  Image img;
+  img.width = W;
+  img.height = H;
+  img.channels = 3;
+  img.pixels.assign(static_cast<std::size_t>(W) * H * 3, 0.0f);
+  for_rows(H, threads, [&](int row) {
+    const double py = H - 1 - row + 0.5;  // GL window y of this image row's centres
+    for (int x = 0; x < W; ++x) {
+      float* out = &img.pixels[(static_cast<std::size_t>(row) * W + x) * 3];
+      const int t = ids[static_cast<std::size_t>(row) * W + x];
+      if (t < 0) {
+        for (int c = 0; c < 3; ++c) out[c] = background[c] / 255.0f;
+        continue;
+      }
+      double l[3];
+      if (pixel_barycentrics(L, t, x + 0.5, py, l)) shade(t, l, out);
+    }
+  });
+  return img;
+}
+
 }  // namespace
 
 std::string_view to_string(RenderFault f) {
@@ -392,45 +421,26 @@ Image render_float(const Bundle& bundle, const CameraView& camera, int threads) 
               "lfm process unless --no-float-atlases)");
   const BuiltList built = build(bundle, camera, RenderFault::none, false);
   const DrawList& L = built.list;
-  const std::vector<std::int32_t> ids = triangle_ids(L, threads);
-  const int W = L.width, H = L.height;
-  Image img;
-  img.width = W;
-  img.height = H;
-  img.channels = 3;
-  img.pixels.assign(static_cast<std::size_t>(W) * H * 3, 0.0f);
-  for_rows(H, threads, [&](int row) {
-    const double py = H - 1 - row + 0.5;  // GL window y of this image row's centres
-    for (int x = 0; x < W; ++x) {
-      float* out = &img.pixels[(static_cast<std::size_t>(row) * W + x) * 3];
-      const int t = ids[static_cast<std::size_t>(row) * W + x];
-      if (t < 0) {
-        for (int c = 0; c < 3; ++c) out[c] = bundle.background[c] / 255.0f;
-        continue;
+  return shade_visible_pixels(L, bundle.background, threads, [&](int t, const double* l, float* out) {
+    double acc[3] = {0, 0, 0};
+    for (std::size_t pi = 1; pi < L.passes.size(); ++pi) {
+      const raster::Pass& p = L.passes[pi];
+      const Atlas* sa = built.atlas_of_texture[p.texture0];
+      const Atlas* va = built.atlas_of_texture[p.texture1];
+      double s0 = 0, t0 = 0, s1 = 0, t1 = 0;
+      for (int k = 0; k < 3; ++k) {
+        s0 += l[k] * p.texcoord0[t * 3 + k].s;
+        t0 += l[k] * p.texcoord0[t * 3 + k].t;
+        s1 += l[k] * p.texcoord1[t * 3 + k].s;
+        t1 += l[k] * p.texcoord1[t * 3 + k].t;
       }
-      double l[3];
-      if (!pixel_barycentrics(L, t, x + 0.5, py, l)) continue;
-      double acc[3] = {0, 0, 0};
-      for (std::size_t pi = 1; pi < L.passes.size(); ++pi) {
-        const raster::Pass& p = L.passes[pi];
-        const Atlas* sa = built.atlas_of_texture[p.texture0];
-        const Atlas* va = built.atlas_of_texture[p.texture1];
-        double s0 = 0, t0 = 0, s1 = 0, t1 = 0;
-        for (int k = 0; k < 3; ++k) {
-          s0 += l[k] * p.texcoord0[t * 3 + k].s;
-          t0 += l[k] * p.texcoord0[t * 3 + k].t;
-          s1 += l[k] * p.texcoord1[t * 3 + k].s;
-          t1 += l[k] * p.texcoord1[t * 3 + k].t;
-        }
-        const double sign = p.blend == raster::Blend::reverse_subtract ? -1 : 1;
-        for (int c = 0; c < 3; ++c)
-          acc[c] += sign * p.rgb_scale * static_cast<double>(bilinear(*sa, s0, t0, c)) *
-                    static_cast<double>(bilinear(*va, s1, t1, c));
-      }
-      for (int c = 0; c < 3; ++c) out[c] = static_cast<float>(acc[c]);
+      const double sign = p.blend == raster::Blend::reverse_subtract ? -1 : 1;
+      for (int c = 0; c < 3; ++c)
+        acc[c] += sign * p.rgb_scale * static_cast<double>(bilinear(*sa, s0, t0, c)) *
+                  static_cast<double>(bilinear(*va, s1, t1, c));
     }
+    for (int c = 0; c < 3; ++c) out[c] = static_cast<float>(acc[c]);
   });
-  return img;
 }
 
 Image render_light_field(const Bundle& geometry, const ResampledLightField& lf,
@@ -448,90 +458,85 @@ Image render_light_field(const Bundle& geometry, const ResampledLightField& lf,
                                   " has no samples or another size class than the bundle's");
   const BuiltList built = build(geometry, camera, RenderFault::none, false);
   const DrawList& L = built.list;
-  const std::vector<std::int32_t> ids = triangle_ids(L, threads);
-  const int W = L.width, H = L.height, N = lf.view_resolution, tile = N + 2;
+  const int N = lf.view_resolution, tile = N + 2;
   const std::vector<int> tile_src = view_tile_sources(N);
   const std::vector<int> used = used_view_cells(N);
+  for (std::size_t o = 0; o < lf.view_maps.size(); ++o)
+    if (!lf.view_maps[o].cells.empty() && lf.view_maps[o].cells.size() != used.size())
+      throw std::logic_error("render_light_field: view map of owner " + std::to_string(o) +
+                             " does not use every cell of the disk");
+  // Per triangle, slot and corner: the view-map point of the direction to the camera in the
+  // slot owner's frame (render.h), interpolated per pixel below.
   const Eigen::Vector3d C = camera.center();
-  Image img;
-  img.width = W;
-  img.height = H;
-  img.channels = 3;
-  img.pixels.assign(static_cast<std::size_t>(W) * H * 3, 0.0f);
-  for_rows(H, threads, [&](int row) {
-    const double py = H - 1 - row + 0.5;
-    for (int x = 0; x < W; ++x) {
-      float* out = &img.pixels[(static_cast<std::size_t>(row) * W + x) * 3];
-      const int t = ids[static_cast<std::size_t>(row) * W + x];
-      if (t < 0) {
-        for (int c = 0; c < 3; ++c) out[c] = geometry.background[c] / 255.0f;
-        continue;
-      }
-      double l[3];
-      if (!pixel_barycentrics(L, t, x + 0.5, py, l)) continue;
+  const int slots = geometry.slots;
+  std::vector<std::array<double, 2>> corner_point(static_cast<std::size_t>(nt) * slots * 3);
+  for (int t = 0; t < nt; ++t)
+    for (int j = 0; j < slots; ++j) {
       const auto& tri = geometry.mesh.triangles[t];
-      const TriangleTexture& tex = lf.textures[t];
-      const int S = tex.size;
-      // The block texel coordinates of the pixel (corner c at its texel centre: render.h).
-      const double u = l[1] * (S - 1), v = l[2] * (S - 1);
-      const int i0 = static_cast<int>(std::floor(u)), j0 = static_cast<int>(std::floor(v));
-      const double au = u - i0, av = v - j0;
-      double acc[3] = {0, 0, 0};
-      for (int j = 0; j < geometry.slots; ++j) {
-        const int owner = by_vertex ? tri[j] : t;
-        const ViewMap& map = lf.view_maps[owner];
-        if (map.cells.empty()) continue;  // no views: a zero tile
-        if (map.cells.size() != used.size())
-          throw std::logic_error("render_light_field: view map of owner " + std::to_string(owner) +
-                                 " does not use every cell of the disk");
-        // View-map coordinate, interpolated from the corners' directions (render.h).
-        const OwnerFrame& fr = geometry.frames[owner];
-        double vx = 0, vy = 0;
-        for (int c = 0; c < 3; ++c) {
-          const Eigen::Vector3d d = (C - geometry.mesh.vertices[tri[c]]).normalized();
-          vx += l[c] * d.dot(fr.x);
-          vy += l[c] * d.dot(fr.y);
-        }
-        const double tu = (vx + 1) * N / 2 + 0.5, tv = (vy + 1) * N / 2 + 0.5;  // tile texels
-        const double fu = std::floor(tu), fv = std::floor(tv);
-        const double bu = tu - fu, bv = tv - fv;
-        struct Tap { const CellBlend* blend; double w; };
-        std::array<Tap, 4> taps;
-        for (int q = 0; q < 4; ++q) {
-          const int uu = std::clamp(static_cast<int>(fu) + (q & 1), 0, tile - 1);
-          const int vv = std::clamp(static_cast<int>(fv) + (q >> 1), 0, tile - 1);
-          taps[q] = {&map.blends[tile_src[static_cast<std::size_t>(vv) * tile + uu]],
-                     ((q & 1) ? bu : 1 - bu) * ((q >> 1) ? bv : 1 - bv)};
-        }
-        // The texture slots of the blended views (the map's views all see the triangle).
-        for (int q = 0; q < 4; ++q) {
-          const int ii = std::clamp(i0 + (q & 1), -1, S), jj = std::clamp(j0 + (q >> 1), -1, S);
-          const double ws = ((q & 1) ? au : 1 - au) * ((q >> 1) ? av : 1 - av);
-          if (ws == 0) continue;
-          const BlockTexelSource src = block_texel_source(ii, jj, S);
-          for (int r = 0; r < src.count; ++r) {
-            const int k = src.texel[r];
-            const std::array<int, 2> ij = texel_coords(k, S);
-            const double hat = by_vertex ? texel_hat_weights(ij[0], ij[1], S)[j] : 1.0;
-            const double w = ws * src.weight[r] * hat;
-            if (w == 0) continue;
-            for (const Tap& tp : taps) {
-              if (tp.w == 0) continue;
-              for (int b = 0; b < 3; ++b) {
-                if (tp.blend->weight[b] == 0) continue;
-                const int slot = tex.slot_of(map.views[tp.blend->slot[b]]);
-                const float* T = tex.texture(slot) + static_cast<std::size_t>(k) * kLightFieldChannels;
-                const double f = w * tp.w * tp.blend->weight[b];
-                for (int c = 0; c < 3; ++c) acc[c] += f * static_cast<double>(T[c]);
-              }
+      const OwnerFrame& fr = geometry.frames[by_vertex ? tri[j] : t];
+      for (int c = 0; c < 3; ++c) {
+        const Eigen::Vector3d d = (C - geometry.mesh.vertices[tri[c]]).normalized();
+        corner_point[(static_cast<std::size_t>(t) * slots + j) * 3 + c] = {d.dot(fr.x), d.dot(fr.y)};
+      }
+    }
+  return shade_visible_pixels(L, geometry.background, threads, [&](int t, const double* l, float* out) {
+    const auto& tri = geometry.mesh.triangles[t];
+    const TriangleTexture& tex = lf.textures[t];
+    const int S = tex.size;
+    // The block texel coordinates of the pixel (corner c at its texel centre: render.h).
+    const double u = l[1] * (S - 1), v = l[2] * (S - 1);
+    const int i0 = static_cast<int>(std::floor(u)), j0 = static_cast<int>(std::floor(v));
+    const double au = u - i0, av = v - j0;
+    double acc[3] = {0, 0, 0};
+    for (int j = 0; j < geometry.slots; ++j) {
+      const int owner = by_vertex ? tri[j] : t;
+      const ViewMap& map = lf.view_maps[owner];
+      if (map.cells.empty()) continue;  // no views: a zero tile
+      // View-map coordinate, interpolated from the corners' directions (render.h).
+      double vx = 0, vy = 0;
+      for (int c = 0; c < 3; ++c) {
+        const auto& p = corner_point[(static_cast<std::size_t>(t) * slots + j) * 3 + c];
+        vx += l[c] * p[0];
+        vy += l[c] * p[1];
+      }
+      const double tu = (vx + 1) * N / 2 + 0.5, tv = (vy + 1) * N / 2 + 0.5;  // tile texels
+      const double fu = std::floor(tu), fv = std::floor(tv);
+      const double bu = tu - fu, bv = tv - fv;
+      struct Tap { const CellBlend* blend; double w; };
+      std::array<Tap, 4> taps;
+      for (int q = 0; q < 4; ++q) {
+        const int uu = std::clamp(static_cast<int>(fu) + (q & 1), 0, tile - 1);
+        const int vv = std::clamp(static_cast<int>(fv) + (q >> 1), 0, tile - 1);
+        taps[q] = {&map.blends[tile_src[static_cast<std::size_t>(vv) * tile + uu]],
+                   ((q & 1) ? bu : 1 - bu) * ((q >> 1) ? bv : 1 - bv)};
+      }
+      // The texture slots of the blended views (the map's views all see the triangle).
+      for (int q = 0; q < 4; ++q) {
+        const int ii = std::clamp(i0 + (q & 1), -1, S), jj = std::clamp(j0 + (q >> 1), -1, S);
+        const double ws = ((q & 1) ? au : 1 - au) * ((q >> 1) ? av : 1 - av);
+        if (ws == 0) continue;
+        const BlockTexelSource src = block_texel_source(ii, jj, S);
+        for (int r = 0; r < src.count; ++r) {
+          const int k = src.texel[r];
+          const std::array<int, 2> ij = texel_coords(k, S);
+          const double hat = by_vertex ? texel_hat_weights(ij[0], ij[1], S)[j] : 1.0;
+          const double w = ws * src.weight[r] * hat;
+          if (w == 0) continue;
+          for (const Tap& tp : taps) {
+            if (tp.w == 0) continue;
+            for (int b = 0; b < 3; ++b) {
+              if (tp.blend->weight[b] == 0) continue;
+              const int slot = tex.slot_of(map.views[tp.blend->slot[b]]);
+              const float* T = tex.texture(slot) + static_cast<std::size_t>(k) * kLightFieldChannels;
+              const double f = w * tp.w * tp.blend->weight[b];
+              for (int c = 0; c < 3; ++c) acc[c] += f * static_cast<double>(T[c]);
             }
           }
         }
       }
-      for (int c = 0; c < 3; ++c) out[c] = static_cast<float>(acc[c]);
     }
+    for (int c = 0; c < 3; ++c) out[c] = static_cast<float>(acc[c]);
   });
-  return img;
 }
 
 std::vector<raster::Profile> coarser_rasterizations(int subpixel_bits) {

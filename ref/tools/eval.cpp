@@ -52,6 +52,7 @@ struct Target {
   CameraView view;
   ImageU8 truth, like;               // as photographed / like-for-like (held-out); photo (captured)
   std::vector<std::uint8_t> covered, centre;  // truth's hit counts: any sample / pixel centre
+  std::vector<std::int32_t> ours;    // our visible triangle per pixel (plan_coverage)
   RegionMasks masks_truth, masks_like;
 };
 
@@ -64,9 +65,9 @@ void pool(Pooled& into, const Pooled& s) {
 // the highlights over all targets of the list.
 void make_masks(std::vector<Target>& targets, const Bundle& b, int threads) {
   for (Target& t : targets) {
-    const PlanCoverage pc = plan_coverage(b, t.view, threads);
-    t.masks_truth = region_masks(pc.triangle, t.covered, t.centre, pc.width, pc.height);
-    t.masks_like = region_masks(pc.triangle, t.centre, t.centre, pc.width, pc.height);
+    t.ours = plan_coverage(b, t.view, threads).triangle;
+    t.masks_truth = region_masks(t.ours, t.covered, t.centre, t.view.width, t.view.height);
+    t.masks_like = region_masks(t.ours, t.centre, t.centre, t.view.width, t.view.height);
   }
   std::vector<RegionMasks> m_truth, m_like;
   std::vector<const ImageU8*> luma_of;
@@ -86,20 +87,20 @@ void make_masks(std::vector<Target>& targets, const Bundle& b, int threads) {
 }
 
 // Seam statistics of one frame (eval.h): jumps between 4-adjacent covered pixels.
-void add_seams(const PlanCoverage& pc, const ImageU8& ours, const ImageU8& truth, FrameScore& seam,
-               FrameScore& interior) {
-  const int W = pc.width, H = pc.height;
+void add_seams(const std::vector<std::int32_t>& triangle, const ImageU8& ours, const ImageU8& truth,
+               FrameScore& seam, FrameScore& interior) {
+  const int W = ours.width, H = ours.height;
   for (int y = 0; y < H; ++y)
     for (int x = 0; x < W; ++x) {
       const std::size_t i = static_cast<std::size_t>(y) * W + x;
-      const int t0 = pc.triangle[i];
+      const int t0 = triangle[i];
       if (t0 < 0) continue;
       const int nb[2][2] = {{1, 0}, {0, 1}};
       for (const auto& d : nb) {
         const int xx = x + d[0], yy = y + d[1];
         if (xx >= W || yy >= H) continue;
         const std::size_t j = static_cast<std::size_t>(yy) * W + xx;
-        const int t1 = pc.triangle[j];
+        const int t1 = triangle[j];
         if (t1 < 0) continue;
         FrameScore& dst = t1 != t0 ? seam : interior;
         for (int ch = 0; ch < 3; ++ch) {
@@ -242,7 +243,7 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
           pool(ceil_like, score_regions(tr.like, cl, tr.masks_like));
           pool(ceil_truth, score_regions(tr.truth, cl, tr.masks_truth));
         }
-        if (seams) add_seams(plan_coverage(b, tr.view, threads), ours, tr.truth, seam, interior);
+        if (seams) add_seams(tr.ours, ours, tr.truth, seam, interior);
         run->cameras.push_back(ec);
       }
       for (const Target& tr : captured)
