@@ -4,6 +4,8 @@
 
 #include <doctest/doctest.h>
 
+#include "temp_dir.h"
+
 #include <Eigen/Geometry>
 
 #include <cmath>
@@ -24,15 +26,6 @@ namespace {
 double rand01(std::mt19937_64& g) { return static_cast<double>(g() >> 11) * 0x1.0p-53; }
 
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
-
-struct TempDir {
-  fs::path path = fs::temp_directory_path() / ("lfm_calib_test_" + std::to_string(::getpid()));
-  TempDir() { fs::create_directories(path); }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
 
 std::string parse_error(const std::string& text) {
   try {

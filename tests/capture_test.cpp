@@ -9,6 +9,8 @@
 
 #include <doctest/doctest.h>
 
+#include "temp_dir.h"
+
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -22,18 +24,6 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& tag)
-      : path(fs::temp_directory_path() / ("lfm_capture_test_" + tag + "_" + std::to_string(::getpid()))) {
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
 
 std::string case_path(const std::string& name) { return std::string(LFM_SOURCE_DIR) + "/cases/" + name; }
 

@@ -5,6 +5,8 @@
 #include "ref/base/files.h"
 
 #include <doctest/doctest.h>
+
+#include "temp_dir.h"
 #include <fcntl.h>
 #include <nlohmann/json.hpp>
 #include <spawn.h>
@@ -30,20 +32,6 @@ namespace {
 
 const std::string kExe = LFM_EXE;
 const std::string kSource = LFM_SOURCE_DIR;
-
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& tag)
-      : path(fs::temp_directory_path() / ("lfm_cli_test_" + tag + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string file(const std::string& name) const { return (path / name).string(); }
-};
 
 struct Run {
   int status = -1;  // the exit status, or -1 when the process did not exit normally

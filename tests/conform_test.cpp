@@ -20,6 +20,8 @@
 #endif
 
 #include <doctest/doctest.h>
+
+#include "temp_dir.h"
 #include <unistd.h>
 
 #include <array>
@@ -39,19 +41,6 @@ namespace fs = std::filesystem;
 
 const fs::path kCases = fs::path(LFM_SOURCE_DIR) / "cases";
 const fs::path kGolden = fs::path(LFM_SOURCE_DIR) / "golden";
-
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& what)
-      : path(fs::temp_directory_path() / ("lfm-conform-test-" + what + "-" + std::to_string(::getpid()))) {
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
 
 std::vector<std::string> files_under(const fs::path& dir) {
   std::vector<std::string> out;

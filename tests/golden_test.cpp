@@ -11,6 +11,8 @@
 
 #include <doctest/doctest.h>
 
+#include "temp_dir.h"
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -24,19 +26,6 @@ using lfm::GoldenDifference;
 using K = lfm::GoldenDifferenceKind;
 
 namespace {
-
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& tag)
-      : path(fs::temp_directory_path() / ("lfm_golden_test_" + tag + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
 
 const fs::path kCases = fs::path(LFM_SOURCE_DIR) / "cases";
 

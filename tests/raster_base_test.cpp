@@ -6,6 +6,8 @@
 
 #include <doctest/doctest.h>
 
+#include "temp_dir.h"
+
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -23,26 +25,6 @@
 namespace fs = std::filesystem;
 
 namespace {
-
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    static int n = 0;
-    path = fs::temp_directory_path() / ("lfm_base_test_" + std::to_string(::getpid()) + "_" + std::to_string(n++));
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 // Files under `dir` whose name contains ".tmp." (a temporary left behind).
 int temporaries_under(const fs::path& dir) {

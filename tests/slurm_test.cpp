@@ -6,6 +6,8 @@
 // the test prints "SKIPPED: slurm is not installed" and ctest reports it as skipped
 // (tests/CMakeLists.txt), never as passed.
 #include <doctest/doctest.h>
+
+#include "temp_dir.h"
 #include <sys/socket.h>
 #include <netinet/in.h>
 #include <signal.h>
@@ -28,18 +30,6 @@ namespace {
 
 const std::string kExe = LFM_EXE;
 const std::string kSource = LFM_SOURCE_DIR;
-
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-void spit(const fs::path& p, const std::string& text) {
-  std::ofstream f(p, std::ios::binary);
-  f << text;
-}
 
 bool on_path(const std::string& program) {
   const std::string cmd = "command -v " + program + " > /dev/null 2>&1";

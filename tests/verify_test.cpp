@@ -5,6 +5,8 @@
 
 #include <OpenImageIO/imageio.h>
 #include <doctest/doctest.h>
+
+#include "temp_dir.h"
 #include <nlohmann/json.hpp>
 
 #include <sys/wait.h>
@@ -20,20 +22,6 @@ namespace fs = std::filesystem;
 using Rgb = std::array<std::uint8_t, 3>;
 
 namespace {
-
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& tag)
-      : path(fs::temp_directory_path() /
-             ("lfm_verify_test_" + tag + "_" + std::to_string(::getpid()))) {
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string file(const std::string& name) const { return (path / name).string(); }
-};
 
 lfm::ImageU8 solid(int w, int h, Rgb c) {
   lfm::ImageU8 im{w, h, 3, {}};
