@@ -15,6 +15,7 @@ LightFieldFactors FactorLightField(const ResampledLightField& lf,
   LightFieldFactors out;
   out.method = options.factor.method;
   out.rank = options.factor.rank;
+  out.target = options.target;
   out.partition = lf.partition;
   const int count = matrix_count(lf);
   out.owners.resize(count);
@@ -26,6 +27,7 @@ LightFieldFactors FactorLightField(const ResampledLightField& lf,
   for_each_matrix(lf, options.threads, [&](const LightFieldMatrix& m) {
     OwnerFactors& of = out.owners[m.owner];
     const int K = fo.rank;
+    of.rank = K;
     for (int c = 0; c < kLightFieldChannels; ++c) {
       if (m.row_count() == 0 || m.column_count() == 0) {
         of.surface[c] = Eigen::MatrixXf::Zero(m.row_count(), K);

@@ -22,12 +22,30 @@
 #include <Eigen/Core>
 
 #include <array>
+#include <cstdint>
 #include <functional>
 #include <vector>
 
 namespace lfm {
 
+// Adaptive rank (`--target-error E`, `--target-psnr P`, `--max-rank K`): every owner gets the
+// smallest rank k_o in [0, K] whose factors meet the target over its three channels together,
+// K = FactorOptions::rank being the most any owner may have:
+//  - rel_error: sqrt(sum_c error_c(k)^2 / sum_c norm_c^2) <= value (the relative Frobenius
+//    error of the owner's light field; an owner with a zero light field gets rank 0);
+//  - psnr: 10 log10(1 / mse(k)) >= value, mse(k) = sum_c error_c(k)^2 / (3 rows cols), the
+//    light field's values being in [0, 1] (an absolute target: dark owners need fewer terms).
+// kind none: every owner gets K (the fixed-rank pipeline).
+struct RankTarget {
+  enum class Kind : std::uint8_t { none, rel_error, psnr };
+  Kind kind = Kind::none;
+  double value = 0;
+  bool active() const { return kind != Kind::none; }
+};
+
 struct OwnerFactors {
+  // The owner's rank k_o (<= LightFieldFactors::rank): surface and view have k_o columns.
+  int rank = 0;
   // Per channel: surface (rows x K) and view (used cells x K), as floats (the light field's
   // own precision; the factorization ran in double).
   std::array<Eigen::MatrixXf, kLightFieldChannels> surface, view;
@@ -38,7 +56,8 @@ struct OwnerFactors {
 
 struct LightFieldFactors {
   factor::Method method = factor::Method::svd;
-  int rank = 0;
+  int rank = 0;                      // K: the most any owner has
+  RankTarget target;                 // how the owners' ranks were chosen
   Partition partition = Partition::vertex_centred;
   std::vector<OwnerFactors> owners;  // matrix_count(lf) entries, owner order
   // Over every owner and channel: sqrt(sum error^2 / sum norm^2).
@@ -50,7 +69,8 @@ struct LightFieldFactors {
 };
 
 struct FactorLightFieldOptions {
-  factor::FactorOptions factor;  // method, rank, solver, ...; trace is ignored
+  factor::FactorOptions factor;  // method, rank (the most per owner), solver, ...; trace is ignored
+  RankTarget target;             // none: every owner gets factor.rank
   int threads = 1;
   bool progress = false;  // base/progress.h display on stderr (a terminal only)
 };

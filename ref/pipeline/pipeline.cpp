@@ -122,6 +122,7 @@ LightFieldFactors factor_light_field(const ResampledLightField& lf, const Proces
   const auto t0 = Clock::now();
   FactorLightFieldOptions fo;
   fo.factor = options.factor;
+  fo.target = options.rank_target;
   fo.factor.compute_bound = false;
   if (fo.factor.method == factor::Method::nmf) {
     if (fo.factor.tol == 0) fo.factor.tol = kProcessNmfTol;

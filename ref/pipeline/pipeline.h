@@ -68,6 +68,7 @@ struct ProcessOptions {
   }();
   factor::FactorOptions factor;  // method and rank; compute_bound is forced off (a dense SVD
                                  // of every matrix would cost more than the whole pipeline)
+  RankTarget rank_target;        // adaptive rank per owner (factor_light_field.h); none: fixed
   bool float_atlases = true;     // keep float atlases (write_bundle writes them)
   // For a capture folder: a case file whose name, background and render cameras the bundle
   // carries (`lfm process CAPTURE --case CASE.json`), so that its held-out cameras can be
