@@ -205,8 +205,12 @@ void write_bundle_files(const Bundle& b, const fs::path& dir, bool float_atlases
       j["neg"] = a[1].present() ? json(a[1].file) : json(nullptr);
       return j;
     };
-    terms.push_back({{"rgb_scale", t.rgb_scale}, {"surface", names(t.surface)},
-                     {"view", names(t.view)}});
+    json term = {{"rgb_scale", t.rgb_scale}, {"surface", names(t.surface)}, {"view", names(t.view)}};
+    if (b.adaptive()) {
+      term["surface_atlas"] = {t.surface_size[0], t.surface_size[1]};
+      term["view_atlas"] = {t.view_size[0], t.view_size[1]};
+    }
+    terms.push_back(term);
   }
   json vertices = json::array(), triangles = json::array();
   for (const auto& v : b.mesh.vertices) vertices.push_back({v.x(), v.y(), v.z()});
@@ -216,11 +220,16 @@ void write_bundle_files(const Bundle& b, const fs::path& dir, bool float_atlases
     frames.push_back({f.x.x(), f.x.y(), f.x.z(), f.y.x(), f.y.y(), f.y.z(), f.z.x(), f.z.y(),
                       f.z.z()});
   json tiles = json::array();
-  for (const auto& t : b.view_tiles) tiles.push_back({t[0], t[1]});
+  for (std::size_t o = 0; o < b.view_tiles.size(); ++o)
+    tiles.push_back(b.owner_rank(static_cast<int>(o)) == 0 ? json(nullptr)
+                                                            : json({b.view_tiles[o][0], b.view_tiles[o][1]}));
   json blocks = json::array();
   for (std::size_t t = 0; t < b.surface_blocks.size(); ++t) {
     json slots = json::array();
-    for (int j = 0; j < b.slots; ++j) slots.push_back({b.surface_blocks[t][j][0], b.surface_blocks[t][j][1]});
+    for (int j = 0; j < b.slots; ++j)
+      slots.push_back(b.owner_rank(b.slot_owner(static_cast<int>(t), j)) == 0
+                          ? json(nullptr)
+                          : json({b.surface_blocks[t][j][0], b.surface_blocks[t][j][1]}));
     blocks.push_back(slots);
   }
   json passes = json::array();
@@ -229,18 +238,20 @@ void write_bundle_files(const Bundle& b, const fs::path& dir, bool float_atlases
       passes.push_back({{"kind", "depth"}});
       continue;
     }
-    passes.push_back({{"kind", "term"},
-                      {"term", p.term},
-                      {"slot", p.slot},
-                      {"surface", std::string(to_string(p.surface_sign))},
-                      {"view", std::string(to_string(p.view_sign))},
-                      {"blend", blend_name(p.blend)}});
+    json pass = {{"kind", "term"},
+                 {"term", p.term},
+                 {"slot", p.slot},
+                 {"surface", std::string(to_string(p.surface_sign))},
+                 {"view", std::string(to_string(p.view_sign))},
+                 {"blend", blend_name(p.blend)}};
+    if (b.adaptive()) pass["triangles"] = pass_triangles(b, p.term, p.slot).size();
+    passes.push_back(pass);
   }
   json cameras = json::array();
   for (const NamedCamera& c : b.cameras) cameras.push_back(camera_json(c));
   json m = {
       {"format", "lfm-bundle"},
-      {"version", kBundleVersion},
+      {"version", b.adaptive() ? kBundleVersionAdaptive : kBundleVersionFixed},
       {"name", b.name},
       {"method", b.method},
       {"rank", b.rank},
@@ -248,7 +259,9 @@ void write_bundle_files(const Bundle& b, const fs::path& dir, bool float_atlases
       {"slots", b.slots},
       {"background", {b.background[0], b.background[1], b.background[2]}},
       {"mesh", {{"vertices", vertices}, {"triangles", triangles}}},
-      {"owners", {{"count", b.frames.size()}, {"frames", frames}}},
+      {"owners", b.adaptive() ? json{{"count", b.frames.size()}, {"frames", frames},
+                                     {"ranks", b.owner_ranks}, {"rank_target", b.rank_target}}
+                              : json{{"count", b.frames.size()}, {"frames", frames}}},
       {"view_maps",
        {{"resolution", b.view_resolution},
         {"tile", b.view_resolution + 2},
@@ -311,9 +324,10 @@ Bundle read_bundle(const fs::path& dir, bool load_float, bool load_texels) {
   if (!m.is_object() || !m.contains("format") || m.at("format") != "lfm-bundle")
     rd.fail("format", "expected \"lfm-bundle\"");
   const int version = rd.integer(rd.get(m, "version", ""), "version", 1, 1 << 20);
-  if (version != kBundleVersion)
-    rd.fail("version", "this lfm reads version " + std::to_string(kBundleVersion) + ", not " +
-                           std::to_string(version));
+  if (version != kBundleVersionFixed && version != kBundleVersionAdaptive)
+    rd.fail("version", "this lfm reads versions " + std::to_string(kBundleVersionFixed) + " and " +
+                           std::to_string(kBundleVersionAdaptive) + ", not " + std::to_string(version));
+  const bool adaptive = version == kBundleVersionAdaptive;
   Bundle b;
   b.name = rd.text(rd.get(m, "name", ""), "name");
   b.method = rd.text(rd.get(m, "method", ""), "method");
@@ -358,6 +372,12 @@ Bundle read_bundle(const fs::path& dir, bool load_float, bool load_texels) {
     fr.z = {v[6], v[7], v[8]};
     b.frames.push_back(fr);
   }
+  if (adaptive) {
+    const json& ranks = rd.array(rd.get(ow, "ranks", "owners."), "owners.ranks", owners);
+    for (int o = 0; o < owners; ++o)
+      b.owner_ranks.push_back(rd.integer(ranks[o], "owners.ranks[" + std::to_string(o) + "]", 0, b.rank));
+    if (ow.contains("rank_target")) b.rank_target = rd.text(ow.at("rank_target"), "owners.rank_target");
+  }
 
   const json& vm = rd.get(m, "view_maps", "");
   b.view_resolution = rd.integer(rd.get(vm, "resolution", "view_maps."), "view_maps.resolution", 1, 1024);
@@ -368,6 +388,11 @@ Bundle read_bundle(const fs::path& dir, bool load_float, bool load_texels) {
   const json& tiles = rd.array(rd.get(vm, "tiles", "view_maps."), "view_maps.tiles", owners);
   for (int o = 0; o < owners; ++o) {
     const std::string f = "view_maps.tiles[" + std::to_string(o) + "]";
+    if (b.owner_rank(o) == 0) {  // version 2: an owner of rank 0 has no tile
+      if (!tiles[o].is_null()) rd.fail(f, "must be null: owner " + std::to_string(o) + " has rank 0");
+      b.view_tiles.push_back({-1, -1});
+      continue;
+    }
     const json& t = rd.array(tiles[o], f, 2);
     b.view_tiles.push_back({rd.integer(t[0], f, 0, b.view_atlas_width - tile),
                             rd.integer(t[1], f, 0, b.view_atlas_height - tile)});
@@ -389,6 +414,11 @@ Bundle read_bundle(const fs::path& dir, bool load_float, bool load_texels) {
     const std::string fb = "surface_maps.blocks[" + std::to_string(t) + "]";
     const json& slots = rd.array(bl[t], fb, b.slots);
     for (int j = 0; j < b.slots; ++j) {
+      if (b.owner_rank(b.slot_owner(t, j)) == 0) {  // version 2: no block for a rank-0 owner
+        if (!slots[j].is_null()) rd.fail(fb, "slot " + std::to_string(j) + " must be null: its owner has rank 0");
+        b.surface_blocks[t][j] = {-1, -1};
+        continue;
+      }
       const json& o = rd.array(slots[j], fb, 2);
       // The block spans [origin - 1, origin + S] on both axes.
       b.surface_blocks[t][j] = {rd.integer(o[0], fb, 1, b.surface_atlas_width - S - 1),
@@ -405,16 +435,45 @@ Bundle read_bundle(const fs::path& dir, bool load_float, bool load_texels) {
     if (term.rgb_scale == 3) rd.fail(f + ".rgb_scale", "must be 1, 2 or 4");
     const json& s = rd.get(terms[k], "surface", f + ".");
     const json& v = rd.get(terms[k], "view", f + ".");
+    term.surface_size = {b.surface_atlas_width, b.surface_atlas_height};
+    term.view_size = {b.view_atlas_width, b.view_atlas_height};
+    if (adaptive) {  // the same width, at most term 0's height (0: no owner has the term)
+      auto size = [&](const char* key, int w, int h) -> std::array<int, 2> {
+        const std::string fs = f + "." + key;
+        const json& a = rd.array(rd.get(terms[k], key, f + "."), fs, 2);
+        const int aw = rd.integer(a[0], fs, w, w);
+        return {aw, rd.integer(a[1], fs, 0, h)};
+      };
+      term.surface_size = size("surface_atlas", b.surface_atlas_width, b.surface_atlas_height);
+      term.view_size = size("view_atlas", b.view_atlas_width, b.view_atlas_height);
+    }
     const char* sign_names[2] = {"pos", "neg"};
     for (int sg = 0; sg < 2; ++sg) {
       term.surface[sg] = read_atlas(rd, rd.get(s, sign_names[sg], f + ".surface."),
-                                    f + ".surface." + sign_names[sg], dir, b.surface_atlas_width,
-                                    b.surface_atlas_height, floats, load_texels);
+                                    f + ".surface." + sign_names[sg], dir, term.surface_size[0],
+                                    term.surface_size[1], floats, load_texels);
       term.view[sg] = read_atlas(rd, rd.get(v, sign_names[sg], f + ".view."),
-                                 f + ".view." + sign_names[sg], dir, b.view_atlas_width,
-                                 b.view_atlas_height, floats, load_texels);
+                                 f + ".view." + sign_names[sg], dir, term.view_size[0],
+                                 term.view_size[1], floats, load_texels);
     }
     b.terms.push_back(std::move(term));
+  }
+  if (adaptive) {
+    // Owner o's tile and blocks lie in every term it has: inside term k_o - 1's atlases.
+    const int tile_side = b.view_resolution + 2;
+    for (int o = 0; o < owners; ++o) {
+      const int r = b.owner_rank(o);
+      if (r > 0 && b.view_tiles[o][1] + tile_side > b.terms[r - 1].view_size[1])
+        rd.fail("view_maps.tiles[" + std::to_string(o) + "]",
+                "lies below terms[" + std::to_string(r - 1) + "].view_atlas (owner rank " + std::to_string(r) + ")");
+    }
+    for (int t = 0; t < nt; ++t)
+      for (int j = 0; j < b.slots; ++j) {
+        const int r = b.owner_rank(b.slot_owner(t, j));
+        if (r > 0 && b.surface_blocks[t][j][1] + b.triangle_size[t] + 1 > b.terms[r - 1].surface_size[1])
+          rd.fail("surface_maps.blocks[" + std::to_string(t) + "]",
+                  "slot " + std::to_string(j) + " lies below terms[" + std::to_string(r - 1) + "].surface_atlas");
+      }
   }
 
   const json& passes = rd.array(rd.get(m, "passes", ""), "passes");
@@ -446,6 +505,13 @@ Bundle read_bundle(const fs::path& dir, bool load_float, bool load_texels) {
     if (!b.terms[p.term].surface[static_cast<int>(p.surface_sign)].present() ||
         !b.terms[p.term].view[static_cast<int>(p.view_sign)].present())
       rd.fail(f, "uses an atlas the term does not have");
+    if (adaptive) {
+      const std::size_t n = pass_triangles(b, p.term, p.slot).size();
+      if (rd.integer(rd.get(passes[i], "triangles", f + "."), f + ".triangles", 0, INT32_MAX) !=
+          static_cast<int>(n))
+        rd.fail(f + ".triangles", "expected " + std::to_string(n) +
+                                      " (the triangles whose slot owner has a rank above the term)");
+    }
     b.passes.push_back(p);
   }
   if (b.passes.empty() || b.passes[0].kind != BundlePass::Kind::depth)
@@ -502,6 +568,22 @@ const CameraView& bundle_camera(const Bundle& b, const std::string& name) {
                            "); use --look-at for any other view");
 }
 
+std::vector<std::uint32_t> pass_triangles(const Bundle& b, int term, int slot) {
+  std::vector<std::uint32_t> out;
+  const int nt = static_cast<int>(b.mesh.triangles.size());
+  for (int t = 0; t < nt; ++t)
+    if (b.owner_rank(b.slot_owner(t, slot)) > term) out.push_back(static_cast<std::uint32_t>(t));
+  return out;
+}
+
+long long term_pass_triangles(const Bundle& b) {
+  long long n = 0;
+  for (const BundlePass& p : b.passes)
+    if (p.kind == BundlePass::Kind::term)
+      n += static_cast<long long>(pass_triangles(b, p.term, p.slot).size());
+  return n;
+}
+
 int term_pass_count(const Bundle& b) {
   int term_passes = 0;
   for (const auto& p : b.passes) term_passes += p.kind == BundlePass::Kind::term;
@@ -524,7 +606,10 @@ json bundle_summary_json(const Bundle& b) {
           {"rgb_scales", scales},
           {"factor_rel_error", b.factor_rel_error},
           {"clamped_values", b.clamped_values},
-          {"clamped_extrapolated", b.clamped_extrapolated}};
+          {"clamped_extrapolated", b.clamped_extrapolated},
+          {"adaptive", b.adaptive()},
+          {"rank_target", b.rank_target},
+          {"term_pass_triangles", term_pass_triangles(b)}};
 }
 
 }  // namespace lfm

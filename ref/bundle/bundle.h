@@ -21,6 +21,13 @@
 //  - terms: K terms; term k's passes multiply a surface atlas by a view atlas (MODULATE) with
 //    the term's RGB_SCALE.
 //  - passes: the ordered pass plan (render.h builds a draw list from it).
+//  - adaptive rank (version 2): owner o has its own rank k_o <= K (owner_ranks). Term k then
+//    holds only the owners with k_o > k, and pass (term k, slot j) draws only the triangles
+//    whose slot-j owner has k_o > k (pass_triangles). Layouts are sorted by rank, highest
+//    first, so the owners of term k are a prefix of term 0's: every term keeps the same
+//    texel positions, and term k's atlases are term 0's cut below the last row it uses
+//    (BundleTerm sizes). An owner of rank 0 has no view tile and its slots no surface block
+//    (-1, -1). A fixed-rank bundle (owner_ranks empty) is version 1, unchanged.
 #pragma once
 
 #include "raster/draw_list.h"
@@ -38,7 +45,11 @@
 
 namespace lfm {
 
-inline constexpr int kBundleVersion = 1;
+// Version 1: one rank for every owner. Version 2: adaptive rank (owner_ranks, per-term atlas
+// sizes, passes over triangle subsets). lfm writes 1 for a fixed-rank bundle, so that a reader
+// of version 1 keeps reading every fixed-rank bundle, and reads both.
+inline constexpr int kBundleVersionFixed = 1;
+inline constexpr int kBundleVersionAdaptive = 2;
 inline constexpr const char* kBundleManifest = "manifest.json";
 
 enum class Sign : std::uint8_t { pos = 0, neg = 1 };
@@ -55,6 +66,10 @@ struct Atlas {
 struct BundleTerm {
   int rgb_scale = 1;                  // 1, 2 or 4 (ARB_texture_env_combine RGB_SCALE)
   std::array<Atlas, 2> surface, view; // [Sign]
+  // The size of this term's surface and view atlases (both sign parts): the bundle's atlas
+  // sizes for a fixed rank; for an adaptive rank the same width, cut below the last row of
+  // the owners that have this term ({w, 0}: no owner has it).
+  std::array<int, 2> surface_size{0, 0}, view_size{0, 0};
 };
 
 // One pass of the plan. kind depth: the depth pre-pass (draws every triangle with a black
@@ -97,6 +112,21 @@ struct Bundle {
   int surface_atlas_width = 0, surface_atlas_height = 0;
   std::vector<BundleTerm> terms;
   std::vector<BundlePass> passes;
+  // Adaptive rank: per owner, its rank k_o in [0, rank]; empty: every owner has `rank`.
+  std::vector<int> owner_ranks;
+  std::string rank_target;          // how they were chosen ("psnr=40", "error=0.02"), or ""
+  bool adaptive() const { return !owner_ranks.empty(); }
+  int owner_rank(int owner) const { return owner_ranks.empty() ? rank : owner_ranks[owner]; }
+  // Term k's atlas sizes (the bundle's unless adaptive; hand-made fixed bundles may leave
+  // BundleTerm's sizes unset).
+  std::array<int, 2> surface_size(int k) const {
+    return adaptive() ? terms[k].surface_size : std::array<int, 2>{surface_atlas_width, surface_atlas_height};
+  }
+  std::array<int, 2> view_size(int k) const {
+    return adaptive() ? terms[k].view_size : std::array<int, 2>{view_atlas_width, view_atlas_height};
+  }
+  // The owner drawn by slot j of triangle t.
+  int slot_owner(int t, int j) const { return slots == 3 ? mesh.triangles[t][j] : t; }
   std::array<std::uint8_t, 3> background{0, 0, 0};  // clear colour
   std::vector<NamedCamera> cameras;                  // the case's render cameras
   // Statistics written to the manifest (informational).
@@ -134,6 +164,12 @@ Bundle read_bundle(const std::filesystem::path& dir, bool load_float = false, bo
 nlohmann::json bundle_summary_json(const Bundle& b);
 // The number of term passes of the plan (every pass but the depth pre-pass).
 int term_pass_count(const Bundle& b);
+
+// The triangles pass (term, slot) draws, ascending: those whose slot owner has a rank above
+// `term` (every triangle when the rank is fixed).
+std::vector<std::uint32_t> pass_triangles(const Bundle& b, int term, int slot);
+// Fragments are drawn per triangle: the sum over term passes of pass_triangles' sizes.
+long long term_pass_triangles(const Bundle& b);
 
 // Bundle camera by name; throws listing the names.
 const CameraView& bundle_camera(const Bundle& b, const std::string& name);

@@ -1,6 +1,7 @@
 #include "ref/bundle/tiling.h"
 
 #include "raster/draw_list.h"
+#include "ref/factorization/adaptive_rank.h"
 #include "ref/resampling/view_resampling.h"
 
 #include <algorithm>
@@ -176,6 +177,21 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
     }
   }
 
+  // Owner ranks: K for every owner at a fixed rank, each owner's own when adaptive.
+  const bool adaptive = factors.target.active();
+  std::vector<int> rank(owners, K);
+  for (int o = 0; o < owners; ++o) {
+    rank[o] = factors.owners[o].rank;
+    if (rank[o] < 0 || rank[o] > K || (!adaptive && rank[o] != K))
+      throw std::invalid_argument("TileToImage: owner " + std::to_string(o) + " has rank " +
+                                  std::to_string(rank[o]) + " (the factorization's rank is " +
+                                  std::to_string(K) + ")");
+  }
+  if (adaptive) {
+    b.owner_ranks = rank;
+    b.rank_target = to_string(factors.target);
+  }
+
   // Owner of each triangle slot and the row offset of the triangle in that owner's matrix.
   std::vector<std::array<int, 3>> slot_owner(nt), slot_row(nt);
   for (int t = 0; t < nt; ++t)
@@ -197,19 +213,24 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
                                   "'s view map does not use the disk cells of its grid");
     for (int c = 0; c < kLightFieldChannels; ++c)
       if (factors.owners[o].view[c].rows() != static_cast<Eigen::Index>(vm.cells.size()) ||
-          factors.owners[o].surface[c].cols() != K)
+          factors.owners[o].surface[c].cols() != rank[o] ||
+          factors.owners[o].view[c].cols() != rank[o])
         throw std::invalid_argument("TileToImage: owner " + std::to_string(o) +
                                     "'s factors do not match its matrix");
   }
 
-  // Surface layout.
+  // Surface layout: the slots of owners with a rank, by rank (highest first), then size
+  // (largest first), then triangle and slot, so that term k's slots are a prefix.
   b.triangle_size.resize(nt);
   std::vector<std::array<int, 2>> order;  // (triangle, slot)
   for (int t = 0; t < nt; ++t) {
     b.triangle_size[t] = lf.textures[t].size;
-    for (int j = 0; j < b.slots; ++j) order.push_back({t, j});
+    for (int j = 0; j < b.slots; ++j)
+      if (rank[slot_owner[t][j]] > 0) order.push_back({t, j});
   }
   std::stable_sort(order.begin(), order.end(), [&](const auto& p, const auto& q) {
+    const int rp = rank[slot_owner[p[0]][p[1]]], rq = rank[slot_owner[q[0]][q[1]]];
+    if (rp != rq) return rp > rq;
     return b.triangle_size[p[0]] > b.triangle_size[q[0]];
   });
   std::vector<int> sides;
@@ -217,18 +238,31 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
   const Shelf shelf = pack_shelves(sides);
   check_atlas_size("surface", shelf.width, shelf.height);
   b.surface_atlas_width = shelf.width;
-  b.surface_atlas_height = shelf.height;
-  b.surface_blocks.assign(nt, {{{0, 0}, {0, 0}, {0, 0}}});
-  for (std::size_t k = 0; k < order.size(); ++k)
+  b.surface_atlas_height = std::max(1, shelf.height);
+  b.surface_blocks.assign(nt, {{{-1, -1}, {-1, -1}, {-1, -1}}});
+  std::vector<int> surface_height(K, 0);  // per term: below the last block it holds
+  for (std::size_t k = 0; k < order.size(); ++k) {
     b.surface_blocks[order[k][0]][order[k][1]] = {shelf.origins[k][0] + 1, shelf.origins[k][1] + 1};
+    const int r = rank[slot_owner[order[k][0]][order[k][1]]];
+    for (int q = 0; q < r; ++q) surface_height[q] = std::max(surface_height[q], shelf.origins[k][1] + sides[k]);
+  }
 
-  // View layout.
-  const int cols = std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(owners)))));
+  // View layout: the owners with a rank, by rank (highest first), then owner.
+  std::vector<int> tiled;
+  for (int o = 0; o < owners; ++o)
+    if (rank[o] > 0) tiled.push_back(o);
+  std::stable_sort(tiled.begin(), tiled.end(), [&](int p, int q) { return rank[p] > rank[q]; });
+  const int cols = std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(tiled.size())))));
   b.view_atlas_width = cols * tile;
-  b.view_atlas_height = std::max(1, (owners + cols - 1) / cols) * tile;
+  b.view_atlas_height = std::max(1, (static_cast<int>(tiled.size()) + cols - 1) / cols) * tile;
   check_atlas_size("view-map", b.view_atlas_width, b.view_atlas_height);
-  b.view_tiles.resize(owners);
-  for (int o = 0; o < owners; ++o) b.view_tiles[o] = {(o % cols) * tile, (o / cols) * tile};
+  b.view_tiles.assign(owners, {-1, -1});
+  std::vector<int> view_height(K, 0);
+  for (std::size_t i = 0; i < tiled.size(); ++i) {
+    const int o = tiled[i], row = static_cast<int>(i) / cols;
+    b.view_tiles[o] = {static_cast<int>(i % cols) * tile, row * tile};
+    for (int q = 0; q < rank[o]; ++q) view_height[q] = std::max(view_height[q], (row + 1) * tile);
+  }
 
   // Scales: per term, the RGB_SCALE; per owner, term and channel, alpha and beta.
   std::vector<double> alpha(static_cast<std::size_t>(owners) * K * 3, 0.0), beta(alpha.size(), 0.0);
@@ -244,7 +278,7 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
         const auto& of = factors.owners[o];
         auto& p = peaks[static_cast<std::size_t>(o) * 3 + c];
         p = {0, 0};
-        if (of.surface[c].rows() == 0 || of.view[c].rows() == 0) continue;
+        if (of.surface[c].rows() == 0 || of.view[c].rows() == 0 || rank[o] <= k) continue;
         p = {of.surface[c].col(k).cwiseAbs().maxCoeff(), of.view[c].col(k).cwiseAbs().maxCoeff()};
         max_product = std::max(max_product, p[0] * p[1]);
       }
@@ -264,9 +298,11 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
   const std::vector<int> tile_src = view_tile_sources(N);
   for (int k = 0; k < K; ++k) {
     BundleTerm& term = b.terms[k];
+    term.surface_size = {b.surface_atlas_width, adaptive ? surface_height[k] : b.surface_atlas_height};
+    term.view_size = {b.view_atlas_width, adaptive ? view_height[k] : b.view_atlas_height};
     for (int sg = 0; sg < 2; ++sg) {
-      term.surface[sg] = make_atlas(b.surface_atlas_width, b.surface_atlas_height, true);
-      term.view[sg] = make_atlas(b.view_atlas_width, b.view_atlas_height, true);
+      term.surface[sg] = make_atlas(term.surface_size[0], term.surface_size[1], true);
+      term.view[sg] = make_atlas(term.view_size[0], term.view_size[1], true);
     }
     // What a stored value is: a factor value, a hypotenuse extrapolation, or a copy of one of
     // those (a copy's clipping was already counted with its source).
@@ -287,6 +323,7 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
       const int S = b.triangle_size[t];
       for (int j = 0; j < b.slots; ++j) {
         const int o = slot_owner[t][j], r0 = slot_row[t][j];
+        if (rank[o] <= k) continue;
         const auto& of = factors.owners[o];
         const auto [bx, by] = b.surface_blocks[t][j];
         for (int jj = -1; jj <= S; ++jj)
@@ -294,7 +331,7 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
             const BlockTexelSource src = block_texel_source(ii, jj, S);
             for (int c = 0; c < 3; ++c) {
               double v = 0;
-              if (of.surface[c].rows() > 0)
+              if (of.surface[c].rows() > 0)  // (an owner without texels has no rows)
                 for (int q = 0; q < src.count; ++q)
                   v += src.weight[q] * static_cast<double>(of.surface[c](r0 + src.texel[q], k));
               const bool own = ii >= 0 && jj >= 0 && ii + jj <= S - 1;
@@ -306,6 +343,7 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
       }
     }
     for (int o = 0; o < owners; ++o) {
+      if (rank[o] <= k) continue;
       const auto& of = factors.owners[o];
       const auto [tx, ty] = b.view_tiles[o];
       for (int v = 0; v < tile; ++v)
@@ -323,7 +361,7 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
     const char* sign_name[2] = {"pos", "neg"};
     for (int sg = 0; sg < 2; ++sg) {
       for (Atlas* a : {&term.surface[sg], &term.view[sg]}) {
-        if (all_zero(*a)) {
+        if (a->height == 0 || all_zero(*a)) {
           *a = Atlas{};
           continue;
         }
@@ -345,6 +383,7 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
     if (!b.terms[k].surface[static_cast<int>(s)].present() ||
         !b.terms[k].view[static_cast<int>(v)].present())
       return;
+    if (adaptive && pass_triangles(b, k, j).empty()) return;  // no triangle has the term
     b.passes.push_back(BundlePass{BundlePass::Kind::term, k, j, s, v, blend});
   };
   for (int k = 0; k < K; ++k)

@@ -6,6 +6,7 @@
 #include "ref/bundle/bundle.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
+#include "ref/factorization/adaptive_rank.h"
 #include "ref/pipeline/pipeline.h"
 #include "ref/resampling/resampling.h"
 
@@ -26,8 +27,8 @@ using lfm::cli::default_threads;
 
 struct ProcessArgs {
   std::string input, out, capture_dir, method = "svd", solver = "fast", capture_case;
-  double tol = 0;
-  int max_iter = 0;
+  double tol = 0, target_error = 0, target_psnr = 0;
+  int max_iter = 0, max_rank = lfm::kDefaultMaxRank;
   int rank = 3, view_res = lfm::kProcessViewResolution, threads = default_threads();
   std::vector<int> sizes = lfm::default_size_classes();
   bool triangle_centred = false, no_float = false, json = false;
@@ -36,6 +37,14 @@ struct ProcessArgs {
 void add_common(CLI::App& app, ProcessArgs& a) {
   app.add_option("--method", a.method, "svd, nmf or power")->capture_default_str();
   app.add_option("--rank", a.rank, "K, the number of terms")->check(CLI::Range(1, 16))->capture_default_str();
+  auto* te = app.add_option("--target-error", a.target_error,
+                            "adaptive rank: per vertex the smallest K whose relative error is at most E");
+  auto* tp = app.add_option("--target-psnr", a.target_psnr,
+                            "adaptive rank: per vertex the smallest K whose light-field PSNR is at least P dB");
+  te->excludes(tp);
+  app.add_option("--max-rank", a.max_rank, "adaptive rank: the most terms any vertex gets")
+      ->check(CLI::Range(1, 16))
+      ->capture_default_str();
   app.add_option("--tol", a.tol, "stopping tolerance (0: the method's pipeline default)")
       ->check(lfm::cli::number_at_least(0));
   app.add_option("--max-iter", a.max_iter, "iteration cap (0: the method's pipeline default)")
@@ -65,6 +74,11 @@ lfm::ProcessOptions options_of(const ProcessArgs& a) {
   o.factor.method = option_value("--method", [&] { return lfm::factor::parse_method(a.method); });
   o.factor.solver = option_value("--solver", [&] { return lfm::factor::parse_solver(a.solver); });
   o.factor.rank = a.rank;
+  if (a.target_error != 0)
+    o.rank_target = option_value("--target-error", [&] { return lfm::rank_target_error(a.target_error); });
+  if (a.target_psnr != 0)
+    o.rank_target = option_value("--target-psnr", [&] { return lfm::rank_target_psnr(a.target_psnr); });
+  if (o.rank_target.active()) o.factor.rank = a.max_rank;
   o.factor.tol = a.tol;
   o.factor.max_iter = a.max_iter;
   o.float_atlases = !a.no_float;
@@ -85,10 +99,11 @@ int run_process(const ProcessArgs& a) {
     j["peak_mb"] = peak_rss_mb();
     std::cout << j.dump() << "\n";
   } else {
-    std::printf("bundle %s: %s K=%d, %zu triangles, %d term passes, light-field error %.4f, "
-                "surface atlas %dx%d, view atlas %dx%d\n",
-                a.out.c_str(), b.method.c_str(), b.rank, b.mesh.triangles.size(),
-                lfm::term_pass_count(b), b.factor_rel_error, b.surface_atlas_width,
+    std::printf("bundle %s: %s K=%d%s%s, %zu triangles, %d term passes over %lld triangles, "
+                "light-field error %.4f, surface atlas %dx%d, view atlas %dx%d\n",
+                a.out.c_str(), b.method.c_str(), b.rank, b.adaptive() ? " at most, " : "",
+                b.rank_target.c_str(), b.mesh.triangles.size(), lfm::term_pass_count(b),
+                lfm::term_pass_triangles(b), b.factor_rel_error, b.surface_atlas_width,
                 b.surface_atlas_height, b.view_atlas_width, b.view_atlas_height);
     std::printf("capture %.1f s, visibility %.1f s, resample %.1f s, factor %.1f s, tile %.1f s, "
                 "write %.1f s; total %.1f s, peak %.0f MB\n",

@@ -15,6 +15,7 @@
 // stored by owner index, so the output does not depend on the thread count.
 #pragma once
 
+#include "ref/factorization/adaptive_rank.h"
 #include "ref/factorization/factorization.h"
 #include "ref/resampling/decomposition.h"
 #include "ref/resampling/resampling.h"
@@ -27,21 +28,6 @@
 #include <vector>
 
 namespace lfm {
-
-// Adaptive rank (`--target-error E`, `--target-psnr P`, `--max-rank K`): every owner gets the
-// smallest rank k_o in [0, K] whose factors meet the target over its three channels together,
-// K = FactorOptions::rank being the most any owner may have:
-//  - rel_error: sqrt(sum_c error_c(k)^2 / sum_c norm_c^2) <= value (the relative Frobenius
-//    error of the owner's light field; an owner with a zero light field gets rank 0);
-//  - psnr: 10 log10(1 / mse(k)) >= value, mse(k) = sum_c error_c(k)^2 / (3 rows cols), the
-//    light field's values being in [0, 1] (an absolute target: dark owners need fewer terms).
-// kind none: every owner gets K (the fixed-rank pipeline).
-struct RankTarget {
-  enum class Kind : std::uint8_t { none, rel_error, psnr };
-  Kind kind = Kind::none;
-  double value = 0;
-  bool active() const { return kind != Kind::none; }
-};
 
 struct OwnerFactors {
   // The owner's rank k_o (<= LightFieldFactors::rank): surface and view have k_o columns.
@@ -65,6 +51,7 @@ struct LightFieldFactors {
   double rel_bound = -1;             // the same with the Eckart-Young errors (-1: not computed)
   int not_converged = 0;             // (owner, channel) factorizations that did not converge
   int fallbacks = 0;                 // ... that took a fallback (dense SVD for tiny matrices)
+  int capped = 0;                    // adaptive: owners at rank K that do not meet the target
   double flops = 0;
 };
 

@@ -5,6 +5,7 @@
 #include "ref/bundle/tiling.h"
 
 #include <algorithm>
+#include <map>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -104,55 +105,75 @@ BuiltList build(const Bundle& b, const CameraView& cam, RenderFault fault, bool 
       view_tex[k][s] = add(b.terms[k].view[s]);
     }
 
-  // Per slot: surface coordinates (the same for every term) and view coordinates.
+  // Per slot: surface and view coordinates in texels, normalized per pass by its term's atlas
+  // sizes (one size for every term at a fixed rank; adaptive terms are cut shorter, bundle.h).
   const Eigen::Vector3d C = cam.center();
-  const double Ws = b.surface_atlas_width, Hs = b.surface_atlas_height;
-  const double Wv = b.view_atlas_width, Hv = b.view_atlas_height, N = b.view_resolution;
-  std::vector<std::vector<TexCoord>> tc0(b.slots), tc1(b.slots);
+  const double N = b.view_resolution;
+  std::vector<std::vector<std::array<double, 2>>> texel0(b.slots), texel1(b.slots);
   for (int j = 0; j < b.slots; ++j) {
-    tc0[j].resize(static_cast<std::size_t>(nt) * 3);
-    tc1[j].resize(static_cast<std::size_t>(nt) * 3);
+    texel0[j].assign(static_cast<std::size_t>(nt) * 3, {0.5, 0.5});
+    texel1[j].assign(static_cast<std::size_t>(nt) * 3, {0.5, 0.5});
     for (int t = 0; t < nt; ++t) {
+      const int owner = b.slot_owner(t, j);
+      if (b.owner_rank(owner) == 0) continue;  // never drawn: no block, no tile
       const double S = b.triangle_size[t];
       double bx = b.surface_blocks[t][j][0], by = b.surface_blocks[t][j][1];
       if (fault == RenderFault::slot_rect_off_by_one && j == 0) bx += 1;
       const double corner[3][2] = {{0.5, 0.5}, {S - 0.5, 0.5}, {0.5, S - 0.5}};
       const auto& tri = b.mesh.triangles[t];
-      const int owner = b.slots == 3 ? tri[j] : t;
       const OwnerFrame& fr = b.frames[owner];
       const double tx = b.view_tiles[owner][0], ty = b.view_tiles[owner][1];
       for (int c = 0; c < 3; ++c) {
-        tc0[j][t * 3 + c] = {static_cast<float>((bx + corner[c][0]) / Ws),
-                             static_cast<float>((by + corner[c][1]) / Hs)};
+        texel0[j][t * 3 + c] = {bx + corner[c][0], by + corner[c][1]};
         const Eigen::Vector3d d = (C - b.mesh.vertices[tri[c]]).normalized();
         double x = d.dot(fr.x);
         const double y = d.dot(fr.y);
         if (fault == RenderFault::mirror_view_map) x = -x;
-        tc1[j][t * 3 + c] = {static_cast<float>((tx + 1 + (x + 1) * N / 2) / Wv),
-                             static_cast<float>((ty + 1 + (y + 1) * N / 2) / Hv)};
+        texel1[j][t * 3 + c] = {tx + 1 + (x + 1) * N / 2, ty + 1 + (y + 1) * N / 2};
       }
     }
   }
+  // Normalized coordinates of every triangle, made once per (slot, atlas size); a pass over a
+  // subset of the triangles takes its triangles' entries, in its order.
+  std::map<std::array<int, 3>, std::vector<TexCoord>> normalized;
+  auto coords = [&](const std::vector<std::vector<std::array<double, 2>>>& texel, int slot, int surface,
+                    std::array<int, 2> size, const std::vector<std::uint32_t>& tris) {
+    auto [it, fresh] = normalized.try_emplace({slot * 2 + surface, size[0], size[1]});
+    if (fresh) {
+      const double W = size[0], H = size[1];
+      it->second.resize(texel[slot].size());
+      for (std::size_t i = 0; i < texel[slot].size(); ++i)
+        it->second[i] = {static_cast<float>(texel[slot][i][0] / W), static_cast<float>(texel[slot][i][1] / H)};
+    }
+    if (tris.size() == static_cast<std::size_t>(nt)) return it->second;
+    std::vector<TexCoord> picked;
+    picked.reserve(tris.size() * 3);
+    for (std::uint32_t t : tris)
+      for (int c = 0; c < 3; ++c) picked.push_back(it->second[t * 3 + c]);
+    return picked;
+  };
   std::vector<std::uint32_t> all(nt);
   for (int t = 0; t < nt; ++t) all[t] = static_cast<std::uint32_t>(t);
 
   for (std::size_t pi = 0; pi < b.passes.size(); ++pi) {
     const BundlePass& bp = b.passes[pi];
     raster::Pass p;
-    p.triangles = all;
     if (bp.kind == BundlePass::Kind::depth) {
+      p.triangles = all;
       p.texture0 = 0;
       p.combine = raster::Combine::texture0;
       p.blend = raster::Blend::none;
       p.depth = raster::DepthMode::less_write;
       p.texcoord0.assign(static_cast<std::size_t>(nt) * 3, TexCoord{0.5f, 0.5f});
     } else {
+      const BundleTerm& term = b.terms[bp.term];
+      p.triangles = b.adaptive() ? pass_triangles(b, bp.term, bp.slot) : all;
       p.texture0 = surface_tex[bp.term][static_cast<int>(bp.surface_sign)];
       p.texture1 = view_tex[bp.term][static_cast<int>(bp.view_sign)];
-      p.texcoord0 = tc0[bp.slot];
-      p.texcoord1 = tc1[bp.slot];
+      p.texcoord0 = coords(texel0, bp.slot, 1, b.surface_size(bp.term), p.triangles);
+      p.texcoord1 = coords(texel1, bp.slot, 0, b.view_size(bp.term), p.triangles);
       p.combine = raster::Combine::modulate;
-      p.rgb_scale = b.terms[bp.term].rgb_scale;
+      p.rgb_scale = term.rgb_scale;
       p.blend = bp.blend;
       p.depth = raster::DepthMode::equal;
     }
@@ -421,18 +442,28 @@ Image render_float(const Bundle& bundle, const CameraView& camera, int threads) 
               "lfm process unless --no-float-atlases)");
   const BuiltList built = build(bundle, camera, RenderFault::none, false);
   const DrawList& L = built.list;
+  // Each triangle's entry in each pass, -1 where the pass does not draw it (an adaptive
+  // bundle's passes draw subsets, bundle.h).
+  std::vector<std::vector<std::int32_t>> entry(L.passes.size());
+  for (std::size_t pi = 1; pi < L.passes.size(); ++pi) {
+    entry[pi].assign(L.triangles.size(), -1);
+    for (std::size_t e = 0; e < L.passes[pi].triangles.size(); ++e)
+      entry[pi][L.passes[pi].triangles[e]] = static_cast<std::int32_t>(e);
+  }
   return shade_visible_pixels(L, bundle.background, threads, [&](int t, const double* l, float* out) {
     double acc[3] = {0, 0, 0};
     for (std::size_t pi = 1; pi < L.passes.size(); ++pi) {
       const raster::Pass& p = L.passes[pi];
+      const int e = entry[pi][t];
+      if (e < 0) continue;
       const Atlas* sa = built.atlas_of_texture[p.texture0];
       const Atlas* va = built.atlas_of_texture[p.texture1];
       double s0 = 0, t0 = 0, s1 = 0, t1 = 0;
       for (int k = 0; k < 3; ++k) {
-        s0 += l[k] * p.texcoord0[t * 3 + k].s;
-        t0 += l[k] * p.texcoord0[t * 3 + k].t;
-        s1 += l[k] * p.texcoord1[t * 3 + k].s;
-        t1 += l[k] * p.texcoord1[t * 3 + k].t;
+        s0 += l[k] * p.texcoord0[e * 3 + k].s;
+        t0 += l[k] * p.texcoord0[e * 3 + k].t;
+        s1 += l[k] * p.texcoord1[e * 3 + k].s;
+        t1 += l[k] * p.texcoord1[e * 3 + k].t;
       }
       const double sign = p.blend == raster::Blend::reverse_subtract ? -1 : 1;
       for (int c = 0; c < 3; ++c)

@@ -62,14 +62,16 @@ void double_matrix_positions(const Bundle& b, const CameraView& cam, raster::Dra
 // render.h's view-map coordinates with every operation in float.
 void float_view_coords(const Bundle& b, const CameraView& cam, raster::DrawList& L) {
   const Eigen::Vector3f C = cam.center().cast<float>();
-  const float Wv = static_cast<float>(b.view_atlas_width), Hv = static_cast<float>(b.view_atlas_height);
   const float N = static_cast<float>(b.view_resolution);
-  const int nt = static_cast<int>(b.mesh.triangles.size());
   for (std::size_t pi = 0; pi < b.passes.size(); ++pi) {
     const BundlePass& bp = b.passes[pi];
     if (bp.kind != BundlePass::Kind::term) continue;
+    // The term's own view atlas size (an adaptive bundle cuts later terms shorter).
+    const float Wv = static_cast<float>(b.view_size(bp.term)[0]);
+    const float Hv = static_cast<float>(b.view_size(bp.term)[1]);
     raster::Pass& p = L.passes[pi];
-    for (int t = 0; t < nt; ++t) {
+    for (std::size_t e = 0; e < p.triangles.size(); ++e) {
+      const int t = static_cast<int>(p.triangles[e]);
       const auto& tri = b.mesh.triangles[t];
       const int owner = b.slots == 3 ? tri[bp.slot] : t;
       const Eigen::Vector3f fx = b.frames[owner].x.cast<float>(), fy = b.frames[owner].y.cast<float>();
@@ -80,7 +82,7 @@ void float_view_coords(const Bundle& b, const CameraView& cam, raster::DrawList&
         const float dx = d.x() / len, dy = d.y() / len, dz = d.z() / len;
         const float x = dx * fx.x() + dy * fx.y() + dz * fx.z();
         const float y = dx * fy.x() + dy * fy.y() + dz * fy.z();
-        p.texcoord1[t * 3 + c] = {(tx + 1 + (x + 1) * N / 2) / Wv, (ty + 1 + (y + 1) * N / 2) / Hv};
+        p.texcoord1[e * 3 + c] = {(tx + 1 + (x + 1) * N / 2) / Wv, (ty + 1 + (y + 1) * N / 2) / Hv};
       }
     }
   }

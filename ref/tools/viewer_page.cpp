@@ -70,8 +70,22 @@ function depthRange(c) {
 // ---- Per-frame vertex data: clip positions and texture coordinates, in double, each rounded
 // once to float (Float32Array) as the reference's draw list does.
 const tris = B.mesh.triangles, verts = B.mesh.vertices, nt = tris.length;
-const Ws = B.surface_maps.atlas[0], Hs = B.surface_maps.atlas[1];
-const Wv = B.view_maps.atlas[0], Hv = B.view_maps.atlas[1], N = B.view_maps.resolution;
+const N = B.view_maps.resolution;
+// Adaptive rank (bundle version 2): owner o has B.owners.ranks[o] terms, and term k's atlases
+// have their own sizes; a fixed-rank bundle gives every owner B.rank and every term the
+// bundle's atlas sizes.
+const rankOf = o => B.owners.ranks ? B.owners.ranks[o] : B.rank;
+const atlasSize = (k, kind) => B.terms[k][kind + "_atlas"] || B[kind + "_maps"].atlas;
+const ownerOf = (t, j) => B.slots === 3 ? tris[t][j] : t;
+// The triangles of each draw: set 0 the depth pre-pass (every triangle), set 1 + k * slots + j
+// term k's passes of slot j (the triangles whose slot-j owner has term k), ascending.
+const drawSets = [Array.from({length: nt}, (_, t) => t)];
+for (let k = 0; k < B.rank; ++k)
+  for (let j = 0; j < B.slots; ++j) {
+    const list = [];
+    for (let t = 0; t < nt; ++t) if (rankOf(ownerOf(t, j)) > k) list.push(t);
+    drawSets.push(list);
+  }
 function frameData(c) {
   const [n, f] = depthRange(c);
   const W = c.width, H = c.height;
@@ -81,24 +95,25 @@ function frameData(c) {
             Z - (2 / H) * (c.fy * Y + (c.cy + 0.5) * Z),
             ((f + n) * Z - 2 * f * n) / (f - n), Z];
   });
-  const pos = new Float32Array(nt * 12);
-  for (let t = 0; t < nt; ++t)
-    for (let k = 0; k < 3; ++k) pos.set(clip[tris[t][k]], (t * 3 + k) * 4);
   const C = centreOf(c);
-  const uv0 = [], uv1 = [];
-  for (let j = 0; j < B.slots; ++j) {
-    const s0 = new Float32Array(nt * 6), s1 = new Float32Array(nt * 6);
-    for (let t = 0; t < nt; ++t) {
+  return drawSets.map((list, set) => {
+    const k = set === 0 ? -1 : Math.floor((set - 1) / B.slots), j = set === 0 ? 0 : (set - 1) % B.slots;
+    const pos = new Float32Array(list.length * 12), s0 = new Float32Array(list.length * 6),
+          s1 = new Float32Array(list.length * 6);
+    const [Ws, Hs] = k < 0 ? [1, 1] : atlasSize(k, "surface"), [Wv, Hv] = k < 0 ? [1, 1] : atlasSize(k, "view");
+    list.forEach((t, e) => {
+      for (let q = 0; q < 3; ++q) pos.set(clip[tris[t][q]], (e * 3 + q) * 4);
+      if (k < 0) return;  // the depth pre-pass samples nothing
       const S = B.surface_maps.triangle_size[t];
       const bx = B.surface_maps.blocks[t][j][0], by = B.surface_maps.blocks[t][j][1];
       const corner = [[0.5, 0.5], [S - 0.5, 0.5], [0.5, S - 0.5]];
-      const owner = B.slots === 3 ? tris[t][j] : t;
+      const owner = ownerOf(t, j);
       const F = B.owners.frames[owner], tile = B.view_maps.tiles[owner];
-      for (let k = 0; k < 3; ++k) {
-        const i = (t * 3 + k) * 2;
-        s0[i] = (bx + corner[k][0]) / Ws;
-        s0[i + 1] = (by + corner[k][1]) / Hs;
-        const P = verts[tris[t][k]];
+      for (let q = 0; q < 3; ++q) {
+        const i = (e * 3 + q) * 2;
+        s0[i] = (bx + corner[q][0]) / Ws;
+        s0[i + 1] = (by + corner[q][1]) / Hs;
+        const P = verts[tris[t][q]];
         const dx = C[0] - P[0], dy = C[1] - P[1], dz = C[2] - P[2];
         const len = Math.sqrt(dx * dx + dy * dy + dz * dz);
         const d = [dx / len, dy / len, dz / len];
@@ -108,11 +123,9 @@ function frameData(c) {
         s1[i] = (tile[0] + 1 + (x + 1) * N / 2) / Wv;
         s1[i + 1] = (tile[1] + 1 + (y + 1) * N / 2) / Hv;
       }
-    }
-    uv0.push(s0);
-    uv1.push(s1);
-  }
-  return {pos, uv0, uv1};
+    });
+    return {pos, uv0: s0, uv1: s1, count: list.length * 3};
+  });
 }
 
 // ---- WebGL2
@@ -217,20 +230,20 @@ function upload(data) {
     return {b, size, index};
   };
   if (buffers) for (const v of buffers.vaos) gl.deleteVertexArray(v);
-  const pos = mk(data.pos, 4, 0);
-  const vaos = [];
-  for (let j = 0; j < B.slots; ++j) {
+  const vaos = [], counts = [];
+  for (const set of data) {
     const vao = gl.createVertexArray();
     gl.bindVertexArray(vao);
-    for (const a of [pos, mk(data.uv0[j], 2, 1), mk(data.uv1[j], 2, 2)]) {
+    for (const a of [mk(set.pos, 4, 0), mk(set.uv0, 2, 1), mk(set.uv1, 2, 2)]) {
       gl.bindBuffer(gl.ARRAY_BUFFER, a.b);
       gl.enableVertexAttribArray(a.index);
       gl.vertexAttribPointer(a.index, a.size, gl.FLOAT, false, 0, 0);
     }
     vaos.push(vao);
+    counts.push(set.count);
   }
   gl.bindVertexArray(null);
-  buffers = {vaos};
+  buffers = {vaos, counts};
 }
 function draw(c) {
   const W = c.width, H = c.height;
@@ -257,6 +270,7 @@ function draw(c) {
       gl.depthMask(true);
       gl.uniform1i(loc.mode, 0);
       gl.bindVertexArray(buffers.vaos[0]);
+      gl.drawArrays(gl.TRIANGLES, 0, buffers.counts[0]);
     } else {
       const term = B.terms[p.term];
       if (VARIANT === "drop-subtract" && p.blend !== "add") continue;
@@ -271,9 +285,10 @@ function draw(c) {
       gl.bindTexture(gl.TEXTURE_2D, textures[term.surface[p.surface]]);
       gl.activeTexture(gl.TEXTURE1);
       gl.bindTexture(gl.TEXTURE_2D, textures[term.view[p.view]]);
-      gl.bindVertexArray(buffers.vaos[p.slot]);
+      const set = 1 + p.term * B.slots + p.slot;
+      gl.bindVertexArray(buffers.vaos[set]);
+      gl.drawArrays(gl.TRIANGLES, 0, buffers.counts[set]);
     }
-    gl.drawArrays(gl.TRIANGLES, 0, nt * 3);
   }
   gl.bindVertexArray(null);
   gl.bindFramebuffer(gl.READ_FRAMEBUFFER, fbo);
