@@ -1,5 +1,7 @@
 #include "ref/tools/eval.h"
 
+#include "ref/tools/eval_targets.h"
+
 #include "raster/profile.h"
 #include "ref/pipeline/pipeline.h"
 #include "ref/render/render.h"
@@ -20,18 +22,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-ImageU8 to_u8(const Image& f) {
-  ImageU8 out;
-  out.width = f.width;
-  out.height = f.height;
-  out.channels = 3;
-  out.pixels.resize(static_cast<std::size_t>(f.width) * f.height * 3);
-  for (std::size_t i = 0; i < out.pixels.size(); ++i)
-    out.pixels[i] = static_cast<std::uint8_t>(
-        std::floor(std::clamp(static_cast<double>(f.pixels[i]), 0.0, 1.0) * 255.0 + 0.5));
-  return out;
-}
-
 // The bundle with its float atlases replaced by the values its bytes stand for (byte / 255):
 // render_float of it evaluates the quantized atlases without the framebuffer's rounding.
 Bundle dequantized(const Bundle& b) {
@@ -46,45 +36,8 @@ Bundle dequantized(const Bundle& b) {
   return q;
 }
 
-// One camera of the evaluation: what is compared with and which pixels count.
-struct Target {
-  std::string name;
-  CameraView view;
-  ImageU8 truth, like;               // as photographed / like-for-like (held-out); photo (captured)
-  std::vector<std::uint8_t> covered, centre;  // truth's hit counts: any sample / pixel centre
-  std::vector<std::int32_t> ours;    // our visible triangle per pixel (plan_coverage)
-  RegionMasks masks_truth, masks_like;
-};
-
-using Pooled = std::array<FrameScore, kRegionCount>;
-void pool(Pooled& into, const Pooled& s) {
-  for (int r = 0; r < kRegionCount; ++r) into[r].add(s[r]);
-}
-
-// Our coverage of each target (the same for every bundle of the mesh), the region masks and
-// the highlights over all targets of the list.
-void make_masks(std::vector<Target>& targets, const Bundle& b, int threads) {
-  for (Target& t : targets) {
-    t.ours = plan_coverage(b, t.view, threads).triangle;
-    t.masks_truth = region_masks(t.ours, t.covered, t.centre, t.view.width, t.view.height);
-    t.masks_like = region_masks(t.ours, t.centre, t.centre, t.view.width, t.view.height);
-  }
-  std::vector<RegionMasks> m_truth, m_like;
-  std::vector<const ImageU8*> luma_of;
-  for (Target& t : targets) {
-    m_truth.push_back(std::move(t.masks_truth));
-    m_like.push_back(std::move(t.masks_like));
-    luma_of.push_back(&t.like);
-  }
-  mark_highlights(m_like, luma_of);
-  // The same highlight pixels for the truth as photographed.
-  for (std::size_t k = 0; k < targets.size(); ++k) {
-    for (std::size_t i = 0; i < m_like[k].bits.size(); ++i)
-      if (m_like[k].bits[i] & 8) m_truth[k].bits[i] |= 8;
-    targets[k].masks_truth = std::move(m_truth[k]);
-    targets[k].masks_like = std::move(m_like[k]);
-  }
-}
+using Target = EvalTarget;
+using Pooled = PooledScores;
 
 // Seam statistics of one frame (eval.h): jumps between 4-adjacent covered pixels.
 void add_seams(const std::vector<std::int32_t>& triangle, const ImageU8& ours, const ImageU8& truth,
@@ -166,35 +119,10 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
 
     log("ground truth");
     const Scene scene = make_scene(c);
-    std::vector<Target> held, captured;
-    for (const CameraSpec& spec : c.render_cameras) {
-      Target t;
-      t.name = spec.name;
-      t.view = find_camera(c, lf.mesh, spec.name);
-      const EncodedImage sup = render_view(scene, t.view);
-      const EncodedImage pt = render_view(scene, t.view, PixelSampling::centre);
-      t.truth = sup.to_u8();
-      t.like = pt.to_u8();
-      t.covered = sup.coverage;
-      t.centre = pt.coverage;
-      held.push_back(std::move(t));
-      rep.cameras.push_back(spec.name);
-    }
-    const int nviews = static_cast<int>(in.calibration.views.size());
-    const int ncap = std::clamp(options.captured, 0, nviews);
-    for (int q = 0; q < ncap; ++q) {
-      const int idx = static_cast<int>((2LL * q + 1) * nviews / (2LL * ncap));
-      Target t;
-      t.view = in.calibration.views[idx];
-      t.name = fs::path(t.view.image).stem().string();
-      const Image photo = read_image((in.capture_dir / t.view.image).string());
-      t.truth = to_u8(photo);
-      t.like = t.truth;
-      t.covered = render_view(scene, t.view).coverage;
-      t.centre = render_view(scene, t.view, PixelSampling::centre).coverage;
-      captured.push_back(std::move(t));
-      rep.captured_cameras.push_back(captured.back().name);
-    }
+    std::vector<Target> held = held_out_targets(c, scene, lf.mesh);
+    for (const Target& t : held) rep.cameras.push_back(t.name);
+    std::vector<Target> captured = captured_targets(in, scene, options.captured);
+    for (const Target& t : captured) rep.captured_cameras.push_back(t.name);
     bool masks_made = false;
 
     auto run_one = [&](ResampledLightField& field, const std::string& method, int rank,
