@@ -18,6 +18,9 @@ namespace lfm {
 
 namespace {
 
+// Named x tics this long or longer are drawn slanted so that neighbours do not overlap.
+constexpr std::size_t kSlantedTicChars = 5;
+
 // Text as gnuplot reads it inside double quotes: printable ASCII only, no quote, backslash or
 // '@' (gnuplot's macro character), so no input can end the string or change the script.
 std::string clean_text(const std::string& s) {
@@ -64,7 +67,17 @@ ChartSeries& series_named(ChartPanel& panel, const std::string& name) {
   return panel.series.emplace_back(ChartSeries{name, {}});
 }
 
-std::string gnuplot_script(const Chart& chart, const std::filesystem::path& svg_path) {
+ChartSeriesLook& ChartStyle::look(std::size_t panel, const std::string& series) {
+  for (ChartSeriesLook& l : looks)
+    if (l.panel == panel && l.series == series) return l;
+  ChartSeriesLook l;
+  l.panel = panel;
+  l.series = series;
+  return looks.emplace_back(std::move(l));
+}
+
+std::string gnuplot_script(const Chart& chart, const std::filesystem::path& svg_path, ChartFormat format,
+                           const ChartStyle& style) {
   if (chart.panels.empty()) throw std::invalid_argument("chart '" + chart.title + "' has no panels");
   if (chart.panel_width < 100 || chart.panel_width > 4000 || chart.height < 100 || chart.height > 4000)
     throw std::invalid_argument("chart: panel size outside 100..4000 pixels");
@@ -87,8 +100,12 @@ std::string gnuplot_script(const Chart& chart, const std::filesystem::path& svg_
     }
     if (!any) throw std::invalid_argument("chart panel '" + panel.title + "' has no points");
   }
-  g << "set terminal svg size " << chart.panel_width * static_cast<int>(n) << "," << chart.height
-    << " dynamic font 'sans,11' background rgb 'white'\n";
+  if (format == ChartFormat::png)
+    g << "set terminal pngcairo size " << chart.panel_width * static_cast<int>(n) << "," << chart.height
+      << " font 'sans,10' background rgb 'white'\n";
+  else
+    g << "set terminal svg size " << chart.panel_width * static_cast<int>(n) << "," << chart.height
+      << " dynamic font 'sans,11' background rgb 'white'\n";
   g << "set output " << quoted_path(svg_path) << "\n";
   g << "set encoding utf8\nset grid\nset key outside right top vertical box\n";
   g << "set multiplot layout 1," << n << " title \"" << clean_text(chart.title) << "\"\n";
@@ -100,6 +117,28 @@ std::string gnuplot_script(const Chart& chart, const std::filesystem::path& svg_
     g << (panel.log_x ? "set logscale x\n" : "unset logscale x\n");
     g << (panel.log_y ? "set logscale y\n" : "unset logscale y\n");
     g << "set offsets graph 0.05, graph 0.12, graph 0.08, graph 0.08\n";
+    auto tics = [&](const char* axis) {
+      const std::vector<std::pair<double, std::string>>* found = nullptr;
+      for (const ChartAxisTics& at : style.tics)
+        if (at.panel == p && at.axis == axis[0]) found = &at.tics;
+      if (!found || found->empty()) {
+        g << "set " << axis << "tics autofreq norotate\n";
+        return;
+      }
+      const auto& t = *found;
+      g << "set " << axis << "tics (";
+      for (std::size_t i = 0; i < t.size(); ++i) {
+        if (!std::isfinite(t[i].first))
+          throw std::invalid_argument("chart panel '" + panel.title + "': a " + axis + " tic is not finite");
+        g << (i ? ", " : "") << '"' << clean_text(t[i].second) << "\" " << number(t[i].first);
+      }
+      // Long category names on x would collide: slanted (kSlantedTicChars or more characters).
+      bool long_names = false;
+      for (const auto& [v, text] : t) long_names = long_names || text.size() >= kSlantedTicChars;
+      g << ")" << (axis[0] == 'x' && long_names ? " rotate by -40" : " norotate") << "\n";
+    };
+    tics("x");
+    tics("y");
     g << "plot ";
     bool first = true;
     for (std::size_t s = 0; s < panel.series.size(); ++s) {
@@ -107,8 +146,20 @@ std::string gnuplot_script(const Chart& chart, const std::filesystem::path& svg_
       if (!first) g << ", \\\n     ";
       first = false;
       const std::string block = "$p" + std::to_string(p) + "s" + std::to_string(s);
-      g << block << " using 1:2 with linespoints linestyle " << s + 1 << " pointsize 1.2 title \""
-        << clean_text(panel.series[s].name) << "\", " << block
+      const ChartSeries& se = panel.series[s];
+      ChartSeriesLook look;
+      for (const ChartSeriesLook& l : style.looks)
+        if (l.panel == p && l.series == se.name) look = l;
+      if (!(look.point_size > 0 && look.point_size < 100))
+        throw std::invalid_argument("chart panel '" + panel.title + "', series '" + se.name +
+                                    "': point size outside (0, 100)");
+      const char* with = look.style == ChartSeriesLook::Style::points ? "points"
+                         : look.style == ChartSeriesLook::Style::lines ? "lines" : "linespoints";
+      g << block << " using 1:2 with " << with << " linestyle " << s + 1;
+      if (!look.color.empty()) g << " linecolor rgb \"" << clean_text(look.color) << "\"";
+      if (look.point_type > 0) g << " pointtype " << look.point_type;
+      if (look.style == ChartSeriesLook::Style::lines) g << " linewidth 2";
+      g << " pointsize " << number(look.point_size) << " title \"" << clean_text(se.name) << "\", " << block
         << " using 1:2:3 with labels offset char 1.2,0.6 left notitle";
     }
     g << "\n";
@@ -117,9 +168,11 @@ std::string gnuplot_script(const Chart& chart, const std::filesystem::path& svg_
   return g.str();
 }
 
-void write_chart_svg(const Chart& chart, const std::filesystem::path& svg_path) {
+namespace {
+void write_chart(const Chart& chart, const std::filesystem::path& svg_path, ChartFormat format,
+                 const ChartStyle& style) {
   const std::filesystem::path tmp_svg = temporary_path_for(svg_path);
-  const std::string script = gnuplot_script(chart, tmp_svg);
+  const std::string script = gnuplot_script(chart, tmp_svg, format, style);
   const std::filesystem::path tmp_script = temporary_path_for(svg_path.string() + ".gp");
   const std::filesystem::path tmp_log = temporary_path_for(svg_path.string() + ".log");
   auto cleanup = [&] {
@@ -162,6 +215,15 @@ void write_chart_svg(const Chart& chart, const std::filesystem::path& svg_path) 
   std::filesystem::remove(tmp_script, ec);
   std::filesystem::remove(tmp_log, ec);
   commit_temporary(tmp_svg, svg_path);
+}
+}  // namespace
+
+void write_chart_svg(const Chart& chart, const std::filesystem::path& svg_path, const ChartStyle& style) {
+  write_chart(chart, svg_path, ChartFormat::svg, style);
+}
+
+void write_chart_png(const Chart& chart, const std::filesystem::path& png_path, const ChartStyle& style) {
+  write_chart(chart, png_path, ChartFormat::png, style);
 }
 
 }  // namespace lfm
