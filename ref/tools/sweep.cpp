@@ -1,0 +1,318 @@
+#include "ref/tools/sweep.h"
+
+#include "raster/atomic_file.h"
+#include "raster/profile.h"
+#include "ref/base/progress.h"
+#include "ref/factorization/factor_options.h"
+#include "ref/pipeline/pipeline.h"
+#include "ref/render/frame_stats.h"
+#include "ref/render/render.h"
+#include "ref/resampling/view_resampling.h"
+#include "ref/scene/case.h"
+#include "ref/tools/eval_targets.h"
+#include "ref/tools/stability.h"
+
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <map>
+#include <optional>
+#include <set>
+#include <stdexcept>
+
+namespace lfm {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// The profile every frame of the sweep is drawn (and timed) with.
+constexpr const char* kSweepProfile = "exact";
+
+// One (N, sizes) group of the grid and its settings, in grid order.
+struct Group {
+  int view_resolution = 0;
+  std::vector<int> sizes;
+  std::vector<SweepSetting> settings;
+};
+
+std::vector<Group> grid(const SweepOptions& o, const std::vector<int>& default_sizes) {
+  if (o.methods.empty()) throw std::invalid_argument("--methods: no method given");
+  if (o.ranks.empty() && o.target_errors.empty() && o.target_psnrs.empty())
+    throw std::invalid_argument("--ranks: no rank and no target given");
+  if (o.view_resolutions.empty()) throw std::invalid_argument("--view-res: no resolution given");
+  for (const std::string& m : o.methods) {
+    try {
+      factor::parse_method(m);
+    } catch (const std::exception& e) {
+      throw std::invalid_argument("--methods: " + std::string(e.what()));
+    }
+  }
+  for (int k : o.ranks)
+    if (k < 1 || k > 16) throw std::invalid_argument("--ranks: " + std::to_string(k) + " is outside 1..16");
+  if (o.max_rank < 1 || o.max_rank > 16)
+    throw std::invalid_argument("--max-rank: " + std::to_string(o.max_rank) + " is outside 1..16");
+  for (double e : o.target_errors)
+    if (!(e > 0 && e < 1)) throw std::invalid_argument("--target-errors: each must lie in (0, 1)");
+  for (double p : o.target_psnrs)
+    if (!(p > 0 && p < 200)) throw std::invalid_argument("--target-psnrs: each must lie in (0, 200) dB");
+  std::vector<Group> out;
+  for (int n : o.view_resolutions) {
+    try {
+      check_view_resolution(n);
+    } catch (const std::exception& e) {
+      throw std::invalid_argument("--view-res: " + std::string(e.what()));
+    }
+    for (const std::vector<int>& set : o.size_sets) {
+      Group g;
+      g.view_resolution = n;
+      g.sizes = set.empty() ? default_sizes : set;
+      try {
+        check_size_classes(g.sizes);
+      } catch (const std::exception& e) {
+        throw std::invalid_argument("--sizes: " + std::string(e.what()));
+      }
+      for (const std::string& m : o.methods) {
+        auto add = [&](const std::string& target, double value, int rank) {
+          SweepSetting s;
+          s.method = m;
+          s.target = target;
+          s.target_value = value;
+          s.rank = rank;
+          s.view_resolution = n;
+          s.sizes = g.sizes;
+          g.settings.push_back(s);
+        };
+        for (int k : o.ranks) add("fixed", 0, k);
+        for (double e : o.target_errors) add("rel_error", e, o.max_rank);
+        for (double p : o.target_psnrs) add("psnr", p, o.max_rank);
+      }
+      out.push_back(std::move(g));
+    }
+  }
+  std::set<std::string> seen;
+  for (const Group& g : out)
+    for (const SweepSetting& s : g.settings)
+      if (!seen.insert(s.key()).second)
+        throw std::invalid_argument("the grid lists setting " + s.key() + " twice (--ranks, --view-res, --sizes)");
+  return out;
+}
+
+// Bytes of the bundle folder by kind (bundle.h's file names).
+void measure_bundle(const fs::path& dir, SweepRow& row) {
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    const long long n = static_cast<long long>(e.file_size());
+    const std::string name = e.path().filename().string();
+    row.bundle_bytes += n;
+    if (name == "manifest.json") row.manifest_bytes += n;
+    else if (name.rfind("surface_", 0) == 0) row.surface_bytes += n;
+    else if (name.rfind("view_", 0) == 0) row.view_bytes += n;
+  }
+}
+
+// A folder name for a setting (its key with the separators replaced).
+std::string folder_name(const SweepSetting& s) {
+  std::string k = s.key();
+  for (char& c : k)
+    if (c == '/' || c == '<' || c == '=') c = '_';
+  return k;
+}
+
+// Fills every non-svd fixed row's bound from the svd row of the same rank, N and sizes.
+void share_bounds(std::vector<SweepRow>& rows) {
+  std::map<std::string, double> svd;
+  auto slot = [](const SweepRow& r) {
+    SweepSetting s = r.setting;
+    s.method = "svd";
+    return s.key();
+  };
+  for (const SweepRow& r : rows)
+    if (r.setting.method == "svd" && r.setting.target == "fixed" && r.ey_bound >= 0) svd[r.setting.key()] = r.ey_bound;
+  for (SweepRow& r : rows) {
+    if (r.setting.method == "svd" || r.setting.target != "fixed" || r.ey_bound >= 0) continue;
+    const auto it = svd.find(slot(r));
+    if (it == svd.end()) continue;
+    r.ey_bound = it->second;
+    r.bound_source = "svd row";
+  }
+}
+
+}  // namespace
+
+void check_sweep_options(const SweepOptions& options) {
+  grid(options, ProcessOptions{}.resample.sizes);
+}
+
+SweepResult run_sweep(const std::string& case_file, const SweepOptions& options, const fs::path& out) {
+  const Clock::time_point t_start = Clock::now();
+  const int threads = std::max(1, options.threads);
+  const ProcessOptions defaults;
+  const std::vector<Group> groups = grid(options, defaults.resample.sizes);
+  const Case c = read_case(case_file);
+  if (c.render_cameras.empty())
+    throw std::runtime_error(case_file + ": render_cameras is empty: sweep scores held-out views, "
+                             "add at least one render camera to the case");
+  fs::create_directories(out);
+  const fs::path csv = out / "sweep.csv";
+
+  // Rows kept from an earlier (interrupted) run, by key.
+  std::map<std::string, SweepRow> kept;
+  std::vector<std::string> kept_order;
+  if (fs::exists(csv))
+    for (SweepRow& r : read_sweep_csv(csv)) {
+      const std::string k = r.setting.key();
+      if (kept.emplace(k, std::move(r)).second) kept_order.push_back(k);
+    }
+
+  SweepResult res;
+  res.case_name = c.name;
+  std::map<std::string, SweepRow> done;  // this run's rows, by key
+  auto assemble = [&] {
+    std::vector<SweepRow> rows;
+    std::set<std::string> in_grid;
+    for (const Group& g : groups)
+      for (const SweepSetting& s : g.settings) {
+        const std::string k = s.key();
+        in_grid.insert(k);
+        if (const auto it = done.find(k); it != done.end()) rows.push_back(it->second);
+        else if (const auto jt = kept.find(k); jt != kept.end()) rows.push_back(jt->second);
+      }
+    for (const std::string& k : kept_order)
+      if (!in_grid.count(k)) rows.push_back(kept.at(k));
+    share_bounds(rows);
+    return rows;
+  };
+  auto write_files = [&] {
+    res.rows = assemble();
+    res.seconds = seconds_since(t_start);
+    write_file_atomic(csv, sweep_csv(res.rows));
+    write_file_atomic(out / "sweep.json", sweep_json(res).dump(1) + "\n");
+  };
+
+  long missing = 0;
+  for (const Group& g : groups)
+    for (const SweepSetting& s : g.settings) {
+      if (kept.count(s.key())) ++res.reused;
+      else ++missing;
+    }
+
+  if (options.stability && !fs::exists(out / "stability.json")) {
+    factor::StabilityOptions so;
+    write_file_atomic(out / "stability.json", factor::stability_json(factor::run_stability(so)).dump(1) + "\n");
+  }
+
+  if (missing > 0) {
+    const fs::path scratch = out / ("scratch." + std::to_string(::getpid()));
+    try {
+      Progress progress("sweep", missing, "settings", options.progress);
+      StageTimes capture_times;
+      const PipelineInput in = capture_case(c, scratch / "capture", threads, false, &capture_times);
+      const Scene scene = make_scene(c);
+      std::vector<EvalTarget> held = held_out_targets(c, scene, in.mesh);
+      std::vector<EvalTarget> captured = captured_targets(in, scene, options.captured);
+      for (const EvalTarget& t : held) res.cameras.push_back(t.name);
+      for (const EvalTarget& t : captured) res.captured_cameras.push_back(t.name);
+      const raster::Profile profile = raster::parse_profile(kSweepProfile);
+      bool masks_made = false;
+
+      for (const Group& g : groups) {
+        bool any = false;
+        for (const SweepSetting& s : g.settings) any = any || !kept.count(s.key());
+        if (!any) continue;
+        ProcessOptions po;
+        po.resample.threads = threads;
+        po.resample.view_resolution = g.view_resolution;
+        po.resample.sizes = g.sizes;
+        po.float_atlases = false;  // the bundle's bytes are its 8-bit atlases and manifest
+        StageTimes rt;
+        ResampledLightField lf = resample_input(in, po.resample, &rt);
+        for (const SweepSetting& s : g.settings) {
+          if (kept.count(s.key())) continue;
+          ProcessOptions o = po;
+          o.factor.method = factor::parse_method(s.method);
+          o.factor.rank = s.rank;
+          if (s.target == "rel_error") o.rank_target = {RankTarget::Kind::rel_error, s.target_value};
+          if (s.target == "psnr") o.rank_target = {RankTarget::Kind::psnr, s.target_value};
+          StageTimes t;
+          LightFieldFactors factors;
+          const Bundle b = bundle_light_field(lf, in, o, &t, &factors);
+          SweepRow row;
+          row.setting = s;
+          row.capture_s = capture_times.capture_s + capture_times.load_s;
+          row.visibility_s = rt.visibility_s;
+          row.resample_s = rt.resample_s;
+          row.factor_s = t.factor_s;
+          row.tile_s = t.tile_s;
+          row.rel_error = factors.rel_error;
+          row.fallbacks = factors.fallbacks;
+          row.not_converged = factors.not_converged;
+          double rank_sum = 0;
+          for (const OwnerFactors& of : factors.owners) rank_sum += of.rank;
+          row.mean_rank = factors.owners.empty() ? 0 : rank_sum / static_cast<double>(factors.owners.size());
+          if (s.method == "svd" && s.target == "fixed") {
+            // The float factors' sigma_k carry float rounding, so norm^2 - sum sigma_k^2 is good to
+            // about 1e-4 of the norm; the svd's own error is an upper bound of the true one.
+            row.ey_bound = std::min(sweep_bound_from_svd(factors), factors.rel_error);
+            row.bound_source = "svd factors";
+          }
+          // The bundle, written for its bytes.
+          const fs::path dir = options.keep_bundles ? out / "bundles" / folder_name(s) : scratch / "bundle";
+          const Clock::time_point tw = Clock::now();
+          write_bundle(b, dir, false, threads);
+          row.write_s = seconds_since(tw);
+          measure_bundle(dir, row);
+          if (!options.keep_bundles) fs::remove_all(dir);
+
+          if (!masks_made) {
+            make_masks(held, b, threads);
+            make_masks(captured, b, threads);
+            masks_made = true;
+          }
+          row.term_passes = term_pass_count(b);
+          PooledScores like{}, cap{};
+          double frame_s = 0, fragments = 0;
+          for (const EvalTarget& tr : held) {
+            const Clock::time_point tf = Clock::now();
+            const ImageU8 ours = render_frame(b, tr.view, profile, RenderFault::none, threads);
+            frame_s += seconds_since(tf);
+            pool(like, score_regions(tr.like, ours, tr.masks_like));
+            fragments += static_cast<double>(frame_stats(build_draw_list(b, tr.view), tr.ours).fragments);
+          }
+          for (const EvalTarget& tr : captured)
+            pool(cap, score_regions(tr.truth, render_frame(b, tr.view, profile, RenderFault::none, threads),
+                                    tr.masks_truth));
+          const double nheld = static_cast<double>(held.size());
+          row.frame_ms = 1000.0 * frame_s / nheld;
+          row.fragments_per_frame = fragments / nheld;
+          const RegionPsnr p = region_psnr(like);
+          row.psnr_all = p[Region::all];
+          row.psnr_interior = p[Region::interior];
+          row.psnr_band = p[Region::band];
+          row.psnr_highlights = p[Region::highlights];
+          row.psnr_captured = captured.empty() ? 0 : region_psnr(cap)[Region::all];
+          done[s.key()] = row;
+          ++res.computed;
+          write_files();
+          progress.add(1);
+        }
+      }
+    } catch (...) {
+      std::error_code ec;
+      fs::remove_all(scratch, ec);
+      throw;
+    }
+    fs::remove_all(scratch);
+  }
+  write_files();
+  return res;
+}
+
+}  // namespace lfm
