@@ -102,10 +102,10 @@ std::string gnuplot_script(const Chart& chart, const std::filesystem::path& svg_
   }
   if (format == ChartFormat::png)
     g << "set terminal pngcairo size " << chart.panel_width * static_cast<int>(n) << "," << chart.height
-      << " font 'sans,10' background rgb 'white'\n";
+      << " noenhanced font 'sans,10' background rgb 'white'\n";
   else
     g << "set terminal svg size " << chart.panel_width * static_cast<int>(n) << "," << chart.height
-      << " dynamic font 'sans,11' background rgb 'white'\n";
+      << " dynamic noenhanced font 'sans,11' background rgb 'white'\n";
   g << "set output " << quoted_path(svg_path) << "\n";
   g << "set encoding utf8\nset grid\nset key outside right top vertical box\n";
   g << "set multiplot layout 1," << n << " title \"" << clean_text(chart.title) << "\"\n";

@@ -1,0 +1,258 @@
+// lfm sweep on the cube (ref/tools/sweep.h): the rows, the resume (nothing recomputed, a
+// deleted row recomputed to the same values), CSV and JSON agreeing; fragments per frame
+// (ref/render/frame_stats.h); the Pareto front and knee; and `lfm chart`'s files being real
+// charts (ref/tools/sweep_chart.h: PNGs of the stated size with many colours, SVGs naming
+// every series).
+#include "ref/base/files.h"
+#include "ref/base/image_io.h"
+#include "ref/render/frame_stats.h"
+#include "ref/tools/sweep.h"
+#include "ref/tools/sweep_chart.h"
+#include "temp_dir.h"
+
+#include <doctest/doctest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <set>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kCube = std::string(LFM_SOURCE_DIR) + "/cases/cube.json";
+
+lfm::SweepOptions cube_options() {
+  lfm::SweepOptions o;
+  o.methods = {"svd", "power"};
+  o.ranks = {1, 2};
+  o.view_resolutions = {8};
+  o.threads = 2;
+  o.stability = false;
+  o.captured = 2;
+  return o;
+}
+
+std::vector<std::string> lines_of(const std::string& s) {
+  std::vector<std::string> out;
+  std::istringstream in(s);
+  for (std::string l; std::getline(in, l);) out.push_back(l);
+  return out;
+}
+
+// The CSV with the time columns blanked: what must not change between runs.
+std::string without_times(const std::string& csv) {
+  const std::vector<std::string> cols = lfm::sweep_columns();
+  std::set<std::size_t> time;
+  for (const std::string& t : lfm::sweep_time_columns())
+    for (std::size_t i = 0; i < cols.size(); ++i)
+      if (cols[i] == t) time.insert(i);
+  std::string out;
+  for (const std::string& line : lines_of(csv)) {
+    std::istringstream in(line);
+    std::size_t i = 0;
+    for (std::string f; std::getline(in, f, ','); ++i) out += (time.count(i) ? std::string("T") : f) + ",";
+    out += "\n";
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("sweep on the cube: rows, resume, CSV and JSON agree") {
+  TempDir dir("sweep");
+  const lfm::SweepOptions o = cube_options();
+  const lfm::SweepResult r = lfm::run_sweep(kCube, o, dir.path);
+  REQUIRE(r.rows.size() == 4);
+  CHECK(r.computed == 4);
+  CHECK(r.reused == 0);
+  const std::vector<std::string> keys = {"svd/fixed/0/1/8/", "svd/fixed/0/2/8/", "power/fixed/0/1/8/",
+                                         "power/fixed/0/2/8/"};
+  for (std::size_t i = 0; i < r.rows.size(); ++i) {
+    const lfm::SweepRow& row = r.rows[i];
+    CHECK(row.setting.key().rfind(keys[i], 0) == 0);
+    CHECK(row.bundle_bytes == row.surface_bytes + row.view_bytes + row.manifest_bytes);
+    CHECK(row.surface_bytes > 0);
+    CHECK(row.view_bytes > 0);
+    CHECK(row.manifest_bytes > 0);
+    CHECK(row.term_passes > 0);
+    // Every covered pixel is drawn by every term pass of a fixed-rank bundle.
+    CHECK(row.fragments_per_frame > 0);
+    CHECK(row.frame_ms > 0);
+    CHECK(row.psnr_interior > 15);  // the cube's held-out view: eval_test.cpp measures 20-24 dB
+    CHECK(row.psnr_interior < 999);
+    CHECK(row.psnr_captured > 15);
+    CHECK(std::isfinite(row.psnr_highlights));
+    CHECK(row.rel_error > 0);
+    CHECK(row.mean_rank == doctest::Approx(row.setting.rank));
+    // The Eckart-Young bound holds (svd from its factors; power shares svd's): rel_error >= bound
+    // up to the float factors' rounding.
+    REQUIRE(row.ey_bound >= 0);
+    CHECK(row.ey_bound <= row.rel_error * (1 + 1e-4) + 1e-6);
+    CHECK(row.bound_source == (row.setting.method == "svd" ? "svd factors" : "svd row"));
+  }
+  // Higher rank, more passes and more fragments, and no worse.
+  CHECK(r.rows[1].term_passes > r.rows[0].term_passes);
+  CHECK(r.rows[1].fragments_per_frame > r.rows[0].fragments_per_frame);
+  CHECK(r.rows[1].rel_error < r.rows[0].rel_error);
+  // No scratch left behind, no bundles kept.
+  for (const auto& e : fs::directory_iterator(dir.path)) {
+    const std::string n = e.path().filename().string();
+    CHECK_MESSAGE((n == "sweep.csv" || n == "sweep.json"), n);
+  }
+
+  const std::string csv1 = slurp(dir.path / "sweep.csv");
+  // CSV and JSON agree, value by value.
+  const nlohmann::json j = nlohmann::json::parse(slurp(dir.path / "sweep.json"));
+  const std::vector<lfm::SweepRow> parsed = lfm::read_sweep_csv(dir.path / "sweep.csv");
+  REQUIRE(parsed.size() == j["rows"].size());
+  for (std::size_t i = 0; i < parsed.size(); ++i) CHECK(lfm::sweep_row_json(parsed[i]) == j["rows"][i]);
+  CHECK(j["columns"].size() == lfm::sweep_columns().size());
+  CHECK(j["pareto"]["bytes"]["front"].size() >= 1);
+
+  {  // a rerun computes nothing and writes the same file
+    const lfm::SweepResult again = lfm::run_sweep(kCube, o, dir.path);
+    CHECK(again.computed == 0);
+    CHECK(again.reused == 4);
+    CHECK(slurp(dir.path / "sweep.csv") == csv1);
+  }
+  {  // an interrupted sweep (its last row lost) computes that row again, the same
+    std::vector<std::string> lines = lines_of(csv1);
+    lines.pop_back();
+    std::string cut;
+    for (const std::string& l : lines) cut += l + "\n";
+    spit(dir.path / "sweep.csv", cut);
+    const lfm::SweepResult again = lfm::run_sweep(kCube, o, dir.path);
+    CHECK(again.computed == 1);
+    CHECK(again.reused == 3);
+    CHECK(without_times(slurp(dir.path / "sweep.csv")) == without_times(csv1));
+  }
+  {  // a larger grid keeps the rows it has
+    lfm::SweepOptions more = o;
+    more.ranks = {1, 2, 3};
+    more.methods = {"svd"};
+    const lfm::SweepResult again = lfm::run_sweep(kCube, more, dir.path);
+    CHECK(again.computed == 1);
+    CHECK(again.rows.size() == 5);  // svd K=1..3, then the power rows outside the grid
+  }
+  {  // a damaged file is refused, naming it
+    spit(dir.path / "sweep.csv", "method,rank\nsvd,1\n");
+    CHECK_THROWS_WITH(lfm::run_sweep(kCube, o, dir.path),
+                      doctest::Contains("sweep.csv: line 1: not a sweep.csv header"));
+  }
+}
+
+TEST_CASE("sweep options are checked, naming the option") {
+  lfm::SweepOptions o = cube_options();
+  o.view_resolutions = {7};
+  CHECK_THROWS_WITH(lfm::check_sweep_options(o), doctest::Contains("--view-res"));
+  o = cube_options();
+  o.methods = {"qr"};
+  CHECK_THROWS_WITH(lfm::check_sweep_options(o), doctest::Contains("--methods"));
+  o = cube_options();
+  o.ranks = {1, 1};
+  CHECK_THROWS_WITH(lfm::check_sweep_options(o), doctest::Contains("twice"));
+  o = cube_options();
+  o.target_errors = {1.5};
+  CHECK_THROWS_WITH(lfm::check_sweep_options(o), doctest::Contains("--target-errors"));
+}
+
+TEST_CASE("frame_stats counts each pass from its own triangle list") {
+  lfm::raster::DrawList L;
+  L.width = 4;
+  L.height = 1;
+  L.triangles = {{0, 1, 2}, {0, 1, 2}, {0, 1, 2}};
+  lfm::raster::Pass depth;
+  depth.depth = lfm::raster::DepthMode::less_write;
+  depth.triangles = {0, 1, 2};
+  lfm::raster::Pass all = depth, some = depth;
+  all.depth = some.depth = lfm::raster::DepthMode::equal;
+  some.triangles = {2};  // an adaptive-rank term drawn for triangle 2 only
+  L.passes = {depth, all, all, some};
+  const std::vector<std::int32_t> visible = {-1, 0, 2, 2};
+  const lfm::FrameStats s = lfm::frame_stats(L, visible);
+  CHECK(s.covered_pixels == 3);
+  CHECK(s.term_passes == 3);
+  CHECK(s.fragments == 3 + 3 + 2);
+  CHECK_THROWS_AS(lfm::frame_stats(L, {5}), std::invalid_argument);
+}
+
+namespace {
+lfm::SweepRow synthetic_row(const std::string& method, int rank, int n, long long bytes, double ms, double psnr) {
+  lfm::SweepRow r;
+  r.setting.method = method;
+  r.setting.rank = rank;
+  r.setting.view_resolution = n;
+  r.setting.sizes = {8, 16};
+  r.bundle_bytes = bytes;
+  r.surface_bytes = bytes;
+  r.frame_ms = ms;
+  r.psnr_interior = r.psnr_all = psnr;
+  return r;
+}
+std::vector<lfm::SweepRow> synthetic_rows() {
+  return {synthetic_row("svd", 1, 16, 1000, 1.0, 30), synthetic_row("svd", 2, 16, 2000, 2.0, 34),
+          synthetic_row("svd", 3, 16, 3000, 3.0, 35), synthetic_row("svd", 4, 16, 4000, 4.0, 35.5),
+          synthetic_row("nmf", 1, 16, 1500, 0.5, 29), synthetic_row("nmf", 2, 16, 2500, 2.5, 33)};
+}
+}  // namespace
+
+TEST_CASE("Pareto front and knee") {
+  const std::vector<lfm::SweepRow> rows = synthetic_rows();
+  const lfm::ParetoFront f = lfm::pareto_front(rows, lfm::SweepCost::bytes);
+  // nmf K=1 (1500 bytes, 29 dB) and nmf K=2 are beaten by svd K=1 and svd K=2.
+  REQUIRE(f.rows == std::vector<std::size_t>{0, 1, 2, 3});
+  // Mean slope (35.5 - 30) / 3000 = 1.83 dB per 1000 bytes; the steps gain 4, 1 and 0.5 per
+  // 1000: the third is the first below half the mean (0.92), so the knee is svd K=3.
+  CHECK(f.knee == 2);
+  const lfm::ParetoFront t = lfm::pareto_front(rows, lfm::SweepCost::frame_time);
+  CHECK(t.rows.front() == 4);  // nmf K=1 is the fastest
+}
+
+TEST_CASE("lfm chart writes real charts") {
+  TempDir dir("chart");
+  std::vector<lfm::SweepRow> rows = synthetic_rows();
+  lfm::SweepRow target = synthetic_row("svd", 4, 16, 2600, 2.2, 34.5);
+  target.setting.target = "rel_error";
+  target.setting.target_value = 0.02;
+  rows.push_back(target);
+  spit(dir.path / "sweep.csv", lfm::sweep_csv(rows));
+  const nlohmann::json stability = {
+      {"results",
+       {{{"family", "noise"}, {"case", "noise=0"}, {"method", "svd"}, {"solver", "fast"}, {"rank", 1}, {"status", "converges"}},
+        {{"family", "noise"}, {"case", "noise=0"}, {"method", "power"}, {"solver", ""}, {"rank", 1}, {"status", "not_converged"}},
+        {{"family", "zero"}, {"case", "zero_matrix"}, {"method", "nmf"}, {"solver", "mu"}, {"rank", 4}, {"status", "fails"}}}}};
+  spit(dir.path / "stability.json", stability.dump());
+  const lfm::ChartFiles f = lfm::write_sweep_charts(dir.path);
+  CHECK(f.files.size() == 10);  // five charts, SVG and PNG
+  for (const char* name : {"pareto_frame_time", "pareto_bytes", "psnr_rank", "adaptive", "stability"}) {
+    const fs::path png = dir.path / (std::string(name) + ".png");
+    REQUIRE(fs::exists(png));
+    const lfm::Image img = lfm::read_image(png.string());
+    const bool stab = std::string(name) == "stability";
+    CHECK(img.width == (stab ? 1300 : 900));
+    CHECK(img.height == (stab ? 640 : 600));
+    std::set<std::uint32_t> colours;
+    for (int y = 0; y < img.height; ++y)
+      for (int x = 0; x < img.width; ++x) {
+        std::uint32_t c = 0;
+        for (int ch = 0; ch < std::min(3, img.channels); ++ch)
+          c = c * 256 + static_cast<std::uint32_t>(std::lround(img.at(x, y, ch) * 255));
+        colours.insert(c);
+      }
+    CHECK_MESSAGE(colours.size() > 16, name, ": ", colours.size(), " colours");
+    const std::string svg = slurp(dir.path / (std::string(name) + ".svg"));
+    CHECK(svg.find("<svg") != std::string::npos);
+    if (std::string(name).rfind("pareto", 0) == 0)
+      for (const char* series : {"svd", "nmf", "Pareto front", "knee", "svd K=2 N=16"})
+        CHECK_MESSAGE(svg.find(series) != std::string::npos, name, " lacks ", series);
+    if (std::string(name) == "psnr_rank")
+      for (const char* series : {"svd N=16", "nmf N=16"}) CHECK(svg.find(series) != std::string::npos);
+    if (std::string(name) == "adaptive")
+      for (const char* series : {"svd fixed K N=16", "svd target N=16"}) CHECK(svg.find(series) != std::string::npos);
+    if (stab)
+      for (const char* series : {"converges", "not_converged", "fails", "zero: zero_matrix", "nmf/mu K=4"})
+        CHECK(svg.find(series) != std::string::npos);
+  }
+}
