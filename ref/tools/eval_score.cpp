@@ -1,5 +1,5 @@
-// lfm eval's scoring: the regions of a frame and PSNR per region (eval.h).
-#include "ref/tools/eval.h"
+// lfm eval's scoring: the regions of a frame and PSNR per region (eval_score.h).
+#include "ref/tools/eval_score.h"
 
 #include <algorithm>
 #include <cmath>

@@ -9,7 +9,7 @@
 #include "ref/bundle/bundle.h"
 #include "ref/pipeline/pipeline.h"
 #include "ref/scanner/capture.h"
-#include "ref/tools/eval.h"
+#include "ref/tools/eval_score.h"
 
 #include <array>
 #include <cstdint>

@@ -13,7 +13,11 @@
 #include "ref/tools/stability.h"
 
 #include <nlohmann/json.hpp>
+#include <signal.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
 
 #include <algorithm>
 #include <chrono>
@@ -207,6 +211,15 @@ SweepResult run_sweep(const std::string& case_file, const SweepOptions& options,
   if (options.stability && !fs::exists(out / "stability.json")) {
     factor::StabilityOptions so;
     write_file_atomic(out / "stability.json", factor::stability_json(factor::run_stability(so)).dump(1) + "\n");
+  }
+
+  // Scratch folders of sweeps that were interrupted (their process is gone): a signal handler
+  // cannot remove a folder (raster/atomic_file.h), the next run does.
+  for (const auto& e : fs::directory_iterator(out)) {
+    const std::string n = e.path().filename().string();
+    if (!e.is_directory() || n.rfind("scratch.", 0) != 0) continue;
+    const long pid = std::strtol(n.c_str() + 8, nullptr, 10);
+    if (pid > 0 && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) fs::remove_all(e.path());
   }
 
   if (missing > 0) {

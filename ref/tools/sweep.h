@@ -16,6 +16,7 @@
 #pragma once
 
 #include "ref/factorization/factor_light_field.h"
+#include "ref/tools/eval.h"
 
 #include <nlohmann/json_fwd.hpp>
 
@@ -78,7 +79,7 @@ struct SweepOptions {
   int max_rank = kSweepDefaultMaxRank;              // their largest rank
   std::vector<int> view_resolutions = {16};
   std::vector<std::vector<int>> size_sets = {{}};   // {} : the pipeline's default
-  int captured = 4;                                 // captured cameras (eval.h)
+  int captured = kDefaultCapturedCameras;           // captured cameras (eval.h)
   int threads = 1;
   bool progress = false;
   bool keep_bundles = false;  // DIR/bundles/<setting>/ instead of a scratch folder removed

@@ -28,6 +28,12 @@ int point_type_for(int view_resolution) {
   return view_resolution <= 8 ? kPointTypes[0] : view_resolution <= 16 ? kPointTypes[1] : kPointTypes[2];
 }
 
+// Filled marks per method in the Pareto charts, large enough to show under the front's line.
+constexpr double kMethodPointSize = 1.6;
+int method_point_type(const std::string& method) {
+  return method == "svd" ? kPointTypes[0] : method == "nmf" ? kPointTypes[1] : kPointTypes[2];
+}
+
 double bytes_mb(const SweepRow& r) { return static_cast<double>(r.bundle_bytes) / 1e6; }
 
 // One Pareto panel: every row as a point coloured by its method, the front joined and labelled.
@@ -47,6 +53,8 @@ ChartPanel pareto_panel(const std::vector<SweepRow>& rows, SweepCost cost, Chart
     ChartSeriesLook& l = st.look(0, s.name);
     l.style = Style::points;
     l.color = method_color(r.setting.method);
+    l.point_type = method_point_type(r.setting.method);
+    l.point_size = kMethodPointSize;
     s.points.push_back({x_of(r), r.psnr_interior, ""});
   }
   const ParetoFront f = pareto_front(rows, cost);
