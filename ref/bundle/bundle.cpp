@@ -568,6 +568,21 @@ const CameraView& bundle_camera(const Bundle& b, const std::string& name) {
                            "); use --look-at for any other view");
 }
 
+BundleBytes bundle_bytes(const fs::path& dir) {
+  BundleBytes n;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    const std::string name = e.path().filename().string();
+    const long long size = static_cast<long long>(e.file_size());
+    if (name == kBundleManifest) n.manifest += size;
+    else if (name.rfind("surface_", 0) == 0 && name.size() > 4 && name.substr(name.size() - 4) == ".png") n.surface += size;
+    else if (name.rfind("view_", 0) == 0 && name.size() > 4 && name.substr(name.size() - 4) == ".png") n.view += size;
+    else continue;
+    n.total += size;
+  }
+  return n;
+}
+
 std::vector<std::uint32_t> pass_triangles(const Bundle& b, int term, int slot) {
   std::vector<std::uint32_t> out;
   const int nt = static_cast<int>(b.mesh.triangles.size());

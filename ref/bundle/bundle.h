@@ -165,6 +165,13 @@ nlohmann::json bundle_summary_json(const Bundle& b);
 // The number of term passes of the plan (every pass but the depth pre-pass).
 int term_pass_count(const Bundle& b);
 
+// Bytes of a bundle folder on disk by kind (its PNG atlases and manifest; float/ and capture/
+// are not the bundle a renderer loads, so they are not counted).
+struct BundleBytes {
+  long long total = 0, surface = 0, view = 0, manifest = 0;
+};
+BundleBytes bundle_bytes(const std::filesystem::path& dir);
+
 // The triangles pass (term, slot) draws, ascending: those whose slot owner has a rank above
 // `term` (every triangle when the rank is fixed).
 std::vector<std::uint32_t> pass_triangles(const Bundle& b, int term, int slot);

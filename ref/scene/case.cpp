@@ -107,7 +107,7 @@ Case read_case(const std::string& path) {
     throw std::runtime_error(path + ": not valid JSON: " + e.what());
   }
   r.only_keys(j, "", {"name", "mesh", "background", "material", "rig", "render_cameras",
-                      "description"});
+                      "description", "modelling"});
   Case c;
   c.file = path;
   c.name = j.contains("name") ? r.string(j["name"], "name")
@@ -217,6 +217,16 @@ Case read_case(const std::string& path) {
       if (!names.insert(cs.name).second) r.fail(key + ".name", "duplicate name '" + cs.name + "'");
       c.render_cameras.push_back(cs);
     }
+  }
+  if (j.contains("modelling")) {
+    const json& m = j["modelling"];
+    if (!m.is_object()) r.fail("modelling", "expected an object");
+    r.only_keys(m, "modelling", {"target_psnr", "max_rank"});
+    if (!m.contains("target_psnr")) r.fail("modelling.target_psnr", "missing");
+    c.modelling.target_psnr = r.number(m["target_psnr"], "modelling.target_psnr");
+    if (!(c.modelling.target_psnr > 0 && c.modelling.target_psnr <= 200))
+      r.fail("modelling.target_psnr", "must be in (0, 200] dB");
+    if (m.contains("max_rank")) c.modelling.max_rank = r.integer(m["max_rank"], "modelling.max_rank", 1, 16);
   }
   return c;
 }

@@ -27,7 +27,10 @@
 //   "render_cameras": [                     optional: held-out views for `lfm truth`
 //     {"name": "...", "position": [..], "target": [..], "up": [..], "fov_deg": f,
 //      "width": w, "height": h}             target/up/fov/size default to the rig's
-//   ]
+//   ],
+//   "modelling": {"target_psnr": 30,        optional: golden images and the conformance kit
+//                 "max_rank": 3}            model this case with adaptive rank (lfm process
+//                                           --target-psnr P --max-rank M) instead of fixed K
 // }
 // Unknown keys are errors (a misspelt key would otherwise be silently ignored).
 #pragma once
@@ -64,6 +67,12 @@ struct RigSpec {
   std::vector<CameraSpec> cameras;  // layout list
 };
 
+// How `lfm golden` and `lfm conform export` model a case (target_psnr 0: fixed rank).
+struct CaseModelling {
+  double target_psnr = 0;
+  int max_rank = 0;  // 0: the golden rank
+};
+
 struct Case {
   std::string file;       // the case file as given
   std::string name;
@@ -72,6 +81,7 @@ struct Case {
   Material material;
   RigSpec rig;
   std::vector<CameraSpec> render_cameras;
+  CaseModelling modelling;
 };
 
 // Throws std::runtime_error naming the file and the key ("rig.count: expected ...").

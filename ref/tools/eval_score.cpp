@@ -9,8 +9,6 @@ namespace lfm {
 
 namespace {
 
-// A pooled PSNR of identical images is infinite; reported as this (JSON has no infinity).
-constexpr double kInfinitePsnr = 999;
 constexpr std::uint8_t kBit[kRegionCount] = {1, 2, 4, 8};
 
 }  // namespace

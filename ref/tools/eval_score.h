@@ -36,6 +36,8 @@ struct RegionPsnr {
   double operator[](Region r) const { return db[static_cast<int>(r)]; }
 };
 
+// A pooled PSNR of identical images is infinite; reported as this (JSON has no infinity).
+inline constexpr double kInfinitePsnr = 999;
 // PSNR from a sum of squared 8-bit differences over `samples` values (infinite -> 999).
 double psnr_from_sse(double sse, double samples);
 

@@ -1,5 +1,7 @@
 #include "ref/tools/golden.h"
 
+#include "ref/factorization/adaptive_rank.h"
+
 #include "raster/profile.h"
 #include "ref/base/files.h"
 #include "ref/base/image_io.h"
@@ -272,6 +274,12 @@ GoldenBundle process_golden_case(const GoldenCase& gc, const GoldenOptions& o) {
     RemoveOnExit capture{temporary_folder("capture-" + gc.name)};
     in.emplace(read_input(gc.file.string(), capture.path, po.resample.threads, po.resample.progress));
     lf.emplace(resample_input(*in, po.resample));
+  }
+  // A case may ask to be modelled with adaptive rank (case.h "modelling").
+  const CaseModelling& m = in->scene_case->modelling;
+  if (m.target_psnr > 0) {
+    po.rank_target = rank_target_psnr(m.target_psnr);
+    if (m.max_rank > 0) po.factor.rank = m.max_rank;
   }
   GoldenBundle g{bundle_light_field(*lf, *in, po, nullptr, nullptr, true), *in->scene_case, 0};
   g.process_s = since(t0);
