@@ -142,23 +142,33 @@ std::size_t spec_mismatches(const lfm::Kit& kit, const lfm::KitTest& test) {
   }
   double C[3];
   for (int i = 0; i < 3; ++i) C[i] = -(R[i] * t[0] + R[3 + i] * t[1] + R[6 + i] * t[2]);
-  const double Ws = m["surface_maps"]["atlas"][0], Hs = m["surface_maps"]["atlas"][1];
-  const double Wv = m["view_maps"]["atlas"][0], Hv = m["view_maps"]["atlas"][1], N = m["view_maps"]["resolution"];
+  const double N = m["view_maps"]["resolution"];
   const int slots = m["slots"];
   const json& tris = m["mesh"]["triangles"];
+  // Version 2 (adaptive rank): owner o has ranks[o] terms; term k's atlases have their own sizes.
+  const bool v2 = m["version"] == 2;
+  auto rank_of = [&](int o) { return v2 ? m["owners"]["ranks"][o].get<int>() : m["rank"].get<int>(); };
   for (std::size_t pi = 0; pi < m["passes"].size(); ++pi) {
     const json& pass = m["passes"][pi];
     if (pass["kind"] != "term") continue;
-    const int j = pass["slot"];
+    const int j = pass["slot"], k = pass["term"];
+    const json& term = m["terms"][k];
+    const json& sa = v2 ? term["surface_atlas"] : m["surface_maps"]["atlas"];
+    const json& va = v2 ? term["view_atlas"] : m["view_maps"]["atlas"];
+    const double Ws = sa[0], Hs = sa[1], Wv = va[0], Hv = va[1];
+    std::size_t e = 0;  // the triangle's entry in the pass
     for (std::size_t tr = 0; tr < tris.size(); ++tr) {
+      const int owner = slots == 3 ? tris[tr][j].get<int>() : static_cast<int>(tr);
+      if (rank_of(owner) <= k) continue;  // the pass does not draw it
+      if (L.passes[pi].triangles.at(e) != tr) ++bad;
+      const std::size_t at = e++;
       const double S = m["surface_maps"]["triangle_size"][tr];
       const double bx = m["surface_maps"]["blocks"][tr][j][0], by = m["surface_maps"]["blocks"][tr][j][1];
-      const int owner = slots == 3 ? tris[tr][j].get<int>() : static_cast<int>(tr);
       const json& fr = m["owners"]["frames"][owner];
       const double tx = m["view_maps"]["tiles"][owner][0], ty = m["view_maps"]["tiles"][owner][1];
       const double corner[3][2] = {{0.5, 0.5}, {S - 0.5, 0.5}, {0.5, S - 0.5}};
       for (int c = 0; c < 3; ++c) {
-        const lfm::raster::TexCoord a = L.passes[pi].texcoord0[tr * 3 + c], v = L.passes[pi].texcoord1[tr * 3 + c];
+        const lfm::raster::TexCoord a = L.passes[pi].texcoord0[at * 3 + c], v = L.passes[pi].texcoord1[at * 3 + c];
         same(a.s, (bx + corner[c][0]) / Ws);
         same(a.t, (by + corner[c][1]) / Hs);
         const auto& p = P[tris[tr][c].get<int>()];
@@ -171,6 +181,7 @@ std::size_t spec_mismatches(const lfm::Kit& kit, const lfm::KitTest& test) {
         same(v.t, (ty + 1 + (y + 1) * N / 2) / Hv);
       }
     }
+    if (e != L.passes[pi].triangles.size()) ++bad;
   }
   return bad;
 }

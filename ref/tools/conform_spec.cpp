@@ -191,13 +191,33 @@ are row-major, each row an axis or a row of R, unless said otherwise):
  "stats": {"factor_rel_error": .., "clamped_values": 0, "clamped_extrapolated": 0}}
 ```
 
+**Version 2 (adaptive rank)** adds, with `"version": 2`:
+
+```
+ "owners": {..., "ranks": [k_0, k_1, ...],             // owner o has terms 0 .. k_o - 1 (0 <= k_o <= rank)
+            "rank_target": "psnr=30"},
+ "view_maps": {..., "tiles": [[tx, ty] | null, ...]},  // null: an owner of rank 0
+ "surface_maps": {..., "blocks": [[[bx, by] | null, ...slots], ...]},   // null: its owner has rank 0
+ "terms": [{..., "surface_atlas": [Ws, Hs_k], "view_atlas": [Wv, Hv_k]}, ...],  // term k's own sizes
+ "passes": [..., {"kind": "term", ..., "triangles": n}, ...]   // how many triangles it draws
+```
+
+Pass (term k, slot j) draws the triangles whose slot-j owner has k_o > k, in mesh order, and
+no other; its texture coordinates divide by term k's atlas sizes (`surface_atlas`,
+`view_atlas`), not by `surface_maps.atlas` and `view_maps.atlas` (which are term 0's). Every
+other rule is version 1's. A version-1 bundle is a version-2 bundle whose owners all have
+rank `rank` and whose terms all have the bundle's atlas sizes.
+
 An owner is a vertex (vertex-centred: owner of slot j of triangle t is its corner vertex
 `triangles[t][j]`) or a triangle (triangle-centred: owner of slot 0 of t is t). A triangle's
 block in every surface atlas is the (S+2)×(S+2) texels from (bx−1, by−1) to (bx+S, by+S).
 Atlas texel (x, y) is pixel (x, y) of the PNG counting rows from the top of the file. The
 kit's meshes have 3 (`single-triangle`) to 1,839 (`bunny`) vertices; every case has 30 term
-passes (15 add, 15 reverse-subtract) after the depth pass; the bunny's term 0 has RGB_SCALE
-2, every other term 1; `cube-grey` has the background (63, 89, 124), every other case black.
+passes (15 add, 15 reverse-subtract) after the depth pass; `cube-adaptive` is the cube as a
+version-2 bundle (case key `modelling`: vertex ranks 1 to 3 for a 45 dB light field), whose
+passes draw 1 to 12 triangles each, 136 in all against the cube's 360; the bunny's term 0 has
+RGB_SCALE 2, every other term 1; `cube-grey` has the background (63, 89, 124), every other
+case black.
 
 ### The cameras (`KIT/cases/CASE/cameras.json`)
 
@@ -222,6 +242,9 @@ rounded to 4 digits; skew 0 everywhere; the files hold every digit):
 | `cube/corner` | render | 64×64 | 87.9193 | (31.5, 31.5) | (5, 4, 3) | (-0.7071, -0.5657, -0.4243) | (-0.4851, 0.8246, -0.291) | 40° | 5.32027 | 8.85581 |
 | `cube/view_0000` | rig | 64×64 | 87.9193 | (31.5, 31.5) | (2.285, 7.667, 0) | (-0.2857, -0.9583, 0) | (-0.9583, 0.2857, 0) | 40° | 6.68845 | 9.33643 |
 | `cube/view_0012` | rig | 64×64 | 87.9193 | (31.5, 31.5) | (-6.916, -0.3333, 4.008) | (0.8645, 0.04167, -0.501) | (-0.03605, 0.9991, 0.02089) | 40° | 6.52697 | 9.50117 |
+| `cube-adaptive/corner` | render | 64×64 | 87.9193 | (31.5, 31.5) | (5, 4, 3) | (-0.7071, -0.5657, -0.4243) | (-0.4851, 0.8246, -0.291) | 40° | 5.32027 | 8.85581 |
+| `cube-adaptive/view_0000` | rig | 64×64 | 87.9193 | (31.5, 31.5) | (2.285, 7.667, 0) | (-0.2857, -0.9583, 0) | (-0.9583, 0.2857, 0) | 40° | 6.68845 | 9.33643 |
+| `cube-adaptive/view_0012` | rig | 64×64 | 87.9193 | (31.5, 31.5) | (-6.916, -0.3333, 4.008) | (0.8645, 0.04167, -0.501) | (-0.03605, 0.9991, 0.02089) | 40° | 6.52697 | 9.50117 |
 | `cube-grey/corner` | render | 64×64 | 87.9193 | (31.5, 31.5) | (5, 4, 3) | (-0.7071, -0.5657, -0.4243) | (-0.4851, 0.8246, -0.291) | 40° | 5.32027 | 8.85581 |
 | `cube-grey/view_0000` | rig | 64×64 | 87.9193 | (31.5, 31.5) | (2.285, 7.667, 0) | (-0.2857, -0.9583, 0) | (-0.9583, 0.2857, 0) | 40° | 6.68845 | 9.33643 |
 | `cube-grey/view_0012` | rig | 64×64 | 87.9193 | (31.5, 31.5) | (-6.916, -0.3333, 4.008) | (0.8645, 0.04167, -0.501) | (-0.03605, 0.9991, 0.02089) | 40° | 6.52697 | 9.50117 |
@@ -264,7 +287,8 @@ EXT_blend_subtract, or the same arithmetic in shaders):
    background, so the kit has `cube-grey`: `lfm conform run KIT --driver reference --variant
    depth-pass-no-color`, `lfm conform check KIT`: its three tests fail with max difference 124
    (the background's blue), mean 86-91, every other test passes with difference 0.
-5. **Term passes**, in manifest order, every triangle in mesh order, each drawn once per pass:
+5. **Term passes**, in manifest order, every triangle in mesh order (version 2: the pass's
+   triangles, those whose slot owner has a rank above the term), each drawn once per pass:
    unit 0 the pass's surface atlas (`terms[k].surface[pos|neg]`) with `GL_COMBINE`,
    `GL_REPLACE` of `GL_TEXTURE`, **RGB_SCALE 1**; unit 1 the view atlas
    (`terms[k].view[pos|neg]`) with `GL_COMBINE`, `GL_MODULATE` of `GL_PREVIOUS` and
@@ -303,7 +327,8 @@ result rounded once to float (round to nearest):
   z_clip = ((f + n)·Z − (2·f)·n)/(f − n), w_clip = Z.
 - **Surface coordinates** (unit 0), triangle t, slot j, block (bx, by), size S:
   corner 0 ((bx + 0.5)/Ws, (by + 0.5)/Hs), corner 1 ((bx + S − 0.5)/Ws, (by + 0.5)/Hs),
-  corner 2 ((bx + 0.5)/Ws, (by + S − 0.5)/Hs), the same in every term.
+  corner 2 ((bx + 0.5)/Ws, (by + S − 0.5)/Hs), the same in every term (version 2: Ws, Hs
+  and Wv, Hv below are the pass's term's `surface_atlas` and `view_atlas`).
 - **View-map coordinates** (unit 1), slot j's owner o (frame axes x_o, y_o, tile (tx, ty)),
   corner c at P_c: C = −Rᵀt (each component −((R₀ᵢ·t₀ + R₁ᵢ·t₁) + R₂ᵢ·t₂)),
   d = C − P_c, d = d / sqrt((d_x² + d_y²) + d_z²) (a division per component),
@@ -311,7 +336,7 @@ result rounded once to float (round to nearest):
   s = (tx + 1 + ((x + 1)·N)/2)/Wv, t = (ty + 1 + ((y + 1)·N)/2)/Hv.
 
 Written out from the kit's JSON files alone, these give `ref/render/render.h`'s draw list
-bit for bit on all 17 tests (`tests/conform_test.cpp`, `spec_mismatches`). Measured
+bit for bit on all 20 tests (`tests/conform_test.cpp`, `spec_mismatches`). Measured
 shortcuts (`lfm conform run KIT --driver reference --profile P --variant V`, then
 `lfm conform check KIT --profile P`):
 

@@ -41,8 +41,9 @@ ours after a change (`lfm golden --check`), or a GPU implementation of the same 
 README "Writing your own renderer").
 
 How they are made: each case is captured by the emulated scanner, processed with the
-pipeline defaults (svd, K = 3, view-map resolution 16, vertex-centred) and the bundle is
-rendered through the exact rasterizer profile (`raster/profile.h`, `exact`). Per case
+pipeline defaults (svd, K = 3, view-map resolution 16, vertex-centred; a case with a
+`modelling` key, such as `cube-adaptive`, with adaptive rank instead: --target-psnr and
+--max-rank, a version-2 bundle) and the bundle is rendered through the exact rasterizer profile (`raster/profile.h`, `exact`). Per case
 (`CASE/`, the case file's name): every render camera of the case (held-out views), rig
 cameras 0 and count/2 (`view_NNNN`, views the capture used) and, when the case has no render
 cameras, `held_out`: the bisector of rig cameras 0 and count/2 seen from the rig's target, at
