@@ -9,6 +9,7 @@
 #include "ref/render/render.h"
 #include "ref/scene/calibration.h"
 #include "ref/scene/frames.h"
+#include "ref/tools/adapt.h"
 #include "synthetic_light_field.h"
 #include "temp_dir.h"
 
@@ -293,4 +294,40 @@ TEST_CASE("bundle version 2: written, read back, and refused when the plan and t
     for (auto& r : c["owners"]["ranks"]) r = 4;  // above what the cut atlases hold
     refused(c, "");
   }
+}
+
+TEST_CASE("lfm adapt on the cube: the adaptive bundle matches K = 2's interior PSNR with fewer fragments") {
+  const TempDir dir("adapt");
+  lfm::AdaptOptions o;
+  o.rank = 2;
+  o.view_resolution = 8;
+  o.sizes = {4, 8, 16};
+  o.threads = 2;
+  const lfm::AdaptResult r = lfm::run_adapt(std::string(LFM_SOURCE_DIR) + "/cases/cube.json", o, dir.path);
+  REQUIRE(r.matched);
+  CHECK(std::abs(r.adaptive.interior_db - r.fixed.interior_db) <= lfm::kAdaptToleranceDb);
+  CHECK(r.steps.size() == static_cast<std::size_t>(lfm::kAdaptMaxSteps));
+  // The lowest target that reaches K = 2's PSNR less the tolerance: every lower target tried falls short.
+  for (const lfm::AdaptBundle& s : r.steps) {
+    if (s.target_psnr < r.adaptive.target_psnr) CHECK(s.interior_db < r.fixed.interior_db - lfm::kAdaptToleranceDb);
+    if (s.interior_db >= r.fixed.interior_db - lfm::kAdaptToleranceDb) CHECK(s.target_psnr >= r.adaptive.target_psnr);
+  }
+  CHECK(r.adaptive.fragments_per_frame < r.fixed.fragments_per_frame);
+  CHECK(r.adaptive.pass_triangles < r.fixed.pass_triangles);
+  CHECK(r.fixed.mean_rank == 2);
+  // Both bundles are kept, as lfm process writes them; the adaptive one is version 2, with the
+  // ranks its histogram reports.
+  const lfm::Bundle fixed = lfm::read_bundle(dir.path / "fixed");
+  const lfm::Bundle adaptive = lfm::read_bundle(dir.path / "adaptive");
+  CHECK_FALSE(fixed.adaptive());
+  REQUIRE(adaptive.adaptive());
+  std::vector<int> hist(adaptive.rank + 1, 0);
+  for (int k : adaptive.owner_ranks) ++hist[k];
+  CHECK(hist == r.adaptive.rank_histogram);
+  CHECK(lfm::bundle_bytes(dir.path / "adaptive").total == r.adaptive.bytes);
+  CHECK(lfm::term_pass_triangles(adaptive) == r.adaptive.pass_triangles);
+  for (int s = 0; s < lfm::kAdaptMaxSteps; ++s) CHECK_FALSE(fs::exists(dir.path / ("adaptive.try" + std::to_string(s))));
+  const nlohmann::json j = lfm::adapt_json(r);
+  CHECK(j["matched"] == true);
+  CHECK(j["steps"].size() == r.steps.size());
 }

@@ -127,40 +127,42 @@ AdaptResult run_adapt(const std::string& case_file, const AdaptOptions& o, const
   r.fixed = make_bundle(cx, po, out / "fixed", o.method + " K=" + std::to_string(o.rank));
   const double goal = r.fixed.interior_db;
 
-  // Bisection on the target: the interior PSNR rises with it.
+  // Bisection for the lowest target whose bundle reaches the fixed bundle's interior PSNR
+  // less the tolerance (the interior PSNR rises with the target; a lower target stores less).
   double lo = r.fixed.light_field_psnr - kAdaptBracketDb, hi = r.fixed.light_field_psnr + kAdaptBracketDb;
   po.factor.rank = max_rank;
   Progress bar("adapt", kAdaptMaxSteps, "bundles", o.progress);
-  const AdaptBundle* best = nullptr;
+  int best = -1;
   for (int step = 0; step < kAdaptMaxSteps; ++step) {
     const double target = 0.5 * (lo + hi);
     po.rank_target = rank_target_psnr(target);
     std::ostringstream name;
     name.precision(4);
     name << o.method << " psnr=" << target << " K<=" << max_rank;
-    r.steps.push_back(make_bundle(cx, po, out / "adaptive.try", name.str()));
+    const fs::path dir = out / ("adaptive.try" + std::to_string(step));
+    r.steps.push_back(make_bundle(cx, po, dir, name.str()));
     bar.add();
-    const AdaptBundle& a = r.steps.back();
-    const double d = a.interior_db - goal;
-    if (std::abs(d) <= o.tolerance_db) {
-      best = &a;
-      break;
+    if (r.steps.back().interior_db >= goal - o.tolerance_db) {
+      if (best >= 0) fs::remove_all(out / ("adaptive.try" + std::to_string(best)));
+      best = step;
+      hi = target;
+    } else {
+      fs::remove_all(dir);
+      lo = target;
     }
-    (d < 0 ? lo : hi) = target;
   }
-  if (best) {
-    r.matched = true;
-    r.adaptive = *best;
-    std::error_code ec;
-    fs::remove_all(out / "adaptive", ec);
-    fs::rename(out / "adaptive.try", out / "adaptive");
+  std::error_code ec;
+  fs::remove_all(out / "adaptive", ec);
+  if (best >= 0) {
+    r.adaptive = r.steps[static_cast<std::size_t>(best)];
+    r.matched = std::abs(r.adaptive.interior_db - goal) <= o.tolerance_db;
+    fs::rename(out / ("adaptive.try" + std::to_string(best)), out / "adaptive");
   } else {
-    // The nearest try is reported, unmatched (its bundle is not kept under OUT/adaptive).
+    // No target in the bracket reached it (the cap max_rank is too low): the nearest is
+    // reported, unmatched, and no adaptive bundle is kept.
     for (const AdaptBundle& a : r.steps)
-      if (!best || std::abs(a.interior_db - goal) < std::abs(best->interior_db - goal)) best = &a;
-    r.adaptive = *best;
-    std::error_code ec;
-    fs::remove_all(out / "adaptive.try", ec);
+      if (std::abs(a.interior_db - goal) < std::abs(r.adaptive.interior_db - goal) || r.adaptive.setting.empty())
+        r.adaptive = a;
   }
   return r;
 }
@@ -184,12 +186,17 @@ std::string adapt_text(const AdaptResult& r) {
                   a->mean_rank, a->interior_db, a->all_db, a->highlights_db);
     s << line;
   }
-  auto saved = [](double fixed, double adaptive) { return fixed > 0 ? 100.0 * (1 - adaptive / fixed) : 0.0; };
-  std::snprintf(line, sizeof line,
-                "%s: interior %+.2f dB; bytes %.1f%% fewer, fragments per frame %.1f%% fewer (%d bundles tried)\n",
+  auto change = [](double fixed, double adaptive) {
+    const double pct = fixed > 0 ? 100.0 * (adaptive / fixed - 1) : 0.0;
+    char b[64];
+    std::snprintf(b, sizeof b, "%.1f%% %s", std::abs(pct), pct <= 0 ? "fewer" : "more");
+    return std::string(b);
+  };
+  std::snprintf(line, sizeof line, "%s: interior %+.2f dB; bytes %s, fragments per frame %s (%d bundles tried)\n",
                 r.matched ? "matched" : "NOT matched within the tolerance", r.adaptive.interior_db - r.fixed.interior_db,
-                saved(static_cast<double>(r.fixed.bytes), static_cast<double>(r.adaptive.bytes)),
-                saved(r.fixed.fragments_per_frame, r.adaptive.fragments_per_frame), static_cast<int>(r.steps.size()));
+                change(static_cast<double>(r.fixed.bytes), static_cast<double>(r.adaptive.bytes)).c_str(),
+                change(r.fixed.fragments_per_frame, r.adaptive.fragments_per_frame).c_str(),
+                static_cast<int>(r.steps.size()));
   s << line;
   return s.str();
 }

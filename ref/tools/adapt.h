@@ -3,8 +3,9 @@
 // rank that meets a light-field PSNR target, at most max_rank) whose interior PSNR at the
 // case's held-out cameras matches it within tolerance_db: what the adaptive one saves in bytes
 // and in fragments per frame. The target is found by bisection: the interior PSNR rises with
-// the target (every owner's rank is non-decreasing in it), so the first target whose bundle
-// lands within tolerance is taken. Both bundles are written (OUT/fixed, OUT/adaptive) and are
+// the target (every owner's rank is non-decreasing in it), so the lowest target whose bundle
+// reaches the fixed bundle's interior PSNR less the tolerance is taken (a lower target stores
+// less); matched when it also lies within the tolerance above. Both bundles are written (OUT/fixed, OUT/adaptive) and are
 // what `lfm process --rank K` and `lfm process --target-psnr P --max-rank M` write.
 //
 // Scoring is `lfm eval`'s (eval_targets.h): the like-for-like truth, the interior region, the
@@ -21,10 +22,11 @@ namespace lfm {
 
 // The README's "same interior PSNR" (issue 12: within 0.1 dB).
 inline constexpr double kAdaptToleranceDb = 0.1;
-// Bisection steps at most: the bracket starts 12 dB wide around the fixed bundle's light-field
-// PSNR, and 8 halvings resolve it to 0.05 dB, finer than the tolerance.
-inline constexpr int kAdaptMaxSteps = 8;
-inline constexpr double kAdaptBracketDb = 6;
+// Bisection steps: the bracket is 8 dB of light-field PSNR around the fixed bundle's, and 6
+// halvings resolve the target to 0.125 dB (the steps' interior PSNRs are in the result, so
+// how finely the interior follows the target is visible per run).
+inline constexpr int kAdaptMaxSteps = 6;
+inline constexpr double kAdaptBracketDb = 4;
 
 struct AdaptOptions {
   std::string method = "svd";
