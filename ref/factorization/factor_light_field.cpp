@@ -24,7 +24,8 @@ LightFieldFactors FactorLightField(const ResampledLightField& lf,
   factor::FactorOptions fo = options.factor;
   fo.trace = nullptr;
   Progress bar("factor", count, "matrices", options.progress);
-  for_each_matrix(lf, options.threads, [&](const LightFieldMatrix& m) {
+  // Factored form: the fast svd multiplies by the samples and the blend, never forming F.
+  for_each_product(lf, options.threads, [&](const LightFieldProduct& m) {
     OwnerFactors& of = out.owners[m.owner];
     const int K = fo.rank;
     of.rank = K;
@@ -34,8 +35,7 @@ LightFieldFactors FactorLightField(const ResampledLightField& lf,
         of.view[c] = Eigen::MatrixXf::Zero(m.column_count(), K);
         continue;
       }
-      // The float overload widens while it scales: no double copy of the matrix here.
-      const factor::Factorization f = factor::factorize(m.channel[c], fo);
+      const factor::Factorization f = factor::factorize(m.samples[c], m.blend, fo);
       of.surface[c] = f.surface.cast<float>();
       of.view[c] = f.view.cast<float>();
       of.norm[c] = f.diag.norm;

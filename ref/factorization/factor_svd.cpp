@@ -9,6 +9,7 @@
 
 #include <Eigen/QR>
 #include <Eigen/SVD>
+#include <Eigen/SparseCore>
 
 #include <algorithm>
 #include <cmath>
@@ -62,10 +63,51 @@ RawFactors svd_dense(const Eigen::MatrixXd& a, int k, const FactorOptions& opts,
   return out;
 }
 
-RawFactors svd_fast(const Eigen::MatrixXd& a, int k, const FactorOptions& opts, double scale) {
+namespace {
+
+// The matrix as the subspace iteration sees it: A X and A^T Y, and A itself for the dense
+// fallbacks. Dense: the products themselves. Product A = S B (S dense, B sparse): each product
+// through the two factors, S (B X) and B^T (S^T Y), never forming A.
+struct DenseOperator {
+  const Eigen::MatrixXd& a;
+  Eigen::Index rows() const { return a.rows(); }
+  Eigen::Index cols() const { return a.cols(); }
+  Eigen::MatrixXd times(const Eigen::MatrixXd& x) const { return a * x; }
+  Eigen::MatrixXd transpose_times(const Eigen::MatrixXd& y) const { return a.transpose() * y; }
+  const Eigen::MatrixXd& dense() const { return a; }
+  // Flops of one product with a block of `block` columns.
+  double product_flops(Eigen::Index block) const {
+    return 2.0 * static_cast<double>(a.rows()) * static_cast<double>(a.cols()) *
+           static_cast<double>(block);
+  }
+};
+
+struct ProductOperator {
+  const Eigen::MatrixXd& s;
+  const Eigen::SparseMatrix<double>& b;
+  Eigen::Index rows() const { return s.rows(); }
+  Eigen::Index cols() const { return b.cols(); }
+  Eigen::MatrixXd times(const Eigen::MatrixXd& x) const {
+    const Eigen::MatrixXd bx = b * x;
+    return s * bx;
+  }
+  Eigen::MatrixXd transpose_times(const Eigen::MatrixXd& y) const {
+    const Eigen::MatrixXd sy = s.transpose() * y;
+    return b.transpose() * sy;
+  }
+  Eigen::MatrixXd dense() const { return s * b; }
+  double product_flops(Eigen::Index block) const {
+    return 2.0 * (static_cast<double>(s.rows()) * static_cast<double>(s.cols()) +
+                  static_cast<double>(b.nonZeros())) *
+           static_cast<double>(block);
+  }
+};
+
+template <class Operator>
+RawFactors subspace_iteration(const Operator& a, int k, const FactorOptions& opts, double scale) {
   const Eigen::Index m = a.rows(), n = a.cols(), r = std::min(m, n);
   if (r <= k + 1) {
-    RawFactors out = svd_dense(a, k, opts, scale);
+    RawFactors out = svd_dense(a.dense(), k, opts, scale);
     out.fallback = "dense: min(rows, cols) = " + std::to_string(r) + " <= K + 1" +
                    (out.fallback.empty() ? "" : "; " + out.fallback);
     return out;
@@ -73,11 +115,10 @@ RawFactors svd_fast(const Eigen::MatrixXd& a, int k, const FactorOptions& opts, 
   const Eigen::Index block = std::min<Eigen::Index>(k + kSvdOversampling, r);
   const int max_steps = opts.max_iter > 0 ? opts.max_iter : kDefaultMaxIterSvd;
   const double tol = opts.tol > 0 ? opts.tol : kDefaultTolSvd;
-  const double product_flops = 2.0 * static_cast<double>(m) * static_cast<double>(n) *
-                               static_cast<double>(block);
+  const double product_flops = a.product_flops(block);
 
   Rng rng(opts.seed);
-  Eigen::MatrixXd q = orthonormal_basis(a * rng.normal_matrix(n, block));
+  Eigen::MatrixXd q = orthonormal_basis(a.times(rng.normal_matrix(n, block)));
   double flops = product_flops;
   double prev_energy = -1;
   bool converged = false;
@@ -85,7 +126,7 @@ RawFactors svd_fast(const Eigen::MatrixXd& a, int k, const FactorOptions& opts, 
   Eigen::MatrixXd z;  // A^T Q, i.e. B^T for the Rayleigh-Ritz matrix B = Q^T A
   Eigen::JacobiSVD<Eigen::MatrixXd> small;
   for (;;) {
-    z.noalias() = a.transpose() * q;
+    z = a.transpose_times(q);
     flops += product_flops;
     // B^T = Uz S Vz^T, so A ~ Q B = (Q Vz) S Uz^T: Ritz values S, vectors Q Vz and Uz.
     small.compute(z, Eigen::ComputeThinU | Eigen::ComputeThinV);
@@ -101,12 +142,12 @@ RawFactors svd_fast(const Eigen::MatrixXd& a, int k, const FactorOptions& opts, 
     if (steps >= max_steps) break;
     prev_energy = energy;
     // One power step, re-orthonormalized at each half (algorithm 4.4).
-    q = orthonormal_basis(a * orthonormal_basis(z));
+    q = orthonormal_basis(a.times(orthonormal_basis(z)));
     flops += product_flops;
     ++steps;
   }
   if (!converged) {
-    RawFactors out = svd_dense(a, k, opts, scale);
+    RawFactors out = svd_dense(a.dense(), k, opts, scale);
     out.fallback = "dense: subspace iteration did not settle in " + std::to_string(steps) +
                    " power steps";
     out.iterations = steps;
@@ -114,8 +155,6 @@ RawFactors svd_fast(const Eigen::MatrixXd& a, int k, const FactorOptions& opts, 
     return out;
   }
   RawFactors out;
-  out.surface = Eigen::MatrixXd::Zero(m, k);
-  out.view = Eigen::MatrixXd::Zero(n, k);
   const Eigen::MatrixXd u = q * small.matrixV().leftCols(k);
   out.surface = u;
   out.view = small.matrixU().leftCols(k) * small.singularValues().head(k).asDiagonal();
@@ -125,6 +164,17 @@ RawFactors svd_fast(const Eigen::MatrixXd& a, int k, const FactorOptions& opts, 
   out.flops = flops;
   trace_svd(opts, u, small.matrixU().leftCols(k), out.singular_values, scale);
   return out;
+}
+
+}  // namespace
+
+RawFactors svd_fast(const Eigen::MatrixXd& a, int k, const FactorOptions& opts, double scale) {
+  return subspace_iteration(DenseOperator{a}, k, opts, scale);
+}
+
+RawFactors svd_fast_product(const Eigen::MatrixXd& s, const Eigen::SparseMatrix<double>& b, int k,
+                            const FactorOptions& opts, double scale) {
+  return subspace_iteration(ProductOperator{s, b}, k, opts, scale);
 }
 
 RawFactors svd(const Eigen::MatrixXd& a, int k, const FactorOptions& opts, double scale) {

@@ -10,6 +10,7 @@
 
 #include <Eigen/QR>
 #include <Eigen/SVD>
+#include <Eigen/SparseCore>
 
 #include <algorithm>
 #include <cmath>
@@ -101,20 +102,29 @@ void normalize(Eigen::MatrixXd& surface, Eigen::MatrixXd& view, std::vector<doub
   view = std::move(v2);
 }
 
-// ||A - S V^T||_F from column blocks: the residual is never formed whole (a rows x cols
-// temporary per call costs more than the product on large matrices); fixed block order keeps
-// the sum deterministic.
-double residual_norm(const Eigen::MatrixXd& a, const Eigen::MatrixXd& s, const Eigen::MatrixXd& v) {
-  constexpr Eigen::Index kBlock = 64;
-  Eigen::MatrixXd block(a.rows(), std::min<Eigen::Index>(kBlock, a.cols()));
+// Columns are taken kResidualBlock at a time: a rows x cols residual per call costs more than
+// the product on large matrices, and the block order is fixed, so the sum is deterministic.
+constexpr Eigen::Index kResidualBlock = 64;
+
+// ||A - S V^T||_F from column blocks: columns(j, w) gives columns j .. j + w - 1 of A (a
+// matrix expression or a matrix), so A itself need not exist whole.
+template <class Columns>
+double residual_norm(Eigen::Index rows, Eigen::Index cols, const Columns& columns,
+                     const Eigen::MatrixXd& s, const Eigen::MatrixXd& v) {
+  Eigen::MatrixXd block(rows, std::min<Eigen::Index>(kResidualBlock, cols));
   double sum = 0;
-  for (Eigen::Index j = 0; j < a.cols(); j += kBlock) {
-    const Eigen::Index w = std::min(kBlock, a.cols() - j);
-    block.leftCols(w) = a.middleCols(j, w);
+  for (Eigen::Index j = 0; j < cols; j += kResidualBlock) {
+    const Eigen::Index w = std::min(kResidualBlock, cols - j);
+    block.leftCols(w) = columns(j, w);
     block.leftCols(w).noalias() -= s * v.middleRows(j, w).transpose();
     sum += block.leftCols(w).squaredNorm();
   }
   return std::sqrt(sum);
+}
+
+double residual_norm(const Eigen::MatrixXd& a, const Eigen::MatrixXd& s, const Eigen::MatrixXd& v) {
+  return residual_norm(
+      a.rows(), a.cols(), [&](Eigen::Index j, Eigen::Index w) { return a.middleCols(j, w); }, s, v);
 }
 
 }  // namespace
@@ -163,41 +173,57 @@ double max_abs_checked(const Matrix& a, bool& finite) {
   return static_cast<double>(best);
 }
 
-template <class Matrix>
-Factorization factorize_scaled(const Matrix& a_in, const FactorOptions& opts) {
-  bool finite = false;
-  const double max_abs = a_in.size() > 0 ? max_abs_checked(a_in, finite) : 0.0;
-  if (!finite || opts.rank < 1 || a_in.size() == 0) check_input(a_in, opts.rank);  // throws
-  const int k = opts.rank;
-  // The power of two that brings max|a| into [0.5, 1); 1 for the zero matrix.
-  double scale = 1;
-  if (max_abs > 0) {
-    int e = 0;
-    std::frexp(max_abs, &e);  // max_abs = f * 2^e, f in [0.5, 1)
-    scale = std::ldexp(1.0, e);
-  }
-  // Exact: a power of two (subnormals aside); a multiply, as a division costs ten times more.
-  const Eigen::MatrixXd a = a_in.template cast<double>() * (1.0 / scale);
-  const double a_energy = a.squaredNorm();
+// The power of two that brings a maximum magnitude into [0.5, 1); 1 for 0.
+double scale_for(double max_abs) {
+  if (!(max_abs > 0)) return 1;
+  int e = 0;
+  std::frexp(max_abs, &e);  // max_abs = f * 2^e, f in [0.5, 1)
+  return std::ldexp(1.0, e);
+}
 
+// What the front door knows about A (scaled to max 1) before the kernel runs.
+struct ScaledInput {
+  double scale = 1;     // A_input = scale * A
+  double energy = 0;    // ||A||_F^2
+  std::vector<char> row_nonzero, col_nonzero;
+};
+
+// The zero rows and columns of a (one column-major pass without branches, so the compiler
+// can vectorize it; row-wise tests would stride through the whole matrix per row), added to
+// `in` for the columns from `first` on.
+void mark_nonzero(const Eigen::MatrixXd& a, Eigen::Index first, ScaledInput& in) {
+  for (Eigen::Index j = 0; j < a.cols(); ++j) {
+    const double* col = a.col(j).data();
+    char col_nonzero = 0;
+    for (Eigen::Index i = 0; i < a.rows(); ++i) {
+      const char nz = col[i] != 0;
+      in.row_nonzero[static_cast<size_t>(i)] |= nz;
+      col_nonzero |= nz;
+    }
+    in.col_nonzero[static_cast<size_t>(first + j)] = col_nonzero;
+  }
+}
+
+detail::RawFactors zero_factors(Eigen::Index rows, Eigen::Index cols, const FactorOptions& opts) {
+  detail::RawFactors raw;
+  raw.surface = Eigen::MatrixXd::Zero(rows, opts.rank);
+  raw.view = Eigen::MatrixXd::Zero(cols, opts.rank);
+  raw.converged = true;
+  raw.fallback = "zero matrix: every term is zero";
+  raw.singular_values = Eigen::VectorXd::Zero(std::min<Eigen::Index>(opts.rank, cols));
+  if (opts.method == Method::power) raw.term_iterations.assign(static_cast<size_t>(opts.rank), 0);
+  return raw;
+}
+
+// Everything after the kernel, shared by the dense and the product input: structural zeros,
+// normalization, diagnostics. residual(surface, view) is ||A - surface view^T||_F (A scaled),
+// bound() the Eckart-Young bound of A at K.
+template <class Residual, class Bound>
+Factorization finish(detail::RawFactors raw, const FactorOptions& opts, const ScaledInput& in,
+                     const Residual& residual, const Bound& bound) {
   Factorization f;
   f.diag.method = std::string(to_string(opts.method));
-  f.diag.rank = k;
-  detail::RawFactors raw;
-  if (a_energy == 0) {
-    raw.surface = Eigen::MatrixXd::Zero(a.rows(), k);
-    raw.view = Eigen::MatrixXd::Zero(a.cols(), k);
-    raw.converged = true;
-    raw.fallback = "zero matrix: every term is zero";
-    raw.singular_values = Eigen::VectorXd::Zero(std::min<Eigen::Index>(k, a.cols()));
-    if (opts.method == Method::power) raw.term_iterations.assign(static_cast<size_t>(k), 0);
-  } else {
-    switch (opts.method) {
-      case Method::svd: raw = detail::svd(a, k, opts, scale); break;
-      case Method::nmf: raw = detail::nmf(a, k, opts, scale); break;
-      case Method::power: raw = detail::power(a, k, opts, scale); break;
-    }
-  }
+  f.diag.rank = opts.rank;
   switch (opts.method) {
     case Method::svd: f.diag.solver = std::string(to_string(opts.solver)); break;
     case Method::nmf: f.diag.solver = std::string(to_string(opts.nmf_algo)); break;
@@ -212,42 +238,64 @@ Factorization factorize_scaled(const Matrix& a_in, const FactorOptions& opts) {
   // Structural zeros: a zero row (column) of A is zero in every optimal surface (view) factor
   // of every method here (u = A v / sigma; NMF and power likewise), but rounding in the QR and
   // SVD steps leaves ~1e-17 there. Restore the exact zeros, so a zero row stays zero.
-  // One column-major pass (row-wise tests would stride through the whole matrix per row),
-  // without branches, so the compiler can vectorize it.
-  std::vector<char> row_nonzero(static_cast<size_t>(a.rows()), 0);
-  for (Eigen::Index j = 0; j < a.cols(); ++j) {
-    const double* col = a.col(j).data();
-    char col_nonzero = 0;
-    for (Eigen::Index i = 0; i < a.rows(); ++i) {
-      const char nz = col[i] != 0;
-      row_nonzero[static_cast<size_t>(i)] |= nz;
-      col_nonzero |= nz;
-    }
-    if (!col_nonzero) raw.view.row(j).setZero();
-  }
-  for (Eigen::Index i = 0; i < a.rows(); ++i)
-    if (!row_nonzero[static_cast<size_t>(i)]) raw.surface.row(i).setZero();
-  normalize(raw.surface, raw.view, f.term_energy, a_energy == 0 ? 1.0 : a_energy);
+  for (Eigen::Index j = 0; j < raw.view.rows(); ++j)
+    if (!in.col_nonzero[static_cast<size_t>(j)]) raw.view.row(j).setZero();
+  for (Eigen::Index i = 0; i < raw.surface.rows(); ++i)
+    if (!in.row_nonzero[static_cast<size_t>(i)]) raw.surface.row(i).setZero();
+  normalize(raw.surface, raw.view, f.term_energy, in.energy == 0 ? 1.0 : in.energy);
   f.diag.iterations = raw.iterations;
   f.diag.term_iterations = raw.term_iterations;
   f.diag.converged = raw.converged;
   f.diag.fallback = raw.fallback;
   f.diag.note = raw.note;
   f.diag.flops = raw.flops;
-  f.diag.singular_values = raw.singular_values * scale;
-  f.diag.rel_error =
-      a_energy == 0 ? 0.0 : residual_norm(a, raw.surface, raw.view) / std::sqrt(a_energy);
+  f.diag.singular_values = raw.singular_values * in.scale;
+  f.diag.rel_error = in.energy == 0 ? 0.0 : residual(raw.surface, raw.view) / std::sqrt(in.energy);
   // ||a_in||_F = scale ||a||_F exactly: the squares scale by a power of four, the square root
   // by a power of two.
-  f.diag.norm = std::sqrt(a_energy) * scale;
-  f.diag.eckart_young_bound = opts.compute_bound ? eckart_young_bound(a, k) : -1.0;
+  f.diag.norm = std::sqrt(in.energy) * in.scale;
+  f.diag.eckart_young_bound = opts.compute_bound ? bound() : -1.0;
   f.surface = std::move(raw.surface);
-  f.view = raw.view * scale;
+  f.view = raw.view * in.scale;
   // Last line of defence for the "never NaN" promise: a kernel bug must not flow on silently.
   if (!f.surface.allFinite() || !f.view.allFinite() || !std::isfinite(f.diag.rel_error))
     throw std::runtime_error("factorization (" + f.diag.method + ", " + f.diag.solver +
                              ") produced a non-finite value: please report this matrix");
   return f;
+}
+
+template <class Matrix>
+Factorization factorize_scaled(const Matrix& a_in, const FactorOptions& opts) {
+  bool finite = false;
+  const double max_abs = a_in.size() > 0 ? max_abs_checked(a_in, finite) : 0.0;
+  if (!finite || opts.rank < 1 || a_in.size() == 0) check_input(a_in, opts.rank);  // throws
+  const int k = opts.rank;
+  ScaledInput in;
+  in.scale = scale_for(max_abs);
+  // Exact: a power of two (subnormals aside); a multiply, as a division costs ten times more.
+  const Eigen::MatrixXd a = a_in.template cast<double>() * (1.0 / in.scale);
+  in.energy = a.squaredNorm();
+  detail::RawFactors raw;
+  if (in.energy == 0) {
+    raw = zero_factors(a.rows(), a.cols(), opts);
+  } else {
+    switch (opts.method) {
+      case Method::svd: raw = detail::svd(a, k, opts, in.scale); break;
+      case Method::nmf: raw = detail::nmf(a, k, opts, in.scale); break;
+      case Method::power: raw = detail::power(a, k, opts, in.scale); break;
+    }
+  }
+  in.row_nonzero.assign(static_cast<size_t>(a.rows()), 0);
+  in.col_nonzero.assign(static_cast<size_t>(a.cols()), 0);
+  mark_nonzero(a, 0, in);
+  return finish(
+      std::move(raw), opts, in,
+      [&](const Eigen::MatrixXd& s, const Eigen::MatrixXd& v) {
+        return residual_norm(
+            a.rows(), a.cols(), [&](Eigen::Index j, Eigen::Index w) { return a.middleCols(j, w); },
+            s, v);
+      },
+      [&] { return eckart_young_bound(a, k); });
 }
 
 }  // namespace
@@ -258,6 +306,96 @@ Factorization factorize(const Eigen::MatrixXd& a, const FactorOptions& opts) {
 
 Factorization factorize(const Eigen::MatrixXf& a, const FactorOptions& opts) {
   return factorize_scaled(a, opts);
+}
+
+namespace {
+
+// Column j of A = s * b into col (s.rows() entries), the blend's entries in stored order.
+void product_column(const Eigen::MatrixXd& s, const Eigen::SparseMatrix<double>& b, Eigen::Index j,
+                    double* col) {
+  Eigen::Map<Eigen::VectorXd> out(col, s.rows());
+  Eigen::SparseMatrix<double>::InnerIterator it(b, j);
+  if (!it) {
+    out.setZero();
+    return;
+  }
+  out = it.value() * s.col(it.index());
+  for (++it; it; ++it) out += it.value() * s.col(it.index());
+}
+
+// The residual of a product by expansion, ||A - U W^T||^2 = ||A||^2 - 2 tr(W^T A^T U) +
+// tr((U^T U)(W^T W)), costs (rows x views + entries of b) x K instead of forming A again. Its
+// rounding is a few ulps of ||A||^2, so it is used only where the residual^2 is at least this
+// share of ||A||^2 (then good to ~1e-9 of itself); below it (a matrix of rank about K) the
+// residual is formed column block by column block as for dense input. The bunny's vertex
+// matrices lie far above it (svd K = 3: residual^2 / ||A||^2 is 1e-4 to 1e-2).
+constexpr double kResidualExpansionFloor = 1e-6;
+
+double product_residual_norm(const Eigen::MatrixXd& s, const Eigen::SparseMatrix<double>& b,
+                             double energy, const Eigen::MatrixXd& u, const Eigen::MatrixXd& w) {
+  const Eigen::MatrixXd stu = s.transpose() * u;
+  const Eigen::MatrixXd atu = b.transpose() * stu;  // A^T U
+  const Eigen::MatrixXd uu = u.transpose() * u, ww = w.transpose() * w;
+  const double r2 = energy - 2 * w.cwiseProduct(atu).sum() + uu.cwiseProduct(ww).sum();
+  if (r2 >= kResidualExpansionFloor * energy) return std::sqrt(r2);
+  return residual_norm(
+      s.rows(), b.cols(),
+      [&](Eigen::Index j, Eigen::Index width) {
+        Eigen::MatrixXd block(s.rows(), width);
+        for (Eigen::Index c = 0; c < width; ++c) product_column(s, b, j + c, block.col(c).data());
+        return block;
+      },
+      u, w);
+}
+
+}  // namespace
+
+Factorization factorize(const Eigen::MatrixXd& samples, const Eigen::SparseMatrix<double>& blend,
+                        const FactorOptions& opts) {
+  if (samples.cols() != blend.rows())
+    throw std::invalid_argument("product input: samples have " + std::to_string(samples.cols()) +
+                                " columns but the blend has " + std::to_string(blend.rows()) +
+                                " rows");
+  bool finite = false;
+  const double max_samples = samples.size() > 0 ? max_abs_checked(samples, finite) : 0.0;
+  // |A_ij| <= max|S| * ||B(:, j)||_1, so a power of two above that bound keeps A below 1.
+  double max_column = 0;
+  for (Eigen::Index j = 0; j < blend.outerSize(); ++j) {
+    double sum = 0;
+    for (Eigen::SparseMatrix<double>::InnerIterator it(blend, j); it; ++it)
+      sum += std::abs(it.value());
+    finite = finite && std::isfinite(sum);
+    max_column = std::max(max_column, sum);
+  }
+  // Only the fast svd multiplies by the factors; every other method, and input the checks
+  // refuse, takes the formed matrix (so the results and messages are those of dense input).
+  if (opts.method != Method::svd || opts.solver != SvdSolver::fast || !finite || opts.rank < 1 ||
+      samples.rows() == 0 || blend.cols() == 0)
+    return factorize_scaled(Eigen::MatrixXd(samples * blend), opts);
+  const int k = opts.rank;
+  ScaledInput in;
+  // Any power of two gives the kernels the same bits (scaling by it is exact), so the bound
+  // serves as well as max|A|, which would need A formed.
+  in.scale = scale_for(max_samples * max_column);
+  const Eigen::MatrixXd s = samples * (1.0 / in.scale);
+  const Eigen::Index rows = s.rows(), cols = blend.cols();
+  // One pass over A, a column at a time (never whole): its energy and its zero rows and columns.
+  in.row_nonzero.assign(static_cast<size_t>(rows), 0);
+  in.col_nonzero.assign(static_cast<size_t>(cols), 0);
+  Eigen::MatrixXd column(rows, 1);
+  for (Eigen::Index j = 0; j < cols; ++j) {
+    product_column(s, blend, j, column.data());
+    in.energy += column.squaredNorm();
+    mark_nonzero(column, j, in);
+  }
+  detail::RawFactors raw = in.energy == 0 ? zero_factors(rows, cols, opts)
+                                          : detail::svd_fast_product(s, blend, k, opts, in.scale);
+  return finish(
+      std::move(raw), opts, in,
+      [&](const Eigen::MatrixXd& u, const Eigen::MatrixXd& v) {
+        return product_residual_norm(s, blend, in.energy, u, v);
+      },
+      [&] { return eckart_young_bound(Eigen::MatrixXd(s * blend), k); });
 }
 
 }  // namespace lfm::factor

@@ -25,6 +25,7 @@
 #include "ref/factorization/factor_options.h"
 
 #include <Eigen/Core>
+#include <Eigen/SparseCore>
 
 #include <cstdint>
 #include <functional>
@@ -63,6 +64,13 @@ struct Factorization {
 // row and column). Never returns NaN or Inf.
 Factorization factorize(const Eigen::MatrixXd& a, const FactorOptions& opts);
 Factorization factorize(const Eigen::MatrixXf& a, const FactorOptions& opts);
+// A given as a product A = samples * blend (dense times sparse; a light-field matrix is the
+// texels' samples of the map's views times the cells' blend weights, decomposition.h). The
+// fast svd multiplies by the two factors in turn and never forms A (cheaper when blend has
+// more columns than rows); the other methods and solvers factorize the formed A. Equals
+// factorize(samples * blend) up to rounding (the same iteration, the same random start).
+Factorization factorize(const Eigen::MatrixXd& samples, const Eigen::SparseMatrix<double>& blend,
+                        const FactorOptions& opts);
 
 // The relative Frobenius error of the best rank-K approximation (Eckart & Young 1936),
 // from all singular values of a dense BDCSVD; 0 for the zero matrix.

@@ -27,6 +27,19 @@ void check_owner(const ResampledLightField& lf, int owner) {
                             " out of range (0.." + std::to_string(matrix_count(lf) - 1) + ")");
 }
 
+// The map's view slots as slots of triangle t's texture.
+std::vector<int> texture_slots(const ViewMap& map, const TriangleTexture& tex, int owner, int t) {
+  std::vector<int> slot(map.views.size());
+  for (std::size_t s = 0; s < map.views.size(); ++s) {
+    slot[s] = tex.slot_of(map.views[s]);
+    if (slot[s] < 0)
+      throw std::logic_error("view map of owner " + std::to_string(owner) + " uses view " +
+                             std::to_string(map.views[s]) + " that does not see triangle " +
+                             std::to_string(t));
+  }
+  return slot;
+}
+
 }  // namespace
 
 int matrix_count(const ResampledLightField& lf) { return static_cast<int>(lf.view_maps.size()); }
@@ -72,15 +85,7 @@ LightFieldMatrix light_field_matrix(const ResampledLightField& lf, int owner) {
     const int corner = by_vertex ? corner_of(lf.mesh, owner, t) : -1;
     hats.resize(nk);
     for (int k = 0; k < nk; ++k) hats[k] = corner < 0 ? 1.0 : corner_hat(tex, corner, k);
-    // The map's view slots as slots of this triangle's texture.
-    std::vector<int> slot(map.views.size());
-    for (std::size_t s = 0; s < map.views.size(); ++s) {
-      slot[s] = tex.slot_of(map.views[s]);
-      if (slot[s] < 0)
-        throw std::logic_error("view map of owner " + std::to_string(owner) + " uses view " +
-                               std::to_string(map.views[s]) + " that does not see triangle " +
-                               std::to_string(t));
-    }
+    const std::vector<int> slot = texture_slots(map, tex, owner, t);
     // The map's views of this texture, one plane per channel (planar[(s * 3 + ch) * nk + k]),
     // so that the loop over texels below reads and writes contiguous memory.
     planar.resize(map.views.size() * kLightFieldChannels * static_cast<std::size_t>(nk));
@@ -109,6 +114,54 @@ LightFieldMatrix light_field_matrix(const ResampledLightField& lf, int owner) {
     row0 += nk;
   }
   return m;
+}
+
+LightFieldProduct light_field_product(const ResampledLightField& lf, int owner) {
+  check_owner(lf, owner);
+  const bool by_vertex = lf.partition == Partition::vertex_centred;
+  const ViewMap& map = lf.view_maps[owner];
+  LightFieldProduct p;
+  p.partition = lf.partition;
+  p.owner = owner;
+  p.resolution = map.resolution;
+  p.rows = matrix_rows(lf, owner);
+  p.columns = map.cells;
+  const Eigen::Index nr = p.row_count(), nc = p.column_count();
+  const Eigen::Index nv = static_cast<Eigen::Index>(map.views.size());
+  for (auto& ch : p.samples) ch.resize(nr, nv);
+  const std::vector<int> single{owner};
+  Eigen::Index row0 = 0;
+  std::vector<double> hats;
+  for (int t : by_vertex ? lf.rings[owner] : single) {
+    const TriangleTexture& tex = lf.textures[t];
+    const int nk = tex.texels();
+    const int corner = by_vertex ? corner_of(lf.mesh, owner, t) : -1;
+    hats.resize(nk);
+    for (int k = 0; k < nk; ++k) hats[k] = corner < 0 ? 1.0 : corner_hat(tex, corner, k);
+    const std::vector<int> slot = texture_slots(map, tex, owner, t);
+    for (Eigen::Index s = 0; s < nv; ++s) {
+      const float* src = tex.texture(slot[s]);
+      for (int ch = 0; ch < kLightFieldChannels; ++ch) {
+        double* dst = p.samples[ch].col(s).data() + row0;
+        for (int k = 0; k < nk; ++k) dst[k] = hats[k] * src[k * kLightFieldChannels + ch];
+      }
+    }
+    row0 += nk;
+  }
+  std::vector<Eigen::Triplet<double>> weights;
+  weights.reserve(static_cast<std::size_t>(nc) * 3);
+  for (Eigen::Index c = 0; c < nc; ++c)
+    for (int k = 0; k < 3; ++k)
+      if (map.blends[c].weight[k] != 0)
+        weights.emplace_back(map.blends[c].slot[k], static_cast<int>(c), map.blends[c].weight[k]);
+  p.blend.resize(nv, nc);
+  p.blend.setFromTriplets(weights.begin(), weights.end());
+  return p;
+}
+
+void for_each_product(const ResampledLightField& lf, int threads,
+                      const std::function<void(const LightFieldProduct&)>& visit) {
+  parallel_for(matrix_count(lf), threads, [&](int o) { visit(light_field_product(lf, o)); });
 }
 
 void for_each_matrix(const ResampledLightField& lf, int threads,

@@ -29,6 +29,7 @@
 #include "ref/resampling/resampling.h"
 
 #include <Eigen/Core>
+#include <Eigen/SparseCore>
 
 #include <array>
 #include <functional>
@@ -54,6 +55,27 @@ struct LightFieldMatrix {
   Eigen::Index column_count() const { return static_cast<Eigen::Index>(columns.size()); }
 };
 
+// The same matrix in factored form, F^c = samples[c] * blend, never formed whole: the fast svd
+// multiplies by the two factors in turn (factorization.h), which costs (map views + 3) per
+// entry of a product instead of (used cells), and a light-field matrix has about twice as many
+// used cells as its map has views (bunny, N = 16: 197 cells, about 95 views).
+//   samples[c]: rows x map views, samples[c](row(t, k), s) = hat_v(t, k) * T_t[slot of view s](k)
+//               in double (hat 1 for triangle-centred rows);
+//   blend:      map views x columns, column col(c) holds the cell's blend weights w_s(c) at
+//               its (up to three) view slots (entries of weight 0 left out).
+// samples[c] * blend equals channel[c] of light_field_matrix() up to its float rounding.
+struct LightFieldProduct {
+  Partition partition = Partition::vertex_centred;
+  int owner = 0;
+  int resolution = 0;
+  std::array<Eigen::MatrixXd, kLightFieldChannels> samples;
+  Eigen::SparseMatrix<double> blend;
+  std::vector<MatrixRow> rows;
+  std::vector<int> columns;
+  Eigen::Index row_count() const { return static_cast<Eigen::Index>(rows.size()); }
+  Eigen::Index column_count() const { return static_cast<Eigen::Index>(columns.size()); }
+};
+
 // Number of matrices: vertices (vertex-centred) or triangles (triangle-centred).
 int matrix_count(const ResampledLightField& lf);
 // Rows of owner o's matrix (without assembling it).
@@ -61,10 +83,16 @@ std::vector<MatrixRow> matrix_rows(const ResampledLightField& lf, int owner);
 // Assembles owner o's matrix (the partition of lf decides which kind).
 LightFieldMatrix light_field_matrix(const ResampledLightField& lf, int owner);
 
+// Owner o's matrix in factored form (see LightFieldProduct).
+LightFieldProduct light_field_product(const ResampledLightField& lf, int owner);
+
 // Calls visit(matrix) for every owner, `threads` at a time; visit must be thread-safe (it
 // receives the owners in no fixed order; everything it is given is deterministic).
 void for_each_matrix(const ResampledLightField& lf, int threads,
                      const std::function<void(const LightFieldMatrix&)>& visit);
+// The same with every matrix in factored form (what the pipeline's factorization takes).
+void for_each_product(const ResampledLightField& lf, int threads,
+                      const std::function<void(const LightFieldProduct&)>& visit);
 
 // All matrices at once, in owner order (small cases, tests).
 struct Decomposition {
