@@ -348,6 +348,77 @@ double product_residual_norm(const Eigen::MatrixXd& s, const Eigen::SparseMatrix
       u, w);
 }
 
+// A = samples * blend without its zero rows and without the views that cannot contribute
+// (no cell blends them, or their samples are all zero), scaled: A's nonzero rows are s * b.
+// The iteration on it is the same in exact arithmetic, and the work shrinks with the rows: a
+// triangle's far-edge texels have hat weight 0 (12% of a size-16 triangle's texels, 22% of a
+// size-8 one's). Also fills in.row_nonzero and in.col_nonzero, A's structural zeros read off
+// the factors (exactly A's zeros, unless entries of both signs cancel to an exact 0, which
+// then keep their ~1e-17 in the factors).
+struct KeptProduct {
+  Eigen::MatrixXd s;                  // kept rows x kept views, scaled by 1 / in.scale
+  Eigen::SparseMatrix<double> b;      // kept views x columns
+  std::vector<Eigen::Index> rows;     // the kept rows of A, ascending
+};
+
+KeptProduct keep_nonzero(const Eigen::MatrixXd& samples, const Eigen::SparseMatrix<double>& blend,
+                         ScaledInput& in) {
+  using Iterator = Eigen::SparseMatrix<double>::InnerIterator;
+  const int views = static_cast<int>(samples.cols()), rows = static_cast<int>(samples.rows());
+  std::vector<int> slot(views, -1);  // kept view index, -1 if dropped
+  std::vector<char> nonzero(views, 0), used(views, 0);
+  for (int v = 0; v < views; ++v) nonzero[v] = !samples.col(v).isZero(0);
+  in.col_nonzero.assign(static_cast<size_t>(blend.cols()), 0);
+  for (Eigen::Index j = 0; j < blend.cols(); ++j)
+    for (Iterator it(blend, j); it; ++it) {
+      used[it.index()] = 1;
+      in.col_nonzero[static_cast<size_t>(j)] |= nonzero[it.index()];
+    }
+  std::vector<int> kept_views;
+  for (int v = 0; v < views; ++v)
+    if (used[v] && nonzero[v]) {
+      slot[v] = static_cast<int>(kept_views.size());
+      kept_views.push_back(v);
+    }
+  in.row_nonzero.assign(static_cast<size_t>(rows), 0);
+  for (int v : kept_views) {
+    const double* col = samples.col(v).data();
+    for (int i = 0; i < rows; ++i) in.row_nonzero[i] |= col[i] != 0;
+  }
+  KeptProduct kept;
+  for (int i = 0; i < rows; ++i)
+    if (in.row_nonzero[i]) kept.rows.push_back(i);
+  const double inv = 1.0 / in.scale;
+  const Eigen::Index nr = static_cast<Eigen::Index>(kept.rows.size());
+  kept.s.resize(nr, static_cast<Eigen::Index>(kept_views.size()));
+  for (std::size_t j = 0; j < kept_views.size(); ++j) {
+    const double* src = samples.col(kept_views[j]).data();
+    double* dst = kept.s.col(static_cast<Eigen::Index>(j)).data();
+    for (Eigen::Index r = 0; r < nr; ++r) dst[r] = src[kept.rows[static_cast<size_t>(r)]] * inv;
+  }
+  std::vector<Eigen::Triplet<double>> w;
+  w.reserve(static_cast<size_t>(blend.nonZeros()));
+  for (Eigen::Index j = 0; j < blend.cols(); ++j)
+    for (Iterator it(blend, j); it; ++it)
+      if (slot[it.index()] >= 0) w.emplace_back(slot[it.index()], static_cast<int>(j), it.value());
+  kept.b.resize(kept.s.cols(), blend.cols());
+  kept.b.setFromTriplets(w.begin(), w.end());
+  return kept;
+}
+
+// The rows of m (A's rows) that KeptProduct kept, or m's rows put back at them (zeros between).
+Eigen::MatrixXd kept_rows(const Eigen::MatrixXd& m, const KeptProduct& kept) {
+  Eigen::MatrixXd out(static_cast<Eigen::Index>(kept.rows.size()), m.cols());
+  for (Eigen::Index r = 0; r < out.rows(); ++r)
+    out.row(r) = m.row(kept.rows[static_cast<size_t>(r)]);
+  return out;
+}
+Eigen::MatrixXd all_rows(const Eigen::MatrixXd& m, const KeptProduct& kept, Eigen::Index rows) {
+  Eigen::MatrixXd out = Eigen::MatrixXd::Zero(rows, m.cols());
+  for (Eigen::Index r = 0; r < m.rows(); ++r) out.row(kept.rows[static_cast<size_t>(r)]) = m.row(r);
+  return out;
+}
+
 }  // namespace
 
 Factorization factorize(const Eigen::MatrixXd& samples, const Eigen::SparseMatrix<double>& blend,
@@ -373,90 +444,33 @@ Factorization factorize(const Eigen::MatrixXd& samples, const Eigen::SparseMatri
       samples.rows() == 0 || blend.cols() == 0)
     return factorize_scaled(Eigen::MatrixXd(samples * blend), opts);
   const int k = opts.rank;
+  const Eigen::Index rows = samples.rows(), cols = blend.cols();
   ScaledInput in;
   // Any power of two gives the kernels the same bits (scaling by it is exact), so the bound
   // serves as well as max|A|, which would need A formed.
   in.scale = scale_for(max_samples * max_column);
-  const Eigen::Index rows = samples.rows(), cols = blend.cols(), views = samples.cols();
-  // Structural zeros of the product, read off the factors: a row of A is zero when its samples
-  // are zero at every view the blend uses, a column when it blends only all-zero sample
-  // columns (exactly A's zeros, unless entries of both signs cancel to an exact 0, which then
-  // only keep their ~1e-17 in the factors).
-  std::vector<char> view_used(static_cast<size_t>(views), 0), view_nonzero(view_used);
-  for (Eigen::Index v = 0; v < views; ++v) view_nonzero[static_cast<size_t>(v)] = !samples.col(v).isZero(0);
-  in.col_nonzero.assign(static_cast<size_t>(cols), 0);
-  for (Eigen::Index j = 0; j < cols; ++j)
-    for (Eigen::SparseMatrix<double>::InnerIterator it(blend, j); it; ++it) {
-      view_used[static_cast<size_t>(it.index())] = 1;
-      in.col_nonzero[static_cast<size_t>(j)] |= view_nonzero[static_cast<size_t>(it.index())];
-    }
-  std::vector<Eigen::Index> kept_views, kept_rows;
-  for (Eigen::Index v = 0; v < views; ++v)
-    if (view_used[static_cast<size_t>(v)] && view_nonzero[static_cast<size_t>(v)]) kept_views.push_back(v);
-  in.row_nonzero.assign(static_cast<size_t>(rows), 0);
-  for (Eigen::Index v : kept_views) {
-    const double* col = samples.col(v).data();
-    for (Eigen::Index i = 0; i < rows; ++i) in.row_nonzero[static_cast<size_t>(i)] |= col[i] != 0;
-  }
-  for (Eigen::Index i = 0; i < rows; ++i)
-    if (in.row_nonzero[static_cast<size_t>(i)]) kept_rows.push_back(i);
-  // The kernel sees only the rows and views that can matter: A without its zero rows is
-  // s * b below (the views no cell blends, or all zero, dropped). The iteration is the same in
-  // exact arithmetic and the work shrinks with the rows: a triangle's far-edge texels have
-  // hat weight 0 (the bunny: 12% of a size-16 triangle's texels, 22% of a size-8 one's).
-  const bool all_rows = static_cast<Eigen::Index>(kept_rows.size()) == rows;
-  const double inv = 1.0 / in.scale;
-  Eigen::MatrixXd s(static_cast<Eigen::Index>(kept_rows.size()), static_cast<Eigen::Index>(kept_views.size()));
-  for (Eigen::Index j = 0; j < s.cols(); ++j) {
-    if (all_rows) {
-      s.col(j) = samples.col(kept_views[static_cast<size_t>(j)]) * inv;
-      continue;
-    }
-    const double* src = samples.col(kept_views[static_cast<size_t>(j)]).data();
-    double* dst = s.col(j).data();
-    for (Eigen::Index r = 0; r < s.rows(); ++r) dst[r] = src[kept_rows[static_cast<size_t>(r)]] * inv;
-  }
-  Eigen::SparseMatrix<double> kept_blend;
-  const bool all_views = static_cast<Eigen::Index>(kept_views.size()) == views;
-  if (!all_views) {
-    std::vector<Eigen::Index> slot(static_cast<size_t>(views), -1);
-    for (std::size_t j = 0; j < kept_views.size(); ++j) slot[static_cast<size_t>(kept_views[j])] = static_cast<Eigen::Index>(j);
-    std::vector<Eigen::Triplet<double>> w;
-    for (Eigen::Index j = 0; j < cols; ++j)
-      for (Eigen::SparseMatrix<double>::InnerIterator it(blend, j); it; ++it)
-        if (slot[static_cast<size_t>(it.index())] >= 0)
-          w.emplace_back(static_cast<int>(slot[static_cast<size_t>(it.index())]), static_cast<int>(j), it.value());
-    kept_blend.resize(s.cols(), cols);
-    kept_blend.setFromTriplets(w.begin(), w.end());
-  }
-  const Eigen::SparseMatrix<double>& b = all_views ? blend : kept_blend;
+  const KeptProduct kept = keep_nonzero(samples, blend, in);
   // ||A||_F^2, a column at a time (A is never whole).
-  Eigen::VectorXd column(s.rows());
+  Eigen::VectorXd column(kept.s.rows());
   for (Eigen::Index j = 0; j < cols; ++j) {
-    product_column(s, b, j, column.data());
+    product_column(kept.s, kept.b, j, column.data());
     in.energy += column.squaredNorm();
   }
-  detail::RawFactors raw;
-  if (in.energy == 0) {
-    raw = zero_factors(rows, cols, opts);
-  } else {
-    raw = detail::svd_fast_product(s, b, k, opts, in.scale);
-    if (!all_rows) {  // the zero rows back (the trace, if any, saw the kept rows only)
-      Eigen::MatrixXd surface = Eigen::MatrixXd::Zero(rows, raw.surface.cols());
-      for (Eigen::Index r = 0; r < s.rows(); ++r) surface.row(kept_rows[static_cast<size_t>(r)]) = raw.surface.row(r);
-      raw.surface = std::move(surface);
-    }
+  detail::RawFactors raw = zero_factors(rows, cols, opts);
+  if (in.energy > 0) {
+    // The trace, if any, sees the kept rows only.
+    raw = detail::svd_fast_product(kept.s, kept.b, k, opts, in.scale);
+    raw.surface = all_rows(raw.surface, kept, rows);
   }
   return finish(
       std::move(raw), opts, in,
       [&](const Eigen::MatrixXd& u, const Eigen::MatrixXd& v) {
-        if (all_rows) return product_residual_norm(s, b, in.energy, u, v);
-        Eigen::MatrixXd kept_u(s.rows(), u.cols());
-        for (Eigen::Index r = 0; r < s.rows(); ++r) kept_u.row(r) = u.row(kept_rows[static_cast<size_t>(r)]);
-        return product_residual_norm(s, b, in.energy, kept_u, v);
+        return product_residual_norm(kept.s, kept.b, in.energy, kept_rows(u, kept), v);
       },
       // (s has no rows at all for the zero matrix, whose bound is 0.)
-      [&] { return in.energy == 0 ? 0.0 : eckart_young_bound(Eigen::MatrixXd(s * b), k); });
+      [&] {
+        return in.energy == 0 ? 0.0 : eckart_young_bound(Eigen::MatrixXd(kept.s * kept.b), k);
+      });
 }
 
 }  // namespace lfm::factor
