@@ -305,7 +305,7 @@ TEST_CASE("conform kit end to end: Mesa drivers pass at max difference 0 under t
     // what rounding allows (max 8, mean 0.34); `conform check --profile exact` cannot see it.
     std::set<std::string> expected = changed;
     if (f == lfm::RenderFault::add_for_subtract) {
-      for (const char* c : {"cube/view_0012", "cube-grey/view_0012"}) expected.erase(c);
+      for (const char* c : {"cube/view_0012", "cube-grey/view_0012", "cube-adaptive/view_0012"}) expected.erase(c);
     }
     std::printf("fault %-22s fails %zu of %zu tests (%zu unchanged, %zu skipped): %s\n",
                 std::string(lfm::to_string(f)).c_str(), failed.size(), r.results.size(),

@@ -129,7 +129,7 @@ AdaptResult run_adapt(const std::string& case_file, const AdaptOptions& o, const
 
   // Bisection for the lowest target whose bundle reaches the fixed bundle's interior PSNR
   // less the tolerance (the interior PSNR rises with the target; a lower target stores less).
-  double lo = r.fixed.light_field_psnr - kAdaptBracketDb, hi = r.fixed.light_field_psnr + kAdaptBracketDb;
+  double lo = r.fixed.light_field_psnr - kAdaptBracketBelowDb, hi = r.fixed.light_field_psnr + kAdaptBracketAboveDb;
   po.factor.rank = max_rank;
   Progress bar("adapt", kAdaptMaxSteps, "bundles", o.progress);
   int best = -1;

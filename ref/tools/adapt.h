@@ -22,11 +22,14 @@ namespace lfm {
 
 // The README's "same interior PSNR" (issue 12: within 0.1 dB).
 inline constexpr double kAdaptToleranceDb = 0.1;
-// Bisection steps: the bracket is 8 dB of light-field PSNR around the fixed bundle's, and 6
-// halvings resolve the target to 0.125 dB (the steps' interior PSNRs are in the result, so
-// how finely the interior follows the target is visible per run).
-inline constexpr int kAdaptMaxSteps = 6;
-inline constexpr double kAdaptBracketDb = 4;
+// Bisection steps and bracket (light-field PSNR, dB, about the fixed bundle's own): 10 dB in
+// 7 halvings resolve the target to 0.08 dB. The bracket sits mostly below the fixed bundle's
+// light-field PSNR because an adaptive bundle spends its error where it costs least: on the
+// bunny (svd K = 3, light field 49.5 dB) the match lies near 45 dB, and a bracket of 49.5 +- 4
+// dB never went low enough (every try above the fixed interior PSNR by 0.19 dB or more).
+inline constexpr int kAdaptMaxSteps = 7;
+inline constexpr double kAdaptBracketBelowDb = 8;
+inline constexpr double kAdaptBracketAboveDb = 2;
 
 struct AdaptOptions {
   std::string method = "svd";
