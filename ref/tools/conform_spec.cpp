@@ -156,7 +156,7 @@ Measured, every test of the kit:
 | `lfm conform run KIT --driver softpipe` (65 s), `lfm conform check KIT --profile softpipe` | 17 of 17 pass, max difference 0 everywhere |
 | the same runs, `lfm conform check KIT --profile exact` | 17 of 17 pass within tolerance (figures per camera below) |
 | `lfm conform run KIT --driver egl` on this machine (no GPU: EGL surfaceless, llvmpipe), `lfm conform check KIT --profile llvmpipe` | 17 of 17 pass, max difference 0 (no GPU has been measured: none was lent to this work) |
-| `lfm conform run KIT --driver reference --fault F`, `lfm conform check KIT` for each of the six faults | every faulted image fails, named by test, except `add-for-subtract` at `cube/view_0012` and `cube-grey/view_0012` (see below) |
+| `lfm conform run KIT --driver reference --fault F`, `lfm conform check KIT` for each of the six faults | every faulted image fails, named by test, except `add-for-subtract` at `cube/view_0012`, `cube-grey/view_0012` and `cube-adaptive/view_0012` (see below) |
 | `lfm conform run KIT --driver webgl` (17 s), `lfm conform check KIT --profile exact` | 17 of 17 pass, 0 pixels over threshold, under the rule for the 4 subpixel bits the browser declares (ANGLE on SwiftShader; with `--subpixel-bits 8`: 7 fail) |
 
 `tests/conform_test.cpp` runs all of this, the Mesa drivers and the faults included, and the
@@ -393,7 +393,7 @@ then `lfm conform check KIT`; exit status 2 in every row, the failing tests name
 |---|---|---|---|
 | `drop-pass` | the first term pass left out | 17 | 232 / 33,668 |
 | `swap-term-textures` | the first passes of terms 0 and 1 exchange their view textures | 17 | 229 / 32,324 |
-| `add-for-subtract` | FUNC_ADD where the plan says REVERSE_SUBTRACT | 15: not `cube/view_0012`, `cube-grey/view_0012` (the subtracted term is tiny there: max 8, mean 0.33-0.34) | 60 / 3,004 |
+| `add-for-subtract` | FUNC_ADD where the plan says REVERSE_SUBTRACT | 15: not `cube/view_0012`, `cube-grey/view_0012` (the subtracted term is tiny there: max 8, mean 0.33-0.34); with `cube-adaptive` in the kit, 17 of 20 (not its `view_0012` either; `tests/conform_test.cpp`) | 60 / 3,004 |
 | `half-pixel-offset` | every vertex shifted by half a pixel | 17 | 183 / 757 |
 | `mirror-view-map` | view-map x mirrored | 17 | 78 / 6,847 |
 | `slot-rect-off-by-one` | slot 0's surface block read one texel to the right | 17 (the cube's by the mean: max 9-11, mean 1.03-1.81) | 20 / 3,448 |
