@@ -1,0 +1,149 @@
+// Truncated factorizations (ref/factorization/truncate.h): svd and power factors at K cut to
+// K' < K agree with a rank-K' factorization (the relative error within 1e-6 absolute), their
+// errors are exact (the residual of the kept terms), a target truncation is bit for bit
+// FactorLightField's adaptive result, nmf target factors composed from the fixed ranks are the
+// adaptive nmf result, and nmf or target-cut factors are refused.
+#include "ref/factorization/truncate.h"
+#include "ref/resampling/decomposition.h"
+#include "synthetic_light_field.h"
+
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <set>
+
+namespace {
+
+using lfm::test::grid_field;
+using lfm::test::factor_field;
+
+// A truncated rank-K' row may differ from a direct rank-K' run by the solver's tolerance only:
+// fast svd's top directions and power's first deflation steps are the same to far below this.
+constexpr double kTruncatedVsDirect = 1e-6;
+
+// ||F - surface view^T||_F of owner o, channel c, from the matrix itself.
+double residual(const lfm::ResampledLightField& lf, const lfm::OwnerFactors& of, int o, int c) {
+  const lfm::LightFieldMatrix m = lfm::light_field_matrix(lf, o);
+  const Eigen::MatrixXd a = m.channel[c].cast<double>();
+  const Eigen::MatrixXd approx = of.surface[c].cast<double>() * of.view[c].cast<double>().transpose();
+  return (a - approx).norm();
+}
+
+}  // namespace
+
+TEST_CASE("truncated svd and power factors agree with a direct factorization at the lower rank") {
+  const lfm::ResampledLightField lf = grid_field(lfm::Partition::vertex_centred, 0.8, 41, true);
+  for (const lfm::factor::Method method : {lfm::factor::Method::svd, lfm::factor::Method::power}) {
+    CAPTURE(static_cast<int>(method));
+    const lfm::LightFieldFactors full = factor_field(lf, method, 4);
+    const lfm::TruncationTable table = lfm::truncation_table(lf, full, 2);
+    for (int k = 1; k <= 4; ++k) {
+      CAPTURE(k);
+      const lfm::LightFieldFactors cut = lfm::truncate_factors(full, table, k);
+      const lfm::LightFieldFactors direct = factor_field(lf, method, k);
+      CHECK(cut.rank == k);
+      CHECK(std::abs(cut.rel_error - direct.rel_error) <= kTruncatedVsDirect);
+      REQUIRE(cut.owners.size() == direct.owners.size());
+      for (std::size_t o = 0; o < cut.owners.size(); ++o) {
+        const lfm::OwnerFactors& of = cut.owners[o];
+        CHECK(of.rank == k);
+        for (int c = 0; c < lfm::kLightFieldChannels; ++c) {
+          CHECK(of.surface[c].cols() == k);
+          CHECK(of.view[c].cols() == k);
+          CHECK(of.norm[c] == full.owners[o].norm[c]);
+          // The error is that of the kept terms, computed from the matrix.
+          CHECK(of.error[c] == doctest::Approx(residual(lf, of, static_cast<int>(o), c)).epsilon(1e-5));
+        }
+      }
+      // The one-call form computes the same table.
+      if (k == 2) CHECK(lfm::truncate_factors(lf, full, k, 1).rel_error == cut.rel_error);
+    }
+  }
+}
+
+TEST_CASE("a target truncation of the rank-K factors is the adaptive factorization at K") {
+  const lfm::ResampledLightField lf = grid_field(lfm::Partition::vertex_centred, 0.8, 43, true);
+  const lfm::LightFieldFactors full = factor_field(lf, lfm::factor::Method::svd, 4);
+  const lfm::TruncationTable table = lfm::truncation_table(lf, full, 2);
+  // Targets the rank-2 truncation meets on the whole: owners then need 1, 2 or more terms.
+  const lfm::LightFieldFactors two = lfm::truncate_factors(full, table, 2);
+  double err2 = 0, entries = 0;
+  for (const lfm::OwnerFactors& of : two.owners)
+    for (int c = 0; c < lfm::kLightFieldChannels; ++c) {
+      err2 += of.error[c] * of.error[c];
+      entries += static_cast<double>(of.surface[c].rows()) * static_cast<double>(of.view[c].rows());
+    }
+  const double psnr2 = 10 * std::log10(entries / err2);
+  for (const lfm::RankTarget target : {lfm::rank_target_error(two.rel_error), lfm::rank_target_psnr(psnr2)}) {
+    lfm::FactorLightFieldOptions fo;
+    fo.factor.method = lfm::factor::Method::svd;
+    fo.factor.rank = 4;
+    fo.factor.compute_bound = false;
+    fo.target = target;
+    const lfm::LightFieldFactors direct = lfm::FactorLightField(lf, fo);
+    const lfm::LightFieldFactors cut = lfm::truncate_factors(full, table, target, 4);
+    CHECK(cut.rel_error == direct.rel_error);
+    CHECK(cut.capped == direct.capped);
+    CHECK(cut.target.kind == target.kind);
+    REQUIRE(cut.owners.size() == direct.owners.size());
+    int between = 0;
+    for (std::size_t o = 0; o < cut.owners.size(); ++o) {
+      CHECK(cut.owners[o].rank == direct.owners[o].rank);
+      between += cut.owners[o].rank > 0 && cut.owners[o].rank < 4;
+      for (int c = 0; c < lfm::kLightFieldChannels; ++c) {
+        CHECK(cut.owners[o].surface[c] == direct.owners[o].surface[c]);
+        CHECK(cut.owners[o].view[c] == direct.owners[o].view[c]);
+        CHECK(cut.owners[o].error[c] == direct.owners[o].error[c]);
+      }
+    }
+    CHECK(between > 0);  // the target chose: not every owner at the cap or empty
+    // A lower cap: no owner above it.
+    for (const lfm::OwnerFactors& of : lfm::truncate_factors(full, table, target, 2).owners) CHECK(of.rank <= 2);
+  }
+}
+
+TEST_CASE("nmf target factors composed from the fixed ranks are the adaptive factorization") {
+  const lfm::ResampledLightField lf = grid_field(lfm::Partition::vertex_centred, 0.8, 53, true);
+  std::vector<lfm::LightFieldFactors> fixed;
+  for (int k = 1; k <= 3; ++k) fixed.push_back(factor_field(lf, lfm::factor::Method::nmf, k));
+  const std::vector<const lfm::LightFieldFactors*> by_rank = {&fixed[0], &fixed[1], &fixed[2]};
+  // A target between the rank-1 and rank-3 errors: owners need 1, 2 or 3 terms.
+  const lfm::RankTarget target = lfm::rank_target_error(0.5 * (fixed[0].rel_error + fixed[2].rel_error));
+  lfm::FactorLightFieldOptions fo;
+  fo.factor.method = lfm::factor::Method::nmf;
+  fo.factor.rank = 3;
+  fo.factor.compute_bound = false;
+  fo.factor.tol = 1e-4;  // factor_field's stopping rule
+  fo.factor.max_iter = 200;
+  fo.target = target;
+  const lfm::LightFieldFactors direct = lfm::FactorLightField(lf, fo);
+  const lfm::LightFieldFactors composed = lfm::compose_by_rank(by_rank, target);
+  CHECK(composed.rel_error == doctest::Approx(direct.rel_error).epsilon(1e-12));
+  CHECK(composed.capped == direct.capped);
+  REQUIRE(composed.owners.size() == direct.owners.size());
+  std::set<int> ranks;
+  for (std::size_t o = 0; o < composed.owners.size(); ++o) {
+    CHECK(composed.owners[o].rank == direct.owners[o].rank);
+    ranks.insert(composed.owners[o].rank);
+    for (int c = 0; c < lfm::kLightFieldChannels; ++c) {
+      CHECK(composed.owners[o].surface[c] == direct.owners[o].surface[c]);
+      CHECK(composed.owners[o].view[c] == direct.owners[o].view[c]);
+    }
+  }
+  CHECK(ranks.size() >= 2);  // the target chose different ranks
+  CHECK_THROWS_WITH(lfm::compose_by_rank({&fixed[1]}, target), doctest::Contains("not a fixed rank-1"));
+}
+
+TEST_CASE("truncate_factors refuses what it cannot cut") {
+  const lfm::ResampledLightField lf = grid_field(lfm::Partition::vertex_centred, 0.8, 47);
+  const lfm::LightFieldFactors nmf = factor_field(lf, lfm::factor::Method::nmf, 2);
+  CHECK_THROWS_WITH(lfm::truncation_table(lf, nmf), doctest::Contains("not nested"));
+  const lfm::LightFieldFactors svd = factor_field(lf, lfm::factor::Method::svd, 2);
+  const lfm::TruncationTable table = lfm::truncation_table(lf, svd);
+  CHECK_THROWS_WITH(lfm::truncate_factors(svd, table, 3), doctest::Contains("outside 1..2"));
+  CHECK_THROWS_WITH(lfm::truncate_factors(svd, table, 0), doctest::Contains("outside 1..2"));
+  lfm::LightFieldFactors cut = lfm::truncate_factors(svd, table, lfm::rank_target_error(0.5), 2);
+  CHECK_THROWS_WITH(lfm::truncate_factors(cut, table, 1), doctest::Contains("already cut"));
+  const lfm::ResampledLightField other = grid_field(lfm::Partition::vertex_centred, 0.8, 47, false, 4, 2);
+  CHECK_THROWS_WITH(lfm::truncation_table(other, svd), doctest::Contains("another light field"));
+}
