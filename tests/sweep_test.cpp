@@ -22,6 +22,10 @@ namespace fs = std::filesystem;
 namespace {
 
 const std::string kCube = std::string(LFM_SOURCE_DIR) + "/cases/cube.json";
+// A row cut from a larger factorization (svd, power) against a direct run at its rank: the
+// factors agree to the solver's tolerance, far below what an 8-bit atlas resolves.
+constexpr double kTruncatedRelError = 1e-6;
+constexpr double kTruncatedPsnrDb = 0.01;
 
 lfm::SweepOptions cube_options() {
   lfm::SweepOptions o;
@@ -91,6 +95,8 @@ TEST_CASE("sweep on the cube: rows, resume, CSV and JSON agree") {
     REQUIRE(row.ey_bound >= 0);
     CHECK(row.ey_bound <= row.rel_error * (1 + 1e-4) + 1e-6);
     CHECK(row.bound_source == (row.setting.method == "svd" ? "svd factors" : "svd row"));
+    // svd and power: K = 1 is cut from the group's K = 2 factorization (sweep.h).
+    CHECK(row.factor_source == (row.setting.rank == 2 ? "direct" : "truncated from K=2"));
   }
   // Higher rank, more passes and more fragments, and no worse.
   CHECK(r.rows[1].term_passes > r.rows[0].term_passes);
@@ -100,6 +106,30 @@ TEST_CASE("sweep on the cube: rows, resume, CSV and JSON agree") {
   for (const auto& e : fs::directory_iterator(dir.path)) {
     const std::string n = e.path().filename().string();
     CHECK_MESSAGE((n == "sweep.csv" || n == "sweep.json"), n);
+  }
+
+  {  // the truncated K = 1 rows score as a direct K = 1 run does
+    TempDir direct_dir("sweep-direct");
+    lfm::SweepOptions d = o;
+    d.ranks = {1};
+    d.target_errors = {0.5};  // at most 1 term per owner: cut from the K = 1 factorization
+    d.max_rank = 1;
+    const lfm::SweepResult dr = lfm::run_sweep(kCube, d, direct_dir.path);
+    REQUIRE(dr.rows.size() == 4);  // svd K=1, svd e<=0.5, power K=1, power e<=0.5
+    for (int m = 0; m < 2; ++m) {
+      const lfm::SweepRow& cut = r.rows[2 * m];
+      const lfm::SweepRow& direct = dr.rows[2 * m];
+      const lfm::SweepRow& target = dr.rows[2 * m + 1];
+      REQUIRE(direct.setting.key() == cut.setting.key());
+      CHECK(direct.factor_source == "direct");
+      CHECK(std::abs(cut.rel_error - direct.rel_error) <= kTruncatedRelError);
+      CHECK(std::abs(cut.psnr_interior - direct.psnr_interior) <= kTruncatedPsnrDb);
+      CHECK(std::abs(cut.psnr_all - direct.psnr_all) <= kTruncatedPsnrDb);
+      CHECK(std::abs(cut.psnr_captured - direct.psnr_captured) <= kTruncatedPsnrDb);
+      CHECK(target.setting.target == "rel_error");
+      CHECK(target.factor_source == "truncated from K=1");
+      CHECK(target.mean_rank <= 1);
+    }
   }
 
   const std::string csv1 = slurp(dir.path / "sweep.csv");

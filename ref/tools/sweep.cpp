@@ -1,9 +1,12 @@
 #include "ref/tools/sweep.h"
 
 #include "raster/atomic_file.h"
+#include "raster/execute.h"
 #include "raster/profile.h"
+#include "ref/base/framebuffer_image.h"
 #include "ref/base/progress.h"
 #include "ref/factorization/factor_options.h"
+#include "ref/factorization/truncate.h"
 #include "ref/pipeline/pipeline.h"
 #include "ref/render/frame_stats.h"
 #include "ref/render/render.h"
@@ -149,6 +152,139 @@ void share_bounds(std::vector<SweepRow>& rows) {
   }
 }
 
+// The factorizations a group's rows share. svd and power are factorized once, at the group's
+// largest fixed rank; rows at smaller ranks, and target rows with no more terms per owner, are
+// its truncations (ref/factorization/truncate.h). nmf is factorized per fixed rank; a target
+// row whose ranks 1 .. K are all fixed rows of the group is composed from their factorizations
+// (compose_by_rank), which the adaptive run would make again.
+class GroupFactors {
+ public:
+  GroupFactors(const Group& g, const ResampledLightField& lf, int threads) : g_(g), lf_(lf), threads_(threads) {}
+
+  // The row's factors; `source` and `seconds` get its factor_source and factor_s.
+  LightFieldFactors factors(const SweepSetting& s, const ProcessOptions& o, std::string& source, double& seconds) {
+    const int full_rank = nested_rank(s.method);
+    if (full_rank > 0 && s.rank <= full_rank) {
+      Nested& n = nested_[s.method];
+      if (!n.made) {
+        n.full = fixed(o, full_rank, n.factor_s);
+        n.made = true;
+      }
+      if (s.target == "fixed" && s.rank == full_rank) {
+        seconds = n.factor_s;
+        return n.full;
+      }
+      const Clock::time_point t0 = Clock::now();
+      // The one pass that computes every truncation's exact errors: in the first truncated
+      // row this run computes (README "lfm sweep", factor_s).
+      if (!n.table) n.table = truncation_table(lf_, n.full, threads_);
+      LightFieldFactors f = s.target == "fixed" ? truncate_factors(n.full, *n.table, s.rank)
+                                                : truncate_factors(n.full, *n.table, o.rank_target, s.rank);
+      seconds = seconds_since(t0);
+      source = "truncated from K=" + std::to_string(full_rank);
+      return f;
+    }
+    if (full_rank == 0 && s.target != "fixed" && fixed_ranks_up_to(s.method, s.rank)) {
+      const Clock::time_point t0 = Clock::now();
+      std::vector<const LightFieldFactors*> by_rank;
+      double ignored = 0;
+      for (int k = 1; k <= s.rank; ++k) {
+        auto& r = by_rank_[s.method];
+        if (!r.count(k)) r[k] = fixed(o, k, ignored);
+        by_rank.push_back(&r.at(k));
+      }
+      LightFieldFactors f = compose_by_rank(by_rank, o.rank_target);
+      seconds = seconds_since(t0);
+      source = "composed from K=1.." + std::to_string(s.rank);
+      return f;
+    }
+    StageTimes t;
+    LightFieldFactors f = factor_light_field(lf_, o, &t);
+    seconds = t.factor_s;
+    if (s.target == "fixed" && full_rank == 0 && composes(s.method, s.rank)) by_rank_[s.method][s.rank] = f;
+    return f;
+  }
+
+ private:
+  struct Nested {
+    bool made = false;
+    LightFieldFactors full;
+    double factor_s = 0;
+    std::optional<TruncationTable> table;  // made for the first truncated row
+  };
+
+  LightFieldFactors fixed(const ProcessOptions& o, int rank, double& seconds) const {
+    ProcessOptions f = o;
+    f.factor.rank = rank;
+    f.rank_target = {};
+    StageTimes t;
+    LightFieldFactors out = factor_light_field(lf_, f, &t);
+    seconds = t.factor_s;
+    return out;
+  }
+  // The rank `method` is factorized at once (the group's largest fixed rank), 0 when it is
+  // factorized per row: nmf (not nested), or no fixed rank in the group.
+  int nested_rank(const std::string& method) const {
+    if (factor::parse_method(method) == factor::Method::nmf) return 0;
+    int k = 0;
+    for (const SweepSetting& s : g_.settings)
+      if (s.method == method && s.target == "fixed") k = std::max(k, s.rank);
+    return k;
+  }
+  // Whether a target row of `method` will be composed from the fixed rank `rank`.
+  bool composes(const std::string& method, int rank) const {
+    for (const SweepSetting& s : g_.settings)
+      if (s.method == method && s.target != "fixed" && s.rank >= rank && fixed_ranks_up_to(method, s.rank))
+        return true;
+    return false;
+  }
+  bool fixed_ranks_up_to(const std::string& method, int rank) const {
+    std::set<int> ranks;
+    for (const SweepSetting& s : g_.settings)
+      if (s.method == method && s.target == "fixed") ranks.insert(s.rank);
+    for (int k = 1; k <= rank; ++k)
+      if (!ranks.count(k)) return false;
+    return true;
+  }
+
+  const Group& g_;
+  const ResampledLightField& lf_;
+  int threads_;
+  std::map<std::string, Nested> nested_;                               // svd, power
+  std::map<std::string, std::map<int, LightFieldFactors>> by_rank_;  // nmf fixed factors
+};
+
+// Frames and scores of one bundle: the held-out cameras (like-for-like truth, fragments, frame
+// time) and the captured ones (the photographs). Each held-out frame's draw list is built once
+// for both the frame and its fragment count.
+void score_frames(const Bundle& b, const std::vector<EvalTarget>& held, const std::vector<EvalTarget>& captured,
+                  const raster::Profile& profile, int threads, SweepRow& row) {
+  raster::ExecuteOptions eo;
+  eo.threads = threads;
+  row.term_passes = term_pass_count(b);
+  PooledScores like{}, cap{};
+  double frame_s = 0, fragments = 0;
+  for (const EvalTarget& tr : held) {
+    const Clock::time_point tf = Clock::now();
+    const raster::DrawList list = build_draw_list(b, tr.view);
+    const ImageU8 ours = framebuffer_to_image(raster::execute(list, profile, eo), true);
+    frame_s += seconds_since(tf);  // render_frame's work: the list, then the passes
+    pool(like, score_regions(tr.like, ours, tr.masks_like));
+    fragments += static_cast<double>(frame_stats(list, tr.ours).fragments);
+  }
+  for (const EvalTarget& tr : captured)
+    pool(cap, score_regions(tr.truth, render_frame(b, tr.view, profile, RenderFault::none, threads), tr.masks_truth));
+  const double nheld = static_cast<double>(held.size());
+  row.frame_ms = 1000.0 * frame_s / nheld;
+  row.fragments_per_frame = fragments / nheld;
+  const RegionPsnr p = region_psnr(like);
+  row.psnr_all = p[Region::all];
+  row.psnr_interior = p[Region::interior];
+  row.psnr_band = p[Region::band];
+  row.psnr_highlights = p[Region::highlights];
+  row.psnr_captured = captured.empty() ? 0 : region_psnr(cap)[Region::all];
+}
+
 }  // namespace
 
 void check_sweep_options(const SweepOptions& options) {
@@ -247,6 +383,7 @@ SweepResult run_sweep(const std::string& case_file, const SweepOptions& options,
         po.float_atlases = false;  // the bundle's bytes are its 8-bit atlases and manifest
         StageTimes rt;
         ResampledLightField lf = resample_input(in, po.resample, &rt);
+        GroupFactors shared(g, lf, threads);
         for (const SweepSetting& s : g.settings) {
           if (kept.count(s.key())) continue;
           ProcessOptions o = po;
@@ -254,11 +391,11 @@ SweepResult run_sweep(const std::string& case_file, const SweepOptions& options,
           o.factor.rank = s.rank;
           if (s.target == "rel_error") o.rank_target = {RankTarget::Kind::rel_error, s.target_value};
           if (s.target == "psnr") o.rank_target = {RankTarget::Kind::psnr, s.target_value};
-          StageTimes t;
-          LightFieldFactors factors;
-          const Bundle b = bundle_light_field(lf, in, o, &t, &factors);
           SweepRow row;
           row.setting = s;
+          StageTimes t;
+          const LightFieldFactors factors = shared.factors(s, o, row.factor_source, t.factor_s);
+          const Bundle b = tile_light_field(lf, in, factors, o, &t);
           row.capture_s = capture_times.capture_s + capture_times.load_s;
           row.visibility_s = rt.visibility_s;
           row.resample_s = rt.resample_s;
@@ -289,28 +426,7 @@ SweepResult run_sweep(const std::string& case_file, const SweepOptions& options,
             make_masks(captured, b, threads);
             masks_made = true;
           }
-          row.term_passes = term_pass_count(b);
-          PooledScores like{}, cap{};
-          double frame_s = 0, fragments = 0;
-          for (const EvalTarget& tr : held) {
-            const Clock::time_point tf = Clock::now();
-            const ImageU8 ours = render_frame(b, tr.view, profile, RenderFault::none, threads);
-            frame_s += seconds_since(tf);
-            pool(like, score_regions(tr.like, ours, tr.masks_like));
-            fragments += static_cast<double>(frame_stats(build_draw_list(b, tr.view), tr.ours).fragments);
-          }
-          for (const EvalTarget& tr : captured)
-            pool(cap, score_regions(tr.truth, render_frame(b, tr.view, profile, RenderFault::none, threads),
-                                    tr.masks_truth));
-          const double nheld = static_cast<double>(held.size());
-          row.frame_ms = 1000.0 * frame_s / nheld;
-          row.fragments_per_frame = fragments / nheld;
-          const RegionPsnr p = region_psnr(like);
-          row.psnr_all = p[Region::all];
-          row.psnr_interior = p[Region::interior];
-          row.psnr_band = p[Region::band];
-          row.psnr_highlights = p[Region::highlights];
-          row.psnr_captured = captured.empty() ? 0 : region_psnr(cap)[Region::all];
+          score_frames(b, held, captured, profile, threads, row);
           done[s.key()] = row;
           ++res.computed;
           write_files();

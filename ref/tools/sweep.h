@@ -4,11 +4,21 @@
 // masks). Every stage result a setting does not change is computed once:
 //   capture + geometry (read_input)            once per sweep
 //   visibility + resampling (resample_input)   once per (view resolution, size set)
-//   factorization                              once per (method, rank or target) there
+//   factorization                              svd, power: once per (method) there, at the
+//                                              group's largest fixed rank; nmf: per (rank or
+//                                              target)
 //   tiling, bundle, frames, scores             per setting
-// Nothing finer is reused: svd (a randomized block SVD: its subspace depends on K), nmf (its
-// terms are coupled) and power (deflation would allow it, but its terms are reordered by
-// energy and its errors recomputed per rank) are factorized per rank.
+// svd and power are nested (adaptive_rank.h): a fixed row at a rank K' below the group's
+// largest fixed rank K, and a target row allowing at most K' <= K terms per owner, are
+// truncations of the rank-K factorization (ref/factorization/truncate.h: each owner's first K'
+// columns, errors exact from the matrices). A truncated row equals a rank-K' run to within the
+// solver's tolerance (power: the same first K' deflation steps, unless the energy order moves
+// a term that did not converge; fast svd: a larger block captures the top K' directions as
+// well or better, kProcessSvdTol); a target row with K' = K is bit for bit the target run
+// (which factorizes at K and truncates). SweepRow::factor_source says which rows were cut.
+// nmf is not nested (its terms are coupled): one factorization per fixed row; a target row
+// whose ranks 1 .. K are all fixed rows of the group is composed from their factors
+// (compose_by_rank: what the adaptive run would factorize again).
 //
 // Resumable: DIR/sweep.csv is rewritten (atomically) after every setting; a rerun keeps the
 // rows already there (keyed by SweepSetting::key) and computes only the missing ones. Rows are
@@ -55,6 +65,12 @@ struct SweepRow {
   // any other stage whose result (and time) the row shares with other rows.
   double capture_s = 0, visibility_s = 0, resample_s = 0, factor_s = 0, tile_s = 0, write_s = 0;
   std::string shared = "capture+visibility+resample";
+  // "direct" (factorized for this row), "truncated from K=4" (cut from the group's rank-4
+  // factorization: svd, power) or "composed from K=1..4" (nmf target rows). factor_s is then
+  // the cutting or composing's own time (the first truncated row of a group and method in a
+  // run also carries the one pass over the matrices that computes every truncation's exact
+  // errors); the rank-4 factorization's time is the K = 4 row's.
+  std::string factor_source = "direct";
   long long bundle_bytes = 0, surface_bytes = 0, view_bytes = 0, manifest_bytes = 0;
   int term_passes = 0;
   double fragments_per_frame = 0;  // frame_stats.h, mean over the held-out cameras

@@ -90,6 +90,7 @@ const std::vector<Column>& columns() {
       {"tile_s", Type::real, LFM_REAL(tile_s), true},
       {"write_s", Type::real, LFM_REAL(write_s), true},
       {"shared", Type::text, LFM_TEXT(shared)},
+      {"factor_source", Type::text, LFM_TEXT(factor_source)},
       {"bundle_bytes", Type::integer, LFM_INT(bundle_bytes)},
       {"surface_bytes", Type::integer, LFM_INT(surface_bytes)},
       {"view_bytes", Type::integer, LFM_INT(view_bytes)},
