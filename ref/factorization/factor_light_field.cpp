@@ -26,7 +26,11 @@ LightFieldFactors FactorLightField(const ResampledLightField& lf,
   fo.trace = nullptr;
   Progress bar("factor", count, "matrices", options.progress);
   const RankTarget& target = options.target;
-  for_each_matrix(lf, options.threads, [&](const LightFieldMatrix& m) {
+  // Factored form (decomposition.h): the fast svd multiplies by the samples and the blend and
+  // never forms F; the adaptive rank's exact truncation errors take the assembled matrix.
+  for_each_product(lf, options.threads, [&](const LightFieldProduct& m) {
+    const LightFieldMatrix dense =
+        target.active() ? light_field_matrix(lf, m.owner) : LightFieldMatrix{};
     OwnerFactors& of = out.owners[m.owner];
     const int K = fo.rank;
     // One factorization of every channel at rank k; the errors of its first 0..k terms.
@@ -35,8 +39,7 @@ LightFieldFactors FactorLightField(const ResampledLightField& lf,
       factor::FactorOptions at_k = fo;  // fo is shared by the threads: never written here
       at_k.rank = k;
       for (int c = 0; c < kLightFieldChannels; ++c) {
-        // The float overload widens while it scales: no double copy of the matrix here.
-        const factor::Factorization f = factor::factorize(m.channel[c], at_k);
+        const factor::Factorization f = factor::factorize(m.samples[c], m.blend, at_k);
         of.surface[c] = f.surface.cast<float>();
         of.view[c] = f.view.cast<float>();
         of.norm[c] = f.diag.norm;
@@ -45,7 +48,7 @@ LightFieldFactors FactorLightField(const ResampledLightField& lf,
         if (!f.diag.converged) ++not_converged[m.owner];
         if (!f.diag.fallback.empty()) ++fallbacks[m.owner];
         flops[m.owner] += f.diag.flops;
-        if (truncations) errors[c] = truncation_errors(m.channel[c], of.surface[c], of.view[c]);
+        if (truncations) errors[c] = truncation_errors(dense.channel[c], of.surface[c], of.view[c]);
       }
     };
     const double entries = static_cast<double>(m.row_count()) * static_cast<double>(m.column_count());
@@ -80,7 +83,7 @@ LightFieldFactors FactorLightField(const ResampledLightField& lf,
       // NMF is not nested: factorized at k = 1, 2, ... until the target is met (or k = K).
       std::array<double, kLightFieldChannels> norm{};
       for (int c = 0; c < kLightFieldChannels; ++c)
-        norm[c] = static_cast<double>(m.channel[c].cast<double>().norm());
+        norm[c] = static_cast<double>(dense.channel[c].cast<double>().norm());
       of.rank = 0;
       if (meets_target(target, norm, norm, entries)) {
         for (int c = 0; c < kLightFieldChannels; ++c) {

@@ -1,5 +1,7 @@
 #include "ref/tools/golden.h"
 
+#include "ref/factorization/adaptive_rank.h"
+
 #include "raster/profile.h"
 #include "ref/base/files.h"
 #include "ref/base/image_io.h"
@@ -39,8 +41,9 @@ ours after a change (`lfm golden --check`), or a GPU implementation of the same 
 README "Writing your own renderer").
 
 How they are made: each case is captured by the emulated scanner, processed with the
-pipeline defaults (svd, K = 3, view-map resolution 16, vertex-centred) and the bundle is
-rendered through the exact rasterizer profile (`raster/profile.h`, `exact`). Per case
+pipeline defaults (svd, K = 3, view-map resolution 16, vertex-centred; a case with a
+`modelling` key, such as `cube-adaptive`, with adaptive rank instead: --target-psnr and
+--max-rank, a version-2 bundle) and the bundle is rendered through the exact rasterizer profile (`raster/profile.h`, `exact`). Per case
 (`CASE/`, the case file's name): every render camera of the case (held-out views), rig
 cameras 0 and count/2 (`view_NNNN`, views the capture used) and, when the case has no render
 cameras, `held_out`: the bisector of rig cameras 0 and count/2 seen from the rig's target, at
@@ -272,6 +275,12 @@ GoldenBundle process_golden_case(const GoldenCase& gc, const GoldenOptions& o) {
     RemoveOnExit capture{temporary_folder("capture-" + gc.name)};
     in.emplace(read_input(gc.file.string(), capture.path, po.resample.threads, po.resample.progress));
     lf.emplace(resample_input(*in, po.resample));
+  }
+  // A case may ask to be modelled with adaptive rank (case.h "modelling").
+  const CaseModelling& m = in->scene_case->modelling;
+  if (m.target_psnr > 0) {
+    po.rank_target = rank_target_psnr(m.target_psnr);
+    if (m.max_rank > 0) po.factor.rank = m.max_rank;
   }
   GoldenBundle g{bundle_light_field(*lf, *in, po, nullptr, nullptr, true), *in->scene_case, 0};
   g.process_s = since(t0);
