@@ -6,6 +6,7 @@
 
 #include <map>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 
 namespace lfm {
@@ -147,7 +148,16 @@ std::vector<NamedChart> sweep_charts(const std::vector<SweepRow>& rows, const st
       l.color = method_color(r.setting.method);
       l.style = fixed ? Style::linespoints : Style::points;
       l.point_type = fixed ? point_type_for(r.setting.view_resolution) : kPointTypes[3];
-      s.points.push_back({bytes_mb(r), r.psnr_interior, fixed ? "" : r.setting.label()});
+      // One label per target (on the svd point; the methods' points of one target cluster,
+      // and the legend tells them apart): the target alone, so that labels do not overlap.
+      std::string label;
+      if (!fixed && r.setting.method == "svd") {
+        std::ostringstream t;
+        t << (r.setting.target == "psnr" ? ">=" : "e<=") << r.setting.target_value
+          << (r.setting.target == "psnr" ? " dB" : "");
+        label = t.str();
+      }
+      s.points.push_back({bytes_mb(r), r.psnr_interior, label});
     }
     nc.chart = chart("bytes for PSNR, adaptive and fixed rank", std::move(ad));
     out.push_back(std::move(nc));
