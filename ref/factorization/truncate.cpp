@@ -31,6 +31,15 @@ void check_rank(const LightFieldFactors& full, const TruncationTable& table, int
                                 " is outside 1.." + std::to_string(full.rank) + " (the factors' rank)");
 }
 
+// An owner without views (or texels): rank 0, as FactorLightField's adaptive path gives it.
+void rank_zero(const OwnerFactors& of, OwnerFactors& t) {
+  t.rank = 0;
+  for (int c = 0; c < kLightFieldChannels; ++c) {
+    t.surface[c] = Eigen::MatrixXf::Zero(of.surface[c].rows(), 0);
+    t.view[c] = Eigen::MatrixXf::Zero(of.view[c].rows(), 0);
+  }
+}
+
 bool empty_owner(const OwnerFactors& of) { return of.surface[0].rows() == 0 || of.view[0].rows() == 0; }
 
 // The first k columns of every channel, with their exact errors (bounds do not carry over).
@@ -123,12 +132,7 @@ LightFieldFactors truncate_factors(const LightFieldFactors& full, const Truncati
     const OwnerFactors& of = full.owners[o];
     OwnerFactors& t = out.owners[o];
     if (empty_owner(of)) {
-      // No views (or no texels): rank 0, as FactorLightField's adaptive path gives it.
-      t.rank = 0;
-      for (int c = 0; c < kLightFieldChannels; ++c) {
-        t.surface[c] = Eigen::MatrixXf::Zero(of.surface[c].rows(), 0);
-        t.view[c] = Eigen::MatrixXf::Zero(of.view[c].rows(), 0);
-      }
+      rank_zero(of, t);
       continue;
     }
     // The errors of 0 .. max_rank terms; k = 0 is the norm (adaptive_rank.h choose_rank).
@@ -176,11 +180,7 @@ LightFieldFactors compose_by_rank(const std::vector<const LightFieldFactors*>& f
     const OwnerFactors& first = fixed[0]->owners[o];
     OwnerFactors& t = out.owners[o];
     if (empty_owner(first)) {
-      t.rank = 0;
-      for (int c = 0; c < kLightFieldChannels; ++c) {
-        t.surface[c] = Eigen::MatrixXf::Zero(first.surface[c].rows(), 0);
-        t.view[c] = Eigen::MatrixXf::Zero(first.view[c].rows(), 0);
-      }
+      rank_zero(first, t);
       continue;
     }
     const double entries = static_cast<double>(first.surface[0].rows()) * static_cast<double>(first.view[0].rows());

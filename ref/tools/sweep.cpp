@@ -112,19 +112,6 @@ std::vector<Group> grid(const SweepOptions& o, const std::vector<int>& default_s
   return out;
 }
 
-// Bytes of the bundle folder by kind (bundle.h's file names).
-void measure_bundle(const fs::path& dir, SweepRow& row) {
-  for (const auto& e : fs::recursive_directory_iterator(dir)) {
-    if (!e.is_regular_file()) continue;
-    const long long n = static_cast<long long>(e.file_size());
-    const std::string name = e.path().filename().string();
-    row.bundle_bytes += n;
-    if (name == "manifest.json") row.manifest_bytes += n;
-    else if (name.rfind("surface_", 0) == 0) row.surface_bytes += n;
-    else if (name.rfind("view_", 0) == 0) row.view_bytes += n;
-  }
-}
-
 // A folder name for a setting (its key with the separators replaced).
 std::string folder_name(const SweepSetting& s) {
   std::string k = s.key();
@@ -418,7 +405,11 @@ SweepResult run_sweep(const std::string& case_file, const SweepOptions& options,
           const Clock::time_point tw = Clock::now();
           write_bundle(b, dir, false, threads);
           row.write_s = seconds_since(tw);
-          measure_bundle(dir, row);
+          const BundleBytes bytes = bundle_bytes(dir);
+          row.bundle_bytes = bytes.total;
+          row.surface_bytes = bytes.surface;
+          row.view_bytes = bytes.view;
+          row.manifest_bytes = bytes.manifest;
           if (!options.keep_bundles) fs::remove_all(dir);
 
           if (!masks_made) {
