@@ -1,14 +1,17 @@
 // Truncated factorizations (ref/factorization/truncate.h): svd and power factors at K cut to
 // K' < K agree with a rank-K' factorization (the relative error within 1e-6 absolute), their
-// errors are exact (the residual of the kept terms), a target truncation is bit for bit
-// FactorLightField's adaptive result, nmf target factors composed from the fixed ranks are the
-// adaptive nmf result, and nmf or target-cut factors are refused.
+// errors are exact (the residual of the kept terms), a target truncation is the cut computed
+// here from the dense matrices and bit for bit FactorLightField's adaptive result (the two share
+// cut_to_target, so the reference is what checks the rule), nmf target factors composed from
+// the fixed ranks are the adaptive nmf result, and nmf or target-cut factors are refused.
 #include "ref/factorization/truncate.h"
 #include "ref/resampling/decomposition.h"
 #include "synthetic_light_field.h"
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <set>
 
@@ -27,6 +30,59 @@ double residual(const lfm::ResampledLightField& lf, const lfm::OwnerFactors& of,
   const Eigen::MatrixXd a = m.channel[c].cast<double>();
   const Eigen::MatrixXd approx = of.surface[c].cast<double>() * of.view[c].cast<double>().transpose();
   return (a - approx).norm();
+}
+
+// Exactly equal, the shapes first (Eigen's == on matrices of different shapes is undefined).
+bool same(const Eigen::MatrixXf& a, const Eigen::MatrixXf& b) {
+  return a.rows() == b.rows() && a.cols() == b.cols() && a == b;
+}
+
+// The adaptive cut of `full` worked out here, without truncation_errors, meets_target or
+// cut_to_target: owner o's rank is the smallest k in [0, max_rank] whose first k terms meet the
+// target, their residual measured on the dense matrix in double; rank 0 without views.
+struct ReferenceCut {
+  std::vector<int> rank;
+  std::vector<std::array<double, lfm::kLightFieldChannels>> error;
+  int capped = 0;
+  double margin = 1;  // the closest any tested k came to the threshold, relative: ties are not tested
+};
+
+ReferenceCut reference_cut(const lfm::ResampledLightField& lf, const lfm::LightFieldFactors& full,
+                           const lfm::RankTarget& target, int max_rank) {
+  ReferenceCut ref;
+  for (int o = 0; o < static_cast<int>(full.owners.size()); ++o) {
+    const lfm::LightFieldMatrix m = lfm::light_field_matrix(lf, o);
+    const lfm::OwnerFactors& of = full.owners[static_cast<std::size_t>(o)];
+    std::array<double, lfm::kLightFieldChannels> e{};
+    if (m.row_count() == 0 || m.column_count() == 0) {
+      ref.rank.push_back(0);
+      ref.error.push_back(e);
+      continue;
+    }
+    double n2 = 0;
+    for (int c = 0; c < lfm::kLightFieldChannels; ++c) n2 += m.channel[c].cast<double>().squaredNorm();
+    const double entries = static_cast<double>(m.row_count()) * static_cast<double>(m.column_count());
+    for (int k = 0;; ++k) {
+      double e2 = 0;
+      for (int c = 0; c < lfm::kLightFieldChannels; ++c) {
+        const Eigen::MatrixXd u = of.surface[c].leftCols(k).cast<double>(), v = of.view[c].leftCols(k).cast<double>();
+        e[c] = (m.channel[c].cast<double>() - u * v.transpose()).norm();
+        e2 += e[c] * e[c];
+      }
+      // rel_error: sqrt(e2 / n2) <= value; psnr: 10 log10(1 / mse) >= value, mse = e2 / (3 entries).
+      const bool rel = target.kind == lfm::RankTarget::Kind::rel_error;
+      const double measure = rel ? std::sqrt(e2 / n2) : 10 * std::log10(3 * entries / e2);
+      const bool met = rel ? measure <= target.value : measure >= target.value;
+      ref.margin = std::min(ref.margin, std::abs(measure - target.value) / target.value);
+      if (met || k == max_rank) {
+        ref.rank.push_back(k);
+        ref.error.push_back(e);
+        ref.capped += !met;
+        break;
+      }
+    }
+  }
+  return ref;
 }
 
 }  // namespace
@@ -63,42 +119,78 @@ TEST_CASE("truncated svd and power factors agree with a direct factorization at 
 
 TEST_CASE("a target truncation of the rank-K factors is the adaptive factorization at K") {
   const lfm::ResampledLightField lf = grid_field(lfm::Partition::vertex_centred, 0.8, 43, true);
-  const lfm::LightFieldFactors full = factor_field(lf, lfm::factor::Method::svd, 4);
-  const lfm::TruncationTable table = lfm::truncation_table(lf, full, 2);
-  // Targets the rank-2 truncation meets on the whole: owners then need 1, 2 or more terms.
-  const lfm::LightFieldFactors two = lfm::truncate_factors(full, table, 2);
-  double err2 = 0, entries = 0;
-  for (const lfm::OwnerFactors& of : two.owners)
-    for (int c = 0; c < lfm::kLightFieldChannels; ++c) {
-      err2 += of.error[c] * of.error[c];
-      entries += static_cast<double>(of.surface[c].rows()) * static_cast<double>(of.view[c].rows());
-    }
-  const double psnr2 = 10 * std::log10(entries / err2);
-  for (const lfm::RankTarget target : {lfm::rank_target_error(two.rel_error), lfm::rank_target_psnr(psnr2)}) {
-    lfm::FactorLightFieldOptions fo;
-    fo.factor.method = lfm::factor::Method::svd;
-    fo.factor.rank = 4;
-    fo.factor.compute_bound = false;
-    fo.target = target;
-    const lfm::LightFieldFactors direct = lfm::FactorLightField(lf, fo);
-    const lfm::LightFieldFactors cut = lfm::truncate_factors(full, table, target, 4);
-    CHECK(cut.rel_error == direct.rel_error);
-    CHECK(cut.capped == direct.capped);
-    CHECK(cut.target.kind == target.kind);
-    REQUIRE(cut.owners.size() == direct.owners.size());
-    int between = 0;
-    for (std::size_t o = 0; o < cut.owners.size(); ++o) {
-      CHECK(cut.owners[o].rank == direct.owners[o].rank);
-      between += cut.owners[o].rank > 0 && cut.owners[o].rank < 4;
+  for (const lfm::factor::Method method : {lfm::factor::Method::svd, lfm::factor::Method::power}) {
+    CAPTURE(static_cast<int>(method));
+    const lfm::LightFieldFactors full = factor_field(lf, method, 4);
+    const lfm::TruncationTable table = lfm::truncation_table(lf, full, 2);
+    // Targets the rank-2 truncation meets on the whole: owners then need 1, 2 or more terms.
+    const lfm::LightFieldFactors two = lfm::truncate_factors(full, table, 2);
+    double err2 = 0, entries = 0;
+    for (const lfm::OwnerFactors& of : two.owners)
       for (int c = 0; c < lfm::kLightFieldChannels; ++c) {
-        CHECK(cut.owners[o].surface[c] == direct.owners[o].surface[c]);
-        CHECK(cut.owners[o].view[c] == direct.owners[o].view[c]);
-        CHECK(cut.owners[o].error[c] == direct.owners[o].error[c]);
+        err2 += of.error[c] * of.error[c];
+        entries += static_cast<double>(of.surface[c].rows()) * static_cast<double>(of.view[c].rows());
+      }
+    const double psnr2 = 10 * std::log10(entries / err2);
+    for (const lfm::RankTarget target : {lfm::rank_target_error(two.rel_error), lfm::rank_target_psnr(psnr2)}) {
+      CAPTURE(lfm::to_string(target));
+      // The rule, against the reference worked out from the dense matrices, at K = 4 and at a
+      // lower cap (no owner above it).
+      for (const int cap : {4, 2}) {
+        CAPTURE(cap);
+        const ReferenceCut ref = reference_cut(lf, full, target, cap);
+        REQUIRE(ref.margin > 1e-9);  // no owner on the threshold: the reference is unambiguous
+        const lfm::LightFieldFactors cut = lfm::truncate_factors(full, table, target, cap);
+        CHECK(cut.rank == cap);
+        CHECK(cut.target.kind == target.kind);
+        CHECK(cut.capped == ref.capped);
+        REQUIRE(cut.owners.size() == ref.rank.size());
+        double n2 = 0, e2 = 0;
+        int between = 0, empty = 0;
+        for (std::size_t o = 0; o < cut.owners.size(); ++o) {
+          const lfm::OwnerFactors& t = cut.owners[o];
+          const lfm::OwnerFactors& of = full.owners[o];
+          const int k = ref.rank[o];
+          CHECK(t.rank == k);
+          between += k > 0 && k < cap;
+          empty += of.view[0].rows() == 0;
+          for (int c = 0; c < lfm::kLightFieldChannels; ++c) {
+            CHECK(same(t.surface[c], of.surface[c].leftCols(k)));
+            CHECK(same(t.view[c], of.view[c].leftCols(k)));
+            CHECK(t.error[c] == doctest::Approx(ref.error[o][c]).epsilon(1e-7));
+            CHECK(t.norm[c] == (of.view[0].rows() == 0 ? 0.0 : of.norm[c]));
+            CHECK(t.bound[c] == (of.view[0].rows() == 0 ? 0.0 : -1.0));
+            n2 += t.norm[c] * t.norm[c];
+            e2 += t.error[c] * t.error[c];
+          }
+        }
+        CHECK(cut.rel_error == doctest::Approx(std::sqrt(e2 / n2)).epsilon(1e-12));
+        CHECK(between > 0);  // the target chose: not every owner at the cap or empty
+        CHECK(empty == 1);   // the blind vertex, at rank 0
+        if (cap == 2) CHECK(ref.capped > 0);  // the lower cap binds
+      }
+      // The adaptive factorization at K makes the same cut from its own exact errors: bit for bit.
+      lfm::FactorLightFieldOptions fo;
+      fo.factor.method = method;
+      fo.factor.rank = 4;
+      fo.factor.compute_bound = false;
+      fo.target = target;
+      const lfm::LightFieldFactors direct = lfm::FactorLightField(lf, fo);
+      const lfm::LightFieldFactors cut = lfm::truncate_factors(full, table, target, 4);
+      CHECK(cut.rel_error == direct.rel_error);
+      CHECK(cut.capped == direct.capped);
+      REQUIRE(cut.owners.size() == direct.owners.size());
+      for (std::size_t o = 0; o < cut.owners.size(); ++o) {
+        CHECK(cut.owners[o].rank == direct.owners[o].rank);
+        for (int c = 0; c < lfm::kLightFieldChannels; ++c) {
+          CHECK(same(cut.owners[o].surface[c], direct.owners[o].surface[c]));
+          CHECK(same(cut.owners[o].view[c], direct.owners[o].view[c]));
+          CHECK(cut.owners[o].error[c] == direct.owners[o].error[c]);
+          CHECK(cut.owners[o].norm[c] == direct.owners[o].norm[c]);
+          CHECK(cut.owners[o].bound[c] == direct.owners[o].bound[c]);
+        }
       }
     }
-    CHECK(between > 0);  // the target chose: not every owner at the cap or empty
-    // A lower cap: no owner above it.
-    for (const lfm::OwnerFactors& of : lfm::truncate_factors(full, table, target, 2).owners) CHECK(of.rank <= 2);
   }
 }
 

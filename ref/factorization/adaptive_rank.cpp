@@ -65,6 +65,12 @@ int choose_rank(const RankTarget& target,
   return K;
 }
 
+bool is_capped(const RankTarget& target, int k, int max_rank,
+               const std::array<double, kLightFieldChannels>& error,
+               const std::array<double, kLightFieldChannels>& norm, double entries) {
+  return target.active() && k == max_rank && !meets_target(target, error, norm, entries);
+}
+
 RankTarget rank_target_error(double e) {
   if (!(e > 0 && e < 1))
     throw std::invalid_argument("--target-error must be a relative error in (0, 1), got " +

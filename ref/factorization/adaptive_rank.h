@@ -7,8 +7,10 @@
 // tolerance) the rank-k result, because the terms are ordered by energy and each is optimal
 // given the ones before it (Eckart-Young for svd; deflation for power). So one factorization
 // at K serves every k, and the error of its first k terms is computed exactly from the matrix
-// (truncation_errors). nmf is not nested (the best rank-2 NMF is not the best rank-3 one
-// truncated), so it is factorized at k = 1, 2, ... until the target is met.
+// (truncation_errors); cut_to_target (factor_light_field.h) makes that cut, the one both
+// FactorLightField and truncate_factors (truncate.h) use. nmf is not nested (the best rank-2
+// NMF is not the best rank-3 one truncated), so it is factorized at k = 1, 2, ... until the
+// target is met.
 #pragma once
 
 #include "ref/resampling/resampling.h"
@@ -59,6 +61,13 @@ bool meets_target(const RankTarget& target, const std::array<double, kLightField
 int choose_rank(const RankTarget& target,
                 const std::array<std::vector<double>, kLightFieldChannels>& errors,
                 const std::array<double, kLightFieldChannels>& norm, double entries);
+
+// Whether an owner that stops at rank k with errors err_c is capped (LightFieldFactors::capped):
+// k is max_rank, the most it may have, and its factors still miss the target. Kind none:
+// false (there is no target to miss).
+bool is_capped(const RankTarget& target, int k, int max_rank,
+               const std::array<double, kLightFieldChannels>& error,
+               const std::array<double, kLightFieldChannels>& norm, double entries);
 
 // Parses "--target-error E" / "--target-psnr P" values for the command line: throws
 // std::invalid_argument naming the option when E is not in (0, 1) or P not in (0, 200].

@@ -54,31 +54,22 @@ LightFieldFactors FactorLightField(const ResampledLightField& lf,
     const double entries = static_cast<double>(m.row_count()) * static_cast<double>(m.column_count());
     if (m.row_count() == 0 || m.column_count() == 0) {
       // No views (or no texels): nothing to factorize. Fixed rank keeps K zero terms (the
-      // bundle's layout gives every owner a tile); adaptive rank gives the owner rank 0.
-      of.rank = target.active() ? 0 : K;
+      // bundle's layout gives every owner a tile); adaptive rank gives the owner rank 0
+      // (cut_to_target, which reads no errors for it).
+      of.rank = K;
       for (int c = 0; c < kLightFieldChannels; ++c) {
-        of.surface[c] = Eigen::MatrixXf::Zero(m.row_count(), of.rank);
-        of.view[c] = Eigen::MatrixXf::Zero(m.column_count(), of.rank);
+        of.surface[c] = Eigen::MatrixXf::Zero(m.row_count(), K);
+        of.view[c] = Eigen::MatrixXf::Zero(m.column_count(), K);
       }
+      if (target.active()) cut_to_target(of, errors, target, K, of);
     } else if (!target.active()) {
       of.rank = K;
       factor_at(K, false);
     } else if (fo.method != factor::Method::nmf) {
-      // Nested methods: one factorization at K, truncated to the smallest rank that meets
-      // the target (adaptive_rank.h).
+      // Nested methods: one factorization at K, cut to the smallest rank that meets the
+      // target (cut_to_target).
       factor_at(K, true);
-      std::array<double, kLightFieldChannels> norm{};
-      for (int c = 0; c < kLightFieldChannels; ++c) norm[c] = errors[c][0];
-      of.rank = choose_rank(target, errors, norm, entries);
-      std::array<double, kLightFieldChannels> at_cap{};
-      for (int c = 0; c < kLightFieldChannels; ++c) at_cap[c] = errors[c][static_cast<std::size_t>(K)];
-      capped[m.owner] = of.rank == K && !meets_target(target, at_cap, norm, entries);
-      for (int c = 0; c < kLightFieldChannels; ++c) {
-        of.surface[c] = of.surface[c].leftCols(of.rank).eval();
-        of.view[c] = of.view[c].leftCols(of.rank).eval();
-        of.error[c] = errors[c][static_cast<std::size_t>(of.rank)];
-        of.bound[c] = -1;  // the bound at K does not apply to the truncation
-      }
+      capped[m.owner] = cut_to_target(of, errors, target, K, of);
     } else {
       // NMF is not nested: factorized at k = 1, 2, ... until the target is met (or k = K).
       std::array<double, kLightFieldChannels> norm{};
@@ -98,7 +89,7 @@ LightFieldFactors FactorLightField(const ResampledLightField& lf,
           of.rank = k;
           if (meets_target(target, of.error, of.norm, entries)) break;
         }
-        capped[m.owner] = of.rank == K && !meets_target(target, of.error, of.norm, entries);
+        capped[m.owner] = is_capped(target, of.rank, K, of.error, of.norm, entries);
       }
     }
     bar.add();
@@ -121,6 +112,44 @@ LightFieldFactors FactorLightField(const ResampledLightField& lf,
   out.rel_error = norm2 > 0 ? std::sqrt(err2 / norm2) : 0;
   out.rel_bound = have_bound ? (norm2 > 0 ? std::sqrt(bound2 / norm2) : 0) : -1;
   return out;
+}
+
+bool cut_to_target(const OwnerFactors& full,
+                   const std::array<std::vector<double>, kLightFieldChannels>& errors,
+                   const RankTarget& target, int max_rank, OwnerFactors& out) {
+  // out may be full: its shape is read first, and each cut is evaluated before it is assigned.
+  const Eigen::Index rows = full.surface[0].rows(), cols = full.view[0].rows();
+  if (target.active() && (rows == 0 || cols == 0)) {
+    out.rank = 0;
+    for (int c = 0; c < kLightFieldChannels; ++c) {
+      out.surface[c] = Eigen::MatrixXf::Zero(full.surface[c].rows(), 0);
+      out.view[c] = Eigen::MatrixXf::Zero(full.view[c].rows(), 0);
+      out.norm[c] = out.error[c] = out.bound[c] = 0;
+    }
+    return false;
+  }
+  const double entries = static_cast<double>(rows) * static_cast<double>(cols);
+  std::array<double, kLightFieldChannels> norm{};
+  for (int c = 0; c < kLightFieldChannels; ++c) norm[c] = errors[c][0];
+  int k = max_rank;
+  if (target.active()) {
+    // The errors of 0 .. max_rank terms: choose_rank's K is their count less one.
+    std::array<std::vector<double>, kLightFieldChannels> head;
+    for (int c = 0; c < kLightFieldChannels; ++c)
+      head[c].assign(errors[c].begin(), errors[c].begin() + max_rank + 1);
+    k = choose_rank(target, head, norm, entries);
+  }
+  std::array<double, kLightFieldChannels> at_k{};
+  for (int c = 0; c < kLightFieldChannels; ++c) at_k[c] = errors[c][static_cast<std::size_t>(k)];
+  out.rank = k;
+  out.norm = full.norm;
+  for (int c = 0; c < kLightFieldChannels; ++c) {
+    out.surface[c] = full.surface[c].leftCols(k).eval();
+    out.view[c] = full.view[c].leftCols(k).eval();
+    out.error[c] = at_k[c];
+    out.bound[c] = -1;
+  }
+  return is_capped(target, k, max_rank, at_k, norm, entries);
 }
 
 }  // namespace lfm

@@ -13,6 +13,10 @@
 // factorized; only the factors are kept (rows x K + columns x K floats per channel).
 // Deterministic: each owner is factorized by itself with the method's fixed seed; results are
 // stored by owner index, so the output does not depend on the thread count.
+//
+// With a rank target each owner gets its own rank (the rule: adaptive_rank.h). svd and power
+// are factorized at K and cut by cut_to_target below, the one cut truncate_factors
+// (truncate.h) also makes; nmf is factorized at k = 1, 2, ... until the target is met.
 #pragma once
 
 #include "ref/factorization/adaptive_rank.h"
@@ -66,5 +70,17 @@ struct FactorLightFieldOptions {
 // factors.
 LightFieldFactors FactorLightField(const ResampledLightField& lf,
                                    const FactorLightFieldOptions& options);
+
+// One owner's adaptive cut (RankTarget's rule): `full` holds nested factors (svd, power) of at
+// least max_rank terms and errors[c][k] the exact error of their first k terms, k = 0 .. at
+// least max_rank (truncation_errors; k = 0: the norm). `out` (which may be `full`) gets rank k,
+// the smallest in [0, max_rank] whose errors meet `target` (choose_rank): the first k columns,
+// errors[c][k], full's norm and no bound (-1: the bound at K does not apply to k terms). An
+// owner without views (or texels) gets rank 0 and norm, error and bound 0, whatever the method
+// (errors are not read). Target none: rank max_rank for every owner, empty ones included (their
+// zero columns). Returns whether the owner is capped (is_capped).
+bool cut_to_target(const OwnerFactors& full,
+                   const std::array<std::vector<double>, kLightFieldChannels>& errors,
+                   const RankTarget& target, int max_rank, OwnerFactors& out);
 
 }  // namespace lfm

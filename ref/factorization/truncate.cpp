@@ -31,29 +31,7 @@ void check_rank(const LightFieldFactors& full, const TruncationTable& table, int
                                 " is outside 1.." + std::to_string(full.rank) + " (the factors' rank)");
 }
 
-// An owner without views (or texels): rank 0, as FactorLightField's adaptive path gives it.
-void rank_zero(const OwnerFactors& of, OwnerFactors& t) {
-  t.rank = 0;
-  for (int c = 0; c < kLightFieldChannels; ++c) {
-    t.surface[c] = Eigen::MatrixXf::Zero(of.surface[c].rows(), 0);
-    t.view[c] = Eigen::MatrixXf::Zero(of.view[c].rows(), 0);
-  }
-}
-
 bool empty_owner(const OwnerFactors& of) { return of.surface[0].rows() == 0 || of.view[0].rows() == 0; }
-
-// The first k columns of every channel, with their exact errors (bounds do not carry over).
-void cut(const OwnerFactors& of, const std::array<std::vector<double>, kLightFieldChannels>& errors, int k,
-         OwnerFactors& out) {
-  out.rank = k;
-  out.norm = of.norm;
-  for (int c = 0; c < kLightFieldChannels; ++c) {
-    out.surface[c] = of.surface[c].leftCols(k);
-    out.view[c] = of.view[c].leftCols(k);
-    out.error[c] = errors[c][static_cast<std::size_t>(k)];
-    out.bound[c] = -1;
-  }
-}
 
 // The totals FactorLightField reduces, in the same (owner, channel) order.
 void reduce(const LightFieldFactors& full, LightFieldFactors& out) {
@@ -115,8 +93,9 @@ LightFieldFactors truncate_factors(const LightFieldFactors& full, const Truncati
   check_rank(full, table, rank, "rank");
   LightFieldFactors out = shell(full, rank, RankTarget{});
   for (std::size_t o = 0; o < full.owners.size(); ++o) {
+    // No target: the first `rank` columns of every owner (cut_to_target, factor_light_field.h).
     const OwnerFactors& of = full.owners[o];
-    cut(of, table.errors[o], rank, out.owners[o]);
+    cut_to_target(of, table.errors[o], RankTarget{}, rank, out.owners[o]);
     if (empty_owner(of)) out.owners[o].bound = of.bound;  // as FactorLightField leaves them
   }
   reduce(full, out);
@@ -128,27 +107,9 @@ LightFieldFactors truncate_factors(const LightFieldFactors& full, const Truncati
   check_rank(full, table, max_rank, "max rank");
   if (!target.active()) return truncate_factors(full, table, max_rank);
   LightFieldFactors out = shell(full, max_rank, target);
-  for (std::size_t o = 0; o < full.owners.size(); ++o) {
-    const OwnerFactors& of = full.owners[o];
-    OwnerFactors& t = out.owners[o];
-    if (empty_owner(of)) {
-      rank_zero(of, t);
-      continue;
-    }
-    // The errors of 0 .. max_rank terms; k = 0 is the norm (adaptive_rank.h choose_rank).
-    std::array<std::vector<double>, kLightFieldChannels> errors;
-    std::array<double, kLightFieldChannels> norm{}, at_cap{};
-    for (int c = 0; c < kLightFieldChannels; ++c) {
-      const std::vector<double>& e = table.errors[o][static_cast<std::size_t>(c)];
-      errors[c].assign(e.begin(), e.begin() + max_rank + 1);
-      norm[c] = errors[c][0];
-      at_cap[c] = errors[c][static_cast<std::size_t>(max_rank)];
-    }
-    const double entries = static_cast<double>(of.surface[0].rows()) * static_cast<double>(of.view[0].rows());
-    const int k = choose_rank(target, errors, norm, entries);
-    if (k == max_rank && !meets_target(target, at_cap, norm, entries)) ++out.capped;
-    cut(of, errors, k, t);
-  }
+  // FactorLightField's cut (factor_light_field.h), on the errors of the table.
+  for (std::size_t o = 0; o < full.owners.size(); ++o)
+    out.capped += cut_to_target(full.owners[o], table.errors[o], target, max_rank, out.owners[o]);
   reduce(full, out);
   return out;
 }
@@ -180,7 +141,7 @@ LightFieldFactors compose_by_rank(const std::vector<const LightFieldFactors*>& f
     const OwnerFactors& first = fixed[0]->owners[o];
     OwnerFactors& t = out.owners[o];
     if (empty_owner(first)) {
-      rank_zero(first, t);
+      cut_to_target(first, {}, target, K, t);  // rank 0, as FactorLightField gives it
       continue;
     }
     const double entries = static_cast<double>(first.surface[0].rows()) * static_cast<double>(first.view[0].rows());
@@ -197,8 +158,8 @@ LightFieldFactors compose_by_rank(const std::vector<const LightFieldFactors*>& f
     for (int k = 1; k <= K; ++k) {
       t = fixed[static_cast<std::size_t>(k - 1)]->owners[o];
       if (meets_target(target, t.error, t.norm, entries)) break;
-      if (k == K) ++out.capped;
     }
+    out.capped += is_capped(target, t.rank, K, t.error, t.norm, entries);
   }
   double norm2 = 0, err2 = 0;
   for (const OwnerFactors& of : out.owners)

@@ -1,13 +1,17 @@
 // Lower-rank factors from a factorization at a larger rank, for the nested methods (svd and
 // power; adaptive_rank.h says why they are nested and nmf is not): every owner keeps the first
 // k columns of its surface and view factors, and the error of those k terms is computed
-// exactly from the owner's matrix (truncation_errors), as FactorLightField's adaptive path does.
+// exactly from the owner's matrix (truncation_errors). The cut itself, the choice of k under a
+// target included, is cut_to_target (factor_light_field.h), the one FactorLightField's
+// adaptive path makes; it lives there because FactorLightField calls it and this header
+// includes that one (no include cycle).
 //
 // `lfm sweep` uses it to serve every rank K' <= K of one (method, view resolution, size set)
 // from one factorization at K: a truncated rank-K' row equals a rank-K' run to within the
 // solver's tolerance (for power the first K' terms are the same computation; for the fast svd
 // a larger block only captures the top K' directions better), and an adaptive row whose most
-// terms per owner is K is bit for bit the adaptive run (which factorizes at K and truncates).
+// terms per owner is K is bit for bit the adaptive run (which factorizes at K and makes the
+// same cut).
 //
 // nmf is not nested, but its adaptive path (FactorLightField) factorizes each owner at
 // k = 1, 2, ... and keeps the first k that meets the target: those are the owner's fixed rank-k
@@ -42,7 +46,7 @@ TruncationTable truncation_table(const ResampledLightField& lf, const LightField
 // Every owner at rank `rank` (1 .. full.rank): the fixed-rank factors of that rank.
 LightFieldFactors truncate_factors(const LightFieldFactors& full, const TruncationTable& table,
                                    int rank);
-// Every owner at the smallest rank in [0, max_rank] that meets `target` (choose_rank), max_rank
+// Every owner at the smallest rank in [0, max_rank] that meets `target` (cut_to_target), max_rank
 // in 1 .. full.rank: FactorLightField's adaptive result with factor.rank = max_rank.
 LightFieldFactors truncate_factors(const LightFieldFactors& full, const TruncationTable& table,
                                    const RankTarget& target, int max_rank);
