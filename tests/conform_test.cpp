@@ -142,7 +142,6 @@ std::size_t spec_mismatches(const lfm::Kit& kit, const lfm::KitTest& test) {
   }
   double C[3];
   for (int i = 0; i < 3; ++i) C[i] = -(R[i] * t[0] + R[3 + i] * t[1] + R[6 + i] * t[2]);
-  const double N = m["view_maps"]["resolution"];
   const int slots = m["slots"];
   const json& tris = m["mesh"]["triangles"];
   // Version 2 (adaptive rank): owner o has ranks[o] terms; term k's atlases have their own sizes.
@@ -166,6 +165,8 @@ std::size_t spec_mismatches(const lfm::Kit& kit, const lfm::KitTest& test) {
       const double bx = m["surface_maps"]["blocks"][tr][j][0], by = m["surface_maps"]["blocks"][tr][j][1];
       const json& fr = m["owners"]["frames"][owner];
       const double tx = m["view_maps"]["tiles"][owner][0], ty = m["view_maps"]["tiles"][owner][1];
+      // Version 2: the owner's own view resolution.
+      const double N = v2 ? m["view_maps"]["resolutions"][owner].get<double>() : m["view_maps"]["resolution"].get<double>();
       const double corner[3][2] = {{0.5, 0.5}, {S - 0.5, 0.5}, {0.5, S - 0.5}};
       for (int c = 0; c < 3; ++c) {
         const lfm::raster::TexCoord a = L.passes[pi].texcoord0[at * 3 + c], v = L.passes[pi].texcoord1[at * 3 + c];

@@ -119,8 +119,11 @@ TEST_CASE("the WebGL2 viewer passes the kit: conform run --driver webgl then con
   // The broken variants of the page, on one test of each case (and cube/view_0012, where the
   // subtracted term is so small that leaving it out stays within what rounding allows:
   // README "Mistakes the kit catches", add-for-subtract). Every test whose image changes fails.
-  const std::string some = "bunny/front,cube/corner,cube/view_0012,occluder/held_out,single-triangle/view_0000";
-  for (const char* variant : {"rgb-scale-on-unit0", "drop-subtract", "mirror-view-map"}) {
+  // one-view-resolution changes only a bundle whose owners have view maps of several
+  // resolutions (occluder-views): every other bundle has one N.
+  const std::string some =
+      "bunny/front,cube/corner,cube/view_0012,occluder/held_out,occluder-views/held_out,single-triangle/view_0000";
+  for (const char* variant : {"rgb-scale-on-unit0", "drop-subtract", "mirror-view-map", "one-view-resolution"}) {
     CAPTURE(variant);
     const fs::path actual = copy.dir / (std::string("actual-") + variant);
     lfm_cli("conform run " + kit + " --driver webgl --variant " + variant + " --cases " + some + " --actual " +
@@ -142,7 +145,11 @@ TEST_CASE("the WebGL2 viewer passes the kit: conform run --driver webgl then con
                 names(changed).c_str());
     CHECK(rc == lfm::kConformExitFail);
     CHECK(failed_tests(r) == expected);
-    CHECK(failed_tests(r).count("bunny/front") == 1);  // the bunny never hides one
+    if (std::string(variant) == "one-view-resolution") {
+      CHECK(changed == std::set<std::string>{"occluder-views/held_out"});
+    } else {
+      CHECK(failed_tests(r).count("bunny/front") == 1);  // the bunny never hides one
+    }
   }
 }
 

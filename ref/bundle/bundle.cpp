@@ -249,6 +249,16 @@ void write_bundle_files(const Bundle& b, const fs::path& dir, bool float_atlases
   }
   json cameras = json::array();
   for (const NamedCamera& c : b.cameras) cameras.push_back(camera_json(c));
+  json view_maps = {{"resolution", b.view_resolution}};
+  if (b.adaptive()) {  // version 2: every owner's own N, its tile (N + 2)^2
+    json res = json::array();
+    for (std::size_t o = 0; o < b.frames.size(); ++o) res.push_back(b.owner_view_resolution(static_cast<int>(o)));
+    view_maps["resolutions"] = res;
+  } else {
+    view_maps["tile"] = b.view_resolution + 2;
+  }
+  view_maps["atlas"] = {b.view_atlas_width, b.view_atlas_height};
+  view_maps["tiles"] = tiles;
   json m = {
       {"format", "lfm-bundle"},
       {"version", b.adaptive() ? kBundleVersionAdaptive : kBundleVersionFixed},
@@ -262,11 +272,7 @@ void write_bundle_files(const Bundle& b, const fs::path& dir, bool float_atlases
       {"owners", b.adaptive() ? json{{"count", b.frames.size()}, {"frames", frames},
                                      {"ranks", b.owner_ranks}, {"rank_target", b.rank_target}}
                               : json{{"count", b.frames.size()}, {"frames", frames}}},
-      {"view_maps",
-       {{"resolution", b.view_resolution},
-        {"tile", b.view_resolution + 2},
-        {"atlas", {b.view_atlas_width, b.view_atlas_height}},
-        {"tiles", tiles}}},
+      {"view_maps", view_maps},
       {"surface_maps",
        {{"sizes", b.sizes},
         {"atlas", {b.surface_atlas_width, b.surface_atlas_height}},
@@ -384,7 +390,15 @@ Bundle read_bundle(const fs::path& dir, bool load_float, bool load_texels) {
   const json& va = rd.array(rd.get(vm, "atlas", "view_maps."), "view_maps.atlas", 2);
   b.view_atlas_width = rd.integer(va[0], "view_maps.atlas", 1, raster::kMaxTextureSize);
   b.view_atlas_height = rd.integer(va[1], "view_maps.atlas", 1, raster::kMaxTextureSize);
-  const int tile = b.view_resolution + 2;
+  if (adaptive) {  // version 2: per owner, N_o in {1, 8, 16, 32}, at most view_maps.resolution
+    const json& res = rd.array(rd.get(vm, "resolutions", "view_maps."), "view_maps.resolutions", owners);
+    for (int o = 0; o < owners; ++o) {
+      const std::string f = "view_maps.resolutions[" + std::to_string(o) + "]";
+      const int n = rd.integer(res[o], f, 1, b.view_resolution);
+      if (n != 1 && n != 8 && n != 16 && n != 32) rd.fail(f, "must be 1, 8, 16 or 32");
+      b.owner_view_resolutions.push_back(n);
+    }
+  }
   const json& tiles = rd.array(rd.get(vm, "tiles", "view_maps."), "view_maps.tiles", owners);
   for (int o = 0; o < owners; ++o) {
     const std::string f = "view_maps.tiles[" + std::to_string(o) + "]";
@@ -394,6 +408,7 @@ Bundle read_bundle(const fs::path& dir, bool load_float, bool load_texels) {
       continue;
     }
     const json& t = rd.array(tiles[o], f, 2);
+    const int tile = b.owner_view_resolution(o) + 2;
     b.view_tiles.push_back({rd.integer(t[0], f, 0, b.view_atlas_width - tile),
                             rd.integer(t[1], f, 0, b.view_atlas_height - tile)});
   }
@@ -460,9 +475,8 @@ Bundle read_bundle(const fs::path& dir, bool load_float, bool load_texels) {
   }
   if (adaptive) {
     // Owner o's tile and blocks lie in every term it has: inside term k_o - 1's atlases.
-    const int tile_side = b.view_resolution + 2;
     for (int o = 0; o < owners; ++o) {
-      const int r = b.owner_rank(o);
+      const int r = b.owner_rank(o), tile_side = b.owner_view_resolution(o) + 2;
       if (r > 0 && b.view_tiles[o][1] + tile_side > b.terms[r - 1].view_size[1])
         rd.fail("view_maps.tiles[" + std::to_string(o) + "]",
                 "lies below terms[" + std::to_string(r - 1) + "].view_atlas (owner rank " + std::to_string(r) + ")");

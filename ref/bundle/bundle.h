@@ -28,6 +28,12 @@
 //    texel positions, and term k's atlases are term 0's cut below the last row it uses
 //    (BundleTerm sizes). An owner of rank 0 has no view tile and its slots no surface block
 //    (-1, -1). A fixed-rank bundle (owner_ranks empty) is version 1, unchanged.
+//  - view resolution per owner (version 2, `--view-res auto`): owner o's map has its own N_o
+//    (owner_view_resolutions) and a tile of (N_o + 2)^2 texels. A bundle with per-owner
+//    resolutions is version 2 (owner_ranks filled) unless every owner has the same N and K
+//    terms: then it is the version-1 bundle of that N. In version 2 an owner's rank is at
+//    most its map's cell count: 0 for an owner without views (it stores nothing), at most 1
+//    for a one-cell map.
 #pragma once
 
 #include "raster/draw_list.h"
@@ -45,8 +51,8 @@
 
 namespace lfm {
 
-// Version 1: one rank for every owner. Version 2: adaptive rank (owner_ranks, per-term atlas
-// sizes, passes over triangle subsets). lfm writes 1 for a fixed-rank bundle, so that a reader
+// Version 1: one rank and one view resolution for every owner. Version 2: per-owner modelling
+// (owner_ranks and owner_view_resolutions, per-term atlas sizes, passes over triangle subsets). lfm writes 1 for a fixed-rank bundle, so that a reader
 // of version 1 keeps reading every fixed-rank bundle, and reads both.
 inline constexpr int kBundleVersionFixed = 1;
 inline constexpr int kBundleVersionAdaptive = 2;
@@ -101,7 +107,10 @@ struct Bundle {
   int slots = 3;                    // 3 (vertex-centred) or 1
   Mesh mesh;
   std::vector<OwnerFrame> frames;   // per owner
-  int view_resolution = 0;          // N
+  int view_resolution = 0;          // N (version 2: the largest owner's)
+  // Version 2: per owner, its view map's N (view_resampling.h: 8, 16, 32, or 1 for one view);
+  // empty: every owner has view_resolution.
+  std::vector<int> owner_view_resolutions;
   std::vector<std::array<int, 2>> view_tiles;  // per owner: texel origin of its (N+2)^2 tile
   int view_atlas_width = 0, view_atlas_height = 0;
   std::vector<int> sizes;           // size classes
@@ -117,6 +126,9 @@ struct Bundle {
   std::string rank_target;          // how they were chosen ("psnr=40", "error=0.02"), or ""
   bool adaptive() const { return !owner_ranks.empty(); }
   int owner_rank(int owner) const { return owner_ranks.empty() ? rank : owner_ranks[owner]; }
+  int owner_view_resolution(int owner) const {
+    return owner_view_resolutions.empty() ? view_resolution : owner_view_resolutions[owner];
+  }
   // Term k's atlas sizes (the bundle's unless adaptive; hand-made fixed bundles may leave
   // BundleTerm's sizes unset).
   std::array<int, 2> surface_size(int k) const {

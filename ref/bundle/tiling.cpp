@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
+#include <map>
 #include <stdexcept>
 #include <string>
 
@@ -149,8 +151,14 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
                                 std::to_string(owners) + ")");
   if (vc && static_cast<int>(frames.normals.size()) != static_cast<int>(lf.mesh.vertices.size()))
     throw std::invalid_argument("TileToImage: frames do not belong to this mesh");
-  const int K = factors.rank, N = lf.view_resolution, tile = N + 2;
-  const std::vector<int> used = used_view_cells(N);
+  const int K = factors.rank;
+  // Per owner: its view map's N (one N for every owner unless `--view-res auto`).
+  const bool per_owner_n = lf.view_resolution == kViewResolutionAuto;
+  std::vector<int> res(owners), tile(owners);
+  for (int o = 0; o < owners; ++o) {
+    res[o] = per_owner_n ? lf.view_maps[o].resolution : lf.view_resolution;
+    tile[o] = res[o] + 2;
+  }
 
   Bundle b;
   b.method = std::string(factor::to_string(factors.method));
@@ -158,7 +166,7 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
   b.partition = vc ? "vertex-centred" : "triangle-centred";
   b.slots = vc ? 3 : 1;
   b.mesh = lf.mesh;
-  b.view_resolution = N;
+  b.view_resolution = per_owner_n ? *std::max_element(res.begin(), res.end()) : lf.view_resolution;
   b.sizes = lf.sizes;
   b.factor_rel_error = factors.rel_error;
 
@@ -177,19 +185,29 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
     }
   }
 
-  // Owner ranks: K for every owner at a fixed rank, each owner's own when adaptive.
-  const bool adaptive = factors.target.active();
-  std::vector<int> rank(owners, K);
+  // Owner ranks: K for every owner at a fixed rank, each owner's own when adaptive. In version 2
+  // an owner's rank is at most its map's cell count, the most a matrix of that many columns
+  // has: an owner without views gets rank 0 and stores nothing, a one-cell map (one view) at
+  // most rank 1. The bundle is version 2 (bundle.h) when a target chose the ranks, or when
+  // `--view-res auto` gave the owners different resolutions or an owner fewer cells than K;
+  // otherwise it is version 1, byte for byte the bundle of that one N.
+  std::vector<int> rank(owners, K), factor_rank(owners, K), cell_rank(owners, K);
+  bool uneven = false;
   for (int o = 0; o < owners; ++o) {
-    rank[o] = factors.owners[o].rank;
-    if (rank[o] < 0 || rank[o] > K || (!adaptive && rank[o] != K))
+    factor_rank[o] = factors.owners[o].rank;
+    if (factor_rank[o] < 0 || factor_rank[o] > K || (!factors.target.active() && factor_rank[o] != K))
       throw std::invalid_argument("TileToImage: owner " + std::to_string(o) + " has rank " +
-                                  std::to_string(rank[o]) + " (the factorization's rank is " +
+                                  std::to_string(factor_rank[o]) + " (the factorization's rank is " +
                                   std::to_string(K) + ")");
+    cell_rank[o] = std::min(factor_rank[o], static_cast<int>(lf.view_maps[o].cells.size()));
+    if (per_owner_n && (res[o] != res[0] || cell_rank[o] < K)) uneven = true;
   }
+  const bool adaptive = factors.target.active() || uneven;
+  for (int o = 0; o < owners; ++o) rank[o] = adaptive ? cell_rank[o] : factor_rank[o];
   if (adaptive) {
     b.owner_ranks = rank;
-    b.rank_target = to_string(factors.target);
+    b.owner_view_resolutions = res;
+    if (factors.target.active()) b.rank_target = to_string(factors.target);
   }
 
   // Owner of each triangle slot and the row offset of the triangle in that owner's matrix.
@@ -208,13 +226,13 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
     }
   for (int o = 0; o < owners; ++o) {
     const ViewMap& vm = lf.view_maps[o];
-    if (!vm.cells.empty() && vm.cells != used)
+    if (vm.resolution != res[o] || (!vm.cells.empty() && vm.cells != used_view_cells(res[o])))
       throw std::invalid_argument("TileToImage: owner " + std::to_string(o) +
                                   "'s view map does not use the disk cells of its grid");
     for (int c = 0; c < kLightFieldChannels; ++c)
       if (factors.owners[o].view[c].rows() != static_cast<Eigen::Index>(vm.cells.size()) ||
-          factors.owners[o].surface[c].cols() != rank[o] ||
-          factors.owners[o].view[c].cols() != rank[o])
+          factors.owners[o].surface[c].cols() != factor_rank[o] ||
+          factors.owners[o].view[c].cols() != factor_rank[o])
         throw std::invalid_argument("TileToImage: owner " + std::to_string(o) +
                                     "'s factors do not match its matrix");
   }
@@ -247,22 +265,39 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
     for (int q = 0; q < r; ++q) surface_height[q] = std::max(surface_height[q], shelf.origins[k][1] + sides[k]);
   }
 
-  // View layout: the owners with a rank, by rank (highest first), then owner.
+  // View layout: the owners with a rank, by rank (highest first), then tile (largest first),
+  // then owner. Tiles of one size: rows of ceil(sqrt(owners)) tiles; of several sizes
+  // (`--view-res auto`): shelves, as the surface blocks.
   std::vector<int> tiled;
   for (int o = 0; o < owners; ++o)
     if (rank[o] > 0) tiled.push_back(o);
-  std::stable_sort(tiled.begin(), tiled.end(), [&](int p, int q) { return rank[p] > rank[q]; });
-  const int cols = std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(tiled.size())))));
-  b.view_atlas_width = cols * tile;
-  b.view_atlas_height = std::max(1, (static_cast<int>(tiled.size()) + cols - 1) / cols) * tile;
-  check_atlas_size("view-map", b.view_atlas_width, b.view_atlas_height);
+  std::stable_sort(tiled.begin(), tiled.end(), [&](int p, int q) {
+    return rank[p] != rank[q] ? rank[p] > rank[q] : tile[p] > tile[q];
+  });
+  std::vector<int> tile_sides;
+  for (int o : tiled) tile_sides.push_back(tile[o]);
+  const bool one_size = std::adjacent_find(tile_sides.begin(), tile_sides.end(), std::not_equal_to<>()) ==
+                        tile_sides.end();
   b.view_tiles.assign(owners, {-1, -1});
   std::vector<int> view_height(K, 0);
-  for (std::size_t i = 0; i < tiled.size(); ++i) {
-    const int o = tiled[i], row = static_cast<int>(i) / cols;
-    b.view_tiles[o] = {static_cast<int>(i % cols) * tile, row * tile};
-    for (int q = 0; q < rank[o]; ++q) view_height[q] = std::max(view_height[q], (row + 1) * tile);
+  auto place = [&](int o, int x, int y) {
+    b.view_tiles[o] = {x, y};
+    for (int q = 0; q < rank[o]; ++q) view_height[q] = std::max(view_height[q], y + tile[o]);
+  };
+  if (one_size) {
+    const int side = tile_sides.empty() ? b.view_resolution + 2 : tile_sides.front();
+    const int cols = std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(tiled.size())))));
+    b.view_atlas_width = cols * side;
+    b.view_atlas_height = std::max(1, (static_cast<int>(tiled.size()) + cols - 1) / cols) * side;
+    for (std::size_t i = 0; i < tiled.size(); ++i)
+      place(tiled[i], static_cast<int>(i % cols) * side, static_cast<int>(i) / cols * side);
+  } else {
+    const Shelf vshelf = pack_shelves(tile_sides);
+    b.view_atlas_width = vshelf.width;
+    b.view_atlas_height = std::max(1, vshelf.height);
+    for (std::size_t i = 0; i < tiled.size(); ++i) place(tiled[i], vshelf.origins[i][0], vshelf.origins[i][1]);
   }
+  check_atlas_size("view-map", b.view_atlas_width, b.view_atlas_height);
 
   // Scales: per term, the RGB_SCALE; per owner, term and channel, alpha and beta.
   std::vector<double> alpha(static_cast<std::size_t>(owners) * K * 3, 0.0), beta(alpha.size(), 0.0);
@@ -295,7 +330,9 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
 
   // Fill the atlases.
   int clamped = 0, clamped_extrapolated = 0;
-  const std::vector<int> tile_src = view_tile_sources(N);
+  std::map<int, std::vector<int>> tile_src;  // per N: view_tile_sources
+  for (int n : res)
+    if (!tile_src.count(n)) tile_src[n] = view_tile_sources(n);
   for (int k = 0; k < K; ++k) {
     BundleTerm& term = b.terms[k];
     term.surface_size = {b.surface_atlas_width, adaptive ? surface_height[k] : b.surface_atlas_height};
@@ -346,11 +383,13 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
       if (rank[o] <= k) continue;
       const auto& of = factors.owners[o];
       const auto [tx, ty] = b.view_tiles[o];
-      for (int v = 0; v < tile; ++v)
-        for (int u = 0; u < tile; ++u)
+      const int N = res[o], side = tile[o];
+      const std::vector<int>& src = tile_src.at(N);
+      for (int v = 0; v < side; ++v)
+        for (int u = 0; u < side; ++u)
           for (int c = 0; c < 3; ++c) {
             const double val = of.view[c].rows() > 0
-                                   ? static_cast<double>(of.view[c](tile_src[v * tile + u], k)) *
+                                   ? static_cast<double>(of.view[c](src[v * side + u], k)) *
                                          beta[at(o, k, c)]
                                    : 0.0;
             const int i = u - 1, j = v - 1;

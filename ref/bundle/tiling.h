@@ -21,12 +21,14 @@
 // atlas width is the smallest multiple of 4 at least sqrt(total block area) and the widest
 // block. Every term's atlases use the same layout.
 //
-// View atlases. Owner o's view map (the used cells of its N x N grid, view_resampling.h) is a
-// tile of (N + 2) x (N + 2) texels at Bundle::view_tiles[o]: grid cell (i, j) is texel
-// (tx + 1 + i, ty + 1 + j). The 1-texel border and the cells outside the unit disk hold the
-// value of the nearest used cell (squared distance between cell centres, ties: lower cell
-// index), so bilinear filtering near the disk's edge blends only real data. An owner without
-// views has a zero tile. Tiles are laid out row by row, ceil(sqrt(owners)) per row.
+// View atlases. Owner o's view map (the used cells of its N x N grid, view_resampling.h; N is
+// the owner's own with `--view-res auto`) is a tile of (N + 2) x (N + 2) texels at
+// Bundle::view_tiles[o]: grid cell (i, j) is texel (tx + 1 + i, ty + 1 + j). The 1-texel border
+// and the cells outside the unit disk hold the value of the nearest used cell (squared
+// distance between cell centres, ties: lower cell index), so bilinear filtering near the
+// disk's edge blends only real data. An owner without views has a zero tile (version 1) or
+// none (version 2). Tiles of one size are laid out row by row, ceil(sqrt(owners)) per row;
+// tiles of several sizes in shelves like the surface blocks (by rank, then size, then owner).
 //
 // Scales. For owner o, term k, channel c let a = max |surface column| and b = max |view column|.
 // The product s_k * (G / 255) * (H / 255) of the stored bytes G, H must equal surface x view,

@@ -6,6 +6,7 @@
 #include "ref/bundle/bundle.h"
 #include "ref/cli/command.h"
 #include "ref/render/render.h"
+#include "ref/resampling/view_resampling.h"
 #include "ref/scene/calibration.h"
 
 #include <CLI/CLI.hpp>
@@ -14,6 +15,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <map>
 #include <string>
 #include <thread>
 #include <tuple>
@@ -75,6 +77,20 @@ auto option_value(const std::string& option, F&& parse) -> decltype(parse()) {
   } catch (const std::exception& e) {
     throw UsageError(option + ": " + e.what());
   }
+}
+
+// `--view-res`: 8, 16, 32, or "auto" (stored as kViewResolutionAuto: each owner's own,
+// view_resampling.h). The value is checked when the command runs (check_view_resolution_option).
+inline CLI::Option* add_view_res_option(CLI::App& app, int& n, const std::string& help) {
+  return app.add_option("--view-res", n, help + " (8, 16, 32 or auto: per vertex from its views)")
+      ->transform(CLI::Transformer(std::map<std::string, std::string>{
+          {"auto", std::to_string(kViewResolutionAuto)}}));
+}
+inline CLI::Option* add_view_res_option(CLI::App& app, std::vector<int>& n, const std::string& help) {
+  return app.add_option("--view-res", n, help + " (each 8, 16, 32 or auto: per vertex from its views)")
+      ->delimiter(',')
+      ->transform(CLI::Transformer(std::map<std::string, std::string>{
+          {"auto", std::to_string(kViewResolutionAuto)}}));
 }
 
 // "WxH", each in 1 .. raster::kMaxFramebufferSize.

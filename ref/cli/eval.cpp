@@ -65,8 +65,7 @@ const lfm::cli::Command eval_cmd{
       app.add_option("--ranks", a->o.ranks, "ranks K (comma separated), each 1..16")->delimiter(',')
           ->check(CLI::Range(1, 16))->capture_default_str();
       app.add_option("--profile", a->o.profile, "rasterizer profile")->capture_default_str();
-      app.add_option("--view-res", a->o.view_resolution, "view-map resolution: 8, 16 or 32 (0: the pipeline's default)")
-          ->check(lfm::cli::integer_at_least(0));
+      lfm::cli::add_view_res_option(app, a->o.view_resolution, "view-map resolution, default the pipeline's");
       app.add_option("--sizes", a->o.sizes, "surface size classes (comma separated; default the pipeline's)")
           ->delimiter(',');
       app.add_option("--photo-size", a->photo_size, "photograph size WxH (default the case's rig size; held-out cameras keep theirs)");
@@ -94,17 +93,17 @@ const lfm::cli::Command eval_cmd{
           lfm::cli::option_value("--methods", [&] { return lfm::factor::parse_method(m); });
         lfm::cli::option_value("--profile", [&] { return lfm::raster::parse_profile(a->o.profile); });
         if (a->o.view_resolution != 0)
-          lfm::cli::option_value("--view-res", [&] { lfm::check_view_resolution(a->o.view_resolution); return 0; });
+          lfm::cli::option_value("--view-res", [&] { lfm::check_view_resolution_option(a->o.view_resolution); return 0; });
         const lfm::EvalReport r = lfm::evaluate_case(a->case_file, a->o);
         const json j = lfm::eval_report_json(r, a->o);
         if (a->json) {
           std::cout << j.dump() << "\n";
         } else {
-          std::printf("%s: PSNR (dB) at %zu held-out cameras (%s profile), view maps %dx%d, "
+          std::printf("%s: PSNR (dB) at %zu held-out cameras (%s profile), view maps %s, "
                       "photographs %dx%d; 'like': against the pixel-centre truth, 'photo': at %zu "
                       "captured cameras against their photographs\n",
-                      r.case_name.c_str(), r.cameras.size(), a->o.profile.c_str(), r.view_resolution,
-                      r.view_resolution, r.photo_width, r.photo_height, r.captured_cameras.size());
+                      r.case_name.c_str(), r.cameras.size(), a->o.profile.c_str(),
+                      lfm::view_resolution_label(r.view_resolution).c_str(), r.photo_width, r.photo_height, r.captured_cameras.size());
           std::printf("  %-6s %-16s %3s %7s %7s %7s %7s %7s %7s %7s %7s %8s %6s\n", "method",
                       "partition", "K", "truth", "float", "like", "inter", "band", "highl", "flt-in",
                       "photo", "LF err", "passes");

@@ -50,7 +50,7 @@ void add_common(CLI::App& app, ProcessArgs& a) {
   app.add_option("--max-iter", a.max_iter, "iteration cap (0: the method's pipeline default)")
       ->check(lfm::cli::integer_at_least(0));
   app.add_option("--solver", a.solver, "svd solver: fast or dense")->capture_default_str();
-  app.add_option("--view-res", a.view_res, "view-map resolution N: 8, 16 or 32")->capture_default_str();
+  lfm::cli::add_view_res_option(app, a.view_res, "view-map resolution N")->capture_default_str();
   app.add_option("--sizes", a.sizes, "triangle size classes, ascending (comma separated)")
       ->delimiter(',')
       ->capture_default_str();
@@ -70,7 +70,7 @@ lfm::ProcessOptions options_of(const ProcessArgs& a) {
   o.resample.threads = a.threads;
   o.resample.progress = lfm::stderr_is_terminal();
   option_value("--sizes", [&] { lfm::check_size_classes(o.resample.sizes); return 0; });
-  option_value("--view-res", [&] { lfm::check_view_resolution(o.resample.view_resolution); return 0; });
+  option_value("--view-res", [&] { lfm::check_view_resolution_option(o.resample.view_resolution); return 0; });
   o.factor.method = option_value("--method", [&] { return lfm::factor::parse_method(a.method); });
   o.factor.solver = option_value("--solver", [&] { return lfm::factor::parse_solver(a.solver); });
   o.factor.rank = a.rank;

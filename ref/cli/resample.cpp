@@ -44,7 +44,7 @@ lfm::ResampleOptions options_of(const ResampleArgs& a) {
   o.threads = a.threads;
   o.progress = lfm::stderr_is_terminal();
   lfm::cli::option_value("--sizes", [&] { lfm::check_size_classes(o.sizes); return 0; });
-  lfm::cli::option_value("--view-res", [&] { lfm::check_view_resolution(o.view_resolution); return 0; });
+  lfm::cli::option_value("--view-res", [&] { lfm::check_view_resolution_option(o.view_resolution); return 0; });
   return o;
 }
 
@@ -76,10 +76,10 @@ int run_resample(const ResampleArgs& a) {
     for (std::size_t k = 0; k < lf.sizes.size(); ++k)
       std::printf(" %d: %d", lf.sizes[k], d.size_class_counts[k]);
     std::printf("; %d triangles seen by no view\n", d.triangles_unseen);
-    std::printf("%zu view maps (%s), %dx%d: %d delaunay, %d single_view, %d two_views, "
+    std::printf("%zu view maps (%s), %s: %d delaunay, %d single_view, %d two_views, "
                 "%d collinear, %d no_views; views per map min %d mean %.1f max %d\n",
                 lf.view_maps.size(), a.triangle_centred ? "per triangle" : "per vertex",
-                lf.view_resolution, lf.view_resolution, d.fallbacks(lfm::ViewMapFallback::delaunay),
+                lfm::view_resolution_label(lf.view_resolution).c_str(), d.fallbacks(lfm::ViewMapFallback::delaunay),
                 d.fallbacks(lfm::ViewMapFallback::single_view), d.fallbacks(lfm::ViewMapFallback::two_views),
                 d.fallbacks(lfm::ViewMapFallback::collinear), d.fallbacks(lfm::ViewMapFallback::no_views),
                 d.views_per_map_min, d.views_per_map_mean, d.views_per_map_max);
@@ -98,7 +98,7 @@ const lfm::cli::Command resample_cmd{
           ->required();
       app.add_option("--out", a->out, "output folder (created; a case is captured into OUT/capture)")
           ->required();
-      app.add_option("--view-res", a->view_res, "view-map resolution N: 8, 16 or 32")->capture_default_str();
+      lfm::cli::add_view_res_option(app, a->view_res, "view-map resolution N")->capture_default_str();
       app.add_option("--sizes", a->sizes, "triangle size classes, ascending (comma separated)")
           ->delimiter(',')
           ->capture_default_str();
@@ -159,11 +159,11 @@ const lfm::cli::Command bench_resample_cmd{
                      "triangles x views)")
           ->delimiter(',')
           ->capture_default_str();
-      app.add_option("--view-res", a->view_res, "view-map resolution N")->capture_default_str();
+      lfm::cli::add_view_res_option(app, a->view_res, "view-map resolution N")->capture_default_str();
       app.add_flag("--json", a->json, "print one JSON object with `runs`");
       return [a] {
         lfm::cli::option_value("--sizes", [&] { lfm::check_size_classes(a->sizes); return 0; });
-        lfm::cli::option_value("--view-res", [&] { lfm::check_view_resolution(a->view_res); return 0; });
+        lfm::cli::option_value("--view-res", [&] { lfm::check_view_resolution_option(a->view_res); return 0; });
         lfm::bench::ResampleBenchOptions o;
         o.case_file = a->case_file;
         o.threads = a->threads;
@@ -175,8 +175,9 @@ const lfm::cli::Command bench_resample_cmd{
         if (a->json) {
           std::cout << j.dump() << "\n";
         } else {
-          std::printf("%s, %d threads, view maps %dx%d\n", j["case"].get<std::string>().c_str(),
-                      a->threads, j["view_resolution"].get<int>(), j["view_resolution"].get<int>());
+          std::printf("%s, %d threads, view maps %s\n", j["case"].get<std::string>().c_str(), a->threads,
+                      j["view_resolution"].is_string() ? "per vertex"
+                                                     : lfm::view_resolution_label(j["view_resolution"].get<int>()).c_str());
           std::printf("%-11s %9s %7s %11s %11s %9s %8s %8s %9s %10s %8s\n", "mesh", "triangles",
                       "views", "tri x view", "samples", "visib_s", "resamp_s", "decomp_s",
                       "ns/tri-vw", "ns/sample", "peak_mb");

@@ -108,7 +108,6 @@ BuiltList build(const Bundle& b, const CameraView& cam, RenderFault fault, bool 
   // Per slot: surface and view coordinates in texels, normalized per pass by its term's atlas
   // sizes (one size for every term at a fixed rank; adaptive terms are cut shorter, bundle.h).
   const Eigen::Vector3d C = cam.center();
-  const double N = b.view_resolution;
   std::vector<std::vector<std::array<double, 2>>> texel0(b.slots), texel1(b.slots);
   for (int j = 0; j < b.slots; ++j) {
     texel0[j].assign(static_cast<std::size_t>(nt) * 3, {0.5, 0.5});
@@ -123,6 +122,7 @@ BuiltList build(const Bundle& b, const CameraView& cam, RenderFault fault, bool 
       const auto& tri = b.mesh.triangles[t];
       const OwnerFrame& fr = b.frames[owner];
       const double tx = b.view_tiles[owner][0], ty = b.view_tiles[owner][1];
+      const double N = b.owner_view_resolution(owner);
       for (int c = 0; c < 3; ++c) {
         texel0[j][t * 3 + c] = {bx + corner[c][0], by + corner[c][1]};
         const Eigen::Vector3d d = (C - b.mesh.vertices[tri[c]]).normalized();
@@ -479,7 +479,7 @@ Image render_light_field(const Bundle& geometry, const ResampledLightField& lf,
   const int nt = static_cast<int>(geometry.mesh.triangles.size());
   const bool by_vertex = lf.partition == Partition::vertex_centred;
   if (static_cast<int>(lf.textures.size()) != nt || geometry.slots != (by_vertex ? 3 : 1) ||
-      lf.view_resolution != geometry.view_resolution ||
+      (lf.view_resolution != kViewResolutionAuto && lf.view_resolution != geometry.view_resolution) ||
       static_cast<int>(lf.view_maps.size()) != static_cast<int>(geometry.frames.size()))
     throw std::invalid_argument("render_light_field: the bundle was not made from this light field");
   for (int t = 0; t < nt; ++t)
@@ -489,13 +489,17 @@ Image render_light_field(const Bundle& geometry, const ResampledLightField& lf,
                                   " has no samples or another size class than the bundle's");
   const BuiltList built = build(geometry, camera, RenderFault::none, false);
   const DrawList& L = built.list;
-  const int N = lf.view_resolution, tile = N + 2;
-  const std::vector<int> tile_src = view_tile_sources(N);
-  const std::vector<int> used = used_view_cells(N);
-  for (std::size_t o = 0; o < lf.view_maps.size(); ++o)
-    if (!lf.view_maps[o].cells.empty() && lf.view_maps[o].cells.size() != used.size())
+  std::map<int, std::vector<int>> tile_sources;  // per N (one N unless `--view-res auto`)
+  for (std::size_t o = 0; o < lf.view_maps.size(); ++o) {
+    const ViewMap& m = lf.view_maps[o];
+    if (m.resolution != geometry.owner_view_resolution(static_cast<int>(o)))
+      throw std::invalid_argument("render_light_field: owner " + std::to_string(o) +
+                                  "'s view resolution differs from the bundle's");
+    if (!m.cells.empty() && m.cells.size() != used_view_cells(m.resolution).size())
       throw std::logic_error("render_light_field: view map of owner " + std::to_string(o) +
                              " does not use every cell of the disk");
+    if (!tile_sources.count(m.resolution)) tile_sources[m.resolution] = view_tile_sources(m.resolution);
+  }
   // Per triangle, slot and corner: the view-map point of the direction to the camera in the
   // slot owner's frame (render.h), interpolated per pixel below.
   const Eigen::Vector3d C = camera.center();
@@ -523,6 +527,8 @@ Image render_light_field(const Bundle& geometry, const ResampledLightField& lf,
       const int owner = by_vertex ? tri[j] : t;
       const ViewMap& map = lf.view_maps[owner];
       if (map.cells.empty()) continue;  // no views: a zero tile
+      const int N = map.resolution, tile = N + 2;
+      const std::vector<int>& tile_src = tile_sources.at(N);
       // View-map coordinate, interpolated from the corners' directions (render.h).
       double vx = 0, vy = 0;
       for (int c = 0; c < 3; ++c) {

@@ -136,7 +136,12 @@ void check_view_map(const ResampledLightField& lf, int o, Findings& f) {
        m.fallback != ViewMapFallback::collinear))
     f.fail(name + ": fallback " + std::string(to_string(m.fallback)) + " does not fit " +
            std::to_string(distinct) + " distinct view points");
-  const std::vector<int> cells = m.views.empty() ? std::vector<int>{} : used_view_cells(lf.view_resolution);
+  const int want_n = lf.view_resolution == kViewResolutionAuto ? choose_view_resolution(m.points)
+                                                                : lf.view_resolution;
+  if (m.resolution != want_n)
+    f.fail(name + ": resolution " + std::to_string(m.resolution) + ", the rule gives " +
+           std::to_string(want_n) + " (view_resampling.h)");
+  const std::vector<int> cells = m.views.empty() ? std::vector<int>{} : used_view_cells(m.resolution);
   if (m.cells != cells) f.fail(name + ": used cells are not the disk cells of the grid");
   if (m.blends.size() != m.cells.size()) {
     f.fail(name + ": blend count differs from cell count");

@@ -169,7 +169,7 @@ void write_resampled(const ResampledLightField& lf, const fs::path& path) {
   BinaryWriter w(path);
   std::ostringstream h;
   h << "lfm-resampled 1\npartition " << partition_name(lf.partition) << "\nviews " << lf.views
-    << "\nview_resolution " << lf.view_resolution << "\nvertices " << lf.mesh.vertices.size()
+    << "\nview_resolution " << view_resolution_name(lf.view_resolution) << "\nvertices " << lf.mesh.vertices.size()
     << "\ntriangles " << lf.mesh.triangles.size() << "\nsizes";
   for (int s : lf.sizes) h << " " << s;
   h << "\nchannels " << kLightFieldChannels << "\nvalue_range " << float_text(lf.value_min) << " "
@@ -215,9 +215,10 @@ ResampledLightField read_resampled(const fs::path& path) {
   lf.partition = part[0] == "vertex-centred" ? Partition::vertex_centred : Partition::triangle_centred;
   constexpr long long kMaxCount = 1LL << 30;
   lf.views = static_cast<int>(r.header_int("views", 0, kMaxCount));
-  lf.view_resolution = static_cast<int>(r.header_int("view_resolution", 1, 1024));
+  const auto vres = r.header("view_resolution");
+  if (vres.size() != 1) r.fail("view_resolution must be one value (8, 16, 32 or auto)");
   try {
-    check_view_resolution(lf.view_resolution);
+    lf.view_resolution = view_resolution_from_string(vres[0]);
   } catch (const std::exception& e) {
     r.fail(e.what());
   }
@@ -284,7 +285,13 @@ ResampledLightField read_resampled(const fs::path& path) {
     if (fb < 0 || fb > 4) r.fail(what + ": fallback " + std::to_string(fb) + " unknown");
     m.fallback = static_cast<ViewMapFallback>(fb);
     m.resolution = r.i32(what + ": resolution");
-    if (m.resolution != lf.view_resolution) r.fail(what + ": resolution differs from the header's");
+    if (lf.view_resolution != kViewResolutionAuto && m.resolution != lf.view_resolution)
+      r.fail(what + ": resolution differs from the header's");
+    try {
+      check_map_resolution(m.resolution);
+    } catch (const std::exception& e) {
+      r.fail(what + ": " + e.what());
+    }
     m.duplicate_views = r.count(what + ": duplicate views", lf.views);
     m.cells_inside_hull = r.count(what + ": cells inside hull", 1 << 20);
     m.cells_outside_hull = r.count(what + ": cells outside hull", 1 << 20);
@@ -459,14 +466,18 @@ std::string diagnostics_json(const ResampledLightField& lf, bool intermediate) {
     cols_total += m.cells.size();
     entries += rows * m.cells.size();
   }
+  json maps_per_resolution = json::object();
+  maps_per_resolution[std::to_string(kSingleViewResolution)] = d.resolution_counts[0];
+  for (std::size_t k = 0; k < kViewResolutions.size(); ++k)
+    maps_per_resolution[std::to_string(kViewResolutions[k])] = d.resolution_counts[k + 1];
   json j = {
       {"format", "lfm-resample-diagnostics 1"},
       {"partition", partition_name(lf.partition)},
       {"views", lf.views},
       {"vertices", lf.mesh.vertices.size()},
       {"triangles", lf.mesh.triangles.size()},
-      {"view_resolution", lf.view_resolution},
-      {"used_cells_per_map", used_view_cells(lf.view_resolution).size()},
+      {"view_resolution", lf.view_resolution == kViewResolutionAuto ? json("auto") : json(lf.view_resolution)},
+      {"maps_per_resolution", maps_per_resolution},
       {"size_classes", sizes},
       {"size_rule", "smallest S with S - 1 >= longest projected edge (pixels) in the largest view"},
       {"triangles_unseen", d.triangles_unseen},

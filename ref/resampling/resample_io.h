@@ -20,7 +20,7 @@
 //   lfm-resampled 1
 //   partition vertex-centred|triangle-centred
 //   views V
-//   view_resolution N
+//   view_resolution N|auto         (auto: each map's own, view_resampling.h)
 //   vertices NV
 //   triangles NT
 //   sizes S1 S2 ...                (ascending)

@@ -109,7 +109,7 @@ ResampledLightField ResampleLF(const Mesh& mesh, const VertexFrames& frames,
                                const Calibration& calib, const Visibility& vis,
                                const ImageSource& images, const ResampleOptions& options) {
   check_size_classes(options.sizes);
-  check_view_resolution(options.view_resolution);
+  check_view_resolution_option(options.view_resolution);
   const int nv = static_cast<int>(calib.views.size());
   const int nt = static_cast<int>(mesh.triangles.size());
   const int nverts = static_cast<int>(mesh.vertices.size());
@@ -278,6 +278,8 @@ ResampledLightField ResampleLF(const Mesh& mesh, const VertexFrames& frames,
   d.views_per_map_min = lf.view_maps.empty() ? 0 : std::numeric_limits<int>::max();
   for (const ViewMap& m : lf.view_maps) {
     ++d.fallback_counts[static_cast<int>(m.fallback)];
+    const auto at = std::find(kViewResolutions.begin(), kViewResolutions.end(), m.resolution);
+    ++d.resolution_counts[at == kViewResolutions.end() ? 0 : 1 + (at - kViewResolutions.begin())];
     d.duplicate_views += m.duplicate_views;
     const int n = static_cast<int>(m.views.size());
     sum += n;

@@ -87,7 +87,7 @@ int size_class_for(double longest_edge_px, const std::vector<int>& sizes);
 
 struct ResampleOptions {
   std::vector<int> sizes = default_size_classes();
-  int view_resolution = kDefaultViewResolution;
+  int view_resolution = kDefaultViewResolution;  // or kViewResolutionAuto: per owner
   Partition partition = Partition::vertex_centred;
   int threads = 1;
   bool progress = false;  // stderr, one line per 10% of the views
@@ -119,6 +119,8 @@ struct ResampleDiagnostics {
   std::array<int, kViewMapFallbackCount> fallback_counts{};  // indexed by ViewMapFallback
   int fallbacks(ViewMapFallback f) const { return fallback_counts[static_cast<int>(f)]; }
   int duplicate_views = 0;
+  // Maps per resolution: index 0 kSingleViewResolution, then kViewResolutions in order.
+  std::array<int, 1 + kViewResolutions.size()> resolution_counts{};
   double views_per_map_mean = 0;
   int views_per_map_min = 0, views_per_map_max = 0;
   double texture_seconds = 0, view_map_seconds = 0;
@@ -128,7 +130,7 @@ struct ResampleDiagnostics {
 struct ResampledLightField {
   Partition partition = Partition::vertex_centred;
   int views = 0;                          // photographs in the calibration
-  int view_resolution = 0;                // N
+  int view_resolution = 0;                // N, or kViewResolutionAuto: each map's own (ViewMap)
   std::vector<int> sizes;                 // the size-class set used
   Mesh mesh;                              // as resampled (positions and corner order)
   std::vector<std::vector<int>> rings;    // per vertex: its triangles, ascending

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <stdexcept>
 #include <utility>
@@ -135,20 +136,78 @@ void check_view_resolution(int resolution) {
                                 " is not supported (use 8, 16 or 32)");
 }
 
+void check_view_resolution_option(int resolution) {
+  if (resolution != kViewResolutionAuto) check_view_resolution(resolution);
+}
+
+void check_map_resolution(int resolution) {
+  if (resolution != kSingleViewResolution) check_view_resolution(resolution);
+}
+
+std::string view_resolution_name(int resolution) {
+  return resolution == kViewResolutionAuto ? std::string("auto") : std::to_string(resolution);
+}
+
+std::string view_resolution_label(int resolution) {
+  if (resolution == kViewResolutionAuto) return "per vertex";
+  return std::to_string(resolution) + "x" + std::to_string(resolution);
+}
+
+int view_resolution_from_string(std::string_view s) {
+  if (s == "auto") return kViewResolutionAuto;
+  for (int n : kViewResolutions)
+    if (s == std::to_string(n)) return n;
+  throw std::invalid_argument("view-map resolution '" + std::string(s) +
+                              "' is not supported (use 8, 16, 32 or auto)");
+}
+
+double view_spacing(const std::vector<Eigen::Vector2d>& points) {
+  // Distinct points, ordered by coordinates (the result does not depend on the order given).
+  std::vector<std::pair<double, double>> p;
+  p.reserve(points.size());
+  for (const Eigen::Vector2d& q : points) p.emplace_back(q.x(), q.y());
+  std::sort(p.begin(), p.end());
+  p.erase(std::unique(p.begin(), p.end()), p.end());
+  const std::size_t n = p.size();
+  if (n < 2) return 0;
+  // Each point's squared distance to its nearest other point (n is at most the number of
+  // photographs: the quadratic loop is cheaper than a spatial index at these sizes).
+  std::vector<double> nearest(n, std::numeric_limits<double>::infinity());
+  for (std::size_t a = 0; a < n; ++a)
+    for (std::size_t b = a + 1; b < n; ++b) {
+      const double dx = p[a].first - p[b].first, dy = p[a].second - p[b].second;
+      const double d2 = dx * dx + dy * dy;
+      nearest[a] = std::min(nearest[a], d2);
+      nearest[b] = std::min(nearest[b], d2);
+    }
+  for (double& d : nearest) d = std::sqrt(d);
+  std::sort(nearest.begin(), nearest.end());
+  return n % 2 ? nearest[n / 2] : 0.5 * (nearest[n / 2 - 1] + nearest[n / 2]);
+}
+
+int choose_view_resolution(const std::vector<Eigen::Vector2d>& points) {
+  const double d = view_spacing(points);
+  if (d == 0) return kSingleViewResolution;  // no view, or one distinct view: a constant map
+  for (int n : kViewResolutions)
+    if (2.0 / n <= d / kViewCellsPerSpacing) return n;
+  return kViewResolutions.back();
+}
+
 ViewMap build_view_map(const std::vector<int>& views, const std::vector<Eigen::Vector2d>& points,
                        int resolution) {
-  check_view_resolution(resolution);
+  if (resolution != kViewResolutionAuto) check_map_resolution(resolution);
   if (views.size() != points.size())
     throw std::invalid_argument("build_view_map: " + std::to_string(views.size()) + " views but " +
                                 std::to_string(points.size()) + " points");
-  ViewMap m;
-  m.resolution = resolution;
-  m.views = views;
-  m.points = points;
   for (std::size_t k = 0; k < points.size(); ++k)
     if (!std::isfinite(points[k].x()) || !std::isfinite(points[k].y()))
       throw std::invalid_argument("build_view_map: view " + std::to_string(views[k]) +
                                   " has a non-finite view-map point");
+  if (resolution == kViewResolutionAuto) resolution = choose_view_resolution(points);
+  ViewMap m;
+  m.resolution = resolution;
+  m.views = views;
+  m.points = points;
   if (views.empty()) {
     m.fallback = ViewMapFallback::no_views;
     return m;

@@ -49,6 +49,22 @@ namespace lfm {
 inline constexpr std::array<int, 3> kViewResolutions = {8, 16, 32};
 inline constexpr int kDefaultViewResolution = 32;
 
+// Resolution per owner (`--view-res auto`): instead of one N for every map, each owner's map
+// gets the N its views can fill. The views' spacing d on the map is the median, over the
+// distinct points, of each point's distance to its nearest other point (for an even count the
+// mean of the two middle values; a lattice of spacing h gives h, and clustered or nearly
+// collinear points are measured along where they are). A grid resolves a piecewise-linear
+// blend of points spaced d when its cells are at most d / kViewCellsPerSpacing wide (two cells
+// per spacing: the sampling theorem's two samples per period), so N is the smallest of
+// kViewResolutions with 2 / N <= d / kViewCellsPerSpacing, else the largest. The fallback for
+// a barely visible owner: one distinct view makes a constant map, stored as the one cell of a
+// 1 x 1 grid (kSingleViewResolution; its centre (0, 0) is in the disk, so the map has one used
+// cell and the owner's matrix one column). An owner without views gets kSingleViewResolution
+// too and has no used cell (rank 0: the bundle stores nothing for it).
+inline constexpr int kViewResolutionAuto = -1;
+inline constexpr int kSingleViewResolution = 1;
+inline constexpr double kViewCellsPerSpacing = 2.0;
+
 enum class ViewMapFallback { delaunay = 0, no_views = 1, single_view = 2, two_views = 3, collinear = 4 };
 inline constexpr int kViewMapFallbackCount = 5;
 std::string_view to_string(ViewMapFallback f);  // "delaunay", "no_views", "single_view", ...
@@ -81,10 +97,27 @@ std::vector<int> used_view_cells(int resolution);
 
 // Validates N (one of kViewResolutions); throws std::invalid_argument otherwise.
 void check_view_resolution(int resolution);
+// The same, also accepting kViewResolutionAuto (what `--view-res` takes).
+void check_view_resolution_option(int resolution);
+// Validates the N of one map: one of kViewResolutions or kSingleViewResolution.
+void check_map_resolution(int resolution);
+// "8", "16", "32", or "auto" for kViewResolutionAuto.
+std::string view_resolution_name(int resolution);
+// For text reports: "16x16", or "per vertex" for kViewResolutionAuto.
+std::string view_resolution_label(int resolution);
+// Parses what view_resolution_name writes; throws std::invalid_argument naming the choices.
+int view_resolution_from_string(std::string_view s);
+
+// The views' spacing on the map (the rule above): 0 for fewer than two distinct points.
+double view_spacing(const std::vector<Eigen::Vector2d>& points);
+// The rule above: the resolution of a map with these view points.
+int choose_view_resolution(const std::vector<Eigen::Vector2d>& points);
 
 // Builds the view map of one vertex (or triangle): `views` are global view indices
 // (ascending), `points` their view-map coordinates (finite, in the unit disk up to rounding).
 // Throws std::invalid_argument on a size mismatch or a non-finite point.
+// `resolution` is checked with check_map_resolution; kViewResolutionAuto chooses it
+// (choose_view_resolution).
 ViewMap build_view_map(const std::vector<int>& views, const std::vector<Eigen::Vector2d>& points,
                        int resolution);
 

@@ -221,12 +221,24 @@ Case read_case(const std::string& path) {
   if (j.contains("modelling")) {
     const json& m = j["modelling"];
     if (!m.is_object()) r.fail("modelling", "expected an object");
-    r.only_keys(m, "modelling", {"target_psnr", "max_rank"});
-    if (!m.contains("target_psnr")) r.fail("modelling.target_psnr", "missing");
-    c.modelling.target_psnr = r.number(m["target_psnr"], "modelling.target_psnr");
-    if (!(c.modelling.target_psnr > 0 && c.modelling.target_psnr <= 200))
-      r.fail("modelling.target_psnr", "must be in (0, 200] dB");
-    if (m.contains("max_rank")) c.modelling.max_rank = r.integer(m["max_rank"], "modelling.max_rank", 1, 16);
+    r.only_keys(m, "modelling", {"target_psnr", "max_rank", "view_res"});
+    if (!m.contains("target_psnr") && !m.contains("view_res"))
+      r.fail("modelling", "needs target_psnr (adaptive rank) or view_res (view-map resolution)");
+    if (m.contains("target_psnr")) {
+      c.modelling.target_psnr = r.number(m["target_psnr"], "modelling.target_psnr");
+      if (!(c.modelling.target_psnr > 0 && c.modelling.target_psnr <= 200))
+        r.fail("modelling.target_psnr", "must be in (0, 200] dB");
+    }
+    if (m.contains("max_rank")) {
+      if (!m.contains("target_psnr")) r.fail("modelling.max_rank", "needs target_psnr");
+      c.modelling.max_rank = r.integer(m["max_rank"], "modelling.max_rank", 1, 16);
+    }
+    if (m.contains("view_res")) {
+      const json& v = m["view_res"];
+      if (v.is_string() && v.get<std::string>() == "auto") c.modelling.view_resolution = kCaseViewResolutionAuto;
+      else if (v.is_number_integer() && (v == 8 || v == 16 || v == 32)) c.modelling.view_resolution = v.get<int>();
+      else r.fail("modelling.view_res", "must be 8, 16, 32 or \"auto\"");
+    }
   }
   return c;
 }

@@ -29,8 +29,11 @@
 //      "width": w, "height": h}             target/up/fov/size default to the rig's
 //   ],
 //   "modelling": {"target_psnr": 30,        optional: golden images and the conformance kit
-//                 "max_rank": 3}            model this case with adaptive rank (lfm process
-//                                           --target-psnr P --max-rank M) instead of fixed K
+//                 "max_rank": 3,            model this case with adaptive rank (lfm process
+//                                           --target-psnr P --max-rank M) instead of fixed K,
+//                 "view_res": "auto"}       and/or with view maps of N = 8, 16, 32 or "auto"
+//                                           (per vertex: lfm process --view-res auto); at
+//                                           least one of target_psnr and view_res
 // }
 // Unknown keys are errors (a misspelt key would otherwise be silently ignored).
 #pragma once
@@ -71,7 +74,11 @@ struct RigSpec {
 struct CaseModelling {
   double target_psnr = 0;
   int max_rank = 0;  // 0: the golden rank
+  // 0: the pipeline's; N (8, 16, 32); kCaseViewResolutionAuto: per vertex (the value of
+  // view_resampling.h kViewResolutionAuto, which a scene file cannot include).
+  int view_resolution = 0;
 };
+inline constexpr int kCaseViewResolutionAuto = -1;
 
 struct Case {
   std::string file;       // the case file as given

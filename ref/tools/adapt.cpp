@@ -113,7 +113,7 @@ AdaptResult run_adapt(const std::string& case_file, const AdaptOptions& o, const
   ProcessOptions po;
   po.resample.threads = o.threads;
   po.resample.progress = o.progress;
-  if (o.view_resolution > 0) po.resample.view_resolution = o.view_resolution;
+  if (o.view_resolution != 0) po.resample.view_resolution = o.view_resolution;
   if (!o.sizes.empty()) po.resample.sizes = o.sizes;
   po.factor.method = factor::parse_method(o.method);
   po.float_atlases = false;

@@ -62,7 +62,6 @@ void double_matrix_positions(const Bundle& b, const CameraView& cam, raster::Dra
 // render.h's view-map coordinates with every operation in float.
 void float_view_coords(const Bundle& b, const CameraView& cam, raster::DrawList& L) {
   const Eigen::Vector3f C = cam.center().cast<float>();
-  const float N = static_cast<float>(b.view_resolution);
   for (std::size_t pi = 0; pi < b.passes.size(); ++pi) {
     const BundlePass& bp = b.passes[pi];
     if (bp.kind != BundlePass::Kind::term) continue;
@@ -76,6 +75,7 @@ void float_view_coords(const Bundle& b, const CameraView& cam, raster::DrawList&
       const int owner = b.slots == 3 ? tri[bp.slot] : t;
       const Eigen::Vector3f fx = b.frames[owner].x.cast<float>(), fy = b.frames[owner].y.cast<float>();
       const float tx = static_cast<float>(b.view_tiles[owner][0]), ty = static_cast<float>(b.view_tiles[owner][1]);
+      const float N = static_cast<float>(b.owner_view_resolution(owner));
       for (int c = 0; c < 3; ++c) {
         const Eigen::Vector3f d = C - b.mesh.vertices[tri[c]].cast<float>();
         const float len = std::sqrt(d.x() * d.x() + d.y() * d.y() + d.z() * d.z());

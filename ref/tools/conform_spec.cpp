@@ -191,12 +191,15 @@ are row-major, each row an axis or a row of R, unless said otherwise):
  "stats": {"factor_rel_error": .., "clamped_values": 0, "clamped_extrapolated": 0}}
 ```
 
-**Version 2 (adaptive rank)** adds, with `"version": 2`:
+**Version 2 (per-owner modelling: adaptive rank, view resolution per vertex)** adds, with
+`"version": 2`:
 
 ```
  "owners": {..., "ranks": [k_0, k_1, ...],             // owner o has terms 0 .. k_o - 1 (0 <= k_o <= rank)
-            "rank_target": "psnr=30"},
- "view_maps": {..., "tiles": [[tx, ty] | null, ...]},  // null: an owner of rank 0
+            "rank_target": "psnr=30"},                 // "" when the ranks were not chosen by a target
+ "view_maps": {"resolution": N,                        // the largest N_o; no "tile" key
+               "resolutions": [N_0, N_1, ...],         // owner o's N_o: 1, 8, 16 or 32; its tile is (N_o + 2)^2
+               ..., "tiles": [[tx, ty] | null, ...]},  // null: an owner of rank 0
  "surface_maps": {..., "blocks": [[[bx, by] | null, ...slots], ...]},   // null: its owner has rank 0
  "terms": [{..., "surface_atlas": [Ws, Hs_k], "view_atlas": [Wv, Hv_k]}, ...],  // term k's own sizes
  "passes": [..., {"kind": "term", ..., "triangles": n}, ...]   // how many triangles it draws
@@ -204,9 +207,10 @@ are row-major, each row an axis or a row of R, unless said otherwise):
 
 Pass (term k, slot j) draws the triangles whose slot-j owner has k_o > k, in mesh order, and
 no other; its texture coordinates divide by term k's atlas sizes (`surface_atlas`,
-`view_atlas`), not by `surface_maps.atlas` and `view_maps.atlas` (which are term 0's). Every
-other rule is version 1's. A version-1 bundle is a version-2 bundle whose owners all have
-rank `rank` and whose terms all have the bundle's atlas sizes.
+`view_atlas`), not by `surface_maps.atlas` and `view_maps.atlas` (which are term 0's), and
+slot j's view-map coordinate uses its owner's own N_o. Every other rule is version 1's. A
+version-1 bundle is a version-2 bundle whose owners all have rank `rank` and resolution N and
+whose terms all have the bundle's atlas sizes.
 
 An owner is a vertex (vertex-centred: owner of slot j of triangle t is its corner vertex
 `triangles[t][j]`) or a triangle (triangle-centred: owner of slot 0 of t is t). A triangle's
@@ -329,7 +333,8 @@ result rounded once to float (round to nearest):
   corner 0 ((bx + 0.5)/Ws, (by + 0.5)/Hs), corner 1 ((bx + S − 0.5)/Ws, (by + 0.5)/Hs),
   corner 2 ((bx + 0.5)/Ws, (by + S − 0.5)/Hs), the same in every term (version 2: Ws, Hs
   and Wv, Hv below are the pass's term's `surface_atlas` and `view_atlas`).
-- **View-map coordinates** (unit 1), slot j's owner o (frame axes x_o, y_o, tile (tx, ty)),
+- **View-map coordinates** (unit 1), slot j's owner o (frame axes x_o, y_o, tile (tx, ty),
+  resolution N: `view_maps.resolution`, version 2 the owner's `view_maps.resolutions[o]`),
   corner c at P_c: C = −Rᵀt (each component −((R₀ᵢ·t₀ + R₁ᵢ·t₁) + R₂ᵢ·t₂)),
   d = C − P_c, d = d / sqrt((d_x² + d_y²) + d_z²) (a division per component),
   x = (d_x·x_o.x + d_y·x_o.y) + d_z·x_o.z, y likewise with y_o,

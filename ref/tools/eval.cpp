@@ -102,7 +102,7 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
     ProcessOptions po;
     po.resample.threads = threads;
     po.resample.progress = options.progress;
-    if (options.view_resolution > 0) po.resample.view_resolution = options.view_resolution;
+    if (options.view_resolution != 0) po.resample.view_resolution = options.view_resolution;
     if (!options.sizes.empty()) {
       check_size_classes(options.sizes);
       po.resample.sizes = options.sizes;

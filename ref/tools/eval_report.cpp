@@ -73,7 +73,7 @@ nlohmann::json eval_report_json(const EvalReport& r, const EvalOptions& options)
           {"cameras", r.cameras},
           {"captured_cameras", r.captured_cameras},
           {"profile", options.profile},
-          {"view_resolution", r.view_resolution},
+          {"view_resolution", r.view_resolution == kViewResolutionAuto ? json("auto") : json(r.view_resolution)},
           {"sizes", r.sizes},
           {"photo_size", {r.photo_width, r.photo_height}},
           {"capture_s", r.capture_s},
@@ -89,7 +89,7 @@ std::vector<BudgetRow> eval_budget(const EvalReport& r, const EvalRun& run, cons
   std::vector<BudgetRow> rows = {
       {"photographs", "8-bit, 4 samples per pixel, at the held-out cameras", r.photographs, {}},
       {"resampling", "the resampled light field, no factorization (N = " +
-                         std::to_string(r.view_resolution) + ")", r.ceiling, {}},
+                         view_resolution_name(r.view_resolution) + ")", r.ceiling, {}},
       {"factorization", run.method + " K = " + std::to_string(run.rank) + ", ideal float",
        run.float_like, {}},
       {"8-bit atlases", "the atlases' bytes, float evaluation", run.atlas8_like, {}},

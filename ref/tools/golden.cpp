@@ -42,8 +42,9 @@ README "Writing your own renderer").
 
 How they are made: each case is captured by the emulated scanner, processed with the
 pipeline defaults (svd, K = 3, view-map resolution 16, vertex-centred; a case with a
-`modelling` key, such as `cube-adaptive`, with adaptive rank instead: --target-psnr and
---max-rank, a version-2 bundle) and the bundle is rendered through the exact rasterizer profile (`raster/profile.h`, `exact`). Per case
+`modelling` key as it asks: `cube-adaptive` with adaptive rank, --target-psnr and
+--max-rank, `occluder-views` with a view-map resolution per vertex, --view-res auto; both make a
+version-2 bundle) and the bundle is rendered through the exact rasterizer profile (`raster/profile.h`, `exact`). Per case
 (`CASE/`, the case file's name): every render camera of the case (held-out views), rig
 cameras 0 and count/2 (`view_NNNN`, views the capture used) and, when the case has no render
 cameras, `held_out`: the bisector of rig cameras 0 and count/2 seen from the rig's target, at
@@ -274,6 +275,10 @@ GoldenBundle process_golden_case(const GoldenCase& gc, const GoldenOptions& o) {
   {
     RemoveOnExit capture{temporary_folder("capture-" + gc.name)};
     in.emplace(read_input(gc.file.string(), capture.path, po.resample.threads, po.resample.progress));
+    // A case may ask for its own view-map resolution (case.h "modelling").
+    static_assert(kCaseViewResolutionAuto == kViewResolutionAuto);
+    if (in->scene_case->modelling.view_resolution != 0)
+      po.resample.view_resolution = in->scene_case->modelling.view_resolution;
     lf.emplace(resample_input(*in, po.resample));
   }
   // A case may ask to be modelled with adaptive rank (case.h "modelling").

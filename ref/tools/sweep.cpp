@@ -73,7 +73,7 @@ std::vector<Group> grid(const SweepOptions& o, const std::vector<int>& default_s
   std::vector<Group> out;
   for (int n : o.view_resolutions) {
     try {
-      check_view_resolution(n);
+      check_view_resolution_option(n);
     } catch (const std::exception& e) {
       throw std::invalid_argument("--view-res: " + std::string(e.what()));
     }

@@ -26,6 +26,7 @@ constexpr int kKneePoint = 6;
 constexpr double kKneePointSize = 3.5;  // a ring around the front's point
 
 int point_type_for(int view_resolution) {
+  if (view_resolution == kViewResolutionAuto) return kPointTypes[2];
   return view_resolution <= 8 ? kPointTypes[0] : view_resolution <= 16 ? kPointTypes[1] : kPointTypes[2];
 }
 
@@ -115,7 +116,7 @@ std::vector<NamedChart> sweep_charts(const std::vector<SweepRow>& rows, const st
   std::set<double> ranks;
   for (const SweepRow& r : rows) {
     if (r.setting.target != "fixed") continue;
-    ChartSeries& s = series_named(pr, r.setting.method + " N=" + std::to_string(r.setting.view_resolution));
+    ChartSeries& s = series_named(pr, r.setting.method + " N=" + view_resolution_name(r.setting.view_resolution));
     ChartSeriesLook& l = rank_chart.style.look(0, s.name);
     l.color = method_color(r.setting.method);
     l.point_type = point_type_for(r.setting.view_resolution);

@@ -2,6 +2,7 @@
 // Pareto front.
 #include "ref/base/files.h"
 #include "ref/tools/sweep.h"
+#include "ref/resampling/view_resampling.h"
 
 #include <nlohmann/json.hpp>
 
@@ -74,7 +75,7 @@ const std::vector<Column>& columns() {
       {"target", Type::text, LFM_TEXT(setting.target)},
       {"target_value", Type::real, LFM_REAL(setting.target_value)},
       {"rank", Type::integer, LFM_INT(setting.rank)},
-      {"view_res", Type::integer, LFM_INT(setting.view_resolution)},
+      {"view_res", Type::integer, LFM_INT(setting.view_resolution)},  // kViewResolutionAuto: -1
       {"sizes", Type::text, [](const SweepRow& r) { return join_sizes(r.setting.sizes); },
        [](SweepRow& r, const std::string& v) {
          r.setting.sizes.clear();
@@ -141,7 +142,7 @@ std::string SweepSetting::key() const {
 }
 
 std::string SweepSetting::label() const {
-  const std::string n = " N=" + std::to_string(view_resolution);
+  const std::string n = " N=" + view_resolution_name(view_resolution);
   if (target == "rel_error") return method + " e<=" + real(target_value) + n;
   if (target == "psnr") return method + " >=" + real(target_value) + "dB" + n;
   return method + " K=" + std::to_string(rank) + n;

@@ -110,7 +110,8 @@ nlohmann::json webgl_info_json(const WebglInfo& w) {
 }
 
 const std::vector<std::string>& viewer_variants() {
-  static const std::vector<std::string> v = {"rgb-scale-on-unit0", "drop-subtract", "mirror-view-map"};
+  static const std::vector<std::string> v = {"rgb-scale-on-unit0", "drop-subtract", "mirror-view-map",
+                                             "one-view-resolution"};
   return v;
 }
 

@@ -50,7 +50,8 @@ nlohmann::json webgl_info_json(const WebglInfo& info);
 
 // The deliberately broken variants the page implements (`?variant=`), for checking checkers:
 // rgb-scale-on-unit0 (RGB_SCALE on the surface texel, clamped there, before the product),
-// drop-subtract (the reverse-subtract passes left out), mirror-view-map (view-map x mirrored).
+// drop-subtract (the reverse-subtract passes left out), mirror-view-map (view-map x mirrored),
+// one-view-resolution (every owner read at view_maps.resolution: per-owner N ignored).
 const std::vector<std::string>& viewer_variants();
 
 struct ViewerRenderOptions {

@@ -33,9 +33,10 @@ const params = new URLSearchParams(location.search);
 // Deliberately broken variants, for checking the checker (viewer_browser.h viewer_variants):
 // rgb-scale-on-unit0 (RGB_SCALE applied to the surface texel before the product, where
 // fixed-function GL with the scale on unit 0 would clamp it), drop-subtract (reverse-subtract
-// passes left out), mirror-view-map (view-map x mirrored).
+// passes left out), mirror-view-map (view-map x mirrored), one-view-resolution (every owner
+// read at view_maps.resolution, ignoring a version-2 bundle's per-owner resolutions).
 const VARIANT = params.get("variant") || "";
-const VARIANTS = ["", "rgb-scale-on-unit0", "drop-subtract", "mirror-view-map"];
+const VARIANTS = ["", "rgb-scale-on-unit0", "drop-subtract", "mirror-view-map", "one-view-resolution"];
 const statusEl = document.getElementById("status");
 
 // ---- Cameras (calibration.h conventions: X_cam = R X + t, pixel centres at integers, v down)
@@ -70,7 +71,9 @@ function depthRange(c) {
 // ---- Per-frame vertex data: clip positions and texture coordinates, in double, each rounded
 // once to float (Float32Array) as the reference's draw list does.
 const tris = B.mesh.triangles, verts = B.mesh.vertices, nt = tris.length;
-const N = B.view_maps.resolution;
+// View maps: one N for every owner (version 1), or owner o's own B.view_maps.resolutions[o].
+const resOf = o => B.view_maps.resolutions && VARIANT !== "one-view-resolution" ? B.view_maps.resolutions[o]
+                                                                               : B.view_maps.resolution;
 // Adaptive rank (bundle version 2): owner o has B.owners.ranks[o] terms, and term k's atlases
 // have their own sizes; a fixed-rank bundle gives every owner B.rank and every term the
 // bundle's atlas sizes.
@@ -108,7 +111,7 @@ function frameData(c) {
       const bx = B.surface_maps.blocks[t][j][0], by = B.surface_maps.blocks[t][j][1];
       const corner = [[0.5, 0.5], [S - 0.5, 0.5], [0.5, S - 0.5]];
       const owner = ownerOf(t, j);
-      const F = B.owners.frames[owner], tile = B.view_maps.tiles[owner];
+      const F = B.owners.frames[owner], tile = B.view_maps.tiles[owner], N = resOf(owner);
       for (let q = 0; q < 3; ++q) {
         const i = (e * 3 + q) * 2;
         s0[i] = (bx + corner[q][0]) / Ws;
