@@ -84,9 +84,8 @@ emulated scanner, svd, K = 3, view maps 16×16, vertex-centred, 8-bit atlases on
 
 Two exports are identical byte for byte (no time stamps, sorted JSON keys, PNGs through the
 same encoder; measured: `diff -r` of an export with `--threads 2` and one with `--threads 1`
-finds nothing). All cases: 17 tests, 120 files, 18 MB (the bunny's 2452×2506 surface atlases
-are most of it), 242 s on 2 cores shared with other builds (load 8-11; the bunny's processing
-is 222 s of it). `--cases` exports some cases only. A WebGL viewer of the bundles will write
+finds nothing). All cases: 23 tests, 164 files, 19 MB (the bunny's 2452×2506 surface atlases
+are most of it), 29 s on 2 cores (`lfm conform export --out KIT --threads 2`, load 1-2). `--cases` exports some cases only. A WebGL viewer of the bundles will write
 its canvas readbacks into `actual/CASE/CAMERA.png` the same way.
 
 **Check** compares `actual/` (or `--actual DIR`) with `expected/PROFILE/` using `lfm verify`'s
@@ -152,12 +151,12 @@ Measured, every test of the kit:
 
 | commands | result |
 |---|---|
-| `lfm conform run KIT --driver llvmpipe` (19 s under that load), `lfm conform check KIT --profile llvmpipe` | 17 of 17 pass, max difference 0 everywhere |
-| `lfm conform run KIT --driver softpipe` (65 s), `lfm conform check KIT --profile softpipe` | 17 of 17 pass, max difference 0 everywhere |
-| the same runs, `lfm conform check KIT --profile exact` | 17 of 17 pass within tolerance (figures per camera below) |
-| `lfm conform run KIT --driver egl` on this machine (no GPU: EGL surfaceless, llvmpipe), `lfm conform check KIT --profile llvmpipe` | 17 of 17 pass, max difference 0 (no GPU has been measured: none was lent to this work) |
+| `lfm conform run KIT --driver llvmpipe` (13 s), `lfm conform check KIT --profile llvmpipe` | 23 of 23 pass, max difference 0 everywhere |
+| `lfm conform run KIT --driver softpipe` (20 s), `lfm conform check KIT --profile softpipe` | 23 of 23 pass, max difference 0 everywhere |
+| the same runs, `lfm conform check KIT --profile exact` | 23 of 23 pass within tolerance (figures per camera below) |
+| `lfm conform run KIT --driver egl` on this machine (no GPU: EGL surfaceless, llvmpipe), `lfm conform check KIT --profile llvmpipe` | 23 of 23 pass, max difference 0 (no GPU has been measured: none was lent to this work) |
 | `lfm conform run KIT --driver reference --fault F`, `lfm conform check KIT` for each of the six faults | every faulted image fails, named by test, except `add-for-subtract` at `cube/view_0012`, `cube-grey/view_0012` and `cube-adaptive/view_0012` (see below) |
-| `lfm conform run KIT --driver webgl` (17 s), `lfm conform check KIT --profile exact` | 17 of 17 pass, 0 pixels over threshold, under the rule for the 4 subpixel bits the browser declares (ANGLE on SwiftShader; with `--subpixel-bits 8`: 7 fail) |
+| `lfm conform run KIT --driver webgl` (20 s), `lfm conform check KIT --profile exact` | 23 of 23 pass, 0 pixels over threshold, under the rule for the 4 subpixel bits the browser declares (ANGLE on SwiftShader; with `--subpixel-bits 8`: 8 fail) |
 
 `tests/conform_test.cpp` runs all of this, the Mesa drivers and the faults included, and the
 exit statuses (`tests/viewer_test.cpp` the WebGL rows); "Verifying another implementation" has the comparator's rules in full.
@@ -219,7 +218,10 @@ Atlas texel (x, y) is pixel (x, y) of the PNG counting rows from the top of the 
 kit's meshes have 3 (`single-triangle`) to 1,839 (`bunny`) vertices; every case has 30 term
 passes (15 add, 15 reverse-subtract) after the depth pass; `cube-adaptive` is the cube as a
 version-2 bundle (case key `modelling`: vertex ranks 1 to 3 for a 45 dB light field), whose
-passes draw 1 to 12 triangles each, 136 in all against the cube's 360; the bunny's term 0 has
+passes draw 1 to 12 triangles each, 136 in all against the cube's 360; `occluder-views` is the
+occluder as a version-2 bundle with a view resolution per vertex (case key `modelling`,
+`view_res` `auto`: tiles of 34, 18, 10 and 3 texels, four vertices of rank 0, two of rank 1,
+162 triangles drawn over its 30 passes, against 300 at one N); the bunny's term 0 has
 RGB_SCALE 2, every other term 1; `cube-grey` has the background (63, 89, 124), every other
 case black.
 
@@ -341,7 +343,7 @@ result rounded once to float (round to nearest):
   s = (tx + 1 + ((x + 1)·N)/2)/Wv, t = (ty + 1 + ((y + 1)·N)/2)/Hv.
 
 Written out from the kit's JSON files alone, these give `ref/render/render.h`'s draw list
-bit for bit on all 20 tests (`tests/conform_test.cpp`, `spec_mismatches`). Measured
+bit for bit on all 23 tests (`tests/conform_test.cpp`, `spec_mismatches`). Measured
 shortcuts (`lfm conform run KIT --driver reference --profile P --variant V`, then
 `lfm conform check KIT --profile P`):
 
@@ -371,12 +373,18 @@ passed by position deviation; the threshold is 12 everywhere:
 | `cube/corner` | 1,056 | 3 / 3 / 592 / 0.28 | 2 / 2 / 879 / 0 / 0.47 |
 | `cube/view_0000` | 690 | 3 / 3 / 401 / 0.30 | 3 / 3 / 596 / 0 / 0.53 |
 | `cube/view_0012` | 733 | 3 / 3 / 352 / 0.22 | 3 / 3 / 621 / 0 / 0.49 |
+| `cube-adaptive/corner` | 1,056 | 3 / 3 / 592 / 0.28 | 2 / 2 / 879 / 0 / 0.47 |
+| `cube-adaptive/view_0000` | 690 | 3 / 3 / 401 / 0.30 | 3 / 3 / 596 / 0 / 0.53 |
+| `cube-adaptive/view_0012` | 733 | 3 / 3 / 353 / 0.22 | 3 / 3 / 613 / 0 / 0.47 |
 | `cube-grey/corner` | 1,056 | 3 / 3 / 595 / 0.29 | 3 / 3 / 881 / 0 / 0.47 |
 | `cube-grey/view_0000` | 690 | 4 / 4 / 417 / 0.29 | 3 / 3 / 593 / 0 / 0.53 |
 | `cube-grey/view_0012` | 733 | 4 / 4 / 352 / 0.23 | 3 / 3 / 643 / 0 / 0.53 |
-| `occluder/view_0000` | 2,968 | 3 / 3 / 1,095 / 0.42 | 4 / 4 / 1,668 / 0 / 0.67 |
+| `occluder/view_0000` | 2,968 | 3 / 3 / 1,094 / 0.42 | 4 / 4 / 1,668 / 0 / 0.67 |
 | `occluder/view_0002` | 2,082 | 4 / 4 / 705 / 0.38 | 3 / 3 / 1,076 / 0 / 0.59 |
-| `occluder/held_out` | 4,208 | 4 / 4 / 1,519 / 0.40 | 3 / 3 / 2,238 / 0 / 0.61 |
+| `occluder/held_out` | 4,208 | 4 / 4 / 1,520 / 0.40 | 3 / 3 / 2,239 / 0 / 0.61 |
+| `occluder-views/view_0000` | 2,968 | 4 / 4 / 1,104 / 0.42 | 3 / 3 / 1,641 / 0 / 0.65 |
+| `occluder-views/view_0002` | 2,082 | 4 / 4 / 701 / 0.38 | 3 / 3 / 1,077 / 0 / 0.60 |
+| `occluder-views/held_out` | 4,208 | 4 / 4 / 1,547 / 0.41 | 3 / 3 / 2,196 / 0 / 0.59 |
 | `single-triangle/straight` | 162 | 3 / 3 / 101 / 0.46 | 3 / 3 / 137 / 0 / 0.70 |
 | `single-triangle/view_0000` | 144 | 3 / 3 / 100 / 0.55 | 3 / 3 / 118 / 0 / 0.72 |
 | `single-triangle/view_0004` | 72 | 3 / 3 / 51 / 0.53 | 2 / 2 / 59 / 0 / 0.71 |
@@ -394,16 +402,17 @@ a whole colour, and why the tolerance map marks those pixels.
 `lfm conform run KIT --driver reference --fault F` (or `--variant V` with the driver given),
 then `lfm conform check KIT`; exit status 2 in every row, the failing tests named:
 
-| fault or variant | what is broken | tests failed (of 17) | bunny `front`: max / over threshold |
+| fault or variant | what is broken | tests failed (of 23) | bunny `front`: max / over threshold |
 |---|---|---|---|
-| `drop-pass` | the first term pass left out | 17 | 232 / 33,668 |
-| `swap-term-textures` | the first passes of terms 0 and 1 exchange their view textures | 17 | 229 / 32,324 |
-| `add-for-subtract` | FUNC_ADD where the plan says REVERSE_SUBTRACT | 15: not `cube/view_0012`, `cube-grey/view_0012` (the subtracted term is tiny there: max 8, mean 0.33-0.34); with `cube-adaptive` in the kit, 17 of 20 (not its `view_0012` either; `tests/conform_test.cpp`) | 60 / 3,004 |
-| `half-pixel-offset` | every vertex shifted by half a pixel | 17 | 183 / 757 |
-| `mirror-view-map` | view-map x mirrored | 17 | 78 / 6,847 |
-| `slot-rect-off-by-one` | slot 0's surface block read one texel to the right | 17 (the cube's by the mean: max 9-11, mean 1.03-1.81) | 20 / 3,448 |
+| `drop-pass` | the first term pass left out | 23 | 232 / 33,670 |
+| `swap-term-textures` | the first passes of terms 0 and 1 exchange their view textures | 23 | 229 / 32,434 |
+| `add-for-subtract` | FUNC_ADD where the plan says REVERSE_SUBTRACT | 20: not `cube/view_0012`, `cube-grey/view_0012`, `cube-adaptive/view_0012` (the subtracted term is tiny there: max 8, mean 0.33-0.34; `tests/conform_test.cpp`) | 62 / 3,004 |
+| `half-pixel-offset` | every vertex shifted by half a pixel | 23 | 183 / 752 |
+| `mirror-view-map` | view-map x mirrored | 23 | 78 / 6,863 |
+| `slot-rect-off-by-one` | slot 0's surface block read one texel to the right | 23 (the cube's by the mean: max 9-11, mean 1.03-1.81) | 20 / 3,449 |
 | `depth-pass-no-color` | the depth pre-pass leaves the colour alone | 3: `cube-grey` | 0 / 0 (black background) |
-| `rgb-scale-on-unit0` (`--driver llvmpipe`) | RGB_SCALE on the surface unit | the 5 bunny tests | 63 / 2,019 |
+| `rgb-scale-on-unit0` (`--driver llvmpipe`) | RGB_SCALE on the surface unit | the 5 bunny tests | 63 / 2,027 |
+| `one-view-resolution` (`--driver webgl`) | every owner's view map read at `view_maps.resolution` | the 3 `occluder-views` tests | 0 / 0 (one N) |
 
 A WebGL or GPU implementation is checked the same way: write `KIT/actual/CASE/CAMERA.png`
 for every test of `KIT/manifest.json`, run `lfm conform check KIT`, read
