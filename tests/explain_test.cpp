@@ -224,6 +224,7 @@ TEST_CASE("explain on the cube: the region matrix equals the whole mesh matrix b
   const lfm::PipelineInput in = lfm::read_input(kSource + "/cases/cube.json", capture.path(), 2, false);
   lfm::ProcessOptions po;
   po.resample.threads = 2;
+  po.resample.view_resolution = d.view_resolution;  // explain's fixed grid (explain.h)
   po.factor.rank = d.rank;
   lfm::ResampledLightField lf = lfm::resample_input(in, po.resample);
   const lfm::LightFieldMatrix whole = lfm::light_field_matrix(lf, d.vertex);

@@ -120,9 +120,8 @@ TEST_CASE("the WebGL2 viewer passes the kit: conform run --driver webgl then con
   // subtracted term is so small that leaving it out stays within what rounding allows:
   // README "Mistakes the kit catches", add-for-subtract). Every test whose image changes fails.
   // one-view-resolution changes only a bundle whose owners have view maps of several
-  // resolutions (occluder-views): every other bundle has one N.
-  const std::string some =
-      "bunny/front,cube/corner,cube/view_0012,occluder/held_out,occluder-views/held_out,single-triangle/view_0000";
+  // resolutions (the cube's and the occluder's; the bunny's and the single triangle's have one N).
+  const std::string some = "bunny/front,cube/corner,cube/view_0012,occluder/held_out,single-triangle/view_0000";
   for (const char* variant : {"rgb-scale-on-unit0", "drop-subtract", "mirror-view-map", "one-view-resolution"}) {
     CAPTURE(variant);
     const fs::path actual = copy.dir / (std::string("actual-") + variant);
@@ -141,12 +140,17 @@ TEST_CASE("the WebGL2 viewer passes the kit: conform run --driver webgl then con
     }
     std::set<std::string> expected = changed;
     if (std::string(variant) == "drop-subtract") expected.erase("cube/view_0012");
+    // At rig view 12 the cube's vertices with one-cell maps barely show: reading them at the
+    // bundle's N moves the mean difference from 0.62 to 0.63, within what rounding allows.
+    if (std::string(variant) == "one-view-resolution") expected.erase("cube/view_0012");
     std::printf("viewer variant %-20s fails: %s (changed: %s)\n", variant, names(failed_tests(r)).c_str(),
                 names(changed).c_str());
     CHECK(rc == lfm::kConformExitFail);
     CHECK(failed_tests(r) == expected);
     if (std::string(variant) == "one-view-resolution") {
-      CHECK(changed == std::set<std::string>{"occluder-views/held_out"});
+      CHECK(changed.count("occluder/held_out") == 1);
+      CHECK(changed.count("bunny/front") == 0);
+      CHECK(changed.count("single-triangle/view_0000") == 0);
     } else {
       CHECK(failed_tests(r).count("bunny/front") == 1);  // the bunny never hides one
     }

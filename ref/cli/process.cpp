@@ -50,7 +50,7 @@ void add_common(CLI::App& app, ProcessArgs& a) {
   app.add_option("--max-iter", a.max_iter, "iteration cap (0: the method's pipeline default)")
       ->check(lfm::cli::integer_at_least(0));
   app.add_option("--solver", a.solver, "svd solver: fast or dense")->capture_default_str();
-  lfm::cli::add_view_res_option(app, a.view_res, "view-map resolution N")->capture_default_str();
+  lfm::cli::add_view_res_option(app, a.view_res, "view-map resolution N")->default_str("auto");
   app.add_option("--sizes", a.sizes, "triangle size classes, ascending (comma separated)")
       ->delimiter(',')
       ->capture_default_str();

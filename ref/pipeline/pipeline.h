@@ -48,16 +48,13 @@ inline constexpr int kProcessNmfMaxIter = 100;
 // instead of 3.98 (the two-step minimum of factor_options.h still holds).
 inline constexpr double kProcessSvdTol = 1e-4;
 // View-map resolution of the pipeline (lfm process, eval, golden) unless --view-res says
-// otherwise. Measured on the bunny (300 views, about 95 per vertex map; svd K = 3, held-out
-// camera "front"): PSNR against ground truth 31.20 dB at N = 16, 31.25 dB at N = 32, for 1/6
-// of the factorization time (19 s against 116 s). A 16 x 16 grid already samples the view
-// map about twice as densely as the views themselves (cell 0.125 against a mean view spacing
-// of sqrt(pi / 95) = 0.18 in view-map units). On the error budget (lfm eval --budget, svd
-// K = 3, like-for-like truth; README "Accuracy") N = 32 is worth more than the all-pixel
-// figure said: interior 37.75 against 37.34 dB, highlights 28.30 against 27.36 dB (its
-// ceiling 30.36 against 28.90), for 4x the view atlas and about 3x the factorization time;
-// kept at 16 until the factorization is fast enough to afford 32 in every run (issue 12).
-inline constexpr int kProcessViewResolution = 16;
+// otherwise: per vertex, the N its views can fill (kViewResolutionAuto, view_resampling.h).
+// Measured (README "Modelling no more than a scene needs"): on the bunny's 300 cameras every
+// map gets 32 (interior 37.75 against 37.34 dB at a fixed 16, highlights 28.30 against 27.36,
+// for 24% more bytes), on a 60-camera capture 16 (the same PSNR as 32 for 17% fewer bytes):
+// the knee of a sweep over N, without the sweep. Until 2026-12-22 the default was a fixed 16,
+// chosen on an all-pixel figure; `--view-res 16` gives those bundles.
+inline constexpr int kProcessViewResolution = kViewResolutionAuto;
 
 struct ProcessOptions {
   // Threads and progress are taken from here; the view resolution defaults to the pipeline's.

@@ -68,7 +68,7 @@ build/lfm conform run KIT --driver reference|llvmpipe|softpipe|egl|webgl [--prof
 ```
 
 **Export** processes every case of `cases/` exactly as `golden/` is made (captured by the
-emulated scanner, svd, K = 3, view maps 16×16, vertex-centred, 8-bit atlases only) and writes:
+emulated scanner, svd, K = 3, view maps per vertex (`auto`), vertex-centred, 8-bit atlases only) and writes:
 
 | path in KIT | content |
 |---|---|
@@ -84,8 +84,9 @@ emulated scanner, svd, K = 3, view maps 16×16, vertex-centred, 8-bit atlases on
 
 Two exports are identical byte for byte (no time stamps, sorted JSON keys, PNGs through the
 same encoder; measured: `diff -r` of an export with `--threads 2` and one with `--threads 1`
-finds nothing). All cases: 23 tests, 164 files, 19 MB (the bunny's 2452×2506 surface atlases
-are most of it), 29 s on 2 cores (`lfm conform export --out KIT --threads 2`, load 1-2). `--cases` exports some cases only. A WebGL viewer of the bundles will write
+finds nothing). All cases: 20 tests, 142 files, 23 MB (the bunny's 2452×2506 surface atlases
+are most of it), 78 s on 2 cores (`lfm conform export --out KIT --threads 2`, another test
+suite running beside it). `--cases` exports some cases only. A WebGL viewer of the bundles will write
 its canvas readbacks into `actual/CASE/CAMERA.png` the same way.
 
 **Check** compares `actual/` (or `--actual DIR`) with `expected/PROFILE/` using `lfm verify`'s
@@ -151,12 +152,12 @@ Measured, every test of the kit:
 
 | commands | result |
 |---|---|
-| `lfm conform run KIT --driver llvmpipe` (13 s), `lfm conform check KIT --profile llvmpipe` | 23 of 23 pass, max difference 0 everywhere |
-| `lfm conform run KIT --driver softpipe` (20 s), `lfm conform check KIT --profile softpipe` | 23 of 23 pass, max difference 0 everywhere |
-| the same runs, `lfm conform check KIT --profile exact` | 23 of 23 pass within tolerance (figures per camera below) |
-| `lfm conform run KIT --driver egl` on this machine (no GPU: EGL surfaceless, llvmpipe), `lfm conform check KIT --profile llvmpipe` | 23 of 23 pass, max difference 0 (no GPU has been measured: none was lent to this work) |
+| `lfm conform run KIT --driver llvmpipe` (24 s), `lfm conform check KIT --profile llvmpipe` | 20 of 20 pass, max difference 0 everywhere |
+| `lfm conform run KIT --driver softpipe` (35 s), `lfm conform check KIT --profile softpipe` | 20 of 20 pass, max difference 0 everywhere |
+| the same runs, `lfm conform check KIT --profile exact` | 20 of 20 pass within tolerance (figures per camera below) |
+| `lfm conform run KIT --driver egl` on this machine (no GPU: EGL surfaceless, llvmpipe), `lfm conform check KIT --profile llvmpipe` | 20 of 20 pass, max difference 0 (no GPU has been measured: none was lent to this work) |
 | `lfm conform run KIT --driver reference --fault F`, `lfm conform check KIT` for each of the six faults | every faulted image fails, named by test, except `add-for-subtract` at `cube/view_0012`, `cube-grey/view_0012` and `cube-adaptive/view_0012` (see below) |
-| `lfm conform run KIT --driver webgl` (20 s), `lfm conform check KIT --profile exact` | 23 of 23 pass, 0 pixels over threshold, under the rule for the 4 subpixel bits the browser declares (ANGLE on SwiftShader; with `--subpixel-bits 8`: 8 fail) |
+| `lfm conform run KIT --driver webgl` (27 s), `lfm conform check KIT --profile exact` | 20 of 20 pass, 0 pixels over threshold, under the rule for the 4 subpixel bits the browser declares (ANGLE on SwiftShader; with `--subpixel-bits 8`: 7 fail) |
 
 `tests/conform_test.cpp` runs all of this, the Mesa drivers and the faults included, and the
 exit statuses (`tests/viewer_test.cpp` the WebGL rows); "Verifying another implementation" has the comparator's rules in full.
@@ -218,10 +219,13 @@ Atlas texel (x, y) is pixel (x, y) of the PNG counting rows from the top of the 
 kit's meshes have 3 (`single-triangle`) to 1,839 (`bunny`) vertices; every case has 30 term
 passes (15 add, 15 reverse-subtract) after the depth pass; `cube-adaptive` is the cube as a
 version-2 bundle (case key `modelling`: vertex ranks 1 to 3 for a 45 dB light field), whose
-passes draw 1 to 12 triangles each, 136 in all against the cube's 360; `occluder-views` is the
-occluder as a version-2 bundle with a view resolution per vertex (case key `modelling`,
-`view_res` `auto`: tiles of 34, 18, 10 and 3 texels, four vertices of rank 0, two of rank 1,
-162 triangles drawn over its 30 passes, against 300 at one N); the bunny's term 0 has
+passes draw 1 to 12 triangles each, 136 in all against the cube's 360, with view maps of one
+resolution (16); the view resolution is per vertex in the other cases (the pipeline's
+`auto`): the bunny's 1,839 maps are all 32×32 (a version-1 bundle), the single triangle's
+8×8 (version 1); the cube's and the grey cube's are 8×8 (4) and one cell (4, rank 1: 216
+triangles drawn against 360), the occluder's 32, 16, 8 and one cell (tiles of 34, 18, 10 and
+3 texels; four vertices of rank 0, two of rank 1; 162 triangles drawn against 300): version
+2; the bunny's term 0 has
 RGB_SCALE 2, every other term 1; `cube-grey` has the background (63, 89, 124), every other
 case black.
 
@@ -343,7 +347,7 @@ result rounded once to float (round to nearest):
   s = (tx + 1 + ((x + 1)·N)/2)/Wv, t = (ty + 1 + ((y + 1)·N)/2)/Hv.
 
 Written out from the kit's JSON files alone, these give `ref/render/render.h`'s draw list
-bit for bit on all 23 tests (`tests/conform_test.cpp`, `spec_mismatches`). Measured
+bit for bit on all 20 tests (`tests/conform_test.cpp`, `spec_mismatches`). Measured
 shortcuts (`lfm conform run KIT --driver reference --profile P --variant V`, then
 `lfm conform check KIT --profile P`):
 
@@ -365,34 +369,31 @@ passed by position deviation; the threshold is 12 everywhere:
 
 | test | counted pixels (llvmpipe) | llvmpipe max / edge- / differ / mean | softpipe max / edge- / differ / dev / mean |
 |---|---|---|---|
-| `bunny/front` | 43,518 | 5 / 5 / 26,372 / 0.37 | 6 / 4 / 38,596 / 0 / 0.63 |
-| `bunny/high-left` | 40,895 | 5 / 5 / 26,052 / 0.39 | 172 / 4 / 36,735 / 2 / 0.67 |
-| `bunny/close-side` | 81,357 | 4 / 4 / 46,796 / 0.35 | 159 / 5 / 71,426 / 1 / 0.62 |
-| `bunny/view_0000` | 30,840 | 5 / 5 / 18,747 / 0.37 | 4 / 4 / 27,744 / 0 / 0.66 |
-| `bunny/view_0150` | 40,590 | 4 / 4 / 23,659 / 0.35 | 4 / 4 / 35,614 / 0 / 0.61 |
-| `cube/corner` | 1,056 | 3 / 3 / 592 / 0.28 | 2 / 2 / 879 / 0 / 0.47 |
-| `cube/view_0000` | 690 | 3 / 3 / 401 / 0.30 | 3 / 3 / 596 / 0 / 0.53 |
-| `cube/view_0012` | 733 | 3 / 3 / 352 / 0.22 | 3 / 3 / 621 / 0 / 0.49 |
+| `bunny/front` | 43,518 | 7 / 5 / 25,962 / 0.36 | 6 / 5 / 38,580 / 0 / 0.63 |
+| `bunny/high-left` | 40,895 | 4 / 4 / 24,927 / 0.37 | 173 / 4 / 36,731 / 2 / 0.67 |
+| `bunny/close-side` | 81,357 | 5 / 5 / 45,485 / 0.34 | 159 / 4 / 71,180 / 1 / 0.61 |
+| `bunny/view_0000` | 30,840 | 5 / 5 / 18,390 / 0.36 | 4 / 4 / 27,719 / 0 / 0.65 |
+| `bunny/view_0150` | 40,590 | 4 / 4 / 23,167 / 0.33 | 4 / 4 / 35,526 / 0 / 0.60 |
+| `cube/corner` | 1,056 | 3 / 3 / 592 / 0.28 | 2 / 2 / 866 / 0 / 0.48 |
+| `cube/view_0000` | 690 | 3 / 3 / 406 / 0.30 | 3 / 3 / 598 / 0 / 0.52 |
+| `cube/view_0012` | 733 | 3 / 3 / 372 / 0.23 | 3 / 3 / 623 / 0 / 0.50 |
 | `cube-adaptive/corner` | 1,056 | 3 / 3 / 592 / 0.28 | 2 / 2 / 879 / 0 / 0.47 |
 | `cube-adaptive/view_0000` | 690 | 3 / 3 / 401 / 0.30 | 3 / 3 / 596 / 0 / 0.53 |
 | `cube-adaptive/view_0012` | 733 | 3 / 3 / 353 / 0.22 | 3 / 3 / 613 / 0 / 0.47 |
-| `cube-grey/corner` | 1,056 | 3 / 3 / 595 / 0.29 | 3 / 3 / 881 / 0 / 0.47 |
-| `cube-grey/view_0000` | 690 | 4 / 4 / 417 / 0.29 | 3 / 3 / 593 / 0 / 0.53 |
-| `cube-grey/view_0012` | 733 | 4 / 4 / 352 / 0.23 | 3 / 3 / 643 / 0 / 0.53 |
-| `occluder/view_0000` | 2,968 | 3 / 3 / 1,094 / 0.42 | 4 / 4 / 1,668 / 0 / 0.67 |
-| `occluder/view_0002` | 2,082 | 4 / 4 / 705 / 0.38 | 3 / 3 / 1,076 / 0 / 0.59 |
-| `occluder/held_out` | 4,208 | 4 / 4 / 1,520 / 0.40 | 3 / 3 / 2,239 / 0 / 0.61 |
-| `occluder-views/view_0000` | 2,968 | 4 / 4 / 1,104 / 0.42 | 3 / 3 / 1,641 / 0 / 0.65 |
-| `occluder-views/view_0002` | 2,082 | 4 / 4 / 701 / 0.38 | 3 / 3 / 1,077 / 0 / 0.60 |
-| `occluder-views/held_out` | 4,208 | 4 / 4 / 1,547 / 0.41 | 3 / 3 / 2,196 / 0 / 0.59 |
-| `single-triangle/straight` | 162 | 3 / 3 / 101 / 0.46 | 3 / 3 / 137 / 0 / 0.70 |
-| `single-triangle/view_0000` | 144 | 3 / 3 / 100 / 0.55 | 3 / 3 / 118 / 0 / 0.72 |
-| `single-triangle/view_0004` | 72 | 3 / 3 / 51 / 0.53 | 2 / 2 / 59 / 0 / 0.71 |
+| `cube-grey/corner` | 1,056 | 3 / 3 / 603 / 0.29 | 2 / 2 / 856 / 0 / 0.46 |
+| `cube-grey/view_0000` | 690 | 4 / 4 / 422 / 0.30 | 3 / 3 / 579 / 0 / 0.51 |
+| `cube-grey/view_0012` | 733 | 3 / 3 / 355 / 0.23 | 3 / 3 / 644 / 0 / 0.52 |
+| `occluder/view_0000` | 2,968 | 4 / 4 / 1,104 / 0.42 | 3 / 3 / 1,641 / 0 / 0.65 |
+| `occluder/view_0002` | 2,082 | 4 / 4 / 701 / 0.38 | 3 / 3 / 1,077 / 0 / 0.60 |
+| `occluder/held_out` | 4,208 | 4 / 4 / 1,547 / 0.41 | 3 / 3 / 2,196 / 0 / 0.59 |
+| `single-triangle/straight` | 162 | 2 / 2 / 106 / 0.45 | 3 / 3 / 132 / 0 / 0.68 |
+| `single-triangle/view_0000` | 144 | 2 / 2 / 101 / 0.47 | 3 / 3 / 121 / 0 / 0.75 |
+| `single-triangle/view_0004` | 72 | 2 / 2 / 41 / 0.38 | 2 / 2 / 60 / 0 / 0.66 |
 
 Away from edges both Mesa drivers differ from the exact profile by at most 5: the bilinear weights and lerps are rounded per step instead of once (README "The
 OpenGL cross-check"). The two large figures are silhouette pixels: at `bunny/high-left`
 (359, 245) and `bunny/close-side` (94, 299) the pixel centre lies within 1/64 pixel of the
-bunny's outline; softpipe covers it (172, 162, 163) and (159, 151, 154), the exact profile
+bunny's outline; softpipe covers it (red 173 and 159), the exact profile
 leaves it background (0, 0, 0). Both pass only by position deviation: the same colour lies one
 pixel away in both images. That is the one place where a correct implementation may differ by
 a whole colour, and why the tolerance map marks those pixels.
@@ -402,17 +403,17 @@ a whole colour, and why the tolerance map marks those pixels.
 `lfm conform run KIT --driver reference --fault F` (or `--variant V` with the driver given),
 then `lfm conform check KIT`; exit status 2 in every row, the failing tests named:
 
-| fault or variant | what is broken | tests failed (of 23) | bunny `front`: max / over threshold |
+| fault or variant | what is broken | tests failed (of 20) | bunny `front`: max / over threshold |
 |---|---|---|---|
-| `drop-pass` | the first term pass left out | 23 | 232 / 33,670 |
-| `swap-term-textures` | the first passes of terms 0 and 1 exchange their view textures | 23 | 229 / 32,434 |
-| `add-for-subtract` | FUNC_ADD where the plan says REVERSE_SUBTRACT | 20: not `cube/view_0012`, `cube-grey/view_0012`, `cube-adaptive/view_0012` (the subtracted term is tiny there: max 8, mean 0.33-0.34; `tests/conform_test.cpp`) | 62 / 3,004 |
-| `half-pixel-offset` | every vertex shifted by half a pixel | 23 | 183 / 752 |
-| `mirror-view-map` | view-map x mirrored | 23 | 78 / 6,863 |
-| `slot-rect-off-by-one` | slot 0's surface block read one texel to the right | 23 (the cube's by the mean: max 9-11, mean 1.03-1.81) | 20 / 3,449 |
+| `drop-pass` | the first term pass left out | 20 | 232 / 33,676 |
+| `swap-term-textures` | the first passes of terms 0 and 1 exchange their view textures | 20 | 225 / 32,383 |
+| `add-for-subtract` | FUNC_ADD where the plan says REVERSE_SUBTRACT | 17: not `cube/view_0012`, `cube-grey/view_0012`, `cube-adaptive/view_0012` (the subtracted term is tiny there: max 8, mean 0.33-0.34; `tests/conform_test.cpp`) | 62 / 3,109 |
+| `half-pixel-offset` | every vertex shifted by half a pixel | 20 | 184 / 762 |
+| `mirror-view-map` | view-map x mirrored | 20 | 80 / 6,828 |
+| `slot-rect-off-by-one` | slot 0's surface block read one texel to the right | 20 (the cube's by the mean: max 9-11, mean 1.03-1.81) | 20 / 3,437 |
 | `depth-pass-no-color` | the depth pre-pass leaves the colour alone | 3: `cube-grey` | 0 / 0 (black background) |
-| `rgb-scale-on-unit0` (`--driver llvmpipe`) | RGB_SCALE on the surface unit | the 5 bunny tests | 63 / 2,027 |
-| `one-view-resolution` (`--driver webgl`) | every owner's view map read at `view_maps.resolution` | the 3 `occluder-views` tests | 0 / 0 (one N) |
+| `rgb-scale-on-unit0` (`--driver llvmpipe`) | RGB_SCALE on the surface unit | the 5 bunny tests | 63 / 2,098 |
+| `one-view-resolution` (`--driver webgl`) | every owner's view map read at `view_maps.resolution` | 7: the cube's, the grey cube's and the occluder's but the cubes' `view_0012` | 0 / 0 (one N) |
 
 A WebGL or GPU implementation is checked the same way: write `KIT/actual/CASE/CAMERA.png`
 for every test of `KIT/manifest.json`, run `lfm conform check KIT`, read

@@ -54,6 +54,9 @@ namespace lfm {
 // Page defaults for a case (a bundle brings its own): the golden images' settings.
 inline constexpr const char* kExplainMethod = "svd";
 inline constexpr int kExplainRank = 3;
+// The demonstration draws one grid for every vertex: a fixed N (the pipeline's default is per
+// vertex, pipeline.h kProcessViewResolution).
+inline constexpr int kExplainViewResolution = 16;
 // Default triangle: from the largest size class that holds at least this share of the seen
 // triangles (a class of a handful of outliers, like the bunny's two 64s, is not typical), the
 // triangle seen by the most views (ties: the lowest index).

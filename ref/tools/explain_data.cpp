@@ -320,7 +320,7 @@ ExplainData explain_prepare(const ExplainOptions& o) {
     d.name = d.in.scene_case->name;
     d.method = o.method.empty() ? kExplainMethod : o.method;
     d.rank = o.rank > 0 ? o.rank : kExplainRank;
-    d.view_resolution = kProcessViewResolution;
+    d.view_resolution = kExplainViewResolution;
     d.sizes = default_size_classes();
   } else if (fs::is_directory(o.input) && !fs::exists(fs::path(o.input) / kBundleManifest) &&
              fs::exists(fs::path(o.input) / "calibration.txt")) {
@@ -331,7 +331,7 @@ ExplainData explain_prepare(const ExplainOptions& o) {
     d.name = fs::path(o.input).filename().string();
     d.method = o.method.empty() ? kExplainMethod : o.method;
     d.rank = o.rank > 0 ? o.rank : kExplainRank;
-    d.view_resolution = kProcessViewResolution;
+    d.view_resolution = kExplainViewResolution;
     d.sizes = default_size_classes();
   } else if (fs::is_directory(o.input)) {
     d.input_kind = "bundle";

@@ -41,10 +41,10 @@ ours after a change (`lfm golden --check`), or a GPU implementation of the same 
 README "Writing your own renderer").
 
 How they are made: each case is captured by the emulated scanner, processed with the
-pipeline defaults (svd, K = 3, view-map resolution 16, vertex-centred; a case with a
-`modelling` key as it asks: `cube-adaptive` with adaptive rank, --target-psnr and
---max-rank, `occluder-views` with a view-map resolution per vertex, --view-res auto; both make a
-version-2 bundle) and the bundle is rendered through the exact rasterizer profile (`raster/profile.h`, `exact`). Per case
+pipeline defaults (svd, K = 3, view-map resolution per vertex, vertex-centred; a case with
+a `modelling` key as it asks: `cube-adaptive` with adaptive rank, --target-psnr and
+--max-rank, at --view-res 16; a case whose vertices get several view resolutions, or one with
+fewer than K terms, is a version-2 bundle) and the bundle is rendered through the exact rasterizer profile (`raster/profile.h`, `exact`). Per case
 (`CASE/`, the case file's name): every render camera of the case (held-out views), rig
 cameras 0 and count/2 (`view_NNNN`, views the capture used) and, when the case has no render
 cameras, `held_out`: the bisector of rig cameras 0 and count/2 seen from the rig's target, at

@@ -49,9 +49,11 @@ struct LibrarySetting {
 };
 inline std::vector<LibrarySetting> default_library_settings() { return {{"svd", 1}, {"svd", 3}}; }
 
-// View maps of the library run: 8 x 8. 100 views put about 35 in each vertex's view map, a mean
-// spacing of sqrt(pi / 35) = 0.3 view-map units; an 8 x 8 grid (cell 0.25) samples that as
-// densely as the pipeline's 16 x 16 samples the bunny's 95 views per map.
+// View maps of the library run: 8 x 8, fixed so that the library's tables compare like with
+// like across meshes. 100 views put about 35 in each vertex's view map, a mean spacing of
+// sqrt(pi / 35) = 0.3 view-map units; an 8 x 8 grid (cell 0.25) samples that as densely as a
+// 16 x 16 grid samples the bunny's 95 views per map (the pipeline's own default chooses N per
+// vertex, pipeline.h kProcessViewResolution).
 inline constexpr int kLibraryViewResolution = 8;
 // Size classes of the library run: S - 1 >= the longest projected edge (resampling.h); at
 // 256 x 256 a 50,000-triangle mesh has edges of 1-3 pixels, and S = 4 (10 texels) holds them:
