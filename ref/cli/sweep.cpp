@@ -58,7 +58,7 @@ const lfm::cli::Command sweep_cmd{
       app.add_option("--max-rank", a->o.max_rank, "the largest rank of an adaptive row")
           ->check(CLI::Range(1, 16))->capture_default_str();
       lfm::cli::add_view_res_option(app, a->o.view_resolutions, "view-map resolutions, comma separated")
-          ->capture_default_str();
+          ->default_str("auto");
       app.add_option("--sizes", a->sizes,
                      "surface size sets, each comma separated (several: space separated); default the pipeline's");
       app.add_option("--captured", a->o.captured, "captured cameras scored against their photographs")

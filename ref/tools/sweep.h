@@ -26,6 +26,7 @@
 #pragma once
 
 #include "ref/factorization/factor_light_field.h"
+#include "ref/resampling/view_resampling.h"
 #include "ref/tools/eval.h"
 
 #include <nlohmann/json_fwd.hpp>
@@ -93,7 +94,7 @@ struct SweepOptions {
   std::vector<int> ranks = {1, 2, 3, 4};
   std::vector<double> target_errors, target_psnrs;  // adaptive rows (RankTarget)
   int max_rank = kSweepDefaultMaxRank;              // their largest rank
-  std::vector<int> view_resolutions = {16};
+  std::vector<int> view_resolutions = {kViewResolutionAuto};  // the pipeline's default (pipeline.h)
   std::vector<std::vector<int>> size_sets = {{}};   // {} : the pipeline's default
   int captured = kDefaultCapturedCameras;           // captured cameras (eval.h)
   int threads = 1;
