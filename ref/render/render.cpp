@@ -478,8 +478,8 @@ Image render_light_field(const Bundle& geometry, const ResampledLightField& lf,
                          const CameraView& camera, int threads) {
   const int nt = static_cast<int>(geometry.mesh.triangles.size());
   const bool by_vertex = lf.partition == Partition::vertex_centred;
+  // (Each owner's view resolution is checked against the bundle's below.)
   if (static_cast<int>(lf.textures.size()) != nt || geometry.slots != (by_vertex ? 3 : 1) ||
-      (lf.view_resolution != kViewResolutionAuto && lf.view_resolution != geometry.view_resolution) ||
       static_cast<int>(lf.view_maps.size()) != static_cast<int>(geometry.frames.size()))
     throw std::invalid_argument("render_light_field: the bundle was not made from this light field");
   for (int t = 0; t < nt; ++t)
