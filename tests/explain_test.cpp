@@ -333,7 +333,8 @@ TEST_CASE("explain step 4: the triangulation drawn is the one the view map blend
   REQUIRE(!tris.empty());
   int inside = 0;
   for (const lfm::CellBlend& b : m.blends) {
-    std::array<int, 3> slots = b.slot;
+    REQUIRE(b.size() == 3);
+    std::array<int, 3> slots = {b.slot[0], b.slot[1], b.slot[2]};
     if (slots[0] == slots[1] || slots[1] == slots[2] || slots[0] == slots[2]) continue;  // hull-edge blends
     std::sort(slots.begin(), slots.end());
     bool found = false;

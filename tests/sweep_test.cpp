@@ -13,6 +13,7 @@
 #include <doctest/doctest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <sstream>
@@ -186,6 +187,55 @@ TEST_CASE("sweep options are checked, naming the option") {
   o = cube_options();
   o.target_errors = {1.5};
   CHECK_THROWS_WITH(lfm::check_sweep_options(o), doctest::Contains("--target-errors"));
+  o = cube_options();
+  o.view_interpolations = {};
+  CHECK_THROWS_WITH(lfm::check_sweep_options(o), doctest::Contains("--view-interp"));
+  o = cube_options();
+  o.view_interpolations = {lfm::ViewInterpolation::delaunay, lfm::ViewInterpolation::mls};
+  CHECK_NOTHROW(lfm::check_sweep_options(o));  // two interpolations: distinct settings
+}
+
+TEST_CASE("sweep.csv keeps the view interpolation, and reads the version before the column as delaunay") {
+  lfm::SweepRow a, b;
+  a.setting.method = b.setting.method = "svd";
+  a.setting.rank = b.setting.rank = 3;
+  a.setting.view_resolution = b.setting.view_resolution = lfm::kViewResolutionAuto;
+  a.setting.sizes = b.setting.sizes = {8, 16};
+  b.setting.view_interpolation = lfm::ViewInterpolation::mls;
+  CHECK(a.setting.key() != b.setting.key());
+  CHECK(b.setting.label().find("mls") != std::string::npos);
+  const TempDir dir("sweep_interp");
+  spit(dir.path / "sweep.csv", lfm::sweep_csv({a, b}));
+  const std::vector<lfm::SweepRow> back = lfm::read_sweep_csv(dir.path / "sweep.csv");
+  REQUIRE(back.size() == 2);
+  CHECK(back[0].setting.view_interpolation == lfm::ViewInterpolation::delaunay);
+  CHECK(back[1].setting.view_interpolation == lfm::ViewInterpolation::mls);
+  CHECK(back[1].setting.key() == b.setting.key());
+  // The same file without the view_interp column (how sweeps before it wrote sweep.csv).
+  std::istringstream in(lfm::sweep_csv({a}));
+  std::string header, row, old;
+  std::getline(in, header);
+  std::getline(in, row);
+  auto drop_field = [](const std::string& line, std::size_t field) {
+    std::vector<std::string> parts;
+    std::stringstream ss(line);
+    for (std::string p; std::getline(ss, p, ',');) parts.push_back(p);
+    parts.erase(parts.begin() + static_cast<std::ptrdiff_t>(field));
+    std::string out;
+    for (std::size_t i = 0; i < parts.size(); ++i) out += (i ? "," : "") + parts[i];
+    return out;
+  };
+  const std::vector<std::string> cols = lfm::sweep_columns();
+  const std::size_t at = static_cast<std::size_t>(std::find(cols.begin(), cols.end(), "view_interp") - cols.begin());
+  REQUIRE(at < cols.size());
+  spit(dir.path / "old.csv", drop_field(header, at) + "\n" + drop_field(row, at) + "\n");
+  const std::vector<lfm::SweepRow> legacy = lfm::read_sweep_csv(dir.path / "old.csv");
+  REQUIRE(legacy.size() == 1);
+  CHECK(legacy[0].setting.view_interpolation == lfm::ViewInterpolation::delaunay);
+  CHECK(legacy[0].setting.key() == a.setting.key());
+  // A header that is neither version is refused, naming the file.
+  spit(dir.path / "bad.csv", "method,rank\n");
+  CHECK_THROWS_WITH(lfm::read_sweep_csv(dir.path / "bad.csv"), doctest::Contains("bad.csv"));
 }
 
 TEST_CASE("frame_stats counts each pass from its own triangle list") {

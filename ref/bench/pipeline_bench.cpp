@@ -107,6 +107,7 @@ json run_resample_bench(const ResampleBenchOptions& a) {
   o.progress = a.progress;
   if (!a.sizes.empty()) o.sizes = a.sizes;
   if (a.view_resolution != 0) o.view_resolution = a.view_resolution;
+  o.view_interpolation = a.view_interpolation;
   check_size_classes(o.sizes);
   check_view_resolution_option(o.view_resolution);
   ScratchFolder tmp("lfm_bench_resample_");
@@ -121,7 +122,8 @@ json run_resample_bench(const ResampleBenchOptions& a) {
     runs.push_back(resample_run("subdivided", capture_case(sub, tmp.path / "fine", a.threads, o.progress), o));
   }
   return {{"bench", "resample"}, {"case", c.name}, {"threads", a.threads},
-          {"view_resolution", o.view_resolution == kViewResolutionAuto ? json("auto") : json(o.view_resolution)}, {"sizes", o.sizes},
+          {"view_resolution", o.view_resolution == kViewResolutionAuto ? json("auto") : json(o.view_resolution)},
+          {"view_interpolation", std::string(to_string(o.view_interpolation))}, {"sizes", o.sizes},
           {"resample_s", runs[0]["resample_s"]}, {"peak_mb", runs[0]["peak_mb"]},
           {"runs", runs}};
 }

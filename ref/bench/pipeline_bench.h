@@ -31,9 +31,10 @@ struct ResampleBenchOptions {
   bool subdivided = true;  // also the midpoint-subdivided mesh
   std::vector<int> sizes;  // size classes (resampling.h default_size_classes when empty)
   int view_resolution = 0; // 0: resampling.h kDefaultViewResolution
+  ViewInterpolation view_interpolation = ViewInterpolation::delaunay;
   bool progress = false;
 };
-// {"bench": "resample", "case", "threads", "view_resolution", "sizes", "resample_s",
+// {"bench": "resample", "case", "threads", "view_resolution", "view_interpolation", "sizes", "resample_s",
 //  "peak_mb", "runs": [per mesh: "mesh", "triangles", "vertices", "views", "triangle_views",
 //  "texels", "samples", "size_class_counts", "fallbacks", "visibility_s", "resample_s",
 //  "texture_s", "view_map_s", "decomp_s", "matrix_entries_per_channel",

@@ -33,6 +33,7 @@ const lfm::cli::Command adapt_cmd{
       app.add_option("--max-rank", a->o.max_rank, "the adaptive bundle's most terms per vertex (0: 2 K)")
           ->check(CLI::Range(0, 16))->capture_default_str();
       lfm::cli::add_view_res_option(app, a->o.view_resolution, "view-map resolution, default the pipeline's");
+      lfm::cli::add_view_interp_option(app, a->o.view_interpolation, "view interpolation, default the pipeline's");
       app.add_option("--sizes", a->o.sizes, "triangle size classes (comma separated)")->delimiter(',');
       app.add_option("--tolerance", a->o.tolerance_db, "interior PSNR match, dB")->capture_default_str();
       app.add_option("--threads", a->o.threads, "threads (outputs do not depend on it)")->check(lfm::cli::kThreadsCheck);

@@ -93,6 +93,12 @@ inline CLI::Option* add_view_res_option(CLI::App& app, std::vector<int>& n, cons
           {"auto", std::to_string(kViewResolutionAuto)}}));
 }
 
+// `--view-interp`: delaunay or mls (view_resampling.h ViewInterpolation).
+inline CLI::Option* add_view_interp_option(CLI::App& app, std::string& s, const std::string& help) {
+  return app.add_option("--view-interp", s, help + " (delaunay: linear, the paper's; mls: quadratic moving least squares)")
+      ->check(CLI::IsMember({"delaunay", "mls"}));
+}
+
 // "WxH", each in 1 .. raster::kMaxFramebufferSize.
 inline std::pair<int, int> parse_size(const std::string& s, const std::string& option = "--size") {
   int w = 0, h = 0;

@@ -66,6 +66,7 @@ const lfm::cli::Command eval_cmd{
           ->check(CLI::Range(1, 16))->capture_default_str();
       app.add_option("--profile", a->o.profile, "rasterizer profile")->capture_default_str();
       lfm::cli::add_view_res_option(app, a->o.view_resolution, "view-map resolution, default the pipeline's");
+      lfm::cli::add_view_interp_option(app, a->o.view_interpolation, "view interpolation, default the pipeline's");
       app.add_option("--sizes", a->o.sizes, "surface size classes (comma separated; default the pipeline's)")
           ->delimiter(',');
       app.add_option("--photo-size", a->photo_size, "photograph size WxH (default the case's rig size; held-out cameras keep theirs)");
@@ -100,10 +101,10 @@ const lfm::cli::Command eval_cmd{
           std::cout << j.dump() << "\n";
         } else {
           std::printf("%s: PSNR (dB) at %zu held-out cameras (%s profile), view maps %s, "
-                      "photographs %dx%d; 'like': against the pixel-centre truth, 'photo': at %zu "
+                      "%s view interpolation, photographs %dx%d; 'like': against the pixel-centre truth, 'photo': at %zu "
                       "captured cameras against their photographs\n",
                       r.case_name.c_str(), r.cameras.size(), a->o.profile.c_str(),
-                      lfm::view_resolution_label(r.view_resolution).c_str(), r.photo_width, r.photo_height, r.captured_cameras.size());
+                      lfm::view_resolution_label(r.view_resolution).c_str(), std::string(lfm::to_string(r.view_interpolation)).c_str(), r.photo_width, r.photo_height, r.captured_cameras.size());
           std::printf("  %-6s %-16s %3s %7s %7s %7s %7s %7s %7s %7s %7s %8s %6s\n", "method",
                       "partition", "K", "truth", "float", "like", "inter", "band", "highl", "flt-in",
                       "photo", "LF err", "passes");

@@ -31,6 +31,7 @@ using lfm::cli::default_threads;
 struct ResampleArgs {
   std::string input, out;
   int view_res = lfm::kDefaultViewResolution;
+  std::string view_interp{lfm::to_string(lfm::kProcessViewInterpolation)};
   std::vector<int> sizes = lfm::default_size_classes();
   bool triangle_centred = false, keep = false, json = false;
   int threads = default_threads();
@@ -40,6 +41,7 @@ lfm::ResampleOptions options_of(const ResampleArgs& a) {
   lfm::ResampleOptions o;
   o.sizes = a.sizes;
   o.view_resolution = a.view_res;
+  o.view_interpolation = lfm::view_interpolation_from_string(a.view_interp);
   o.partition = a.triangle_centred ? lfm::Partition::triangle_centred : lfm::Partition::vertex_centred;
   o.threads = a.threads;
   o.progress = lfm::stderr_is_terminal();
@@ -76,10 +78,11 @@ int run_resample(const ResampleArgs& a) {
     for (std::size_t k = 0; k < lf.sizes.size(); ++k)
       std::printf(" %d: %d", lf.sizes[k], d.size_class_counts[k]);
     std::printf("; %d triangles seen by no view\n", d.triangles_unseen);
-    std::printf("%zu view maps (%s), %s: %d delaunay, %d single_view, %d two_views, "
+    std::printf("%zu view maps (%s), %s, %s interpolation: %d delaunay, %d single_view, %d two_views, "
                 "%d collinear, %d no_views; views per map min %d mean %.1f max %d\n",
                 lf.view_maps.size(), a.triangle_centred ? "per triangle" : "per vertex",
-                lfm::view_resolution_label(lf.view_resolution).c_str(), d.fallbacks(lfm::ViewMapFallback::delaunay),
+                lfm::view_resolution_label(lf.view_resolution).c_str(),
+                std::string(lfm::to_string(lf.view_interpolation)).c_str(), d.fallbacks(lfm::ViewMapFallback::delaunay),
                 d.fallbacks(lfm::ViewMapFallback::single_view), d.fallbacks(lfm::ViewMapFallback::two_views),
                 d.fallbacks(lfm::ViewMapFallback::collinear), d.fallbacks(lfm::ViewMapFallback::no_views),
                 d.views_per_map_min, d.views_per_map_mean, d.views_per_map_max);
@@ -99,6 +102,7 @@ const lfm::cli::Command resample_cmd{
       app.add_option("--out", a->out, "output folder (created; a case is captured into OUT/capture)")
           ->required();
       lfm::cli::add_view_res_option(app, a->view_res, "view-map resolution N")->capture_default_str();
+      lfm::cli::add_view_interp_option(app, a->view_interp, "view interpolation inside the hull")->capture_default_str();
       app.add_option("--sizes", a->sizes, "triangle size classes, ascending (comma separated)")
           ->delimiter(',')
           ->capture_default_str();
@@ -144,6 +148,7 @@ struct BenchArgs {
   bool json = false, no_subdivided = false;
   std::vector<int> sizes = lfm::default_size_classes();
   int view_res = lfm::kDefaultViewResolution;
+  std::string view_interp{lfm::to_string(lfm::kProcessViewInterpolation)};
 };
 
 const lfm::cli::Command bench_resample_cmd{
@@ -160,6 +165,7 @@ const lfm::cli::Command bench_resample_cmd{
           ->delimiter(',')
           ->capture_default_str();
       lfm::cli::add_view_res_option(app, a->view_res, "view-map resolution N")->capture_default_str();
+      lfm::cli::add_view_interp_option(app, a->view_interp, "view interpolation inside the hull")->capture_default_str();
       app.add_flag("--json", a->json, "print one JSON object with `runs`");
       return [a] {
         lfm::cli::option_value("--sizes", [&] { lfm::check_size_classes(a->sizes); return 0; });
@@ -170,6 +176,7 @@ const lfm::cli::Command bench_resample_cmd{
         o.subdivided = !a->no_subdivided;
         o.sizes = a->sizes;
         o.view_resolution = a->view_res;
+        o.view_interpolation = lfm::view_interpolation_from_string(a->view_interp);
         o.progress = lfm::stderr_is_terminal();
         const json j = lfm::bench::run_resample_bench(o);
         if (a->json) {

@@ -348,6 +348,45 @@ double product_residual_norm(const Eigen::MatrixXd& s, const Eigen::SparseMatrix
       u, w);
 }
 
+// ||A||_F^2 of A = s * b (A is never whole): a column of A at a time (rows x entries of b),
+// or through the Gram matrix G = s^T s, ||A||^2 = sum_j b_j^T G b_j (rows x views^2 / 2 +
+// sum_j entries_j^2), which costs less when cells blend many views (view_resampling.h: an MLS
+// cell blends kMlsNeighbours). The Gram path is taken only for blends of more than
+// kColumnEnergyEntries entries per column on average, and only when it is cheaper: blends of
+// three views (the Delaunay rule) keep the column sums, so their results are bit for bit those
+// of earlier versions. The choice depends only on the shapes, so it is deterministic.
+constexpr double kColumnEnergyEntries = 3;
+double product_energy(const Eigen::MatrixXd& s, const Eigen::SparseMatrix<double>& b) {
+  using Iterator = Eigen::SparseMatrix<double>::InnerIterator;
+  const double rows = static_cast<double>(s.rows()), views = static_cast<double>(s.cols());
+  double pairs = 0;
+  for (Eigen::Index j = 0; j < b.outerSize(); ++j) {
+    const double n = static_cast<double>(b.outerIndexPtr()[j + 1] - b.outerIndexPtr()[j]);
+    pairs += n * n;
+  }
+  double energy = 0;
+  const double entries = static_cast<double>(b.nonZeros());
+  if (entries <= kColumnEnergyEntries * static_cast<double>(b.cols()) ||
+      rows * entries <= rows * views * (views + 1) / 2 + pairs) {
+    Eigen::VectorXd column(s.rows());
+    for (Eigen::Index j = 0; j < b.cols(); ++j) {
+      product_column(s, b, j, column.data());
+      energy += column.squaredNorm();
+    }
+    return energy;
+  }
+  Eigen::MatrixXd g = Eigen::MatrixXd::Zero(s.cols(), s.cols());
+  g.selfadjointView<Eigen::Lower>().rankUpdate(s.transpose());
+  for (Eigen::Index j = 0; j < b.cols(); ++j)
+    for (Iterator p(b, j); p; ++p)
+      for (Iterator q(b, j); q; ++q) {
+        const Eigen::Index r = std::max(p.index(), q.index()), c = std::min(p.index(), q.index());
+        energy += p.value() * q.value() * g(r, c);
+      }
+  // Rounding can leave a tiny negative sum only for A = 0 up to rounding.
+  return std::max(energy, 0.0);
+}
+
 // A = samples * blend without its zero rows and without the views that cannot contribute
 // (no cell blends them, or their samples are all zero), scaled: A's nonzero rows are s * b.
 // The iteration on it is the same in exact arithmetic, and the work shrinks with the rows: a
@@ -450,12 +489,7 @@ Factorization factorize(const Eigen::MatrixXd& samples, const Eigen::SparseMatri
   // serves as well as max|A|, which would need A formed.
   in.scale = scale_for(max_samples * max_column);
   const KeptProduct kept = keep_nonzero(samples, blend, in);
-  // ||A||_F^2, a column at a time (A is never whole).
-  Eigen::VectorXd column(kept.s.rows());
-  for (Eigen::Index j = 0; j < cols; ++j) {
-    product_column(kept.s, kept.b, j, column.data());
-    in.energy += column.squaredNorm();
-  }
+  in.energy = product_energy(kept.s, kept.b);
   detail::RawFactors raw = zero_factors(rows, cols, opts);
   if (in.energy > 0) {
     // The trace, if any, sees the kept rows only.

@@ -55,12 +55,22 @@ inline constexpr double kProcessSvdTol = 1e-4;
 // the knee of a sweep over N, without the sweep. Until 2026-12-22 the default was a fixed 16,
 // chosen on an all-pixel figure; `--view-res 16` gives those bundles.
 inline constexpr int kProcessViewResolution = kViewResolutionAuto;
+// View interpolation of the pipeline unless --view-interp says otherwise (view_resampling.h):
+// the quadratic MLS fit inside each map's hull. Measured on the bunny (README "Accuracy
+// against ground truth": `lfm eval cases/bunny.json --methods svd --ranks 1,3 --no-seams
+// --budget --view-interp delaunay|mls`), svd K = 3: interior 38.99 against 37.75 dB,
+// highlights 31.83 against 28.30, the unfactorized ceiling's highlights 37.47 against 30.36;
+// `lfm bench process` 28.4 s against 25.7 s. Maps with fewer than kMlsNeighbours views keep
+// the Delaunay blend, so of the golden cases only the bunny changed. Until 2026-12-22 the
+// default was the paper's Delaunay blend; `--view-interp delaunay` gives those bundles.
+inline constexpr ViewInterpolation kProcessViewInterpolation = ViewInterpolation::mls;
 
 struct ProcessOptions {
   // Threads and progress are taken from here; the view resolution defaults to the pipeline's.
   ResampleOptions resample = [] {
     ResampleOptions r;
     r.view_resolution = kProcessViewResolution;
+    r.view_interpolation = kProcessViewInterpolation;
     return r;
   }();
   factor::FactorOptions factor;  // method and rank; compute_bound is forced off (a dense SVD

@@ -561,7 +561,7 @@ Image render_light_field(const Bundle& geometry, const ResampledLightField& lf,
           if (w == 0) continue;
           for (const Tap& tp : taps) {
             if (tp.w == 0) continue;
-            for (int b = 0; b < 3; ++b) {
+            for (int b = 0; b < tp.blend->size(); ++b) {
               if (tp.blend->weight[b] == 0) continue;
               const int slot = tex.slot_of(map.views[tp.blend->slot[b]]);
               const float* T = tex.texture(slot) + static_cast<std::size_t>(k) * kLightFieldChannels;

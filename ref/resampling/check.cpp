@@ -149,12 +149,24 @@ void check_view_map(const ResampledLightField& lf, int o, Findings& f) {
   }
   if (m.cells_inside_hull + m.cells_outside_hull != static_cast<int>(m.cells.size()))
     f.fail(name + ": inside + outside hull cells differ from the used cells");
+  if (m.cells_mls > m.cells_inside_hull ||
+      (m.cells_mls > 0 && lf.view_interpolation != ViewInterpolation::mls))
+    f.fail(name + ": " + std::to_string(m.cells_mls) + " MLS cells, but the interpolation is " +
+           std::string(to_string(lf.view_interpolation)) + " and " +
+           std::to_string(m.cells_inside_hull) + " cells are inside the hull");
+  int mls_cells = 0;
   for (std::size_t c = 0; c < m.blends.size(); ++c) {
     const CellBlend& b = m.blends[c];
+    // Three slots with weights >= 0 (the Delaunay, outside-hull and segment rules), or an MLS
+    // fit: kMlsNeighbours distinct slots (all inside the support), weights of either sign.
+    const bool mls = b.size() == kMlsNeighbours;
+    mls_cells += mls;
     double sum = 0;
-    bool bad = false;
-    for (int k = 0; k < 3; ++k) {
-      bad |= b.slot[k] < 0 || b.slot[k] >= static_cast<int>(m.views.size()) || !(b.weight[k] >= 0);
+    bool bad = b.slot.size() != b.weight.size() || (b.size() != 3 && !mls);
+    for (int k = 0; !bad && k < b.size(); ++k) {
+      bad |= b.slot[k] < 0 || b.slot[k] >= static_cast<int>(m.views.size()) ||
+             !std::isfinite(b.weight[k]) || (!mls && !(b.weight[k] >= 0));
+      for (int q = 0; mls && q < k; ++q) bad |= b.slot[q] == b.slot[k];
       sum += b.weight[k];
     }
     if (bad || std::abs(sum - 1) > kBlendSumTolerance) {
@@ -162,6 +174,9 @@ void check_view_map(const ResampledLightField& lf, int o, Findings& f) {
       return;
     }
   }
+  if (mls_cells != m.cells_mls)
+    f.fail(name + ": " + std::to_string(mls_cells) + " cells have MLS blends, the map records " +
+           std::to_string(m.cells_mls));
 }
 
 // Check 5 on one matrix (`m` assembled or read from a file).
@@ -211,20 +226,25 @@ void check_matrix(const ResampledLightField& lf, const LightFieldMatrix& m, Find
     }
     for (Eigen::Index c = 0; c < m.column_count(); ++c) {
       const CellBlend& b = map.blends[c];
+      // A blend with negative weights (an MLS cell) reaches past the samples' range: weights
+      // summing to 1 with negative part n give values within n (hi - lo) of [lo, hi].
+      double neg = 0;
+      for (double w : b.weight) neg += std::max(0.0, -w);
+      const double lo_c = lo - neg * (hi - lo), hi_c = hi + neg * (hi - lo);
       for (Eigen::Index r = r0; r < r1; ++r) {
         const int k = rows[r].texel;
         const auto ij = texel_coords(k, tex.size);
         const double hat = corner < 0 ? 1.0 : texel_hat_weights(ij[0], ij[1], tex.size)[corner];
         for (int ch = 0; ch < kLightFieldChannels; ++ch) {
           double blend = 0;
-          for (int q = 0; q < 3; ++q)
+          for (int q = 0; q < b.size(); ++q)
             blend += b.weight[q] * tex.texture(slot[b.slot[q]])[k * kLightFieldChannels + ch];
           const double want = hat * blend;
           const double got = m.channel[ch](r, c);
           const double err = std::abs(got - want) / std::max(std::abs(want), static_cast<double>(FLT_MIN));
           f.max_matrix = std::max(f.max_matrix, err);
-          if (!std::isfinite(got) || got < lo - kMatrixTolerance * std::abs(lo) ||
-              got > hi + kMatrixTolerance * hi || err > kMatrixTolerance) {
+          if (!std::isfinite(got) || got < lo_c - kMatrixTolerance * std::abs(lo_c) ||
+              got > hi_c + kMatrixTolerance * std::abs(hi_c) || err > kMatrixTolerance) {
             f.fail(name + ": entry (" + std::to_string(r) + ", " + std::to_string(c) + ") channel " +
                    std::to_string(ch) + " is " + std::to_string(got) + ", expected " + std::to_string(want));
             return;

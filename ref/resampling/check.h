@@ -12,11 +12,13 @@
 //  4. view maps: views ascending and seeing every triangle of the owner's ring (or the
 //     triangle); points finite and in the unit disk (kDiskTolerance); the fallback agrees with
 //     the number of distinct points; used cells are exactly the grid's disk cells (none when
-//     there is no view); blends use existing slots with weights >= 0 summing to 1
-//     (kBlendSumTolerance).
+//     there is no view); blends use existing slots with weights summing to 1
+//     (kBlendSumTolerance): three slots with weights >= 0, or (interpolation mls, counted
+//     as the map's cells_mls, only inside the hull) kMlsNeighbours distinct slots.
 //  5. matrices: each owner's matrix (assembled, or read from matrices/ when the folder holds
 //     them) has the right shape (rows: its ring's texels; columns: its used cells), the row
-//     and column maps, finite entries inside the value range, and every entry equal to
+//     and column maps, finite entries inside the value range (widened by an MLS blend's
+//     negative weights: n (hi - lo) on each side for negative part n), and every entry equal to
 //     hat x blend recomputed in double within kMatrixTolerance (relative). Matrix files on disk
 //     must equal the assembled matrices bit for bit; texture files likewise.
 //  6. owners: every owner either has a Delaunay view map or is listed in diagnostics.json

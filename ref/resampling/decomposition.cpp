@@ -77,7 +77,7 @@ LightFieldMatrix light_field_matrix(const ResampledLightField& lf, int owner) {
   for (auto& ch : m.channel) ch.resize(nr, nc);
   const std::vector<int> single{owner};
   Eigen::Index row0 = 0;
-  std::vector<double> hats;
+  std::vector<double> hats, acc;
   std::vector<float> planar;
   for (int t : by_vertex ? lf.rings[owner] : single) {
     const TriangleTexture& tex = lf.textures[t];
@@ -101,14 +101,28 @@ LightFieldMatrix light_field_matrix(const ResampledLightField& lf, int owner) {
     };
     for (Eigen::Index c = 0; c < nc; ++c) {
       const CellBlend& b = map.blends[c];
-      const double w0 = b.weight[0], w1 = b.weight[1], w2 = b.weight[2];
+      if (b.size() == 3) {  // the Delaunay, outside-hull and segment rules
+        const double w0 = b.weight[0], w1 = b.weight[1], w2 = b.weight[2];
+        for (int ch = 0; ch < kLightFieldChannels; ++ch) {
+          const float* t0 = plane(b.slot[0], ch);
+          const float* t1 = plane(b.slot[1], ch);
+          const float* t2 = plane(b.slot[2], ch);
+          float* col = m.channel[ch].data() + c * nr + row0;
+          for (int k = 0; k < nk; ++k)
+            col[k] = static_cast<float>(hats[k] * (w0 * t0[k] + w1 * t1[k] + w2 * t2[k]));
+        }
+        continue;
+      }
+      // An MLS cell: the weighted sum in slot order, in double.
       for (int ch = 0; ch < kLightFieldChannels; ++ch) {
-        const float* t0 = plane(b.slot[0], ch);
-        const float* t1 = plane(b.slot[1], ch);
-        const float* t2 = plane(b.slot[2], ch);
+        acc.assign(nk, 0.0);
+        for (int q = 0; q < b.size(); ++q) {
+          const float* tq = plane(b.slot[q], ch);
+          const double wq = b.weight[q];
+          for (int k = 0; k < nk; ++k) acc[k] += wq * tq[k];
+        }
         float* col = m.channel[ch].data() + c * nr + row0;
-        for (int k = 0; k < nk; ++k)
-          col[k] = static_cast<float>(hats[k] * (w0 * t0[k] + w1 * t1[k] + w2 * t2[k]));
+        for (int k = 0; k < nk; ++k) col[k] = static_cast<float>(hats[k] * acc[k]);
       }
     }
     row0 += nk;
@@ -151,7 +165,7 @@ LightFieldProduct light_field_product(const ResampledLightField& lf, int owner) 
   std::vector<Eigen::Triplet<double>> weights;
   weights.reserve(static_cast<std::size_t>(nc) * 3);
   for (Eigen::Index c = 0; c < nc; ++c)
-    for (int k = 0; k < 3; ++k)
+    for (int k = 0; k < map.blends[c].size(); ++k)
       if (map.blends[c].weight[k] != 0)
         weights.emplace_back(map.blends[c].slot[k], static_cast<int>(c), map.blends[c].weight[k]);
   p.blend.resize(nv, nc);

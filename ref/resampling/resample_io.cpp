@@ -168,8 +168,13 @@ std::string texture_file_name(int triangle) { return "textures/tri_" + padded(tr
 void write_resampled(const ResampledLightField& lf, const fs::path& path) {
   BinaryWriter w(path);
   std::ostringstream h;
-  h << "lfm-resampled 1\npartition " << partition_name(lf.partition) << "\nviews " << lf.views
-    << "\nview_resolution " << view_resolution_name(lf.view_resolution) << "\nvertices " << lf.mesh.vertices.size()
+  // Version 1 unless a map has MLS blends (then version 2: the interpolation's header line,
+  // cells_mls, and a count per blend), so Delaunay files stay byte-identical to earlier ones.
+  const bool v2 = lf.view_interpolation != ViewInterpolation::delaunay;
+  h << "lfm-resampled " << (v2 ? 2 : 1) << "\npartition " << partition_name(lf.partition) << "\nviews " << lf.views
+    << "\nview_resolution " << view_resolution_name(lf.view_resolution);
+  if (v2) h << "\nview_interpolation " << to_string(lf.view_interpolation);
+  h << "\nvertices " << lf.mesh.vertices.size()
     << "\ntriangles " << lf.mesh.triangles.size() << "\nsizes";
   for (int s : lf.sizes) h << " " << s;
   h << "\nchannels " << kLightFieldChannels << "\nvalue_range " << float_text(lf.value_min) << " "
@@ -191,14 +196,16 @@ void write_resampled(const ResampledLightField& lf, const fs::path& path) {
     w.i32(m.duplicate_views);
     w.i32(m.cells_inside_hull);
     w.i32(m.cells_outside_hull);
+    if (v2) w.i32(m.cells_mls);
     w.i32(static_cast<std::int32_t>(m.views.size()));
     w.raw(m.views.data(), m.views.size());
     for (const auto& p : m.points) w.raw(p.data(), 2);
     w.i32(static_cast<std::int32_t>(m.cells.size()));
     w.raw(m.cells.data(), m.cells.size());
     for (const CellBlend& b : m.blends) {
-      w.raw(b.slot.data(), 3);
-      w.raw(b.weight.data(), 3);
+      if (v2) w.i32(b.size());
+      w.raw(b.slot.data(), b.slot.size());
+      w.raw(b.weight.data(), b.weight.size());
     }
   }
   w.commit();
@@ -206,8 +213,10 @@ void write_resampled(const ResampledLightField& lf, const fs::path& path) {
 
 ResampledLightField read_resampled(const fs::path& path) {
   BinaryReader r(path);
-  if (r.line("lfm-resampled 1") != "lfm-resampled 1")
-    r.fail("not a resampled light field (first line must be 'lfm-resampled 1')");
+  const std::string first = r.line("lfm-resampled 1");
+  if (first != "lfm-resampled 1" && first != "lfm-resampled 2")
+    r.fail("not a resampled light field (first line must be 'lfm-resampled 1' or 'lfm-resampled 2')");
+  const bool v2 = first == "lfm-resampled 2";
   ResampledLightField lf;
   const auto part = r.header("partition");
   if (part.size() != 1 || (part[0] != "vertex-centred" && part[0] != "triangle-centred"))
@@ -221,6 +230,15 @@ ResampledLightField read_resampled(const fs::path& path) {
     lf.view_resolution = view_resolution_from_string(vres[0]);
   } catch (const std::exception& e) {
     r.fail(e.what());
+  }
+  if (v2) {
+    const auto interp = r.header("view_interpolation");
+    if (interp.size() != 1) r.fail("view_interpolation must be one value (delaunay or mls)");
+    try {
+      lf.view_interpolation = view_interpolation_from_string(interp[0]);
+    } catch (const std::exception& e) {
+      r.fail(e.what());
+    }
   }
   const int nv = static_cast<int>(r.header_int("vertices", 0, kMaxCount));
   const int nt = static_cast<int>(r.header_int("triangles", 0, kMaxCount));
@@ -295,6 +313,7 @@ ResampledLightField read_resampled(const fs::path& path) {
     m.duplicate_views = r.count(what + ": duplicate views", lf.views);
     m.cells_inside_hull = r.count(what + ": cells inside hull", 1 << 20);
     m.cells_outside_hull = r.count(what + ": cells outside hull", 1 << 20);
+    if (v2) m.cells_mls = r.count(what + ": MLS cells", 1 << 20);
     m.views.resize(r.count(what + ": view count", lf.views));
     r.raw(m.views.data(), m.views.size(), what + ": views");
     for (std::size_t s = 0; s < m.views.size(); ++s)
@@ -314,9 +333,15 @@ ResampledLightField read_resampled(const fs::path& path) {
     m.blends.resize(m.cells.size());
     for (std::size_t c = 0; c < m.cells.size(); ++c) {
       CellBlend& b = m.blends[c];
-      r.raw(b.slot.data(), 3, what + ": blend");
-      r.raw(b.weight.data(), 3, what + ": blend");
-      for (int k = 0; k < 3; ++k)
+      const int n = v2 ? r.count(what + ": blend size", kMlsNeighbours) : 3;
+      if (n != 3 && n != kMlsNeighbours)
+        r.fail(what + ": cell " + std::to_string(m.cells[c]) + " has a blend of " + std::to_string(n) +
+               " slots (3, or " + std::to_string(kMlsNeighbours) + " for an MLS cell)");
+      b.slot.resize(n);
+      b.weight.resize(n);
+      r.raw(b.slot.data(), b.slot.size(), what + ": blend");
+      r.raw(b.weight.data(), b.weight.size(), what + ": blend");
+      for (int k = 0; k < n; ++k)
         if (b.slot[k] < 0 || b.slot[k] >= static_cast<int>(m.views.size()) ||
             !std::isfinite(b.weight[k]))
           r.fail(what + ": cell " + std::to_string(m.cells[c]) + " has a bad view slot or weight");
@@ -470,6 +495,13 @@ std::string diagnostics_json(const ResampledLightField& lf, bool intermediate) {
   maps_per_resolution[std::to_string(kSingleViewResolution)] = d.resolution_counts[0];
   for (std::size_t k = 0; k < kViewResolutions.size(); ++k)
     maps_per_resolution[std::to_string(kViewResolutions[k])] = d.resolution_counts[k + 1];
+  long long inside = 0, outside = 0, mls = 0;
+  for (const ViewMap& m : lf.view_maps) {
+    inside += m.cells_inside_hull;
+    outside += m.cells_outside_hull;
+    mls += m.cells_mls;
+  }
+  const json cells = {{"inside_hull", inside}, {"outside_hull", outside}, {"mls", mls}};
   json j = {
       {"format", "lfm-resample-diagnostics 1"},
       {"partition", partition_name(lf.partition)},
@@ -478,6 +510,7 @@ std::string diagnostics_json(const ResampledLightField& lf, bool intermediate) {
       {"triangles", lf.mesh.triangles.size()},
       {"view_resolution", lf.view_resolution == kViewResolutionAuto ? json("auto") : json(lf.view_resolution)},
       {"maps_per_resolution", maps_per_resolution},
+      {"view_interpolation", std::string(to_string(lf.view_interpolation))},
       {"size_classes", sizes},
       {"size_rule", "smallest S with S - 1 >= longest projected edge (pixels) in the largest view"},
       {"triangles_unseen", d.triangles_unseen},
@@ -489,6 +522,7 @@ std::string diagnostics_json(const ResampledLightField& lf, bool intermediate) {
         {"count", lf.view_maps.size()},
         {"fallbacks", fallbacks},
         {"duplicate_views", d.duplicate_views},
+        {"cells", cells},
         {"views_per_map", {{"min", d.views_per_map_min}, {"mean", d.views_per_map_mean},
                            {"max", d.views_per_map_max}}}}},
       {"fallback_owners", owners},

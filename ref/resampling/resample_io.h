@@ -17,10 +17,11 @@
 // binary32, f64 = binary64), no padding.
 //
 // resampled.lfr header lines, in this order:
-//   lfm-resampled 1
+//   lfm-resampled 1|2              (2: view interpolation mls; 1: delaunay)
 //   partition vertex-centred|triangle-centred
 //   views V
 //   view_resolution N|auto         (auto: each map's own, view_resampling.h)
+//   view_interpolation mls         (version 2 only)
 //   vertices NV
 //   triangles NT
 //   sizes S1 S2 ...                (ascending)
@@ -32,8 +33,10 @@
 //       i32 views[n], f32 samples[n * texel_count(size) * 3]   (resampling.h order)
 //   M x view map (M = NV vertex-centred, NT triangle-centred): i32 fallback (ViewMapFallback
 //       value), i32 resolution, i32 duplicate_views, i32 cells_inside_hull,
-//       i32 cells_outside_hull, i32 n, i32 views[n], f64 points[2 n] (x, y per view),
-//       i32 m, i32 cells[m], m x (i32 slot0, slot1, slot2, f64 w0, w1, w2)
+//       i32 cells_outside_hull, [version 2: i32 cells_mls], i32 n, i32 views[n],
+//       f64 points[2 n] (x, y per view), i32 m, i32 cells[m], m x blend:
+//       version 1: (i32 slot0, slot1, slot2, f64 w0, w1, w2);
+//       version 2: (i32 k, i32 slots[k], f64 weights[k]), k = 3 or kMlsNeighbours
 //
 // .lfmat header lines, in this order:
 //   lfm-matrix 1

@@ -126,6 +126,7 @@ ResampledLightField ResampleLF(const Mesh& mesh, const VertexFrames& frames,
   lf.partition = options.partition;
   lf.views = nv;
   lf.view_resolution = options.view_resolution;
+  lf.view_interpolation = options.view_interpolation;
   lf.sizes = options.sizes;
   lf.mesh = mesh;
   lf.rings = vertex_rings(mesh);
@@ -257,7 +258,7 @@ ResampledLightField ResampleLF(const Mesh& mesh, const VertexFrames& frames,
     points.reserve(views.size());
     for (int u : views)
       points.push_back(view_map_point(origin, calib.views[u].center(), x_axis, y_axis));
-    lf.view_maps[o] = build_view_map(views, points, options.view_resolution);
+    lf.view_maps[o] = build_view_map(views, points, options.view_resolution, options.view_interpolation);
   });
   lf.diag.view_map_seconds = seconds_since(t1);
 

@@ -88,6 +88,7 @@ int size_class_for(double longest_edge_px, const std::vector<int>& sizes);
 struct ResampleOptions {
   std::vector<int> sizes = default_size_classes();
   int view_resolution = kDefaultViewResolution;  // or kViewResolutionAuto: per owner
+  ViewInterpolation view_interpolation = ViewInterpolation::delaunay;  // inside the hull
   Partition partition = Partition::vertex_centred;
   int threads = 1;
   bool progress = false;  // stderr, one line per 10% of the views
@@ -131,6 +132,7 @@ struct ResampledLightField {
   Partition partition = Partition::vertex_centred;
   int views = 0;                          // photographs in the calibration
   int view_resolution = 0;                // N, or kViewResolutionAuto: each map's own (ViewMap)
+  ViewInterpolation view_interpolation = ViewInterpolation::delaunay;
   std::vector<int> sizes;                 // the size-class set used
   Mesh mesh;                              // as resampled (positions and corner order)
   std::vector<std::vector<int>> rings;    // per vertex: its triangles, ascending

@@ -5,6 +5,8 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
 
+#include <Eigen/Cholesky>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -59,6 +61,52 @@ std::array<double, 3> barycentric(const Eigen::Vector2d& a, const Eigen::Vector2
   return w;
 }
 
+// The MLS rule (header): the blend of cell centre c from the distinct points `distinct`, or
+// false when the fit is ill-posed (the caller keeps the Delaunay blend).
+bool mls_blend(const std::vector<Eigen::Vector2d>& points, const std::vector<int>& distinct,
+               const Eigen::Vector2d& c, std::vector<std::pair<double, int>>& near, CellBlend& out) {
+  near.clear();
+  for (int s : distinct) near.push_back({(points[s] - c).squaredNorm(), s});
+  const std::size_t m = std::min<std::size_t>(kMlsNeighbours, near.size());
+  std::partial_sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(m), near.end());
+  const double R = kMlsSupportScale * std::sqrt(near[m - 1].first);
+  if (!(R > 0)) return false;
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  std::array<Vec6, kMlsNeighbours> basis;
+  std::array<double, kMlsNeighbours> w{};
+  Mat6 M = Mat6::Zero();
+  for (std::size_t i = 0; i < m; ++i) {
+    const Eigen::Vector2d q = (points[near[i].second] - c) / R;
+    const double r = q.norm();
+    w[i] = r < 1 ? std::pow(1 - r, 4) * (4 * r + 1) : 0.0;
+    basis[i] << 1, q.x(), q.y(), q.x() * q.x(), q.x() * q.y(), q.y() * q.y();
+    M.noalias() += w[i] * basis[i] * basis[i].transpose();
+  }
+  const Eigen::LLT<Mat6> llt(M);
+  if (llt.info() != Eigen::Success || !(llt.rcond() >= kMlsMinRcond)) return false;
+  const Vec6 g = llt.solve(Vec6::Unit(0));  // a_i = w_i b_i^T M^-1 e_1
+  std::array<double, kMlsNeighbours> a{};
+  double l1 = 0, sum = 0;
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < m; ++i) {
+    a[i] = w[i] * basis[i].dot(g);
+    kept += w[i] != 0;
+    l1 += std::abs(a[i]);
+    sum += a[i];
+  }
+  if (kept != m || !std::isfinite(l1) || l1 > kMlsMaxWeightSum) return false;
+  // The weights sum to 1 up to the solve's rounding; dividing by their sum makes constants
+  // exact to double rounding (the blend rule every map follows).
+  out.slot.resize(m);
+  out.weight.resize(m);
+  for (std::size_t i = 0; i < m; ++i) {
+    out.slot[i] = near[i].second;
+    out.weight[i] = a[i] / sum;
+  }
+  return true;
+}
+
 // Segment rule (header): the distinct points in `slots` are collinear (or just two).
 void fill_segment_rule(ViewMap& m, const std::vector<int>& slots) {
   const Eigen::Vector2d p0 = m.points[slots[0]];
@@ -92,6 +140,17 @@ void fill_segment_rule(ViewMap& m, const std::vector<int>& slots) {
 }
 
 }  // namespace
+
+std::string_view to_string(ViewInterpolation v) {
+  return v == ViewInterpolation::mls ? "mls" : "delaunay";
+}
+
+ViewInterpolation view_interpolation_from_string(std::string_view s) {
+  if (s == "delaunay") return ViewInterpolation::delaunay;
+  if (s == "mls") return ViewInterpolation::mls;
+  throw std::invalid_argument("unknown view interpolation '" + std::string(s) +
+                              "' (expected delaunay or mls)");
+}
 
 std::string_view to_string(ViewMapFallback f) {
   switch (f) {
@@ -194,7 +253,7 @@ int choose_view_resolution(const std::vector<Eigen::Vector2d>& points) {
 }
 
 ViewMap build_view_map(const std::vector<int>& views, const std::vector<Eigen::Vector2d>& points,
-                       int resolution) {
+                       int resolution, ViewInterpolation interpolation) {
   if (resolution != kViewResolutionAuto) check_map_resolution(resolution);
   if (views.size() != points.size())
     throw std::invalid_argument("build_view_map: " + std::to_string(views.size()) + " views but " +
@@ -261,6 +320,10 @@ ViewMap build_view_map(const std::vector<int>& views, const std::vector<Eigen::V
     } while (++fc != done);
     std::sort(hull.begin(), hull.end());
   }
+  const bool fit = interpolation == ViewInterpolation::mls &&
+                   distinct.size() >= static_cast<std::size_t>(kMlsNeighbours);
+  std::vector<std::pair<double, int>> near;  // the MLS rule's scratch
+  near.reserve(distinct.size());
   Delaunay::Face_handle hint;
   for (int cell : m.cells) {
     const Eigen::Vector2d c = view_cell_center(cell, resolution);
@@ -272,8 +335,10 @@ ViewMap build_view_map(const std::vector<int>& views, const std::vector<Eigen::V
       hint = f;
       CellBlend b;
       b.slot = {f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()};
-      b.weight = barycentric(points[b.slot[0]], points[b.slot[1]], points[b.slot[2]], c);
-      m.blends.push_back(b);
+      const auto bw = barycentric(points[b.slot[0]], points[b.slot[1]], points[b.slot[2]], c);
+      b.weight.assign(bw.begin(), bw.end());
+      if (fit && mls_blend(points, distinct, c, near, b)) ++m.cells_mls;
+      m.blends.push_back(std::move(b));
       ++m.cells_inside_hull;
       continue;
     }

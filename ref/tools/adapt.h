@@ -36,6 +36,7 @@ struct AdaptOptions {
   int rank = 3;                  // K of the fixed bundle
   int max_rank = 0;              // the adaptive bundle's cap; 0: 2 K
   int view_resolution = 0;       // 0: the pipeline's
+  std::string view_interpolation;  // "delaunay", "mls"; empty: the pipeline's
   std::vector<int> sizes;        // empty: the pipeline's
   double tolerance_db = kAdaptToleranceDb;
   int threads = 1;

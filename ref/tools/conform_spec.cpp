@@ -353,9 +353,9 @@ shortcuts (`lfm conform run KIT --driver reference --profile P --variant V`, the
 
 | variant | P = exact | P = llvmpipe | P = softpipe | verdict |
 |---|---|---|---|---|
-| `double-matrix`: positions as one double 4×4 product P·M (`gl_projection`·`gl_modelview`), rounded once | identical on all 17 | identical on all 17 | identical on all 17 | harmless |
-| `float-view-coords`: the view-map coordinates in float | 3-8 pixels of each bunny camera differ by 1 | 6-28 pixels, max 2 | 3-16 pixels, max 1 | within tolerance, not bit-exact |
-| `float-matrices`: `glLoadMatrixf` of the two matrices and float vertices (GL's own transform) | 10-166 pixels of four bunny cameras, max 2 | bunny 167-464 pixels, max 2, and 1-2 pixels of `cube/corner`, `cube-grey/corner`, `occluder/held_out` | bunny 92-197, max 1, and 1-3 pixels of three small tests | within tolerance, not bit-exact |
+| `double-matrix`: positions as one double 4×4 product P·M (`gl_projection`·`gl_modelview`), rounded once | identical on all 20 | identical on all 20 | identical on all 20 | harmless |
+| `float-view-coords`: the view-map coordinates in float | 2-9 pixels of each bunny camera differ by 1 | 5-16 pixels, max 2 | 4-9 pixels, max 1 | within tolerance, not bit-exact |
+| `float-matrices`: `glLoadMatrixf` of the two matrices and float vertices (GL's own transform) | 13-163 pixels of four bunny cameras, max 2 | bunny 179-464 pixels, max 2 | bunny 97-203, max 1, and 1 pixel of `occluder/view_0002` | within tolerance, not bit-exact |
 
 So any double evaluation rounded once to float is safe in practice; float transforms cost
 bit-exactness against the Mesa profiles (not the exact tolerance).
@@ -369,11 +369,11 @@ passed by position deviation; the threshold is 12 everywhere:
 
 | test | counted pixels (llvmpipe) | llvmpipe max / edge- / differ / mean | softpipe max / edge- / differ / dev / mean |
 |---|---|---|---|
-| `bunny/front` | 43,518 | 7 / 5 / 25,962 / 0.36 | 6 / 5 / 38,580 / 0 / 0.63 |
-| `bunny/high-left` | 40,895 | 4 / 4 / 24,927 / 0.37 | 173 / 4 / 36,731 / 2 / 0.67 |
-| `bunny/close-side` | 81,357 | 5 / 5 / 45,485 / 0.34 | 159 / 4 / 71,180 / 1 / 0.61 |
-| `bunny/view_0000` | 30,840 | 5 / 5 / 18,390 / 0.36 | 4 / 4 / 27,719 / 0 / 0.65 |
-| `bunny/view_0150` | 40,590 | 4 / 4 / 23,167 / 0.33 | 4 / 4 / 35,526 / 0 / 0.60 |
+| `bunny/front` | 43,518 | 5 / 5 / 26,082 / 0.36 | 7 / 4 / 38,637 / 0 / 0.63 |
+| `bunny/high-left` | 40,895 | 4 / 4 / 25,335 / 0.38 | 172 / 4 / 36,875 / 2 / 0.67 |
+| `bunny/close-side` | 81,357 | 5 / 5 / 45,528 / 0.33 | 159 / 4 / 71,337 / 1 / 0.61 |
+| `bunny/view_0000` | 30,840 | 4 / 4 / 18,304 / 0.36 | 4 / 4 / 27,834 / 0 / 0.66 |
+| `bunny/view_0150` | 40,590 | 5 / 5 / 23,268 / 0.34 | 4 / 4 / 35,516 / 0 / 0.61 |
 | `cube/corner` | 1,056 | 3 / 3 / 592 / 0.28 | 2 / 2 / 866 / 0 / 0.48 |
 | `cube/view_0000` | 690 | 3 / 3 / 406 / 0.30 | 3 / 3 / 598 / 0 / 0.52 |
 | `cube/view_0012` | 733 | 3 / 3 / 372 / 0.23 | 3 / 3 / 623 / 0 / 0.50 |
@@ -393,7 +393,7 @@ passed by position deviation; the threshold is 12 everywhere:
 Away from edges both Mesa drivers differ from the exact profile by at most 5: the bilinear weights and lerps are rounded per step instead of once (README "The
 OpenGL cross-check"). The two large figures are silhouette pixels: at `bunny/high-left`
 (359, 245) and `bunny/close-side` (94, 299) the pixel centre lies within 1/64 pixel of the
-bunny's outline; softpipe covers it (red 173 and 159), the exact profile
+bunny's outline; softpipe covers it (red 172 and 159), the exact profile
 leaves it background (0, 0, 0). Both pass only by position deviation: the same colour lies one
 pixel away in both images. That is the one place where a correct implementation may differ by
 a whole colour, and why the tolerance map marks those pixels.
@@ -405,14 +405,14 @@ then `lfm conform check KIT`; exit status 2 in every row, the failing tests name
 
 | fault or variant | what is broken | tests failed (of 20) | bunny `front`: max / over threshold |
 |---|---|---|---|
-| `drop-pass` | the first term pass left out | 20 | 232 / 33,676 |
-| `swap-term-textures` | the first passes of terms 0 and 1 exchange their view textures | 20 | 225 / 32,383 |
-| `add-for-subtract` | FUNC_ADD where the plan says REVERSE_SUBTRACT | 17: not `cube/view_0012`, `cube-grey/view_0012`, `cube-adaptive/view_0012` (the subtracted term is tiny there: max 8, mean 0.33-0.34; `tests/conform_test.cpp`) | 62 / 3,109 |
-| `half-pixel-offset` | every vertex shifted by half a pixel | 20 | 184 / 762 |
-| `mirror-view-map` | view-map x mirrored | 20 | 80 / 6,828 |
-| `slot-rect-off-by-one` | slot 0's surface block read one texel to the right | 20 (the cube's by the mean: max 9-11, mean 1.03-1.81) | 20 / 3,437 |
+| `drop-pass` | the first term pass left out | 20 | 235 / 33,689 |
+| `swap-term-textures` | the first passes of terms 0 and 1 exchange their view textures | 20 | 228 / 32,407 |
+| `add-for-subtract` | FUNC_ADD where the plan says REVERSE_SUBTRACT | 17: not `cube/view_0012`, `cube-grey/view_0012`, `cube-adaptive/view_0012` (the subtracted term is tiny there: max 8, mean 0.33-0.40; `tests/conform_test.cpp`) | 64 / 3,392 |
+| `half-pixel-offset` | every vertex shifted by half a pixel | 20 | 181 / 778 |
+| `mirror-view-map` | view-map x mirrored | 20 | 86 / 6,926 |
+| `slot-rect-off-by-one` | slot 0's surface block read one texel to the right | 20 (the cube's by the mean: max 8-11, mean 1.06-1.85) | 21 / 3,445 |
 | `depth-pass-no-color` | the depth pre-pass leaves the colour alone | 3: `cube-grey` | 0 / 0 (black background) |
-| `rgb-scale-on-unit0` (`--driver llvmpipe`) | RGB_SCALE on the surface unit | the 5 bunny tests | 63 / 2,098 |
+| `rgb-scale-on-unit0` (`--driver llvmpipe`) | RGB_SCALE on the surface unit | the 5 bunny tests | 66 / 2,221 |
 | `one-view-resolution` (`--driver webgl`) | every owner's view map read at `view_maps.resolution` | 7: the cube's, the grey cube's and the occluder's but the cubes' `view_0012` | 0 / 0 (one N) |
 
 A WebGL or GPU implementation is checked the same way: write `KIT/actual/CASE/CAMERA.png`

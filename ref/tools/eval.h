@@ -72,6 +72,7 @@ struct EvalOptions {
   std::vector<int> ranks = {1, 2, 3};
   std::string profile = "exact";
   int view_resolution = 0;        // 0: the pipeline's default
+  std::string view_interpolation; // "delaunay", "mls"; empty: the pipeline's default
   std::vector<int> sizes;         // size classes; empty: the pipeline's default
   int photo_width = 0, photo_height = 0;  // photograph size; 0: the case's rig size
   int captured = kDefaultCapturedCameras;  // captured cameras scored against photographs
@@ -120,6 +121,7 @@ struct EvalReport {
   std::vector<std::string> cameras;           // held out
   std::vector<std::string> captured_cameras;  // photographed ("view_NNNN")
   int view_resolution = 0;
+  ViewInterpolation view_interpolation = ViewInterpolation::delaunay;
   std::vector<int> sizes;
   int photo_width = 0, photo_height = 0;
   double capture_s = 0, resample_s = 0;

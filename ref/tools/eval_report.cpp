@@ -74,6 +74,7 @@ nlohmann::json eval_report_json(const EvalReport& r, const EvalOptions& options)
           {"captured_cameras", r.captured_cameras},
           {"profile", options.profile},
           {"view_resolution", r.view_resolution == kViewResolutionAuto ? json("auto") : json(r.view_resolution)},
+          {"view_interpolation", std::string(to_string(r.view_interpolation))},
           {"sizes", r.sizes},
           {"photo_size", {r.photo_width, r.photo_height}},
           {"capture_s", r.capture_s},

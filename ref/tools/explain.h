@@ -57,6 +57,9 @@ inline constexpr int kExplainRank = 3;
 // The demonstration draws one grid for every vertex: a fixed N (the pipeline's default is per
 // vertex, pipeline.h kProcessViewResolution).
 inline constexpr int kExplainViewResolution = 16;
+// The demonstration shows the paper's view blend, whose Delaunay triangles it draws (the
+// pipeline's default is the MLS fit, pipeline.h kProcessViewInterpolation).
+inline constexpr ViewInterpolation kExplainViewInterpolation = ViewInterpolation::delaunay;
 // Default triangle: from the largest size class that holds at least this share of the seen
 // triangles (a class of a handful of outliers, like the bunny's two 64s, is not typical), the
 // triangle seen by the most views (ties: the lowest index).

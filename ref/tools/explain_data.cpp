@@ -362,6 +362,7 @@ ExplainData explain_prepare(const ExplainOptions& o) {
   ResampleOptions ro;
   ro.sizes = d.sizes;
   ro.view_resolution = d.view_resolution;
+  ro.view_interpolation = kExplainViewInterpolation;
   ro.threads = threads;
   ro.progress = bars;
   d.lf = ResampleLF(r.mesh, r.frames, d.in.calibration, r.vis, images, ro);

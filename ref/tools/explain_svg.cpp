@@ -223,7 +223,7 @@ std::string svg_view_map(const ExplainData& d, int stage) {
     for (std::size_t k = 0; k < m.cells.size(); ++k) {
       const CellBlend& b = m.blends[k];
       std::array<double, 3> v{0, 0, 0};
-      for (int w = 0; w < 3; ++w) {
+      for (int w = 0; w < b.size(); ++w) {
         const auto sv = sample_at(d, m.views[b.slot[w]]);
         for (int c = 0; c < 3; ++c) v[c] += b.weight[w] * sv[c];
       }

@@ -41,7 +41,8 @@ ours after a change (`lfm golden --check`), or a GPU implementation of the same 
 README "Writing your own renderer").
 
 How they are made: each case is captured by the emulated scanner, processed with the
-pipeline defaults (svd, K = 3, view-map resolution per vertex, vertex-centred; a case with
+pipeline defaults (svd, K = 3, view-map resolution per vertex, the MLS view fit (only the
+bunny's maps hold the 12 views it needs; since 2026-12-22), vertex-centred; a case with
 a `modelling` key as it asks: `cube-adaptive` with adaptive rank, --target-psnr and
 --max-rank, at --view-res 16; a case whose vertices get several view resolutions, or one with
 fewer than K terms, is a version-2 bundle) and the bundle is rendered through the exact rasterizer profile (`raster/profile.h`, `exact`). Per case

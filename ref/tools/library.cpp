@@ -106,6 +106,7 @@ LibraryMesh run_mesh(const fs::path& file, int position, const LibraryOptions& o
     const PipelineInput in = capture_case(c, dir / "capture", o.threads, false, &times);
     ResampleOptions ro;
     ro.view_resolution = kLibraryViewResolution;
+    ro.view_interpolation = kLibraryViewInterpolation;
     ro.sizes = library_size_classes();
     ro.threads = o.threads;
     ResampledLightField lf = resample_input(in, ro, &times);

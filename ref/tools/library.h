@@ -29,6 +29,7 @@
 // cover every mesh once, and writes the outputs as one run would.
 #pragma once
 
+#include "ref/resampling/view_resampling.h"
 #include "ref/scene/auto_case.h"
 
 #include <nlohmann/json_fwd.hpp>
@@ -55,6 +56,10 @@ inline std::vector<LibrarySetting> default_library_settings() { return {{"svd", 
 // 16 x 16 grid samples the bunny's 95 views per map (the pipeline's own default chooses N per
 // vertex, pipeline.h kProcessViewResolution).
 inline constexpr int kLibraryViewResolution = 8;
+// The library's figures (README "Model library") were measured with the paper's Delaunay view
+// blend; the library keeps it so that its results stay comparable run to run (the pipeline's
+// default is the MLS fit, pipeline.h kProcessViewInterpolation).
+inline constexpr ViewInterpolation kLibraryViewInterpolation = ViewInterpolation::delaunay;
 // Size classes of the library run: S - 1 >= the longest projected edge (resampling.h); at
 // 256 x 256 a 50,000-triangle mesh has edges of 1-3 pixels, and S = 4 (10 texels) holds them:
 // the pipeline's smallest class, 8 (36 texels), would make 3.6 times more samples than the

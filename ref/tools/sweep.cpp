@@ -46,6 +46,7 @@ constexpr const char* kSweepProfile = "exact";
 // One (N, sizes) group of the grid and its settings, in grid order.
 struct Group {
   int view_resolution = 0;
+  ViewInterpolation view_interpolation = ViewInterpolation::delaunay;
   std::vector<int> sizes;
   std::vector<SweepSetting> settings;
 };
@@ -55,6 +56,7 @@ std::vector<Group> grid(const SweepOptions& o, const std::vector<int>& default_s
   if (o.ranks.empty() && o.target_errors.empty() && o.target_psnrs.empty())
     throw std::invalid_argument("--ranks: no rank and no target given");
   if (o.view_resolutions.empty()) throw std::invalid_argument("--view-res: no resolution given");
+  if (o.view_interpolations.empty()) throw std::invalid_argument("--view-interp: no interpolation given");
   for (const std::string& m : o.methods) {
     try {
       factor::parse_method(m);
@@ -77,9 +79,11 @@ std::vector<Group> grid(const SweepOptions& o, const std::vector<int>& default_s
     } catch (const std::exception& e) {
       throw std::invalid_argument("--view-res: " + std::string(e.what()));
     }
+    for (ViewInterpolation vi : o.view_interpolations)
     for (const std::vector<int>& set : o.size_sets) {
       Group g;
       g.view_resolution = n;
+      g.view_interpolation = vi;
       g.sizes = set.empty() ? default_sizes : set;
       try {
         check_size_classes(g.sizes);
@@ -94,6 +98,7 @@ std::vector<Group> grid(const SweepOptions& o, const std::vector<int>& default_s
           s.target_value = value;
           s.rank = rank;
           s.view_resolution = n;
+          s.view_interpolation = vi;
           s.sizes = g.sizes;
           g.settings.push_back(s);
         };
@@ -366,6 +371,7 @@ SweepResult run_sweep(const std::string& case_file, const SweepOptions& options,
         ProcessOptions po;
         po.resample.threads = threads;
         po.resample.view_resolution = g.view_resolution;
+        po.resample.view_interpolation = g.view_interpolation;
         po.resample.sizes = g.sizes;
         po.float_atlases = false;  // the bundle's bytes are its 8-bit atlases and manifest
         StageTimes rt;

@@ -26,6 +26,7 @@
 #pragma once
 
 #include "ref/factorization/factor_light_field.h"
+#include "ref/pipeline/pipeline.h"
 #include "ref/resampling/view_resampling.h"
 #include "ref/tools/eval.h"
 
@@ -52,10 +53,11 @@ struct SweepSetting {
   double target_value = 0;      // the target (0 for fixed)
   int rank = 0;                 // fixed: K; a target: the most any owner may have
   int view_resolution = 0;      // N
+  ViewInterpolation view_interpolation = ViewInterpolation::delaunay;
   std::vector<int> sizes;       // size classes
-  // "method/target/value/rank/N/sizes" with numbers as the CSV writes them.
+  // "method/target/value/rank/N/interpolation/sizes" with numbers as the CSV writes them.
   std::string key() const;
-  std::string label() const;  // short, for charts: "svd K=2 N=16", "nmf e<=0.02 N=16"
+  std::string label() const;  // short, for charts: "svd K=2 N=16", "nmf e<=0.02 N=16 mls"
 };
 
 struct SweepRow {
@@ -95,6 +97,7 @@ struct SweepOptions {
   std::vector<double> target_errors, target_psnrs;  // adaptive rows (RankTarget)
   int max_rank = kSweepDefaultMaxRank;              // their largest rank
   std::vector<int> view_resolutions = {kViewResolutionAuto};  // the pipeline's default (pipeline.h)
+  std::vector<ViewInterpolation> view_interpolations = {kProcessViewInterpolation};  // likewise
   std::vector<std::vector<int>> size_sets = {{}};   // {} : the pipeline's default
   int captured = kDefaultCapturedCameras;           // captured cameras (eval.h)
   int threads = 1;

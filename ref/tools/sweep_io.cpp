@@ -76,6 +76,9 @@ const std::vector<Column>& columns() {
       {"target_value", Type::real, LFM_REAL(setting.target_value)},
       {"rank", Type::integer, LFM_INT(setting.rank)},
       {"view_res", Type::integer, LFM_INT(setting.view_resolution)},  // kViewResolutionAuto: -1
+      {"view_interp", Type::text,
+       [](const SweepRow& r) { return std::string(to_string(r.setting.view_interpolation)); },
+       [](SweepRow& r, const std::string& v) { r.setting.view_interpolation = view_interpolation_from_string(v); }},
       {"sizes", Type::text, [](const SweepRow& r) { return join_sizes(r.setting.sizes); },
        [](SweepRow& r, const std::string& v) {
          r.setting.sizes.clear();
@@ -138,11 +141,13 @@ std::vector<std::string> split_csv_line(const std::string& line) {
 
 std::string SweepSetting::key() const {
   return method + "/" + target + "/" + real(target_value) + "/" + std::to_string(rank) + "/" +
-         std::to_string(view_resolution) + "/" + join_sizes(sizes);
+         std::to_string(view_resolution) + "/" + std::string(to_string(view_interpolation)) + "/" +
+         join_sizes(sizes);
 }
 
 std::string SweepSetting::label() const {
-  const std::string n = " N=" + view_resolution_name(view_resolution);
+  const std::string n = " N=" + view_resolution_name(view_resolution) +
+                        (view_interpolation == ViewInterpolation::mls ? " mls" : "");
   if (target == "rel_error") return method + " e<=" + real(target_value) + n;
   if (target == "psnr") return method + " >=" + real(target_value) + "dB" + n;
   return method + " K=" + std::to_string(rank) + n;
@@ -185,13 +190,22 @@ std::string sweep_csv(const std::vector<SweepRow>& rows) {
 std::vector<SweepRow> read_sweep_csv(const std::filesystem::path& csv) {
   std::istringstream in(read_file(csv));
   std::string line;
-  const auto& cols = columns();
-  std::string header;
-  for (std::size_t i = 0; i < cols.size(); ++i) {
-    if (i) header += ',';
-    header += cols[i].name;
+  // The header of this version, or of the one before the view_interp column (its rows were
+  // made with the Delaunay blend, the only interpolation then).
+  const auto& all = columns();
+  std::vector<const Column*> cols, before;
+  std::string header, header_before;
+  for (const Column& c : all) {
+    header += std::string(cols.empty() ? "" : ",") + c.name;
+    cols.push_back(&c);
+    if (std::string(c.name) == "view_interp") continue;
+    header_before += std::string(before.empty() ? "" : ",") + c.name;
+    before.push_back(&c);
   }
-  if (!std::getline(in, line) || (line != header && line != header + "\r"))
+  if (!std::getline(in, line)) line.clear();
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  if (line == header_before) cols = before;
+  else if (line != header)
     throw std::runtime_error(csv.string() + ": line 1: not a sweep.csv header of this version (expected '" +
                              header + "'); move the file away or choose another --out");
   std::vector<SweepRow> rows;
@@ -205,9 +219,9 @@ std::vector<SweepRow> read_sweep_csv(const std::filesystem::path& csv) {
     SweepRow r;
     for (std::size_t i = 0; i < cols.size(); ++i) {
       try {
-        cols[i].set(r, f[i]);
+        cols[i]->set(r, f[i]);
       } catch (const std::exception& e) {
-        throw std::runtime_error(csv.string() + ": line " + std::to_string(lineno) + ": column " + cols[i].name +
+        throw std::runtime_error(csv.string() + ": line " + std::to_string(lineno) + ": column " + cols[i]->name +
                                  ": cannot read '" + f[i] + "' (" + e.what() + ")");
       }
     }
