@@ -191,6 +191,14 @@ TEST_CASE("a resampled light field with mls: version 2 on file, read back, check
   CHECK(back.view_interpolation == lfm::ViewInterpolation::mls);
   lfm::write_resampled(back, dir.path / "again.lfr");
   CHECK(slurp((dir.path / "again.lfr").string()) == bytes[0]);
+  // A damaged header or blend is refused, naming what is wrong.
+  std::string bad_header = bytes[0];
+  bad_header.replace(bad_header.find("view_interpolation mls"), 22, "view_interpolation cub");
+  spit(dir.path / "bad_header.lfr", bad_header);
+  CHECK_THROWS_WITH(lfm::read_resampled(dir.path / "bad_header.lfr"), doctest::Contains("delaunay or mls"));
+  std::string cut = bytes[0].substr(0, bytes[0].size() - 100);
+  spit(dir.path / "cut.lfr", cut);
+  CHECK_THROWS_WITH(lfm::read_resampled(dir.path / "cut.lfr"), doctest::Contains("view map 2"));
   // Delaunay writes version 1, byte for byte the format before interpolation was a choice.
   o.view_interpolation = lfm::ViewInterpolation::delaunay;
   const lfm::ResampledLightField lin = lfm::resample_input(in, o);

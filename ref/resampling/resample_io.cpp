@@ -224,22 +224,23 @@ ResampledLightField read_resampled(const fs::path& path) {
   lf.partition = part[0] == "vertex-centred" ? Partition::vertex_centred : Partition::triangle_centred;
   constexpr long long kMaxCount = 1LL << 30;
   lf.views = static_cast<int>(r.header_int("views", 0, kMaxCount));
-  const auto vres = r.header("view_resolution");
-  if (vres.size() != 1) r.fail("view_resolution must be one value (8, 16, 32 or auto)");
-  try {
-    lf.view_resolution = view_resolution_from_string(vres[0]);
-  } catch (const std::exception& e) {
-    r.fail(e.what());
-  }
-  if (v2) {
-    const auto interp = r.header("view_interpolation");
-    if (interp.size() != 1) r.fail("view_interpolation must be one value (delaunay or mls)");
+  // A one-value header line parsed by `parse`, whose error names the value.
+  auto one_value = [&](const std::string& key, const std::string& choices, auto parse) {
+    const auto v = r.header(key);
+    if (v.size() != 1) r.fail(key + " must be one value (" + choices + ")");
     try {
-      lf.view_interpolation = view_interpolation_from_string(interp[0]);
+      return parse(v[0]);
     } catch (const std::exception& e) {
       r.fail(e.what());
     }
-  }
+    return decltype(parse(v[0])){};
+  };
+  lf.view_resolution = one_value("view_resolution", "8, 16, 32 or auto",
+                                 [](const std::string& v) { return view_resolution_from_string(v); });
+  if (v2)
+    lf.view_interpolation = one_value("view_interpolation", "delaunay or mls", [](const std::string& v) {
+      return view_interpolation_from_string(v);
+    });
   const int nv = static_cast<int>(r.header_int("vertices", 0, kMaxCount));
   const int nt = static_cast<int>(r.header_int("triangles", 0, kMaxCount));
   for (const auto& s : r.header("sizes")) {

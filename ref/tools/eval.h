@@ -136,7 +136,7 @@ struct EvalReport {
 EvalReport evaluate_case(const std::string& case_file, const EvalOptions& options);
 
 // `lfm eval --json`: {"case", "cameras", "captured_cameras", "profile", "view_resolution",
-// "sizes", "photo_size", "capture_s", "resample_s", "photographs", "ceiling",
+// "view_interpolation", "sizes", "photo_size", "capture_s", "resample_s", "photographs", "ceiling",
 // "ceiling_truth", "runs": [...], "seams": [...]}; a region set is {"all", "interior", "band",
 // "highlights"} in dB plus "pixels" (README "Accuracy against ground truth").
 nlohmann::json eval_report_json(const EvalReport& report, const EvalOptions& options);
