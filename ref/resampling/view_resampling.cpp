@@ -79,7 +79,8 @@ bool mls_blend(const std::vector<Eigen::Vector2d>& points, const std::vector<int
   for (std::size_t i = 0; i < m; ++i) {
     const Eigen::Vector2d q = (points[near[i].second] - c) / R;
     const double r = q.norm();
-    w[i] = r < 1 ? std::pow(1 - r, 4) * (4 * r + 1) : 0.0;
+    const double t = 1 - r, t2 = t * t;  // products, not pow: the same bits with any libm
+    w[i] = r < 1 ? t2 * t2 * (4 * r + 1) : 0.0;
     basis[i] << 1, q.x(), q.y(), q.x() * q.x(), q.x() * q.y(), q.y() * q.y();
     M.noalias() += w[i] * basis[i] * basis[i].transpose();
   }
