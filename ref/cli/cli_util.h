@@ -93,10 +93,33 @@ inline CLI::Option* add_view_res_option(CLI::App& app, std::vector<int>& n, cons
           {"auto", std::to_string(kViewResolutionAuto)}}));
 }
 
-// `--view-interp`: delaunay or mls (view_resampling.h ViewInterpolation).
-inline CLI::Option* add_view_interp_option(CLI::App& app, std::string& s, const std::string& help) {
-  return app.add_option("--view-interp", s, help + " (delaunay: linear, the paper's; mls: quadratic moving least squares)")
-      ->check(CLI::IsMember({"delaunay", "mls"}));
+// `--view-interp`: delaunay or mls (view_resampling.h ViewInterpolation), parsed into the enum;
+// one value, or (a vector) comma separated. The default shown is the value bound.
+inline CLI::Option* add_view_interp_option(CLI::App& app, ViewInterpolation& v, const std::string& help) {
+  return app
+      .add_option("--view-interp",
+                  [&v](const CLI::results_t& r) {
+                    v = view_interpolation_from_string(r.at(0));
+                    return true;
+                  },
+                  help + " (delaunay: linear, the paper's; mls: quadratic moving least squares)")
+      ->check(CLI::IsMember({"delaunay", "mls"}))
+      ->type_name("TEXT")
+      ->default_str(std::string(to_string(v)));
+}
+inline CLI::Option* add_view_interp_option(CLI::App& app, std::vector<ViewInterpolation>& v, const std::string& help) {
+  return app
+      .add_option("--view-interp",
+                  [&v](const CLI::results_t& r) {
+                    v.clear();
+                    for (const std::string& s : r) v.push_back(view_interpolation_from_string(s));
+                    return true;
+                  },
+                  help)
+      ->delimiter(',')
+      ->expected(1, CLI::detail::expected_max_vector_size)
+      ->check(CLI::IsMember({"delaunay", "mls"}))
+      ->type_name("TEXT ...");
 }
 
 // "WxH", each in 1 .. raster::kMaxFramebufferSize.

@@ -30,7 +30,7 @@ struct ProcessArgs {
   double tol = 0, target_error = 0, target_psnr = 0;
   int max_iter = 0, max_rank = lfm::kDefaultMaxRank;
   int rank = 3, view_res = lfm::kProcessViewResolution, threads = default_threads();
-  std::string view_interp{lfm::to_string(lfm::kProcessViewInterpolation)};
+  lfm::ViewInterpolation view_interp = lfm::kProcessViewInterpolation;
   std::vector<int> sizes = lfm::default_size_classes();
   bool triangle_centred = false, no_float = false, json = false;
 };
@@ -52,7 +52,7 @@ void add_common(CLI::App& app, ProcessArgs& a) {
       ->check(lfm::cli::integer_at_least(0));
   app.add_option("--solver", a.solver, "svd solver: fast or dense")->capture_default_str();
   lfm::cli::add_view_res_option(app, a.view_res, "view-map resolution N")->default_str("auto");
-  lfm::cli::add_view_interp_option(app, a.view_interp, "view interpolation inside the hull")->capture_default_str();
+  lfm::cli::add_view_interp_option(app, a.view_interp, "view interpolation inside the hull");
   app.add_option("--sizes", a.sizes, "triangle size classes, ascending (comma separated)")
       ->delimiter(',')
       ->capture_default_str();
@@ -67,7 +67,7 @@ lfm::ProcessOptions options_of(const ProcessArgs& a) {
   lfm::ProcessOptions o;
   o.resample.sizes = a.sizes;
   o.resample.view_resolution = a.view_res;
-  o.resample.view_interpolation = lfm::view_interpolation_from_string(a.view_interp);
+  o.resample.view_interpolation = a.view_interp;
   o.resample.partition =
       a.triangle_centred ? lfm::Partition::triangle_centred : lfm::Partition::vertex_centred;
   o.resample.threads = a.threads;

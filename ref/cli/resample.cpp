@@ -31,7 +31,7 @@ using lfm::cli::default_threads;
 struct ResampleArgs {
   std::string input, out;
   int view_res = lfm::kDefaultViewResolution;
-  std::string view_interp{lfm::to_string(lfm::kProcessViewInterpolation)};
+  lfm::ViewInterpolation view_interp = lfm::kProcessViewInterpolation;
   std::vector<int> sizes = lfm::default_size_classes();
   bool triangle_centred = false, keep = false, json = false;
   int threads = default_threads();
@@ -41,7 +41,7 @@ lfm::ResampleOptions options_of(const ResampleArgs& a) {
   lfm::ResampleOptions o;
   o.sizes = a.sizes;
   o.view_resolution = a.view_res;
-  o.view_interpolation = lfm::view_interpolation_from_string(a.view_interp);
+  o.view_interpolation = a.view_interp;
   o.partition = a.triangle_centred ? lfm::Partition::triangle_centred : lfm::Partition::vertex_centred;
   o.threads = a.threads;
   o.progress = lfm::stderr_is_terminal();
@@ -102,7 +102,7 @@ const lfm::cli::Command resample_cmd{
       app.add_option("--out", a->out, "output folder (created; a case is captured into OUT/capture)")
           ->required();
       lfm::cli::add_view_res_option(app, a->view_res, "view-map resolution N")->capture_default_str();
-      lfm::cli::add_view_interp_option(app, a->view_interp, "view interpolation inside the hull")->capture_default_str();
+      lfm::cli::add_view_interp_option(app, a->view_interp, "view interpolation inside the hull");
       app.add_option("--sizes", a->sizes, "triangle size classes, ascending (comma separated)")
           ->delimiter(',')
           ->capture_default_str();
@@ -148,7 +148,7 @@ struct BenchArgs {
   bool json = false, no_subdivided = false;
   std::vector<int> sizes = lfm::default_size_classes();
   int view_res = lfm::kDefaultViewResolution;
-  std::string view_interp{lfm::to_string(lfm::kProcessViewInterpolation)};
+  lfm::ViewInterpolation view_interp = lfm::kProcessViewInterpolation;
 };
 
 const lfm::cli::Command bench_resample_cmd{
@@ -165,7 +165,7 @@ const lfm::cli::Command bench_resample_cmd{
           ->delimiter(',')
           ->capture_default_str();
       lfm::cli::add_view_res_option(app, a->view_res, "view-map resolution N")->capture_default_str();
-      lfm::cli::add_view_interp_option(app, a->view_interp, "view interpolation inside the hull")->capture_default_str();
+      lfm::cli::add_view_interp_option(app, a->view_interp, "view interpolation inside the hull");
       app.add_flag("--json", a->json, "print one JSON object with `runs`");
       return [a] {
         lfm::cli::option_value("--sizes", [&] { lfm::check_size_classes(a->sizes); return 0; });
@@ -176,7 +176,7 @@ const lfm::cli::Command bench_resample_cmd{
         o.subdivided = !a->no_subdivided;
         o.sizes = a->sizes;
         o.view_resolution = a->view_res;
-        o.view_interpolation = lfm::view_interpolation_from_string(a->view_interp);
+        o.view_interpolation = a->view_interp;
         o.progress = lfm::stderr_is_terminal();
         const json j = lfm::bench::run_resample_bench(o);
         if (a->json) {

@@ -17,7 +17,6 @@ struct SweepArgs {
   std::string case_file, out;
   lfm::SweepOptions o;
   std::vector<std::string> sizes;  // one size set per value ("8,16,32,64")
-  std::vector<std::string> view_interps;  // empty: the pipeline's
   bool json = false, no_stability = false;
 };
 
@@ -60,10 +59,9 @@ const lfm::cli::Command sweep_cmd{
           ->check(CLI::Range(1, 16))->capture_default_str();
       lfm::cli::add_view_res_option(app, a->o.view_resolutions, "view-map resolutions, comma separated")
           ->default_str("auto");
-      app.add_option("--view-interp", a->view_interps,
-                     "view interpolations, comma separated (delaunay, mls; default the pipeline's)")
-          ->delimiter(',')
-          ->check(CLI::IsMember({"delaunay", "mls"}));
+      lfm::cli::add_view_interp_option(app, a->o.view_interpolations,
+                                       "view interpolations, comma separated (delaunay, mls; default the pipeline's)")
+          ->default_str(std::string(lfm::to_string(lfm::kProcessViewInterpolation)));
       app.add_option("--sizes", a->sizes,
                      "surface size sets, each comma separated (several: space separated); default the pipeline's");
       app.add_option("--captured", a->o.captured, "captured cameras scored against their photographs")
@@ -76,11 +74,6 @@ const lfm::cli::Command sweep_cmd{
         if (!a->sizes.empty()) {
           a->o.size_sets.clear();
           for (const std::string& s : a->sizes) a->o.size_sets.push_back(parse_size_set(s));
-        }
-        if (!a->view_interps.empty()) {
-          a->o.view_interpolations.clear();
-          for (const std::string& v : a->view_interps)
-            a->o.view_interpolations.push_back(lfm::view_interpolation_from_string(v));
         }
         a->o.stability = !a->no_stability;
         a->o.progress = lfm::stderr_is_terminal();

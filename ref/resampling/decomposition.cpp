@@ -101,7 +101,10 @@ LightFieldMatrix light_field_matrix(const ResampledLightField& lf, int owner) {
     };
     for (Eigen::Index c = 0; c < nc; ++c) {
       const CellBlend& b = map.blends[c];
-      if (b.size() == 3) {  // the Delaunay, outside-hull and segment rules
+      // The Delaunay, outside-hull and segment rules' three slots in one pass over the texels
+      // (the general loop below gives the same bits, (w0 t0 + w1 t1) + w2 t2 in double, in
+      // three passes).
+      if (b.size() == 3) {
         const double w0 = b.weight[0], w1 = b.weight[1], w2 = b.weight[2];
         for (int ch = 0; ch < kLightFieldChannels; ++ch) {
           const float* t0 = plane(b.slot[0], ch);

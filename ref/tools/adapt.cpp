@@ -114,8 +114,7 @@ AdaptResult run_adapt(const std::string& case_file, const AdaptOptions& o, const
   po.resample.threads = o.threads;
   po.resample.progress = o.progress;
   if (o.view_resolution != 0) po.resample.view_resolution = o.view_resolution;
-  if (!o.view_interpolation.empty())
-    po.resample.view_interpolation = view_interpolation_from_string(o.view_interpolation);
+  po.resample.view_interpolation = o.view_interpolation;
   if (!o.sizes.empty()) po.resample.sizes = o.sizes;
   po.factor.method = factor::parse_method(o.method);
   po.float_atlases = false;

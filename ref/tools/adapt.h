@@ -12,6 +12,8 @@
 // exact profile; fragments are frame_stats' (render/frame_stats.h).
 #pragma once
 
+#include "ref/pipeline/pipeline.h"
+
 #include <nlohmann/json_fwd.hpp>
 
 #include <filesystem>
@@ -36,7 +38,7 @@ struct AdaptOptions {
   int rank = 3;                  // K of the fixed bundle
   int max_rank = 0;              // the adaptive bundle's cap; 0: 2 K
   int view_resolution = 0;       // 0: the pipeline's
-  std::string view_interpolation;  // "delaunay", "mls"; empty: the pipeline's
+  ViewInterpolation view_interpolation = kProcessViewInterpolation;
   std::vector<int> sizes;        // empty: the pipeline's
   double tolerance_db = kAdaptToleranceDb;
   int threads = 1;

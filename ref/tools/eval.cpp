@@ -103,8 +103,7 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
     po.resample.threads = threads;
     po.resample.progress = options.progress;
     if (options.view_resolution != 0) po.resample.view_resolution = options.view_resolution;
-    if (!options.view_interpolation.empty())
-      po.resample.view_interpolation = view_interpolation_from_string(options.view_interpolation);
+    po.resample.view_interpolation = options.view_interpolation;
     if (!options.sizes.empty()) {
       check_size_classes(options.sizes);
       po.resample.sizes = options.sizes;

@@ -53,6 +53,7 @@
 #include "ref/tools/eval_score.h"
 #include "ref/base/image_io.h"
 #include "ref/factorization/factorization.h"
+#include "ref/pipeline/pipeline.h"
 #include "ref/render/render.h"
 
 #include <nlohmann/json_fwd.hpp>
@@ -72,7 +73,7 @@ struct EvalOptions {
   std::vector<int> ranks = {1, 2, 3};
   std::string profile = "exact";
   int view_resolution = 0;        // 0: the pipeline's default
-  std::string view_interpolation; // "delaunay", "mls"; empty: the pipeline's default
+  ViewInterpolation view_interpolation = kProcessViewInterpolation;
   std::vector<int> sizes;         // size classes; empty: the pipeline's default
   int photo_width = 0, photo_height = 0;  // photograph size; 0: the case's rig size
   int captured = kDefaultCapturedCameras;  // captured cameras scored against photographs
