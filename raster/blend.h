@@ -5,9 +5,12 @@
 //   the sum saturates at 255 and the difference at 0 (FACTS.md: equal to the float blend
 //   equations followed by clamping, for every byte pair).
 // float_clamp (softpipe): dst / 255 +- src in float, clamped to [0, 1], quantized once.
+// float_buffer (softpipe's tiles) and half_float (an RGBA16F buffer): blend_float and
+//   blend_half below, on the frame's float colour buffer.
 #pragma once
 
 #include "raster/combine.h"
+#include "raster/half_float.h"
 #include "raster/profile.h"
 
 #include <algorithm>
@@ -52,6 +55,18 @@ inline void blend_float(Blend mode, const FragmentColor& src, float* dst) {
     if (mode == Blend::none) dst[c] = s;
     else if (mode == Blend::add) dst[c] = saturate(s + dst[c]);
     else dst[c] = saturate(dst[c] - s);
+  }
+}
+
+// BlendArithmetic::half_float: the destination holds binary16 values (as floats); nothing is
+// clamped (a float colour buffer), every result is rounded to half.
+inline void blend_half(const Profile& profile, Blend mode, const FragmentColor& src, float* dst) {
+  const HalfRounding r = profile.to_half;
+  for (int c = 0; c < 4; ++c) {
+    const float s = src.f[c];
+    if (mode == Blend::none) dst[c] = round_to_half(s, r);
+    else if (mode == Blend::add) dst[c] = round_to_half(dst[c] + s, r);
+    else dst[c] = round_to_half(dst[c] - s, r);
   }
 }
 

@@ -4,6 +4,7 @@
 #include "raster/blend.h"
 #include "raster/frame.h"
 #include "raster/fused_executor.h"
+#include "raster/half_float.h"
 #include "raster/interpolate.h"
 #include "raster/plain_executor.h"
 #include "raster/setup.h"
@@ -58,11 +59,15 @@ Frame make_frame(const DrawList& list, const Profile& profile, int threads) {
     setup = setup_triangles(list, profile);
   }
   Frame frame{.list = list, .profile = profile, .setup = std::move(setup), .fb = std::move(fb)};
-  if (profile.blend == BlendArithmetic::float_buffer) {
-    // The clear colour as glClearColor(c / 255.0f) leaves it in softpipe's float tiles.
+  if (profile.blend == BlendArithmetic::float_buffer || profile.blend == BlendArithmetic::half_float) {
+    // The clear colour as glClearColor(c / 255.0f) leaves it in softpipe's float tiles, or
+    // rounded to half in an RGBA16F buffer.
+    const bool half = profile.blend == BlendArithmetic::half_float;
     frame.color_float.resize(frame.fb.color.size());
-    for (std::size_t i = 0; i < frame.color_float.size(); ++i)
-      frame.color_float[i] = static_cast<float>(list.clear_color[i % 4]) / 255.0f;
+    for (std::size_t i = 0; i < frame.color_float.size(); ++i) {
+      const float c = static_cast<float>(list.clear_color[i % 4]) / 255.0f;
+      frame.color_float[i] = half ? round_to_half(c, profile.to_half) : c;
+    }
   }
   if (profile.interpolation != Interpolation::exact_double) setup_texcoord_planes(frame);
   frame.tile_cache = make_softpipe_tile_cache(profile, list.width, list.height);
@@ -97,7 +102,9 @@ Framebuffer execute(const DrawList& list, const Profile& profile, const ExecuteO
   });
   if (frame.tile_cache.emulated) {
     flush_tile_cache(frame.tile_cache, profile, frame.color_float, frame.fb);
-  } else if (profile.blend == BlendArithmetic::float_buffer) {
+  } else if (profile.blend == BlendArithmetic::float_buffer ||
+             profile.blend == BlendArithmetic::half_float) {
+    // Read back as glReadPixels(GL_UNSIGNED_BYTE) does: clamped, converted once.
     for (std::size_t i = 0; i < frame.color_float.size(); ++i)
       frame.fb.color[i] = float_to_unorm8(profile, frame.color_float[i]);
   }

@@ -91,9 +91,10 @@ void shade(Frame& frame, const Pass& pass, std::size_t k, const Fragment& f) {
   }
   const FragmentColor color = combine(frame.profile, pass.combine, pass.rgb_scale, t0, t1);
   const std::size_t i = static_cast<std::size_t>(f.py) * frame.fb.width + f.px;
-  if (frame.profile.blend == BlendArithmetic::float_buffer) {
+  if (frame.profile.blend == BlendArithmetic::float_buffer)
     blend_float(pass.blend, color, &frame.color_float[i * 4]);
-  }
+  else if (frame.profile.blend == BlendArithmetic::half_float)
+    blend_half(frame.profile, pass.blend, color, &frame.color_float[i * 4]);
   else
     blend(frame.profile, pass.blend, color, &frame.fb.color[i * 4]);
   std::uint8_t& n = frame.fb.writes[i];

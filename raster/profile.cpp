@@ -63,6 +63,24 @@ const Profile& profile_softpipe() {
   return p;
 }
 
+// The exact model into a half-float target (README "Profiles"): what 8 bits per pass cost.
+const Profile& profile_wide() {
+  static const Profile p = [] {
+    Profile q = profile_exact();
+    q.name = "wide";
+    q.description =
+        "the exact model's coverage and interpolation with float bilinear filtering of the "
+        "8-bit atlases (softpipe's footprint), float products and a half-float (RGBA16F) "
+        "colour buffer, unclamped, quantized to 8 bits once when read back";
+    q.addressing = TexelAddressing::float_weights;
+    q.bilinear = BilinearBlend::lerp_float;
+    q.product = ProductRounding::float32;
+    q.blend = BlendArithmetic::half_float;
+    return q;
+  }();
+  return p;
+}
+
 std::string check_profile(const Profile& p) {
   if (p.subpixel_bits < 0 || p.subpixel_bits > 12)
     return "subpixel_bits must be 0..12 (edge functions stay within 64 bits)";
@@ -82,7 +100,8 @@ std::string check_profile(const Profile& p) {
     return "float_weights addressing goes with lerp_float bilinear blending, and only it";
   if (p.addressing == TexelAddressing::float_weights && p.product != ProductRounding::float32)
     return "float_weights addressing needs float32 products";
-  if (p.blend == BlendArithmetic::float_buffer && p.product != ProductRounding::float32)
+  if ((p.blend == BlendArithmetic::float_buffer || p.blend == BlendArithmetic::half_float) &&
+      p.product != ProductRounding::float32)
     return "a float colour buffer needs float32 products";
   if (p.float_tile_size < 2 || p.float_tile_size % 2 || p.float_tile_slots < 1 ||
       p.float_tile_row_stride < 0)
@@ -94,7 +113,7 @@ std::string check_profile(const Profile& p) {
 
 const std::vector<const Profile*>& all_profiles() {
   static const std::vector<const Profile*> all = {&profile_exact(), &profile_llvmpipe(),
-                                                  &profile_softpipe()};
+                                                  &profile_softpipe(), &profile_wide()};
   return all;
 }
 
@@ -154,9 +173,12 @@ const EnumNames<ProductRounding, 2> kProduct{{{{ProductRounding::exact, "exact"}
                                                {ProductRounding::float32, "float32"}}}};
 const EnumNames<FloatToUnorm8, 2> kToUnorm{{{{FloatToUnorm8::round_nearest, "round_nearest"},
                                              {FloatToUnorm8::truncate_half, "truncate_half"}}}};
-const EnumNames<BlendArithmetic, 3> kBlend{{{{BlendArithmetic::unorm8_saturate, "unorm8_saturate"},
+const EnumNames<HalfRounding, 2> kToHalf{{{{HalfRounding::nearest_even, "nearest_even"},
+                                            {HalfRounding::toward_zero, "toward_zero"}}}};
+const EnumNames<BlendArithmetic, 4> kBlend{{{{BlendArithmetic::unorm8_saturate, "unorm8_saturate"},
                                              {BlendArithmetic::float_clamp, "float_clamp"},
-                                             {BlendArithmetic::float_buffer, "float_buffer"}}}};
+                                             {BlendArithmetic::float_buffer, "float_buffer"},
+                                             {BlendArithmetic::half_float, "half_float"}}}};
 
 int parse_int(std::string_view field, std::string_view value) {
   int v = 0;
@@ -196,6 +218,7 @@ void set_field(Profile& p, std::string_view field, std::string_view value) {
   else if (field == "product") p.product = kProduct.parse(field, value);
   else if (field == "to_unorm8") p.to_unorm8 = kToUnorm.parse(field, value);
   else if (field == "blend") p.blend = kBlend.parse(field, value);
+  else if (field == "to_half") p.to_half = kToHalf.parse(field, value);
   else if (field == "float_tile_size") p.float_tile_size = parse_int(field, value);
   else if (field == "float_tile_slots") p.float_tile_slots = parse_int(field, value);
   else if (field == "float_tile_row_stride") p.float_tile_row_stride = parse_int(field, value);
@@ -226,6 +249,14 @@ Profile parse_profile(std::string_view spec) {
   return p;
 }
 
+const char* framebuffer_name(const Profile& p) {
+  switch (p.blend) {
+    case BlendArithmetic::float_buffer: return "float colour buffer, 8-bit when read back";
+    case BlendArithmetic::half_float: return "half-float framebuffer";
+    default: return "8-bit framebuffer";
+  }
+}
+
 std::string describe_profile(const Profile& p) {
   std::string out;
   auto line = [&out](const char* field, const std::string& value) {
@@ -248,6 +279,7 @@ std::string describe_profile(const Profile& p) {
   line("product", kProduct.name(p.product));
   line("to_unorm8", kToUnorm.name(p.to_unorm8));
   line("blend", kBlend.name(p.blend));
+  line("to_half", kToHalf.name(p.to_half));
   line("float_tile_size", std::to_string(p.float_tile_size));
   line("float_tile_slots", std::to_string(p.float_tile_slots));
   line("float_tile_row_stride", std::to_string(p.float_tile_row_stride));

@@ -7,7 +7,11 @@
 //   exact     the documented ideal model; golden images are made with it
 //   llvmpipe  Mesa 22.3 llvmpipe's arithmetic for this fixed-function state
 //   softpipe  Mesa 22.3 softpipe's arithmetic for this fixed-function state
+//   wide      the exact model's geometry with float texel filtering and products into a
+//             half-float (RGBA16F) colour buffer: the accuracy a wider target buys
 #pragma once
+
+#include "raster/half_float.h"
 
 #include <cstdint>
 #include <string>
@@ -132,6 +136,13 @@ enum class BlendArithmetic : std::uint8_t {
   // the frame is read back or its tile is evicted from softpipe's tile cache (sp_tile_cache.c,
   // simulated: see float_tile_* below).
   float_buffer,
+  // An RGBA16F colour buffer (GL 3.0 / ARB_texture_float render target, WebGL2 with
+  // EXT_color_buffer_float): fragment colour, blend and stored value unclamped (GL 4.6
+  // compatibility spec 17.3.6: clamping applies to fixed-point buffers only; CLAMP_FRAGMENT_COLOR
+  // FIXED_ONLY leaves a float buffer's fragments alone); dst +/- src in float, stored as
+  // binary16 rounded to nearest even (raster/half_float.h) after every fragment, converted to
+  // 8 bits (clamped, to_unorm8) once, when the frame is read back.
+  half_float,
 };
 
 // How a float colour in [0, 1] becomes an 8-bit value.
@@ -168,6 +179,8 @@ struct Profile {
   ProductRounding product = ProductRounding::exact;
   FloatToUnorm8 to_unorm8 = FloatToUnorm8::round_nearest;
   BlendArithmetic blend = BlendArithmetic::unorm8_saturate;
+  // half_float's store of each blend result (and of the clear colour).
+  HalfRounding to_half = HalfRounding::nearest_even;
   // float_buffer's tile cache (sp_tile_cache.h: TILE_SIZE 64, NUM_ENTRIES 50, slot
   // (tile_x + 5 tile_y) % 50): tiles that share a slot evict each other, and an evicted tile
   // is stored as 8 bits.
@@ -180,10 +193,11 @@ struct Profile {
 // edge_functions coverage). Returns an empty string when they do, else what is wrong.
 std::string check_profile(const Profile& profile);
 
-// The shipped profiles, by name ("exact", "llvmpipe", "softpipe").
+// The shipped profiles, by name ("exact", "llvmpipe", "softpipe", "wide").
 const Profile& profile_exact();
 const Profile& profile_llvmpipe();
 const Profile& profile_softpipe();
+const Profile& profile_wide();
 const std::vector<const Profile*>& all_profiles();
 // Throws std::invalid_argument naming the known profiles if `name` is not one of them.
 const Profile& profile_by_name(std::string_view name);
@@ -193,6 +207,10 @@ const Profile& profile_by_name(std::string_view name);
 // Fields and values are spelled as in this header (enum values without the type name).
 // Throws std::invalid_argument naming the field or value that is not known.
 Profile parse_profile(std::string_view spec);
+
+// The colour buffer a profile renders into, in words: "8-bit framebuffer", "float colour
+// buffer, 8-bit when read back" (float_buffer) or "half-float framebuffer" (half_float).
+const char* framebuffer_name(const Profile& p);
 
 // "field=value" for every field of `p`, one per line, in declaration order.
 std::string describe_profile(const Profile& p);

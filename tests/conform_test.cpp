@@ -374,6 +374,17 @@ TEST_CASE("conform kit end to end: Mesa drivers pass at max difference 0 under t
     CHECK(names(not_passed(w)) == names(front));
     co.profile = "exact";
     require_all_pass(lfm::check_kit(kit, co), false);  // a few units at most: within tolerance
+    // An RGBA16F colour buffer (not the spec's RGBA8): no per-pass rounding, so not the
+    // driver's bytes, but within the exact rule on the bunny (README "Mistakes the kit catches").
+    lfm::gl::GlVariant half;
+    half.half_float_target = true;
+    lfm::run_kit(kit, bo, gl_renderer(half));
+    co.profile = driver;
+    const lfm::KitCheckReport h = lfm::check_kit(kit, co);
+    print_report((std::string(driver) + " half-float-target, check --profile " + driver).c_str(), h);
+    CHECK(names(not_passed(h)) == names(front));
+    co.profile = "exact";
+    require_all_pass(lfm::check_kit(kit, co), false);
     std::printf("%s: %.1f s\n", driver, std::chrono::duration<double>(clock::now() - t0).count());
   }
 #endif

@@ -129,6 +129,49 @@ TEST_CASE("GL renders a textured multi-pass quad to hand-computed bytes") {
   }
 }
 
+// A float colour buffer is not clamped: a subtraction below zero is kept and a later addition
+// brings it back (100 - 200 + 150 = 50), where an RGBA8 buffer saturates (0 + 150 = 150).
+TEST_CASE("GL and raster: an RGBA16F target keeps negative partial sums, RGBA8 saturates") {
+  raster::DrawList l = quad_list(4);
+  auto flat = [](std::uint8_t v) {
+    raster::Texture t;
+    t.width = t.height = 1;
+    t.format = raster::TextureFormat::rgba8;
+    t.texels = {v, v, v, 255};
+    return t;
+  };
+  l.textures = {flat(100), flat(200), flat(150)};
+  l.clear_color = {0, 0, 0, 0};
+  l.passes.push_back(quad_pass(0, -1, raster::Combine::texture0, raster::Blend::none,
+                               raster::DepthMode::less_write));
+  l.passes.push_back(quad_pass(1, -1, raster::Combine::texture0, raster::Blend::reverse_subtract,
+                               raster::DepthMode::equal));
+  l.passes.push_back(quad_pass(2, -1, raster::Combine::texture0, raster::Blend::add,
+                               raster::DepthMode::equal));
+  gl::GlSession session(gl::Driver::llvmpipe);
+  gl::GlVariant half;
+  half.half_float_target = true;
+  const gl::GlImage gl16 = session.render(l, half), gl8 = session.render(l);
+  const raster::Framebuffer wide = raster::execute(l, raster::profile_wide());
+  const raster::Framebuffer exact = raster::execute(l, raster::profile_exact());
+  const raster::Framebuffer llvm16 =
+      raster::execute(l, raster::parse_profile("llvmpipe:blend=half_float,to_half=toward_zero"));
+  for (int i = 0; i < 16; ++i) {
+    CAPTURE(i);
+    // 50/255 as a half is 0.196045 (nearest) or 0.195923 (toward zero): 50 either way.
+    CHECK(int{gl16.color[i * 4]} == 50);
+    CHECK(int{wide.color[i * 4]} == 50);
+    CHECK(int{llvm16.color[i * 4]} == 50);
+    CHECK(int{gl8.color[i * 4]} == 150);
+    CHECK(int{exact.color[i * 4]} == 150);
+    CHECK(int{gl16.color[i * 4 + 3]} == 255);
+    CHECK(int{gl16.writes[i]} == 3);
+  }
+  // The GL worker refuses a half-float target on the window-system framebuffer.
+  half.window_framebuffer = true;
+  CHECK_THROWS_AS(session.render(l, half), std::runtime_error);
+}
+
 TEST_CASE("GL sessions switch drivers within one process: llvmpipe, softpipe, llvmpipe") {
   const raster::DrawList list = gl::random_scene(kSuiteSeed, 7);
   gl::GlImage first, second, third;
@@ -321,12 +364,14 @@ TEST_CASE("compare_images counts covered pixels, coverage and percentiles") {
   CHECK_THROWS_AS(gl::compare_images(a, other), std::invalid_argument);
 }
 
-void check_suite(gl::Driver driver, const char* profile, double min_identical) {
+void check_suite(gl::Driver driver, const char* profile, double min_identical,
+                 const gl::GlVariant& variant = {}) {
   gl::GlSession session(driver);
   gl::CrossCheckOptions options;
   options.seed = kSuiteSeed;
   options.count = kSuiteScenes;
-  const gl::CrossCheckReport r = gl::cross_check(session, raster::profile_by_name(profile), options);
+  options.variant = variant;
+  const gl::CrossCheckReport r = gl::cross_check(session, raster::parse_profile(profile), options);
   MESSAGE(std::string(profile) << " vs " << session.renderer() << ": identical "
                   << r.totals.identical << "/" << r.totals.pixels << " = "
                   << r.totals.identical_fraction() << ", max diff " << r.totals.max_diff
@@ -342,6 +387,15 @@ TEST_CASE("raster llvmpipe profile against OSMesa llvmpipe on random scenes") {
 
 TEST_CASE("raster softpipe profile against OSMesa softpipe on random scenes") {
   check_suite(gl::Driver::softpipe, "softpipe", kMinIdenticalSoftpipe);
+}
+
+// llvmpipe into an RGBA16F renderbuffer stores each blend result rounded toward zero
+// (raster's to_half=toward_zero; nearest_even leaves ~14% of the pixels one step off).
+TEST_CASE("raster half-float target against OSMesa llvmpipe into RGBA16F on random scenes") {
+  gl::GlVariant half;
+  half.half_float_target = true;
+  check_suite(gl::Driver::llvmpipe, "llvmpipe:blend=half_float,to_half=toward_zero",
+              kMinIdenticalLlvmpipe, half);
 }
 
 }  // namespace

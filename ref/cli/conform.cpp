@@ -226,13 +226,14 @@ const lfm::cli::Command run_cmd{
           RunArgs& a = run_args;
           app.add_option("KIT", a.kit, "kit folder (lfm conform export)")->required();
           app.add_option("--driver", a.driver, "reference, llvmpipe, softpipe, egl or webgl")->required();
-          app.add_option("--profile", a.profile, "the reference driver's profile: exact, llvmpipe, softpipe")
+          app.add_option("--profile", a.profile,
+                         "the reference driver's profile: exact, llvmpipe, softpipe or wide")
               ->capture_default_str();
           app.add_option("--fault", a.fault, "render a seeded fault (lfm render --fault's names)")->capture_default_str();
           app.add_option("--variant", a.variant,
                          "render a departure from the spec: float-matrices, double-matrix, "
                          "float-view-coords, depth-pass-no-color, and (GL drivers) "
-                         "window-framebuffer, rgb-scale-on-unit0; webgl: rgb-scale-on-unit0, "
+                         "window-framebuffer, rgb-scale-on-unit0, half-float-target; webgl: rgb-scale-on-unit0, "
                          "drop-subtract, mirror-view-map, one-view-resolution")
               ->capture_default_str();
           app.add_option("--actual", a.actual, "folder to write into (default KIT/actual)");
@@ -297,6 +298,7 @@ const lfm::cli::Command run_cmd{
             lfm::gl::GlVariant v;
             v.window_framebuffer = o.variant == lfm::KitVariant::window_framebuffer;
             v.rgb_scale_on_unit0 = o.variant == lfm::KitVariant::rgb_scale_on_unit0;
+            v.half_float_target = o.variant == lfm::KitVariant::half_float_target;
             info["renderer"] = session.renderer();
             info["gl_version"] = session.version();
             info["platform"] = session.platform();

@@ -100,10 +100,10 @@ void print_failures(const std::vector<lfm::gl::SceneFailure>& failures) {
 void print_summary(const Opts& o, const lfm::gl::CrossCheckContext& ctx, const lfm::gl::GlSession& s,
                    const lfm::gl::CrossCheckReport& r, bool pass) {
   const auto& t = r.totals;
-  std::printf("glcheck: %lld scenes (seed %llu), raster profile %s (%s) vs %s [%s, %s]\n",
+  std::printf("glcheck: %lld scenes (seed %llu), raster profile %s (%s) vs %s [%s, %s, %s]\n",
               static_cast<long long>(t.scenes), static_cast<unsigned long long>(o.seed),
               ctx.profile.c_str(), ctx.executor.c_str(), ctx.driver.c_str(), s.renderer().c_str(),
-              s.platform().c_str());
+              s.platform().c_str(), ctx.target.c_str());
   print_totals(t);
   print_failures(r.failures);
   std::printf("  %s: identical fraction %s %.6f\n", pass ? "PASS" : "FAIL", pass ? ">=" : "<",
@@ -153,9 +153,13 @@ int run_check(const Opts& o) {
   if (!o.profile.empty())
     lfm::cli::option_value("--profile", [&] { return lfm::raster::parse_profile(o.profile); });
   lfm::gl::GlSession session(lfm::gl::driver_by_name(o.driver));
-  const lfm::gl::CrossCheckContext ctx{
+  lfm::gl::CrossCheckContext ctx{
       o.driver, o.profile.empty() ? lfm::gl::default_profile_for(session) : o.profile, o.executor};
   const lfm::raster::Profile profile = lfm::raster::parse_profile(ctx.profile);
+  // The GL colour buffer follows the profile: a half_float profile is an RGBA16F target.
+  lfm::gl::GlVariant variant;
+  variant.half_float_target = profile.blend == lfm::raster::BlendArithmetic::half_float;
+  if (variant.half_float_target) ctx.target = "rgba16f";
   lfm::raster::ExecuteOptions execute;
   execute.executor = o.executor == "plain" ? lfm::raster::Executor::plain : lfm::raster::Executor::fused;
   execute.threads = o.threads;
@@ -166,6 +170,7 @@ int run_check(const Opts& o) {
   if (draws) {
     lfm::gl::DrawFileCheckOptions options;
     options.execute = execute;
+    options.variant = variant;
     options.diff_dir = o.diff_dir;
     options.save_gl = o.save_gl;
     options.progress = progress;
@@ -182,6 +187,7 @@ int run_check(const Opts& o) {
   options.first = o.first;
   options.count = count;
   options.execute = execute;
+  options.variant = variant;
   options.diff_dir = o.diff_dir;
   options.progress = progress;
   const lfm::gl::CrossCheckReport report = lfm::gl::cross_check(session, profile, options);
@@ -207,9 +213,10 @@ const lfm::cli::Command reg{
       app.add_option("--driver", o->driver, "GL driver")
           ->check(CLI::IsMember({"llvmpipe", "softpipe", "egl"}))->capture_default_str();
       app.add_option("--profile", o->profile,
-                     "raster profile: exact, llvmpipe or softpipe, optionally NAME:field=value,... "
+                     "raster profile: exact, llvmpipe, softpipe or wide, optionally NAME:field=value,... "
                      "(see lfm profiles); default: the driver's own (llvmpipe for llvmpipe, "
-                     "softpipe for softpipe, for egl the one its GL_RENDERER names, else exact)");
+                     "softpipe for softpipe, for egl the one its GL_RENDERER names, else exact); "
+                     "a profile with blend=half_float renders GL into an RGBA16F target");
       app.add_option("--executor", o->executor, "raster executor")
           ->check(CLI::IsMember({"plain", "fused"}))->capture_default_str();
       app.add_option("--threads", o->threads, "raster threads (0: all cores)")

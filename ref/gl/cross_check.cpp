@@ -33,7 +33,7 @@ CrossCheckReport cross_check(GlSession& session, const raster::Profile& profile,
     const int index = options.first + k;
     const RandomScene scene = make_random_scene(options.seed, index);
     const raster::Framebuffer ours = raster::execute(scene.list, profile, options.execute);
-    const GlImage theirs = session.render(scene.list);
+    const GlImage theirs = session.render(scene.list, options.variant);
     const ImageComparison c = compare_images(view(ours), view(theirs));
     report.totals.add(c);
     if (c.differing() > 0 || c.writes_mismatch > 0) {

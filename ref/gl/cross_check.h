@@ -21,6 +21,7 @@ struct CrossCheckOptions {
   int first = 0;   // first scene index
   int count = 40;  // scenes first .. first + count - 1
   raster::ExecuteOptions execute;
+  GlVariant variant;  // how the GL side is set up (half_float_target for a half_float profile)
   std::string diff_dir;  // when set: diff_dir/scene_NNNN/{ours,gl,diff}.png per failing scene
   std::function<void(int done, int total)> progress;  // optional
 };

@@ -26,6 +26,7 @@ void add_context(json& j, const CrossCheckContext& c, const GlSession& s) {
   j["platform"] = s.platform();
   j["profile"] = c.profile;
   j["executor"] = c.executor;
+  j["target"] = c.target;
 }
 
 json file_json(const DrawFileCheck& fc) {

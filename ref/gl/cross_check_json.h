@@ -18,6 +18,7 @@ namespace lfm::gl {
 // What was compared: the --driver name, the raster profile as given and the executor.
 struct CrossCheckContext {
   std::string driver, profile, executor;
+  std::string target = "rgba8";  // the GL colour buffer: rgba8, or rgba16f for a half_float profile
 };
 
 // The comparison figures shared by every report: scenes, pixels, identical(_fraction),

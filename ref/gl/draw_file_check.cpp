@@ -56,7 +56,7 @@ std::vector<DrawFileCheck> check_draw_files(GlSession& session, const raster::Pr
     const raster::DrawList list = raster::read_draw_list(fc.file);
     fc.description = describe_draw_list(list);
     const raster::Framebuffer ours = raster::execute(list, profile, o.execute);
-    const GlImage theirs = session.render(list);
+    const GlImage theirs = session.render(list, o.variant);
     const ImageComparison c = compare_images(view(ours), view(theirs));
     fc.comparison = c;
     fc.totals.add(c);

@@ -19,6 +19,7 @@ namespace lfm::gl {
 
 struct DrawFileCheckOptions {
   raster::ExecuteOptions execute;
+  GlVariant variant;     // how the GL side is set up (half_float_target for a half_float profile)
   std::string diff_dir;  // when set: diff_dir/<file stem>/{ours,gl,diff}.png per differing file
   std::string save_gl;   // when set: save_gl/<file stem>.gl.png for every file (RGB8, top row first)
   std::function<void(int done, int total)> progress;  // optional, after each file

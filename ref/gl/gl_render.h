@@ -51,7 +51,13 @@ struct GlVariant {
   // GL_RGB_SCALE on unit 0 (the surface texture, REPLACE) instead of unit 1 (the MODULATE):
   // clamp(scale * surface) * view instead of clamp(scale * surface * view).
   bool rgb_scale_on_unit0 = false;
-  std::uint32_t flags() const { return (window_framebuffer ? 1u : 0u) | (rgb_scale_on_unit0 ? 2u : 0u); }
+  // An RGBA16F colour renderbuffer instead of RGBA8 (framebuffer object only): blending
+  // unclamped in float, each result stored as half (raster's BlendArithmetic::half_float),
+  // read back as GL_UNSIGNED_BYTE.
+  bool half_float_target = false;
+  std::uint32_t flags() const {
+    return (window_framebuffer ? 1u : 0u) | (rgb_scale_on_unit0 ? 2u : 0u) | (half_float_target ? 4u : 0u);
+  }
 };
 
 class GlSession {

@@ -17,7 +17,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr std::array<std::pair<KitVariant, const char*>, 7> kVariantNames = {{
+constexpr std::array<std::pair<KitVariant, const char*>, 8> kVariantNames = {{
     {KitVariant::none, "none"},
     {KitVariant::float_matrices, "float-matrices"},
     {KitVariant::double_matrix, "double-matrix"},
@@ -25,6 +25,7 @@ constexpr std::array<std::pair<KitVariant, const char*>, 7> kVariantNames = {{
     {KitVariant::depth_pass_no_color, "depth-pass-no-color"},
     {KitVariant::window_framebuffer, "window-framebuffer"},
     {KitVariant::rgb_scale_on_unit0, "rgb-scale-on-unit0"},
+    {KitVariant::half_float_target, "half-float-target"},
 }};
 
 // GL's fixed-function transform in float: glLoadMatrixf of the two matrices, the vertex as
@@ -114,12 +115,14 @@ KitVariant parse_variant(std::string_view s) {
 const std::vector<KitVariant>& all_variants() {
   static const std::vector<KitVariant> v = {KitVariant::float_matrices,      KitVariant::double_matrix,
                                             KitVariant::float_view_coords,   KitVariant::depth_pass_no_color,
-                                            KitVariant::window_framebuffer, KitVariant::rgb_scale_on_unit0};
+                                            KitVariant::window_framebuffer, KitVariant::rgb_scale_on_unit0,
+                                            KitVariant::half_float_target};
   return v;
 }
 
 bool variant_needs_gl(KitVariant v) {
-  return v == KitVariant::window_framebuffer || v == KitVariant::rgb_scale_on_unit0;
+  return v == KitVariant::window_framebuffer || v == KitVariant::rgb_scale_on_unit0 ||
+         v == KitVariant::half_float_target;
 }
 
 raster::DrawList kit_draw_list(const Bundle& b, const CameraView& cam, RenderFault fault, KitVariant variant) {

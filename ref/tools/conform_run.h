@@ -29,11 +29,12 @@ enum class KitVariant : std::uint8_t {
   depth_pass_no_color,  // the depth pre-pass leaves colour alone (as with glColorMask off)
   window_framebuffer,   // GL only: drawn into the window-system framebuffer, not an FBO
   rgb_scale_on_unit0,   // GL only: GL_RGB_SCALE on texture unit 0 instead of unit 1
+  half_float_target,    // GL only: an RGBA16F colour renderbuffer instead of RGBA8
 };
 std::string_view to_string(KitVariant v);  // "none", "float-matrices", ...
 KitVariant parse_variant(std::string_view s);  // throws std::invalid_argument listing the names
 const std::vector<KitVariant>& all_variants();  // every variant but none
-bool variant_needs_gl(KitVariant v);            // window_framebuffer, rgb_scale_on_unit0
+bool variant_needs_gl(KitVariant v);  // window_framebuffer, rgb_scale_on_unit0, half_float_target
 
 // The draw list an implementation under test renders for a test: render.h build_draw_list
 // (with `fault`), changed by a draw-list variant (GL variants leave it as it is).

@@ -281,6 +281,16 @@ EXT_blend_subtract, or the same arithmetic in shaders):
    softpipe, by 1; `lfm conform run KIT --driver llvmpipe --variant window-framebuffer
    --cases bunny`, then `lfm conform check KIT --profile llvmpipe --cases bunny`: 192-416
    pixels on each bunny camera). Within the exact tolerance, but no longer bit-exact.
+   *Why RGBA8, not a half-float buffer:* an RGBA16F colour buffer skips the 8-bit rounding
+   after every pass and is more accurate (with float filtering, the `wide` profile, it wins
+   back all 0.37 dB of the bunny's interior that rasterization costs at K = 3; llvmpipe into
+   RGBA16F, which filters in 8 bits and stores toward zero, 0.13: "Accuracy against ground
+   truth"), but the expected images are RGBA8's: measured (`lfm conform run KIT
+   --driver llvmpipe --variant half-float-target`, then `lfm conform check KIT`), 19 of the
+   20 tests pass the exact rule, max 3-6 per channel, and `single-triangle/view_0000` fails it
+   by the mean (1.07 > 1.0: on 135 pixels the expected image's own per-pass rounding, which a
+   half-float buffer does not share, does not average out); softpipe into RGBA16F passes the
+   bunny's `front` and the single triangle's three tests.
 2. **Textures.** Every atlas as GL_RGB8 from the PNG's RGB bytes, rows uploaded in file order
    (so texel row y is at t = (y + 0.5)/height: do not flip), `GL_UNPACK_ALIGNMENT` 1 (atlas
    widths are odd multiples of 3 bytes), `GL_LINEAR` for minification and magnification, no
@@ -413,6 +423,7 @@ then `lfm conform check KIT`; exit status 2 in every row, the failing tests name
 | `slot-rect-off-by-one` | slot 0's surface block read one texel to the right | 20 (the cube's by the mean: max 8-11, mean 1.06-1.85) | 21 / 3,445 |
 | `depth-pass-no-color` | the depth pre-pass leaves the colour alone | 3: `cube-grey` | 0 / 0 (black background) |
 | `rgb-scale-on-unit0` (`--driver llvmpipe`) | RGB_SCALE on the surface unit | the 5 bunny tests | 66 / 2,221 |
+| `half-float-target` (`--driver llvmpipe`) | an RGBA16F colour buffer instead of RGBA8 | 1: `single-triangle/view_0000`, by the mean (1.07); with `--profile llvmpipe` all 20 (not the driver's RGBA8 bytes) | 6 / 0 |
 | `one-view-resolution` (`--driver webgl`) | every owner's view map read at `view_maps.resolution` | 7: the cube's, the grey cube's and the occluder's but the cubes' `view_0012` | 0 / 0 (one N) |
 
 A WebGL or GPU implementation is checked the same way: write `KIT/actual/CASE/CAMERA.png`

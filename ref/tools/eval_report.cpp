@@ -1,6 +1,8 @@
 // lfm eval's outputs: the JSON report, the budget and the charts (eval.h).
 #include "ref/tools/eval.h"
 
+#include "raster/profile.h"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -94,8 +96,8 @@ std::vector<BudgetRow> eval_budget(const EvalReport& r, const EvalRun& run, cons
       {"factorization", run.method + " K = " + std::to_string(run.rank) + ", ideal float",
        run.float_like, {}},
       {"8-bit atlases", "the atlases' bytes, float evaluation", run.atlas8_like, {}},
-      {"rasterization", profile + " profile: 8-bit framebuffer, " + std::to_string(run.term_passes) +
-                            " term passes", run.like, {}}};
+      {"rasterization", profile + " profile: " + framebuffer_name(raster::parse_profile(profile)) +
+                            ", " + std::to_string(run.term_passes) + " term passes", run.like, {}}};
   for (std::size_t i = 1; i < rows.size(); ++i)
     for (int k = 0; k < kRegionCount; ++k) rows[i].cost_db[k] = rows[i - 1].psnr.db[k] - rows[i].psnr.db[k];
   return rows;

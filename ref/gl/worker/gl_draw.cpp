@@ -44,8 +44,12 @@ void PreparedList::check(const char* where) {
 }
 
 PreparedList::PreparedList(const GlFunctions& gl, const raster::DrawList& list, bool window,
-                           bool rgb_scale_on_unit0)
-    : gl_(gl), list_(list), window_(window), rgb_scale_on_unit0_(rgb_scale_on_unit0) {
+                           bool rgb_scale_on_unit0, bool half_float_target)
+    : gl_(gl),
+      list_(list),
+      window_(window),
+      rgb_scale_on_unit0_(rgb_scale_on_unit0),
+      half_float_target_(half_float_target) {
   while (gl_.GetError() != GL_NO_ERROR) {
   }
   GLint max_texture = 0, max_renderbuffer = 0, max_viewport[2] = {0, 0};
@@ -132,7 +136,8 @@ PreparedList::PreparedList(const GlFunctions& gl, const raster::DrawList& list, 
   gl_.GenRenderbuffers(1, &color_rb_);
   gl_.GenRenderbuffers(1, &depth_stencil_rb_);
   gl_.BindRenderbuffer(GL_RENDERBUFFER, color_rb_);
-  gl_.RenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, list.width, list.height);
+  gl_.RenderbufferStorage(GL_RENDERBUFFER, half_float_target_ ? GL_RGBA16F : GL_RGBA8, list.width,
+                          list.height);
   gl_.BindRenderbuffer(GL_RENDERBUFFER, depth_stencil_rb_);
   gl_.RenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH24_STENCIL8, list.width, list.height);
   gl_.BindRenderbuffer(GL_RENDERBUFFER, 0);

@@ -24,8 +24,9 @@ class PreparedList {
   // window: draw into the current window-system framebuffer (framebuffer 0, which must be the
   // list's size) instead of a framebuffer object; rgb_scale_on_unit0: GL_RGB_SCALE set on unit
   // 0 instead of unit 1 (both gl_render.h GlVariant, for measuring the spec's rules).
+  // half_float_target: an RGBA16F colour renderbuffer instead of RGBA8.
   PreparedList(const GlFunctions& gl, const raster::DrawList& list, bool window = false,
-               bool rgb_scale_on_unit0 = false);
+               bool rgb_scale_on_unit0 = false, bool half_float_target = false);
   ~PreparedList();
   PreparedList(const PreparedList&) = delete;
   PreparedList& operator=(const PreparedList&) = delete;
@@ -43,7 +44,7 @@ class PreparedList {
   std::vector<GLuint> textures_;
   std::vector<GLuint> buffers_;  // one per pass: positions, texcoord0, texcoord1 (unrolled)
   GLuint fbo_ = 0, color_rb_ = 0, depth_stencil_rb_ = 0;
-  bool window_ = false, rgb_scale_on_unit0_ = false;
+  bool window_ = false, rgb_scale_on_unit0_ = false, half_float_target_ = false;
 };
 
 }  // namespace lfm::gl

@@ -20,7 +20,7 @@ namespace {
 using lfm::gl::wire::MessageType;
 constexpr int kChannel = STDIN_FILENO;
 // render_variant flags (gl_render.h GlVariant::flags).
-constexpr std::uint32_t kWindowFramebuffer = 1, kRgbScaleOnUnit0 = 2;
+constexpr std::uint32_t kWindowFramebuffer = 1, kRgbScaleOnUnit0 = 2, kHalfFloatTarget = 4;
 
 void send_error(const std::string& message) {
   lfm::gl::wire::Writer w;
@@ -66,8 +66,10 @@ int main(int argc, char** argv) {
           const std::uint32_t flags = type == MessageType::render ? 0 : r.get<std::uint32_t>();
           const lfm::raster::DrawList list = wire::get_draw_list(r);
           const bool window = (flags & kWindowFramebuffer) != 0;
+          const bool half = (flags & kHalfFloatTarget) != 0;
+          if (window && half) throw std::runtime_error("a half-float target needs a framebuffer object");
           if (window) context->use_window(list.width, list.height);
-          PreparedList prepared(gl, list, window, (flags & kRgbScaleOnUnit0) != 0);
+          PreparedList prepared(gl, list, window, (flags & kRgbScaleOnUnit0) != 0, half);
           prepared.draw_frame();
           const ReadBack image = prepared.read_back();
           w.put<std::int32_t>(image.width);
