@@ -365,26 +365,23 @@ TEST_CASE("conform kit end to end: Mesa drivers pass at max difference 0 under t
     const lfm::KitCheckReport u0 = lfm::check_kit(kit, co);
     print_report((std::string(driver) + " rgb-scale-on-unit0, check --profile exact").c_str(), u0);
     CHECK(names(not_passed(u0)) == names(front));
-    lfm::gl::GlVariant window;
+    // GL state departures that stay within the exact rule but are not the driver's bytes: the
+    // window-system framebuffer (a few units at most), and an RGBA16F colour buffer (not the
+    // spec's RGBA8: no per-pass rounding; README "Mistakes the kit catches").
+    auto within_exact_not_driver = [&](const lfm::gl::GlVariant& v, const char* name) {
+      lfm::run_kit(kit, bo, gl_renderer(v));
+      co.profile = driver;
+      const lfm::KitCheckReport r = lfm::check_kit(kit, co);
+      print_report((std::string(driver) + " " + name + ", check --profile " + driver).c_str(), r);
+      CHECK(names(not_passed(r)) == names(front));
+      co.profile = "exact";
+      require_all_pass(lfm::check_kit(kit, co), false);
+    };
+    lfm::gl::GlVariant window, half;
     window.window_framebuffer = true;
-    lfm::run_kit(kit, bo, gl_renderer(window));
-    co.profile = driver;
-    const lfm::KitCheckReport w = lfm::check_kit(kit, co);
-    print_report((std::string(driver) + " window-framebuffer, check --profile " + driver).c_str(), w);
-    CHECK(names(not_passed(w)) == names(front));
-    co.profile = "exact";
-    require_all_pass(lfm::check_kit(kit, co), false);  // a few units at most: within tolerance
-    // An RGBA16F colour buffer (not the spec's RGBA8): no per-pass rounding, so not the
-    // driver's bytes, but within the exact rule on the bunny (README "Mistakes the kit catches").
-    lfm::gl::GlVariant half;
     half.half_float_target = true;
-    lfm::run_kit(kit, bo, gl_renderer(half));
-    co.profile = driver;
-    const lfm::KitCheckReport h = lfm::check_kit(kit, co);
-    print_report((std::string(driver) + " half-float-target, check --profile " + driver).c_str(), h);
-    CHECK(names(not_passed(h)) == names(front));
-    co.profile = "exact";
-    require_all_pass(lfm::check_kit(kit, co), false);
+    within_exact_not_driver(window, "window-framebuffer");
+    within_exact_not_driver(half, "half-float-target");
     std::printf("%s: %.1f s\n", driver, std::chrono::duration<double>(clock::now() - t0).count());
   }
 #endif
