@@ -288,6 +288,13 @@ TEST_CASE("conform kit end to end: Mesa drivers pass at max difference 0 under t
   lfm::KitRunOptions ro;
   lfm::run_kit(kit, ro, lfm::reference_renderer(lfm::raster::profile_exact(), 2));
   require_all_pass(check(kit, "exact"), true);
+  // The RGBA8 model's frames are within the wide rule too (the rule bounds rounding, whichever
+  // side does it), and the wide profile's own frames are its expected images.
+  require_all_pass(check(kit, "wide"), false);
+  lfm::run_kit(kit, ro, lfm::reference_renderer(lfm::raster::profile_wide(), 2));
+  require_all_pass(check(kit, "wide"), true);
+  require_all_pass(check(kit, "exact"), false);
+  lfm::run_kit(kit, ro, lfm::reference_renderer(lfm::raster::profile_exact(), 2));
 
   // Seeded faults: every faulted image that differs from the correct one fails, named.
   for (lfm::RenderFault f : lfm::all_faults()) {
@@ -382,6 +389,15 @@ TEST_CASE("conform kit end to end: Mesa drivers pass at max difference 0 under t
     half.half_float_target = true;
     within_exact_not_driver(window, "window-framebuffer");
     within_exact_not_driver(half, "half-float-target");
+    // The wide rule is for such an implementation: llvmpipe into RGBA16F passes it on every test
+    // (the exact rule fails one by the mean, README "Drawing a frame").
+    if (std::string(driver) == "llvmpipe") {
+      lfm::run_kit(kit, ro, gl_renderer(half));
+      const lfm::KitCheckReport wide = check(kit, "wide");
+      print_report("llvmpipe half-float-target, check --profile wide", wide);
+      require_all_pass(wide, false);
+      CHECK(wide.results.size() == kit.tests.size());
+    }
     std::printf("%s: %.1f s\n", driver, std::chrono::duration<double>(clock::now() - t0).count());
   }
 #endif

@@ -92,7 +92,7 @@ ExportArgs export_args;
 const lfm::cli::Command export_cmd{
     "conform", "export",
     "write the conformance kit: every golden case's bundle, cameras, expected images (exact, "
-    "llvmpipe, softpipe) and tolerances (exit 0 done, 4 error, 5 usage)",
+    "llvmpipe, softpipe, wide) and tolerances (exit 0 done, 4 error, 5 usage)",
     parsed_command(
         "export",
         "Write the conformance kit KIT for an outside renderer: every case of --cases-dir "
@@ -151,14 +151,15 @@ const lfm::cli::Command check_cmd{
     parsed_command(
         "check",
         "Check the images an implementation wrote into KIT/actual/CASE/CAMERA.<ext> against the "
-        "kit's expected images under --profile (exact: lfm verify --tolerance auto; llvmpipe, "
+        "kit's expected images under --profile (exact, wide: lfm verify --tolerance auto; llvmpipe, "
         "softpipe: identical). Exit status: 0 every test passed, 1 warnings only, 2 a test "
         "failed, 3 tests missing (none failed), 4 error, 5 usage error.",
         [](CLI::App& app) {
           CheckArgs& a = check_args;
           app.add_option("KIT", a.kit, "kit folder (lfm conform export)")->required();
           app.add_option("--profile", a.profile, "expected images and rule: exact (any correct "
-                                                 "implementation), llvmpipe or softpipe (that Mesa driver)")
+                                                 "implementation), llvmpipe or softpipe (that Mesa driver), "
+                                                 "wide (an implementation with a half-float colour buffer)")
               ->capture_default_str();
           app.add_option("--actual", a.actual, "folder of the images to check (default KIT/actual)");
           app.add_option("--out", a.out, "reports folder, replaced whole (default KIT/results)");
@@ -177,7 +178,7 @@ const lfm::cli::Command check_cmd{
                              " (OpenGL ES 3.0 and Vulkan require 4), got " + std::to_string(a.subpixel_bits));
           const auto& profiles = lfm::kit_profiles();
           if (std::find(profiles.begin(), profiles.end(), a.profile) == profiles.end())
-            throw UsageError("--profile must be exact, llvmpipe or softpipe, got '" + a.profile + "'");
+            throw UsageError("--profile must be exact, llvmpipe, softpipe or wide, got '" + a.profile + "'");
           const lfm::Kit kit = kit_or_usage(a.kit);
           lfm::KitCheckOptions o;
           o.profile = a.profile;

@@ -30,7 +30,7 @@ namespace {
 
 VerifyOptions options_for(const std::string& profile, const ToleranceMap& map) {
   VerifyOptions o;
-  if (profile == "exact") {
+  if (kit_rule_is_auto(profile)) {
     o.auto_tolerance = true;
     o.position_deviation = kDefaultAmbiguousDeviation;
   } else {
@@ -65,7 +65,7 @@ int max_diff_away_from_edges(const ImageU8& e, const ImageU8& a, const Tolerance
 KitCheckReport check_kit(const Kit& kit, const KitCheckOptions& o) {
   const auto& profiles = kit_profiles();
   if (std::find(profiles.begin(), profiles.end(), o.profile) == profiles.end())
-    throw std::invalid_argument("--profile must be exact, llvmpipe or softpipe, got '" + o.profile + "'");
+    throw std::invalid_argument("--profile must be exact, llvmpipe, softpipe or wide, got '" + o.profile + "'");
   KitCheckReport rep;
   rep.profile = o.profile;
   rep.kit = kit.dir;
@@ -82,15 +82,17 @@ KitCheckReport check_kit(const Kit& kit, const KitCheckOptions& o) {
     rep.subpixel_source = (rep.actual / kKitImplementationFile).string();
   }
   rep.subpixel_bits = std::min(rep.subpixel_bits, kDefaultSubpixelBits);
-  // Only the exact rule models another rasterizer; the Mesa profiles are compared identically.
-  const int bits = o.profile == "exact" ? rep.subpixel_bits : kDefaultSubpixelBits;
+  // Only the auto rule (exact, wide) models another rasterizer; the Mesa profiles are compared
+  // identically.
+  const bool automatic = kit_rule_is_auto(o.profile);
+  const int bits = automatic ? rep.subpixel_bits : kDefaultSubpixelBits;
   // Geometry and plan only, unless the frame is rendered at a coarser precision (atlases too).
   std::map<std::string, std::shared_ptr<const Bundle>> bundles;
   for (const KitTest* t : select_tests(kit, o.cases)) {
     KitTestResult r;
     r.test = t;
-    r.mode = o.profile == "exact" ? "auto" : "exact";
-    r.threshold = o.profile == "exact" ? auto_threshold(t->term_passes) : 0;
+    r.mode = automatic ? "auto" : "exact";
+    r.threshold = automatic ? auto_threshold(t->term_passes) : 0;
     const auto exp_it = t->expected.find(o.profile);
     if (exp_it == t->expected.end())
       throw std::runtime_error(t->name + ": the kit has no expected image for profile " + o.profile);
@@ -166,7 +168,7 @@ std::string kit_summary(const KitCheckReport& rep) {
   std::snprintf(line, sizeof line, "lfm conform check %s --profile %s (actual images: %s)\n",
                 rep.kit.string().c_str(), rep.profile.c_str(), rep.actual.string().c_str());
   s += line;
-  if (rep.profile == "exact") {
+  if (kit_rule_is_auto(rep.profile)) {
     std::snprintf(line, sizeof line, "  subpixel precision %d bits (%s)\n", rep.subpixel_bits, rep.subpixel_source.c_str());
     s += line;
   }

@@ -21,9 +21,11 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 const std::vector<std::string>& kit_profiles() {
-  static const std::vector<std::string> p = {"exact", "llvmpipe", "softpipe"};
+  static const std::vector<std::string> p = {"exact", "llvmpipe", "softpipe", "wide"};
   return p;
 }
+
+bool kit_rule_is_auto(std::string_view profile) { return profile == "exact" || profile == "wide"; }
 
 namespace {
 
@@ -48,6 +50,11 @@ const char* kAutoWhy =
     "visible edge (another rasterizer may cover it the other way) may match a neighbour within "
     "1 pixel in both images; a pixel outside the pass plan's coverage that either image paints "
     "fails whatever its value";
+const char* kWideWhy =
+    "the same rule against the frame as a half-float (RGBA16F) colour buffer with float texel "
+    "filtering computes it (profile wide): for an implementation that renders into a float "
+    "target, whose products are not rounded to 8 bits after every pass as the spec's RGBA8 "
+    "buffer rounds them";
 const char* kSubpixelWhy =
     "an implementation that snaps vertices to fewer than 8 subpixel bits (OpenGL ES 3.0 and "
     "Vulkan allow 4: GL_SUBPIXEL_BITS, subPixelPrecisionBits; SwiftShader under Chromium has 4) "
@@ -112,7 +119,7 @@ std::optional<int> declared_subpixel_bits(const fs::path& actual_dir) {
 }
 
 json kit_tolerance_json(std::string_view profile, int term_passes) {
-  if (profile == "exact")
+  if (kit_rule_is_auto(profile))
     return {{"mode", "auto"},
             {"subpixel_bits", {{"default", kDefaultSubpixelBits},
                                {"min", kMinSubpixelBits},
@@ -127,7 +134,7 @@ json kit_tolerance_json(std::string_view profile, int term_passes) {
             {"position_deviation", kDefaultAmbiguousDeviation},
             {"deviation_where", "ambiguous"},
             {"ambiguity_px", kCoverageAmbiguityPx},
-            {"why", kAutoWhy}};
+            {"why", profile == "wide" ? std::string(kAutoWhy) + "; " + kWideWhy : std::string(kAutoWhy)}};
   return {{"mode", "exact"}, {"threshold", 0}, {"position_deviation", 0}, {"why", kExactWhy}};
 }
 

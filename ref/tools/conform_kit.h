@@ -57,8 +57,13 @@ inline constexpr const char* kKitImplementationFile = "implementation.json";
 // object or `subpixel_bits` is not an integer of at least kMinSubpixelBits.
 std::optional<int> declared_subpixel_bits(const std::filesystem::path& actual_dir);
 
-// The profiles expected images exist for, in this order; the first is the default.
+// The profiles expected images exist for, in this order; the first is the default:
+// exact (RGBA8, the spec), llvmpipe, softpipe (those Mesa drivers), wide (a half-float colour
+// buffer with float filtering: raster/profile.h profile_wide).
 const std::vector<std::string>& kit_profiles();
+// Whether a kit profile's rule is the tolerance any correct implementation must meet (exact,
+// wide) rather than identical bytes (the Mesa drivers' profiles).
+bool kit_rule_is_auto(std::string_view profile);
 
 // The kit's README (layout and use) and the renderer's spec (tools/conform_spec.cpp, the same
 // text as the project README's section "Writing your own renderer").
@@ -96,7 +101,7 @@ std::vector<const KitTest*> select_tests(const Kit& kit, std::string_view filter
 std::filesystem::path find_actual_image(const std::filesystem::path& actual_dir, const KitTest& t);
 
 // The comparison rule of a test under `profile` as the manifest states it: mode ("auto" for
-// exact, "exact" for the Mesa profiles), thresholds, position deviation, and why.
+// exact and wide, "exact" for the Mesa profiles), thresholds, position deviation, and why.
 nlohmann::json kit_tolerance_json(std::string_view profile, int term_passes);
 
 // A camera's full parameters as cameras.json holds them: the pinhole (name, width, height, fx,

@@ -22,7 +22,8 @@ one test per case and camera, listed in `manifest.json` as `CASE/CAMERA`. Writte
                                        axes, fields of view, viewport, near/far, GL matrices)
     expected/PROFILE/CASE/CAMERA.png   the expected images: exact (any correct implementation,
                                        compared with a tolerance), llvmpipe and softpipe (the
-                                       Mesa drivers, compared for identity)
+                                       Mesa drivers, compared for identity), wide (a half-float
+                                       colour buffer instead of RGBA8, with a tolerance)
     actual/CASE/CAMERA.png             YOUR images: render every test of manifest.json at the
                                        camera's size, top row first, any format OpenImageIO
                                        reads (CAMERA.png first, else the one CAMERA.*)
@@ -34,6 +35,7 @@ Check, from a build of lfm:
 
     lfm conform check KIT                      # --profile exact: lfm verify --tolerance auto
     lfm conform check KIT --profile llvmpipe   # identity with OSMesa llvmpipe's arithmetic
+    lfm conform check KIT --profile wide       # the tolerance, for a renderer into RGBA16F
 
 It prints a dEQP-style summary (per test: result, mode, threshold, max difference, pixels
 over threshold, pixels passed by position deviation; then passed / warnings / failed /
@@ -63,7 +65,7 @@ with Mesa 22.3.6 (OSMesa) and 2 shared cores; KIT is a folder written by
 
 ```
 build/lfm conform export --out KIT [--cases cube,bunny] [--cases-dir cases] [--threads N] [--json]
-build/lfm conform check KIT [--profile exact|llvmpipe|softpipe] [--subpixel-bits N] [--actual DIR] [--out DIR] [--cases C] [--no-reports] [--json]
+build/lfm conform check KIT [--profile exact|llvmpipe|softpipe|wide] [--subpixel-bits N] [--actual DIR] [--out DIR] [--cases C] [--no-reports] [--json]
 build/lfm conform run KIT --driver reference|llvmpipe|softpipe|egl|webgl [--profile P] [--fault F] [--variant V] [--actual DIR] [--cases C]
 ```
 
@@ -76,7 +78,7 @@ emulated scanner, svd, K = 3, view maps per vertex (`auto`), vertex-centred, 8-b
 | `manifest.json` | `format` `"lfm-conformance-kit"`, `version` 1, `pipeline`, `layout`, `profiles` (each rule with its reason) and `tests[]`: `name` (`CASE/CAMERA`), `case`, `camera`, `kind` (`render`: a held-out camera of the case, `rig`: a capture camera, `held_out`: the bisector camera of `golden/`), `width`, `height`, `term_passes`, `bundle`, `cameras`, `expected` {profile: image}, `tolerance` {profile: rule with its threshold} |
 | `cases/CASE/bundle/` | the bundle (format below); its `cameras` hold every camera of the kit, so `lfm render`, `lfm export-draws` and `lfm verify --bundle` take `--camera view_0000` too |
 | `cases/CASE/cameras.json` | `{"case": CASE, "cameras": [...]}`: every camera with full parameters (below) |
-| `expected/PROFILE/CASE/CAMERA.png` | our rasterizer (`raster/`) under PROFILE = `exact`, `llvmpipe`, `softpipe`: RGB8, top row first. `expected/exact/` is `golden/` byte for byte |
+| `expected/PROFILE/CASE/CAMERA.png` | our rasterizer (`raster/`) under PROFILE = `exact`, `llvmpipe`, `softpipe`, `wide`: RGB8, top row first. `expected/exact/` is `golden/` byte for byte |
 | `SHA256SUMS` | every other file, `sha256sum -c` format |
 | `actual/CASE/CAMERA.png` | **written by the implementation under test** (not by export): any format OpenImageIO reads (`CAMERA.png` first, else the one `CAMERA.*`), 8 or more bits, RGB or RGBA (alpha ignored), top row first, the camera's size |
 | `actual/implementation.json` | optional, **written by the implementation under test** (and by `conform run`, as its run report): a JSON object; `conform check` reads `subpixel_bits`, the implementation's declared subpixel precision (its `GL_SUBPIXEL_BITS`, an integer of at least 4), and builds the exact rule for it (below) |
@@ -84,8 +86,8 @@ emulated scanner, svd, K = 3, view maps per vertex (`auto`), vertex-centred, 8-b
 
 Two exports are identical byte for byte (no time stamps, sorted JSON keys, PNGs through the
 same encoder; measured: `diff -r` of an export with `--threads 2` and one with `--threads 1`
-finds nothing). All cases: 20 tests, 142 files, 23 MB (the bunny's 2452×2506 surface atlases
-are most of it), 78 s on 2 cores (`lfm conform export --out KIT --threads 2`, another test
+finds nothing). All cases: 20 tests, 162 files, 23 MB (the bunny's 2452×2506 surface atlases
+are most of it), 33-78 s on 2 cores (`lfm conform export --out KIT --threads 2`, another test
 suite running beside it). `--cases` exports some cases only. A WebGL viewer of the bundles will write
 its canvas readbacks into `actual/CASE/CAMERA.png` the same way.
 
@@ -97,6 +99,7 @@ from the test's bundle and camera), under the profile's rule:
 |---|---|---|---|
 | `exact` (default) | `golden/` | `lfm verify --tolerance auto`: per channel 1 + ceil(2·sqrt(term passes)) = 12 at the kit's 30 term passes, mean absolute difference ≤ 1.0, position deviation of 1 pixel only at *ambiguous* pixels (centre within 1/64 pixel of a visible edge), any painted pixel outside the plan's coverage fails | any correct implementation of this spec (a GPU, WebGL, another rasterizer) rounds its bilinear lookups, products and blends differently from ours, by about one unit per pass with no common sign, and may cover an edge pixel the other way |
 | `llvmpipe`, `softpipe` | our rasterizer under the profile that reproduces that Mesa driver bit for bit | identical (`--exact` with the map) | the profile *is* the driver's arithmetic: any difference is a change in Mesa, in the GL state or in the draw list |
+| `wide` | our rasterizer under the `wide` profile: a half-float (RGBA16F) colour buffer, float texel filtering | the same as `exact` | for an implementation that departs from the spec's RGBA8 buffer by rendering into a float target: its products are not rounded to 8 bits after every pass, so it is compared with a frame that does not round them either |
 
 **Declared precision.** The exact rule assumes 8 subpixel bits (D3D11, llvmpipe). OpenGL ES
 3.0 and Vulkan allow an implementation as few as 4 (`GL_SUBPIXEL_BITS`,
@@ -113,7 +116,15 @@ Nothing else changes: the thresholds, the mean bound and the rule away from edge
 8-bit ones, and the Mesa profiles are compared identically whatever is declared. A declaration
 below 4 is refused (exit 4 naming the file; `--subpixel-bits` below 4 is a usage error).
 
-The expected images of all three profiles are exported, so that checking needs no
+**The wide rule, measured** (`lfm conform run KIT --driver D [--variant half-float-target]`, then
+`lfm conform check KIT --profile P`): llvmpipe into RGBA16F passes `wide` on all 20 tests (max
+4, largest mean 0.63) where it fails `exact` on one (`single-triangle/view_0000`, mean 1.07);
+softpipe into RGBA16F passes both (largest mean 0.13 under `wide`: softpipe filters in float
+like `wide`); RGBA8 implementations pass `wide` too (llvmpipe max 5, largest mean 0.75; our
+`exact` frames max 5, 0.75; the WebGL viewer, every test), since the rule bounds rounding on
+either side. `tests/conform_test.cpp` checks the llvmpipe, exact and wide rows.
+
+The expected images of all four profiles are exported, so that checking needs no
 rasterizer and no atlas (at a declared precision below 8, check reads the atlases to render
 the frame at it), and an outsider can compare with any tool; `lfm verify
 KIT/expected/exact/CASE/CAMERA.png KIT/actual/CASE/CAMERA.png --bundle KIT/cases/CASE/bundle
