@@ -155,6 +155,28 @@ TEST_CASE("the WebGL2 viewer passes the kit: conform run --driver webgl then con
       CHECK(failed_tests(r).count("bunny/front") == 1);  // the bunny never hides one
     }
   }
+
+  // The page into an RGBA16F buffer (a departure, not a mistake): other bytes than its RGBA8
+  // frames, and within the wide rule on every test it renders (README "Writing your own
+  // renderer", the wide rule).
+  {
+    const fs::path actual = copy.dir / "actual-half-float-target";
+    lfm_cli("conform run " + kit + " --driver webgl --variant half-float-target --cases " + some + " --actual " +
+                actual.string(),
+            &rc);
+    REQUIRE(rc == 0);
+    int changed = 0;
+    for (const std::string name : {"bunny/front", "cube/corner", "occluder/held_out"})
+      changed += lfm::read_file(actual / (name + ".png")) != lfm::read_file(copy.dir / "actual" / (name + ".png"));
+    CHECK(changed == 3);
+    const json r = json::parse(lfm_cli("conform check " + kit + " --profile wide --json --no-reports --cases " +
+                                           some + " --actual " + actual.string(),
+                                       &rc));
+    std::printf("viewer half-float-target, check --profile wide: %s\n",
+                failed_tests(r).empty() ? "every test passes" : names(failed_tests(r)).c_str());
+    CHECK(rc == lfm::kConformExitPass);
+    CHECK(failed_tests(r).empty());
+  }
 }
 
 TEST_CASE("the viewer's controls: a quarter turn changes the view and a full turn with zooming in and out comes back") {

@@ -235,7 +235,7 @@ const lfm::cli::Command run_cmd{
                          "render a departure from the spec: float-matrices, double-matrix, "
                          "float-view-coords, depth-pass-no-color, and (GL drivers) "
                          "window-framebuffer, rgb-scale-on-unit0, half-float-target; webgl: rgb-scale-on-unit0, "
-                         "drop-subtract, mirror-view-map, one-view-resolution")
+                         "drop-subtract, mirror-view-map, one-view-resolution, half-float-target")
               ->capture_default_str();
           app.add_option("--actual", a.actual, "folder to write into (default KIT/actual)");
           app.add_option("--cases", a.cases, "comma-separated cases or CASE/CAMERA tests (default: all)");
@@ -256,7 +256,7 @@ const lfm::cli::Command run_cmd{
             const auto& vs = lfm::viewer_variants();
             if (a.variant != "none" && std::find(vs.begin(), vs.end(), a.variant) == vs.end())
               throw UsageError("--driver webgl: the viewer page has no variant '" + a.variant +
-                               "' (rgb-scale-on-unit0, drop-subtract, mirror-view-map, one-view-resolution)");
+                               "' (rgb-scale-on-unit0, drop-subtract, mirror-view-map, one-view-resolution, half-float-target)");
             if (o.fault != lfm::RenderFault::none)
               throw UsageError("--driver webgl: the page renders the bundle itself, --fault needs the draw list");
             if (a.profile != "exact") throw UsageError("--profile is the reference driver's; webgl is itself");

@@ -118,11 +118,14 @@ below 4 is refused (exit 4 naming the file; `--subpixel-bits` below 4 is a usage
 
 **The wide rule, measured** (`lfm conform run KIT --driver D [--variant half-float-target]`, then
 `lfm conform check KIT --profile P`): llvmpipe into RGBA16F passes `wide` on all 20 tests (max
-4, largest mean 0.63) where it fails `exact` on one (`single-triangle/view_0000`, mean 1.07);
+4, largest mean 0.62) where it fails `exact` on one (`single-triangle/view_0000`, mean 1.07);
 softpipe into RGBA16F passes both (largest mean 0.13 under `wide`: softpipe filters in float
 like `wide`); RGBA8 implementations pass `wide` too (llvmpipe max 5, largest mean 0.75; our
 `exact` frames max 5, 0.75; the WebGL viewer, every test), since the rule bounds rounding on
-either side. `tests/conform_test.cpp` checks the llvmpipe, exact and wide rows.
+either side. The WebGL viewer into RGBA16F (`--driver webgl --variant half-float-target`,
+SwiftShader) passes both, and is closest to `wide` of all: largest mean 0.25 over the 20 tests,
+0.06 on the bunny's `front`. `tests/conform_test.cpp` checks the llvmpipe, exact and wide rows,
+`tests/viewer_test.cpp` the viewer's.
 
 The expected images of all four profiles are exported, so that checking needs no
 rasterizer and no atlas (at a declared precision below 8, check reads the atlases to render

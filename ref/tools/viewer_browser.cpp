@@ -111,7 +111,7 @@ nlohmann::json webgl_info_json(const WebglInfo& w) {
 
 const std::vector<std::string>& viewer_variants() {
   static const std::vector<std::string> v = {"rgb-scale-on-unit0", "drop-subtract", "mirror-view-map",
-                                             "one-view-resolution"};
+                                             "one-view-resolution", "half-float-target"};
   return v;
 }
 

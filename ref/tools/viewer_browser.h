@@ -51,7 +51,9 @@ nlohmann::json webgl_info_json(const WebglInfo& info);
 // The deliberately broken variants the page implements (`?variant=`), for checking checkers:
 // rgb-scale-on-unit0 (RGB_SCALE on the surface texel, clamped there, before the product),
 // drop-subtract (the reverse-subtract passes left out), mirror-view-map (view-map x mirrored),
-// one-view-resolution (every owner read at view_maps.resolution: per-owner N ignored).
+// one-view-resolution (every owner read at view_maps.resolution: per-owner N ignored); and
+// half-float-target, a departure that is not a mistake (an RGBA16F colour buffer, read back
+// as floats rounded to 8 bits once: for conform check --profile wide).
 const std::vector<std::string>& viewer_variants();
 
 struct ViewerRenderOptions {

@@ -23,7 +23,8 @@ select, button { font: inherit; }
 <p class="help">W/S/A/D or drag: turn the model &middot; = / &minus; or the wheel: zoom &middot;
 choosing a camera resets the view. Rendered with WebGL2 as a fixed-function GPU would: a depth
 pre-pass, then every term pass of the plan (surface atlas &times; view atlas &times; RGB_SCALE,
-ONE/ONE add or reverse subtract, depth EQUAL) into an RGBA8 framebuffer object.</p>
+ONE/ONE add or reverse subtract, depth EQUAL) into an RGBA8 framebuffer object
+(<code>?variant=half-float-target</code>: RGBA16F).</p>
 <div id="status">loading</div><pre id="webgl"></pre><div id="frames"></div>
 <script src="bundle.js"></script>
 <script>
@@ -34,9 +35,14 @@ const params = new URLSearchParams(location.search);
 // rgb-scale-on-unit0 (RGB_SCALE applied to the surface texel before the product, where
 // fixed-function GL with the scale on unit 0 would clamp it), drop-subtract (reverse-subtract
 // passes left out), mirror-view-map (view-map x mirrored), one-view-resolution (every owner
-// read at view_maps.resolution, ignoring a version-2 bundle's per-owner resolutions).
+// read at view_maps.resolution, ignoring a version-2 bundle's per-owner resolutions). And one
+// departure from the spec that is not a mistake: half-float-target (an RGBA16F colour buffer
+// instead of RGBA8, EXT_color_buffer_float; read back as floats and rounded to 8 bits once,
+// to nearest even, as raster/'s half_float buffer is; checked with conform check --profile wide).
 const VARIANT = params.get("variant") || "";
-const VARIANTS = ["", "rgb-scale-on-unit0", "drop-subtract", "mirror-view-map", "one-view-resolution"];
+const VARIANTS = ["", "rgb-scale-on-unit0", "drop-subtract", "mirror-view-map", "one-view-resolution",
+                  "half-float-target"];
+const HALF = VARIANT === "half-float-target";
 const statusEl = document.getElementById("status");
 
 // ---- Cameras (calibration.h conventions: X_cam = R X + t, pixel centres at integers, v down)
@@ -158,7 +164,14 @@ function shader(type, src) {
   if (!gl.getShaderParameter(s, gl.COMPILE_STATUS)) throw new Error(gl.getShaderInfoLog(s));
   return s;
 }
-let program, loc, textures = {}, fbo = null, fboSize = [0, 0], buffers = null;
+// The half-float buffer shown on the canvas: each pixel copied (the canvas converts to 8 bits).
+const COPY_VS = `#version 300 es
+void main() { gl_Position = vec4(gl_VertexID == 1 ? 3.0 : -1.0, gl_VertexID == 2 ? 3.0 : -1.0, 0.0, 1.0); }`;
+const COPY_FS = `#version 300 es
+precision highp float;
+uniform sampler2D u_frame; out vec4 o;
+void main() { o = texelFetch(u_frame, ivec2(gl_FragCoord.xy), 0); }`;
+let program, loc, textures = {}, fbo = null, fboSize = [0, 0], fboColor = null, buffers = null, copyProgram = null;
 function setupGl() {
   if (!gl) throw new Error("WebGL2 is not available in this browser");
   program = gl.createProgram();
@@ -171,6 +184,15 @@ function setupGl() {
   if (!gl.getProgramParameter(program, gl.LINK_STATUS)) throw new Error(gl.getProgramInfoLog(program));
   loc = {surface: gl.getUniformLocation(program, "u_surface"), view: gl.getUniformLocation(program, "u_view"),
          scale: gl.getUniformLocation(program, "u_scale"), mode: gl.getUniformLocation(program, "u_mode")};
+  if (HALF) {
+    if (!gl.getExtension("EXT_color_buffer_float"))
+      throw new Error("half-float-target: this WebGL2 has no EXT_color_buffer_float");
+    copyProgram = gl.createProgram();
+    gl.attachShader(copyProgram, shader(gl.VERTEX_SHADER, COPY_VS));
+    gl.attachShader(copyProgram, shader(gl.FRAGMENT_SHADER, COPY_FS));
+    gl.linkProgram(copyProgram);
+    if (!gl.getProgramParameter(copyProgram, gl.LINK_STATUS)) throw new Error(gl.getProgramInfoLog(copyProgram));
+  }
 }
 // What this browser's WebGL is (the backend, its declared subpixel precision, the depth bits
 // of our framebuffer object), for the run's report.
@@ -214,10 +236,20 @@ function ensureFbo(W, H) {
   if (fbo && fboSize[0] === W && fboSize[1] === H) return;
   fbo = gl.createFramebuffer();
   gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
-  const color = gl.createRenderbuffer();
-  gl.bindRenderbuffer(gl.RENDERBUFFER, color);
-  gl.renderbufferStorage(gl.RENDERBUFFER, gl.RGBA8, W, H);
-  gl.framebufferRenderbuffer(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.RENDERBUFFER, color);
+  if (HALF) {  // a texture, so that the canvas can be drawn from it
+    fboColor = gl.createTexture();
+    gl.bindTexture(gl.TEXTURE_2D, fboColor);
+    gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGBA16F, W, H, 0, gl.RGBA, gl.HALF_FLOAT, null);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+    gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, fboColor, 0);
+    gl.bindTexture(gl.TEXTURE_2D, null);  // bound while drawn into, it would be a feedback loop
+  } else {
+    const color = gl.createRenderbuffer();
+    gl.bindRenderbuffer(gl.RENDERBUFFER, color);
+    gl.renderbufferStorage(gl.RENDERBUFFER, gl.RGBA8, W, H);
+    gl.framebufferRenderbuffer(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.RENDERBUFFER, color);
+  }
   const depth = gl.createRenderbuffer();
   gl.bindRenderbuffer(gl.RENDERBUFFER, depth);
   gl.renderbufferStorage(gl.RENDERBUFFER, gl.DEPTH_COMPONENT24, W, H);
@@ -294,9 +326,21 @@ function draw(c) {
     }
   }
   gl.bindVertexArray(null);
-  gl.bindFramebuffer(gl.READ_FRAMEBUFFER, fbo);
-  gl.bindFramebuffer(gl.DRAW_FRAMEBUFFER, null);
-  gl.blitFramebuffer(0, 0, W, H, 0, 0, W, H, gl.COLOR_BUFFER_BIT, gl.NEAREST);
+  if (HALF) {  // blitting float to 8 bits is not allowed: a copy pass instead
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    gl.disable(gl.BLEND);
+    gl.disable(gl.DEPTH_TEST);
+    gl.useProgram(copyProgram);
+    gl.activeTexture(gl.TEXTURE0);
+    gl.bindTexture(gl.TEXTURE_2D, fboColor);
+    gl.uniform1i(gl.getUniformLocation(copyProgram, "u_frame"), 0);
+    gl.drawArrays(gl.TRIANGLES, 0, 3);
+    gl.bindTexture(gl.TEXTURE_2D, null);
+  } else {
+    gl.bindFramebuffer(gl.READ_FRAMEBUFFER, fbo);
+    gl.bindFramebuffer(gl.DRAW_FRAMEBUFFER, null);
+    gl.blitFramebuffer(0, 0, W, H, 0, 0, W, H, gl.COLOR_BUFFER_BIT, gl.NEAREST);
+  }
   document.getElementById("info").textContent =
       `${B.method} K=${B.rank}, ${B.passes.length} passes, ${W}x${H}`;
 }
@@ -304,7 +348,18 @@ function draw(c) {
 function readback(c, index) {
   const px = new Uint8Array(c.width * c.height * 4);
   gl.bindFramebuffer(gl.READ_FRAMEBUFFER, fbo);
-  gl.readPixels(0, 0, c.width, c.height, gl.RGBA, gl.UNSIGNED_BYTE, px);
+  if (HALF) {  // the floats, each clamped and rounded to 8 bits once (to nearest, ties to even)
+    const f = new Float32Array(px.length);
+    gl.readPixels(0, 0, c.width, c.height, gl.RGBA, gl.FLOAT, f);
+    for (let i = 0; i < f.length; ++i) {
+      const x = Math.min(Math.max(f[i], 0), 1) * 255;
+      let r = Math.round(x);
+      if (r - x === 0.5 && r % 2 === 1) r -= 1;
+      px[i] = r;
+    }
+  } else {
+    gl.readPixels(0, 0, c.width, c.height, gl.RGBA, gl.UNSIGNED_BYTE, px);
+  }
   let s = "";
   for (let i = 0; i < px.length; i += 0x8000) s += String.fromCharCode.apply(null, px.subarray(i, i + 0x8000));
   const el = document.createElement("pre");
