@@ -59,7 +59,7 @@ Frame make_frame(const DrawList& list, const Profile& profile, int threads) {
     setup = setup_triangles(list, profile);
   }
   Frame frame{.list = list, .profile = profile, .setup = std::move(setup), .fb = std::move(fb)};
-  if (profile.blend == BlendArithmetic::float_buffer || profile.blend == BlendArithmetic::half_float) {
+  if (has_float_colour_buffer(profile)) {
     // The clear colour as glClearColor(c / 255.0f) leaves it in softpipe's float tiles, or
     // rounded to half in an RGBA16F buffer.
     const bool half = profile.blend == BlendArithmetic::half_float;
@@ -102,8 +102,7 @@ Framebuffer execute(const DrawList& list, const Profile& profile, const ExecuteO
   });
   if (frame.tile_cache.emulated) {
     flush_tile_cache(frame.tile_cache, profile, frame.color_float, frame.fb);
-  } else if (profile.blend == BlendArithmetic::float_buffer ||
-             profile.blend == BlendArithmetic::half_float) {
+  } else if (has_float_colour_buffer(profile)) {
     // Read back as glReadPixels(GL_UNSIGNED_BYTE) does: clamped, converted once.
     for (std::size_t i = 0; i < frame.color_float.size(); ++i)
       frame.fb.color[i] = float_to_unorm8(profile, frame.color_float[i]);

@@ -31,7 +31,7 @@ struct Frame {
   const Profile& profile;
   SetupResult setup;
   Framebuffer fb;
-  std::vector<float> color_float{};  // BlendArithmetic::float_buffer and half_float only
+  std::vector<float> color_float{};  // has_float_colour_buffer(profile) only
   // Plane interpolation: per pass, the texture-coordinate planes of every primitive of every
   // entry; entry k's primitives start at plane_first[pass][k].
   std::vector<std::vector<TexcoordPlanes>> planes{};

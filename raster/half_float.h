@@ -3,7 +3,7 @@
 // largest finite value 65504, smallest normal 2^-14, subnormals down to 2^-24.
 //
 // float_to_half rounds to nearest, ties to even, as IEEE 754's default and as x86's F16C
-// vcvtps2ph with rounding immediate 0 (tests/half_float_test.cpp compares the two where the
+// vcvtps2ph with rounding immediate 0 (tests/raster_half_float_test.cpp compares the two where the
 // CPU has F16C); magnitudes of 65520 and above become infinity, NaN stays NaN (quiet).
 // half_to_float is exact (every half is a float).
 #pragma once

@@ -100,8 +100,7 @@ std::string check_profile(const Profile& p) {
     return "float_weights addressing goes with lerp_float bilinear blending, and only it";
   if (p.addressing == TexelAddressing::float_weights && p.product != ProductRounding::float32)
     return "float_weights addressing needs float32 products";
-  if ((p.blend == BlendArithmetic::float_buffer || p.blend == BlendArithmetic::half_float) &&
-      p.product != ProductRounding::float32)
+  if (has_float_colour_buffer(p) && p.product != ProductRounding::float32)
     return "a float colour buffer needs float32 products";
   if (p.float_tile_size < 2 || p.float_tile_size % 2 || p.float_tile_slots < 1 ||
       p.float_tile_row_stride < 0)

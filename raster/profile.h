@@ -208,6 +208,12 @@ const Profile& profile_by_name(std::string_view name);
 // Throws std::invalid_argument naming the field or value that is not known.
 Profile parse_profile(std::string_view spec);
 
+// Whether the profile's colour buffer holds floats between fragments (float_buffer,
+// half_float: the frame's color_float), converted to 8 bits when the frame is read back.
+inline bool has_float_colour_buffer(const Profile& p) {
+  return p.blend == BlendArithmetic::float_buffer || p.blend == BlendArithmetic::half_float;
+}
+
 // The colour buffer a profile renders into, in words: "8-bit framebuffer", "float colour
 // buffer, 8-bit when read back" (float_buffer) or "half-float framebuffer" (half_float).
 const char* framebuffer_name(const Profile& p);

@@ -178,7 +178,7 @@ const lfm::cli::Command check_cmd{
                              " (OpenGL ES 3.0 and Vulkan require 4), got " + std::to_string(a.subpixel_bits));
           const auto& profiles = lfm::kit_profiles();
           if (std::find(profiles.begin(), profiles.end(), a.profile) == profiles.end())
-            throw UsageError("--profile must be exact, llvmpipe, softpipe or wide, got '" + a.profile + "'");
+            throw UsageError("--profile must be " + lfm::kit_profiles_text() + ", got '" + a.profile + "'");
           const lfm::Kit kit = kit_or_usage(a.kit);
           lfm::KitCheckOptions o;
           o.profile = a.profile;
@@ -254,9 +254,11 @@ const lfm::cli::Command run_cmd{
           }
           if (webgl) {
             const auto& vs = lfm::viewer_variants();
-            if (a.variant != "none" && std::find(vs.begin(), vs.end(), a.variant) == vs.end())
-              throw UsageError("--driver webgl: the viewer page has no variant '" + a.variant +
-                               "' (rgb-scale-on-unit0, drop-subtract, mirror-view-map, one-view-resolution, half-float-target)");
+            if (a.variant != "none" && std::find(vs.begin(), vs.end(), a.variant) == vs.end()) {
+              std::string names;
+              for (const std::string& v : vs) names += (names.empty() ? "" : ", ") + v;
+              throw UsageError("--driver webgl: the viewer page has no variant '" + a.variant + "' (" + names + ")");
+            }
             if (o.fault != lfm::RenderFault::none)
               throw UsageError("--driver webgl: the page renders the bundle itself, --fault needs the draw list");
             if (a.profile != "exact") throw UsageError("--profile is the reference driver's; webgl is itself");

@@ -65,7 +65,7 @@ int max_diff_away_from_edges(const ImageU8& e, const ImageU8& a, const Tolerance
 KitCheckReport check_kit(const Kit& kit, const KitCheckOptions& o) {
   const auto& profiles = kit_profiles();
   if (std::find(profiles.begin(), profiles.end(), o.profile) == profiles.end())
-    throw std::invalid_argument("--profile must be exact, llvmpipe, softpipe or wide, got '" + o.profile + "'");
+    throw std::invalid_argument("--profile must be " + kit_profiles_text() + ", got '" + o.profile + "'");
   KitCheckReport rep;
   rep.profile = o.profile;
   rep.kit = kit.dir;

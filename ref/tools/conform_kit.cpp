@@ -27,6 +27,13 @@ const std::vector<std::string>& kit_profiles() {
 
 bool kit_rule_is_auto(std::string_view profile) { return profile == "exact" || profile == "wide"; }
 
+std::string kit_profiles_text() {
+  const auto& p = kit_profiles();
+  std::string s;
+  for (std::size_t i = 0; i < p.size(); ++i) s += (i == 0 ? "" : i + 1 == p.size() ? " or " : ", ") + p[i];
+  return s;
+}
+
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;

@@ -64,6 +64,8 @@ const std::vector<std::string>& kit_profiles();
 // Whether a kit profile's rule is the tolerance any correct implementation must meet (exact,
 // wide) rather than identical bytes (the Mesa drivers' profiles).
 bool kit_rule_is_auto(std::string_view profile);
+// kit_profiles() as "exact, llvmpipe, softpipe or wide", for messages.
+std::string kit_profiles_text();
 
 // The kit's README (layout and use) and the renderer's spec (tools/conform_spec.cpp, the same
 // text as the project README's section "Writing your own renderer").
