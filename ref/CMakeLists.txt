@@ -10,7 +10,12 @@ set(LFM_REF_PHASES
   render         # a bundle and a camera become a pass plan and a draw list
   compare        # verify: comparing two images, exactly or within a tolerance
   pipeline       # the spine: one function per stage, in data-flow order
-  tools)         # built on the stages: golden images, eval, the stability map
+  # The products built on the stages, each in its own folder with its README:
+  explain        # the teaching page: the algorithm step by step for one triangle (lfm explain)
+  studies        # the measurements: eval and its budget, sweep and charts, adapt, the model
+                 # library and its Slurm scripts, the stability map
+  golden         # golden images (lfm golden) and the demo
+  conform)       # the conformance kit (lfm conform) and the WebGL viewer (lfm view)
 set(LFM_REF_SOURCES)
 foreach(phase ${LFM_REF_PHASES})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${phase}/*.cpp)
@@ -18,6 +23,17 @@ foreach(phase ${LFM_REF_PHASES})
   list(APPEND LFM_REF_SOURCES ${sources})
   install(FILES ${headers} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ref/${phase})
 endforeach()
+# The conformance kit's texts (ref/conform/SPEC.md, ref/conform/KIT_README.md) are compiled
+# in from the files themselves: the specification exists once, and `lfm conform export`
+# copies its bytes into every kit.
+set(LFM_CONFORM_TEXTS ${CMAKE_CURRENT_BINARY_DIR}/conform_texts.cpp)
+add_custom_command(OUTPUT ${LFM_CONFORM_TEXTS}
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/conform
+          -DOUTPUT=${LFM_CONFORM_TEXTS} -P ${CMAKE_CURRENT_SOURCE_DIR}/conform/embed_texts.cmake
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/conform/SPEC.md ${CMAKE_CURRENT_SOURCE_DIR}/conform/KIT_README.md
+          ${CMAKE_CURRENT_SOURCE_DIR}/conform/embed_texts.cmake
+  COMMENT "Embedding the conformance kit's SPEC.md and README")
+list(APPEND LFM_REF_SOURCES ${LFM_CONFORM_TEXTS})
 add_library(lfm_ref ${LFM_REF_SOURCES})
 add_library(lfm::ref ALIAS lfm_ref)
 set_target_properties(lfm_ref PROPERTIES EXPORT_NAME ref OUTPUT_NAME lfm_ref)

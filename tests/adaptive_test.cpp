@@ -9,7 +9,7 @@
 #include "ref/render/render.h"
 #include "ref/scene/calibration.h"
 #include "ref/scene/frames.h"
-#include "ref/tools/adapt.h"
+#include "ref/studies/adapt.h"
 #include "synthetic_light_field.h"
 #include "temp_dir.h"
 

@@ -1,9 +1,9 @@
 // Headless Chromium for the tests of the pages the project writes: the product's runner
-// (ref/tools/viewer_browser.h: one place for the command line that works here) with the
+// (ref/conform/viewer_browser.h: one place for the command line that works here) with the
 // shorter limit a test's page load gets.
 #pragma once
 
-#include "ref/tools/viewer_browser.h"
+#include "ref/conform/viewer_browser.h"
 
 #include <string>
 

@@ -9,11 +9,11 @@
 #include "ref/base/framebuffer_image.h"
 #include "ref/bundle/bundle.h"
 #include "ref/render/render.h"
-#include "ref/tools/conform_check.h"
-#include "ref/tools/conform_kit.h"
-#include "ref/tools/conform_report.h"
-#include "ref/tools/conform_run.h"
-#include "ref/tools/golden.h"
+#include "ref/conform/conform_check.h"
+#include "ref/conform/conform_kit.h"
+#include "ref/conform/conform_report.h"
+#include "ref/conform/conform_run.h"
+#include "ref/golden/golden.h"
 #include "test_kit.h"
 #ifdef LFM_WITH_GL
 #include "ref/gl/gl_render.h"
@@ -403,11 +403,9 @@ TEST_CASE("conform kit end to end: Mesa drivers pass at max difference 0 under t
 #endif
 }
 
-TEST_CASE("conform: the kit's SPEC.md is the README's section Writing your own renderer, verbatim") {
-  const std::string readme = lfm::read_file(fs::path(LFM_SOURCE_DIR) / "README.md");
-  const std::string spec(lfm::kRendererSpec);
-  REQUIRE(spec.rfind("## Writing your own renderer\n", 0) == 0);
-  CHECK_MESSAGE(readme.find(spec) != std::string::npos,
-                "README.md's section differs from ref/tools/conform_spec.cpp kRendererSpec: edit both");
+TEST_CASE("conform: the kit's SPEC.md and README.md are the bytes of ref/conform/SPEC.md and KIT_README.md") {
+  const fs::path dir = fs::path(LFM_SOURCE_DIR) / "ref" / "conform";
+  CHECK(std::string(lfm::kRendererSpec) == lfm::read_file(dir / "SPEC.md"));
+  CHECK(std::string(lfm::kKitReadme) == lfm::read_file(dir / "KIT_README.md"));
   CHECK(std::string(lfm::kKitReadme).find("SPEC.md") != std::string::npos);
 }

@@ -1,6 +1,6 @@
 // lfm eval on the cube case: every requested run is scored against ground truth at the
 // held-out camera, and the seam measurement tells the two partitions apart.
-#include "ref/tools/eval.h"
+#include "ref/studies/eval.h"
 
 #include <doctest/doctest.h>
 

@@ -10,8 +10,8 @@
 #include "ref/pipeline/pipeline.h"
 #include "ref/resampling/decomposition.h"
 #include "ref/resampling/view_resampling.h"
-#include "ref/tools/explain.h"
-#include "ref/tools/explain_steps.h"
+#include "ref/explain/explain.h"
+#include "ref/explain/explain_steps.h"
 
 #include "chromium.h"
 

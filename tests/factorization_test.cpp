@@ -4,7 +4,7 @@
 #include "ref/base/matrix_io.h"
 #include "ref/factorization/factor_detail.h"
 #include "ref/factorization/factorization.h"
-#include "ref/tools/stability.h"
+#include "ref/studies/stability.h"
 
 #include <doctest/doctest.h>
 

@@ -10,7 +10,7 @@
 #include "verify_auto.h"
 #include "ref/pipeline/pipeline.h"
 #include "ref/render/render.h"
-#include "ref/tools/golden.h"
+#include "ref/golden/golden.h"
 #ifdef LFM_WITH_GL
 #include "ref/gl/gl_render.h"
 #endif

@@ -1,4 +1,4 @@
-// Golden images (ref/tools/golden.h): SHA-256, the golden-folder comparison, the cameras of a case,
+// Golden images (ref/golden/golden.h): SHA-256, the golden-folder comparison, the cameras of a case,
 // and generation of the small cases independent of thread count and run order. The real
 // `lfm golden --check` of the committed golden/ (bunny included) is a separate ctest test.
 #include "ref/base/files.h"
@@ -7,7 +7,7 @@
 #include "ref/scene/calibration.h"
 #include "ref/scene/case.h"
 #include "ref/scene/mesh.h"
-#include "ref/tools/golden.h"
+#include "ref/golden/golden.h"
 
 #include <doctest/doctest.h>
 

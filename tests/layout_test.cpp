@@ -3,8 +3,10 @@
 //  - shipped code (ref/, raster/) never includes a file under tests/, and no CMake file outside
 //    tests/ names tests/;
 //  - raster/ includes nothing from ref/ (any renderer's test suite can link it alone);
-//  - ref/'s phase folders depend only on the phases before them (the order of ref/CMakeLists.txt
-//    LFM_REF_PHASES), then bench/, gl/ and cli/ on top;
+//  - ref/'s folders depend only on the folders before them: the pipeline's phases, then the
+//    products built on them (explain, studies, golden, conform: the order of
+//    ref/CMakeLists.txt LFM_REF_PHASES), then bench/, gl/ and cli/ on top;
+//  - ref/ holds exactly those folders, each with its README;
 //  - no include cycle between files (a file's header and source count as one unit);
 //  - no source file in ref/ or raster/ over kMaxSourceLines lines;
 //  - the top level holds only what the project was specified with;
@@ -31,9 +33,9 @@ namespace {
 constexpr int kMaxSourceLines = 700;
 
 // ref/'s phases in data-flow order (ref/CMakeLists.txt), then the folders built on all of them.
-const std::vector<std::string> kLayers = {"base",     "scene",  "scanner", "resampling",
-                                          "factorization", "bundle", "render", "compare",
-                                          "pipeline", "tools",  "bench",   "gl", "cli"};
+const std::vector<std::string> kLayers = {
+    "base",     "scene",   "scanner", "resampling", "factorization", "bundle", "render", "compare",
+    "pipeline", "explain", "studies", "golden",     "conform",       "bench",  "gl",     "cli"};
 
 const fs::path kRoot = LFM_SOURCE_DIR;
 
@@ -160,6 +162,21 @@ TEST_CASE("no source file in ref/ or raster/ is longer than the limit") {
     INFO(f << ": " << lines << " lines");
     CHECK(lines <= kMaxSourceLines);
   }
+}
+
+TEST_CASE("ref/ holds exactly its layers, each folder with its README") {
+  // A folder of ref/ that is no layer would escape the layering check above; a layer without
+  // a README leaves its reader with the code alone.
+  std::set<std::string> folders;
+  for (const auto& e : fs::directory_iterator(kRoot / "ref"))
+    if (e.is_directory()) folders.insert(e.path().filename().string());
+  const std::set<std::string> layers(kLayers.begin(), kLayers.end());
+  CHECK(folders == layers);
+  for (const std::string& layer : kLayers) {
+    INFO("ref/" << layer << "/README.md");
+    CHECK(fs::is_regular_file(kRoot / "ref" / layer / "README.md"));
+  }
+  CHECK(fs::is_regular_file(kRoot / "raster" / "README.md"));
 }
 
 TEST_CASE("the top level holds only what the project was specified with") {

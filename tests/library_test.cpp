@@ -2,7 +2,7 @@
 // from a mesh alone, the library run's tables (equal whatever the thread count, and equal to
 // the merge of its shards byte for byte), merge's refusals and the growth fit.
 #include "ref/scene/auto_case.h"
-#include "ref/tools/library.h"
+#include "ref/studies/library.h"
 
 #include <doctest/doctest.h>
 

@@ -1,6 +1,6 @@
 // `lfm library` past one machine (issue 16): a real single-node Slurm cluster (Debian slurm-wlm
 // and munge, which build.sh installs) is configured and started inside a temporary folder,
-// a 3-mesh library is submitted as a job array (ref/tools/slurm/submit_library.sh) with a merge
+// a 3-mesh library is submitted as a job array (ref/studies/slurm/submit_library.sh) with a merge
 // job after it, and the merged library.csv and library.md must equal a local run's byte for
 // byte. The daemons are stopped at the end, also when a check fails. Without Slurm installed
 // the test prints "SKIPPED: slurm is not installed" and ctest reports it as skipped
@@ -179,7 +179,7 @@ TEST_CASE("a 3-mesh library as a Slurm job array merges into the local run's tab
 
   // The product's script: a 3-task array and a merge job after it; --wait returns the merge's status.
   const fs::path out = tmp / "cluster";
-  const std::string submit = kSource + "/ref/tools/slurm/submit_library.sh";
+  const std::string submit = kSource + "/ref/studies/slurm/submit_library.sh";
   const int rc = sh(cluster.env + "timeout 240 bash '" + submit + "' --shards 3 --wait '" + kExe + "' '" +
                     (tmp / "meshes").string() + "' '" + out.string() + "'" + kLibraryOptions + " > '" +
                     (tmp / "submit.log").string() + "' 2>&1");

@@ -1,6 +1,6 @@
 // The stability map runs on its reduced sweep, no method returns NaN or fails anywhere, and
 // the map says what the theory says it must: svd is optimal everywhere, MU degrades.
-#include "ref/tools/stability.h"
+#include "ref/studies/stability.h"
 
 #include <doctest/doctest.h>
 

@@ -1,13 +1,13 @@
-// lfm sweep on the cube (ref/tools/sweep.h): the rows, the resume (nothing recomputed, a
+// lfm sweep on the cube (ref/studies/sweep.h): the rows, the resume (nothing recomputed, a
 // deleted row recomputed to the same values), CSV and JSON agreeing; fragments per frame
 // (ref/render/frame_stats.h); the Pareto front and knee; and `lfm chart`'s files being real
-// charts (ref/tools/sweep_chart.h: PNGs of the stated size with many colours, SVGs naming
+// charts (ref/studies/sweep_chart.h: PNGs of the stated size with many colours, SVGs naming
 // every series).
 #include "ref/base/files.h"
 #include "ref/base/image_io.h"
 #include "ref/render/frame_stats.h"
-#include "ref/tools/sweep.h"
-#include "ref/tools/sweep_chart.h"
+#include "ref/studies/sweep.h"
+#include "ref/studies/sweep_chart.h"
 #include "temp_dir.h"
 
 #include <doctest/doctest.h>

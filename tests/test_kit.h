@@ -6,8 +6,8 @@
 #pragma once
 
 #include "raster/atomic_file.h"
-#include "ref/tools/conform_kit.h"
-#include "ref/tools/golden.h"
+#include "ref/conform/conform_kit.h"
+#include "ref/golden/golden.h"
 
 #include <unistd.h>
 

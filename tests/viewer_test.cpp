@@ -1,4 +1,4 @@
-// The WebGL2 viewer (`lfm view`, ref/tools/viewer.h) as an implementation under test, checked
+// The WebGL2 viewer (`lfm view`, ref/conform/viewer.h) as an implementation under test, checked
 // by the conformance kit exactly as an outside implementation is: `lfm conform run KIT
 // --driver webgl` renders every kit test with the page in headless Chromium (ANGLE on
 // SwiftShader here), `lfm conform check KIT --profile exact` must pass every test with no
@@ -15,9 +15,9 @@
 #include "ref/compare/plan_tolerance.h"
 #include "ref/compare/verify.h"
 #include "ref/render/render.h"
-#include "ref/tools/conform_check.h"
-#include "ref/tools/viewer.h"
-#include "ref/tools/viewer_browser.h"
+#include "ref/conform/conform_check.h"
+#include "ref/conform/viewer.h"
+#include "ref/conform/viewer_browser.h"
 
 #include <doctest/doctest.h>
 #include <nlohmann/json.hpp>

@@ -2,7 +2,7 @@
 #include "ref/bench/factor_bench.h"
 
 #include "ref/factorization/factorization.h"
-#include "ref/tools/stability.h"
+#include "ref/studies/stability.h"
 
 #include <nlohmann/json.hpp>
 

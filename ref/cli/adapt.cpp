@@ -1,9 +1,9 @@
 // lfm adapt: the adaptive-rank bundle of the same interior PSNR as a fixed-rank one, and what
-// it saves (ref/tools/adapt.h).
+// it saves (ref/studies/adapt.h).
 #include "ref/base/progress.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
-#include "ref/tools/adapt.h"
+#include "ref/studies/adapt.h"
 
 #include <nlohmann/json.hpp>
 

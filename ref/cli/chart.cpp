@@ -1,6 +1,6 @@
-// lfm chart: the charts of a sweep folder (ref/tools/sweep_chart.h).
+// lfm chart: the charts of a sweep folder (ref/studies/sweep_chart.h).
 #include "ref/cli/command.h"
-#include "ref/tools/sweep_chart.h"
+#include "ref/studies/sweep_chart.h"
 
 #include <cstdio>
 #include <memory>

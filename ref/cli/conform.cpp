@@ -1,4 +1,4 @@
-// lfm conform export | check | run: the conformance kit (ref/tools/conform_kit.h), checking an
+// lfm conform export | check | run: the conformance kit (ref/conform/conform_kit.h), checking an
 // implementation against it (conform_check.h, conform_report.h) and rendering it with this
 // project's own implementations (conform_run.h; OpenGL through ref/gl's worker).
 // Exit statuses (conform_check.h kConformExit*): 0 pass / done, 1 warnings only, 2 a test
@@ -9,13 +9,13 @@
 #include "ref/base/progress.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
-#include "ref/tools/conform_check.h"
-#include "ref/tools/conform_kit.h"
-#include "ref/tools/conform_report.h"
-#include "ref/tools/conform_run.h"
-#include "ref/tools/conform_webgl.h"
+#include "ref/conform/conform_check.h"
+#include "ref/conform/conform_kit.h"
+#include "ref/conform/conform_report.h"
+#include "ref/conform/conform_run.h"
+#include "ref/conform/conform_webgl.h"
 #include "raster/atomic_file.h"
-#include "ref/tools/golden.h"
+#include "ref/golden/golden.h"
 #ifdef LFM_WITH_GL
 #include "ref/gl/gl_render.h"
 #endif

@@ -1,10 +1,10 @@
-// `lfm demo`: what `./build.sh demo` runs (ref/tools/demo.h): the bunny case end to end, the
+// `lfm demo`: what `./build.sh demo` runs (ref/golden/demo.h): the bunny case end to end, the
 // bundle rendered at the case's held-out cameras next to the ground truth.
 #include "ref/base/progress.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
 #include "ref/factorization/factorization.h"
-#include "ref/tools/demo.h"
+#include "ref/golden/demo.h"
 
 #include <chrono>
 #include <cstdio>

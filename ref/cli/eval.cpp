@@ -6,7 +6,7 @@
 #include "ref/cli/command.h"
 #include "ref/factorization/factorization.h"
 #include "ref/resampling/resampling.h"
-#include "ref/tools/eval.h"
+#include "ref/studies/eval.h"
 
 #include <nlohmann/json.hpp>
 

@@ -1,9 +1,9 @@
 // lfm explain: the algorithm shown step by step for one triangle, as a web page of pictures
-// from a real run (ref/tools/explain.h).
+// from a real run (ref/explain/explain.h).
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
 #include "ref/scene/case.h"
-#include "ref/tools/explain.h"
+#include "ref/explain/explain.h"
 
 #include <cstdio>
 #include <filesystem>

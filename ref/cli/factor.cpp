@@ -1,7 +1,7 @@
 // `lfm factor` (one matrix, step by step), `lfm stability` (the stability map) and
 // `lfm bench factor`. Thin: parsing and printing only; the methods live in
 // ref/factorization/, their JSON in ref/factorization/factor_json.h, the sweep in
-// ref/tools/stability.h and the benchmark in ref/bench/factor_bench.h.
+// ref/studies/stability.h and the benchmark in ref/bench/factor_bench.h.
 #include "ref/base/chart.h"
 #include "ref/base/matrix_io.h"
 #include "ref/bench/factor_bench.h"
@@ -11,7 +11,7 @@
 #include "ref/factorization/factor_json.h"
 #include "ref/factorization/factorization.h"
 #include "ref/resampling/resample_io.h"
-#include "ref/tools/stability.h"
+#include "ref/studies/stability.h"
 
 #include <nlohmann/json.hpp>
 

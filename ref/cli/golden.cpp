@@ -1,9 +1,9 @@
-// lfm golden: regenerate golden/ from cases/, or check it (--check). See ref/tools/golden.h.
+// lfm golden: regenerate golden/ from cases/, or check it (--check). See ref/golden/golden.h.
 #include "raster/profile.h"
 #include "ref/base/progress.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
-#include "ref/tools/golden.h"
+#include "ref/golden/golden.h"
 
 #include <nlohmann/json.hpp>
 

@@ -1,11 +1,11 @@
-// lfm library: the pipeline over a folder of meshes (ref/tools/library.h), its shards and their
+// lfm library: the pipeline over a folder of meshes (ref/studies/library.h), its shards and their
 // merge, and the case it derives from one mesh.
 #include "ref/base/progress.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
 #include "ref/factorization/factor_options.h"
 #include "ref/scene/auto_case.h"
-#include "ref/tools/library.h"
+#include "ref/studies/library.h"
 
 #include <nlohmann/json.hpp>
 

@@ -2,7 +2,7 @@
 #include "ref/base/progress.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
-#include "ref/tools/sweep.h"
+#include "ref/studies/sweep.h"
 
 #include <nlohmann/json.hpp>
 

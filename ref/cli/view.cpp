@@ -1,6 +1,6 @@
-// lfm view: the bundle viewer as a self-contained WebGL2 page (ref/tools/viewer.h).
+// lfm view: the bundle viewer as a self-contained WebGL2 page (ref/conform/viewer.h).
 #include "ref/cli/command.h"
-#include "ref/tools/viewer.h"
+#include "ref/conform/viewer.h"
 
 #include <cstdio>
 #include <memory>

@@ -1,0 +1,253 @@
+#include "ref/conform/conform_check.h"
+
+#include "ref/bundle/bundle.h"
+#include "ref/compare/plan_tolerance.h"
+#include "ref/render/render.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <memory>
+#include <stdexcept>
+
+namespace lfm {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const char* to_string(KitTestStatus s) {
+  switch (s) {
+    case KitTestStatus::pass: return "pass";
+    case KitTestStatus::warn: return "warn";
+    case KitTestStatus::fail: return "fail";
+    case KitTestStatus::missing: return "missing";
+  }
+  return "?";
+}
+
+namespace {
+
+VerifyOptions options_for(const std::string& profile, const ToleranceMap& map) {
+  VerifyOptions o;
+  if (kit_rule_is_auto(profile)) {
+    o.auto_tolerance = true;
+    o.position_deviation = kDefaultAmbiguousDeviation;
+  } else {
+    o.exact = true;
+  }
+  o.background = *map.background;
+  return o;
+}
+
+// The largest channel difference at a counted pixel that is not ambiguous: where only
+// rounding, never coverage, can make two correct implementations differ.
+int max_diff_away_from_edges(const ImageU8& e, const ImageU8& a, const ToleranceMap& m,
+                             const std::array<std::uint8_t, 3>& bg) {
+  int best = 0;
+  const std::size_t n = static_cast<std::size_t>(e.width) * e.height;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!m.ambiguous.empty() && m.ambiguous[i]) continue;
+    bool painted = false;
+    int d = 0;
+    for (int c = 0; c < 3; ++c) {
+      const int x = e.pixels[i * 3 + c], y = a.pixels[i * 3 + c];
+      painted |= x != bg[c] || y != bg[c];
+      d = std::max(d, std::abs(x - y));
+    }
+    if ((!m.covered.empty() && m.covered[i]) || painted) best = std::max(best, d);
+  }
+  return best;
+}
+
+}  // namespace
+
+KitCheckReport check_kit(const Kit& kit, const KitCheckOptions& o) {
+  const auto& profiles = kit_profiles();
+  if (std::find(profiles.begin(), profiles.end(), o.profile) == profiles.end())
+    throw std::invalid_argument("--profile must be " + kit_profiles_text() + ", got '" + o.profile + "'");
+  KitCheckReport rep;
+  rep.profile = o.profile;
+  rep.kit = kit.dir;
+  rep.actual = o.actual.empty() ? kit.dir / kKitActualDir : o.actual;
+  rep.out = o.out.empty() ? kit.dir / kKitResultsDir : o.out;
+  rep.subpixel_bits = kDefaultSubpixelBits;
+  rep.subpixel_source = "default";
+  if (o.subpixel_bits > 0) {
+    check_subpixel_bits(o.subpixel_bits, "--subpixel-bits");
+    rep.subpixel_bits = o.subpixel_bits;
+    rep.subpixel_source = "--subpixel-bits";
+  } else if (const std::optional<int> declared = declared_subpixel_bits(rep.actual)) {
+    rep.subpixel_bits = *declared;
+    rep.subpixel_source = (rep.actual / kKitImplementationFile).string();
+  }
+  rep.subpixel_bits = std::min(rep.subpixel_bits, kDefaultSubpixelBits);
+  // Only the auto rule (exact, wide) models another rasterizer; the Mesa profiles are compared
+  // identically.
+  const bool automatic = kit_rule_is_auto(o.profile);
+  const int bits = automatic ? rep.subpixel_bits : kDefaultSubpixelBits;
+  // Geometry and plan only, unless the frame is rendered at a coarser precision (atlases too).
+  std::map<std::string, std::shared_ptr<const Bundle>> bundles;
+  for (const KitTest* t : select_tests(kit, o.cases)) {
+    KitTestResult r;
+    r.test = t;
+    r.mode = automatic ? "auto" : "exact";
+    r.threshold = automatic ? auto_threshold(t->term_passes) : 0;
+    const auto exp_it = t->expected.find(o.profile);
+    if (exp_it == t->expected.end())
+      throw std::runtime_error(t->name + ": the kit has no expected image for profile " + o.profile);
+    fs::path actual_path;
+    try {
+      actual_path = find_actual_image(rep.actual, *t);
+    } catch (const std::exception& e) {
+      r.status = KitTestStatus::fail;
+      r.error = e.what();
+      rep.results.push_back(std::move(r));
+      continue;
+    }
+    if (actual_path.empty()) {
+      r.status = KitTestStatus::missing;
+      r.error = "no " + (rep.actual / t->case_name / (t->camera + ".png")).string();
+      rep.results.push_back(std::move(r));
+      continue;
+    }
+    r.actual_file = actual_path.string();
+    const ImageU8 expected = load_image8((kit.dir / exp_it->second).string());  // the kit's: throws
+    try {
+      r.actual = load_image8(actual_path.string());
+    } catch (const UnreadableImageError& e) {
+      r.status = KitTestStatus::fail;
+      r.error = e.what();
+      rep.results.push_back(std::move(r));
+      continue;
+    }
+    if (!bundles.count(t->bundle)) {
+      bundles.clear();  // one bundle in memory at a time (the kit lists a case's tests together)
+      bundles[t->bundle] =
+          std::make_shared<const Bundle>(read_bundle(kit.dir / t->bundle, false, bits < kDefaultSubpixelBits));
+    }
+    const std::shared_ptr<const Bundle>& b = bundles[t->bundle];
+    const CameraView& cam = bundle_camera(*b, t->camera);
+    if (cam.width != expected.width || cam.height != expected.height)
+      throw std::runtime_error(t->name + ": the kit's expected image is not the camera's size");
+    const ToleranceMap map = plan_tolerance_map(*b, cam, o.threads, bits);
+    for (std::uint8_t a : map.ambiguous) r.ambiguous_pixels += a;
+    const VerifyResult v = verify_images(expected, r.actual, options_for(o.profile, map), &map, &r.diff);
+    switch (v.status) {
+      case VerifyStatus::pass: r.status = KitTestStatus::pass; break;
+      case VerifyStatus::warn: r.status = KitTestStatus::warn; break;
+      case VerifyStatus::fail: r.status = KitTestStatus::fail; break;
+      case VerifyStatus::size_mismatch:
+        r.status = KitTestStatus::fail;
+        r.error = "size " + std::to_string(v.actual_width) + "x" + std::to_string(v.actual_height) +
+                  ", expected " + std::to_string(v.width) + "x" + std::to_string(v.height);
+        r.actual = {};
+        break;
+    }
+    if (v.status != VerifyStatus::size_mismatch)
+      r.max_diff_unambiguous = max_diff_away_from_edges(expected, r.actual, map, *map.background);
+    r.verify = v;
+    rep.results.push_back(std::move(r));
+  }
+  for (const KitTestResult& r : rep.results) {
+    rep.passed += r.status == KitTestStatus::pass;
+    rep.warned += r.status == KitTestStatus::warn;
+    rep.failed += r.status == KitTestStatus::fail;
+    rep.missing += r.status == KitTestStatus::missing;
+  }
+  rep.exit_code = rep.failed ? kConformExitFail
+                  : rep.missing ? kConformExitMissing
+                  : rep.warned ? kConformExitWarn
+                               : kConformExitPass;
+  return rep;
+}
+
+std::string kit_summary(const KitCheckReport& rep) {
+  std::string s;
+  char line[512];
+  std::snprintf(line, sizeof line, "lfm conform check %s --profile %s (actual images: %s)\n",
+                rep.kit.string().c_str(), rep.profile.c_str(), rep.actual.string().c_str());
+  s += line;
+  if (kit_rule_is_auto(rep.profile)) {
+    std::snprintf(line, sizeof line, "  subpixel precision %d bits (%s)\n", rep.subpixel_bits, rep.subpixel_source.c_str());
+    s += line;
+  }
+  std::size_t width = 4;
+  for (const KitTestResult& r : rep.results) width = std::max(width, r.test->name.size());
+  std::snprintf(line, sizeof line, "  %-*s  %-7s %-5s %4s %4s %5s %8s %8s %6s %6s\n", static_cast<int>(width),
+                "test", "result", "mode", "thr", "max", "edge-", "differ", "over", "dev", "mean");
+  s += line;
+  for (const KitTestResult& r : rep.results) {
+    const char* status = r.status == KitTestStatus::pass   ? "Pass"
+                         : r.status == KitTestStatus::warn ? "Warn"
+                         : r.status == KitTestStatus::fail ? "Fail"
+                                                           : "Missing";
+    if (!r.verify || r.verify->status == VerifyStatus::size_mismatch) {
+      std::snprintf(line, sizeof line, "  %-*s  %-7s %-5s %4d  (%s)\n", static_cast<int>(width),
+                    r.test->name.c_str(), status, r.mode.c_str(), r.threshold, r.error.c_str());
+    } else {
+      const VerifyResult& v = *r.verify;
+      std::snprintf(line, sizeof line, "  %-*s  %-7s %-5s %4d %4d %5d %8lld %8lld %6lld %6.3f%s\n",
+                    static_cast<int>(width), r.test->name.c_str(), status, r.mode.c_str(), r.threshold,
+                    v.max_diff, r.max_diff_unambiguous,
+                    static_cast<long long>(v.counted_pixels - v.identical_pixels),
+                    static_cast<long long>(v.over_threshold),
+                    static_cast<long long>(v.deviation_passes), v.mean_abs_diff,
+                    v.mean_over_limit ? " (mean over limit)" : "");
+    }
+    s += line;
+  }
+  const std::size_t n = rep.results.size();
+  auto pct = [&](int k) { return n ? 100.0 * k / static_cast<double>(n) : 0.0; };
+  s += "\nTest run totals:\n";
+  for (const auto& [name, k] : {std::pair<const char*, int>{"Passed", rep.passed},
+                                {"Warnings", rep.warned},
+                                {"Failed", rep.failed},
+                                {"Missing", rep.missing}}) {
+    std::snprintf(line, sizeof line, "  %-9s %3d/%zu (%.1f%%)\n", (std::string(name) + ":").c_str(), k, n, pct(k));
+    s += line;
+  }
+  if (rep.failed || rep.missing || rep.warned) {
+    std::string names;
+    for (const KitTestResult& r : rep.results)
+      if (r.status != KitTestStatus::pass) names += std::string(" ") + r.test->name + "(" + to_string(r.status) + ")";
+    s += "  not passed:" + names + "\n";
+  }
+  std::snprintf(line, sizeof line, "(thr: per-channel threshold; max: largest difference; edge-: largest away "
+                "from ambiguous edge pixels; differ: pixels not identical; over: pixels over threshold; dev: passed by position "
+                "deviation; exit status %d)\n", rep.exit_code);
+  s += line;
+  return s;
+}
+
+json kit_report_json(const KitCheckReport& rep) {
+  json tests = json::array();
+  for (const KitTestResult& r : rep.results) {
+    json t = {{"name", r.test->name},
+              {"case", r.test->case_name},
+              {"camera", r.test->camera},
+              {"status", to_string(r.status)},
+              {"mode", r.mode},
+              {"threshold", r.threshold},
+              {"actual", r.actual_file},
+              {"error", r.error},
+              {"max_diff_unambiguous", r.max_diff_unambiguous},
+              {"ambiguous_pixels", r.ambiguous_pixels}};
+    t["verify"] = r.verify ? verify_result_json(*r.verify) : json(nullptr);
+    tests.push_back(std::move(t));
+  }
+  return {{"profile", rep.profile},
+          {"kit", rep.kit.string()},
+          {"actual", rep.actual.string()},
+          {"passed", rep.passed},
+          {"warnings", rep.warned},
+          {"failed", rep.failed},
+          {"missing", rep.missing},
+          {"total", rep.results.size()},
+          {"exit_code", rep.exit_code},
+          {"subpixel_bits", rep.subpixel_bits},
+          {"subpixel_bits_source", rep.subpixel_source},
+          {"tests", tests}};
+}
+
+}  // namespace lfm

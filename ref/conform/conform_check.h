@@ -1,0 +1,85 @@
+// `lfm conform check`: every test of a kit (conform/conform_kit.h) compared with `lfm verify`'s
+// comparator (compare/verify.h verify_images, with compare/plan_tolerance.h's map from the
+// test's bundle and camera) under one profile's rule:
+//   exact     expected/exact/ (= golden/), --tolerance auto: what any correct implementation
+//             of the spec must meet (a GPU, a WebGL page, another rasterizer);
+//   llvmpipe, softpipe   expected/PROFILE/, identical bytes: our model of that Mesa driver.
+// Per test: pass, warn or fail as verify says (a size mismatch or an unreadable image fails),
+// or missing (no ACTUAL/CASE/CAMERA.*). The summary (kit_summary) is dEQP's: per test the
+// mode, the largest difference (and the largest away from ambiguous edge pixels), the pixels
+// over threshold and those passed by position deviation; then the totals. Reports
+// (conform/conform_report.h) go to OUT (default KIT/results), replaced whole by each check:
+//   OUT/diff/CASE/CAMERA.png    verify's colour-coded diff image
+//   OUT/actual/CASE/CAMERA.png  the actual image as 8-bit RGB PNG (what was compared)
+//   OUT/junit.xml, OUT/report.html, OUT/results.json
+#pragma once
+
+#include "ref/compare/verify.h"
+#include "ref/conform/conform_kit.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace lfm {
+
+// Exit statuses of `lfm conform check` (verify's scheme, idiff-like; the worst applies: a
+// failure outranks a missing image, which outranks a warning).
+inline constexpr int kConformExitPass = 0;     // every selected test passed
+inline constexpr int kConformExitWarn = 1;     // none failed or is missing; some warn
+inline constexpr int kConformExitFail = 2;     // a test failed (pixels, size, unreadable image)
+inline constexpr int kConformExitMissing = 3;  // none failed; some have no actual image
+inline constexpr int kConformExitError = 4;    // the kit or a folder cannot be read or written
+inline constexpr int kConformExitUsage = 5;    // bad or contradictory options
+
+enum class KitTestStatus : std::uint8_t { pass, warn, fail, missing };
+const char* to_string(KitTestStatus s);  // "pass", "warn", "fail", "missing"
+
+struct KitCheckOptions {
+  std::string profile = "exact";   // one of kit_profiles()
+  std::filesystem::path actual;    // empty: KIT/actual
+  std::filesystem::path out;       // empty: KIT/results
+  std::string cases;               // select_tests filter; empty: all
+  bool reports = true;             // write OUT (diffs, actual copies, junit, html, json)
+  int threads = 0;                 // tolerance maps (0: all cores)
+  // The implementation's subpixel precision for the exact rule (plan_tolerance.h): 0 = what
+  // ACTUAL/implementation.json declares (conform_kit.h declared_subpixel_bits), else 8.
+  int subpixel_bits = 0;
+};
+
+struct KitTestResult {
+  const KitTest* test = nullptr;
+  KitTestStatus status = KitTestStatus::missing;
+  std::string actual_file;   // what was read (path as found), empty when missing
+  std::string error;         // why it failed without a comparison (unreadable, size), or empty
+  std::optional<VerifyResult> verify;  // when compared
+  int max_diff_unambiguous = 0;        // largest channel difference away from ambiguous pixels
+  std::int64_t ambiguous_pixels = 0;   // pixels of the map marked ambiguous
+  std::string mode;                    // "auto" or "exact"
+  int threshold = 0;                   // auto: the per-channel threshold of the covered pixels
+  ImageU8 diff, actual;                // for the reports (empty when not compared)
+};
+
+struct KitCheckReport {
+  std::string profile;
+  std::filesystem::path kit, actual, out;
+  int subpixel_bits = 8;       // what the exact rule was built for
+  std::string subpixel_source; // "default", "--subpixel-bits", or the declaration's file
+  std::vector<KitTestResult> results;
+  int passed = 0, warned = 0, failed = 0, missing = 0;
+  int exit_code = kConformExitPass;
+};
+
+// Checks the selected tests. Throws std::runtime_error when the kit cannot be read (a bundle,
+// an expected image) and VerifyUsageError-like std::invalid_argument for an unknown profile;
+// an actual image that is missing or unreadable is a result, not an exception.
+KitCheckReport check_kit(const Kit& kit, const KitCheckOptions& options);
+
+std::string kit_summary(const KitCheckReport& report);       // dEQP-style text
+nlohmann::json kit_report_json(const KitCheckReport& report);  // OUT/results.json
+
+}  // namespace lfm

@@ -1,0 +1,249 @@
+#include "ref/studies/eval.h"
+
+#include "ref/studies/eval_targets.h"
+
+#include "raster/profile.h"
+#include "ref/pipeline/pipeline.h"
+#include "ref/render/render.h"
+#include "ref/scanner/capture.h"
+#include "ref/scene/case.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <stdexcept>
+
+namespace lfm {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// The bundle with its float atlases replaced by the values its bytes stand for (byte / 255):
+// render_float of it evaluates the quantized atlases without the framebuffer's rounding.
+Bundle dequantized(const Bundle& b) {
+  Bundle q = b;
+  for (BundleTerm& t : q.terms)
+    for (int s = 0; s < 2; ++s)
+      for (Atlas* a : {&t.surface[s], &t.view[s]}) {
+        if (!a->present()) continue;
+        a->values.resize(a->rgb.size());
+        for (std::size_t i = 0; i < a->rgb.size(); ++i) a->values[i] = a->rgb[i] / 255.0f;
+      }
+  return q;
+}
+
+using Target = EvalTarget;
+using Pooled = PooledScores;
+
+// Seam statistics of one frame (eval.h): jumps between 4-adjacent covered pixels.
+void add_seams(const std::vector<std::int32_t>& triangle, const ImageU8& ours, const ImageU8& truth,
+               FrameScore& seam, FrameScore& interior) {
+  const int W = ours.width, H = ours.height;
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * W + x;
+      const int t0 = triangle[i];
+      if (t0 < 0) continue;
+      const int nb[2][2] = {{1, 0}, {0, 1}};
+      for (const auto& d : nb) {
+        const int xx = x + d[0], yy = y + d[1];
+        if (xx >= W || yy >= H) continue;
+        const std::size_t j = static_cast<std::size_t>(yy) * W + xx;
+        const int t1 = triangle[j];
+        if (t1 < 0) continue;
+        FrameScore& dst = t1 != t0 ? seam : interior;
+        for (int ch = 0; ch < 3; ++ch) {
+          const double jo = double(ours.pixels[i * 3 + ch]) - ours.pixels[j * 3 + ch];
+          const double jt = double(truth.pixels[i * 3 + ch]) - truth.pixels[j * 3 + ch];
+          dst.sse += (jo - jt) * (jo - jt);
+        }
+        dst.samples += 3;
+      }
+    }
+}
+
+// The case as evaluated: photographs resized when asked, the held-out cameras keeping the size
+// they had (so that figures at different photograph sizes compare the same frames).
+Case evaluated_case(const std::string& case_file, const EvalOptions& o) {
+  Case c = read_case(case_file);
+  if (c.render_cameras.empty())
+    throw std::runtime_error(case_file + ": render_cameras is empty: eval scores held-out views, "
+                             "add at least one render camera to the case");
+  if (o.photo_width > 0 && o.photo_height > 0) {
+    for (CameraSpec& s : c.render_cameras) {
+      if (!s.width) s.width = c.rig.width;
+      if (!s.height) s.height = c.rig.height;
+    }
+    c.rig.width = o.photo_width;
+    c.rig.height = o.photo_height;
+  }
+  return c;
+}
+
+}  // namespace
+
+EvalReport evaluate_case(const std::string& case_file, const EvalOptions& options) {
+  const Case c = evaluated_case(case_file, options);
+  const raster::Profile profile = raster::parse_profile(options.profile);
+  const int threads = std::max(1, options.threads);
+  EvalReport rep;
+  rep.case_name = c.name;
+  rep.photo_width = c.rig.width;
+  rep.photo_height = c.rig.height;
+  const fs::path tmp = fs::temp_directory_path() / ("lfm-eval-" + std::to_string(::getpid()));
+  auto log = [&](const std::string& s) {
+    if (options.progress) std::fprintf(stderr, "eval: %s\n", s.c_str());
+  };
+  try {
+    ProcessOptions po;
+    po.resample.threads = threads;
+    po.resample.progress = options.progress;
+    if (options.view_resolution != 0) po.resample.view_resolution = options.view_resolution;
+    po.resample.view_interpolation = options.view_interpolation;
+    if (!options.sizes.empty()) {
+      check_size_classes(options.sizes);
+      po.resample.sizes = options.sizes;
+    }
+    rep.view_resolution = po.resample.view_resolution;
+    rep.view_interpolation = po.resample.view_interpolation;
+    rep.sizes = po.resample.sizes;
+    po.float_atlases = options.with_float;
+    StageTimes times;
+    log("capture and resample");
+    const PipelineInput in = capture_case(c, tmp / "capture", threads, options.progress, &times);
+    ResampledLightField lf = resample_input(in, po.resample, &times);
+    rep.capture_s = times.capture_s;
+    rep.resample_s = times.visibility_s + times.resample_s;
+
+    log("ground truth");
+    const Scene scene = make_scene(c);
+    std::vector<Target> held = held_out_targets(c, scene, lf.mesh);
+    for (const Target& t : held) rep.cameras.push_back(t.name);
+    std::vector<Target> captured = captured_targets(in, scene, options.captured);
+    for (const Target& t : captured) rep.captured_cameras.push_back(t.name);
+    bool masks_made = false;
+
+    auto run_one = [&](ResampledLightField& field, const std::string& method, int rank,
+                       EvalRun* run, SeamStats* seams, bool ceiling) {
+      ProcessOptions o = po;
+      o.factor.method = factor::parse_method(method);
+      o.factor.rank = rank;
+      StageTimes t;
+      const Bundle b = bundle_light_field(field, in, o, &t);
+      if (!masks_made) {
+        make_masks(held, b, threads);
+        make_masks(captured, b, threads);
+        masks_made = true;
+      }
+      run->method = method;
+      run->rank = rank;
+      run->partition = b.partition;
+      run->factor_rel_error = b.factor_rel_error;
+      run->factor_s = t.factor_s;
+      run->term_passes = term_pass_count(b);
+      const Bundle q8 = options.with_float ? dequantized(b) : Bundle{};
+      Pooled truth{}, like{}, float_like{}, float_truth{}, atlas8{}, cap{}, ceil_like{}, ceil_truth{};
+      FrameScore seam, interior;
+      for (const Target& tr : held) {
+        const ImageU8 ours = render_frame(b, tr.view, profile, RenderFault::none, threads);
+        const Pooled st = score_regions(tr.truth, ours, tr.masks_truth);
+        const Pooled sl = score_regions(tr.like, ours, tr.masks_like);
+        pool(truth, st);
+        pool(like, sl);
+        EvalCamera ec;
+        ec.camera = tr.name;
+        ec.psnr_db = st[0].psnr_db();
+        ec.like_db = sl[0].psnr_db();
+        ec.interior_db = sl[1].psnr_db();
+        ec.counted_pixels = static_cast<long long>(st[0].samples / 3);
+        if (options.with_float) {
+          const ImageU8 f = to_u8(render_float(b, tr.view, threads));
+          const Pooled ft = score_regions(tr.truth, f, tr.masks_truth);
+          ec.psnr_float_db = ft[0].psnr_db();
+          pool(float_truth, ft);
+          pool(float_like, score_regions(tr.like, f, tr.masks_like));
+          pool(atlas8, score_regions(tr.like, to_u8(render_float(q8, tr.view, threads)), tr.masks_like));
+        }
+        if (ceiling) {
+          const ImageU8 cl = to_u8(render_light_field(b, field, tr.view, threads));
+          pool(ceil_like, score_regions(tr.like, cl, tr.masks_like));
+          pool(ceil_truth, score_regions(tr.truth, cl, tr.masks_truth));
+        }
+        if (seams) add_seams(tr.ours, ours, tr.truth, seam, interior);
+        run->cameras.push_back(ec);
+      }
+      for (const Target& tr : captured)
+        pool(cap, score_regions(tr.truth, render_frame(b, tr.view, profile, RenderFault::none, threads),
+                                tr.masks_truth));
+      run->truth = region_psnr(truth);
+      run->like = region_psnr(like);
+      run->captured = region_psnr(cap);
+      if (options.with_float) {
+        run->float_like = region_psnr(float_like);
+        run->float_truth = region_psnr(float_truth);
+        run->atlas8_like = region_psnr(atlas8);
+      }
+      run->psnr_db = run->truth[Region::all];
+      run->psnr_float_db = options.with_float ? run->float_truth[Region::all] : 0;
+      if (ceiling) {
+        rep.ceiling = region_psnr(ceil_like);
+        rep.ceiling_truth = region_psnr(ceil_truth);
+      }
+      if (seams) {
+        seams->partition = b.partition;
+        seams->method = method;
+        seams->rank = rank;
+        seams->seam_rmse = seam.samples > 0 ? std::sqrt(seam.sse / seam.samples) : 0;
+        seams->interior_rmse = interior.samples > 0 ? std::sqrt(interior.sse / interior.samples) : 0;
+        seams->seam_pairs = static_cast<long long>(seam.samples / 3);
+        seams->interior_pairs = static_cast<long long>(interior.samples / 3);
+        seams->psnr_db = run->psnr_db;
+      }
+    };
+
+    const bool seams = options.seams && !options.methods.empty();
+    bool first = true;
+    for (const std::string& m : options.methods)
+      for (int k : options.ranks) {
+        log(m + " K=" + std::to_string(k));
+        EvalRun run;
+        SeamStats vs;
+        const bool with_seams = seams && m == options.methods.front();
+        run_one(lf, m, k, &run, with_seams ? &vs : nullptr, first);
+        first = false;
+        if (with_seams) rep.seams.push_back(vs);
+        rep.runs.push_back(std::move(run));
+      }
+    // What a photograph at each held-out camera would score against the like-for-like truth.
+    Pooled photos{};
+    for (const Target& tr : held) pool(photos, score_regions(tr.like, tr.truth, tr.masks_like));
+    rep.photographs = region_psnr(photos);
+    if (seams) {
+      const std::string m = options.methods.front();
+      log("seams: triangle-centred resampling");
+      ResampleOptions tro = po.resample;
+      tro.partition = Partition::triangle_centred;
+      StageTimes t2;
+      ResampledLightField tlf = resample_input(in, tro, &t2);
+      for (int k : options.ranks) {
+        log("seams: triangle-centred " + m + " K=" + std::to_string(k));
+        EvalRun tr;
+        SeamStats ts;
+        run_one(tlf, m, k, &tr, &ts, false);
+        rep.seams.push_back(ts);
+        rep.runs.push_back(std::move(tr));
+      }
+    }
+  } catch (...) {
+    fs::remove_all(tmp);
+    throw;
+  }
+  fs::remove_all(tmp);
+  return rep;
+}
+
+}  // namespace lfm

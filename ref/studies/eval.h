@@ -1,0 +1,164 @@
+// Accuracy of the whole pipeline against ground truth (`lfm eval`), attributed stage by stage.
+// One case is captured and resampled once, then factorized with every requested method and
+// rank, tiled, rendered and scored (README "Accuracy against ground truth").
+//
+// Cameras. Held-out: the case's render cameras (never photographed), scored against the
+// analytic ground truth (capture.h render_view, 8-bit sRGB as the scanner writes it).
+// Captured: EvalOptions::captured rig cameras, evenly spaced over the rig (index
+// floor((2q + 1) n / (2 Q)), q = 0..Q-1), scored against their photographs as the capture
+// wrote them (the LFM paper's metric: how well the photographs are reproduced).
+//
+// Two truths at every held-out camera:
+//  - `truth`: as photographed (kSupersamplePattern, box filter): what a photograph at that
+//    camera would be, antialiased at silhouettes;
+//  - `like`: the like-for-like truth, one sample at each pixel centre (PixelSampling::centre),
+//    as the frame samples coverage and shading; the budget and the goals use this one.
+//
+// Regions (per camera, then pooled over the cameras):
+//  - all: the object's pixels: covered in our frame (plan_coverage) or in the truth compared
+//    with (any sample on the surface; for photographs: any sample of the scanner's render);
+//  - interior: every pixel of the (2 kInteriorRadius + 1)^2 neighbourhood (inside the image)
+//    covered in our frame and by the truth's pixel-centre sample;
+//  - band: all but interior (the silhouette band);
+//  - highlights: the brightest kHighlightFraction of the interior pixels pooled over the
+//    cameras, by the like-for-like truth's Rec. 709 luma of the 8-bit values (ties: lower
+//    camera, then lower pixel index).
+// psnr = 10 log10(255^2 / MSE), MSE pooled over every pixel of the region, channel and camera;
+// a float render is rounded to 8 bits first (every render is scored as the image it shows).
+//
+// The budget (`lfm eval --budget`), per run, PSNR against the like-for-like truth after each
+// stage, the row's cost the drop from the row before (the costs add up to the first row minus
+// the last):
+//   photographs      the truth as photographed (8-bit, supersampled) at the held-out camera:
+//                    the best the inputs can say about it
+//   resampling       the resampled light field drawn without factorization (render.h
+//                    render_light_field): the ceiling of every factorization
+//   factorization    the factors at rank K in ideal float (render_float)
+//   8-bit atlases    the same float evaluation of the quantized atlases (bytes / 255)
+//   rasterization    the frame under the profile (8-bit framebuffer, rounding and clamping
+//                    after every pass, fixed-point coverage)
+//
+// Seams (Options::seams): the case is also resampled triangle-centred, and both partitions
+// are factorized with every requested rank of the first method. For every pair of 4-adjacent
+// covered pixels, the jump between them in our image is compared with the jump in the truth:
+// seam_rmse over pairs that straddle an edge between two visible triangles, interior_rmse
+// over pairs inside one triangle (8-bit units). A partition whose neighbouring matrices
+// disagree along shared edges (triangle-centred: each triangle's matrix is approximated on
+// its own; LFM paper, section 3.1) shows it as seam_rmse above interior_rmse; the
+// vertex-centred partition blends the three vertex maps with hat functions that are
+// continuous across edges.
+#pragma once
+
+#include "ref/base/chart.h"
+#include "ref/studies/eval_score.h"
+#include "ref/base/image_io.h"
+#include "ref/factorization/factorization.h"
+#include "ref/pipeline/pipeline.h"
+#include "ref/render/render.h"
+
+#include <nlohmann/json_fwd.hpp>
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace lfm {
+
+// Captured cameras scored against their photographs unless told otherwise.
+inline constexpr int kDefaultCapturedCameras = 4;
+
+struct EvalOptions {
+  std::vector<std::string> methods = {"svd", "nmf", "power"};
+  std::vector<int> ranks = {1, 2, 3};
+  std::string profile = "exact";
+  int view_resolution = 0;        // 0: the pipeline's default
+  ViewInterpolation view_interpolation = kProcessViewInterpolation;
+  std::vector<int> sizes;         // size classes; empty: the pipeline's default
+  int photo_width = 0, photo_height = 0;  // photograph size; 0: the case's rig size
+  int captured = kDefaultCapturedCameras;  // captured cameras scored against photographs
+  bool seams = true;
+  bool with_float = true;         // the float renders (and so the budget's middle rows)
+  int threads = 1;
+  bool progress = false;
+};
+
+
+struct EvalCamera {
+  std::string camera;
+  double psnr_db = 0, psnr_float_db = 0;  // all pixels, against `truth`
+  double like_db = 0, interior_db = 0;    // all pixels / interior, against `like`
+  long long counted_pixels = 0;
+};
+
+struct EvalRun {
+  std::string method, partition = "vertex-centred";
+  int rank = 0;
+  double factor_rel_error = 0;  // light-field error of the float factors (relative Frobenius)
+  int term_passes = 0;
+  double factor_s = 0;
+  RegionPsnr truth;         // the frame (profile) against the truth as photographed
+  RegionPsnr like;          // the frame against the like-for-like truth (budget: rasterization)
+  RegionPsnr float_like;    // render_float (budget: factorization)
+  RegionPsnr atlas8_like;   // float evaluation of the 8-bit atlases (budget: 8-bit atlases)
+  RegionPsnr float_truth;   // render_float against the truth as photographed
+  RegionPsnr captured;      // the frame at the captured cameras against their photographs
+  // The historical figures: all pixels against the truth as photographed.
+  double psnr_db = 0, psnr_float_db = 0;
+  std::vector<EvalCamera> cameras;
+};
+
+struct SeamStats {
+  std::string partition;
+  int rank = 0;
+  std::string method;
+  double seam_rmse = 0, interior_rmse = 0;
+  long long seam_pairs = 0, interior_pairs = 0;
+  double psnr_db = 0;
+};
+
+struct EvalReport {
+  std::string case_name;
+  std::vector<std::string> cameras;           // held out
+  std::vector<std::string> captured_cameras;  // photographed ("view_NNNN")
+  int view_resolution = 0;
+  ViewInterpolation view_interpolation = ViewInterpolation::delaunay;
+  std::vector<int> sizes;
+  int photo_width = 0, photo_height = 0;
+  double capture_s = 0, resample_s = 0;
+  RegionPsnr photographs;     // the truth as photographed against the like-for-like truth
+  RegionPsnr ceiling;         // the resampled light field unfactorized, against `like`
+  RegionPsnr ceiling_truth;   // the same against the truth as photographed
+  std::vector<EvalRun> runs;
+  std::vector<SeamStats> seams;  // vertex-centred per rank, then triangle-centred per rank
+};
+
+// Throws std::runtime_error when the case has no render cameras (nothing held out to score).
+EvalReport evaluate_case(const std::string& case_file, const EvalOptions& options);
+
+// `lfm eval --json`: {"case", "cameras", "captured_cameras", "profile", "view_resolution",
+// "view_interpolation", "sizes", "photo_size", "capture_s", "resample_s", "photographs", "ceiling",
+// "ceiling_truth", "runs": [...], "seams": [...]}; a region set is {"all", "interior", "band",
+// "highlights"} in dB plus "pixels" (README "Accuracy against ground truth").
+nlohmann::json eval_report_json(const EvalReport& report, const EvalOptions& options);
+
+// One budget row: PSNR after the stage (per region) and the cost of the stage (the drop from
+// the row before; the first row has none).
+struct BudgetRow {
+  std::string stage, detail;
+  RegionPsnr psnr;
+  std::array<double, kRegionCount> cost_db{};
+};
+// The budget of one vertex-centred run (needs the float renders: options.with_float).
+std::vector<BudgetRow> eval_budget(const EvalReport& report, const EvalRun& run,
+                                   const std::string& profile);
+// The budget as a chart: PSNR after each stage, one line per region.
+Chart budget_chart(const EvalReport& report, const std::vector<std::vector<BudgetRow>>& budgets,
+                   const std::vector<std::string>& run_names);
+
+// `lfm eval --chart`: PSNR of every vertex-centred run against its factorization time and
+// against the passes it renders with, one line per method through its ranks.
+Chart eval_chart(const EvalReport& report, const std::string& profile);
+
+
+}  // namespace lfm

@@ -1,0 +1,298 @@
+#include "ref/studies/library.h"
+
+#include "raster/atomic_file.h"
+#include "raster/profile.h"
+#include "ref/base/files.h"
+#include "ref/base/image_io.h"
+#include "ref/base/progress.h"
+#include "ref/bundle/bundle.h"
+#include "ref/pipeline/pipeline.h"
+#include "ref/render/render.h"
+#include "ref/scanner/capture.h"
+#include "ref/studies/eval.h"
+
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <map>
+#include <new>
+#include <stdexcept>
+
+namespace lfm {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct HeldOutTruth {
+  std::string name;
+  CameraView view;
+  ImageU8 image;
+  std::vector<std::uint8_t> covered;  // samples on the surface per pixel (render_view)
+};
+
+// The one place the library takes its accuracy from (studies/eval.h, `lfm eval`'s definitions:
+// counted pixels, pooled PSNR, the exact profile): a new column of eval's (EvalRun) becomes a
+// column here and in library_report.cpp's tables.
+void library_accuracy(const Bundle& b, const std::vector<HeldOutTruth>& truths, int threads,
+                      LibraryRun& run) {
+  static const raster::Profile profile = raster::parse_profile("exact");
+  EvalRun e;
+  e.method = b.method;
+  e.rank = b.rank;
+  e.partition = b.partition;
+  e.factor_rel_error = b.factor_rel_error;
+  for (const BundlePass& p : b.passes) e.term_passes += p.kind == BundlePass::Kind::term;
+  FrameScore total;
+  for (const HeldOutTruth& t : truths) {
+    const ImageU8 ours = render_frame(b, t.view, profile, RenderFault::none, threads);
+    // eval.h's region "all" against the truth as photographed.
+    const RegionMasks masks = region_masks(plan_coverage(b, t.view, threads).triangle, t.covered,
+                                           t.covered, t.view.width, t.view.height);
+    const FrameScore s = score_regions(t.image, ours, masks)[static_cast<int>(Region::all)];
+    e.cameras.push_back({t.name, s.psnr_db(), 0, static_cast<long long>(s.samples / 3)});
+    total.sse += s.sse;
+    total.samples += s.samples;
+  }
+  e.psnr_db = total.psnr_db();
+  run.psnr_db = e.psnr_db;
+  run.factor_rel_error = e.factor_rel_error;
+  run.term_passes = e.term_passes;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+long long folder_bytes(const fs::path& dir) {
+  long long n = 0;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) n += static_cast<long long>(e.file_size());
+  return n;
+}
+
+// Error messages of a mesh's run go into the table: the per-process work folder is replaced
+// by a fixed word so that a shard's table equals the local run's.
+std::string without(std::string text, const std::string& path, const std::string& word) {
+  if (path.empty()) return text;
+  for (std::size_t at = text.find(path); at != std::string::npos; at = text.find(path, at + word.size()))
+    text.replace(at, path.size(), word);
+  return text;
+}
+
+LibraryMesh run_mesh(const fs::path& file, int position, const LibraryOptions& o,
+                     const fs::path& work) {
+  LibraryMesh m;
+  m.position = position;
+  m.file = file.filename().string();
+  m.views = o.case_options.views;
+  m.size = o.case_options.size;
+  MeshVerdict v = mesh_verdict(file, o.max_triangles);
+  m.triangles = static_cast<long long>(v.report.triangles);
+  m.vertices = static_cast<long long>(v.report.vertices);
+  m.notes = v.notes;
+  if (!v.usable) {
+    m.status = "skipped";
+    m.reason = v.reason;
+    return m;
+  }
+  const fs::path dir = work / std::to_string(position);
+  try {
+    const Case c = auto_case(v.mesh, file.stem().string(), dir, o.case_options);
+    v.mesh = Mesh();
+    StageTimes times;
+    const PipelineInput in = capture_case(c, dir / "capture", o.threads, false, &times);
+    ResampleOptions ro;
+    ro.view_resolution = kLibraryViewResolution;
+    ro.view_interpolation = kLibraryViewInterpolation;
+    ro.sizes = library_size_classes();
+    ro.threads = o.threads;
+    ResampledLightField lf = resample_input(in, ro, &times);
+    m.capture_s = times.capture_s;
+    m.load_s = times.load_s;
+    m.visibility_s = times.visibility_s;
+    m.resample_s = times.resample_s;
+    m.texels = static_cast<long long>(lf.diag.texels);
+    m.triangles_unseen = lf.diag.triangles_unseen;
+
+    const Scene scene = make_scene(c);
+    std::vector<HeldOutTruth> truths;
+    for (const CameraSpec& spec : c.render_cameras) {
+      HeldOutTruth t{spec.name, find_camera(c, lf.mesh, spec.name), {}, {}};
+      const EncodedImage truth = render_view(scene, t.view);
+      t.image = truth.to_u8();
+      t.covered = truth.coverage;
+      truths.push_back(std::move(t));
+    }
+
+    for (const LibrarySetting& s : o.settings) {
+      ProcessOptions po;
+      po.resample = ro;
+      po.factor.method = factor::parse_method(s.method);
+      po.factor.rank = s.rank;
+      po.float_atlases = false;
+      StageTimes t;
+      const Bundle b = bundle_light_field(lf, in, po, &t);
+      LibraryRun run;
+      run.method = s.method;
+      run.rank = s.rank;
+      run.factor_s = t.factor_s;
+      run.tile_s = t.tile_s;
+      const fs::path bundle_dir = dir / ("bundle-" + s.method + "-" + std::to_string(s.rank));
+      const auto t0 = std::chrono::steady_clock::now();
+      write_bundle(b, bundle_dir, false);
+      run.write_s = seconds_since(t0);
+      run.bundle_bytes = folder_bytes(bundle_dir);
+      fs::remove_all(bundle_dir);
+      library_accuracy(b, truths, o.threads, run);
+      m.runs.push_back(run);
+    }
+    m.status = "ok";
+  } catch (const std::bad_alloc&) {
+    m.status = "failed";
+    m.reason = "out of memory: use a smaller --size or --views, or a lower --max-triangles";
+  } catch (const std::exception& e) {
+    m.status = "failed";
+    m.reason = without(e.what(), work.string(), "WORK");
+  }
+  m.runs.resize(m.status == "ok" ? m.runs.size() : 0);
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  return m;
+}
+
+bool is_mesh_file(const fs::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return std::tolower(ch); });
+  return ext == ".obj" || ext == ".off" || ext == ".ply" || ext == ".stl";
+}
+
+}  // namespace
+
+std::vector<std::string> library_mesh_files(const fs::path& folder) {
+  if (!fs::is_directory(folder))
+    throw std::runtime_error(folder.string() + ": not a folder (--meshes names a folder of OBJ, "
+                             "OFF, PLY or STL meshes)");
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(folder))
+    if (e.is_regular_file() && is_mesh_file(e.path())) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  if (names.empty())
+    throw std::runtime_error(folder.string() + ": no mesh file (*.obj, *.off, *.ply, *.stl) in the folder");
+  return names;
+}
+
+LibraryResult run_library(const LibraryOptions& o) {
+  if (o.shards < 1 || o.shard < 0 || o.shard >= o.shards)
+    throw std::invalid_argument("--shard: expected i/n with 0 <= i < n");
+  LibraryResult r;
+  r.meshes = library_mesh_files(o.meshes);
+  if (o.count > 0 && static_cast<std::size_t>(o.count) < r.meshes.size()) r.meshes.resize(o.count);
+  r.views = o.case_options.views;
+  r.size = o.case_options.size;
+  r.material = auto_case_material(o.case_options);
+  r.max_triangles = o.max_triangles;
+  r.settings = o.settings;
+  r.shard = o.shard;
+  r.shards = o.shards;
+  std::vector<int> mine;
+  for (int p = 0; p < static_cast<int>(r.meshes.size()); ++p)
+    if (p % o.shards == o.shard) mine.push_back(p);
+
+  const fs::path work = fs::temp_directory_path() / ("lfm-library-" + std::to_string(::getpid()));
+  if (!o.case_options.material_file.empty()) {
+    // A bad --material fails here, naming its file, rather than on every mesh.
+    Mesh tetra;
+    tetra.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    tetra.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+    try {
+      auto_case(tetra, "material-check", work / "material-check", o.case_options);
+    } catch (...) {
+      std::error_code ec;
+      fs::remove_all(work, ec);
+      throw;
+    }
+  }
+  CreatedFolder created_out(o.out);
+  fs::create_directories(o.out);
+  Progress progress("library", static_cast<long>(mine.size()), "meshes", o.progress);
+  try {
+    for (int p : mine) {
+      r.results.push_back(run_mesh(o.meshes / r.meshes[p], p, o, work));
+      // After every mesh, so that a long run can be followed and a stopped one shows its part.
+      write_file_atomic(o.out / "results.json", library_result_json(r).dump(1) + "\n");
+      progress.add();
+    }
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(work, ec);
+    throw;
+  }
+  std::error_code ec;
+  fs::remove_all(work, ec);
+  write_library_outputs(r, o.out);
+  created_out.keep();
+  return r;
+}
+
+LibraryResult merge_library(const std::vector<fs::path>& dirs, const fs::path& out) {
+  if (dirs.empty()) throw std::invalid_argument("merge: no shard folder given");
+  LibraryResult merged;
+  std::map<int, std::string> shard_dir;  // shard index -> the folder it came from
+  std::map<int, std::string> mesh_dir;   // position -> the folder it came from
+  for (std::size_t i = 0; i < dirs.size(); ++i) {
+    const fs::path file = dirs[i] / "results.json";
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(read_file(file));
+    } catch (const nlohmann::json::exception& e) {
+      throw std::runtime_error(file.string() + ": not JSON (" + e.what() + "); rerun that shard");
+    }
+    LibraryResult r = library_result_from_json(j, file.string());
+    if (i == 0) {
+      merged = r;
+      merged.results.clear();
+    } else if (library_run_identity(r) != library_run_identity(merged)) {
+      throw std::runtime_error(file.string() + ": another library run than " +
+                               (dirs[0] / "results.json").string() +
+                               " (mesh list, views, size, material, settings or shard count "
+                               "differ); merge the shards of one run");
+    }
+    if (!shard_dir.emplace(r.shard, dirs[i].string()).second)
+      throw std::runtime_error(dirs[i].string() + ": shard " + std::to_string(r.shard) + "/" +
+                               std::to_string(r.shards) + " again (also in " + shard_dir[r.shard] +
+                               "); give each shard once");
+    for (LibraryMesh& m : r.results) {
+      if (m.position < 0 || m.position >= static_cast<int>(merged.meshes.size()) ||
+          m.file != merged.meshes[m.position])
+        throw std::runtime_error(file.string() + ": result for '" + m.file + "' at position " +
+                                 std::to_string(m.position) + " is not in the mesh list");
+      if (!mesh_dir.emplace(m.position, dirs[i].string()).second)
+        throw std::runtime_error(file.string() + ": '" + m.file + "' again (also in " +
+                                 mesh_dir[m.position] + "); give each shard once");
+      merged.results.push_back(std::move(m));
+    }
+  }
+  for (int s = 0; s < merged.shards; ++s)
+    if (!shard_dir.count(s))
+      throw std::runtime_error("merge: shard " + std::to_string(s) + "/" + std::to_string(merged.shards) +
+                               " is missing; run it (lfm library ... --shard " + std::to_string(s) +
+                               "/" + std::to_string(merged.shards) + ") and give its folder");
+  for (int p = 0; p < static_cast<int>(merged.meshes.size()); ++p)
+    if (!mesh_dir.count(p))
+      throw std::runtime_error("merge: no result for " + merged.meshes[p] + " (position " +
+                               std::to_string(p) + "): its shard stopped early; rerun it");
+  std::sort(merged.results.begin(), merged.results.end(),
+            [](const LibraryMesh& a, const LibraryMesh& b) { return a.position < b.position; });
+  merged.shard = 0;
+  merged.shards = 1;
+  CreatedFolder created_out(out);
+  fs::create_directories(out);
+  write_library_outputs(merged, out);
+  created_out.keep();
+  return merged;
+}
+
+}  // namespace lfm

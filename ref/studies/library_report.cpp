@@ -1,0 +1,415 @@
+// The library run's outputs (library.h): results.json, the tables, the growth fits, the charts.
+#include "ref/studies/library.h"
+
+#include "raster/atomic_file.h"
+#include "ref/base/chart.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <sstream>
+#include <stdexcept>
+
+namespace lfm {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+constexpr const char* kResultsFormat = "lfm-library 1";
+
+std::string fmt(const char* f, double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+std::string setting_name(const LibrarySetting& s) { return s.method + " K=" + std::to_string(s.rank); }
+std::string setting_key(const LibrarySetting& s) { return s.method + "_k" + std::to_string(s.rank); }
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+// Markdown cell: a '|' would end the cell.
+std::string md(std::string s) {
+  for (std::size_t at = s.find('|'); at != std::string::npos; at = s.find('|', at + 2)) s.replace(at, 1, "\\|");
+  return s;
+}
+
+double triangles_x_views(const LibraryMesh& m) { return double(m.triangles) * m.views; }
+double texels_x_views(const LibraryMesh& m) { return double(m.texels) * m.views; }
+
+std::vector<const LibraryMesh*> used(const LibraryResult& r) {
+  std::vector<const LibraryMesh*> u;
+  for (const auto& m : r.results)
+    if (m.status == "ok") u.push_back(&m);
+  std::stable_sort(u.begin(), u.end(), [](const LibraryMesh* a, const LibraryMesh* b) {
+    return a->triangles < b->triangles;
+  });
+  return u;
+}
+
+// One stage's time (or size) per mesh, for the fits and the charts.
+struct Measure {
+  std::string name;
+  std::function<double(const LibraryMesh&)> value;
+};
+
+std::vector<Measure> time_measures(const LibraryResult& r) {
+  std::vector<Measure> v = {
+      {"capture", [](const LibraryMesh& m) { return m.capture_s; }},
+      {"visibility", [](const LibraryMesh& m) { return m.visibility_s; }},
+      {"resample", [](const LibraryMesh& m) { return m.resample_s; }}};
+  for (std::size_t i = 0; i < r.settings.size(); ++i) {
+    const std::string n = setting_name(r.settings[i]);
+    v.push_back({"factor " + n, [i](const LibraryMesh& m) { return m.runs[i].factor_s; }});
+    v.push_back({"tile " + n, [i](const LibraryMesh& m) { return m.runs[i].tile_s; }});
+    v.push_back({"write " + n, [i](const LibraryMesh& m) { return m.runs[i].write_s; }});
+  }
+  v.push_back({"total", [](const LibraryMesh& m) {
+                 double t = m.capture_s + m.load_s + m.visibility_s + m.resample_s;
+                 for (const auto& run : m.runs) t += run.factor_s + run.tile_s + run.write_s;
+                 return t;
+               }});
+  return v;
+}
+
+std::vector<Measure> byte_measures(const LibraryResult& r) {
+  std::vector<Measure> v;
+  for (std::size_t i = 0; i < r.settings.size(); ++i)
+    v.push_back({"bundle bytes " + setting_name(r.settings[i]),
+                 [i](const LibraryMesh& m) { return double(m.runs[i].bundle_bytes); }});
+  return v;
+}
+
+// Least squares of log y on log x; r2 of that fit (1 when every point lies on the line).
+void fit_loglog(const std::vector<std::pair<double, double>>& pts, int& n, double& slope, double& r2) {
+  n = 0;
+  double sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
+  for (const auto& [x, y] : pts) {
+    if (!(x > 0) || !(y > 0)) continue;
+    const double lx = std::log(x), ly = std::log(y);
+    ++n;
+    sx += lx, sy += ly, sxx += lx * lx, sxy += lx * ly, syy += ly * ly;
+  }
+  slope = r2 = 0;
+  if (n < 2) return;
+  const double vx = sxx - sx * sx / n, vy = syy - sy * sy / n, cxy = sxy - sx * sy / n;
+  if (!(vx > 0)) return;
+  slope = cxy / vx;
+  r2 = vy > 0 ? cxy * cxy / (vx * vy) : 1;
+}
+
+std::vector<GrowthFit> fits(const LibraryResult& r, const std::vector<Measure>& measures) {
+  std::vector<GrowthFit> out;
+  const auto u = used(r);
+  for (const Measure& me : measures) {
+    std::vector<std::pair<double, double>> all, large, texels;
+    for (const LibraryMesh* m : u) {
+      all.push_back({triangles_x_views(*m), me.value(*m)});
+      if (m->triangles >= kGrowthFitMinTriangles) large.push_back(all.back());
+      texels.push_back({texels_x_views(*m), me.value(*m)});
+    }
+    GrowthFit g;
+    g.stage = me.name;
+    fit_loglog(all, g.points, g.exponent, g.r2);
+    fit_loglog(large, g.points_large, g.exponent_large, g.r2_large);
+    int n = 0;
+    fit_loglog(texels, n, g.exponent_texels, g.r2_texels);
+    out.push_back(g);
+  }
+  return out;
+}
+
+std::string fits_table(const std::vector<GrowthFit>& f, const char* what) {
+  std::ostringstream s;
+  s << "| " << what << " | meshes | exponent | R² | meshes >= " << kGrowthFitMinTriangles
+    << " triangles | exponent | R² | against texels x views: exponent | R² |\n"
+       "|---|---|---|---|---|---|---|---|---|\n";
+  for (const GrowthFit& g : f)
+    s << "| " << g.stage << " | " << g.points << " | " << fmt("%.3f", g.exponent) << " | "
+      << fmt("%.3f", g.r2) << " | " << g.points_large << " | " << fmt("%.3f", g.exponent_large)
+      << " | " << fmt("%.3f", g.r2_large) << " | " << fmt("%.3f", g.exponent_texels) << " | "
+      << fmt("%.3f", g.r2_texels) << " |\n";
+  return s.str();
+}
+
+std::string describe_run(const LibraryResult& r) {
+  std::ostringstream s;
+  s << r.views << " views of " << r.size << "x" << r.size << " pixels per mesh, view maps "
+    << kLibraryViewResolution << "x" << kLibraryViewResolution << ", size classes";
+  for (int c : library_size_classes()) s << " " << c;
+  s << "; settings";
+  for (const auto& st : r.settings) s << " " << setting_name(st) << (&st == &r.settings.back() ? "" : ",");
+  s << "; at most " << r.max_triangles << " triangles; material "
+    << (r.material == json::parse(kAutoMaterialJson).dump() ? "the default (ref/scene/auto_case.h)"
+                                                            : "from --material");
+  return s.str();
+}
+
+std::string library_csv(const LibraryResult& r) {
+  std::ostringstream s;
+  s << "mesh,status,reason,notes,triangles,vertices,views,size,texels,unseen_triangles,method,rank,"
+       "psnr_db,factor_rel_error,term_passes,bundle_bytes\n";
+  for (const LibraryMesh& m : r.results) {
+    const std::string head = csv_field(m.file) + "," + m.status + "," + csv_field(m.reason) + "," +
+                             csv_field(m.notes) + "," + std::to_string(m.triangles) + "," +
+                             std::to_string(m.vertices) + "," + std::to_string(m.views) + "," +
+                             std::to_string(m.size) + ",";
+    if (m.runs.empty()) {
+      s << head << ",,,,,,,\n";
+      continue;
+    }
+    for (const LibraryRun& run : m.runs)
+      s << head << m.texels << "," << m.triangles_unseen << "," << run.method << "," << run.rank
+        << "," << fmt("%.3f", run.psnr_db) << "," << fmt("%.6f", run.factor_rel_error) << ","
+        << run.term_passes << "," << run.bundle_bytes << "\n";
+  }
+  return s.str();
+}
+
+std::string library_md(const LibraryResult& r) {
+  const auto u = used(r);
+  int skipped = 0, failed = 0;
+  for (const auto& m : r.results) skipped += m.status == "skipped", failed += m.status == "failed";
+  std::ostringstream s;
+  s << "# lfm library: " << r.results.size() << " meshes, " << u.size() << " used, " << skipped
+    << " skipped, " << failed << " failed\n\n" << describe_run(r) << ".\n\n";
+  s << "| mesh | triangles | texels |";
+  for (const auto& st : r.settings) s << " PSNR dB " << setting_name(st) << " |";
+  for (const auto& st : r.settings) s << " LF error " << setting_name(st) << " |";
+  for (const auto& st : r.settings) s << " bundle KiB " << setting_name(st) << " |";
+  s << " notes |\n|---|---|---|";
+  for (std::size_t k = 0; k < 3 * r.settings.size(); ++k) s << "---|";
+  s << "---|\n";
+  for (const LibraryMesh* m : u) {
+    s << "| " << md(m->file) << " | " << m->triangles << " | " << m->texels << " |";
+    for (const auto& run : m->runs) s << " " << fmt("%.2f", run.psnr_db) << " |";
+    for (const auto& run : m->runs) s << " " << fmt("%.4f", run.factor_rel_error) << " |";
+    for (const auto& run : m->runs) s << " " << fmt("%.1f", run.bundle_bytes / 1024.0) << " |";
+    s << " " << md(m->notes) << (m->triangles_unseen ? (m->notes.empty() ? "" : "; ") +
+                                 std::to_string(m->triangles_unseen) + " triangles seen by no view" : "")
+      << " |\n";
+  }
+  if (skipped + failed) {
+    s << "\n| skipped or failed | triangles | reason |\n|---|---|---|\n";
+    for (const auto& m : r.results)
+      if (m.status != "ok")
+        s << "| " << md(m.file) << " | " << m.triangles << " | " << (m.status == "failed" ? "failed: " : "")
+          << md(m.reason) << " |\n";
+  }
+  s << "\nGrowth of the bundle with triangles x views (least squares on log-log):\n\n"
+    << fits_table(fits(r, byte_measures(r)), "bundle");
+  return s.str();
+}
+
+std::string times_csv(const LibraryResult& r) {
+  std::ostringstream s;
+  s << "mesh,triangles,views,triangles_x_views,capture_s,load_s,visibility_s,resample_s";
+  for (const auto& st : r.settings)
+    s << ",factor_s_" << setting_key(st) << ",tile_s_" << setting_key(st) << ",write_s_" << setting_key(st);
+  s << "\n";
+  for (const LibraryMesh& m : r.results) {
+    if (m.status != "ok") continue;
+    s << csv_field(m.file) << "," << m.triangles << "," << m.views << "," << fmt("%.0f", triangles_x_views(m))
+      << "," << fmt("%.4f", m.capture_s) << "," << fmt("%.4f", m.load_s) << ","
+      << fmt("%.4f", m.visibility_s) << "," << fmt("%.4f", m.resample_s);
+    for (const auto& run : m.runs)
+      s << "," << fmt("%.4f", run.factor_s) << "," << fmt("%.4f", run.tile_s) << "," << fmt("%.4f", run.write_s);
+    s << "\n";
+  }
+  return s.str();
+}
+
+std::string times_md(const LibraryResult& r) {
+  std::ostringstream s;
+  s << "# lfm library: seconds per stage\n\n" << describe_run(r)
+    << ". Wall clock of this run (they vary with the machine and its load; library.md does not "
+       "hold them).\n\nGrowth exponent b of each stage, time = a (triangles x views)^b, least squares on "
+       "log-log (goal: linear, b <= 1.1):\n\n"
+    << fits_table(library_growth(r), "stage") << "\n| mesh | triangles |";
+  const auto measures = time_measures(r);
+  for (const auto& me : measures) s << " " << me.name << " s |";
+  s << "\n|---|---|";
+  for (std::size_t k = 0; k < measures.size(); ++k) s << "---|";
+  s << "\n";
+  for (const LibraryMesh* m : used(r)) {
+    s << "| " << md(m->file) << " | " << m->triangles << " |";
+    for (const auto& me : measures) s << " " << fmt("%.3f", me.value(*m)) << " |";
+    s << "\n";
+  }
+  return s.str();
+}
+
+// One panel of `measures` against triangles x views, one series each, points in x order.
+ChartPanel measure_panel(const LibraryResult& r, const std::vector<Measure>& measures,
+                         const std::string& title, const std::string& y_label, bool log_y) {
+  ChartPanel p{title, "triangles x views (log)", y_label, true, log_y, {}};
+  for (const Measure& me : measures) {
+    ChartSeries& s = series_named(p, me.name);
+    for (const LibraryMesh* m : used(r)) {
+      const double y = me.value(*m);
+      s.points.push_back({triangles_x_views(*m), log_y ? std::max(y, 1e-6) : y, ""});
+    }
+    std::stable_sort(s.points.begin(), s.points.end(),
+                     [](const ChartPoint& a, const ChartPoint& b) { return a.x < b.x; });
+  }
+  return p;
+}
+
+void write_charts(const LibraryResult& r, const fs::path& out) {
+  if (used(r).empty()) return;
+  std::vector<Measure> psnr, err;
+  for (std::size_t i = 0; i < r.settings.size(); ++i) {
+    psnr.push_back({setting_name(r.settings[i]), [i](const LibraryMesh& m) { return m.runs[i].psnr_db; }});
+    err.push_back({setting_name(r.settings[i]),
+                   [i](const LibraryMesh& m) { return m.runs[i].factor_rel_error; }});
+  }
+  const std::string n = std::to_string(used(r).size()) + " meshes, " + std::to_string(r.views) + " views";
+  Chart accuracy{"lfm library: accuracy at 3 held-out cameras (" + n + ")",
+                 {measure_panel(r, psnr, "PSNR against ground truth", "PSNR (dB)", false),
+                  measure_panel(r, err, "light-field error of the factors", "relative error (log)", true)}};
+  Chart bytes{"lfm library: bundle size (" + n + ")",
+              {measure_panel(r, byte_measures(r), "bundle bytes (8-bit atlases, manifest)", "bytes (log)", true)}};
+  auto m = time_measures(r);
+  std::vector<Measure> once(m.begin(), m.begin() + 3), per(m.begin() + 3, m.end());
+  Chart times{"lfm library: seconds per stage (" + n + ")",
+              {measure_panel(r, once, "once per mesh", "seconds (log)", true),
+               measure_panel(r, per, "per setting, and the total", "seconds (log)", true)}};
+  // A line of slope 1 through the total's first and last mesh's geometric mean: linear growth.
+  {
+    ChartPanel& p = times.panels[1];
+    const auto& total = p.series.back().points;
+    if (total.size() >= 2) {
+      double lx = 0, ly = 0;
+      for (const ChartPoint& q : total) lx += std::log(q.x), ly += std::log(q.y);
+      lx /= total.size(), ly /= total.size();
+      auto at = [&](double x) { return ChartPoint{x, std::exp(ly + std::log(x) - lx), ""}; };
+      series_named(p, "slope 1 (linear)").points = {at(total.front().x), at(total.back().x)};
+    }
+  }
+  times.panel_width = 640;
+  write_chart_svg(accuracy, out / "accuracy.svg");
+  write_chart_svg(bytes, out / "bytes.svg");
+  write_chart_svg(times, out / "times.svg");
+}
+
+}  // namespace
+
+std::vector<GrowthFit> library_growth(const LibraryResult& r) { return fits(r, time_measures(r)); }
+
+json library_run_identity(const LibraryResult& r) {
+  json settings = json::array();
+  for (const auto& s : r.settings) settings.push_back({{"method", s.method}, {"rank", s.rank}});
+  return {{"meshes", r.meshes}, {"views", r.views}, {"size", r.size}, {"material", r.material},
+          {"max_triangles", r.max_triangles}, {"settings", settings}, {"shards", r.shards}};
+}
+
+json library_result_json(const LibraryResult& r) {
+  json j = library_run_identity(r);
+  j["format"] = kResultsFormat;
+  j["shard"] = r.shard;
+  json results = json::array();
+  for (const LibraryMesh& m : r.results) {
+    json runs = json::array();
+    for (const LibraryRun& run : m.runs)
+      runs.push_back({{"method", run.method}, {"rank", run.rank}, {"psnr_db", run.psnr_db},
+                      {"factor_rel_error", run.factor_rel_error}, {"term_passes", run.term_passes},
+                      {"bundle_bytes", run.bundle_bytes}, {"factor_s", run.factor_s},
+                      {"tile_s", run.tile_s}, {"write_s", run.write_s}});
+    results.push_back({{"position", m.position}, {"file", m.file}, {"status", m.status},
+                       {"reason", m.reason}, {"notes", m.notes}, {"triangles", m.triangles},
+                       {"vertices", m.vertices}, {"views", m.views}, {"size", m.size},
+                       {"texels", m.texels}, {"triangles_unseen", m.triangles_unseen},
+                       {"capture_s", m.capture_s}, {"load_s", m.load_s},
+                       {"visibility_s", m.visibility_s}, {"resample_s", m.resample_s},
+                       {"runs", runs}});
+  }
+  j["results"] = results;
+  return j;
+}
+
+LibraryResult library_result_from_json(const json& j, const std::string& file) {
+  LibraryResult r;
+  try {
+    if (j.at("format") != kResultsFormat)
+      throw std::runtime_error("format is not \"" + std::string(kResultsFormat) + "\"");
+    r.meshes = j.at("meshes").get<std::vector<std::string>>();
+    r.views = j.at("views");
+    r.size = j.at("size");
+    r.material = j.at("material");
+    r.max_triangles = j.at("max_triangles");
+    for (const auto& s : j.at("settings")) r.settings.push_back({s.at("method"), s.at("rank")});
+    r.shard = j.at("shard");
+    r.shards = j.at("shards");
+    for (const auto& m : j.at("results")) {
+      LibraryMesh x;
+      x.position = m.at("position");
+      x.file = m.at("file");
+      x.status = m.at("status");
+      x.reason = m.at("reason");
+      x.notes = m.at("notes");
+      x.triangles = m.at("triangles");
+      x.vertices = m.at("vertices");
+      x.views = m.at("views");
+      x.size = m.at("size");
+      x.texels = m.at("texels");
+      x.triangles_unseen = m.at("triangles_unseen");
+      x.capture_s = m.at("capture_s");
+      x.load_s = m.at("load_s");
+      x.visibility_s = m.at("visibility_s");
+      x.resample_s = m.at("resample_s");
+      for (const auto& run : m.at("runs"))
+        x.runs.push_back({run.at("method"), run.at("rank"), run.at("psnr_db"), run.at("factor_rel_error"),
+                          run.at("term_passes"), run.at("bundle_bytes"), run.at("factor_s"),
+                          run.at("tile_s"), run.at("write_s")});
+      if (x.status == "ok" && x.runs.size() != r.settings.size())
+        throw std::runtime_error("results[" + std::to_string(x.position) + "]: " +
+                                 std::to_string(x.runs.size()) + " runs for " +
+                                 std::to_string(r.settings.size()) + " settings");
+      r.results.push_back(std::move(x));
+    }
+  } catch (const json::exception& e) {
+    throw std::runtime_error(file + ": not a library results file (" + e.what() +
+                             "); give the OUT folder of lfm library");
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(file + ": " + e.what() + "; give the OUT folder of lfm library");
+  }
+  if (r.shards < 1 || r.shard < 0 || r.shard >= r.shards)
+    throw std::runtime_error(file + ": shard " + std::to_string(r.shard) + "/" + std::to_string(r.shards) +
+                             " is no shard");
+  return r;
+}
+
+void write_library_outputs(const LibraryResult& r, const fs::path& out) {
+  fs::create_directories(out);
+  write_file_atomic(out / "results.json", library_result_json(r).dump(1) + "\n");
+  write_file_atomic(out / "library.csv", library_csv(r));
+  write_file_atomic(out / "library.md", library_md(r));
+  write_file_atomic(out / "times.csv", times_csv(r));
+  write_file_atomic(out / "times.md", times_md(r));
+  write_charts(r, out);
+}
+
+json library_summary_json(const LibraryResult& r, const fs::path& out) {
+  int ok = 0, skipped = 0, failed = 0;
+  for (const auto& m : r.results) ok += m.status == "ok", skipped += m.status == "skipped", failed += m.status == "failed";
+  json growth = json::array();
+  for (const GrowthFit& g : library_growth(r))
+    growth.push_back({{"stage", g.stage}, {"points", g.points}, {"exponent", g.exponent}, {"r2", g.r2},
+                      {"points_large", g.points_large}, {"exponent_large", g.exponent_large},
+                      {"r2_large", g.r2_large}, {"exponent_texels", g.exponent_texels},
+                      {"r2_texels", g.r2_texels}});
+  return {{"out", out.string()}, {"meshes", r.results.size()}, {"ok", ok}, {"skipped", skipped},
+          {"failed", failed}, {"shard", r.shard}, {"shards", r.shards}, {"growth", growth}};
+}
+
+}  // namespace lfm

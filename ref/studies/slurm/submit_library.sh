@@ -1,0 +1,51 @@
+#!/bin/bash
+# Submits `lfm library` to Slurm: a job array of N shards (library.sbatch) and a merge job that
+# starts when every shard succeeded (README "Model library"):
+#
+#   ref/studies/slurm/submit_library.sh [--shards N] [--wait] [--partition P] LFM MESHES OUT [lfm library options]
+#
+# N defaults to the number of meshes in MESHES (one mesh per task; at most that many). OUT ends
+# up as a local run's OUT (library.md, library.csv, times.md, charts, results.json), with
+# OUT/shards/I (each task's own outputs) and OUT/logs (Slurm's output of every job). Prints
+# the two job ids. --wait: returns when the merge job ended, with its exit status (a failed
+# shard cancels the merge: --kill-on-invalid-dep).
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+shards="" wait="" partition=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --shards) shards=$2; shift 2 ;;
+    --wait) wait=1; shift ;;
+    --partition) partition=(--partition "$2"); shift 2 ;;
+    *) break ;;
+  esac
+done
+if [ $# -lt 3 ]; then
+  echo "submit_library.sh: usage: submit_library.sh [--shards N] [--wait] [--partition P] LFM MESHES OUT [options]" >&2
+  exit 2
+fi
+LFM=$(realpath "$1") MESHES=$(realpath "$2") OUT=$(realpath -m "$3")
+shift 3
+if [ -z "$shards" ]; then
+  shards=$(find "$MESHES" -maxdepth 1 -type f \( -iname '*.obj' -o -iname '*.off' -o -iname '*.ply' -o -iname '*.stl' \) | wc -l)
+fi
+if ! [ "$shards" -ge 1 ] 2>/dev/null; then
+  echo "submit_library.sh: --shards: expected an integer >= 1 (MESHES holds no mesh?), got '$shards'" >&2
+  exit 2
+fi
+mkdir -p "$OUT/logs"
+array=$(sbatch --parsable "${partition[@]}" --array=0-$((shards - 1)) --output="$OUT/logs/shard-%a.out" \
+  "$here/library.sbatch" "$LFM" "$MESHES" "$OUT" "$@")
+array=${array%%;*}
+dirs=""
+for ((i = 0; i < shards; i++)); do dirs+=" '$OUT/shards/$i'"; done
+merge_args=(--parsable "${partition[@]}" --job-name=lfm-library-merge --dependency="afterok:$array"
+  --kill-on-invalid-dep=yes --output="$OUT/logs/merge.out")
+[ -n "$wait" ] && merge_args+=(--wait)
+echo "array job $array ($shards shards)"
+set +e
+merge=$(sbatch "${merge_args[@]}" --wrap "'$LFM' library merge$dirs --out '$OUT'")
+status=$?
+set -e
+echo "merge job ${merge%%;*}"
+exit $status

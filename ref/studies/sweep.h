@@ -1,0 +1,153 @@
+// `lfm sweep`: the pipeline over a grid of settings (method x rank or rank target x view-map
+// resolution x size classes), each setting tiled, written (for its bytes) and scored at the
+// case's held-out cameras as `lfm eval` scores (eval_targets.h: the same truths, regions and
+// masks). Every stage result a setting does not change is computed once:
+//   capture + geometry (read_input)            once per sweep
+//   visibility + resampling (resample_input)   once per (view resolution, size set)
+//   factorization                              svd, power: once per (method) there, at the
+//                                              group's largest fixed rank; nmf: per (rank or
+//                                              target)
+//   tiling, bundle, frames, scores             per setting
+// svd and power are nested (adaptive_rank.h): a fixed row at a rank K' below the group's
+// largest fixed rank K, and a target row allowing at most K' <= K terms per owner, are
+// truncations of the rank-K factorization (ref/factorization/truncate.h: each owner's first K'
+// columns, errors exact from the matrices). A truncated row equals a rank-K' run to within the
+// solver's tolerance (power: the same first K' deflation steps, unless the energy order moves
+// a term that did not converge; fast svd: a larger block captures the top K' directions as
+// well or better, kProcessSvdTol); a target row with K' = K is bit for bit the target run
+// (which factorizes at K and truncates). SweepRow::factor_source says which rows were cut.
+// nmf is not nested (its terms are coupled): one factorization per fixed row; a target row
+// whose ranks 1 .. K are all fixed rows of the group is composed from their factors
+// (compose_by_rank: what the adaptive run would factorize again).
+//
+// Resumable: DIR/sweep.csv is rewritten (atomically) after every setting; a rerun keeps the
+// rows already there (keyed by SweepSetting::key) and computes only the missing ones. Rows are
+// deterministic except the time columns (sweep_time_columns).
+#pragma once
+
+#include "ref/factorization/factor_light_field.h"
+#include "ref/pipeline/pipeline.h"
+#include "ref/resampling/view_resampling.h"
+#include "ref/studies/eval.h"
+
+#include <nlohmann/json_fwd.hpp>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace lfm {
+
+// The largest rank of the target rows unless --max-rank says otherwise, and of the ranks grid.
+inline constexpr int kSweepDefaultMaxRank = 4;
+// The knee of a Pareto front (cost ascending, PSNR ascending): the first front point after
+// which the PSNR gained per unit of cost (the slope of the next segment) drops below this
+// fraction of the front's mean slope (first point to last): past it, each dB costs more than
+// twice what it cost on average.
+inline constexpr double kKneeSlopeFraction = 0.5;
+
+// The key of a row: what was run.
+struct SweepSetting {
+  std::string method;           // "svd", "nmf", "power"
+  std::string target = "fixed";  // "fixed", "rel_error" or "psnr" (RankTarget::Kind)
+  double target_value = 0;      // the target (0 for fixed)
+  int rank = 0;                 // fixed: K; a target: the most any owner may have
+  int view_resolution = 0;      // N
+  ViewInterpolation view_interpolation = ViewInterpolation::delaunay;
+  std::vector<int> sizes;       // size classes
+  // "method/target/value/rank/N/interpolation/sizes" with numbers as the CSV writes them.
+  std::string key() const;
+  std::string label() const;  // short, for charts: "svd K=2 N=16", "nmf e<=0.02 N=16 mls"
+};
+
+struct SweepRow {
+  SweepSetting setting;
+  double mean_rank = 0;  // owners' mean rank (the fixed rank unless a target chose)
+  // Seconds. capture_s is the sweep's one capture (every row computed in that run shows it),
+  // visibility_s and resample_s the resampling of the row's (N, sizes); `shared` names them and
+  // any other stage whose result (and time) the row shares with other rows.
+  double capture_s = 0, visibility_s = 0, resample_s = 0, factor_s = 0, tile_s = 0, write_s = 0;
+  std::string shared = "capture+visibility+resample";
+  // "direct" (factorized for this row), "truncated from K=4" (cut from the group's rank-4
+  // factorization: svd, power) or "composed from K=1..4" (nmf target rows). factor_s is then
+  // the cutting or composing's own time (the first truncated row of a group and method in a
+  // run also carries the one pass over the matrices that computes every truncation's exact
+  // errors); the rank-4 factorization's time is the K = 4 row's.
+  std::string factor_source = "direct";
+  long long bundle_bytes = 0, surface_bytes = 0, view_bytes = 0, manifest_bytes = 0;
+  int term_passes = 0;
+  double fragments_per_frame = 0;  // frame_stats.h, mean over the held-out cameras
+  double frame_ms = 0;             // render_frame (exact profile), mean over the held-out cameras
+  // PSNR (dB) against the like-for-like truth at the held-out cameras, per region, and the
+  // frame against the photographs at the captured cameras (all pixels).
+  double psnr_all = 0, psnr_interior = 0, psnr_band = 0, psnr_highlights = 0, psnr_captured = 0;
+  double rel_error = 0;  // the factors' light-field relative error (LightFieldFactors)
+  // Eckart-Young bound at the row's rank (-1: unknown): from an svd row's factors
+  // (sweep_bound_from_svd; its float sigmas resolve it to about 1e-4 of the light field's
+  // norm, so it is capped at the svd's own error, which can only be above the true bound);
+  // other methods take the svd row's of the same (K, N, sizes).
+  double ey_bound = -1;
+  std::string bound_source;  // "svd factors", "svd row", "" (unknown)
+  int fallbacks = 0, not_converged = 0;
+};
+
+struct SweepOptions {
+  std::vector<std::string> methods = {"svd", "nmf", "power"};
+  std::vector<int> ranks = {1, 2, 3, 4};
+  std::vector<double> target_errors, target_psnrs;  // adaptive rows (RankTarget)
+  int max_rank = kSweepDefaultMaxRank;              // their largest rank
+  std::vector<int> view_resolutions = {kViewResolutionAuto};  // the pipeline's default (pipeline.h)
+  std::vector<ViewInterpolation> view_interpolations = {kProcessViewInterpolation};  // likewise
+  std::vector<std::vector<int>> size_sets = {{}};   // {} : the pipeline's default
+  int captured = kDefaultCapturedCameras;           // captured cameras (eval.h)
+  int threads = 1;
+  bool progress = false;
+  bool keep_bundles = false;  // DIR/bundles/<setting>/ instead of a scratch folder removed
+  bool stability = true;      // also write DIR/stability.json (run_stability, unless present)
+};
+
+struct SweepResult {
+  std::string case_name;
+  std::vector<std::string> cameras, captured_cameras;  // empty when nothing was computed
+  std::vector<SweepRow> rows;  // the grid in order, then rows of DIR/sweep.csv outside it
+  int computed = 0, reused = 0;  // rows this run computed / kept from DIR/sweep.csv
+  double seconds = 0;
+};
+
+// Throws std::invalid_argument naming the option for a grid that cannot run (no method, a rank
+// outside 1..16, an unknown method, a bad view resolution or size set, a setting twice).
+void check_sweep_options(const SweepOptions& options);
+
+// Runs the grid into `out` (created): sweep.csv, sweep.json, stability.json. Throws
+// std::invalid_argument naming the option for a bad grid, std::runtime_error naming the file.
+SweepResult run_sweep(const std::string& case_file, const SweepOptions& options,
+                      const std::filesystem::path& out);
+
+// ---- the file format (sweep_io.cpp) ------------------------------------------------------
+std::vector<std::string> sweep_columns();       // CSV header, in order
+std::vector<std::string> sweep_time_columns();  // the columns that vary between runs
+std::string sweep_csv(const std::vector<SweepRow>& rows);
+// Throws std::runtime_error naming the file and line for a header or value it cannot read.
+std::vector<SweepRow> read_sweep_csv(const std::filesystem::path& csv);
+nlohmann::json sweep_row_json(const SweepRow& row);
+// {"case", "cameras", "captured_cameras", "computed", "reused", "seconds", "columns",
+// "time_columns", "rows", "pareto": {"bytes": ..., "frame_time": ...}} (README "lfm sweep").
+nlohmann::json sweep_json(const SweepResult& result);
+
+// Eckart-Young bound of svd factors: per owner and channel sqrt(norm^2 - sum_k sigma_k^2),
+// sigma_k = |view column k| (surface columns are unit), pooled as the relative error is.
+double sweep_bound_from_svd(const LightFieldFactors& factors);
+
+// ---- Pareto front and knee (sweep_io.cpp) ------------------------------------------------
+enum class SweepCost { bytes, frame_time };
+struct ParetoFront {
+  std::vector<std::size_t> rows;  // indices into the rows, cost ascending (PSNR ascending)
+  long knee = -1;                 // index into `rows` (-1: empty front)
+};
+// The rows no other row beats on both cost and interior PSNR (ties: the earlier row).
+ParetoFront pareto_front(const std::vector<SweepRow>& rows, SweepCost cost);
+double sweep_cost(const SweepRow& row, SweepCost cost);  // bundle bytes, or frame ms
+// The front as text, one setting a line, the knee marked (what `lfm sweep` and `lfm chart` print).
+std::string pareto_text(const std::vector<SweepRow>& rows, SweepCost cost);
+
+}  // namespace lfm

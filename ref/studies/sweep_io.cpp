@@ -1,0 +1,344 @@
+// sweep.csv / sweep.json (README "lfm sweep"), the Eckart-Young bound from svd factors and the
+// Pareto front.
+#include "ref/base/files.h"
+#include "ref/studies/sweep.h"
+#include "ref/resampling/view_resampling.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <sstream>
+#include <stdexcept>
+
+namespace lfm {
+
+namespace {
+
+// Significant digits of every real column: enough for any figure the sweep reports, and a
+// value read back and written again gives the same text (a resumed sweep's file is the same).
+constexpr int kCsvDigits = 9;
+
+std::string real(double v) {
+  if (!std::isfinite(v)) v = 0;  // never NaN or Inf in a file (no stage produces one)
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.*g", kCsvDigits, v);
+  return buf;
+}
+
+std::string join_sizes(const std::vector<int>& sizes) {
+  std::string s;
+  for (std::size_t i = 0; i < sizes.size(); ++i) {
+    if (i) s += '-';
+    s += std::to_string(sizes[i]);
+  }
+  return s;
+}
+
+// One column: its name, how a row writes it, how a row reads it, and whether it is a number
+// in JSON (int, real) or text.
+enum class Type { text, integer, real, optional_real };
+struct Column {
+  const char* name;
+  Type type;
+  std::function<std::string(const SweepRow&)> get;
+  std::function<void(SweepRow&, const std::string&)> set;
+  bool time = false;
+};
+
+double parse_real(const std::string& s) {
+  std::size_t n = 0;
+  const double v = std::stod(s, &n);
+  if (n != s.size() || !std::isfinite(v)) throw std::invalid_argument("not a finite number");
+  return v;
+}
+long long parse_int(const std::string& s) {
+  std::size_t n = 0;
+  const long long v = std::stoll(s, &n);
+  if (n != s.size()) throw std::invalid_argument("not an integer");
+  return v;
+}
+
+#define LFM_TEXT(field) \
+  [](const SweepRow& r) { return r.field; }, [](SweepRow& r, const std::string& v) { r.field = v; }
+#define LFM_INT(field)                                          \
+  [](const SweepRow& r) { return std::to_string(r.field); }, \
+      [](SweepRow& r, const std::string& v) { r.field = static_cast<decltype(r.field)>(parse_int(v)); }
+#define LFM_REAL(field) \
+  [](const SweepRow& r) { return real(r.field); }, [](SweepRow& r, const std::string& v) { r.field = parse_real(v); }
+
+const std::vector<Column>& columns() {
+  static const std::vector<Column> cols = {
+      {"method", Type::text, LFM_TEXT(setting.method)},
+      {"target", Type::text, LFM_TEXT(setting.target)},
+      {"target_value", Type::real, LFM_REAL(setting.target_value)},
+      {"rank", Type::integer, LFM_INT(setting.rank)},
+      {"view_res", Type::integer, LFM_INT(setting.view_resolution)},  // kViewResolutionAuto: -1
+      {"view_interp", Type::text,
+       [](const SweepRow& r) { return std::string(to_string(r.setting.view_interpolation)); },
+       [](SweepRow& r, const std::string& v) { r.setting.view_interpolation = view_interpolation_from_string(v); }},
+      {"sizes", Type::text, [](const SweepRow& r) { return join_sizes(r.setting.sizes); },
+       [](SweepRow& r, const std::string& v) {
+         r.setting.sizes.clear();
+         std::stringstream ss(v);
+         for (std::string part; std::getline(ss, part, '-');) r.setting.sizes.push_back(static_cast<int>(parse_int(part)));
+         if (r.setting.sizes.empty()) throw std::invalid_argument("no size class");
+       }},
+      {"mean_rank", Type::real, LFM_REAL(mean_rank)},
+      {"capture_s", Type::real, LFM_REAL(capture_s), true},
+      {"visibility_s", Type::real, LFM_REAL(visibility_s), true},
+      {"resample_s", Type::real, LFM_REAL(resample_s), true},
+      {"factor_s", Type::real, LFM_REAL(factor_s), true},
+      {"tile_s", Type::real, LFM_REAL(tile_s), true},
+      {"write_s", Type::real, LFM_REAL(write_s), true},
+      {"shared", Type::text, LFM_TEXT(shared)},
+      {"factor_source", Type::text, LFM_TEXT(factor_source)},
+      {"bundle_bytes", Type::integer, LFM_INT(bundle_bytes)},
+      {"surface_bytes", Type::integer, LFM_INT(surface_bytes)},
+      {"view_bytes", Type::integer, LFM_INT(view_bytes)},
+      {"manifest_bytes", Type::integer, LFM_INT(manifest_bytes)},
+      {"term_passes", Type::integer, LFM_INT(term_passes)},
+      {"fragments_per_frame", Type::real, LFM_REAL(fragments_per_frame)},
+      {"frame_ms", Type::real, LFM_REAL(frame_ms), true},
+      {"psnr_all", Type::real, LFM_REAL(psnr_all)},
+      {"psnr_interior", Type::real, LFM_REAL(psnr_interior)},
+      {"psnr_band", Type::real, LFM_REAL(psnr_band)},
+      {"psnr_highlights", Type::real, LFM_REAL(psnr_highlights)},
+      {"psnr_captured", Type::real, LFM_REAL(psnr_captured)},
+      {"rel_error", Type::real, LFM_REAL(rel_error)},
+      {"ey_bound", Type::optional_real,
+       [](const SweepRow& r) { return r.ey_bound >= 0 ? real(r.ey_bound) : std::string(); },
+       [](SweepRow& r, const std::string& v) { r.ey_bound = v.empty() ? -1 : parse_real(v); }},
+      {"bound_source", Type::text, LFM_TEXT(bound_source)},
+      {"fallbacks", Type::integer, LFM_INT(fallbacks)},
+      {"not_converged", Type::integer, LFM_INT(not_converged)},
+  };
+  return cols;
+}
+
+#undef LFM_TEXT
+#undef LFM_INT
+#undef LFM_REAL
+
+std::vector<std::string> split_csv_line(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (const char ch : line) {
+    if (ch == ',') {
+      out.push_back(cur);
+      cur.clear();
+    } else if (ch != '\r') {
+      cur += ch;
+    }
+  }
+  out.push_back(cur);
+  return out;
+}
+
+}  // namespace
+
+std::string SweepSetting::key() const {
+  return method + "/" + target + "/" + real(target_value) + "/" + std::to_string(rank) + "/" +
+         std::to_string(view_resolution) + "/" + std::string(to_string(view_interpolation)) + "/" +
+         join_sizes(sizes);
+}
+
+std::string SweepSetting::label() const {
+  const std::string n = " N=" + view_resolution_name(view_resolution) +
+                        (view_interpolation == ViewInterpolation::mls ? " mls" : "");
+  if (target == "rel_error") return method + " e<=" + real(target_value) + n;
+  if (target == "psnr") return method + " >=" + real(target_value) + "dB" + n;
+  return method + " K=" + std::to_string(rank) + n;
+}
+
+std::vector<std::string> sweep_columns() {
+  std::vector<std::string> out;
+  for (const Column& c : columns()) out.push_back(c.name);
+  return out;
+}
+
+std::vector<std::string> sweep_time_columns() {
+  std::vector<std::string> out;
+  for (const Column& c : columns())
+    if (c.time) out.push_back(c.name);
+  return out;
+}
+
+std::string sweep_csv(const std::vector<SweepRow>& rows) {
+  std::string s;
+  const auto& cols = columns();
+  for (std::size_t i = 0; i < cols.size(); ++i) {
+    if (i) s += ',';
+    s += cols[i].name;
+  }
+  s += "\n";
+  for (const SweepRow& r : rows) {
+    for (std::size_t i = 0; i < cols.size(); ++i) {
+      std::string v = cols[i].get(r);
+      std::replace(v.begin(), v.end(), ',', ';');  // no field may split the line
+      std::replace(v.begin(), v.end(), '\n', ' ');
+      if (i) s += ',';
+      s += v;
+    }
+    s += "\n";
+  }
+  return s;
+}
+
+std::vector<SweepRow> read_sweep_csv(const std::filesystem::path& csv) {
+  std::istringstream in(read_file(csv));
+  std::string line;
+  // The header of this version, or of the one before the view_interp column (its rows were
+  // made with the Delaunay blend, the only interpolation then).
+  const auto& all = columns();
+  std::vector<const Column*> cols, before;
+  std::string header, header_before;
+  for (const Column& c : all) {
+    header += std::string(cols.empty() ? "" : ",") + c.name;
+    cols.push_back(&c);
+    if (std::string(c.name) == "view_interp") continue;
+    header_before += std::string(before.empty() ? "" : ",") + c.name;
+    before.push_back(&c);
+  }
+  if (!std::getline(in, line)) line.clear();
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  if (line == header_before) cols = before;
+  else if (line != header)
+    throw std::runtime_error(csv.string() + ": line 1: not a sweep.csv header of this version (expected '" +
+                             header + "'); move the file away or choose another --out");
+  std::vector<SweepRow> rows;
+  for (int lineno = 2; std::getline(in, line); ++lineno) {
+    if (line.empty() || line == "\r") continue;
+    const std::vector<std::string> f = split_csv_line(line);
+    if (f.size() != cols.size())
+      throw std::runtime_error(csv.string() + ": line " + std::to_string(lineno) + ": " + std::to_string(f.size()) +
+                               " fields, expected " + std::to_string(cols.size()) +
+                               " (a line cut short by an interrupt? delete it and rerun)");
+    SweepRow r;
+    for (std::size_t i = 0; i < cols.size(); ++i) {
+      try {
+        cols[i]->set(r, f[i]);
+      } catch (const std::exception& e) {
+        throw std::runtime_error(csv.string() + ": line " + std::to_string(lineno) + ": column " + cols[i]->name +
+                                 ": cannot read '" + f[i] + "' (" + e.what() + ")");
+      }
+    }
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
+nlohmann::json sweep_row_json(const SweepRow& row) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const Column& c : columns()) {
+    const std::string v = c.get(row);
+    switch (c.type) {
+      case Type::text: j[c.name] = v; break;
+      case Type::integer: j[c.name] = parse_int(v); break;
+      case Type::real: j[c.name] = parse_real(v); break;
+      case Type::optional_real: j[c.name] = v.empty() ? nlohmann::json(nullptr) : nlohmann::json(parse_real(v)); break;
+    }
+  }
+  j["key"] = row.setting.key();
+  return j;
+}
+
+nlohmann::json sweep_json(const SweepResult& result) {
+  nlohmann::json j;
+  j["case"] = result.case_name;
+  j["cameras"] = result.cameras;
+  j["captured_cameras"] = result.captured_cameras;
+  j["computed"] = result.computed;
+  j["reused"] = result.reused;
+  j["seconds"] = std::isfinite(result.seconds) ? result.seconds : 0.0;
+  j["columns"] = sweep_columns();
+  j["time_columns"] = sweep_time_columns();
+  j["rows"] = nlohmann::json::array();
+  for (const SweepRow& r : result.rows) j["rows"].push_back(sweep_row_json(r));
+  nlohmann::json pareto;
+  for (const auto& [name, cost] : {std::pair{"bytes", SweepCost::bytes}, std::pair{"frame_time", SweepCost::frame_time}}) {
+    const ParetoFront f = pareto_front(result.rows, cost);
+    nlohmann::json keys = nlohmann::json::array();
+    for (const std::size_t i : f.rows) keys.push_back(result.rows[i].setting.key());
+    pareto[name] = {{"front", keys},
+                    {"knee", f.knee >= 0 ? nlohmann::json(result.rows[f.rows[f.knee]].setting.key())
+                                         : nlohmann::json(nullptr)}};
+  }
+  j["pareto"] = pareto;
+  j["knee_slope_fraction"] = kKneeSlopeFraction;
+  return j;
+}
+
+double sweep_bound_from_svd(const LightFieldFactors& factors) {
+  double tail = 0, energy = 0;
+  for (const OwnerFactors& o : factors.owners)
+    for (int c = 0; c < kLightFieldChannels; ++c) {
+      const double norm2 = o.norm[c] * o.norm[c];
+      double captured = 0;
+      for (Eigen::Index k = 0; k < o.view[c].cols(); ++k) captured += o.view[c].col(k).cast<double>().squaredNorm();
+      tail += std::max(0.0, norm2 - captured);
+      energy += norm2;
+    }
+  return energy > 0 ? std::sqrt(tail / energy) : 0;
+}
+
+double sweep_cost(const SweepRow& row, SweepCost cost) {
+  return cost == SweepCost::bytes ? static_cast<double>(row.bundle_bytes) : row.frame_ms;
+}
+
+ParetoFront pareto_front(const std::vector<SweepRow>& rows, SweepCost cost) {
+  std::vector<std::size_t> order(rows.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) order[i] = i;
+  // Cost ascending, then PSNR descending, then row order: a sweep keeps the first of the best.
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    const double ca = sweep_cost(rows[a], cost), cb = sweep_cost(rows[b], cost);
+    if (ca != cb) return ca < cb;
+    return rows[a].psnr_interior > rows[b].psnr_interior;
+  });
+  ParetoFront f;
+  double best = -1e300;
+  for (const std::size_t i : order)
+    if (rows[i].psnr_interior > best) {
+      f.rows.push_back(i);
+      best = rows[i].psnr_interior;
+    }
+  if (f.rows.empty()) return f;
+  const auto& first = rows[f.rows.front()];
+  const auto& last = rows[f.rows.back()];
+  const double span = sweep_cost(last, cost) - sweep_cost(first, cost);
+  const double mean_slope = span > 0 ? (last.psnr_interior - first.psnr_interior) / span : 0;
+  f.knee = static_cast<long>(f.rows.size()) - 1;
+  for (std::size_t k = 0; k + 1 < f.rows.size(); ++k) {
+    const SweepRow& a = rows[f.rows[k]];
+    const SweepRow& b = rows[f.rows[k + 1]];
+    const double dc = sweep_cost(b, cost) - sweep_cost(a, cost);
+    const double slope = dc > 0 ? (b.psnr_interior - a.psnr_interior) / dc : 0;
+    if (slope < kKneeSlopeFraction * mean_slope) {
+      f.knee = static_cast<long>(k);
+      break;
+    }
+  }
+  return f;
+}
+
+std::string pareto_text(const std::vector<SweepRow>& rows, SweepCost cost) {
+  const ParetoFront f = pareto_front(rows, cost);
+  const bool bytes = cost == SweepCost::bytes;
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "Pareto front, %s against interior PSNR (knee: the last point before a step that gains "
+                "less than %.2f x the front's mean dB per %s):\n",
+                bytes ? "bundle bytes" : "frame time", kKneeSlopeFraction, bytes ? "byte" : "ms");
+  std::string s = buf;
+  for (std::size_t k = 0; k < f.rows.size(); ++k) {
+    const SweepRow& r = rows[f.rows[k]];
+    std::snprintf(buf, sizeof buf, "  %-28s %12.6g %s %7.2f dB%s\n", r.setting.label().c_str(), sweep_cost(r, cost),
+                  bytes ? "bytes" : "ms   ", r.psnr_interior, static_cast<long>(k) == f.knee ? "  <- knee" : "");
+    s += buf;
+  }
+  return s;
+}
+
+}  // namespace lfm
