@@ -23,17 +23,32 @@ foreach(phase ${LFM_REF_PHASES})
   list(APPEND LFM_REF_SOURCES ${sources})
   install(FILES ${headers} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ref/${phase})
 endforeach()
-# The conformance kit's texts (ref/conform/SPEC.md, ref/conform/KIT_README.md) are compiled
-# in from the files themselves: the specification exists once, and `lfm conform export`
-# copies its bytes into every kit.
-set(LFM_CONFORM_TEXTS ${CMAKE_CURRENT_BINARY_DIR}/conform_texts.cpp)
-add_custom_command(OUTPUT ${LFM_CONFORM_TEXTS}
-  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/conform
-          -DOUTPUT=${LFM_CONFORM_TEXTS} -P ${CMAKE_CURRENT_SOURCE_DIR}/conform/embed_texts.cmake
-  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/conform/SPEC.md ${CMAKE_CURRENT_SOURCE_DIR}/conform/KIT_README.md
-          ${CMAKE_CURRENT_SOURCE_DIR}/conform/embed_texts.cmake
-  COMMENT "Embedding the conformance kit's SPEC.md and README")
-list(APPEND LFM_REF_SOURCES ${LFM_CONFORM_TEXTS})
+# Texts that commands write are compiled in from the files themselves (ref/embed_texts.cmake),
+# so each exists once: the renderer specification and the kit's README that `lfm conform
+# export` copies into a kit, and golden/README.md that `lfm golden` writes.
+function(lfm_embed_texts output include)
+  set(texts)
+  set(files)
+  foreach(pair ${ARGN})
+    string(REPLACE "=" ";" parts "${pair}")
+    list(GET parts 1 file)
+    list(APPEND texts "${pair}")
+    list(APPEND files "${file}")
+  endforeach()
+  string(REPLACE ";" "|" texts_arg "${texts}")  # "|" between pairs: no list escaping through -D
+  add_custom_command(OUTPUT ${output}
+    COMMAND ${CMAKE_COMMAND} -DOUTPUT=${output} -DINCLUDE=${include} -DTEXTS=${texts_arg}
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_texts.cmake
+    DEPENDS ${files} ${CMAKE_CURRENT_SOURCE_DIR}/embed_texts.cmake
+    COMMENT "Embedding ${include}'s texts" VERBATIM)
+endfunction()
+lfm_embed_texts(${CMAKE_CURRENT_BINARY_DIR}/conform_texts.cpp ref/conform/conform_kit.h
+  kKitReadme=${CMAKE_CURRENT_SOURCE_DIR}/conform/KIT_README.md
+  kRendererSpec=${CMAKE_CURRENT_SOURCE_DIR}/conform/SPEC.md)
+lfm_embed_texts(${CMAKE_CURRENT_BINARY_DIR}/golden_texts.cpp ref/golden/golden.h
+  kGoldenReadme=${PROJECT_SOURCE_DIR}/golden/README.md)
+list(APPEND LFM_REF_SOURCES ${CMAKE_CURRENT_BINARY_DIR}/conform_texts.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/golden_texts.cpp)
 add_library(lfm_ref ${LFM_REF_SOURCES})
 add_library(lfm::ref ALIAS lfm_ref)
 set_target_properties(lfm_ref PROPERTIES EXPORT_NAME ref OUTPUT_NAME lfm_ref)

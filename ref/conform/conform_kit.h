@@ -68,7 +68,7 @@ bool kit_rule_is_auto(std::string_view profile);
 std::string kit_profiles_text();
 
 // The kit's README (layout and use) and the renderer's specification: the bytes of
-// ref/conform/KIT_README.md and ref/conform/SPEC.md, compiled in (ref/conform/embed_texts.cmake).
+// ref/conform/KIT_README.md and ref/conform/SPEC.md, compiled in (ref/embed_texts.cmake).
 extern const std::string_view kKitReadme;
 extern const std::string_view kRendererSpec;
 

@@ -32,39 +32,6 @@ namespace lfm {
 
 namespace fs = std::filesystem;
 
-const std::string_view kGoldenReadme = R"(# Golden images
-
-Expected renders of every case in `cases/`, byte for byte, for checking a renderer against:
-ours after a change (`lfm golden --check`), or a GPU implementation of the same bundle
-(`lfm verify`, or the conformance kit: `lfm conform export` holds these images as
-`expected/exact/`, with the bundles, every camera's parameters and the renderer's spec;
-README "Writing your own renderer").
-
-How they are made: each case is captured by the emulated scanner, processed with the
-pipeline defaults (svd, K = 3, view-map resolution per vertex, the MLS view fit (only the
-bunny's maps hold the 12 views it needs; since 2026-12-22), vertex-centred; a case with
-a `modelling` key as it asks: `cube-adaptive` with adaptive rank, --target-psnr and
---max-rank, at --view-res 16; a case whose vertices get several view resolutions, or one with
-fewer than K terms, is a version-2 bundle) and the bundle is rendered through the exact rasterizer profile (`raster/profile.h`, `exact`). Per case
-(`CASE/`, the case file's name): every render camera of the case (held-out views), rig
-cameras 0 and count/2 (`view_NNNN`, views the capture used) and, when the case has no render
-cameras, `held_out`: the bisector of rig cameras 0 and count/2 seen from the rig's target, at
-their mean distance, with the rig's up, field of view and size. `SHA256SUMS` holds the
-SHA-256 of every image (`sha256sum -c SHA256SUMS` checks it).
-
-Regenerate (from the repository root, after building):
-
-    build/lfm golden            # rewrites golden/ from cases/
-    build/lfm golden --check    # regenerates into a temporary folder and compares
-
-The images must not depend on the thread count, the order the cases are processed in, the
-build type or the machine (IEEE-754 double and float, no FMA contraction: the build uses
--ffp-contract=off and no -ffast-math). They change when a case, a mesh or an algorithm
-changes: then regenerate them and commit the new files together with the change. The PNG
-bytes also depend on the PNG encoder (libpng and zlib of Debian 12 through OpenImageIO);
-`--check` says when two files hold the same pixels in a different encoding.
-)";
-
 // ---- SHA-256 ---------------------------------------------------------------------------
 
 std::string sha256_hex(std::span<const std::uint8_t> bytes) {

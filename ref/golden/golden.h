@@ -48,7 +48,8 @@ inline constexpr const char* kGoldenHeldOutName = "held_out";
 // sphere are about 12 degrees apart).
 inline constexpr double kHeldOutMinAngleDeg = 2.0;
 
-// The README written into every golden folder.
+// The README written into every golden folder: the bytes of golden/README.md, compiled in
+// (ref/embed_texts.cmake).
 extern const std::string_view kGoldenReadme;
 
 // SHA-256 (OpenSSL's libcrypto) as 64 lowercase hex digits.
