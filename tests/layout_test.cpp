@@ -9,8 +9,8 @@
 //  - ref/ holds exactly those folders, each with its README;
 //  - no include cycle between files (a file's header and source count as one unit);
 //  - no source file in ref/ or raster/ over kMaxSourceLines lines;
-//  - the top level holds only what the project was specified with;
-//  - every repository path the README names in backticks exists.
+//  - the top level holds only what the project was specified with.
+// (The paths, commands and links of the documentation are tests/readme_commands_test.cpp's.)
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -189,32 +189,6 @@ TEST_CASE("the top level holds only what the project was specified with") {
     INFO("top-level entry " << name);
     CHECK(allowed.count(name) == 1);
   }
-}
-
-TEST_CASE("every repository path the README names exists") {
-  const std::string readme = read_text(kRoot / "README.md");
-  REQUIRE(!readme.empty());
-  // `ref/...`, `raster/...`, `tests/...`, `cases/...`, `golden/...`, `.ci/...` in backticks,
-  // possibly followed by words (a command line): the first word is the path.
-  static const std::regex path_re(R"(`((?:ref|raster|tests|cases|golden|\.ci)/[A-Za-z0-9_./*-]*))");
-  int checked = 0;
-  for (auto it = std::sregex_iterator(readme.begin(), readme.end(), path_re); it != std::sregex_iterator(); ++it) {
-    std::string p = (*it)[1];
-    while (!p.empty() && (p.back() == '.' || p.back() == ',')) p.pop_back();
-    if (p.find('*') != std::string::npos) {  // a glob names a folder: that folder must exist
-      p = p.substr(0, p.find('*'));
-      p = p.substr(0, p.rfind('/') + 1);
-    }
-    // "ref/x.{h,cpp}" names ref/x.h and ref/x.cpp; a placeholder segment (CASE, CAMERA) names
-    // no file.
-    const std::size_t end = (*it).position(1) + (*it).length(1);
-    if (end < readme.size() && readme[end] == '{') p += p.back() == '.' ? "h" : ".h";
-    if (std::regex_search(p, std::regex("/[A-Z][A-Z_]+(/|\\.|$)"))) continue;
-    INFO("README names " << p);
-    CHECK(fs::exists(kRoot / p));
-    ++checked;
-  }
-  CHECK(checked > 20);
 }
 
 // No ';' in a name: CMake splits the name there and ctest then runs a filter that matches
