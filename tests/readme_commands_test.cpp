@@ -108,7 +108,8 @@ Doc parse_doc(const std::string& path) {
       if (std::regex_match(l, m, command_line)) d.commands.push_back(m[3]);
       continue;
     }
-    if (std::regex_match(line.substr(0, line.find('#')), m, indented_command)) {
+    const std::string uncommented = line.substr(0, line.find('#'));
+    if (std::regex_match(uncommented, m, indented_command)) {
       d.commands.push_back(m[3]);
       continue;
     }
