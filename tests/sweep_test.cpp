@@ -15,6 +15,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <set>
 #include <sstream>
 
@@ -146,6 +148,51 @@ TEST_CASE("sweep on the cube: rows, resume, CSV and JSON agree") {
     const lfm::SweepResult again = lfm::run_sweep(kCube, o, dir.path);
     CHECK(again.computed == 0);
     CHECK(again.reused == 4);
+    CHECK(slurp(dir.path / "sweep.csv") == csv1);
+  }
+  {  // lfm sweep --recommend on the finished folder: nothing recomputed, the cheapest row that
+     // reaches the target recommended, and the JSON is sweep.json's plus "recommendation" only
+    const std::string grid = "sweep '" + kCube + "' --out '" + dir.path.string() +
+                             "' --methods svd,power --ranks 1,2 --view-res 8 --captured 2 --no-stability --threads 2";
+    // A target between the cheapest row's interior PSNR and the best: the cheapest is excluded.
+    long cheapest = 0, best = 0;
+    for (std::size_t i = 0; i < r.rows.size(); ++i) {
+      if (r.rows[i].bundle_bytes < r.rows[cheapest].bundle_bytes) cheapest = static_cast<long>(i);
+      if (r.rows[i].psnr_interior > r.rows[best].psnr_interior) best = static_cast<long>(i);
+    }
+    REQUIRE(r.rows[best].psnr_interior > r.rows[cheapest].psnr_interior);
+    const double target = (r.rows[best].psnr_interior + r.rows[cheapest].psnr_interior) / 2;
+    long expected = -1;
+    for (std::size_t i = 0; i < r.rows.size(); ++i)
+      if (r.rows[i].psnr_interior >= target && (expected < 0 || r.rows[i].bundle_bytes < r.rows[expected].bundle_bytes))
+        expected = static_cast<long>(i);
+    REQUIRE(expected >= 0);
+    char arg[64];
+    std::snprintf(arg, sizeof arg, " --recommend %.6f", target);
+    TempDir io("sweep-cli");
+    const std::string out = io.file("out.json");
+    REQUIRE(std::system((std::string(LFM_EXE) + " " + grid + arg + " --json > '" + out + "'").c_str()) == 0);
+    nlohmann::json j = nlohmann::json::parse(slurp(out));
+    CHECK(j["computed"] == 0);
+    REQUIRE(j.contains("recommendation"));
+    const nlohmann::json rec = j["recommendation"];
+    CHECK(rec["reached"] == true);
+    CHECK(rec["setting"]["key"] == r.rows[expected].setting.key());
+    CHECK(rec["setting"]["psnr_interior"].get<double>() >= target);
+    j.erase("recommendation");
+    CHECK(j == nlohmann::json::parse(slurp(dir.path / "sweep.json")));
+    CHECK_FALSE(nlohmann::json::parse(slurp(dir.path / "sweep.json")).contains("recommendation"));
+    REQUIRE(std::system((std::string(LFM_EXE) + " " + grid + " --json > '" + out + "'").c_str()) == 0);
+    CHECK_FALSE(nlohmann::json::parse(slurp(out)).contains("recommendation"));
+    REQUIRE(std::system((std::string(LFM_EXE) + " " + grid + arg + " > '" + out + "'").c_str()) == 0);
+    const std::string text = slurp(out);
+    CHECK(text.find("Recommended for interior PSNR >= ") != std::string::npos);
+    CHECK(text.find(r.rows[expected].setting.label()) != std::string::npos);
+    // The options it prints are lfm process's own: they make a bundle.
+    const std::string options = rec["process_options"].get<std::string>();
+    CHECK(std::system((std::string(LFM_EXE) + " process '" + kCube + "' --out '" + io.file("bundle") + "' " +
+                       options + " --threads 2 > /dev/null").c_str()) == 0);
+    CHECK(fs::exists(io.path / "bundle" / "manifest.json"));
     CHECK(slurp(dir.path / "sweep.csv") == csv1);
   }
   {  // an interrupted sweep (its last row lost) computes that row again, the same
@@ -288,6 +335,47 @@ TEST_CASE("Pareto front and knee") {
   CHECK(f.knee == 2);
   const lfm::ParetoFront t = lfm::pareto_front(rows, lfm::SweepCost::frame_time);
   CHECK(t.rows.front() == 4);  // nmf K=1 is the fastest
+}
+
+TEST_CASE("the recommendation: the cheapest setting reaching the target, else the knee") {
+  std::vector<lfm::SweepRow> rows = synthetic_rows();
+  {  // 33 dB: svd K=2 (2000 bytes, 34 dB) is the cheapest of the four that reach it; nmf K=2
+     // (2500 bytes, 33 dB) reaches it too but costs more.
+    const lfm::SweepRecommendation r = lfm::recommend_setting(rows, 33);
+    CHECK(r.reached);
+    CHECK(r.row == 1);
+    CHECK(r.reaching == 4);
+    CHECK(r.best == 3);
+    const std::string text = lfm::recommendation_text(rows, r);
+    CHECK(text.find("Recommended for interior PSNR >= 33.00 dB: svd K=2 N=16") != std::string::npos);
+    CHECK(text.find("2000 bundle bytes") != std::string::npos);
+    CHECK(text.find("--method svd --rank 2 --view-res 16") != std::string::npos);
+    const nlohmann::json j = lfm::recommendation_json(rows, r);
+    CHECK(j["reached"] == true);
+    CHECK(j["choice"] == "cheapest reaching the target");
+    CHECK(j["setting"] == lfm::sweep_row_json(rows[1]));
+  }
+  {  // exactly a row's PSNR reaches it; at equal bytes the higher PSNR wins
+    CHECK(lfm::recommend_setting(rows, 30).row == 0);
+    rows.push_back(synthetic_row("power", 1, 16, 1000, 1.0, 31));
+    CHECK(lfm::recommend_setting(rows, 30).row == 6);
+    rows.pop_back();
+  }
+  {  // beyond every row: the knee of the bytes front (svd K=3, "Pareto front and knee")
+    const lfm::SweepRecommendation r = lfm::recommend_setting(rows, 40);
+    CHECK_FALSE(r.reached);
+    CHECK(r.reaching == 0);
+    CHECK(r.row == 2);
+    CHECK(lfm::recommendation_text(rows, r).find("No setting reaches interior PSNR 40.00 dB (the best, svd K=4 N=16, "
+                                                 "reaches 35.50 dB); the knee of the bytes front instead: svd K=3 N=16") !=
+          std::string::npos);
+    CHECK(lfm::recommendation_json(rows, r)["choice"] == "knee of the bytes front");
+  }
+  {  // no rows: nothing to recommend, said so
+    const lfm::SweepRecommendation r = lfm::recommend_setting({}, 30);
+    CHECK(r.row == -1);
+    CHECK(lfm::recommendation_json({}, r)["setting"].is_null());
+  }
 }
 
 TEST_CASE("lfm chart writes real charts") {

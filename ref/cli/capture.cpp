@@ -110,7 +110,7 @@ const lfm::cli::Command visibility_cmd{
     "", "visibility", "which views see which triangles (CalcVisibility) and summary counts",
     [](CLI::App& app) -> lfm::cli::Command::Action {
       auto o = std::make_shared<VisOpts>();
-      app.add_option("INPUT", o->input, "capture folder (mesh.obj, calibration.txt) or case file")
+      app.add_option("INPUT", o->input, "capture folder (calibration.txt and one mesh; lfm process --help) or case file")
           ->required();
       app.add_option("--threads", o->threads, "worker threads")->check(lfm::cli::kThreadsCheck);
       app.add_flag("--json", o->json, "print one JSON object");

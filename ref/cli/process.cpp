@@ -51,7 +51,8 @@ void add_common(CLI::App& app, ProcessArgs& a) {
   app.add_option("--max-iter", a.max_iter, "iteration cap (0: the method's pipeline default)")
       ->check(lfm::cli::integer_at_least(0));
   app.add_option("--solver", a.solver, "svd solver: fast or dense")->capture_default_str();
-  lfm::cli::add_view_res_option(app, a.view_res, "view-map resolution N")->default_str("auto");
+  lfm::cli::add_view_res_option(app, a.view_res, "view-map resolution N")
+      ->default_str(lfm::view_resolution_name(lfm::kProcessViewResolution));
   lfm::cli::add_view_interp_option(app, a.view_interp, "view interpolation inside the hull");
   app.add_option("--sizes", a.sizes, "triangle size classes, ascending (comma separated)")
       ->delimiter(',')
@@ -102,12 +103,11 @@ int run_process(const ProcessArgs& a) {
     j["peak_mb"] = peak_rss_mb();
     std::cout << j.dump() << "\n";
   } else {
-    std::printf("bundle %s: %s K=%d%s%s, %zu triangles, %d term passes over %lld triangles, "
+    std::printf("bundle %s: %s, %zu triangles, %d term passes over %lld triangles, "
                 "light-field error %.4f, surface atlas %dx%d, view atlas %dx%d\n",
-                a.out.c_str(), b.method.c_str(), b.rank, b.adaptive() ? " at most, " : "",
-                b.rank_target.c_str(), b.mesh.triangles.size(), lfm::term_pass_count(b),
-                lfm::term_pass_triangles(b), b.factor_rel_error, b.surface_atlas_width,
-                b.surface_atlas_height, b.view_atlas_width, b.view_atlas_height);
+                a.out.c_str(), lfm::bundle_model_text(b).c_str(), b.mesh.triangles.size(),
+                lfm::term_pass_count(b), lfm::term_pass_triangles(b), b.factor_rel_error,
+                b.surface_atlas_width, b.surface_atlas_height, b.view_atlas_width, b.view_atlas_height);
     std::printf("capture %.1f s, visibility %.1f s, resample %.1f s, factor %.1f s, tile %.1f s, "
                 "write %.1f s; total %.1f s, peak %.0f MB\n",
                 times.capture_s, times.visibility_s, times.resample_s, times.factor_s, times.tile_s,
@@ -121,7 +121,9 @@ const lfm::cli::Command process_cmd{
     "run every stage from a case or capture to a bundle (mesh, atlases, pass plan)",
     [](CLI::App& app) -> lfm::cli::Command::Action {
       auto a = std::make_shared<ProcessArgs>();
-      app.add_option("INPUT", a->input, "case file (captured first) or capture folder")->required();
+      app.add_option("INPUT", a->input, "case file (captured first into --capture-dir) or capture folder "
+                                        "(calibration.txt, its photographs, one mesh; see below)")->required();
+      app.footer(std::string("INPUT: ") + lfm::kCaptureFolderText);
       app.add_option("--out", a->out, "bundle folder (created, or replaced whole when it holds a "
                                       "bundle; its capture/ is kept)")->required();
       app.add_option("--capture-dir", a->capture_dir, "where a case is captured (default OUT/capture)");

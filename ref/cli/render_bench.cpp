@@ -13,7 +13,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 
@@ -28,13 +30,23 @@ struct ExportArgs {
 
 const lfm::cli::Command export_cmd{
     "", "export-draws",
-    "write the exact draw list of one frame of a bundle (per-pass vertex attributes included)",
+    "write the exact draw list of one frame of a bundle (per-pass vertex attributes included; "
+    "a large file, see --help)",
     [](CLI::App& app) -> lfm::cli::Command::Action {
       auto a = std::make_shared<ExportArgs>();
       app.add_option("BUNDLE", a->bundle, "bundle folder")->required();
       lfm::cli::add_camera_options(app, a->cam);
       app.add_option("--fault", a->fault, "a deliberate fault (see lfm render --fault)")->capture_default_str();
       app.add_option("--out", a->out, "draw-list file (.drawlist)")->required();
+      // The size follows from the format (raster/draw_list_io.h "Size of a file"). Measured on
+      // a bunny bundle (svd K=3, 31 passes) at --look-at 0,5,30,0,5,0: 148,575,313 bytes, of
+      // which 142,666,599 are the 12 atlases' texels and 5,835,056 the passes.
+      app.footer("The file is large: it holds every atlas of the bundle uncompressed (width x "
+                 "height x 3 bytes each, where the bundle's PNGs are compressed), 16 bytes per "
+                 "vertex, 12 per triangle, and per pass 52 bytes for each triangle it draws with "
+                 "two textures (28 with one): a 4-byte index and 24 bytes of texture coordinates "
+                 "per texture unit. One frame of the bunny (svd K=3) is about 150 MB, 96% of it "
+                 "texels. The bytes written are printed on stderr.");
       return [a] {
         lfm::cli::check_camera_args(a->cam);
         const lfm::RenderFault fault = lfm::cli::option_value("--fault", [&] { return lfm::parse_fault(a->fault); });
@@ -45,6 +57,10 @@ const lfm::cli::Command export_cmd{
         std::printf("wrote %s: %dx%d, %zu triangles, %zu passes, %zu textures\n", a->out.c_str(),
                     list.width, list.height, list.triangles.size(), list.passes.size(),
                     list.textures.size());
+        // On stderr, so that stdout stays the one summary line scripts already read.
+        const std::uintmax_t bytes = std::filesystem::file_size(a->out);
+        std::fprintf(stderr, "lfm export-draws: %s is %ju bytes (%.1f MB)\n", a->out.c_str(), bytes,
+                     static_cast<double>(bytes) / 1e6);
         return lfm::cli::kExitOk;
       };
     }};

@@ -30,7 +30,7 @@ using lfm::cli::default_threads;
 
 struct ResampleArgs {
   std::string input, out;
-  int view_res = lfm::kDefaultViewResolution;
+  int view_res = lfm::kProcessViewResolution;  // the pipeline's (pipeline.h), as lfm process
   lfm::ViewInterpolation view_interp = lfm::kProcessViewInterpolation;
   std::vector<int> sizes = lfm::default_size_classes();
   bool triangle_centred = false, keep = false, json = false;
@@ -38,7 +38,7 @@ struct ResampleArgs {
 };
 
 lfm::ResampleOptions options_of(const ResampleArgs& a) {
-  lfm::ResampleOptions o;
+  lfm::ResampleOptions o = lfm::pipeline_resample_options();
   o.sizes = a.sizes;
   o.view_resolution = a.view_res;
   o.view_interpolation = a.view_interp;
@@ -97,11 +97,14 @@ const lfm::cli::Command resample_cmd{
     "resample a capture (or a case, captured first) into normalized triangles and view maps",
     [](CLI::App& app) -> lfm::cli::Command::Action {
       auto a = std::make_shared<ResampleArgs>();
-      app.add_option("INPUT", a->input, "capture folder (mesh.obj, calibration.txt, images/) or case file")
+      app.add_option("INPUT", a->input, "capture folder (calibration.txt, its photographs, one mesh; see "
+                                        "below) or case file (captured first into OUT/capture)")
           ->required();
+      app.footer(std::string("INPUT: ") + lfm::kCaptureFolderText);
       app.add_option("--out", a->out, "output folder (created; a case is captured into OUT/capture)")
           ->required();
-      lfm::cli::add_view_res_option(app, a->view_res, "view-map resolution N")->capture_default_str();
+      lfm::cli::add_view_res_option(app, a->view_res, "view-map resolution N")
+          ->default_str(lfm::view_resolution_name(lfm::kProcessViewResolution));
       lfm::cli::add_view_interp_option(app, a->view_interp, "view interpolation inside the hull");
       app.add_option("--sizes", a->sizes, "triangle size classes, ascending (comma separated)")
           ->delimiter(',')
@@ -147,7 +150,7 @@ struct BenchArgs {
   int threads = default_threads();
   bool json = false, no_subdivided = false;
   std::vector<int> sizes = lfm::default_size_classes();
-  int view_res = lfm::kDefaultViewResolution;
+  int view_res = lfm::kProcessViewResolution;  // the pipeline's (pipeline.h), as lfm process
   lfm::ViewInterpolation view_interp = lfm::kProcessViewInterpolation;
 };
 
@@ -164,7 +167,8 @@ const lfm::cli::Command bench_resample_cmd{
                      "triangles x views)")
           ->delimiter(',')
           ->capture_default_str();
-      lfm::cli::add_view_res_option(app, a->view_res, "view-map resolution N")->capture_default_str();
+      lfm::cli::add_view_res_option(app, a->view_res, "view-map resolution N")
+          ->default_str(lfm::view_resolution_name(lfm::kProcessViewResolution));
       lfm::cli::add_view_interp_option(app, a->view_interp, "view interpolation inside the hull");
       app.add_flag("--json", a->json, "print one JSON object with `runs`");
       return [a] {

@@ -18,6 +18,8 @@ struct SweepArgs {
   lfm::SweepOptions o;
   std::vector<std::string> sizes;  // one size set per value ("8,16,32,64")
   bool json = false, no_stability = false;
+  double recommend = 0;
+  CLI::Option* recommend_option = nullptr;  // given: print (and add to --json) a recommendation
 };
 
 std::vector<int> parse_size_set(const std::string& s) {
@@ -58,7 +60,7 @@ const lfm::cli::Command sweep_cmd{
       app.add_option("--max-rank", a->o.max_rank, "the largest rank of an adaptive row")
           ->check(CLI::Range(1, 16))->capture_default_str();
       lfm::cli::add_view_res_option(app, a->o.view_resolutions, "view-map resolutions, comma separated")
-          ->default_str("auto");
+          ->default_str(lfm::view_resolution_name(lfm::kProcessViewResolution));
       lfm::cli::add_view_interp_option(app, a->o.view_interpolations,
                                        "view interpolations, comma separated (delaunay, mls; default the pipeline's)")
           ->default_str(std::string(lfm::to_string(lfm::kProcessViewInterpolation)));
@@ -69,7 +71,15 @@ const lfm::cli::Command sweep_cmd{
       app.add_flag("--keep-bundles", a->o.keep_bundles, "keep every bundle in OUT/bundles/ (default: measured, then removed)");
       app.add_flag("--no-stability", a->no_stability, "do not write OUT/stability.json (the factorization stability map)");
       app.add_option("--threads", a->o.threads, "threads")->check(lfm::cli::kThreadsCheck);
-      app.add_flag("--json", a->json, "print one JSON object (sweep.json's) on stdout");
+      a->recommend_option =
+          app.add_option("--recommend", a->recommend,
+                         "after the sweep, the cheapest setting (fewest bundle bytes) whose interior "
+                         "PSNR against the like-for-like truth reaches DB dB, or the knee of the "
+                         "bytes front when none does; on a finished OUT it recomputes nothing")
+              ->type_name("DB")
+              ->check(lfm::cli::number_at_least(0));
+      app.add_flag("--json", a->json, "print one JSON object (sweep.json's; with --recommend, plus "
+                                      "\"recommendation\") on stdout");
       return [a] {
         if (!a->sizes.empty()) {
           a->o.size_sets.clear();
@@ -83,8 +93,11 @@ const lfm::cli::Command sweep_cmd{
           throw lfm::cli::UsageError(e.what());
         }
         const lfm::SweepResult r = lfm::run_sweep(a->case_file, a->o, a->out);
+        const bool recommend = a->recommend_option->count() > 0;
         if (a->json) {
-          std::cout << lfm::sweep_json(r).dump() << "\n";
+          nlohmann::json j = lfm::sweep_json(r);
+          if (recommend) j["recommendation"] = lfm::recommendation_json(r.rows, lfm::recommend_setting(r.rows, a->recommend));
+          std::cout << j.dump() << "\n";
           return lfm::cli::kExitOk;
         }
         std::printf("%s: %zu settings (%d computed, %d kept from %s/sweep.csv) in %.1f s\n", r.case_name.c_str(),
@@ -99,6 +112,8 @@ const lfm::cli::Command sweep_cmd{
                       row.ey_bound >= 0 ? std::to_string(row.ey_bound).substr(0, 8).c_str() : "-");
         std::fputs(lfm::pareto_text(r.rows, lfm::SweepCost::bytes).c_str(), stdout);
         std::fputs(lfm::pareto_text(r.rows, lfm::SweepCost::frame_time).c_str(), stdout);
+        if (recommend)
+          std::fputs(lfm::recommendation_text(r.rows, lfm::recommend_setting(r.rows, a->recommend)).c_str(), stdout);
         return lfm::cli::kExitOk;
       };
     }};

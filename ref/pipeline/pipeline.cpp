@@ -8,10 +8,13 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <optional>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 namespace lfm {
 
@@ -24,9 +27,20 @@ double since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-// The files every capture folder has (scanner/capture.h).
-constexpr const char* kCaptureMesh = "mesh.obj";
-constexpr const char* kCaptureCalibration = "calibration.txt";
+// The mesh file names a capture folder may use, in the order the error lists them.
+constexpr const char* kCaptureMeshNames[] = {"mesh.obj", "mesh.off", "mesh.ply"};
+
+bool is_mesh_extension(const fs::path& p) {
+  std::string e = p.extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
+  return e == ".obj" || e == ".off" || e == ".ply";
+}
+
+std::string joined(const std::vector<std::string>& names) {
+  std::string s;
+  for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
+  return s;
+}
 
 // Dropped faces and ignored lines of a mesh file are never silent: one line on stderr.
 void warn_mesh(const MeshReport& report) {
@@ -63,14 +77,39 @@ PipelineInput capture_case(Case c, const fs::path& capture_dir, int threads, boo
   return in;
 }
 
+fs::path capture_mesh_file(const fs::path& capture_dir) {
+  const std::string folder = capture_dir.string();
+  std::vector<std::string> named, any;
+  for (const char* n : kCaptureMeshNames)
+    if (fs::is_regular_file(capture_dir / n)) named.push_back(n);
+  if (named.size() == 1) return capture_dir / named.front();
+  if (named.size() > 1)
+    throw std::runtime_error(folder + " holds " + std::to_string(named.size()) + " meshes (" + joined(named) +
+                             "): keep the one the photographs were taken of, or move the others away. " +
+                             kCaptureFolderText);
+  std::error_code ec;
+  for (const fs::directory_entry& e : fs::directory_iterator(capture_dir, ec))
+    if (e.is_regular_file(ec) && is_mesh_extension(e.path())) any.push_back(e.path().filename().string());
+  std::sort(any.begin(), any.end());  // directory order is the file system's: list it stably
+  if (any.size() == 1) return capture_dir / any.front();
+  if (any.empty())
+    throw std::runtime_error(folder + " has no mesh (no .obj, .off or .ply file). " + kCaptureFolderText);
+  throw std::runtime_error(folder + " holds " + std::to_string(any.size()) + " mesh files (" + joined(any) +
+                           ") and none is named mesh.obj, mesh.off or mesh.ply: name the one the "
+                           "photographs were taken of so, or move the others away. " + kCaptureFolderText);
+}
+
 PipelineInput read_capture(const fs::path& capture_dir, StageTimes* times) {
   const auto t0 = Clock::now();
   PipelineInput in;
   in.capture_dir = capture_dir;
-  const fs::path mesh_path = capture_dir / kCaptureMesh, calib_path = capture_dir / kCaptureCalibration;
-  if (!fs::exists(mesh_path) || !fs::exists(calib_path))
-    throw std::runtime_error(capture_dir.string() + " is not a capture folder (needs mesh.obj and "
-                             "calibration.txt; run lfm capture CASE.json --out DIR first)");
+  const fs::path calib_path = capture_dir / kCaptureCalibration;
+  if (!fs::is_directory(capture_dir))
+    throw std::runtime_error(capture_dir.string() + " is not a folder. " + kCaptureFolderText);
+  if (!fs::is_regular_file(calib_path))
+    throw std::runtime_error(capture_dir.string() + " is not a capture folder: it has no " + kCaptureCalibration +
+                             ". " + kCaptureFolderText);
+  const fs::path mesh_path = capture_mesh_file(capture_dir);
   MeshReport report;
   in.mesh = ParseSDF(mesh_path.string(), &report);
   warn_mesh(report);
@@ -96,8 +135,20 @@ PipelineInput read_geometry(const std::string& input) {
 PipelineInput read_input(const std::string& input, const fs::path& capture_dir, int threads,
                          bool progress, StageTimes* times) {
   if (is_case_file(input)) return capture_case(read_case(input), capture_dir, threads, progress, times);
-  if (fs::is_directory(input)) return read_capture(input, times);
-  throw std::runtime_error(input + ": neither a case file (.json) nor a capture folder");
+  if (fs::is_directory(input)) {
+    PipelineInput in = read_capture(input, times);
+    // Every photograph up front: resampling reads them only as it reaches them, and a missing
+    // one should stop the run before the visibility pass, not minutes into it.
+    for (const CameraView& v : in.calibration.views)
+      if (!fs::is_regular_file(in.capture_dir / v.image))
+        throw std::runtime_error((in.capture_dir / kCaptureCalibration).string() + " names the photograph " +
+                                 v.image + ", which is not in " + in.capture_dir.string() + ". " +
+                                 kCaptureFolderText);
+    return in;
+  }
+  throw std::runtime_error(input + (fs::exists(input) ? ": neither a case file (.json) nor a capture folder. "
+                                                      : ": no such case file or capture folder. ") +
+                           kCaptureFolderText);
 }
 
 ResampledLightField resample_input(const PipelineInput& in, const ResampleOptions& options,
@@ -198,6 +249,39 @@ ProcessResult process(const std::string& input, const fs::path& capture_dir, con
   write_bundle(r.bundle, out, options.float_atlases, std::max(1, options.resample.threads));
   r.times.write_s = since(t0);
   return r;
+}
+
+std::string bundle_model_text(const Bundle& b) {
+  const std::string owner = b.slots == 1 ? " per triangle" : " per vertex";
+  const int owners = static_cast<int>(b.frames.size());
+  int kmin = b.rank, kmax = 0, nmin = b.view_resolution, nmax = 0;
+  double ksum = 0;
+  int modelled = 0;
+  for (int o = 0; o < owners; ++o) {
+    const int k = b.owner_rank(o);
+    if (k == 0) continue;  // seen by no view: nothing stored
+    ++modelled;
+    ksum += k;
+    kmin = std::min(kmin, k);
+    kmax = std::max(kmax, k);
+    nmin = std::min(nmin, b.owner_view_resolution(o));
+    nmax = std::max(nmax, b.owner_view_resolution(o));
+  }
+  if (modelled == 0) kmin = kmax = b.rank, nmin = nmax = b.view_resolution;
+  std::string s = b.method;
+  char buf[96];
+  if (!b.adaptive() || (kmin == kmax && b.rank_target.empty())) {
+    s += " K=" + std::to_string(b.adaptive() ? kmax : b.rank);
+  } else {
+    s += " K=" + (kmin == kmax ? std::to_string(kmax) : std::to_string(kmin) + ".." + std::to_string(kmax)) + owner;
+    std::snprintf(buf, sizeof buf, " (mean %.2f", modelled ? ksum / modelled : 0.0);
+    s += buf;
+    if (!b.rank_target.empty()) s += ", target " + b.rank_target;
+    s += ")";
+  }
+  s += ", view maps " + view_resolution_label(nmin);
+  if (nmin != nmax) s += " to " + view_resolution_label(nmax) + owner;
+  return s;
 }
 
 nlohmann::json stage_times_json(const StageTimes& t) {

@@ -65,14 +65,22 @@ inline constexpr int kProcessViewResolution = kViewResolutionAuto;
 // default was the paper's Delaunay blend; `--view-interp delaunay` gives those bundles.
 inline constexpr ViewInterpolation kProcessViewInterpolation = ViewInterpolation::mls;
 
+// The resampling options of the pipeline: the stage's own (resampling.h, which keep a fixed N
+// and the Delaunay blend for studying the stage) with the pipeline's view resolution and
+// interpolation. Every command that resamples (process, resample, eval, sweep, adapt, golden,
+// demo, bench process and bench resample) starts from these, so that a setting left out means
+// the same in each; only the teaching page (explain.h) and the model library (library.h)
+// choose their own, each for the reason it states.
+inline ResampleOptions pipeline_resample_options() {
+  ResampleOptions r;
+  r.view_resolution = kProcessViewResolution;
+  r.view_interpolation = kProcessViewInterpolation;
+  return r;
+}
+
 struct ProcessOptions {
-  // Threads and progress are taken from here; the view resolution defaults to the pipeline's.
-  ResampleOptions resample = [] {
-    ResampleOptions r;
-    r.view_resolution = kProcessViewResolution;
-    r.view_interpolation = kProcessViewInterpolation;
-    return r;
-  }();
+  // Threads and progress are taken from here; the rest defaults to the pipeline's.
+  ResampleOptions resample = pipeline_resample_options();
   factor::FactorOptions factor;  // method and rank; compute_bound is forced off (a dense SVD
                                  // of every matrix would cost more than the whole pipeline)
   RankTarget rank_target;        // adaptive rank per owner (factor_light_field.h); none: fixed
@@ -99,7 +107,7 @@ nlohmann::json stage_times_json(const StageTimes& t);
 // What the stages after reading need, computed once per run.
 struct PipelineInput {
   std::optional<Case> scene_case;    // set when the input was a case file
-  std::filesystem::path capture_dir; // mesh.obj, calibration.txt and the photographs
+  std::filesystem::path capture_dir; // calibration.txt, the photographs and the mesh
   Mesh mesh;                         // ParseSDF
   VertexFrames frames;               // GenVerInfo: visibility, resampling and tiling use these
   Calibration calibration;           // ReadCalibFile
@@ -108,12 +116,28 @@ struct PipelineInput {
 // True when `input` names a case file (*.json) rather than a capture folder.
 bool is_case_file(const std::string& input);
 
+// What a capture folder holds, as `lfm process --help`, `lfm resample --help` and the errors
+// of read_capture say it: a real scanner's folder and `lfm capture`'s emulated one alike.
+inline constexpr const char* kCaptureFolderText =
+    "A capture folder holds calibration.txt (one record per photograph: its image file, relative "
+    "to the folder, and the camera's intrinsics and pose), the photographs it names, and one "
+    "mesh: mesh.obj, mesh.off or mesh.ply, or else the folder's only .obj, .off or .ply file. "
+    "`lfm capture CASE.json --out DIR` makes an emulated one from a case.";
+// The calibration file of a capture folder.
+inline constexpr const char* kCaptureCalibration = "calibration.txt";
+// The mesh file of a capture folder: mesh.obj, mesh.off or mesh.ply (exactly one of them), or
+// else the folder's one file ending .obj, .off or .ply (any case). Throws std::runtime_error
+// naming the folder, describing a capture folder (kCaptureFolderText), when there is none or
+// more than one (listing them): a folder with two meshes has no meaning the pipeline can guess.
+std::filesystem::path capture_mesh_file(const std::filesystem::path& capture_dir);
+
 // The default folder a case is captured into when processed: OUT/capture.
 std::filesystem::path default_capture_dir(const std::filesystem::path& out);
 
-// Reads a capture folder (scanner/capture.h layout), or captures a case file into
-// `capture_dir` (created) first: the only place where a case becomes photographs on the way
-// into the pipeline. Throws naming the input when it is neither.
+// Reads a capture folder (kCaptureFolderText; the scanner writes one, scanner/capture.h), or
+// captures a case file into `capture_dir` (created) first: the only place where a case becomes
+// photographs on the way into the pipeline. Throws naming the input when it is neither, and
+// naming the file when a capture folder's calibration names a photograph it does not hold.
 PipelineInput read_input(const std::string& input, const std::filesystem::path& capture_dir,
                          int threads, bool progress, StageTimes* times = nullptr);
 // read_input's two branches: the emulated scanner on a case, and a capture folder read.
@@ -157,5 +181,12 @@ struct ProcessResult {
 };
 ProcessResult process(const std::string& input, const std::filesystem::path& capture_dir,
                       const std::filesystem::path& out, const ProcessOptions& options);
+
+// How a bundle models the light field, in words (`lfm process`'s summary line), for both
+// bundle versions. Version 1: "svd K=3, view maps 16x16". Version 2 (per-owner ranks or view
+// resolutions): the ranks' range and mean and the target that chose them, and the range of
+// view-map resolutions: "svd K=1..3 per vertex (mean 2.25, target psnr=40), view maps 8x8 to
+// 32x32 per vertex". Owners without views (rank 0, no map) are left out of the ranges.
+std::string bundle_model_text(const Bundle& b);
 
 }  // namespace lfm

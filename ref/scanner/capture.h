@@ -7,7 +7,9 @@
 //   DIR/images/view_NNNN.png   8-bit sRGB RGB photographs, NNNN = camera index, 4+ digits
 //   DIR/calibration.txt   one record per image (calibration.h), image names "images/view_NNNN.png"
 // calibration.txt is written last: a folder that has it holds a complete capture. Every file is
-// written atomically. Other files already in DIR are left alone.
+// written atomically. Other files already in DIR are left alone. A real capture folder may name
+// its photographs freely (calibration.txt names them) and its one mesh mesh.obj, mesh.off,
+// mesh.ply or anything ending .obj/.off/.ply (pipeline.h capture_mesh_file).
 //
 // Camera model of the scanner: the calibration's pinhole (calibration.h) with zero distortion.
 // Scanner cameras never distort (a real capture's calibration may; every other stage honours

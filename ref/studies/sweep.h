@@ -96,7 +96,7 @@ struct SweepOptions {
   std::vector<int> ranks = {1, 2, 3, 4};
   std::vector<double> target_errors, target_psnrs;  // adaptive rows (RankTarget)
   int max_rank = kSweepDefaultMaxRank;              // their largest rank
-  std::vector<int> view_resolutions = {kViewResolutionAuto};  // the pipeline's default (pipeline.h)
+  std::vector<int> view_resolutions = {kProcessViewResolution};  // the pipeline's default (pipeline.h)
   std::vector<ViewInterpolation> view_interpolations = {kProcessViewInterpolation};  // likewise
   std::vector<std::vector<int>> size_sets = {{}};   // {} : the pipeline's default
   int captured = kDefaultCapturedCameras;           // captured cameras (eval.h)
@@ -149,5 +149,29 @@ ParetoFront pareto_front(const std::vector<SweepRow>& rows, SweepCost cost);
 double sweep_cost(const SweepRow& row, SweepCost cost);  // bundle bytes, or frame ms
 // The front as text, one setting a line, the knee marked (what `lfm sweep` and `lfm chart` print).
 std::string pareto_text(const std::vector<SweepRow>& rows, SweepCost cost);
+
+// ---- the recommendation (sweep_recommend.cpp, `lfm sweep --recommend DB`) -----------------
+// "Which method and rank should I use for my scene?": of the rows, the cheapest on disk (fewest
+// bundle bytes; ties: the higher interior PSNR, then the earlier row) whose interior PSNR
+// against the like-for-like truth reaches the target. It is on the bytes front (pareto_front)
+// by construction. When no row reaches the target, the knee of the bytes/interior front: the
+// point past which each dB costs more than twice what it cost on average.
+struct SweepRecommendation {
+  double interior_psnr_db = 0;  // the target
+  long row = -1;                // index into the rows: the recommended one (-1: no rows)
+  bool reached = false;         // row reaches the target (false: row is the knee)
+  int reaching = 0;             // how many rows reach it
+  long best = -1;               // the row of the highest interior PSNR (-1: no rows)
+};
+SweepRecommendation recommend_setting(const std::vector<SweepRow>& rows, double interior_psnr_db);
+// What `lfm sweep --recommend` prints: the setting in words (method, rank or target, view
+// resolution, interpolation, sizes), its bytes, term passes and PSNRs, and why it was chosen.
+std::string recommendation_text(const std::vector<SweepRow>& rows, const SweepRecommendation& r);
+// `lfm sweep --recommend DB --json`'s "recommendation": {"interior_psnr_at_least", "reached",
+// "choice" ("cheapest reaching the target" | "knee of the bytes front" | null), "reaching",
+// "best_interior_psnr" (null without rows), "setting" (sweep_row_json of the row, or null),
+// "process_options" (the row's setting as `lfm process` options; absent without a row)}.
+// Only with --recommend: sweep.json and the JSON without it do not have it.
+nlohmann::json recommendation_json(const std::vector<SweepRow>& rows, const SweepRecommendation& r);
 
 }  // namespace lfm
