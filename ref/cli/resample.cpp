@@ -81,7 +81,8 @@ int run_resample(const ResampleArgs& a) {
     std::printf("%zu view maps (%s), %s, %s interpolation: %d delaunay, %d single_view, %d two_views, "
                 "%d collinear, %d no_views; views per map min %d mean %.1f max %d\n",
                 lf.view_maps.size(), a.triangle_centred ? "per triangle" : "per vertex",
-                lfm::view_resolution_label(lf.view_resolution).c_str(),
+                (lf.view_resolution == lfm::kViewResolutionAuto ? std::string("N chosen per map")
+                                                                 : lfm::view_resolution_label(lf.view_resolution)).c_str(),
                 std::string(lfm::to_string(lf.view_interpolation)).c_str(), d.fallbacks(lfm::ViewMapFallback::delaunay),
                 d.fallbacks(lfm::ViewMapFallback::single_view), d.fallbacks(lfm::ViewMapFallback::two_views),
                 d.fallbacks(lfm::ViewMapFallback::collinear), d.fallbacks(lfm::ViewMapFallback::no_views),
