@@ -26,10 +26,10 @@ using lfm::bench::peak_rss_mb;
 using lfm::cli::default_threads;
 
 struct ProcessArgs {
-  std::string input, out, capture_dir, method = "svd", solver = "fast", capture_case;
+  std::string input, out, capture_dir, method = lfm::kProcessMethod, solver = "fast", capture_case;
   double tol = 0, target_error = 0, target_psnr = 0;
   int max_iter = 0, max_rank = lfm::kDefaultMaxRank;
-  int rank = 3, view_res = lfm::kProcessViewResolution, threads = default_threads();
+  int rank = lfm::kProcessRank, view_res = lfm::kProcessViewResolution, threads = default_threads();
   lfm::ViewInterpolation view_interp = lfm::kProcessViewInterpolation;
   std::vector<int> sizes = lfm::default_size_classes();
   bool triangle_centred = false, no_float = false, json = false;

@@ -32,6 +32,12 @@
 
 namespace lfm {
 
+// Method and rank of `lfm process` (and of every command that makes one bundle of a case:
+// adapt's fixed bundle, demo, bench render) unless --method / --rank say otherwise: on the
+// bunny K = 3 is where the PSNR flattens (ref/studies/ACCURACY.md). ProcessOptions itself
+// keeps the stage's FactorOptions (rank 1), which its callers set.
+inline constexpr const char* kProcessMethod = "svd";
+inline constexpr int kProcessRank = 3;
 // NMF stopping rule inside the pipeline (lfm process, eval, golden), unless --tol / --max-iter
 // say otherwise: the atlases are 8-bit, so a factorization converged to a relative error
 // decrease of 1e-6 (factorization.h's default, for studying NMF itself) buys nothing visible.

@@ -34,8 +34,8 @@ inline constexpr double kAdaptBracketBelowDb = 8;
 inline constexpr double kAdaptBracketAboveDb = 2;
 
 struct AdaptOptions {
-  std::string method = "svd";
-  int rank = 3;                  // K of the fixed bundle
+  std::string method = kProcessMethod;  // the pipeline's (pipeline.h)
+  int rank = kProcessRank;              // K of the fixed bundle: the pipeline's
   int max_rank = 0;              // the adaptive bundle's cap; 0: 2 K
   int view_resolution = 0;       // 0: the pipeline's
   ViewInterpolation view_interpolation = kProcessViewInterpolation;
