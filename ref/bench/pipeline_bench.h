@@ -49,7 +49,7 @@ nlohmann::json run_process_bench(const std::string& case_file, const ProcessOpti
 struct RenderBenchOptions {
   std::string bundle;      // a bundle folder; empty: process case_file (svd, rank) first
   std::string case_file;
-  int rank = 3;
+  int rank = kProcessRank;
   std::string camera = "front";
   int width = 1024, height = 1024;
   std::string profile = "exact";

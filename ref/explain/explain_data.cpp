@@ -41,11 +41,12 @@ struct Stages {
   }
 };
 
-// The bundle's own capture, or the one --capture-dir names; every file checked, so that a
-// damaged bundle gets one message saying what is missing and how to make it.
+// The bundle's own capture, or the one --capture-dir names, so that a damaged bundle gets one
+// message saying what is missing and how to make it; the capture's mesh, under whatever name a
+// real capture gives it, is found and checked by read_capture (capture_mesh_file).
 fs::path bundle_capture(const fs::path& bundle, const ExplainOptions& o) {
   const fs::path cap = o.capture_dir.empty() ? bundle / "capture" : o.capture_dir;
-  for (const char* f : {"calibration.txt", "mesh.obj"})
+  for (const char* f : {"calibration.txt"})
     if (!fs::exists(cap / f))
       throw std::runtime_error(
           (cap / f).string() + " is missing: lfm explain resamples the chosen triangle from the "

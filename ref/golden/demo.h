@@ -17,8 +17,8 @@ namespace lfm {
 struct DemoOptions {
   std::string case_file = "cases/bunny.json";
   std::filesystem::path out = "out";
-  std::string method = "svd";
-  int rank = 3;
+  std::string method = kProcessMethod;  // the pipeline's defaults (ref/pipeline/pipeline.h)
+  int rank = kProcessRank;
   int threads = 1;
   bool progress = false;
 };
