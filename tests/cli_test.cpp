@@ -1,8 +1,10 @@
 // The lfm program as a user meets it (issue 15): one exit-status scheme for every command
-// (README "Exit statuses": 0 done, 1 a check failed, 2 usage error, 3 error; verify keeps
-// idiff's), readable messages that name the option or file, one camera check for every command,
+// (ref/cli/README.md "Exit statuses", ref/base/exit_status.h: 0 done or passed, warnings
+// printed; 1 a check failed; 2 usage error; 3 error), checked on every command `lfm --help`
+// lists; readable messages that name the option or file, one camera check for every command,
 // and no partial output after a refusal, a failure or an interrupt. Every test runs build/lfm.
 #include "ref/base/files.h"
+#include "ref/base/image_io.h"
 
 #include <doctest/doctest.h>
 
@@ -13,11 +15,15 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <tuple>
@@ -134,7 +140,6 @@ TEST_CASE("out-of-range and contradictory options are refused naming the option,
       {"render nowhere --camera c --out x.png --profile frob", "--profile: unknown profile 'frob'"},
       {"render nowhere --camera c --look-at 1,2,3,0,0,0 --out x.png", "exactly one of --camera"},
       {"render nowhere --camera c --out x.png --size 0x5", "--size '0x5'"},
-      {"draw nowhere.drawlist --profile exact --out x.png", "FILE"},
       {"bench factor --repetitions 0", "--repetitions: expected an integer >= 1, got 0"},
       {"bench raster --threads -1", "--threads: expected an integer >= 0, got -1"},
       {"eval " + cube + " --ranks 0", "--ranks"},
@@ -248,30 +253,31 @@ TEST_CASE("a bundle folder is replaced whole: process --rank 1 over K = 3 leaves
   CHECK(contains(inside.err, "inside the bundle folder"));
 }
 
-TEST_CASE("verify: images of another size than the bundle camera's viewport are exit 3, both sizes named") {
+TEST_CASE("verify: images of another size than the bundle camera's viewport fail (exit 1), both sizes named") {
   TempDir t("verify_size");
   REQUIRE(run_lfm(t, "process " + case_path("cube.json") + " --out B --threads 2 --no-float-atlases").status == kOk);
   REQUIRE(run_lfm(t, "render B --camera corner --out full.png").status == kOk);
   REQUIRE(run_lfm(t, "render B --camera corner --size 32x32 --out small.png").status == kOk);
   Run r = run_lfm(t, "verify small.png small.png --bundle B --camera corner");
-  CHECK(r.status == 3);  // kVerifyExitSizeMismatch
+  CHECK(r.status == kFailure);  // a size mismatch
   CHECK(contains(r.out, "SIZE_MISMATCH"));
   CHECK(contains(r.out, "32x32"));
   CHECK(contains(r.out, "64x64"));
   r = run_lfm(t, "verify small.png small.png --bundle B --camera corner --json");
-  CHECK(r.status == 3);
+  CHECK(r.status == kFailure);
   const json j = json::parse(r.out);
   CHECK(j["status"] == "size_mismatch");
   CHECK(j["width"] == 32);
   CHECK(j["camera_width"] == 64);
+  CHECK(j["exit_code"] == kFailure);
   // The documented explicit way: --size says the camera was resized as lfm render --size does.
   r = run_lfm(t, "verify small.png small.png --bundle B --camera corner --size 32x32");
   CHECK(r.status == 0);
   CHECK(run_lfm(t, "verify full.png full.png --bundle B --camera corner").status == 0);
   r = run_lfm(t, "verify full.png full.png --bundle B --camera corner --size 32x32");
-  CHECK(r.status == 3);
+  CHECK(r.status == kFailure);
   CHECK(contains(r.out, "--size says 32x32"));
-  CHECK(run_lfm(t, "verify full.png full.png --size 32x32").status == 5);  // needs --bundle
+  CHECK(run_lfm(t, "verify full.png full.png --size 32x32").status == kUsage);  // needs --bundle
 
   // The bundle reader refuses a camera the calibration reader would refuse, naming it.
   const json manifest = json::parse(lfm::read_file(t.path / "B/manifest.json"));
@@ -290,6 +296,44 @@ TEST_CASE("verify: images of another size than the bundle camera's viewport are 
   }
 }
 
+// The quick start's step 6: verify takes lfm render's camera options (the same function parses
+// and resolves them), so the options that rendered a frame verify it, --look-at included.
+TEST_CASE("verify --bundle takes render's camera options: --look-at, --fov, --size") {
+  TempDir t("verify_look_at");
+  REQUIRE(run_lfm(t, "process " + case_path("cube.json") + " --out B --threads 2 --no-float-atlases").status == kOk);
+  const std::string look = " --look-at 5,4,3,0,0,0";
+  REQUIRE(run_lfm(t, "render B" + look + " --out ours.png").status == kOk);
+  REQUIRE(run_lfm(t, "render B" + look + " --profile llvmpipe --out yours.png").status == kOk);
+  Run r = run_lfm(t, "verify ours.png yours.png --bundle B" + look + " --tolerance auto");
+  INFO(r.out << r.err);
+  CHECK(r.status == kOk);
+  CHECK(contains(r.out, "coverage map"));
+  REQUIRE(run_lfm(t, "render B" + look + " --fov 20 --size 96x64 --out narrow.png").status == kOk);
+  CHECK(run_lfm(t, "verify narrow.png narrow.png --bundle B" + look + " --fov 20 --size 96x64").status == kOk);
+  // The frame --look-at draws is 512x512 unless --size: other images are a size mismatch.
+  r = run_lfm(t, "verify narrow.png narrow.png --bundle B" + look + " --fov 20");
+  CHECK(r.status == kFailure);
+  CHECK(contains(r.out, "lfm render --look-at draws 512x512"));
+  CHECK(contains(r.out, "--size 96x64"));
+  // A camera the bundle lacks is an error whose advice verify can follow.
+  r = run_lfm(t, "verify ours.png yours.png --bundle B --camera front");
+  CHECK(r.status == kError);
+  CHECK(contains(r.err, "no camera 'front'"));
+  CHECK(contains(r.err, "--look-at"));
+  CHECK(contains(run_lfm(t, "verify --help").out, "--look-at"));
+  // render's camera rules, word for word.
+  r = run_lfm(t, "verify ours.png yours.png --bundle B --camera corner" + look);
+  CHECK(r.status == kUsage);
+  CHECK(contains(r.err, "exactly one of --camera"));
+  r = run_lfm(t, "verify ours.png yours.png --bundle B --look-at 0,0,0,0,0,0");
+  CHECK(r.status == kUsage);
+  CHECK(contains(r.err, "the eye sits on the target"));
+  r = run_lfm(t, "verify ours.png yours.png --bundle B");
+  CHECK(r.status == kUsage);
+  CHECK(contains(r.err, "--look-at"));
+  CHECK(run_lfm(t, "verify ours.png yours.png" + look).status == kUsage);  // needs --bundle
+}
+
 // A renderer that snaps vertices to 4 subpixel bits (OpenGL ES's minimum; SwiftShader under
 // Chromium): our rasterizer under exact:subpixel_bits=4 stands in for it. The 8-bit rule fails
 // it at the hypotenuse of single-triangle's rig view 0 (a pixel the coarser snapping covers
@@ -301,7 +345,7 @@ TEST_CASE("verify --subpixel-bits: the rule for an implementation's declared pre
   const std::string expected = "K/expected/exact/single-triangle/view_0000.png";
   REQUIRE(run_lfm(t, "render K/cases/single-triangle/bundle --camera view_0000 --profile exact:subpixel_bits=4 "
                      "--out four.png").status == kOk);
-  CHECK(run_lfm(t, "verify " + expected + " four.png " + b).status == 2);
+  CHECK(run_lfm(t, "verify " + expected + " four.png " + b).status == kFailure);
   Run r = run_lfm(t, "verify " + expected + " four.png " + b + " --subpixel-bits 4 --json");
   CHECK(r.status == 0);
   const json j = json::parse(r.out);
@@ -309,12 +353,12 @@ TEST_CASE("verify --subpixel-bits: the rule for an implementation's declared pre
   CHECK(j["alternative_passes"].get<int>() >= 1);
   REQUIRE(run_lfm(t, "render K/cases/single-triangle/bundle --camera view_0000 --profile exact:subpixel_bits=4 "
                      "--fault mirror-view-map --out four-fault.png").status == kOk);
-  CHECK(run_lfm(t, "verify " + expected + " four-fault.png " + b + " --subpixel-bits 4").status == 2);
+  CHECK(run_lfm(t, "verify " + expected + " four-fault.png " + b + " --subpixel-bits 4").status == kFailure);
   r = run_lfm(t, "verify " + expected + " four.png " + b + " --subpixel-bits 3");
-  CHECK(r.status == 5);
+  CHECK(r.status == kUsage);
   CHECK(contains(r.err, "--subpixel-bits must be at least 4"));
   r = run_lfm(t, "verify " + expected + " four.png --subpixel-bits 4");
-  CHECK(r.status == 5);
+  CHECK(r.status == kUsage);
   CHECK(contains(r.err, "--subpixel-bits goes with --bundle"));
 }
 
@@ -416,4 +460,240 @@ TEST_CASE("demo from a folder without cases/ says what to do and creates no --ou
   CHECK(contains(r.err, "--case"));
   CHECK_FALSE(fs::exists(t.path / "D"));
   CHECK(run_lfm(t, "render nowhere --camera c --out x.png").status == kError);  // input unreadable
+}
+
+// ---- one exit-status scheme, every command ---------------------------------------------------
+
+namespace {
+
+// The commands `lfm [COMMAND...] --help` lists under "Subcommands:", as "NAME" or "GROUP NAME".
+std::vector<std::string> listed_subcommands(const TempDir& t, const std::string& command) {
+  const Run r = run_lfm(t, command + (command.empty() ? "" : " ") + "--help");
+  REQUIRE_MESSAGE(r.status == kOk, "lfm " << command << " --help: " << r.err);
+  std::vector<std::string> names;
+  const auto at = r.out.find("\nSubcommands:\n");
+  if (at == std::string::npos) return names;
+  std::istringstream in(r.out.substr(at + 14));
+  std::string line;
+  while (std::getline(in, line) && line.rfind("  ", 0) == 0) {
+    const std::string name = line.substr(2, line.find(' ', 2) - 2);
+    names.push_back(command.empty() ? name : command + " " + name);
+  }
+  return names;
+}
+
+// Every command and subcommand of `lfm --help`, depth first.
+std::vector<std::string> every_command(const TempDir& t, const std::string& command = "") {
+  std::vector<std::string> all;
+  for (const std::string& c : listed_subcommands(t, command)) {
+    all.push_back(c);
+    for (const std::string& sub : every_command(t, c)) all.push_back(sub);
+  }
+  return all;
+}
+
+// One row per command: arguments that are a usage error (exit 2), arguments whose work cannot be
+// done (exit 3: an input that does not exist), and for the commands with a verdict, arguments
+// whose check fails (exit 1) and passes (exit 0). `none` says why a command has no runtime
+// error to provoke. `$T` is the test's folder, `$S` the source folder.
+struct ExitRow {
+  std::string command, usage, error, fail = "", pass = "";
+};
+
+const std::vector<ExitRow>& exit_table() {
+  static const std::vector<ExitRow> rows = {
+      {"adapt", "adapt $S/cases/cube.json", "adapt nosuch.json --out A"},
+      {"bench", "bench", "none: a group, its commands do the work"},
+      {"bench capture", "bench capture --threads 0", "bench capture --case nosuch.json"},
+      {"bench factor", "bench factor --repetitions 0",
+       "none: no input file; its --chart is written after a minute of timed runs"},
+      {"bench process", "bench process --threads 0", "bench process --case nosuch.json"},
+      {"bench raster", "bench raster --threads -1", "none: no input file (a synthetic frame)"},
+      {"bench render", "bench render --frames 0", "bench render --bundle nosuch"},
+      {"bench resample", "bench resample --threads 0", "bench resample --case nosuch.json"},
+      {"capture", "capture $S/cases/cube.json --out cap --threads 0", "capture nosuch.json --out cap"},
+      {"chart", "chart", "chart nosuch-dir"},
+      {"check", "check", "check nosuch-dir", "check $T/damaged", "check $T/resampled"},
+      {"conform", "conform", "none: a group, its commands do the work"},
+      {"conform check", "conform check $T/kit --profile nosuch", "conform check nosuch",
+       "conform check $T/kit --actual $T/broken", "conform check $T/kit"},
+      {"conform export", "conform export", "conform export --out K --cases-dir nosuch"},
+      {"conform run", "conform run nosuch --driver frob", "conform run nosuch --driver reference"},
+      {"demo", "demo --rank -1", "demo --case nosuch.json --out D"},
+      {"draw", "draw x.drawlist --profile frob --out x.png", "draw nosuch.drawlist --profile exact --out x.png"},
+      {"eval", "eval $S/cases/cube.json --ranks 0", "eval nosuch.json"},
+      {"explain", "explain", "explain nosuch.json --out E"},
+      {"export-draws", "export-draws nowhere --out x.drawlist", "export-draws nowhere --camera c --out x.drawlist"},
+      {"factor", "factor $S/cases/matrices/good.txt --tol -1", "factor nosuch.txt"},
+#ifdef LFM_WITH_GL
+      {"glcheck", "glcheck --first -1", "glcheck --draws nosuch.drawlist",
+       "glcheck --scenes random:20 --profile exact", "glcheck --scenes random:20"},
+#endif
+      {"golden", "golden --threads 0", "golden --check --out nosuch-golden --cases-dir $S/cases",
+       "golden --check --out $T/golden-changed --cases-dir $S/cases --cases single-triangle",
+       "golden --check --out $T/golden --cases-dir $S/cases --cases single-triangle"},
+      {"library", "library --out L", "library --meshes nosuch --out L"},
+      {"library case", "library case", "library case nosuch.obj --out C"},
+      {"library merge", "library merge", "library merge nosuch --out M"},
+      {"process", "process $S/cases/cube.json --out b --method frob", "process nosuch.json --out B"},
+      {"profiles", "profiles frob", "none: reads and writes nothing"},
+      {"render", "render nowhere --camera c --out x.png --profile frob", "render nowhere --camera c --out x.png"},
+      {"resample", "resample $S/cases/cube.json --out R --view-res 7", "resample nosuch.json --out R"},
+      {"stability", "stability --reduced=frob", "none: no input file"},
+      {"sweep", "sweep $S/cases/cube.json", "sweep nosuch.json --out S"},
+      {"truth", "truth $S/cases/cube.json --out t.png", "truth nosuch.json --camera front --out t.png"},
+      {"verify", "verify $T/e.png", "verify nosuch.png $T/e.png", "verify $T/e.png $T/a.png",
+       "verify $T/e.png $T/e.png"},
+      {"view", "view", "view nosuch --out V"},
+      {"visibility", "visibility $S/cases/cube.json --threads -2", "visibility nosuch.json"},
+  };
+  return rows;
+}
+
+std::string expand(std::string args, const TempDir& t) {
+  for (const auto& [key, value] : {std::pair<std::string, std::string>{"$T", t.path.string()}, {"$S", kSource}})
+    for (auto at = args.find(key); at != std::string::npos; at = args.find(key, at + value.size()))
+      args.replace(at, key.size(), value);
+  return args;
+}
+
+// The inputs of the verdict rows: two images that differ, a finished and a damaged resampling
+// folder, a kit with an implementation's images that pass and one that fails, a golden
+// folder and a changed copy.
+void make_verdict_inputs(const TempDir& t) {
+  lfm::ImageU8 e;
+  e.width = 8;
+  e.height = 8;
+  e.channels = 3;
+  e.pixels.assign(8 * 8 * 3, 200);
+  lfm::write_image(t.file("e.png"), e);
+  e.pixels[3 * 9] = 0;
+  lfm::write_image(t.file("a.png"), e);
+  REQUIRE(run_lfm(t, "resample " + case_path("single-triangle.json") + " --out resampled --threads 2").status == kOk);
+  fs::copy(t.path / "resampled", t.path / "damaged", fs::copy_options::recursive);
+  fs::resize_file(t.path / "damaged" / "resampled.lfr", 300);
+  REQUIRE(run_lfm(t, "conform export --out kit --cases single-triangle --cases-dir " + kSource + "/cases").status == kOk);
+  REQUIRE(run_lfm(t, "conform run kit --driver reference").status == kOk);
+  REQUIRE(run_lfm(t, "conform run kit --driver reference --fault mirror-view-map --actual broken").status == kOk);
+  for (const char* g : {"golden", "golden-changed"}) {
+    fs::create_directories(t.path / g);
+    fs::copy(kSource + "/golden/single-triangle", t.path / g / "single-triangle", fs::copy_options::recursive);
+    for (const char* f : {"SHA256SUMS", "README.md"}) fs::copy(kSource + "/golden/" + f, t.path / g / f);
+  }
+  fs::copy(t.path / "golden-changed/single-triangle/view_0000.png", t.path / "golden-changed/single-triangle/straight.png",
+           fs::copy_options::overwrite_existing);
+}
+
+}  // namespace
+
+TEST_CASE("every command of lfm --help: usage errors exit 2, runtime errors 3, verdicts 0 or 1") {
+  TempDir t("exit_table");
+  const std::vector<std::string> commands = every_command(t);
+  REQUIRE(commands.size() > 30);
+  std::map<std::string, const ExitRow*> rows;
+  for (const ExitRow& row : exit_table()) rows[row.command] = &row;
+  for (const std::string& c : commands) CHECK_MESSAGE(rows.count(c) == 1, "no row for lfm " << c);
+  for (const auto& [name, row] : rows)
+    CHECK_MESSAGE(std::find(commands.begin(), commands.end(), name) != commands.end(),
+                  "a row for lfm " << name << ", which lfm --help does not list");
+  make_verdict_inputs(t);
+  for (const ExitRow& row : exit_table()) {
+    Run r = run_lfm(t, expand(row.usage, t));
+    INFO("lfm " << expand(row.usage, t) << "\nstderr: " << r.err);
+    CHECK(r.status == kUsage);
+    CHECK(contains(r.err, "usage error"));
+    if (row.error.rfind("none: ", 0) != 0) {
+      r = run_lfm(t, expand(row.error, t));
+      INFO("lfm " << expand(row.error, t) << "\nstderr: " << r.err);
+      CHECK(r.status == kError);
+      CHECK(contains(r.err, "error: "));
+      CHECK_FALSE(contains(r.err, "usage error"));
+    }
+    if (!row.fail.empty()) {
+      r = run_lfm(t, expand(row.fail, t));
+      INFO("lfm " << expand(row.fail, t) << "\nstdout: " << r.out << "\nstderr: " << r.err);
+      CHECK(r.status == kFailure);
+      r = run_lfm(t, expand(row.pass, t));
+      INFO("lfm " << expand(row.pass, t) << "\nstdout: " << r.out << "\nstderr: " << r.err);
+      CHECK(r.status == kOk);
+    }
+  }
+}
+
+// Issue 30, finding 10: an unknown option is named before a missing required one, by every
+// command (CLI11 alone reports the missing one first).
+TEST_CASE("every command names an unknown option first, before a missing required argument") {
+  TempDir t("bogus");
+  for (const std::string& c : every_command(t)) {
+    const Run r = run_lfm(t, c + " --bogus-option");
+    INFO("lfm " << c << " --bogus-option\nstderr: " << r.err);
+    CHECK(r.status == kUsage);
+    CHECK(contains(r.err, "--bogus-option"));
+  }
+  const Run r = run_lfm(t, "render B --bogus");
+  CHECK(r.status == kUsage);
+  CHECK(contains(r.err, "lfm render: usage error: The following argument was not expected: --bogus"));
+  CHECK_FALSE(contains(r.err, "--out is required"));
+}
+
+// Issue 30, finding 10: a missing input is an error (3), neither a failed check (1) nor a usage
+// error (2).
+TEST_CASE("a missing input is an error (exit 3): check DIR, draw FILE") {
+  TempDir t("missing_input");
+  Run r = run_lfm(t, "check nosuch-dir");
+  CHECK(r.status == kError);
+  CHECK(contains(r.err, "nosuch-dir: no such folder"));
+  fs::create_directories(t.path / "empty");
+  r = run_lfm(t, "check empty");
+  CHECK(r.status == kError);
+  CHECK(contains(r.err, "resampled.lfr is missing"));
+  r = run_lfm(t, "draw nosuch.drawlist --profile exact --out x.png");
+  CHECK(r.status == kError);
+  CHECK(contains(r.err, "nosuch.drawlist"));
+  CHECK_FALSE(fs::exists(t.path / "x.png"));
+}
+
+// Issue 30, finding 10: a file name that is not UTF-8 (byte 0xff) reaches JSON through the
+// library's table and case, and explain's page; it is written as U+FFFD (ref/base/json_text.h),
+// never as nlohmann's type_error 316.
+TEST_CASE("a mesh or case named with a byte that is not UTF-8 runs to the end") {
+  TempDir t("utf8");
+  const std::string odd = "\xff" "cube";
+  fs::create_directories(t.path / "meshes");
+  fs::copy(kSource + "/cases/meshes/cube.obj", t.path / "meshes" / (odd + ".obj"));
+  Run r = run_lfm(t, "library case 'meshes/" + odd + ".obj' --out C");
+  INFO(r.err);
+  CHECK(r.status == kOk);
+  CHECK(json::parse(lfm::read_file(t.path / "C/case.json"))["name"] == "\xef\xbf\xbd" "cube");
+  r = run_lfm(t, "library --meshes meshes --out L --views 8 --size 32 --settings svd:1 --threads 2");
+  INFO(r.err);
+  CHECK(r.status == kOk);
+  CHECK_FALSE(contains(r.err, "type_error"));
+  const json results = json::parse(lfm::read_file(t.path / "L/results.json"));
+  CHECK(contains(results.dump(), "\xef\xbf\xbd" "cube"));
+  json c = json::parse(lfm::read_file(case_path("single-triangle.json")));
+  c["mesh"] = kSource + "/cases/" + c["mesh"].get<std::string>();
+  std::ofstream(t.path / (odd + ".json")) << c.dump();
+  r = run_lfm(t, "explain '" + odd + ".json' --out E");
+  INFO(r.err);
+  CHECK(r.status == kOk);
+  CHECK_FALSE(contains(r.err, "type_error"));
+}
+
+// Every JSON text lfm writes goes through lfm::json_text (ref/base/json_text.h), so that no
+// writer can throw type_error 316 on a name. kNotYet: files of other owners of this round of
+// work, where the lead applies the one-line change at merge (then the list is empty).
+TEST_CASE("every JSON text is written through lfm::json_text") {
+  const std::set<std::string> kNotYet = {
+      "ref/bundle/bundle.cpp", "ref/conform/viewer.cpp", "ref/conform/viewer_browser.cpp",
+      "ref/studies/sweep.cpp", "ref/cli/sweep.cpp",      "ref/cli/adapt.cpp",
+      "ref/cli/process.cpp",   "ref/cli/resample.cpp",   "ref/cli/view.cpp"};
+  for (const char* top : {"ref", "raster"})
+    for (const auto& e : fs::recursive_directory_iterator(kSource + "/" + top)) {
+      const std::string ext = e.path().extension().string();
+      if (!e.is_regular_file() || (ext != ".cpp" && ext != ".h")) continue;
+      const std::string rel = fs::relative(e.path(), kSource).generic_string();
+      if (rel == "ref/base/json_text.h" || kNotYet.count(rel)) continue;
+      CHECK_MESSAGE(!contains(lfm::read_file(e.path()), ".dump("), rel << " calls dump(): use lfm::json_text");
+    }
 }

@@ -79,7 +79,7 @@ std::string names(const std::set<std::string>& s) {
 
 // Every test passes; `zero`: every one with max difference 0.
 void require_all_pass(const lfm::KitCheckReport& r, bool zero) {
-  CHECK(r.exit_code == lfm::kConformExitPass);
+  CHECK(r.exit_code == lfm::kExitOk);
   CHECK_MESSAGE(not_passed(r).empty(), "not passed: ", names(not_passed(r)));
   for (const auto& t : r.results) {
     CAPTURE(t.test->name);
@@ -246,18 +246,20 @@ TEST_CASE("conform export is deterministic, its exact images are golden/, and ch
   CHECK_THROWS_AS(lfm::export_kit(cases, t.path / "other", one), std::runtime_error);
   CHECK(fs::exists(t.path / "other" / "keep.txt"));
 
-  // Exit statuses of the CLI: 3 nothing rendered yet, 0 all pass, 2 one broken, 5 usage, 4 no kit.
+  // Exit statuses of the CLI (every command's): 1 nothing rendered yet (tests missing), 0 all
+  // pass, 1 one broken, 2 usage, 3 no kit.
   const std::string exe = LFM_EXE, k = (t.path / "a").string();
-  CHECK(run_status(exe + " conform check " + k) == lfm::kConformExitMissing);
-  CHECK(run_status(exe + " conform run " + k + " --driver reference") == 0);
-  CHECK(run_status(exe + " conform check " + k) == lfm::kConformExitPass);
-  CHECK(run_status(exe + " conform run " + k + " --driver reference --fault mirror-view-map --cases cube/corner") == 0);
-  CHECK(run_status(exe + " conform check " + k) == lfm::kConformExitFail);
-  CHECK(run_status(exe + " conform check " + k + " --profile nosuch") == lfm::kConformExitUsage);
-  CHECK(run_status(exe + " conform check " + k + " --nosuch-option") == lfm::kConformExitUsage);
+  CHECK(run_status(exe + " conform check " + k) == lfm::kExitFailure);
+  CHECK(run_status(exe + " conform run " + k + " --driver reference") == lfm::kExitOk);
+  CHECK(run_status(exe + " conform check " + k) == lfm::kExitOk);
+  CHECK(run_status(exe + " conform run " + k + " --driver reference --fault mirror-view-map --cases cube/corner") ==
+        lfm::kExitOk);
+  CHECK(run_status(exe + " conform check " + k) == lfm::kExitFailure);
+  CHECK(run_status(exe + " conform check " + k + " --profile nosuch") == lfm::kExitUsage);
+  CHECK(run_status(exe + " conform check " + k + " --nosuch-option") == lfm::kExitUsage);
   CHECK(run_status(exe + " conform run " + k + " --driver reference --fault drop-pass --variant float-matrices") ==
-        lfm::kConformExitUsage);
-  CHECK(run_status(exe + " conform check " + (t.path / "nowhere").string()) == lfm::kConformExitError);
+        lfm::kExitUsage);
+  CHECK(run_status(exe + " conform check " + (t.path / "nowhere").string()) == lfm::kExitError);
   // The reports of the last check: one failure, named, in JUnit and HTML.
   const std::string junit = lfm::read_file(kit.dir / "results" / "junit.xml");
   CHECK(junit.find("failures=\"1\"") != std::string::npos);
@@ -319,7 +321,7 @@ TEST_CASE("conform kit end to end: Mesa drivers pass at max difference 0 under t
                 std::string(lfm::to_string(f)).c_str(), failed.size(), r.results.size(),
                 r.results.size() - changed.size() - run.skipped.size(), run.skipped.size(), names(failed).c_str());
     CHECK_MESSAGE(failed == expected, "failed: ", names(failed), "; changed: ", names(changed));
-    CHECK(r.exit_code == lfm::kConformExitFail);
+    CHECK(r.exit_code == lfm::kExitFailure);
     for (const std::string& b : bunny) CHECK(failed.count(b) == 1);  // the bunny never hides a fault
   }
 
@@ -335,7 +337,7 @@ TEST_CASE("conform kit end to end: Mesa drivers pass at max difference 0 under t
     lfm::run_kit(kit, vo, lfm::reference_renderer(lfm::raster::profile_llvmpipe(), 2));
     const lfm::KitCheckReport fm = check(kit, "llvmpipe");
     print_report("float-matrices, our llvmpipe profile, check --profile llvmpipe", fm);
-    CHECK(fm.exit_code == lfm::kConformExitFail);
+    CHECK(fm.exit_code == lfm::kExitFailure);
     CHECK(not_passed(fm).count("bunny/front") == 1);
     require_all_pass(check(kit, "exact"), false);
   }

@@ -1,4 +1,5 @@
 // lfm verify: the image comparator (ref/compare/verify.h) and its command (ref/cli/verify.cpp).
+#include "ref/base/exit_status.h"
 #include "ref/base/files.h"
 #include "ref/base/image_io.h"
 #include "ref/compare/verify.h"
@@ -88,7 +89,7 @@ TEST_CASE("identical images pass in every mode, with statistics over the object 
                                  std::pair{autot, &m}, std::pair{exact, &m}}) {
     const lfm::VerifyResult r = lfm::verify_images(e, e, opt, map);
     CHECK(r.status == lfm::VerifyStatus::pass);
-    CHECK(lfm::verify_exit_code(r.status) == 0);
+    CHECK(lfm::verify_exit_code(r.status) == lfm::kExitOk);
     CHECK(r.counted_pixels == 30);
     CHECK(r.identical_pixels == 30);
     CHECK(r.identical_fraction == 1.0);
@@ -316,7 +317,7 @@ TEST_CASE("warn: few pixels over threshold, each within twice it") {
   const int twice = lfm::kWarnThresholdFactor * thr;
   lfm::VerifyResult r = with_diffs({{10, twice}});
   CHECK(r.status == lfm::VerifyStatus::warn);
-  CHECK(lfm::verify_exit_code(r.status) == 1);
+  CHECK(lfm::verify_exit_code(r.status) == lfm::kExitOk);  // a warning is printed, not failed on
   CHECK(with_diffs({{10, twice + 1}}).status == lfm::VerifyStatus::fail);
   CHECK(with_diffs({{10, thr + 1}, {20, thr + 1}}).status == lfm::VerifyStatus::fail);
   CHECK(with_diffs({{10, thr}, {20, thr}}).status == lfm::VerifyStatus::pass);
@@ -343,17 +344,17 @@ TEST_CASE("contradictory or out-of-range options are usage errors") {
   CHECK_THROWS_AS(lfm::verify_images(e, e, fixed(0), &m), std::invalid_argument);
 }
 
-TEST_CASE("size mismatch is status 3 and leaves no diff image") {
+TEST_CASE("size mismatch is a failure (exit 1) and leaves no diff image") {
   const lfm::ImageU8 e = solid(10, 10, {5, 5, 5}), a = solid(10, 11, {5, 5, 5});
   lfm::ImageU8 diff = solid(1, 1, {1, 1, 1});
   const lfm::VerifyResult r = lfm::verify_images(e, a, fixed(0), nullptr, &diff);
   CHECK(r.status == lfm::VerifyStatus::size_mismatch);
-  CHECK(lfm::verify_exit_code(r.status) == lfm::kVerifyExitSizeMismatch);
+  CHECK(lfm::verify_exit_code(r.status) == lfm::kExitFailure);
   CHECK(r.actual_height == 11);
   CHECK(diff.pixels.empty());
   const nlohmann::json j = lfm::verify_result_json(r);
   CHECK(j["status"] == "size_mismatch");
-  CHECK(j["exit_code"] == 3);
+  CHECK(j["exit_code"] == lfm::kExitFailure);
 }
 
 TEST_CASE("diff image colours follow the documented key") {
@@ -428,7 +429,7 @@ TEST_CASE("JSON: one object, every field finite or null") {
   CHECK(j["position_deviation"]["where"] == "off");
   CHECK(j["max_diff_at"]["x"] == 2);
   CHECK(j["status"] == "fail");
-  CHECK(j["exit_code"] == 2);
+  CHECK(j["exit_code"] == lfm::kExitFailure);
 }
 
 TEST_CASE("load_image8: formats, grey, alpha ignored, unreadable files named") {
@@ -559,10 +560,10 @@ TEST_CASE("the lfm verify command end to end: exit statuses, JSON, diff file") {
       std::string(" > ").append(d.file("out.txt")).append(" 2> ").append(d.file("err.txt"));
 
   CHECK(exit_status(exe + " verify" + ea + " --tolerance 2 --json --diff " + d.file("diff.png") +
-                    out) == lfm::kVerifyExitFail);
+                    out) == lfm::kExitFailure);
   const nlohmann::json j = nlohmann::json::parse(lfm::read_file(d.path / "out.txt"));
   CHECK(j["status"] == "fail");
-  CHECK(j["exit_code"] == 2);
+  CHECK(j["exit_code"] == lfm::kExitFailure);
   CHECK(j["counted_pixels"] == 12 * 8);
   CHECK(j["over_threshold"] == 1);
   CHECK(j["max_diff"] == 3);
@@ -574,25 +575,40 @@ TEST_CASE("the lfm verify command end to end: exit statuses, JSON, diff file") {
   for (const auto& entry : fs::directory_iterator(d.path))  // no temporary left behind
     CHECK(!contains(entry.path().filename().string(), ".tmp"));
 
-  CHECK(exit_status(exe + " verify" + ea + " --tolerance 3" + out) == lfm::kVerifyExitPass);
+  CHECK(exit_status(exe + " verify" + ea + " --tolerance 3" + out) == lfm::kExitOk);
   CHECK(contains(lfm::read_file(d.path / "out.txt"), "PASS"));
-  CHECK(exit_status(exe + " verify" + ea + out) == lfm::kVerifyExitFail);  // default: exact
+  // A warning (one pixel of 16,384 within twice the threshold) passes, and says so on stderr.
+  lfm::ImageU8 big = solid(128, 128, {0, 0, 0});
+  paint_object(big, 0, 0, 128, 128);
+  lfm::ImageU8 near = big;
+  Rgb p = get(big, 64, 64);
+  p[1] = std::uint8_t(p[1] >= 3 ? p[1] - 3 : p[1] + 3);
+  set(near, 64, 64, p);
+  lfm::write_image(d.file("big.png"), big);
+  lfm::write_image(d.file("near.png"), near);
+  CHECK(exit_status(exe + " verify " + d.file("big.png") + " " + d.file("near.png") + " --tolerance 2" + out) ==
+        lfm::kExitOk);
+  CHECK(contains(lfm::read_file(d.path / "out.txt"), "WARN"));
+  CHECK(contains(lfm::read_file(d.path / "err.txt"), "warning: 1 pixels over their threshold"));
+  CHECK(exit_status(exe + " verify" + ea + out) == lfm::kExitFailure);  // default: exact
   CHECK(exit_status(exe + " verify " + d.file("e.png") + " " + d.file("tall.png") + out) ==
-        lfm::kVerifyExitSizeMismatch);
+        lfm::kExitFailure);  // a size mismatch fails
   CHECK(exit_status(exe + " verify " + d.file("e.png") + " " + d.file("junk.png") + out) ==
-        lfm::kVerifyExitFileError);
+        lfm::kExitError);
   CHECK(contains(lfm::read_file(d.path / "err.txt"), d.file("junk.png")));
   CHECK(exit_status(exe + " verify " + d.file("nope.png") + " " + d.file("a.png") + " --json" +
-                    out) == lfm::kVerifyExitFileError);
-  CHECK(nlohmann::json::parse(lfm::read_file(d.path / "out.txt"))["status"] == "unreadable");
-  // Usage errors exit 5 with a message, whether CLI11 or the comparator finds them.
+                    out) == lfm::kExitError);
+  const nlohmann::json unreadable = nlohmann::json::parse(lfm::read_file(d.path / "out.txt"));
+  CHECK(unreadable["status"] == "unreadable");
+  CHECK(unreadable["exit_code"] == lfm::kExitError);
+  // Usage errors exit 2 with a message, whether CLI11 or the comparator finds them.
   for (const std::string& bad : {std::string(" --tolerance auto"), std::string(" --frob"),
                                  std::string(" --background 1,2"),
                                  std::string(" --position-deviation x")}) {
-    CHECK_MESSAGE(exit_status(exe + " verify" + ea + bad + out) == lfm::kVerifyExitUsage, bad);
+    CHECK_MESSAGE(exit_status(exe + " verify" + ea + bad + out) == lfm::kExitUsage, bad);
     CHECK(!lfm::read_file(d.path / "err.txt").empty());
   }
-  CHECK(exit_status(exe + " verify " + d.file("e.png") + out) == lfm::kVerifyExitUsage);
+  CHECK(exit_status(exe + " verify " + d.file("e.png") + out) == lfm::kExitUsage);
   CHECK(exit_status(exe + " verify --help" + out) == 0);
   CHECK(contains(lfm::read_file(d.path / "out.txt"), "--position-deviation"));
 }

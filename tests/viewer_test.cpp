@@ -92,7 +92,7 @@ TEST_CASE("the WebGL2 viewer passes the kit: conform run --driver webgl then con
   CHECK(declared["renderer"] == run["renderer"]);
 
   const json check = json::parse(lfm_cli("conform check " + kit + " --profile exact --json", &rc));
-  CHECK(rc == lfm::kConformExitPass);
+  CHECK(rc == lfm::kExitOk);
   CHECK(check["subpixel_bits"] == run["subpixel_bits"]);
   CHECK_MESSAGE(failed_tests(check).empty(), "not passed: ", names(failed_tests(check)));
   for (const json& t : check["tests"]) {
@@ -112,7 +112,7 @@ TEST_CASE("the WebGL2 viewer passes the kit: conform run --driver webgl then con
   // SwiftShader's 4-bit snapping resolves differently (README "The WebGL viewer").
   if (run["subpixel_bits"].get<int>() < lfm::kDefaultSubpixelBits) {
     const json strict = json::parse(lfm_cli("conform check " + kit + " --profile exact --json --subpixel-bits 8", &rc));
-    CHECK(rc == lfm::kConformExitFail);
+    CHECK(rc == lfm::kExitFailure);
     CHECK(failed_tests(strict).count("bunny/front") == 1);
   }
 
@@ -145,7 +145,7 @@ TEST_CASE("the WebGL2 viewer passes the kit: conform run --driver webgl then con
     if (std::string(variant) == "one-view-resolution") expected.erase("cube/view_0012");
     std::printf("viewer variant %-20s fails: %s (changed: %s)\n", variant, names(failed_tests(r)).c_str(),
                 names(changed).c_str());
-    CHECK(rc == lfm::kConformExitFail);
+    CHECK(rc == lfm::kExitFailure);
     CHECK(failed_tests(r) == expected);
     if (std::string(variant) == "one-view-resolution") {
       CHECK(changed.count("occluder/held_out") == 1);
@@ -174,7 +174,7 @@ TEST_CASE("the WebGL2 viewer passes the kit: conform run --driver webgl then con
                                        &rc));
     std::printf("viewer half-float-target, check --profile wide: %s\n",
                 failed_tests(r).empty() ? "every test passes" : names(failed_tests(r)).c_str());
-    CHECK(rc == lfm::kConformExitPass);
+    CHECK(rc == lfm::kExitOk);
     CHECK(failed_tests(r).empty());
   }
 }

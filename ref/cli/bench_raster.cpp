@@ -2,6 +2,7 @@
 // llvmpipe and softpipe on the same LFM-like draw list, side by side in one run
 // (ref/bench/raster_bench.h, ref/gl/gl_bench.h). Exit 1 when fused and plain differ.
 #include "raster/profile.h"
+#include "ref/base/json_text.h"
 #include "ref/bench/raster_bench.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
@@ -45,7 +46,7 @@ const lfm::cli::Command reg{
         if (!a->no_gl) lfm::gl::add_gl_timings(out, b.list, a->o.frames, {"llvmpipe", "softpipe"}, b.fused_s);
 #endif
         if (a->json) {
-          std::cout << out.dump(2) << "\n";
+          std::cout << lfm::json_text(out, 2) << "\n";
         } else {
           std::printf("frame %dx%d, %zu triangles, %zu passes, median of %d frames\n", a->o.size,
                       a->o.size, b.list.triangles.size(), b.list.passes.size(), a->o.frames);

@@ -1,6 +1,7 @@
 // lfm capture / truth / visibility / bench capture: the emulated scanner and visibility stage
 // (ref/scanner/capture.h, ref/resampling/visibility.h; the benchmark is
 // ref/bench/pipeline_bench.h's).
+#include "ref/base/json_text.h"
 #include "ref/base/progress.h"
 #include "ref/bench/pipeline_bench.h"
 #include "ref/cli/cli_util.h"
@@ -61,9 +62,8 @@ const lfm::cli::Command capture_cmd{
             lfm::capture_case(c, o->out, o->threads, lfm::stderr_is_terminal(), &times);
         const int views = static_cast<int>(in.calibration.views.size());
         if (o->json)
-          std::cout << nlohmann::json{{"case", c.name}, {"out", o->out}, {"views", views},
-                                      {"capture_s", times.capture_s}}
-                           .dump()
+          std::cout << lfm::json_text(nlohmann::json{{"case", c.name}, {"out", o->out}, {"views", views},
+                                                     {"capture_s", times.capture_s}})
                     << "\n";
         else
           std::printf("%s: %d views written to %s in %.2f s\n", c.name.c_str(), views,
@@ -123,7 +123,7 @@ const lfm::cli::Command visibility_cmd{
         opt.progress = lfm::stderr_is_terminal();
         const lfm::Visibility vis = lfm::CalcVisibility(in.mesh, in.frames, in.calibration, opt);
         if (o->json)
-          std::cout << lfm::visibility_stats_json(vis).dump() << "\n";
+          std::cout << lfm::json_text(lfm::visibility_stats_json(vis)) << "\n";
         else
           print_stats(vis);
         return lfm::cli::kExitOk;
@@ -152,7 +152,7 @@ const lfm::cli::Command bench_capture_cmd{
         bo.progress = lfm::stderr_is_terminal();
         const nlohmann::json j = lfm::bench::run_capture_bench(bo);
         if (o->json) {
-          std::cout << j.dump() << "\n";
+          std::cout << lfm::json_text(j) << "\n";
         } else {
           std::printf("%s: %d views %dx%d, %d triangles, %d threads\n",
                       j["case"].get<std::string>().c_str(), j["views"].get<int>(),

@@ -4,6 +4,8 @@
 // prints what they return.
 #pragma once
 
+#include "ref/base/exit_status.h"
+
 #include <CLI/CLI.hpp>
 
 #include <functional>
@@ -13,14 +15,13 @@
 
 namespace lfm::cli {
 
-// Exit statuses of every command (README "Exit statuses"). `lfm verify` keeps idiff's own
-// (ref/compare/verify.h kVerifyExit*: 0 pass, 1 warn, 2 fail, 3 size mismatch, 4 file error,
-// 5 usage error).
-inline constexpr int kExitOk = 0;       // done; a check passed
-inline constexpr int kExitFailure = 1;  // a check ran and failed (glcheck, check, golden --check, bench raster)
-inline constexpr int kExitUsage = 2;    // unknown command or option, bad, out-of-range or contradictory values
-inline constexpr int kExitError = 3;    // the work could not be done: an input unreadable or invalid,
-                                        // a write failed, out of memory
+// Exit statuses of every command, verify and conform included (ref/base/exit_status.h defines
+// them, below the layers that write them into their reports; ref/cli/README.md "Exit
+// statuses"): 0 done or passed (warnings printed), 1 a check failed, 2 usage error, 3 error.
+using lfm::kExitOk;
+using lfm::kExitFailure;
+using lfm::kExitUsage;
+using lfm::kExitError;
 
 // Thrown by an action for a usage error found after parsing (contradictory options, a value
 // that only the stage can judge): main prints "lfm CMD: usage error: WHAT" and exits kExitUsage.

@@ -1,11 +1,11 @@
 // lfm conform export | check | run: the conformance kit (ref/conform/conform_kit.h), checking an
 // implementation against it (conform_check.h, conform_report.h) and rendering it with this
 // project's own implementations (conform_run.h; OpenGL through ref/gl's worker).
-// Exit statuses (conform_check.h kConformExit*): 0 pass / done, 1 warnings only, 2 a test
-// failed, 3 tests missing, 4 error (kit, files, driver), 5 usage. So that every usage error
-// exits 5, each subcommand takes its arguments unparsed and parses them with its own
-// CLI::App, as `lfm verify` does.
+// Exit status, as every command's (ref/base/exit_status.h): 0 done, or every test passed
+// (warnings printed); 1 a test failed or is missing; 2 usage error; 3 error (kit, files,
+// driver).
 #include "ref/base/framebuffer_image.h"
+#include "ref/base/json_text.h"
 #include "ref/base/progress.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
@@ -35,47 +35,25 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-struct UsageError : std::invalid_argument {
-  using std::invalid_argument::invalid_argument;
-};
+using lfm::cli::UsageError;
 
 int all_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
 
-// Registers `name` under the conform group: `add` declares the options on the command's own
-// App, `body` runs once they parsed.
-lfm::cli::Command::Setup parsed_command(std::string name, std::string description,
-                                        std::function<void(CLI::App&)> add, std::function<int()> body) {
-  return [name, description, add, body](CLI::App& sub) -> lfm::cli::Command::Action {
-    sub.prefix_command();
-    sub.set_help_flag();
-    auto app = std::make_shared<CLI::App>(description, "lfm conform " + name);
-    add(*app);
-    return [&sub, app, name, body] {
-      std::vector<std::string> args = sub.remaining_for_passthrough();
-      try {
-        app->parse(args);
-      } catch (const CLI::CallForHelp& e) {
-        app->exit(e);
-        return lfm::kConformExitPass;
-      } catch (const CLI::ParseError& e) {
-        app->exit(e);
-        return lfm::kConformExitUsage;
-      }
-      try {
-        return body();
-      } catch (const UsageError& e) {
-        std::fprintf(stderr, "lfm conform %s: usage error: %s\nRun with --help for more information.\n",
-                     name.c_str(), e.what());
-        return lfm::kConformExitUsage;
-      } catch (const std::exception& e) {
-        std::fprintf(stderr, "lfm conform %s: error: %s\n", name.c_str(), e.what());
-        return lfm::kConformExitError;
-      }
-    };
+// A conform subcommand: `add` declares its options on `sub` (the long `help` goes under them),
+// `body` runs once they parsed; main.cpp turns UsageError into exit 2 and any other error into
+// exit 3, as for every command.
+template <typename Args>
+lfm::cli::Command::Setup conform_command(std::string help, std::function<void(CLI::App&, Args&)> add,
+                                         std::function<int(const Args&)> body) {
+  return [help, add, body](CLI::App& sub) -> lfm::cli::Command::Action {
+    auto a = std::make_shared<Args>();
+    add(sub, *a);
+    sub.footer(help);
+    return [a, body] { return body(*a); };
   };
 }
 
-lfm::Kit kit_or_usage(const std::string& dir) {
+lfm::Kit read_kit_folder(const std::string& dir) {
   if (!fs::is_directory(dir)) throw std::runtime_error(dir + ": no such kit folder (make one with lfm conform export --out " + dir + ")");
   return lfm::read_kit(dir);
 }
@@ -87,20 +65,17 @@ struct ExportArgs {
   int threads = all_threads();
   bool json = false;
 };
-ExportArgs export_args;
 
 const lfm::cli::Command export_cmd{
     "conform", "export",
     "write the conformance kit: every golden case's bundle, cameras, expected images (exact, "
-    "llvmpipe, softpipe, wide) and tolerances (exit 0 done, 4 error, 5 usage)",
-    parsed_command(
-        "export",
+    "llvmpipe, softpipe, wide) and tolerances (exit 0 done, 2 usage error, 3 error)",
+    conform_command<ExportArgs>(
         "Write the conformance kit KIT for an outside renderer: every case of --cases-dir "
         "processed as golden/ is (svd, K = 3), its bundle, every golden camera with full "
         "parameters, the expected images under each profile and the tolerance each test uses. "
-        "Deterministic. Exit status: 0 done, 4 error, 5 usage error.",
-        [](CLI::App& app) {
-          ExportArgs& a = export_args;
+        "Deterministic. Exit status: 0 done, 2 usage error, 3 error.",
+        [](CLI::App& app, ExportArgs& a) {
           app.add_option("--out", a.out, "kit folder to write (replaced whole if it is a kit)")->required();
           app.add_option("--cases", a.cases, "comma-separated case names (default: every case)");
           app.add_option("--cases-dir", a.cases_dir, "folder of case files")->capture_default_str();
@@ -108,8 +83,7 @@ const lfm::cli::Command export_cmd{
               ->check(lfm::cli::kThreadsCheck);
           app.add_flag("--json", a.json, "print one JSON object");
         },
-        [] {
-          const ExportArgs& a = export_args;
+        [](const ExportArgs& a) {
           const auto t0 = std::chrono::steady_clock::now();
           const auto cases = lfm::select_cases(lfm::list_cases(a.cases_dir), a.cases);
           lfm::KitExportOptions o;
@@ -121,8 +95,8 @@ const lfm::cli::Command export_cmd{
             json cj = json::array();
             for (const auto& c : r.cases)
               cj.push_back({{"name", c.name}, {"tests", c.tests}, {"process_s", c.process_s}, {"render_s", c.render_s}});
-            std::cout << json{{"out", a.out}, {"cases", cj}, {"tests", r.tests}, {"files", r.files},
-                              {"bytes", r.bytes}, {"seconds", s}}.dump()
+            std::cout << lfm::json_text(json{{"out", a.out}, {"cases", cj}, {"tests", r.tests},
+                                             {"files", r.files}, {"bytes", r.bytes}, {"seconds", s}})
                       << "\n";
           } else {
             for (const auto& c : r.cases)
@@ -131,7 +105,7 @@ const lfm::cli::Command export_cmd{
             std::printf("wrote %s: %zu tests, %zu files, %.1f KiB, in %.1f s\n", a.out.c_str(), r.tests,
                         r.files, r.bytes / 1024.0, s);
           }
-          return lfm::kConformExitPass;
+          return lfm::cli::kExitOk;
         })};
 
 // ---- check -----------------------------------------------------------------------------
@@ -142,20 +116,19 @@ struct CheckArgs {
   int threads = all_threads();
   int subpixel_bits = 0;
 };
-CheckArgs check_args;
 
 const lfm::cli::Command check_cmd{
     "conform", "check",
     "check KIT/actual/CASE/CAMERA.* against the kit with lfm verify's comparators: dEQP-style "
-    "summary, diff images, JUnit XML, HTML (exit 0 pass, 1 warn, 2 fail, 3 missing, 4 error, 5 usage)",
-    parsed_command(
-        "check",
+    "summary, diff images, JUnit XML, HTML (exit 0 every test passed, warnings printed; 1 a test "
+    "failed or is missing; 2 usage error; 3 error)",
+    conform_command<CheckArgs>(
         "Check the images an implementation wrote into KIT/actual/CASE/CAMERA.<ext> against the "
         "kit's expected images under --profile (exact, wide: lfm verify --tolerance auto; llvmpipe, "
-        "softpipe: identical). Exit status: 0 every test passed, 1 warnings only, 2 a test "
-        "failed, 3 tests missing (none failed), 4 error, 5 usage error.",
-        [](CLI::App& app) {
-          CheckArgs& a = check_args;
+        "softpipe: identical). Exit status: 0 every test passed (warnings are printed and do not "
+        "fail), 1 a test failed or has no actual image, 2 usage error, 3 error (the kit or a "
+        "folder cannot be read or written).",
+        [](CLI::App& app, CheckArgs& a) {
           app.add_option("KIT", a.kit, "kit folder (lfm conform export)")->required();
           app.add_option("--profile", a.profile, "expected images and rule: exact (any correct "
                                                  "implementation), llvmpipe or softpipe (that Mesa driver), "
@@ -171,15 +144,14 @@ const lfm::cli::Command check_cmd{
                          "ACTUAL/implementation.json declares, else 8; at least 4)");
           app.add_flag("--json", a.json, "print results.json's object instead of the summary");
         },
-        [] {
-          const CheckArgs& a = check_args;
+        [](const CheckArgs& a) {
           if (a.subpixel_bits != 0 && a.subpixel_bits < lfm::kMinSubpixelBits)
             throw UsageError("--subpixel-bits must be at least " + std::to_string(lfm::kMinSubpixelBits) +
                              " (OpenGL ES 3.0 and Vulkan require 4), got " + std::to_string(a.subpixel_bits));
           const auto& profiles = lfm::kit_profiles();
           if (std::find(profiles.begin(), profiles.end(), a.profile) == profiles.end())
             throw UsageError("--profile must be " + lfm::kit_profiles_text() + ", got '" + a.profile + "'");
-          const lfm::Kit kit = kit_or_usage(a.kit);
+          const lfm::Kit kit = read_kit_folder(a.kit);
           lfm::KitCheckOptions o;
           o.profile = a.profile;
           o.actual = a.actual;
@@ -191,12 +163,16 @@ const lfm::cli::Command check_cmd{
           const lfm::KitCheckReport rep = lfm::check_kit(kit, o);
           if (o.reports) lfm::write_kit_reports(kit, rep);
           if (a.json)
-            std::cout << lfm::kit_report_json(rep).dump() << "\n";
+            std::cout << lfm::json_text(lfm::kit_report_json(rep)) << "\n";
           else
             std::cout << lfm::kit_summary(rep)
                       << (o.reports ? "reports: " + (rep.out / "report.html").string() + ", " +
                                           (rep.out / "junit.xml").string() + "\n"
                                     : std::string());
+          // Warnings pass (exit 0) but are said on stderr too, which a script's log keeps.
+          if (rep.warned)
+            std::fprintf(stderr, "lfm conform check: warning: %d of %zu tests warn (a few pixels within "
+                         "twice their threshold): warnings do not fail\n", rep.warned, rep.results.size());
           return rep.exit_code;
         })};
 
@@ -207,24 +183,21 @@ struct RunArgs {
   int threads = all_threads();
   bool json = false;
 };
-RunArgs run_args;
 
 const lfm::cli::Command run_cmd{
     "conform", "run",
     "render the kit with this project's implementations into KIT/actual: --driver reference "
     "(raster/ under --profile), llvmpipe|softpipe|egl (OpenGL) or webgl (the lfm view page in "
     "headless Chromium); --fault, --variant break it on purpose",
-    parsed_command(
-        "run",
+    conform_command<RunArgs>(
         "Render every test of KIT into KIT/actual/CASE/CAMERA.png with --driver: reference (our "
         "rasterizer under --profile), or OpenGL through the GL worker (llvmpipe, softpipe: OSMesa; "
         "egl: a GPU, else Mesa surfaceless), or webgl: the WebGL2 viewer of lfm view in headless "
         "Chromium. --fault (lfm render's list) and --variant (README \"Writing your own "
         "renderer\") render a deliberately broken implementation. Writes the run report "
         "ACTUAL/implementation.json (webgl: the browser's renderer and SUBPIXEL_BITS). Exit "
-        "status: 0 done, 4 error (no such driver, unreadable kit, no browser), 5 usage error.",
-        [](CLI::App& app) {
-          RunArgs& a = run_args;
+        "status: 0 done, 2 usage error, 3 error (an unreadable kit, no OpenGL, no browser).",
+        [](CLI::App& app, RunArgs& a) {
           app.add_option("KIT", a.kit, "kit folder (lfm conform export)")->required();
           app.add_option("--driver", a.driver, "reference, llvmpipe, softpipe, egl or webgl")->required();
           app.add_option("--profile", a.profile,
@@ -242,8 +215,7 @@ const lfm::cli::Command run_cmd{
           app.add_option("--threads", a.threads, "threads of the reference driver")->check(lfm::cli::kThreadsCheck);
           app.add_flag("--json", a.json, "print one JSON object");
         },
-        [] {
-          const RunArgs& a = run_args;
+        [](const RunArgs& a) {
           lfm::KitRunOptions o;
           const bool webgl = a.driver == "webgl";
           try {
@@ -280,7 +252,7 @@ const lfm::cli::Command run_cmd{
               throw UsageError(e.what());
             }
           }
-          const lfm::Kit kit = kit_or_usage(a.kit);
+          const lfm::Kit kit = read_kit_folder(a.kit);
           o.actual = a.actual;
           o.cases = a.cases;
           o.progress = lfm::stderr_is_terminal();
@@ -321,16 +293,16 @@ const lfm::cli::Command run_cmd{
           // The run report, also the implementation's declaration for conform check (replaced by
           // every run, so that a webgl run's subpixel_bits never outlives it).
           fs::create_directories(actual);
-          lfm::write_file_atomic(actual / lfm::kKitImplementationFile, info.dump(1) + "\n");
+          lfm::write_file_atomic(actual / lfm::kKitImplementationFile, lfm::json_text(info, 1) + "\n");
           if (a.json) {
-            std::cout << info.dump() << "\n";
+            std::cout << lfm::json_text(info) << "\n";
           } else {
             for (const std::string& s : r.skipped) std::printf("skipped %s\n", s.c_str());
             std::printf("rendered %zu images with %s%s into %s in %.1f s\n", r.images, a.driver.c_str(),
                         info.contains("renderer") ? (" (" + info["renderer"].get<std::string>() + ")").c_str() : "",
                         actual.string().c_str(), r.seconds);
           }
-          return lfm::kConformExitPass;
+          return lfm::cli::kExitOk;
         })};
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include "raster/profile.h"
 #include "ref/base/framebuffer_image.h"
 #include "ref/base/image_io.h"
+#include "ref/base/json_text.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
 
@@ -47,8 +48,9 @@ const lfm::cli::Command reg{
     "", "draw", "render a draw-list file (.drawlist) with raster/ under a profile into a PNG",
     [](CLI::App& app) -> lfm::cli::Command::Action {
       auto o = std::make_shared<Options>();
-      app.add_option("FILE", o->file, "draw-list file (format: raster/draw_list_io.h)")
-          ->required()->check(CLI::ExistingFile);
+      // No CLI::ExistingFile check: a missing input is an error (exit 3, read_draw_list names
+      // the file), not a usage error.
+      app.add_option("FILE", o->file, "draw-list file (format: raster/draw_list_io.h)")->required();
       app.add_option("--profile", o->profile,
                      "raster profile: exact, llvmpipe or softpipe, optionally "
                      "NAME:field=value,... (see lfm profiles)")
@@ -88,7 +90,7 @@ const lfm::cli::Command reg{
                            {"covered_pixels", covered},
                            {"out", o->out}};
           if (!o->writes.empty()) j["writes"] = o->writes;
-          std::cout << j.dump(2) << "\n";
+          std::cout << lfm::json_text(j, 2) << "\n";
         } else {
           std::printf("draw: %s: %dx%d, %zu triangles, %zu passes, profile %s (%s): %lld pixels "
                       "covered -> %s%s%s\n",

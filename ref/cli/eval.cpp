@@ -1,6 +1,7 @@
 // lfm eval: PSNR of the whole pipeline against ground truth at held-out cameras.
 #include "raster/profile.h"
 #include "ref/base/chart.h"
+#include "ref/base/json_text.h"
 #include "ref/base/progress.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
@@ -98,7 +99,7 @@ const lfm::cli::Command eval_cmd{
         const lfm::EvalReport r = lfm::evaluate_case(a->case_file, a->o);
         const json j = lfm::eval_report_json(r, a->o);
         if (a->json) {
-          std::cout << j.dump() << "\n";
+          std::cout << lfm::json_text(j) << "\n";
         } else {
           std::printf("%s: PSNR (dB) at %zu held-out cameras (%s profile), view maps %s, "
                       "%s view interpolation, photographs %dx%d; 'like': against the pixel-centre truth, 'photo': at %zu "

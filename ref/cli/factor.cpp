@@ -3,6 +3,7 @@
 // ref/factorization/, their JSON in ref/factorization/factor_json.h, the sweep in
 // ref/studies/stability.h and the benchmark in ref/bench/factor_bench.h.
 #include "ref/base/chart.h"
+#include "ref/base/json_text.h"
 #include "ref/base/matrix_io.h"
 #include "ref/bench/factor_bench.h"
 #include "ref/base/progress.h"
@@ -135,7 +136,7 @@ int run_factor(const FactorArgs& args) {
   if (args.json) {
     json j = factorization_json(args.file, a, f);
     if (args.trace) j["trace"] = std::move(trace);
-    std::cout << j.dump(2) << "\n";
+    std::cout << lfm::json_text(j, 2) << "\n";
     return lfm::cli::kExitOk;
   }
   std::printf("method %s (%s), K = %d: %d iteration(s), %s\n", d.method.c_str(),
@@ -202,7 +203,7 @@ const lfm::cli::Command stability_cmd{
         so.reduced = *reduced;
         const std::vector<StabilityResult> rs = run_stability(so);
         if (*as_json) {
-          std::cout << stability_json(rs).dump(2) << "\n";
+          std::cout << lfm::json_text(stability_json(rs), 2) << "\n";
           return lfm::cli::kExitOk;
         }
         std::printf("%-14s %-22s %2s %-11s %-10s %5s %-11s %-11s %s\n", "family", "case", "K",
@@ -238,7 +239,7 @@ const lfm::cli::Command bench_cmd{
           bo.progress = [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); };
         const std::vector<FactorBenchRun> runs = run_factor_bench(bo);
         if (*as_json) {
-          std::cout << factor_bench_json(runs, *reps).dump(2) << std::endl;
+          std::cout << lfm::json_text(factor_bench_json(runs, *reps), 2) << std::endl;
         } else {
           std::printf("%-10s %2s %-11s %10s %8s %10s %12s %12s %6s %s\n", "size", "K", "method",
                       "seconds", "GFLOP/s", "dense/this", "rel_error", "bound", "iters",

@@ -4,6 +4,7 @@
 // parses, checks and prints; the JSON is ref/gl/cross_check_json.h's.
 #ifdef LFM_WITH_GL
 
+#include "ref/base/json_text.h"
 #include "ref/base/progress.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
@@ -14,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <stdexcept>
@@ -140,7 +142,7 @@ int run_export(const Opts& o) {
     throw lfm::cli::UsageError("--export-scene '" + n_text + "': expected a scene index >= 0");
   const lfm::gl::ExportedScene e = lfm::gl::export_random_scene(o.seed, index, o.export_scene[1]);
   if (o.json)
-    std::cout << lfm::gl::exported_scene_json(e).dump(2) << "\n";
+    std::cout << lfm::json_text(lfm::gl::exported_scene_json(e), 2) << "\n";
   else
     std::printf("glcheck: scene %d (seed %llu, %s) -> %s\n", e.index,
                 static_cast<unsigned long long>(e.seed), e.description.c_str(), e.file.c_str());
@@ -152,6 +154,9 @@ int run_check(const Opts& o) {
   const int count = o.draws.empty() ? parse_scene_count(o.scenes) : 0;
   if (!o.profile.empty())
     lfm::cli::option_value("--profile", [&] { return lfm::raster::parse_profile(o.profile); });
+  for (const std::string& f : o.draws)  // a missing input is an error (exit 3), found before GL starts
+    if (!std::filesystem::is_regular_file(f))
+      throw std::runtime_error("--draws " + f + ": no such file (write one with lfm export-draws)");
   lfm::gl::GlSession session(lfm::gl::driver_by_name(o.driver));
   lfm::gl::CrossCheckContext ctx{
       o.driver, o.profile.empty() ? lfm::gl::default_profile_for(session) : o.profile, o.executor};
@@ -177,7 +182,7 @@ int run_check(const Opts& o) {
     const std::vector<lfm::gl::DrawFileCheck> checks =
         lfm::gl::check_draw_files(session, profile, o.draws, options);
     if (o.json)
-      std::cout << lfm::gl::draw_files_json(ctx, session, checks).dump(2) << "\n";
+      std::cout << lfm::json_text(lfm::gl::draw_files_json(ctx, session, checks), 2) << "\n";
     else
       print_draws(ctx, session, checks);
     return lfm::gl::summarize(checks).pass() ? lfm::cli::kExitOk : lfm::cli::kExitFailure;
@@ -193,7 +198,7 @@ int run_check(const Opts& o) {
   const lfm::gl::CrossCheckReport report = lfm::gl::cross_check(session, profile, options);
   const bool pass = report.totals.identical_fraction() >= o.min_identical;
   if (o.json)
-    std::cout << lfm::gl::cross_check_json(ctx, session, options, report, o.min_identical, pass).dump(2)
+    std::cout << lfm::json_text(lfm::gl::cross_check_json(ctx, session, options, report, o.min_identical, pass), 2)
               << "\n";
   else
     print_summary(o, ctx, session, report, pass);
@@ -231,7 +236,7 @@ const lfm::cli::Command reg{
       CLI::Option* draws = app.add_option("--draws", o->draws,
                      "draw-list files (FILE[,FILE...]) instead of random scenes; each must be "
                      "identical (colour and fragment counts) for exit 0")
-          ->delimiter(',')->check(CLI::ExistingFile);
+          ->delimiter(',');  // a missing file: run_check, exit 3
       CLI::Option* save_gl = app.add_option("--save-gl", o->save_gl,
                      "with --draws: write each GL image as DIR/<file stem>.gl.png (RGB8, top row first)");
       CLI::Option* export_scene = app.add_option("--export-scene", o->export_scene,

@@ -1,5 +1,6 @@
 // lfm golden: regenerate golden/ from cases/, or check it (--check). See ref/golden/golden.h.
 #include "raster/profile.h"
+#include "ref/base/json_text.h"
 #include "ref/base/progress.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
@@ -19,10 +20,9 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-// Exit statuses of lfm golden (command.h's scheme): 0 generated / identical, 1 --check found
-// differences, kExitError (3) when a case cannot be processed or a folder cannot be read or
-// written (1 would read as "differences"), 2 a usage error.
-constexpr int kExitGoldenError = lfm::cli::kExitError;
+// Exit statuses of lfm golden (every command's, command.h): 0 generated / identical, 1 --check
+// found differences, 3 when a case cannot be processed or a folder cannot be read or written
+// (1 would read as "differences"), 2 a usage error.
 
 struct GoldenArgs {
   std::string out = "golden", cases, cases_dir = "cases";
@@ -55,7 +55,7 @@ int run_golden(const GoldenArgs& a) {
       j["files"] = r.files;
       j["bytes"] = r.bytes;
       j["seconds"] = seconds();
-      std::cout << j.dump() << "\n";
+      std::cout << lfm::json_text(j) << "\n";
     } else {
       for (const auto& c : r.cases)
         std::printf("%s: %zu images (process %.1f s, render %.1f s)\n", c.name.c_str(),
@@ -78,7 +78,7 @@ int run_golden(const GoldenArgs& a) {
     j["cases"] = lfm::golden_cases_json(r);
     j["images"] = images;
     j["seconds"] = seconds();
-    std::cout << j.dump() << "\n";
+    std::cout << lfm::json_text(j) << "\n";
   } else if (diffs.empty()) {
     std::printf("%s is identical to a fresh regeneration (%zu images of %zu cases) in %.1f s\n",
                 a.out.c_str(), images, cases.size(), seconds());
@@ -116,8 +116,8 @@ const lfm::cli::Command golden_cmd{
           throw;  // exit 2, as every command
         } catch (const std::exception& e) {
           std::fprintf(stderr, "lfm golden: error: %s\n", e.what());
-          if (a->json) std::cout << json{{"error", e.what()}, {"exit_code", kExitGoldenError}}.dump() << "\n";
-          return kExitGoldenError;
+          if (a->json) std::cout << lfm::json_text(json{{"error", e.what()}, {"exit_code", lfm::cli::kExitError}}) << "\n";
+          return lfm::cli::kExitError;
         }
       };
     }};

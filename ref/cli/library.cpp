@@ -1,5 +1,6 @@
 // lfm library: the pipeline over a folder of meshes (ref/studies/library.h), its shards and their
 // merge, and the case it derives from one mesh.
+#include "ref/base/json_text.h"
 #include "ref/base/progress.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
@@ -59,7 +60,7 @@ std::vector<lfm::LibrarySetting> parse_settings(const std::vector<std::string>& 
 void print_summary(const lfm::LibraryResult& r, const std::filesystem::path& out, bool as_json) {
   const json j = lfm::library_summary_json(r, out);
   if (as_json) {
-    std::cout << j.dump() << "\n";
+    std::cout << lfm::json_text(j) << "\n";
     return;
   }
   std::printf("%s: %d meshes: %d used, %d skipped, %d failed (library.md, library.csv, times.md, "

@@ -11,6 +11,7 @@
 #include <new>
 #include <set>
 #include <string>
+#include <vector>
 
 namespace lfm::cli {
 
@@ -41,35 +42,42 @@ std::string command_of(int argc, char** argv, const std::vector<Registered>& com
   }
   status = -1;
   if (argc < 2) {
-    std::fprintf(stderr, "lfm: no command given; run lfm --help for the list of commands\n");
+    std::fprintf(stderr, "lfm: usage error: no command given; run lfm --help for the list of commands\n");
     status = kExitUsage;
     return {};
   }
   const std::string first = argv[1];
   if (is_help(first) || first == "--version") return {};
   if (first.rfind("-", 0) == 0) {
-    std::fprintf(stderr, "lfm: unknown option '%s' (a command comes first); run lfm --help\n", first.c_str());
+    std::fprintf(stderr, "lfm: usage error: unknown option '%s' (a command comes first); run lfm --help\n",
+                 first.c_str());
     status = kExitUsage;
     return {};
   }
   if (top.count(first)) return first;
   if (!groups.count(first)) {
-    std::fprintf(stderr, "lfm: unknown command '%s'; run lfm --help\n", first.c_str());
+    std::fprintf(stderr, "lfm: usage error: unknown command '%s'; run lfm --help\n", first.c_str());
     status = kExitUsage;
     return {};
   }
   std::string names;
   for (const std::string& m : members[first]) names += (names.empty() ? "" : ", ") + m;
   if (argc < 3) {
-    std::fprintf(stderr, "lfm %s: which one? (%s); run lfm %s --help\n", first.c_str(),
+    std::fprintf(stderr, "lfm %s: usage error: which one? (%s); run lfm %s --help\n", first.c_str(),
                  names.c_str(), first.c_str());
     status = kExitUsage;
     return {};
   }
   const std::string second = argv[2];
   if (is_help(second)) return first;
+  if (second.rfind("-", 0) == 0) {
+    std::fprintf(stderr, "lfm %s: usage error: unknown option '%s' (a command of lfm %s comes first: %s); "
+                 "run lfm %s --help\n", first.c_str(), second.c_str(), first.c_str(), names.c_str(), first.c_str());
+    status = kExitUsage;
+    return {};
+  }
   if (!members[first].count(second)) {
-    std::fprintf(stderr, "lfm: unknown command '%s %s' (lfm %s has: %s); run lfm %s --help\n",
+    std::fprintf(stderr, "lfm: usage error: unknown command '%s %s' (lfm %s has: %s); run lfm %s --help\n",
                  first.c_str(), second.c_str(), first.c_str(), names.c_str(), first.c_str());
     status = kExitUsage;
     return {};
@@ -86,8 +94,8 @@ int main(int argc, char** argv) {
   // SIGINT and SIGTERM remove the temporaries of files being written (raster/atomic_file.h).
   lfm::install_interrupt_cleanup();
   CLI::App app{"lfm: reference implementation of Light Field Mapping and an exact "
-               "multi-pass rasterizer. Exit status: 0 done, 1 a check failed, 2 usage error, "
-               "3 error (lfm verify: see lfm verify --help)."};
+               "multi-pass rasterizer. Exit status, every command: 0 done or every check passed "
+               "(warnings are printed), 1 a check failed, 2 usage error, 3 error."};
   app.require_subcommand(1);
   app.set_version_flag("--version", "lfm 0.1.0");
 
@@ -122,6 +130,12 @@ int main(int argc, char** argv) {
   } catch (const CLI::Success& e) {  // --help, --version
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
+    // An argument that no option or positional took is named first: CLI11 reports a missing
+    // required option (or a bad value) before leftovers, so `lfm render B --bogus` would say
+    // "--out is required" and never name --bogus, the likelier mistake.
+    const std::vector<std::string> extra = app.remaining(true);
+    if (!extra.empty() && !dynamic_cast<const CLI::ExtrasError*>(&e))
+      return usage(command, CLI::ExtrasError(extra).what());
     return usage(command, e.what());
   }
   try {

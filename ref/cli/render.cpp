@@ -1,6 +1,7 @@
 // lfm render: the viewer, a bundle and a camera through raster/ (ref/render/render.h).
 #include "raster/profile.h"
 #include "ref/base/image_io.h"
+#include "ref/base/json_text.h"
 #include "ref/bundle/bundle.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
@@ -68,9 +69,9 @@ int run_render(const RenderArgs& a) {
   }
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (a.json)
-    std::cout << json{{"out", a.out}, {"mode", what}, {"width", cam.width}, {"height", cam.height},
-                      {"passes", b.passes.size()}, {"fault", a.fault}, {"seconds", s}}
-                     .dump()
+    std::cout << lfm::json_text(json{{"out", a.out}, {"mode", what}, {"width", cam.width},
+                                     {"height", cam.height}, {"passes", b.passes.size()},
+                                     {"fault", a.fault}, {"seconds", s}})
               << "\n";
   else
     std::printf("rendered %s (%dx%d, %s, %zu passes) in %.2f s\n", a.out.c_str(), cam.width,

@@ -2,6 +2,7 @@
 // against llvmpipe on the same draw list (ref/bench/pipeline_bench.h, ref/gl/gl_bench.h).
 #include "raster/draw_list_io.h"
 #include "raster/profile.h"
+#include "ref/base/json_text.h"
 #include "ref/bench/pipeline_bench.h"
 #include "ref/bundle/bundle.h"
 #include "ref/cli/cli_util.h"
@@ -79,7 +80,7 @@ const lfm::cli::Command bench_render_cmd{
 #ifdef LFM_WITH_GL
         if (!a->no_gl) lfm::gl::add_gl_timings(rb.result, rb.list, a->o.frames, {"llvmpipe"}, rb.ours_s);
 #endif
-        std::cout << (a->json ? rb.result.dump() : rb.result.dump(2)) << "\n";
+        std::cout << (a->json ? lfm::json_text(rb.result) : lfm::json_text(rb.result, 2)) << "\n";
         return lfm::cli::kExitOk;
       };
     }};

@@ -1,6 +1,7 @@
 // lfm resample / check / bench resample: the resampling stage, its checker and its benchmark.
 // Thin: parsing and printing; the stage lives in ref/resampling/resampling.cpp and its
 // neighbours, the benchmark in ref/bench/pipeline_bench.h.
+#include "ref/base/json_text.h"
 #include "ref/base/progress.h"
 #include "ref/bench/pipeline_bench.h"
 #include "ref/bench/timing.h"
@@ -123,18 +124,29 @@ struct CheckArgs {
 };
 
 const lfm::cli::Command check_cmd{
-    "", "check", "CheckResampling: validate a resampling output folder (exit 0 only if all holds)",
+    "", "check", "CheckResampling: validate a resampling output folder (exit 0 every check holds, 1 one "
+    "fails, 3 no such folder)",
     [](CLI::App& app) -> lfm::cli::Command::Action {
       auto a = std::make_shared<CheckArgs>();
       app.add_option("DIR", a->dir, "folder written by lfm resample")->required();
       app.add_option("--threads", a->threads, "worker threads")->check(lfm::cli::kThreadsCheck);
       app.add_flag("--json", a->json, "print one JSON object");
       return [a] {
+        // No folder, or one without the two files every resampling writes, is an input that is
+        // missing (exit 3), not an output that failed its checks (exit 1).
+        const std::filesystem::path dir = a->dir;
+        if (!std::filesystem::is_directory(dir))
+          throw std::runtime_error(a->dir + ": no such folder (give the --out folder of lfm resample)");
+        for (const char* file : {lfm::kResampledFile, lfm::kDiagnosticsFile})
+          if (!std::filesystem::exists(dir / file))
+            throw std::runtime_error((dir / file).string() + " is missing: " + a->dir +
+                                     " is not a folder lfm resample finished (rerun lfm resample --out " +
+                                     a->dir + ")");
         lfm::CheckOptions o;
         o.threads = a->threads;
         const lfm::CheckReport r = lfm::CheckResampling(a->dir, o);
         if (a->json) {
-          std::cout << lfm::check_report_json(a->dir, r).dump() << "\n";
+          std::cout << lfm::json_text(lfm::check_report_json(a->dir, r)) << "\n";
         } else {
           std::printf("%s: %s\n", a->dir.c_str(), r.summary().c_str());
         }

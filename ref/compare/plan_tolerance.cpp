@@ -60,24 +60,4 @@ ToleranceMap plan_tolerance_map(const Bundle& b, const CameraView& cam, int thre
   return m;
 }
 
-ToleranceMap bundle_tolerance_map(const std::filesystem::path& bundle, const std::string& camera,
-                                  int width, int height, bool resize, int subpixel_bits) {
-  // Geometry and plan only, unless the frame must be rendered at a coarser precision.
-  const Bundle b = read_bundle(bundle, false, /*load_texels=*/subpixel_bits < kDefaultSubpixelBits);
-  CameraView cam = bundle_camera(b, camera);
-  if (cam.width != width || cam.height != height) {
-    if (!resize) {
-      const std::string size = std::to_string(cam.width) + "x" + std::to_string(cam.height);
-      const std::string images = std::to_string(width) + "x" + std::to_string(height);
-      throw CameraSizeMismatch("the images are " + images + " but camera '" + camera + "' of bundle " +
-                                   bundle.string() + " is " + size + " (render at the camera's size, "
-                                   "or give --size " + images + " when the images were rendered with "
-                                   "lfm render --size " + images + ")",
-                               cam.width, cam.height);
-    }
-    cam = resize_camera(cam, width, height);
-  }
-  return plan_tolerance_map(b, cam, 0, subpixel_bits);
-}
-
 }  // namespace lfm

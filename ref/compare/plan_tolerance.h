@@ -9,8 +9,6 @@
 #include "ref/render/render.h"
 #include "ref/scene/calibration.h"
 
-#include <filesystem>
-#include <stdexcept>
 #include <string>
 
 namespace lfm {
@@ -29,23 +27,5 @@ ToleranceMap plan_tolerance_map(const Bundle& bundle, const CameraView& camera, 
 // Throws std::invalid_argument unless kMinSubpixelBits <= bits (the coarsest precision a
 // conformant OpenGL ES or Vulkan implementation may declare); `what` names where it came from.
 void check_subpixel_bits(int bits, const std::string& what);
-
-// Thrown by bundle_tolerance_map when the camera's viewport is not the images' size.
-class CameraSizeMismatch : public std::runtime_error {
- public:
-  CameraSizeMismatch(const std::string& what, int camera_width, int camera_height)
-      : std::runtime_error(what), camera_width(camera_width), camera_height(camera_height) {}
-  int camera_width, camera_height;
-};
-
-// plan_tolerance_map for a bundle read from disk (geometry and plan only, no atlases) and one
-// of its cameras by name, for images of width x height. The camera's viewport must be that
-// size (else CameraSizeMismatch naming both sizes: a map of another size would compare the
-// images against a resized frame no renderer drew), unless `resize` is set: then the camera
-// is resized to width x height first, as `lfm render --size` resizes it.
-// `subpixel_bits` as plan_tolerance_map's (below 8 the atlases are read too).
-ToleranceMap bundle_tolerance_map(const std::filesystem::path& bundle, const std::string& camera,
-                                  int width, int height, bool resize = false,
-                                  int subpixel_bits = kDefaultSubpixelBits);
 
 }  // namespace lfm

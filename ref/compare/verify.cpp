@@ -338,12 +338,12 @@ VerifyResult verify_images(const ImageU8& expected, const ImageU8& actual,
 
 int verify_exit_code(VerifyStatus s) {
   switch (s) {
-    case VerifyStatus::pass: return kVerifyExitPass;
-    case VerifyStatus::warn: return kVerifyExitWarn;
-    case VerifyStatus::fail: return kVerifyExitFail;
-    case VerifyStatus::size_mismatch: return kVerifyExitSizeMismatch;
+    case VerifyStatus::pass: return kExitOk;
+    case VerifyStatus::warn: return kExitOk;  // printed as WARN, not a failure
+    case VerifyStatus::fail: return kExitFailure;
+    case VerifyStatus::size_mismatch: return kExitFailure;
   }
-  return kVerifyExitFail;
+  return kExitFailure;
 }
 
 const char* verify_status_name(VerifyStatus s) {

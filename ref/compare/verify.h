@@ -61,7 +61,8 @@
 // passes when it is within threshold of one of those frames (`alternative_passes`): the colour
 // a correct rasterizer of that precision gives there, not merely a colour seen nearby.
 //
-// Status (exit codes follow idiff: 0 pass, 1 warn, 2 fail, 3 size mismatch, 4 file error):
+// Status (verify_exit_code gives lfm's exit status, ref/base/exit_status.h: pass and warn 0, a
+// warning being printed, not failed on; fail and size mismatch 1):
 // - pass: no pixel over threshold (exact: every counted pixel identical);
 // - warn: pixels over threshold exist, but none is outside coverage, each one's largest channel
 //   difference is at most twice its threshold, and their number is at most kWarnFraction of the
@@ -83,6 +84,7 @@
 // alpha comparison, images with more than one subimage (the first is read).
 #pragma once
 
+#include "ref/base/exit_status.h"
 #include "ref/base/image_io.h"
 
 #include <nlohmann/json.hpp>
@@ -121,15 +123,6 @@ inline constexpr int kWarnThresholdFactor = 2;  // "within twice their threshold
 // Histogram of per-pixel largest channel differences: bins start at these values
 // (0, 1, 2, 3, 4-7, 8-15, 16-31, 32+).
 inline constexpr std::array<int, 8> kHistogramLowerEdges{0, 1, 2, 3, 4, 8, 16, 32};
-
-// Exit statuses of `lfm verify` (idiff's 0-4; 5 is ours: idiff has no usage code and 2 is fail,
-// so ref/cli/verify.cpp parses its own arguments and every usage error exits 5).
-inline constexpr int kVerifyExitPass = 0;
-inline constexpr int kVerifyExitWarn = 1;
-inline constexpr int kVerifyExitFail = 2;
-inline constexpr int kVerifyExitSizeMismatch = 3;
-inline constexpr int kVerifyExitFileError = 4;  // unreadable input, map not buildable, --diff not writable
-inline constexpr int kVerifyExitUsage = 5;      // bad or contradictory options
 
 // Per pixel, row-major, row 0 = the TOP row of the image file; each vector has width*height
 // entries (or is empty: `passes` empty means 0 everywhere, `ambiguous` empty means nowhere).
@@ -228,6 +221,8 @@ VerifyResult verify_images(const ImageU8& expected, const ImageU8& actual,
 // The per-pixel threshold `options` gives at pixel index i (auto reads map->passes).
 int pixel_threshold(const VerifyOptions& options, const ToleranceMap* map, std::size_t i);
 
+// The exit status of a verdict (ref/base/exit_status.h): kExitOk for pass and warn, kExitFailure
+// for fail and size_mismatch.
 int verify_exit_code(VerifyStatus status);
 const char* verify_status_name(VerifyStatus status);  // "pass", "warn", "fail", "size_mismatch"
 

@@ -155,10 +155,7 @@ KitCheckReport check_kit(const Kit& kit, const KitCheckOptions& o) {
     rep.failed += r.status == KitTestStatus::fail;
     rep.missing += r.status == KitTestStatus::missing;
   }
-  rep.exit_code = rep.failed ? kConformExitFail
-                  : rep.missing ? kConformExitMissing
-                  : rep.warned ? kConformExitWarn
-                               : kConformExitPass;
+  rep.exit_code = rep.failed || rep.missing ? kExitFailure : kExitOk;
   return rep;
 }
 

@@ -14,6 +14,7 @@
 //   OUT/junit.xml, OUT/report.html, OUT/results.json
 #pragma once
 
+#include "ref/base/exit_status.h"
 #include "ref/compare/verify.h"
 #include "ref/conform/conform_kit.h"
 
@@ -26,15 +27,6 @@
 #include <vector>
 
 namespace lfm {
-
-// Exit statuses of `lfm conform check` (verify's scheme, idiff-like; the worst applies: a
-// failure outranks a missing image, which outranks a warning).
-inline constexpr int kConformExitPass = 0;     // every selected test passed
-inline constexpr int kConformExitWarn = 1;     // none failed or is missing; some warn
-inline constexpr int kConformExitFail = 2;     // a test failed (pixels, size, unreadable image)
-inline constexpr int kConformExitMissing = 3;  // none failed; some have no actual image
-inline constexpr int kConformExitError = 4;    // the kit or a folder cannot be read or written
-inline constexpr int kConformExitUsage = 5;    // bad or contradictory options
 
 enum class KitTestStatus : std::uint8_t { pass, warn, fail, missing };
 const char* to_string(KitTestStatus s);  // "pass", "warn", "fail", "missing"
@@ -71,7 +63,9 @@ struct KitCheckReport {
   std::string subpixel_source; // "default", "--subpixel-bits", or the declaration's file
   std::vector<KitTestResult> results;
   int passed = 0, warned = 0, failed = 0, missing = 0;
-  int exit_code = kConformExitPass;
+  // lfm conform check's exit status (ref/base/exit_status.h), also in the reports: kExitFailure
+  // when a test failed or is missing, else kExitOk (warnings are reported, not failed on).
+  int exit_code = kExitOk;
 };
 
 // Checks the selected tests. Throws std::runtime_error when the kit cannot be read (a bundle,

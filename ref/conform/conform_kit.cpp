@@ -3,6 +3,7 @@
 #include "raster/profile.h"
 #include "ref/base/files.h"
 #include "ref/base/image_io.h"
+#include "ref/base/json_text.h"
 #include "ref/bundle/bundle.h"
 #include "ref/compare/verify.h"
 #include "ref/scene/mesh.h"
@@ -121,7 +122,7 @@ std::optional<int> declared_subpixel_bits(const fs::path& actual_dir) {
   const json& b = j["subpixel_bits"];
   if (!b.is_number_integer() || b.get<int>() < kMinSubpixelBits)
     throw std::runtime_error(f.string() + ": subpixel_bits must be an integer of at least " +
-                             std::to_string(kMinSubpixelBits) + " (OpenGL ES 3.0 and Vulkan require 4), got " + b.dump());
+                             std::to_string(kMinSubpixelBits) + " (OpenGL ES 3.0 and Vulkan require 4), got " + lfm::json_text(b));
   return b.get<int>();
 }
 
@@ -355,7 +356,7 @@ KitExportResult export_kit(const std::vector<GoldenCase>& cases, const fs::path&
     const fs::path case_rel = fs::path("cases") / gc.name;
     write_bundle(b, root / case_rel / "bundle", false);
     write_file_atomic(root / case_rel / kKitCamerasFile,
-                      json{{"case", gc.name}, {"cameras", cj}}.dump(1) + "\n");
+                      lfm::json_text(json{{"case", gc.name}, {"cameras", cj}}, 1) + "\n");
 
     const int passes = term_pass_count(b);
     std::vector<json> entries;
@@ -411,7 +412,7 @@ KitExportResult export_kit(const std::vector<GoldenCase>& cases, const fs::path&
         {"actual", std::string(kKitActualDir) + "/CASE/CAMERA.png"},
         {"results", std::string(kKitResultsDir) + "/"}}},
       {"tests", tests}};
-  write_file_atomic(root / kKitManifestFile, manifest.dump(1) + "\n");
+  write_file_atomic(root / kKitManifestFile, lfm::json_text(manifest, 1) + "\n");
   write_file_atomic(root / kKitReadmeFile, kKitReadme);
   write_file_atomic(root / kKitSpecFile, kRendererSpec);
   std::string sums;

@@ -4,6 +4,7 @@
 
 #include "ref/base/files.h"
 #include "ref/base/image_io.h"
+#include "ref/base/json_text.h"
 
 #include <cstdio>
 
@@ -144,7 +145,7 @@ void write_kit_reports(const Kit& kit, const KitCheckReport& rep) {
     }
   }
   write_file_atomic(root / "junit.xml", kit_junit_xml(rep));
-  write_file_atomic(root / "results.json", kit_report_json(rep).dump(1) + "\n");
+  write_file_atomic(root / "results.json", lfm::json_text(kit_report_json(rep), 1) + "\n");
   write_file_atomic(root / "report.html", kit_html_report(kit, rep, root));
   staging.commit();
 }

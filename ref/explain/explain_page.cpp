@@ -2,6 +2,7 @@
 // try" box, explain.json (the numbers the pictures show, for scripts and the test), written
 // into a folder that replaces DIR whole.
 #include "ref/base/files.h"
+#include "ref/base/json_text.h"
 #include "ref/explain/explain_steps.h"
 
 #include <nlohmann/json.hpp>
@@ -170,7 +171,7 @@ void write_explain_page(const ExplainData& d, const fs::path& dir) {
   Pictures pictures(staging.path());
   const std::string html = document(d, pictures);
   write_file_atomic(staging.path() / "index.html", html);
-  write_file_atomic(staging.path() / kExplainDataFile, numbers(d).dump(2) + "\n");
+  write_file_atomic(staging.path() / kExplainDataFile, lfm::json_text(numbers(d), 2) + "\n");
   staging.commit();
 }
 

@@ -1,4 +1,5 @@
 // `lfm explain`, steps 1 to 5: the parameters, the model, normalization, the views, the matrix.
+#include "ref/base/json_text.h"
 #include "ref/resampling/resampling.h"
 #include "ref/resampling/view_resampling.h"
 #include "ref/explain/explain_steps.h"
@@ -259,7 +260,7 @@ std::string step5(const ExplainData& d, Pictures& pics) {
                      "its row.", "ResampleLF") +
          figure_html(svg_cell_picker(d), "The view map's used cells, coloured by the highlighted row (divided by its hat "
                      "weight): point at a cell to highlight its column.", "ResampleLF, the view half") +
-         "</div><script type=\"application/json\" id=\"matrix-data\">" + data.dump() + "</script>";
+         "</div><script type=\"application/json\" id=\"matrix-data\">" + lfm::json_text(data) + "</script>";
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 // rig seen from beside the triangle with the cameras that see it. The page's script redraws
 // both with the same arithmetic when W, S, A, D rotate the model or = and - zoom; without the
 // script these static drawings are the picture.
+#include "ref/base/json_text.h"
 #include "ref/explain/explain_steps.h"
 
 #include <nlohmann/json.hpp>
@@ -162,7 +163,7 @@ std::string mesh_json(const ExplainData& d) {
             {"view", {vb[0], vb[1], vb[2]}},
             {"rig", {{"o", vec(a.origin)}, {"right", vec(a.right)}, {"up", vec(a.up)}, {"scale", a.scale},
                      {"cams", cams}, {"page", d.camera}}}};
-  std::string s = j.dump();
+  std::string s = lfm::json_text(j);
   // Inside <script type="application/json">: a "</" would end the element.
   for (std::size_t p = s.find("</"); p != std::string::npos; p = s.find("</", p)) s.replace(p, 2, "<\\/");
   return s;

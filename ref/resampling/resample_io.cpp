@@ -3,6 +3,7 @@
 #include "raster/parallel.h"
 #include "ref/base/files.h"
 #include "ref/base/image_io.h"
+#include "ref/base/json_text.h"
 #include "ref/base/matrix_io.h"
 #include "ref/resampling/visibility.h"
 #include "ref/scene/calibration.h"
@@ -531,7 +532,7 @@ std::string diagnostics_json(const ResampledLightField& lf, bool intermediate) {
        {{"count", lf.view_maps.size()}, {"rows_total", rows_total}, {"columns_total", cols_total},
         {"entries_per_channel", entries}, {"intermediate_bytes", intermediate_bytes(lf)}}},
       {"intermediate", intermediate}};
-  return j.dump(2) + "\n";
+  return lfm::json_text(j, 2) + "\n";
 }
 
 void write_resample_outputs(const ResampledLightField& lf, const fs::path& dir,

@@ -2,6 +2,7 @@
 
 #include "raster/atomic_file.h"
 #include "ref/base/files.h"
+#include "ref/base/json_text.h"
 
 #include <nlohmann/json.hpp>
 
@@ -92,7 +93,7 @@ Mesh normalize_mesh(const Mesh& mesh) {
 
 std::string auto_case_material(const AutoCaseOptions& options) {
   using nlohmann::json;
-  if (options.material_file.empty()) return json::parse(kAutoMaterialJson).dump();
+  if (options.material_file.empty()) return lfm::json_text(json::parse(kAutoMaterialJson));
   const std::string text = read_file(options.material_file);
   json material;
   try {
@@ -104,7 +105,7 @@ std::string auto_case_material(const AutoCaseOptions& options) {
   if (!material.is_object())
     throw std::runtime_error(options.material_file.string() + " (--material): expected a JSON object "
                              "in the case file's \"material\" format (README \"Cases\")");
-  return material.dump();
+  return lfm::json_text(material);
 }
 
 Case auto_case(const Mesh& mesh, const std::string& name, const fs::path& dir,
@@ -135,7 +136,7 @@ Case auto_case(const Mesh& mesh, const std::string& name, const fs::path& dir,
   fs::create_directories(dir);
   write_obj(normalize_mesh(mesh), (dir / "mesh.obj").string());
   const fs::path case_file = dir / "case.json";
-  write_file_atomic(case_file, c.dump(2) + "\n");
+  write_file_atomic(case_file, lfm::json_text(c, 2) + "\n");
   try {
     return read_case(case_file.string());
   } catch (const std::exception& e) {

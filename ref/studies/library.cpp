@@ -4,6 +4,7 @@
 #include "raster/profile.h"
 #include "ref/base/files.h"
 #include "ref/base/image_io.h"
+#include "ref/base/json_text.h"
 #include "ref/base/progress.h"
 #include "ref/bundle/bundle.h"
 #include "ref/pipeline/pipeline.h"
@@ -222,7 +223,7 @@ LibraryResult run_library(const LibraryOptions& o) {
     for (int p : mine) {
       r.results.push_back(run_mesh(o.meshes / r.meshes[p], p, o, work));
       // After every mesh, so that a long run can be followed and a stopped one shows its part.
-      write_file_atomic(o.out / "results.json", library_result_json(r).dump(1) + "\n");
+      write_file_atomic(o.out / "results.json", lfm::json_text(library_result_json(r), 1) + "\n");
       progress.add();
     }
   } catch (...) {

@@ -3,6 +3,7 @@
 
 #include "raster/atomic_file.h"
 #include "ref/base/chart.h"
+#include "ref/base/json_text.h"
 
 #include <nlohmann/json.hpp>
 
@@ -150,7 +151,7 @@ std::string describe_run(const LibraryResult& r) {
   s << "; settings";
   for (const auto& st : r.settings) s << " " << setting_name(st) << (&st == &r.settings.back() ? "" : ",");
   s << "; at most " << r.max_triangles << " triangles; material "
-    << (r.material == json::parse(kAutoMaterialJson).dump() ? "the default (ref/scene/auto_case.h)"
+    << (r.material == lfm::json_text(json::parse(kAutoMaterialJson)) ? "the default (ref/scene/auto_case.h)"
                                                             : "from --material");
   return s.str();
 }
@@ -391,7 +392,7 @@ LibraryResult library_result_from_json(const json& j, const std::string& file) {
 
 void write_library_outputs(const LibraryResult& r, const fs::path& out) {
   fs::create_directories(out);
-  write_file_atomic(out / "results.json", library_result_json(r).dump(1) + "\n");
+  write_file_atomic(out / "results.json", lfm::json_text(library_result_json(r), 1) + "\n");
   write_file_atomic(out / "library.csv", library_csv(r));
   write_file_atomic(out / "library.md", library_md(r));
   write_file_atomic(out / "times.csv", times_csv(r));
