@@ -37,7 +37,7 @@ int run_explain(ExplainArgs a) {
     d = lfm::explain_prepare(a.o);
   } catch (const std::exception& e) {
     // Never a blank page: the folder says what went wrong too.
-    std::fprintf(stderr, "lfm: error: %s\n", e.what());
+    std::fprintf(stderr, "lfm explain: error: %s\n", e.what());
     if (lfm::write_explain_error_page(e.what(), a.out))
       std::fprintf(stderr, "lfm explain: %s/index.html says the same\n", a.out.c_str());
     return lfm::cli::kExitError;  // the input cannot be explained (README "Exit statuses")
