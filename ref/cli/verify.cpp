@@ -269,7 +269,7 @@ int run_verify(const VerifyArgs& a, const lfm::VerifyOptions& options) {
 
 const lfm::cli::Command verify_cmd{
     "", "verify",
-    "compare a render against a golden image: pass or warn (exit 0), fail (exit 1); see lfm verify --help",
+    "compare a render against a golden image: pass or warn (exit 0), fail (exit 1)",
     [](CLI::App& sub) -> lfm::cli::Command::Action {
       auto a = std::make_shared<VerifyArgs>();
       add_options(sub, *a);
