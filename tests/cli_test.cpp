@@ -686,8 +686,7 @@ TEST_CASE("a mesh or case named with a byte that is not UTF-8 runs to the end") 
 TEST_CASE("every JSON text is written through lfm::json_text") {
   const std::set<std::string> kNotYet = {
       "ref/bundle/bundle.cpp", "ref/conform/viewer.cpp", "ref/conform/viewer_browser.cpp",
-      "ref/studies/sweep.cpp", "ref/cli/sweep.cpp",      "ref/cli/adapt.cpp",
-      "ref/cli/process.cpp",   "ref/cli/resample.cpp",   "ref/cli/view.cpp"};
+      "ref/cli/view.cpp"};
   for (const char* top : {"ref", "raster"})
     for (const auto& e : fs::recursive_directory_iterator(kSource + "/" + top)) {
       const std::string ext = e.path().extension().string();

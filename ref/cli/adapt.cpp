@@ -1,5 +1,6 @@
 // lfm adapt: the adaptive-rank bundle of the same interior PSNR as a fixed-rank one, and what
 // it saves (ref/studies/adapt.h).
+#include "ref/base/json_text.h"
 #include "ref/base/progress.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
@@ -41,7 +42,7 @@ const lfm::cli::Command adapt_cmd{
       return [a] {
         a->o.progress = lfm::stderr_is_terminal();
         const lfm::AdaptResult r = lfm::run_adapt(a->case_file, a->o, a->out);
-        if (a->json) std::cout << lfm::adapt_json(r).dump() << "\n";
+        if (a->json) std::cout << lfm::json_text(lfm::adapt_json(r)) << "\n";
         else std::fputs(lfm::adapt_text(r).c_str(), stdout);
         return r.matched ? lfm::cli::kExitOk : lfm::cli::kExitFailure;
       };

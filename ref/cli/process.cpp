@@ -1,5 +1,6 @@
 // lfm process / bench process: the whole pipeline from a case or capture to a bundle
 // (ref/pipeline/pipeline.h process; the benchmark is ref/bench/pipeline_bench.h's).
+#include "ref/base/json_text.h"
 #include "ref/base/progress.h"
 #include "ref/bench/pipeline_bench.h"
 #include "ref/bench/timing.h"
@@ -101,7 +102,7 @@ int run_process(const ProcessArgs& a) {
     j["out"] = a.out;
     j["times"] = lfm::stage_times_json(times);
     j["peak_mb"] = peak_rss_mb();
-    std::cout << j.dump() << "\n";
+    std::cout << lfm::json_text(j) << "\n";
   } else {
     std::printf("bundle %s: %s, %zu triangles, %d term passes over %lld triangles, "
                 "light-field error %.4f, surface atlas %dx%d, view atlas %dx%d\n",
@@ -149,8 +150,8 @@ const lfm::cli::Command bench_process_cmd{
       add_common(app, *a);
       return [a] {
         const json j = lfm::bench::run_process_bench(a->input, options_of(*a));
-        if (a->json) std::cout << j.dump() << "\n";
-        else std::cout << j.dump(2) << "\n";
+        if (a->json) std::cout << lfm::json_text(j) << "\n";
+        else std::cout << lfm::json_text(j, 2) << "\n";
         return lfm::cli::kExitOk;
       };
     }};

@@ -71,7 +71,7 @@ int run_resample(const ResampleArgs& a) {
                    {"texture_s", d.texture_seconds}, {"view_map_s", d.view_map_seconds},
                    {"write_s", write_s}};
     j["peak_mb"] = peak_rss_mb();
-    std::cout << j.dump() << "\n";
+    std::cout << lfm::json_text(j) << "\n";
   } else {
     std::printf("resampled %d triangles x %d views (%zu texels, %zu samples) into %s\n",
                 d.triangles, d.views, d.texels, d.samples, a.out.c_str());
@@ -197,7 +197,7 @@ const lfm::cli::Command bench_resample_cmd{
         o.progress = lfm::stderr_is_terminal();
         const json j = lfm::bench::run_resample_bench(o);
         if (a->json) {
-          std::cout << j.dump() << "\n";
+          std::cout << lfm::json_text(j) << "\n";
         } else {
           std::printf("%s, %d threads, view maps %s\n", j["case"].get<std::string>().c_str(), a->threads,
                       j["view_resolution"].is_string() ? "per vertex"

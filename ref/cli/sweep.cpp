@@ -1,4 +1,5 @@
 // lfm sweep: the pipeline over a grid of settings, each scored at the held-out cameras.
+#include "ref/base/json_text.h"
 #include "ref/base/progress.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
@@ -97,7 +98,7 @@ const lfm::cli::Command sweep_cmd{
         if (a->json) {
           nlohmann::json j = lfm::sweep_json(r);
           if (recommend) j["recommendation"] = lfm::recommendation_json(r.rows, lfm::recommend_setting(r.rows, a->recommend));
-          std::cout << j.dump() << "\n";
+          std::cout << lfm::json_text(j) << "\n";
           return lfm::cli::kExitOk;
         }
         std::printf("%s: %zu settings (%d computed, %d kept from %s/sweep.csv) in %.1f s\n", r.case_name.c_str(),

@@ -4,6 +4,7 @@
 #include "raster/execute.h"
 #include "raster/profile.h"
 #include "ref/base/framebuffer_image.h"
+#include "ref/base/json_text.h"
 #include "ref/base/progress.h"
 #include "ref/factorization/factor_options.h"
 #include "ref/factorization/truncate.h"
@@ -326,7 +327,7 @@ SweepResult run_sweep(const std::string& case_file, const SweepOptions& options,
     res.rows = assemble();
     res.seconds = seconds_since(t_start);
     write_file_atomic(csv, sweep_csv(res.rows));
-    write_file_atomic(out / "sweep.json", sweep_json(res).dump(1) + "\n");
+    write_file_atomic(out / "sweep.json", json_text(sweep_json(res), 1) + "\n");
   };
 
   long missing = 0;
@@ -338,7 +339,7 @@ SweepResult run_sweep(const std::string& case_file, const SweepOptions& options,
 
   if (options.stability && !fs::exists(out / "stability.json")) {
     factor::StabilityOptions so;
-    write_file_atomic(out / "stability.json", factor::stability_json(factor::run_stability(so)).dump(1) + "\n");
+    write_file_atomic(out / "stability.json", json_text(factor::stability_json(factor::run_stability(so)), 1) + "\n");
   }
 
   // Scratch folders of sweeps that were interrupted (their process is gone): a signal handler
