@@ -2,7 +2,9 @@
 // and munge, which build.sh installs) is configured and started inside a temporary folder,
 // a 3-mesh library is submitted as a job array (ref/studies/slurm/submit_library.sh) with a merge
 // job after it, and the merged library.csv and library.md must equal a local run's byte for
-// byte. The daemons are stopped at the end, also when a check fails. Without Slurm installed
+// byte; and an OUT whose name holds ', $(...), a space and a newline is merged the same, with
+// no command of that name run (issue 30: the merge job was once a --wrap string). The daemons
+// are stopped at the end of each test case, also when a check fails. Without Slurm installed
 // the test prints "SKIPPED: slurm is not installed" and ctest reports it as skipped
 // (tests/CMakeLists.txt), never as passed.
 #include <doctest/doctest.h>
@@ -100,94 +102,128 @@ void write_meshes(const fs::path& dir) {
 
 const char* kLibraryOptions = " --views 12 --size 48";
 
-}  // namespace
+// `s` as one word of a POSIX shell command line, whatever it holds ('...', each ' as '\'').
+std::string quoted(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
 
-TEST_CASE("a 3-mesh library as a Slurm job array merges into the local run's table byte for byte") {
+bool slurm_installed() {
   for (const char* p : {"munged", "slurmctld", "slurmd", "sbatch", "sinfo"})
     if (!on_path(p) && !fs::exists(std::string("/usr/sbin/") + p)) {
       std::printf("SKIPPED: slurm is not installed (%s not found; build.sh installs slurm-wlm and munge)\n", p);
-      return;
+      return false;
     }
-  const fs::path tmp = fs::temp_directory_path() / ("lfm_slurm_test_" + std::to_string(::getpid()));
-  fs::remove_all(tmp);
-  fs::create_directories(tmp / "munge");
-  Cluster cluster(tmp);
-  write_meshes(tmp / "meshes");
+  return true;
+}
 
-  // The local run first: the reference.
-  REQUIRE(sh(kExe + " library --meshes '" + (tmp / "meshes").string() + "' --out '" +
-             (tmp / "local").string() + "' --threads 1" + kLibraryOptions + " > '" +
-             (tmp / "local.log").string() + "' 2>&1") == 0);
-  const std::string local_csv = slurp(tmp / "local/library.csv");
-  REQUIRE(local_csv.find("cube.obj,ok") != std::string::npos);
-  REQUIRE(local_csv.find("single-triangle.obj,skipped,open") != std::string::npos);
+// A running single-node cluster in a temporary folder, and the local run of the 3-mesh
+// library that every cluster run must equal. ~Cluster stops the daemons and removes it all.
+struct SlurmFixture {
+  fs::path tmp;
+  Cluster cluster;
+  std::string local_csv, local_md;
 
-  // munged with its own key, socket and files (FACTS.md "A real single-node Slurm cluster").
-  {
-    std::mt19937_64 rng(std::random_device{}());
-    std::string key(1024, '\0');
-    for (char& c : key) c = static_cast<char>(rng());
-    spit(tmp / "munge/munge.key", key);
-    fs::permissions(tmp / "munge/munge.key", fs::perms::owner_read | fs::perms::owner_write);
+  SlurmFixture()
+      : tmp(fs::temp_directory_path() / ("lfm_slurm_test_" + std::to_string(::getpid()))), cluster(tmp) {
+    fs::remove_all(tmp);
+    fs::create_directories(tmp / "munge");
+    write_meshes(tmp / "meshes");
+    // The local run first: the reference.
+    REQUIRE(sh(kExe + " library --meshes " + quoted((tmp / "meshes").string()) + " --out " +
+               quoted((tmp / "local").string()) + " --threads 1" + kLibraryOptions + " > " +
+               quoted((tmp / "local.log").string()) + " 2>&1") == 0);
+    local_csv = slurp(tmp / "local/library.csv");
+    local_md = slurp(tmp / "local/library.md");
+    REQUIRE(local_csv.find("cube.obj,ok") != std::string::npos);
+    REQUIRE(local_csv.find("single-triangle.obj,skipped,open") != std::string::npos);
+    start();
   }
-  const fs::path m = tmp / "munge";
-  const std::string munged = fs::exists("/usr/sbin/munged") ? "/usr/sbin/munged" : "munged";
-  REQUIRE_MESSAGE(sh(munged + " --key-file '" + (m / "munge.key").string() + "' --socket '" +
-                     (m / "munge.socket").string() + "' --pid-file '" + (m / "munged.pid").string() +
-                     "' --log-file '" + (m / "munged.log").string() + "' --seed-file '" +
-                     (m / "munged.seed").string() + "' --force") == 0,
-                  cluster.log("munge/munged.log"));
 
-  const std::string host = [] {
-    std::string h = sh_out("hostname -s");
-    while (!h.empty() && (h.back() == '\n' || h.back() == ' ')) h.pop_back();
-    return h;
-  }();
-  REQUIRE(!host.empty());
-  const int ctld_port = free_port(), slurmd_port = free_port();
-  REQUIRE((ctld_port > 0 && slurmd_port > 0 && ctld_port != slurmd_port));
-  fs::create_directories(tmp / "state");
-  fs::create_directories(tmp / "spool");
-  const std::string d = tmp.string();
-  spit(tmp / "slurm.conf",
-       "ClusterName=lfmtest\nSlurmctldHost=" + host + "\nSlurmUser=root\nSlurmdUser=root\n"
-       "AuthType=auth/munge\nCredType=cred/munge\nAuthInfo=socket=" + (m / "munge.socket").string() + "\n"
-       "SlurmctldPort=" + std::to_string(ctld_port) + "\nSlurmdPort=" + std::to_string(slurmd_port) + "\n"
-       "StateSaveLocation=" + d + "/state\nSlurmdSpoolDir=" + d + "/spool\n"
-       "SlurmctldPidFile=" + d + "/slurmctld.pid\nSlurmdPidFile=" + d + "/slurmd.pid\n"
-       "SlurmctldLogFile=" + d + "/slurmctld.log\nSlurmdLogFile=" + d + "/slurmd.log\n"
-       "ProctrackType=proctrack/linuxproc\nTaskPlugin=task/none\nSelectType=select/cons_tres\n"
-       "SelectTypeParameters=CR_CPU\nMpiDefault=none\nReturnToService=2\nSwitchType=switch/none\n"
-       "JobAcctGatherType=jobacct_gather/none\nAccountingStorageType=accounting_storage/none\n"
-       "SchedulerType=sched/backfill\nSlurmctldTimeout=30\nSlurmdTimeout=30\n"
-       "NodeName=" + host + " CPUs=2 State=UNKNOWN\n"
-       "PartitionName=lfm Nodes=" + host + " Default=YES MaxTime=INFINITE State=UP\n");
-  cluster.env = "SLURM_CONF='" + (tmp / "slurm.conf").string() + "' ";
-  const std::string sbin = fs::exists("/usr/sbin/slurmctld") ? "/usr/sbin/" : "";
-  REQUIRE_MESSAGE(sh(cluster.env + sbin + "slurmctld -c") == 0, cluster.log("slurmctld.log"));
-  REQUIRE_MESSAGE(sh(cluster.env + sbin + "slurmd") == 0, cluster.log("slurmd.log"));
+  void start() {
+    // munged with its own key, socket and files (FACTS.md "A real single-node Slurm cluster").
+    {
+      std::mt19937_64 rng(std::random_device{}());
+      std::string key(1024, '\0');
+      for (char& c : key) c = static_cast<char>(rng());
+      spit(tmp / "munge/munge.key", key);
+      fs::permissions(tmp / "munge/munge.key", fs::perms::owner_read | fs::perms::owner_write);
+    }
+    const fs::path m = tmp / "munge";
+    const std::string munged = fs::exists("/usr/sbin/munged") ? "/usr/sbin/munged" : "munged";
+    REQUIRE_MESSAGE(sh(munged + " --key-file '" + (m / "munge.key").string() + "' --socket '" +
+                       (m / "munge.socket").string() + "' --pid-file '" + (m / "munged.pid").string() +
+                       "' --log-file '" + (m / "munged.log").string() + "' --seed-file '" +
+                       (m / "munged.seed").string() + "' --force") == 0,
+                    cluster.log("munge/munged.log"));
 
-  // The node comes up idle within seconds.
-  bool idle = false;
-  for (int i = 0; i < 60 && !idle; ++i) {
-    idle = sh_out(cluster.env + "sinfo -h -o %t 2>/dev/null").find("idle") != std::string::npos;
-    if (!idle) std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    const std::string host = [] {
+      std::string h = sh_out("hostname -s");
+      while (!h.empty() && (h.back() == '\n' || h.back() == ' ')) h.pop_back();
+      return h;
+    }();
+    REQUIRE(!host.empty());
+    const int ctld_port = free_port(), slurmd_port = free_port();
+    REQUIRE((ctld_port > 0 && slurmd_port > 0 && ctld_port != slurmd_port));
+    fs::create_directories(tmp / "state");
+    fs::create_directories(tmp / "spool");
+    const std::string d = tmp.string();
+    spit(tmp / "slurm.conf",
+         "ClusterName=lfmtest\nSlurmctldHost=" + host + "\nSlurmUser=root\nSlurmdUser=root\n"
+         "AuthType=auth/munge\nCredType=cred/munge\nAuthInfo=socket=" + (m / "munge.socket").string() + "\n"
+         "SlurmctldPort=" + std::to_string(ctld_port) + "\nSlurmdPort=" + std::to_string(slurmd_port) + "\n"
+         "StateSaveLocation=" + d + "/state\nSlurmdSpoolDir=" + d + "/spool\n"
+         "SlurmctldPidFile=" + d + "/slurmctld.pid\nSlurmdPidFile=" + d + "/slurmd.pid\n"
+         "SlurmctldLogFile=" + d + "/slurmctld.log\nSlurmdLogFile=" + d + "/slurmd.log\n"
+         "ProctrackType=proctrack/linuxproc\nTaskPlugin=task/none\nSelectType=select/cons_tres\n"
+         "SelectTypeParameters=CR_CPU\nMpiDefault=none\nReturnToService=2\nSwitchType=switch/none\n"
+         "JobAcctGatherType=jobacct_gather/none\nAccountingStorageType=accounting_storage/none\n"
+         "SchedulerType=sched/backfill\nSlurmctldTimeout=30\nSlurmdTimeout=30\n"
+         "NodeName=" + host + " CPUs=2 State=UNKNOWN\n"
+         "PartitionName=lfm Nodes=" + host + " Default=YES MaxTime=INFINITE State=UP\n");
+    cluster.env = "SLURM_CONF='" + (tmp / "slurm.conf").string() + "' ";
+    const std::string sbin = fs::exists("/usr/sbin/slurmctld") ? "/usr/sbin/" : "";
+    REQUIRE_MESSAGE(sh(cluster.env + sbin + "slurmctld -c") == 0, cluster.log("slurmctld.log"));
+    REQUIRE_MESSAGE(sh(cluster.env + sbin + "slurmd") == 0, cluster.log("slurmd.log"));
+
+    // The node comes up idle within seconds.
+    bool idle = false;
+    for (int i = 0; i < 60 && !idle; ++i) {
+      idle = sh_out(cluster.env + "sinfo -h -o %t 2>/dev/null").find("idle") != std::string::npos;
+      if (!idle) std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    }
+    const std::string not_idle = "the node did not come up idle in 30 s:\n" +
+                                 cluster.log("slurmctld.log") + cluster.log("slurmd.log");
+    REQUIRE_MESSAGE(idle, not_idle);
   }
-  const std::string not_idle = "the node did not come up idle in 30 s:\n" +
-                               cluster.log("slurmctld.log") + cluster.log("slurmd.log");
-  REQUIRE_MESSAGE(idle, not_idle);
 
-  // The product's script: a 3-task array and a merge job after it; --wait returns the merge's status.
-  const fs::path out = tmp / "cluster";
-  const std::string submit = kSource + "/ref/studies/slurm/submit_library.sh";
-  const int rc = sh(cluster.env + "timeout 240 bash '" + submit + "' --shards 3 --wait '" + kExe + "' '" +
-                    (tmp / "meshes").string() + "' '" + out.string() + "'" + kLibraryOptions + " > '" +
-                    (tmp / "submit.log").string() + "' 2>&1");
-  std::string logs = slurp(tmp / "submit.log");
-  for (const char* f : {"logs/shard-0.out", "logs/shard-1.out", "logs/shard-2.out", "logs/merge.out"})
-    logs += std::string("\n--- ") + f + "\n" + slurp(out / f);
-  const std::string failure = logs + "\n--- slurmctld.log\n" + cluster.log("slurmctld.log");
-  REQUIRE_MESSAGE(rc == 0, failure);
+  // The product's script on the cluster: a 3-task array and a merge job after it into `out`;
+  // --wait returns the merge's status. `logs` gets the script's and the jobs' output.
+  int submit(const fs::path& out, std::string& logs) {
+    const std::string script = kSource + "/ref/studies/slurm/submit_library.sh";
+    const fs::path log = tmp / "submit.log";
+    // From `tmp`: the jobs start there too, so a relative path in a command lands in `tmp`.
+    const int rc = sh("cd " + quoted(tmp.string()) + " && " + cluster.env + "timeout 240 bash " +
+                      quoted(script) + " --shards 3 --wait " + quoted(kExe) + " " +
+                      quoted((tmp / "meshes").string()) + " " + quoted(out.string()) + kLibraryOptions +
+                      " > " + quoted(log.string()) + " 2>&1");
+    logs = slurp(log);
+    for (const char* f : {"logs/shard-0.out", "logs/shard-1.out", "logs/shard-2.out", "logs/merge.out"})
+      logs += std::string("\n--- ") + f + "\n" + slurp(out / f);
+    logs += "\n--- slurmctld.log\n" + cluster.log("slurmctld.log");
+    return rc;
+  }
+};
+
+}  // namespace
+
+TEST_CASE("a 3-mesh library as a Slurm job array merges into the local run's table byte for byte") {
+  if (!slurm_installed()) return;
+  SlurmFixture f;
+  const fs::path out = f.tmp / "cluster";
+  std::string logs;
+  REQUIRE_MESSAGE(f.submit(out, logs) == 0, logs);
   CHECK(logs.find("array job") != std::string::npos);
 
   // Each task ran one mesh (positions 0, 1, 2 in name order).
@@ -195,6 +231,28 @@ TEST_CASE("a 3-mesh library as a Slurm job array merges into the local run's tab
     const std::string shard_csv = slurp(out / "shards" / std::to_string(i) / "library.csv");
     CHECK(std::count(shard_csv.begin(), shard_csv.end(), '\n') >= 2);
   }
-  CHECK(slurp(out / "library.csv") == local_csv);
-  CHECK(slurp(out / "library.md") == slurp(tmp / "local/library.md"));
+  CHECK(slurp(out / "library.csv") == f.local_csv);
+  CHECK(slurp(out / "library.md") == f.local_md);
+}
+
+// Issue 30, finding 2: the merge job's command was the string
+// --wrap "'$LFM' library merge '$OUT/shards/0' ... --out '$OUT'", so a ' in OUT ended the
+// quoting and the $(...) after it ran on the node. Now every path is an argument of a job
+// script. Each construct below alone would create the canary if a shell evaluated the path.
+TEST_CASE("an output path holding ', $(...), a space and a newline runs no command and merges the same") {
+  if (!slurm_installed()) return;
+  SlurmFixture f;
+  const fs::path canary = f.tmp / "canary";  // `touch canary` in the jobs' folder (submit's cd)
+  const std::string touch = "touch canary";
+  const fs::path out = f.tmp / ("o'$(" + touch + ")'`" + touch + "` x;" + touch + "\nline 2 %a");
+  std::string logs;
+  const int rc = f.submit(out, logs);
+  CHECK_MESSAGE(!fs::exists(canary), "a command in the output path ran:\n" << logs);
+  REQUIRE_MESSAGE(rc == 0, logs);
+  CHECK(slurp(out / "library.csv") == f.local_csv);
+  CHECK(slurp(out / "library.md") == f.local_md);
+  for (int i = 0; i < 3; ++i) CHECK(fs::exists(out / "shards" / std::to_string(i) / "library.csv"));
+  // Slurm's logs inside OUT/logs: the name's own % kept, the script's %a expanded.
+  CHECK(fs::exists(out / "logs/merge.out"));
+  CHECK(fs::exists(out / "logs/shard-2.out"));
 }

@@ -9,6 +9,10 @@
 # OUT/shards/I (each task's own outputs) and OUT/logs (Slurm's output of every job). Prints
 # the two job ids. --wait: returns when the merge job ended, with its exit status (a failed
 # shard cancels the merge: --kill-on-invalid-dep).
+#
+# Every path reaches the jobs as an argument of a script file (library.sbatch,
+# library_merge.sbatch), never inside a command string (--wrap) that a shell would evaluate:
+# LFM, MESHES and OUT may hold ', $(...), spaces or newlines (issue 30).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 shards="" wait="" partition=()
@@ -34,17 +38,17 @@ if ! [ "$shards" -ge 1 ] 2>/dev/null; then
   exit 2
 fi
 mkdir -p "$OUT/logs"
-array=$(sbatch --parsable "${partition[@]}" --array=0-$((shards - 1)) --output="$OUT/logs/shard-%a.out" \
+# Slurm expands %x patterns in --output: a % of OUT itself is written %% to stay a %.
+logs="${OUT//\%/%%}/logs"
+array=$(sbatch --parsable "${partition[@]}" --array=0-$((shards - 1)) --output="$logs/shard-%a.out" \
   "$here/library.sbatch" "$LFM" "$MESHES" "$OUT" "$@")
 array=${array%%;*}
-dirs=""
-for ((i = 0; i < shards; i++)); do dirs+=" '$OUT/shards/$i'"; done
 merge_args=(--parsable "${partition[@]}" --job-name=lfm-library-merge --dependency="afterok:$array"
-  --kill-on-invalid-dep=yes --output="$OUT/logs/merge.out")
+  --kill-on-invalid-dep=yes --output="$logs/merge.out")
 [ -n "$wait" ] && merge_args+=(--wait)
 echo "array job $array ($shards shards)"
 set +e
-merge=$(sbatch "${merge_args[@]}" --wrap "'$LFM' library merge$dirs --out '$OUT'")
+merge=$(sbatch "${merge_args[@]}" "$here/library_merge.sbatch" "$LFM" "$OUT" "$shards")
 status=$?
 set -e
 echo "merge job ${merge%%;*}"
