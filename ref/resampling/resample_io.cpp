@@ -137,6 +137,30 @@ class BinaryReader {
   bool at_end() {
     return static_cast<std::uint64_t>(in_.tellg()) == size_;
   }
+  std::uint64_t remaining() {
+    const std::uint64_t pos = static_cast<std::uint64_t>(in_.tellg());
+    return pos > size_ ? 0 : size_ - pos;
+  }
+  // Refuses `count` records of at least `bytes_each` bytes when the rest of the file cannot
+  // hold them, so that no count read from the file sizes a buffer the file does not back.
+  void need(std::uint64_t count, std::uint64_t bytes_each, const std::string& what) {
+    const std::uint64_t left = remaining();
+    if (bytes_each != 0 && count > left / bytes_each)
+      fail(what + ": " + std::to_string(count) + " of " + std::to_string(bytes_each) +
+           " bytes each do not fit in the " + std::to_string(left) + " bytes left in the file");
+  }
+  void need_bytes(std::uint64_t bytes, const std::string& what) {
+    if (bytes > remaining())
+      fail(what + " need at least " + std::to_string(bytes) + " bytes after the header, the file has " +
+           std::to_string(remaining()));
+  }
+  // `v` resized to `n` elements read from the file, after need() vouched for them.
+  template <class T>
+  void array(std::vector<T>& v, std::uint64_t n, const std::string& what) {
+    need(n, sizeof(T), what);
+    v.resize(n);
+    raw(v.data(), v.size(), what);
+  }
 
  private:
   std::string path_;
@@ -222,8 +246,7 @@ ResampledLightField read_resampled(const fs::path& path) {
   if (part.size() != 1 || (part[0] != "vertex-centred" && part[0] != "triangle-centred"))
     r.fail("partition must be vertex-centred or triangle-centred");
   lf.partition = part[0] == "vertex-centred" ? Partition::vertex_centred : Partition::triangle_centred;
-  constexpr long long kMaxCount = 1LL << 30;
-  lf.views = static_cast<int>(r.header_int("views", 0, kMaxCount));
+  lf.views = static_cast<int>(r.header_int("views", 0, kMaxCameras));
   // A one-value header line parsed by `parse`, whose error names the value.
   auto one_value = [&](const std::string& key, const std::string& choices, auto parse) {
     const auto v = r.header(key);
@@ -241,8 +264,8 @@ ResampledLightField read_resampled(const fs::path& path) {
     lf.view_interpolation = one_value("view_interpolation", "delaunay or mls", [](const std::string& v) {
       return view_interpolation_from_string(v);
     });
-  const int nv = static_cast<int>(r.header_int("vertices", 0, kMaxCount));
-  const int nt = static_cast<int>(r.header_int("triangles", 0, kMaxCount));
+  const int nv = static_cast<int>(r.header_int("vertices", 0, kMaxResampledElements));
+  const int nt = static_cast<int>(r.header_int("triangles", 0, kMaxResampledElements));
   for (const auto& s : r.header("sizes")) {
     int x = 0;
     if (std::sscanf(s.c_str(), "%d", &x) != 1) r.fail("sizes: '" + s + "' is not an integer");
@@ -260,6 +283,17 @@ ResampledLightField read_resampled(const fs::path& path) {
       !std::isfinite(lf.value_max) || lf.value_min > lf.value_max)
     r.fail("value_range needs two finite numbers MIN <= MAX");
   if (r.line("end") != "end") r.fail("header must end with the line 'end'");
+
+  // The smallest payload these counts allow (format in resample_io.h: each texture record and
+  // view map without views or cells), checked before the first buffer is sized.
+  const int maps = lf.partition == Partition::vertex_centred ? nv : nt;
+  constexpr std::uint64_t kTextureRecordBytes = 3 * sizeof(std::int32_t) + sizeof(double);
+  const std::uint64_t map_bytes = (v2 ? 8 : 7) * sizeof(std::int32_t);
+  const std::uint64_t least = std::uint64_t(nv) * 3 * sizeof(double) +
+                              std::uint64_t(nt) * (3 * sizeof(std::int32_t) + kTextureRecordBytes) +
+                              std::uint64_t(maps) * map_bytes;
+  r.need_bytes(least, "header: vertices " + std::to_string(nv) + " and triangles " + std::to_string(nt) +
+                         " (with their textures and view maps)");
 
   lf.mesh.vertices.resize(nv);
   for (int v = 0; v < nv; ++v) {
@@ -284,18 +318,16 @@ ResampledLightField read_resampled(const fs::path& path) {
       r.fail(what + ": size " + std::to_string(tex.size) + " is not one of the size classes");
     tex.largest_view = r.i32(what + ": largest view");
     tex.longest_edge_px = r.f64(what + ": longest edge");
-    tex.views.resize(r.count(what + ": view count", lf.views));
-    r.raw(tex.views.data(), tex.views.size(), what + ": views");
+    r.array(tex.views, r.count(what + ": view count", lf.views), what + ": views");
     for (std::size_t s = 0; s < tex.views.size(); ++s)
       if (tex.views[s] < 0 || tex.views[s] >= lf.views || (s > 0 && tex.views[s] <= tex.views[s - 1]))
         r.fail(what + ": view list must hold ascending view indices in [0, views)");
     if (tex.largest_view < -1 || tex.largest_view >= lf.views ||
         (tex.largest_view >= 0) == tex.views.empty())
       r.fail(what + ": largest view " + std::to_string(tex.largest_view) + " is inconsistent");
-    tex.samples.resize(tex.views.size() * static_cast<std::size_t>(tex.texels()) * kLightFieldChannels);
-    r.raw(tex.samples.data(), tex.samples.size(), what + ": samples");
+    r.array(tex.samples, tex.views.size() * static_cast<std::uint64_t>(tex.texels()) * kLightFieldChannels,
+            what + ": samples");
   }
-  const int maps = lf.partition == Partition::vertex_centred ? nv : nt;
   lf.view_maps.resize(maps);
   for (int o = 0; o < maps; ++o) {
     const std::string what = "view map " + std::to_string(o);
@@ -315,8 +347,9 @@ ResampledLightField read_resampled(const fs::path& path) {
     m.cells_inside_hull = r.count(what + ": cells inside hull", 1 << 20);
     m.cells_outside_hull = r.count(what + ": cells outside hull", 1 << 20);
     if (v2) m.cells_mls = r.count(what + ": MLS cells", 1 << 20);
-    m.views.resize(r.count(what + ": view count", lf.views));
-    r.raw(m.views.data(), m.views.size(), what + ": views");
+    const int n_views = r.count(what + ": view count", lf.views);
+    r.need(n_views, sizeof(std::int32_t) + 2 * sizeof(double), what + ": views and points");
+    r.array(m.views, n_views, what + ": views");
     for (std::size_t s = 0; s < m.views.size(); ++s)
       if (m.views[s] < 0 || m.views[s] >= lf.views || (s > 0 && m.views[s] <= m.views[s - 1]))
         r.fail(what + ": view list must hold ascending view indices in [0, views)");
@@ -325,8 +358,10 @@ ResampledLightField read_resampled(const fs::path& path) {
       r.raw(p.data(), 2, what + ": points");
       if (!p.allFinite()) r.fail(what + ": a point is not finite");
     }
-    m.cells.resize(r.count(what + ": cell count", m.resolution * m.resolution));
-    r.raw(m.cells.data(), m.cells.size(), what + ": cells");
+    // Each cell: its index and a blend of at least 3 slots and weights.
+    const int n_cells = r.count(what + ": cell count", m.resolution * m.resolution);
+    r.need(n_cells, sizeof(std::int32_t) + 3 * (sizeof(std::int32_t) + sizeof(double)), what + ": cells");
+    r.array(m.cells, n_cells, what + ": cells");
     for (std::size_t c = 0; c < m.cells.size(); ++c)
       if (m.cells[c] < 0 || m.cells[c] >= m.resolution * m.resolution ||
           (c > 0 && m.cells[c] <= m.cells[c - 1]))
@@ -383,12 +418,22 @@ LightFieldMatrix read_light_field_matrix(const fs::path& path, MatrixFileKind* k
   LightFieldMatrix m;
   m.partition = kind == MatrixFileKind::vertex_centred ? Partition::vertex_centred
                                                        : Partition::triangle_centred;
-  constexpr long long kMax = 1LL << 30;
-  m.owner = static_cast<int>(r.header_int("owner", 0, kMax));
-  const long long rows = r.header_int("rows", 0, kMax), cols = r.header_int("columns", 0, kMax);
+  m.owner = static_cast<int>(r.header_int("owner", 0, kMaxResampledElements));
+  const long long rows = r.header_int("rows", 0, kMaxMatrixRows);
+  const long long cols = r.header_int("columns", 0, kMaxMatrixColumns);
   if (r.header_int("channels", 1, 16) != kLightFieldChannels) r.fail("channels must be 3");
   m.resolution = static_cast<int>(r.header_int("resolution", 0, 1024));
   if (r.line("end") != "end") r.fail("header must end with the line 'end'");
+  // The payload's size follows from the header alone (resample_io.h): a file of any other
+  // size is refused before the row map or the entries are sized (the bounds above keep the
+  // products below 2^63).
+  const std::uint64_t payload = std::uint64_t(rows) * (2 * sizeof(std::int32_t) + sizeof(float)) +
+                                std::uint64_t(cols) * sizeof(std::int32_t) +
+                                std::uint64_t(kLightFieldChannels) * rows * cols * sizeof(float);
+  if (payload != r.remaining())
+    r.fail("header: rows " + std::to_string(rows) + " and columns " + std::to_string(cols) + " need " +
+           std::to_string(payload) + " bytes after the header, the file has " +
+           std::to_string(r.remaining()));
   m.rows.resize(rows);
   for (long long i = 0; i < rows; ++i) {
     MatrixRow& row = m.rows[i];

@@ -57,6 +57,7 @@
 
 #include "ref/resampling/decomposition.h"
 #include "ref/resampling/resampling.h"
+#include "ref/scene/calibration.h"
 
 #include <Eigen/Core>
 
@@ -67,6 +68,18 @@ namespace lfm {
 
 inline constexpr const char* kResampledFile = "resampled.lfr";
 inline constexpr const char* kDiagnosticsFile = "diagnostics.json";
+
+// The largest counts a .lfr or .lfmat header may claim (issue 30). Every count is checked
+// against these and against the bytes the rest of the file holds before any buffer is sized,
+// so a damaged header is refused with the file and the field named, never allocated.
+// A mesh's vertices or triangles in resampled.lfr: 64 times the bunny's 69,451 triangles is
+// more than any case here; 2^26 also keeps every byte count below 2^63.
+inline constexpr long long kMaxResampledElements = 1LL << 26;
+// The rows of an .lfmat: texels of one vertex ring or triangle (at most kMaxSizeClass^2 per
+// triangle, a few dozen triangles per ring).
+inline constexpr long long kMaxMatrixRows = 1LL << 30;
+// Its columns: view-map cells (at most 32 x 32) or, for kind texture, views (kMaxCameras).
+inline constexpr long long kMaxMatrixColumns = kMaxCameras;
 
 void write_resampled(const ResampledLightField& lf, const std::filesystem::path& path);
 // Validates everything a consumer relies on (counts, indices, slots, finite values) and throws

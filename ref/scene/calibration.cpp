@@ -7,6 +7,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <map>
 #include <stdexcept>
 
@@ -256,6 +257,10 @@ Calibration parse_calibration(const std::string& text, const std::string& file) 
       while (!name.empty() && (name.back() == ' ' || name.back() == '\t' || name.back() == '\r'))
         name.remove_suffix(1);
       if (name.empty()) throw std::runtime_error(where(line_no) + "'camera' needs an image file name");
+      if (calib.views.size() == static_cast<std::size_t>(kMaxCameras))
+        throw std::runtime_error(where(line_no) + "more than " + std::to_string(kMaxCameras) +
+                                 " 'camera' records (the most a rig may have, kMaxCameras): "
+                                 "is the file damaged, or two captures joined?");
       calib.views.emplace_back();
       calib.views.back().image = std::string(name);
       fields_seen.clear();
@@ -313,6 +318,16 @@ Calibration parse_calibration(const std::string& text, const std::string& file) 
   return calib;
 }
 
-Calibration ReadCalibFile(const std::string& path) { return parse_calibration(read_file(path), path); }
+Calibration ReadCalibFile(const std::string& path) {
+  // Refused before reading: the whole file is read into memory, its size bounds that.
+  std::error_code ec;
+  const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
+  if (!ec && bytes > kMaxCalibrationBytes)
+    throw std::runtime_error(path + ": " + std::to_string(bytes) + " bytes, more than a calibration of " +
+                             std::to_string(kMaxCameras) + " cameras takes (limit " +
+                             std::to_string(kMaxCalibrationBytes >> 20) +
+                             " MB, kMaxCalibrationBytes): is it the right file?");
+  return parse_calibration(read_file(path), path);
+}
 
 }  // namespace lfm

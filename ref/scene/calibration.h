@@ -41,6 +41,13 @@ namespace lfm {
 // rotation is orthonormal to ~1e-15; 1e-6 still accepts rotations printed with 7 digits.
 inline constexpr double kRotationOrthonormalTolerance = 1e-6;
 
+// The most cameras a rig may have: a case's rig.count, calibration.txt's records, the views of
+// a resampled light field. More is not a capture the later stages can hold in memory.
+inline constexpr int kMaxCameras = 100000;
+// The largest calibration.txt ReadCalibFile reads (checked before reading it): kMaxCameras
+// records of the writer's ~650 bytes each, with room for long names and comments.
+inline constexpr std::uintmax_t kMaxCalibrationBytes = std::uintmax_t{256} << 20;
+
 struct CameraView {
   std::string image;  // as written in the file (relative to the calibration file's folder)
   int width = 0, height = 0;
@@ -71,7 +78,8 @@ struct Calibration {
   std::vector<CameraView> views;
 };
 
-// Throws std::runtime_error naming the file and line (and what is wrong) on any bad input.
+// Throws std::runtime_error naming the file and line (and what is wrong) on any bad input,
+// also for more than kMaxCameras records or a file above kMaxCalibrationBytes.
 Calibration ReadCalibFile(const std::string& path);
 Calibration parse_calibration(const std::string& text, const std::string& file_name);
 std::string format_calibration(const Calibration& calib);

@@ -17,8 +17,6 @@ using nlohmann::json;
 
 // Image sizes above this are refused: a typo (51200) would otherwise allocate gigabytes.
 constexpr int kMaxImageSide = 16384;
-// More cameras than this is not a capture the later stages can hold in memory.
-constexpr int kMaxCameras = 100000;
 
 struct Reader {
   std::string file;

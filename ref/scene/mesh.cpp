@@ -196,10 +196,12 @@ ObjScan read_obj(const std::string& path, std::vector<Eigen::Vector3d>& points,
   return scan;
 }
 
-// When CGAL rejects an OFF file it says nothing: this scan finds the first line that is wrong
-// so the error names it. It accepts what CGAL accepts for the common variants (OFF, COFF,
-// NOFF, CNOFF, STOFF; trailing colour or normal values).
-std::string diagnose_off(const std::string& path) {
+// The first line of a text OFF file that is wrong, or none: run before CGAL (so that no count
+// sizes an array the file does not back) and, when CGAL rejects a file, to name the line (CGAL
+// says nothing). It accepts what CGAL accepts for the common variants (OFF, COFF, NOFF, CNOFF,
+// STOFF; trailing colour or normal values). It reads line by line and allocates nothing the
+// file does not hold.
+std::optional<std::string> off_problem(const std::string& path) {
   std::ifstream in(path);
   if (!in) return "cannot open the file (does it exist and is it readable?)";
   std::string line;
@@ -267,8 +269,20 @@ std::string diagnose_off(const std::string& path) {
                "' is not a vertex index in [0, " + std::to_string(nv) + ")";
     }
   }
-  return "CGAL's OFF reader rejected the file (no malformed line found by lfm's scan; "
-         "is it a binary OFF or an unusual variant?)";
+  return std::nullopt;
+}
+
+std::string diagnose_off(const std::string& path) {
+  return off_problem(path).value_or(
+      "CGAL's OFF reader rejected the file (no malformed line found by lfm's scan; "
+      "is it a binary OFF or an unusual variant?)");
+}
+
+// "OFF BINARY" (CGAL's binary variant): its counts are not text, the line scan does not apply.
+bool is_binary_off(const std::string& path) {
+  std::ifstream in(path);
+  std::string first;
+  return std::getline(in, first) && first.find("BINARY") != std::string::npos;
 }
 
 void read_with_cgal(const std::string& path, std::vector<Eigen::Vector3d>& points,
@@ -277,6 +291,12 @@ void read_with_cgal(const std::string& path, std::vector<Eigen::Vector3d>& point
   std::vector<Point> pts;
   std::vector<std::vector<std::size_t>> polys;
   if (!std::filesystem::exists(path)) fail(path, "file does not exist");
+  // CGAL's OFF reader sizes its arrays from the header's counts and from each face's corner
+  // count before it reads what they count (CGAL/IO/OFF.h: points.resize(size_of_vertices())):
+  // a 30-byte file claiming 10^8 vertices would allocate gigabytes. The line scan checks every
+  // count against the lines that back it first (issue 30), reading the file once more.
+  if (lower_extension(path) == ".off" && !is_binary_off(path))
+    if (auto problem = off_problem(path)) fail(path, *problem);
   bool ok = false;
   try {
     ok = CGAL::IO::read_polygon_soup(path, pts, polys);

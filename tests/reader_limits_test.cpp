@@ -1,0 +1,254 @@
+// Limits before allocation (issue 30, finding 6): a reader checks every count a file claims
+// against a documented maximum and against the bytes the file holds before it sizes a buffer.
+// Each forged file here is a few hundred bytes claiming millions of elements; it is read in a
+// child process whose address space is capped at 256 MB above the test's own, so a reader that
+// allocated first would die of std::bad_alloc there instead of refusing the file by name.
+#include "ref/base/files.h"
+#include "ref/resampling/resample_io.h"
+#include "ref/scene/calibration.h"
+#include "ref/scene/mesh.h"
+#include "synthetic_light_field.h"
+#include "temp_dir.h"
+
+#include <doctest/doctest.h>
+
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <new>
+#include <stdexcept>
+#include <string>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr std::size_t kHeadroomBytes = std::size_t{256} << 20;
+
+std::size_t address_space_bytes() {
+  std::ifstream statm("/proc/self/statm");
+  std::size_t pages = 0;
+  statm >> pages;
+  return pages * static_cast<std::size_t>(::sysconf(_SC_PAGESIZE));
+}
+
+struct Outcome {
+  enum Kind { refused, accepted, out_of_memory, other } kind = other;
+  std::string message;
+};
+
+// Runs `read` in a child with RLIMIT_AS = the current address space + 256 MB; the child
+// reports how it ended and, when refused, the std::runtime_error's message.
+Outcome read_capped(const std::function<void()>& read) {
+  int fd[2];
+  REQUIRE(::pipe(fd) == 0);
+  const std::size_t cap = address_space_bytes() + kHeadroomBytes;
+  const pid_t pid = ::fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    ::close(fd[0]);
+    rlimit lim{cap, cap};
+    ::setrlimit(RLIMIT_AS, &lim);
+    char kind = 'x';
+    std::string message;
+    try {
+      read();
+      kind = 'a';
+    } catch (const std::bad_alloc&) {
+      kind = 'm';
+    } catch (const std::runtime_error& e) {
+      kind = 'r';
+      message = e.what();
+    } catch (...) {
+      kind = 'x';
+    }
+    const std::string out = kind + message;
+    (void)!::write(fd[1], out.data(), out.size());
+    ::_exit(0);
+  }
+  ::close(fd[1]);
+  std::string got;
+  char buf[4096];
+  for (ssize_t n; (n = ::read(fd[0], buf, sizeof buf)) > 0;) got.append(buf, static_cast<std::size_t>(n));
+  ::close(fd[0]);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  Outcome o;
+  if (got.empty()) return o;  // the child died before reporting (a signal: out of memory too)
+  o.kind = got[0] == 'r' ? Outcome::refused : got[0] == 'a' ? Outcome::accepted
+           : got[0] == 'm' ? Outcome::out_of_memory : Outcome::other;
+  o.message = got.substr(1);
+  return o;
+}
+
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+// `text` with its header line starting with `key ` replaced by `key value`.
+std::string with_header(std::string text, const std::string& key, const std::string& value) {
+  const std::size_t at = text.find("\n" + key + " ");
+  REQUIRE(at != std::string::npos);
+  const std::size_t end = text.find('\n', at + 1);
+  text.replace(at + 1, end - at - 1, key + " " + value);
+  return text;
+}
+
+void check_refused(const Outcome& o, const std::vector<std::string>& parts) {
+  INFO("message: " << o.message);
+  REQUIRE(o.kind == Outcome::refused);
+  for (const std::string& p : parts) CHECK(contains(o.message, p));
+  CHECK(contains(o.message, "damaged"));  // what to do: it names the cause, not memory
+  CHECK_FALSE(contains(o.message, "memory"));
+}
+
+}  // namespace
+
+TEST_CASE("resampled.lfr: a header claiming 2^28 or 10^7 triangles is refused by name, nothing allocated") {
+  TempDir dir("limits_lfr");
+  const lfm::ResampledLightField lf = lfm::test::grid_field(lfm::Partition::triangle_centred, 1.0, 5, false, 1, 1);
+  const fs::path good = dir.path / "good.lfr";
+  lfm::write_resampled(lf, good);
+  REQUIRE(read_capped([&] { lfm::read_resampled(good); }).kind == Outcome::accepted);
+  const std::string bytes = lfm::read_file(good);
+  // Cut to the header and a few hundred bytes: the size of the forged files of the issue.
+  const std::string head = bytes.substr(0, bytes.find("\nend\n") + 5) + std::string(300, '\0');
+
+  SUBCASE("above the documented maximum (kMaxResampledElements)") {
+    const fs::path f = dir.path / "huge.lfr";
+    spit(f, with_header(head, "triangles", std::to_string(1LL << 28)));
+    check_refused(read_capped([&] { lfm::read_resampled(f); }),
+                  {f.string(), "'triangles'", std::to_string(lfm::kMaxResampledElements)});
+  }
+  SUBCASE("within the maximum, but more than the file holds") {
+    const fs::path f = dir.path / "short.lfr";
+    spit(f, with_header(head, "triangles", "10000000"));
+    check_refused(read_capped([&] { lfm::read_resampled(f); }),
+                  {f.string(), "triangles 10000000", "bytes after the header"});
+  }
+  SUBCASE("vertices, the same") {
+    const fs::path f = dir.path / "vertices.lfr";
+    spit(f, with_header(head, "vertices", "30000000"));
+    check_refused(read_capped([&] { lfm::read_resampled(f); }), {f.string(), "vertices 30000000"});
+  }
+  SUBCASE("views above kMaxCameras") {
+    const fs::path f = dir.path / "views.lfr";
+    spit(f, with_header(head, "views", std::to_string(lfm::kMaxCameras + 1)));
+    check_refused(read_capped([&] { lfm::read_resampled(f); }),
+                  {f.string(), "'views'", std::to_string(lfm::kMaxCameras)});
+  }
+  SUBCASE("a texture's samples: the view count is valid, the file too short for its samples") {
+    // Triangle 0's record: 20 bytes after the mesh, then its views and samples (216 bytes).
+    // Cut after the view list and padded with 100 bytes: long enough for the header's counts,
+    // too short for the samples, which are refused before they are sized.
+    const std::size_t body = bytes.find("\nend\n") + 5;
+    const std::size_t rec = body + lf.mesh.vertices.size() * 24 + lf.mesh.triangles.size() * 12;
+    const std::size_t cut = rec + 20 + 4 * lf.textures[0].views.size();
+    REQUIRE(lf.textures[0].samples.size() * 4 > 100);
+    const fs::path f = dir.path / "samples.lfr";
+    spit(f, bytes.substr(0, cut) + std::string(100, '\0'));
+    check_refused(read_capped([&] { lfm::read_resampled(f); }), {f.string(), "texture of triangle 0: samples"});
+  }
+}
+
+TEST_CASE(".lfmat: a header claiming 10^8 rows is refused by its size, not reported as out of memory") {
+  TempDir dir("limits_lfmat");
+  const lfm::ResampledLightField lf = lfm::test::grid_field(lfm::Partition::triangle_centred, 1.0, 5, false, 1, 1);
+  const fs::path good = dir.path / "good.lfmat";
+  lfm::write_light_field_matrix(lfm::texture_matrix(lf, 0), lfm::MatrixFileKind::texture, good);
+  REQUIRE(read_capped([&] { lfm::read_light_field_matrix(good); }).kind == Outcome::accepted);
+  const std::string bytes = lfm::read_file(good);
+  const std::string head = bytes.substr(0, bytes.find("\nend\n") + 5) + std::string(200, '\0');
+  SUBCASE("rows within the maximum: the file's size decides") {
+    const fs::path f = dir.path / "rows.lfmat";
+    spit(f, with_header(head, "rows", "100000000"));
+    check_refused(read_capped([&] { lfm::read_light_field_matrix(f); }),
+                  {f.string(), "rows 100000000", "bytes after the header"});
+  }
+  SUBCASE("rows above kMaxMatrixRows") {
+    const fs::path f = dir.path / "rows_max.lfmat";
+    spit(f, with_header(head, "rows", std::to_string(lfm::kMaxMatrixRows + 1)));
+    check_refused(read_capped([&] { lfm::read_light_field_matrix(f); }),
+                  {f.string(), "'rows'", std::to_string(lfm::kMaxMatrixRows)});
+  }
+  SUBCASE("columns above kMaxMatrixColumns") {
+    const fs::path f = dir.path / "cols.lfmat";
+    spit(f, with_header(head, "columns", std::to_string(lfm::kMaxMatrixColumns + 1)));
+    check_refused(read_capped([&] { lfm::read_light_field_matrix(f); }),
+                  {f.string(), "'columns'", std::to_string(lfm::kMaxMatrixColumns)});
+  }
+  SUBCASE("one byte too many or too few") {
+    for (const std::string& damaged : {bytes + "x", bytes.substr(0, bytes.size() - 1)}) {
+      const fs::path f = dir.path / "off_by_one.lfmat";
+      spit(f, damaged);
+      check_refused(read_capped([&] { lfm::read_light_field_matrix(f); }), {f.string(), "bytes after the header"});
+    }
+  }
+}
+
+namespace {
+
+// One complete record of `size` 1 1 (the smallest valid camera).
+std::string camera_record(int i) {
+  return "camera c" + std::to_string(i) +
+         ".png\nsize 1 1\nintrinsics 1 1 0 0 0\ndistortion 0 0 0 0 0\nrotation 1 0 0 0 1 0 0 0 1\n"
+         "translation 0 0 0\n";
+}
+
+}  // namespace
+
+TEST_CASE("calibration.txt: more than kMaxCameras records, or a file above kMaxCalibrationBytes, is refused") {
+  TempDir dir("limits_calib");
+  std::string text = "lfm-calibration 1\n";
+  for (int i = 0; i < lfm::kMaxCameras; ++i) text += camera_record(i);
+  CHECK(lfm::parse_calibration(text, "cams.txt").views.size() == static_cast<std::size_t>(lfm::kMaxCameras));
+  const std::size_t line = static_cast<std::size_t>(lfm::kMaxCameras) * 6 + 2;  // the next record's camera line
+  text += camera_record(lfm::kMaxCameras);
+  try {
+    lfm::parse_calibration(text, "cams.txt");
+    FAIL("100,001 records were read");
+  } catch (const std::runtime_error& e) {
+    INFO(e.what());
+    CHECK(contains(e.what(), "cams.txt:" + std::to_string(line) + ":"));
+    CHECK(contains(e.what(), "more than 100000 'camera' records"));
+    CHECK(contains(e.what(), "kMaxCameras"));
+  }
+  // A sparse file of 300 MB (no disk used): refused by its size before it is read.
+  const fs::path big = dir.path / "calibration.txt";
+  spit(big, "lfm-calibration 1\n");
+  fs::resize_file(big, std::uintmax_t{300} << 20);
+  const Outcome o = read_capped([&] { lfm::ReadCalibFile(big.string()); });
+  INFO(o.message);
+  REQUIRE(o.kind == Outcome::refused);
+  CHECK(contains(o.message, big.string()));
+  CHECK(contains(o.message, "kMaxCalibrationBytes"));
+}
+
+TEST_CASE("OFF meshes: counts the file does not back are refused before CGAL sizes its arrays") {
+  TempDir dir("limits_off");
+  const auto parse = [](const fs::path& f) { return [f] { lfm::ParseSDF(f.string()); }; };
+  SUBCASE("a header claiming 10^8 vertices and faces") {
+    const fs::path f = dir.path / "huge.off";
+    spit(f, "OFF\n100000000 100000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+    const Outcome o = read_capped(parse(f));
+    INFO(o.message);
+    REQUIRE(o.kind == Outcome::refused);
+    CHECK(contains(o.message, f.string()));
+    CHECK(contains(o.message, "file ends after 3 of 100000000 vertices"));
+  }
+  SUBCASE("a face claiming 2^31 corners") {
+    const fs::path f = dir.path / "corners.off";
+    spit(f, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n2147483647 0 1 2\n");
+    const Outcome o = read_capped(parse(f));
+    INFO(o.message);
+    REQUIRE(o.kind == Outcome::refused);
+    CHECK(contains(o.message, "face 0 does not list as many corner indices as it declares"));
+  }
+  SUBCASE("the same file with true counts reads") {
+    const fs::path f = dir.path / "ok.off";
+    spit(f, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+    CHECK(read_capped(parse(f)).kind == Outcome::accepted);
+  }
+}
