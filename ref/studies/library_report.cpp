@@ -3,6 +3,7 @@
 
 #include "raster/atomic_file.h"
 #include "ref/base/chart.h"
+#include "ref/base/report_escape.h"
 
 #include <nlohmann/json.hpp>
 
@@ -31,18 +32,8 @@ std::string fmt(const char* f, double v) {
 std::string setting_name(const LibrarySetting& s) { return s.method + " K=" + std::to_string(s.rank); }
 std::string setting_key(const LibrarySetting& s) { return s.method + "_k" + std::to_string(s.rank); }
 
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return q + "\"";
-}
-
-// Markdown cell: a '|' would end the cell.
-std::string md(std::string s) {
-  for (std::size_t at = s.find('|'); at != std::string::npos; at = s.find('|', at + 2)) s.replace(at, 1, "\\|");
-  return s;
-}
+// Every name from a file goes through report_escape.h: csv_field for CSV, md for a table cell.
+std::string md(const std::string& s) { return markdown_cell(s); }
 
 double triangles_x_views(const LibraryMesh& m) { return double(m.triangles) * m.views; }
 double texels_x_views(const LibraryMesh& m) { return double(m.texels) * m.views; }

@@ -1,6 +1,7 @@
 // sweep.csv / sweep.json (README "lfm sweep"), the Eckart-Young bound from svd factors and the
 // Pareto front.
 #include "ref/base/files.h"
+#include "ref/base/report_escape.h"
 #include "ref/studies/sweep.h"
 #include "ref/resampling/view_resampling.h"
 
@@ -122,21 +123,6 @@ const std::vector<Column>& columns() {
 #undef LFM_INT
 #undef LFM_REAL
 
-std::vector<std::string> split_csv_line(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cur;
-  for (const char ch : line) {
-    if (ch == ',') {
-      out.push_back(cur);
-      cur.clear();
-    } else if (ch != '\r') {
-      cur += ch;
-    }
-  }
-  out.push_back(cur);
-  return out;
-}
-
 }  // namespace
 
 std::string SweepSetting::key() const {
@@ -176,11 +162,10 @@ std::string sweep_csv(const std::vector<SweepRow>& rows) {
   s += "\n";
   for (const SweepRow& r : rows) {
     for (std::size_t i = 0; i < cols.size(); ++i) {
-      std::string v = cols[i].get(r);
-      std::replace(v.begin(), v.end(), ',', ';');  // no field may split the line
-      std::replace(v.begin(), v.end(), '\n', ' ');
+      // Text through the one CSV escaper (report_escape.h); numbers as they are (a -1 stays -1).
+      const std::string v = cols[i].get(r);
       if (i) s += ',';
-      s += v;
+      s += cols[i].type == Type::text ? csv_field(v) : v;
     }
     s += "\n";
   }
@@ -211,7 +196,7 @@ std::vector<SweepRow> read_sweep_csv(const std::filesystem::path& csv) {
   std::vector<SweepRow> rows;
   for (int lineno = 2; std::getline(in, line); ++lineno) {
     if (line.empty() || line == "\r") continue;
-    const std::vector<std::string> f = split_csv_line(line);
+    const std::vector<std::string> f = split_csv_fields(line);
     if (f.size() != cols.size())
       throw std::runtime_error(csv.string() + ": line " + std::to_string(lineno) + ": " + std::to_string(f.size()) +
                                " fields, expected " + std::to_string(cols.size()) +
