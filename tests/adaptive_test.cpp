@@ -117,6 +117,41 @@ TEST_CASE("meets_target and choose_rank: the smallest k whose three channels tog
   CHECK(lfm::to_string(lfm::rank_target_psnr(40)) == "psnr=40");
 }
 
+// The rule is "error <= target", and the boundary matters twice: an owner whose light field is
+// all zero (error 0, norm 0) meets every relative target at rank 0 (with "<" it would get the
+// most terms, each one zero, for nothing), and an error exactly at the target meets it. The
+// numbers are exact in binary (0.5^2 * 4 = 1), so no rounding decides (issue 30's mutant 3).
+TEST_CASE("the relative-error target at its boundary: an all-zero owner gets rank 0, an exact tie meets it") {
+  const std::array<double, 3> zero{0, 0, 0};
+  const std::array<std::vector<double>, 3> none{std::vector<double>(5, 0.0), std::vector<double>(5, 0.0),
+                                                std::vector<double>(5, 0.0)};
+  for (double e : {0.5, 0.02, 1e-9}) {
+    CHECK(lfm::meets_target(lfm::rank_target_error(e), zero, zero, 100));
+    CHECK(lfm::choose_rank(lfm::rank_target_error(e), none, zero, 100) == 0);
+    CHECK_FALSE(lfm::is_capped(lfm::rank_target_error(e), 4, 4, zero, zero, 100));
+  }
+  CHECK(lfm::choose_rank(lfm::rank_target_psnr(60), none, zero, 100) == 0);  // mse 0 meets any PSNR
+  // Exact tie: ||e||^2 = 1 = 0.5^2 * ||F||^2 (norms 2, 0, 0).
+  const std::array<double, 3> norm{2, 0, 0};
+  CHECK(lfm::meets_target(lfm::rank_target_error(0.5), {1, 0, 0}, norm, 100));
+  CHECK_FALSE(lfm::meets_target(lfm::rank_target_error(0.5), {std::nextafter(1.0, 2.0), 0, 0}, norm, 100));
+  const std::array<std::vector<double>, 3> tie{std::vector<double>{2, 1, 0.5}, std::vector<double>{0, 0, 0},
+                                               std::vector<double>{0, 0, 0}};
+  CHECK(lfm::choose_rank(lfm::rank_target_error(0.5), tie, norm, 100) == 1);
+}
+
+TEST_CASE("FactorLightField with a relative target: a triangle whose light field is all zero gets rank 0") {
+  lfm::ResampledLightField lf = grid_field(lfm::Partition::triangle_centred, 1.0, 11);
+  REQUIRE(!lf.textures[0].views.empty());
+  std::fill(lf.textures[0].samples.begin(), lf.textures[0].samples.end(), 0.0f);
+  for (auto method : {lfm::factor::Method::svd, lfm::factor::Method::power}) {
+    INFO("method " << lfm::factor::to_string(method));
+    const lfm::LightFieldFactors f = factor_with(lf, method, 4, lfm::rank_target_error(0.35));
+    CHECK(f.owners[0].rank == 0);
+    CHECK(f.owners[1].rank > 0);  // the others carry light
+  }
+}
+
 TEST_CASE("FactorLightField with a target: each owner's rank is the smallest that meets it") {
   const lfm::ResampledLightField lf = grid_field(lfm::Partition::vertex_centred, 1.0, 11, true);
   for (auto method : {lfm::factor::Method::svd, lfm::factor::Method::power, lfm::factor::Method::nmf}) {

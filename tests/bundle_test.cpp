@@ -369,6 +369,81 @@ TEST_CASE("read_bundle: a corrupted manifest is refused naming manifest.json and
   fs::remove_all(dir);
 }
 
+// Every index and position field at its bounds, for every element: lo - 1 and hi + 1 are
+// refused naming the field and its range, lo and hi are read (issue 30's mutant 2: a reader
+// that accepted a triangle's third corner equal to the vertex count passed the suite, whose
+// damage test tried only corner 1 of triangle 0, with a value far out).
+TEST_CASE("read_bundle: every index field at its boundary values (-1, n, n - 1, 0), every element and corner") {
+  const fs::path dir = temp_dir("bounds");
+  const lfm::Bundle b = make_bundle();
+  lfm::write_bundle(b, dir, false);
+  const json m0 = json::parse(lfm::read_file(dir / lfm::kBundleManifest));
+  const std::string mpath = (dir / lfm::kBundleManifest).string();
+  struct Field {
+    json::json_pointer at;
+    std::string name;  // as the reader names it
+    int lo, hi;
+    bool check_accepted;  // lo and hi are valid on their own (no other rule involved)
+  };
+  std::vector<Field> fields;
+  const int nv = static_cast<int>(b.mesh.vertices.size()), nt = static_cast<int>(b.mesh.triangles.size());
+  for (int t = 0; t < nt; ++t)
+    for (int c = 0; c < 3; ++c)
+      fields.push_back({json::json_pointer("/mesh/triangles/" + std::to_string(t) + "/" + std::to_string(c)),
+                        "mesh.triangles[" + std::to_string(t) + "]", 0, nv - 1, true});
+  for (std::size_t i = 0; i < m0["passes"].size(); ++i) {
+    if (m0["passes"][i]["kind"] != "term") continue;
+    const std::string f = "passes[" + std::to_string(i) + "]";
+    // A pass's term must also have the pass's atlases: only the refusals are checked.
+    fields.push_back({json::json_pointer("/passes/" + std::to_string(i) + "/term"), f + ".term", 0, b.rank - 1, false});
+    fields.push_back({json::json_pointer("/passes/" + std::to_string(i) + "/slot"), f + ".slot", 0, b.slots - 1, true});
+  }
+  const int tile = b.view_resolution + 2;
+  for (int o = 0; o < static_cast<int>(b.view_tiles.size()); ++o)
+    for (int axis = 0; axis < 2; ++axis)
+      fields.push_back({json::json_pointer("/view_maps/tiles/" + std::to_string(o) + "/" + std::to_string(axis)),
+                        "view_maps.tiles[" + std::to_string(o) + "]", 0,
+                        (axis ? b.view_atlas_height : b.view_atlas_width) - tile, true});
+  for (int t = 0; t < nt; ++t)
+    for (int j = 0; j < b.slots; ++j)
+      for (int axis = 0; axis < 2; ++axis)
+        fields.push_back({json::json_pointer("/surface_maps/blocks/" + std::to_string(t) + "/" + std::to_string(j) +
+                                             "/" + std::to_string(axis)),
+                          "surface_maps.blocks[" + std::to_string(t) + "]", 1,
+                          (axis ? b.surface_atlas_height : b.surface_atlas_width) - b.triangle_size[t] - 1, true});
+  REQUIRE(fields.size() > 3 * static_cast<std::size_t>(nt));
+  int refused = 0, accepted = 0;
+  for (const Field& f : fields) {
+    REQUIRE_MESSAGE(m0.contains(f.at), f.at.to_string());
+    const std::string range = "outside [" + std::to_string(f.lo) + ", " + std::to_string(f.hi) + "]";
+    for (int v : {f.lo - 1, f.hi + 1, f.lo, f.hi}) {
+      const bool inside = v >= f.lo && v <= f.hi;
+      if (inside && !f.check_accepted) continue;
+      json m = m0;
+      m[f.at] = v;
+      lfm::write_file_atomic(dir / lfm::kBundleManifest, m.dump(1));
+      std::string e;
+      try {
+        lfm::read_bundle(dir, false, false);
+      } catch (const std::exception& x) {
+        e = x.what();
+      }
+      INFO(f.at.to_string() << " = " << v << ": " << e);
+      if (inside) {
+        CHECK(e.empty());
+        accepted += e.empty();
+      } else {
+        CHECK(e.find(mpath + ": " + f.name) != std::string::npos);
+        CHECK(e.find(std::to_string(v) + " " + range) != std::string::npos);
+        refused += !e.empty();
+      }
+    }
+  }
+  MESSAGE(fields.size() << " index fields: " << refused << " out-of-range values refused, " << accepted
+                        << " boundary values read");
+  fs::remove_all(dir);
+}
+
 TEST_CASE("read_bundle: random damage to any field is an error, never a crash") {
   // Every node of the manifest, in turn erased or replaced by a value of another kind; the
   // reader must return a bundle or throw std::runtime_error (the documented error).

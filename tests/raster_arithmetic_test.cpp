@@ -123,6 +123,75 @@ TEST_CASE("float_to_unorm8 is within half a step of x * 255, clamps, and maps Na
   }
 }
 
+// FloatToUnorm8::truncate_half, which no built-in profile uses (a profile given as
+// "NAME:to_unorm8=truncate_half" does): (int)(x * 255 + 0.5) in float arithmetic, for every
+// float in [0, 1). The reference does each float operation in double (the product x * 255 and
+// the sum + 0.5 are exact there for every x whose result is not 0) and rounds to float once,
+// which is what one float operation is. It differs from round_nearest exactly at the ties
+// x * 255 = k + 0.5 with k even (half up against half to even); issue 30's mutant 1 (its
+// rounding changed) went unseen while no test used the field.
+TEST_CASE("to_unorm8 = truncate_half: (int)(x * 255 + 0.5) in float for every float in [0, 1), ties up") {
+  const Profile half_up = parse_profile("exact:to_unorm8=truncate_half");
+  REQUIRE(half_up.to_unorm8 == FloatToUnorm8::truncate_half);
+  const Profile& nearest = profile_exact();
+  REQUIRE(nearest.to_unorm8 == FloatToUnorm8::round_nearest);
+  long long wrong = 0, ties = 0, other_differences = 0;
+  std::uint32_t first_wrong = 0;
+  for (std::uint32_t bits = 0; bits < 0x3f800000u; ++bits) {  // 0 up to the float below 1
+    float x;
+    std::memcpy(&x, &bits, sizeof x);
+    const float product = static_cast<float>(static_cast<double>(x) * 255.0);
+    const float sum = static_cast<float>(static_cast<double>(product) + 0.5);
+    const int expected = static_cast<int>(sum);
+    const int got = float_to_unorm8(half_up, x);
+    if (got != expected && wrong++ == 0) first_wrong = bits;
+    const int even = float_to_unorm8(nearest, x);
+    if (got != even) {
+      const bool tie = product - std::floor(product) == 0.5f && static_cast<int>(product) % 2 == 0;
+      (tie && got == even + 1 ? ties : other_differences)++;
+    }
+  }
+  CHECK_MESSAGE(wrong == 0, "first wrong input bits 0x" << std::hex << first_wrong);
+  CHECK(ties > 0);  // ties exist among floats, and truncate_half rounds each of them up
+  CHECK(other_differences == 0);
+  for (int v = 0; v < 256; ++v) CHECK(float_to_unorm8(half_up, static_cast<float>(v) / 255.0f) == v);
+  CHECK(float_to_unorm8(half_up, 0.5f / 255.0f) == 1);  // the tie at 0.5 rounds up (to even: 0)
+  CHECK(float_to_unorm8(nearest, 0.5f / 255.0f) == 0);
+  CHECK(float_to_unorm8(half_up, 1.0f) == 255);
+  CHECK(float_to_unorm8(half_up, std::nanf("")) == 0);
+}
+
+// The field where blending uses it: softpipe's float_clamp blend quantizes dst +- src once.
+TEST_CASE("to_unorm8 = truncate_half in softpipe's float blend: all 65,536 (dst, src) pairs") {
+  const Profile p = parse_profile("softpipe:to_unorm8=truncate_half");
+  REQUIRE(p.blend == BlendArithmetic::float_clamp);
+  auto reference = [](float v) {  // clamp, then (int)(v * 255 + 0.5) as above
+    if (!(v > 0.0f)) return 0;
+    if (v >= 1.0f) return 255;
+    const float product = static_cast<float>(static_cast<double>(v) * 255.0);
+    return static_cast<int>(static_cast<float>(static_cast<double>(product) + 0.5));
+  };
+  int mismatches = 0;
+  for (int d = 0; d < 256; ++d)
+    for (int s = 0; s < 256; ++s) {
+      FragmentColor src{};
+      for (int c = 0; c < 4; ++c) {
+        src.q[c] = static_cast<std::uint8_t>(s);
+        src.f[c] = static_cast<float>(s) / 255.0f * 0.999f;  // off the byte grid: rounding matters
+      }
+      for (Blend mode : {Blend::add, Blend::reverse_subtract}) {
+        std::uint8_t dst[4] = {static_cast<std::uint8_t>(d), static_cast<std::uint8_t>(d),
+                               static_cast<std::uint8_t>(d), static_cast<std::uint8_t>(d)};
+        blend(p, mode, src, dst);
+        const float df = texel_to_float(static_cast<std::uint8_t>(d));
+        const float sf = p.product == ProductRounding::exact ? texel_to_float(src.q[0]) : src.f[0];
+        const int expected = reference(mode == Blend::add ? df + sf : df - sf);
+        for (int c = 0; c < 4; ++c) mismatches += dst[c] != expected;
+      }
+    }
+  CHECK(mismatches == 0);
+}
+
 TEST_CASE("bilinear exact_sum: one rounding of the weighted sum, for every weight pair") {
   // Texture 2x2 sampled at every 8-bit weight pair; compared with the rounded double sum.
   Profile p = profile_exact();
