@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <ios>
 #include <random>
 
 using namespace lfm::raster;
@@ -135,7 +136,7 @@ TEST_CASE("to_unorm8 = truncate_half: (int)(x * 255 + 0.5) in float for every fl
   REQUIRE(half_up.to_unorm8 == FloatToUnorm8::truncate_half);
   const Profile& nearest = profile_exact();
   REQUIRE(nearest.to_unorm8 == FloatToUnorm8::round_nearest);
-  long long wrong = 0, ties = 0, other_differences = 0;
+  long long wrong = 0, ties = 0, sums_rounded_up = 0, other_differences = 0;
   std::uint32_t first_wrong = 0;
   for (std::uint32_t bits = 0; bits < 0x3f800000u; ++bits) {  // 0 up to the float below 1
     float x;
@@ -148,11 +149,18 @@ TEST_CASE("to_unorm8 = truncate_half: (int)(x * 255 + 0.5) in float for every fl
     const int even = float_to_unorm8(nearest, x);
     if (got != even) {
       const bool tie = product - std::floor(product) == 0.5f && static_cast<int>(product) % 2 == 0;
-      (tie && got == even + 1 ? ties : other_differences)++;
+      // Or the float sum itself rounds up: product = k + 0.5 - 2^-25 (k = 0) gives the sum
+      // 1 - 2^-25, a tie in float, rounded to 1 (the +0.5 idiom's known float artefact).
+      const bool sum_up = static_cast<double>(product) + 0.5 < sum && sum == std::floor(sum);
+      if (got != even + 1) ++other_differences;
+      else if (tie) ++ties;
+      else if (sum_up) ++sums_rounded_up;
+      else ++other_differences;
     }
   }
   CHECK_MESSAGE(wrong == 0, "first wrong input bits 0x" << std::hex << first_wrong);
   CHECK(ties > 0);  // ties exist among floats, and truncate_half rounds each of them up
+  CHECK(sums_rounded_up == 1);
   CHECK(other_differences == 0);
   for (int v = 0; v < 256; ++v) CHECK(float_to_unorm8(half_up, static_cast<float>(v) / 255.0f) == v);
   CHECK(float_to_unorm8(half_up, 0.5f / 255.0f) == 1);  // the tie at 0.5 rounds up (to even: 0)
@@ -161,9 +169,9 @@ TEST_CASE("to_unorm8 = truncate_half: (int)(x * 255 + 0.5) in float for every fl
   CHECK(float_to_unorm8(half_up, std::nanf("")) == 0);
 }
 
-// The field where blending uses it: softpipe's float_clamp blend quantizes dst +- src once.
-TEST_CASE("to_unorm8 = truncate_half in softpipe's float blend: all 65,536 (dst, src) pairs") {
-  const Profile p = parse_profile("softpipe:to_unorm8=truncate_half");
+// Where blending uses it: the float_clamp blend quantizes dst +- src once, with to_unorm8.
+TEST_CASE("to_unorm8 = truncate_half in the float_clamp blend: all 65,536 (dst, src) pairs") {
+  const Profile p = parse_profile("softpipe:blend=float_clamp,to_unorm8=truncate_half");
   REQUIRE(p.blend == BlendArithmetic::float_clamp);
   auto reference = [](float v) {  // clamp, then (int)(v * 255 + 0.5) as above
     if (!(v > 0.0f)) return 0;

@@ -125,9 +125,19 @@ TEST_CASE("the committed library tables and sweep.csv files keep their bytes thr
     INFO(f);
     CHECK(slurp(dir.path / f) == slurp(lib / f));
   }
+  // The committed sweep.csv files predate the view_interp column (read as delaunay): written
+  // again they are the same bytes with that column put in after view_res, nothing quoted.
   for (const char* c : {"bunny", "bunny-60"}) {
     const fs::path csv = fs::path(kSource) / "cases/sweep" / c / "sweep.csv";
     INFO(csv);
-    CHECK(lfm::sweep_csv(lfm::read_sweep_csv(csv)) == slurp(csv));
+    std::string expected;
+    bool header = true;
+    for (const std::string& l : lines(slurp(csv))) {
+      std::size_t at = 0;
+      for (int k = 0; k < 5; ++k) at = l.find(',', at) + 1;  // after method,...,view_res,
+      expected += l.substr(0, at) + (header ? "view_interp," : "delaunay,") + l.substr(at) + "\n";
+      header = false;
+    }
+    CHECK(lfm::sweep_csv(lfm::read_sweep_csv(csv)) == expected);
   }
 }

@@ -2,7 +2,7 @@
 // and munge, which build.sh installs) is configured and started inside a temporary folder,
 // a 3-mesh library is submitted as a job array (ref/studies/slurm/submit_library.sh) with a merge
 // job after it, and the merged library.csv and library.md must equal a local run's byte for
-// byte; and an OUT whose name holds ', $(...), a space and a newline is merged the same, with
+// byte; an OUT whose name holds ', $(...), backquotes, ; and % is merged the same, with
 // no command of that name run (issue 30: the merge job was once a --wrap string). The daemons
 // are stopped at the end of each test case, also when a check fails. Without Slurm installed
 // the test prints "SKIPPED: slurm is not installed" and ctest reports it as skipped
@@ -200,13 +200,13 @@ struct SlurmFixture {
 
   // The product's script on the cluster: a 3-task array and a merge job after it into `out`;
   // --wait returns the merge's status. `logs` gets the script's and the jobs' output.
-  int submit(const fs::path& out, std::string& logs) {
+  int submit(const fs::path& out, std::string& logs, const std::string& options = kLibraryOptions) {
     const std::string script = kSource + "/ref/studies/slurm/submit_library.sh";
     const fs::path log = tmp / "submit.log";
     // From `tmp`: the jobs start there too, so a relative path in a command lands in `tmp`.
     const int rc = sh("cd " + quoted(tmp.string()) + " && " + cluster.env + "timeout 240 bash " +
                       quoted(script) + " --shards 3 --wait " + quoted(kExe) + " " +
-                      quoted((tmp / "meshes").string()) + " " + quoted(out.string()) + kLibraryOptions +
+                      quoted((tmp / "meshes").string()) + " " + quoted(out.string()) + options +
                       " > " + quoted(log.string()) + " 2>&1");
     logs = slurp(log);
     for (const char* f : {"logs/shard-0.out", "logs/shard-1.out", "logs/shard-2.out", "logs/merge.out"})
@@ -233,26 +233,42 @@ TEST_CASE("a 3-mesh library as a Slurm job array merges into the local run's tab
   }
   CHECK(slurp(out / "library.csv") == f.local_csv);
   CHECK(slurp(out / "library.md") == f.local_md);
+
+  // Every shard fails (an option lfm refuses): Slurm cancels the merge, and --wait must say so
+  // (sbatch --wait itself exits 0 for a job cancelled before it ran).
+  const int failed = f.submit(f.tmp / "failing", logs, " --size 0");
+  CHECK_MESSAGE(failed != 0, logs);
+  CHECK(logs.find("not COMPLETED") != std::string::npos);
 }
 
 // Issue 30, finding 2: the merge job's command was the string
 // --wrap "'$LFM' library merge '$OUT/shards/0' ... --out '$OUT'", so a ' in OUT ended the
 // quoting and the $(...) after it ran on the node. Now every path is an argument of a job
 // script. Each construct below alone would create the canary if a shell evaluated the path.
-TEST_CASE("an output path holding ', $(...), a space and a newline runs no command and merges the same") {
+TEST_CASE("an output path holding ', $(...), backquotes, ; and spaces runs no command and merges the same; % stays %") {
   if (!slurm_installed()) return;
   SlurmFixture f;
   const fs::path canary = f.tmp / "canary";  // `touch canary` in the jobs' folder (submit's cd)
   const std::string touch = "touch canary";
-  const fs::path out = f.tmp / ("o'$(" + touch + ")'`" + touch + "` x;" + touch + "\nline 2 %a");
+  // No newline: lfm refuses control characters in an output path (ref/base/chart.cpp: the
+  // name goes into a gnuplot script), so a newline never reaches the scripts.
+  const fs::path out = f.tmp / ("o'$(" + touch + ")'`" + touch + "` x;" + touch + " \"q\"");
   std::string logs;
   const int rc = f.submit(out, logs);
   CHECK_MESSAGE(!fs::exists(canary), "a command in the output path ran:\n" << logs);
   REQUIRE_MESSAGE(rc == 0, logs);
+  INFO(logs);
   CHECK(slurp(out / "library.csv") == f.local_csv);
   CHECK(slurp(out / "library.md") == f.local_md);
   for (int i = 0; i < 3; ++i) CHECK(fs::exists(out / "shards" / std::to_string(i) / "library.csv"));
-  // Slurm's logs inside OUT/logs: the name's own % kept, the script's %a expanded.
   CHECK(fs::exists(out / "logs/merge.out"));
   CHECK(fs::exists(out / "logs/shard-2.out"));
+
+  // A % in OUT: Slurm expands %x patterns in --output, so the script writes it %%; the logs
+  // land in OUT/logs (the script's own %a expanded), not in a folder that does not exist.
+  const fs::path percent = f.tmp / "100%a done";
+  REQUIRE_MESSAGE(f.submit(percent, logs) == 0, logs);
+  CHECK(slurp(percent / "library.csv") == f.local_csv);
+  CHECK(fs::exists(percent / "logs/merge.out"));
+  CHECK(fs::exists(percent / "logs/shard-2.out"));
 }

@@ -51,5 +51,15 @@ set +e
 merge=$(sbatch "${merge_args[@]}" "$here/library_merge.sbatch" "$LFM" "$OUT" "$shards")
 status=$?
 set -e
-echo "merge job ${merge%%;*}"
+merge=${merge%%;*}
+echo "merge job $merge"
+# sbatch --wait exits 0 also when the merge never ran (a failed shard made its dependency
+# impossible and Slurm cancelled it): the job's own state says whether it completed.
+if [ -n "$wait" ] && [ "$status" -eq 0 ]; then
+  state=$(scontrol show job "$merge" 2>/dev/null | grep -o 'JobState=[A-Z_]*' || true)
+  if [ -n "$state" ] && [ "$state" != JobState=COMPLETED ]; then
+    echo "submit_library.sh: the merge job $merge ended ${state#JobState=}, not COMPLETED (a shard failed? see $OUT/logs)" >&2
+    status=1
+  fi
+fi
 exit $status
