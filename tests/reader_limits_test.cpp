@@ -17,6 +17,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <new>
@@ -151,6 +152,38 @@ TEST_CASE("resampled.lfr: a header claiming 2^28 or 10^7 triangles is refused by
     spit(f, bytes.substr(0, cut) + std::string(100, '\0'));
     check_refused(read_capped([&] { lfm::read_resampled(f); }), {f.string(), "texture of triangle 0: samples"});
   }
+}
+
+// The same boundary rule as the bundle's (tests/bundle_test.cpp): every corner of every
+// triangle at -1 and at the vertex count is refused, at 0 and the count - 1 read.
+TEST_CASE("resampled.lfr: every triangle corner at -1, n, n - 1 and 0") {
+  TempDir dir("limits_corners");
+  const lfm::ResampledLightField lf = lfm::test::grid_field(lfm::Partition::vertex_centred, 1.0, 5, false, 1, 1);
+  const std::string bytes = [&] {
+    lfm::write_resampled(lf, dir.path / "good.lfr");
+    return lfm::read_file(dir.path / "good.lfr");
+  }();
+  const int nv = static_cast<int>(lf.mesh.vertices.size());
+  const std::size_t triangles = bytes.find("\nend\n") + 5 + static_cast<std::size_t>(nv) * 24;
+  const fs::path f = dir.path / "corner.lfr";
+  for (std::size_t t = 0; t < lf.mesh.triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k)
+      for (const std::int32_t v : {-1, nv, nv - 1, 0}) {
+        std::string damaged = bytes;
+        std::memcpy(&damaged[triangles + t * 12 + static_cast<std::size_t>(k) * 4], &v, 4);
+        spit(f, damaged);
+        std::string e;
+        try {
+          lfm::read_resampled(f);
+        } catch (const std::runtime_error& x) {
+          e = x.what();
+        }
+        INFO("triangle " << t << " corner " << k << " = " << v << ": " << e);
+        if (v < 0 || v >= nv)
+          CHECK(contains(e, "triangle " + std::to_string(t) + " corner " + std::to_string(k) + " is not a vertex index"));
+        else
+          CHECK(e.empty());
+      }
 }
 
 TEST_CASE(".lfmat: a header claiming 10^8 rows is refused by its size, not reported as out of memory") {

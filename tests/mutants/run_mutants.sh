@@ -19,8 +19,9 @@
 # The build folder must be configured already (cmake -S . -B build ...). Files are changed
 # in place and restored from a copy (uncommitted edits survive; an interrupt restores too),
 # then the targets are rebuilt from the restored sources. --only runs the given 1-based
-# mutants; --no-baseline skips the first run of every named test on the unchanged source
-# (which must pass: a test that already fails would "kill" every mutant).
+# mutants; --no-baseline skips the first run of their tests on the unchanged source (which
+# must pass: a test that already fails would "kill" every mutant). Exit status: 0 when no
+# mutant survived, 1 when one did, 2 for a usage error, 3 when the baseline fails.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 build=$root/build list=$root/tests/mutants/mutants.txt only="" jobs=2 timeout=900 baseline=1 results=""
@@ -33,7 +34,7 @@ while [ $# -gt 0 ]; do
     --timeout) timeout=$2; shift 2 ;;
     --no-baseline) baseline=""; shift ;;
     --results) results=$(realpath -m "$2"); shift 2 ;;
-    -h|--help) sed -n '2,24p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,25p' "$0"; exit 0 ;;
     *) echo "run_mutants.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -73,8 +74,14 @@ run_tests() {
 
 mapfile -t lines < <(grep -v '^\s*\(#\|$\)' "$list")
 if [ -n "$baseline" ]; then
-  all=()
-  for l in "${lines[@]}"; do IFS='|' read -r _ _ _ t <<< "$l"; read -ra w <<< "$t"; all+=("${w[@]}"); done
+  all=() i=0
+  for l in "${lines[@]}"; do
+    i=$((i + 1))
+    [ -n "$only" ] && [[ "$only" != *",$i,"* ]] && continue
+    IFS='|' read -r _ _ _ t <<< "$l"
+    read -ra w <<< "$t"
+    all+=("${w[@]}")
+  done
   mapfile -t all < <(printf '%s\n' "${all[@]}" | sort -u)
   echo "baseline: building and running ${all[*]}"
   build_targets "${all[@]}" > "$logs/baseline.log" 2>&1 || { echo "baseline build failed: $logs/baseline.log" >&2; exit 3; }
