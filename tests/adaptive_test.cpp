@@ -131,6 +131,7 @@ TEST_CASE("the relative-error target at its boundary: an all-zero owner gets ran
     CHECK_FALSE(lfm::is_capped(lfm::rank_target_error(e), 4, 4, zero, zero, 100));
   }
   CHECK(lfm::choose_rank(lfm::rank_target_psnr(60), none, zero, 100) == 0);  // mse 0 meets any PSNR
+  CHECK(lfm::meets_target(lfm::rank_target_psnr(60), zero, zero, 0));  // no entries: met (not 0 / 0)
   // Exact tie: ||e||^2 = 1 = 0.5^2 * ||F||^2 (norms 2, 0, 0).
   const std::array<double, 3> norm{2, 0, 0};
   CHECK(lfm::meets_target(lfm::rank_target_error(0.5), {1, 0, 0}, norm, 100));

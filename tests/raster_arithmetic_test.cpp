@@ -265,6 +265,8 @@ TEST_CASE("texture addressing: nearest picks floor(s * size), clamp to edge beyo
   const Profile& p = profile_exact();
   CHECK(sample_texture(tex, p, 0.0, 0.5).rgba[0] == 0);
   CHECK(sample_texture(tex, p, 0.2, 0.5).rgba[0] == 10);  // exactly on the texel boundary
+  CHECK(sample_texture(tex, p, 0.15, 0.5).rgba[0] == 0);  // floor, not round: u = 0.75 is texel 0
+  CHECK(sample_texture(tex, p, 0.39, 0.5).rgba[0] == 10);  // u = 1.95
   CHECK(sample_texture(tex, p, 0.999, 0.5).rgba[0] == 40);
   CHECK(sample_texture(tex, p, 1.0, 0.5).rgba[0] == 40);
   CHECK(sample_texture(tex, p, -3.0, 0.5).rgba[0] == 0);

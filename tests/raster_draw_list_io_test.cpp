@@ -570,6 +570,8 @@ TEST_CASE("draw-list files: header and payload errors name the line or element")
   contains(with_byte(texture_at[0] + 8, 2), "p.drawlist: texture 0: format 2 is not 0 (rgb8) or 1 (rgba8)");
   contains(with_byte(texture_at[0] + 9, 5), "texture 0: filter 5 is not");
   contains(with_byte(texture_at[0] + 3, 1), "texture 0: size 16777");
+  REQUIRE(list.textures[0].width < 256);  // its width is the low byte alone
+  contains(with_byte(texture_at[0], 0), "texture 0: size 0x");  // the lower bound: 1 texel
   contains(with_byte(pass_at[0] + 24, 0xee), "invalid draw list: pass 0: triangle ");
   contains(with_byte(header_size + list.positions.size() * 16 + 2, 0x7f),
            "invalid draw list: triangle 0 corner 0: vertex index");

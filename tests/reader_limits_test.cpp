@@ -186,6 +186,33 @@ TEST_CASE("resampled.lfr: every triangle corner at -1, n, n - 1 and 0") {
       }
 }
 
+TEST_CASE("resampled.lfr: a view map's fallback at -1 and kViewMapFallbackCount is refused, at the last value read") {
+  TempDir dir("limits_fallback");
+  const lfm::ResampledLightField lf = lfm::test::grid_field(lfm::Partition::vertex_centred, 1.0, 5, false, 1, 1);
+  lfm::write_resampled(lf, dir.path / "good.lfr");
+  const std::string bytes = lfm::read_file(dir.path / "good.lfr");
+  // View map 0 starts after the vertices, the triangles and every texture record.
+  std::size_t at = bytes.find("\nend\n") + 5 + lf.mesh.vertices.size() * 24 + lf.mesh.triangles.size() * 12;
+  for (const lfm::TriangleTexture& t : lf.textures) at += 20 + 4 * t.views.size() + 4 * t.samples.size();
+  const fs::path f = dir.path / "fallback.lfr";
+  for (const std::int32_t v : {-1, lfm::kViewMapFallbackCount, lfm::kViewMapFallbackCount - 1}) {
+    std::string damaged = bytes;
+    std::memcpy(&damaged[at], &v, 4);
+    spit(f, damaged);
+    std::string e;
+    try {
+      lfm::read_resampled(f);
+    } catch (const std::runtime_error& x) {
+      e = x.what();
+    }
+    INFO("fallback " << v << ": " << e);
+    if (v < 0 || v >= lfm::kViewMapFallbackCount)
+      CHECK(contains(e, "view map 0: fallback " + std::to_string(v) + " unknown"));
+    else
+      CHECK(e.empty());
+  }
+}
+
 TEST_CASE(".lfmat: a header claiming 10^8 rows is refused by its size, not reported as out of memory") {
   TempDir dir("limits_lfmat");
   const lfm::ResampledLightField lf = lfm::test::grid_field(lfm::Partition::triangle_centred, 1.0, 5, false, 1, 1);
@@ -259,6 +286,20 @@ TEST_CASE("calibration.txt: more than kMaxCameras records, or a file above kMaxC
   CHECK(contains(o.message, "kMaxCalibrationBytes"));
 }
 
+TEST_CASE("calibration.txt: an image size below 1 x 1 is refused") {
+  const std::string rec = camera_record(0);
+  for (const char* size : {"size 0 1", "size 1 0"}) {
+    std::string text = "lfm-calibration 1\n" + rec;
+    text.replace(text.find("size 1 1"), 8, size);
+    try {
+      lfm::parse_calibration(text, "cams.txt");
+      FAIL(size << " was read");
+    } catch (const std::runtime_error& e) {
+      CHECK(contains(e.what(), "cams.txt:3: 'size' needs two positive integers"));
+    }
+  }
+}
+
 TEST_CASE("OFF meshes: counts the file does not back are refused before CGAL sizes its arrays") {
   TempDir dir("limits_off");
   const auto parse = [](const fs::path& f) { return [f] { lfm::ParseSDF(f.string()); }; };
@@ -279,9 +320,36 @@ TEST_CASE("OFF meshes: counts the file does not back are refused before CGAL siz
     REQUIRE(o.kind == Outcome::refused);
     CHECK(contains(o.message, "face 0 does not list as many corner indices as it declares"));
   }
+  SUBCASE("a corner index equal to the vertex count, named by the scan") {
+    const fs::path f = dir.path / "index.off";
+    spit(f, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n");
+    const Outcome o = read_capped(parse(f));
+    INFO(o.message);
+    REQUIRE(o.kind == Outcome::refused);
+    CHECK(contains(o.message, "face 0 corner 2 index '3' is not a vertex index in [0, 3)"));
+  }
   SUBCASE("the same file with true counts reads") {
     const fs::path f = dir.path / "ok.off";
     spit(f, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
     CHECK(read_capped(parse(f)).kind == Outcome::accepted);
   }
+}
+
+// The same through the program, as a user meets it: a 287-byte .lfmat claiming 10^8 rows,
+// under a 1 GB address-space limit; the message names the file and the field (before the
+// check it was "out of memory ... use smaller images", wrong advice for a damaged file).
+TEST_CASE("lfm factor on a forged .lfmat under ulimit -v: the file and the rows named, not out of memory") {
+  TempDir dir("limits_cli");
+  const fs::path f = dir.path / "forged.lfmat";
+  spit(f, "lfm-matrix 1\nkind texture\nowner 0\nrows 100000000\ncolumns 6\nchannels 3\nresolution 0\nend\n" +
+              std::string(200, '\0'));
+  const fs::path log = dir.path / "log";
+  const std::string cmd = "ulimit -v 1000000; '" + std::string(LFM_EXE) + "' factor '" + f.string() + "' > '" +
+                          log.string() + "' 2>&1";
+  const int rc = std::system(cmd.c_str());
+  const std::string out = slurp(log);
+  INFO(out);
+  CHECK((WIFEXITED(rc) && WEXITSTATUS(rc) == 3));  // an input that is invalid (ref/cli/README.md)
+  CHECK(contains(out, f.string() + ": header: rows 100000000 and columns 6 need"));
+  CHECK_FALSE(contains(out, "out of memory"));
 }
