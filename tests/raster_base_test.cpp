@@ -84,17 +84,17 @@ TEST_CASE("Temporary: removed unless committed, a folder replaces a folder whole
   fs::create_directories(target);
   std::ofstream(target / "old_only.png") << "old";
   std::ofstream(target / "both.txt") << "old";
+  // The output rule (atomic_file.h): this folder is recognised as lfm's by its content.
+  const lfm::OutputFolderRule rule{"a test folder", [](const fs::path&) { return std::string(); }};
   {
-    lfm::Temporary t(target);  // abandoned: the old folder stays as it was
-    fs::create_directories(t.path());
+    lfm::Temporary t(target, rule);  // abandoned: the old folder stays as it was
     std::ofstream(t.path() / "both.txt") << "new";
   }
   CHECK(slurp(target / "both.txt") == "old");
   CHECK(temporaries_under(d.path) == 0);
   CHECK(fs::directory_iterator(d.path) != fs::directory_iterator());
   {
-    lfm::Temporary t(target);
-    fs::create_directories(t.path());
+    lfm::Temporary t(target, rule);
     std::ofstream(t.path() / "both.txt") << "new";
     t.commit();
   }

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <fcntl.h>
 #include <spawn.h>
 #include <sstream>
@@ -171,50 +172,46 @@ std::string gnuplot_script(const Chart& chart, const std::filesystem::path& svg_
 namespace {
 void write_chart(const Chart& chart, const std::filesystem::path& svg_path, ChartFormat format,
                  const ChartStyle& style) {
-  const std::filesystem::path tmp_svg = temporary_path_for(svg_path);
-  const std::string script = gnuplot_script(chart, tmp_svg, format, style);
-  const std::filesystem::path tmp_script = temporary_path_for(svg_path.string() + ".gp");
-  const std::filesystem::path tmp_log = temporary_path_for(svg_path.string() + ".log");
-  auto cleanup = [&] {
-    std::error_code ec;
-    std::filesystem::remove(tmp_script, ec);
-    std::filesystem::remove(tmp_log, ec);
-    std::filesystem::remove(tmp_svg, ec);
-  };
-  write_file_atomic(tmp_script, script);
+  // The picture, gnuplot's script and its log are temporaries registered for the interrupt
+  // cleanup (raster/atomic_file.h), and gnuplot is registered as the child writing them: an
+  // interrupt ends it and then removes all three, so none is left beside the chart.
+  Temporary picture(svg_path);
+  Temporary script_file(svg_path.string() + ".gp");
+  Temporary log_file(svg_path.string() + ".log");
+  {
+    std::ofstream out(script_file.path(), std::ios::binary | std::ios::trunc);
+    out << gnuplot_script(chart, picture.path(), format, style);
+    out.flush();
+    if (!out) throw std::runtime_error("cannot write " + script_file.path().string() + ": " + std::strerror(errno));
+  }
   // gnuplot's messages (stdout and stderr) go to a log that an error quotes.
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, tmp_log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&actions, 1, log_file.path().c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_adddup2(&actions, 1, 2);
   posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-  const std::string script_arg = tmp_script.string();
+  const std::string script_arg = script_file.path().string();
   char* argv[] = {const_cast<char*>("gnuplot"), const_cast<char*>(script_arg.c_str()), nullptr};
   pid_t pid = -1;
   const int rc = posix_spawnp(&pid, "gnuplot", &actions, nullptr, argv, environ);
   posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) {
-    cleanup();
+  if (rc != 0)
     throw std::runtime_error("cannot run gnuplot to draw " + svg_path.string() + ": " +
                              std::strerror(rc) + " (install gnuplot-nox; build.sh does)");
-  }
+  const int child = register_child_process(pid);
   int status = 0;
   while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
+  unregister_child_process(child);
   std::string log;
   try {
-    log = read_file(tmp_log);
+    log = read_file(log_file.path());
   } catch (const std::exception&) {
   }
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || !std::filesystem::exists(tmp_svg)) {
-    cleanup();
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || !std::filesystem::exists(picture.path()))
     throw std::runtime_error("gnuplot failed drawing " + svg_path.string() + ": " +
                              (log.empty() ? std::string("no message") : log));
-  }
-  std::error_code ec;
-  std::filesystem::remove(tmp_script, ec);
-  std::filesystem::remove(tmp_log, ec);
-  commit_temporary(tmp_svg, svg_path);
+  picture.commit();
 }
 }  // namespace
 

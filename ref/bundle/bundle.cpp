@@ -111,15 +111,15 @@ Atlas read_atlas(const Reader& rd, const json& name, const std::string& field, c
   Atlas a;
   if (name.is_null()) return a;
   a.file = rd.text(name, field);
-  if (a.file.find("..") != std::string::npos || a.file.empty() || a.file[0] == '/')
-    rd.fail(field, "'" + a.file + "' must be a file name inside the bundle");
-  if (!fs::exists(dir / a.file)) rd.fail(field, a.file + " does not exist in the bundle folder");
+  // The path rule (ref/base/files.h): inside the bundle, no symbolic link out of it.
+  const fs::path path = path_inside(dir, a.file, rd.file + ": " + field + " (a file name inside the bundle)");
+  if (!fs::exists(path)) rd.fail(field, a.file + " does not exist in the bundle folder");
   if (!load_texels) {
     a.width = w;
     a.height = h;
     return a;
   }
-  const Image img = read_image((dir / a.file).string());
+  const Image img = read_image(path.string());
   if (img.width != w || img.height != h || img.channels < 3)
     rd.fail(field, a.file + " is " + std::to_string(img.width) + "x" + std::to_string(img.height) +
                        " with " + std::to_string(img.channels) + " channels, expected " +
@@ -133,7 +133,7 @@ Atlas read_atlas(const Reader& rd, const json& name, const std::string& field, c
           std::lround(std::clamp(img.pixels[p * img.channels + c], 0.0f, 1.0f) * 255.0f));
   if (load_float) {
     const std::string fname = float_name(a.file);
-    if (!fs::exists(dir / fname))
+    if (!fs::exists(path_inside(dir, fname, rd.file + ": " + field)))
       rd.fail(field, fname + " is missing (the bundle was written with --no-float-atlases; "
                              "rerun lfm process without it to render with --float)");
     const Image f = read_image((dir / fname).string());
@@ -163,25 +163,22 @@ bool bundle_entry(const std::string& name, bool is_dir) {
 
 }  // namespace
 
-void check_bundle_folder(const fs::path& dir_in) {
-  const fs::path dir = folder_name(dir_in);
-  std::error_code ec;
-  if (!fs::exists(dir, ec)) return;
-  if (!fs::is_directory(dir, ec))
-    throw std::runtime_error(dir.string() + " is a file, not a bundle folder; give --out a folder");
-  const fs::path here = fs::weakly_canonical(fs::current_path(ec));
-  const fs::path target = fs::weakly_canonical(dir, ec);
-  if (std::mismatch(target.begin(), target.end(), here.begin(), here.end()).first == target.end())
-    throw std::runtime_error(dir.string() + " is the current folder or holds it; a bundle folder "
-                             "is replaced whole, so give --out a folder of its own");
-  for (const auto& e : fs::directory_iterator(dir)) {
-    const std::string name = e.path().filename().string();
-    if (!bundle_entry(name, e.is_directory()))
-      throw std::runtime_error(dir.string() + " holds " + name + ", which is not part of a bundle; "
-                               "a bundle folder is replaced whole, so give a new or empty folder "
-                               "(or move " + name + " away)");
-  }
+const OutputFolderRule& bundle_folder_rule() {
+  static const OutputFolderRule rule{"a bundle folder", [](const fs::path& dir) -> std::string {
+    for (const auto& e : fs::directory_iterator(dir)) {
+      const std::string name = e.path().filename().string();
+      // lfm writes no link into a bundle; one (capture/ to another folder) would make the
+      // capture write there (the path rule).
+      if (e.is_symlink()) return "it holds " + name + ", a symbolic link, which lfm never writes into a bundle";
+      if (!bundle_entry(name, e.is_directory()))
+        return "it holds " + name + ", which is not part of a bundle";
+    }
+    return "";
+  }};
+  return rule;
 }
+
+void check_bundle_folder(const fs::path& dir_in) { check_output_folder(folder_name(dir_in), bundle_folder_rule()); }
 
 namespace {
 
@@ -294,10 +291,9 @@ void write_bundle_files(const Bundle& b, const fs::path& dir, bool float_atlases
 
 void write_bundle(const Bundle& b, const fs::path& dir_in, bool float_atlases, int threads) {
   const fs::path dir = folder_name(dir_in);
-  check_bundle_folder(dir);
-  if (dir.has_parent_path()) fs::create_directories(dir.parent_path());
-  Temporary staging(dir);  // the new bundle, built beside the old one and swapped in whole
-  fs::create_directories(staging.path());
+  // The new bundle, built beside the old one and swapped in whole; the output rule (the folder
+  // is absent, empty or a bundle) is checked and the folder locked first.
+  Temporary staging(dir, bundle_folder_rule());
   write_bundle_files(b, staging.path(), float_atlases, threads);
   // The capture a run of `lfm process` made into DIR/capture moves into the new folder.
   const fs::path capture = dir / kBundleCaptureFolder, moved = staging.path() / kBundleCaptureFolder;

@@ -36,6 +36,7 @@
 //    for a one-cell map.
 #pragma once
 
+#include "raster/atomic_file.h"
 #include "raster/draw_list.h"
 #include "ref/scene/calibration.h"
 #include "ref/scene/mesh.h"
@@ -160,9 +161,13 @@ inline constexpr const char* kBundleCaptureFolder = "capture";
 // (raster/parallel.h); the files do not depend on it.
 void write_bundle(const Bundle& b, const std::filesystem::path& dir, bool float_atlases,
                   int threads = 1);
+// The output rule of a bundle folder (raster/atomic_file.h): recognised by its content, so a
+// bundle holds no marker: a folder holding anything but manifest.json, surface_*/view_*
+// atlases, float/, capture/ and lfm temporaries (*.tmp.*), or a symbolic link, is not a bundle.
+const OutputFolderRule& bundle_folder_rule();
 // Throws std::runtime_error naming the entry when `dir` exists and is not replaceable by
-// write_bundle: not a folder, the current folder (or one above it), or holding anything but
-// manifest.json, surface_*/view_* atlases, float/, capture/ and lfm temporaries (*.tmp.*).
+// write_bundle (bundle_folder_rule: not a folder, the current folder or one above it, not a
+// bundle), else locks it for the rest of the process (a second run into it refuses).
 void check_bundle_folder(const std::filesystem::path& dir);
 // Reads a bundle, validating every count, index and reference; throws std::runtime_error
 // naming the file and the field. load_float: read float/*.exr too (throws if absent).

@@ -18,7 +18,8 @@ const lfm::cli::Command view_cmd{
     [](CLI::App& app) -> lfm::cli::Command::Action {
       auto a = std::make_shared<ViewArgs>();
       app.add_option("BUNDLE", a->bundle, "bundle folder (lfm process)")->required();
-      app.add_option("--out", a->out, "folder for index.html and bundle.js (replaced whole)")->required();
+      app.add_option("--out", a->out, "folder for index.html and bundle.js (replaced whole when it is "
+                                      "empty or an earlier view page)")->required();
       return [a] {
         const lfm::ViewerStats s = lfm::write_viewer(a->bundle, a->out);
         std::printf("wrote %s/index.html (%d atlases, %.1f MB): open it in a browser with WebGL2\n",

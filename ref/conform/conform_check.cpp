@@ -1,6 +1,7 @@
 #include "ref/conform/conform_check.h"
 
 #include "ref/bundle/bundle.h"
+#include "ref/conform/conform_report.h"
 #include "ref/compare/plan_tolerance.h"
 #include "ref/render/render.h"
 
@@ -71,6 +72,8 @@ KitCheckReport check_kit(const Kit& kit, const KitCheckOptions& o) {
   rep.kit = kit.dir;
   rep.actual = o.actual.empty() ? kit.dir / kKitActualDir : o.actual;
   rep.out = o.out.empty() ? kit.dir / kKitResultsDir : o.out;
+  // The reports' folder is refused (and locked) before any work (raster/atomic_file.h).
+  if (o.reports) check_output_folder(rep.out, kit_report_folder_rule());
   rep.subpixel_bits = kDefaultSubpixelBits;
   rep.subpixel_source = "default";
   if (o.subpixel_bits > 0) {

@@ -105,6 +105,25 @@ bool is_kit(const fs::path& dir) {
   }
 }
 
+// The output rule of a kit folder: recognised by its manifest, and holding nothing but what an
+// export writes (and actual/, results/ and lfm temporaries), so no file of the user's goes with
+// it.
+const OutputFolderRule& kit_folder_rule() {
+  static const OutputFolderRule rule{"a conformance kit", [](const fs::path& dir) -> std::string {
+    if (!is_kit(dir))
+      return std::string("no ") + kKitManifestFile + " of format " + kKitFormat;
+    static const std::set<std::string> names = {kKitManifestFile, kKitReadmeFile, kKitSpecFile, kKitChecksumFile,
+                                                "cases",          "expected",     kKitActualDir, kKitResultsDir};
+    for (const auto& e : fs::directory_iterator(dir)) {
+      const std::string n = e.path().filename().string();
+      if (!names.count(n) && n.find(".tmp.") == std::string::npos)
+        return "it holds " + n + ", which is not part of a kit";
+    }
+    return "";
+  }};
+  return rule;
+}
+
 }  // namespace
 
 std::optional<int> declared_subpixel_bits(const fs::path& actual_dir) {
@@ -249,11 +268,18 @@ Kit read_kit(const fs::path& dir) {
     if (!names.insert(t.name).second) fail(f + ".name", t.name + " listed twice");
     if (t.width < 1 || t.height < 1 || t.width > raster::kMaxFramebufferSize || t.height > raster::kMaxFramebufferSize)
       fail(f, "size out of range");
+    // The path rule (ref/base/files.h): the names become files under actual/ and results/, and
+    // the kit's files are read only from inside the kit.
+    for (const auto& [key, value] : {std::pair<const char*, const std::string*>{"case", &t.case_name},
+                                     {"camera", &t.camera}})
+      if (!plain_name(*value))
+        fail(f + "." + key, "'" + *value + "' must be a plain name (no '/', '.', '..' or control "
+                            "character): it names a folder or file under actual/ and results/");
     const std::string bundle_manifest = t.bundle + "/" + kBundleManifest;
-    if (bundle_manifest.find("..") != std::string::npos || !fs::is_regular_file(dir / bundle_manifest))
+    if (!fs::is_regular_file(path_inside(dir, bundle_manifest, mpath.string() + ": " + f + ".bundle")))
       fail(f + ".bundle", bundle_manifest + " is missing");
     for (const auto& [p, file] : t.expected)
-      if (file.find("..") != std::string::npos || !fs::is_regular_file(dir / file))
+      if (!fs::is_regular_file(path_inside(dir, file, mpath.string() + ": " + f + ".expected." + p)))
         fail(f + ".expected." + p, file + " is missing");
     kit.tests.push_back(std::move(t));
   }
@@ -290,14 +316,17 @@ std::vector<const KitTest*> select_tests(const Kit& kit, std::string_view filter
 }
 
 fs::path find_actual_image(const fs::path& actual_dir, const KitTest& t) {
-  const fs::path folder = actual_dir / t.case_name;
-  const fs::path png = folder / (t.camera + ".png");
+  // The path rule: an image is read only from inside the actual folder (a link out of it
+  // would put another file into the report).
+  const std::string what = "test " + t.name + ": the actual image";
+  const fs::path folder = path_inside(actual_dir, t.case_name, what);
+  const fs::path png = path_inside(actual_dir, t.case_name + "/" + t.camera + ".png", what);
   if (fs::is_regular_file(png)) return png;
   if (!fs::is_directory(folder)) return {};
   std::vector<fs::path> found;
   for (const auto& e : fs::directory_iterator(folder))
     if (e.is_regular_file() && e.path().stem() == t.camera && e.path().extension() != ".tmp")
-      found.push_back(e.path());
+      found.push_back(path_inside(actual_dir, t.case_name + "/" + e.path().filename().string(), what));
   if (found.size() > 1) {
     std::sort(found.begin(), found.end());
     std::string list;
@@ -315,17 +344,8 @@ KitExportResult export_kit(const std::vector<GoldenCase>& cases, const fs::path&
   if (cases.empty()) throw std::invalid_argument("export_kit: no cases");
   fs::path out = fs::absolute(out_in).lexically_normal();
   if (!out.has_filename()) out = out.parent_path();
-  if (fs::exists(out)) {
-    if (!fs::is_directory(out))
-      throw std::runtime_error(out.string() + " exists and is not a folder: choose another --out");
-    if (!fs::is_empty(out) && !is_kit(out))
-      throw std::runtime_error(out.string() + " is neither empty nor a kit (no " + kKitManifestFile +
-                               " of format " + kKitFormat + "): it is left alone; choose another --out");
-  }
-  fs::create_directories(out.parent_path());
-  Temporary staging(out);  // built beside, swapped in whole
+  Temporary staging(out, kit_folder_rule());  // built beside, swapped in whole
   const fs::path root = staging.path();
-  fs::create_directories(root);
 
   KitExportResult result;
   json tests = json::array();

@@ -1,6 +1,7 @@
 #include "ref/conform/conform_report.h"
 
 #include "ref/base/base64.h"
+#include "ref/base/escape.h"
 
 #include "ref/base/files.h"
 #include "ref/base/image_io.h"
@@ -12,21 +13,6 @@ namespace lfm {
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string escape(const std::string& s) {  // XML and HTML text and attribute values
-  std::string o;
-  for (char c : s) {
-    switch (c) {
-      case '&': o += "&amp;"; break;
-      case '<': o += "&lt;"; break;
-      case '>': o += "&gt;"; break;
-      case '"': o += "&quot;"; break;
-      case '\'': o += "&apos;"; break;
-      default: o += (static_cast<unsigned char>(c) < 0x20 && c != '\n' && c != '\t') ? ' ' : c;
-    }
-  }
-  return o;
-}
 
 std::string figures(const KitTestResult& r) {
   if (!r.verify || r.verify->status == VerifyStatus::size_mismatch) return r.error;
@@ -57,23 +43,23 @@ std::string kit_junit_xml(const KitCheckReport& rep) {
   x += "<testsuites name=\"lfm conform\"" + counts() + ">\n";
   x += "  <testsuite name=\"" + suite + "\"" + counts() + ">\n";
   for (const KitTestResult& r : rep.results) {
-    x += "    <testcase classname=\"" + escape(suite + "." + r.test->case_name) + "\" name=\"" +
-         escape(r.test->camera) + "\"";
+    x += "    <testcase classname=\"" + html_escape(suite + "." + r.test->case_name) + "\" name=\"" +
+         html_escape(r.test->camera) + "\"";
     const std::string what = figures(r);
     switch (r.status) {
       case KitTestStatus::pass:
         x += "/>\n";
         continue;
       case KitTestStatus::warn:
-        x += ">\n      <system-out>warn: " + escape(what) + "</system-out>\n";
+        x += ">\n      <system-out>warn: " + html_escape(what) + "</system-out>\n";
         break;
       case KitTestStatus::fail:
-        x += ">\n      <failure message=\"" + escape(what) + "\" type=\"" +
-             (r.verify ? "image-mismatch" : "unreadable") + "\">" + escape(r.test->name + ": " + what) +
+        x += ">\n      <failure message=\"" + html_escape(what) + "\" type=\"" +
+             (r.verify ? "image-mismatch" : "unreadable") + "\">" + html_escape(r.test->name + ": " + what) +
              "</failure>\n";
         break;
       case KitTestStatus::missing:
-        x += ">\n      <error message=\"missing actual image\" type=\"missing\">" + escape(r.error) + "</error>\n";
+        x += ">\n      <error message=\"missing actual image\" type=\"missing\">" + html_escape(r.error) + "</error>\n";
         break;
     }
     x += "    </testcase>\n";
@@ -84,12 +70,12 @@ std::string kit_junit_xml(const KitCheckReport& rep) {
 
 std::string kit_html_report(const Kit& kit, const KitCheckReport& rep, const fs::path& out) {
   auto img = [](const fs::path& p, int w, const std::string& alt) -> std::string {
-    if (p.empty() || !fs::is_regular_file(p)) return "<div class=\"none\">" + escape(alt) + ": none</div>";
-    return "<img alt=\"" + escape(alt) + "\" width=\"" + std::to_string(w) + "\" src=\"" + png_data_url(read_file(p)) + "\">";
+    if (p.empty() || !fs::is_regular_file(p)) return "<div class=\"none\">" + html_escape(alt) + ": none</div>";
+    return "<img alt=\"" + html_escape(alt) + "\" width=\"" + std::to_string(w) + "\" src=\"" + png_data_url(read_file(p)) + "\">";
   };
   std::string h =
       "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>lfm conform check: " +
-      escape(rep.profile) +
+      html_escape(rep.profile) +
       "</title>\n<style>\n"
       "body{font:14px/1.4 sans-serif;margin:1em;background:#fafafa;color:#222}\n"
       "table.sum td,table.sum th{padding:2px 10px;text-align:left}\n"
@@ -101,8 +87,8 @@ std::string kit_html_report(const Kit& kit, const KitCheckReport& rep, const fs:
       "img{image-rendering:pixelated;border:1px solid #888;background:#000}\n"
       ".none{width:256px;height:64px;border:1px dashed #aaa;color:#777;padding:4px}\n"
       "</style></head><body>\n<h1>lfm conform check, profile " +
-      escape(rep.profile) + "</h1>\n<p>Kit <code>" + escape(rep.kit.string()) + "</code>, actual images <code>" +
-      escape(rep.actual.string()) + "</code>. Exit status " + std::to_string(rep.exit_code) + ".</p>\n";
+      html_escape(rep.profile) + "</h1>\n<p>Kit <code>" + html_escape(rep.kit.string()) + "</code>, actual images <code>" +
+      html_escape(rep.actual.string()) + "</code>. Exit status " + std::to_string(rep.exit_code) + ".</p>\n";
   h += "<table class=\"sum\"><tr><th>passed</th><th>warnings</th><th>failed</th><th>missing</th><th>total</th></tr><tr>";
   for (int k : {rep.passed, rep.warned, rep.failed, rep.missing, static_cast<int>(rep.results.size())})
     h += "<td>" + std::to_string(k) + "</td>";
@@ -113,11 +99,11 @@ std::string kit_html_report(const Kit& kit, const KitCheckReport& rep, const fs:
     // Small frames are shown enlarged (nearest neighbour), large ones at 256 pixels wide.
     const int w = t.width >= 256 ? 256 : t.width * (256 / t.width);
     const std::string st = to_string(r.status);
-    h += "<div class=\"test\"><h2>" + escape(t.name) + " <span class=\"" + st + "\">" + st + "</span></h2>\n";
-    h += "<div>" + escape(figures(r)) + "</div>\n<div class=\"row\">\n";
+    h += "<div class=\"test\"><h2>" + html_escape(t.name) + " <span class=\"" + st + "\">" + st + "</span></h2>\n";
+    h += "<div>" + html_escape(figures(r)) + "</div>\n<div class=\"row\">\n";
     const auto exp = t.expected.find(rep.profile);
     h += "<figure>" + img(exp == t.expected.end() ? fs::path() : kit.dir / exp->second, w, "expected") +
-         "<figcaption>expected (" + escape(rep.profile) + ")</figcaption></figure>\n";
+         "<figcaption>expected (" + html_escape(rep.profile) + ")</figcaption></figure>\n";
     h += "<figure>" + img(out / "actual" / rel_image(t), w, "actual") + "<figcaption>actual</figcaption></figure>\n";
     h += "<figure>" + img(out / "diff" / rel_image(t), w, "diff") + "<figcaption>diff</figcaption></figure>\n";
     h += "</div></div>\n";
@@ -126,15 +112,14 @@ std::string kit_html_report(const Kit& kit, const KitCheckReport& rep, const fs:
   return h;
 }
 
+const OutputFolderRule& kit_report_folder_rule() {
+  static const OutputFolderRule rule{"an lfm conform check report", {}};
+  return rule;
+}
+
 void write_kit_reports(const Kit& kit, const KitCheckReport& rep) {
-  fs::path out = fs::absolute(rep.out).lexically_normal();
-  if (!out.has_filename()) out = out.parent_path();
-  if (fs::exists(out) && !fs::is_directory(out))
-    throw std::runtime_error(out.string() + " exists and is not a folder: choose another --out");
-  fs::create_directories(out.parent_path());
-  Temporary staging(out);
+  Temporary staging(fs::absolute(rep.out).lexically_normal(), kit_report_folder_rule());
   const fs::path root = staging.path();
-  fs::create_directories(root);
   for (const KitTestResult& r : rep.results) {
     const std::string file = rel_image(*r.test);
     for (const auto& [dir, image] : {std::pair<const char*, const ImageU8*>{"diff", &r.diff}, {"actual", &r.actual}}) {

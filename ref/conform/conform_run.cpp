@@ -1,6 +1,7 @@
 #include "ref/conform/conform_run.h"
 
 #include "raster/execute.h"
+#include "ref/base/files.h"
 #include "ref/base/framebuffer_image.h"
 #include "ref/bundle/bundle.h"
 
@@ -163,7 +164,8 @@ KitRunResult run_kit(const Kit& kit, const KitRunOptions& o, const KitRenderer& 
       it = bundles.emplace(t->bundle, read_bundle(kit.dir / t->bundle)).first;
     }
     const Bundle& b = it->second;
-    const fs::path file = actual / t->case_name / (t->camera + ".png");
+    // The path rule (ref/base/files.h): no link out of the actual folder is written through.
+    const fs::path file = path_inside(actual, t->case_name + "/" + t->camera + ".png", "test " + t->name);
     raster::DrawList list;
     try {
       list = kit_draw_list(b, bundle_camera(b, t->camera), o.fault, o.variant);

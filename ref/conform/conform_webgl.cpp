@@ -1,6 +1,7 @@
 #include "ref/conform/conform_webgl.h"
 
 #include "raster/atomic_file.h"
+#include "ref/base/files.h"
 #include "ref/conform/viewer.h"
 
 #include <unistd.h>
@@ -50,7 +51,8 @@ KitWebglRun run_kit_webgl(const Kit& kit, const KitRunOptions& o, const std::str
           throw std::runtime_error(t.name + ": the page drew " + std::to_string(img.width) + "x" +
                                    std::to_string(img.height) + ", the camera is " + std::to_string(t.width) + "x" +
                                    std::to_string(t.height));
-        const fs::path file = actual / t.case_name / (t.camera + ".png");
+        // The path rule (ref/base/files.h): no link out of the actual folder is written through.
+        const fs::path file = path_inside(actual, t.case_name + "/" + t.camera + ".png", "test " + t.name);
         fs::create_directories(file.parent_path());
         write_image(file.string(), img);
         ++r.run.images;

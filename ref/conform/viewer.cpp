@@ -2,9 +2,9 @@
 
 #include "raster/atomic_file.h"
 #include "ref/base/base64.h"
+#include "ref/base/escape.h"
 #include "ref/base/files.h"
-
-#include <nlohmann/json.hpp>
+#include "ref/bundle/bundle.h"
 
 #include <set>
 #include <stdexcept>
@@ -13,38 +13,36 @@ namespace lfm {
 
 namespace fs = std::filesystem;
 
+const OutputFolderRule& viewer_folder_rule() {
+  static const OutputFolderRule rule{"an lfm view page", {}};
+  return rule;
+}
+
 ViewerStats write_viewer(const fs::path& bundle, const fs::path& out) {
-  const fs::path manifest_path = bundle / "manifest.json";
-  if (!fs::exists(manifest_path))
-    throw std::runtime_error(bundle.string() + " is not a bundle (no manifest.json; make one with "
-                             "lfm process CASE.json --out BUNDLE)");
-  const std::string manifest = read_file(manifest_path);
-  nlohmann::json m;
-  try {
-    m = nlohmann::json::parse(manifest);
-  } catch (const std::exception& e) {
-    throw std::runtime_error(manifest_path.string() + ": not JSON (" + e.what() + ")");
-  }
-  if (m.value("format", "") != "lfm-bundle")
-    throw std::runtime_error(manifest_path.string() + ": not an lfm bundle manifest");
+  // Refused before any work; the Temporary below locks the folder while it is written.
+  check_output_folder(out, viewer_folder_rule(), false);
+  // The one validating reader (bundle.h read_bundle, as lfm render reads it): every field,
+  // every atlas name inside the bundle (the path rule) and every atlas decoded at its size, so
+  // the page embeds nothing that render would refuse and nothing from outside the bundle.
+  const Bundle b = read_bundle(bundle);
+  const std::string manifest = read_file(bundle / kBundleManifest);
   std::set<std::string> files;
-  for (const auto& t : m.at("terms"))
-    for (const char* part : {"surface", "view"})
-      for (const char* sign : {"pos", "neg"})
-        if (t.at(part).contains(sign) && t.at(part).at(sign).is_string())
-          files.insert(t.at(part).at(sign).get<std::string>());
-  std::string js = "// lfm view: the bundle " + bundle.filename().string() +
+  for (const BundleTerm& t : b.terms)
+    for (const auto* atlases : {&t.surface, &t.view})
+      for (const Atlas& a : *atlases)
+        if (a.present()) files.insert(a.file);
+  // The folder's name is the user's: written as an escaped string literal, it cannot end the
+  // comment line and run as script.
+  fs::path folder_name = bundle.lexically_normal();
+  if (!folder_name.has_filename()) folder_name = folder_name.parent_path();
+  const std::string name = folder_name.filename().string();
+  std::string js = "// lfm view: the bundle " + js_string(name.empty() ? bundle.string() : name) +
                    " (manifest.json and its atlases), written by lfm view.\nwindow.LFM_BUNDLE = " +
                    manifest + ";\nwindow.LFM_ATLASES = {\n";
-  for (const std::string& f : files) {
-    const fs::path p = bundle / f;
-    if (!fs::exists(p))
-      throw std::runtime_error(p.string() + ": atlas named by the manifest is missing (rerun lfm process)");
-    js += "  " + nlohmann::json(f).dump() + ": \"" + png_data_url(read_file(p)) + "\",\n";
-  }
+  for (const std::string& f : files)
+    js += "  " + js_string(f) + ": \"" + png_data_url(read_file(path_inside(bundle, f, "atlas"))) + "\",\n";
   js += "};\n";
-  Temporary folder(out);  // built beside the target, swapped in whole
-  fs::create_directories(folder.path());
+  Temporary folder(out, viewer_folder_rule());  // built beside the target, swapped in whole
   write_file_atomic(folder.path() / "bundle.js", js);
   write_file_atomic(folder.path() / "index.html", viewer_page_html());
   folder.commit();

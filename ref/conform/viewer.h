@@ -23,6 +23,8 @@
 // Does not implement: VQ/S3TC-compressed atlases, mipmapping, the float atlases.
 #pragma once
 
+#include "raster/atomic_file.h"
+
 #include <filesystem>
 #include <string>
 
@@ -33,8 +35,13 @@ struct ViewerStats {
   int atlases = 0;
 };
 
-// Writes the viewer for the bundle folder `bundle` into `out` (created, or replaced whole).
-// Throws naming the file when the bundle is incomplete (no manifest, an atlas missing).
+// The output rule of a view page's folder (raster/atomic_file.h): it carries the marker.
+const OutputFolderRule& viewer_folder_rule();
+
+// Writes the viewer for the bundle folder `bundle` into `out` (created, or replaced whole when
+// it is empty or an earlier view page: viewer_folder_rule). The bundle is read by bundle.h
+// read_bundle, so the page holds only what lfm render accepts; throws naming the file and the
+// field otherwise.
 ViewerStats write_viewer(const std::filesystem::path& bundle, const std::filesystem::path& out);
 
 // The page itself (viewer_page.cpp): HTML, CSS and the WebGL2 renderer in JavaScript.

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include <fstream>
+#include <memory>
 #include <stdexcept>
 
 namespace lfm {
@@ -134,39 +135,31 @@ std::string document(const ExplainData& d, Pictures& pictures) {
          kExplainScript + "</script>\n</body></html>\n";
 }
 
-bool is_replaceable(const fs::path& dir, std::string* why) {
-  if (!fs::exists(dir)) return true;
-  if (!fs::is_directory(dir)) {
-    *why = dir.string() + " exists and is not a folder";
-    return false;
-  }
-  if (fs::is_empty(dir) || fs::exists(dir / kExplainDataFile)) return true;
-  if (fs::exists(dir / "index.html") && !fs::exists(dir / "img")) {
-    // An error page written earlier (write_explain_error_page): it holds nothing else.
-    std::ifstream in(dir / "index.html");
-    std::string head(200, '\0');
-    in.read(head.data(), static_cast<std::streamsize>(head.size()));
-    if (head.find("lfm explain: no page") != std::string::npos) return true;
-  }
-  *why = dir.string() + " is not empty and holds no earlier lfm explain page (no " + kExplainDataFile + ")";
-  return false;
+// The output rule of an explain page's folder (raster/atomic_file.h): recognised by its
+// content (explain.json, or the error page), so it carries no marker.
+const OutputFolderRule& explain_folder_rule() {
+  static const OutputFolderRule rule{"an lfm explain page", [](const fs::path& dir) -> std::string {
+    if (fs::exists(dir / kExplainDataFile)) return "";
+    if (fs::exists(dir / "index.html") && !fs::exists(dir / "img")) {
+      // An error page written earlier (write_explain_error_page): it holds nothing else.
+      std::ifstream in(dir / "index.html");
+      std::string head(200, '\0');
+      in.read(head.data(), static_cast<std::streamsize>(head.size()));
+      if (head.find("lfm explain: no page") != std::string::npos) return "";
+    }
+    return "it is not empty and holds no earlier lfm explain page (no " + std::string(kExplainDataFile) + ")";
+  }};
+  return rule;
 }
 
 }  // namespace
 
 const char* explain_step_title(int step) { return kTitles[step - 1]; }
 
-void check_explain_out(const fs::path& dir) {
-  std::string why;
-  if (!is_replaceable(dir, &why))
-    throw std::runtime_error(why + ": it is left alone; choose another --out, or empty it");
-}
+void check_explain_out(const fs::path& dir) { check_output_folder(dir, explain_folder_rule()); }
 
 void write_explain_page(const ExplainData& d, const fs::path& dir) {
-  check_explain_out(dir);
-  if (!dir.parent_path().empty()) fs::create_directories(dir.parent_path());
-  Temporary staging(dir);
-  fs::create_directories(staging.path());
+  Temporary staging(dir, explain_folder_rule());
   Pictures pictures(staging.path());
   const std::string html = document(d, pictures);
   write_file_atomic(staging.path() / "index.html", html);
@@ -175,11 +168,14 @@ void write_explain_page(const ExplainData& d, const fs::path& dir) {
 }
 
 bool write_explain_error_page(const std::string& message, const fs::path& dir) {
-  std::string why;
-  if (!is_replaceable(dir, &why)) return false;
-  if (!dir.parent_path().empty()) fs::create_directories(dir.parent_path());
-  Temporary staging(dir);
-  fs::create_directories(staging.path());
+  if (!output_folder_problem(dir, explain_folder_rule()).empty()) return false;
+  std::unique_ptr<Temporary> made;
+  try {
+    made = std::make_unique<Temporary>(dir, explain_folder_rule());
+  } catch (const std::runtime_error&) {
+    return false;  // locked by another run: the error page is not worth a second error
+  }
+  Temporary& staging = *made;
   write_file_atomic(staging.path() / "index.html",
                     "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>lfm explain: no page</title>"
                     "<style>body{font:16px/1.5 system-ui,sans-serif;margin:40px;max-width:900px}"

@@ -2,6 +2,7 @@
 // the renders of steps 7 and 9, the view-map triangulation of step 4, and the page's pictures.
 #pragma once
 
+#include "ref/base/escape.h"
 #include "ref/resampling/view_resampling.h"
 #include "ref/explain/explain.h"
 
@@ -33,8 +34,7 @@ ImageU8 photograph_u8(const ExplainData& data, int view);
 // A human label of pass p of a bundle's plan ("term 2, slot 1: surface pos x view neg, subtract").
 std::string pass_label(const Bundle& b, int pass);
 
-// HTML text escaping (&, <, >, ").
-std::string html_escape(const std::string& s);
+// HTML text escaping: ref/base/escape.h html_escape, the one every page writer uses.
 
 // Number formatting for the page: `digits` significant digits, no "-0".
 std::string num(double x, int digits = 4);

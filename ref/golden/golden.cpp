@@ -343,17 +343,10 @@ GoldenResult generate_golden(const std::vector<GoldenCase>& cases, const fs::pat
   if (cases.empty()) throw std::invalid_argument("generate_golden: no cases");
   const fs::path dir = folder_path(dir_in);
   const bool existed = fs::exists(dir);
-  if (existed) {
-    if (!fs::is_directory(dir))
-      throw std::runtime_error(dir.string() + " exists and is not a folder: choose another --out");
-    const std::string why = not_golden_reason(dir);
-    if (!why.empty())
-      throw std::runtime_error(dir.string() + " is not a golden folder (" + why +
-                               "): it is left alone; choose another --out or empty it");
-  }
-  fs::create_directories(dir.parent_path());
-  Temporary staging(dir);  // the new folder, built beside the old one and swapped in whole
-  fs::create_directories(staging.path());
+  // The new folder, built beside the old one and swapped in whole, under the output rule
+  // (raster/atomic_file.h): a golden folder is recognised by its content.
+  static const OutputFolderRule golden_rule{"a golden folder", not_golden_reason};
+  Temporary staging(dir, golden_rule);
 
   GoldenResult result;
   std::set<std::string> selected;

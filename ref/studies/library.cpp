@@ -201,37 +201,26 @@ LibraryResult run_library(const LibraryOptions& o) {
   for (int p = 0; p < static_cast<int>(r.meshes.size()); ++p)
     if (p % o.shards == o.shard) mine.push_back(p);
 
-  const fs::path work = fs::temp_directory_path() / ("lfm-library-" + std::to_string(::getpid()));
+  // The per-process work folder (TMPDIR/lfm-library-PID), removed when the run ends however it
+  // ends: by a return, an exception, or SIGINT/SIGTERM (registered for the interrupt cleanup).
+  const ScratchFolder scratch("lfm-library");
+  const fs::path& work = scratch.path();
   if (!o.case_options.material_file.empty()) {
     // A bad --material fails here, naming its file, rather than on every mesh.
     Mesh tetra;
     tetra.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
     tetra.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
-    try {
-      auto_case(tetra, "material-check", work / "material-check", o.case_options);
-    } catch (...) {
-      std::error_code ec;
-      fs::remove_all(work, ec);
-      throw;
-    }
+    auto_case(tetra, "material-check", work / "material-check", o.case_options);
   }
   CreatedFolder created_out(o.out);
   fs::create_directories(o.out);
   Progress progress("library", static_cast<long>(mine.size()), "meshes", o.progress);
-  try {
-    for (int p : mine) {
-      r.results.push_back(run_mesh(o.meshes / r.meshes[p], p, o, work));
-      // After every mesh, so that a long run can be followed and a stopped one shows its part.
-      write_file_atomic(o.out / "results.json", library_result_json(r).dump(1) + "\n");
-      progress.add();
-    }
-  } catch (...) {
-    std::error_code ec;
-    fs::remove_all(work, ec);
-    throw;
+  for (int p : mine) {
+    r.results.push_back(run_mesh(o.meshes / r.meshes[p], p, o, work));
+    // After every mesh, so that a long run can be followed and a stopped one shows its part.
+    write_file_atomic(o.out / "results.json", library_result_json(r).dump(1) + "\n");
+    progress.add();
   }
-  std::error_code ec;
-  fs::remove_all(work, ec);
   write_library_outputs(r, o.out);
   created_out.keep();
   return r;
