@@ -22,6 +22,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <string>
 #include <thread>
@@ -34,7 +35,8 @@ using nlohmann::json;
 
 namespace {
 
-const std::string kExe = LFM_EXE;
+// LFM_TEST_EXE runs the scenarios against another lfm (an older build, to see them fail there).
+const std::string kExe = std::getenv("LFM_TEST_EXE") ? std::getenv("LFM_TEST_EXE") : LFM_EXE;
 const std::string kSource = LFM_SOURCE_DIR;
 
 struct Run {
@@ -78,7 +80,7 @@ Run finish(const TempDir& t, pid_t pid) {
   return r;
 }
 
-Run lfm(const TempDir& t, const std::vector<std::string>& args, const fs::path& cwd = {}) {
+Run run_lfm(const TempDir& t, const std::vector<std::string>& args, const fs::path& cwd = {}) {
   return finish(t, start(t, args, cwd.empty() ? t.path : cwd));
 }
 
@@ -132,12 +134,12 @@ struct Fixture {
     const fs::path c = triangle_case(cases);
     bundle = t.path / "B";
     kit = t.path / "K";
-    const Run p = lfm(t, {"process", c.string(), "--out", bundle.string(), "--threads", "2", "--no-float-atlases"});
+    const Run p = run_lfm(t, {"process", c.string(), "--out", bundle.string(), "--threads", "2", "--no-float-atlases"});
     REQUIRE_MESSAGE(p.status == 0, p.err);
-    const Run k = lfm(t, {"conform", "export", "--out", kit.string(), "--cases-dir", cases.string(), "--threads", "2"});
+    const Run k = run_lfm(t, {"conform", "export", "--out", kit.string(), "--cases-dir", cases.string(), "--threads", "2"});
     REQUIRE_MESSAGE(k.status == 0, k.err);
     // KIT/actual: our renderer's images, so that a check of the kit passes.
-    const Run a = lfm(t, {"conform", "run", kit.string(), "--driver", "reference", "--threads", "2"});
+    const Run a = run_lfm(t, {"conform", "run", kit.string(), "--driver", "reference", "--threads", "2"});
     REQUIRE_MESSAGE(a.status == 0, a.err);
   }
 };
@@ -209,38 +211,38 @@ TEST_CASE("lfm view --out and lfm conform check --out leave a folder lfm did not
   user_folder(user);
   const auto before = snapshot(user);
 
-  Run r = lfm(t, {"view", f.bundle.string(), "--out", user.string()});
+  Run r = run_lfm(t, {"view", f.bundle.string(), "--out", user.string()});
   CHECK(r.status == 3);
   CHECK(contains(r.err, user.string()));
   CHECK(contains(r.err, "left alone"));
   CHECK(snapshot(user) == before);
 
-  r = lfm(t, {"conform", "check", f.kit.string(), "--out", user.string()});
+  r = run_lfm(t, {"conform", "check", f.kit.string(), "--out", user.string()});
   CHECK(conform_error(r.status));
   CHECK(contains(r.err + r.out, user.string()));
   CHECK(snapshot(user) == before);
 
   // The current folder given by its absolute path.
   const auto here = snapshot(user);
-  r = lfm(t, {"view", f.bundle.string(), "--out", user.string()}, user);
+  r = run_lfm(t, {"view", f.bundle.string(), "--out", user.string()}, user);
   CHECK(r.status == 3);
   CHECK(snapshot(user) == here);
   CHECK(slurp(t.path / "canary.txt") == "canary\n");
 
   // What lfm wrote is replaced by the next run of the same command.
   const fs::path page = t.path / "page";
-  REQUIRE(lfm(t, {"view", f.bundle.string(), "--out", page.string()}).status == 0);
-  r = lfm(t, {"view", f.bundle.string(), "--out", page.string()});
+  REQUIRE(run_lfm(t, {"view", f.bundle.string(), "--out", page.string()}).status == 0);
+  r = run_lfm(t, {"view", f.bundle.string(), "--out", page.string()});
   CHECK_MESSAGE(r.status == 0, r.err);
   CHECK(fs::exists(page / "index.html"));
   const fs::path reports = t.path / "reports";
   for (int i = 0; i < 2; ++i) {
-    r = lfm(t, {"conform", "check", f.kit.string(), "--out", reports.string()});
+    r = run_lfm(t, {"conform", "check", f.kit.string(), "--out", reports.string()});
     CHECK_FALSE(conform_error(r.status));
     CHECK(fs::exists(reports / "junit.xml"));
   }
   // A view page is not a report.
-  r = lfm(t, {"conform", "check", f.kit.string(), "--out", page.string()});
+  r = run_lfm(t, {"conform", "check", f.kit.string(), "--out", page.string()});
   CHECK(conform_error(r.status));
   CHECK(fs::exists(page / "bundle.js"));
   CHECK(temporaries_under(t.path).empty());
@@ -282,10 +284,10 @@ TEST_CASE("a kit's test names and files stay inside the kit: conform run and che
     m["tests"][0]["case"] = "../../escape";
     m["tests"][0]["name"] = "../../escape/" + camera;
   });
-  Run r = lfm(t, {"conform", "run", k1.string(), "--driver", "reference"});
+  Run r = run_lfm(t, {"conform", "run", k1.string(), "--driver", "reference"});
   CHECK(conform_error(r.status));
   CHECK(contains(r.err + r.out, "tests[0].case"));
-  r = lfm(t, {"conform", "check", k1.string()});
+  r = run_lfm(t, {"conform", "check", k1.string()});
   CHECK(conform_error(r.status));
   CHECK(slurp(escape / (camera + ".png")) == "canary\n");
   CHECK(std::distance(fs::directory_iterator(escape), fs::directory_iterator()) == 1);
@@ -294,14 +296,14 @@ TEST_CASE("a kit's test names and files stay inside the kit: conform run and che
   const fs::path outside_bundle = copy_of(f.kit / "cases" / "single-triangle" / "bundle", t.path / "outside-bundle");
   const fs::path k2 = copy_of(f.kit, t.path / "K2");
   edit_json(k2 / "manifest.json", [&](json& m) { m["tests"][0]["bundle"] = outside_bundle.string(); });
-  r = lfm(t, {"conform", "check", k2.string()});
+  r = run_lfm(t, {"conform", "check", k2.string()});
   CHECK(conform_error(r.status));
   CHECK(contains(r.err + r.out, "tests[0].bundle"));
   const fs::path k3 = copy_of(f.kit, t.path / "K3");
   const std::string exact = manifest["tests"][0]["expected"]["exact"];
   fs::copy_file(f.kit / exact, t.path / "secret.png");
   edit_json(k3 / "manifest.json", [&](json& m) { m["tests"][0]["expected"]["exact"] = (t.path / "secret.png").string(); });
-  r = lfm(t, {"conform", "check", k3.string()});
+  r = run_lfm(t, {"conform", "check", k3.string()});
   CHECK(conform_error(r.status));
   CHECK(contains(r.err + r.out, "tests[0].expected.exact"));
 
@@ -314,7 +316,7 @@ TEST_CASE("a kit's test names and files stay inside the kit: conform run and che
   fs::remove_all(linked);
   fs::create_directories(linked.parent_path());
   fs::create_directory_symlink(elsewhere, linked);
-  r = lfm(t, {"conform", "run", k4.string(), "--driver", "reference"});
+  r = run_lfm(t, {"conform", "run", k4.string(), "--driver", "reference"});
   CHECK(conform_error(r.status));
   CHECK(contains(r.err + r.out, "symbolic link"));
   CHECK(slurp(elsewhere / (camera + ".png")) == "canary\n");
@@ -324,13 +326,13 @@ TEST_CASE("lfm process does not write through BUNDLE/capture when it is a link o
   TempDir t("capture_link");
   const fs::path c = triangle_case(t.path / "cases");
   const fs::path b = t.path / "B";
-  REQUIRE(lfm(t, {"process", c.string(), "--out", b.string(), "--threads", "2", "--no-float-atlases"}).status == 0);
+  REQUIRE(run_lfm(t, {"process", c.string(), "--out", b.string(), "--threads", "2", "--no-float-atlases"}).status == 0);
   const fs::path elsewhere = t.path / "elsewhere";
   fs::create_directories(elsewhere);
   spit(elsewhere / "calibration.txt", "canary\n");
   fs::remove_all(b / "capture");
   fs::create_directory_symlink(elsewhere, b / "capture");
-  const Run r = lfm(t, {"process", c.string(), "--out", b.string(), "--threads", "2", "--no-float-atlases"});
+  const Run r = run_lfm(t, {"process", c.string(), "--out", b.string(), "--threads", "2", "--no-float-atlases"});
   CHECK(r.status == 3);
   CHECK(contains(r.err, "symbolic link"));
   CHECK(snapshot(elsewhere) == std::map<std::string, std::string>{{"calibration.txt", "canary\n"}});
@@ -375,9 +377,9 @@ TEST_CASE("lfm view refuses what lfm render refuses and embeds nothing from outs
     const fs::path b = copy_of(f.bundle, t.path / ("B" + std::to_string(n)));
     d.apply(b);
     const fs::path page = t.path / ("page" + std::to_string(n++));
-    const Run render = lfm(t, {"render", b.string(), "--camera", "straight", "--out", (t.path / "r.png").string()});
+    const Run render = run_lfm(t, {"render", b.string(), "--camera", "straight", "--out", (t.path / "r.png").string()});
     CHECK(render.status == 3);
-    const Run view = lfm(t, {"view", b.string(), "--out", page.string()});
+    const Run view = run_lfm(t, {"view", b.string(), "--out", page.string()});
     CHECK(view.status == 3);
     CHECK(contains(view.err, d.names));
     CHECK_FALSE(contains(view.err, "at() with string"));
@@ -398,10 +400,10 @@ TEST_CASE("escaping at the writer: HTML text and JavaScript string literals") {
 TEST_CASE("a bundle folder's name cannot run as script in lfm view's page") {
   const Fixture& f = fixture();
   TempDir t("view_name");
-  for (const std::string name : {std::string("b\nwindow.PWNED=1;//"), std::string("b\xe2\x80\xa8window.PWNED=1;//")}) {
+  for (const std::string& name : {std::string("b\nwindow.PWNED=1;//"), std::string("b\xe2\x80\xa8window.PWNED=1;//")}) {
     const fs::path b = copy_of(f.bundle, t.path / name);
     const fs::path page = t.path / "page";
-    const Run r = lfm(t, {"view", b.string(), "--out", page.string()});
+    const Run r = run_lfm(t, {"view", b.string(), "--out", page.string()});
     REQUIRE_MESSAGE(r.status == 0, r.err);
     const std::string js = slurp(page / "bundle.js");
     const std::string first = js.substr(0, js.find('\n'));
@@ -433,7 +435,7 @@ TEST_CASE("a second run into an --out that another run is writing refuses and to
   }
   char x = 0;
   REQUIRE(::read(ready[0], &x, 1) == 1);
-  const Run second = lfm(t, {"process", c.string(), "--out", b.string(), "--threads", "2"});
+  const Run second = run_lfm(t, {"process", c.string(), "--out", b.string(), "--threads", "2"});
   CHECK(second.status == 3);
   CHECK(contains(second.err, "being written by another lfm run"));
   CHECK(contains(second.err, std::to_string(holder)));
@@ -442,7 +444,7 @@ TEST_CASE("a second run into an --out that another run is writing refuses and to
   int status = 0;
   ::waitpid(holder, &status, 0);
   // The lock ends with its process: the next run works and leaves no lock behind.
-  const Run third = lfm(t, {"process", c.string(), "--out", b.string(), "--threads", "2"});
+  const Run third = run_lfm(t, {"process", c.string(), "--out", b.string(), "--threads", "2"});
   CHECK_MESSAGE(third.status == 0, third.err);
   CHECK(fs::exists(b / "manifest.json"));
   CHECK(temporaries_under(t.path).empty());

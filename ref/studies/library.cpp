@@ -214,6 +214,7 @@ LibraryResult run_library(const LibraryOptions& o) {
   }
   CreatedFolder created_out(o.out);
   fs::create_directories(o.out);
+  lock_output_folder(o.out);  // a second run into the same --out refuses (raster/atomic_file.h)
   Progress progress("library", static_cast<long>(mine.size()), "meshes", o.progress);
   for (int p : mine) {
     r.results.push_back(run_mesh(o.meshes / r.meshes[p], p, o, work));
