@@ -190,8 +190,20 @@ std::string output_folder_problem(const fs::path& dir_in, const OutputFolderRule
   if (std::mismatch(target.begin(), target.end(), here.begin(), here.end()).first == target.end())
     return dir.string() + " is the current folder or holds it";
   if (fs::is_empty(dir, ec) && !ec) return "";
-  const std::string why = rule.why_not_ours ? rule.why_not_ours(dir) : marker_problem(dir, rule.kind);
-  if (why.empty()) return "";
+  std::string why;
+  if (rule.uses_marker()) {
+    why = marker_problem(dir, rule.kind);
+    if (why.empty()) return "";
+    if (rule.why_not_ours) {
+      const std::string content = rule.why_not_ours(dir);
+      if (content.empty()) return "";
+      // Without a marker, what the content shows says more (the user's file it holds).
+      if (!fs::exists(dir / kOutputMarkerFile)) why = content + ", and no " + kOutputMarkerFile;
+    }
+  } else {
+    why = rule.why_not_ours(dir);
+    if (why.empty()) return "";
+  }
   return dir.string() + " is not " + rule.kind + " (" + why + ")";
 }
 
@@ -370,7 +382,7 @@ Temporary::Temporary(std::filesystem::path target, OutputFolderRule rule)
     path_ = temporary_path_for(target_);
     slot_ = register_temporary(path_);
     fs::create_directories(path_);
-    if (!rule_.why_not_ours)
+    if (rule_.uses_marker())
       write_file_atomic(path_ / kOutputMarkerFile,
                         rule_.kind + "\nThis folder was written by lfm. The next run of the same command into it "
                                      "replaces it whole; lfm replaces no non-empty folder without this file.\n");

@@ -51,10 +51,14 @@ inline constexpr const char* kOutputMarkerFile = ".lfm-output";
 struct OutputFolderRule {
   // What lfm writes there, for messages and the marker: "an lfm view page".
   std::string kind;
-  // Whether an existing, non-empty folder is one lfm wrote of this kind: "" when it is, else
-  // why not ("it holds notes.txt, which is not part of a bundle"). Empty: by the marker (the
-  // folder holds kOutputMarkerFile naming `kind`; Temporary writes it into the new folder).
+  // Whether an existing, non-empty folder is one lfm wrote of this kind, by its content: ""
+  // when it is, else why not ("it holds notes.txt, which is not part of a bundle").
   std::function<std::string(const std::filesystem::path&)> why_not_ours;
+  // By the marker: the folder holds kOutputMarkerFile naming `kind` (Temporary writes it into
+  // the new folder). Always so when why_not_ours is empty; with both, why_not_ours recognises
+  // the folders that lfm wrote before it wrote markers.
+  bool marker = false;
+  bool uses_marker() const { return marker || !why_not_ours; }
 };
 
 // Why `dir` may not be replaced under `rule`, or "" when it may: absent, empty or lfm's. Never

@@ -8,6 +8,8 @@
 #include "raster/atomic_file.h"
 #include "ref/base/escape.h"
 #include "ref/base/files.h"
+#include "ref/conform/conform_report.h"
+#include "ref/conform/viewer.h"
 
 #include <doctest/doctest.h>
 
@@ -201,6 +203,23 @@ TEST_CASE("the output rule: a folder replaces a folder only when it is absent, e
   CHECK(contains(lfm::output_folder_problem(fs::current_path(), marked), "current folder"));
   CHECK(contains(lfm::output_folder_problem(fs::current_path().parent_path(), marked), "current folder"));
   for (const auto& e : fs::directory_iterator(d.path)) CHECK_FALSE(contains(e.path().string(), ".tmp."));
+}
+
+TEST_CASE("a view page or a report that lfm wrote before it wrote markers is still lfm's") {
+  TempDir d("legacy");
+  const fs::path page = d.path / "page", report = d.path / "report";
+  fs::create_directories(page);
+  spit(page / "index.html", "<!DOCTYPE html>");
+  spit(page / "bundle.js", "// lfm view: the bundle B (manifest.json and its atlases), written by lfm view.\n");
+  CHECK(lfm::output_folder_problem(page, lfm::viewer_folder_rule()).empty());
+  fs::create_directories(report / "diff");
+  spit(report / "junit.xml", "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"lfm conform\" tests=\"1\">");
+  CHECK(lfm::output_folder_problem(report, lfm::kit_report_folder_rule()).empty());
+  // Neither is the other, and a user's file makes either the user's.
+  CHECK_FALSE(lfm::output_folder_problem(page, lfm::kit_report_folder_rule()).empty());
+  CHECK_FALSE(lfm::output_folder_problem(report, lfm::viewer_folder_rule()).empty());
+  spit(page / "notes.txt", "mine");
+  CHECK(contains(lfm::output_folder_problem(page, lfm::viewer_folder_rule()), "notes.txt"));
 }
 
 TEST_CASE("lfm view --out and lfm conform check --out leave a folder lfm did not write as it was") {

@@ -6,6 +6,7 @@
 #include "ref/base/files.h"
 #include "ref/bundle/bundle.h"
 
+#include <fstream>
 #include <set>
 #include <stdexcept>
 
@@ -14,7 +15,18 @@ namespace lfm {
 namespace fs = std::filesystem;
 
 const OutputFolderRule& viewer_folder_rule() {
-  static const OutputFolderRule rule{"an lfm view page", {}};
+  // The marker; and a page lfm view wrote before markers: index.html and bundle.js only, the
+  // script beginning with its comment.
+  static const OutputFolderRule rule{"an lfm view page", [](const fs::path& dir) -> std::string {
+    for (const auto& e : fs::directory_iterator(dir)) {
+      const std::string n = e.path().filename().string();
+      if (n != "index.html" && n != "bundle.js") return "it holds " + n;
+    }
+    std::ifstream in(dir / "bundle.js");
+    std::string first;
+    std::getline(in, first);
+    return first.rfind("// lfm view: ", 0) == 0 ? "" : "no bundle.js of lfm view";
+  }, true};
   return rule;
 }
 
