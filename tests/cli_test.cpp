@@ -681,18 +681,17 @@ TEST_CASE("a mesh or case named with a byte that is not UTF-8 runs to the end") 
 }
 
 // Every JSON text lfm writes goes through lfm::json_text (ref/base/json_text.h), so that no
-// writer can throw type_error 316 on a name. kNotYet: files of other owners of this round of
-// work, where the lead applies the one-line change at merge (then the list is empty).
+// writer can throw type_error 316 on a name.
 TEST_CASE("every JSON text is written through lfm::json_text") {
-  const std::set<std::string> kNotYet = {
-      "ref/bundle/bundle.cpp", "ref/conform/viewer.cpp", "ref/conform/viewer_browser.cpp",
-      "ref/cli/view.cpp"};
+  int files = 0;
   for (const char* top : {"ref", "raster"})
     for (const auto& e : fs::recursive_directory_iterator(kSource + "/" + top)) {
       const std::string ext = e.path().extension().string();
       if (!e.is_regular_file() || (ext != ".cpp" && ext != ".h")) continue;
       const std::string rel = fs::relative(e.path(), kSource).generic_string();
-      if (rel == "ref/base/json_text.h" || kNotYet.count(rel)) continue;
+      if (rel == "ref/base/json_text.h") continue;
+      ++files;
       CHECK_MESSAGE(!contains(lfm::read_file(e.path()), ".dump("), rel << " calls dump(): use lfm::json_text");
     }
+  CHECK(files > 100);
 }

@@ -1,8 +1,8 @@
-// Escaping at the writer (ref/base/report_escape.h; issue 30, finding 11): the one CSV-field
+// Escaping at the writer (ref/base/escape.h; issue 30, finding 11): the one CSV-field
 // escaper and the one Markdown-cell escaper, the library report that uses them on hostile
 // mesh names, and the committed reports of cases/ that must keep their bytes.
 #include "ref/base/files.h"
-#include "ref/base/report_escape.h"
+#include "ref/base/escape.h"
 #include "ref/scene/auto_case.h"
 #include "ref/studies/library.h"
 #include "ref/studies/sweep.h"

@@ -2,6 +2,7 @@
 
 #include "ref/base/files.h"
 #include "ref/base/image_io.h"
+#include "ref/base/json_text.h"
 
 #include <nlohmann/json.hpp>
 
@@ -284,7 +285,7 @@ void write_bundle_files(const Bundle& b, const fs::path& dir, bool float_atlases
         {"clamped_values", b.clamped_values},
         {"clamped_extrapolated", b.clamped_extrapolated}}},
   };
-  write_file_atomic((dir / kBundleManifest).string(), m.dump(1) + "\n");
+  write_file_atomic((dir / kBundleManifest).string(), json_text(m, 1) + "\n");
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 // lfm adapt: the adaptive-rank bundle of the same interior PSNR as a fixed-rank one, and what
 // it saves (ref/studies/adapt.h).
+#include "raster/atomic_file.h"
 #include "ref/base/json_text.h"
 #include "ref/base/progress.h"
 #include "ref/cli/cli_util.h"
@@ -41,6 +42,7 @@ const lfm::cli::Command adapt_cmd{
       app.add_flag("--json", a->json, "print one JSON object");
       return [a] {
         a->o.progress = lfm::stderr_is_terminal();
+        lfm::lock_output_folder(a->out);  // a second run into the same --out refuses
         const lfm::AdaptResult r = lfm::run_adapt(a->case_file, a->o, a->out);
         if (a->json) std::cout << lfm::json_text(lfm::adapt_json(r)) << "\n";
         else std::fputs(lfm::adapt_text(r).c_str(), stdout);

@@ -1,6 +1,7 @@
 // lfm capture / truth / visibility / bench capture: the emulated scanner and visibility stage
 // (ref/scanner/capture.h, ref/resampling/visibility.h; the benchmark is
 // ref/bench/pipeline_bench.h's).
+#include "raster/atomic_file.h"
 #include "ref/base/json_text.h"
 #include "ref/base/progress.h"
 #include "ref/bench/pipeline_bench.h"
@@ -57,6 +58,7 @@ const lfm::cli::Command capture_cmd{
       app.add_flag("--json", o->json, "print one JSON object with the counts and time");
       return [o] {
         const lfm::Case c = lfm::read_case(o->case_file);
+        lfm::lock_output_folder(o->out);  // a second run into the same --out refuses
         lfm::StageTimes times;
         const lfm::PipelineInput in =
             lfm::capture_case(c, o->out, o->threads, lfm::stderr_is_terminal(), &times);

@@ -1,6 +1,7 @@
 // lfm resample / check / bench resample: the resampling stage, its checker and its benchmark.
 // Thin: parsing and printing; the stage lives in ref/resampling/resampling.cpp and its
 // neighbours, the benchmark in ref/bench/pipeline_bench.h.
+#include "raster/atomic_file.h"
 #include "ref/base/json_text.h"
 #include "ref/base/progress.h"
 #include "ref/bench/pipeline_bench.h"
@@ -53,6 +54,7 @@ lfm::ResampleOptions options_of(const ResampleArgs& a) {
 
 int run_resample(const ResampleArgs& a) {
   const lfm::ResampleOptions opt = options_of(a);
+  lfm::lock_output_folder(a.out);  // a second run into the same --out refuses
   lfm::StageTimes timing;
   const lfm::PipelineInput in =
       lfm::read_input(a.input, lfm::default_capture_dir(a.out), a.threads, opt.progress, &timing);

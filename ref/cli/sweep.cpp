@@ -1,4 +1,5 @@
 // lfm sweep: the pipeline over a grid of settings, each scored at the held-out cameras.
+#include "raster/atomic_file.h"
 #include "ref/base/json_text.h"
 #include "ref/base/progress.h"
 #include "ref/cli/cli_util.h"
@@ -93,6 +94,7 @@ const lfm::cli::Command sweep_cmd{
         } catch (const std::invalid_argument& e) {
           throw lfm::cli::UsageError(e.what());
         }
+        lfm::lock_output_folder(a->out);  // a second run into the same --out refuses
         const lfm::SweepResult r = lfm::run_sweep(a->case_file, a->o, a->out);
         const bool recommend = a->recommend_option->count() > 0;
         if (a->json) {

@@ -2,6 +2,7 @@
 
 #include "ref/base/base64.h"
 #include "ref/base/framebuffer_image.h"
+#include "ref/base/json_text.h"
 
 #include <sys/wait.h>
 #include <unistd.h>
@@ -119,7 +120,7 @@ ViewerRender render_viewer(const fs::path& page, const std::vector<nlohmann::jso
                            const ViewerRenderOptions& o) {
   if (!fs::is_regular_file(page)) throw std::runtime_error(page.string() + ": no viewer page (lfm view writes it)");
   std::string url = "file://" + fs::absolute(page).string() + "?readback=1&cameras=" +
-                    url_encode(nlohmann::json(cameras).dump());
+                    url_encode(json_text(nlohmann::json(cameras)));
   if (!o.variant.empty()) url += "&variant=" + url_encode(o.variant);
   if (!o.keys.empty()) url += "&keys=" + url_encode(o.keys);
   int rc = 0;
@@ -149,7 +150,7 @@ ViewerRender render_viewer(const fs::path& page, const std::vector<nlohmann::jso
       throw std::runtime_error(page.string() + ": frame " + std::to_string(i) + ": " + e.what());
     }
     if (w <= 0 || h <= 0 || rgba.size() != static_cast<std::size_t>(w) * h * 4)
-      throw std::runtime_error(page.string() + ": frame " + std::to_string(i) + " (" + cameras[i].dump() +
+      throw std::runtime_error(page.string() + ": frame " + std::to_string(i) + " (" + json_text(cameras[i]) +
                                ") did not come back whole (" + std::to_string(rgba.size()) + " bytes for " +
                                std::to_string(w) + "x" + std::to_string(h) + ")");
     r.frames.push_back(bottom_up_rgba_to_image(w, h, reinterpret_cast<const std::uint8_t*>(rgba.data()), true));

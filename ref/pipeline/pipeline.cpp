@@ -1,5 +1,6 @@
 #include "ref/pipeline/pipeline.h"
 
+#include "ref/base/files.h"
 #include "ref/base/image_io.h"
 #include "ref/bundle/tiling.h"
 #include "ref/resampling/visibility.h"
@@ -115,6 +116,10 @@ PipelineInput read_capture(const fs::path& capture_dir, StageTimes* times) {
   warn_mesh(report);
   in.frames = GenVerInfo(in.mesh);
   in.calibration = ReadCalibFile(calib_path.string());
+  // The path rule (ref/base/files.h): a photograph named in calibration.txt lies inside the
+  // capture folder, so no stage reads a file outside it.
+  for (const CameraView& v : in.calibration.views)
+    path_inside(capture_dir, v.image, calib_path.string() + ": camera '" + v.image + "'");
   if (times) times->load_s = since(t0);
   return in;
 }

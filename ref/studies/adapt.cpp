@@ -107,6 +107,10 @@ AdaptResult run_adapt(const std::string& case_file, const AdaptOptions& o, const
   const Case c = read_case(case_file);
   if (c.render_cameras.empty())
     throw std::invalid_argument(case_file + ": the case has no render_cameras to score at");
+  // Both bundles are replaced whole: refused before any work when either holds files that are
+  // not a bundle's (the output rule, raster/atomic_file.h).
+  check_bundle_folder(out / "fixed");
+  check_bundle_folder(out / "adaptive");
   AdaptResult r;
   r.case_name = c.name;
   PipelineInput in = capture_case(c, out / "capture", o.threads, o.progress);

@@ -4,7 +4,7 @@
 #include "raster/atomic_file.h"
 #include "ref/base/chart.h"
 #include "ref/base/json_text.h"
-#include "ref/base/report_escape.h"
+#include "ref/base/escape.h"
 
 #include <nlohmann/json.hpp>
 
@@ -33,7 +33,7 @@ std::string fmt(const char* f, double v) {
 std::string setting_name(const LibrarySetting& s) { return s.method + " K=" + std::to_string(s.rank); }
 std::string setting_key(const LibrarySetting& s) { return s.method + "_k" + std::to_string(s.rank); }
 
-// Every name from a file goes through report_escape.h: csv_field for CSV, md for a table cell.
+// Every name from a file goes through ref/base/escape.h: csv_field for CSV, md for a table cell.
 std::string md(const std::string& s) { return markdown_cell(s); }
 
 double triangles_x_views(const LibraryMesh& m) { return double(m.triangles) * m.views; }

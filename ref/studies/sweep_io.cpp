@@ -1,7 +1,7 @@
 // sweep.csv / sweep.json (README "lfm sweep"), the Eckart-Young bound from svd factors and the
 // Pareto front.
 #include "ref/base/files.h"
-#include "ref/base/report_escape.h"
+#include "ref/base/escape.h"
 #include "ref/studies/sweep.h"
 #include "ref/resampling/view_resampling.h"
 
@@ -162,7 +162,7 @@ std::string sweep_csv(const std::vector<SweepRow>& rows) {
   s += "\n";
   for (const SweepRow& r : rows) {
     for (std::size_t i = 0; i < cols.size(); ++i) {
-      // Text through the one CSV escaper (report_escape.h); numbers as they are (a -1 stays -1).
+      // Text through the one CSV escaper (ref/base/escape.h); numbers as they are (a -1 stays -1).
       const std::string v = cols[i].get(r);
       if (i) s += ',';
       s += cols[i].type == Type::text ? csv_field(v) : v;
