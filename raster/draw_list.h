@@ -82,7 +82,7 @@ struct DrawList {
   std::vector<Pass> passes;
 };
 
-// Limits that keep every integer computation in range (see README "raster limits").
+// Limits that keep every integer computation in range (see raster/README.md "Draw lists").
 inline constexpr int kMaxFramebufferSize = 16384;  // pixels per side
 inline constexpr int kMaxTextureSize = 16384;      // texels per side
 

@@ -64,7 +64,7 @@
 //                                            triangle's corner order; finite
 //        m1 x (f32 s, f32 t)                 unit 1 coordinates, likewise
 // The file ends right after the last pass: trailing bytes are an error.
-// Semantics are those of raster/draw_list.h (README "Draw lists"): window y up, framebuffer
+// Semantics are those of raster/draw_list.h (raster/README.md "Draw lists"): window y up, framebuffer
 // rows bottom first; a list in a file always satisfies raster::validate().
 //
 // Size of a file: header (about 120 bytes) + 16 NP + 12 NT + sum over textures of

@@ -19,7 +19,7 @@ const Profile& profile_exact() {
   return p;
 }
 
-// Mesa 22.3 llvmpipe through OSMesa into an RGBA8 framebuffer object (README "Profiles").
+// Mesa 22.3 llvmpipe through OSMesa into an RGBA8 framebuffer object (raster/README.md "Profiles").
 const Profile& profile_llvmpipe() {
   static const Profile p = [] {
     Profile q = profile_exact();
@@ -41,7 +41,7 @@ const Profile& profile_llvmpipe() {
   return p;
 }
 
-// Mesa 22.3 softpipe through OSMesa into an RGBA8 framebuffer object (README "Profiles").
+// Mesa 22.3 softpipe through OSMesa into an RGBA8 framebuffer object (raster/README.md "Profiles").
 const Profile& profile_softpipe() {
   static const Profile p = [] {
     Profile q = profile_exact();
@@ -63,7 +63,7 @@ const Profile& profile_softpipe() {
   return p;
 }
 
-// The exact model into a half-float target (README "Profiles"): what 8 bits per pass cost.
+// The exact model into a half-float target (raster/README.md "Profiles"): what 8 bits per pass cost.
 const Profile& profile_wide() {
   static const Profile p = [] {
     Profile q = profile_exact();

@@ -3,7 +3,7 @@
 // setup, rasterize, interpolate, texture_sample, combine and blend read these fields; the
 // plain and fused executors share those kernels.
 //
-// Shipped profiles (README "Profiles" documents each field and where its value comes from):
+// Shipped profiles (raster/README.md "Profiles" documents each field and where its value comes from):
 //   exact     the documented ideal model; golden images are made with it
 //   llvmpipe  Mesa 22.3 llvmpipe's arithmetic for this fixed-function state
 //   softpipe  Mesa 22.3 softpipe's arithmetic for this fixed-function state

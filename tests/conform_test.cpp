@@ -3,7 +3,7 @@
 // rasterizer, OSMesa llvmpipe and softpipe through the GL worker), passes `lfm conform check`
 // with max difference 0 under the matching profile and within tolerance under exact; every
 // seeded fault and every spec-breaking variant is reported as failing, with the failing tests
-// named, and the reports and exit statuses are what README "Writing your own renderer" says.
+// named, and the reports and exit statuses are what ref/conform/SPEC.md says.
 #include "raster/profile.h"
 #include "ref/base/files.h"
 #include "ref/base/framebuffer_image.h"
@@ -93,7 +93,7 @@ void print_report(const char* what, const lfm::KitCheckReport& r) {
 }
 
 
-// The spec's arithmetic (README "Writing your own renderer"), written out from the kit's JSON
+// The spec's arithmetic (ref/conform/SPEC.md), written out from the kit's JSON
 // files alone, as an outside implementer would: it must give render.h's draw list bit for bit.
 // Returns the number of floats that differ.
 std::size_t spec_mismatches(const lfm::Kit& kit, const lfm::KitTest& test) {
@@ -311,7 +311,7 @@ TEST_CASE("conform kit end to end: Mesa drivers pass at max difference 0 under t
       if (res.verify->max_diff > 0) changed.insert(res.test->name);
       if (res.status == lfm::KitTestStatus::fail) failed.insert(res.test->name);
     }
-    // README "Verifying": adding the cube's tiny subtracted term at rig view 12 stays within
+    // ref/compare/README.md: adding the cube's tiny subtracted term at rig view 12 stays within
     // what rounding allows (max 8, mean 0.34); `conform check --profile exact` cannot see it.
     std::set<std::string> expected = changed;
     if (f == lfm::RenderFault::add_for_subtract) {
@@ -361,8 +361,8 @@ TEST_CASE("conform kit end to end: Mesa drivers pass at max difference 0 under t
     CHECK(fs::is_regular_file(kit.dir / "results" / "report.html"));
     // GL variants: RGB_SCALE on the wrong unit fails the bunny (its terms have RGB_SCALE > 1)
     // under every rule; the window-system framebuffer is not bit-exact.
-    // (On one bunny camera: the small cases' terms all have RGB_SCALE 1, and README "Writing
-    // your own renderer" has every bunny camera's figures.)
+    // (On one bunny camera: the small cases' terms all have RGB_SCALE 1, and ref/conform/SPEC.md
+    // has every bunny camera's figures.)
     const std::set<std::string> front = {"bunny/front"};
     lfm::KitRunOptions bo;
     bo.cases = "bunny/front";
@@ -376,7 +376,7 @@ TEST_CASE("conform kit end to end: Mesa drivers pass at max difference 0 under t
     CHECK(names(not_passed(u0)) == names(front));
     // GL state departures that stay within the exact rule but are not the driver's bytes: the
     // window-system framebuffer (a few units at most), and an RGBA16F colour buffer (not the
-    // spec's RGBA8: no per-pass rounding; README "Mistakes the kit catches").
+    // spec's RGBA8: no per-pass rounding; ref/conform/SPEC.md "Mistakes the kit catches").
     auto within_exact_not_driver = [&](const lfm::gl::GlVariant& v, const char* name) {
       lfm::run_kit(kit, bo, gl_renderer(v));
       co.profile = driver;
@@ -392,7 +392,7 @@ TEST_CASE("conform kit end to end: Mesa drivers pass at max difference 0 under t
     within_exact_not_driver(window, "window-framebuffer");
     within_exact_not_driver(half, "half-float-target");
     // The wide rule is for such an implementation: llvmpipe into RGBA16F passes it on every test
-    // (the exact rule fails one by the mean, README "Drawing a frame").
+    // (the exact rule fails one by the mean, ref/conform/SPEC.md "Drawing a frame").
     if (std::string(driver) == "llvmpipe") {
       lfm::run_kit(kit, ro, gl_renderer(half));
       const lfm::KitCheckReport wide = check(kit, "wide");

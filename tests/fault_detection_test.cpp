@@ -73,7 +73,7 @@ TEST_CASE("every seeded fault that changes an image is caught on every small cas
           continue;
         }
         const lfm::VerifyResult r = verify_auto(expected, broken, map);
-        // The one documented exception (README "Verifying"): on the cube's rig view 12 the
+        // The one documented exception (ref/compare/README.md): on the cube's rig view 12 the
         // subtracted term is tiny, so adding it instead changes pixels by at most 8 with mean
         // 0.34, inside what correct implementations show (max 6, mean 0.72 on these cases).
         if (std::string(name) == "cube" && cam.name == "view_0012" &&

@@ -1,4 +1,4 @@
-// The house rules of the source tree (README "Architecture"), checked on the files themselves
+// The house rules of the source tree (README.md "Architecture"), checked on the files themselves
 // so that a change that breaks them fails CI instead of a reader's patience:
 //  - shipped code (ref/, raster/) never includes a file under tests/, and no CMake file outside
 //    tests/ names tests/;
@@ -192,7 +192,7 @@ TEST_CASE("the top level holds only what the project was specified with") {
 }
 
 // No ';' in a name: CMake splits the name there and ctest then runs a filter that matches
-// nothing, reporting a pass.
+// nothing, reporting a pass. No unbalanced '[' either (see below).
 TEST_CASE("every test case name survives ctest: no semicolon in it") {
   // TEST_CASE( followed by one or more adjacent string literals.
   const std::regex test_case(R"re(TEST_CASE\(((?:\s*"(?:[^"\\]|\\.)*")+))re");
@@ -210,6 +210,9 @@ TEST_CASE("every test case name survives ctest: no semicolon in it") {
       CAPTURE(e.path().filename().string());
       CAPTURE(name);
       CHECK(name.find(';') == std::string::npos);
+      // CMake's lists do not split inside square brackets: an unbalanced '[' in one name
+      // swallows every later test of the file into one broken add_test.
+      CHECK(std::count(name.begin(), name.end(), '[') == std::count(name.begin(), name.end(), ']'));
       CHECK(!name.empty());
     }
   }

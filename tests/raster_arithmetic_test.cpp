@@ -131,7 +131,7 @@ TEST_CASE("float_to_unorm8 is within half a step of x * 255, clamps, and maps Na
 // which is what one float operation is. It differs from round_nearest exactly at the ties
 // x * 255 = k + 0.5 with k even (half up against half to even); issue 30's mutant 1 (its
 // rounding changed) went unseen while no test used the field.
-TEST_CASE("to_unorm8 = truncate_half: (int)(x * 255 + 0.5) in float for every float in [0, 1), ties up") {
+TEST_CASE("to_unorm8 = truncate_half: (int)(x * 255 + 0.5) in float for every float from 0 up to 1, ties up") {
   const Profile half_up = parse_profile("exact:to_unorm8=truncate_half");
   REQUIRE(half_up.to_unorm8 == FloatToUnorm8::truncate_half);
   const Profile& nearest = profile_exact();

@@ -15,7 +15,7 @@ using namespace lfm::raster;
 
 namespace {
 
-// The glcheck suite's seed and size (README "OpenGL cross-check").
+// The glcheck suite's seed and size (ref/gl/README.md).
 constexpr std::uint64_t kSeed = 1;
 constexpr int kScenes = 300;
 

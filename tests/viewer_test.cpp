@@ -109,7 +109,7 @@ TEST_CASE("the WebGL2 viewer passes the kit: conform run --driver webgl then con
                 v["deviation_passes"].get<long long>());
   }
   // The declared precision is what makes it pass: the 8-bit rule fails the silhouettes that
-  // SwiftShader's 4-bit snapping resolves differently (README "The WebGL viewer").
+  // SwiftShader's 4-bit snapping resolves differently (ref/conform/README.md).
   if (run["subpixel_bits"].get<int>() < lfm::kDefaultSubpixelBits) {
     const json strict = json::parse(lfm_cli("conform check " + kit + " --profile exact --json --subpixel-bits 8", &rc));
     CHECK(rc == lfm::kExitFailure);
@@ -118,7 +118,7 @@ TEST_CASE("the WebGL2 viewer passes the kit: conform run --driver webgl then con
 
   // The broken variants of the page, on one test of each case (and cube/view_0012, where the
   // subtracted term is so small that leaving it out stays within what rounding allows:
-  // README "Mistakes the kit catches", add-for-subtract). Every test whose image changes fails.
+  // ref/conform/SPEC.md "Mistakes the kit catches", add-for-subtract). Every test whose image changes fails.
   // one-view-resolution changes only a bundle whose owners have view maps of several
   // resolutions (the cube's and the occluder's; the bunny's and the single triangle's have one N).
   const std::string some = "bunny/front,cube/corner,cube/view_0012,occluder/held_out,single-triangle/view_0000";
@@ -157,8 +157,8 @@ TEST_CASE("the WebGL2 viewer passes the kit: conform run --driver webgl then con
   }
 
   // The page into an RGBA16F buffer (a departure, not a mistake): other bytes than its RGBA8
-  // frames, and within the wide rule on every test it renders (README "Writing your own
-  // renderer", the wide rule).
+  // frames, and within the wide rule on every test it renders (ref/conform/SPEC.md,
+  // the wide rule).
   {
     const fs::path actual = copy.dir / "actual-half-float-target";
     lfm_cli("conform run " + kit + " --driver webgl --variant half-float-target --cases " + some + " --actual " +

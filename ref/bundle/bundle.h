@@ -1,6 +1,6 @@
 // The bundle: what `lfm process` produces and every renderer loads (ours, `lfm render`, and any
 // GPU implementation). A folder:
-//   BUNDLE/manifest.json             everything but the texels (format: README "Bundle format")
+//   BUNDLE/manifest.json             everything but the texels (format: ref/bundle/README.md "Bundle format")
 //   BUNDLE/surface_T_S.png           term T's surface atlas, sign part S (pos | neg), RGB8
 //   BUNDLE/view_T_S.png              term T's view-map atlas, sign part S, RGB8
 //   BUNDLE/float/surface_T_S.exr     the same atlases before quantization (float RGB), for

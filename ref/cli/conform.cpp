@@ -193,8 +193,8 @@ const lfm::cli::Command run_cmd{
         "Render every test of KIT into KIT/actual/CASE/CAMERA.png with --driver: reference (our "
         "rasterizer under --profile), or OpenGL through the GL worker (llvmpipe, softpipe: OSMesa; "
         "egl: a GPU, else Mesa surfaceless), or webgl: the WebGL2 viewer of lfm view in headless "
-        "Chromium. --fault (lfm render's list) and --variant (README \"Writing your own "
-        "renderer\") render a deliberately broken implementation. Writes the run report "
+        "Chromium. --fault (lfm render's list) and --variant (ref/conform/SPEC.md "
+        "\"Mistakes the kit catches\") render a deliberately broken implementation. Writes the run report "
         "ACTUAL/implementation.json (webgl: the browser's renderer and SUBPIXEL_BITS). Exit "
         "status: 0 done, 2 usage error, 3 error (an unreadable kit, no OpenGL, no browser).",
         [](CLI::App& app, RunArgs& a) {

@@ -40,7 +40,7 @@ int run_explain(ExplainArgs a) {
     std::fprintf(stderr, "lfm explain: error: %s\n", e.what());
     if (lfm::write_explain_error_page(e.what(), a.out))
       std::fprintf(stderr, "lfm explain: %s/index.html says the same\n", a.out.c_str());
-    return lfm::cli::kExitError;  // the input cannot be explained (README "Exit statuses")
+    return lfm::cli::kExitError;  // the input cannot be explained (ref/cli/README.md "Exit statuses")
   }
   lfm::write_explain_page(d, a.out);
   std::printf("triangle %d%s: %s\n", d.triangle, d.default_triangle ? " (default)" : "", d.why.c_str());

@@ -1,4 +1,4 @@
-// lfm glcheck: raster/ against real OpenGL (README "OpenGL cross-check"), on deterministic
+// lfm glcheck: raster/ against real OpenGL (ref/gl/README.md), on deterministic
 // random scenes (ref/gl/cross_check.h) or on draw-list files (--draws, ref/gl/draw_file_check.h),
 // each compared exactly; --export-scene writes a random scene as a draw-list file. This file
 // parses, checks and prints; the JSON is ref/gl/cross_check_json.h's.

@@ -83,7 +83,7 @@ const lfm::cli::Command library_cmd{
       app.add_option("--out", a->out, "output folder (library.md, library.csv, times.md, charts, "
                                       "results.json)");
       app.add_option("--material", a->material, "JSON file: the material every case gets, in the case "
-                                                "file's \"material\" format (default: README \"Model library\")");
+                                                "file's \"material\" format (default: ref/studies/LIBRARY.md)");
       app.add_option("--count", a->o.count, "only the first N meshes (0: all)")->check(lfm::cli::integer_at_least(0));
       app.add_option("--shard", a->shard, "i/n: only the meshes at positions p with p mod n == i");
       app.add_option("--views", a->o.case_options.views, "cameras of each mesh's rig")
@@ -111,7 +111,7 @@ const lfm::cli::Command library_cmd{
           ->check(lfm::cli::integer_at_least(4))->capture_default_str();
       one->add_option("--size", a->o.case_options.size, "photograph size (pixels)")
           ->check(CLI::Range(16, 4096))->capture_default_str();
-      one->add_option("--material", a->material, "material JSON file (default: README \"Model library\")");
+      one->add_option("--material", a->material, "material JSON file (default: ref/studies/LIBRARY.md)");
       one->add_option("--max-triangles", a->o.max_triangles, "larger meshes are refused")
           ->check(lfm::cli::integer_at_least(1))->capture_default_str();
 

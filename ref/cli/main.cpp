@@ -1,5 +1,5 @@
-// lfm: one program, many subcommands (pbrt's cmd/ pattern). See README for each command and
-// "Exit statuses" for what the program returns: every error is a message on stderr that names
+// lfm: one program, many subcommands (pbrt's cmd/ pattern). See ref/cli/README.md for each command
+// and "Exit statuses" for what the program returns: every error is a message on stderr that names
 // the command and the option or file, never a CLI11 code.
 #include "raster/atomic_file.h"
 #include "ref/cli/command.h"

@@ -62,7 +62,7 @@ void add_options(CLI::App& app, VerifyArgs& a) {
   app.add_option("--subpixel-bits", a.subpixel_bits,
                  "the implementation's declared subpixel precision (its GL_SUBPIXEL_BITS), 4..8 "
                  "(default 8; needs --bundle, whose atlases render the frame at that precision)");
-  app.add_option("--diff", a.diff, "write a colour-coded difference image (key: README)");
+  app.add_option("--diff", a.diff, "write a colour-coded difference image (its key: ref/compare/README.md)");
   app.add_flag("--json", a.json, "print one JSON object on stdout");
 }
 

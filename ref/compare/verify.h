@@ -29,8 +29,8 @@
 //   bilinear lookups, its product and its blend differently in a correct implementation, by at
 //   most about one unit either way (FACTS.md: llvmpipe and softpipe differ by 1 after 2
 //   passes), with no common sign between implementations that round to nearest: the
-//   differences add like a random walk, not linearly. Measured (README "Writing your own
-//   renderer", per camera): the exact profile against OSMesa llvmpipe / softpipe on bunny
+//   differences add like a random walk, not linearly. Measured (ref/conform/SPEC.md, per
+//   camera): the exact profile against OSMesa llvmpipe / softpipe on bunny
 //   bundles, 30 term passes, differs by at most 5 away from ambiguous edge pixels, where the
 //   auto threshold is 12 (softpipe's 172 and 159 are silhouette pixels passed by deviation); a linear bound (31) would let real faults
 //   through (a slot's atlas rectangle off by one texel differs by up to 20).
@@ -40,7 +40,7 @@
 // not exceed kAutoMeanLsb. The per-pixel threshold has to allow the worst rounding drift of a
 // correct implementation at every pixel; over a whole image those drifts mostly cancel, while a
 // fault that shifts a texture, a coordinate or a pass moves whole regions by a few units each.
-// Measured (README "Verifying"): correct implementations (OSMesa llvmpipe / softpipe against the
+// Measured (ref/compare/README.md): correct implementations (OSMesa llvmpipe / softpipe against the
 // exact profile) have means 0.35-0.67 on the bunny's three cameras and 0.30-0.48 on the cube;
 // `slot-rect-off-by-one` on the cube stays under every per-pixel threshold (max 9, threshold 12:
 // the cube's atlases are nearly flat within a checker square) but has mean 1.76.

@@ -2,7 +2,7 @@
 // checked against this one, for every golden case and camera, in one folder that needs no
 // other file of this project to be used:
 //   KIT/README.md                      what the kit is, its layout, how to use it (kKitReadme)
-//   KIT/SPEC.md                        the renderer's spec (README "Writing your own renderer")
+//   KIT/SPEC.md                        the renderer's spec (ref/conform/SPEC.md)
 //   KIT/manifest.json                  the tests (`CASE/CAMERA`), their files and tolerances
 //   KIT/SHA256SUMS                     SHA-256 of every other file ("sha256sum -c" format)
 //   KIT/cases/CASE/bundle/             the case's bundle (bundle.h), without float atlases; its

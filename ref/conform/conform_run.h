@@ -4,7 +4,7 @@
 // the GL worker (ref/cli/conform.cpp: llvmpipe, softpipe, egl). Either may be broken on
 // purpose, to show that the kit catches it: a renderer fault (render.h RenderFault, the same
 // list as `lfm render --fault`) or a variant: a plausible departure from the spec whose cost
-// the spec states (README "Writing your own renderer"). Draw-list variants change what every
+// the spec states (ref/conform/SPEC.md). Draw-list variants change what every
 // driver is given; GL variants change the GL state of the worker (gl_render.h GlVariant).
 #pragma once
 

@@ -2,7 +2,7 @@
 // the GPU and let the user turn the model (WSAD) and zoom (=/-); this one is a self-contained
 // page (no network, no external scripts) that renders a bundle with WebGL2 exactly as a
 // fixed-function GPU implementation would: per frame, clip positions and view-map coordinates
-// computed in double from the manifest (README "Rendering a frame"), a depth pre-pass, then
+// computed in double from the manifest (ref/render/README.md), a depth pre-pass, then
 // every term pass of the plan as the MODULATE product of a surface atlas and a view atlas with
 // RGB_SCALE, blended with ONE/ONE ADD or REVERSE_SUBTRACT into an RGBA8 framebuffer object with
 // depth EQUAL. It shares no code with raster/: it is a second, independent implementation that

@@ -1,5 +1,5 @@
 // The `lfm view` page (viewer.h): HTML, CSS and a WebGL2 renderer of the bundle format that
-// follows README "Rendering a frame" and "Bundle format" and nothing else.
+// follows ref/render/README.md and "Bundle format" and nothing else.
 #include "ref/conform/viewer.h"
 
 namespace lfm {
@@ -58,7 +58,7 @@ function centreOf(c) {  // C = -R^T t
           -(R[1] * t[0] + R[4] * t[1] + R[7] * t[2]),
           -(R[2] * t[0] + R[5] * t[1] + R[8] * t[2])];
 }
-// The depth range of a frame (README "Rendering a frame"): n = 0.99 min Z, f = 1.01 max Z over
+// The depth range of a frame (ref/render/README.md): n = 0.99 min Z, f = 1.01 max Z over
 // the mesh's vertices, n >= 1e-4 f.
 function depthRange(c) {
   let zmin = Infinity, zmax = -Infinity;

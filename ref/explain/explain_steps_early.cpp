@@ -161,7 +161,7 @@ std::string step4(const ExplainData& d) {
                 S(m.cells_inside_hull) + " cells blended inside the hull, " + S(m.cells_outside_hull) + " outside it."
           : "<b>Fallback taken: " + std::string(to_string(m.fallback)) + "</b> (" + S(m.views.size()) +
                 (m.views.size() == 1 ? " view, " : " views, ") + S(m.duplicate_views) + " duplicates): too few distinct directions for a triangulation, so "
-                "every cell is filled by the rule of that fallback (README, \"View maps\").";
+                "every cell is filled by the rule of that fallback (ref/resampling/README.md \"View maps\").";
   std::array<int, kViewMapFallbackCount> region{};
   std::set<int> verts;
   for (int t : d.neighbourhood)

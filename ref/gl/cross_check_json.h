@@ -1,4 +1,4 @@
-// `lfm glcheck --json`: the cross-check's results as one JSON object (README "lfm glcheck" lists
+// `lfm glcheck --json`: the cross-check's results as one JSON object (ref/gl/README.md lists
 // every field): a random-scene run (cross_check.h) or a run over draw-list files
 // (draw_file_check.h), and an exported scene.
 #pragma once

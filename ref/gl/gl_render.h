@@ -2,7 +2,7 @@
 // raster/ against Mesa's llvmpipe and softpipe (OSMesa) and against a GPU (EGL).
 //
 // Every draw-list field maps to one piece of GL 1.3 + ARB_texture_env_combine +
-// EXT_blend_subtract state (README "OpenGL cross-check" lists the mapping); the scene is drawn
+// EXT_blend_subtract state (ref/gl/README.md lists the mapping); the scene is drawn
 // into a framebuffer object (RGBA8 colour, DEPTH24_STENCIL8) on every driver, with the stencil
 // buffer counting fragments written per pixel (INCR on depth pass) so that the result carries
 // raster::Framebuffer::writes as well as colour.
@@ -42,7 +42,7 @@ struct GlImage {
 };
 
 // Deliberate departures from the GL mapping above, to measure what the renderer's spec
-// (README "Writing your own renderer") insists on: each is what a plausible implementation
+// (ref/conform/SPEC.md) insists on: each is what a plausible implementation
 // might do instead, and `lfm conform run --variant` renders a kit with it.
 struct GlVariant {
   // Draw into the context's window-system framebuffer (OSMesa's own buffer, made the list's

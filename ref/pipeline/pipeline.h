@@ -55,15 +55,14 @@ inline constexpr int kProcessNmfMaxIter = 100;
 inline constexpr double kProcessSvdTol = 1e-4;
 // View-map resolution of the pipeline (lfm process, eval, golden) unless --view-res says
 // otherwise: per vertex, the N its views can fill (kViewResolutionAuto, view_resampling.h).
-// Measured (README "Modelling no more than a scene needs"): on the bunny's 300 cameras every
+// Measured (ref/studies/SWEEP.md): on the bunny's 300 cameras every
 // map gets 32 (interior 37.75 against 37.34 dB at a fixed 16, highlights 28.30 against 27.36,
 // for 24% more bytes), on a 60-camera capture 16 (the same PSNR as 32 for 17% fewer bytes):
 // the knee of a sweep over N, without the sweep. Until 2026-12-22 the default was a fixed 16,
 // chosen on an all-pixel figure; `--view-res 16` gives those bundles.
 inline constexpr int kProcessViewResolution = kViewResolutionAuto;
 // View interpolation of the pipeline unless --view-interp says otherwise (view_resampling.h):
-// the quadratic MLS fit inside each map's hull. Measured on the bunny (README "Accuracy
-// against ground truth": `lfm eval cases/bunny.json --methods svd --ranks 1,3 --no-seams
+// the quadratic MLS fit inside each map's hull. Measured on the bunny (ref/studies/ACCURACY.md: `lfm eval cases/bunny.json --methods svd --ranks 1,3 --no-seams
 // --budget --view-interp delaunay|mls`), svd K = 3: interior 38.99 against 37.75 dB,
 // highlights 31.83 against 28.30, the unfactorized ceiling's highlights 37.47 against 30.36;
 // `lfm bench process` 28.4 s against 25.7 s. Maps with fewer than kMlsNeighbours views keep

@@ -4,7 +4,7 @@
 // A resampling output folder (`lfm resample ... --out DIR`):
 //   DIR/resampled.lfr       the ResampledLightField (format below): everything every matrix is
 //                           assembled from; always written.
-//   DIR/diagnostics.json    counts and fallbacks (README "Resampling"); always written.
+//   DIR/diagnostics.json    counts and fallbacks (ref/resampling/README.md); always written.
 //   DIR/textures/tri_NNNNN.lfmat          --keep-intermediate: triangle NNNNN's textures
 //   DIR/matrices/vertex_NNNNN.lfmat       --keep-intermediate, vertex-centred: F_v
 //   DIR/matrices/triangle_NNNNN.lfmat     --keep-intermediate, triangle-centred

@@ -104,7 +104,7 @@ std::string auto_case_material(const AutoCaseOptions& options) {
   }
   if (!material.is_object())
     throw std::runtime_error(options.material_file.string() + " (--material): expected a JSON object "
-                             "in the case file's \"material\" format (README \"Cases\")");
+                             "in the case file's \"material\" format (ref/scene/README.md \"Cases\")");
   return lfm::json_text(material);
 }
 

@@ -1,6 +1,6 @@
 // Accuracy of the whole pipeline against ground truth (`lfm eval`), attributed stage by stage.
 // One case is captured and resampled once, then factorized with every requested method and
-// rank, tiled, rendered and scored (README "Accuracy against ground truth").
+// rank, tiled, rendered and scored (ref/studies/ACCURACY.md).
 //
 // Cameras. Held-out: the case's render cameras (never photographed), scored against the
 // analytic ground truth (capture.h render_view, 8-bit sRGB as the scanner writes it).
@@ -139,7 +139,7 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
 // `lfm eval --json`: {"case", "cameras", "captured_cameras", "profile", "view_resolution",
 // "view_interpolation", "sizes", "photo_size", "capture_s", "resample_s", "photographs", "ceiling",
 // "ceiling_truth", "runs": [...], "seams": [...]}; a region set is {"all", "interior", "band",
-// "highlights"} in dB plus "pixels" (README "Accuracy against ground truth").
+// "highlights"} in dB plus "pixels" (ref/studies/ACCURACY.md).
 nlohmann::json eval_report_json(const EvalReport& report, const EvalOptions& options);
 
 // One budget row: PSNR after the stage (per region) and the cost of the stage (the drop from

@@ -41,7 +41,7 @@
 namespace lfm {
 
 // The reduced setting grid: svd at K = 1 and K = 3 (the first term carries most of the light
-// field, the third is where the bunny's PSNR flattens, README "Accuracy"); nmf and power reach
+// field, the third is where the bunny's PSNR flattens, ref/studies/ACCURACY.md); nmf and power reach
 // the same PSNR (within 0.02 dB on the bunny) at 3-4 times svd's cost, so they add time, not
 // information, to a study of growth with mesh size.
 struct LibrarySetting {
@@ -56,7 +56,7 @@ inline std::vector<LibrarySetting> default_library_settings() { return {{"svd", 
 // 16 x 16 grid samples the bunny's 95 views per map (the pipeline's own default chooses N per
 // vertex, pipeline.h kProcessViewResolution).
 inline constexpr int kLibraryViewResolution = 8;
-// The library's figures (README "Model library") were measured with the paper's Delaunay view
+// The library's figures (ref/studies/LIBRARY.md) were measured with the paper's Delaunay view
 // blend; the library keeps it so that its results stay comparable run to run (the pipeline's
 // default is the MLS fit, pipeline.h kProcessViewInterpolation).
 inline constexpr ViewInterpolation kLibraryViewInterpolation = ViewInterpolation::delaunay;

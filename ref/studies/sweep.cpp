@@ -169,7 +169,7 @@ class GroupFactors {
       }
       const Clock::time_point t0 = Clock::now();
       // The one pass that computes every truncation's exact errors: in the first truncated
-      // row this run computes (README "lfm sweep", factor_s).
+      // row this run computes (ref/studies/SWEEP.md, factor_s).
       if (!n.table) n.table = truncation_table(lf_, n.full, threads_);
       LightFieldFactors f = s.target == "fixed" ? truncate_factors(n.full, *n.table, s.rank)
                                                 : truncate_factors(n.full, *n.table, o.rank_target, s.rank);

@@ -131,7 +131,7 @@ std::string sweep_csv(const std::vector<SweepRow>& rows);
 std::vector<SweepRow> read_sweep_csv(const std::filesystem::path& csv);
 nlohmann::json sweep_row_json(const SweepRow& row);
 // {"case", "cameras", "captured_cameras", "computed", "reused", "seconds", "columns",
-// "time_columns", "rows", "pareto": {"bytes": ..., "frame_time": ...}} (README "lfm sweep").
+// "time_columns", "rows", "pareto": {"bytes": ..., "frame_time": ...}} (ref/studies/SWEEP.md).
 nlohmann::json sweep_json(const SweepResult& result);
 
 // Eckart-Young bound of svd factors: per owner and channel sqrt(norm^2 - sum_k sigma_k^2),

@@ -1,4 +1,4 @@
-// sweep.csv / sweep.json (README "lfm sweep"), the Eckart-Young bound from svd factors and the
+// sweep.csv / sweep.json (ref/studies/SWEEP.md), the Eckart-Young bound from svd factors and the
 // Pareto front.
 #include "ref/base/files.h"
 #include "ref/base/escape.h"

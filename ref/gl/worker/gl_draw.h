@@ -1,5 +1,5 @@
 // Drawing a raster::DrawList with fixed-function GL state that mirrors the draw list
-// semantics of raster/draw_list.h one to one (README "OpenGL cross-check" tabulates it).
+// semantics of raster/draw_list.h one to one (ref/gl/README.md tabulates it).
 #pragma once
 
 #include "raster/draw_list.h"
