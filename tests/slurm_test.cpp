@@ -245,7 +245,7 @@ TEST_CASE("a 3-mesh library as a Slurm job array merges into the local run's tab
 // --wrap "'$LFM' library merge '$OUT/shards/0' ... --out '$OUT'", so a ' in OUT ended the
 // quoting and the $(...) after it ran on the node. Now every path is an argument of a job
 // script. Each construct below alone would create the canary if a shell evaluated the path.
-TEST_CASE("an output path holding ', $(...), backquotes, ; and spaces runs no command and merges the same; % stays %") {
+TEST_CASE("an output path holding ', $(...), backquotes, semicolons and spaces runs no command and merges the same, and % stays %") {
   if (!slurm_installed()) return;
   SlurmFixture f;
   const fs::path canary = f.tmp / "canary";  // `touch canary` in the jobs' folder (submit's cd)

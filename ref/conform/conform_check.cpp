@@ -1,13 +1,13 @@
 #include "ref/conform/conform_check.h"
 
 #include "ref/bundle/bundle.h"
-#include "ref/conform/conform_report.h"
 #include "ref/compare/plan_tolerance.h"
 #include "ref/render/render.h"
 
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <map>
 #include <memory>
 #include <stdexcept>
@@ -62,6 +62,23 @@ int max_diff_away_from_edges(const ImageU8& e, const ImageU8& a, const Tolerance
 }
 
 }  // namespace
+
+const OutputFolderRule& kit_report_folder_rule() {
+  // The marker; and a report lfm conform check wrote before markers: only its files, the JUnit
+  // file naming lfm conform.
+  static const OutputFolderRule rule{"an lfm conform check report", [](const fs::path& dir) -> std::string {
+    for (const auto& e : fs::directory_iterator(dir)) {
+      const std::string n = e.path().filename().string();
+      if (n != "junit.xml" && n != "results.json" && n != "report.html" && n != "diff" && n != "actual")
+        return "it holds " + n;
+    }
+    std::ifstream in(dir / "junit.xml");
+    std::string head(300, '\0');
+    in.read(head.data(), static_cast<std::streamsize>(head.size()));
+    return head.find("<testsuites name=\"lfm conform\"") != std::string::npos ? "" : "no junit.xml of lfm conform";
+  }, true};
+  return rule;
+}
 
 KitCheckReport check_kit(const Kit& kit, const KitCheckOptions& o) {
   const auto& profiles = kit_profiles();

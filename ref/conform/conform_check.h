@@ -14,6 +14,7 @@
 //   OUT/junit.xml, OUT/report.html, OUT/results.json
 #pragma once
 
+#include "raster/atomic_file.h"
 #include "ref/base/exit_status.h"
 #include "ref/compare/verify.h"
 #include "ref/conform/conform_kit.h"
@@ -72,6 +73,11 @@ struct KitCheckReport {
 // an expected image) and VerifyUsageError-like std::invalid_argument for an unknown profile;
 // an actual image that is missing or unreadable is a result, not an exception.
 KitCheckReport check_kit(const Kit& kit, const KitCheckOptions& options);
+
+// The output rule of a report folder (raster/atomic_file.h): it carries the marker, since
+// nothing in it is recognisable as lfm's (a user's folder may hold a report.html too).
+const OutputFolderRule& kit_report_folder_rule();
+
 
 std::string kit_summary(const KitCheckReport& report);       // dEQP-style text
 nlohmann::json kit_report_json(const KitCheckReport& report);  // OUT/results.json

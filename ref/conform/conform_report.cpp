@@ -114,23 +114,6 @@ std::string kit_html_report(const Kit& kit, const KitCheckReport& rep, const fs:
   return h;
 }
 
-const OutputFolderRule& kit_report_folder_rule() {
-  // The marker; and a report lfm conform check wrote before markers: only its files, the JUnit
-  // file naming lfm conform.
-  static const OutputFolderRule rule{"an lfm conform check report", [](const fs::path& dir) -> std::string {
-    for (const auto& e : fs::directory_iterator(dir)) {
-      const std::string n = e.path().filename().string();
-      if (n != "junit.xml" && n != "results.json" && n != "report.html" && n != "diff" && n != "actual")
-        return "it holds " + n;
-    }
-    std::ifstream in(dir / "junit.xml");
-    std::string head(300, '\0');
-    in.read(head.data(), static_cast<std::streamsize>(head.size()));
-    return head.find("<testsuites name=\"lfm conform\"") != std::string::npos ? "" : "no junit.xml of lfm conform";
-  }, true};
-  return rule;
-}
-
 void write_kit_reports(const Kit& kit, const KitCheckReport& rep) {
   Temporary staging(fs::absolute(rep.out).lexically_normal(), kit_report_folder_rule());
   const fs::path root = staging.path();

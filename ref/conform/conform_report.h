@@ -19,13 +19,9 @@ std::string kit_junit_xml(const KitCheckReport& report);
 // The HTML report; images are read from `out` (diff/, actual/) and from the kit (expected).
 std::string kit_html_report(const Kit& kit, const KitCheckReport& report, const std::filesystem::path& out);
 
-// The output rule of a report folder (raster/atomic_file.h): it carries the marker, since
-// nothing in it is recognisable as lfm's (a user's folder may hold a report.html too).
-const OutputFolderRule& kit_report_folder_rule();
-
 // Writes report.out: diff/CASE/CAMERA.png, actual/CASE/CAMERA.png, junit.xml, report.html and
 // results.json, built beside it and swapped in whole (a previous check's files go) under
-// kit_report_folder_rule(): a folder that is not empty and not a report is left alone (throws).
+// kit_report_folder_rule() (conform_check.h): a folder that is not empty and not a report is left alone (throws).
 void write_kit_reports(const Kit& kit, const KitCheckReport& report);
 
 }  // namespace lfm
