@@ -179,20 +179,11 @@ std::vector<std::pair<GoldenCamera, CameraView>> golden_cameras(const Case& c, c
 
 namespace {
 
-// Removes a folder when it goes out of scope (temporary captures, staging folders).
-struct RemoveOnExit {
-  fs::path path;
-  ~RemoveOnExit() {
-    if (path.empty()) return;
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
-
-fs::path temporary_folder(const std::string& what) {
+// The prefix of a scratch folder (ref/base/files.h ScratchFolder: removed when it goes out of
+// scope or the run is interrupted) unique within the process: cases run in parallel.
+std::string scratch_prefix(const std::string& what) {
   static std::atomic<unsigned> counter{0};
-  return fs::temp_directory_path() / ("lfm-golden-" + what + "-" + std::to_string(::getpid()) +
-                                      "-" + std::to_string(counter.fetch_add(1)));
+  return "lfm-golden-" + what + "-" + std::to_string(counter.fetch_add(1));
 }
 
 // "golden/" and "golden" are the same folder; its sibling temporary names need a file name.
@@ -241,8 +232,8 @@ GoldenBundle process_golden_case(const GoldenCase& gc, const GoldenOptions& o) {
   std::optional<PipelineInput> in;
   std::optional<ResampledLightField> lf;
   {
-    RemoveOnExit capture{temporary_folder("capture-" + gc.name)};
-    in.emplace(read_input(gc.file.string(), capture.path, po.resample.threads, po.resample.progress));
+    const ScratchFolder capture(scratch_prefix("capture-" + gc.name));
+    in.emplace(read_input(gc.file.string(), capture.path(), po.resample.threads, po.resample.progress));
     // A case may ask for its own view-map resolution (case.h "modelling").
     static_assert(kCaseViewResolutionAuto == kViewResolutionAuto);
     if (in->scene_case->modelling.view_resolution != 0)
@@ -524,16 +515,8 @@ GoldenCheck check_golden(const std::vector<GoldenCase>& cases, const fs::path& g
   if (!fs::is_directory(golden))
     throw std::runtime_error(golden.string() + ": no such golden folder (generate it with lfm golden --out " +
                              golden.string() + ")");
-  const fs::path tmp = fs::temp_directory_path() / ("lfm-golden-check-" + std::to_string(::getpid()));
-  struct Cleanup {
-    fs::path dir;
-    ~Cleanup() {
-      std::error_code ec;
-      fs::remove_all(dir, ec);
-    }
-  } cleanup{tmp};
-  fs::remove_all(tmp);
-  fs::create_directories(tmp);
+  const ScratchFolder scratch("lfm-golden-check");  // removed however the check ends
+  const fs::path& tmp = scratch.path();
   GoldenCheck check;
   check.regenerated = generate_golden(cases, tmp / "golden", options);
   std::vector<std::string> only;
