@@ -26,13 +26,21 @@ foreach(src ${LFM_TEST_SOURCES})
     doctest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_BINARY_DIR} ADD_LABELS 1
       PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED: slurm is not installed" TIMEOUT 600)
   # The tests that check implementations through the conformance kit share one export.
-  elseif(name STREQUAL "conform_test" OR name STREQUAL "viewer_test")
+  elseif(name STREQUAL "conform_test" OR name STREQUAL "viewer_test" OR name STREQUAL "conform_ci_test")
     doctest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_BINARY_DIR} ADD_LABELS 1
       PROPERTIES FIXTURES_REQUIRED conform_kit)
   else()
     doctest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_BINARY_DIR} ADD_LABELS 1)
   endif()
 endforeach()
+
+# The outside renderer that conform_ci_test runs through `lfm conform run --driver command`: a
+# program of its own (not a test), which renders a kit's bundle or misbehaves on request.
+add_executable(conform_renderer conform_renderer.cpp)
+target_link_libraries(conform_renderer PRIVATE lfm_ref lfm_raster)
+set_target_properties(conform_renderer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_dependencies(conform_ci_test conform_renderer)
+target_compile_definitions(conform_ci_test PRIVATE LFM_CONFORM_RENDERER="$<TARGET_FILE:conform_renderer>")
 
 # The conformance kit of every case (tests/test_kit.h), exported once for the tests above.
 add_test(NAME conform_kit_export

@@ -23,8 +23,22 @@ const char* to_string(KitTestStatus s) {
     case KitTestStatus::warn: return "warn";
     case KitTestStatus::fail: return "fail";
     case KitTestStatus::missing: return "missing";
+    case KitTestStatus::crash: return "crash";
+    case KitTestStatus::timeout: return "timeout";
   }
   return "?";
+}
+
+KitResult raw_result(KitTestStatus s) {
+  switch (s) {
+    case KitTestStatus::pass: return KitResult::pass;
+    case KitTestStatus::warn: return KitResult::warn;
+    case KitTestStatus::fail: return KitResult::fail;
+    case KitTestStatus::missing: return KitResult::missing;
+    case KitTestStatus::crash: return KitResult::crash;
+    case KitTestStatus::timeout: return KitResult::timeout;
+  }
+  return KitResult::fail;
 }
 
 namespace {
@@ -61,7 +75,39 @@ int max_diff_away_from_edges(const ImageU8& e, const ImageU8& a, const Tolerance
   return best;
 }
 
+// The end of a test's stderr log, at most kStderrTailBytes, starting at a line.
+std::string stderr_tail(const fs::path& actual, const KitTest& t) {
+  const fs::path f = actual / kKitLogsDir / t.case_name / (t.camera + ".stderr");
+  std::ifstream in(f, std::ios::binary | std::ios::ate);
+  if (!in) return "";
+  const std::streamoff size = in.tellg();
+  const std::streamoff from = std::max<std::streamoff>(0, size - static_cast<std::streamoff>(kStderrTailBytes));
+  std::string s(static_cast<std::size_t>(size - from), '\0');
+  in.seekg(from);
+  in.read(s.data(), static_cast<std::streamsize>(s.size()));
+  if (from > 0) {
+    const std::size_t nl = s.find('\n');
+    s = nl == std::string::npos ? s : s.substr(nl + 1);
+  }
+  return s;
+}
+
 }  // namespace
+
+void count_results(KitCheckReport& rep) {
+  rep.counts.clear();
+  bool unexpected = false;
+  for (const KitTestResult& r : rep.results) {
+    ++rep.counts[r.result];
+    unexpected |= result_unexpected(r.result);
+  }
+  auto n = [&](KitResult k) { return rep.counts.count(k) ? rep.counts[k] : 0; };
+  rep.passed = n(KitResult::pass);
+  rep.warned = n(KitResult::warn);
+  rep.failed = n(KitResult::fail);
+  rep.missing = n(KitResult::missing);
+  rep.exit_code = unexpected ? kExitFailure : kExitOk;
+}
 
 const OutputFolderRule& kit_report_folder_rule() {
   // The marker; and a report lfm conform check wrote before markers: only its files, the JUnit
@@ -89,8 +135,11 @@ KitCheckReport check_kit(const Kit& kit, const KitCheckOptions& o) {
   rep.kit = kit.dir;
   rep.actual = o.actual.empty() ? kit.dir / kKitActualDir : o.actual;
   rep.out = o.out.empty() ? kit.dir / kKitResultsDir : o.out;
+  rep.cases = o.cases;
+  rep.shard = o.shard;
   // The reports' folder is refused (and locked) before any work (raster/atomic_file.h).
   if (o.reports) check_output_folder(rep.out, kit_report_folder_rule());
+  check_actual_version(rep.actual);
   rep.subpixel_bits = kDefaultSubpixelBits;
   rep.subpixel_source = "default";
   if (o.subpixel_bits > 0) {
@@ -108,7 +157,12 @@ KitCheckReport check_kit(const Kit& kit, const KitCheckOptions& o) {
   const int bits = automatic ? rep.subpixel_bits : kDefaultSubpixelBits;
   // Geometry and plan only, unless the frame is rendered at a coarser precision (atlases too).
   std::map<std::string, std::shared_ptr<const Bundle>> bundles;
-  for (const KitTest* t : select_tests(kit, o.cases)) {
+  // What --driver command recorded: a test that crashed or timed out has no image to compare.
+  const std::map<std::string, KitRunRecord> run = read_run_records(rep.actual);
+  const std::vector<const KitTest*> selected = select_tests(kit, o.cases);
+  for (std::size_t k = 0; k < selected.size(); ++k) {
+    if (!o.shard.holds(k)) continue;
+    const KitTest* t = selected[k];
     KitTestResult r;
     r.test = t;
     r.mode = automatic ? "auto" : "exact";
@@ -116,6 +170,13 @@ KitCheckReport check_kit(const Kit& kit, const KitCheckOptions& o) {
     const auto exp_it = t->expected.find(o.profile);
     if (exp_it == t->expected.end())
       throw std::runtime_error(t->name + ": the kit has no expected image for profile " + o.profile);
+    if (const auto rec = run.find(t->name);
+        rec != run.end() && (rec->second.result == KitResult::crash || rec->second.result == KitResult::timeout)) {
+      r.status = rec->second.result == KitResult::crash ? KitTestStatus::crash : KitTestStatus::timeout;
+      r.error = rec->second.detail;
+      rep.results.push_back(std::move(r));
+      continue;
+    }
     fs::path actual_path;
     try {
       actual_path = find_actual_image(rep.actual, *t);
@@ -167,15 +228,24 @@ KitCheckReport check_kit(const Kit& kit, const KitCheckOptions& o) {
     if (v.status != VerifyStatus::size_mismatch)
       r.max_diff_unambiguous = max_diff_away_from_edges(expected, r.actual, map, *map.background);
     r.verify = v;
+    r.verify_json = verify_result_json(v);
     rep.results.push_back(std::move(r));
   }
-  for (const KitTestResult& r : rep.results) {
-    rep.passed += r.status == KitTestStatus::pass;
-    rep.warned += r.status == KitTestStatus::warn;
-    rep.failed += r.status == KitTestStatus::fail;
-    rep.missing += r.status == KitTestStatus::missing;
+  // The expectations (conform_expect.h), then the reruns of what is still unexpected.
+  for (KitTestResult& r : rep.results) {
+    r.raw = raw_result(r.status);
+    const std::string& name = r.test->name;
+    const bool in_baseline = o.baseline.count(name) > 0, flaky = matches_flake(o.flakes, name);
+    if (result_fails(r.raw)) {
+      r.stderr_tail = stderr_tail(rep.actual, *r.test);
+      if (!in_baseline && !flaky && o.rerun) {
+        r.rerun = true;
+        r.passed_on_rerun = o.rerun(*r.test);
+      }
+    }
+    r.result = apply_expectations(r.raw, in_baseline, flaky, r.passed_on_rerun);
   }
-  rep.exit_code = rep.failed || rep.missing ? kExitFailure : kExitOk;
+  count_results(rep);
   return rep;
 }
 
@@ -195,10 +265,7 @@ std::string kit_summary(const KitCheckReport& rep) {
                 "test", "result", "mode", "thr", "max", "edge-", "differ", "over", "dev", "mean");
   s += line;
   for (const KitTestResult& r : rep.results) {
-    const char* status = r.status == KitTestStatus::pass   ? "Pass"
-                         : r.status == KitTestStatus::warn ? "Warn"
-                         : r.status == KitTestStatus::fail ? "Fail"
-                                                           : "Missing";
+    const char* status = result_name(r.result);
     if (!r.verify || r.verify->status == VerifyStatus::size_mismatch) {
       std::snprintf(line, sizeof line, "  %-*s  %-7s %-5s %4d  (%s)\n", static_cast<int>(width),
                     r.test->name.c_str(), status, r.mode.c_str(), r.threshold, r.error.c_str());
@@ -224,10 +291,21 @@ std::string kit_summary(const KitCheckReport& rep) {
     std::snprintf(line, sizeof line, "  %-9s %3d/%zu (%.1f%%)\n", (std::string(name) + ":").c_str(), k, n, pct(k));
     s += line;
   }
-  if (rep.failed || rep.missing || rep.warned) {
+  // The results of a CI run's expectations and of a command's crashes, when there are any.
+  for (KitResult k : {KitResult::crash, KitResult::timeout, KitResult::expected_fail, KitResult::unexpected_pass,
+                      KitResult::flake}) {
+    const auto it = rep.counts.find(k);
+    if (it == rep.counts.end() || it->second == 0) continue;
+    std::snprintf(line, sizeof line, "  %-9s %3d/%zu (%.1f%%)\n", (std::string(result_name(k)) + ":").c_str(),
+                  it->second, n, pct(it->second));
+    s += line;
+  }
+  if (rep.passed != static_cast<int>(n)) {
     std::string names;
     for (const KitTestResult& r : rep.results)
-      if (r.status != KitTestStatus::pass) names += std::string(" ") + r.test->name + "(" + to_string(r.status) + ")";
+      if (r.result != KitResult::pass)
+        names += std::string(" ") + r.test->name + "(" +
+                 (r.result == r.raw ? to_string(r.status) : result_name(r.result)) + ")";
     s += "  not passed:" + names + "\n";
   }
   std::snprintf(line, sizeof line, "(thr: per-channel threshold; max: largest difference; edge-: largest away "
@@ -249,11 +327,21 @@ json kit_report_json(const KitCheckReport& rep) {
               {"actual", r.actual_file},
               {"error", r.error},
               {"max_diff_unambiguous", r.max_diff_unambiguous},
-              {"ambiguous_pixels", r.ambiguous_pixels}};
-    t["verify"] = r.verify ? verify_result_json(*r.verify) : json(nullptr);
+              {"ambiguous_pixels", r.ambiguous_pixels},
+              {"result", result_name(r.result)},
+              {"rerun", r.rerun},
+              {"passed_on_rerun", r.passed_on_rerun},
+              {"stderr_tail", r.stderr_tail}};
+    t["verify"] = r.verify_json.is_null() ? json(nullptr) : r.verify_json;
     tests.push_back(std::move(t));
   }
-  return {{"profile", rep.profile},
+  json counts = json::object();
+  for (KitResult k : {KitResult::pass, KitResult::warn, KitResult::fail, KitResult::crash, KitResult::timeout,
+                      KitResult::missing, KitResult::expected_fail, KitResult::unexpected_pass, KitResult::flake}) {
+    const auto it = rep.counts.find(k);
+    counts[result_name(k)] = it == rep.counts.end() ? 0 : it->second;
+  }
+  json j = {{"profile", rep.profile},
           {"kit", rep.kit.string()},
           {"actual", rep.actual.string()},
           {"passed", rep.passed},
@@ -264,7 +352,12 @@ json kit_report_json(const KitCheckReport& rep) {
           {"exit_code", rep.exit_code},
           {"subpixel_bits", rep.subpixel_bits},
           {"subpixel_bits_source", rep.subpixel_source},
+          {"results", counts},
+          {"cases", rep.cases},
           {"tests", tests}};
+  // A shard's report says which; the merge of all shards is a whole run's, without it.
+  if (!rep.shard.all()) j["shard"] = rep.shard.text();
+  return j;
 }
 
 }  // namespace lfm

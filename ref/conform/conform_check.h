@@ -17,20 +17,26 @@
 #include "raster/atomic_file.h"
 #include "ref/base/exit_status.h"
 #include "ref/compare/verify.h"
+#include "ref/conform/conform_expect.h"
 #include "ref/conform/conform_kit.h"
 
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
 namespace lfm {
 
-enum class KitTestStatus : std::uint8_t { pass, warn, fail, missing };
-const char* to_string(KitTestStatus s);  // "pass", "warn", "fail", "missing"
+// What the comparison (or the run) found; crash and timeout come from ACTUAL/run.json
+// (conform_command.h), written by --driver command.
+enum class KitTestStatus : std::uint8_t { pass, warn, fail, missing, crash, timeout };
+const char* to_string(KitTestStatus s);  // "pass", "warn", "fail", "missing", "crash", "timeout"
+KitResult raw_result(KitTestStatus s);   // the same as a result (conform_expect.h)
 
 struct KitCheckOptions {
   std::string profile = "exact";   // one of kit_profiles()
@@ -42,6 +48,12 @@ struct KitCheckOptions {
   // The implementation's subpixel precision for the exact rule (plan_tolerance.h): 0 = what
   // ACTUAL/implementation.json declares (conform_kit.h declared_subpixel_bits), else 8.
   int subpixel_bits = 0;
+  // Expectations (conform_expect.h): the known failures, the flaky tests' patterns, and a rerun
+  // of an unexpected failure that says whether it passed (empty: no reruns).
+  KitBaseline baseline;
+  std::vector<KitFlake> flakes;
+  std::function<bool(const KitTest&)> rerun;
+  KitShard shard;                  // the tests of this shard of the selection only
 };
 
 struct KitTestResult {
@@ -55,6 +67,12 @@ struct KitTestResult {
   std::string mode;                    // "auto" or "exact"
   int threshold = 0;                   // auto: the per-channel threshold of the covered pixels
   ImageU8 diff, actual;                // for the reports (empty when not compared)
+  KitResult raw = KitResult::missing;  // raw_result(status)
+  KitResult result = KitResult::missing;  // after the baseline, the flakes and the reruns
+  bool rerun = false, passed_on_rerun = false;
+  std::string stderr_tail;             // the end of ACTUAL/logs/CASE/CAMERA.stderr when it failed
+  nlohmann::json verify_json;          // verify_result_json(*verify), or what a merged shard said
+  std::filesystem::path from;          // merge: the shard report folder holding its images
 };
 
 struct KitCheckReport {
@@ -63,7 +81,10 @@ struct KitCheckReport {
   int subpixel_bits = 8;       // what the exact rule was built for
   std::string subpixel_source; // "default", "--subpixel-bits", or the declaration's file
   std::vector<KitTestResult> results;
-  int passed = 0, warned = 0, failed = 0, missing = 0;
+  std::string cases;           // the --cases filter ("" = all)
+  KitShard shard;
+  std::map<KitResult, int> counts;  // final results
+  int passed = 0, warned = 0, failed = 0, missing = 0;  // final Pass, Warn, Fail, Missing
   // lfm conform check's exit status (ref/base/exit_status.h), also in the reports: kExitFailure
   // when a test failed or is missing, else kExitOk (warnings are reported, not failed on).
   int exit_code = kExitOk;
@@ -78,6 +99,12 @@ KitCheckReport check_kit(const Kit& kit, const KitCheckOptions& options);
 // nothing in it is recognisable as lfm's (a user's folder may hold a report.html too).
 const OutputFolderRule& kit_report_folder_rule();
 
+
+// The totals, results and exit status from the results (after the expectations).
+void count_results(KitCheckReport& report);
+
+// How many bytes of a failed test's stderr the reports keep (the end of it).
+inline constexpr std::size_t kStderrTailBytes = 2048;
 
 std::string kit_summary(const KitCheckReport& report);       // dEQP-style text
 nlohmann::json kit_report_json(const KitCheckReport& report);  // OUT/results.json

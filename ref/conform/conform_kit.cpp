@@ -145,6 +145,24 @@ std::optional<int> declared_subpixel_bits(const fs::path& actual_dir) {
   return b.get<int>();
 }
 
+void check_actual_version(const fs::path& actual_dir) {
+  const fs::path f = actual_dir / kKitImplementationFile;
+  if (!fs::exists(f)) return;
+  json j;
+  try {
+    j = json::parse(read_file(f));
+  } catch (const json::exception& e) {
+    throw std::runtime_error(f.string() + ": not JSON (" + e.what() + ")");
+  }
+  if (!j.is_object() || !j.contains("format")) return;  // a renderer's own declaration
+  if (j["format"] != kKitActualFormat || !j.contains("version") || j["version"] != kKitVersion)
+    throw std::runtime_error(f.string() + ": written by a conform run of kit version " +
+                             (j.contains("version") ? lfm::json_text(j["version"]) : std::string("(none)")) +
+                             (j.contains("lfm_version") ? " (lfm " + lfm::json_text(j["lfm_version"]) + ")" : std::string()) +
+                             "; this lfm (" + kLfmVersion + ") checks version " + std::to_string(kKitVersion) +
+                             ": render the kit again (lfm conform run KIT ...) into a fresh --actual folder");
+}
+
 json kit_tolerance_json(std::string_view profile, int term_passes) {
   if (kit_rule_is_auto(profile))
     return {{"mode", "auto"},
@@ -244,8 +262,15 @@ Kit read_kit(const fs::path& dir) {
     throw std::runtime_error(mpath.string() + ": " + field + ": " + what);
   };
   if (!m.is_object() || m.value("format", "") != kKitFormat) fail("format", std::string("expected \"") + kKitFormat + "\"");
-  if (m.value("version", 0) != kKitVersion)
-    fail("version", "this lfm reads version " + std::to_string(kKitVersion));
+  if (!m.contains("version") || !m["version"].is_number_integer() || m["version"].get<int>() != kKitVersion) {
+    const std::string made_by = m.contains("lfm_version") && m["lfm_version"].is_string()
+                                    ? "lfm " + m["lfm_version"].get<std::string>()
+                                    : std::string("an lfm that does not say its version");
+    fail("version", "kit format version " + (m.contains("version") ? lfm::json_text(m["version"]) : std::string("(none)")) +
+                        ", made by " + made_by + "; this lfm (" + kLfmVersion + ") reads version " +
+                        std::to_string(kKitVersion) + ": export the kit again with this lfm (lfm conform export --out " +
+                        dir.string() + "), or check it with the lfm that made it");
+  }
   if (!m.contains("tests") || !m["tests"].is_array() || m["tests"].empty()) fail("tests", "expected a non-empty array");
   std::set<std::string> names;
   for (std::size_t i = 0; i < m["tests"].size(); ++i) {
@@ -423,6 +448,7 @@ KitExportResult export_kit(const std::vector<GoldenCase>& cases, const fs::path&
   const json manifest = {
       {"format", kKitFormat},
       {"version", kKitVersion},
+      {"lfm_version", kLfmVersion},
       {"pipeline", {{"method", kGoldenMethod}, {"rank", kGoldenRank}}},
       {"profiles", profiles},
       {"layout",

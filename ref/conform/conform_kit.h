@@ -41,6 +41,13 @@ namespace lfm {
 
 inline constexpr const char* kKitFormat = "lfm-conformance-kit";
 inline constexpr int kKitVersion = 1;
+// The lfm release that writes kits, recorded in every kit (`lfm_version`) and every run report
+// (ACTUAL/implementation.json): the version `lfm --version` prints (CMakeLists.txt's project
+// VERSION; tests/conform_ci_test.cpp checks that they agree).
+inline constexpr const char* kLfmVersion = "0.1.0";
+// ACTUAL/implementation.json as conform run writes it: {"format": kKitActualFormat, "version":
+// kKitVersion, "lfm_version", ...}; check refuses an actual folder of another version.
+inline constexpr const char* kKitActualFormat = "lfm-conformance-actual";
 inline constexpr const char* kKitManifestFile = "manifest.json";
 inline constexpr const char* kKitReadmeFile = "README.md";
 inline constexpr const char* kKitSpecFile = "SPEC.md";
@@ -56,6 +63,10 @@ inline constexpr const char* kKitImplementationFile = "implementation.json";
 // file or it declares none. Throws std::runtime_error naming the file when it is not a JSON
 // object or `subpixel_bits` is not an integer of at least kMinSubpixelBits.
 std::optional<int> declared_subpixel_bits(const std::filesystem::path& actual_dir);
+// Throws std::runtime_error saying what to do when ACTUAL/implementation.json was written by a
+// conform run of another kit version (an outside renderer's own file without `format` is its
+// declaration and is not versioned).
+void check_actual_version(const std::filesystem::path& actual_dir);
 
 // The profiles expected images exist for, in this order; the first is the default:
 // exact (RGBA8, the spec), llvmpipe, softpipe (those Mesa drivers), wide (a half-float colour
@@ -90,7 +101,8 @@ struct Kit {
 };
 
 // Reads KIT/manifest.json; throws std::runtime_error naming the file and the field when it is
-// not a kit of this version or a test's files are missing.
+// not a kit of this version (saying which lfm made it and what to do) or a test's files are
+// missing. The one reader of a kit manifest (the fuzz target calls it).
 Kit read_kit(const std::filesystem::path& dir);
 
 // The tests named by `filter`: comma-separated case names (every test of the case) or test

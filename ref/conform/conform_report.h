@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace lfm {
 
@@ -23,5 +24,20 @@ std::string kit_html_report(const Kit& kit, const KitCheckReport& report, const 
 // results.json, built beside it and swapped in whole (a previous check's files go) under
 // kit_report_folder_rule() (conform_check.h): a folder that is not empty and not a report is left alone (throws).
 void write_kit_reports(const Kit& kit, const KitCheckReport& report);
+
+// A report folder's results.json read back as the report it was written from (what the
+// reports need: statuses, results, figures, errors; `verify` kept as written; images stay in
+// the folder, r.from). Throws std::runtime_error naming the file and field when it is not a
+// report of `kit` (a test it does not have, a field missing or of the wrong type).
+KitCheckReport read_kit_report(const Kit& kit, const std::filesystem::path& report_dir);
+
+// `lfm conform merge`: the reports of the shards 1/n ... n/n of one check (each folder a
+// conform check --shard report) made into the report of the whole run, in kit order, the
+// totals and exit status recomputed, out = `out`; equal byte for byte to what a single check
+// writes (no timings are in a report). Throws std::runtime_error when the shards are not one
+// run's: a shard missing or given twice, different profiles, kits, actual folders, --cases or
+// precision, or a test in two shards.
+KitCheckReport merge_kit_reports(const Kit& kit, const std::vector<std::filesystem::path>& shard_dirs,
+                                 const std::filesystem::path& out);
 
 }  // namespace lfm

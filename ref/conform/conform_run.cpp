@@ -157,7 +157,10 @@ KitRunResult run_kit(const Kit& kit, const KitRunOptions& o, const KitRenderer& 
   const fs::path actual = o.actual.empty() ? kit.dir / kKitActualDir : o.actual;
   KitRunResult result;
   std::map<std::string, Bundle> bundles;
-  for (const KitTest* t : select_tests(kit, o.cases)) {
+  const std::vector<const KitTest*> selected = select_tests(kit, o.cases);
+  for (std::size_t k = 0; k < selected.size(); ++k) {
+    if (!o.shard.holds(k)) continue;
+    const KitTest* t = selected[k];
     auto it = bundles.find(t->bundle);
     if (it == bundles.end()) {
       bundles.clear();  // one bundle in memory at a time (the kit lists a case's tests together)

@@ -11,6 +11,7 @@
 #include "raster/draw_list.h"
 #include "ref/base/image_io.h"
 #include "ref/render/render.h"
+#include "ref/conform/conform_expect.h"
 #include "ref/conform/conform_kit.h"
 
 #include <filesystem>
@@ -47,6 +48,7 @@ using KitRenderer = std::function<ImageU8(const raster::DrawList&)>;
 struct KitRunOptions {
   std::filesystem::path actual;  // empty: KIT/actual
   std::string cases;             // select_tests filter; empty: all
+  KitShard shard;                // the tests of this shard of the selection (conform_expect.h)
   RenderFault fault = RenderFault::none;
   KitVariant variant = KitVariant::none;
   bool progress = false;         // one line per test on stderr
