@@ -518,6 +518,8 @@ const std::vector<ExitRow>& exit_table() {
       {"conform check", "conform check $T/kit --profile nosuch", "conform check nosuch",
        "conform check $T/kit --actual $T/broken", "conform check $T/kit"},
       {"conform export", "conform export", "conform export --out K --cases-dir nosuch"},
+      {"conform merge", "conform merge $T/kit --out $T/M", "conform merge $T/kit $T/nosuch --out $T/M",
+       "conform merge $T/kit $T/bad-report --out $T/M1", "conform merge $T/kit $T/good-report --out $T/M2"},
       {"conform run", "conform run nosuch --driver frob", "conform run nosuch --driver reference"},
       {"demo", "demo --rank -1", "demo --case nosuch.json --out D"},
       {"draw", "draw x.drawlist --profile frob --out x.png", "draw nosuch.drawlist --profile exact --out x.png"},
@@ -575,6 +577,9 @@ void make_verdict_inputs(const TempDir& t) {
   REQUIRE(run_lfm(t, "conform export --out kit --cases single-triangle --cases-dir " + kSource + "/cases").status == kOk);
   REQUIRE(run_lfm(t, "conform run kit --driver reference").status == kOk);
   REQUIRE(run_lfm(t, "conform run kit --driver reference --fault mirror-view-map --actual broken").status == kOk);
+  // Reports of a whole check (one shard of one) for conform merge.
+  REQUIRE(run_lfm(t, "conform check kit --out good-report").status == kOk);
+  REQUIRE(run_lfm(t, "conform check kit --actual broken --out bad-report").status == kFailure);
   for (const char* g : {"golden", "golden-changed"}) {
     fs::create_directories(t.path / g);
     fs::copy(kSource + "/golden/single-triangle", t.path / g / "single-triangle", fs::copy_options::recursive);

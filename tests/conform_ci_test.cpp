@@ -53,7 +53,8 @@ std::string renderer_template(const std::string& extra, const fs::path& state) {
 
 std::map<std::string, std::string> results_of(const fs::path& results_json) {
   std::map<std::string, std::string> m;
-  for (const json& t : json::parse(lfm::read_file(results_json))["tests"]) m[t["name"]] = t["result"];
+  const json j = json::parse(lfm::read_file(results_json));  // alive for the loop
+  for (const json& t : j["tests"]) m[t["name"]] = t["result"];
   return m;
 }
 
@@ -66,6 +67,15 @@ std::vector<std::string> files_under(const fs::path& dir) {
 }
 
 void write(const fs::path& f, const std::string& s) { std::ofstream(f, std::ios::binary) << s; }
+
+// Whether a process has ended: gone, or a zombie its new parent has not reaped yet.
+bool process_ended(int pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  if (!in) return true;
+  std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::size_t paren = stat.rfind(')');
+  return paren != std::string::npos && paren + 2 < stat.size() && (stat[paren + 2] == 'Z' || stat[paren + 2] == 'X');
+}
 
 }  // namespace
 
@@ -125,7 +135,7 @@ TEST_CASE("conform run --driver command: a crash, a hang, a wrong size and no im
   // The whole process group went at the timeout: the hanging renderer's own child too.
   const int child = std::atoi(lfm::read_file(t.path / "hang.pid").c_str());
   REQUIRE(child > 0);
-  CHECK((::kill(child, 0) == -1 && errno == ESRCH));
+  CHECK(process_ended(child));
   // Every test's stdout and stderr are kept, and its camera file.
   const fs::path logs = copy.dir / "actual" / "logs";
   CHECK(lfm::read_file(logs / "single-triangle" / "straight.stderr").find("single-triangle/straight crash") !=
