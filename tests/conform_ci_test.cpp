@@ -277,7 +277,7 @@ TEST_CASE("four shards, run and checked apart, merge into the report of one chec
                    (t.path / "m3").string()) == lfm::kExitError);
 }
 
-TEST_CASE("a kit with a team's own case (a mesh not in cases/) passes llvmpipe, softpipe and the WebGL viewer; versions") {
+TEST_CASE("a kit with a team's own case (a mesh not in cases/) passes llvmpipe, softpipe and the WebGL viewer, and the versions a kit states") {
   TempDir t("ci-user");
   // Their mesh, their material, their cameras: an open pyramid, in a folder of theirs.
   fs::create_directories(t.path / "team" / "meshes");
