@@ -4,6 +4,7 @@
 #include "ref/cli/command.h"
 #include "ref/scene/case.h"
 #include "ref/explain/explain.h"
+#include "ref/explain/wasm/factor_module.h"
 
 #include <cstdio>
 #include <filesystem>
@@ -42,6 +43,7 @@ int run_explain(ExplainArgs a) {
       std::fprintf(stderr, "lfm explain: %s/index.html says the same\n", a.out.c_str());
     return lfm::cli::kExitError;  // the input cannot be explained (ref/cli/README.md "Exit statuses")
   }
+  d.factor_module = lfm::kExplainFactorModule;  // step 6's grid factorizes with it
   lfm::write_explain_page(d, a.out);
   std::printf("triangle %d%s: %s\n", d.triangle, d.default_triangle ? " (default)" : "", d.why.c_str());
   std::printf("matrix of vertex %d: %lld x %lld; %zu passes; %s, K = %d\n", d.vertex,

@@ -46,6 +46,7 @@
 #include <array>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -69,6 +70,8 @@ inline constexpr int kExplainSpectrum = 24;
 // Worked small matrices of step 6 (cases/matrices/, `lfm factor --trace`).
 inline constexpr const char* kExplainGoodMatrix = "good.txt";
 inline constexpr const char* kExplainBadMatrix = "bad.txt";
+// The bad matrix is worked through at K = 1 up to its full rank, at most this many.
+inline constexpr int kExplainWorkedRanks = 4;
 // Marks an explain output folder: only such a folder (or an empty or absent one) is replaced.
 inline constexpr const char* kExplainDataFile = "explain.json";
 
@@ -154,6 +157,10 @@ struct ExplainData {
   double mean_seed_diff = 0;
   std::vector<PartitionRender> partitions;
   std::array<int, 4> crop{0, 0, 0, 0};  // x, y, width, height in the page camera
+
+  // The page's factorization module (ref/explain/wasm/factor_module.h: the program passes it;
+  // empty: the page says its step 6 grid cannot factorize).
+  std::string_view factor_module;
 
   int sub_of(int full_triangle) const;  // -1 when outside the region
   const TriangleTexture& texture() const { return lf.textures[sub_triangle]; }

@@ -118,6 +118,15 @@ figure.thumb figcaption,.passes figcaption{min-width:0}
 .chart .axisline{stroke:#333}
 .chart .grid{stroke:#e3e0d8}
 .chart .kept{fill:#fff1c1}
+#learner{border-top:1px solid var(--line);margin-top:12px}
+.lm-controls{margin:6px 0;line-height:2.2}
+.lm-controls button{margin-right:6px}
+.lm-controls input{width:3.5em}
+#lm-grid input{width:5em;font:13px "DejaVu Sans Mono",Menlo,monospace;text-align:right}
+#lm-grid input.bad{background:#ffe0dc}
+.lm-tables{display:flex;flex-wrap:wrap;gap:16px}
+.lm-trace{max-height:420px;overflow:auto;border:1px solid var(--line);padding:4px}
+.warn{color:#8a2a10}
 )css";
 
 const char* const kExplainScript = R"js(

@@ -427,9 +427,18 @@ ExplainData explain_prepare(const ExplainOptions& o) {
     factor::factorize(a, to);
   }
   const factor::Method m = factor::parse_method(d.method);
-  d.worked.push_back(work(o.matrices_dir / kExplainGoodMatrix, "cases/matrices/good.txt", m, 1));
-  for (int k = 1; k <= 3; ++k)
-    d.worked.push_back(work(o.matrices_dir / kExplainBadMatrix, "cases/matrices/bad.txt", m, k));
+  // Named as given: the source tree's folder as cases/matrices/, another as its path.
+  auto shown = [&](const char* file) {
+    const fs::path dir = o.matrices_dir.lexically_normal();
+    return (dir.filename() == "matrices" && dir.parent_path().filename() == "cases" ? fs::path("cases/matrices")
+                                                                                       : o.matrices_dir) / file;
+  };
+  d.worked.push_back(work(o.matrices_dir / kExplainGoodMatrix, shown(kExplainGoodMatrix).string(), m, 1));
+  // The bad matrix at every K up to its full rank (at most kExplainWorkedRanks).
+  const Eigen::MatrixXd bad = read_matrix_text(o.matrices_dir / kExplainBadMatrix);
+  const int ranks = static_cast<int>(std::min<Eigen::Index>(kExplainWorkedRanks, std::min(bad.rows(), bad.cols())));
+  for (int k = 1; k <= ranks; ++k)
+    d.worked.push_back(work(o.matrices_dir / kExplainBadMatrix, shown(kExplainBadMatrix).string(), m, k));
   st.end("factor");
 
   st.begin("TileToImage on the region, and the viewer through raster/");

@@ -109,6 +109,15 @@ nlohmann::json numbers(const ExplainData& d) {
           {"partitions", partitions}, {"crop", d.crop}, {"stage_seconds", stages}};
 }
 
+// The factorization module inline (one self-contained page); emscripten's output never holds
+// "</script", which would end the element early: refused here rather than written broken.
+std::string module_script(std::string_view module) {
+  if (module.empty()) return "";
+  if (module.find("</script") != std::string_view::npos)
+    throw std::runtime_error("the factorization module holds \"</script\": it cannot be inlined");
+  return "<script id=\"lm-module\">" + std::string(module) + "</script>\n";
+}
+
 std::string document(const ExplainData& d, Pictures& pictures) {
   std::string sections;
   for (int s = 1; s <= kExplainStepCount; ++s) {
@@ -133,7 +142,8 @@ std::string document(const ExplainData& d, Pictures& pictures) {
          "</p><nav id=\"stepbar\">" + bar +
          "</nav></header>\n<main>\n" + sections + "</main>\n" + try_box(d) +
          "\n<script type=\"application/json\" id=\"mesh-data\">" + mesh_json(d) + "</script>\n<script>" +
-         kExplainScript + "</script>\n</body></html>\n";
+         kExplainScript + "</script>\n" + module_script(d.factor_module) + "<script>" + kLearnerScript +
+         "</script>\n</body></html>\n";
 }
 
 // The output rule of an explain page's folder (raster/atomic_file.h): recognised by its

@@ -118,6 +118,9 @@ const char* explain_step_title(int step);  // 1-based
 // The inside of a step's section (figures, captions, numbers); steps 1-5 and 6-9.
 std::string explain_step_early(int step, const ExplainData& d, Pictures& pictures);
 std::string explain_step_late(int step, const ExplainData& d, Pictures& pictures);
+// Step 6's grid for the learner's own matrix (explain_learner.cpp) and its script.
+std::string learner_html(const ExplainData& d);
+extern const char* const kLearnerScript;
 // A figure: content, then a caption and the stage that made it.
 std::string figure_html(const std::string& content, const std::string& caption, const std::string& stage,
                         const std::string& attrs = "");

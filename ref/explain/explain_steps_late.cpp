@@ -69,6 +69,31 @@ std::string worked(const WorkedMatrix& w, bool full) {
   return s + "</div>";
 }
 
+// What the worked matrices show, from their results: an error counts as zero below
+// kWorkedZeroError (rounding of a few products of small integers is ~1e-16).
+constexpr double kWorkedZeroError = 1e-12;
+std::string worked_sentence(const ExplainData& d) {
+  if (d.worked.empty()) return "";
+  const WorkedMatrix& good = d.worked.front();
+  std::string s = "<code>" + html_escape(good.file) + "</code> (" + S(static_cast<int>(good.a.rows())) + "&times;" +
+                  S(static_cast<int>(good.a.cols())) + ") at K = " + S(good.rank) + ": relative error " +
+                  format_value(good.f.diag.rel_error, 6) +
+                  (good.f.diag.rel_error < kWorkedZeroError ? ", so " + S(good.rank) + " term(s) reproduce it exactly. "
+                                                            : ", so K = " + S(good.rank) + " does not reproduce it. ");
+  if (d.worked.size() < 2) return s;
+  const WorkedMatrix& bad = d.worked[1];
+  std::string errors;
+  int zero = 0;
+  for (std::size_t i = 1; i < d.worked.size(); ++i) {
+    const WorkedMatrix& w = d.worked[i];
+    errors += std::string(i > 1 ? ", " : "") + "K = " + S(w.rank) + ": " + format_value(w.f.diag.rel_error, 4);
+    if (zero == 0 && w.f.diag.rel_error < kWorkedZeroError) zero = w.rank;
+  }
+  s += "<code>" + html_escape(bad.file) + "</code> by K (relative error " + errors + "): ";
+  s += zero > 0 ? "the first K that reaches zero is " + S(zero) + "." : "no K shown here reaches zero.";
+  return s;
+}
+
 std::string step6(const ExplainData& d, Pictures& pics) {
   const OwnerFactors& of = d.factors.owners[d.vertex];
   const TriangleTexture& tex = d.texture();
@@ -117,10 +142,8 @@ std::string step6(const ExplainData& d, Pictures& pics) {
                                                "its singular value, iteration by iteration, then deflation.",
                                                "<code>factorize</code> with a trace, on this matrix")) +
          "</div><h3>By hand: the seed's &ldquo;good&rdquo; and &ldquo;bad&rdquo; matrices</h3><p class=\"intro\">The same "
-         "method on two small integer matrices (<code>cases/matrices/</code>; <code>lfm factor FILE --method " + d.method +
-         " --rank K --trace</code> prints every step). The good one is an outer product, so one term reproduces it exactly; "
-         "the bad one has full rank: every term removes a part of the error and only K = 3 reaches zero.</p><div class=\"work\">" +
-         work + "</div>";
+         "method on two small matrices (<code>lfm factor FILE --method " + d.method + " --rank K --trace</code> prints "
+         "every step). " + worked_sentence(d) + "</p><div class=\"work\">" + work + "</div>" + learner_html(d);
 }
 
 std::string step7(const ExplainData& d, Pictures& pics) {
