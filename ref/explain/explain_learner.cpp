@@ -122,7 +122,7 @@ const char* const kLearnerScript = R"js(
     return s === '-0' ? '0' : s;
   }
   // Every number shown carries its place in lfm factor's JSON (data-p) and its exact value (data-v).
-  function n(x, path) { return '<span class="n" data-p="' + path + '" data-v="' + String(x) + '">' + fmt(x) + '</span>'; }
+  function n(x, path) { return '<span class="n" data-p="' + path + '" data-v="' + (Object.is(x, -0) ? '-0' : String(x)) + '">' + fmt(x) + '</span>'; }
   function esc(s) { return String(s).replace(/&/g, '&amp;').replace(/</g, '&lt;'); }
   function mat(m, path) {
     return '<table class="mtab">' + m.map(function (row, i) {
@@ -137,10 +137,10 @@ const char* const kLearnerScript = R"js(
     if (s.kind === 'power_step') return '<tr><td>term ' + s.term + ', iteration ' + s.iteration + '</td><td>v = ' +
       vec(s.v, p + '.v') + ', u<sup>T</sup>Rv = ' + n(s.rayleigh, p + '.rayleigh') + ', change ' + n(s.change, p + '.change') + '</td></tr>';
     if (s.kind === 'power_term') return '<tr><td>term ' + s.term + ' accepted</td><td>after ' + s.iteration + ' iterations: &sigma; = ' +
-      n(s.rayleigh, p + '.rayleigh') + '; deflated, residual relative error ' + n(s.rel_error, p + '.rel_error') + '</td></tr>';
+      n(s.rayleigh, p + '.rayleigh') + ', v = ' + vec(s.v, p + '.v') + ' (last change ' + n(s.change, p + '.change') +
+      '); deflated, residual relative error ' + n(s.rel_error, p + '.rel_error') + '</td></tr>';
     if (s.kind === 'nmf_init' || s.kind === 'nmf_step') return '<tr><td>' + (s.kind === 'nmf_init' ? 'NNDSVD start' : 'sweep ' + s.iteration) +
-      '</td><td>relative error ' + n(s.rel_error, p + '.rel_error') + (s.kind === 'nmf_step' ? ' (decrease ' + n(s.decrease, p + '.decrease') +
-      ' of itself)' : '') + '<br>W (surface)' + mat(s.w, p + '.w') + 'H (view)' + mat(s.h, p + '.h') + '</td></tr>';
+      '</td><td>relative error ' + n(s.rel_error, p + '.rel_error') + ' (decrease ' + n(s.decrease, p + '.decrease') + ' of itself)' + '<br>W (surface)' + mat(s.w, p + '.w') + 'H (view)' + mat(s.h, p + '.h') + '</td></tr>';
     return '<tr><td>note</td><td>' + esc(s.text) + '</td></tr>';
   }
   function render(j, a) {
