@@ -5,6 +5,7 @@
 #include "ref/scene/case.h"
 #include "ref/explain/explain.h"
 #include "ref/explain/wasm/factor_module.h"
+#include "ref/resampling/view_resampling.h"
 
 #include <cstdio>
 #include <filesystem>
@@ -32,6 +33,11 @@ int run_explain(ExplainArgs a) {
   a.o.capture_dir = a.capture_dir;
   a.o.matrices_dir = a.matrices.empty() ? default_matrices(a.o.input) : fs::path(a.matrices);
   a.o.progress = true;
+  using lfm::cli::option_value;  // a bad spelling is a usage error (exit 2), named with its option
+  if (!a.o.view_interpolation.empty())
+    option_value("--view-interp", [&] { return lfm::view_interpolation_from_string(a.o.view_interpolation); });
+  if (a.o.view_resolution != 0)
+    option_value("--view-res", [&] { lfm::check_view_resolution(a.o.view_resolution); return 0; });
   lfm::check_explain_out(a.out);
   lfm::ExplainData d;
   try {
@@ -68,6 +74,11 @@ const lfm::cli::Command explain_cmd{
                      "a case: capture here and keep it (default: a temporary folder); a bundle: its photographs "
                      "(default BUNDLE/capture)");
       app.add_option("--matrices", a->matrices, "folder of good.txt and bad.txt (default: cases/matrices)");
+      app.add_option("--view-res", a->o.view_resolution,
+                     "a case: N of every view map, one of the pipeline's resolutions (default 16: the page draws one grid)");
+      app.add_option("--view-interp", a->o.view_interpolation,
+                     "a case: the views' blend inside each map's hull, delaunay (default: the paper's, whose triangles "
+                     "step 4 draws) or mls (lfm process's default)");
       app.add_option("--threads", a->threads, "threads (0: all; the page does not depend on it)");
       return [a] { return run_explain(*a); };
     }};

@@ -84,6 +84,8 @@ struct ExplainOptions {
                                        // folder); bundle: its photographs (default BUNDLE/capture)
   std::filesystem::path matrices_dir;  // good.txt, bad.txt (default: matrices/ beside the case,
                                        // else the source tree's cases/matrices)
+  int view_resolution = 0;             // a case: N of every view map (0: kExplainViewResolution)
+  std::string view_interpolation;      // "delaunay" | "mls" ("": kExplainViewInterpolation)
   int threads = 1;
   bool progress = false;               // a line per stage on stderr
 };
@@ -117,6 +119,7 @@ struct ExplainData {
   std::string input, input_kind;  // "case" | "bundle" | "capture"
   std::string name, method;
   int rank = 0, view_resolution = 0;
+  ViewInterpolation view_interpolation = kExplainViewInterpolation;  // the blend ResampleLF used
   std::vector<int> sizes;
   PipelineInput in;               // whole mesh, frames, calibration, capture folder
   Visibility vis;                 // whole mesh

@@ -321,7 +321,7 @@ ExplainData explain_prepare(const ExplainOptions& o) {
     d.name = d.in.scene_case->name;
     d.method = o.method.empty() ? kExplainMethod : o.method;
     d.rank = o.rank > 0 ? o.rank : kExplainRank;
-    d.view_resolution = kExplainViewResolution;
+    d.view_resolution = o.view_resolution > 0 ? o.view_resolution : kExplainViewResolution;
     d.sizes = default_size_classes();
   } else if (fs::is_directory(o.input) && !fs::exists(fs::path(o.input) / kBundleManifest) &&
              fs::exists(fs::path(o.input) / "calibration.txt")) {
@@ -332,7 +332,7 @@ ExplainData explain_prepare(const ExplainOptions& o) {
     d.name = fs::path(o.input).filename().string();
     d.method = o.method.empty() ? kExplainMethod : o.method;
     d.rank = o.rank > 0 ? o.rank : kExplainRank;
-    d.view_resolution = kExplainViewResolution;
+    d.view_resolution = o.view_resolution > 0 ? o.view_resolution : kExplainViewResolution;
     d.sizes = default_size_classes();
   } else if (fs::is_directory(o.input)) {
     d.input_kind = "bundle";
@@ -344,6 +344,8 @@ ExplainData explain_prepare(const ExplainOptions& o) {
                              "CASE.json, or a bundle folder made by lfm process)");
   }
   check_photographs(d, o);
+  if (o.view_resolution > 0) check_view_resolution(o.view_resolution);  // names the choices
+  if (!o.view_interpolation.empty()) d.view_interpolation = view_interpolation_from_string(o.view_interpolation);
 
   st.begin("CalcVisibility (whole mesh)");
   VisibilityOptions vo;
@@ -363,7 +365,7 @@ ExplainData explain_prepare(const ExplainOptions& o) {
   ResampleOptions ro;
   ro.sizes = d.sizes;
   ro.view_resolution = d.view_resolution;
-  ro.view_interpolation = kExplainViewInterpolation;
+  ro.view_interpolation = d.view_interpolation;
   ro.threads = threads;
   ro.progress = bars;
   d.lf = ResampleLF(r.mesh, r.frames, d.in.calibration, r.vis, images, ro);

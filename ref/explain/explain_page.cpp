@@ -34,6 +34,29 @@ std::string nav(int step, bool top) {
          " &middot; keys: &larr; &rarr; (Home: start)</span></nav>";
 }
 
+}  // namespace
+
+std::string interpolation_name(ViewInterpolation v) {
+  return v == ViewInterpolation::mls ? "a moving least-squares fit (MLS; a map of fewer than " + std::to_string(kMlsNeighbours) +
+                                           " views keeps the Delaunay blend)"
+                                     : "their Delaunay triangulation (the paper's blend)";
+}
+
+namespace {
+
+// Where the settings above came from, and how they stand to lfm process's defaults.
+std::string settings_source(const ExplainData& d) {
+  const bool defaults = d.view_resolution == kProcessViewResolution && d.view_interpolation == kProcessViewInterpolation;
+  std::string s = d.input_kind == "bundle" ? "Method, rank, view-map resolution and size classes are the bundle's manifest's; "
+                                           : "Method and rank are the golden images' (svd, K = 3) unless given; ";
+  s += "the view blend is " + std::string(d.view_interpolation == kExplainViewInterpolation ? "lfm explain's default" : "the one asked for") +
+       " (<code>--view-interp</code>). ";
+  s += defaults ? "These are <code>lfm process</code>'s defaults for the views."
+                : "<code>lfm process</code>'s defaults differ: view maps " + view_resolution_label(kProcessViewResolution) +
+                      ", blended by " + std::string(to_string(kProcessViewInterpolation)) + ".";
+  return s;
+}
+
 std::string input_line(const ExplainData& d) {
   const std::string views = std::to_string(d.in.calibration.views.size());
   const CameraView& c0 = d.in.calibration.views.front();
@@ -49,10 +72,9 @@ std::string input_line(const ExplainData& d) {
   std::string times;
   for (const auto& [name, s] : d.stage_seconds) times += (times.empty() ? "" : ", ") + name + " " + num(s, 2) + " s";
   return "Input: <code>" + html_escape(d.input) + "</code> (" + what + ") &middot; method <b>" + d.method +
-         "</b>, K = <b>" + std::to_string(d.rank) + "</b> &middot; view maps " + std::to_string(d.view_resolution) +
-         "&times;" + std::to_string(d.view_resolution) + " &middot; size classes " + sizes +
-         " &middot; exact raster profile &middot; these are the pipeline's defaults (<code>lfm process</code>)" +
-         (d.input_kind == "bundle" ? ", read from the bundle's manifest" : "") + ". Time: " + times + ".";
+         "</b>, K = <b>" + std::to_string(d.rank) + "</b> &middot; view maps <b>" + view_resolution_label(d.view_resolution) +
+         "</b>, the views blended by <b>" + interpolation_name(d.view_interpolation) + "</b> &middot; size classes " + sizes +
+         " &middot; exact raster profile. " + settings_source(d) + " Time: " + times + ".";
 }
 
 std::string try_box(const ExplainData& d) {
@@ -88,7 +110,8 @@ nlohmann::json numbers(const ExplainData& d) {
   const ViewMap& m = d.lf.view_maps[d.vertex];
   return {{"format", "lfm-explain 1"},
           {"input", d.input}, {"input_kind", d.input_kind}, {"name", d.name},
-          {"method", d.method}, {"rank", d.rank}, {"view_resolution", d.view_resolution}, {"sizes", d.sizes},
+          {"method", d.method}, {"rank", d.rank}, {"view_resolution", d.view_resolution},
+          {"view_interpolation", std::string(to_string(d.view_interpolation))}, {"sizes", d.sizes},
           {"views", d.vis.views}, {"triangles", d.in.mesh.triangles.size()},
           {"triangle", d.triangle}, {"default_triangle", d.default_triangle}, {"why", d.why},
           {"triangle_views", d.vis.views_of_triangle(d.triangle).size()},
@@ -99,7 +122,8 @@ nlohmann::json numbers(const ExplainData& d) {
           {"neighbourhood", d.neighbourhood}, {"region_triangles", d.region.size()},
           {"view_map", {{"views", m.views.size()}, {"fallback", std::string(to_string(m.fallback))},
                         {"duplicate_views", m.duplicate_views}, {"cells", m.cells.size()},
-                        {"cells_inside_hull", m.cells_inside_hull}, {"cells_outside_hull", m.cells_outside_hull}}},
+                        {"cells_inside_hull", m.cells_inside_hull}, {"cells_outside_hull", m.cells_outside_hull},
+                        {"cells_mls", m.cells_mls}}},
           {"matrix", {{"owner", d.matrix.owner}, {"rows", d.matrix.row_count()}, {"columns", d.matrix.column_count()},
                       {"row", d.row}, {"column", d.column}, {"cell", d.matrix.columns[d.column]},
                       {"row_triangle", d.region[d.matrix.rows[d.row].triangle]}, {"row_texel", d.matrix.rows[d.row].texel}}},

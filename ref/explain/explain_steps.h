@@ -36,6 +36,9 @@ std::string pass_label(const Bundle& b, int pass);
 
 // HTML text escaping: ref/base/escape.h html_escape, the one every page writer uses.
 
+// The views' blend for the page's text ("their Delaunay triangulation (the paper's blend)", ...).
+std::string interpolation_name(ViewInterpolation v);
+
 // Number formatting for the page: `digits` significant digits, no "-0".
 std::string num(double x, int digits = 4);
 

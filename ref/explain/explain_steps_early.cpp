@@ -171,23 +171,46 @@ std::string step4(const ExplainData& d) {
   for (int f = 0; f < kViewMapFallbackCount; ++f)
     if (region[f]) others += (others.empty() ? "" : ", ") + S(region[f]) + " " + std::string(to_string(ViewMapFallback(f)));
   const std::string stage = "ResampleLF, the view half (<code>ref/resampling/view_resampling.h</code>)";
+  // What filled this map, from the map itself: a fallback, the MLS fit, or the Delaunay blend.
+  const bool fell_back = m.fallback != ViewMapFallback::delaunay;
+  const bool fitted = !fell_back && m.cells_mls > 0;
+  const std::string how =
+      fell_back ? "A fallback fills the " + S(N) + "&times;" + S(N) + " grid"
+      : fitted ? "A moving least-squares fit (MLS: a quadratic in (x, y) through the " + S(kMlsNeighbours) +
+                     " nearest views of each cell) blends them onto a regular " + S(N) + "&times;" + S(N) +
+                     " grid; their Delaunay triangulation, the paper's blend, is drawn beside it"
+               : "Their Delaunay triangulation blends them onto a regular " + S(N) + "&times;" + S(N) + " grid" +
+                     (d.view_interpolation == ViewInterpolation::mls ? " (MLS was asked for, but this map has fewer than " +
+                                                                           S(kMlsNeighbours) + " views)" : "");
+  const std::string tri_caption =
+      fell_back ? "<b>2. No triangulation</b>: the " + std::string(to_string(m.fallback)) + " fallback needs none; the "
+                  "points are drawn again."
+                : "<b>2. Their Delaunay triangulation</b> (CGAL, exact predicates, the points inserted in the order the stage "
+                  "inserts them, so these are the triangles its blends came from)" +
+                      std::string(fitted ? ": the paper's blend, which here fills only the cells the MLS fit leaves (" +
+                                               S(m.cells_inside_hull - m.cells_mls) + " of the " + S(m.cells_inside_hull) +
+                                               " inside the hull)." : ".");
+  const std::string map_caption =
+      fell_back ? "<b>3. The view map</b>: every one of the " + S(m.cells.size()) + " used cells filled by the " +
+                      std::string(to_string(m.fallback)) + " rule. Framed: the cell of the page camera's direction, the "
+                      "matrix column step 5 highlights."
+      : fitted ? "<b>3. The fitted view map</b>: " + S(m.cells_mls) + " of the " + S(m.cells_inside_hull) + " cells inside "
+                     "the hull take the MLS fit of their nearest views, the rest the barycentric blend of their Delaunay "
+                     "triangle; dotted cells lie outside the hull and take the nearest hull edge's blend. Framed: the cell "
+                     "of the page camera's direction, the matrix column step 5 highlights."
+               : "<b>3. The view map</b>: each of the " + S(m.cells.size()) + " used cells (centre inside the disk) "
+                 "takes the barycentric blend of the three views of its Delaunay triangle; dotted cells lie outside "
+                 "the hull and take the nearest hull edge's blend. Framed: the cell of the page camera's direction, "
+                 "the matrix column step 5 highlights.";
   return "<p class=\"intro\">The views of vertex " + S(d.vertex) + " (the cameras that see every triangle of its ring) "
-         "become points of the unit disk: the (x, y) of the unit direction to each camera in the vertex's frame. A "
-         "Delaunay triangulation of the points blends them onto a regular " + S(N) + "&times;" + S(N) +
-         " grid, the view map, whose used cells are the matrix's columns (the seed's figure 20, in three pictures). " +
+         "become points of the unit disk: the (x, y) of the unit direction to each camera in the vertex's frame. " + how +
+         ": the view map, whose used cells are the matrix's columns (the seed's figure 20, in three pictures). " +
          fallback + " Over the neighbourhood's " + S(verts.size()) + " vertices: " + others + ".</p><div class=\"figs\">" +
          figure_html(svg_view_map(d, 0),
                      "<b>1. The " + S(m.views.size()) + (m.views.size() == 1 ? " view direction" : " view directions") + "</b> of vertex " + S(d.vertex) +
                      ", coloured by what each photograph shows at texel (" + S(d.texel_i) + ", " + S(d.texel_j) +
                      ") of triangle " + S(d.triangle) + "; circled: the page camera.", stage) +
-         figure_html(svg_view_map(d, 1),
-                     "<b>2. Their Delaunay triangulation</b> (CGAL, exact predicates, the points inserted in the order "
-                     "the stage inserts them, so these are the triangles its blends came from).", stage) +
-         figure_html(svg_view_map(d, 2),
-                     "<b>3. The view map</b>: each of the " + S(m.cells.size()) + " used cells (centre inside the disk) "
-                     "takes the barycentric blend of the three views of its Delaunay triangle; dotted cells lie outside "
-                     "the hull and take the nearest hull edge's blend. Framed: the cell of the page camera's direction, "
-                     "the matrix column step 5 highlights.", stage) +
+         figure_html(svg_view_map(d, 1), tri_caption, stage) + figure_html(svg_view_map(d, 2), map_caption, stage) +
          "</div>";
 }
 
