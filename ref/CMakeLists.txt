@@ -83,6 +83,6 @@ if(LFM_WITH_GL)
   target_compile_definitions(lfm PRIVATE LFM_WITH_GL=1)
 endif()
 target_compile_definitions(lfm PRIVATE LFM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-# The explain page's WebAssembly module, linked into lfm (explain/wasm/README.md).
+# The explain page's WebAssembly module, linked into lfm (explain/README.md).
 add_subdirectory(explain/wasm)
 install(TARGETS lfm RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

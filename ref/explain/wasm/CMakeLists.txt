@@ -1,4 +1,4 @@
-# The explain page's factorization module (README.md here): the factorization stage compiled to
+# The explain page's factorization module (ref/explain/README.md, "The learner's matrix"): the factorization stage compiled to
 # WebAssembly by emscripten's em++, embedded into the `lfm` program (target lfm_explain_wasm,
 # linked by lfm only, so no other target waits for emcc) and from there into every page.
 find_program(LFM_EMXX em++)
@@ -39,7 +39,7 @@ set(sources ${CMAKE_CURRENT_SOURCE_DIR}/factor_wasm.cpp ${CMAKE_CURRENT_SOURCE_D
   ${stage}/factor_detail.cpp ${stage}/factor_json.cpp ${stage}/factor_options.cpp)
 file(GLOB stage_headers ${stage}/*.h)
 set(module ${CMAKE_CURRENT_BINARY_DIR}/lfm_factor.js)
-# Flags, each for a reason (README.md here, "Bit for bit"):
+# Flags, each for a reason (ref/explain/README.md, "Bit for bit"):
 #  -msimd128 -msse2         Eigen takes its SSE2 code path, as on x86-64, through emscripten's
 #                           SSE2 translation: the same packets, so the same summation order;
 #  -fgnuc-version=10 and    Eigen guards GCC-bug workarounds (x86 inline assembly: register
