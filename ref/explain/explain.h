@@ -46,6 +46,7 @@
 #include <array>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -69,6 +70,8 @@ inline constexpr int kExplainSpectrum = 24;
 // Worked small matrices of step 6 (cases/matrices/, `lfm factor --trace`).
 inline constexpr const char* kExplainGoodMatrix = "good.txt";
 inline constexpr const char* kExplainBadMatrix = "bad.txt";
+// The bad matrix is worked through at K = 1 up to its full rank, at most this many.
+inline constexpr int kExplainWorkedRanks = 4;
 // Marks an explain output folder: only such a folder (or an empty or absent one) is replaced.
 inline constexpr const char* kExplainDataFile = "explain.json";
 
@@ -81,6 +84,8 @@ struct ExplainOptions {
                                        // folder); bundle: its photographs (default BUNDLE/capture)
   std::filesystem::path matrices_dir;  // good.txt, bad.txt (default: matrices/ beside the case,
                                        // else the source tree's cases/matrices)
+  int view_resolution = 0;             // a case: N of every view map (0: kExplainViewResolution)
+  std::string view_interpolation;      // "delaunay" | "mls" ("": kExplainViewInterpolation)
   int threads = 1;
   bool progress = false;               // a line per stage on stderr
 };
@@ -114,6 +119,7 @@ struct ExplainData {
   std::string input, input_kind;  // "case" | "bundle" | "capture"
   std::string name, method;
   int rank = 0, view_resolution = 0;
+  ViewInterpolation view_interpolation = kExplainViewInterpolation;  // the blend ResampleLF used
   std::vector<int> sizes;
   PipelineInput in;               // whole mesh, frames, calibration, capture folder
   Visibility vis;                 // whole mesh
@@ -154,6 +160,10 @@ struct ExplainData {
   double mean_seed_diff = 0;
   std::vector<PartitionRender> partitions;
   std::array<int, 4> crop{0, 0, 0, 0};  // x, y, width, height in the page camera
+
+  // The page's factorization module (ref/explain/wasm/factor_module.h: the program passes it;
+  // empty: the page says its step 6 grid cannot factorize).
+  std::string_view factor_module;
 
   int sub_of(int full_triangle) const;  // -1 when outside the region
   const TriangleTexture& texture() const { return lf.textures[sub_triangle]; }

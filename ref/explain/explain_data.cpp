@@ -321,7 +321,7 @@ ExplainData explain_prepare(const ExplainOptions& o) {
     d.name = d.in.scene_case->name;
     d.method = o.method.empty() ? kExplainMethod : o.method;
     d.rank = o.rank > 0 ? o.rank : kExplainRank;
-    d.view_resolution = kExplainViewResolution;
+    d.view_resolution = o.view_resolution > 0 ? o.view_resolution : kExplainViewResolution;
     d.sizes = default_size_classes();
   } else if (fs::is_directory(o.input) && !fs::exists(fs::path(o.input) / kBundleManifest) &&
              fs::exists(fs::path(o.input) / "calibration.txt")) {
@@ -332,7 +332,7 @@ ExplainData explain_prepare(const ExplainOptions& o) {
     d.name = fs::path(o.input).filename().string();
     d.method = o.method.empty() ? kExplainMethod : o.method;
     d.rank = o.rank > 0 ? o.rank : kExplainRank;
-    d.view_resolution = kExplainViewResolution;
+    d.view_resolution = o.view_resolution > 0 ? o.view_resolution : kExplainViewResolution;
     d.sizes = default_size_classes();
   } else if (fs::is_directory(o.input)) {
     d.input_kind = "bundle";
@@ -344,6 +344,8 @@ ExplainData explain_prepare(const ExplainOptions& o) {
                              "CASE.json, or a bundle folder made by lfm process)");
   }
   check_photographs(d, o);
+  if (o.view_resolution > 0) check_view_resolution(o.view_resolution);  // names the choices
+  if (!o.view_interpolation.empty()) d.view_interpolation = view_interpolation_from_string(o.view_interpolation);
 
   st.begin("CalcVisibility (whole mesh)");
   VisibilityOptions vo;
@@ -363,7 +365,7 @@ ExplainData explain_prepare(const ExplainOptions& o) {
   ResampleOptions ro;
   ro.sizes = d.sizes;
   ro.view_resolution = d.view_resolution;
-  ro.view_interpolation = kExplainViewInterpolation;
+  ro.view_interpolation = d.view_interpolation;
   ro.threads = threads;
   ro.progress = bars;
   d.lf = ResampleLF(r.mesh, r.frames, d.in.calibration, r.vis, images, ro);
@@ -427,9 +429,18 @@ ExplainData explain_prepare(const ExplainOptions& o) {
     factor::factorize(a, to);
   }
   const factor::Method m = factor::parse_method(d.method);
-  d.worked.push_back(work(o.matrices_dir / kExplainGoodMatrix, "cases/matrices/good.txt", m, 1));
-  for (int k = 1; k <= 3; ++k)
-    d.worked.push_back(work(o.matrices_dir / kExplainBadMatrix, "cases/matrices/bad.txt", m, k));
+  // Named as given: the source tree's folder as cases/matrices/, another as its path.
+  auto shown = [&](const char* file) {
+    const fs::path dir = o.matrices_dir.lexically_normal();
+    return (dir.filename() == "matrices" && dir.parent_path().filename() == "cases" ? fs::path("cases/matrices")
+                                                                                       : o.matrices_dir) / file;
+  };
+  d.worked.push_back(work(o.matrices_dir / kExplainGoodMatrix, shown(kExplainGoodMatrix).string(), m, 1));
+  // The bad matrix at every K up to its full rank (at most kExplainWorkedRanks).
+  const Eigen::MatrixXd bad = read_matrix_text(o.matrices_dir / kExplainBadMatrix);
+  const int ranks = static_cast<int>(std::min<Eigen::Index>(kExplainWorkedRanks, std::min(bad.rows(), bad.cols())));
+  for (int k = 1; k <= ranks; ++k)
+    d.worked.push_back(work(o.matrices_dir / kExplainBadMatrix, shown(kExplainBadMatrix).string(), m, k));
   st.end("factor");
 
   st.begin("TileToImage on the region, and the viewer through raster/");

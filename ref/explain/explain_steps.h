@@ -36,6 +36,9 @@ std::string pass_label(const Bundle& b, int pass);
 
 // HTML text escaping: ref/base/escape.h html_escape, the one every page writer uses.
 
+// The views' blend for the page's text ("their Delaunay triangulation (the paper's blend)", ...).
+std::string interpolation_name(ViewInterpolation v);
+
 // Number formatting for the page: `digits` significant digits, no "-0".
 std::string num(double x, int digits = 4);
 
@@ -118,6 +121,9 @@ const char* explain_step_title(int step);  // 1-based
 // The inside of a step's section (figures, captions, numbers); steps 1-5 and 6-9.
 std::string explain_step_early(int step, const ExplainData& d, Pictures& pictures);
 std::string explain_step_late(int step, const ExplainData& d, Pictures& pictures);
+// Step 6's grid for the learner's own matrix (explain_learner.cpp) and its script.
+std::string learner_html(const ExplainData& d);
+extern const char* const kLearnerScript;
 // A figure: content, then a caption and the stage that made it.
 std::string figure_html(const std::string& content, const std::string& caption, const std::string& stage,
                         const std::string& attrs = "");
