@@ -63,6 +63,11 @@ target_link_libraries(lfm_ref PUBLIC lfm_raster Eigen3::Eigen nlohmann_json::nlo
 pkg_check_modules(CRYPTO REQUIRED libcrypto)
 target_include_directories(lfm_ref PRIVATE ${CRYPTO_INCLUDE_DIRS})
 target_link_libraries(lfm_ref PRIVATE ${CRYPTO_LINK_LIBRARIES})
+# zlib (deflate) for the stored form of vector-quantized atlases (ref/bundle/vq.h), linked by
+# its full path as libcrypto is, for the same reason.
+pkg_check_modules(ZLIB_PC REQUIRED zlib)
+target_include_directories(lfm_ref PRIVATE ${ZLIB_PC_INCLUDE_DIRS})
+target_link_libraries(lfm_ref PRIVATE ${ZLIB_PC_LINK_LIBRARIES})
 install(TARGETS lfm_ref EXPORT lfmTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 

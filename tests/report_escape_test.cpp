@@ -125,8 +125,10 @@ TEST_CASE("the committed library tables and sweep.csv files keep their bytes thr
     INFO(f);
     CHECK(slurp(dir.path / f) == slurp(lib / f));
   }
-  // The committed sweep.csv files predate the view_interp column (read as delaunay): written
-  // again they are the same bytes with that column put in after view_res, nothing quoted.
+  // The committed sweep.csv files predate the view_interp column (read as delaunay) and the
+  // compression columns (read as uncompressed, bytes unknown): written again they are the same
+  // bytes with view_interp put in after view_res and the compression columns at the end,
+  // nothing quoted.
   for (const char* c : {"bunny", "bunny-60"}) {
     const fs::path csv = fs::path(kSource) / "cases/sweep" / c / "sweep.csv";
     INFO(csv);
@@ -135,7 +137,8 @@ TEST_CASE("the committed library tables and sweep.csv files keep their bytes thr
     for (const std::string& l : lines(slurp(csv))) {
       std::size_t at = 0;
       for (int k = 0; k < 5; ++k) at = l.find(',', at) + 1;  // after method,...,view_res,
-      expected += l.substr(0, at) + (header ? "view_interp," : "delaunay,") + l.substr(at) + "\n";
+      expected += l.substr(0, at) + (header ? "view_interp," : "delaunay,") + l.substr(at) +
+                  (header ? ",compression,gpu_bytes,light_field_bytes,photo_bytes,compress_s" : ",none,,,,0") + "\n";
       header = false;
     }
     CHECK(lfm::sweep_csv(lfm::read_sweep_csv(csv)) == expected);

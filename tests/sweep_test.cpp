@@ -258,7 +258,8 @@ TEST_CASE("sweep.csv keeps the view interpolation, and reads the version before 
   CHECK(back[0].setting.view_interpolation == lfm::ViewInterpolation::delaunay);
   CHECK(back[1].setting.view_interpolation == lfm::ViewInterpolation::mls);
   CHECK(back[1].setting.key() == b.setting.key());
-  // The same file without the view_interp column (how sweeps before it wrote sweep.csv).
+  // The same file without the view_interp column (how sweeps before it wrote sweep.csv, also
+  // without the compression columns that came after it).
   std::istringstream in(lfm::sweep_csv({a}));
   std::string header, row, old;
   std::getline(in, header);
@@ -275,7 +276,14 @@ TEST_CASE("sweep.csv keeps the view interpolation, and reads the version before 
   const std::vector<std::string> cols = lfm::sweep_columns();
   const std::size_t at = static_cast<std::size_t>(std::find(cols.begin(), cols.end(), "view_interp") - cols.begin());
   REQUIRE(at < cols.size());
-  spit(dir.path / "old.csv", drop_field(header, at) + "\n" + drop_field(row, at) + "\n");
+  const std::size_t compression = static_cast<std::size_t>(std::find(cols.begin(), cols.end(), "compression") - cols.begin());
+  REQUIRE(compression < cols.size());
+  auto uncompressed = [&](const std::string& line) {
+    std::size_t cut = 0;
+    for (std::size_t k = 0; k < compression; ++k) cut = line.find(',', cut) + 1;
+    return line.substr(0, cut - 1);
+  };
+  spit(dir.path / "old.csv", drop_field(uncompressed(header), at) + "\n" + drop_field(uncompressed(row), at) + "\n");
   const std::vector<lfm::SweepRow> legacy = lfm::read_sweep_csv(dir.path / "old.csv");
   REQUIRE(legacy.size() == 1);
   CHECK(legacy[0].setting.view_interpolation == lfm::ViewInterpolation::delaunay);

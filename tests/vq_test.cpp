@@ -4,6 +4,7 @@
 #include "ref/bundle/vq.h"
 
 #include <doctest/doctest.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <cmath>
@@ -43,6 +44,26 @@ void put_u32(std::string& s, std::size_t at, std::uint32_t v) {
   for (int b = 0; b < 4; ++b) s[at + b] = static_cast<char>((v >> (8 * b)) & 0xff);
 }
 
+std::string deflated(const std::string& plain) {
+  uLongf n = compressBound(static_cast<uLong>(plain.size()));
+  std::string out(n, '\0');
+  REQUIRE(compress2(reinterpret_cast<Bytef*>(out.data()), &n, reinterpret_cast<const Bytef*>(plain.data()),
+                    static_cast<uLong>(plain.size()), 9) == Z_OK);
+  out.resize(n);
+  return out;
+}
+
+// A file of the format written by hand: the header fields and a payload of `plain` deflated.
+std::string vq_file(std::uint32_t w, std::uint32_t h, std::uint32_t block, std::uint32_t cw,
+                    std::uint32_t index_bytes, const std::string& plain) {
+  const std::string payload = deflated(plain);
+  std::string s(lfm::kVqMagic, 8);
+  s.resize(lfm::kVqHeaderBytes);
+  const std::uint32_t fields[6] = {w, h, block, cw, index_bytes, static_cast<std::uint32_t>(payload.size())};
+  for (int f = 0; f < 6; ++f) put_u32(s, 8 + 4 * f, fields[f]);
+  return s + payload;
+}
+
 }  // namespace
 
 TEST_CASE("vq: the code, its bytes and its decode do not depend on the thread count") {
@@ -60,7 +81,7 @@ TEST_CASE("vq: the code, its bytes and its decode do not depend on the thread co
   CHECK(one.blocks_x() == 51);
   CHECK(one.blocks_y() == 36);
   CHECK(one.codewords() == 64);
-  CHECK(bytes.size() == static_cast<std::size_t>(lfm::kVqHeaderBytes + 64 * 48 + 51 * 36));
+  CHECK(bytes.size() > static_cast<std::size_t>(lfm::kVqHeaderBytes));
   // The same options and seed: the same code; another seed: another codebook.
   CHECK(lfm::vq_serialize(lfm::vq_encode(img.data(), w, h, o, 1)) == bytes);
   lfm::VqOptions other = o;
@@ -95,8 +116,7 @@ TEST_CASE("vq: serialize and parse round-trip, and decode is the codeword table"
                     c.codebook[(word * block * block + (y % block) * block + x % block) * 3 + ch]);
         }
       const int index_bytes = c.codewords() <= 256 ? 1 : 2;
-      CHECK(bytes.size() == static_cast<std::size_t>(lfm::kVqHeaderBytes) + c.codebook.size() +
-                                c.indices.size() * index_bytes);
+      CHECK(static_cast<int>(static_cast<std::uint8_t>(bytes[24])) == index_bytes);
       if (block == 1 && size == 300) CHECK(index_bytes == 2);
     }
   }
@@ -206,18 +226,38 @@ TEST_CASE("vq: a damaged file is refused naming the file and the field") {
   CHECK(names(with(20, 0), "codewords"));
   CHECK(names(with(20, 70000), "codewords"));
   CHECK(names(with(24, 2), "index_bytes"));
-  CHECK(names(with(20, 9), "size"));  // one codeword more than the file holds
-  CHECK(names(error_of(good + "x"), "size"));
-  CHECK(names(error_of(good.substr(0, good.size() - 1)), "size"));
-  // An index beyond the codebook (8 codewords): the last index byte set to 8.
-  std::string bad_index = good;
-  bad_index.back() = 8;
-  CHECK(names(error_of(bad_index), "indices[14]"));  // 5 x 3 blocks: the last is index 14
-  // A width and height that would need gigabytes: refused by the size check, before allocation.
+  CHECK(names(with(28, 5), "payload_bytes"));  // the header and the file disagree
+  CHECK(names(error_of(good + "x"), "payload_bytes"));
+  CHECK(names(error_of(good.substr(0, good.size() - 1)), "payload_bytes"));
+  CHECK(names(with(20, 9), "payload"));  // one codeword more than the stream holds
+  // A stream cut short (the header's payload size fitted to it): not the header's bytes.
+  {
+    std::string cut = good.substr(0, good.size() - 3);
+    put_u32(cut, 28, static_cast<std::uint32_t>(cut.size() - lfm::kVqHeaderBytes));
+    CHECK(names(error_of(cut), "payload"));
+  }
+  // 20 x 12 texels, block 4: 5 x 3 blocks, 8 codewords of 48 bytes.
+  const std::string codebook(8 * 48, '\x10');
+  std::string indices(15, '\x03');
+  CHECK(error_of(vq_file(20, 12, 4, 8, 1, codebook + indices)).empty());
+  indices.back() = 8;  // an index beyond the codebook: the last block's
+  CHECK(names(error_of(vq_file(20, 12, 4, 8, 1, codebook + indices)), "indices[14]"));
+  // Two-byte indices, 300 codewords: block 7 has the last, 299 (0x012b, little-endian); 300 is
+  // beyond the codebook.
+  const std::string big_codebook(300 * 48, '\x20');
+  auto wide = [](int last) {
+    std::string w;
+    for (int i = 0; i < 15; ++i)
+      w += i == 7 ? std::string{static_cast<char>(last & 0xff), static_cast<char>(last >> 8)} : std::string{'\x01', '\0'};
+    return w;
+  };
+  CHECK(lfm::vq_parse(vq_file(20, 12, 4, 300, 2, big_codebook + wide(299)), "atlas.vq").indices[7] == 299);
+  CHECK(names(error_of(vq_file(20, 12, 4, 300, 2, big_codebook + wide(300))), "indices[7]"));
+  // A width and height that would need gigabytes from a few bytes: refused before allocating.
   std::string huge = good;
   put_u32(huge, 8, lfm::kVqMaxSide);
   put_u32(huge, 12, lfm::kVqMaxSide);
-  CHECK(names(error_of(huge), "size"));
+  CHECK(names(error_of(huge), "payload_bytes"));
 
   // Random damage: an error or a valid code, never a crash.
   std::mt19937 rng(99);

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <zlib.h>
 #include <limits>
 #include <random>
 #include <stdexcept>
@@ -57,11 +58,15 @@ std::uint32_t distance(const std::uint8_t* a, const std::uint8_t* b, int dim) {
 }
 
 // Nearest codeword of every vector (the lowest index among equal distances), and its distance.
+// Partial distance elimination: the sum stops, a texel row at a time, once it reaches the best
+// so far (that codeword can no longer be strictly nearer), which changes no result.
 void assign(const std::vector<std::uint8_t>& vectors, int dim,
             const std::vector<std::uint8_t>& codebook, int threads,
             std::vector<std::uint16_t>& label, std::vector<std::uint32_t>& dist) {
   const std::size_t count = vectors.size() / dim;
   const int codewords = static_cast<int>(codebook.size() / dim);
+  int row = 3;  // the bytes of one texel row of a block: dim = 3 * block^2
+  while (row * row < 3 * dim) row += 3;
   label.assign(count, 0);
   dist.assign(count, 0);
   const int chunks = static_cast<int>((count + kVqChunk - 1) / kVqChunk);
@@ -72,7 +77,9 @@ void assign(const std::vector<std::uint8_t>& vectors, int dim,
       std::uint32_t best = std::numeric_limits<std::uint32_t>::max();
       int best_c = 0;
       for (int k = 0; k < codewords; ++k) {
-        const std::uint32_t d = distance(v, codebook.data() + static_cast<std::size_t>(k) * dim, dim);
+        const std::uint8_t* c = codebook.data() + static_cast<std::size_t>(k) * dim;
+        std::uint32_t d = 0;
+        for (int at = 0; at < dim && d < best; at += row) d += distance(v + at, c + at, row);
         if (d < best) {
           best = d;
           best_c = k;
@@ -264,18 +271,26 @@ std::string vq_serialize(const VqCode& code) {
   check_code(code);
   const int cw = code.codewords();
   const int index_bytes = cw <= 256 ? 1 : 2;
+  std::string plain(reinterpret_cast<const char*>(code.codebook.data()), code.codebook.size());
+  plain.reserve(plain.size() + code.indices.size() * index_bytes);
+  for (std::uint16_t i : code.indices) {
+    plain.push_back(static_cast<char>(i & 0xff));
+    if (index_bytes == 2) plain.push_back(static_cast<char>(i >> 8));
+  }
+  uLongf packed_size = compressBound(static_cast<uLong>(plain.size()));
+  std::string packed(packed_size, '\0');
+  if (compress2(reinterpret_cast<Bytef*>(packed.data()), &packed_size, reinterpret_cast<const Bytef*>(plain.data()),
+                static_cast<uLong>(plain.size()), kVqDeflateLevel) != Z_OK)
+    throw std::runtime_error("vq_serialize: zlib could not compress the code (out of memory?)");
+  packed.resize(packed_size);
   std::string out(kVqMagic, 8);
   put_u32(out, static_cast<std::uint32_t>(code.width));
   put_u32(out, static_cast<std::uint32_t>(code.height));
   put_u32(out, static_cast<std::uint32_t>(code.block));
   put_u32(out, static_cast<std::uint32_t>(cw));
   put_u32(out, static_cast<std::uint32_t>(index_bytes));
-  out.append(reinterpret_cast<const char*>(code.codebook.data()), code.codebook.size());
-  out.reserve(out.size() + code.indices.size() * index_bytes);
-  for (std::uint16_t i : code.indices) {
-    out.push_back(static_cast<char>(i & 0xff));
-    if (index_bytes == 2) out.push_back(static_cast<char>(i >> 8));
-  }
+  put_u32(out, static_cast<std::uint32_t>(packed.size()));
+  out += packed;
   return out;
 }
 
@@ -287,7 +302,7 @@ VqCode vq_parse(const std::string& bytes, const std::string& file) {
     parse_error(file, "magic", "not a vector-quantized atlas (expected \"LFMVQ1\")");
   const std::uint32_t width = read_u32(bytes, 8), height = read_u32(bytes, 12),
                       block = read_u32(bytes, 16), cw = read_u32(bytes, 20),
-                      index_bytes = read_u32(bytes, 24);
+                      index_bytes = read_u32(bytes, 24), payload = read_u32(bytes, 28);
   auto range = [&](const char* field, std::uint32_t v, std::uint32_t lo, std::uint32_t hi) {
     if (v < lo || v > hi)
       parse_error(file, field, std::to_string(v) + " is outside " + std::to_string(lo) + " .. " +
@@ -302,23 +317,33 @@ VqCode vq_parse(const std::string& bytes, const std::string& file) {
   if (index_bytes != want_index_bytes)
     parse_error(file, "index_bytes", std::to_string(index_bytes) + " with " + std::to_string(cw) +
                                          " codewords (must be " + std::to_string(want_index_bytes) + ")");
+  if (bytes.size() != kVqHeaderBytes + std::uint64_t(payload))
+    parse_error(file, "payload_bytes", "the header says " + std::to_string(payload) + " bytes follow it, the file has " +
+                                           std::to_string(bytes.size() - kVqHeaderBytes));
   const std::uint64_t dim = dimension(static_cast<int>(block));
   const std::uint64_t bx = (width + block - 1) / block, by = (height + block - 1) / block;
-  const std::uint64_t expected = kVqHeaderBytes + std::uint64_t(cw) * dim + bx * by * index_bytes;
-  if (bytes.size() != expected)
-    parse_error(file, "size", "the file has " + std::to_string(bytes.size()) + " bytes, the header says " +
-                                  std::to_string(expected));
+  const std::uint64_t codebook_bytes = std::uint64_t(cw) * dim;
+  const std::uint64_t plain_size = codebook_bytes + bx * by * index_bytes;
+  if (plain_size > kVqMaxInflateRatio * payload + 64)
+    parse_error(file, "payload_bytes", std::to_string(payload) + " bytes cannot inflate to the " +
+                                           std::to_string(plain_size) + " the header needs");
+  std::string plain(plain_size, '\0');
+  uLongf got = static_cast<uLongf>(plain_size);
+  const int z = uncompress(reinterpret_cast<Bytef*>(plain.data()), &got,
+                           reinterpret_cast<const Bytef*>(bytes.data() + kVqHeaderBytes), payload);
+  if (z != Z_OK || got != plain_size)
+    parse_error(file, "payload", "not a zlib stream of exactly the header's " + std::to_string(plain_size) +
+                                     " bytes (codebook and indices)");
   VqCode code;
   code.width = static_cast<int>(width);
   code.height = static_cast<int>(height);
   code.block = static_cast<int>(block);
-  std::size_t at = kVqHeaderBytes;
-  code.codebook.assign(bytes.begin() + at, bytes.begin() + at + cw * dim);
-  at += cw * dim;
+  code.codebook.assign(plain.begin(), plain.begin() + codebook_bytes);
+  std::size_t at = codebook_bytes;
   code.indices.resize(bx * by);
   for (std::size_t i = 0; i < code.indices.size(); ++i) {
-    std::uint16_t v = static_cast<std::uint8_t>(bytes[at++]);
-    if (index_bytes == 2) v = static_cast<std::uint16_t>(v | (static_cast<std::uint8_t>(bytes[at++]) << 8));
+    std::uint16_t v = static_cast<std::uint8_t>(plain[at++]);
+    if (index_bytes == 2) v = static_cast<std::uint16_t>(v | (static_cast<std::uint8_t>(plain[at++]) << 8));
     if (v >= cw)
       parse_error(file, "indices[" + std::to_string(i) + "]",
                   std::to_string(v) + " is beyond the " + std::to_string(cw) + " codewords");

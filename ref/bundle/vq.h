@@ -91,14 +91,26 @@ std::vector<std::uint8_t> vq_decode(const VqCode& code);
 
 // The stored bytes (little-endian; this is the format's definition):
 //   magic "LFMVQ1\r\n" (8 bytes), then uint32 width, height, block, codewords, index_bytes
-//   (1 when codewords <= 256, else 2), then the codebook (codewords * block^2 * 3 bytes), then
-//   the indices (blocks_x * blocks_y * index_bytes bytes). Nothing follows.
+//   (1 when codewords <= 256, else 2) and payload_bytes, then payload_bytes bytes: a zlib
+//   stream (RFC 1950, deflate) of the codebook (codewords * block^2 * 3 bytes) followed by the
+//   indices (blocks_x * blocks_y * index_bytes bytes). Nothing follows. Deflate is lossless,
+//   so the decode is still the same bytes everywhere; it pays because an atlas's index map
+//   repeats (empty regions, the zero sign parts, tile borders), which a fixed-rate code cannot
+//   use. The stream is written at kVqDeflateLevel with zlib (Debian zlib1g-dev, which libpng
+//   and OpenImageIO already need); another zlib version may write other bytes for the same
+//   code, all of them decoding to it.
 inline constexpr char kVqMagic[9] = "LFMVQ1\r\n";
-inline constexpr int kVqHeaderBytes = 8 + 5 * 4;
+inline constexpr int kVqHeaderBytes = 8 + 6 * 4;
+inline constexpr int kVqDeflateLevel = 9;  // the smallest stream (encoding time is k-means')
+// Deflate cannot expand its input more than 1032 times (RFC 1951: a 258-byte match per
+// ~2 bits): a header whose payload would have to inflate more is refused before allocating.
+inline constexpr std::uint64_t kVqMaxInflateRatio = 1032;
 std::string vq_serialize(const VqCode& code);
 // Parses vq_serialize's bytes; `file` names them in errors. Checks the magic, each header
-// field against its limit, the total size against the header, and every index against the
-// codeword count, before allocating; throws std::runtime_error "FILE: FIELD ...: what to do".
+// field against its limit, the total size against the header and the inflated size against
+// what the payload can hold, before allocating; then that the stream inflates to exactly the
+// header's size, and every index against the codeword count; throws std::runtime_error
+// "FILE: FIELD ...: what to do".
 VqCode vq_parse(const std::string& bytes, const std::string& file);
 
 // Squared error of a decoded image against the original, summed over every byte (the measure

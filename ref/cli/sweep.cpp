@@ -4,6 +4,7 @@
 #include "ref/base/progress.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
+#include "ref/studies/budget_compression.h"
 #include "ref/studies/sweep.h"
 
 #include <nlohmann/json.hpp>
@@ -68,6 +69,10 @@ const lfm::cli::Command sweep_cmd{
           ->default_str(std::string(lfm::to_string(lfm::kProcessViewInterpolation)));
       app.add_option("--sizes", a->sizes,
                      "surface size sets, each comma separated (several: space separated); default the pipeline's");
+      app.add_option("--compress", a->o.compressions,
+                     std::string("atlas compressions, comma separated, each applied to every setting: ") +
+                         lfm::kCompressionForms + " (ref/studies/budget_compression.h)")
+          ->delimiter(',')->capture_default_str();
       app.add_option("--captured", a->o.captured, "captured cameras scored against their photographs")
           ->check(lfm::cli::integer_at_least(0))->capture_default_str();
       app.add_flag("--keep-bundles", a->o.keep_bundles, "keep every bundle in OUT/bundles/ (default: measured, then removed)");

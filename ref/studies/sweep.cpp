@@ -13,6 +13,7 @@
 #include "ref/render/render.h"
 #include "ref/resampling/view_resampling.h"
 #include "ref/scene/case.h"
+#include "ref/studies/budget_compression.h"
 #include "ref/studies/eval_targets.h"
 #include "ref/studies/stability.h"
 
@@ -73,6 +74,19 @@ std::vector<Group> grid(const SweepOptions& o, const std::vector<int>& default_s
     if (!(e > 0 && e < 1)) throw std::invalid_argument("--target-errors: each must lie in (0, 1)");
   for (double p : o.target_psnrs)
     if (!(p > 0 && p < 200)) throw std::invalid_argument("--target-psnrs: each must lie in (0, 200) dB");
+  if (o.compressions.empty()) throw std::invalid_argument("--compress: no compression given");
+  std::vector<std::string> compressions;  // canonical names
+  for (const std::string& text : o.compressions) {
+    CompressionSetting cs;
+    try {
+      cs = parse_compression_setting(text);
+    } catch (const std::exception& e) {
+      throw std::invalid_argument("--compress: " + std::string(e.what()));
+    }
+    if (!compression_available(cs))
+      throw std::invalid_argument("--compress: " + cs.name() + " needs BC1 atlases, which this build cannot make");
+    compressions.push_back(cs.name());
+  }
   std::vector<Group> out;
   for (int n : o.view_resolutions) {
     try {
@@ -101,7 +115,11 @@ std::vector<Group> grid(const SweepOptions& o, const std::vector<int>& default_s
           s.view_resolution = n;
           s.view_interpolation = vi;
           s.sizes = g.sizes;
-          g.settings.push_back(s);
+          // The compressions of one factorization follow each other (run_sweep tiles once).
+          for (const std::string& c : compressions) {
+            s.compression = c;
+            g.settings.push_back(s);
+          }
         };
         for (int k : o.ranks) add("fixed", 0, k);
         for (double e : o.target_errors) add("rel_error", e, o.max_rank);
@@ -114,7 +132,7 @@ std::vector<Group> grid(const SweepOptions& o, const std::vector<int>& default_s
   for (const Group& g : out)
     for (const SweepSetting& s : g.settings)
       if (!seen.insert(s.key()).second)
-        throw std::invalid_argument("the grid lists setting " + s.key() + " twice (--ranks, --view-res, --sizes)");
+        throw std::invalid_argument("the grid lists setting " + s.key() + " twice (--ranks, --view-res, --sizes, --compress)");
   return out;
 }
 
@@ -378,57 +396,93 @@ SweepResult run_sweep(const std::string& case_file, const SweepOptions& options,
         StageTimes rt;
         ResampledLightField lf = resample_input(in, po.resample, &rt);
         GroupFactors shared(g, lf, threads);
-        for (const SweepSetting& s : g.settings) {
-          if (kept.count(s.key())) continue;
+        const long long lf_bytes = light_field_bytes(lf), photo_bytes = photograph_bytes(in);
+        // The settings in runs that share one factorization and tiling (factor_key): the
+        // compressions of one setting follow each other in the grid.
+        for (std::size_t first = 0; first < g.settings.size();) {
+          std::size_t end = first + 1;
+          while (end < g.settings.size() && g.settings[end].factor_key() == g.settings[first].factor_key()) ++end;
+          bool any_missing = false;
+          for (std::size_t i = first; i < end; ++i) any_missing = any_missing || !kept.count(g.settings[i].key());
+          if (!any_missing) {
+            first = end;
+            continue;
+          }
+          const SweepSetting& s = g.settings[first];
           ProcessOptions o = po;
           o.factor.method = factor::parse_method(s.method);
           o.factor.rank = s.rank;
           if (s.target == "rel_error") o.rank_target = {RankTarget::Kind::rel_error, s.target_value};
           if (s.target == "psnr") o.rank_target = {RankTarget::Kind::psnr, s.target_value};
-          SweepRow row;
-          row.setting = s;
+          SweepRow base;
           StageTimes t;
-          const LightFieldFactors factors = shared.factors(s, o, row.factor_source, t.factor_s);
+          const LightFieldFactors factors = shared.factors(s, o, base.factor_source, t.factor_s);
           const Bundle b = tile_light_field(lf, in, factors, o, &t);
-          row.capture_s = capture_times.capture_s + capture_times.load_s;
-          row.visibility_s = rt.visibility_s;
-          row.resample_s = rt.resample_s;
-          row.factor_s = t.factor_s;
-          row.tile_s = t.tile_s;
-          row.rel_error = factors.rel_error;
-          row.fallbacks = factors.fallbacks;
-          row.not_converged = factors.not_converged;
+          base.capture_s = capture_times.capture_s + capture_times.load_s;
+          base.visibility_s = rt.visibility_s;
+          base.resample_s = rt.resample_s;
+          base.factor_s = t.factor_s;
+          base.tile_s = t.tile_s;
+          base.rel_error = factors.rel_error;
+          base.fallbacks = factors.fallbacks;
+          base.not_converged = factors.not_converged;
+          base.light_field_bytes = lf_bytes;
+          base.photo_bytes = photo_bytes;
           double rank_sum = 0;
           for (const OwnerFactors& of : factors.owners) rank_sum += of.rank;
-          row.mean_rank = factors.owners.empty() ? 0 : rank_sum / static_cast<double>(factors.owners.size());
+          base.mean_rank = factors.owners.empty() ? 0 : rank_sum / static_cast<double>(factors.owners.size());
           if (s.method == "svd" && s.target == "fixed") {
             // The float factors' sigma_k carry float rounding, so norm^2 - sum sigma_k^2 is good to
             // about 1e-4 of the norm; the svd's own error is an upper bound of the true one.
-            row.ey_bound = std::min(sweep_bound_from_svd(factors), factors.rel_error);
-            row.bound_source = "svd factors";
+            base.ey_bound = std::min(sweep_bound_from_svd(factors), factors.rel_error);
+            base.bound_source = "svd factors";
           }
-          // The bundle, written for its bytes.
-          const fs::path dir = options.keep_bundles ? out / "bundles" / folder_name(s) : scratch / "bundle";
+          // The bundle, written for its bytes (a compressed row counts its manifest and its
+          // compressed atlas files, budget_compression.h).
+          SweepSetting uncompressed = s;
+          uncompressed.compression = "none";
+          const fs::path dir =
+              options.keep_bundles ? out / "bundles" / folder_name(uncompressed) : scratch / "bundle";
           const Clock::time_point tw = Clock::now();
           write_bundle(b, dir, false, threads);
-          row.write_s = seconds_since(tw);
+          base.write_s = seconds_since(tw);
           const BundleBytes bytes = bundle_bytes(dir);
-          row.bundle_bytes = bytes.total;
-          row.surface_bytes = bytes.surface;
-          row.view_bytes = bytes.view;
-          row.manifest_bytes = bytes.manifest;
-          if (!options.keep_bundles) fs::remove_all(dir);
+          base.surface_bytes = bytes.surface;
+          base.view_bytes = bytes.view;
+          base.manifest_bytes = bytes.manifest;
 
           if (!masks_made) {
             make_masks(held, b, threads);
             make_masks(captured, b, threads);
             masks_made = true;
           }
-          score_frames(b, held, captured, profile, threads, row);
-          done[s.key()] = row;
-          ++res.computed;
-          write_files();
-          progress.add(1);
+          for (std::size_t i = first; i < end; ++i) {
+            const SweepSetting& sc = g.settings[i];
+            if (kept.count(sc.key())) continue;
+            SweepRow row = base;
+            row.setting = sc;
+            if (i > first) row.shared += "+factor+tile";
+            const CompressionSetting cs = parse_compression_setting(sc.compression);
+            const Clock::time_point tc = Clock::now();
+            BundleBytes stored;
+            const Bundle c = cs.none() ? Bundle{} : compressed_bundle(b, cs, threads, &stored);
+            row.compress_s = cs.none() ? 0 : seconds_since(tc);
+            const CompressionBytes cb = compression_bytes(b, cs, dir, stored);
+            row.bundle_bytes = cb.file;
+            row.gpu_bytes = cb.gpu;
+            if (!cs.none()) {
+              // The atlas files are the compressed ones.
+              row.surface_bytes = stored.surface;
+              row.view_bytes = stored.view;
+            }
+            score_frames(cs.none() ? b : c, held, captured, profile, threads, row);
+            done[sc.key()] = row;
+            ++res.computed;
+            write_files();
+            progress.add(1);
+          }
+          if (!options.keep_bundles) fs::remove_all(dir);
+          first = end;
         }
       }
     } catch (...) {

@@ -55,9 +55,15 @@ struct SweepSetting {
   int view_resolution = 0;      // N
   ViewInterpolation view_interpolation = ViewInterpolation::delaunay;
   std::vector<int> sizes;       // size classes
-  // "method/target/value/rank/N/interpolation/sizes" with numbers as the CSV writes them.
+  // How the atlases are stored (budget_compression.h CompressionSetting::name): "none",
+  // "vq4x256", "bc1", "vq4x256+bc1". Every compression of one factorization shares it.
+  std::string compression = "none";
+  // "method/target/value/rank/N/interpolation/sizes" with numbers as the CSV writes them, and
+  // "/compression" unless it is "none" (so the rows of sweeps without compression keep their key).
   std::string key() const;
-  std::string label() const;  // short, for charts: "svd K=2 N=16", "nmf e<=0.02 N=16 mls"
+  // The same without the compression: the factorization and tiling a row shares.
+  std::string factor_key() const;
+  std::string label() const;  // short, for charts: "svd K=2 N=16", "nmf e<=0.02 N=16 mls vq4x256"
 };
 
 struct SweepRow {
@@ -76,6 +82,11 @@ struct SweepRow {
   std::string factor_source = "direct";
   long long bundle_bytes = 0, surface_bytes = 0, view_bytes = 0, manifest_bytes = 0;
   int term_passes = 0;
+  // Texture memory of the atlases (budget_compression.h): RGBA8, or BC1 blocks; and, for the
+  // paper's ratios, the raw resampled light field and the photographs at one byte a value
+  // (light_field_bytes, photograph_bytes). -1: unknown (rows of a sweep.csv without them).
+  long long gpu_bytes = -1, light_field_bytes = -1, photo_bytes = -1;
+  double compress_s = 0;  // compressing the atlases (VQ, BC1), seconds
   double fragments_per_frame = 0;  // frame_stats.h, mean over the held-out cameras
   double frame_ms = 0;             // render_frame (exact profile), mean over the held-out cameras
   // PSNR (dB) against the like-for-like truth at the held-out cameras, per region, and the
@@ -99,6 +110,8 @@ struct SweepOptions {
   std::vector<int> view_resolutions = {kProcessViewResolution};  // the pipeline's default (pipeline.h)
   std::vector<ViewInterpolation> view_interpolations = {kProcessViewInterpolation};  // likewise
   std::vector<std::vector<int>> size_sets = {{}};   // {} : the pipeline's default
+  // Compression settings (budget_compression.h), each applied to every setting's atlases.
+  std::vector<std::string> compressions = {"none"};
   int captured = kDefaultCapturedCameras;           // captured cameras (eval.h)
   int threads = 1;
   bool progress = false;
@@ -115,7 +128,8 @@ struct SweepResult {
 };
 
 // Throws std::invalid_argument naming the option for a grid that cannot run (no method, a rank
-// outside 1..16, an unknown method, a bad view resolution or size set, a setting twice).
+// outside 1..16, an unknown method, a bad view resolution, size set or compression, a setting
+// twice).
 void check_sweep_options(const SweepOptions& options);
 
 // Runs the grid into `out` (created): sweep.csv, sweep.json, stability.json. Throws
@@ -139,14 +153,16 @@ nlohmann::json sweep_json(const SweepResult& result);
 double sweep_bound_from_svd(const LightFieldFactors& factors);
 
 // ---- Pareto front and knee (sweep_io.cpp) ------------------------------------------------
-enum class SweepCost { bytes, frame_time };
+// bytes: the bundle's file bytes; gpu_bytes: its atlases' texture memory (rows without it
+// are left out of that front).
+enum class SweepCost { bytes, frame_time, gpu_bytes };
 struct ParetoFront {
   std::vector<std::size_t> rows;  // indices into the rows, cost ascending (PSNR ascending)
   long knee = -1;                 // index into `rows` (-1: empty front)
 };
 // The rows no other row beats on both cost and interior PSNR (ties: the earlier row).
 ParetoFront pareto_front(const std::vector<SweepRow>& rows, SweepCost cost);
-double sweep_cost(const SweepRow& row, SweepCost cost);  // bundle bytes, or frame ms
+double sweep_cost(const SweepRow& row, SweepCost cost);  // bundle bytes, or frame ms, or GPU bytes
 // The front as text, one setting a line, the knee marked (what `lfm sweep` and `lfm chart` print).
 std::string pareto_text(const std::vector<SweepRow>& rows, SweepCost cost);
 

@@ -77,7 +77,59 @@ ChartPanel pareto_panel(const std::vector<SweepRow>& rows, SweepCost cost, Chart
   return p;
 }
 
+// One panel of the compression chart: file bytes or GPU texture bytes (MB, log scale) against
+// interior PSNR, a series per compression setting, the front over every row joined and
+// labelled, its knee ringed. Rows without the cost (GPU bytes of a sweep.csv written before
+// the column) are left out.
+ChartPanel compression_panel(const std::vector<SweepRow>& rows, SweepCost cost, std::size_t panel, ChartStyle& st) {
+  ChartPanel p;
+  const bool gpu = cost == SweepCost::gpu_bytes;
+  p.title = gpu ? "GPU texture bytes against interior PSNR" : "bundle file bytes against interior PSNR";
+  p.x_label = gpu ? "texture memory (MB: RGBA8 atlases, or BC1 blocks; log scale)"
+                  : "bundle size (MB on disk: atlas files + manifest; log scale)";
+  p.y_label = "interior PSNR against the like-for-like truth (dB)";
+  p.log_x = true;
+  auto x_of = [&](const SweepRow& r) { return sweep_cost(r, cost) / 1e6; };
+  for (const SweepRow& r : rows) {
+    if (sweep_cost(r, cost) <= 0) continue;
+    ChartSeries& s = series_named(p, r.setting.compression);
+    ChartSeriesLook& l = st.look(panel, s.name);
+    l.style = Style::points;
+    l.color = compression_color(r.setting.compression);
+    // Settings of one kind (vq4x256, vq2x1024) share a colour and differ in shape.
+    l.point_type = kPointTypes[static_cast<std::size_t>(&s - p.series.data()) % 4];
+    l.point_size = kMethodPointSize;
+    s.points.push_back({x_of(r), r.psnr_interior, ""});
+  }
+  const ParetoFront f = pareto_front(rows, cost);
+  ChartSeries& front = series_named(p, "Pareto front");
+  st.look(panel, front.name).color = kFrontColor;
+  st.look(panel, front.name).style = Style::lines;
+  for (const std::size_t i : f.rows)
+    front.points.push_back({x_of(rows[i]), rows[i].psnr_interior, rows[i].setting.label()});
+  if (f.knee >= 0) {
+    ChartSeries& knee = series_named(p, "knee");
+    ChartSeriesLook& l = st.look(panel, knee.name);
+    l.style = Style::points;
+    l.color = kKneeColor;
+    l.point_type = kKneePoint;
+    l.point_size = kKneePointSize;
+    const SweepRow& r = rows[f.rows[f.knee]];
+    knee.points.push_back({x_of(r), r.psnr_interior, ""});
+  }
+  return p;
+}
+
 }  // namespace
+
+std::string compression_color(const std::string& compression) {
+  const bool vq = compression.rfind("vq", 0) == 0;
+  const bool bc1 = compression.size() >= 3 && compression.compare(compression.size() - 3, 3, "bc1") == 0;
+  if (vq && bc1) return "#9467bd";
+  if (vq) return "#2ca02c";
+  if (bc1) return "#d62728";
+  return "#1f77b4";
+}
 
 std::string method_color(const std::string& method) {
   if (method == "svd") return "#1f77b4";
@@ -161,6 +213,19 @@ std::vector<NamedChart> sweep_charts(const std::vector<SweepRow>& rows, const st
       s.points.push_back({bytes_mb(r), r.psnr_interior, label});
     }
     nc.chart = chart("bytes for PSNR, adaptive and fixed rank", std::move(ad));
+    out.push_back(std::move(nc));
+  }
+
+  bool any_compressed = false;
+  for (const SweepRow& r : rows) any_compressed = any_compressed || r.setting.compression != "none";
+  if (any_compressed) {
+    NamedChart nc;
+    nc.name = "compression";
+    nc.chart.title = case_name + ": compressed atlases, bytes for PSNR (every setting on one front)";
+    nc.chart.panels.push_back(compression_panel(rows, SweepCost::bytes, 0, nc.style));
+    nc.chart.panels.push_back(compression_panel(rows, SweepCost::gpu_bytes, 1, nc.style));
+    nc.chart.panel_width = kChartWidth;
+    nc.chart.height = kChartHeight;
     out.push_back(std::move(nc));
   }
   return out;

@@ -4,6 +4,10 @@
 //   pareto_bytes       bundle bytes against interior PSNR, the front marked
 //   psnr_rank          interior PSNR against rank, a line per method and view resolution
 //   adaptive           bytes against interior PSNR: rank-target rows against fixed-rank rows
+//   compression        two panels, file bytes and GPU texture bytes (RGBA8, or BC1 blocks)
+//                      against interior PSNR: every row a point coloured by its compression
+//                      (shape: its order), one Pareto front over all of
+//                      them (only when some row is compressed)
 //   stability          the factorization stability map: a mark per (matrix, method, rank)
 // The front's settings are labelled; the knee (sweep.h kKneeSlopeFraction) is ringed.
 #pragma once
@@ -19,8 +23,10 @@
 
 namespace lfm {
 
-// The same colour for a method in every chart.
+// The same colour for a method in every chart, and for a compression kind (none, VQ, BC1,
+// VQ + BC1) in the compression chart.
 std::string method_color(const std::string& method);
+std::string compression_color(const std::string& compression);
 
 struct NamedChart {
   std::string name;  // file stem

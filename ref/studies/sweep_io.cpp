@@ -40,7 +40,7 @@ std::string join_sizes(const std::vector<int>& sizes) {
 
 // One column: its name, how a row writes it, how a row reads it, and whether it is a number
 // in JSON (int, real) or text.
-enum class Type { text, integer, real, optional_real };
+enum class Type { text, integer, real, optional_real, optional_integer };
 struct Column {
   const char* name;
   Type type;
@@ -67,6 +67,9 @@ long long parse_int(const std::string& s) {
 #define LFM_INT(field)                                          \
   [](const SweepRow& r) { return std::to_string(r.field); }, \
       [](SweepRow& r, const std::string& v) { r.field = static_cast<decltype(r.field)>(parse_int(v)); }
+#define LFM_OPTIONAL_INT(field)                                                          \
+  [](const SweepRow& r) { return r.field >= 0 ? std::to_string(r.field) : std::string(); }, \
+      [](SweepRow& r, const std::string& v) { r.field = v.empty() ? -1 : parse_int(v); }
 #define LFM_REAL(field) \
   [](const SweepRow& r) { return real(r.field); }, [](SweepRow& r, const std::string& v) { r.field = parse_real(v); }
 
@@ -115,6 +118,13 @@ const std::vector<Column>& columns() {
       {"bound_source", Type::text, LFM_TEXT(bound_source)},
       {"fallbacks", Type::integer, LFM_INT(fallbacks)},
       {"not_converged", Type::integer, LFM_INT(not_converged)},
+      // The compression columns (ref/studies/SWEEP.md "Compression"): last, so that a sweep.csv
+      // written before them is read as uncompressed rows (read_sweep_csv).
+      {"compression", Type::text, LFM_TEXT(setting.compression)},
+      {"gpu_bytes", Type::optional_integer, LFM_OPTIONAL_INT(gpu_bytes)},
+      {"light_field_bytes", Type::optional_integer, LFM_OPTIONAL_INT(light_field_bytes)},
+      {"photo_bytes", Type::optional_integer, LFM_OPTIONAL_INT(photo_bytes)},
+      {"compress_s", Type::real, LFM_REAL(compress_s), true},
   };
   return cols;
 }
@@ -122,10 +132,19 @@ const std::vector<Column>& columns() {
 #undef LFM_TEXT
 #undef LFM_INT
 #undef LFM_REAL
+#undef LFM_OPTIONAL_INT
+
+// The first column of the compression columns: a header that ends before it is a sweep.csv
+// written without them (its rows uncompressed, their bytes unknown).
+constexpr const char* kFirstCompressionColumn = "compression";
 
 }  // namespace
 
 std::string SweepSetting::key() const {
+  return factor_key() + (compression == "none" ? std::string() : "/" + compression);
+}
+
+std::string SweepSetting::factor_key() const {
   return method + "/" + target + "/" + real(target_value) + "/" + std::to_string(rank) + "/" +
          std::to_string(view_resolution) + "/" + std::string(to_string(view_interpolation)) + "/" +
          join_sizes(sizes);
@@ -133,7 +152,8 @@ std::string SweepSetting::key() const {
 
 std::string SweepSetting::label() const {
   const std::string n = " N=" + view_resolution_name(view_resolution) +
-                        (view_interpolation == ViewInterpolation::mls ? " mls" : "");
+                        (view_interpolation == ViewInterpolation::mls ? " mls" : "") +
+                        (compression == "none" ? "" : " " + compression);
   if (target == "rel_error") return method + " e<=" + real(target_value) + n;
   if (target == "psnr") return method + " >=" + real(target_value) + "dB" + n;
   return method + " K=" + std::to_string(rank) + n;
@@ -175,14 +195,20 @@ std::string sweep_csv(const std::vector<SweepRow>& rows) {
 std::vector<SweepRow> read_sweep_csv(const std::filesystem::path& csv) {
   std::istringstream in(read_file(csv));
   std::string line;
-  // The header of this version, or of the one before the view_interp column (its rows were
-  // made with the Delaunay blend, the only interpolation then).
+  // The header of this version; of the one before the compression columns (its rows are
+  // uncompressed, their GPU and raw bytes unknown); or of the one before the view_interp
+  // column too (its rows were made with the Delaunay blend, the only interpolation then).
   const auto& all = columns();
-  std::vector<const Column*> cols, before;
-  std::string header, header_before;
+  std::vector<const Column*> cols, uncompressed, before;
+  std::string header, header_uncompressed, header_before;
+  bool compression_columns = false;
   for (const Column& c : all) {
     header += std::string(cols.empty() ? "" : ",") + c.name;
     cols.push_back(&c);
+    compression_columns = compression_columns || std::string(c.name) == kFirstCompressionColumn;
+    if (compression_columns) continue;
+    header_uncompressed += std::string(uncompressed.empty() ? "" : ",") + c.name;
+    uncompressed.push_back(&c);
     if (std::string(c.name) == "view_interp") continue;
     header_before += std::string(before.empty() ? "" : ",") + c.name;
     before.push_back(&c);
@@ -190,6 +216,7 @@ std::vector<SweepRow> read_sweep_csv(const std::filesystem::path& csv) {
   if (!std::getline(in, line)) line.clear();
   if (!line.empty() && line.back() == '\r') line.pop_back();
   if (line == header_before) cols = before;
+  else if (line == header_uncompressed) cols = uncompressed;
   else if (line != header)
     throw std::runtime_error(csv.string() + ": line 1: not a sweep.csv header of this version (expected '" +
                              header + "'); move the file away or choose another --out");
@@ -224,6 +251,7 @@ nlohmann::json sweep_row_json(const SweepRow& row) {
       case Type::integer: j[c.name] = parse_int(v); break;
       case Type::real: j[c.name] = parse_real(v); break;
       case Type::optional_real: j[c.name] = v.empty() ? nlohmann::json(nullptr) : nlohmann::json(parse_real(v)); break;
+      case Type::optional_integer: j[c.name] = v.empty() ? nlohmann::json(nullptr) : nlohmann::json(parse_int(v)); break;
     }
   }
   j["key"] = row.setting.key();
@@ -243,7 +271,8 @@ nlohmann::json sweep_json(const SweepResult& result) {
   j["rows"] = nlohmann::json::array();
   for (const SweepRow& r : result.rows) j["rows"].push_back(sweep_row_json(r));
   nlohmann::json pareto;
-  for (const auto& [name, cost] : {std::pair{"bytes", SweepCost::bytes}, std::pair{"frame_time", SweepCost::frame_time}}) {
+  for (const auto& [name, cost] : {std::pair{"bytes", SweepCost::bytes}, std::pair{"frame_time", SweepCost::frame_time},
+                                   std::pair{"gpu_bytes", SweepCost::gpu_bytes}}) {
     const ParetoFront f = pareto_front(result.rows, cost);
     nlohmann::json keys = nlohmann::json::array();
     for (const std::size_t i : f.rows) keys.push_back(result.rows[i].setting.key());
@@ -270,7 +299,12 @@ double sweep_bound_from_svd(const LightFieldFactors& factors) {
 }
 
 double sweep_cost(const SweepRow& row, SweepCost cost) {
-  return cost == SweepCost::bytes ? static_cast<double>(row.bundle_bytes) : row.frame_ms;
+  switch (cost) {
+    case SweepCost::bytes: return static_cast<double>(row.bundle_bytes);
+    case SweepCost::gpu_bytes: return static_cast<double>(row.gpu_bytes);
+    case SweepCost::frame_time: break;
+  }
+  return row.frame_ms;
 }
 
 ParetoFront pareto_front(const std::vector<SweepRow>& rows, SweepCost cost) {
@@ -285,7 +319,7 @@ ParetoFront pareto_front(const std::vector<SweepRow>& rows, SweepCost cost) {
   ParetoFront f;
   double best = -1e300;
   for (const std::size_t i : order)
-    if (rows[i].psnr_interior > best) {
+    if (rows[i].psnr_interior > best && (cost != SweepCost::gpu_bytes || rows[i].gpu_bytes >= 0)) {
       f.rows.push_back(i);
       best = rows[i].psnr_interior;
     }
@@ -310,12 +344,13 @@ ParetoFront pareto_front(const std::vector<SweepRow>& rows, SweepCost cost) {
 
 std::string pareto_text(const std::vector<SweepRow>& rows, SweepCost cost) {
   const ParetoFront f = pareto_front(rows, cost);
-  const bool bytes = cost == SweepCost::bytes;
+  const bool bytes = cost != SweepCost::frame_time;
   char buf[256];
   std::snprintf(buf, sizeof buf,
                 "Pareto front, %s against interior PSNR (knee: the last point before a step that gains "
                 "less than %.2f x the front's mean dB per %s):\n",
-                bytes ? "bundle bytes" : "frame time", kKneeSlopeFraction, bytes ? "byte" : "ms");
+                cost == SweepCost::bytes ? "bundle bytes" : bytes ? "GPU texture bytes" : "frame time",
+                kKneeSlopeFraction, bytes ? "byte" : "ms");
   std::string s = buf;
   for (std::size_t k = 0; k < f.rows.size(); ++k) {
     const SweepRow& r = rows[f.rows[k]];

@@ -1,0 +1,214 @@
+// The cost of compressing a bundle's atlases (budget_compression.h): settings, the compressed
+// bundle in memory, its bytes, and the eval budget's compression rows.
+#include "ref/studies/budget_compression.h"
+
+#include "raster/parallel.h"
+#include "ref/pipeline/pipeline.h"
+#include "ref/render/render.h"
+#include "ref/studies/eval.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <stdexcept>
+
+namespace lfm {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// Every present atlas of the bundle, in a fixed order (terms, sign parts, surface then view).
+std::vector<Atlas*> atlases(Bundle& b) {
+  std::vector<Atlas*> out;
+  for (BundleTerm& t : b.terms)
+    for (int s = 0; s < 2; ++s)
+      for (Atlas* a : {&t.surface[s], &t.view[s]})
+        if (a->present()) out.push_back(a);
+  return out;
+}
+
+std::vector<const Atlas*> atlases(const Bundle& b) {
+  std::vector<const Atlas*> out;
+  for (const BundleTerm& t : b.terms)
+    for (int s = 0; s < 2; ++s)
+      for (const Atlas* a : {&t.surface[s], &t.view[s]})
+        if (a->present()) out.push_back(a);
+  return out;
+}
+
+// RGBA8: what a driver keeps an RGB8 texture as (the fourth byte padding).
+constexpr long long kRgba8BytesPerTexel = 4;
+constexpr long long kBc1BytesPerBlock = 8;
+
+long long rgba8_bytes(const Atlas& a) { return kRgba8BytesPerTexel * a.width * a.height; }
+long long bc1_bytes(const Atlas& a) {
+  return kBc1BytesPerBlock * ((a.width + 3) / 4) * ((a.height + 3) / 4);
+}
+
+// The VQ code of every atlas, `threads` atlases at a time, each coded on one thread (an
+// atlas's code does not depend on its thread count, so neither does the result).
+std::vector<VqCode> vq_codes(const std::vector<const Atlas*>& in, const VqOptions& o, int threads) {
+  std::vector<VqCode> codes(in.size());
+  parallel_for(static_cast<int>(in.size()), threads, [&](int i) {
+    codes[i] = vq_encode(in[i]->rgb.data(), in[i]->width, in[i]->height, o, 1);
+  });
+  return codes;
+}
+
+bool parse_int(const std::string& s, int& v) {
+  if (s.empty() || s.size() > 6 || s.find_first_not_of("0123456789") != std::string::npos) return false;
+  v = std::stoi(s);
+  return true;
+}
+
+}  // namespace
+
+std::string CompressionSetting::name() const {
+  if (none()) return "none";
+  std::string s;
+  if (vq) s = "vq" + std::to_string(vq_options.block) + "x" + std::to_string(vq_options.codebook_size);
+  if (bc1) s += std::string(vq ? "+" : "") + "bc1";
+  return s;
+}
+
+CompressionSetting parse_compression_setting(const std::string& text) {
+  CompressionSetting s;
+  auto bad = [&](const std::string& why) {
+    return std::invalid_argument("compression '" + text + "': " + why + " (the forms: " + kCompressionForms + ")");
+  };
+  if (text == "none") return s;
+  std::string rest = text;
+  const std::string plus_bc1 = "+bc1";
+  if (rest == "bc1") {
+    s.bc1 = true;
+    return s;
+  }
+  if (rest.size() > plus_bc1.size() && rest.compare(rest.size() - plus_bc1.size(), plus_bc1.size(), plus_bc1) == 0) {
+    s.bc1 = true;
+    rest.resize(rest.size() - plus_bc1.size());
+  }
+  if (rest.rfind("vq", 0) != 0) throw bad("unknown form");
+  s.vq = true;
+  rest = rest.substr(2);
+  if (!rest.empty()) {
+    const std::size_t x = rest.find('x');
+    int block = 0, size = 0;
+    if (x == std::string::npos || !parse_int(rest.substr(0, x), block) || !parse_int(rest.substr(x + 1), size))
+      throw bad("expected vqBxC, e.g. vq4x256");
+    s.vq_options.block = block;
+    s.vq_options.codebook_size = size;
+  }
+  try {
+    validate_vq_options(s.vq_options);
+  } catch (const std::invalid_argument& e) {
+    throw bad(e.what());
+  }
+  return s;
+}
+
+bool compression_available(const CompressionSetting& s) { return !s.bc1; }
+
+Bundle compressed_bundle(const Bundle& b, const CompressionSetting& s, int threads, BundleBytes* stored) {
+  if (!compression_available(s))
+    throw std::invalid_argument("compression '" + s.name() + "': BC1 atlases are not in this build");
+  Bundle out = b;
+  std::vector<Atlas*> dst = atlases(out);
+  for (Atlas* a : dst) a->values.clear();
+  if (stored) *stored = {};
+  if (s.vq) {
+    const std::vector<VqCode> codes = vq_codes(atlases(b), s.vq_options, threads);
+    for (std::size_t i = 0; i < dst.size(); ++i) {
+      dst[i]->rgb = vq_decode(codes[i]);
+      if (!stored) continue;
+      const long long n = static_cast<long long>(vq_serialize(codes[i]).size());
+      stored->total += n;
+      (dst[i]->file.rfind("surface", 0) == 0 ? stored->surface : stored->view) += n;
+    }
+  }
+  return out;
+}
+
+CompressionBytes compression_bytes(const Bundle& b, const CompressionSetting& s, const fs::path& written_dir,
+                                   const BundleBytes& stored) {
+  CompressionBytes out;
+  const BundleBytes on_disk = bundle_bytes(written_dir);
+  const std::vector<const Atlas*> in = atlases(b);
+  for (const Atlas* a : in) out.gpu_rgba8 += rgba8_bytes(*a);
+  if (s.none()) {
+    out.file = on_disk.total;
+    out.gpu = out.gpu_rgba8;
+    return out;
+  }
+  out.file = on_disk.manifest + stored.total;
+  for (const Atlas* a : in) out.gpu += s.bc1 ? bc1_bytes(*a) : rgba8_bytes(*a);
+  return out;
+}
+
+long long light_field_bytes(const ResampledLightField& lf) {
+  // Per triangle, its texels times the view cells of its map (vertex-centred: the largest of
+  // its corners' maps), three channels: the surface light field as resampled, each texel once
+  // (the vertex-centred matrices hold each texel in three hat-weighted parts).
+  long long total = 0;
+  for (std::size_t t = 0; t < lf.textures.size(); ++t) {
+    long long cells = 0;
+    if (lf.partition == Partition::triangle_centred) {
+      if (t < lf.view_maps.size()) cells = static_cast<long long>(lf.view_maps[t].cells.size());
+    } else {
+      for (int v : lf.mesh.triangles[t])
+        if (v >= 0 && static_cast<std::size_t>(v) < lf.view_maps.size())
+          cells = std::max(cells, static_cast<long long>(lf.view_maps[v].cells.size()));
+    }
+    total += static_cast<long long>(lf.textures[t].texels()) * cells * 3;
+  }
+  return total;
+}
+
+long long photograph_bytes(const PipelineInput& in) {
+  long long total = 0;
+  for (const CameraView& v : in.calibration.views) total += 3LL * v.width * v.height;
+  return total;
+}
+
+std::vector<CompressionSetting> budget_compression_settings() {
+  std::vector<CompressionSetting> out;
+  for (const char* name : {"vq", "bc1", "vq+bc1"}) {
+    const CompressionSetting s = parse_compression_setting(name);
+    if (compression_available(s)) out.push_back(s);
+  }
+  return out;
+}
+
+std::vector<CompressionRow> compression_rows(const Bundle& b, const std::vector<EvalTarget>& held,
+                                             const raster::Profile& profile, int threads) {
+  std::vector<CompressionRow> rows;
+  for (const CompressionSetting& s : budget_compression_settings()) {
+    const Bundle c = compressed_bundle(b, s, threads);
+    PooledScores like{};
+    for (const EvalTarget& tr : held)
+      pool(like, score_regions(tr.like, render_frame(c, tr.view, profile, RenderFault::none, threads), tr.masks_like));
+    CompressionRow row;
+    row.stage = "compression " + s.name();
+    row.detail = s.vq ? "VQ " + std::to_string(s.vq_options.block) + "x" + std::to_string(s.vq_options.block) +
+                            " blocks, " + std::to_string(s.vq_options.codebook_size) + " codewords per atlas" +
+                            (s.bc1 ? ", then BC1" : "")
+                      : "BC1 atlases";
+    row.psnr = region_psnr(like);
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+void append_compression_rows(std::vector<BudgetRow>& rows, const std::vector<CompressionRow>& compression) {
+  if (rows.empty()) throw std::invalid_argument("append_compression_rows: no rasterization row to compare with");
+  const RegionPsnr base = rows.back().psnr;
+  for (const CompressionRow& c : compression) {
+    BudgetRow r;
+    r.stage = c.stage;
+    r.detail = c.detail;
+    r.psnr = c.psnr;
+    for (int k = 0; k < kRegionCount; ++k) r.cost_db[k] = base.db[k] - c.psnr.db[k];
+    rows.push_back(std::move(r));
+  }
+}
+
+}  // namespace lfm
