@@ -28,19 +28,18 @@
 
 namespace lfm {
 
-// Defaults, each with its reason (measured on the bunny in ref/studies/SWEEP.md
+// Defaults, each with its reason (their cost in PSNR on the bunny: ref/studies/SWEEP.md
 // "Compression"):
 // - block 4: a 4 x 4 block matches BC1's block, so a VQ-coded atlas that is then BC1-encoded
-//   has one codeword per BC1 block; one byte per 16 texels (48 bytes of RGB) is 48:1 before
-//   the codebook.
-// - codebook 256: one byte per index (the paper's codebooks fit 8-bit indices too).
-// - iterations 16: Lloyd's algorithm has moved most of its distortion by then (the measured
-//   mean squared error changes by under 1% per further iteration on the bunny's atlases); it
-//   also stops early when no training vector changes codeword.
+//   has one codeword per BC1 block; one index byte per 16 texels (48 bytes of RGB) is 48:1
+//   before the codebook and deflate. Block 2 (12:1) costs 0.39-0.49 times block 4's dB.
+// - codebook 256: one byte per index; a larger codebook needs two.
+// - iterations 16: a cap that bounds the encoding time (each iteration is a full search of the
+//   training sample); Lloyd's algorithm stops earlier when no training vector changes codeword.
 // - training vectors 65536: the codebook is trained on at most that many blocks, evenly spaced
 //   in the image (every block when there are fewer); every block is then coded by a full
-//   search. Training on all the blocks of a large atlas costs proportionally more for a
-//   codebook of 256 that 65536 samples already determine.
+//   search. 65536 samples are 256 per codeword; training on all of a 2452 x 2506 atlas's
+//   384,000 blocks would cost six times as much per iteration.
 inline constexpr int kVqDefaultBlock = 4;
 inline constexpr int kVqDefaultCodebookSize = 256;
 inline constexpr int kVqDefaultIterations = 16;
