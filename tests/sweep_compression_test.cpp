@@ -216,13 +216,13 @@ TEST_CASE("the eval budget's compression rows cost the drop from the rasterizati
   rows[1].stage = "rasterization";
   rows[1].psnr.db = {38.0, 39.0, 32.0, 31.0};
   std::vector<lfm::CompressionRow> c(2);
-  c[0].stage = "compression vq4x256";
+  c[0].stage = "vq4x256";
   c[0].psnr.db = {37.0, 38.5, 31.0, 30.0};
-  c[1].stage = "compression bc1";
+  c[1].stage = "bc1";
   c[1].psnr.db = {37.5, 38.0, 31.5, 29.0};
   lfm::append_compression_rows(rows, c);
   REQUIRE(rows.size() == 4);
-  CHECK(rows[2].stage == "compression vq4x256");
+  CHECK(rows[2].stage == "vq4x256");
   // Each against the rasterization row, not the row before: alternatives, not stages.
   CHECK(rows[2].cost_db[1] == doctest::Approx(0.5));
   CHECK(rows[3].cost_db[1] == doctest::Approx(1.0));

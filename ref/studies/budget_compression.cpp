@@ -187,11 +187,12 @@ std::vector<CompressionRow> compression_rows(const Bundle& b, const std::vector<
     for (const EvalTarget& tr : held)
       pool(like, score_regions(tr.like, render_frame(c, tr.view, profile, RenderFault::none, threads), tr.masks_like));
     CompressionRow row;
-    row.stage = "compression " + s.name();
-    row.detail = s.vq ? "VQ " + std::to_string(s.vq_options.block) + "x" + std::to_string(s.vq_options.block) +
-                            " blocks, " + std::to_string(s.vq_options.codebook_size) + " codewords per atlas" +
-                            (s.bc1 ? ", then BC1" : "")
-                      : "BC1 atlases";
+    row.stage = s.name();
+    row.detail = "compressed atlases: " +
+                 (s.vq ? "VQ " + std::to_string(s.vq_options.block) + "x" + std::to_string(s.vq_options.block) +
+                             " blocks, " + std::to_string(s.vq_options.codebook_size) + " codewords" +
+                             (s.bc1 ? ", then BC1" : "")
+                       : std::string("BC1"));
     row.psnr = region_psnr(like);
     rows.push_back(std::move(row));
   }

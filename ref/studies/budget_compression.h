@@ -76,7 +76,7 @@ long long light_field_bytes(const ResampledLightField& lf);
 long long photograph_bytes(const PipelineInput& in);
 
 // One compression row of the eval budget: PSNR of the compressed bundle's frames against the
-// like-for-like truth (per region).
+// like-for-like truth (per region). stage: the setting's name ("vq4x256"), detail: what it is.
 struct CompressionRow {
   std::string stage, detail;
   RegionPsnr psnr;
