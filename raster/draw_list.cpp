@@ -36,10 +36,15 @@ std::string validate(const DrawList& list) {
         tex.height > kMaxTextureSize)
       return "texture " + std::to_string(i) + ": size " + std::to_string(tex.width) + "x" +
              std::to_string(tex.height) + " is outside 1.." + std::to_string(kMaxTextureSize);
-    const std::size_t expected = static_cast<std::size_t>(tex.width) * tex.height * tex.channels();
+    if (tex.format != TextureFormat::rgb8 && tex.format != TextureFormat::rgba8 &&
+        tex.format != TextureFormat::bc1)
+      return "texture " + std::to_string(i) + ": format " +
+             std::to_string(static_cast<int>(tex.format)) + " is not rgb8, rgba8 or bc1";
+    const std::size_t expected = tex.texel_bytes();
     if (tex.texels.size() != expected)
       return "texture " + std::to_string(i) + ": holds " + std::to_string(tex.texels.size()) +
-             " bytes, its size and format need " + std::to_string(expected);
+             " bytes, its size and format need " + std::to_string(expected) +
+             (tex.format == TextureFormat::bc1 ? " (8 bytes per 4x4 block)" : "");
   }
   for (std::size_t p = 0; p < list.passes.size(); ++p) {
     const Pass& pass = list.passes[p];

@@ -4,7 +4,7 @@
 //
 // Implements: clip-space triangles shared by all passes (so every pass generates the same
 // fragments and depths, GL spec appendix A "invariance"), per-pass texture coordinates given
-// per triangle corner, RGB8/RGBA8 textures with nearest or bilinear filtering and
+// per triangle corner, RGB8/RGBA8 and BC1 textures with nearest or bilinear filtering and
 // clamp-to-edge, an RGBA8 framebuffer with a 24-bit depth buffer.
 // Does not implement: shaders, mipmaps, wrap modes other than clamp-to-edge, blend factors
 // other than ONE/ONE, culling, polygon offset, stencil, multisampling, lines and points.
@@ -29,17 +29,27 @@ struct TexCoord {
   float s = 0, t = 0;
 };
 
-enum class TextureFormat : std::uint8_t { rgb8, rgba8 };
+// bc1 = GL_COMPRESSED_RGB_S3TC_DXT1_EXT (opaque): texels holds ceil(width / 4) *
+// ceil(height / 4) blocks of 8 bytes, block rows in t order, as raster/bc1.h describes; it is
+// sampled as GL samples it, decoded under the profile's bc1_decode, then filtered as rgb8.
+enum class TextureFormat : std::uint8_t { rgb8, rgba8, bc1 };
 enum class Filter : std::uint8_t { nearest, bilinear };
 
 struct Texture {
   int width = 0, height = 0;
   TextureFormat format = TextureFormat::rgb8;
   Filter filter = Filter::nearest;
-  // width * height * channels bytes, row 0 at t = 0 (GL's glTexImage2D order).
+  // width * height * channels bytes, row 0 at t = 0 (GL's glTexImage2D order); bc1: blocks.
   std::vector<std::uint8_t> texels;
 
+  // Channels of a texel as the kernels sample it (a bc1 texture decodes to rgb).
   int channels() const { return format == TextureFormat::rgba8 ? 4 : 3; }
+  // The size texels must have: width * height * channels, or the bc1 blocks.
+  std::size_t texel_bytes() const {
+    if (format == TextureFormat::bc1)
+      return static_cast<std::size_t>((width + 3) / 4) * static_cast<std::size_t>((height + 3) / 4) * 8;
+    return static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * channels();
+  }
 };
 
 // Texture combine of a pass (ARB_texture_env_combine): texture 0 alone (REPLACE), or the

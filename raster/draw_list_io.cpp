@@ -321,9 +321,9 @@ void read_payload(PayloadReader& r, const Counts& counts, DrawList& list,
         h > static_cast<std::uint32_t>(kMaxTextureSize))
       fail(name, at_texture(i) + ": size " + std::to_string(w) + "x" + std::to_string(h) +
                      " is outside 1.." + std::to_string(kMaxTextureSize) + " per side");
-    if (format > static_cast<std::uint8_t>(TextureFormat::rgba8))
+    if (format > static_cast<std::uint8_t>(TextureFormat::bc1))
       fail(name, at_texture(i) + ": format " + std::to_string(format) +
-                     " is not 0 (rgb8) or 1 (rgba8)");
+                     " is not 0 (rgb8), 1 (rgba8) or 2 (bc1)");
     if (filter > static_cast<std::uint8_t>(Filter::bilinear))
       fail(name, at_texture(i) + ": filter " + std::to_string(filter) +
                      " is not 0 (nearest) or 1 (bilinear)");
@@ -331,8 +331,11 @@ void read_payload(PayloadReader& r, const Counts& counts, DrawList& list,
     tex.height = static_cast<int>(h);
     tex.format = static_cast<TextureFormat>(format);
     tex.filter = static_cast<Filter>(filter);
-    const std::uint64_t n = std::uint64_t{w} * h * tex.channels();
+    const std::uint64_t n = tex.texel_bytes();
     r.need(n, [&] {
+      if (tex.format == TextureFormat::bc1)
+        return at_texture(i) + " bc1 blocks (" + std::to_string((w + 3) / 4) + "x" +
+               std::to_string((h + 3) / 4) + " blocks of 8 bytes)";
       return at_texture(i) + " texels (" + std::to_string(w) + "x" + std::to_string(h) + "x" +
              std::to_string(tex.channels()) + ")";
     });

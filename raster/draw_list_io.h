@@ -41,11 +41,15 @@
 //        u32 v0, u32 v1, u32 v2              indices into positions (< NP), corner order
 //   3. textures: NX records
 //        u32 width, u32 height               1..16384 each
-//        u8 format                           0 = rgb8, 1 = rgba8 (C = 3 or 4 channels)
+//        u8 format                           0 = rgb8, 1 = rgba8 (C = 3 or 4 channels),
+//                                            2 = bc1 (GL_COMPRESSED_RGB_S3TC_DXT1_EXT)
 //        u8 filter                           0 = nearest, 1 = bilinear (clamp-to-edge, no mipmaps)
 //        width * height * C bytes            texels: row 0 first, row 0 at t = 0 (the bottom
 //                                            row, glTexImage2D's order), left to right,
 //                                            channels interleaved R, G, B (, A)
+//        or, for bc1, ceil(width / 4) * ceil(height / 4) * 8 bytes: blocks, block row 0
+//                                            (texel rows 0-3) first, left to right, each
+//                                            block as raster/bc1.h describes
 //   4. passes: NS records, drawn in this order
 //        u32 n                               number of triangles the pass draws
 //        i32 texture0                        index into textures (< NX)

@@ -23,13 +23,13 @@ TexView tex_view(const Texture& t) {
                  .last_load = static_cast<std::ptrdiff_t>(t.texels.size()) - 8};
 }
 
-std::vector<ExactPass> exact_passes(const DrawList& list) {
+std::vector<ExactPass> exact_passes(const DrawList& list, const std::vector<const Texture*>& textures) {
   std::vector<ExactPass> out;
   for (const Pass& pass : list.passes) {
     ExactPass ep;
-    ep.tex0 = tex_view(list.textures[pass.texture0]);
+    ep.tex0 = tex_view(*textures[pass.texture0]);
     ep.modulate = pass.combine == Combine::modulate;
-    if (ep.modulate) ep.tex1 = tex_view(list.textures[pass.texture1]);
+    if (ep.modulate) ep.tex1 = tex_view(*textures[pass.texture1]);
     ep.tc0 = pass.texcoord0.data();
     ep.tc1 = pass.texcoord1.data();
     ep.rgb_scale = static_cast<std::uint32_t>(pass.rgb_scale);

@@ -58,8 +58,9 @@ struct ExactPass {
 
 TexView tex_view(const Texture& t);
 
-// The passes of `list` as the exact kernel reads them.
-std::vector<ExactPass> exact_passes(const DrawList& list);
+// The passes of `list` as the exact kernel reads them, sampling `textures` (Frame::textures:
+// bc1 textures already decoded).
+std::vector<ExactPass> exact_passes(const DrawList& list, const std::vector<const Texture*>& textures);
 
 // The fixed-point texel grid: texcoord_frac_bits f and bilinear_weight_bits n, with the
 // powers of two the vectorized addressing multiplies by (all exact).

@@ -1,6 +1,7 @@
 #include "raster/execute.h"
 
 #include "raster/bands.h"
+#include "raster/bc1.h"
 #include "raster/blend.h"
 #include "raster/frame.h"
 #include "raster/fused_executor.h"
@@ -69,12 +70,28 @@ Frame make_frame(const DrawList& list, const Profile& profile, int threads) {
       frame.color_float[i] = half ? round_to_half(c, profile.to_half) : c;
     }
   }
+  resolve_textures(list, profile, frame.decoded, frame.textures);
   if (profile.interpolation != Interpolation::exact_double) setup_texcoord_planes(frame);
   frame.tile_cache = make_softpipe_tile_cache(profile, list.width, list.height);
   return frame;
 }
 
 }  // namespace
+
+void resolve_textures(const DrawList& list, const Profile& profile, std::vector<Texture>& decoded,
+                      std::vector<const Texture*>& textures) {
+  decoded.clear();
+  for (const Texture& t : list.textures)
+    if (t.format == TextureFormat::bc1)
+      decoded.push_back(Texture{.width = t.width,
+                                .height = t.height,
+                                .format = TextureFormat::rgb8,
+                                .filter = t.filter,
+                                .texels = decode_bc1(t.texels.data(), t.width, t.height, profile.bc1_decode)});
+  textures.clear();
+  std::size_t next = 0;  // `decoded` is complete: pointers into it stay valid
+  for (const Texture& t : list.textures) textures.push_back(t.format == TextureFormat::bc1 ? &decoded[next++] : &t);
+}
 
 Framebuffer execute(const DrawList& list, const Profile& profile, const ExecuteOptions& options) {
   if (std::string error = validate(list); !error.empty()) throw std::invalid_argument(error);
@@ -91,7 +108,7 @@ Framebuffer execute(const DrawList& list, const Profile& profile, const ExecuteO
   // cache sees tiles in the plain executor's order only.
   FusedPlan plan;
   const bool fused = options.executor == Executor::fused && !frame.tile_cache.emulated &&
-                     plan_fused(list, profile, plan);
+                     plan_fused(list, profile, frame.textures, plan);
   for_each_band(bands, threads, [&](int band) {
     const int row0 = band * band_rows;
     const int row1 = std::min(list.height - 1, row0 + band_rows - 1);

@@ -39,6 +39,16 @@ struct Frame {
   // softpipe's colour tile cache, emulated when two tiles of the framebuffer share a slot
   // (then fragments run in submission order on one thread).
   SoftpipeTileCache tile_cache{};
+  // The textures as the kernels sample them, one per draw-list texture: the list's own, and
+  // for each bc1 texture its rgb8 decode under profile.bc1_decode (held in `decoded`, made
+  // once per execution, as GL decodes a block and then filters the texels).
+  std::vector<Texture> decoded{};
+  std::vector<const Texture*> textures{};
 };
+
+// The textures of `list` as `profile` samples them (Frame::textures, pointing into `decoded`
+// or the list).
+void resolve_textures(const DrawList& list, const Profile& profile, std::vector<Texture>& decoded,
+                      std::vector<const Texture*>& textures);
 
 }  // namespace lfm::raster

@@ -30,11 +30,12 @@ bool fused_applies(const DrawList& list, std::vector<std::vector<std::int32_t>>&
   return true;
 }
 
-bool plan_fused(const DrawList& list, const Profile& profile, FusedPlan& plan) {
+bool plan_fused(const DrawList& list, const Profile& profile,
+                const std::vector<const Texture*>& textures, FusedPlan& plan) {
   if (!fused_applies(list, plan.entry_of)) return false;
   plan.exact_kernel = exact_kernel_applies(profile);
   if (plan.exact_kernel) {
-    plan.exact_passes = exact_passes(list);
+    plan.exact_passes = exact_passes(list, textures);
     const std::size_t np = list.passes.size();
     plan.entry_by_triangle.assign(list.triangles.size() * (np - 1), -1);
     for (std::size_t p = 1; p < np; ++p)

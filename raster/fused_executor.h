@@ -42,8 +42,10 @@ struct FusedPlan {
 // after pass 0 as far as it gets.
 bool fused_applies(const DrawList& list, std::vector<std::vector<std::int32_t>>& entry_of);
 
-// True when the fused shortcut applies to `list`; then `plan` holds what the bands need.
-bool plan_fused(const DrawList& list, const Profile& profile, FusedPlan& plan);
+// True when the fused shortcut applies to `list`; then `plan` holds what the bands need
+// (`textures`: the frame's, Frame::textures).
+bool plan_fused(const DrawList& list, const Profile& profile,
+                const std::vector<const Texture*>& textures, FusedPlan& plan);
 
 // The fused executor over rows [row0, row1] for any profile.
 void run_fused_band_shared_kernels(Frame& frame, const std::vector<std::vector<std::int32_t>>& entry_of,

@@ -80,14 +80,13 @@ void setup_texcoord_planes(Frame& frame) {
 }
 
 void shade(Frame& frame, const Pass& pass, std::size_t k, const Fragment& f) {
-  const DrawList& list = frame.list;
   double s, t;
   texcoord_at(frame, pass, k, f, 0, s, t);
-  const SampledTexel t0 = sample_unit(frame, list.textures[pass.texture0], s, t);
+  const SampledTexel t0 = sample_unit(frame, *frame.textures[pass.texture0], s, t);
   SampledTexel t1{{{255, 255, 255, 255}}, {1, 1, 1, 1}};
   if (pass.combine == Combine::modulate) {
     texcoord_at(frame, pass, k, f, 1, s, t);
-    t1 = sample_unit(frame, list.textures[pass.texture1], s, t);
+    t1 = sample_unit(frame, *frame.textures[pass.texture1], s, t);
   }
   const FragmentColor color = combine(frame.profile, pass.combine, pass.rgb_scale, t0, t1);
   const std::size_t i = static_cast<std::size_t>(f.py) * frame.fb.width + f.px;

@@ -36,6 +36,7 @@ const Profile& profile_llvmpipe() {
     q.addressing = TexelAddressing::fixed_point_float;
     q.bilinear = BilinearBlend::lerp_llvmpipe;
     q.product = ProductRounding::float32;
+    q.bc1_decode = Bc1Decode::mesa_llvmpipe;
     return q;
   }();
   return p;
@@ -58,6 +59,7 @@ const Profile& profile_softpipe() {
     q.bilinear = BilinearBlend::lerp_float;
     q.product = ProductRounding::float32;
     q.blend = BlendArithmetic::float_buffer;
+    q.bc1_decode = Bc1Decode::mesa_softpipe;
     return q;
   }();
   return p;
@@ -214,6 +216,7 @@ void set_field(Profile& p, std::string_view field, std::string_view value) {
   else if (field == "texcoord_frac_bits") p.texcoord_frac_bits = parse_int(field, value);
   else if (field == "bilinear_weight_bits") p.bilinear_weight_bits = parse_int(field, value);
   else if (field == "bilinear") p.bilinear = kBilinear.parse(field, value);
+  else if (field == "bc1_decode") p.bc1_decode = parse_bc1_decode(value);
   else if (field == "product") p.product = kProduct.parse(field, value);
   else if (field == "to_unorm8") p.to_unorm8 = kToUnorm.parse(field, value);
   else if (field == "blend") p.blend = kBlend.parse(field, value);
@@ -275,6 +278,7 @@ std::string describe_profile(const Profile& p) {
   line("texcoord_frac_bits", std::to_string(p.texcoord_frac_bits));
   line("bilinear_weight_bits", std::to_string(p.bilinear_weight_bits));
   line("bilinear", kBilinear.name(p.bilinear));
+  line("bc1_decode", bc1_decode_name(p.bc1_decode));
   line("product", kProduct.name(p.product));
   line("to_unorm8", kToUnorm.name(p.to_unorm8));
   line("blend", kBlend.name(p.blend));

@@ -11,6 +11,7 @@
 //             half-float (RGBA16F) colour buffer: the accuracy a wider target buys
 #pragma once
 
+#include "raster/bc1.h"
 #include "raster/half_float.h"
 
 #include <cstdint>
@@ -174,6 +175,9 @@ struct Profile {
   int texcoord_frac_bits = 8;     // subtexel precision (D3D11: 8)
   int bilinear_weight_bits = 8;   // llvmpipe's 8-bit AoS path: 8
   BilinearBlend bilinear = BilinearBlend::exact_sum;
+  // How a bc1 texture's blocks become the texels that are then filtered (raster/bc1.h: each
+  // value with its source).
+  Bc1Decode bc1_decode = Bc1Decode::ext_spec;
 
   // Texture combine, fragment colour and blending.
   ProductRounding product = ProductRounding::exact;

@@ -104,8 +104,9 @@ DrawList random_list(std::uint64_t seed, bool renderable) {
     t.width = r.between(1, 9);
     t.height = r.between(1, 9);
     t.format = r.chance(0.5) ? TextureFormat::rgb8 : TextureFormat::rgba8;
+    if (r.chance(0.25)) t.format = TextureFormat::bc1;
     t.filter = r.chance(0.5) ? Filter::nearest : Filter::bilinear;
-    t.texels.resize(static_cast<std::size_t>(t.width) * t.height * t.channels());
+    t.texels.resize(t.texel_bytes());
     for (auto& b : t.texels) b = static_cast<std::uint8_t>(r.below(renderable ? 96 : 256));
     list.textures.push_back(std::move(t));
   }
@@ -272,9 +273,12 @@ DrawList spec_decode(const std::vector<std::uint8_t>& bytes, std::size_t* header
     Texture t;
     t.width = static_cast<int>(r.u32());
     t.height = static_cast<int>(r.u32());
-    t.format = static_cast<TextureFormat>(r.u8());
+    const std::uint8_t format = r.u8();
+    t.format = static_cast<TextureFormat>(format);
     t.filter = static_cast<Filter>(r.u8());
-    t.texels.resize(static_cast<std::size_t>(t.width) * t.height * t.channels());
+    // 0 rgb8, 1 rgba8: width height C bytes; 2 bc1: 8 bytes per 4x4 block, partial ones too.
+    const std::size_t blocks = static_cast<std::size_t>((t.width + 3) / 4) * ((t.height + 3) / 4);
+    t.texels.resize(format == 2 ? blocks * 8 : static_cast<std::size_t>(t.width) * t.height * (format == 1 ? 4 : 3));
     for (auto& v : t.texels) v = r.u8();
     l.textures.push_back(std::move(t));
   }
@@ -567,7 +571,7 @@ TEST_CASE("draw-list files: header and payload errors name the line or element")
   contains(with_byte(pass_at[0] + 15, 9), "pass 0: depth 9 is not");
   contains(with_byte(pass_at[1] + 16, bytes[pass_at[1] + 16] ^ 1), "pass 1: texcoord0 has ");
   contains(with_byte(pass_at[0] + 4, 99), "invalid draw list: pass 0: texture0 index 99 is out of range");
-  contains(with_byte(texture_at[0] + 8, 2), "p.drawlist: texture 0: format 2 is not 0 (rgb8) or 1 (rgba8)");
+  contains(with_byte(texture_at[0] + 8, 3), "p.drawlist: texture 0: format 3 is not 0 (rgb8), 1 (rgba8) or 2 (bc1)");
   contains(with_byte(texture_at[0] + 9, 5), "texture 0: filter 5 is not");
   contains(with_byte(texture_at[0] + 3, 1), "texture 0: size 16777");
   REQUIRE(list.textures[0].width < 256);  // its width is the low byte alone

@@ -1,5 +1,5 @@
-// The plain and fused executors agree byte for byte on every glcheck scene, under every
-// profile and thread count; invalid draw lists are refused with a message, degenerate
+// The plain and fused executors agree byte for byte on every glcheck scene (uncompressed and
+// bc1), under every profile and thread count; invalid draw lists are refused with a message, degenerate
 // geometry is dropped, never a crash.
 #include "raster/execute.h"
 #include "ref/gl/random_scenes.h"
@@ -66,6 +66,24 @@ TEST_CASE("fused == plain on every glcheck scene, every profile, 1 and 2 threads
     CHECK_MESSAGE(mismatches == 0, profile->name);
     CHECK_MESSAGE(threads_mismatches == 0, profile->name);
     CHECK(fused_used > kScenes / 2);  // the suite exercises the shortcut, not only the fallback
+  }
+}
+
+TEST_CASE("fused == plain on the bc1 glcheck scenes, every profile, 1 and 2 threads") {
+  // make_random_bc1_scene: the same scenes with bc1 textures, decoded by each profile's rule.
+  constexpr int kBc1Scenes = 100;
+  for (const Profile* profile : all_profiles()) {
+    int mismatches = 0, threads_mismatches = 0;
+    for (int i = 0; i < kBc1Scenes; ++i) {
+      const DrawList list = lfm::gl::make_random_bc1_scene(kSeed, i).list;
+      const Framebuffer plain = execute(list, *profile, {Executor::plain, 1});
+      const Framebuffer fused1 = execute(list, *profile, {Executor::fused, 1});
+      const Framebuffer fused2 = execute(list, *profile, {Executor::fused, 2});
+      mismatches += !same(plain, fused1);
+      threads_mismatches += !same(fused1, fused2);
+    }
+    CHECK_MESSAGE(mismatches == 0, profile->name);
+    CHECK_MESSAGE(threads_mismatches == 0, profile->name);
   }
 }
 

@@ -365,12 +365,13 @@ TEST_CASE("compare_images counts covered pixels, coverage and percentiles") {
 }
 
 void check_suite(gl::Driver driver, const char* profile, double min_identical,
-                 const gl::GlVariant& variant = {}) {
+                 const gl::GlVariant& variant = {}, bool bc1 = false) {
   gl::GlSession session(driver);
   gl::CrossCheckOptions options;
   options.seed = kSuiteSeed;
   options.count = kSuiteScenes;
   options.variant = variant;
+  options.bc1 = bc1;
   const gl::CrossCheckReport r = gl::cross_check(session, raster::parse_profile(profile), options);
   MESSAGE(std::string(profile) << " vs " << session.renderer() << ": identical "
                   << r.totals.identical << "/" << r.totals.pixels << " = "
@@ -387,6 +388,15 @@ TEST_CASE("raster llvmpipe profile against OSMesa llvmpipe on random scenes") {
 
 TEST_CASE("raster softpipe profile against OSMesa softpipe on random scenes") {
   check_suite(gl::Driver::softpipe, "softpipe", kMinIdenticalSoftpipe);
+}
+
+// The same scenes with bc1 textures (glCompressedTexImage2D), each driver's bc1_decode.
+TEST_CASE("raster llvmpipe profile against OSMesa llvmpipe on random bc1 scenes") {
+  check_suite(gl::Driver::llvmpipe, "llvmpipe", 1.0, {}, true);
+}
+
+TEST_CASE("raster softpipe profile against OSMesa softpipe on random bc1 scenes") {
+  check_suite(gl::Driver::softpipe, "softpipe", 1.0, {}, true);
 }
 
 // llvmpipe into an RGBA16F renderbuffer stores each blend result rounded toward zero

@@ -44,8 +44,10 @@ struct Opts {
   std::vector<std::string> export_scene;   // --export-scene N DIR
 };
 
-int parse_scene_count(const std::string& spec) {
-  const std::string prefix = "random:";
+// random:N (make_random_scene) or bc1:N (the same scenes with bc1 textures).
+int parse_scene_count(const std::string& spec, bool& bc1) {
+  bc1 = spec.rfind("bc1:", 0) == 0;
+  const std::string prefix = bc1 ? "bc1:" : "random:";
   std::size_t used = 0;
   int n = -1;
   if (spec.rfind(prefix, 0) == 0) {
@@ -56,7 +58,7 @@ int parse_scene_count(const std::string& spec) {
     }
   }
   if (n < 1 || used != spec.size() - prefix.size())
-    throw lfm::cli::UsageError("--scenes '" + spec + "': expected random:N with N >= 1");
+    throw lfm::cli::UsageError("--scenes '" + spec + "': expected random:N or bc1:N with N >= 1");
   return n;
 }
 
@@ -106,6 +108,10 @@ void print_summary(const Opts& o, const lfm::gl::CrossCheckContext& ctx, const l
               static_cast<long long>(t.scenes), static_cast<unsigned long long>(o.seed),
               ctx.profile.c_str(), ctx.executor.c_str(), ctx.driver.c_str(), s.renderer().c_str(),
               s.platform().c_str(), ctx.target.c_str());
+  if (o.scenes.rfind("bc1:", 0) == 0)
+    std::printf("  bc1 textures       decoded %s; the context %s GL_EXT_texture_compression_s3tc\n",
+                lfm::raster::bc1_decode_name(lfm::raster::parse_profile(ctx.profile).bc1_decode),
+                s.s3tc() ? "lists" : "does not list");
   print_totals(t);
   print_failures(r.failures);
   std::printf("  %s: identical fraction %s %.6f\n", pass ? "PASS" : "FAIL", pass ? ">=" : "<",
@@ -151,7 +157,8 @@ int run_export(const Opts& o) {
 
 int run_check(const Opts& o) {
   // Options are checked before a GL worker starts.
-  const int count = o.draws.empty() ? parse_scene_count(o.scenes) : 0;
+  bool bc1 = false;
+  const int count = o.draws.empty() ? parse_scene_count(o.scenes, bc1) : 0;
   if (!o.profile.empty())
     lfm::cli::option_value("--profile", [&] { return lfm::raster::parse_profile(o.profile); });
   for (const std::string& f : o.draws)  // a missing input is an error (exit 3), found before GL starts
@@ -191,6 +198,7 @@ int run_check(const Opts& o) {
   options.seed = o.seed;
   options.first = o.first;
   options.count = count;
+  options.bc1 = bc1;
   options.execute = execute;
   options.variant = variant;
   options.diff_dir = o.diff_dir;
@@ -211,7 +219,8 @@ const lfm::cli::Command reg{
     "draw-list files",
     [](CLI::App& app) -> lfm::cli::Command::Action {
       auto o = std::make_shared<Opts>();
-      CLI::Option* scenes = app.add_option("--scenes", o->scenes, "scene set: random:N")->capture_default_str();
+      CLI::Option* scenes = app.add_option("--scenes", o->scenes,
+                     "scene set: random:N, or bc1:N (the same scenes with bc1 textures)")->capture_default_str();
       CLI::Option* seed = app.add_option("--seed", o->seed, "random scene seed")->capture_default_str();
       CLI::Option* first = app.add_option("--first", o->first, "index of the first scene")->capture_default_str()
           ->check(lfm::cli::integer_at_least(0));

@@ -22,6 +22,10 @@ const lfm::cli::Command reg{
         }
         for (const Profile* p : all_profiles())
           std::printf("%s: %s\n%s\n", p->name.c_str(), p->description.c_str(), describe_profile(*p).c_str());
+        // The BC1 decodes by name (raster/bc1.h gives each one's source), for bc1_decode=NAME.
+        std::printf("bc1_decode values:");
+        for (Bc1Decode d : all_bc1_decodes()) std::printf(" %s", bc1_decode_name(d));
+        std::printf("\n");
         return lfm::cli::kExitOk;
       };
     }};

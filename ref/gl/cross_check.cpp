@@ -31,7 +31,8 @@ CrossCheckReport cross_check(GlSession& session, const raster::Profile& profile,
   CrossCheckReport report;
   for (int k = 0; k < options.count; ++k) {
     const int index = options.first + k;
-    const RandomScene scene = make_random_scene(options.seed, index);
+    const RandomScene scene =
+        options.bc1 ? make_random_bc1_scene(options.seed, index) : make_random_scene(options.seed, index);
     const raster::Framebuffer ours = raster::execute(scene.list, profile, options.execute);
     const GlImage theirs = session.render(scene.list, options.variant);
     const ImageComparison c = compare_images(view(ours), view(theirs));

@@ -20,6 +20,7 @@ struct CrossCheckOptions {
   std::uint64_t seed = 1;
   int first = 0;   // first scene index
   int count = 40;  // scenes first .. first + count - 1
+  bool bc1 = false;  // make_random_bc1_scene's scenes instead of make_random_scene's
   raster::ExecuteOptions execute;
   GlVariant variant;  // how the GL side is set up (half_float_target for a half_float profile)
   std::string diff_dir;  // when set: diff_dir/scene_NNNN/{ours,gl,diff}.png per failing scene

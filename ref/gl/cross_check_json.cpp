@@ -84,6 +84,12 @@ json cross_check_json(const CrossCheckContext& context, const GlSession& session
   add_context(j, context, session);
   j["seed"] = options.seed;
   j["first"] = options.first;
+  if (options.bc1) {
+    // Which decode raster/ used for the bc1 textures, and whether the context has S3TC.
+    j["scene_set"] = "bc1";
+    j["bc1_decode"] = raster::bc1_decode_name(raster::parse_profile(context.profile).bc1_decode);
+    j["s3tc"] = session.s3tc();
+  }
   j["min_identical"] = min_identical;
   j["pass"] = pass;
   add_failures(j, r.failures);

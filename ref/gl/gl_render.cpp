@@ -146,6 +146,7 @@ GlSession::GlSession(Driver driver) : driver_(driver) {
   renderer_ = r.get_string();
   version_ = r.get_string();
   platform_ = r.get_string();
+  s3tc_ = r.get<std::uint8_t>() != 0;
 }
 
 GlSession::~GlSession() { close(); }
@@ -156,7 +157,8 @@ GlSession::GlSession(GlSession&& other) noexcept
       pid_(std::exchange(other.pid_, -1)),
       renderer_(std::move(other.renderer_)),
       version_(std::move(other.version_)),
-      platform_(std::move(other.platform_)) {}
+      platform_(std::move(other.platform_)),
+      s3tc_(other.s3tc_) {}
 
 GlSession& GlSession::operator=(GlSession&& other) noexcept {
   if (this != &other) {
@@ -167,6 +169,7 @@ GlSession& GlSession::operator=(GlSession&& other) noexcept {
     renderer_ = std::move(other.renderer_);
     version_ = std::move(other.version_);
     platform_ = std::move(other.platform_);
+    s3tc_ = other.s3tc_;
   }
   return *this;
 }

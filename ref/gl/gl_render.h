@@ -76,6 +76,8 @@ class GlSession {
   const std::string& version() const { return version_; }    // GL_VERSION
   // How the context was made: "osmesa", "egl-device", "egl-surfaceless".
   const std::string& platform() const { return platform_; }
+  // Whether the context lists GL_EXT_texture_compression_s3tc (bc1 textures need it).
+  bool s3tc() const { return s3tc_; }
 
   // Throws std::invalid_argument with raster::validate's message for an invalid list, and
   // std::runtime_error for a GL failure (the session stays usable after either).
@@ -94,6 +96,7 @@ class GlSession {
   int socket_ = -1;
   int pid_ = -1;
   std::string renderer_, version_, platform_;
+  bool s3tc_ = false;
 };
 
 }  // namespace lfm::gl

@@ -535,4 +535,55 @@ raster::DrawList random_scene(std::uint64_t seed, int index) {
   return make_random_scene(seed, index).list;
 }
 
+namespace {
+
+// One random BC1 block with channels at most `top` (of 31 / 63 / 31, the texture's amplitude).
+void random_bc1_block(SceneRandom& r, const std::array<int, 3>& top, std::uint8_t* block) {
+  auto colour = [&](bool extreme) {
+    int v[3];
+    for (int c = 0; c < 3; ++c) v[c] = extreme ? (r.chance(0.5) ? 0 : top[c]) : r.integer(0, top[c]);
+    return static_cast<std::uint16_t>((v[0] << 11) | (v[1] << 5) | v[2]);
+  };
+  // Kinds: any two endpoints (either mode), 4-colour, 3-colour (index 3 black), equal
+  // endpoints (3-colour mode with one colour), extreme channel values (0 or the top).
+  const int kind = r.weighted(std::array<double, 5>{3, 2, 2, 1, 2});
+  std::uint16_t c0 = colour(kind == 4), c1 = colour(kind == 4);
+  if (kind == 1 && c0 < c1) std::swap(c0, c1);
+  if (kind == 1 && c0 == c1) {
+    if (c0 == 0) c0 = 1;
+    c1 = static_cast<std::uint16_t>(c0 - 1);
+  }
+  if (kind == 2 && c0 > c1) std::swap(c0, c1);
+  if (kind == 3) c1 = c0;
+  const std::uint64_t indices = r.bits();
+  block[0] = c0 & 255, block[1] = c0 >> 8, block[2] = c1 & 255, block[3] = c1 >> 8;
+  for (int k = 0; k < 4; ++k) block[4 + k] = static_cast<std::uint8_t>(indices >> (8 * k));
+}
+
+}  // namespace
+
+RandomScene make_random_bc1_scene(std::uint64_t seed, int index) {
+  RandomScene scene = make_random_scene(seed, index);
+  // A stream of its own, so the scene's geometry, passes and coordinates are make_random_scene's.
+  constexpr std::uint64_t kBc1Stream = 0x6263315f626c6f63ull;  // "bc1_bloc"
+  SceneRandom r(splitmix64(splitmix64(seed ^ kBc1Stream) + static_cast<std::uint64_t>(index)));
+  int converted = 0;
+  for (raster::Texture& t : scene.list.textures) {
+    if (!r.chance(0.75)) continue;
+    // Amplitudes as random_texture's, so that twelve additive passes do not simply saturate.
+    constexpr std::array<double, 4> kAmplitudes = {255, 160, 96, 48};
+    const double amplitude = kAmplitudes[r.weighted(std::array<double, 4>{2, 2, 3, 3})];
+    const std::array<int, 3> top = {static_cast<int>(amplitude * 31 / 255),
+                                    static_cast<int>(amplitude * 63 / 255),
+                                    static_cast<int>(amplitude * 31 / 255)};
+    t.format = raster::TextureFormat::bc1;
+    t.texels.assign(t.texel_bytes(), 0);
+    for (std::size_t b = 0; b < t.texels.size(); b += 8) random_bc1_block(r, top, &t.texels[b]);
+    ++converted;
+  }
+  scene.description += "; " + std::to_string(converted) + " of " +
+                       std::to_string(scene.list.textures.size()) + " textures bc1";
+  return scene;
+}
+
 }  // namespace lfm::gl

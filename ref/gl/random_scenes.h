@@ -50,6 +50,11 @@ struct RandomScene {
 };
 
 RandomScene make_random_scene(std::uint64_t seed, int index);
+// make_random_scene's scene with each texture, with probability 3/4, replaced by a bc1 texture
+// of its size and filter (`lfm glcheck --scenes bc1:N`): random blocks, from a stream of their
+// own (so make_random_scene's scenes stay as they are), of five kinds: any endpoints,
+// 4-colour, 3-colour, equal endpoints and extreme channel values, at random indices.
+RandomScene make_random_bc1_scene(std::uint64_t seed, int index);
 raster::DrawList random_scene(std::uint64_t seed, int index);
 
 }  // namespace lfm::gl

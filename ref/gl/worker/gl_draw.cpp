@@ -38,6 +38,13 @@ struct PassLayout {
 
 }  // namespace
 
+bool has_s3tc(const GlFunctions& gl) {
+  const auto* ext = reinterpret_cast<const char*>(gl.GetString(GL_EXTENSIONS));
+  if (!ext) return false;
+  const std::string all = std::string(" ") + ext + " ";
+  return all.find(" GL_EXT_texture_compression_s3tc ") != std::string::npos;
+}
+
 void PreparedList::check(const char* where) {
   const GLenum e = gl_.GetError();
   if (e != GL_NO_ERROR) throw std::runtime_error(error_name(e) + " " + where);
@@ -78,8 +85,17 @@ PreparedList::PreparedList(const GlFunctions& gl, const raster::DrawList& list, 
     const bool rgba = t.format == raster::TextureFormat::rgba8;
     const GLint filter = t.filter == raster::Filter::bilinear ? GL_LINEAR : GL_NEAREST;
     gl_.BindTexture(GL_TEXTURE_2D, textures_[i]);
-    gl_.TexImage2D(GL_TEXTURE_2D, 0, rgba ? GL_RGBA8 : GL_RGB8, t.width, t.height, 0,
-                   rgba ? GL_RGBA : GL_RGB, GL_UNSIGNED_BYTE, t.texels.data());
+    if (t.format == raster::TextureFormat::bc1) {
+      // The blocks as they are: the driver decodes them, as it would a real viewer's atlas.
+      if (!has_s3tc(gl_))
+        throw std::runtime_error("texture " + std::to_string(i) +
+                                 " is bc1 and the GL context lacks GL_EXT_texture_compression_s3tc");
+      gl_.CompressedTexImage2D(GL_TEXTURE_2D, 0, GL_COMPRESSED_RGB_S3TC_DXT1_EXT, t.width, t.height,
+                               0, static_cast<GLsizei>(t.texels.size()), t.texels.data());
+    } else {
+      gl_.TexImage2D(GL_TEXTURE_2D, 0, rgba ? GL_RGBA8 : GL_RGB8, t.width, t.height, 0,
+                     rgba ? GL_RGBA : GL_RGB, GL_UNSIGNED_BYTE, t.texels.data());
+    }
     gl_.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, filter);
     gl_.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, filter);
     gl_.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_BASE_LEVEL, 0);

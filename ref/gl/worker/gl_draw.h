@@ -16,6 +16,10 @@ struct ReadBack {
   std::vector<std::uint8_t> writes;  // stencil: fragments written per pixel
 };
 
+// Whether the current context lists GL_EXT_texture_compression_s3tc (bc1 textures are
+// uploaded with glCompressedTexImage2D(GL_COMPRESSED_RGB_S3TC_DXT1_EXT) only where it does).
+bool has_s3tc(const GlFunctions& gl);
+
 // Textures, vertex buffers and the framebuffer object of one draw list, created on
 // construction (the current context must stay current) and deleted on destruction.
 // Throws std::runtime_error when the list exceeds the context's limits or GL reports an error.

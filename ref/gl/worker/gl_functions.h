@@ -15,7 +15,7 @@
   X(ClearDepth) X(ClearStencil) X(Clear) X(Enable) X(Disable) X(DepthFunc) X(DepthMask)     \
   X(StencilFunc) X(StencilOp) X(StencilMask) X(ColorMask) X(BlendFunc) X(BlendEquation)     \
   X(ActiveTexture) X(ClientActiveTexture) X(GenTextures) X(DeleteTextures) X(BindTexture)   \
-  X(TexImage2D) X(TexParameteri) X(TexEnvi) X(TexEnvf) X(PixelStorei) X(MatrixMode)          \
+  X(TexImage2D) X(CompressedTexImage2D) X(TexParameteri) X(TexEnvi) X(TexEnvf) X(PixelStorei) X(MatrixMode)          \
   X(LoadIdentity) X(Color4f) X(ShadeModel) X(Hint) X(EnableClientState)                     \
   X(DisableClientState) X(VertexPointer) X(TexCoordPointer) X(DrawArrays) X(ReadPixels)     \
   X(ReadBuffer) X(DrawBuffer) X(GenFramebuffers) X(DeleteFramebuffers) X(BindFramebuffer)   \

@@ -51,6 +51,7 @@ int main(int argc, char** argv) {
     w.put_string(reinterpret_cast<const char*>(gl.GetString(GL_RENDERER)));
     w.put_string(reinterpret_cast<const char*>(gl.GetString(GL_VERSION)));
     w.put_string(context->platform());
+    w.put<std::uint8_t>(has_s3tc(gl) ? 1 : 0);
     if (!wire::send_message(kChannel, MessageType::hello, w.bytes())) return 1;
   }
 
