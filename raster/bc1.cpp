@@ -52,6 +52,8 @@ void palette_channel(Bc1Decode decode, int a, int b, int bits, bool four, int ou
       }
       return;
     case Bc1Decode::nvidia:
+      // rgbcx writes the red and blue endpoints as (3 * 22 * v) / 8: floor(8.25 v), which is
+      // bit replication (8 v + floor(v / 4)).
       if (bits == 5) {
         out[2] = four ? ((2 * a + b) * 22) / 8 : ((a + b) * 33) / 8;
         if (four) out[3] = ((2 * b + a) * 22) / 8;

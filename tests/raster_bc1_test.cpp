@@ -65,11 +65,12 @@ int expected_channel(Bc1Decode decode, int a, int b, int bits, bool four, int in
       if (!four) return (A + B + 1) / 2;
       return A + floor_div((index == 2 ? 85 : 170) * (B - A), 256);
     case Bc1Decode::nvidia: {
-      if (index < 2) return index == 0 ? A : B;
       if (bits == 5) {
+        if (index < 2) return 66 * (index == 0 ? a : b) / 8;  // rgbcx's 8.25 v, truncated
         if (!four) return (a + b) * 33 / 8;
         return index == 2 ? (2 * a + b) * 22 / 8 : (a + 2 * b) * 22 / 8;
       }
+      if (index < 2) return index == 0 ? A : B;
       const int g0 = index == 3 ? B : A, g1 = index == 3 ? A : B, d = g1 - g0;
       return (256 * g0 + d / 4 + 128 + (four ? 80 : 128) * d) / 256;
     }

@@ -79,7 +79,7 @@ void measure(gl::Driver driver, raster::Bc1Decode expected) {
   tex.texels = blocks;
   gl::GlSession session(driver);
   MESSAGE(session.renderer() << ": GL_EXT_texture_compression_s3tc "
-                             << (session.s3tc() ? "listed" : "not listed"));
+                             << std::string(session.s3tc() ? "listed" : "not listed"));
   REQUIRE(session.s3tc());
   const raster::DrawList list = texture_quad(tex);
   const gl::GlImage image = session.render(list);
@@ -89,7 +89,7 @@ void measure(gl::Driver driver, raster::Bc1Decode expected) {
     long long differ = 0;
     for (std::size_t i = 0; i < texels.size() / 3; ++i)
       for (int c = 0; c < 3; ++c) differ += texels[i * 3 + c] != image.color[i * 4 + c];
-    MESSAGE(std::string(gl::driver_name(driver)) << " vs " << raster::bc1_decode_name(d) << ": "
+    MESSAGE(std::string(gl::driver_name(driver)) << " vs " << std::string(raster::bc1_decode_name(d)) << ": "
                                                  << differ << " of " << texels.size()
                                                  << " texel channels differ");
     if (d == expected) CHECK(differ == 0);
