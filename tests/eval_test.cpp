@@ -149,3 +149,55 @@ TEST_CASE("the error budget: the stage costs add up, the rows are the runs' figu
   }
   CHECK(r.ceiling[lfm::Region::interior] > r.runs[0].float_like[lfm::Region::interior]);
 }
+
+TEST_CASE("eval --triangle-centred: the runs, the ceiling and the budget on the other partition, "
+          "the seams against the vertex-centred one") {
+  lfm::EvalOptions o;
+  o.settings = {{"svd", 1}, {"svd", 3}};
+  o.threads = 2;
+  o.captured = 0;
+  o.partition = lfm::Partition::triangle_centred;
+  int bundles = 0, hooks = 0;
+  o.on_bundle = [&](const lfm::Bundle& b, const lfm::StageTimes&) {
+    CHECK(b.partition == "triangle-centred");
+    ++bundles;
+  };
+  double hook_interior = 0;
+  o.after_runs = [&](const lfm::EvalContext& cx) {
+    ++hooks;
+    CHECK(cx.lf.partition == lfm::Partition::triangle_centred);
+    // The scorer gives the runs' own figures for a bundle of the same setting.
+    lfm::ProcessOptions po = cx.options;
+    po.factor.method = lfm::factor::parse_method("svd");
+    po.factor.rank = 3;
+    const lfm::EvalScore s = cx.score(lfm::bundle_light_field(cx.lf, cx.in, po));
+    hook_interior = s.like[lfm::Region::interior];
+    CHECK(s.fragments_per_frame > 0);
+  };
+  const lfm::EvalReport r = lfm::evaluate_case(std::string(LFM_SOURCE_DIR) + "/cases/cube.json", o);
+  CHECK(r.partition == "triangle-centred");
+  CHECK(bundles == 2);  // the main runs only, not the seam runs
+  CHECK(hooks == 1);
+  REQUIRE(r.runs.size() == 4);  // svd K=1, 3 triangle-centred, then the vertex-centred seam runs
+  CHECK(r.runs[0].partition == "triangle-centred");
+  CHECK(r.runs[2].partition == "vertex-centred");
+  CHECK(hook_interior == r.runs[1].like[lfm::Region::interior]);
+  CHECK(r.runs[1].fragments_per_frame > 0);
+  CHECK(r.runs[2].fragments_per_frame == 0);  // measured on the main partition only
+  REQUIRE(r.seams.size() == 4);
+  CHECK(r.seams[0].partition == "triangle-centred");
+  CHECK(r.seams[2].partition == "vertex-centred");
+  // The cube: every triangle seen, so no unseen surface.
+  CHECK(r.triangles_unseen == 0);
+  CHECK(r.unseen_pixels == 0);
+  CHECK(r.runs[1].unseen_db == lfm::kInfinitePsnr);
+  // The budget is the triangle-centred runs'; the costliest stage is the row after the
+  // photographs whose interior cost is the largest.
+  const std::vector<lfm::BudgetRow> rows = lfm::eval_budget(r, r.runs[1], "exact");
+  CHECK(rows[1].psnr.db == r.ceiling.db);
+  CHECK(rows[4].psnr.db == r.runs[1].like.db);
+  const lfm::BudgetRow& worst = lfm::costliest_stage(rows);
+  const int in = static_cast<int>(lfm::Region::interior);
+  for (std::size_t i = 1; i < rows.size(); ++i) CHECK(worst.cost_db[in] >= rows[i].cost_db[in]);
+  CHECK(worst.stage != "photographs");
+}

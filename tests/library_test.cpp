@@ -2,6 +2,7 @@
 // from a mesh alone, the library run's tables (equal whatever the thread count, and equal to
 // the merge of its shards byte for byte), merge's refusals and the growth fit.
 #include "ref/scene/auto_case.h"
+#include "ref/studies/eval_score.h"
 #include "ref/studies/library.h"
 
 #include <doctest/doctest.h>
@@ -179,10 +180,28 @@ TEST_CASE("library: shards merge into the one run's tables byte for byte, whatev
     CHECK(m.runs[0].psnr_db > 8);  // 48 x 48 photographs: silhouettes weigh heavily
     CHECK(m.runs[1].factor_rel_error <= m.runs[0].factor_rel_error);
     CHECK(m.runs[0].bundle_bytes > 0);
+    // eval's definitions (studies/eval.h): the like-for-like regions, the budget's rows.
+    CHECK(m.runs[1].like[1] > 8);
+    CHECK(m.ceiling[1] > 8);
+    CHECK(m.photographs[1] > m.ceiling[1]);
+    CHECK_FALSE(m.runs[1].costliest.empty());
+    CHECK(m.runs[1].fragments_per_frame > 0);
+    CHECK(m.unseen_pixels == 0);
+    CHECK(m.runs[1].unseen_db == lfm::kInfinitePsnr);  // no pixel: reported as 999, "-" in the table
+    CHECK_FALSE(m.view_maps.empty());
+    // The ladder of adaptive bundles, then the cap, each scored and measured.
+    REQUIRE(m.adaptive.size() == lfm::library_adaptive_ladder().size() + 1);
+    CHECK(m.adaptive.back().target == 0);
+    CHECK(m.adaptive.back().max_rank == lfm::kLibraryAdaptiveMaxRank);
+    for (const auto& a : m.adaptive) CHECK(a.bytes > 0);
+    CHECK(m.adaptive.front().mean_rank <= m.adaptive.back().mean_rank);
   }
   const std::string csv = slurp(t.path / "one/library.csv"), md = slurp(t.path / "one/library.md");
   CHECK(csv.find("capture") == std::string::npos);  // no time in the compared tables
   CHECK(md.find("| single-triangle.obj | 1 | open: 3 boundary edges |") != std::string::npos);
+  CHECK(md.find("## What each mesh needs") != std::string::npos);
+  CHECK(md.find("## Anomalies") != std::string::npos);
+  CHECK(md.find("| cube.obj | 12 | ") != std::string::npos);
   for (const char* f : {"times.csv", "times.md", "results.json", "accuracy.svg", "bytes.svg", "times.svg"})
     CHECK_MESSAGE(fs::exists(t.path / "one" / f), f);
 
@@ -229,6 +248,41 @@ TEST_CASE("library: shards merge into the one run's tables byte for byte, whatev
   CHECK(lfm::run_library(c).meshes == std::vector<std::string>{"cube.obj"});
 }
 
+TEST_CASE("library --out follows the output rule: a foreign library.csv is refused, not overwritten") {
+  TempDir t("out_rule");
+  const fs::path meshes = small_library(t);
+  // A canary: a library.csv lfm did not write, beside a file of the user's.
+  const fs::path out = t.path / "out";
+  fs::create_directories(out);
+  spit(out / "library.csv", "my own table, keep me\n");
+  spit(out / "meshes.txt", "cube.obj\n");
+  lfm::LibraryOptions o = small_options(meshes, out);
+  o.count = 1;
+  CHECK_THROWS_WITH(lfm::run_library(o), doctest::Contains("library.csv that lfm library did not write"));
+  CHECK(slurp(out / "library.csv") == "my own table, keep me\n");
+  CHECK_FALSE(fs::exists(out / "results.json"));
+  // The command: exit status 3, the folder named, the canary intact.
+  const std::string err = (t.path / "err.txt").string();
+  CHECK(run(kExe + " library --meshes '" + meshes.string() + "' --count 1 --views 12 --size 48 --out '" +
+            out.string() + "' 2>'" + err + "'") == 3);
+  CHECK(slurp(err).find(out.string()) != std::string::npos);
+  CHECK(slurp(out / "library.csv") == "my own table, keep me\n");
+  // A merge into it is refused the same way.
+  fs::create_directories(t.path / "run");
+  o.out = t.path / "run";
+  lfm::run_library(o);
+  CHECK_THROWS_WITH(lfm::merge_library({t.path / "run"}, out), doctest::Contains("library.csv"));
+  CHECK(slurp(out / "library.csv") == "my own table, keep me\n");
+  // A folder lfm library wrote is written again; the user's other files stay.
+  spit(t.path / "run" / "meshes.txt", "cube.obj\n");
+  lfm::run_library(o);
+  CHECK(slurp(t.path / "run" / "meshes.txt") == "cube.obj\n");
+  CHECK(slurp(t.path / "run" / "library.csv").rfind("mesh,status,", 0) == 0);
+  // Its own files with another's content (a results.json of something else) are refused too.
+  spit(t.path / "run" / "results.json", "{\"format\": \"not lfm\"}\n");
+  CHECK_THROWS_WITH(lfm::run_library(o), doctest::Contains("results.json"));
+}
+
 TEST_CASE("library growth: the least-squares exponent on log-log") {
   lfm::LibraryResult r;
   r.settings = {{"svd", 1}};
@@ -241,7 +295,15 @@ TEST_CASE("library growth: the least-squares exponent on log-log") {
     m.capture_s = 1e-6 * m.triangles * m.views;                     // linear
     m.visibility_s = 1e-9 * std::pow(double(m.triangles * m.views), 1.5);  // super-linear
     m.load_s = m.resample_s = 1;
-    m.runs.push_back({"svd", 1, 30, 0.1, 6, 1000, 0.5, 0.5, 0.5});
+    lfm::LibraryRun run;
+    run.method = "svd";
+    run.rank = 1;
+    run.psnr_db = 30;
+    run.factor_rel_error = 0.1;
+    run.term_passes = 6;
+    run.bundle_bytes = 1000;
+    run.factor_s = run.tile_s = run.write_s = 0.5;
+    m.runs.push_back(run);
     r.results.push_back(m);
   }
   const auto g = lfm::library_growth(r);

@@ -81,7 +81,17 @@ TEST_CASE("library.md and library.csv escape hostile mesh names at the writer") 
     m.views = 12;
     m.size = 48;
     m.texels = 100;
-    if (m.status == "ok") m.runs.push_back({"svd", 2, 30.0, 0.01, 6, 1000, 0.1, 0.1, 0.1});
+    if (m.status == "ok") {
+      lfm::LibraryRun run;
+      run.method = "svd";
+      run.rank = 2;
+      run.psnr_db = 30.0;
+      run.factor_rel_error = 0.01;
+      run.term_passes = 6;
+      run.bundle_bytes = 1000;
+      run.factor_s = run.tile_s = run.write_s = 0.1;
+      m.runs.push_back(run);
+    }
     r.results.push_back(m);
     r.meshes.push_back(names[i]);
   }

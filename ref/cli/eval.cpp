@@ -23,7 +23,7 @@ using nlohmann::json;
 struct EvalArgs {
   std::string case_file;
   lfm::EvalOptions o;
-  bool no_seams = false, no_float = false, json = false, budget = false;
+  bool no_seams = false, no_float = false, json = false, budget = false, triangle_centred = false;
   std::string chart, photo_size;
 };
 
@@ -75,7 +75,10 @@ const lfm::cli::Command eval_cmd{
           ->check(lfm::cli::integer_at_least(0))->capture_default_str();
       app.add_flag("--budget", a->budget,
                    "print the error budget: PSNR after each stage and what each stage costs, per region");
-      app.add_flag("--no-seams", a->no_seams, "skip the triangle-centred seam comparison");
+      app.add_flag("--triangle-centred", a->triangle_centred,
+                   "runs, ceiling and budget on the triangle-centred partition (one matrix per "
+                   "triangle) instead of the vertex-centred one");
+      app.add_flag("--no-seams", a->no_seams, "skip the seam comparison with the other partition");
       app.add_flag("--no-float", a->no_float, "skip the float (unquantized) renders");
       app.add_option("--threads", a->o.threads, "threads")->check(lfm::cli::kThreadsCheck);
       app.add_flag("--json", a->json, "print one JSON object");
@@ -83,6 +86,7 @@ const lfm::cli::Command eval_cmd{
                      "also draw PSNR against factorization time and against passes (SVG, gnuplot)");
       return [a] {
         a->o.seams = !a->no_seams;
+        if (a->triangle_centred) a->o.partition = lfm::Partition::triangle_centred;
         a->o.with_float = !a->no_float;
         if (a->budget && a->no_float)
           throw lfm::cli::UsageError("--budget needs the float renders: leave out --no-float");
@@ -116,11 +120,19 @@ const lfm::cli::Command eval_cmd{
                         run.like[lfm::Region::band], run.like[lfm::Region::highlights],
                         run.float_like[lfm::Region::interior], run.captured[lfm::Region::all],
                         run.factor_rel_error, run.term_passes);
-          std::printf("  ceiling (no factorization): like %.2f, interior %.2f, band %.2f, highlights "
+          std::printf("  ceiling (%s, no factorization): like %.2f, interior %.2f, band %.2f, highlights "
                       "%.2f; photographs against the like-for-like truth: %.2f\n",
-                      r.ceiling[lfm::Region::all], r.ceiling[lfm::Region::interior],
+                      r.partition.c_str(), r.ceiling[lfm::Region::all], r.ceiling[lfm::Region::interior],
                       r.ceiling[lfm::Region::band], r.ceiling[lfm::Region::highlights],
                       r.photographs[lfm::Region::all]);
+          if (r.triangles_unseen > 0) {
+            std::printf("  unseen surface: %d triangles no view saw, %lld pixels of the frames; there "
+                        "the ceiling %.2f dB", r.triangles_unseen, r.unseen_pixels, r.ceiling_unseen_db);
+            for (const auto& run : r.runs)
+              if (run.partition == r.partition)
+                std::printf(", %s K=%d %.2f dB", run.method.c_str(), run.rank, run.unseen_db);
+            std::printf("\n");
+          }
           for (const auto& s : r.seams)
             std::printf("  seams %-16s %s K=%d: jump error across edges %.3f (%lld pairs), inside "
                         "triangles %.3f (%lld pairs)\n",
@@ -131,7 +143,7 @@ const lfm::cli::Command eval_cmd{
         std::vector<std::string> names;
         if (a->budget)
           for (const auto& run : r.runs)
-            if (run.partition == "vertex-centred") {
+            if (run.partition == r.partition) {
               budgets.push_back(lfm::eval_budget(r, run, a->o.profile));
               names.push_back(run.method + " K=" + std::to_string(run.rank));
               if (!a->json)

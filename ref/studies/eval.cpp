@@ -4,6 +4,7 @@
 
 #include "raster/profile.h"
 #include "ref/pipeline/pipeline.h"
+#include "ref/render/frame_stats.h"
 #include "ref/render/render.h"
 #include "ref/scanner/capture.h"
 #include "ref/scene/case.h"
@@ -84,6 +85,39 @@ Case evaluated_case(const std::string& case_file, const EvalOptions& o) {
   return c;
 }
 
+// The bundle's name of a partition (tiling.cpp writes Bundle::partition so).
+std::string partition_text(Partition p) {
+  return p == Partition::vertex_centred ? "vertex-centred" : "triangle-centred";
+}
+
+// Which pixels of each target show surface that no view saw (eval.h, "Unseen surface"): our
+// frame's triangle there has no samples.
+std::vector<std::vector<std::uint8_t>> unseen_masks(const std::vector<Target>& targets,
+                                                    const ResampledLightField& lf) {
+  std::vector<std::vector<std::uint8_t>> masks;
+  for (const Target& t : targets) {
+    std::vector<std::uint8_t> m(t.ours.size(), 0);
+    for (std::size_t i = 0; i < m.size(); ++i)
+      m[i] = t.ours[i] >= 0 && lf.textures[static_cast<std::size_t>(t.ours[i])].views.empty();
+    masks.push_back(std::move(m));
+  }
+  return masks;
+}
+
+// Squared differences over the pixels of `mask`.
+FrameScore masked_score(const ImageU8& truth, const ImageU8& ours, const std::vector<std::uint8_t>& mask) {
+  FrameScore s;
+  for (std::size_t i = 0; i < mask.size(); ++i) {
+    if (!mask[i]) continue;
+    for (int ch = 0; ch < 3; ++ch) {
+      const double d = double(truth.pixels[i * 3 + ch]) - ours.pixels[i * 3 + ch];
+      s.sse += d * d;
+    }
+    s.samples += 3;
+  }
+  return s;
+}
+
 }  // namespace
 
 EvalReport evaluate_case(const std::string& case_file, const EvalOptions& options) {
@@ -104,6 +138,7 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
     po.resample.progress = options.progress;
     if (options.view_resolution != 0) po.resample.view_resolution = options.view_resolution;
     po.resample.view_interpolation = options.view_interpolation;
+    po.resample.partition = options.partition;
     if (!options.sizes.empty()) {
       check_size_classes(options.sizes);
       po.resample.sizes = options.sizes;
@@ -118,6 +153,10 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
     ResampledLightField lf = resample_input(in, po.resample, &times);
     rep.capture_s = times.capture_s;
     rep.resample_s = times.visibility_s + times.resample_s;
+    rep.times = times;
+    rep.partition = partition_text(options.partition);
+    rep.texels = static_cast<long long>(lf.diag.texels);
+    rep.triangles_unseen = lf.diag.triangles_unseen;
 
     log("ground truth");
     const Scene scene = make_scene(c);
@@ -126,6 +165,7 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
     std::vector<Target> captured = captured_targets(in, scene, options.captured);
     for (const Target& t : captured) rep.captured_cameras.push_back(t.name);
     bool masks_made = false;
+    std::vector<std::vector<std::uint8_t>> unseen;  // per held-out target (the main partition's)
 
     auto run_one = [&](ResampledLightField& field, const std::string& method, int rank,
                        EvalRun* run, SeamStats* seams, bool ceiling) {
@@ -137,8 +177,12 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
       if (!masks_made) {
         make_masks(held, b, threads);
         make_masks(captured, b, threads);
+        unseen = unseen_masks(held, field);
+        for (const auto& m : unseen) rep.unseen_pixels += std::count(m.begin(), m.end(), 1);
         masks_made = true;
       }
+      const bool main_partition = &field == &lf;
+      if (main_partition && options.on_bundle) options.on_bundle(b, t);
       run->method = method;
       run->rank = rank;
       run->partition = b.partition;
@@ -147,9 +191,16 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
       run->term_passes = term_pass_count(b);
       const Bundle q8 = options.with_float ? dequantized(b) : Bundle{};
       Pooled truth{}, like{}, float_like{}, float_truth{}, atlas8{}, cap{}, ceil_like{}, ceil_truth{};
-      FrameScore seam, interior;
-      for (const Target& tr : held) {
+      FrameScore seam, interior, unseen_frame, unseen_ceiling;
+      for (std::size_t h = 0; h < held.size(); ++h) {
+        const Target& tr = held[h];
         const ImageU8 ours = render_frame(b, tr.view, profile, RenderFault::none, threads);
+        if (main_partition) {
+          unseen_frame.add(masked_score(tr.like, ours, unseen[h]));
+          run->fragments_per_frame +=
+              static_cast<double>(frame_stats(build_draw_list(b, tr.view), tr.ours).fragments) /
+              static_cast<double>(held.size());
+        }
         const Pooled st = score_regions(tr.truth, ours, tr.masks_truth);
         const Pooled sl = score_regions(tr.like, ours, tr.masks_like);
         pool(truth, st);
@@ -172,6 +223,7 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
           const ImageU8 cl = to_u8(render_light_field(b, field, tr.view, threads));
           pool(ceil_like, score_regions(tr.like, cl, tr.masks_like));
           pool(ceil_truth, score_regions(tr.truth, cl, tr.masks_truth));
+          unseen_ceiling.add(masked_score(tr.like, cl, unseen[h]));
         }
         if (seams) add_seams(tr.ours, ours, tr.truth, seam, interior);
         run->cameras.push_back(ec);
@@ -182,6 +234,7 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
       run->truth = region_psnr(truth);
       run->like = region_psnr(like);
       run->captured = region_psnr(cap);
+      run->unseen_db = unseen_frame.psnr_db();
       if (options.with_float) {
         run->float_like = region_psnr(float_like);
         run->float_truth = region_psnr(float_truth);
@@ -192,6 +245,7 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
       if (ceiling) {
         rep.ceiling = region_psnr(ceil_like);
         rep.ceiling_truth = region_psnr(ceil_truth);
+        rep.ceiling_unseen_db = unseen_ceiling.psnr_db();
       }
       if (seams) {
         seams->partition = b.partition;
@@ -205,32 +259,55 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
       }
     };
 
-    const bool seams = options.seams && !options.methods.empty();
+    std::vector<std::pair<std::string, int>> settings = options.settings;
+    if (settings.empty())
+      for (const std::string& m : options.methods)
+        for (int k : options.ranks) settings.emplace_back(m, k);
+    const bool seams = options.seams && !settings.empty();
+    const std::string seam_method = settings.empty() ? "" : settings.front().first;
     bool first = true;
-    for (const std::string& m : options.methods)
-      for (int k : options.ranks) {
-        log(m + " K=" + std::to_string(k));
-        EvalRun run;
-        SeamStats vs;
-        const bool with_seams = seams && m == options.methods.front();
-        run_one(lf, m, k, &run, with_seams ? &vs : nullptr, first);
-        first = false;
-        if (with_seams) rep.seams.push_back(vs);
-        rep.runs.push_back(std::move(run));
-      }
+    for (const auto& [m, k] : settings) {
+      log(m + " K=" + std::to_string(k));
+      EvalRun run;
+      SeamStats vs;
+      const bool with_seams = seams && m == seam_method;
+      run_one(lf, m, k, &run, with_seams ? &vs : nullptr, first);
+      first = false;
+      if (with_seams) rep.seams.push_back(vs);
+      rep.runs.push_back(std::move(run));
+    }
+    if (options.after_runs && masks_made) {
+      const EvalContext cx{in, lf, po, [&](const Bundle& b) {
+                             EvalScore es;
+                             Pooled like{};
+                             for (const Target& tr : held) {
+                               pool(like, score_regions(tr.like, render_frame(b, tr.view, profile,
+                                                                              RenderFault::none, threads),
+                                                        tr.masks_like));
+                               es.fragments_per_frame +=
+                                   static_cast<double>(frame_stats(build_draw_list(b, tr.view), tr.ours).fragments) /
+                                   static_cast<double>(held.size());
+                             }
+                             es.like = region_psnr(like);
+                             return es;
+                           }};
+      options.after_runs(cx);
+    }
     // What a photograph at each held-out camera would score against the like-for-like truth.
     Pooled photos{};
     for (const Target& tr : held) pool(photos, score_regions(tr.like, tr.truth, tr.masks_like));
     rep.photographs = region_psnr(photos);
     if (seams) {
-      const std::string m = options.methods.front();
-      log("seams: triangle-centred resampling");
+      const std::string m = seam_method;
       ResampleOptions tro = po.resample;
-      tro.partition = Partition::triangle_centred;
+      tro.partition = options.partition == Partition::vertex_centred ? Partition::triangle_centred
+                                                                      : Partition::vertex_centred;
+      log("seams: " + partition_text(tro.partition) + " resampling");
       StageTimes t2;
       ResampledLightField tlf = resample_input(in, tro, &t2);
-      for (int k : options.ranks) {
-        log("seams: triangle-centred " + m + " K=" + std::to_string(k));
+      for (const auto& [sm, k] : settings) {
+        if (sm != m) continue;
+        log("seams: " + partition_text(tro.partition) + " " + m + " K=" + std::to_string(k));
         EvalRun tr;
         SeamStats ts;
         run_one(tlf, m, k, &tr, &ts, false);

@@ -38,8 +38,19 @@
 //   rasterization    the frame under the profile (8-bit framebuffer, rounding and clamping
 //                    after every pass, fixed-point coverage)
 //
-// Seams (Options::seams): the case is also resampled triangle-centred, and both partitions
-// are factorized with every requested rank of the first method. For every pair of 4-adjacent
+// Partition (Options::partition, `--triangle-centred`): the runs, the ceiling and the budget
+// use it (default vertex-centred, the pipeline's). Comparing the two ceilings separates what
+// the vertex rings' shared view maps cost (a vertex's map holds only the views that see every
+// triangle of its ring) from what the resampling of the photographs costs.
+//
+// Unseen surface: the pixels of our frame whose triangle no view saw (resampling.h: no
+// samples), scored on their own against the like-for-like truth (EvalRun::unseen_db, the
+// ceiling's EvalReport::ceiling_unseen_db), so that a capture's coverage is not mistaken for
+// the pipeline's error. What those pixels show is resampling's fallback for unseen texels
+// (ref/resampling/README.md, "Surface no view saw").
+//
+// Seams (Options::seams): the case is also resampled with the other partition, and both
+// partitions are factorized with every requested rank of the first method. For every pair of 4-adjacent
 // covered pixels, the jump between them in our image is compared with the jump in the truth:
 // seam_rmse over pairs that straddle an edge between two visible triangles, interior_rmse
 // over pairs inside one triangle (8-bit units). A partition whose neighbouring matrices
@@ -60,7 +71,9 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace lfm {
@@ -71,16 +84,40 @@ inline constexpr int kDefaultCapturedCameras = 4;
 struct EvalOptions {
   std::vector<std::string> methods = {"svd", "nmf", "power"};
   std::vector<int> ranks = {1, 2, 3};
+  // When not empty: these (method, rank) runs in this order instead of methods x ranks (the
+  // model library's settings); the seams then take the first run's method.
+  std::vector<std::pair<std::string, int>> settings;
   std::string profile = "exact";
   int view_resolution = 0;        // 0: the pipeline's default
   ViewInterpolation view_interpolation = kProcessViewInterpolation;
   std::vector<int> sizes;         // size classes; empty: the pipeline's default
   int photo_width = 0, photo_height = 0;  // photograph size; 0: the case's rig size
   int captured = kDefaultCapturedCameras;  // captured cameras scored against photographs
+  Partition partition = Partition::vertex_centred;  // of the runs, the ceiling and the budget
   bool seams = true;
   bool with_float = true;         // the float renders (and so the budget's middle rows)
   int threads = 1;
   bool progress = false;
+  // Called with every bundle of the runs in options.partition, before it is scored, and the
+  // times of its factorization and tiling (the model library writes and measures it).
+  std::function<void(const Bundle&, const StageTimes&)> on_bundle;
+  // Called once after the runs with the case's light field and a scorer of any bundle of it
+  // (the model library's bundles at a common target, ref/studies/library.h).
+  std::function<void(const struct EvalContext&)> after_runs;
+};
+
+// What EvalOptions::after_runs gets: the case as resampled, and eval's scoring of a bundle
+// tiled from it at the held-out cameras (like-for-like truth, the regions, the options'
+// profile, fragments per frame).
+struct EvalScore {
+  RegionPsnr like;
+  double fragments_per_frame = 0;
+};
+struct EvalContext {
+  const PipelineInput& in;
+  ResampledLightField& lf;
+  const ProcessOptions& options;  // the runs' (resampling, float atlases)
+  std::function<EvalScore(const Bundle&)> score;
 };
 
 
@@ -103,6 +140,8 @@ struct EvalRun {
   RegionPsnr atlas8_like;   // float evaluation of the 8-bit atlases (budget: 8-bit atlases)
   RegionPsnr float_truth;   // render_float against the truth as photographed
   RegionPsnr captured;      // the frame at the captured cameras against their photographs
+  double unseen_db = kInfinitePsnr;  // the frame on unseen surface, against `like` (eval.h)
+  double fragments_per_frame = 0;    // frame_stats' fragments, mean over the held-out cameras
   // The historical figures: all pixels against the truth as photographed.
   double psnr_db = 0, psnr_float_db = 0;
   std::vector<EvalCamera> cameras;
@@ -125,7 +164,13 @@ struct EvalReport {
   ViewInterpolation view_interpolation = ViewInterpolation::delaunay;
   std::vector<int> sizes;
   int photo_width = 0, photo_height = 0;
+  std::string partition = "vertex-centred";  // of the runs' bundles and the ceiling
   double capture_s = 0, resample_s = 0;
+  StageTimes times;           // capture, load, visibility, resample of the case
+  long long texels = 0;       // resampled surface texels (ResampleDiagnostics)
+  int triangles_unseen = 0;   // triangles no view saw
+  long long unseen_pixels = 0;        // frame pixels on those triangles, over the held-out cameras
+  double ceiling_unseen_db = kInfinitePsnr;  // the ceiling there, against `like`
   RegionPsnr photographs;     // the truth as photographed against the like-for-like truth
   RegionPsnr ceiling;         // the resampled light field unfactorized, against `like`
   RegionPsnr ceiling_truth;   // the same against the truth as photographed
@@ -137,8 +182,9 @@ struct EvalReport {
 EvalReport evaluate_case(const std::string& case_file, const EvalOptions& options);
 
 // `lfm eval --json`: {"case", "cameras", "captured_cameras", "profile", "view_resolution",
-// "view_interpolation", "sizes", "photo_size", "capture_s", "resample_s", "photographs", "ceiling",
-// "ceiling_truth", "runs": [...], "seams": [...]}; a region set is {"all", "interior", "band",
+// "view_interpolation", "partition", "sizes", "photo_size", "capture_s", "resample_s", "texels",
+// "triangles_unseen", "unseen": {"pixels", "ceiling_db"}, "photographs", "ceiling",
+// "ceiling_truth", "runs": [... "unseen_db" ...], "seams": [...]}; a region set is {"all", "interior", "band",
 // "highlights"} in dB plus "pixels" (ref/studies/ACCURACY.md).
 nlohmann::json eval_report_json(const EvalReport& report, const EvalOptions& options);
 
@@ -149,14 +195,17 @@ struct BudgetRow {
   RegionPsnr psnr;
   std::array<double, kRegionCount> cost_db{};
 };
-// The budget of one vertex-centred run (needs the float renders: options.with_float).
+// The budget of one run in the report's partition (needs the float renders: options.with_float).
 std::vector<BudgetRow> eval_budget(const EvalReport& report, const EvalRun& run,
                                    const std::string& profile);
 // The budget as a chart: PSNR after each stage, one line per region.
 Chart budget_chart(const EvalReport& report, const std::vector<std::vector<BudgetRow>>& budgets,
                    const std::vector<std::string>& run_names);
 
-// `lfm eval --chart`: PSNR of every vertex-centred run against its factorization time and
+// The stage of a budget that costs the most interior PSNR (rows after the photographs).
+const BudgetRow& costliest_stage(const std::vector<BudgetRow>& budget);
+
+// `lfm eval --chart`: PSNR of every run in the report's partition against its factorization time and
 // against the passes it renders with, one line per method through its ranks.
 Chart eval_chart(const EvalReport& report, const std::string& profile);
 

@@ -36,6 +36,7 @@ nlohmann::json eval_report_json(const EvalReport& r, const EvalOptions& options)
       cams.push_back(jc);
     }
     json jr = {{"method", run.method},
+               {"unseen_db", run.unseen_db},
                {"rank", run.rank},
                {"partition", run.partition},
                {"psnr_db", run.psnr_db},
@@ -51,7 +52,7 @@ nlohmann::json eval_report_json(const EvalReport& r, const EvalOptions& options)
       jr["float_like"] = region_json(run.float_like);
       jr["float_truth"] = region_json(run.float_truth);
       jr["atlas8_like"] = region_json(run.atlas8_like);
-      if (run.partition == "vertex-centred") {
+      if (run.partition == r.partition) {
         json budget = json::array();
         for (const BudgetRow& row : eval_budget(r, run, options.profile)) {
           json cost;
@@ -77,10 +78,14 @@ nlohmann::json eval_report_json(const EvalReport& r, const EvalOptions& options)
           {"profile", options.profile},
           {"view_resolution", r.view_resolution == kViewResolutionAuto ? json("auto") : json(r.view_resolution)},
           {"view_interpolation", std::string(to_string(r.view_interpolation))},
+          {"partition", r.partition},
           {"sizes", r.sizes},
           {"photo_size", {r.photo_width, r.photo_height}},
           {"capture_s", r.capture_s},
           {"resample_s", r.resample_s},
+          {"texels", r.texels},
+          {"triangles_unseen", r.triangles_unseen},
+          {"unseen", {{"pixels", r.unseen_pixels}, {"ceiling_db", r.ceiling_unseen_db}}},
           {"photographs", region_json(r.photographs)},
           {"ceiling", region_json(r.ceiling)},
           {"ceiling_truth", region_json(r.ceiling_truth)},
@@ -101,6 +106,14 @@ std::vector<BudgetRow> eval_budget(const EvalReport& r, const EvalRun& run, cons
   for (std::size_t i = 1; i < rows.size(); ++i)
     for (int k = 0; k < kRegionCount; ++k) rows[i].cost_db[k] = rows[i - 1].psnr.db[k] - rows[i].psnr.db[k];
   return rows;
+}
+
+const BudgetRow& costliest_stage(const std::vector<BudgetRow>& budget) {
+  std::size_t best = 1;
+  const int in = static_cast<int>(Region::interior);
+  for (std::size_t i = 2; i < budget.size(); ++i)
+    if (budget[i].cost_db[in] > budget[best].cost_db[in]) best = i;  // ties: the earlier stage
+  return budget[best];
 }
 
 Chart budget_chart(const EvalReport& r, const std::vector<std::vector<BudgetRow>>& budgets,
@@ -132,7 +145,7 @@ Chart eval_chart(const EvalReport& r, const std::string& profile) {
   ChartPanel passes{"accuracy against rendering cost", "term passes per frame", "PSNR (dB)",
                     false, false, {}};
   for (const auto& run : r.runs) {
-    if (run.partition != "vertex-centred") continue;
+    if (run.partition != r.partition) continue;
     const std::string label = "K=" + std::to_string(run.rank);
     series_named(time, run.method).points.push_back({std::max(run.factor_s, 1e-6), run.psnr_db, label});
     series_named(passes, run.method)

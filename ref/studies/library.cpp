@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <fstream>
 #include <map>
 #include <new>
 #include <stdexcept>
@@ -26,42 +27,6 @@ namespace lfm {
 namespace fs = std::filesystem;
 
 namespace {
-
-struct HeldOutTruth {
-  std::string name;
-  CameraView view;
-  ImageU8 image;
-  std::vector<std::uint8_t> covered;  // samples on the surface per pixel (render_view)
-};
-
-// The one place the library takes its accuracy from (studies/eval.h, `lfm eval`'s definitions:
-// counted pixels, pooled PSNR, the exact profile): a new column of eval's (EvalRun) becomes a
-// column here and in library_report.cpp's tables.
-void library_accuracy(const Bundle& b, const std::vector<HeldOutTruth>& truths, int threads,
-                      LibraryRun& run) {
-  static const raster::Profile profile = raster::parse_profile("exact");
-  EvalRun e;
-  e.method = b.method;
-  e.rank = b.rank;
-  e.partition = b.partition;
-  e.factor_rel_error = b.factor_rel_error;
-  for (const BundlePass& p : b.passes) e.term_passes += p.kind == BundlePass::Kind::term;
-  FrameScore total;
-  for (const HeldOutTruth& t : truths) {
-    const ImageU8 ours = render_frame(b, t.view, profile, RenderFault::none, threads);
-    // eval.h's region "all" against the truth as photographed.
-    const RegionMasks masks = region_masks(plan_coverage(b, t.view, threads).triangle, t.covered,
-                                           t.covered, t.view.width, t.view.height);
-    const FrameScore s = score_regions(t.image, ours, masks)[static_cast<int>(Region::all)];
-    e.cameras.push_back({t.name, s.psnr_db(), 0, static_cast<long long>(s.samples / 3)});
-    total.sse += s.sse;
-    total.samples += s.samples;
-  }
-  e.psnr_db = total.psnr_db();
-  run.psnr_db = e.psnr_db;
-  run.factor_rel_error = e.factor_rel_error;
-  run.term_passes = e.term_passes;
-}
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -101,54 +66,71 @@ LibraryMesh run_mesh(const fs::path& file, int position, const LibraryOptions& o
   }
   const fs::path dir = work / std::to_string(position);
   try {
-    const Case c = auto_case(v.mesh, file.stem().string(), dir, o.case_options);
+    auto_case(v.mesh, file.stem().string(), dir, o.case_options);
     v.mesh = Mesh();
-    StageTimes times;
-    const PipelineInput in = capture_case(c, dir / "capture", o.threads, false, &times);
-    ResampleOptions ro;
-    ro.view_resolution = kLibraryViewResolution;
-    ro.view_interpolation = kLibraryViewInterpolation;
-    ro.sizes = library_size_classes();
-    ro.threads = o.threads;
-    ResampledLightField lf = resample_input(in, ro, &times);
-    m.capture_s = times.capture_s;
-    m.load_s = times.load_s;
-    m.visibility_s = times.visibility_s;
-    m.resample_s = times.resample_s;
-    m.texels = static_cast<long long>(lf.diag.texels);
-    m.triangles_unseen = lf.diag.triangles_unseen;
-
-    const Scene scene = make_scene(c);
-    std::vector<HeldOutTruth> truths;
-    for (const CameraSpec& spec : c.render_cameras) {
-      HeldOutTruth t{spec.name, find_camera(c, lf.mesh, spec.name), {}, {}};
-      const EncodedImage truth = render_view(scene, t.view);
-      t.image = truth.to_u8();
-      t.covered = truth.coverage;
-      truths.push_back(std::move(t));
-    }
-
-    for (const LibrarySetting& s : o.settings) {
-      ProcessOptions po;
-      po.resample = ro;
-      po.factor.method = factor::parse_method(s.method);
-      po.factor.rank = s.rank;
-      po.float_atlases = false;
-      StageTimes t;
-      const Bundle b = bundle_light_field(lf, in, po, &t);
+    // The one place the library takes its accuracy from: lfm eval (studies/eval.h) on the
+    // derived case, with the pipeline's defaults but the library's size classes, its settings,
+    // no captured cameras or seams; a new column of eval's becomes a column here and in
+    // library_report.cpp's tables.
+    EvalOptions eo;
+    eo.methods.clear();
+    eo.ranks.clear();
+    for (const LibrarySetting& s : o.settings) eo.settings.emplace_back(s.method, s.rank);
+    eo.sizes = library_size_classes();
+    eo.captured = 0;
+    eo.seams = false;
+    eo.threads = o.threads;
+    std::size_t next = 0;
+    eo.on_bundle = [&](const Bundle& b, const StageTimes& t) {
       LibraryRun run;
-      run.method = s.method;
-      run.rank = s.rank;
+      run.method = o.settings[next].method;
+      run.rank = o.settings[next].rank;
+      ++next;
       run.factor_s = t.factor_s;
       run.tile_s = t.tile_s;
-      const fs::path bundle_dir = dir / ("bundle-" + s.method + "-" + std::to_string(s.rank));
+      const fs::path bundle_dir = dir / ("bundle-" + run.method + "-" + std::to_string(run.rank));
       const auto t0 = std::chrono::steady_clock::now();
-      write_bundle(b, bundle_dir, false);
+      write_bundle(b, bundle_dir, false, o.threads);
       run.write_s = seconds_since(t0);
       run.bundle_bytes = folder_bytes(bundle_dir);
       fs::remove_all(bundle_dir);
-      library_accuracy(b, truths, o.threads, run);
       m.runs.push_back(run);
+    };
+    eo.after_runs = [&](const EvalContext& cx) {
+      m.adaptive = library_adaptive_ladder_run(cx, dir / "adaptive", o.threads);
+      m.view_maps = view_maps_text(cx.lf.diag);
+      m.views_per_map_mean = cx.lf.diag.views_per_map_mean;
+      m.views_per_map_min = cx.lf.diag.views_per_map_min;
+    };
+    const EvalReport rep = evaluate_case((dir / "case.json").string(), eo);
+    m.capture_s = rep.times.capture_s;
+    m.load_s = rep.times.load_s;
+    m.visibility_s = rep.times.visibility_s;
+    m.resample_s = rep.times.resample_s;
+    m.texels = rep.texels;
+    m.triangles_unseen = rep.triangles_unseen;
+    m.unseen_pixels = rep.unseen_pixels;
+    m.photographs = rep.photographs.db;
+    m.ceiling = rep.ceiling.db;
+    m.ceiling_unseen_db = rep.ceiling_unseen_db;
+    if (m.runs.size() != rep.runs.size())
+      throw std::logic_error("library: " + std::to_string(rep.runs.size()) + " runs scored, " +
+                             std::to_string(m.runs.size()) + " bundles written");
+    for (std::size_t i = 0; i < rep.runs.size(); ++i) {
+      const EvalRun& e = rep.runs[i];
+      LibraryRun& run = m.runs[i];
+      run.psnr_db = e.psnr_db;
+      run.like = e.like.db;
+      run.unseen_db = e.unseen_db;
+      run.factor_interior_db = e.float_like[Region::interior];
+      run.atlas8_interior_db = e.atlas8_like[Region::interior];
+      run.factor_rel_error = e.factor_rel_error;
+      run.term_passes = e.term_passes;
+      run.fragments_per_frame = e.fragments_per_frame;
+      const std::vector<BudgetRow> budget = eval_budget(rep, e, "exact");
+      const BudgetRow& worst = costliest_stage(budget);
+      run.costliest = worst.stage;
+      run.costliest_db = worst.cost_db[static_cast<int>(Region::interior)];
     }
     m.status = "ok";
   } catch (const std::bad_alloc&) {
@@ -164,6 +146,15 @@ LibraryMesh run_mesh(const fs::path& file, int position, const LibraryOptions& o
   return m;
 }
 
+// The first `n` bytes of a file ("" when it cannot be read).
+std::string file_head(const fs::path& p, std::size_t n) {
+  std::ifstream in(p, std::ios::binary);
+  std::string head(n, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(n));
+  head.resize(static_cast<std::size_t>(std::max<std::streamsize>(in.gcount(), 0)));
+  return head;
+}
+
 bool is_mesh_file(const fs::path& p) {
   std::string ext = p.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return std::tolower(ch); });
@@ -171,6 +162,30 @@ bool is_mesh_file(const fs::path& p) {
 }
 
 }  // namespace
+
+const OutputFolderRule& library_folder_rule() {
+  // lfm library writes its own files into OUT and leaves every other file there untouched (a
+  // mesh list beside the tables, Slurm's shards/ and logs/), so a folder may be written into
+  // unless one of the files it would replace is not one lfm library wrote: recognised by the
+  // beginning each of them has.
+  static const OutputFolderRule rule{"an lfm library folder", [](const fs::path& dir) -> std::string {
+    const std::pair<const char*, const char*> ours[] = {
+        {"results.json", "\"format\": \"lfm-library "}, {"library.csv", "mesh,status,"},
+        {"library.md", "# lfm library"},                 {"times.csv", "mesh,triangles,views,"},
+        {"times.md", "# lfm library"},                   {"accuracy.svg", "lfm library"},
+        {"bytes.svg", "lfm library"},                    {"times.svg", "lfm library"}};
+    for (const auto& [name, mark] : ours) {
+      const fs::path f = dir / name;
+      std::error_code ec;
+      if (!fs::exists(f, ec)) continue;
+      if (!fs::is_regular_file(f, ec)) return std::string("its ") + name + " is not a file";
+      if (file_head(f, 4096).find(mark) == std::string::npos)
+        return std::string("it holds a ") + name + " that lfm library did not write";
+    }
+    return "";
+  }};
+  return rule;
+}
 
 std::vector<std::string> library_mesh_files(const fs::path& folder) {
   if (!fs::is_directory(folder))
@@ -213,9 +228,13 @@ LibraryResult run_library(const LibraryOptions& o) {
     tetra.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
     auto_case(tetra, "material-check", work / "material-check", o.case_options);
   }
+  // The output rule (raster/atomic_file.h), before any mesh: a folder holding files of the
+  // library's names that it did not write is refused; the check locks OUT, so a second run
+  // into the same --out refuses too.
+  check_output_folder(o.out, library_folder_rule());
   CreatedFolder created_out(o.out);
   fs::create_directories(o.out);
-  lock_output_folder(o.out);  // a second run into the same --out refuses (raster/atomic_file.h)
+  lock_output_folder(o.out);
   Progress progress("library", static_cast<long>(mine.size()), "meshes", o.progress);
   for (int p : mine) {
     r.results.push_back(run_mesh(o.meshes / r.meshes[p], p, o, work));
@@ -279,6 +298,7 @@ LibraryResult merge_library(const std::vector<fs::path>& dirs, const fs::path& o
             [](const LibraryMesh& a, const LibraryMesh& b) { return a.position < b.position; });
   merged.shard = 0;
   merged.shards = 1;
+  check_output_folder(out, library_folder_rule());
   CreatedFolder created_out(out);
   fs::create_directories(out);
   write_library_outputs(merged, out);

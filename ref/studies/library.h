@@ -34,6 +34,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include <array>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -50,22 +51,30 @@ struct LibrarySetting {
 };
 inline std::vector<LibrarySetting> default_library_settings() { return {{"svd", 1}, {"svd", 3}}; }
 
-// View maps of the library run: 8 x 8, fixed so that the library's tables compare like with
-// like across meshes. 100 views put about 35 in each vertex's view map, a mean spacing of
-// sqrt(pi / 35) = 0.3 view-map units; an 8 x 8 grid (cell 0.25) samples that as densely as a
-// 16 x 16 grid samples the bunny's 95 views per map (the pipeline's own default chooses N per
-// vertex, pipeline.h kProcessViewResolution).
-inline constexpr int kLibraryViewResolution = 8;
-// The library's figures (ref/studies/LIBRARY.md) were measured with the paper's Delaunay view
-// blend; the library keeps it so that its results stay comparable run to run (the pipeline's
-// default is the MLS fit, pipeline.h kProcessViewInterpolation).
-inline constexpr ViewInterpolation kLibraryViewInterpolation = ViewInterpolation::delaunay;
+// View maps and the view fit of the library run are the pipeline's own (pipeline.h
+// kProcessViewResolution, kProcessViewInterpolation: a resolution per vertex from its views'
+// spacing, the MLS fit), so that the library measures the pipeline a user runs.
 // Size classes of the library run: S - 1 >= the longest projected edge (resampling.h); at
 // 256 x 256 a 50,000-triangle mesh has edges of 1-3 pixels, and S = 4 (10 texels) holds them:
 // the pipeline's smallest class, 8 (36 texels), would make 3.6 times more samples than the
 // photographs resolve.
 inline std::vector<int> library_size_classes() { return {4, 8, 16, 32, 64}; }
 inline constexpr std::size_t kLibraryMaxTriangles = 60000;
+
+// What each mesh needs (LIBRARY.md, "What each mesh needs"): adaptive-rank svd bundles
+// (adaptive_rank.h, a light-field PSNR target per owner, at most kLibraryAdaptiveMaxRank terms)
+// on a ladder of targets, from one factorization at the cap truncated per target
+// (truncate.h); the bundle a mesh needs for an interior PSNR is the ladder's one of fewest
+// bytes that reaches it. The cap is twice the fixed K = 3; the ladder spans the light-field
+// PSNR of the library's K = 1 to beyond its K = 3 fits (about 30 to 45 dB on the meshes of
+// cases/library) in 6 dB steps: three rungs and the cap keep the library run within the
+// time LIBRARY.md states on the shared machine, each rung costing a tiling, a bundle write
+// and three frames.
+inline constexpr int kLibraryAdaptiveMaxRank = 6;
+inline std::vector<double> library_adaptive_ladder() { return {32, 38, 44}; }
+// The common target: the interior PSNR (like-for-like truth) every mesh's adaptive bundle is
+// asked to reach (LIBRARY.md gives the measurement that chose it).
+inline constexpr double kLibraryTargetInteriorDb = 32;
 // Growth exponents are also fitted over the meshes of at least this many triangles, where the
 // fixed cost per view (capture of empty pixels, reading photographs) no longer dominates.
 inline constexpr int kGrowthFitMinTriangles = 2000;
@@ -82,13 +91,33 @@ struct LibraryOptions {
   bool progress = false;
 };
 
+// PSNR per region of eval.h (all, interior, band, highlights), against the like-for-like truth.
+using RegionDb = std::array<double, 4>;
+
 struct LibraryRun {  // one setting on one mesh
   std::string method;
   int rank = 0;
-  double psnr_db = 0, factor_rel_error = 0;
+  double psnr_db = 0;             // all pixels against the truth as photographed (eval's psnr_db)
+  RegionDb like{};                // the frame against the like-for-like truth
+  double unseen_db = 0;           // the frame on unseen surface (999: no such pixel)
+  double factor_interior_db = 0, atlas8_interior_db = 0;  // the budget's middle rows (interior)
+  std::string costliest;          // the budget's stage that costs the most interior PSNR
+  double costliest_db = 0;        // and its cost
+  double factor_rel_error = 0;
   int term_passes = 0;
+  double fragments_per_frame = 0;
   long long bundle_bytes = 0;
   double factor_s = 0, tile_s = 0, write_s = 0;  // times: never in library.csv / .md
+};
+
+// One adaptive bundle of the ladder (library_adaptive_ladder; target 0: every owner at the cap).
+struct LibraryAdaptive {
+  double target = 0;              // light-field PSNR target (dB)
+  double mean_rank = 0;
+  int max_rank = 0;               // the most terms any owner got
+  long long bytes = 0;
+  double fragments_per_frame = 0;
+  RegionDb like{};
 };
 
 struct LibraryMesh {
@@ -101,7 +130,15 @@ struct LibraryMesh {
   int views = 0, size = 0;
   long long texels = 0;           // surface texels of the resampled light field
   int triangles_unseen = 0;
+  long long unseen_pixels = 0;    // frame pixels on unseen triangles, over the held-out cameras
+  RegionDb photographs{};         // the photographs against the like-for-like truth (budget row 1)
+  RegionDb ceiling{};             // the resampled light field unfactorized (budget row 2)
+  double ceiling_unseen_db = 0;
+  std::string view_maps;          // the view-map resolutions chosen: "8x8: 120, 16x16: 30"
+  double views_per_map_mean = 0;  // views in an owner's view map (a vertex ring's common views)
+  int views_per_map_min = 0;
   std::vector<LibraryRun> runs;
+  std::vector<LibraryAdaptive> adaptive;  // the ladder, then the cap (target 0)
   double capture_s = 0, load_s = 0, visibility_s = 0, resample_s = 0;  // times
 };
 
@@ -119,6 +156,11 @@ struct LibraryResult {
 // the folder when it cannot be listed or holds no mesh.
 std::vector<std::string> library_mesh_files(const std::filesystem::path& folder);
 
+// The output rule of --out (raster/atomic_file.h): a folder is refused, before any work, when
+// a file it holds under one of the library's output names is not one lfm library wrote.
+struct OutputFolderRule;
+const OutputFolderRule& library_folder_rule();
+
 // Runs the library (or one shard of it) and writes OUT.
 LibraryResult run_library(const LibraryOptions& options);
 
@@ -129,6 +171,18 @@ LibraryResult merge_library(const std::vector<std::filesystem::path>& shard_dirs
 
 // Writes every output of `result` into `out` (created); library_report.cpp.
 void write_library_outputs(const LibraryResult& result, const std::filesystem::path& out);
+
+// What each mesh needs (library_adaptive.cpp): the ladder of adaptive bundles of one mesh,
+// scored by eval at its held-out cameras (EvalOptions::after_runs), each written into
+// `scratch` to count its bytes (removed after); the one of fewest bytes whose interior PSNR
+// reaches `target_db` (nullptr: none does).
+struct EvalContext;
+struct ResampleDiagnostics;
+std::vector<LibraryAdaptive> library_adaptive_ladder_run(const EvalContext& cx,
+                                                         const std::filesystem::path& scratch, int threads);
+const LibraryAdaptive* library_needed(const LibraryMesh& m, double target_db);
+// The view-map resolutions a resampling chose, with their counts: "8x8: 120, 16x16: 30".
+std::string view_maps_text(const ResampleDiagnostics& d);
 
 // The growth fit of one stage: time = a (triangles x views)^exponent, least squares on
 // log-log over `points` meshes (r2: coefficient of determination of that fit).

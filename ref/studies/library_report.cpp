@@ -22,7 +22,7 @@ using nlohmann::json;
 
 namespace {
 
-constexpr const char* kResultsFormat = "lfm-library 1";
+constexpr const char* kResultsFormat = "lfm-library 2";
 
 std::string fmt(const char* f, double v) {
   char b[64];
@@ -136,8 +136,8 @@ std::string fits_table(const std::vector<GrowthFit>& f, const char* what) {
 
 std::string describe_run(const LibraryResult& r) {
   std::ostringstream s;
-  s << r.views << " views of " << r.size << "x" << r.size << " pixels per mesh, view maps "
-    << kLibraryViewResolution << "x" << kLibraryViewResolution << ", size classes";
+  s << r.views << " views of " << r.size << "x" << r.size << " pixels per mesh, the pipeline's view "
+       "maps (a resolution per vertex, the MLS fit), size classes";
   for (int c : library_size_classes()) s << " " << c;
   s << "; settings";
   for (const auto& st : r.settings) s << " " << setting_name(st) << (&st == &r.settings.back() ? "" : ",");
@@ -147,23 +147,122 @@ std::string describe_run(const LibraryResult& r) {
   return s.str();
 }
 
+constexpr int kAll = 0, kInterior = 1, kBand = 2, kHighlights = 3;
+
+// A PSNR for the tables: "-" where no pixel was counted (kInfinitePsnr's 999).
+std::string db(double v) { return v >= 999 ? "-" : fmt("%.2f", v); }
+
 std::string library_csv(const LibraryResult& r) {
   std::ostringstream s;
-  s << "mesh,status,reason,notes,triangles,vertices,views,size,texels,unseen_triangles,method,rank,"
-       "psnr_db,factor_rel_error,term_passes,bundle_bytes\n";
+  s << "mesh,status,reason,notes,triangles,vertices,views,size,texels,unseen_triangles,unseen_pixels,"
+       "views_per_map_mean,photographs_interior_db,ceiling_interior_db,method,rank,all_db,interior_db,"
+       "band_db,highlights_db,unseen_db,costliest_stage,costliest_db,factor_rel_error,term_passes,"
+       "fragments_per_frame,bundle_bytes,needed_bytes,needed_fragments_per_frame,needed_interior_db\n";
   for (const LibraryMesh& m : r.results) {
     const std::string head = csv_field(m.file) + "," + m.status + "," + csv_field(m.reason) + "," +
                              csv_field(m.notes) + "," + std::to_string(m.triangles) + "," +
                              std::to_string(m.vertices) + "," + std::to_string(m.views) + "," +
                              std::to_string(m.size) + ",";
     if (m.runs.empty()) {
-      s << head << ",,,,,,,\n";
+      s << head << std::string(21, ',') << "\n";
       continue;
     }
+    const LibraryAdaptive* need = library_needed(m, kLibraryTargetInteriorDb);
     for (const LibraryRun& run : m.runs)
-      s << head << m.texels << "," << m.triangles_unseen << "," << run.method << "," << run.rank
-        << "," << fmt("%.3f", run.psnr_db) << "," << fmt("%.6f", run.factor_rel_error) << ","
-        << run.term_passes << "," << run.bundle_bytes << "\n";
+      s << head << m.texels << "," << m.triangles_unseen << "," << m.unseen_pixels << ","
+        << fmt("%.1f", m.views_per_map_mean) << "," << fmt("%.3f", m.photographs[kInterior]) << ","
+        << fmt("%.3f", m.ceiling[kInterior]) << "," << run.method << "," << run.rank << ","
+        << fmt("%.3f", run.like[kAll]) << "," << fmt("%.3f", run.like[kInterior]) << ","
+        << fmt("%.3f", run.like[kBand]) << "," << fmt("%.3f", run.like[kHighlights]) << ","
+        << fmt("%.3f", run.unseen_db) << "," << run.costliest << "," << fmt("%.3f", run.costliest_db) << ","
+        << fmt("%.6f", run.factor_rel_error) << "," << run.term_passes << ","
+        << fmt("%.0f", run.fragments_per_frame) << "," << run.bundle_bytes << ","
+        << (need ? std::to_string(need->bytes) : "") << ","
+        << (need ? fmt("%.0f", need->fragments_per_frame) : "") << ","
+        << (need ? fmt("%.3f", need->like[kInterior]) : "") << "\n";
+  }
+  return s.str();
+}
+
+// The median of the meshes' interior PSNR at setting i.
+double median_interior(const std::vector<const LibraryMesh*>& u, std::size_t i) {
+  std::vector<double> v;
+  for (const LibraryMesh* m : u) v.push_back(m->runs[i].like[kInterior]);
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+// The setting of the fixed bundle the adaptive one is compared with: svd K = 3 when run, else
+// the last.
+std::size_t fixed_setting(const LibraryResult& r) {
+  for (std::size_t i = 0; i < r.settings.size(); ++i)
+    if (r.settings[i].method == "svd" && r.settings[i].rank == 3) return i;
+  return r.settings.size() - 1;
+}
+
+// What a mesh's figures say about its low interior: the measured facts, largest first.
+std::string anomaly_facts(const LibraryMesh& m, const LibraryRun& run) {
+  std::ostringstream s;
+  s << "costliest " << run.costliest << " (" << fmt("%.2f", run.costliest_db) << " dB); photographs "
+    << db(m.photographs[kInterior]) << ", resampling ceiling " << db(m.ceiling[kInterior])
+    << " dB; " << fmt("%.1f", m.views_per_map_mean) << " views per view map (min " << m.views_per_map_min << ")";
+  if (m.triangles_unseen)
+    s << "; " << m.triangles_unseen << " triangles no view saw (" << m.unseen_pixels << " pixels, "
+      << db(run.unseen_db) << " dB there)";
+  return s.str();
+}
+
+std::string needs_table(const LibraryResult& r, const std::vector<const LibraryMesh*>& u) {
+  const std::size_t fx = fixed_setting(r);
+  const std::string fixed = setting_name(r.settings[fx]);
+  std::ostringstream s;
+  s << "\n## What each mesh needs for " << fmt("%.0f", kLibraryTargetInteriorDb)
+    << " dB of interior\n\nThe adaptive svd bundle of fewest bytes (light-field PSNR target per owner, at most "
+    << kLibraryAdaptiveMaxRank << " terms) whose interior PSNR reaches " << fmt("%.0f", kLibraryTargetInteriorDb)
+    << " dB, against the fixed " << fixed << " bundle; \"not reached\": no target up to every owner at "
+    << kLibraryAdaptiveMaxRank << " terms reaches it (the interior at the cap is given).\n\n"
+    << "| mesh | triangles | target dB | mean rank | most terms | view maps | KiB | fragments per frame | "
+       "interior dB | " << fixed << " KiB | " << fixed << " fragments | " << fixed << " interior dB | bytes needed / "
+    << fixed << " |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const LibraryMesh* m : u) {
+    const LibraryRun& f = m->runs[fx];
+    const LibraryAdaptive* need = library_needed(*m, kLibraryTargetInteriorDb);
+    s << "| " << md(m->file) << " | " << m->triangles << " | ";
+    if (need)
+      s << (need->target > 0 ? fmt("%.0f", need->target) : "cap") << " | " << fmt("%.2f", need->mean_rank)
+        << " | " << need->max_rank << " | " << md(m->view_maps) << " | " << fmt("%.1f", need->bytes / 1024.0)
+        << " | " << fmt("%.0f", need->fragments_per_frame) << " | " << db(need->like[kInterior]) << " | ";
+    else
+      s << "not reached | | | " << md(m->view_maps) << " | | | "
+        << (m->adaptive.empty() ? "-" : db(m->adaptive.back().like[kInterior])) << " | ";
+    s << fmt("%.1f", f.bundle_bytes / 1024.0) << " | " << fmt("%.0f", f.fragments_per_frame) << " | "
+      << db(f.like[kInterior]) << " | "
+      << (need && f.bundle_bytes > 0 ? fmt("%.2f", double(need->bytes) / f.bundle_bytes) : "-") << " |\n";
+  }
+  return s.str();
+}
+
+std::string anomalies(const LibraryResult& r, const std::vector<const LibraryMesh*>& u) {
+  std::ostringstream s;
+  const std::size_t fx = fixed_setting(r);
+  std::size_t k1 = r.settings.size();
+  for (std::size_t i = 0; i < r.settings.size(); ++i)
+    if (r.settings[i].method == r.settings[fx].method && r.settings[i].rank == 1) k1 = i;
+  const double median = median_interior(u, fx);
+  s << "\n## Anomalies\n\nMedian interior PSNR at " << setting_name(r.settings[fx]) << ": "
+    << fmt("%.2f", median) << " dB. Every mesh where " << setting_name(r.settings[fx])
+    << " is not better than K = 1 in the interior, and every mesh more than 6 dB below the median, with "
+       "its measured budget (LIBRARY.md gives the cause of each):\n\n| mesh | why listed | facts |\n|---|---|---|\n";
+  for (const LibraryMesh* m : u) {
+    const LibraryRun& f = m->runs[fx];
+    std::string why;
+    if (k1 < r.settings.size() && k1 != fx && !(f.like[kInterior] > m->runs[k1].like[kInterior]))
+      why = setting_name(r.settings[fx]) + " " + fmt("%.2f", f.like[kInterior]) + " dB, K = 1 " +
+            fmt("%.2f", m->runs[k1].like[kInterior]) + " dB";
+    if (f.like[kInterior] < median - 6)
+      why += (why.empty() ? "" : "; ") + fmt("%.2f", median - f.like[kInterior]) + " dB below the median";
+    if (!why.empty()) s << "| " << md(m->file) << " | " << why << " | " << anomaly_facts(*m, f) << " |\n";
   }
   return s.str();
 }
@@ -175,30 +274,37 @@ std::string library_md(const LibraryResult& r) {
   std::ostringstream s;
   s << "# lfm library: " << r.results.size() << " meshes, " << u.size() << " used, " << skipped
     << " skipped, " << failed << " failed\n\n" << describe_run(r) << ".\n\n";
-  s << "| mesh | triangles | texels |";
-  for (const auto& st : r.settings) s << " PSNR dB " << setting_name(st) << " |";
-  for (const auto& st : r.settings) s << " LF error " << setting_name(st) << " |";
-  for (const auto& st : r.settings) s << " bundle KiB " << setting_name(st) << " |";
-  s << " notes |\n|---|---|---|";
-  for (std::size_t k = 0; k < 3 * r.settings.size(); ++k) s << "---|";
-  s << "---|\n";
+  s << "Per mesh and setting, PSNR (dB) at 3 held-out cameras against the like-for-like truth "
+       "(lfm eval's regions, ref/studies/ACCURACY.md): all, interior, band, highlights and the unseen "
+       "surface (pixels of triangles no view saw; \"-\": none), the photographs' and the resampling "
+       "ceiling's interior, the budget's costliest stage by interior PSNR and its cost, the bundle, "
+       "and the bytes of the adaptive bundle that reaches " << fmt("%.0f", kLibraryTargetInteriorDb)
+    << " dB of interior (\"What each mesh needs\").\n\n"
+       "| mesh | triangles | texels | setting | all | interior | band | highlights | unseen px | unseen | "
+       "photographs | ceiling | costliest stage | cost dB | LF error | bundle KiB | needed KiB | notes |\n"
+       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const LibraryMesh* m : u) {
-    s << "| " << md(m->file) << " | " << m->triangles << " | " << m->texels << " |";
-    for (const auto& run : m->runs) s << " " << fmt("%.2f", run.psnr_db) << " |";
-    for (const auto& run : m->runs) s << " " << fmt("%.4f", run.factor_rel_error) << " |";
-    for (const auto& run : m->runs) s << " " << fmt("%.1f", run.bundle_bytes / 1024.0) << " |";
-    s << " " << md(m->notes) << (m->triangles_unseen ? (m->notes.empty() ? "" : "; ") +
-                                 std::to_string(m->triangles_unseen) + " triangles seen by no view" : "")
-      << " |\n";
+    const LibraryAdaptive* need = library_needed(*m, kLibraryTargetInteriorDb);
+    const std::string notes = md(m->notes) + (m->triangles_unseen ? (m->notes.empty() ? "" : "; ") +
+                              std::to_string(m->triangles_unseen) + " triangles seen by no view" : "");
+    for (const LibraryRun& run : m->runs)
+      s << "| " << md(m->file) << " | " << m->triangles << " | " << m->texels << " | " << run.method
+        << " K=" << run.rank << " | " << db(run.like[kAll]) << " | " << db(run.like[kInterior]) << " | "
+        << db(run.like[kBand]) << " | " << db(run.like[kHighlights]) << " | " << m->unseen_pixels << " | "
+        << db(run.unseen_db) << " | " << db(m->photographs[kInterior]) << " | " << db(m->ceiling[kInterior])
+        << " | " << run.costliest << " | " << fmt("%.2f", run.costliest_db) << " | "
+        << fmt("%.4f", run.factor_rel_error) << " | " << fmt("%.1f", run.bundle_bytes / 1024.0) << " | "
+        << (need ? fmt("%.1f", need->bytes / 1024.0) : "not reached") << " | " << notes << " |\n";
   }
+  if (!u.empty()) s << needs_table(r, u) << anomalies(r, u);
   if (skipped + failed) {
-    s << "\n| skipped or failed | triangles | reason |\n|---|---|---|\n";
+    s << "\n## Skipped and failed\n\n| skipped or failed | triangles | reason |\n|---|---|---|\n";
     for (const auto& m : r.results)
       if (m.status != "ok")
         s << "| " << md(m.file) << " | " << m.triangles << " | " << (m.status == "failed" ? "failed: " : "")
           << md(m.reason) << " |\n";
   }
-  s << "\nGrowth of the bundle with triangles x views (least squares on log-log):\n\n"
+  s << "\n## Growth\n\nGrowth of the bundle with triangles x views (least squares on log-log):\n\n"
     << fits_table(fits(r, byte_measures(r)), "bundle");
   return s.str();
 }
@@ -261,16 +367,24 @@ void write_charts(const LibraryResult& r, const fs::path& out) {
   if (used(r).empty()) return;
   std::vector<Measure> psnr, err;
   for (std::size_t i = 0; i < r.settings.size(); ++i) {
-    psnr.push_back({setting_name(r.settings[i]), [i](const LibraryMesh& m) { return m.runs[i].psnr_db; }});
+    psnr.push_back({setting_name(r.settings[i]), [i](const LibraryMesh& m) { return m.runs[i].like[kInterior]; }});
     err.push_back({setting_name(r.settings[i]),
                    [i](const LibraryMesh& m) { return m.runs[i].factor_rel_error; }});
   }
   const std::string n = std::to_string(used(r).size()) + " meshes, " + std::to_string(r.views) + " views";
   Chart accuracy{"lfm library: accuracy at 3 held-out cameras (" + n + ")",
-                 {measure_panel(r, psnr, "PSNR against ground truth", "PSNR (dB)", false),
+                 {measure_panel(r, psnr, "interior PSNR against the like-for-like truth", "PSNR (dB)", false),
                   measure_panel(r, err, "light-field error of the factors", "relative error (log)", true)}};
   Chart bytes{"lfm library: bundle size (" + n + ")",
               {measure_panel(r, byte_measures(r), "bundle bytes (8-bit atlases, manifest)", "bytes (log)", true)}};
+  {
+    // What each mesh needs: the adaptive bundle's bytes at the common target (meshes that reach it).
+    ChartSeries& need = series_named(bytes.panels[0], "needed for " + fmt("%.0f", kLibraryTargetInteriorDb) +
+                                                          " dB interior (adaptive)");
+    for (const LibraryMesh* m : used(r))
+      if (const LibraryAdaptive* a = library_needed(*m, kLibraryTargetInteriorDb))
+        need.points.push_back({triangles_x_views(*m), double(a->bytes), ""});
+  }
   auto m = time_measures(r);
   std::vector<Measure> once(m.begin(), m.begin() + 3), per(m.begin() + 3, m.end());
   Chart times{"lfm library: seconds per stage (" + n + ")",
@@ -314,16 +428,30 @@ json library_result_json(const LibraryResult& r) {
     json runs = json::array();
     for (const LibraryRun& run : m.runs)
       runs.push_back({{"method", run.method}, {"rank", run.rank}, {"psnr_db", run.psnr_db},
+                      {"like", run.like}, {"unseen_db", run.unseen_db},
+                      {"factor_interior_db", run.factor_interior_db},
+                      {"atlas8_interior_db", run.atlas8_interior_db}, {"costliest", run.costliest},
+                      {"costliest_db", run.costliest_db},
                       {"factor_rel_error", run.factor_rel_error}, {"term_passes", run.term_passes},
+                      {"fragments_per_frame", run.fragments_per_frame},
                       {"bundle_bytes", run.bundle_bytes}, {"factor_s", run.factor_s},
                       {"tile_s", run.tile_s}, {"write_s", run.write_s}});
+    json adaptive = json::array();
+    for (const LibraryAdaptive& a : m.adaptive)
+      adaptive.push_back({{"target", a.target}, {"mean_rank", a.mean_rank}, {"max_rank", a.max_rank},
+                          {"bytes", a.bytes}, {"fragments_per_frame", a.fragments_per_frame},
+                          {"like", a.like}});
     results.push_back({{"position", m.position}, {"file", m.file}, {"status", m.status},
                        {"reason", m.reason}, {"notes", m.notes}, {"triangles", m.triangles},
                        {"vertices", m.vertices}, {"views", m.views}, {"size", m.size},
                        {"texels", m.texels}, {"triangles_unseen", m.triangles_unseen},
                        {"capture_s", m.capture_s}, {"load_s", m.load_s},
                        {"visibility_s", m.visibility_s}, {"resample_s", m.resample_s},
-                       {"runs", runs}});
+                       {"unseen_pixels", m.unseen_pixels}, {"photographs", m.photographs},
+                       {"ceiling", m.ceiling}, {"ceiling_unseen_db", m.ceiling_unseen_db},
+                       {"view_maps", m.view_maps}, {"views_per_map_mean", m.views_per_map_mean},
+                       {"views_per_map_min", m.views_per_map_min},
+                       {"runs", runs}, {"adaptive", adaptive}});
   }
   j["results"] = results;
   return j;
@@ -359,10 +487,43 @@ LibraryResult library_result_from_json(const json& j, const std::string& file) {
       x.load_s = m.at("load_s");
       x.visibility_s = m.at("visibility_s");
       x.resample_s = m.at("resample_s");
-      for (const auto& run : m.at("runs"))
-        x.runs.push_back({run.at("method"), run.at("rank"), run.at("psnr_db"), run.at("factor_rel_error"),
-                          run.at("term_passes"), run.at("bundle_bytes"), run.at("factor_s"),
-                          run.at("tile_s"), run.at("write_s")});
+      x.unseen_pixels = m.at("unseen_pixels");
+      x.photographs = m.at("photographs");
+      x.ceiling = m.at("ceiling");
+      x.ceiling_unseen_db = m.at("ceiling_unseen_db");
+      x.view_maps = m.at("view_maps");
+      x.views_per_map_mean = m.at("views_per_map_mean");
+      x.views_per_map_min = m.at("views_per_map_min");
+      for (const auto& run : m.at("runs")) {
+        LibraryRun y;
+        y.method = run.at("method");
+        y.rank = run.at("rank");
+        y.psnr_db = run.at("psnr_db");
+        y.like = run.at("like");
+        y.unseen_db = run.at("unseen_db");
+        y.factor_interior_db = run.at("factor_interior_db");
+        y.atlas8_interior_db = run.at("atlas8_interior_db");
+        y.costliest = run.at("costliest");
+        y.costliest_db = run.at("costliest_db");
+        y.factor_rel_error = run.at("factor_rel_error");
+        y.term_passes = run.at("term_passes");
+        y.fragments_per_frame = run.at("fragments_per_frame");
+        y.bundle_bytes = run.at("bundle_bytes");
+        y.factor_s = run.at("factor_s");
+        y.tile_s = run.at("tile_s");
+        y.write_s = run.at("write_s");
+        x.runs.push_back(y);
+      }
+      for (const auto& a : m.at("adaptive")) {
+        LibraryAdaptive y;
+        y.target = a.at("target");
+        y.mean_rank = a.at("mean_rank");
+        y.max_rank = a.at("max_rank");
+        y.bytes = a.at("bytes");
+        y.fragments_per_frame = a.at("fragments_per_frame");
+        y.like = a.at("like");
+        x.adaptive.push_back(y);
+      }
       if (x.status == "ok" && x.runs.size() != r.settings.size())
         throw std::runtime_error("results[" + std::to_string(x.position) + "]: " +
                                  std::to_string(x.runs.size()) + " runs for " +
