@@ -73,8 +73,10 @@ inline constexpr std::size_t kLibraryMaxTriangles = 60000;
 inline constexpr int kLibraryAdaptiveMaxRank = 6;
 inline std::vector<double> library_adaptive_ladder() { return {32, 38, 44}; }
 // The common target: the interior PSNR (like-for-like truth) every mesh's adaptive bundle is
-// asked to reach (LIBRARY.md gives the measurement that chose it).
-inline constexpr double kLibraryTargetInteriorDb = 32;
+// asked to reach: the library's median interior at svd K = 3 (26.77 dB, cases/library),
+// rounded down, so that the meshes whose resampling reaches the median say what they need
+// (LIBRARY.md, "What each mesh needs").
+inline constexpr double kLibraryTargetInteriorDb = 26;
 // Growth exponents are also fitted over the meshes of at least this many triangles, where the
 // fixed cost per view (capture of empty pixels, reading photographs) no longer dominates.
 inline constexpr int kGrowthFitMinTriangles = 2000;
