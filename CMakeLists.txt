@@ -25,11 +25,13 @@ add_compile_options(-Wall -Wextra -ffp-contract=off -fno-fast-math)
 if(LFM_NATIVE)
   add_compile_options(-march=native)
 endif()
-# A separate fuzzing build (clang): every library instrumented for libFuzzer, ASan and UBSan;
-# ref/gl/CMakeLists.txt adds the lfm_fuzz_draw_list target.
-option(LFM_FUZZ "Build the libFuzzer target lfm_fuzz_draw_list (needs clang)" OFF)
+# A separate fuzzing build (clang): every library instrumented for libFuzzer, ASan and UBSan,
+# any undefined behaviour fatal (so libFuzzer keeps the input as a finding); ref/fuzz/ links
+# each parser's target with -fsanitize=fuzzer. Without LFM_FUZZ the same targets are built as
+# replay programs that ctest runs over the committed corpus (ref/fuzz/README.md).
+option(LFM_FUZZ "Build the libFuzzer targets of ref/fuzz (needs clang)" OFF)
 if(LFM_FUZZ)
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -67,11 +67,16 @@ install(TARGETS lfm_ref EXPORT lfmTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
 # The OpenGL harness (worker program, wire format, random scenes, comparison, cross-check) and
-# the benchmark workloads are part of the tool, not of the tests.
+# the benchmark workloads are part of the tool, not of the tests. After them, before the
+# program: ref/fuzz/, a fuzz target for every reader (it reads draw lists through ref/gl/).
+# The folders after the phases, in layer order: bench, gl, fuzz, cli.
 if(LFM_WITH_GL)
   add_subdirectory(gl)
 endif()
 add_subdirectory(bench)
+if(LFM_WITH_GL)
+  add_subdirectory(fuzz)
+endif()
 
 # The `lfm` program: one tool, many subcommands. Each ref/cli/*.cpp registers its own
 # subcommands (see cli/command.h), so the CLI stays thin and files do not collide.

@@ -18,6 +18,13 @@ foreach(src ${LFM_TEST_SOURCES})
     target_link_libraries(${name} PRIVATE lfm_gl)
     target_compile_definitions(${name} PRIVATE LFM_WITH_GL=1)
   endif()
+  # The fuzz targets' replay (ref/fuzz/): the draw-list entries, and every target's program.
+  if(name STREQUAL "raster_fuzz_test")
+    target_link_libraries(${name} PRIVATE lfm_draw_list_fuzz)
+  elseif(name STREQUAL "fuzz_replay_test")
+    target_link_libraries(${name} PRIVATE lfm_fuzz)
+    add_dependencies(${name} lfm_fuzz_programs)
+  endif()
   target_compile_definitions(${name} PRIVATE LFM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     LFM_BINARY_DIR="${PROJECT_BINARY_DIR}" LFM_EXE="${CMAKE_BINARY_DIR}/lfm")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)

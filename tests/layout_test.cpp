@@ -35,7 +35,8 @@ constexpr int kMaxSourceLines = 700;
 // ref/'s phases in data-flow order (ref/CMakeLists.txt), then the folders built on all of them.
 const std::vector<std::string> kLayers = {
     "base",     "scene",   "scanner", "resampling", "factorization", "bundle", "render", "compare",
-    "pipeline", "explain", "studies", "golden",     "conform",       "bench",  "gl",     "cli"};
+    "pipeline", "explain", "studies", "golden",     "conform",       "bench",  "gl",     "fuzz",
+    "cli"};
 
 const fs::path kRoot = LFM_SOURCE_DIR;
 

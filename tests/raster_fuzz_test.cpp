@@ -4,7 +4,7 @@
 // values. No input may crash, and every list that validates must execute with the plain and
 // fused executors agreeing.
 #include "raster/draw_list_io.h"
-#include "ref/gl/fuzz_draw_list.h"
+#include "ref/fuzz/fuzz_draw_list.h"
 #include "ref/gl/random_scenes.h"
 
 #include <doctest/doctest.h>
@@ -19,7 +19,7 @@ using namespace lfm;
 
 namespace {
 
-using Entry = gl::FuzzOutcome (*)(const std::uint8_t*, std::size_t);
+using Entry = fuzz::FuzzOutcome (*)(const std::uint8_t*, std::size_t);
 
 // 60 scenes x 8 mutations of `encode(scene)` through `entry`; returns the outcome counts.
 template <typename Encode>
@@ -32,7 +32,7 @@ std::array<int, 4> replay(Encode&& encode, Entry entry, std::uint64_t seed) {
   std::array<int, 4> outcomes{0, 0, 0, 0};
   for (int scene = 0; scene < 60; ++scene) {
     raster::DrawList list = gl::random_scene(3, scene);
-    if (static_cast<long>(list.width) * list.height > gl::kFuzzMaxPixels) {
+    if (static_cast<long>(list.width) * list.height > fuzz::kFuzzMaxPixels) {
       list.width = std::min(list.width, 100);
       list.height = std::min(list.height, 100);
     }
@@ -67,16 +67,16 @@ std::array<int, 4> replay(Encode&& encode, Entry entry, std::uint64_t seed) {
 }  // namespace
 
 TEST_CASE("fuzz replay, wire format: mutated draw lists are refused or executed, never a crash") {
-  const std::array<int, 4> o = replay(gl::draw_list_bytes, gl::fuzz_draw_list_bytes, 20261212);
+  const std::array<int, 4> o = replay(fuzz::draw_list_bytes, fuzz::fuzz_draw_list_bytes, 20261212);
   // The replay must reach the rasterizer, not only the reader's refusals.
-  CHECK(o[static_cast<int>(gl::FuzzOutcome::executed)] > 50);
-  CHECK(o[static_cast<int>(gl::FuzzOutcome::unreadable)] > 0);
+  CHECK(o[static_cast<int>(fuzz::FuzzOutcome::executed)] > 50);
+  CHECK(o[static_cast<int>(fuzz::FuzzOutcome::unreadable)] > 0);
 }
 
 TEST_CASE("fuzz replay, .drawlist files: mutated files are refused or executed, never a crash") {
-  const std::array<int, 4> o = replay(raster::encode_draw_list, gl::fuzz_draw_list_file_bytes, 20261213);
-  CHECK(o[static_cast<int>(gl::FuzzOutcome::executed)] > 50);
-  CHECK(o[static_cast<int>(gl::FuzzOutcome::unreadable)] > 0);
+  const std::array<int, 4> o = replay(raster::encode_draw_list, fuzz::fuzz_draw_list_file_bytes, 20261213);
+  CHECK(o[static_cast<int>(fuzz::FuzzOutcome::executed)] > 50);
+  CHECK(o[static_cast<int>(fuzz::FuzzOutcome::unreadable)] > 0);
   // decode_draw_list validates what it reads: a file never yields an invalid list.
-  CHECK(o[static_cast<int>(gl::FuzzOutcome::invalid)] == 0);
+  CHECK(o[static_cast<int>(fuzz::FuzzOutcome::invalid)] == 0);
 }

@@ -16,6 +16,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -303,14 +304,22 @@ TEST_CASE("calibration.txt: an image size below 1 x 1 is refused") {
 TEST_CASE("OFF meshes: counts the file does not back are refused before CGAL sizes its arrays") {
   TempDir dir("limits_off");
   const auto parse = [](const fs::path& f) { return [f] { lfm::ParseSDF(f.string()); }; };
-  SUBCASE("a header claiming 10^8 vertices and faces") {
+  SUBCASE("a header claiming 10^8 vertices and faces, above kMaxMeshElements") {
     const fs::path f = dir.path / "huge.off";
     spit(f, "OFF\n100000000 100000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
     const Outcome o = read_capped(parse(f));
     INFO(o.message);
     REQUIRE(o.kind == Outcome::refused);
     CHECK(contains(o.message, f.string()));
-    CHECK(contains(o.message, "file ends after 4 of 100000000 vertices"));  // the face line read as one
+    CHECK(contains(o.message, "line 2: more than 67108864 vertices or faces (kMaxMeshElements"));
+  }
+  SUBCASE("a header claiming 10^7 vertices, within the maximum, more than the file holds") {
+    const fs::path f = dir.path / "short.off";
+    spit(f, "OFF\n10000000 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+    const Outcome o = read_capped(parse(f));
+    INFO(o.message);
+    REQUIRE(o.kind == Outcome::refused);
+    CHECK(contains(o.message, "file ends after 4 of 10000000 vertices"));  // the face line read as one
   }
   SUBCASE("a face claiming 2^31 corners") {
     const fs::path f = dir.path / "corners.off";
@@ -352,4 +361,209 @@ TEST_CASE("lfm factor on a forged .lfmat under ulimit -v: the file and the rows 
   CHECK((WIFEXITED(rc) && WEXITSTATUS(rc) == 3));  // an input that is invalid (ref/cli/README.md)
   CHECK(contains(out, f.string() + ": header: rows 100000000 and columns 6 need"));
   CHECK_FALSE(contains(out, "out of memory"));
+}
+
+namespace {
+
+// Big-endian int32 and float32, as binary OFF stores them.
+std::string be32(std::uint32_t u) {
+  return {static_cast<char>(u >> 24), static_cast<char>(u >> 16), static_cast<char>(u >> 8), static_cast<char>(u)};
+}
+std::string be_int(std::int32_t v) { return be32(static_cast<std::uint32_t>(v)); }
+std::string be_float(float f) {
+  std::uint32_t u;
+  std::memcpy(&u, &f, 4);
+  return be32(u);
+}
+// One triangle as binary OFF, with the counts and the face's corner count given.
+std::string binary_off(std::int32_t nv, std::int32_t nf, std::int32_t corners, std::int32_t last_index = 2) {
+  std::string s = "OFF BINARY\n" + be_int(nv) + be_int(nf) + be_int(0);
+  for (const float c : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f}) s += be_float(c);
+  return s + be_int(corners) + be_int(0) + be_int(1) + be_int(last_index);
+}
+
+Outcome parse_capped(const fs::path& f) {
+  return read_capped([f] { lfm::ParseSDF(f.string()); });
+}
+
+}  // namespace
+
+TEST_CASE("binary OFF: counts and corner counts are checked against kMaxMeshElements and the file before CGAL reads it") {
+  TempDir dir("limits_binary_off");
+  const fs::path f = dir.path / "mesh.off";
+  SUBCASE("the true file reads") {
+    spit(f, binary_off(3, 1, 3));
+    const Outcome o = parse_capped(f);
+    INFO(o.message);
+    CHECK(o.kind == Outcome::accepted);
+  }
+  SUBCASE("a negative vertex count (CGAL would size 2^64 - 1 points)") {
+    spit(f, binary_off(-1, 1, 3));
+    const Outcome o = parse_capped(f);
+    INFO(o.message);
+    REQUIRE(o.kind == Outcome::refused);
+    CHECK(contains(o.message, f.string() + ": binary OFF: counts -1 vertices and 1 faces"));
+    CHECK(contains(o.message, "kMaxMeshElements"));
+  }
+  SUBCASE("10^8 faces, above the maximum") {
+    spit(f, binary_off(3, 100000000, 3));
+    const Outcome o = parse_capped(f);
+    INFO(o.message);
+    REQUIRE(o.kind == Outcome::refused);
+    CHECK(contains(o.message, "counts 3 vertices and 100000000 faces"));
+  }
+  SUBCASE("10^6 vertices, within the maximum, not in the file") {
+    spit(f, binary_off(1000000, 1, 3));
+    const Outcome o = parse_capped(f);
+    INFO(o.message);
+    REQUIRE(o.kind == Outcome::refused);
+    CHECK(contains(o.message, "1000000 vertices need 12000000 bytes"));
+  }
+  SUBCASE("a face claiming 2^31 - 1 corners, or -1") {
+    for (const std::int32_t corners : {std::int32_t{2147483647}, std::int32_t{-1}, std::int32_t{4}}) {
+      spit(f, binary_off(3, 1, corners));
+      const Outcome o = parse_capped(f);
+      INFO(corners << ": " << o.message);
+      REQUIRE(o.kind == Outcome::refused);
+      CHECK(contains(o.message, "face 0 claims " + std::to_string(corners) + " corners"));
+    }
+  }
+  SUBCASE("a corner index at n and -1 is refused, at n - 1 read") {
+    for (const std::int32_t index : {3, -1, 2}) {
+      spit(f, binary_off(3, 1, 3, index));
+      const Outcome o = parse_capped(f);
+      INFO(index << ": " << o.message);
+      if (index == 2) {
+        CHECK(o.kind == Outcome::accepted);
+      } else {
+        REQUIRE(o.kind == Outcome::refused);
+        CHECK(contains(o.message, "face 0 corner 2 index " + std::to_string(index) + " is not a vertex index in [0, 3)"));
+      }
+    }
+  }
+  SUBCASE("BINARY in a comment of a text file does not skip the text scan") {
+    spit(f, "OFF # BINARY\n100000000 1 0\n0 0 0\n");
+    const Outcome o = parse_capped(f);
+    INFO(o.message);
+    REQUIRE(o.kind == Outcome::refused);
+    CHECK(contains(o.message, "kMaxMeshElements"));
+  }
+  SUBCASE("a binary variant other than plain OFF is refused by name") {
+    std::string bytes = binary_off(3, 1, 3);
+    bytes.insert(0, "C");
+    spit(f, bytes);
+    const Outcome o = parse_capped(f);
+    INFO(o.message);
+    REQUIRE(o.kind == Outcome::refused);
+    CHECK(contains(o.message, "binary OFF variant 'COFF' is not supported"));
+  }
+}
+
+namespace {
+
+std::string ply_header(const std::string& format, long long vertices, long long faces, const std::string& list_types) {
+  return "ply\nformat " + format + " 1.0\nelement vertex " + std::to_string(vertices) +
+         "\nproperty float x\nproperty float y\nproperty float z\nelement face " + std::to_string(faces) +
+         "\nproperty list " + list_types + " vertex_indices\nend_header\n";
+}
+std::string le_float(float f) {
+  std::string s(4, '\0');
+  std::memcpy(s.data(), &f, 4);
+  return s;
+}
+std::string le_int(std::int32_t v) {
+  std::string s(4, '\0');
+  std::memcpy(s.data(), &v, 4);
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("PLY: element and list counts are checked against the maxima and the file before CGAL sizes a list") {
+  TempDir dir("limits_ply");
+  const fs::path f = dir.path / "mesh.ply";
+  const std::string ascii_data = "0 0 0\n1 0 0\n0 1 0\n";
+  SUBCASE("the true ASCII and binary files read") {
+    spit(f, ply_header("ascii", 3, 1, "uchar int") + ascii_data + "3 0 1 2\n");
+    CHECK(parse_capped(f).kind == Outcome::accepted);
+    std::string bin = ply_header("binary_little_endian", 3, 1, "int int");
+    for (const float c : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f}) bin += le_float(c);
+    spit(f, bin + le_int(3) + le_int(0) + le_int(1) + le_int(2));
+    const Outcome o = parse_capped(f);
+    INFO(o.message);
+    CHECK(o.kind == Outcome::accepted);
+  }
+  SUBCASE("an ASCII face list of -1 entries (an int count: CGAL would size 2^64 - 1)") {
+    spit(f, ply_header("ascii", 3, 1, "int int") + ascii_data + "-1 0 1 2\n");
+    const Outcome o = parse_capped(f);
+    INFO(o.message);
+    REQUIRE(o.kind == Outcome::refused);
+    CHECK(contains(o.message, f.string() + ": element 'face' item 0 property 'vertex_indices': the list count '-1'"));
+    CHECK(contains(o.message, "kMaxFaceCorners"));
+  }
+  SUBCASE("a binary face list claiming 2^31 - 1 entries, and one claiming 4 in a file that holds 3") {
+    for (const std::int32_t n : {std::int32_t{2147483647}, std::int32_t{4}}) {
+      std::string bin = ply_header("binary_little_endian", 3, 1, "int int");
+      for (const float c : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f}) bin += le_float(c);
+      spit(f, bin + le_int(n) + le_int(0) + le_int(1) + le_int(2));
+      const Outcome o = parse_capped(f);
+      INFO(n << ": " << o.message);
+      REQUIRE(o.kind == Outcome::refused);
+      CHECK(contains(o.message, "element 'face' item 0 property 'vertex_indices' claims " + std::to_string(n) +
+                                    " entries; at most 1048576 (kMaxFaceCorners) and 3 the file still holds"));
+    }
+  }
+  SUBCASE("an element count above kMaxMeshElements, and one the file does not back") {
+    spit(f, ply_header("ascii", 100000000, 1, "uchar int") + ascii_data + "3 0 1 2\n");
+    Outcome o = parse_capped(f);
+    INFO(o.message);
+    REQUIRE(o.kind == Outcome::refused);
+    CHECK(contains(o.message, "line 3: element 'vertex' claims 100000000 items, more than 67108864 (kMaxMeshElements"));
+    spit(f, ply_header("ascii", 1000000, 1, "uchar int") + ascii_data + "3 0 1 2\n");
+    o = parse_capped(f);
+    INFO(o.message);
+    REQUIRE(o.kind == Outcome::refused);
+    CHECK(contains(o.message, "the file ends inside element 'vertex' item 4 property 'y'"));
+  }
+  SUBCASE("an element without properties, which CGAL would loop over 10^7 times") {
+    spit(f, "ply\nformat ascii 1.0\nelement junk 10000000\n" + ply_header("ascii", 3, 1, "uchar int").substr(21) +
+                ascii_data + "3 0 1 2\n");
+    const Outcome o = parse_capped(f);
+    INFO(o.message);
+    REQUIRE(o.kind == Outcome::refused);
+    CHECK(contains(o.message, "line 3: element 'junk' claims 10000000 items but has no property"));
+  }
+  SUBCASE("a property type CGAL does not know (it would skip it and misread every later byte)") {
+    std::string text = ply_header("ascii", 3, 1, "uchar int") + ascii_data + "3 0 1 2\n";
+    text.replace(text.find("property float z"), 16, "property int64 z");
+    spit(f, text);
+    const Outcome o = parse_capped(f);
+    INFO(o.message);
+    REQUIRE(o.kind == Outcome::refused);
+    CHECK(contains(o.message, "line 6: unknown property type 'int64'"));
+  }
+}
+
+TEST_CASE("OBJ: a face with more corners than tinyobjloader keeps is refused by line, 255 read") {
+  TempDir dir("limits_obj");
+  const fs::path f = dir.path / "mesh.obj";
+  for (const int corners : {255, 256}) {
+    std::string text;
+    for (int i = 0; i < corners; ++i) {
+      const double a = 2 * 3.14159265358979 * i / corners;
+      text += "v " + std::to_string(std::cos(a)) + " " + std::to_string(std::sin(a)) + " 0\n";
+    }
+    text += "f";
+    for (int i = 1; i <= corners; ++i) text += " " + std::to_string(i);
+    text += "\nf 1 2 3\n";
+    spit(f, text);
+    const Outcome o = parse_capped(f);
+    INFO(corners << ": " << o.message);
+    if (corners == 255) {
+      CHECK(o.kind == Outcome::accepted);
+    } else {
+      REQUIRE(o.kind == Outcome::refused);
+      CHECK(contains(o.message, f.string() + ": line 257: face 1 has 256 corners; tinyobjloader keeps at most 255"));
+    }
+  }
 }

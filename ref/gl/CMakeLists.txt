@@ -23,17 +23,3 @@ target_link_libraries(lfm_gl PUBLIC lfm_raster nlohmann_json::nlohmann_json PRIV
 # The worker this build made; an installed lfm finds the one installed beside it first.
 target_compile_definitions(lfm_gl PRIVATE LFM_GL_WORKER_PATH="$<TARGET_FILE:lfm_gl_worker>")
 add_dependencies(lfm_gl lfm_gl_worker)
-
-# The libFuzzer targets for the draw-list readers and the rasterizer (clang only): the wire
-# format (lfm_fuzz_draw_list) and the .drawlist file format (lfm_fuzz_draw_list_file):
-#   CXX=clang++ cmake -S . -B build-fuzz -DLFM_FUZZ=ON -DLFM_BUILD_TESTS=OFF
-#   cmake --build build-fuzz --target lfm_fuzz_draw_list lfm_fuzz_draw_list_file
-#   build-fuzz/lfm_fuzz_draw_list -max_total_time=60 CORPUS_DIR  (or lfm_fuzz_draw_list_file)
-if(LFM_FUZZ)
-  foreach(target lfm_fuzz_draw_list lfm_fuzz_draw_list_file)
-    add_executable(${target} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/main.cpp)
-    target_link_options(${target} PRIVATE -fsanitize=fuzzer)
-    target_link_libraries(${target} PRIVATE lfm_gl lfm_raster)
-  endforeach()
-  target_compile_definitions(lfm_fuzz_draw_list_file PRIVATE LFM_FUZZ_FILE_FORMAT)
-endif()

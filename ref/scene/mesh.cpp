@@ -3,6 +3,7 @@
 #include "ref/scene/mesh.h"
 
 #include "ref/base/files.h"
+#include "ref/scene/mesh_scan.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/IO/polygon_soup_io.h>
@@ -40,27 +41,6 @@ std::string lower_extension(const std::string& path) {
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return ext;
-}
-
-bool parse_double(std::string_view tok, double& v) {
-  const char* b = tok.data();
-  const char* e = tok.data() + tok.size();
-  if (b != e && *b == '+') ++b;
-  auto [p, ec] = std::from_chars(b, e, v);
-  return ec == std::errc() && p == e;
-}
-
-std::vector<std::string_view> split_ws(std::string_view line) {
-  std::vector<std::string_view> out;
-  std::size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && std::isspace(static_cast<unsigned char>(line[i]))) ++i;
-    std::size_t j = i;
-    while (j < line.size() && !std::isspace(static_cast<unsigned char>(line[j]))) ++j;
-    if (j > i) out.push_back(line.substr(i, j - i));
-    i = j;
-  }
-  return out;
 }
 
 // OBJ statements lfm knows (the OBJ spec's keywords); any other line is counted and noted,
@@ -107,7 +87,7 @@ ObjScan scan_obj(const std::string& path) {
   std::vector<Pending> positive;  // checked once the vertex count is known
   while (std::getline(in, line)) {
     ++line_no;
-    auto toks = split_ws(line);
+    auto toks = split_whitespace(line);
     if (toks.empty() || toks[0][0] == '#') continue;
     if (toks[0] == "v") {
       const std::size_t vertex = scan.vertices.size();
@@ -117,7 +97,7 @@ ObjScan scan_obj(const std::string& path) {
       Eigen::Vector3d p;
       for (int k = 0; k < 3; ++k) {
         double v;
-        if (!parse_double(toks[1 + k], v) || !std::isfinite(v))
+        if (!parse_mesh_number(toks[1 + k], v) || !std::isfinite(v))
           fail(path, "line " + std::to_string(line_no) + ": vertex " + std::to_string(vertex + 1) +
                          " coordinate " + "xyz"[k] + " = '" + std::string(toks[1 + k]) +
                          "' is not a finite number");
@@ -128,6 +108,11 @@ ObjScan scan_obj(const std::string& path) {
       const std::size_t face = scan.face_lines.size();
       scan.face_lines.push_back(line_no);
       const std::size_t corners = toks.size() - 1;
+      if (corners > kMaxObjFaceCorners)
+        fail(path, "line " + std::to_string(line_no) + ": face " + std::to_string(face + 1) + " has " +
+                       std::to_string(corners) + " corners; tinyobjloader keeps at most " +
+                       std::to_string(kMaxObjFaceCorners) +
+                       " (kMaxObjFaceCorners): split the polygon, or write the mesh as OFF or PLY");
       if (corners < 3) {
         ++scan.faces_too_few_corners;
         if (scan.face_notes.size() < kMaxNotes)
@@ -196,93 +181,11 @@ ObjScan read_obj(const std::string& path, std::vector<Eigen::Vector3d>& points,
   return scan;
 }
 
-// The first line of a text OFF file that is wrong, or none: run before CGAL (so that no count
-// sizes an array the file does not back) and, when CGAL rejects a file, to name the line (CGAL
-// says nothing). It accepts what CGAL accepts for the common variants (OFF, COFF, NOFF, CNOFF,
-// STOFF; trailing colour or normal values). It reads line by line and allocates nothing the
-// file does not hold.
-std::optional<std::string> off_problem(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return "cannot open the file (does it exist and is it readable?)";
-  std::string line;
-  std::size_t line_no = 0;
-  auto next_tokens = [&](std::vector<std::string_view>& toks, std::string& store) -> bool {
-    while (std::getline(in, store)) {
-      ++line_no;
-      auto hash = store.find('#');
-      if (hash != std::string::npos) store.resize(hash);
-      toks = split_ws(store);
-      if (!toks.empty()) return true;
-    }
-    return false;
-  };
-  std::vector<std::string_view> toks;
-  if (!next_tokens(toks, line)) return "empty file";
-  std::size_t t = 0;
-  const std::string head(toks[0]);
-  if (head.size() >= 3 && head.compare(head.size() - 3, 3, "OFF") == 0) {
-    t = 1;
-    if (head.find('4') != std::string::npos || head.find('n') != std::string::npos)
-      return "line " + std::to_string(line_no) + ": OFF variant '" + head +
-             "' (4D or n-dimensional) is not supported";
-  } else if (head == "OFF" || head.empty()) {
-    t = 1;
-  }
-  if (toks.size() <= t) {
-    if (!next_tokens(toks, line)) return "missing the vertex/face counts line";
-    t = 0;
-  }
-  double nvd = 0, nfd = 0;
-  if (toks.size() < t + 2 || !parse_double(toks[t], nvd) || !parse_double(toks[t + 1], nfd) ||
-      nvd < 0 || nfd < 0 || nvd > 1e12 || nfd > 1e12)
-    return "line " + std::to_string(line_no) + ": expected the counts 'vertices faces edges'";
-  const auto nv = static_cast<std::size_t>(nvd), nf = static_cast<std::size_t>(nfd);
-  for (std::size_t i = 0; i < nv; ++i) {
-    if (!next_tokens(toks, line))
-      return "file ends after " + std::to_string(i) + " of " + std::to_string(nv) +
-             " vertices (header line promises more)";
-    if (toks.size() < 3)
-      return "line " + std::to_string(line_no) + ": vertex " + std::to_string(i) +
-             " has fewer than 3 coordinates";
-    for (int k = 0; k < 3; ++k) {
-      double v;
-      if (!parse_double(toks[k], v) || !std::isfinite(v))
-        return "line " + std::to_string(line_no) + ": vertex " + std::to_string(i) +
-               " coordinate " + "xyz"[k] + " = '" + std::string(toks[k]) +
-               "' is not a finite number";
-    }
-  }
-  for (std::size_t i = 0; i < nf; ++i) {
-    if (!next_tokens(toks, line))
-      return "file ends after " + std::to_string(i) + " of " + std::to_string(nf) +
-             " faces (header line promises more)";
-    double nd;
-    if (!parse_double(toks[0], nd) || nd < 0 || nd > 1e6 ||
-        toks.size() < 1 + static_cast<std::size_t>(nd))
-      return "line " + std::to_string(line_no) + ": face " + std::to_string(i) +
-             " does not list as many corner indices as it declares";
-    for (std::size_t k = 0; k < static_cast<std::size_t>(nd); ++k) {
-      double idx;
-      if (!parse_double(toks[1 + k], idx) || idx < 0 || idx >= nvd || idx != std::floor(idx))
-        return "line " + std::to_string(line_no) + ": face " + std::to_string(i) + " corner " +
-               std::to_string(k) + " index '" + std::string(toks[1 + k]) +
-               "' is not a vertex index in [0, " + std::to_string(nv) + ")";
-    }
-  }
-  return std::nullopt;
-}
-
-std::string diagnose_off(const std::string& path) {
-  return off_problem(path).value_or(
-      "CGAL's OFF reader rejected the file (no malformed line found by lfm's scan; "
-      "is it a binary OFF or an unusual variant?)");
-}
-
-// "OFF BINARY" (CGAL's binary variant): its counts are not text, the line scan does not apply.
-bool is_binary_off(const std::string& path) {
-  std::ifstream in(path);
-  std::string first;
-  return std::getline(in, first) && first.find("BINARY") != std::string::npos;
+// Why CGAL rejected an OFF file: the scan's finding, or a note that the scan found nothing.
+std::string diagnose_off(const std::string& path, const std::string& bytes) {
+  return (is_binary_off(bytes) ? binary_off_problem(bytes) : text_off_problem(path))
+      .value_or("CGAL's OFF reader rejected the file (no malformed line found by lfm's scan; "
+                "is it an unusual variant?)");
 }
 
 void read_with_cgal(const std::string& path, std::vector<Eigen::Vector3d>& points,
@@ -291,12 +194,17 @@ void read_with_cgal(const std::string& path, std::vector<Eigen::Vector3d>& point
   std::vector<Point> pts;
   std::vector<std::vector<std::size_t>> polys;
   if (!std::filesystem::exists(path)) fail(path, "file does not exist");
-  // CGAL's OFF reader sizes its arrays from the header's counts and from each face's corner
-  // count before it reads what they count (CGAL/IO/OFF.h: points.resize(size_of_vertices())):
-  // a 30-byte file claiming 10^8 vertices would allocate gigabytes. The line scan checks every
-  // count against the lines that back it first (issue 30), reading the file once more.
-  if (lower_extension(path) == ".off" && !is_binary_off(path))
-    if (auto problem = off_problem(path)) fail(path, *problem);
+  // CGAL's OFF and PLY readers size arrays from the counts a file claims before they read what
+  // those count: a 30-byte file claiming 10^8 vertices would allocate gigabytes. The scans of
+  // mesh_scan.h check every count against the named maxima and the bytes that back it first.
+  const std::string ext = lower_extension(path);
+  std::string bytes;
+  if (ext == ".off" || ext == ".ply") {
+    bytes = read_file(path);
+    const std::optional<std::string> problem =
+        ext == ".ply" ? ply_problem(bytes) : is_binary_off(bytes) ? binary_off_problem(bytes) : text_off_problem(path);
+    if (problem) fail(path, *problem);
+  }
   bool ok = false;
   try {
     ok = CGAL::IO::read_polygon_soup(path, pts, polys);
@@ -304,7 +212,7 @@ void read_with_cgal(const std::string& path, std::vector<Eigen::Vector3d>& point
     fail(path, std::string("CGAL could not read it: ") + e.what());
   }
   if (!ok) {
-    if (lower_extension(path) == ".off") fail(path, diagnose_off(path));
+    if (ext == ".off") fail(path, diagnose_off(path, bytes));
     fail(path, "CGAL could not read it as " + lower_extension(path).substr(1) +
                    " (malformed header, truncated data or unsupported property layout)");
   }

@@ -1,9 +1,9 @@
 // Fuzzing the draw-list readers and the rasterizer behind them: arbitrary bytes are read as a
-// wire-format draw list (gl_wire.h, what lfm_gl_worker reads) or as a .drawlist file
+// wire-format draw list (ref/gl/gl_wire.h, what lfm_gl_worker reads) or as a .drawlist file
 // (raster/draw_list_io.h, what `lfm draw` and `glcheck --draws` read); a list that validates
-// is executed under every profile with both executors, which must agree. Used by the two
-// libFuzzer targets (ref/gl/fuzz/, -DLFM_FUZZ=ON with clang) and by
-// tests/raster_fuzz_test.cpp, which replays fixed-seed mutations of valid lists in every build.
+// is executed under every profile with both executors, which must agree. Used by the targets
+// draw_list and draw_list_file (ref/fuzz/fuzz_targets.h) and by tests/raster_fuzz_test.cpp,
+// which replays fixed-seed mutations of valid lists in every build.
 #pragma once
 
 #include "raster/draw_list.h"
@@ -12,7 +12,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace lfm::gl {
+namespace lfm::fuzz {
 
 // Work caps that keep one input fast; a list above them is skipped after validation.
 inline constexpr long kFuzzMaxPixels = 128 * 128;
@@ -33,4 +33,4 @@ FuzzOutcome fuzz_draw_list_file_bytes(const std::uint8_t* data, std::size_t size
 // The wire bytes of a draw list (the seed corpus).
 std::vector<std::uint8_t> draw_list_bytes(const raster::DrawList& list);
 
-}  // namespace lfm::gl
+}  // namespace lfm::fuzz

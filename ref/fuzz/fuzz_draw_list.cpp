@@ -1,4 +1,4 @@
-#include "ref/gl/fuzz_draw_list.h"
+#include "ref/fuzz/fuzz_draw_list.h"
 
 #include "raster/draw_list_io.h"
 #include "raster/execute.h"
@@ -7,11 +7,11 @@
 #include <exception>
 #include <stdexcept>
 
-namespace lfm::gl {
+namespace lfm::fuzz {
 
 std::vector<std::uint8_t> draw_list_bytes(const raster::DrawList& list) {
-  wire::Writer w;
-  wire::put_draw_list(w, list);
+  gl::wire::Writer w;
+  gl::wire::put_draw_list(w, list);
   return w.bytes();
 }
 
@@ -41,8 +41,8 @@ FuzzOutcome fuzz_draw_list_bytes(const std::uint8_t* data, std::size_t size) {
   raster::DrawList list;
   try {
     const std::vector<std::uint8_t> bytes(data, data + size);
-    wire::Reader r(bytes);
-    list = wire::get_draw_list(r);
+    gl::wire::Reader r(bytes);
+    list = gl::wire::get_draw_list(r);
   } catch (const std::exception&) {
     return FuzzOutcome::unreadable;
   }
@@ -59,4 +59,4 @@ FuzzOutcome fuzz_draw_list_file_bytes(const std::uint8_t* data, std::size_t size
   return execute_checked(list);
 }
 
-}  // namespace lfm::gl
+}  // namespace lfm::fuzz
