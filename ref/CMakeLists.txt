@@ -50,6 +50,17 @@ lfm_embed_texts(${CMAKE_CURRENT_BINARY_DIR}/golden_texts.cpp ref/golden/golden.h
 list(APPEND LFM_REF_SOURCES ${CMAKE_CURRENT_BINARY_DIR}/conform_texts.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/golden_texts.cpp)
 add_library(lfm_ref ${LFM_REF_SOURCES})
+# The fuzz build (-DLFM_FUZZ=ON, ref/fuzz/README.md) optimizes what the fuzz targets run: the
+# phases up to bundle, which hold every reader but the kit's, and conform/conform_kit.cpp. The
+# later phases are only linked (the kit reader's file names them), so they are compiled at
+# -O0, still instrumented: the build then takes a fraction of the time on a small machine.
+if(LFM_FUZZ)
+  foreach(phase render compare pipeline explain studies golden conform)
+    file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${phase}/*.cpp)
+    list(REMOVE_ITEM sources ${CMAKE_CURRENT_SOURCE_DIR}/conform/conform_kit.cpp)
+    set_source_files_properties(${sources} PROPERTIES COMPILE_OPTIONS -O0)
+  endforeach()
+endif()
 add_library(lfm::ref ALIAS lfm_ref)
 set_target_properties(lfm_ref PROPERTIES EXPORT_NAME ref OUTPUT_NAME lfm_ref)
 target_include_directories(lfm_ref PUBLIC
