@@ -60,6 +60,10 @@ if(LFM_FUZZ)
     list(REMOVE_ITEM sources ${CMAKE_CURRENT_SOURCE_DIR}/conform/conform_kit.cpp)
     set_source_files_properties(${sources} PROPERTIES COMPILE_OPTIONS -O0)
   endforeach()
+  # clang refuses a narrowing brace initializer that g++ accepts with a warning (a long long
+  # into EvalCamera's double like_db there).
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/studies/library.cpp PROPERTIES
+    COMPILE_OPTIONS "-O0;-Wno-c++11-narrowing")
 endif()
 add_library(lfm::ref ALIAS lfm_ref)
 set_target_properties(lfm_ref PROPERTIES EXPORT_NAME ref OUTPUT_NAME lfm_ref)

@@ -311,7 +311,7 @@ TEST_CASE("OFF meshes: counts the file does not back are refused before CGAL siz
     INFO(o.message);
     REQUIRE(o.kind == Outcome::refused);
     CHECK(contains(o.message, f.string()));
-    CHECK(contains(o.message, "line 2: more than 67108864 vertices or faces (kMaxMeshElements"));
+    CHECK(contains(o.message, "line 2: more than 67108864 vertices, faces or edges (kMaxMeshElements"));
   }
   SUBCASE("a header claiming 10^7 vertices, within the maximum, more than the file holds") {
     const fs::path f = dir.path / "short.off";
@@ -402,7 +402,7 @@ TEST_CASE("binary OFF: counts and corner counts are checked against kMaxMeshElem
     const Outcome o = parse_capped(f);
     INFO(o.message);
     REQUIRE(o.kind == Outcome::refused);
-    CHECK(contains(o.message, f.string() + ": binary OFF: counts -1 vertices and 1 faces"));
+    CHECK(contains(o.message, f.string() + ": binary OFF: counts -1 vertices, 1 faces and 0 edges"));
     CHECK(contains(o.message, "kMaxMeshElements"));
   }
   SUBCASE("10^8 faces, above the maximum") {
@@ -410,7 +410,7 @@ TEST_CASE("binary OFF: counts and corner counts are checked against kMaxMeshElem
     const Outcome o = parse_capped(f);
     INFO(o.message);
     REQUIRE(o.kind == Outcome::refused);
-    CHECK(contains(o.message, "counts 3 vertices and 100000000 faces"));
+    CHECK(contains(o.message, "counts 3 vertices, 100000000 faces and 0 edges"));
   }
   SUBCASE("10^6 vertices, within the maximum, not in the file") {
     spit(f, binary_off(1000000, 1, 3));
@@ -440,6 +440,20 @@ TEST_CASE("binary OFF: counts and corner counts are checked against kMaxMeshElem
         CHECK(contains(o.message, "face 0 corner 2 index " + std::to_string(index) + " is not a vertex index in [0, 3)"));
       }
     }
+  }
+  SUBCASE("an edge count CGAL would double past 2^31 (found by fuzzing), in binary and in text") {
+    std::string bytes = binary_off(3, 1, 3);
+    bytes.replace(19, 4, be_int(-1082130432));
+    spit(f, bytes);
+    Outcome o = parse_capped(f);
+    INFO(o.message);
+    REQUIRE(o.kind == Outcome::refused);
+    CHECK(contains(o.message, "counts 3 vertices, 1 faces and -1082130432 edges"));
+    spit(f, "OFF\n3 1 2000000000\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+    o = parse_capped(f);
+    INFO(o.message);
+    REQUIRE(o.kind == Outcome::refused);
+    CHECK(contains(o.message, "line 2: more than 67108864 vertices, faces or edges"));
   }
   SUBCASE("BINARY in a comment of a text file does not skip the text scan") {
     spit(f, "OFF # BINARY\n100000000 1 0\n0 0 0\n");
@@ -532,6 +546,17 @@ TEST_CASE("PLY: element and list counts are checked against the maxima and the f
     INFO(o.message);
     REQUIRE(o.kind == Outcome::refused);
     CHECK(contains(o.message, "line 3: element 'junk' claims 10000000 items but has no property"));
+  }
+  SUBCASE("a vertex coordinate of an integer type or a list (CGAL would call through a null cast; found by fuzzing)") {
+    for (const char* decl : {"property uint8 z", "property list uchar float z"}) {
+      std::string text = ply_header("ascii", 3, 1, "uchar int") + ascii_data + "3 0 1 2\n";
+      text.replace(text.find("property float z"), 16, decl);
+      spit(f, text);
+      const Outcome o = parse_capped(f);
+      INFO(decl << ": " << o.message);
+      REQUIRE(o.kind == Outcome::refused);
+      CHECK(contains(o.message, "line 6: vertex property 'z' must be a float or double"));
+    }
   }
   SUBCASE("a property type CGAL does not know (it would skip it and misread every later byte)") {
     std::string text = ply_header("ascii", 3, 1, "uchar int") + ascii_data + "3 0 1 2\n";

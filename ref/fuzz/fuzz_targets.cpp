@@ -159,7 +159,12 @@ void run_lfmat(const std::uint8_t* d, std::size_t n) {
 
 void run_matrix_text(const std::uint8_t* d, std::size_t n) {
   read_or_refuse("matrix.txt", [&] {
-    const Eigen::MatrixXd m = parse_matrix_text(text_of(d, n), "matrix.txt");
+    Eigen::MatrixXd m;
+    try {
+      m = parse_matrix_text(text_of(d, n), "matrix.txt");
+    } catch (const std::invalid_argument& e) {  // this reader's refusal (ref/base/matrix_io.cpp)
+      throw std::runtime_error(e.what());
+    }
     for (Eigen::Index i = 0; i < m.size(); ++i) check_finite(m.data()[i], "matrix entry");
   });
 }

@@ -64,13 +64,17 @@ std::optional<std::string> text_off_problem(const std::string& path) {
     if (!next_tokens(toks, line)) return "missing the vertex/face counts line";
     t = 0;
   }
-  double nvd = 0, nfd = 0;
-  if (toks.size() < t + 2 || !parse_mesh_number(toks[t], nvd) || !parse_mesh_number(toks[t + 1], nfd) ||
-      nvd < 0 || nfd < 0 || nvd != std::floor(nvd) || nfd != std::floor(nfd))
+  // All three counts: CGAL reads the edge count as an int and doubles it (2 * edges overflows
+  // above 2^30), and without it would read the first coordinate as the edge count.
+  double nvd = 0, nfd = 0, ned = 0;
+  if (toks.size() < t + 3 || !parse_mesh_number(toks[t], nvd) || !parse_mesh_number(toks[t + 1], nfd) ||
+      !parse_mesh_number(toks[t + 2], ned) || nvd < 0 || nfd < 0 || ned < 0 || nvd != std::floor(nvd) ||
+      nfd != std::floor(nfd) || ned != std::floor(ned))
     return "line " + std::to_string(line_no) + ": expected the counts 'vertices faces edges'";
-  if (nvd > static_cast<double>(kMaxMeshElements) || nfd > static_cast<double>(kMaxMeshElements))
+  if (nvd > static_cast<double>(kMaxMeshElements) || nfd > static_cast<double>(kMaxMeshElements) ||
+      ned > static_cast<double>(kMaxMeshElements))
     return "line " + std::to_string(line_no) + ": more than " + std::to_string(kMaxMeshElements) +
-           " vertices or faces (kMaxMeshElements; a damaged header?)";
+           " vertices, faces or edges (kMaxMeshElements; a damaged header?)";
   const auto nv = static_cast<std::size_t>(nvd), nf = static_cast<std::size_t>(nfd);
   for (std::size_t i = 0; i < nv; ++i) {
     if (!next_tokens(toks, line))
@@ -160,11 +164,13 @@ std::optional<std::string> binary_off_problem(std::string_view b) {
   std::size_t at = h.data;
   const auto remaining = [&] { return static_cast<long long>(b.size() - at); };
   if (remaining() < 12) return "binary OFF: the file ends inside the counts (vertices, faces, edges)";
-  const std::int64_t nv = big_endian_int32(b, at), nf = big_endian_int32(b, at + 4);
+  const std::int64_t nv = big_endian_int32(b, at), nf = big_endian_int32(b, at + 4), ne = big_endian_int32(b, at + 8);
   at += 12;
-  if (nv < 0 || nf < 0 || nv > kMaxMeshElements || nf > kMaxMeshElements)
-    return "binary OFF: counts " + std::to_string(nv) + " vertices and " + std::to_string(nf) +
-           " faces: each must be in [0, " + std::to_string(kMaxMeshElements) + "] (kMaxMeshElements; a damaged header?)";
+  // The edge count too: CGAL doubles it as an int (File_header_OFF_impl.h: 2 * n_h).
+  if (nv < 0 || nf < 0 || ne < 0 || nv > kMaxMeshElements || nf > kMaxMeshElements || ne > kMaxMeshElements)
+    return "binary OFF: counts " + std::to_string(nv) + " vertices, " + std::to_string(nf) + " faces and " +
+           std::to_string(ne) + " edges: each must be in [0, " + std::to_string(kMaxMeshElements) +
+           "] (kMaxMeshElements; a damaged header?)";
   if (nv * 12 > remaining())
     return "binary OFF: " + std::to_string(nv) + " vertices need " + std::to_string(nv * 12) + " bytes, the file has " +
            std::to_string(remaining()) + " after the counts (truncated or damaged?)";
@@ -294,6 +300,12 @@ std::optional<std::string> ply_problem(std::string_view b) {
         if (p.size == 0) return where + "unknown property type '" + std::string(t[1]) + "'";
         p.name = std::string(t[2]);
       }
+      // CGAL reads a vertex's x, y and z as float or double and dereferences the cast without a
+      // check (PLY_reader.h PLY_element::assign): any other type would be a null call.
+      const std::string& el = elements.back().name;
+      if ((el == "vertex" || el == "vertices") && (p.name == "x" || p.name == "y" || p.name == "z") &&
+          (p.list || (t[1] != "float" && t[1] != "float32" && t[1] != "double" && t[1] != "float64")))
+        return where + "vertex property '" + p.name + "' must be a float or double";
       elements.back().properties.push_back(p);
     } else if (t[0] == "end_header") {
       ended = true;
