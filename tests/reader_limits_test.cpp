@@ -337,6 +337,28 @@ TEST_CASE("OFF meshes: counts the file does not back are refused before CGAL siz
     REQUIRE(o.kind == Outcome::refused);
     CHECK(contains(o.message, "face 0 corner 2 index '3' is not a vertex index in [0, 3)"));
   }
+  SUBCASE("a colour CGAL would convert out of unsigned char's range (found by fuzzing)") {
+    const fs::path f = dir.path / "colour.off";
+    for (const char* colour : {"6 0.5 0.5", "0.5 2 0.5", "300 0 0", "1 1", "nan 0 0"}) {
+      spit(f, std::string("COFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2 ") + colour + "\n");
+      const Outcome o = read_capped(parse(f));
+      INFO(colour << ": " << o.message);
+      REQUIRE(o.kind == Outcome::refused);
+      CHECK(contains(o.message, "line 6: face 0: "));
+    }
+    // A vertex without the colour values the first one has: CGAL reads past its line's values.
+    spit(f, "COFF\n3 1 0\n0 0 0 0.5 0.5 0.5\n1 0 0\n0 1 0\n3 0 1 2\n");
+    const Outcome short_vertex = read_capped(parse(f));
+    INFO(short_vertex.message);
+    REQUIRE(short_vertex.kind == Outcome::refused);
+    CHECK(contains(short_vertex.message, "line 4: vertex 1 has 0 colour values, vertex 0 3"));
+    for (const char* colour : {"", "255 0 128", "6.0 1.0 1.0", "0.5 0.25 1", "1.0 1.0 1.0 0.5", "7"}) {
+      spit(f, std::string("COFF\n3 1 0\n0 0 0 0.5 0.5 0.5\n1 0 0 1 1 1\n0 1 0 0 0 0\n3 0 1 2 ") + colour + "\n");
+      const Outcome o = read_capped(parse(f));
+      INFO(colour << ": " << o.message);
+      CHECK(o.kind == Outcome::accepted);
+    }
+  }
   SUBCASE("the same file with true counts reads") {
     const fs::path f = dir.path / "ok.off";
     spit(f, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
@@ -449,6 +471,11 @@ TEST_CASE("binary OFF: counts and corner counts are checked against kMaxMeshElem
     INFO(o.message);
     REQUIRE(o.kind == Outcome::refused);
     CHECK(contains(o.message, "counts 3 vertices, 1 faces and -1082130432 edges"));
+    spit(f, "OFF\n3 1 0 2 0.5 0.5 0 -1.0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");  // a vertex after the counts
+    o = parse_capped(f);
+    INFO(o.message);
+    REQUIRE(o.kind == Outcome::refused);
+    CHECK(contains(o.message, "line 2: expected the counts 'vertices faces edges'"));
     spit(f, "OFF\n3 1 2000000000\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
     o = parse_capped(f);
     INFO(o.message);

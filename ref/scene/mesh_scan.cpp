@@ -2,6 +2,7 @@
 // does, and allocates nothing the file does not hold.
 #include "ref/scene/mesh_scan.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cctype>
 #include <cmath>
@@ -31,6 +32,30 @@ std::vector<std::string_view> split_whitespace(std::string_view line) {
   }
   return out;
 }
+
+namespace {
+
+// The colour values CGAL converts to unsigned char (File_scanner_OFF.h scan_color): one is a
+// colour-map index, three or four are integers in [0, 255] or fractions in [0, 1] (times 255);
+// anything else overflows the conversion (undefined), and two values make it read a third
+// that is not there. Empty when `values` are fine.
+std::string colour_problem(const std::vector<std::string_view>& values) {
+  if (values.empty()) return "";
+  if (values.size() == 2) return "2 colour values (give 1, 3 or 4)";
+  std::vector<double> v;
+  for (std::size_t k = 0; k < std::min<std::size_t>(values.size(), 3); ++k) {
+    double x;
+    if (!parse_mesh_number(values[k], x) || !std::isfinite(x)) return "colour value '" + std::string(values[k]) + "' is not a number";
+    v.push_back(x);
+  }
+  const bool integers = std::all_of(v.begin(), v.end(), [](double x) { return x == std::floor(x); });
+  for (double x : v)
+    if (x < 0 || x > (integers ? 255.0 : 1.0))
+      return "colour values must be integers in [0, 255] or fractions in [0, 1]";
+  return "";
+}
+
+}  // namespace
 
 // It accepts what CGAL accepts for the common variants (OFF, COFF, NOFF, CNOFF, STOFF;
 // trailing colour or normal values), reading line by line; when CGAL rejects a file it also
@@ -64,10 +89,11 @@ std::optional<std::string> text_off_problem(const std::string& path) {
     if (!next_tokens(toks, line)) return "missing the vertex/face counts line";
     t = 0;
   }
-  // All three counts: CGAL reads the edge count as an int and doubles it (2 * edges overflows
-  // above 2^30), and without it would read the first coordinate as the edge count.
+  // All three counts, alone: CGAL reads the edge count as an int and doubles it (2 * edges
+  // overflows above 2^30), without it would read the first coordinate as the edge count, and it
+  // reads what follows the counts on their line as the first vertex.
   double nvd = 0, nfd = 0, ned = 0;
-  if (toks.size() < t + 3 || !parse_mesh_number(toks[t], nvd) || !parse_mesh_number(toks[t + 1], nfd) ||
+  if (toks.size() != t + 3 || !parse_mesh_number(toks[t], nvd) || !parse_mesh_number(toks[t + 1], nfd) ||
       !parse_mesh_number(toks[t + 2], ned) || nvd < 0 || nfd < 0 || ned < 0 || nvd != std::floor(nvd) ||
       nfd != std::floor(nfd) || ned != std::floor(ned))
     return "line " + std::to_string(line_no) + ": expected the counts 'vertices faces edges'";
@@ -76,6 +102,18 @@ std::optional<std::string> text_off_problem(const std::string& path) {
     return "line " + std::to_string(line_no) + ": more than " + std::to_string(kMaxMeshElements) +
            " vertices, faces or edges (kMaxMeshElements; a damaged header?)";
   const auto nv = static_cast<std::size_t>(nvd), nf = static_cast<std::size_t>(nfd);
+  // Colours follow the coordinates (plain COFF only: normals and texture coordinates would come
+  // first) and every variant with C follows the face's indices.
+  const bool face_colours = head.find('C') != std::string::npos, vertex_colours = head == "COFF";
+  if (face_colours && !vertex_colours)
+    return "OFF variant '" + head + "' (colours with normals or texture coordinates) is not supported; COFF is";
+  // CGAL decides that vertices (faces) have colours at the first one that has them and then
+  // reads colour values from every later one: all must have as many (File_scanner_OFF.h).
+  std::optional<std::size_t> vertex_colour_count, face_colour_count;
+  const auto same_count = [](std::optional<std::size_t>& first, std::size_t n) {
+    if (!first) first = n;
+    return *first == n;
+  };
   for (std::size_t i = 0; i < nv; ++i) {
     if (!next_tokens(toks, line))
       return "file ends after " + std::to_string(i) + " of " + std::to_string(nv) +
@@ -89,6 +127,14 @@ std::optional<std::string> text_off_problem(const std::string& path) {
         return "line " + std::to_string(line_no) + ": vertex " + std::to_string(i) +
                " coordinate " + "xyz"[k] + " = '" + std::string(toks[k]) +
                "' is not a finite number";
+    }
+    if (vertex_colours) {
+      if (const std::string c = colour_problem({toks.begin() + 3, toks.end()}); !c.empty())
+        return "line " + std::to_string(line_no) + ": vertex " + std::to_string(i) + ": " + c;
+      if (!same_count(vertex_colour_count, toks.size() - 3))
+        return "line " + std::to_string(line_no) + ": vertex " + std::to_string(i) + " has " +
+               std::to_string(toks.size() - 3) + " colour values, vertex 0 " + std::to_string(*vertex_colour_count) +
+               " (every vertex needs as many)";
     }
   }
   for (std::size_t i = 0; i < nf; ++i) {
@@ -106,6 +152,15 @@ std::optional<std::string> text_off_problem(const std::string& path) {
         return "line " + std::to_string(line_no) + ": face " + std::to_string(i) + " corner " +
                std::to_string(k) + " index '" + std::string(toks[1 + k]) +
                "' is not a vertex index in [0, " + std::to_string(nv) + ")";
+    }
+    if (face_colours) {
+      const std::size_t first = 1 + static_cast<std::size_t>(nd);
+      if (const std::string c = colour_problem({toks.begin() + static_cast<std::ptrdiff_t>(first), toks.end()}); !c.empty())
+        return "line " + std::to_string(line_no) + ": face " + std::to_string(i) + ": " + c;
+      if (!same_count(face_colour_count, toks.size() - first))
+        return "line " + std::to_string(line_no) + ": face " + std::to_string(i) + " has " +
+               std::to_string(toks.size() - first) + " colour values, face 0 " + std::to_string(*face_colour_count) +
+               " (every face needs as many)";
     }
   }
   return std::nullopt;
