@@ -50,6 +50,21 @@ lfm_embed_texts(${CMAKE_CURRENT_BINARY_DIR}/golden_texts.cpp ref/golden/golden.h
 list(APPEND LFM_REF_SOURCES ${CMAKE_CURRENT_BINARY_DIR}/conform_texts.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/golden_texts.cpp)
 add_library(lfm_ref ${LFM_REF_SOURCES})
+# The fuzz build (-DLFM_FUZZ=ON, ref/fuzz/README.md) optimizes what the fuzz targets run: the
+# phases up to bundle, which hold every reader but the kit's, and conform/conform_kit.cpp. The
+# later phases are only linked (the kit reader's file names them), so they are compiled at
+# -O0, still instrumented: the build then takes a fraction of the time on a small machine.
+if(LFM_FUZZ)
+  foreach(phase render compare pipeline explain studies golden conform)
+    file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${phase}/*.cpp)
+    list(REMOVE_ITEM sources ${CMAKE_CURRENT_SOURCE_DIR}/conform/conform_kit.cpp)
+    set_source_files_properties(${sources} PROPERTIES COMPILE_OPTIONS -O0)
+  endforeach()
+  # clang refuses a narrowing brace initializer that g++ accepts with a warning (a long long
+  # into EvalCamera's double like_db there).
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/studies/library.cpp PROPERTIES
+    COMPILE_OPTIONS "-O0;-Wno-c++11-narrowing")
+endif()
 add_library(lfm::ref ALIAS lfm_ref)
 set_target_properties(lfm_ref PROPERTIES EXPORT_NAME ref OUTPUT_NAME lfm_ref)
 target_include_directories(lfm_ref PUBLIC
@@ -72,11 +87,16 @@ install(TARGETS lfm_ref EXPORT lfmTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
 # The OpenGL harness (worker program, wire format, random scenes, comparison, cross-check) and
-# the benchmark workloads are part of the tool, not of the tests.
+# the benchmark workloads are part of the tool, not of the tests. After them, before the
+# program: ref/fuzz/, a fuzz target for every reader (it reads draw lists through ref/gl/).
+# The folders after the phases, in layer order: bench, gl, fuzz, cli.
 if(LFM_WITH_GL)
   add_subdirectory(gl)
 endif()
 add_subdirectory(bench)
+if(LFM_WITH_GL)
+  add_subdirectory(fuzz)
+endif()
 
 # The `lfm` program: one tool, many subcommands. Each ref/cli/*.cpp registers its own
 # subcommands (see cli/command.h), so the CLI stays thin and files do not collide.
