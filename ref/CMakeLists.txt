@@ -63,6 +63,11 @@ target_link_libraries(lfm_ref PUBLIC lfm_raster Eigen3::Eigen nlohmann_json::nlo
 pkg_check_modules(CRYPTO REQUIRED libcrypto)
 target_include_directories(lfm_ref PRIVATE ${CRYPTO_INCLUDE_DIRS})
 target_link_libraries(lfm_ref PRIVATE ${CRYPTO_LINK_LIBRARIES})
+# BC1 encoding of compressed bundles (ref/bundle/compress.h): libsquish (Debian libsquish-dev),
+# linked by its full path like libcrypto; the version compress.cpp records in manifests.
+pkg_check_modules(SQUISH REQUIRED libsquish=1.15)
+target_include_directories(lfm_ref PRIVATE ${SQUISH_INCLUDE_DIRS})
+target_link_libraries(lfm_ref PRIVATE ${SQUISH_LINK_LIBRARIES})
 install(TARGETS lfm_ref EXPORT lfmTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 

@@ -8,6 +8,7 @@
 #include "ref/base/files.h"
 #include "ref/base/framebuffer_image.h"
 #include "ref/bundle/bundle.h"
+#include "ref/render/bc1_faults.h"
 #include "ref/render/render.h"
 #include "ref/conform/conform_check.h"
 #include "ref/conform/conform_kit.h"
@@ -322,7 +323,17 @@ TEST_CASE("conform kit end to end: Mesa drivers pass at max difference 0 under t
                 r.results.size() - changed.size() - run.skipped.size(), run.skipped.size(), names(failed).c_str());
     CHECK_MESSAGE(failed == expected, "failed: ", names(failed), "; changed: ", names(changed));
     CHECK(r.exit_code == lfm::kExitFailure);
-    for (const std::string& b : bunny) CHECK(failed.count(b) == 1);  // the bunny never hides a fault
+    if (lfm::is_bc1_fault(f)) {  // a BC1 decode fault: every test of a compressed case fails
+      int compressed = 0;
+      for (const auto& res : r.results)
+        if (lfm::read_bundle(kit.dir / res.test->bundle, false, false).compression.active()) {
+          ++compressed;
+          CHECK_MESSAGE(failed.count(res.test->name) == 1, res.test->name);
+        }
+      CHECK(compressed > 0);
+    } else {
+      for (const std::string& b : bunny) CHECK(failed.count(b) == 1);  // the bunny never hides a fault
+    }
   }
 
   // Spec-breaking variants of the draw list (any driver): the black depth pre-pass matters on

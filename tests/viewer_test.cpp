@@ -208,3 +208,34 @@ TEST_CASE("the viewer's controls: a quarter turn changes the view and a full tur
                   std::runtime_error);
   fs::remove_all(tmp);
 }
+
+TEST_CASE("the viewer uploads BC1 atlases through WEBGL_compressed_texture_s3tc, and its own decode passes too") {
+  REQUIRE_MESSAGE(lfm::chromium_available(), "chromium is not installed (build.sh installs it)");
+  const lfm::Kit& kit = lfm::test::shared_kit();
+  const fs::path tmp = fs::temp_directory_path() / ("lfm-viewer-bc1-" + std::to_string(::getpid()));
+  for (const char* name : {"cube-bc1", "single-triangle-bc1"}) {
+    CAPTURE(name);
+    const lfm::KitTest* t = lfm::select_tests(kit, name).front();
+    const lfm::Bundle b = lfm::read_bundle(kit.dir / t->bundle);
+    REQUIRE(b.compression.mode == "bc1");
+    lfm::write_viewer(kit.dir / t->bundle, tmp / name);
+    const fs::path page = tmp / name / "index.html";
+    const lfm::CameraView cam = lfm::bundle_camera(b, t->camera);
+    const lfm::ToleranceMap map = lfm::plan_tolerance_map(b, cam, 2);
+    const lfm::ImageU8 expected = lfm::load_image8((kit.dir / t->expected.at("exact")).string());
+    const lfm::ViewerRender gpu = lfm::render_viewer(page, {t->camera});
+    // Headless Chromium's WebGL2 (SwiftShader) has the extension (FACTS.md), so the page
+    // uploads the blocks and the browser decodes them.
+    CHECK(gpu.webgl.s3tc);
+    CHECK(gpu.webgl.bc1 == "WEBGL_compressed_texture_s3tc");
+    const lfm::ViewerRender page_decode = lfm::render_viewer(page, {t->camera}, {"bc1-page-decode", ""});
+    CHECK(page_decode.webgl.bc1 == "decoded by the page");
+    for (const auto* r : {&gpu, &page_decode}) {
+      const lfm::VerifyResult v = lfm::test::verify_auto(expected, r->frames.at(0), map);
+      std::printf("viewer %-20s %-9s BC1 %s: %s, max diff %d\n", name, t->camera.c_str(), r->webgl.bc1.c_str(),
+                  lfm::verify_status_name(v.status), v.max_diff);
+      CHECK(v.status == lfm::VerifyStatus::pass);
+    }
+  }
+  fs::remove_all(tmp);
+}

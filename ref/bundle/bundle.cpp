@@ -3,6 +3,7 @@
 #include "ref/base/files.h"
 #include "ref/base/image_io.h"
 #include "ref/base/json_text.h"
+#include "ref/bundle/compress.h"
 
 #include <nlohmann/json.hpp>
 
@@ -46,12 +47,15 @@ json camera_json(const NamedCamera& c) {
           {"rotation", r},  {"translation", {v.t.x(), v.t.y(), v.t.z()}}};
 }
 
-std::string float_name(const std::string& png) {
-  return "float/" + png.substr(0, png.size() - 4) + ".exr";
-}
+// float/NAME.exr for NAME.png, NAME.ktx, NAME.vq and NAME.vqbc1 alike.
+std::string float_name(const std::string& atlas) { return "float/" + with_extension(atlas, ".exr"); }
 
 // One file of an atlas: its PNG (float_file false) or its float/*.exr twin.
 void write_atlas_file(const Atlas& a, const fs::path& dir, bool float_file) {
+  if (!float_file && a.format != AtlasFormat::png) {
+    write_file_atomic(dir / a.file, a.format == AtlasFormat::bc1 ? ktx_bc1_bytes(a.width, a.height, a.bc1) : a.stored);
+    return;
+  }
   if (!float_file) {
     ImageU8 img;
     img.width = a.width;
@@ -108,30 +112,42 @@ struct Reader {
 };
 
 Atlas read_atlas(const Reader& rd, const json& name, const std::string& field, const fs::path& dir,
-                 int w, int h, bool load_float, bool load_texels) {
+                 int w, int h, bool load_float, bool load_texels, const std::string& mode) {
   Atlas a;
   if (name.is_null()) return a;
   a.file = rd.text(name, field);
   // The path rule (ref/base/files.h): inside the bundle, no symbolic link out of it.
   const fs::path path = path_inside(dir, a.file, rd.file + ": " + field + " (a file name inside the bundle)");
   if (!fs::exists(path)) rd.fail(field, a.file + " does not exist in the bundle folder");
-  if (!load_texels) {
-    a.width = w;
-    a.height = h;
-    return a;
-  }
-  const Image img = read_image(path.string());
-  if (img.width != w || img.height != h || img.channels < 3)
-    rd.fail(field, a.file + " is " + std::to_string(img.width) + "x" + std::to_string(img.height) +
-                       " with " + std::to_string(img.channels) + " channels, expected " +
-                       std::to_string(w) + "x" + std::to_string(h) + " RGB");
+  // Every atlas of a bundle has the extension of its compression (compress.h), and only that.
+  const std::string ext = mode.empty() ? ".png" : mode == kCompressBc1 ? ".ktx" : mode == kCompressVq ? ".vq" : ".vqbc1";
+  if (with_extension(a.file, ext.c_str()) != a.file)
+    rd.fail(field, a.file + ": the atlases of " +
+                       (mode.empty() ? std::string("an uncompressed bundle") : "a " + mode + " bundle") + " are " + ext +
+                       " files" + (mode.empty() ? " (a compressed one is version 3, with its compression)" : ""));
   a.width = w;
   a.height = h;
-  a.rgb.resize(static_cast<std::size_t>(w) * h * 3);
-  for (std::size_t p = 0; p < static_cast<std::size_t>(w) * h; ++p)
-    for (int c = 0; c < 3; ++c)
-      a.rgb[p * 3 + c] = static_cast<std::uint8_t>(
-          std::lround(std::clamp(img.pixels[p * img.channels + c], 0.0f, 1.0f) * 255.0f));
+  a.format = mode.empty() ? AtlasFormat::png : mode == kCompressBc1 ? AtlasFormat::bc1
+             : mode == kCompressVq ? AtlasFormat::vq : AtlasFormat::vq_bc1;
+  if (!load_texels) return a;
+  if (a.format == AtlasFormat::bc1) {
+    read_bc1_atlas(a, path, rd.file + ": " + field);
+  } else if (a.format != AtlasFormat::png) {
+    read_vq_atlas(a, path, rd.file + ": " + field);
+  } else {
+    const Image img = read_image(path.string());
+    if (img.width != w || img.height != h || img.channels < 3)
+      rd.fail(field, a.file + " is " + std::to_string(img.width) + "x" + std::to_string(img.height) +
+                         " with " + std::to_string(img.channels) + " channels, expected " +
+                         std::to_string(w) + "x" + std::to_string(h) + " RGB");
+    a.width = w;
+    a.height = h;
+    a.rgb.resize(static_cast<std::size_t>(w) * h * 3);
+    for (std::size_t p = 0; p < static_cast<std::size_t>(w) * h; ++p)
+      for (int c = 0; c < 3; ++c)
+        a.rgb[p * 3 + c] = static_cast<std::uint8_t>(
+            std::lround(std::clamp(img.pixels[p * img.channels + c], 0.0f, 1.0f) * 255.0f));
+  }
   if (load_float) {
     const std::string fname = float_name(a.file);
     if (!fs::exists(path_inside(dir, fname, rd.file + ": " + field)))
@@ -158,7 +174,7 @@ bool bundle_entry(const std::string& name, bool is_dir) {
   if (name.find(".tmp.") != std::string::npos) return true;  // an lfm temporary, left by a crash
   if (is_dir) return name == "float" || name == kBundleCaptureFolder;
   if (name == kBundleManifest) return true;
-  static const std::regex atlas(R"((surface|view)_[0-9]+_(pos|neg)\.png)");
+  static const std::regex atlas(R"((surface|view)_[0-9]+_(pos|neg)\.(png|ktx|vq|vqbc1))");
   return std::regex_match(name, atlas);
 }
 
@@ -259,7 +275,9 @@ void write_bundle_files(const Bundle& b, const fs::path& dir, bool float_atlases
   view_maps["tiles"] = tiles;
   json m = {
       {"format", "lfm-bundle"},
-      {"version", b.adaptive() ? kBundleVersionAdaptive : kBundleVersionFixed},
+      {"version", b.compression.active() ? kBundleVersionCompressed
+                  : b.adaptive()         ? kBundleVersionAdaptive
+                                         : kBundleVersionFixed},
       {"name", b.name},
       {"method", b.method},
       {"rank", b.rank},
@@ -285,6 +303,7 @@ void write_bundle_files(const Bundle& b, const fs::path& dir, bool float_atlases
         {"clamped_values", b.clamped_values},
         {"clamped_extrapolated", b.clamped_extrapolated}}},
   };
+  if (b.compression.active()) m["compression"] = compression_json(b.compression);
   write_file_atomic((dir / kBundleManifest).string(), json_text(m, 1) + "\n");
 }
 
@@ -327,11 +346,15 @@ Bundle read_bundle(const fs::path& dir, bool load_float, bool load_texels) {
   if (!m.is_object() || !m.contains("format") || m.at("format") != "lfm-bundle")
     rd.fail("format", "expected \"lfm-bundle\"");
   const int version = rd.integer(rd.get(m, "version", ""), "version", 1, 1 << 20);
-  if (version != kBundleVersionFixed && version != kBundleVersionAdaptive)
-    rd.fail("version", "this lfm reads versions " + std::to_string(kBundleVersionFixed) + " and " +
-                           std::to_string(kBundleVersionAdaptive) + ", not " + std::to_string(version));
-  const bool adaptive = version == kBundleVersionAdaptive;
+  if (version < kBundleVersionFixed || version > kBundleVersionCompressed)
+    rd.fail("version", "this lfm reads versions " + std::to_string(kBundleVersionFixed) + " to " +
+                           std::to_string(kBundleVersionCompressed) + ", not " + std::to_string(version));
   Bundle b;
+  // Version 3 (compressed) carries version 2's per-owner fields when owners.ranks is there.
+  const bool compressed = version == kBundleVersionCompressed;
+  if (compressed) b.compression = read_compression_json(rd.get(m, "compression", ""), rd.file);
+  const bool adaptive = version == kBundleVersionAdaptive ||
+                        (compressed && m.contains("owners") && m["owners"].is_object() && m["owners"].contains("ranks"));
   b.name = rd.text(rd.get(m, "name", ""), "name");
   b.method = rd.text(rd.get(m, "method", ""), "method");
   b.rank = rd.integer(rd.get(m, "rank", ""), "rank", 1, 1024);
@@ -463,10 +486,10 @@ Bundle read_bundle(const fs::path& dir, bool load_float, bool load_texels) {
     for (int sg = 0; sg < 2; ++sg) {
       term.surface[sg] = read_atlas(rd, rd.get(s, sign_names[sg], f + ".surface."),
                                     f + ".surface." + sign_names[sg], dir, term.surface_size[0],
-                                    term.surface_size[1], floats, load_texels);
+                                    term.surface_size[1], floats, load_texels, b.compression.mode);
       term.view[sg] = read_atlas(rd, rd.get(v, sign_names[sg], f + ".view."),
                                  f + ".view." + sign_names[sg], dir, term.view_size[0],
-                                 term.view_size[1], floats, load_texels);
+                                 term.view_size[1], floats, load_texels, b.compression.mode);
     }
     b.terms.push_back(std::move(term));
   }
@@ -586,8 +609,9 @@ BundleBytes bundle_bytes(const fs::path& dir) {
     const std::string name = e.path().filename().string();
     const long long size = static_cast<long long>(e.file_size());
     if (name == kBundleManifest) n.manifest += size;
-    else if (name.rfind("surface_", 0) == 0 && name.size() > 4 && name.substr(name.size() - 4) == ".png") n.surface += size;
-    else if (name.rfind("view_", 0) == 0 && name.size() > 4 && name.substr(name.size() - 4) == ".png") n.view += size;
+    else if (!std::regex_match(name, std::regex(R"((surface|view)_[0-9]+_(pos|neg)\.(png|ktx|vq|vqbc1))"))) continue;
+    else if (name.rfind("surface_", 0) == 0) n.surface += size;
+    else if (name.rfind("view_", 0) == 0) n.view += size;
     else continue;
     n.total += size;
   }

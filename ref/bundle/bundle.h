@@ -3,6 +3,8 @@
 //   BUNDLE/manifest.json             everything but the texels (format: ref/bundle/README.md "Bundle format")
 //   BUNDLE/surface_T_S.png           term T's surface atlas, sign part S (pos | neg), RGB8
 //   BUNDLE/view_T_S.png              term T's view-map atlas, sign part S, RGB8
+//   BUNDLE/surface_T_S.ktx, view_T_S.ktx   the same, BC1 blocks in KTX 1 files, in a compressed
+//                                    bundle (version 3; ref/bundle/compress.h) instead of the PNGs
 //   BUNDLE/float/surface_T_S.exr     the same atlases before quantization (float RGB), for
 //   BUNDLE/float/view_T_S.exr        `lfm render --float`; absent with --no-float-atlases
 // Atlas texel (x, y) is pixel (x, y) of the PNG counting rows from the top of the file; a GL
@@ -57,17 +59,50 @@ namespace lfm {
 // of version 1 keeps reading every fixed-rank bundle, and reads both.
 inline constexpr int kBundleVersionFixed = 1;
 inline constexpr int kBundleVersionAdaptive = 2;
+// Version 3: compressed atlases (BundleCompression, ref/bundle/compress.h): a reader that knows
+// only versions 1 and 2 refuses it by its version instead of misreading its atlas files. It
+// carries version 2's per-owner fields when owners.ranks is present.
+inline constexpr int kBundleVersionCompressed = 3;
 inline constexpr const char* kBundleManifest = "manifest.json";
 
 enum class Sign : std::uint8_t { pos = 0, neg = 1 };
 std::string_view to_string(Sign s);  // "pos", "neg"
 
+// How an atlas is stored (ref/bundle/compress.h): a PNG; BC1 blocks in a KTX 1 file
+// (GL_COMPRESSED_RGB_S3TC_DXT1_EXT, the sizes multiples of 4); VQ indices and codebook
+// (ref/bundle/vq.h, a .vq file); or VQ indices into a codebook of BC1 blocks (.vqbc1).
+enum class AtlasFormat : std::uint8_t { png, bc1, vq, vq_bc1 };
+
 struct Atlas {
   std::string file;  // relative to the bundle ("surface_0_pos.png"); empty: the part is absent
   int width = 0, height = 0;
-  std::vector<std::uint8_t> rgb;  // width * height * 3, row 0 = atlas row 0 (file top row)
+  // width * height * 3, row 0 = atlas row 0 (file top row). For a BC1 atlas: the blocks
+  // decoded by the EXT_texture_compression_s3tc formula (raster/bc1.h), so that every texel
+  // consumer (eval, explain, render --float's bilinear) sees what a renderer samples.
+  std::vector<std::uint8_t> rgb;
   std::vector<float> values;      // the same layout before quantization; may be empty
+  AtlasFormat format = AtlasFormat::png;
+  // BC1 and VQ+BC1: (width / 4) * (height / 4) blocks of 8 bytes, block rows in atlas row
+  // order (raster/draw_list.h TextureFormat::bc1), what a renderer uploads with
+  // glCompressedTexImage2D.
+  std::vector<std::uint8_t> bc1;
+  // VQ and VQ+BC1: the file's bytes (compress.h), written as they are.
+  std::string stored;
   bool present() const { return width > 0; }
+};
+
+// A bundle's compression, as the manifest records it ("compression", ref/bundle/README.md).
+struct BundleCompression {
+  std::string mode;            // "" (none), "bc1", "vq" or "vq+bc1"
+  std::string encoder;         // "libsquish"
+  std::string encoder_version; // "1.15"
+  std::vector<std::string> encoder_flags;  // squish's flag names ("kDxt1", ...)
+  std::array<double, 3> metric{1, 1, 1};   // squish's colour metric (per-channel error weights)
+  // VQ (ref/bundle/vq.h VqOptions): block side, codebook size, Lloyd iterations, training
+  // vectors, seed; 0 when the mode has no VQ.
+  int vq_block = 0, vq_codebook_size = 0, vq_iterations = 0, vq_training_vectors = 0;
+  std::uint64_t vq_seed = 0;
+  bool active() const { return !mode.empty(); }
 };
 
 struct BundleTerm {
@@ -140,6 +175,7 @@ struct Bundle {
   }
   // The owner drawn by slot j of triangle t.
   int slot_owner(int t, int j) const { return slots == 3 ? mesh.triangles[t][j] : t; }
+  BundleCompression compression;    // version 3: how the atlases are stored
   std::array<std::uint8_t, 3> background{0, 0, 0};  // clear colour
   std::vector<NamedCamera> cameras;                  // the case's render cameras
   // Statistics written to the manifest (informational).

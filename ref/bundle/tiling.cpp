@@ -159,6 +159,13 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
     res[o] = per_owner_n ? lf.view_maps[o].resolution : lf.view_resolution;
     tile[o] = res[o] + 2;
   }
+  // Layout sides: tiles and blocks rounded up to a multiple of options.align, so that with 4
+  // every tile and block starts on a BC1 block and no BC1 block mixes two of them (the
+  // texels added beyond a tile or block repeat its last row and column).
+  const int align = std::max(1, options.align);
+  auto aligned = [&](int side) { return (side + align - 1) / align * align; };
+  std::vector<int> lay(owners);
+  for (int o = 0; o < owners; ++o) lay[o] = aligned(tile[o]);
 
   Bundle b;
   b.method = std::string(factor::to_string(factors.method));
@@ -252,7 +259,7 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
     return b.triangle_size[p[0]] > b.triangle_size[q[0]];
   });
   std::vector<int> sides;
-  for (const auto& p : order) sides.push_back(b.triangle_size[p[0]] + 2);
+  for (const auto& p : order) sides.push_back(aligned(b.triangle_size[p[0]] + 2));
   const Shelf shelf = pack_shelves(sides);
   check_atlas_size("surface", shelf.width, shelf.height);
   b.surface_atlas_width = shelf.width;
@@ -275,17 +282,17 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
     return rank[p] != rank[q] ? rank[p] > rank[q] : tile[p] > tile[q];
   });
   std::vector<int> tile_sides;
-  for (int o : tiled) tile_sides.push_back(tile[o]);
+  for (int o : tiled) tile_sides.push_back(lay[o]);
   const bool one_size = std::adjacent_find(tile_sides.begin(), tile_sides.end(), std::not_equal_to<>()) ==
                         tile_sides.end();
   b.view_tiles.assign(owners, {-1, -1});
   std::vector<int> view_height(K, 0);
   auto place = [&](int o, int x, int y) {
     b.view_tiles[o] = {x, y};
-    for (int q = 0; q < rank[o]; ++q) view_height[q] = std::max(view_height[q], y + tile[o]);
+    for (int q = 0; q < rank[o]; ++q) view_height[q] = std::max(view_height[q], y + lay[o]);
   };
   if (one_size) {
-    const int side = tile_sides.empty() ? b.view_resolution + 2 : tile_sides.front();
+    const int side = tile_sides.empty() ? aligned(b.view_resolution + 2) : tile_sides.front();
     const int cols = std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(tiled.size())))));
     b.view_atlas_width = cols * side;
     b.view_atlas_height = std::max(1, (static_cast<int>(tiled.size()) + cols - 1) / cols) * side;
@@ -363,18 +370,20 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
         if (rank[o] <= k) continue;
         const auto& of = factors.owners[o];
         const auto [bx, by] = b.surface_blocks[t][j];
-        for (int jj = -1; jj <= S; ++jj)
-          for (int ii = -1; ii <= S; ++ii) {
-            const BlockTexelSource src = block_texel_source(ii, jj, S);
+        const int last = aligned(S + 2) - 2;  // S, or beyond it when aligned: a copy of S's
+        for (int jj = -1; jj <= last; ++jj)
+          for (int ii = -1; ii <= last; ++ii) {
+            const BlockTexelSource src = block_texel_source(std::min(ii, S), std::min(jj, S), S);
             for (int c = 0; c < 3; ++c) {
               double v = 0;
               if (of.surface[c].rows() > 0)  // (an owner without texels has no rows)
                 for (int q = 0; q < src.count; ++q)
                   v += src.weight[q] * static_cast<double>(of.surface[c](r0 + src.texel[q], k));
               const bool own = ii >= 0 && jj >= 0 && ii + jj <= S - 1;
+              const bool beyond = ii > S || jj > S;
               store(term.surface.data(), b.surface_atlas_width, bx + ii, by + jj, c,
                     (factors.method == factor::Method::nmf ? std::max(v, 0.0) : v) * alpha[at(o, k, c)],
-                    own ? Kind::own : src.count > 1 ? Kind::extrapolated : Kind::copy);
+                    own ? Kind::own : src.count > 1 && !beyond ? Kind::extrapolated : Kind::copy);
             }
           }
       }
@@ -385,15 +394,18 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
       const auto [tx, ty] = b.view_tiles[o];
       const int N = res[o], side = tile[o];
       const std::vector<int>& src = tile_src.at(N);
-      for (int v = 0; v < side; ++v)
-        for (int u = 0; u < side; ++u)
+      for (int v = 0; v < lay[o]; ++v)
+        for (int u = 0; u < lay[o]; ++u)
           for (int c = 0; c < 3; ++c) {
+            // Beyond the tile (aligned layout): a copy of its last row and column.
+            const int cell = src[std::min(v, side - 1) * side + std::min(u, side - 1)];
             const double val = of.view[c].rows() > 0
-                                   ? static_cast<double>(of.view[c](src[v * side + u], k)) *
+                                   ? static_cast<double>(of.view[c](cell, k)) *
                                          beta[at(o, k, c)]
                                    : 0.0;
             const int i = u - 1, j = v - 1;
-            const bool own = i >= 0 && j >= 0 && i < N && j < N && view_cell_used(j * N + i, N);
+            const bool own = u < side && v < side && i >= 0 && j >= 0 && i < N && j < N &&
+                             view_cell_used(j * N + i, N);
             store(term.view.data(), b.view_atlas_width, tx + u, ty + v, c, val, own ? Kind::own : Kind::copy);
           }
     }

@@ -68,6 +68,10 @@ inline constexpr std::array<int, 3> kRgbScales = {1, 2, 4};
 
 struct TilingOptions {
   bool keep_float = true;  // keep Atlas::values (needed to write float atlases, --float)
+  // Layout grain: every view tile and surface block takes a multiple of `align` texels per
+  // side (the texels beyond it copy its last row and column), so that with 4 (and an atlas
+  // padded to 4, compress.h) no BC1 block holds two owners' data. 1: packed tight.
+  int align = 1;
 };
 
 // Throws std::invalid_argument when the factors do not belong to the light field, and

@@ -3,6 +3,7 @@
 #include "ref/base/chart.h"
 #include "ref/base/json_text.h"
 #include "ref/base/progress.h"
+#include "ref/bundle/compress.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
 #include "ref/factorization/factorization.h"
@@ -77,6 +78,10 @@ const lfm::cli::Command eval_cmd{
                    "print the error budget: PSNR after each stage and what each stage costs, per region");
       app.add_flag("--no-seams", a->no_seams, "skip the triangle-centred seam comparison");
       app.add_flag("--no-float", a->no_float, "skip the float (unquantized) renders");
+      app.add_option("--compress", a->o.compress,
+                     "evaluate bundles with compressed atlases (lfm process --compress; the budget's 8-bit row then holds the decoded texels)");
+      app.add_option("--align", a->o.align, "layout grain of tiles and blocks (lfm process --align): 1 or 4")
+          ->check(CLI::IsMember({1, 4}));
       app.add_option("--threads", a->o.threads, "threads")->check(lfm::cli::kThreadsCheck);
       app.add_flag("--json", a->json, "print one JSON object");
       app.add_option("--chart", a->chart,
@@ -94,6 +99,7 @@ const lfm::cli::Command eval_cmd{
         for (const std::string& m : a->o.methods)
           lfm::cli::option_value("--methods", [&] { return lfm::factor::parse_method(m); });
         lfm::cli::option_value("--profile", [&] { return lfm::raster::parse_profile(a->o.profile); });
+        lfm::cli::option_value("--compress", [&] { lfm::check_compress_mode(a->o.compress); return 0; });
         if (a->o.view_resolution != 0)
           lfm::cli::option_value("--view-res", [&] { lfm::check_view_resolution_option(a->o.view_resolution); return 0; });
         const lfm::EvalReport r = lfm::evaluate_case(a->case_file, a->o);

@@ -5,6 +5,7 @@
 #include "ref/bench/pipeline_bench.h"
 #include "ref/bench/timing.h"
 #include "ref/bundle/bundle.h"
+#include "ref/bundle/compress.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
 #include "ref/factorization/adaptive_rank.h"
@@ -27,9 +28,10 @@ using lfm::bench::peak_rss_mb;
 using lfm::cli::default_threads;
 
 struct ProcessArgs {
-  std::string input, out, capture_dir, method = lfm::kProcessMethod, solver = "fast", capture_case;
+  std::string input, out, capture_dir, method = lfm::kProcessMethod, solver = "fast", capture_case, compress;
   double tol = 0, target_error = 0, target_psnr = 0;
-  int max_iter = 0, max_rank = lfm::kDefaultMaxRank;
+  int max_iter = 0, max_rank = lfm::kDefaultMaxRank, align = 1;
+  int vq_block = lfm::kVqDefaultBlock, vq_codebook = lfm::kVqDefaultCodebookSize;
   int rank = lfm::kProcessRank, view_res = lfm::kProcessViewResolution, threads = default_threads();
   lfm::ViewInterpolation view_interp = lfm::kProcessViewInterpolation;
   std::vector<int> sizes = lfm::default_size_classes();
@@ -57,6 +59,16 @@ void add_common(CLI::App& app, ProcessArgs& a) {
   lfm::cli::add_view_interp_option(app, a.view_interp, "view interpolation inside the hull");
   app.add_option("--sizes", a.sizes, "triangle size classes, ascending (comma separated)")
       ->delimiter(',')
+      ->capture_default_str();
+  app.add_option("--compress", a.compress,
+                 std::string("store the atlases compressed: ") + lfm::kCompressModes +
+                     " (BC1 blocks in KTX files, VQ codes, VQ indices into BC1 blocks: a version-3 "
+                     "bundle; ref/bundle/README.md)");
+  app.add_option("--vq-block", a.vq_block, "VQ block side in texels (1, 2, 4 or 8; vq+bc1: 4)")->capture_default_str();
+  app.add_option("--vq-codebook", a.vq_codebook, "VQ codebook size, 1 to 65536 codewords")->capture_default_str();
+  app.add_option("--align", a.align,
+                 "layout grain of view tiles and surface blocks: 1 (packed) or 4 (whole BC1 blocks)")
+      ->check(CLI::IsMember({1, 4}))
       ->capture_default_str();
   app.add_flag("--triangle-centred", a.triangle_centred, "one matrix per triangle instead of per vertex");
   app.add_option("--threads", a.threads, "worker threads (outputs do not depend on it)")
@@ -88,6 +100,11 @@ lfm::ProcessOptions options_of(const ProcessArgs& a) {
   o.factor.max_iter = a.max_iter;
   o.float_atlases = !a.no_float;
   o.capture_case = a.capture_case;
+  o.align = a.align;
+  o.compress.mode = a.compress;
+  o.compress.vq.block = a.vq_block;
+  o.compress.vq.codebook_size = a.vq_codebook;
+  option_value("--compress", [&] { lfm::check_compress_options(o.compress); return 0; });
   return o;
 }
 

@@ -93,7 +93,8 @@ const lfm::cli::Command render_cmd{
       app.add_option("--dump-passes", a->dump_dir, "write the framebuffer after every pass here");
       app.add_option("--fault", a->fault,
                      "render with a deliberate fault, to test checkers: drop-pass, swap-term-textures, "
-                     "add-for-subtract, half-pixel-offset, mirror-view-map, slot-rect-off-by-one")
+                     "add-for-subtract, half-pixel-offset, mirror-view-map, slot-rect-off-by-one; on a "
+                     "compressed bundle bc1-thirds-rounding, bc1-no-three-colour, bc1-blocks-transposed")
           ->capture_default_str();
       app.add_option("--out", a->out, "image file (PNG, EXR, ...)")->required();
       app.add_option("--threads", a->threads, "threads (0: all; the image does not depend on it)")

@@ -52,7 +52,13 @@ ViewerStats write_viewer(const fs::path& bundle, const fs::path& out) {
                    " (manifest.json and its atlases), written by lfm view.\nwindow.LFM_BUNDLE = " +
                    manifest + ";\nwindow.LFM_ATLASES = {\n";
   for (const std::string& f : files)
-    js += "  " + js_string(f) + ": \"" + png_data_url(read_file(path_inside(bundle, f, "atlas"))) + "\",\n";
+  {
+    const std::string bytes = read_file(path_inside(bundle, f, "atlas"));
+    // A BC1 atlas travels as its KTX file; the page uploads its blocks (viewer.h).
+    const bool ktx = f.size() > 4 && f.substr(f.size() - 4) == ".ktx";
+    js += "  " + js_string(f) + ": \"" +
+          (ktx ? "data:application/octet-stream;base64," + base64_encode(bytes) : png_data_url(bytes)) + "\",\n";
+  }
   js += "};\n";
   Temporary folder(out, viewer_folder_rule());  // built beside the target, swapped in whole
   write_file_atomic(folder.path() / "bundle.js", js);

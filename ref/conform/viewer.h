@@ -20,7 +20,14 @@
 // #renderer, then sets #status to "done" (or "error: ..."), so that a test reads them with
 // `chromium --headless --dump-dom`.
 //
-// Does not implement: VQ/S3TC-compressed atlases, mipmapping, the float atlases.
+// BC1 atlases (a compressed bundle, ref/bundle/compress.h) travel as their KTX files; the page
+// uploads the blocks with compressedTexImage2D through WEBGL_compressed_texture_s3tc, so the
+// browser's GPU (or SwiftShader) decodes them as it decodes any DXT1 texture. Where the
+// extension is missing, the page decodes the blocks itself by the EXT spec's formula
+// (ref/conform/SPEC.md "BC1 atlases") and uploads RGB8 texels; #renderer then says
+// "bc1: decoded by the page" instead of "bc1: WEBGL_compressed_texture_s3tc".
+//
+// Does not implement: VQ-compressed atlases, mipmapping, the float atlases.
 #pragma once
 
 #include "raster/atomic_file.h"

@@ -107,12 +107,12 @@ std::string dom_element_text(const std::string& dom, const std::string& id) {
 
 nlohmann::json webgl_info_json(const WebglInfo& w) {
   return {{"renderer", w.renderer}, {"vendor", w.vendor}, {"version", w.version},
-          {"subpixel_bits", w.subpixel_bits}, {"depth_bits", w.depth_bits}};
+          {"subpixel_bits", w.subpixel_bits}, {"depth_bits", w.depth_bits}, {"s3tc", w.s3tc}, {"bc1", w.bc1}};
 }
 
 const std::vector<std::string>& viewer_variants() {
   static const std::vector<std::string> v = {"rgb-scale-on-unit0", "drop-subtract", "mirror-view-map",
-                                             "one-view-resolution", "half-float-target"};
+                                             "one-view-resolution", "half-float-target", "bc1-page-decode"};
   return v;
 }
 
@@ -134,7 +134,7 @@ ViewerRender render_viewer(const fs::path& page, const std::vector<nlohmann::jso
   try {
     const nlohmann::json w = nlohmann::json::parse(dom_element_text(dom, "webgl"));
     r.webgl = {w.value("renderer", ""), w.value("vendor", ""), w.value("version", ""), w.value("subpixel_bits", 0),
-               w.value("depth_bits", 0)};
+               w.value("depth_bits", 0), w.value("s3tc", false), w.value("bc1", std::string("none"))};
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error(page.string() + ": the page's #webgl is not JSON (" + e.what() + ")");
   }

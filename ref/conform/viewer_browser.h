@@ -45,6 +45,10 @@ struct WebglInfo {
   std::string version;   // VERSION
   int subpixel_bits = 0; // SUBPIXEL_BITS: the rasterizer's vertex snapping precision
   int depth_bits = 0;    // FRAMEBUFFER_ATTACHMENT_DEPTH_SIZE of the page's framebuffer object
+  bool s3tc = false;     // whether the browser offers WEBGL_compressed_texture_s3tc
+  // How the page uploaded BC1 atlases: "WEBGL_compressed_texture_s3tc", "decoded by the page"
+  // (viewer.h), or "none" (the bundle has none).
+  std::string bc1 = "none";
 };
 nlohmann::json webgl_info_json(const WebglInfo& info);
 
@@ -53,7 +57,9 @@ nlohmann::json webgl_info_json(const WebglInfo& info);
 // drop-subtract (the reverse-subtract passes left out), mirror-view-map (view-map x mirrored),
 // one-view-resolution (every owner read at view_maps.resolution: per-owner N ignored); and
 // half-float-target, a departure that is not a mistake (an RGBA16F colour buffer, read back
-// as floats rounded to 8 bits once: for conform check --profile wide).
+// as floats rounded to 8 bits once: for conform check --profile wide); bc1-page-decode, not
+// a mistake either (BC1 atlases decoded by the page's own EXT formula and uploaded as RGB8,
+// what a browser without WEBGL_compressed_texture_s3tc gets: for conform check --profile exact).
 const std::vector<std::string>& viewer_variants();
 
 struct ViewerRenderOptions {

@@ -41,7 +41,7 @@ const params = new URLSearchParams(location.search);
 // to nearest even, as raster/'s half_float buffer is; checked with conform check --profile wide).
 const VARIANT = params.get("variant") || "";
 const VARIANTS = ["", "rgb-scale-on-unit0", "drop-subtract", "mirror-view-map", "one-view-resolution",
-                  "half-float-target"];
+                  "half-float-target", "bc1-page-decode"];
 const HALF = VARIANT === "half-float-target";
 const statusEl = document.getElementById("status");
 
@@ -205,26 +205,81 @@ function webglInfo() {
     version: gl.getParameter(gl.VERSION),
     subpixel_bits: gl.getParameter(gl.SUBPIXEL_BITS),
     depth_bits: gl.getFramebufferAttachmentParameter(gl.FRAMEBUFFER, gl.DEPTH_ATTACHMENT,
-                                                     gl.FRAMEBUFFER_ATTACHMENT_DEPTH_SIZE)};
+                                                     gl.FRAMEBUFFER_ATTACHMENT_DEPTH_SIZE),
+    s3tc: !!gl.getExtension("WEBGL_compressed_texture_s3tc"), bc1: bc1Upload};
   gl.bindFramebuffer(gl.FRAMEBUFFER, null);
   return info;
 }
+// BC1 atlases (ref/bundle/README.md "Compressed atlases"): a KTX 1 file holding one
+// GL_COMPRESSED_RGB_S3TC_DXT1_EXT image; its blocks start after the 64-byte header, the
+// key/value data and the 4-byte imageSize.
+function ktxBlocks(name, bytes) {
+  const v = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+  if (bytes.length < 68 || v.getUint32(28, true) !== 0x83F0) throw new Error("atlas " + name + " is not a BC1 KTX file");
+  const w = v.getUint32(36, true), h = v.getUint32(40, true), kv = v.getUint32(60, true);
+  const size = v.getUint32(64 + kv, true);
+  if (size !== w * h / 2 || 68 + kv + size !== bytes.length) throw new Error("atlas " + name + ": KTX sizes disagree");
+  return {w, h, blocks: bytes.subarray(68 + kv, 68 + kv + size)};
+}
+// Without WEBGL_compressed_texture_s3tc: the blocks decoded here by the EXT spec's formula
+// (ref/conform/SPEC.md "BC1 atlases": the RGB565 endpoints as reals c/31 and c/63, the 1/3,
+// 2/3 and 1/2 colours real combinations of them, each channel rounded once to 8 bits,
+// halves up; index 3 of the 3-colour mode black), in integers, and uploaded as RGB8.
+function decodeBc1(w, h, blocks) {
+  const out = new Uint8Array(w * h * 3), bw = w / 4;
+  const chan = c => [(c >> 11) & 31, (c >> 5) & 63, c & 31], max = [31, 63, 31];
+  // round(255 n / d), halves up, for the combination n / d of a channel's units.
+  const q = (n, d) => Math.floor((510 * n + d) / (2 * d));
+  for (let b = 0; b < blocks.length / 8; ++b) {
+    const o = 8 * b, c0 = blocks[o] | blocks[o + 1] << 8, c1 = blocks[o + 2] | blocks[o + 3] << 8;
+    const e0 = chan(c0), e1 = chan(c1);
+    const pal = [e0.map((x, c) => q(x, max[c])), e1.map((x, c) => q(x, max[c]))];
+    if (c0 > c1) {
+      pal.push(e0.map((x, c) => q(2 * x + e1[c], 3 * max[c])), e0.map((x, c) => q(x + 2 * e1[c], 3 * max[c])));
+    } else {
+      pal.push(e0.map((x, c) => q(x + e1[c], 2 * max[c])), [0, 0, 0]);
+    }
+    const bx = b % bw, by = Math.floor(b / bw);
+    for (let t = 0; t < 16; ++t) {
+      const idx = (blocks[o + 4 + (t >> 2)] >> (2 * (t & 3))) & 3, x = 4 * bx + (t & 3), y = 4 * by + (t >> 2);
+      out.set(pal[idx], 3 * (y * w + x));
+    }
+  }
+  return out;
+}
+let bc1Upload = "none";
 async function loadAtlases() {
+  // The variant bc1-page-decode takes the page's own decode even where the extension exists
+  // (what a browser without it gets, checked against the kit).
+  const s3tc = VARIANT === "bc1-page-decode" ? null : gl.getExtension("WEBGL_compressed_texture_s3tc");
   for (const [name, url] of Object.entries(ATLAS)) {
-    const img = await new Promise((resolve, reject) => {
-      const im = new Image();
-      im.onload = () => resolve(im);
-      im.onerror = () => reject(new Error("atlas " + name + " does not decode"));
-      im.src = url;
-    });
     const tex = gl.createTexture();
     gl.bindTexture(gl.TEXTURE_2D, tex);
-    // PNG rows in file order, bytes as stored: no flip, no premultiplication, no colour management.
-    gl.pixelStorei(gl.UNPACK_FLIP_Y_WEBGL, false);
-    gl.pixelStorei(gl.UNPACK_PREMULTIPLY_ALPHA_WEBGL, false);
-    gl.pixelStorei(gl.UNPACK_COLORSPACE_CONVERSION_WEBGL, gl.NONE);
     gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
-    gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGB8, gl.RGB, gl.UNSIGNED_BYTE, img);
+    if (name.endsWith(".ktx")) {
+      const bin = atob(url.slice(url.indexOf(",") + 1)), bytes = new Uint8Array(bin.length);
+      for (let i = 0; i < bin.length; ++i) bytes[i] = bin.charCodeAt(i);
+      const {w, h, blocks} = ktxBlocks(name, bytes);
+      if (s3tc) {
+        gl.compressedTexImage2D(gl.TEXTURE_2D, 0, s3tc.COMPRESSED_RGB_S3TC_DXT1_EXT, w, h, 0, blocks);
+        bc1Upload = "WEBGL_compressed_texture_s3tc";
+      } else {
+        gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGB8, w, h, 0, gl.RGB, gl.UNSIGNED_BYTE, decodeBc1(w, h, blocks));
+        bc1Upload = "decoded by the page";
+      }
+    } else {
+      const img = await new Promise((resolve, reject) => {
+        const im = new Image();
+        im.onload = () => resolve(im);
+        im.onerror = () => reject(new Error("atlas " + name + " does not decode"));
+        im.src = url;
+      });
+      // PNG rows in file order, bytes as stored: no flip, no premultiplication, no colour management.
+      gl.pixelStorei(gl.UNPACK_FLIP_Y_WEBGL, false);
+      gl.pixelStorei(gl.UNPACK_PREMULTIPLY_ALPHA_WEBGL, false);
+      gl.pixelStorei(gl.UNPACK_COLORSPACE_CONVERSION_WEBGL, gl.NONE);
+      gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGB8, gl.RGB, gl.UNSIGNED_BYTE, img);
+    }
     gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR);
     gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
     gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.CLAMP_TO_EDGE);

@@ -242,6 +242,7 @@ GoldenBundle process_golden_case(const GoldenCase& gc, const GoldenOptions& o) {
   }
   // A case may ask to be modelled with adaptive rank (case.h "modelling").
   const CaseModelling& m = in->scene_case->modelling;
+  po.compress.mode = m.compress;  // and with compressed atlases
   if (m.target_psnr > 0) {
     po.rank_target = rank_target_psnr(m.target_psnr);
     if (m.max_rank > 0) po.factor.rank = m.max_rank;

@@ -198,6 +198,7 @@ Bundle tile_light_field(const ResampledLightField& lf, const PipelineInput& in,
   const auto t0 = Clock::now();
   TilingOptions to;
   to.keep_float = options.float_atlases;
+  to.align = options.align;
   Bundle b = TileToImage(lf, in.frames, factors, to);
   std::optional<Case> named;
   if (!in.scene_case && !options.capture_case.empty()) named = read_case(options.capture_case);
@@ -216,6 +217,7 @@ Bundle tile_light_field(const ResampledLightField& lf, const PipelineInput& in,
                          [&](const NamedCamera& n) { return n.name == name; }))
           b.cameras.push_back({name, v});
       }
+  compress_bundle(b, options.compress, std::max(1, options.resample.threads));
   if (times) times->tile_s = since(t0);
   return b;
 }

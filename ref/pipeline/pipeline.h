@@ -16,6 +16,7 @@
 #pragma once
 
 #include "ref/bundle/bundle.h"
+#include "ref/bundle/compress.h"
 #include "ref/factorization/factor_light_field.h"
 #include "ref/factorization/factorization.h"
 #include "ref/resampling/resampling.h"
@@ -94,6 +95,14 @@ struct ProcessOptions {
   // carries (`lfm process CAPTURE --case CASE.json`), so that its held-out cameras can be
   // rendered by name. Ignored when the input is a case.
   std::string capture_case;
+  // How the atlases are stored (ref/bundle/compress.h): mode "" PNG; "bc1" BC1 blocks in KTX
+  // files, "vq" VQ codes, "vq+bc1" VQ indices into BC1 blocks (a version-3 bundle), with the
+  // VQ options. tile_light_field applies it, so every command that makes a bundle through the
+  // pipeline (process, golden, the kit, eval, sweep) compresses alike.
+  CompressOptions compress;
+  // The tiling's layout grain (TilingOptions::align): 1 packs tiles and blocks tight; 4 puts
+  // each on whole BC1 blocks.
+  int align = 1;
 };
 
 // Seconds per stage; a stage that did not run stays 0.

@@ -1,5 +1,7 @@
 #include "ref/render/render.h"
 
+#include "ref/render/bc1_faults.h"
+
 #include "raster/parallel.h"
 #include "ref/base/framebuffer_image.h"
 #include "ref/bundle/tiling.h"
@@ -18,7 +20,7 @@ namespace {
 using raster::DrawList;
 using raster::TexCoord;
 
-constexpr std::array<std::pair<RenderFault, const char*>, 7> kFaultNames = {{
+constexpr std::array<std::pair<RenderFault, const char*>, 10> kFaultNames = {{
     {RenderFault::none, "none"},
     {RenderFault::drop_pass, "drop-pass"},
     {RenderFault::swap_term_textures, "swap-term-textures"},
@@ -26,14 +28,30 @@ constexpr std::array<std::pair<RenderFault, const char*>, 7> kFaultNames = {{
     {RenderFault::half_pixel_offset, "half-pixel-offset"},
     {RenderFault::mirror_view_map, "mirror-view-map"},
     {RenderFault::slot_rect_off_by_one, "slot-rect-off-by-one"},
+    {RenderFault::bc1_thirds_rounding, "bc1-thirds-rounding"},
+    {RenderFault::bc1_no_three_colour, "bc1-no-three-colour"},
+    {RenderFault::bc1_blocks_transposed, "bc1-blocks-transposed"},
 }};
 
-raster::Texture texture_of(const Atlas& a) {
+raster::Texture texture_of(const Atlas& a, RenderFault fault) {
   raster::Texture t;
   t.width = a.width;
   t.height = a.height;
-  t.format = raster::TextureFormat::rgb8;
   t.filter = raster::Filter::bilinear;
+  // A BC1 atlas (bc1, vq+bc1) goes in as its blocks, so each profile decodes them its own way
+  // (bc1_decode); a VQ atlas as its decoded texels.
+  const bool bc1 = a.format == AtlasFormat::bc1 || a.format == AtlasFormat::vq_bc1;
+  if (bc1 && is_bc1_fault(fault)) {  // decoded here, broken
+    t.format = raster::TextureFormat::rgb8;
+    t.texels = faulty_bc1_texels(a.bc1.data(), a.width, a.height, fault);
+    return t;
+  }
+  if (bc1) {
+    t.format = raster::TextureFormat::bc1;
+    t.texels = a.bc1;
+    return t;
+  }
+  t.format = raster::TextureFormat::rgb8;
   t.texels = a.rgb;
   return t;
 }
@@ -91,7 +109,7 @@ BuiltList build(const Bundle& b, const CameraView& cam, RenderFault fault, bool 
       auto add = [&](const Atlas& a) {
         if (!a.present()) return -1;
         if (copy_texels) {
-          L.textures.push_back(texture_of(a));
+          L.textures.push_back(texture_of(a, fault));
         } else {
           raster::Texture sized;
           sized.width = a.width;
@@ -104,6 +122,9 @@ BuiltList build(const Bundle& b, const CameraView& cam, RenderFault fault, bool 
       surface_tex[k][s] = add(b.terms[k].surface[s]);
       view_tex[k][s] = add(b.terms[k].view[s]);
     }
+
+  if (is_bc1_fault(fault) && b.compression.mode != "bc1" && b.compression.mode != "vq+bc1")
+    throw std::invalid_argument("fault " + std::string(to_string(fault)) + " needs a bundle with BC1 atlases (lfm process --compress bc1)");
 
   // Per slot: surface and view coordinates in texels, normalized per pass by its term's atlas
   // sizes (one size for every term at a fixed rank; adaptive terms are cut shorter, bundle.h).
@@ -346,7 +367,8 @@ RenderFault parse_fault(std::string_view s) {
 const std::vector<RenderFault>& all_faults() {
   static const std::vector<RenderFault> v = {
       RenderFault::drop_pass,         RenderFault::swap_term_textures, RenderFault::add_for_subtract,
-      RenderFault::half_pixel_offset, RenderFault::mirror_view_map,    RenderFault::slot_rect_off_by_one};
+      RenderFault::half_pixel_offset, RenderFault::mirror_view_map,    RenderFault::slot_rect_off_by_one,
+      RenderFault::bc1_thirds_rounding, RenderFault::bc1_no_three_colour, RenderFault::bc1_blocks_transposed};
   return v;
 }
 

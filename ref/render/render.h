@@ -80,7 +80,11 @@ enum class RenderFault {
   add_for_subtract,    // FUNC_ADD where the plan says FUNC_REVERSE_SUBTRACT (the equation never set)
   half_pixel_offset,   // every vertex shifted by half a pixel in x and y
   mirror_view_map,     // view-map x coordinate mirrored (x -> -x)
-  slot_rect_off_by_one // slot 0's surface block of every triangle read one texel to the right
+  slot_rect_off_by_one, // slot 0's surface block of every triangle read one texel to the right
+  // BC1 decode faults (a compressed bundle only; ref/render/bc1_faults.h): the EXT decode with
+  bc1_thirds_rounding,  // the 1/3 and 2/3 colours rounded to the other neighbouring integer
+  bc1_no_three_colour,  // the 3-colour mode ignored (every block decoded with 4 colours)
+  bc1_blocks_transposed // block (bx, by) read from block (by, bx) of the transposed grid
 };
 std::string_view to_string(RenderFault f);
 RenderFault parse_fault(std::string_view s);  // throws listing the names

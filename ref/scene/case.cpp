@@ -219,9 +219,17 @@ Case read_case(const std::string& path) {
   if (j.contains("modelling")) {
     const json& m = j["modelling"];
     if (!m.is_object()) r.fail("modelling", "expected an object");
-    r.only_keys(m, "modelling", {"target_psnr", "max_rank", "view_res"});
-    if (!m.contains("target_psnr") && !m.contains("view_res"))
-      r.fail("modelling", "needs target_psnr (adaptive rank) or view_res (view-map resolution)");
+    r.only_keys(m, "modelling", {"target_psnr", "max_rank", "view_res", "compress"});
+    if (!m.contains("target_psnr") && !m.contains("view_res") && !m.contains("compress"))
+      r.fail("modelling", "needs target_psnr (adaptive rank), view_res (view-map resolution) or compress");
+    if (m.contains("compress")) {
+      const json& v = m["compress"];
+      // The modes of ref/bundle/compress.h (a later layer, so named here again; the VQ modes
+      // with the quantizer's defaults).
+      if (!v.is_string() || (v != "bc1" && v != "vq" && v != "vq+bc1"))
+        r.fail("modelling.compress", "must be \"bc1\", \"vq\" or \"vq+bc1\" (lfm process --compress)");
+      c.modelling.compress = v.get<std::string>();
+    }
     if (m.contains("target_psnr")) {
       c.modelling.target_psnr = r.number(m["target_psnr"], "modelling.target_psnr");
       if (!(c.modelling.target_psnr > 0 && c.modelling.target_psnr <= 200))

@@ -31,9 +31,11 @@
 //   "modelling": {"target_psnr": 30,        optional: golden images and the conformance kit
 //                 "max_rank": 3,            model this case with adaptive rank (lfm process
 //                                           --target-psnr P --max-rank M) instead of fixed K,
-//                 "view_res": "auto"}       and/or with view maps of N = 8, 16, 32 or "auto"
-//                                           (per vertex: lfm process --view-res auto); at
-//                                           least one of target_psnr and view_res
+//                 "view_res": "auto",       and/or with view maps of N = 8, 16, 32 or "auto"
+//                                           (per vertex: lfm process --view-res auto),
+//                 "compress": "bc1"}        and/or with compressed atlases (lfm process
+//                                           --compress bc1, vq or vq+bc1); at least one of target_psnr,
+//                                           view_res and compress
 // }
 // Unknown keys are errors (a misspelt key would otherwise be silently ignored).
 #pragma once
@@ -77,6 +79,7 @@ struct CaseModelling {
   // 0: the pipeline's; N (8, 16, 32); kCaseViewResolutionAuto: per vertex (the value of
   // view_resampling.h kViewResolutionAuto, which a scene file cannot include).
   int view_resolution = 0;
+  std::string compress;  // "": PNG atlases; "bc1", "vq" or "vq+bc1" (ref/bundle/compress.h)
 };
 inline constexpr int kCaseViewResolutionAuto = -1;
 

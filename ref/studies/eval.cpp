@@ -112,6 +112,8 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
     rep.view_interpolation = po.resample.view_interpolation;
     rep.sizes = po.resample.sizes;
     po.float_atlases = options.with_float;
+    po.compress.mode = options.compress;
+    po.align = options.align;
     StageTimes times;
     log("capture and resample");
     const PipelineInput in = capture_case(c, tmp / "capture", threads, options.progress, &times);

@@ -79,6 +79,8 @@ struct EvalOptions {
   int captured = kDefaultCapturedCameras;  // captured cameras scored against photographs
   bool seams = true;
   bool with_float = true;         // the float renders (and so the budget's middle rows)
+  std::string compress;           // the bundles' atlases compressed (ProcessOptions::compress)
+  int align = 1;                  // the tiling's layout grain (ProcessOptions::align)
   int threads = 1;
   bool progress = false;
 };
