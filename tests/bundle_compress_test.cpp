@@ -199,7 +199,7 @@ TEST_CASE("read_bundle: a damaged KTX atlas or compression field is refused nami
   json v1 = m;
   v1["version"] = 1;
   v1.erase("compression");
-  CHECK(with(v1).find(".ktx atlas needs") != std::string::npos);
+  CHECK(with(v1).find("uncompressed bundle are .png files") != std::string::npos);
   json v4 = m;
   v4["version"] = 4;
   CHECK(with(v4).find("version") != std::string::npos);
@@ -207,7 +207,7 @@ TEST_CASE("read_bundle: a damaged KTX atlas or compression field is refused nami
   CHECK(read_error(dir).empty());
 }
 
-TEST_CASE("build_draw_list: BC1 atlases go in as blocks; under exact they render as their ext_spec texels") {
+TEST_CASE("build_draw_list: BC1 atlases go in as blocks, and under exact they render as their ext_spec texels") {
   lfm::Bundle b = make_bundle();
   lfm::compress_bundle(b, "bc1", 1);
   const lfm::CameraView& cam = lfm::bundle_camera(b, "front");
@@ -313,7 +313,7 @@ TEST_CASE("vq and vq+bc1 bundles: exact integer texels read back, any thread cou
   const std::string file = b.terms[0].view[0].file;
   const std::string good = lfm::read_file(t.path / "vb1" / file);
   for (auto [at, field] : {std::pair{0, "magic"}, std::pair{8, "width"}, std::pair{12, "height"},
-                           std::pair{16, "codewords"}, std::pair{20, "index_bytes"}}) {
+                           std::pair{18, "codewords"}, std::pair{20, "index_bytes"}}) {
     std::string bad = good;
     bad[at] = static_cast<char>(bad[at] ^ 0x40);
     lfm::write_file_atomic(t.path / "vb1" / file, bad);

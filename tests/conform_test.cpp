@@ -302,6 +302,7 @@ TEST_CASE("conform kit end to end: Mesa drivers pass at max difference 0 under t
   // Seeded faults: every faulted image that differs from the correct one fails, named.
   for (lfm::RenderFault f : lfm::all_faults()) {
     CAPTURE(lfm::to_string(f));
+    if (lfm::is_bc1_fault(f)) continue;  // the compressed cases only: below
     lfm::KitRunOptions fo;
     fo.fault = f;
     const lfm::KitRunResult run = lfm::run_kit(kit, fo, lfm::reference_renderer(lfm::raster::profile_exact(), 2));
@@ -323,17 +324,26 @@ TEST_CASE("conform kit end to end: Mesa drivers pass at max difference 0 under t
                 r.results.size() - changed.size() - run.skipped.size(), run.skipped.size(), names(failed).c_str());
     CHECK_MESSAGE(failed == expected, "failed: ", names(failed), "; changed: ", names(changed));
     CHECK(r.exit_code == lfm::kExitFailure);
-    if (lfm::is_bc1_fault(f)) {  // a BC1 decode fault: every test of a compressed case fails
-      int compressed = 0;
-      for (const auto& res : r.results)
-        if (lfm::read_bundle(kit.dir / res.test->bundle, false, false).compression.active()) {
-          ++compressed;
-          CHECK_MESSAGE(failed.count(res.test->name) == 1, res.test->name);
-        }
-      CHECK(compressed > 0);
-    } else {
-      for (const std::string& b : bunny) CHECK(failed.count(b) == 1);  // the bunny never hides a fault
-    }
+    for (const std::string& b : bunny) CHECK(failed.count(b) == 1);  // the bunny never hides a fault
+  }
+
+  // BC1 decode faults (ref/render/bc1_faults.h) apply to the compressed cases only; under the
+  // bit-exact llvmpipe rule every test of those cases fails (under exact's rule the transposed
+  // blocks fail them all, the thirds and the ignored 3-colour mode change a few LSB: ref/conform/SPEC.md).
+  for (lfm::RenderFault f : lfm::all_faults()) {
+    if (!lfm::is_bc1_fault(f)) continue;
+    CAPTURE(lfm::to_string(f));
+    lfm::KitRunOptions fo;
+    fo.fault = f;
+    lfm::run_kit(kit, fo, lfm::reference_renderer(lfm::raster::profile_llvmpipe(), 2));
+    const lfm::KitCheckReport r = check(kit, "llvmpipe");
+    int compressed = 0;
+    for (const auto& res : r.results)
+      if (res.status != lfm::KitTestStatus::missing) {
+        ++compressed;
+        CHECK_MESSAGE(res.status == lfm::KitTestStatus::fail, res.test->name);
+      }
+    CHECK(compressed >= 6);
   }
 
   // Spec-breaking variants of the draw list (any driver): the black depth pre-pass matters on

@@ -96,7 +96,8 @@ std::vector<std::uint8_t> read_vq_bc1(const std::string& s, const std::string& f
   const std::size_t blocks = static_cast<std::size_t>(width / 4) * (height / 4);
   const std::size_t expected = kVqBc1HeaderBytes + static_cast<std::size_t>(n) * kBc1BlockBytes + blocks * index_bytes;
   if (s.size() != expected)
-    fail("size", "the file has " + std::to_string(s.size()) + " bytes, expected " + std::to_string(expected));
+    fail("size", "the file has " + std::to_string(s.size()) + " bytes, expected " + std::to_string(expected) +
+                     " (the header, 8 bytes per codeword, index_bytes per block)");
   const std::uint8_t* book = reinterpret_cast<const std::uint8_t*>(s.data()) + kVqBc1HeaderBytes;
   const std::uint8_t* idx = book + static_cast<std::size_t>(n) * kBc1BlockBytes;
   std::vector<std::uint8_t> out(blocks * kBc1BlockBytes);

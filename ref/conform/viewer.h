@@ -20,12 +20,16 @@
 // #renderer, then sets #status to "done" (or "error: ..."), so that a test reads them with
 // `chromium --headless --dump-dom`.
 //
-// BC1 atlases (a compressed bundle, ref/bundle/compress.h) travel as their KTX files; the page
-// uploads the blocks with compressedTexImage2D through WEBGL_compressed_texture_s3tc, so the
-// browser's GPU (or SwiftShader) decodes them as it decodes any DXT1 texture. Where the
-// extension is missing, the page decodes the blocks itself by the EXT spec's formula
-// (ref/conform/SPEC.md "BC1 atlases") and uploads RGB8 texels; #renderer then says
-// "bc1: decoded by the page" instead of "bc1: WEBGL_compressed_texture_s3tc".
+// BC1 atlases (a compressed bundle, ref/bundle/compress.h) travel as their KTX files. The page
+// decodes the blocks itself by the EXT spec's formula (ref/conform/SPEC.md, version 3) and
+// uploads RGB8 texels, in any browser; with `&variant=bc1-s3tc-upload` it uploads the blocks
+// with compressedTexImage2D through WEBGL_compressed_texture_s3tc (headless Chromium has it)
+// and the browser decodes them. Measured on the kit's compressed cases: the page's decode
+// passes `conform check --profile exact`; SwiftShader's decode (integer thirds of
+// bit-replicated endpoints) raises the mean difference to 1.03-1.19 LSB on four of the six
+// tests, over the exact rule's 1.0. The #webgl JSON says which ran ("bc1":
+// "WEBGL_compressed_texture_s3tc", "decoded by the page" or "none"; "s3tc": whether the
+// extension exists).
 //
 // Does not implement: VQ-compressed atlases, mipmapping, the float atlases.
 #pragma once

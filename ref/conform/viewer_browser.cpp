@@ -112,7 +112,7 @@ nlohmann::json webgl_info_json(const WebglInfo& w) {
 
 const std::vector<std::string>& viewer_variants() {
   static const std::vector<std::string> v = {"rgb-scale-on-unit0", "drop-subtract", "mirror-view-map",
-                                             "one-view-resolution", "half-float-target", "bc1-page-decode"};
+                                             "one-view-resolution", "half-float-target", "bc1-s3tc-upload"};
   return v;
 }
 

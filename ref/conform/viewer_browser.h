@@ -57,9 +57,9 @@ nlohmann::json webgl_info_json(const WebglInfo& info);
 // drop-subtract (the reverse-subtract passes left out), mirror-view-map (view-map x mirrored),
 // one-view-resolution (every owner read at view_maps.resolution: per-owner N ignored); and
 // half-float-target, a departure that is not a mistake (an RGBA16F colour buffer, read back
-// as floats rounded to 8 bits once: for conform check --profile wide); bc1-page-decode, not
-// a mistake either (BC1 atlases decoded by the page's own EXT formula and uploaded as RGB8,
-// what a browser without WEBGL_compressed_texture_s3tc gets: for conform check --profile exact).
+// as floats rounded to 8 bits once: for conform check --profile wide); bc1-s3tc-upload, not
+// a mistake either (BC1 atlases uploaded with compressedTexImage2D through
+// WEBGL_compressed_texture_s3tc, decoded by the browser: viewer.h says what that measures).
 const std::vector<std::string>& viewer_variants();
 
 struct ViewerRenderOptions {

@@ -41,7 +41,7 @@ const params = new URLSearchParams(location.search);
 // to nearest even, as raster/'s half_float buffer is; checked with conform check --profile wide).
 const VARIANT = params.get("variant") || "";
 const VARIANTS = ["", "rgb-scale-on-unit0", "drop-subtract", "mirror-view-map", "one-view-resolution",
-                  "half-float-target", "bc1-page-decode"];
+                  "half-float-target", "bc1-s3tc-upload"];
 const HALF = VARIANT === "half-float-target";
 const statusEl = document.getElementById("status");
 
@@ -249,9 +249,11 @@ function decodeBc1(w, h, blocks) {
 }
 let bc1Upload = "none";
 async function loadAtlases() {
-  // The variant bc1-page-decode takes the page's own decode even where the extension exists
-  // (what a browser without it gets, checked against the kit).
-  const s3tc = VARIANT === "bc1-page-decode" ? null : gl.getExtension("WEBGL_compressed_texture_s3tc");
+  // By default the page decodes BC1 blocks itself by the EXT formula (viewer.h: the browser's
+  // own decode, SwiftShader's, differs by more than the exact rule's mean allows); the
+  // variant bc1-s3tc-upload hands the blocks to WebGL through the extension.
+  const s3tc = VARIANT === "bc1-s3tc-upload" ? gl.getExtension("WEBGL_compressed_texture_s3tc") : null;
+  if (VARIANT === "bc1-s3tc-upload" && !s3tc) throw new Error("bc1-s3tc-upload: this browser has no WEBGL_compressed_texture_s3tc");
   for (const [name, url] of Object.entries(ATLAS)) {
     const tex = gl.createTexture();
     gl.bindTexture(gl.TEXTURE_2D, tex);
