@@ -244,7 +244,7 @@ TEST_CASE("bc1_faults: without a fault the EXT formula itself, and every bc1 fau
     for (int i = 0; i < 8; ++i) blocks[8 * b + i] = static_cast<std::uint8_t>(rng() & 0xFF);
     if (b % 4 == 3) blocks[8 * b + 2] = blocks[8 * b], blocks[8 * b + 3] = blocks[8 * b + 1];  // equal
   }
-  CHECK(lfm::faulty_bc1_texels(blocks.data(), w, h, lfm::RenderFault::none) ==
+  CHECK(lfm::faulty_bc1_texels(blocks.data(), w, h, lfm::Bc1Fault::none) ==
         lfm::raster::decode_bc1(blocks.data(), w, h, lfm::raster::Bc1Decode::ext_spec));
   // 65,536 random endpoint pairs (both modes), every texel at index 2, then at index 3.
   for (int n = 0; n < 65536; ++n) {
@@ -252,7 +252,7 @@ TEST_CASE("bc1_faults: without a fault the EXT formula itself, and every bc1 fau
     const std::uint32_t r = rng();
     for (int i = 0; i < 4; ++i) blk[i] = static_cast<std::uint8_t>(r >> (8 * i));
     for (int i = 4; i < 8; ++i) blk[i] = static_cast<std::uint8_t>(n % 2 ? 0xAA : 0xFF);  // index 2 / 3
-    const auto a = lfm::faulty_bc1_texels(blk, 4, 4, lfm::RenderFault::none);
+    const auto a = lfm::faulty_bc1_texels(blk, 4, 4, lfm::Bc1Fault::none);
     const auto b = lfm::raster::decode_bc1(blk, 4, 4, lfm::raster::Bc1Decode::ext_spec);
     if (a != b) {
       CAPTURE(n);
@@ -262,7 +262,9 @@ TEST_CASE("bc1_faults: without a fault the EXT formula itself, and every bc1 fau
   for (lfm::RenderFault f : {lfm::RenderFault::bc1_thirds_rounding, lfm::RenderFault::bc1_no_three_colour,
                              lfm::RenderFault::bc1_blocks_transposed}) {
     CAPTURE(lfm::to_string(f));
-    CHECK(lfm::faulty_bc1_texels(blocks.data(), w, h, f) != lfm::faulty_bc1_texels(blocks.data(), w, h, lfm::RenderFault::none));
+    REQUIRE(lfm::is_bc1_fault(f));
+    CHECK(lfm::faulty_bc1_texels(blocks.data(), w, h, lfm::bc1_fault_of(f)) !=
+          lfm::faulty_bc1_texels(blocks.data(), w, h, lfm::Bc1Fault::none));
   }
   // A bundle without BC1 atlases refuses the bc1 faults.
   const lfm::Bundle b = make_bundle(1);

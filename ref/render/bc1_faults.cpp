@@ -18,22 +18,22 @@ int channel(int n, int d, bool wrong) {
 
 }  // namespace
 
-std::vector<std::uint8_t> faulty_bc1_texels(const std::uint8_t* blocks, int width, int height, RenderFault fault) {
+std::vector<std::uint8_t> faulty_bc1_texels(const std::uint8_t* blocks, int width, int height, Bc1Fault fault) {
   if (width % 4 != 0 || height % 4 != 0) throw std::invalid_argument("faulty_bc1_texels: sizes must be multiples of 4");
   const int bw = width / 4, bh = height / 4;
-  const bool thirds = fault == RenderFault::bc1_thirds_rounding;
+  const bool thirds = fault == Bc1Fault::thirds_rounding;
   std::vector<std::uint8_t> out(static_cast<std::size_t>(width) * height * 3);
   for (int by = 0; by < bh; ++by)
     for (int bx = 0; bx < bw; ++bx) {
       // Transposed addressing: the block grid walked column by column.
-      const int index = fault == RenderFault::bc1_blocks_transposed ? bx * bh + by : by * bw + bx;
+      const int index = fault == Bc1Fault::blocks_transposed ? bx * bh + by : by * bw + bx;
       const std::uint8_t* k = blocks + static_cast<std::size_t>(index) * 8;
       const int c0 = k[0] | k[1] << 8, c1 = k[2] | k[3] << 8;
       const int e0[3] = {(c0 >> 11) & 31, (c0 >> 5) & 63, c0 & 31};
       const int e1[3] = {(c1 >> 11) & 31, (c1 >> 5) & 63, c1 & 31};
       const int full[3] = {31, 63, 31};
       std::array<std::array<std::uint8_t, 3>, 4> pal{};
-      const bool four = c0 > c1 || fault == RenderFault::bc1_no_three_colour;
+      const bool four = c0 > c1 || fault == Bc1Fault::no_three_colour;
       for (int c = 0; c < 3; ++c) {
         const int d = full[c];
         pal[0][c] = static_cast<std::uint8_t>(channel(e0[c], d, false));

@@ -5,21 +5,21 @@
 // render.cpp decodes a faulted bundle's BC1 atlases here and hands the draw list RGB8 texels.
 #pragma once
 
-#include "ref/render/render.h"
-
 #include <cstdint>
 #include <vector>
 
 namespace lfm {
 
-inline bool is_bc1_fault(RenderFault f) {
-  return f == RenderFault::bc1_thirds_rounding || f == RenderFault::bc1_no_three_colour ||
-         f == RenderFault::bc1_blocks_transposed;
-}
+// render.h's RenderFault, named here without including render.h (which includes this file's
+// users): is_bc1_fault and bc1_fault_of are defined in render.cpp.
+enum class RenderFault;
+enum class Bc1Fault { none, thirds_rounding, no_three_colour, blocks_transposed };
+bool is_bc1_fault(RenderFault f);
+Bc1Fault bc1_fault_of(RenderFault f);  // Bc1Fault::none for every other fault
 
 // The texels (width * height * 3, row 0 at t = 0) of a width x height BC1 texture (sizes
-// multiples of 4) decoded by the EXT formula with `fault`; RenderFault::none gives the
-// formula itself, integer for integer raster::decode_bc1(..., Bc1Decode::ext_spec).
-std::vector<std::uint8_t> faulty_bc1_texels(const std::uint8_t* blocks, int width, int height, RenderFault fault);
+// multiples of 4) decoded by the EXT formula with `fault`; Bc1Fault::none gives the formula
+// itself, integer for integer raster::decode_bc1(..., Bc1Decode::ext_spec).
+std::vector<std::uint8_t> faulty_bc1_texels(const std::uint8_t* blocks, int width, int height, Bc1Fault fault);
 
 }  // namespace lfm

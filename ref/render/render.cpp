@@ -41,18 +41,9 @@ raster::Texture texture_of(const Atlas& a, RenderFault fault) {
   // A BC1 atlas (bc1, vq+bc1) goes in as its blocks, so each profile decodes them its own way
   // (bc1_decode); a VQ atlas as its decoded texels.
   const bool bc1 = a.format == AtlasFormat::bc1 || a.format == AtlasFormat::vq_bc1;
-  if (bc1 && is_bc1_fault(fault)) {  // decoded here, broken
-    t.format = raster::TextureFormat::rgb8;
-    t.texels = faulty_bc1_texels(a.bc1.data(), a.width, a.height, fault);
-    return t;
-  }
-  if (bc1) {
-    t.format = raster::TextureFormat::bc1;
-    t.texels = a.bc1;
-    return t;
-  }
-  t.format = raster::TextureFormat::rgb8;
-  t.texels = a.rgb;
+  const bool faulted = bc1 && is_bc1_fault(fault);  // decoded here, broken
+  t.format = bc1 && !faulted ? raster::TextureFormat::bc1 : raster::TextureFormat::rgb8;
+  t.texels = faulted ? faulty_bc1_texels(a.bc1.data(), a.width, a.height, bc1_fault_of(fault)) : bc1 ? a.bc1 : a.rgb;
   return t;
 }
 
@@ -349,6 +340,11 @@ Image shade_visible_pixels(const DrawList& L, const std::array<std::uint8_t, 3>&
 
 }  // namespace
 
+bool is_bc1_fault(RenderFault f) { return bc1_fault_of(f) != Bc1Fault::none; }
+Bc1Fault bc1_fault_of(RenderFault f) {
+  return f == RenderFault::bc1_thirds_rounding ? Bc1Fault::thirds_rounding : f == RenderFault::bc1_no_three_colour
+         ? Bc1Fault::no_three_colour : f == RenderFault::bc1_blocks_transposed ? Bc1Fault::blocks_transposed : Bc1Fault::none;
+}
 std::string_view to_string(RenderFault f) {
   for (const auto& [v, n] : kFaultNames)
     if (v == f) return n;
