@@ -83,6 +83,11 @@ target_link_libraries(lfm_ref PRIVATE ${CRYPTO_LINK_LIBRARIES})
 pkg_check_modules(ZLIB_PC REQUIRED zlib)
 target_include_directories(lfm_ref PRIVATE ${ZLIB_PC_INCLUDE_DIRS})
 target_link_libraries(lfm_ref PRIVATE ${ZLIB_PC_LINK_LIBRARIES})
+# BC1 encoding of compressed bundles (ref/bundle/compress.h): libsquish (Debian libsquish-dev),
+# linked by its full path like libcrypto; the version compress.cpp records in manifests.
+pkg_check_modules(SQUISH REQUIRED libsquish=1.15)
+target_include_directories(lfm_ref PRIVATE ${SQUISH_INCLUDE_DIRS})
+target_link_libraries(lfm_ref PRIVATE ${SQUISH_LINK_LIBRARIES})
 install(TARGETS lfm_ref EXPORT lfmTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 

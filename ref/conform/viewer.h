@@ -20,7 +20,18 @@
 // #renderer, then sets #status to "done" (or "error: ..."), so that a test reads them with
 // `chromium --headless --dump-dom`.
 //
-// Does not implement: VQ/S3TC-compressed atlases, mipmapping, the float atlases.
+// BC1 atlases (a compressed bundle, ref/bundle/compress.h) travel as their KTX files. The page
+// decodes the blocks itself by the EXT spec's formula (ref/conform/SPEC.md, version 3) and
+// uploads RGB8 texels, in any browser; with `&variant=bc1-s3tc-upload` it uploads the blocks
+// with compressedTexImage2D through WEBGL_compressed_texture_s3tc (headless Chromium has it)
+// and the browser decodes them. Measured on the kit's compressed cases: the page's decode
+// passes `conform check --profile exact`; SwiftShader's decode (integer thirds of
+// bit-replicated endpoints) raises the mean difference to 1.03-1.19 LSB on four of the six
+// tests, over the exact rule's 1.0. The #webgl JSON says which ran ("bc1":
+// "WEBGL_compressed_texture_s3tc", "decoded by the page" or "none"; "s3tc": whether the
+// extension exists).
+//
+// Does not implement: VQ-compressed atlases, mipmapping, the float atlases.
 #pragma once
 
 #include "raster/atomic_file.h"

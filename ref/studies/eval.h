@@ -96,6 +96,8 @@ struct EvalOptions {
   Partition partition = Partition::vertex_centred;  // of the runs, the ceiling and the budget
   bool seams = true;
   bool with_float = true;         // the float renders (and so the budget's middle rows)
+  std::string compress;           // the bundles' atlases compressed (ProcessOptions::compress)
+  int align = 1;                  // the tiling's layout grain (ProcessOptions::align)
   int threads = 1;
   bool progress = false;
   // Called with every bundle of the runs in options.partition, before it is scored, and the
