@@ -15,7 +15,7 @@ PACKAGES=(
   libtinyobjloader-dev nlohmann-json3-dev libcli11-dev doctest-dev libssl-dev
   libosmesa6-dev libegl-dev libgl-dev libegl-mesa0
   gnuplot-nox
-  libsquish-dev emscripten
+  libsquish-dev zlib1g-dev emscripten
   slurm-wlm munge
   chromium
 )
