@@ -155,10 +155,7 @@ TEST_CASE("sweep --compress values are checked, naming the option") {
   o.compressions = {"vq", "vq4x256"};  // one setting spelt twice
   CHECK_THROWS_WITH(lfm::check_sweep_options(o), doctest::Contains("twice"));
   o.compressions = {"bc1", "vq+bc1"};
-  if (lfm::compression_available(lfm::parse_compression_setting("bc1")))
-    CHECK_NOTHROW(lfm::check_sweep_options(o));
-  else
-    CHECK_THROWS_WITH(lfm::check_sweep_options(o), doctest::Contains("--compress"));
+  CHECK_NOTHROW(lfm::check_sweep_options(o));
 }
 
 TEST_CASE("compression settings: spellings and names") {

@@ -2,7 +2,7 @@
 // bundle in memory, its bytes, and the eval budget's compression rows.
 #include "ref/studies/budget_compression.h"
 
-#include "raster/parallel.h"
+#include "ref/bundle/compress.h"
 #include "ref/pipeline/pipeline.h"
 #include "ref/render/render.h"
 #include "ref/studies/eval.h"
@@ -43,16 +43,6 @@ constexpr long long kBc1BytesPerBlock = 8;
 long long rgba8_bytes(const Atlas& a) { return kRgba8BytesPerTexel * a.width * a.height; }
 long long bc1_bytes(const Atlas& a) {
   return kBc1BytesPerBlock * ((a.width + 3) / 4) * ((a.height + 3) / 4);
-}
-
-// The VQ code of every atlas, `threads` atlases at a time, each coded on one thread (an
-// atlas's code does not depend on its thread count, so neither does the result).
-std::vector<VqCode> vq_codes(const std::vector<const Atlas*>& in, const VqOptions& o, int threads) {
-  std::vector<VqCode> codes(in.size());
-  parallel_for(static_cast<int>(in.size()), threads, [&](int i) {
-    codes[i] = vq_encode(in[i]->rgb.data(), in[i]->width, in[i]->height, o, 1);
-  });
-  return codes;
 }
 
 bool parse_int(const std::string& s, int& v) {
@@ -106,25 +96,26 @@ CompressionSetting parse_compression_setting(const std::string& text) {
   return s;
 }
 
-bool compression_available(const CompressionSetting& s) { return !s.bc1; }
-
+// The bundle compressed by the bundle side's own encoder (ref/bundle/compress.h
+// compress_bundle: the same code `lfm process --compress` runs), so a sweep row measures the
+// bundle a user gets.
 Bundle compressed_bundle(const Bundle& b, const CompressionSetting& s, int threads, BundleBytes* stored) {
-  if (!compression_available(s))
-    throw std::invalid_argument("compression '" + s.name() + "': BC1 atlases are not in this build");
   Bundle out = b;
-  std::vector<Atlas*> dst = atlases(out);
-  for (Atlas* a : dst) a->values.clear();
+  for (Atlas* a : atlases(out)) a->values.clear();
   if (stored) *stored = {};
-  if (s.vq) {
-    const std::vector<VqCode> codes = vq_codes(atlases(b), s.vq_options, threads);
-    for (std::size_t i = 0; i < dst.size(); ++i) {
-      dst[i]->rgb = vq_decode(codes[i]);
-      if (!stored) continue;
-      const long long n = static_cast<long long>(vq_serialize(codes[i]).size());
+  if (s.none()) return out;
+  CompressOptions o;
+  o.mode = s.vq && s.bc1 ? kCompressVqBc1 : s.vq ? kCompressVq : kCompressBc1;
+  o.vq = s.vq_options;
+  compress_bundle(out, o, threads);
+  if (stored)
+    for (const Atlas* a : atlases(out)) {
+      const long long n = a->format == AtlasFormat::bc1
+                              ? static_cast<long long>(ktx_bc1_bytes(a->width, a->height, a->bc1).size())
+                              : static_cast<long long>(a->stored.size());
       stored->total += n;
-      (dst[i]->file.rfind("surface", 0) == 0 ? stored->surface : stored->view) += n;
+      (a->file.rfind("surface", 0) == 0 ? stored->surface : stored->view) += n;
     }
-  }
   return out;
 }
 
@@ -172,8 +163,7 @@ long long photograph_bytes(const PipelineInput& in) {
 std::vector<CompressionSetting> budget_compression_settings() {
   std::vector<CompressionSetting> out;
   for (const char* name : {"vq", "bc1", "vq+bc1"}) {
-    const CompressionSetting s = parse_compression_setting(name);
-    if (compression_available(s)) out.push_back(s);
+    out.push_back(parse_compression_setting(name));
   }
   return out;
 }

@@ -48,8 +48,6 @@ struct CompressionSetting {
 // std::invalid_argument naming the text and listing the forms.
 CompressionSetting parse_compression_setting(const std::string& text);
 inline constexpr const char* kCompressionForms = "none, vq, vqBxC (block B = 1, 2, 4, 8; codebook C), bc1, vq+bc1, vqBxC+bc1";
-// Whether this build can make the setting (BC1 needs the bundle-side encoder).
-bool compression_available(const CompressionSetting& s);
 
 // The bundle with its atlases compressed as `s` says (a copy; `b` is not changed). Atlas::rgb
 // holds the texels a renderer sees (VQ: the decoded codewords; BC1: as compress.h decodes);
@@ -81,7 +79,7 @@ struct CompressionRow {
   std::string stage, detail;
   RegionPsnr psnr;
 };
-// The settings the budget measures: vq, bc1, vq+bc1 (those this build can make).
+// The settings the budget measures: vq, bc1, vq+bc1.
 std::vector<CompressionSetting> budget_compression_settings();
 // The rows for bundle `b` at the held-out targets (masks made) under `profile`.
 std::vector<CompressionRow> compression_rows(const Bundle& b, const std::vector<EvalTarget>& held,

@@ -83,8 +83,6 @@ std::vector<Group> grid(const SweepOptions& o, const std::vector<int>& default_s
     } catch (const std::exception& e) {
       throw std::invalid_argument("--compress: " + std::string(e.what()));
     }
-    if (!compression_available(cs))
-      throw std::invalid_argument("--compress: " + cs.name() + " needs BC1 atlases, which this build cannot make");
     compressions.push_back(cs.name());
   }
   std::vector<Group> out;
