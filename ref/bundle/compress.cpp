@@ -3,6 +3,7 @@
 #include "raster/bc1.h"
 #include "raster/parallel.h"
 
+#include "ref/base/byte_order.h"
 #include "ref/base/files.h"
 
 #include <nlohmann/json.hpp>
@@ -38,14 +39,6 @@ constexpr const char* kKtxOrientation = "S=r,T=d";  // row 0 is the image's top 
 // few more pairs): a limit checked before anything is allocated.
 constexpr std::uint32_t kKtxMaxKeyValueBytes = 1 << 16;
 
-void put32(std::string& s, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i) s.push_back(static_cast<char>((v >> (8 * i)) & 0xFF));
-}
-std::uint32_t get32(const std::string& s, std::size_t at) {
-  std::uint32_t v = 0;
-  for (int i = 3; i >= 0; --i) v = (v << 8) | static_cast<std::uint8_t>(s[at + i]);
-  return v;
-}
 
 // A copy of `rgb` (w x h) padded to (pw x ph) by repeating its last column and row.
 template <class T>
@@ -189,10 +182,10 @@ std::string ktx_bc1_bytes(int width, int height, const std::vector<std::uint8_t>
                           static_cast<std::uint32_t>(height), 0u /* depth */, 0u /* array elements */,
                           1u /* faces */, 1u /* mipmap levels */,
                           static_cast<std::uint32_t>(4 + kv.size()) /* bytesOfKeyValueData */})
-    put32(s, v);
-  put32(s, kv_size);
+    put_le32(s, v);
+  put_le32(s, kv_size);
   s += kv;
-  put32(s, static_cast<std::uint32_t>(blocks.size()));  // imageSize
+  put_le32(s, static_cast<std::uint32_t>(blocks.size()));  // imageSize
   s.append(reinterpret_cast<const char*>(blocks.data()), blocks.size());
   return s;  // 8-byte blocks: the image is a multiple of 4 bytes, no mipPadding
 }
@@ -208,7 +201,7 @@ std::vector<std::uint8_t> read_ktx_bc1(const std::string& s, const std::string& 
   if (s.size() < kKtxHeaderBytes) fail("header", "the file has " + std::to_string(s.size()) + " bytes, less than KTX 1's 64-byte header");
   if (std::memcmp(s.data(), kKtxIdentifier.data(), kKtxIdentifier.size()) != 0)
     fail("identifier", "not a KTX 1 file");
-  if (get32(s, 12) != kKtxEndianness) fail("endianness", "expected 0x04030201 (a little-endian KTX file)");
+  if (get_le32(s, 12) != kKtxEndianness) fail("endianness", "expected 0x04030201 (a little-endian KTX file)");
   struct Field {
     const char* name;
     std::size_t at;
@@ -229,9 +222,9 @@ std::vector<std::uint8_t> read_ktx_bc1(const std::string& s, const std::string& 
       {"numberOfMipmapLevels", 56, 1, "1 (atlases have no mipmaps)"},
   };
   for (const Field& f : fields)
-    if (get32(s, f.at) != f.expected)
-      fail(f.name, std::to_string(get32(s, f.at)) + ", expected " + std::to_string(f.expected) + ": " + f.meaning);
-  const std::uint32_t kv = get32(s, 60);
+    if (get_le32(s, f.at) != f.expected)
+      fail(f.name, std::to_string(get_le32(s, f.at)) + ", expected " + std::to_string(f.expected) + ": " + f.meaning);
+  const std::uint32_t kv = get_le32(s, 60);
   if (kv > kKtxMaxKeyValueBytes || kv % 4 != 0)
     fail("bytesOfKeyValueData", std::to_string(kv) + " is not a multiple of 4 up to " +
                                     std::to_string(kKtxMaxKeyValueBytes));
@@ -239,7 +232,7 @@ std::vector<std::uint8_t> read_ktx_bc1(const std::string& s, const std::string& 
   // Each pair: its size, then key and value; the pairs fill bytesOfKeyValueData exactly.
   for (std::size_t at = kKtxHeaderBytes; at < image_at;) {
     if (at + 4 > image_at || at + 4 > s.size()) fail("keyAndValueByteSize", "runs past bytesOfKeyValueData");
-    const std::uint32_t n = get32(s, at);
+    const std::uint32_t n = get_le32(s, at);
     const std::size_t next = at + 4 + (static_cast<std::size_t>(n) + 3) / 4 * 4;
     if (n == 0 || next > image_at) fail("keyAndValueByteSize", "runs past bytesOfKeyValueData");
     at = next;
@@ -247,8 +240,8 @@ std::vector<std::uint8_t> read_ktx_bc1(const std::string& s, const std::string& 
   const std::size_t blocks = static_cast<std::size_t>(width / kBc1BlockSide) * (height / kBc1BlockSide);
   const std::size_t bytes = blocks * kBc1BlockBytes;
   if (s.size() < image_at + 4) fail("imageSize", "missing: the file ends inside its header");
-  if (get32(s, image_at) != bytes)
-    fail("imageSize", std::to_string(get32(s, image_at)) + ", expected " + std::to_string(bytes) +
+  if (get_le32(s, image_at) != bytes)
+    fail("imageSize", std::to_string(get_le32(s, image_at)) + ", expected " + std::to_string(bytes) +
                           " (8 bytes per 4x4 block of " + std::to_string(width) + "x" + std::to_string(height) + ")");
   if (s.size() != image_at + 4 + bytes)
     fail("size", "the file has " + std::to_string(s.size()) + " bytes, expected " +

@@ -3,6 +3,7 @@
 #include "ref/bundle/compress.h"
 
 #include "raster/bc1.h"
+#include "ref/base/byte_order.h"
 #include "ref/base/files.h"
 
 #include <cstring>
@@ -14,14 +15,6 @@ namespace {
 
 constexpr std::size_t kVqBc1HeaderBytes = 8 + 4 * 4;
 
-void put32(std::string& s, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i) s.push_back(static_cast<char>((v >> (8 * i)) & 0xFF));
-}
-std::uint32_t get32(const std::string& s, std::size_t at) {
-  std::uint32_t v = 0;
-  for (int i = 3; i >= 0; --i) v = (v << 8) | static_cast<std::uint8_t>(s[at + i]);
-  return v;
-}
 
 // The .vqbc1 file a w x h atlas can be at most: the header, a full codebook, 2-byte indices.
 std::uintmax_t most_vq_bc1_bytes(int w, int h) {
@@ -69,7 +62,7 @@ std::string vq_bc1_bytes(int width, int height, const std::vector<std::uint8_t>&
   std::string s(kVqBc1Magic, 8);
   for (std::uint32_t v : {static_cast<std::uint32_t>(width), static_cast<std::uint32_t>(height), n,
                           static_cast<std::uint32_t>(index_bytes)})
-    put32(s, v);
+    put_le32(s, v);
   s.append(reinterpret_cast<const char*>(codebook.data()), codebook.size());
   for (std::uint16_t i : indices) {
     s.push_back(static_cast<char>(i & 0xFF));
@@ -84,11 +77,11 @@ std::vector<std::uint8_t> read_vq_bc1(const std::string& s, const std::string& f
   };
   if (s.size() < kVqBc1HeaderBytes) fail("header", "the file has " + std::to_string(s.size()) + " bytes, less than the 24-byte header");
   if (std::memcmp(s.data(), kVqBc1Magic, 8) != 0) fail("magic", "not a .vqbc1 file (expected \"LFMVQB1\\n\")");
-  if (width % 4 != 0 || height % 4 != 0 || get32(s, 8) != static_cast<std::uint32_t>(width))
-    fail("width", std::to_string(get32(s, 8)) + ", expected the manifest's " + std::to_string(width) + " (a multiple of 4)");
-  if (get32(s, 12) != static_cast<std::uint32_t>(height))
-    fail("height", std::to_string(get32(s, 12)) + ", expected the manifest's " + std::to_string(height));
-  const std::uint32_t n = get32(s, 16), index_bytes = get32(s, 20);
+  if (width % 4 != 0 || height % 4 != 0 || get_le32(s, 8) != static_cast<std::uint32_t>(width))
+    fail("width", std::to_string(get_le32(s, 8)) + ", expected the manifest's " + std::to_string(width) + " (a multiple of 4)");
+  if (get_le32(s, 12) != static_cast<std::uint32_t>(height))
+    fail("height", std::to_string(get_le32(s, 12)) + ", expected the manifest's " + std::to_string(height));
+  const std::uint32_t n = get_le32(s, 16), index_bytes = get_le32(s, 20);
   if (n < 1 || n > static_cast<std::uint32_t>(kVqMaxCodebookSize))
     fail("codewords", std::to_string(n) + " outside [1, " + std::to_string(kVqMaxCodebookSize) + "]");
   if (index_bytes != (n <= 256 ? 1u : 2u))

@@ -5,6 +5,8 @@
 
 #include "raster/parallel.h"
 
+#include "ref/base/byte_order.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -183,16 +185,6 @@ void lloyd(const std::vector<std::uint8_t>& train, int dim, std::vector<std::uin
                            " (a damaged or foreign file: rewrite the bundle with lfm process)");
 }
 
-std::uint32_t read_u32(const std::string& bytes, std::size_t at) {
-  std::uint32_t v = 0;
-  for (int b = 3; b >= 0; --b) v = (v << 8) | static_cast<std::uint8_t>(bytes[at + b]);
-  return v;
-}
-
-void put_u32(std::string& out, std::uint32_t v) {
-  for (int b = 0; b < 4; ++b) out.push_back(static_cast<char>((v >> (8 * b)) & 0xff));
-}
-
 // The checks vq_decode and vq_serialize share: the sizes agree and every index is in range.
 void check_code(const VqCode& c) {
   if (c.width < 1 || c.width > kVqMaxSide || c.height < 1 || c.height > kVqMaxSide)
@@ -284,12 +276,12 @@ std::string vq_serialize(const VqCode& code) {
     throw std::runtime_error("vq_serialize: zlib could not compress the code (out of memory?)");
   packed.resize(packed_size);
   std::string out(kVqMagic, 8);
-  put_u32(out, static_cast<std::uint32_t>(code.width));
-  put_u32(out, static_cast<std::uint32_t>(code.height));
-  put_u32(out, static_cast<std::uint32_t>(code.block));
-  put_u32(out, static_cast<std::uint32_t>(cw));
-  put_u32(out, static_cast<std::uint32_t>(index_bytes));
-  put_u32(out, static_cast<std::uint32_t>(packed.size()));
+  put_le32(out, static_cast<std::uint32_t>(code.width));
+  put_le32(out, static_cast<std::uint32_t>(code.height));
+  put_le32(out, static_cast<std::uint32_t>(code.block));
+  put_le32(out, static_cast<std::uint32_t>(cw));
+  put_le32(out, static_cast<std::uint32_t>(index_bytes));
+  put_le32(out, static_cast<std::uint32_t>(packed.size()));
   out += packed;
   return out;
 }
@@ -300,9 +292,9 @@ VqCode vq_parse(const std::string& bytes, const std::string& file) {
                                     std::to_string(kVqHeaderBytes) + "-byte header");
   if (bytes.compare(0, 8, kVqMagic, 8) != 0)
     parse_error(file, "magic", "not a vector-quantized atlas (expected \"LFMVQ1\")");
-  const std::uint32_t width = read_u32(bytes, 8), height = read_u32(bytes, 12),
-                      block = read_u32(bytes, 16), cw = read_u32(bytes, 20),
-                      index_bytes = read_u32(bytes, 24), payload = read_u32(bytes, 28);
+  const std::uint32_t width = get_le32(bytes, 8), height = get_le32(bytes, 12),
+                      block = get_le32(bytes, 16), cw = get_le32(bytes, 20),
+                      index_bytes = get_le32(bytes, 24), payload = get_le32(bytes, 28);
   auto range = [&](const char* field, std::uint32_t v, std::uint32_t lo, std::uint32_t hi) {
     if (v < lo || v > hi)
       parse_error(file, field, std::to_string(v) + " is outside " + std::to_string(lo) + " .. " +
