@@ -302,7 +302,8 @@ TEST_CASE("read_bundle: a corrupted manifest is refused naming manifest.json and
   const int neg_term = m0["passes"][neg_view_pass]["term"];
   const std::string p = "passes[" + std::to_string(neg_view_pass) + "]";
   const std::vector<Corruption> cases = {
-      {"wrong version", [](json& m) { m["version"] = 3; }, {"version", "reads versions 1 and 2, not 3"}},
+      {"wrong version", [](json& m) { m["version"] = 4; }, {"version", "reads versions 1 to 3, not 4"}},
+      {"version 3 without its compression", [](json& m) { m["version"] = 3; }, {"compression", "missing"}},
       {"version 2 without ranks", [](json& m) { m["version"] = 2; }, {"owners.ranks", "missing"}},
       {"wrong format", [](json& m) { m["format"] = "lfm-other"; }, {"format", "lfm-bundle"}},
       {"format not a string", [](json& m) { m["format"] = 5; }, {"format"}},

@@ -9,6 +9,7 @@
 #include "ref/compare/verify.h"
 #include "verify_auto.h"
 #include "ref/pipeline/pipeline.h"
+#include "ref/render/bc1_faults.h"
 #include "ref/render/render.h"
 #ifdef LFM_WITH_GL
 #include "ref/gl/gl_render.h"
@@ -54,6 +55,7 @@ TEST_CASE("bunny bundle: Mesa drivers match their profiles, verify --tolerance a
   // Seeded faults: each must be detected (warn or fail), and the table is printed.
   std::printf("fault                  status  max_diff  over_threshold\n");
   for (lfm::RenderFault f : lfm::all_faults()) {
+    if (lfm::is_bc1_fault(f)) continue;  // the bunny's atlases are PNG: BC1 faults do not apply
     const lfm::ImageU8 broken = lfm::render_frame(b, front, lfm::raster::profile_exact(), f);
     const lfm::VerifyResult r = verify_auto(expected, broken, map);
     std::printf("%-22s %-7s %8d %15lld\n", std::string(lfm::to_string(f)).c_str(),

@@ -146,7 +146,8 @@ std::size_t spec_mismatches(const lfm::Kit& kit, const lfm::KitTest& test) {
   const int slots = m["slots"];
   const json& tris = m["mesh"]["triangles"];
   // Version 2 (adaptive rank): owner o has ranks[o] terms; term k's atlases have their own sizes.
-  const bool v2 = m["version"] == 2;
+  // Version 3 (compressed atlases) has every version-2 field when it has owners.ranks.
+  const bool v2 = m["version"] == 2 || (m["version"] == 3 && m["owners"].contains("ranks"));
   auto rank_of = [&](int o) { return v2 ? m["owners"]["ranks"][o].get<int>() : m["rank"].get<int>(); };
   for (std::size_t pi = 0; pi < m["passes"].size(); ++pi) {
     const json& pass = m["passes"][pi];
@@ -317,8 +318,13 @@ TEST_CASE("conform kit end to end: Mesa drivers pass at max difference 0 under t
     // what rounding allows (max 8, mean 0.34); `conform check --profile exact` cannot see it.
     std::set<std::string> expected = changed;
     if (f == lfm::RenderFault::add_for_subtract) {
-      for (const char* c : {"cube/view_0012", "cube-grey/view_0012", "cube-adaptive/view_0012"}) expected.erase(c);
+      for (const char* c : {"cube/view_0012", "cube-grey/view_0012", "cube-adaptive/view_0012", "cube-bc1/view_0012"})
+        expected.erase(c);
     }
+    // The single triangle's BC1 view map mirrored changes its straight view by max 5, mean 0.86,
+    // within the exact rule's mean of 1.0 (`lfm conform export --cases single-triangle-bc1`,
+    // `conform run --driver reference --fault mirror-view-map`, `conform check --profile exact`).
+    if (f == lfm::RenderFault::mirror_view_map) expected.erase("single-triangle-bc1/straight");
     std::printf("fault %-22s fails %zu of %zu tests (%zu unchanged, %zu skipped): %s\n",
                 std::string(lfm::to_string(f)).c_str(), failed.size(), r.results.size(),
                 r.results.size() - changed.size() - run.skipped.size(), run.skipped.size(), names(failed).c_str());

@@ -7,6 +7,7 @@
 #include "raster/profile.h"
 #include "ref/base/framebuffer_image.h"
 #include "ref/pipeline/pipeline.h"
+#include "ref/render/bc1_faults.h"
 #include "ref/render/render.h"
 #include "ref/scanner/capture.h"
 #include "ref/scene/case.h"
@@ -349,13 +350,19 @@ TEST_CASE("faults change exactly what they claim") {
   const lfm::CameraView cam = lfm::resize_camera(lfm::bundle_camera(b, "corner"), 32, 24);
   const lfm::raster::DrawList L = lfm::build_draw_list(b, cam);
   const int W = L.width, H = L.height;
-  CHECK(lfm::all_faults().size() == 6);
+  CHECK(lfm::all_faults().size() == 9);
   CHECK(std::find(lfm::all_faults().begin(), lfm::all_faults().end(), lfm::RenderFault::none) ==
         lfm::all_faults().end());
   for (lfm::RenderFault f : lfm::all_faults()) {
     const std::string name(lfm::to_string(f));
     INFO("fault " << name);
     CHECK(lfm::parse_fault(name) == f);
+    // The BC1 decode faults need BC1 atlases: a bundle without them is refused (below), and
+    // their effect is tested on compressed bundles (tests/bundle_compress_test.cpp).
+    if (lfm::is_bc1_fault(f)) {
+      CHECK_THROWS_WITH(lfm::build_draw_list(b, cam, f), doctest::Contains("--compress bc1"));
+      continue;
+    }
     const lfm::raster::DrawList F = lfm::build_draw_list(b, cam, f);
     CHECK(lfm::raster::validate(F).empty());
     CHECK(F.textures.size() == L.textures.size());

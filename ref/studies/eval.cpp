@@ -3,13 +3,12 @@
 #include "ref/studies/eval_targets.h"
 
 #include "raster/profile.h"
+#include "ref/base/files.h"
 #include "ref/pipeline/pipeline.h"
 #include "ref/render/frame_stats.h"
 #include "ref/render/render.h"
 #include "ref/scanner/capture.h"
 #include "ref/scene/case.h"
-
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -128,11 +127,14 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
   rep.case_name = c.name;
   rep.photo_width = c.rig.width;
   rep.photo_height = c.rig.height;
-  const fs::path tmp = fs::temp_directory_path() / ("lfm-eval-" + std::to_string(::getpid()));
+  // The capture goes into a scratch folder: removed on return, on a throw, and by the
+  // interrupt cleanup on SIGINT/SIGTERM (ref/base/files.h).
+  const ScratchFolder scratch("lfm-eval");
+  const fs::path& tmp = scratch.path();
   auto log = [&](const std::string& s) {
     if (options.progress) std::fprintf(stderr, "eval: %s\n", s.c_str());
   };
-  try {
+  {
     ProcessOptions po;
     po.resample.threads = threads;
     po.resample.progress = options.progress;
@@ -317,11 +319,7 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
         rep.runs.push_back(std::move(tr));
       }
     }
-  } catch (...) {
-    fs::remove_all(tmp);
-    throw;
   }
-  fs::remove_all(tmp);
   return rep;
 }
 
