@@ -1,8 +1,12 @@
 #include "ref/conform/conform_check.h"
 
 #include "ref/bundle/bundle.h"
+#include "ref/bundle/compress.h"
 #include "ref/compare/plan_tolerance.h"
 #include "ref/render/render.h"
+
+#include "raster/bc1.h"
+#include "raster/profile.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -42,6 +46,11 @@ KitResult raw_result(KitTestStatus s) {
 }
 
 namespace {
+
+// Whether any atlas of the bundle is stored as BC1 blocks (bc1, vq+bc1).
+bool has_bc1_atlases(const Bundle& b) {
+  return b.compression.mode == kCompressBc1 || b.compression.mode == kCompressVqBc1;
+}
 
 VerifyOptions options_for(const std::string& profile, const ToleranceMap& map) {
   VerifyOptions o;
@@ -213,7 +222,28 @@ KitCheckReport check_kit(const Kit& kit, const KitCheckOptions& o) {
       throw std::runtime_error(t->name + ": the kit's expected image is not the camera's size");
     const ToleranceMap map = plan_tolerance_map(*b, cam, o.threads, bits);
     for (std::uint8_t a : map.ambiguous) r.ambiguous_pixels += a;
-    const VerifyResult v = verify_images(expected, r.actual, options_for(o.profile, map), &map, &r.diff);
+    VerifyResult v = verify_images(expected, r.actual, options_for(o.profile, map), &map, &r.diff);
+    if (automatic && has_bc1_atlases(*b)) {
+      // BC1: the spec allows each named decode of the blocks (SPEC.md "The BC1 decode"); the
+      // frame under the implementation's decode is its expected image.
+      r.bc1_decode = raster::bc1_decode_name(raster::Bc1Decode::ext_spec);
+      if (v.status != VerifyStatus::pass && v.status != VerifyStatus::size_mismatch) {
+        const Bundle texels = read_bundle(kit.dir / t->bundle);
+        for (raster::Bc1Decode d : raster::all_bc1_decodes()) {
+          if (d == raster::Bc1Decode::ext_spec) continue;
+          raster::Profile p = raster::profile_exact();
+          p.bc1_decode = d;
+          const ImageU8 other = render_frame(texels, cam, p, RenderFault::none, o.threads);
+          ImageU8 diff;
+          const VerifyResult w = verify_images(other, r.actual, options_for(o.profile, map), &map, &diff);
+          if (w.status != VerifyStatus::pass) continue;
+          v = w;
+          r.diff = std::move(diff);
+          r.bc1_decode = raster::bc1_decode_name(d);
+          break;
+        }
+      }
+    }
     switch (v.status) {
       case VerifyStatus::pass: r.status = KitTestStatus::pass; break;
       case VerifyStatus::warn: r.status = KitTestStatus::warn; break;
@@ -229,6 +259,7 @@ KitCheckReport check_kit(const Kit& kit, const KitCheckOptions& o) {
       r.max_diff_unambiguous = max_diff_away_from_edges(expected, r.actual, map, *map.background);
     r.verify = v;
     r.verify_json = verify_result_json(v);
+    if (!r.bc1_decode.empty()) r.verify_json["bc1_decode"] = r.bc1_decode;  // which decode it matched
     rep.results.push_back(std::move(r));
   }
   // The expectations (conform_expect.h), then the reruns of what is still unexpected.

@@ -66,6 +66,11 @@ struct KitTestResult {
   std::int64_t ambiguous_pixels = 0;   // pixels of the map marked ambiguous
   std::string mode;                    // "auto" or "exact"
   int threshold = 0;                   // auto: the per-channel threshold of the covered pixels
+  // A test whose atlases are BC1 blocks, under a tolerance rule: the decode (raster/bc1.h) of
+  // the frame the actual image was compared with; every decode SPEC.md names is allowed, and
+  // the first in all_bc1_decodes() order under which the image passes is taken (ext_spec, the
+  // kit's own expected image, when none does). Empty for every other test.
+  std::string bc1_decode;
   ImageU8 diff, actual;                // for the reports (empty when not compared)
   KitResult raw = KitResult::missing;  // raw_result(status)
   KitResult result = KitResult::missing;  // after the baseline, the flakes and the reruns
