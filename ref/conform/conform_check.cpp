@@ -223,25 +223,25 @@ KitCheckReport check_kit(const Kit& kit, const KitCheckOptions& o) {
     const ToleranceMap map = plan_tolerance_map(*b, cam, o.threads, bits);
     for (std::uint8_t a : map.ambiguous) r.ambiguous_pixels += a;
     VerifyResult v = verify_images(expected, r.actual, options_for(o.profile, map), &map, &r.diff);
-    if (automatic && has_bc1_atlases(*b)) {
+    if (automatic && has_bc1_atlases(*b) && v.status != VerifyStatus::size_mismatch) {
       // BC1: the spec allows each named decode of the blocks (SPEC.md "The BC1 decode"); the
-      // frame under the implementation's decode is its expected image.
+      // frame under the decode nearest the actual image (the lowest mean difference among
+      // those it passes; ties: the earlier in all_bc1_decodes()) is its expected image.
       r.bc1_decode = raster::bc1_decode_name(raster::Bc1Decode::ext_spec);
-      if (v.status != VerifyStatus::pass && v.status != VerifyStatus::size_mismatch) {
-        const Bundle texels = read_bundle(kit.dir / t->bundle);
-        for (raster::Bc1Decode d : raster::all_bc1_decodes()) {
-          if (d == raster::Bc1Decode::ext_spec) continue;
-          raster::Profile p = raster::profile_exact();
-          p.bc1_decode = d;
-          const ImageU8 other = render_frame(texels, cam, p, RenderFault::none, o.threads);
-          ImageU8 diff;
-          const VerifyResult w = verify_images(other, r.actual, options_for(o.profile, map), &map, &diff);
-          if (w.status != VerifyStatus::pass) continue;
-          v = w;
-          r.diff = std::move(diff);
-          r.bc1_decode = raster::bc1_decode_name(d);
-          break;
-        }
+      const Bundle texels = read_bundle(kit.dir / t->bundle);
+      for (raster::Bc1Decode d : raster::all_bc1_decodes()) {
+        if (d == raster::Bc1Decode::ext_spec) continue;
+        raster::Profile p = raster::profile_exact();
+        p.bc1_decode = d;
+        const ImageU8 other = render_frame(texels, cam, p, RenderFault::none, o.threads);
+        ImageU8 diff;
+        const VerifyResult w = verify_images(other, r.actual, options_for(o.profile, map), &map, &diff);
+        const bool better = w.status == VerifyStatus::pass &&
+                            (v.status != VerifyStatus::pass || w.interior_mean_abs_diff < v.interior_mean_abs_diff);
+        if (!better) continue;
+        v = w;
+        r.diff = std::move(diff);
+        r.bc1_decode = raster::bc1_decode_name(d);
       }
     }
     switch (v.status) {
