@@ -28,6 +28,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 #include <map>
 #include <string>
 
@@ -135,7 +136,14 @@ TEST_CASE("conform run --driver command: a crash, a hang, a wrong size and no im
   // The whole process group went at the timeout: the hanging renderer's own child too.
   const int child = std::atoi(lfm::read_file(t.path / "hang.pid").c_str());
   REQUIRE(child > 0);
-  CHECK(process_ended(child));
+  // SIGKILL went to the group when the run timed it out; the kernel may take a moment to end
+  // a child on a loaded machine, so wait for it (at most 10 s).
+  bool ended = process_ended(child);
+  for (int i = 0; i < 200 && !ended; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    ended = process_ended(child);
+  }
+  CHECK(ended);
   // Every test's stdout and stderr are kept, and its camera file.
   const fs::path logs = copy.dir / "actual" / "logs";
   CHECK(lfm::read_file(logs / "single-triangle" / "straight.stderr").find("single-triangle/straight crash") !=
