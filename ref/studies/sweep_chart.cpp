@@ -41,6 +41,29 @@ double bytes_mb(const SweepRow& r) { return static_cast<double>(r.bundle_bytes) 
 // One Pareto panel: every row as a point coloured by its method, the front joined and labelled.
 using Style = ChartSeriesLook::Style;
 
+// The Pareto front of `rows` by `cost` on panel `p` (style panel `panel`): the front joined and
+// labelled, its knee marked. x_of: a row's x coordinate on this panel.
+template <class XOf>
+void add_front(ChartPanel& p, ChartStyle& st, int panel, const std::vector<SweepRow>& rows, SweepCost cost,
+               const XOf& x_of) {
+  const ParetoFront f = pareto_front(rows, cost);
+  ChartSeries& front = series_named(p, "Pareto front");
+  st.look(panel, front.name).color = kFrontColor;
+  st.look(panel, front.name).style = Style::lines;
+  for (const std::size_t i : f.rows)
+    front.points.push_back({x_of(rows[i]), rows[i].psnr_interior, rows[i].setting.label()});
+  if (f.knee >= 0) {
+    ChartSeries& knee = series_named(p, "knee");
+    ChartSeriesLook& l = st.look(panel, knee.name);
+    l.style = Style::points;
+    l.color = kKneeColor;
+    l.point_type = kKneePoint;
+    l.point_size = kKneePointSize;
+    const SweepRow& r = rows[f.rows[f.knee]];
+    knee.points.push_back({x_of(r), r.psnr_interior, ""});
+  }
+}
+
 ChartPanel pareto_panel(const std::vector<SweepRow>& rows, SweepCost cost, ChartStyle& st) {
   ChartPanel p;
   const bool bytes = cost == SweepCost::bytes;
@@ -59,21 +82,7 @@ ChartPanel pareto_panel(const std::vector<SweepRow>& rows, SweepCost cost, Chart
     l.point_size = kMethodPointSize;
     s.points.push_back({x_of(r), r.psnr_interior, ""});
   }
-  const ParetoFront f = pareto_front(rows, cost);
-  ChartSeries& front = series_named(p, "Pareto front");
-  st.look(0, front.name).color = kFrontColor;
-  st.look(0, front.name).style = Style::lines;
-  for (const std::size_t i : f.rows) front.points.push_back({x_of(rows[i]), rows[i].psnr_interior, rows[i].setting.label()});
-  if (f.knee >= 0) {
-    ChartSeries& knee = series_named(p, "knee");
-    ChartSeriesLook& l = st.look(0, knee.name);
-    l.style = Style::points;
-    l.color = kKneeColor;
-    l.point_type = kKneePoint;
-    l.point_size = kKneePointSize;
-    const SweepRow& r = rows[f.rows[f.knee]];
-    knee.points.push_back({x_of(r), r.psnr_interior, ""});
-  }
+  add_front(p, st, 0, rows, cost, x_of);
   return p;
 }
 
@@ -101,22 +110,7 @@ ChartPanel compression_panel(const std::vector<SweepRow>& rows, SweepCost cost, 
     l.point_size = kMethodPointSize;
     s.points.push_back({x_of(r), r.psnr_interior, ""});
   }
-  const ParetoFront f = pareto_front(rows, cost);
-  ChartSeries& front = series_named(p, "Pareto front");
-  st.look(panel, front.name).color = kFrontColor;
-  st.look(panel, front.name).style = Style::lines;
-  for (const std::size_t i : f.rows)
-    front.points.push_back({x_of(rows[i]), rows[i].psnr_interior, rows[i].setting.label()});
-  if (f.knee >= 0) {
-    ChartSeries& knee = series_named(p, "knee");
-    ChartSeriesLook& l = st.look(panel, knee.name);
-    l.style = Style::points;
-    l.color = kKneeColor;
-    l.point_type = kKneePoint;
-    l.point_size = kKneePointSize;
-    const SweepRow& r = rows[f.rows[f.knee]];
-    knee.points.push_back({x_of(r), r.psnr_interior, ""});
-  }
+  add_front(p, st, panel, rows, cost, x_of);
   return p;
 }
 
