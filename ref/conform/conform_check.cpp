@@ -213,8 +213,10 @@ KitCheckReport check_kit(const Kit& kit, const KitCheckOptions& o) {
     }
     if (!bundles.count(t->bundle)) {
       bundles.clear();  // one bundle in memory at a time (the kit lists a case's tests together)
-      bundles[t->bundle] =
-          std::make_shared<const Bundle>(read_bundle(kit.dir / t->bundle, false, bits < kDefaultSubpixelBits));
+      Bundle read = read_bundle(kit.dir / t->bundle, false, bits < kDefaultSubpixelBits);
+      // A BC1 bundle under a tolerance rule: its frames are rendered under every decode (below).
+      if (automatic && bits >= kDefaultSubpixelBits && has_bc1_atlases(read)) read = read_bundle(kit.dir / t->bundle);
+      bundles[t->bundle] = std::make_shared<const Bundle>(std::move(read));
     }
     const std::shared_ptr<const Bundle>& b = bundles[t->bundle];
     const CameraView& cam = bundle_camera(*b, t->camera);
@@ -228,12 +230,11 @@ KitCheckReport check_kit(const Kit& kit, const KitCheckOptions& o) {
       // frame under the decode nearest the actual image (the lowest mean difference among
       // those it passes; ties: the earlier in all_bc1_decodes()) is its expected image.
       r.bc1_decode = raster::bc1_decode_name(raster::Bc1Decode::ext_spec);
-      const Bundle texels = read_bundle(kit.dir / t->bundle);
       for (raster::Bc1Decode d : raster::all_bc1_decodes()) {
         if (d == raster::Bc1Decode::ext_spec) continue;
         raster::Profile p = raster::profile_exact();
         p.bc1_decode = d;
-        const ImageU8 other = render_frame(texels, cam, p, RenderFault::none, o.threads);
+        const ImageU8 other = render_frame(*b, cam, p, RenderFault::none, o.threads);
         ImageU8 diff;
         const VerifyResult w = verify_images(other, r.actual, options_for(o.profile, map), &map, &diff);
         const bool better = w.status == VerifyStatus::pass &&
