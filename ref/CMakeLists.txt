@@ -50,6 +50,8 @@ lfm_embed_texts(${CMAKE_CURRENT_BINARY_DIR}/golden_texts.cpp ref/golden/golden.h
 list(APPEND LFM_REF_SOURCES ${CMAKE_CURRENT_BINARY_DIR}/conform_texts.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/golden_texts.cpp)
 add_library(lfm_ref ${LFM_REF_SOURCES})
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/base/version.cpp PROPERTIES
+  COMPILE_DEFINITIONS LFM_VERSION="${PROJECT_VERSION}")
 # The fuzz build (-DLFM_FUZZ=ON, ref/fuzz/README.md) optimizes what the fuzz targets run: the
 # phases up to bundle, which hold every reader but the kit's, and conform/conform_kit.cpp. The
 # later phases are only linked (the kit reader's file names them), so they are compiled at

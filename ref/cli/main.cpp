@@ -2,6 +2,7 @@
 // and "Exit statuses" for what the program returns: every error is a message on stderr that names
 // the command and the option or file, never a CLI11 code.
 #include "raster/atomic_file.h"
+#include "ref/base/version.h"
 #include "ref/cli/command.h"
 
 #include <algorithm>
@@ -97,7 +98,7 @@ int main(int argc, char** argv) {
                "multi-pass rasterizer. Exit status, every command: 0 done or every check passed "
                "(warnings are printed), 1 a check failed, 2 usage error, 3 error."};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "lfm 0.1.0");
+  app.set_version_flag("--version", std::string("lfm ") + lfm::kLfmVersion);
 
   // Registration order depends on static initialization order across files: sort by name so
   // --help is stable.

@@ -27,6 +27,8 @@
 #include "ref/render/render.h"
 #include "ref/golden/golden.h"
 
+#include "ref/base/version.h"
+
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
@@ -41,10 +43,8 @@ namespace lfm {
 
 inline constexpr const char* kKitFormat = "lfm-conformance-kit";
 inline constexpr int kKitVersion = 1;
-// The lfm release that writes kits, recorded in every kit (`lfm_version`) and every run report
-// (ACTUAL/implementation.json): the version `lfm --version` prints (CMakeLists.txt's project
-// VERSION; tests/conform_ci_test.cpp checks that they agree).
-inline constexpr const char* kLfmVersion = "0.1.0";
+// The lfm release that writes kits (kLfmVersion, ref/base/version.h) is recorded in every kit
+// (`lfm_version`) and every run report (ACTUAL/implementation.json).
 // ACTUAL/implementation.json as conform run writes it: {"format": kKitActualFormat, "version":
 // kKitVersion, "lfm_version", ...}; check refuses an actual folder of another version.
 inline constexpr const char* kKitActualFormat = "lfm-conformance-actual";
