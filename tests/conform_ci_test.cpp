@@ -59,14 +59,6 @@ std::map<std::string, std::string> results_of(const fs::path& results_json) {
   return m;
 }
 
-std::vector<std::string> files_under(const fs::path& dir) {
-  std::vector<std::string> out;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file()) out.push_back(e.path().lexically_relative(dir).generic_string());
-  std::sort(out.begin(), out.end());
-  return out;
-}
-
 void write(const fs::path& f, const std::string& s) { std::ofstream(f, std::ios::binary) << s; }
 
 // Whether a process has ended: gone, or a zombie its new parent has not reaped yet.
@@ -151,7 +143,7 @@ TEST_CASE("conform run --driver command: a crash, a hang, a wrong size and no im
   CHECK(lfm::read_file(logs / "cube" / "view_0012.stdout").find("rendering cube/view_0012") != std::string::npos);
   CHECK(fs::is_regular_file(logs / "cube" / "corner.camera.json"));
   // No temporary is left in the actual folder.
-  for (const std::string& f : files_under(copy.dir / "actual")) CHECK_MESSAGE(f.find(".tmp.") == std::string::npos, f);
+  for (const std::string& f : lfm::files_under(copy.dir / "actual")) CHECK_MESSAGE(f.find(".tmp.") == std::string::npos, f);
 
   // check: Crash, Timeout, Fail (size) and Crash as they were, the renderer's stderr in the
   // reports, the right image Pass; exit 1.
@@ -271,7 +263,7 @@ TEST_CASE("four shards, run and checked apart, merge into the report of one chec
   }
   const std::string merged = (t.path / "merged").string();
   CHECK(lfm_status("conform merge " + k + shards + " --out " + merged) == lfm::kExitFailure);
-  const auto a = files_under(whole), b = files_under(merged);
+  const auto a = lfm::files_under(whole), b = lfm::files_under(merged);
   CHECK(a == b);
   CHECK(a.size() > 10);
   for (const std::string& f : a) {

@@ -43,14 +43,6 @@ namespace fs = std::filesystem;
 const fs::path kCases = fs::path(LFM_SOURCE_DIR) / "cases";
 const fs::path kGolden = fs::path(LFM_SOURCE_DIR) / "golden";
 
-std::vector<std::string> files_under(const fs::path& dir) {
-  std::vector<std::string> out;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file()) out.push_back(e.path().lexically_relative(dir).generic_string());
-  std::sort(out.begin(), out.end());
-  return out;
-}
-
 int run_status(const std::string& cmd) {
   const int rc = std::system((cmd + " > /dev/null 2>&1").c_str());
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
@@ -200,7 +192,7 @@ TEST_CASE("conform export is deterministic, its exact images are golden/, and ch
   const lfm::KitExportResult a = lfm::export_kit(cases, t.path / "a", one);
   CHECK(a.tests == 12);
   const lfm::Kit& shared = lfm::test::shared_kit();
-  const auto fa = files_under(t.path / "a");
+  const auto fa = lfm::files_under(t.path / "a");
   std::size_t compared = 0;
   for (const std::string& f : fa) {
     INFO(f);

@@ -21,6 +21,21 @@ std::string read_file(const std::filesystem::path& path) {
   return ss.str();
 }
 
+std::vector<std::string> files_under(const fs::path& dir) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) out.push_back(e.path().lexically_relative(dir).generic_string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+std::uintmax_t folder_bytes(const fs::path& dir) {
+  std::uintmax_t n = 0;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) n += e.file_size();
+  return n;
+}
+
 bool plain_name(std::string_view n) {
   if (n.empty() || n == "." || n == "..") return false;
   return std::none_of(n.begin(), n.end(), [](char c) { return c == '/' || static_cast<unsigned char>(c) < 0x20; });

@@ -5,9 +5,11 @@
 
 #include "raster/atomic_file.h"
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace lfm {
 
@@ -24,6 +26,13 @@ std::string read_file(const std::filesystem::path& path);
 // field ("B/manifest.json: terms[0].surface.pos").
 std::filesystem::path path_inside(const std::filesystem::path& folder, std::string_view name,
                                   const std::string& what);
+
+// Every regular file under `dir`, relative to it, '/'-separated, sorted (a folder's listing
+// in the same order on every machine: checksums, kit listings, comparisons).
+std::vector<std::string> files_under(const std::filesystem::path& dir);
+
+// The bytes of every regular file under `dir` (a bundle's or a kit's size on disk).
+std::uintmax_t folder_bytes(const std::filesystem::path& dir);
 
 // Whether `name` is one plain path component (not empty, no '/', not "." or "..", no control
 // character): a case or camera name that becomes a file or folder name.

@@ -88,15 +88,6 @@ GoldenCameraKind kind_by_name(const std::string& s, const std::string& where) {
   throw std::runtime_error(where + ": kind '" + s + "' is not render, rig or held_out");
 }
 
-// Every regular file under `dir`, relative, '/'-separated, sorted.
-std::vector<std::string> files_under(const fs::path& dir) {
-  std::vector<std::string> out;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file()) out.push_back(e.path().lexically_relative(dir).generic_string());
-  std::sort(out.begin(), out.end());
-  return out;
-}
-
 bool is_kit(const fs::path& dir) {
   try {
     const json m = json::parse(read_file(dir / kKitManifestFile));

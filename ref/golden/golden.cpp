@@ -208,13 +208,6 @@ std::string not_golden_reason(const fs::path& dir) {
   return {};
 }
 
-std::uintmax_t folder_bytes(const fs::path& dir) {
-  std::uintmax_t n = 0;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file()) n += e.file_size();
-  return n;
-}
-
 double since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
