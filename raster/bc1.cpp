@@ -1,5 +1,6 @@
 #include "raster/bc1.h"
 
+#include <cstring>
 #include <stdexcept>
 #include <string>
 
@@ -114,6 +115,11 @@ std::vector<std::uint8_t> decode_bc1(const std::uint8_t* blocks, int width, int 
   for (int by = 0; by < bh; ++by)
     for (int bx = 0; bx < bw; ++bx) {
       decode_bc1_block(blocks + (static_cast<std::size_t>(by) * bw + bx) * 8, decode, rgb);
+      if (4 * bx + 4 <= width && 4 * by + 4 <= height) {  // a whole block: 4 rows of 12 bytes
+        for (int j = 0; j < 4; ++j)
+          std::memcpy(out.data() + (static_cast<std::size_t>(4 * by + j) * width + 4 * bx) * 3, rgb[4 * j], 12);
+        continue;
+      }
       for (int j = 0; j < 4 && 4 * by + j < height; ++j)
         for (int i = 0; i < 4 && 4 * bx + i < width; ++i) {
           std::uint8_t* p = out.data() + (static_cast<std::size_t>(4 * by + j) * width + 4 * bx + i) * 3;

@@ -7,11 +7,17 @@
 #include "raster/fused_executor.h"
 #include "raster/half_float.h"
 #include "raster/interpolate.h"
+#include "raster/parallel.h"
 #include "raster/plain_executor.h"
 #include "raster/setup.h"
 #include "raster/softpipe_tile_cache.h"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <algorithm>
+#include <array>
 #include <cstring>
 #include <stdexcept>
 #include <thread>
@@ -21,15 +27,42 @@ namespace lfm::raster {
 
 namespace {
 
-// `n` pixels of colour `rgba`, as Framebuffer's constructor fills them: the 4-byte pattern,
-// then copies of what is already there, doubling each time.
-void clear_color(std::vector<std::uint8_t>& color, std::size_t n, const std::uint8_t rgba[4]) {
-  color.resize(n * 4);
-  if (rgba[0] == 0 && rgba[1] == 0 && rgba[2] == 0 && rgba[3] == 0) return;  // resize zeroed it
-  std::uint8_t* d = color.data();
-  const std::size_t total = color.size();
-  if (total > 0) std::memcpy(d, rgba, 4);
-  for (std::size_t len = 4; len < total; len *= 2) std::memcpy(d + len, d, std::min(len, total - len));
+// `n` pixels of the value `px` (4 channels), as Framebuffer's constructor fills them: the
+// pattern, then copies of what is already there, doubling each time.
+template <typename T>
+void fill_pattern(std::vector<T>& v, std::size_t n, const T px[4]) {
+  v.resize(n * 4);
+  if (std::memcmp(px, std::array<T, 4>{}.data(), 4 * sizeof(T)) == 0) return;  // resize zeroed it
+  T* d = v.data();
+  const std::size_t total = v.size();
+  if (total > 0) std::memcpy(d, px, 4 * sizeof(T));
+  for (std::size_t len = 4; len < total; len *= 2) std::memcpy(d + len, d, std::min(len, total - len) * sizeof(T));
+}
+
+// Rows [row0, row1] of the float colour buffer read back as glReadPixels(GL_UNSIGNED_BYTE)
+// does: clamped, converted once (float_to_unorm8). For round_nearest, four channels at a time
+// in SSE2: cvtps2dq rounds as lrint does (the current rounding mode), and the comparisons
+// pick 0 for !(v > 0) (NaN included) and 255 for v >= 1, as float_to_unorm8 does.
+void read_back_rows(const Profile& profile, const std::vector<float>& color_float, Framebuffer& fb, int row0,
+                    int row1) {
+  const std::size_t begin = static_cast<std::size_t>(row0) * fb.width * 4;
+  const std::size_t end = static_cast<std::size_t>(row1 + 1) * fb.width * 4;
+  std::size_t i = begin;
+#if defined(__SSE2__)
+  if (profile.to_unorm8 == FloatToUnorm8::round_nearest) {
+    const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f), scale = _mm_set1_ps(255.0f);
+    for (; i + 4 <= end; i += 4) {
+      const __m128 v = _mm_loadu_ps(&color_float[i]);
+      const __m128i r = _mm_and_si128(_mm_cvtps_epi32(_mm_mul_ps(v, scale)), _mm_castps_si128(_mm_cmpgt_ps(v, zero)));
+      const __m128i ge1 = _mm_castps_si128(_mm_cmpge_ps(v, one));
+      const __m128i q = _mm_or_si128(_mm_andnot_si128(ge1, r), _mm_and_si128(ge1, _mm_set1_epi32(255)));
+      const __m128i b = _mm_packus_epi16(_mm_packs_epi32(q, q), _mm_setzero_si128());
+      const std::int32_t px = _mm_cvtsi128_si32(b);
+      std::memcpy(&fb.color[i], &px, 4);
+    }
+  }
+#endif
+  for (; i < end; ++i) fb.color[i] = float_to_unorm8(profile, color_float[i]);
 }
 
 // The frame of `list` under `profile`: the cleared framebuffer, the set-up primitives, and
@@ -45,7 +78,7 @@ Frame make_frame(const DrawList& list, const Profile& profile, int threads) {
     fb.width = list.width;
     fb.height = list.height;
     const std::size_t n = static_cast<std::size_t>(list.width) * static_cast<std::size_t>(list.height);
-    std::thread colour([&] { clear_color(fb.color, n, list.clear_color.data()); });
+    std::thread colour([&] { fill_pattern(fb.color, n, list.clear_color.data()); });
     try {
       fb.depth.assign(n, depth_to_unorm(list.clear_depth));
       fb.writes.assign(n, 0);
@@ -62,15 +95,16 @@ Frame make_frame(const DrawList& list, const Profile& profile, int threads) {
   Frame frame{.list = list, .profile = profile, .setup = std::move(setup), .fb = std::move(fb)};
   if (has_float_colour_buffer(profile)) {
     // The clear colour as glClearColor(c / 255.0f) leaves it in softpipe's float tiles, or
-    // rounded to half in an RGBA16F buffer.
+    // rounded to half in an RGBA16F buffer: four values, rounded once, then copied.
     const bool half = profile.blend == BlendArithmetic::half_float;
-    frame.color_float.resize(frame.fb.color.size());
-    for (std::size_t i = 0; i < frame.color_float.size(); ++i) {
-      const float c = static_cast<float>(list.clear_color[i % 4]) / 255.0f;
-      frame.color_float[i] = half ? round_to_half(c, profile.to_half) : c;
+    float clear[4];
+    for (int c = 0; c < 4; ++c) {
+      const float v = static_cast<float>(list.clear_color[c]) / 255.0f;
+      clear[c] = half ? round_to_half(v, profile.to_half) : v;
     }
+    fill_pattern(frame.color_float, frame.fb.color.size() / 4, clear);
   }
-  resolve_textures(list, profile, frame.decoded, frame.textures);
+  resolve_textures(list, profile, frame.decoded, frame.textures, threads);
   if (profile.interpolation != Interpolation::exact_double) setup_texcoord_planes(frame);
   frame.tile_cache = make_softpipe_tile_cache(profile, list.width, list.height);
   return frame;
@@ -79,15 +113,20 @@ Frame make_frame(const DrawList& list, const Profile& profile, int threads) {
 }  // namespace
 
 void resolve_textures(const DrawList& list, const Profile& profile, std::vector<Texture>& decoded,
-                      std::vector<const Texture*>& textures) {
-  decoded.clear();
-  for (const Texture& t : list.textures)
-    if (t.format == TextureFormat::bc1)
-      decoded.push_back(Texture{.width = t.width,
-                                .height = t.height,
-                                .format = TextureFormat::rgb8,
-                                .filter = t.filter,
-                                .texels = decode_bc1(t.texels.data(), t.width, t.height, profile.bc1_decode)});
+                      std::vector<const Texture*>& textures, int threads) {
+  std::vector<std::size_t> bc1;  // indices of the list's bc1 textures
+  for (std::size_t t = 0; t < list.textures.size(); ++t)
+    if (list.textures[t].format == TextureFormat::bc1) bc1.push_back(t);
+  decoded.assign(bc1.size(), Texture{});
+  // Each texture decodes into a slot of its own: the same texels for any thread count.
+  parallel_for(static_cast<int>(bc1.size()), threads, [&](int d) {
+    const Texture& t = list.textures[bc1[d]];
+    decoded[d] = Texture{.width = t.width,
+                         .height = t.height,
+                         .format = TextureFormat::rgb8,
+                         .filter = t.filter,
+                         .texels = decode_bc1(t.texels.data(), t.width, t.height, profile.bc1_decode)};
+  });
   textures.clear();
   std::size_t next = 0;  // `decoded` is complete: pointers into it stay valid
   for (const Texture& t : list.textures) textures.push_back(t.format == TextureFormat::bc1 ? &decoded[next++] : &t);
@@ -116,14 +155,11 @@ Framebuffer execute(const DrawList& list, const Profile& profile, const ExecuteO
       run_fused_band(frame, plan, row0, row1);
     else
       run_plain_band(frame, row0, row1);
+    // A float colour buffer is read back band by band, by the thread that owns the band.
+    if (!frame.tile_cache.emulated && has_float_colour_buffer(profile))
+      read_back_rows(profile, frame.color_float, frame.fb, row0, row1);
   });
-  if (frame.tile_cache.emulated) {
-    flush_tile_cache(frame.tile_cache, profile, frame.color_float, frame.fb);
-  } else if (has_float_colour_buffer(profile)) {
-    // Read back as glReadPixels(GL_UNSIGNED_BYTE) does: clamped, converted once.
-    for (std::size_t i = 0; i < frame.color_float.size(); ++i)
-      frame.fb.color[i] = float_to_unorm8(profile, frame.color_float[i]);
-  }
+  if (frame.tile_cache.emulated) flush_tile_cache(frame.tile_cache, profile, frame.color_float, frame.fb);
   return std::move(frame.fb);
 }
 

@@ -47,8 +47,8 @@ struct Frame {
 };
 
 // The textures of `list` as `profile` samples them (Frame::textures, pointing into `decoded`
-// or the list).
+// or the list); bc1 textures are decoded on up to `threads` threads.
 void resolve_textures(const DrawList& list, const Profile& profile, std::vector<Texture>& decoded,
-                      std::vector<const Texture*>& textures);
+                      std::vector<const Texture*>& textures, int threads = 1);
 
 }  // namespace lfm::raster

@@ -34,8 +34,13 @@ bool plan_fused(const DrawList& list, const Profile& profile,
                 const std::vector<const Texture*>& textures, FusedPlan& plan) {
   if (!fused_applies(list, plan.entry_of)) return false;
   plan.exact_kernel = exact_kernel_applies(profile);
-  if (plan.exact_kernel) {
-    plan.exact_passes = exact_passes(list, textures);
+  plan.wide_kernel = wide_kernel_applies(profile);
+  if (plan.exact_kernel || plan.wide_kernel) {
+    if (plan.exact_kernel) plan.exact_passes = exact_passes(list, textures);
+    if (plan.wide_kernel) {
+      plan.wide_passes = wide_passes(list, textures);
+      plan.wide_isa = wide_kernel_isa();
+    }
     const std::size_t np = list.passes.size();
     plan.entry_by_triangle.assign(list.triangles.size() * (np - 1), -1);
     for (std::size_t p = 1; p < np; ++p)
@@ -83,39 +88,39 @@ void run_fused_band_shared_kernels(Frame& frame, const std::vector<std::vector<s
   }
 }
 
-void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& passes,
-                                 const std::vector<std::int32_t>& entry_by_triangle, int row0, int row1) {
-  const DrawList& list = frame.list;
+namespace {
+
+// Per pixel of a band: the primitive that won pass 0 (~0u for none), its pass-0 entry and its
+// corner weights there; and the kernels' per-pixel buffers. Kept per thread from band to band
+// (no allocation per band).
+struct Winner {
+  std::uint32_t k;
+  CornerWeights cw;
+};
+struct BandScratch {
+  ScratchVector<std::uint32_t> prim, covered;
+  ScratchVector<Winner> winner;
+  ScratchVector<Tap> taps;
+  ScratchVector<std::uint8_t> active;
+  ScratchVector<std::size_t> entries;
+};
+
+// Rasterizes pass 0 over rows [row0, row1] with its depth test (exact_double interpolation
+// implies edge_functions coverage, check_profile), keeps each pixel's winner in `s`, counts
+// pass 0's writes, and calls shade_now(k, cw, i) for every fragment that passes when pass 0
+// blends (`defer_first` false). Returns whether a fragment tied with the stored depth.
+template <typename ShadeNow>
+bool resolve_winners(Frame& frame, int row0, int row1, bool defer_first, BandScratch& s, ShadeNow&& shade_now) {
   const int width = frame.fb.width;
-  const TexelGrid g(frame.profile);
-  const std::size_t npass = list.passes.size();
   const std::size_t count = static_cast<std::size_t>(row1 - row0 + 1) * width;
-  // Per pixel of the band: the primitive that won pass 0 (~0u for none), its pass-0 entry and
-  // its corner weights there. Kept per thread from band to band (no allocation per band).
-  struct Winner {
-    std::uint32_t k;
-    CornerWeights cw;
-  };
-  struct Scratch {
-    ScratchVector<std::uint32_t> prim, covered;
-    ScratchVector<Winner> winner;
-    ScratchVector<Tap> taps;
-    ScratchVector<std::uint8_t> active;
-    ScratchVector<std::size_t> entries;
-  };
-  thread_local Scratch scratch;
-  ScratchVector<std::uint32_t>& winner_prim = scratch.prim;
-  ScratchVector<Winner>& winner = scratch.winner;
-  winner_prim.assign(count, ~0u);
-  if (winner.size() < count) winner.resize(count);
+  s.prim.assign(count, ~0u);
+  if (s.winner.size() < count) s.winner.resize(count);
   bool tie = false;
-  const Pass& first = list.passes[0];
-  const bool defer_first = first.blend == Blend::none;
+  const Pass& first = frame.list.passes[0];
   for (std::size_t k = 0; k < first.triangles.size(); ++k) {
     const std::uint32_t tri = first.triangles[k];
     for (std::uint32_t p = frame.setup.first[tri]; p < frame.setup.first[tri + 1]; ++p) {
       const Primitive& prim = frame.setup.primitives[p];
-      // exact_double interpolation implies edge_functions coverage (check_profile).
       rasterize_edges(frame.profile, prim, row0, row1, [&](int px, int py, const std::int64_t* e) {
         const std::size_t i = static_cast<std::size_t>(py) * width + px;
         std::uint32_t& stored = frame.fb.depth[i];
@@ -123,14 +128,46 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
         if (z == stored) tie = true;  // an EQUAL pass would accept this fragment too
         if (!depth_test(DepthMode::less_write, z, stored)) return;
         const std::size_t j = static_cast<std::size_t>(py - row0) * width + px;
-        winner_prim[j] = p;
-        winner[j] = Winner{static_cast<std::uint32_t>(k), corner_weights(prim, e)};
+        s.prim[j] = p;
+        s.winner[j] = Winner{static_cast<std::uint32_t>(k), corner_weights(prim, e)};
         std::uint8_t& nw = frame.fb.writes[i];
         if (nw < 255) ++nw;
-        if (!defer_first) shade_exact(passes[0], k, winner[j].cw, g, &frame.fb.color[i * 4]);
+        if (!defer_first) shade_now(k, s.winner[j].cw, i);
       });
     }
   }
+  return tie;
+}
+
+BandScratch& band_scratch() {
+  thread_local BandScratch scratch;
+  return scratch;
+}
+
+// The covered pixels of a band, in order (indices into the band).
+void list_covered(BandScratch& s, std::size_t count) {
+  s.covered.clear();
+  for (std::size_t j = 0; j < count; ++j)
+    if (s.prim[j] != ~0u) s.covered.push_back(static_cast<std::uint32_t>(j));
+}
+
+}  // namespace
+
+void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& passes,
+                                 const std::vector<std::int32_t>& entry_by_triangle, int row0, int row1) {
+  const DrawList& list = frame.list;
+  const int width = frame.fb.width;
+  const TexelGrid g(frame.profile);
+  const std::size_t npass = list.passes.size();
+  const std::size_t count = static_cast<std::size_t>(row1 - row0 + 1) * width;
+  BandScratch& scratch = band_scratch();
+  ScratchVector<std::uint32_t>& winner_prim = scratch.prim;
+  ScratchVector<Winner>& winner = scratch.winner;
+  const bool defer_first = list.passes[0].blend == Blend::none;
+  const bool tie = resolve_winners(frame, row0, row1, defer_first, scratch,
+                                   [&](std::size_t k, const CornerWeights& cw, std::size_t i) {
+                                     shade_exact(passes[0], k, cw, g, &frame.fb.color[i * 4]);
+                                   });
   const std::size_t base = static_cast<std::size_t>(row0) * width;
   auto winner_weights = [&](std::size_t j) {
     return winner[j].cw;
@@ -145,10 +182,8 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
   }
   // Software pipelining over the covered pixels: the lookups of pixel m + 1 are addressed
   // (and their texels prefetched) before pixel m is filtered, combined and blended.
-  ScratchVector<std::uint32_t>& covered = scratch.covered;
-  covered.clear();
-  for (std::size_t j = 0; j < count; ++j)
-    if (winner_prim[j] != ~0u) covered.push_back(static_cast<std::uint32_t>(j));
+  list_covered(scratch, count);
+  const ScratchVector<std::uint32_t>& covered = scratch.covered;
   ScratchVector<Tap>& taps = scratch.taps;  // two pixels' lookups, two per pass
   ScratchVector<std::uint8_t>& active = scratch.active;
   taps.resize(4 * npass);
@@ -212,10 +247,64 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
   }
 }
 
+void run_fused_band_wide_kernel(Frame& frame, const WideShading& shading,
+                                const std::vector<std::int32_t>& entry_by_triangle, int row0, int row1) {
+  const DrawList& list = frame.list;
+  const int width = frame.fb.width;
+  const std::size_t npass = list.passes.size();
+  const std::size_t count = static_cast<std::size_t>(row1 - row0 + 1) * width;
+  BandScratch& scratch = band_scratch();
+  const bool defer_first = list.passes[0].blend == Blend::none;
+  WideShading first = shading;  // pass 0 alone
+  first.npass = 1;
+  const std::uint8_t first_active = 1;
+  const bool tie = resolve_winners(frame, row0, row1, defer_first, scratch,
+                                   [&](std::size_t k, const CornerWeights& cw, std::size_t i) {
+                                     shade_pixel_wide(first, &first_active, &k, cw, &frame.color_float[i * 4]);
+                                   });
+  const std::size_t base = static_cast<std::size_t>(row0) * width;
+  if (tie) {
+    if (defer_first)
+      for (std::size_t j = 0; j < count; ++j)
+        if (scratch.prim[j] != ~0u) {
+          const std::size_t k = scratch.winner[j].k;
+          shade_pixel_wide(first, &first_active, &k, scratch.winner[j].cw, &frame.color_float[(base + j) * 4]);
+        }
+    for (std::size_t p = 1; p < npass; ++p) run_pass(frame, list.passes[p], row0, row1);
+    return;
+  }
+  list_covered(scratch, count);
+  ScratchVector<std::uint8_t>& act = scratch.active;
+  ScratchVector<std::size_t>& entries = scratch.entries;
+  act.resize(npass);
+  entries.resize(npass);
+  for (const std::uint32_t j : scratch.covered) {
+    const std::uint32_t tri = frame.setup.primitives[scratch.prim[j]].triangle;
+    const std::int32_t* entry = entry_by_triangle.data() + tri * (npass - 1);
+    act[0] = defer_first;
+    entries[0] = scratch.winner[j].k;
+    for (std::size_t p = 1; p < npass; ++p) {
+      act[p] = entry[p - 1] >= 0;
+      entries[p] = static_cast<std::size_t>(entry[p - 1]);
+    }
+    const std::size_t i = base + j;
+    const unsigned shaded =
+        shade_pixel_wide(shading, act.data(), entries.data(), scratch.winner[j].cw, &frame.color_float[i * 4]);
+    std::uint8_t& nw = frame.fb.writes[i];
+    nw = static_cast<std::uint8_t>(std::min(255u, nw + shaded));
+  }
+}
+
 void run_fused_band(Frame& frame, const FusedPlan& plan, int row0, int row1) {
-  if (plan.exact_kernel)
+  if (plan.exact_kernel) {
     run_fused_band_exact_kernel(frame, plan.exact_passes, plan.entry_by_triangle, row0, row1);
-  else
+  } else if (plan.wide_kernel) {
+    const WideShading shading{.passes = plan.wide_passes.data(),
+                              .npass = plan.wide_passes.size(),
+                              .profile = &frame.profile,
+                              .isa = plan.wide_isa};
+    run_fused_band_wide_kernel(frame, shading, plan.entry_by_triangle, row0, row1);
+  } else
     run_fused_band_shared_kernels(frame, plan.entry_of, row0, row1);
 }
 

@@ -10,15 +10,17 @@
 // Implements: the plan made once per frame, and the band drivers: one for any profile (the
 // shared kernels through shade, plain_executor.h) and one for the exact model's arithmetic
 // (the exact kernel, exact_kernel.h; software-pipelined over a band's covered pixels, with
-// the AVX2 variants chosen at run time). Does not implement: the choice between plain and
-// fused (execute.cpp; softpipe's emulated tile cache needs the plain order), the per-pixel
-// arithmetic (exact_kernel_pixel.h, plain_executor.h), the band split (bands.h).
+// the AVX2 variants chosen at run time) and one for the `wide` model's (wide_kernel.h). Does
+// not implement: the choice between plain and fused (execute.cpp; softpipe's emulated tile
+// cache needs the plain order), the per-pixel arithmetic (exact_kernel_pixel.h,
+// wide_kernel.h, plain_executor.h), the band split (bands.h).
 #pragma once
 
 #include "raster/draw_list.h"
 #include "raster/exact_kernel.h"
 #include "raster/frame.h"
 #include "raster/profile.h"
+#include "raster/wide_kernel.h"
 
 #include <cstdint>
 #include <vector>
@@ -36,6 +38,11 @@ struct FusedPlan {
   bool exact_kernel = false;
   std::vector<ExactPass> exact_passes;
   std::vector<std::int32_t> entry_by_triangle;
+  // The wide kernel applies (wide_kernel_applies): the passes as it reads them, and the
+  // implementation chosen for this CPU (entry_by_triangle is filled for it too).
+  bool wide_kernel = false;
+  std::vector<WidePass> wide_passes;
+  WideIsa wide_isa = WideIsa::portable;
 };
 
 // True when the fused shortcut applies to `list` (see above); fills entry_of for the passes
@@ -58,7 +65,13 @@ void run_fused_band_shared_kernels(Frame& frame, const std::vector<std::vector<s
 void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& passes,
                                  const std::vector<std::int32_t>& entry_by_triangle, int row0, int row1);
 
-// The fused executor over rows [row0, row1] under `plan` (the exact kernel where it applies).
+// The fused executor over rows [row0, row1] for profiles wide_kernel_applies to, as
+// run_fused_band_exact_kernel does it with the wide kernel.
+void run_fused_band_wide_kernel(Frame& frame, const WideShading& shading,
+                                const std::vector<std::int32_t>& entry_by_triangle, int row0, int row1);
+
+// The fused executor over rows [row0, row1] under `plan` (the exact or wide kernel where one
+// applies).
 void run_fused_band(Frame& frame, const FusedPlan& plan, int row0, int row1);
 
 }  // namespace lfm::raster

@@ -72,3 +72,7 @@ set_tests_properties(golden_check PROPERTIES TIMEOUT 900 LABELS golden)
 # (fused == plain on 300 cross-check scenes, every profile) once more on the SSE2 path.
 add_test(NAME raster_executor_test_sse2 COMMAND raster_executor_test)
 set_tests_properties(raster_executor_test_sse2 PROPERTIES ENVIRONMENT LFM_RASTER_ISA=sse2 TIMEOUT 900)
+# The fused wide kernel has portable, SSE2 and F16C paths (raster/wide_kernel.h): once more on
+# the portable one (the SSE2 run above covers its SSE2 path).
+add_test(NAME raster_executor_test_portable COMMAND raster_executor_test)
+set_tests_properties(raster_executor_test_portable PROPERTIES ENVIRONMENT LFM_RASTER_ISA=portable TIMEOUT 900)

@@ -1,0 +1,115 @@
+#include "raster/wide_kernel.h"
+
+#include "raster/blend.h"
+#include "raster/combine.h"
+#include "raster/exact_kernel_avx2.h"
+#include "raster/texture_sample.h"
+#include "raster/wide_kernel_sse2.h"
+
+#include <cstdlib>
+#include <cstring>
+
+namespace lfm::raster {
+
+bool wide_kernel_applies(const Profile& p) {
+  // float_weights addressing ignores bilinear, texcoord_frac_bits and bilinear_weight_bits
+  // (sample_texture); half_float blending holds no 8-bit colour between passes.
+  return p.interpolation == Interpolation::exact_double && p.addressing == TexelAddressing::float_weights &&
+         p.product == ProductRounding::float32 && p.blend == BlendArithmetic::half_float;
+}
+
+WideIsa wide_kernel_isa() {
+  const char* isa = std::getenv("LFM_RASTER_ISA");
+  if (isa && std::strcmp(isa, "portable") == 0) return WideIsa::portable;
+#if defined(__SSE2__)
+  if (isa && std::strcmp(isa, "sse2") == 0) return WideIsa::sse2;
+#if defined(LFM_RASTER_AVX2)
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("f16c")) return WideIsa::f16c;
+#endif
+  return WideIsa::sse2;
+#else
+  return WideIsa::portable;
+#endif
+}
+
+std::vector<WidePass> wide_passes(const DrawList& list, const std::vector<const Texture*>& textures) {
+  std::vector<WidePass> out;
+  for (const Pass& pass : list.passes) {
+    WidePass wp;
+    wp.combine = pass.combine;
+    const bool modulate = pass.combine == Combine::modulate;
+    wp.tex[0] = textures[pass.texture0];
+    wp.tex[1] = modulate ? textures[pass.texture1] : wp.tex[0];  // unit 1's lanes unused otherwise
+    for (int u = 0; u < 2; ++u) {
+      wp.view[u] = tex_view(*wp.tex[u]);
+      wp.size4[2 * u] = static_cast<float>(wp.tex[u]->width);
+      wp.size4[2 * u + 1] = static_cast<float>(wp.tex[u]->height);
+      wp.isize4[2 * u] = wp.tex[u]->width;
+      wp.isize4[2 * u + 1] = wp.tex[u]->height;
+    }
+    wp.tc[0] = pass.texcoord0.data();
+    wp.tc[1] = modulate ? pass.texcoord1.data() : pass.texcoord0.data();
+    wp.rgb_scale = pass.rgb_scale;
+    wp.blend = pass.blend;
+    out.push_back(wp);
+  }
+  return out;
+}
+
+unsigned shade_pixel_wide_portable(const WideShading& ws, const std::uint8_t* act, const std::size_t* entry,
+                                   const CornerWeights& cw, float* dst) {
+  // The shared kernels themselves, as the plain executor's shade calls them.
+  const Profile& profile = *ws.profile;
+  unsigned shaded = 0;
+  for (std::size_t p = 0; p < ws.npass; ++p) {
+    if (!act[p]) continue;
+    const WidePass& wp = ws.passes[p];
+    const std::size_t k = entry[p];
+    const FragmentTexcoord c0 = texcoord_exact(cw, wp.tc[0] + 3 * k);
+    SampledTexel t0;
+    t0.q = sample_texture(*wp.tex[0], profile, c0.s, c0.t, t0.f);
+    SampledTexel t1{{{255, 255, 255, 255}}, {1, 1, 1, 1}};
+    if (wp.combine == Combine::modulate) {
+      const FragmentTexcoord c1 = texcoord_exact(cw, wp.tc[1] + 3 * k);
+      t1.q = sample_texture(*wp.tex[1], profile, c1.s, c1.t, t1.f);
+    }
+    blend_half(profile, wp.blend, combine(profile, wp.combine, wp.rgb_scale, t0, t1), dst);
+    shaded += p > 0;  // pass 0's write was counted with its depth test
+  }
+  return shaded;
+}
+
+#if defined(__SSE2__)
+namespace {
+// float_to_half lane by lane.
+struct HalfByLane {
+  static __m128 round(__m128 v, HalfRounding r) {
+    alignas(16) float x[4];
+    _mm_store_ps(x, v);
+    for (float& f : x) f = round_to_half(f, r);
+    return _mm_load_ps(x);
+  }
+};
+}  // namespace
+
+unsigned shade_pixel_wide_sse2(const WideShading& ws, const std::uint8_t* act, const std::size_t* entry,
+                               const CornerWeights& cw, float* dst) {
+  return wide_lanes::shade_pixel_wide_lanes<HalfByLane>(ws, act, entry, cw, dst);
+}
+#else
+unsigned shade_pixel_wide_sse2(const WideShading& ws, const std::uint8_t* act, const std::size_t* entry,
+                               const CornerWeights& cw, float* dst) {
+  return shade_pixel_wide_portable(ws, act, entry, cw, dst);
+}
+#endif
+
+unsigned shade_pixel_wide(const WideShading& ws, const std::uint8_t* act, const std::size_t* entry,
+                          const CornerWeights& cw, float* dst) {
+  switch (ws.isa) {
+    case WideIsa::f16c: return shade_pixel_wide_f16c(ws, act, entry, cw, dst);
+    case WideIsa::sse2: return shade_pixel_wide_sse2(ws, act, entry, cw, dst);
+    default: return shade_pixel_wide_portable(ws, act, entry, cw, dst);
+  }
+}
+
+}  // namespace lfm::raster
