@@ -93,46 +93,6 @@ namespace {
   }
 }
 
-namespace {
-
-// filter_vec of a MODULATE pass's two lookups at once, texture 0's in the low 128 bits and
-// texture 1's in the high: the same lane operations (pmaddwd, then the column step in float),
-// so each half is filter_vec's result bit for bit. The caller checks what filter_vec's vector
-// path needs: both textures bilinear, n <= 8 and both lookups' rows inside their textures.
-[[gnu::target("avx2")]] inline void filter_pair_avx2(const ExactPass& ep, const Tap taps[2], const TexelGrid& g,
-                                                     __m128i& a, __m128i& b) {
-  const int one = 1 << g.n;
-  auto weights = [one](const Tap& t) {
-    return _mm_set1_epi32(static_cast<int>((static_cast<unsigned>(t.wu) << 16) | static_cast<unsigned>(one - t.wu)));
-  };
-  const __m256i wh = _mm256_set_m128i(weights(taps[1]), weights(taps[0]));
-  const __m256i r0 = _mm256_madd_epi16(
-      _mm256_set_m128i(texel_pair(taps[1].p0, taps[1].di), texel_pair(taps[0].p0, taps[0].di)), wh);
-  const __m256i r1 = _mm256_madd_epi16(
-      _mm256_set_m128i(texel_pair(taps[1].p1, taps[1].di), texel_pair(taps[0].p1, taps[0].di)), wh);
-  const __m256 w0 = _mm256_set_m128(_mm_set1_ps(static_cast<float>(one - taps[1].wv)),
-                                    _mm_set1_ps(static_cast<float>(one - taps[0].wv)));
-  const __m256 w1 = _mm256_set_m128(_mm_set1_ps(static_cast<float>(taps[1].wv)),
-                                    _mm_set1_ps(static_cast<float>(taps[0].wv)));
-  const __m256 sum = _mm256_add_ps(_mm256_mul_ps(_mm256_cvtepi32_ps(r0), w0), _mm256_mul_ps(_mm256_cvtepi32_ps(r1), w1));
-  const __m256i q = _mm256_srl_epi32(_mm256_add_epi32(_mm256_cvttps_epi32(sum), _mm256_set1_epi32(1 << (2 * g.n - 1))),
-                                     _mm_cvtsi32_si128(2 * g.n));
-  const __m256i v = _mm256_packs_epi32(q, q);  // within each 128-bit half, as filter_vec packs
-  a = _mm256_castsi256_si128(v);
-  b = _mm256_extracti128_si256(v, 1);
-  if (!ep.tex0.rgba) a = _mm_insert_epi16(a, 255, 3);  // RGB8: alpha 255 (see filter_exact)
-  if (!ep.tex1.rgba) b = _mm_insert_epi16(b, 255, 3);
-}
-
-// Whether filter_pair_avx2 applies to a pass's lookups (else shade_taps, which falls back to
-// the scalar filter where filter_vec does).
-inline bool pair_filter_applies(const ExactPass& ep, const Tap taps[2], const TexelGrid& g) {
-  return ep.modulate && ep.tex0.bilinear && ep.tex1.bilinear && g.vector_filter &&
-         taps[0].p1 - ep.tex0.texels <= ep.tex0.last_load && taps[1].p1 - ep.tex1.texels <= ep.tex1.last_load;
-}
-
-}  // namespace
-
 [[gnu::target("avx2")]] unsigned shade_pixel_avx2(const ExactPass* passes, std::size_t npass,
                                                   const std::uint8_t* act, const Tap* taps,
                                                   const TexelGrid& g, std::uint8_t* d) {
@@ -140,14 +100,7 @@ inline bool pair_filter_applies(const ExactPass& ep, const Tap taps[2], const Te
   unsigned shaded = 0;
   for (std::size_t p = 0; p < npass; ++p) {
     if (!act[p]) continue;
-    const Tap* t = taps + 2 * p;
-    if (pair_filter_applies(passes[p], t, g)) {
-      __m128i a, b;
-      filter_pair_avx2(passes[p], t, g, a, b);
-      combine_blend_modes(passes[p], a, b, c);
-    } else {
-      shade_taps(passes[p], t, g, c);
-    }
+    shade_taps(passes[p], taps + 2 * p, g, c);
     shaded += p > 0;  // pass 0's write was counted with its depth test
   }
   store_color(c, d);

@@ -1,7 +1,6 @@
 // The exact kernel's AVX2 variants, chosen at run time: on a CPU with AVX2 the fused executor
 // addresses all passes of a pixel with address_pixel_avx2 (a MODULATE pass's two lookups in
-// one 256-bit register) and shades them with shade_pixel_avx2 (a MODULATE pass's two bilinear
-// lookups filtered in one 256-bit register), unless the environment says
+// one 256-bit register) and shades them with shade_pixel_avx2, unless the environment says
 // LFM_RASTER_ISA=sse2. The build stays portable: no -mavx2, only these functions are compiled
 // for AVX2 (function-level target attributes, all in exact_kernel_avx2.cpp, with the SSE2
 // code they inline), and the same double operations as the SSE2 path (floor is vroundpd,

@@ -9,8 +9,7 @@
 //
 // Implements, when __SSE2__ is defined (this whole header is empty otherwise): the SSE2
 // addressing (address_pd and its helpers) and filtering (filter_vec), and PixelWeights,
-// address_pass, PixelColor, load_color, store_color and shade_taps_mode (and its
-// combine_blend, which the AVX2 variants reuse), which
+// address_pass, PixelColor, load_color, store_color and shade_taps_mode, which
 // exact_kernel_portable.h defines in portable C++ for other builds. Does not implement: the
 // mode dispatch (shade_taps) or a whole pass at a pixel (shade_exact), in
 // exact_kernel_pixel.h (include that header, not this one), nor the AVX2 variants
@@ -157,7 +156,7 @@ inline __m128i texel_pair(const std::uint8_t* p, std::uint32_t di) {
   return tex.rgba ? v : _mm_insert_epi16(v, 255, 3);  // RGB8: alpha 255 (see filter_exact)
 }
 
-// Combines a pass's filtered lookups and blends the result into `dst` (exact arithmetic:
+// Filters a pass's lookups, combines them and blends the result into `dst` (exact arithmetic:
 // combine's exact products, blend's unorm8_saturate), for one combine and blend mode, in
 // 16-bit lanes:
 //   MODULATE a * b <= 65025 fits; RGB_SCALE doubles lanes 0..2 with saturation at 65535, and
@@ -165,8 +164,9 @@ inline __m128i texel_pair(const std::uint8_t* p, std::uint32_t di) {
 //   (checked for all 2^16 values). Where the product times the scale, plus 127, saturates,
 //   the exact quotient is at least 257 and the computed one 257: both clamp to 255.
 template <bool Modulate, Blend Mode>
-[[gnu::always_inline]] inline void combine_blend(const ExactPass& ep, __m128i a, __m128i b, PixelColor& dst) {
-  __m128i x = Modulate ? _mm_mullo_epi16(a, b) : a;
+inline void shade_taps_mode(const ExactPass& ep, const Tap taps[2], const TexelGrid& g, PixelColor& dst) {
+  const __m128i a = filter_vec(taps[0], ep.tex0, g);
+  __m128i x = Modulate ? _mm_mullo_epi16(a, filter_vec(taps[1], ep.tex1, g)) : a;
   const __m128i rgb = _mm_setr_epi16(-1, -1, -1, 0, 0, 0, 0, 0);
   for (std::uint32_t sc = ep.rgb_scale; sc > 1; sc >>= 1) x = _mm_adds_epu16(x, _mm_and_si128(x, rgb));
   if (Modulate)
@@ -177,27 +177,6 @@ template <bool Modulate, Blend Mode>
   if (Mode == Blend::add) dst = _mm_min_epi16(_mm_adds_epu16(dst, src), _mm_set1_epi16(255));
   else if (Mode == Blend::reverse_subtract) dst = _mm_subs_epu16(dst, src);
   else dst = src;
-}
-
-// The combine and blend (combine_blend) of filtered texels `a` (texture 0) and `b` (texture 1,
-// read only for MODULATE), for the pass's modes.
-[[gnu::always_inline]] inline void combine_blend_modes(const ExactPass& ep, __m128i a, __m128i b, PixelColor& dst) {
-  switch (ep.mode) {
-    case 0: return combine_blend<false, Blend::none>(ep, a, b, dst);
-    case 1: return combine_blend<false, Blend::add>(ep, a, b, dst);
-    case 2: return combine_blend<false, Blend::reverse_subtract>(ep, a, b, dst);
-    case 3: return combine_blend<true, Blend::none>(ep, a, b, dst);
-    case 4: return combine_blend<true, Blend::add>(ep, a, b, dst);
-    default: return combine_blend<true, Blend::reverse_subtract>(ep, a, b, dst);
-  }
-}
-
-// Filters a pass's lookups, combines them and blends the result into `dst`, for one combine
-// and blend mode.
-template <bool Modulate, Blend Mode>
-inline void shade_taps_mode(const ExactPass& ep, const Tap taps[2], const TexelGrid& g, PixelColor& dst) {
-  const __m128i a = filter_vec(taps[0], ep.tex0, g);
-  combine_blend<Modulate, Mode>(ep, a, Modulate ? filter_vec(taps[1], ep.tex1, g) : a, dst);
 }
 
 }  // namespace lfm::raster
