@@ -4,7 +4,6 @@
 #include "raster/combine.h"
 #include "raster/exact_kernel_avx2.h"
 #include "raster/texture_sample.h"
-#include "raster/wide_kernel_sse2.h"
 
 #include <cstdlib>
 #include <cstring>
@@ -78,30 +77,6 @@ unsigned shade_pixel_wide_portable(const WideShading& ws, const std::uint8_t* ac
   }
   return shaded;
 }
-
-#if defined(__SSE2__)
-namespace {
-// float_to_half lane by lane.
-struct HalfByLane {
-  static __m128 round(__m128 v, HalfRounding r) {
-    alignas(16) float x[4];
-    _mm_store_ps(x, v);
-    for (float& f : x) f = round_to_half(f, r);
-    return _mm_load_ps(x);
-  }
-};
-}  // namespace
-
-unsigned shade_pixel_wide_sse2(const WideShading& ws, const std::uint8_t* act, const std::size_t* entry,
-                               const CornerWeights& cw, float* dst) {
-  return wide_lanes::shade_pixel_wide_lanes<HalfByLane>(ws, act, entry, cw, dst);
-}
-#else
-unsigned shade_pixel_wide_sse2(const WideShading& ws, const std::uint8_t* act, const std::size_t* entry,
-                               const CornerWeights& cw, float* dst) {
-  return shade_pixel_wide_portable(ws, act, entry, cw, dst);
-}
-#endif
 
 unsigned shade_pixel_wide(const WideShading& ws, const std::uint8_t* act, const std::size_t* entry,
                           const CornerWeights& cw, float* dst) {

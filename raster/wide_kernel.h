@@ -17,9 +17,10 @@
 // LFM_RASTER_ISA=portable or =sse2 forces the others (tests/CMakeLists.txt runs the executor
 // test each way).
 //
-// Implements (this header, wide_kernel.cpp, wide_kernel_f16c.cpp): when the kernel applies, the
-// passes as it reads them, and the shading of a pixel's active passes. Does not implement: the
-// band driver (fused_executor.cpp), setup, coverage, depth or the winner of a pixel.
+// Implements (this header, wide_kernel.cpp, wide_kernel_sse2.cpp, wide_kernel_f16c.cpp): when
+// the kernel applies, the passes as it reads them, and the shading of a pixel's active passes.
+// Does not implement: the band driver (fused_executor.cpp), setup, coverage, depth or the
+// winner of a pixel.
 #pragma once
 
 #include "raster/draw_list.h"

@@ -1,6 +1,6 @@
 // The wide kernel's per-pixel code in 4-float SSE lanes, shared by its sse2 and f16c
-// implementations (wide_kernel.cpp, wide_kernel_f16c.cpp), which differ only in how 4 floats
-// are rounded to half (the `Half` parameter). Every lane operation is the scalar operation of
+// implementations (wide_kernel_sse2.cpp, wide_kernel_f16c.cpp), which differ only in how 4
+// floats are rounded to half (the `Half` parameter). Every lane operation is the scalar operation of
 // the shared kernels on one value, in the same order, so the results are theirs bit for bit:
 //   texcoord_exact in double (texcoord_pd), then static_cast<float> (cvtpd2ps rounds to
 //   nearest, as the cast does); sample_bilinear_softpipe's wrap on (s0, t0, s1, t1) at once
