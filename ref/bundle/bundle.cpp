@@ -4,6 +4,7 @@
 #include "ref/base/image_io.h"
 #include "ref/base/json_text.h"
 #include "ref/bundle/atlas_files.h"
+#include "ref/bundle/manifest_arrays.h"
 
 #include <nlohmann/json.hpp>
 
@@ -173,7 +174,7 @@ fs::path folder_name(const fs::path& dir) {
 bool bundle_entry(const std::string& name, bool is_dir) {
   if (name.find(".tmp.") != std::string::npos) return true;  // an lfm temporary, left by a crash
   if (is_dir) return name == "float" || name == kBundleCaptureFolder;
-  if (name == kBundleManifest) return true;
+  if (name == kBundleManifest || name == kManifestArraysFile) return true;
   static const std::regex atlas(R"((surface|view)_[0-9]+_(pos|neg)\.(png|ktx|vq|vqbc1))");
   return std::regex_match(name, atlas);
 }
@@ -199,7 +200,7 @@ void check_bundle_folder(const fs::path& dir_in) { check_output_folder(folder_na
 
 namespace {
 
-void write_bundle_files(const Bundle& b, const fs::path& dir, bool float_atlases, int threads) {
+void write_bundle_files(const Bundle& b, const fs::path& dir, bool float_atlases, int threads, bool compact) {
   if (float_atlases) fs::create_directories(dir / "float");
   // Every atlas file is independent of the others (PNG and EXR encoding is most of the
   // writing time), so they are written in parallel; the bytes do not depend on the order.
@@ -304,17 +305,18 @@ void write_bundle_files(const Bundle& b, const fs::path& dir, bool float_atlases
         {"clamped_extrapolated", b.clamped_extrapolated}}},
   };
   if (b.compression.active()) m["compression"] = compression_json(b.compression);
+  if (compact && !b.compression.active())
+    throw std::logic_error("write_bundle: a compact manifest is a compressed bundle's (version 3)");
+  if (compact) write_file_atomic((dir / kManifestArraysFile).string(), split_manifest_arrays(m));
   write_file_atomic((dir / kBundleManifest).string(), json_text(m, 1) + "\n");
 }
 
-}  // namespace
-
-void write_bundle(const Bundle& b, const fs::path& dir_in, bool float_atlases, int threads) {
+void write_bundle_in(const Bundle& b, const fs::path& dir_in, bool float_atlases, int threads, bool compact) {
   const fs::path dir = folder_name(dir_in);
   // The new bundle, built beside the old one and swapped in whole; the output rule (the folder
   // is absent, empty or a bundle) is checked and the folder locked first.
   Temporary staging(dir, bundle_folder_rule());
-  write_bundle_files(b, staging.path(), float_atlases, threads);
+  write_bundle_files(b, staging.path(), float_atlases, threads, compact);
   // The capture a run of `lfm process` made into DIR/capture moves into the new folder.
   const fs::path capture = dir / kBundleCaptureFolder, moved = staging.path() / kBundleCaptureFolder;
   const bool carry = fs::is_directory(capture);
@@ -326,6 +328,15 @@ void write_bundle(const Bundle& b, const fs::path& dir_in, bool float_atlases, i
     if (carry) fs::rename(moved, capture, ec);
     throw;
   }
+}
+
+}  // namespace
+
+void write_bundle(const Bundle& b, const fs::path& dir, bool float_atlases, int threads) {
+  write_bundle_in(b, dir, float_atlases, threads, false);
+}
+void write_bundle_compact_manifest(const Bundle& b, const fs::path& dir, int threads) {
+  write_bundle_in(b, dir, false, threads, true);
 }
 
 Bundle read_bundle(const fs::path& dir, bool load_float, bool load_texels) {
@@ -353,6 +364,8 @@ Bundle read_bundle(const fs::path& dir, bool load_float, bool load_texels) {
   // Version 3 (compressed) carries version 2's per-owner fields when owners.ranks is there.
   const bool compressed = version == kBundleVersionCompressed;
   if (compressed) b.compression = read_compression_json(rd.get(m, "compression", ""), rd.file);
+  if (compressed) join_manifest_arrays(m, dir, rd.file);  // a compact manifest's arrays, back in place
+  else if (m.contains("arrays")) rd.fail("arrays", "a compact manifest belongs to a compressed bundle (version 3)");
   const bool adaptive = version == kBundleVersionAdaptive ||
                         (compressed && m.contains("owners") && m["owners"].is_object() && m["owners"].contains("ranks"));
   b.name = rd.text(rd.get(m, "name", ""), "name");
@@ -608,7 +621,7 @@ BundleBytes bundle_bytes(const fs::path& dir) {
     if (!e.is_regular_file()) continue;
     const std::string name = e.path().filename().string();
     const long long size = static_cast<long long>(e.file_size());
-    if (name == kBundleManifest) n.manifest += size;
+    if (name == kBundleManifest || name == kManifestArraysFile) n.manifest += size;
     else if (!std::regex_match(name, std::regex(R"((surface|view)_[0-9]+_(pos|neg)\.(png|ktx|vq|vqbc1))"))) continue;
     else if (name.rfind("surface_", 0) == 0) n.surface += size;
     else if (name.rfind("view_", 0) == 0) n.view += size;

@@ -3,13 +3,18 @@
 // resampling or factorizing again.
 #include "ref/bundle/bundle.h"
 #include "ref/bundle/compress.h"
+#include "ref/bundle/manifest_arrays.h"
 #include "ref/cli/cli_util.h"
 #include "ref/cli/command.h"
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -19,7 +24,64 @@ struct CompressArgs {
   std::string bundle, out, mode;
   int vq_block = lfm::kVqDefaultBlock, vq_codebook = lfm::kVqDefaultCodebookSize;
   int threads = lfm::cli::default_threads();
+  bool errors = false, compact = false;
 };
+
+// --errors: where the compression's texel error is, per atlas and by the size of the source
+// texel's value (its largest channel), the question being whether small values lose most.
+// The classes' bounds: 0 (unused or zero texels), 1-15 and 16-63 (the weak terms and the
+// negative parts: a 5-bit RGB565 endpoint steps by 255/31 = 8.2 there), 64 and more.
+constexpr std::array<int, 4> kErrorClassLow = {0, 1, 16, 64};
+constexpr const char* kErrorClassNames[4] = {"0", "1-15", "16-63", "64-255"};
+
+struct AtlasError {
+  std::array<double, 4> sse{};
+  std::array<long long, 4> texels{};
+};
+
+// The source atlas (w x h) against the compressed one's texels (stride `stride`: BC1 pads).
+AtlasError atlas_error(const std::vector<std::uint8_t>& src, int w, int h, const std::vector<std::uint8_t>& out,
+                       int stride) {
+  AtlasError e;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const std::uint8_t* p = src.data() + (static_cast<std::size_t>(y) * w + x) * 3;
+      const std::uint8_t* q = out.data() + (static_cast<std::size_t>(y) * stride + x) * 3;
+      const int top = std::max({p[0], p[1], p[2]});
+      int c = 0;
+      while (c + 1 < 4 && top >= kErrorClassLow[c + 1]) ++c;
+      for (int k = 0; k < 3; ++k) e.sse[c] += static_cast<double>(p[k] - q[k]) * (p[k] - q[k]);
+      ++e.texels[c];
+    }
+  return e;
+}
+
+void print_errors(const std::vector<std::string>& names, const std::vector<AtlasError>& errors) {
+  std::printf("texel error (RMSE in 8-bit units over R, G, B) by the source texel's largest channel:\n");
+  std::printf("  %-22s", "atlas");
+  for (const char* c : kErrorClassNames) std::printf(" %9s %6s", c, "rmse");
+  std::printf(" %8s\n", "all");
+  AtlasError total;
+  auto row = [](const char* name, const AtlasError& e) {
+    std::printf("  %-22s", name);
+    double sse = 0;
+    long long n = 0;
+    for (int c = 0; c < 4; ++c) {
+      std::printf(" %9lld %6.2f", e.texels[c], e.texels[c] ? std::sqrt(e.sse[c] / (3.0 * e.texels[c])) : 0.0);
+      sse += e.sse[c];
+      n += e.texels[c];
+    }
+    std::printf(" %8.2f\n", n ? std::sqrt(sse / (3.0 * n)) : 0.0);
+  };
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    row(names[i].c_str(), errors[i]);
+    for (int c = 0; c < 4; ++c) {
+      total.sse[c] += errors[i].sse[c];
+      total.texels[c] += errors[i].texels[c];
+    }
+  }
+  row("all atlases", total);
+}
 
 const lfm::cli::Command compress_cmd{
     "", "compress",
@@ -34,6 +96,12 @@ const lfm::cli::Command compress_cmd{
       app.add_option("--vq-codebook", a->vq_codebook, "VQ codebook size, 1 to 65536 codewords")->capture_default_str();
       app.add_option("--threads", a->threads, "worker threads (the files do not depend on it)")
           ->check(lfm::cli::kThreadsCheck);
+      app.add_flag("--compact-manifest", a->compact,
+                   "move the manifest's per-vertex and per-triangle arrays into a deflated binary file, "
+                   "manifest_arrays.bin (ref/bundle/README.md \"Compact manifest\")");
+      app.add_flag("--errors", a->errors,
+                   "also print each atlas's texel error (compressed against the 8-bit source) by the size of the "
+                   "source texels' values");
       return [a] {
         lfm::CompressOptions o;
         o.mode = a->mode;
@@ -51,12 +119,34 @@ const lfm::cli::Command compress_cmd{
         if (b.compression.active())
           throw std::runtime_error(a->bundle + ": already compressed (" + b.compression.mode +
                                    "); compress the bundle lfm process wrote without --compress");
+        std::vector<std::string> names;
+        std::vector<std::array<int, 2>> sizes;
+        std::vector<std::vector<std::uint8_t>> sources;
+        for (lfm::BundleTerm& t : b.terms)
+          for (int s = 0; s < 2; ++s)
+            for (lfm::Atlas* x : {&t.surface[s], &t.view[s]})
+              if (a->errors && x->present()) {
+                names.push_back(x->file.substr(0, x->file.rfind('.')));
+                sizes.push_back({x->width, x->height});
+                sources.push_back(x->rgb);
+              }
         lfm::compress_bundle(b, o, a->threads);
-        lfm::write_bundle(b, a->out, false, a->threads);
+        std::vector<AtlasError> errors;
+        std::size_t i = 0;
+        for (lfm::BundleTerm& t : b.terms)
+          for (int s = 0; s < 2; ++s)
+            for (lfm::Atlas* x : {&t.surface[s], &t.view[s]})
+              if (a->errors && x->present()) {
+                errors.push_back(atlas_error(sources[i], sizes[i][0], sizes[i][1], x->rgb, x->width));
+                ++i;
+              }
+        if (a->compact) lfm::write_bundle_compact_manifest(b, a->out, a->threads);
+        else lfm::write_bundle(b, a->out, false, a->threads);
         const lfm::BundleBytes before = lfm::bundle_bytes(a->bundle), after = lfm::bundle_bytes(a->out);
         std::printf("bundle %s: %s, %lld bytes (atlases %lld, manifest %lld), from %lld bytes (atlases %lld)\n",
                     a->out.c_str(), o.mode.c_str(), after.total, after.surface + after.view, after.manifest,
                     before.total, before.surface + before.view);
+        if (a->errors) print_errors(names, errors);
         return lfm::cli::kExitOk;
       };
     }};

@@ -8,6 +8,7 @@
 #include "ref/cli/command.h"
 #include "ref/factorization/factorization.h"
 #include "ref/resampling/resampling.h"
+#include "ref/studies/budget_compression.h"
 #include "ref/studies/eval.h"
 
 #include <nlohmann/json.hpp>
@@ -106,6 +107,26 @@ const lfm::cli::Command eval_cmd{
         lfm::cli::option_value("--compress", [&] { lfm::check_compress_mode(a->o.compress); return 0; });
         if (a->o.view_resolution != 0)
           lfm::cli::option_value("--view-res", [&] { lfm::check_view_resolution_option(a->o.view_resolution); return 0; });
+        // The budget's compression rows (ref/studies/budget_compression.h): each run's bundle
+        // compressed as vq, bc1 and vq+bc1 and scored by eval's own scorer. They are
+        // alternatives after rasterization, not stages: printed below the total, left out of
+        // it, of the chart and of the costliest stage. A run already compressed has none.
+        std::vector<lfm::Bundle> kept;
+        std::vector<std::vector<lfm::CompressionRow>> compression;
+        if (a->budget && !a->json && a->o.compress.empty()) {
+          a->o.on_bundle = [&kept](const lfm::Bundle& b, const lfm::StageTimes&) {
+            kept.push_back(b);
+            for (lfm::BundleTerm& t : kept.back().terms)  // the float values: not compressed
+              for (int s = 0; s < 2; ++s)
+                for (lfm::Atlas* x : {&t.surface[s], &t.view[s]}) x->values.clear();
+          };
+          a->o.after_runs = [&](const lfm::EvalContext& cx) {
+            for (const lfm::Bundle& b : kept)
+              compression.push_back(lfm::compression_rows(
+                  b, [&](const lfm::Bundle& c) { return cx.score(c).like; }, a->o.threads));
+            kept.clear();
+          };
+        }
         const lfm::EvalReport r = lfm::evaluate_case(a->case_file, a->o);
         const json j = lfm::eval_report_json(r, a->o);
         if (a->json) {
@@ -152,10 +173,19 @@ const lfm::cli::Command eval_cmd{
             if (run.partition == r.partition) {
               budgets.push_back(lfm::eval_budget(r, run, a->o.profile));
               names.push_back(run.method + " K=" + std::to_string(run.rank));
-              if (!a->json)
-                print_budget(budgets.back(), "budget of " + names.back() +
-                                                 " (PSNR against the like-for-like truth after each stage; "
-                                                 "cost: the drop from the row before)");
+              if (a->json) continue;
+              print_budget(budgets.back(), "budget of " + names.back() +
+                                               " (PSNR against the like-for-like truth after each stage; "
+                                               "cost: the drop from the row before)");
+              if (compression.size() < budgets.size()) continue;
+              std::vector<lfm::BudgetRow> alt = {budgets.back().back()};
+              lfm::append_compression_rows(alt, compression[budgets.size() - 1]);
+              std::printf("  compressed (each instead of the rasterization row's atlases; cost: the drop from it)\n");
+              for (std::size_t i = 1; i < alt.size(); ++i) {
+                std::printf("  %-14s %-52s", alt[i].stage.c_str(), alt[i].detail.c_str());
+                for (int k = 0; k < lfm::kRegionCount; ++k) std::printf(" %8.2f %8.2f", alt[i].psnr.db[k], alt[i].cost_db[k]);
+                std::printf("\n");
+              }
             }
         // Drawn after the results are out, so a chart that cannot be drawn loses nothing.
         if (!a->chart.empty())

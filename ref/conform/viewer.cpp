@@ -5,6 +5,7 @@
 #include "ref/base/escape.h"
 #include "ref/base/files.h"
 #include "ref/bundle/bundle.h"
+#include "ref/bundle/manifest_arrays.h"
 
 #include <fstream>
 #include <set>
@@ -37,7 +38,8 @@ ViewerStats write_viewer(const fs::path& bundle, const fs::path& out) {
   // every atlas name inside the bundle (the path rule) and every atlas decoded at its size, so
   // the page embeds nothing that render would refuse and nothing from outside the bundle.
   const Bundle b = read_bundle(bundle);
-  const std::string manifest = read_file(bundle / kBundleManifest);
+  // A compact manifest (manifest_arrays.h) travels as the full text: the page reads one JSON.
+  const std::string manifest = manifest_json_text(bundle);
   std::set<std::string> files;
   for (const BundleTerm& t : b.terms)
     for (const auto* atlases : {&t.surface, &t.view})

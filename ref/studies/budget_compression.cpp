@@ -170,12 +170,21 @@ std::vector<CompressionSetting> budget_compression_settings() {
 
 std::vector<CompressionRow> compression_rows(const Bundle& b, const std::vector<EvalTarget>& held,
                                              const raster::Profile& profile, int threads) {
+  return compression_rows(
+      b,
+      [&](const Bundle& c) {
+        PooledScores like{};
+        for (const EvalTarget& tr : held)
+          pool(like, score_regions(tr.like, render_frame(c, tr.view, profile, RenderFault::none, threads), tr.masks_like));
+        return region_psnr(like);
+      },
+      threads);
+}
+
+std::vector<CompressionRow> compression_rows(const Bundle& b, const std::function<RegionPsnr(const Bundle&)>& score,
+                                             int threads) {
   std::vector<CompressionRow> rows;
   for (const CompressionSetting& s : budget_compression_settings()) {
-    const Bundle c = compressed_bundle(b, s, threads);
-    PooledScores like{};
-    for (const EvalTarget& tr : held)
-      pool(like, score_regions(tr.like, render_frame(c, tr.view, profile, RenderFault::none, threads), tr.masks_like));
     CompressionRow row;
     row.stage = s.name();
     row.detail = "compressed atlases: " +
@@ -183,7 +192,7 @@ std::vector<CompressionRow> compression_rows(const Bundle& b, const std::vector<
                              " blocks, " + std::to_string(s.vq_options.codebook_size) + " codewords" +
                              (s.bc1 ? ", then BC1" : "")
                        : std::string("BC1"));
-    row.psnr = region_psnr(like);
+    row.psnr = score(compressed_bundle(b, s, threads));
     rows.push_back(std::move(row));
   }
   return rows;

@@ -30,6 +30,7 @@
 
 #include "raster/profile.h"
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -84,6 +85,10 @@ std::vector<CompressionSetting> budget_compression_settings();
 // The rows for bundle `b` at the held-out targets (masks made) under `profile`.
 std::vector<CompressionRow> compression_rows(const Bundle& b, const std::vector<EvalTarget>& held,
                                              const raster::Profile& profile, int threads);
+// The same rows with the frames scored by `score` (eval's own scorer of a bundle at the
+// held-out cameras, EvalContext::score: what `lfm eval --budget` prints).
+std::vector<CompressionRow> compression_rows(const Bundle& b, const std::function<RegionPsnr(const Bundle&)>& score,
+                                             int threads);
 // Appends them to a budget (eval.h eval_budget's rows, the last the rasterization row), each
 // row's cost the drop from the rasterization row (the compressions are alternatives, not
 // stages one after another).

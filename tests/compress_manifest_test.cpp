@@ -1,0 +1,156 @@
+// The compact manifest of a compressed bundle (ref/bundle/manifest_arrays.h): the arrays out
+// of manifest.json into manifest_arrays.bin and back, the bundle read back equal to the one
+// written, the full text recovered byte for byte (what lfm view embeds), and a damaged
+// sidecar or arrays object refused naming the file and the field, never a crash.
+#include "raster/atomic_file.h"
+#include "ref/base/files.h"
+#include "ref/base/json_text.h"
+#include "ref/bundle/bundle.h"
+#include "ref/bundle/compress.h"
+#include "ref/bundle/manifest_arrays.h"
+#include "ref/bundle/tiling.h"
+#include "ref/scene/calibration.h"
+#include "ref/scene/frames.h"
+#include "synthetic_light_field.h"
+#include "temp_dir.h"
+
+#include <doctest/doctest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <random>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+lfm::Bundle make_bundle(int rank, const char* mode) {
+  const lfm::ResampledLightField lf = lfm::test::grid_field(lfm::Partition::vertex_centred, 1.0, 31, true);
+  const lfm::LightFieldFactors f = lfm::test::factor_field(lf, lfm::factor::Method::svd, rank);
+  lfm::Bundle b = lfm::TileToImage(lf, lfm::GenVerInfo(lf.mesh), f);
+  b.name = "grid";
+  b.cameras = {{"front", lfm::look_at_camera({1.5, -3, 4}, {1.5, 1, 0}, {0, 0, 1}, 45, 40, 30)}};
+  lfm::compress_bundle(b, mode, 1);
+  return b;
+}
+
+std::string read_error(const fs::path& dir) {
+  try {
+    lfm::read_bundle(dir);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST_CASE("compact manifest: the arrays move to manifest_arrays.bin, the bundle and the full text come back") {
+  TempDir t("compact_rw");
+  for (const char* mode : {"bc1", "vq"}) {
+    CAPTURE(mode);
+    const lfm::Bundle b = make_bundle(2, mode);
+    lfm::write_bundle(b, t.path / "full", false, 1);
+    lfm::write_bundle_compact_manifest(b, t.path / "compact", 1);
+    lfm::write_bundle_compact_manifest(b, t.path / "compact3", 3);
+    const json m = json::parse(lfm::read_file(t.path / "compact" / "manifest.json"));
+    REQUIRE(m.contains("arrays"));
+    CHECK(m["arrays"]["file"] == "manifest_arrays.bin");
+    CHECK(!m["mesh"].contains("vertices"));
+    CHECK(!m["owners"].contains("frames"));
+    CHECK(!m["surface_maps"].contains("blocks"));
+    CHECK(m["version"] == lfm::kBundleVersionCompressed);
+    // Same bytes for any thread count; smaller than the full manifest.
+    for (const char* f : {"manifest.json", "manifest_arrays.bin"})
+      CHECK(lfm::read_file(t.path / "compact" / f) == lfm::read_file(t.path / "compact3" / f));
+    const lfm::BundleBytes full = lfm::bundle_bytes(t.path / "full"), compact = lfm::bundle_bytes(t.path / "compact");
+    CHECK(compact.manifest < full.manifest);
+    CHECK(compact.surface == full.surface);
+    CHECK(compact.total == compact.manifest + compact.surface + compact.view);
+    // The full text, recovered: byte for byte the full manifest.
+    CHECK(lfm::manifest_json_text(t.path / "compact") == lfm::read_file(t.path / "full" / "manifest.json"));
+    CHECK(lfm::manifest_json_text(t.path / "full") == lfm::read_file(t.path / "full" / "manifest.json"));
+    const lfm::Bundle r = lfm::read_bundle(t.path / "compact"), s = lfm::read_bundle(t.path / "full");
+    CHECK(r.mesh.vertices == s.mesh.vertices);
+    CHECK(r.mesh.triangles == s.mesh.triangles);
+    REQUIRE(r.frames.size() == s.frames.size());
+    for (std::size_t o = 0; o < r.frames.size(); ++o) {
+      CHECK(r.frames[o].x == s.frames[o].x);
+      CHECK(r.frames[o].z == s.frames[o].z);
+    }
+    CHECK(r.view_tiles == s.view_tiles);
+    CHECK(r.surface_blocks == s.surface_blocks);
+    CHECK(r.triangle_size == s.triangle_size);
+    CHECK(r.terms[0].view[0].rgb == s.terms[0].view[0].rgb);
+    // The folder is a bundle: it can be replaced by another write.
+    lfm::check_bundle_folder(t.path / "compact");
+  }
+  // Only a compressed bundle has a compact manifest.
+  const lfm::ResampledLightField lf = lfm::test::grid_field(lfm::Partition::vertex_centred, 1.0, 31, true);
+  const lfm::Bundle plain =
+      lfm::TileToImage(lf, lfm::GenVerInfo(lf.mesh), lfm::test::factor_field(lf, lfm::factor::Method::svd, 1));
+  CHECK_THROWS_AS(lfm::write_bundle_compact_manifest(plain, t.path / "plain", 1), std::logic_error);
+}
+
+TEST_CASE("compact manifest: a damaged sidecar or arrays object is refused naming the file and the field") {
+  TempDir t("compact_bad");
+  const lfm::Bundle b = make_bundle(1, "bc1");
+  const fs::path dir = t.path / "b";
+  lfm::write_bundle_compact_manifest(b, dir, 1);
+  const std::string manifest = lfm::read_file(dir / "manifest.json");
+  const std::string side = lfm::read_file(dir / "manifest_arrays.bin");
+  REQUIRE(read_error(dir).empty());
+  auto with_side = [&](const std::string& bytes) {
+    lfm::write_file_atomic(dir / "manifest_arrays.bin", bytes);
+    return read_error(dir);
+  };
+  CHECK(with_side(side.substr(0, 10)).find("manifest_arrays.bin") != std::string::npos);
+  std::string bad = side;
+  bad[0] = 'X';
+  CHECK(with_side(bad).find("magic") != std::string::npos);
+  bad = side;
+  bad[8] ^= 1;
+  CHECK(with_side(bad).find("plain_bytes") != std::string::npos);
+  bad = side;
+  bad[12] ^= 1;
+  CHECK(with_side(bad).find("payload_bytes") != std::string::npos);
+  CHECK(with_side(side + std::string(1 << 20, 'x')).find("more than") != std::string::npos);
+  // Random damage to the deflated bytes: an error or a bundle the reader accepts, never a crash.
+  std::mt19937 rng(7);
+  for (int i = 0; i < 40; ++i) {
+    bad = side;
+    bad[16 + rng() % (side.size() - 16)] = static_cast<char>(rng());
+    (void)with_side(bad);
+  }
+  lfm::write_file_atomic(dir / "manifest_arrays.bin", side);
+  REQUIRE(read_error(dir).empty());
+
+  const json m = json::parse(manifest);
+  auto with = [&](const json& j) {
+    lfm::write_file_atomic(dir / "manifest.json", lfm::json_text(j));
+    return read_error(dir);
+  };
+  json j = m;
+  j["arrays"]["file"] = "../manifest_arrays.bin";
+  CHECK(with(j).find("arrays.file") != std::string::npos);
+  j = m;
+  j["arrays"]["fields"][0]["field"] = "version";
+  CHECK(with(j).find("not an array a compact manifest moves") != std::string::npos);
+  j = m;
+  j["arrays"]["fields"][0]["shape"][0] = 1 << 30;
+  CHECK(with(j).find("arrays.fields[0].shape") != std::string::npos);
+  j = m;
+  j["arrays"]["fields"][1] = j["arrays"]["fields"][0];
+  CHECK(with(j).find("described twice") != std::string::npos);
+  j = m;
+  j["mesh"]["vertices"] = json::array();
+  CHECK(with(j).find("in the manifest too") != std::string::npos);
+  j = m;
+  j["version"] = 2;
+  j.erase("compression");
+  CHECK(with(j).find("arrays") != std::string::npos);
+  fs::remove(dir / "manifest_arrays.bin");
+  CHECK(with(m).find("manifest_arrays.bin") != std::string::npos);
+}
