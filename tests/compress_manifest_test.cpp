@@ -70,8 +70,8 @@ TEST_CASE("compact manifest: the arrays move to manifest_arrays.bin, the bundle 
     CHECK(compact.surface == full.surface);
     CHECK(compact.total == compact.manifest + compact.surface + compact.view);
     // The full text, recovered: byte for byte the full manifest.
-    CHECK(lfm::manifest_json_text(t.path / "compact") == lfm::read_file(t.path / "full" / "manifest.json"));
-    CHECK(lfm::manifest_json_text(t.path / "full") == lfm::read_file(t.path / "full" / "manifest.json"));
+    CHECK(lfm::manifest_json_text(t.path / "compact" / "manifest.json") == lfm::read_file(t.path / "full" / "manifest.json"));
+    CHECK(lfm::manifest_json_text(t.path / "full" / "manifest.json") == lfm::read_file(t.path / "full" / "manifest.json"));
     const lfm::Bundle r = lfm::read_bundle(t.path / "compact"), s = lfm::read_bundle(t.path / "full");
     CHECK(r.mesh.vertices == s.mesh.vertices);
     CHECK(r.mesh.triangles == s.mesh.triangles);

@@ -4,10 +4,10 @@
 #include "ref/base/byte_order.h"
 #include "ref/base/files.h"
 #include "ref/base/json_text.h"
-#include "ref/bundle/bundle.h"
 
 #include <zlib.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -15,6 +15,7 @@
 #include <limits>
 #include <set>
 #include <stdexcept>
+#include <vector>
 
 namespace lfm {
 
@@ -259,8 +260,8 @@ void join_manifest_arrays(json& m, const fs::path& dir, const std::string& manif
   m.erase("arrays");
 }
 
-std::string manifest_json_text(const fs::path& dir) {
-  const fs::path mpath = dir / kBundleManifest;
+std::string manifest_json_text(const fs::path& mpath) {
+  const fs::path dir = mpath.parent_path();
   const std::string text = read_file(mpath);
   json m;
   try {

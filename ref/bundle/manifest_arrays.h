@@ -35,8 +35,9 @@ std::string split_manifest_arrays(nlohmann::json& m);
 // without `arrays` is left as it is.
 void join_manifest_arrays(nlohmann::json& m, const std::filesystem::path& dir, const std::string& manifest);
 
-// The bundle's manifest as full JSON text: manifest.json's own text, or, for a compact
-// manifest, the text a full manifest of the bundle has (what `lfm view` embeds in its page).
-std::string manifest_json_text(const std::filesystem::path& dir);
+// A bundle's manifest (`manifest`: BUNDLE/manifest.json) as full JSON text: the file's own
+// text, or, for a compact manifest, the text a full manifest of the bundle has (what `lfm
+// view` embeds in its page).
+std::string manifest_json_text(const std::filesystem::path& manifest);
 
 }  // namespace lfm

@@ -39,7 +39,7 @@ ViewerStats write_viewer(const fs::path& bundle, const fs::path& out) {
   // the page embeds nothing that render would refuse and nothing from outside the bundle.
   const Bundle b = read_bundle(bundle);
   // A compact manifest (manifest_arrays.h) travels as the full text: the page reads one JSON.
-  const std::string manifest = manifest_json_text(bundle);
+  const std::string manifest = manifest_json_text(bundle / kBundleManifest);
   std::set<std::string> files;
   for (const BundleTerm& t : b.terms)
     for (const auto* atlases : {&t.surface, &t.view})
