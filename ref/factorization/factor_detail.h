@@ -47,6 +47,13 @@ class Rng {
   std::mt19937_64 gen_;
 };
 
+// Rng(seed).normal_matrix(rows, cols), from a per-thread memo of the seed's draws: the matrix
+// is the first rows x cols normals of the seed's sequence in column order, whatever its shape,
+// so a longer sequence serves every smaller start. The fast svd starts every matrix from the
+// same seed, and Box-Muller's log and cos were 7% of the bunny's factorization time.
+// Bit for bit Rng(seed).normal_matrix(rows, cols).
+Eigen::MatrixXd gaussian_start(std::uint64_t seed, Eigen::Index rows, Eigen::Index cols);
+
 // An orthonormal basis of the columns of y (thin Householder Q, rows x cols; rank-deficient
 // columns still give orthonormal columns, so no division by zero can occur).
 Eigen::MatrixXd orthonormal_basis(const Eigen::MatrixXd& y);

@@ -117,8 +117,7 @@ RawFactors subspace_iteration(const Operator& a, int k, const FactorOptions& opt
   const double tol = opts.tol > 0 ? opts.tol : kDefaultTolSvd;
   const double product_flops = a.product_flops(block);
 
-  Rng rng(opts.seed);
-  Eigen::MatrixXd q = orthonormal_basis(a.times(rng.normal_matrix(n, block)));
+  Eigen::MatrixXd q = orthonormal_basis(a.times(gaussian_start(opts.seed, n, block)));
   double flops = product_flops;
   double prev_energy = -1;
   bool converged = false;

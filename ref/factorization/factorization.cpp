@@ -435,12 +435,35 @@ KeptProduct keep_nonzero(const Eigen::MatrixXd& samples, const Eigen::SparseMatr
     double* dst = kept.s.col(static_cast<Eigen::Index>(j)).data();
     for (Eigen::Index r = 0; r < nr; ++r) dst[r] = src[kept.rows[static_cast<size_t>(r)]] * inv;
   }
+  // The kept entries, column by column. slot[] is increasing, so a column whose rows ascend
+  // (a compressed blend's always do: setFromTriplets sorts them and sums duplicates) keeps
+  // them ascending and is appended as it stands: the matrix setFromTriplets would build, entry
+  // for entry, without its transposed copy and sort. Any other column order takes
+  // setFromTriplets.
+  bool ascending = blend.isCompressed();
+  for (Eigen::Index j = 0; j < blend.cols() && ascending; ++j) {
+    Eigen::Index last = -1;
+    for (Iterator it(blend, j); it; ++it) {
+      if (it.index() <= last) ascending = false;
+      last = it.index();
+    }
+  }
+  kept.b.resize(kept.s.cols(), blend.cols());
+  if (ascending) {
+    kept.b.reserve(blend.nonZeros());
+    for (Eigen::Index j = 0; j < blend.cols(); ++j) {
+      kept.b.startVec(j);
+      for (Iterator it(blend, j); it; ++it)
+        if (slot[it.index()] >= 0) kept.b.insertBack(slot[it.index()], j) = it.value();
+    }
+    kept.b.finalize();
+    return kept;
+  }
   std::vector<Eigen::Triplet<double>> w;
   w.reserve(static_cast<size_t>(blend.nonZeros()));
   for (Eigen::Index j = 0; j < blend.cols(); ++j)
     for (Iterator it(blend, j); it; ++it)
       if (slot[it.index()] >= 0) w.emplace_back(slot[it.index()], static_cast<int>(j), it.value());
-  kept.b.resize(kept.s.cols(), blend.cols());
   kept.b.setFromTriplets(w.begin(), w.end());
   return kept;
 }
