@@ -209,6 +209,14 @@ void write_bundle_files(const Bundle& b, const fs::path& dir, bool float_atlases
       for (const Atlas* a : {&t.surface[s], &t.view[s]})
         if (a->present())
           for (int f = 0; f < (float_atlases ? 2 : 1); ++f) files.push_back({a, f == 1});
+  // Largest first (the bytes to deflate: 12 per texel for an EXR, 3 for a PNG), so that the
+  // last file a thread takes is a small one and the threads finish together (the bunny's
+  // surface EXRs are 11 times its view PNGs).
+  auto bytes = [](const std::pair<const Atlas*, bool>& f) {
+    return static_cast<double>(f.first->width) * f.first->height * (f.second ? 12 : 3);
+  };
+  std::stable_sort(files.begin(), files.end(),
+                   [&](const auto& x, const auto& y) { return bytes(x) > bytes(y); });
   parallel_for(static_cast<int>(files.size()), threads,
                [&](int i) { write_atlas_file(*files[i].first, dir, files[i].second); });
   json terms = json::array();
