@@ -99,8 +99,16 @@ window.addEventListener('load', function () {
   // Step 2: W S A D and = turn and zoom the wireframe (the script redraws it).
   window.lfmExplain.show(2);
   var before = document.getElementById('wf-edges').getAttribute('d'), vb = document.getElementById('wireframe').getAttribute('viewBox');
+  var rig = document.getElementById('rig-mesh').getAttribute('d');
   key('d'); key('w'); key('=');
-  r.wire = [before !== document.getElementById('wf-edges').getAttribute('d'), vb !== document.getElementById('wireframe').getAttribute('viewBox')];
+  r.wire = [before !== document.getElementById('wf-edges').getAttribute('d'), vb !== document.getElementById('wireframe').getAttribute('viewBox'),
+            rig !== document.getElementById('rig-mesh').getAttribute('d')];
+  // Step 1: the keys turn and zoom the drawing (one direction shown at a time).
+  window.lfmExplain.show(1);
+  function diagram() { var s = document.querySelectorAll('#step-1 svg.diagram:not(.off)'); return s.length === 1 && s[0].getBoundingClientRect().width > 0 ? [+s[0].dataset.yaw, +s[0].dataset.pitch, s[0].getAttribute('viewBox')] : [s.length]; }
+  r.diagram = [diagram()];
+  key('d'); key('d'); key('w'); r.diagram.push(diagram());
+  key('a'); key('s'); key('s'); key('='); r.diagram.push(diagram());
   // Step 5: pointing at the matrix moves the highlight to the row and column under the pointer.
   window.lfmExplain.show(5);
   var box = document.getElementById('matrix-box').getBoundingClientRect();
@@ -118,10 +126,10 @@ window.addEventListener('load', function () {
 });
 </script>)js";
 
-json probe(const fs::path& page) {
-  std::string html = read_text(page / "index.html");
+json probe(const fs::path& page, const char* script = kProbe, const std::string& file = "index.html") {
+  std::string html = read_text(page / file);
   REQUIRE(html.find("</body>") != std::string::npos);
-  html.insert(html.rfind("</body>"), kProbe);
+  html.insert(html.rfind("</body>"), script);
   // Errors anywhere in the page's script are collected from the start.
   html.insert(html.find("<head>") + 6, "<script>window.__errors=[];window.addEventListener('error',"
                                        "function(e){window.__errors.push(String(e.message));});</script>");
@@ -162,7 +170,8 @@ void check_page(const fs::path& page, const std::string& name) {
   CHECK(r["back"] == json({8, 7, 6, 5, 4, 3, 2, 1, 1}));
   CHECK(r["other"] == json({2, 3, 2, 7, 1, 1}));
   CHECK(r["errors"] == json::array());
-  CHECK(r["wire"] == json({true, true}));
+  CHECK(r["wire"] == json({true, true, true}));
+  CHECK(r["diagram"] == json::parse(R"([[0, 0, "0 0 600 420"], [2, 1, "0 0 600 420"], [1, -1, "60.0 42.0 480.0 336.0"]])"));
   // Hovering: the point at 30% of the width and 60% of the height of the matrix picture.
   const json& mxs = numbers["matrix"];
   const int hover_row = static_cast<int>(0.6 * mxs["rows"].get<int>()), hover_col = static_cast<int>(0.3 * mxs["columns"].get<int>());
@@ -224,7 +233,10 @@ TEST_CASE("explain on the cube: the region matrix equals the whole mesh matrix b
   const lfm::PipelineInput in = lfm::read_input(kSource + "/cases/cube.json", capture.path(), 2, false);
   lfm::ProcessOptions po;
   po.resample.threads = 2;
-  po.resample.view_resolution = d.view_resolution;  // explain's fixed grid (explain.h)
+  po.resample.view_resolution = d.view_resolution;  // explain's defaults: lfm process's (explain.h)
+  po.resample.view_interpolation = d.view_interpolation;
+  CHECK(d.view_resolution == lfm::kProcessViewResolution);
+  CHECK(d.view_interpolation == lfm::kProcessViewInterpolation);
   po.factor.rank = d.rank;
   lfm::ResampledLightField lf = lfm::resample_input(in, po.resample);
   const lfm::LightFieldMatrix whole = lfm::light_field_matrix(lf, d.vertex);
@@ -256,7 +268,171 @@ TEST_CASE("explain on the bunny: lfm explain CASE prints its choice and writes a
   CHECK(numbers["default_triangle"] == true);
   CHECK(numbers["size_class"] == 32);  // the largest class holding 1% of the bunny's triangles
   CHECK(numbers["view_map"]["fallback"] == "delaunay");
+  // At explain's defaults the page is the pipeline's (lfm process): a resolution per vertex and
+  // the MLS fit, named in the header and shown in step 4 with the Delaunay triangulation beside it.
+  CHECK(numbers["view_resolution"] == lfm::kViewResolutionAuto);
+  CHECK(numbers["view_interpolation"] == "mls");
+  CHECK(numbers["view_map"]["cells_mls"].get<int>() > 0);
+  const std::string html = read_text(kOut / "bunny" / "index.html");
+  for (const char* says : {"view maps <b>per vertex</b>", "the views blended by <b>a moving least-squares fit (MLS",
+                           "<code>lfm process</code>'s defaults (a resolution per vertex, the MLS fit",
+                           "is this vertex's own</b> (a resolution per vertex)", "<b>3. The fitted view map</b>",
+                           "<b>2. Their Delaunay triangulation</b>", "class=\"edge\""}) {
+    INFO(says);
+    CHECK(html.find(says) != std::string::npos);
+  }
   check_page(kOut / "bunny", "bunny");
+}
+
+TEST_CASE("explain with --view-interp delaunay --view-res 16 names the paper's blend and the grid") {
+  fs::create_directories(kOut);
+  const fs::path page = kOut / "cube-delaunay-16";
+  const Run r = run(std::string(LFM_EXE) + " explain " + kSource + "/cases/cube.json --view-interp delaunay --view-res 16 --out " +
+                    page.string() + " --threads 2");
+  INFO(r.out);
+  REQUIRE(r.status == 0);
+  const json numbers = json::parse(read_text(page / lfm::kExplainDataFile));
+  CHECK(numbers["view_resolution"] == 16);
+  CHECK(numbers["view_interpolation"] == "delaunay");
+  const std::string html = read_text(page / "index.html");
+  for (const char* says : {"view maps <b>16x16</b>", "the views blended by <b>their Delaunay triangulation (the paper's blend)",
+                           "<code>lfm process</code>'s defaults differ: view maps per vertex, blended by mls"}) {
+    INFO(says);
+    CHECK(html.find(says) != std::string::npos);
+  }
+  CHECK(html.find("moving least-squares fit (MLS") == std::string::npos);
+  CHECK(html.find("is this vertex's own") == std::string::npos);
+}
+
+namespace {
+
+// Clicks on step 2's wireframe: a prepared triangle, an unprepared one, and the header's link;
+// the page's navigate() is replaced to record where each would go.
+const char* const kClickProbe = R"js(<script>
+window.addEventListener('load', function () {
+  var r = { went: [], note: '' }, e = window.lfmExplain, m = JSON.parse(document.getElementById('mesh-data').textContent);
+  e.navigate = function (url) { r.went.push(url); };
+  e.show(2);
+  function clickTriangle(t) {
+    document.getElementById('wireframe').scrollIntoView({ block: 'center' });
+    var c = e.triangleCentre(t);
+    if (!c) return false;
+    var el = document.elementFromPoint(c[0], c[1]);  // what the pointer is over: the wireframe's drawing
+    if (!el || !el.closest('#wireframe')) return false;
+    el.dispatchEvent(new MouseEvent('click', { bubbles: true, clientX: c[0], clientY: c[1] }));
+    return true;
+  }
+  r.target = +Object.keys(m.pages)[0];
+  r.clicked = clickTriangle(r.target);
+  r.picked = e.pick(0, 0);
+  // An unprepared triangle facing the camera.
+  for (var t = 0; t < m.t.length; ++t)
+    if (t !== m.T && !m.pages[String(t)] && e.triangleCentre(t)) { r.other = t; clickTriangle(t); break; }
+  r.note = document.getElementById('wf-pick').textContent;
+  e.show(5);
+  document.querySelector('.prepared a[data-page]').click();
+  r.errors = window.__errors;
+  var pre = document.createElement('pre');
+  pre.id = 'probe';
+  pre.textContent = JSON.stringify(r);
+  document.body.appendChild(pre);
+});
+</script>)js";
+
+// A screenshot of step `step` of PAGE/FILE with the header's run times and the prepared
+// triangles' links hidden (they differ between a run of several triangles and a run of one).
+lfm::Image step_shot(const fs::path& page, const std::string& file, int step, const std::string& tag) {
+  std::string html = read_text(page / file);
+  // Animations off: the blinking triangle would be caught at another phase in each screenshot.
+  html.insert(html.find("</head>"), "<style>header .settings,header .prepared{display:none!important}"
+                                    "*{animation:none!important}</style>");
+  const fs::path copy = page / ("shot-" + file);
+  lfm::write_file_atomic(copy, html);
+  const fs::path png = kOut / "screenshots" / (tag + "-step-" + std::to_string(step) + ".png");
+  fs::create_directories(png.parent_path());
+  fs::remove(png);
+  chromium("--screenshot=" + png.string() + " --window-size=1000,800 'file://" + fs::absolute(copy).string() +
+           "?step=" + std::to_string(step) + "'");
+  fs::remove(copy);
+  REQUIRE(fs::exists(png));
+  return lfm::read_image(png.string());
+}
+
+}  // namespace
+
+TEST_CASE("explain --triangles: clicking a prepared triangle opens pages equal to a --triangle T run's") {
+  fs::create_directories(kOut);
+  const std::string exe = LFM_EXE, cube = kSource + "/cases/cube.json";
+  // The default triangle's neighbour on its face of the cube (2 and 3 share a face).
+  const int T = 3;
+  const fs::path many = kOut / "cube-triangles", one = kOut / "cube-triangle-3";
+  const Run a = run(exe + " explain " + cube + " --triangles " + std::to_string(T) + " --out " + many.string() + " --threads 2");
+  INFO(a.out);
+  REQUIRE(a.status == 0);
+  const Run b = run(exe + " explain " + cube + " --triangle " + std::to_string(T) + " --out " + one.string() + " --threads 2");
+  INFO(b.out);
+  REQUIRE(b.status == 0);
+  const json idx = json::parse(read_text(many / lfm::kExplainDataFile));
+  const std::string file = "triangle-" + std::to_string(T) + ".html";
+  CHECK(idx["pages"] == json::parse("[{\"triangle\": 2, \"page\": \"index.html\"}, {\"triangle\": " + std::to_string(T) +
+                                    ", \"page\": \"" + file + "\"}]"));
+  const json other = json::parse(read_text(many / ("triangle-" + std::to_string(T) + ".json")));
+  CHECK(other["triangle"] == T);
+  // The click: the front-most facing triangle under the pointer, its page at step 2.
+  const json r = probe(many, kClickProbe);
+  CHECK(r["errors"] == json::array());
+  CHECK(r["target"] == T);
+  CHECK(r["clicked"] == true);
+  REQUIRE(r["went"].size() == 2);
+  CHECK(r["went"][0] == file + "?step=2");
+  CHECK(r["went"][1] == file + "?step=5");
+  CHECK(r["note"].get<std::string>().find("Triangle " + std::to_string(r["other"].get<int>()) + " was not prepared by this run: "
+                                          "make its page with lfm explain") != std::string::npos);
+  // The page the click opens is the --triangle T run's: every step's section is the same HTML
+  // (its pictures under img/triangle-T/), every picture the same bytes, and not the first page's.
+  auto section = [](const std::string& html, int step) {
+    const std::size_t a = html.find("<section class=\"step\" id=\"step-" + std::to_string(step) + "\"");
+    REQUIRE(a != std::string::npos);
+    return html.substr(a, html.find("</section>", a) - a);
+  };
+  const std::string sub = "img/triangle-" + std::to_string(T) + "/";
+  const std::string x_html = read_text(many / file), y_html = read_text(one / "index.html"),
+                    first_html = read_text(many / "index.html");
+  for (int s = 1; s <= 9; ++s) {
+    std::string x = section(x_html, s);
+    for (std::size_t p = x.find(sub); p != std::string::npos; p = x.find(sub, p)) x.replace(p, sub.size(), "img/");
+    INFO("step " << s);
+    CHECK(x == section(y_html, s));
+    CHECK(section(first_html, s) != section(y_html, s));
+  }
+  int pictures = 0;
+  for (const auto& e : fs::directory_iterator(one / "img")) {
+    INFO(e.path());
+    CHECK(read_text(e.path()) == read_text(many / sub / e.path().filename()));
+    ++pictures;
+  }
+  CHECK(pictures > 30);
+  // And its screenshots: equal to the --triangle T page's, step by step, up to Chromium's own
+  // variation (two screenshots of one page here differ in 14 pixels by 2 levels, in a rotated
+  // chart label of step 6): at most kShotPixels pixels, by at most kShotLevels levels.
+  constexpr int kShotPixels = 100, kShotLevels = 3;
+  for (int s = 1; s <= 9; ++s) {
+    const lfm::Image x = step_shot(many, file, s, "clicked"), y = step_shot(one, "index.html", s, "triangle-3");
+    INFO("step " << s);
+    REQUIRE(x.width == y.width);
+    REQUIRE(x.height == y.height);
+    REQUIRE(x.channels == y.channels);
+    int differ = 0, most = 0;
+    for (std::size_t p = 0; p < x.pixels.size(); p += x.channels) {
+      int d = 0;
+      for (int c = 0; c < x.channels; ++c)
+        d = std::max(d, static_cast<int>(std::lround(std::abs(x.pixels[p + c] - y.pixels[p + c]) * 255)));
+      differ += d > 0;
+      most = std::max(most, d);
+    }
+    CHECK(differ <= kShotPixels);
+    CHECK(most <= kShotLevels);
+  }
 }
 
 TEST_CASE("explain on a bundle renders its own pass plan and a damaged bundle says what is missing") {

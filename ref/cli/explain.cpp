@@ -39,9 +39,9 @@ int run_explain(ExplainArgs a) {
   if (a.o.view_resolution != 0)
     option_value("--view-res", [&] { lfm::check_view_resolution(a.o.view_resolution); return 0; });
   lfm::check_explain_out(a.out);
-  lfm::ExplainData d;
+  std::vector<lfm::ExplainData> pages;
   try {
-    d = lfm::explain_prepare(a.o);
+    pages = lfm::explain_prepare_all(a.o);
   } catch (const std::exception& e) {
     // Never a blank page: the folder says what went wrong too.
     std::fprintf(stderr, "lfm explain: error: %s\n", e.what());
@@ -49,12 +49,15 @@ int run_explain(ExplainArgs a) {
       std::fprintf(stderr, "lfm explain: %s/index.html says the same\n", a.out.c_str());
     return lfm::cli::kExitError;  // the input cannot be explained (ref/cli/README.md "Exit statuses")
   }
-  d.factor_module = lfm::kExplainFactorModule;  // step 6's grid factorizes with it
-  lfm::write_explain_page(d, a.out);
+  for (lfm::ExplainData& p : pages) p.factor_module = lfm::kExplainFactorModule;  // step 6's grid factorizes with it
+  lfm::write_explain_pages(pages, a.out);
+  const lfm::ExplainData& d = pages.front();
   std::printf("triangle %d%s: %s\n", d.triangle, d.default_triangle ? " (default)" : "", d.why.c_str());
   std::printf("matrix of vertex %d: %lld x %lld; %zu passes; %s, K = %d\n", d.vertex,
               static_cast<long long>(d.matrix.row_count()), static_cast<long long>(d.matrix.column_count()),
               d.passes.size(), d.method.c_str(), d.rank);
+  for (std::size_t i = 1; i < pages.size(); ++i)
+    std::printf("triangle %d: %s; %s/%s\n", pages[i].triangle, pages[i].why.c_str(), a.out.c_str(), pages[i].page_file.c_str());
   std::printf("wrote %s/index.html (open it in a browser; --triangle T explains another triangle)\n", a.out.c_str());
   return lfm::cli::kExitOk;
 }
@@ -67,6 +70,11 @@ const lfm::cli::Command explain_cmd{
       app.add_option("INPUT", a->o.input, "a case file (captured first), a bundle folder (lfm process) or a capture folder")
           ->required();
       app.add_option("--triangle", a->o.triangle, "the triangle to explain (default: a well-observed one, printed)");
+      app.add_option("--triangles", a->o.triangles,
+                     "more triangles, T1,T2,...: a page each (DIR/triangle-T.html), linked from every page and opened "
+                     "by clicking the triangle in step 2")
+          ->delimiter(',')
+          ->check(CLI::NonNegativeNumber);
       app.add_option("--method", a->o.method, "svd, nmf or power (default: the bundle's, else svd)");
       app.add_option("--rank", a->o.rank, "K, the number of terms (default: the bundle's, else 3)")->check(CLI::Range(1, 16));
       app.add_option("--out", a->out, "the page's folder (DIR/index.html); replaced whole")->required();
@@ -75,10 +83,10 @@ const lfm::cli::Command explain_cmd{
                      "(default BUNDLE/capture)");
       app.add_option("--matrices", a->matrices, "folder of good.txt and bad.txt (default: cases/matrices)");
       app.add_option("--view-res", a->o.view_resolution,
-                     "a case: N of every view map, one of the pipeline's resolutions (default 16: the page draws one grid)");
+                     "a case: N of every view map, one of the pipeline's resolutions (default: a resolution per vertex, as lfm process)");
       app.add_option("--view-interp", a->o.view_interpolation,
-                     "a case: the views' blend inside each map's hull, delaunay (default: the paper's, whose triangles "
-                     "step 4 draws) or mls (lfm process's default)");
+                     "a case: the views' blend inside each map's hull, mls (default, as lfm process: the fit, drawn beside "
+                     "the Delaunay triangulation) or delaunay (the paper's blend)");
       app.add_option("--threads", a->threads, "threads (0: all; the page does not depend on it)");
       return [a] { return run_explain(*a); };
     }};

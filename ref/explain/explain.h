@@ -55,12 +55,13 @@ namespace lfm {
 // Page defaults for a case (a bundle brings its own): the golden images' settings.
 inline constexpr const char* kExplainMethod = "svd";
 inline constexpr int kExplainRank = 3;
-// The demonstration draws one grid for every vertex: a fixed N (the pipeline's default is per
-// vertex, pipeline.h kProcessViewResolution).
-inline constexpr int kExplainViewResolution = 16;
-// The demonstration shows the paper's view blend, whose Delaunay triangles it draws (the
-// pipeline's default is the MLS fit, pipeline.h kProcessViewInterpolation).
-inline constexpr ViewInterpolation kExplainViewInterpolation = ViewInterpolation::delaunay;
+// A case is explained at lfm process's defaults for the views (pipeline.h): each vertex's view
+// map at the resolution its views can fill (kViewResolutionAuto; `--view-res N` fixes one N for
+// every map, as `lfm process --view-res N` does), and the MLS fit inside the hull (step 4 draws
+// the fit with the Delaunay triangulation beside it; `--view-interp delaunay` gives the paper's
+// blend, whose triangles the map's cells then come from).
+inline constexpr int kExplainViewResolution = kProcessViewResolution;
+inline constexpr ViewInterpolation kExplainViewInterpolation = kProcessViewInterpolation;
 // Default triangle: from the largest size class that holds at least this share of the seen
 // triangles (a class of a handful of outliers, like the bunny's two 64s, is not typical), the
 // triangle seen by the most views (ties: the lowest index).
@@ -78,13 +79,14 @@ inline constexpr const char* kExplainDataFile = "explain.json";
 struct ExplainOptions {
   std::string input;                   // a case file (.json), a bundle folder or a capture folder
   int triangle = -1;                   // -1: the default choice
+  std::vector<int> triangles;          // more triangles, a page each (triangle-T.html), all linked
   std::string method;                  // "": the bundle's, else kExplainMethod
   int rank = 0;                        // 0: the bundle's, else kExplainRank
   std::filesystem::path capture_dir;   // case: capture here and keep it (default: a temporary
                                        // folder); bundle: its photographs (default BUNDLE/capture)
   std::filesystem::path matrices_dir;  // good.txt, bad.txt (default: matrices/ beside the case,
                                        // else the source tree's cases/matrices)
-  int view_resolution = 0;             // a case: N of every view map (0: kExplainViewResolution)
+  int view_resolution = 0;             // a case: N of every view map (0: kExplainViewResolution, per vertex)
   std::string view_interpolation;      // "delaunay" | "mls" ("": kExplainViewInterpolation)
   int threads = 1;
   bool progress = false;               // a line per stage on stderr
@@ -127,6 +129,11 @@ struct ExplainData {
   std::vector<int> size_class;          // per triangle
   std::vector<std::pair<std::string, double>> stage_seconds;
 
+  // The pages of one run (--triangles): this one's file, and every page's (triangle, file),
+  // empty for a run of one triangle.
+  std::string page_file = "index.html";
+  std::vector<std::pair<int, std::string>> pages;
+
   // The choice.
   int triangle = 0;
   bool default_triangle = true;
@@ -167,15 +174,24 @@ struct ExplainData {
 
   int sub_of(int full_triangle) const;  // -1 when outside the region
   const TriangleTexture& texture() const { return lf.textures[sub_triangle]; }
+  // N of the shown vertex's view map: its own under a per-vertex resolution, else view_resolution.
+  int map_resolution() const { return lf.view_maps[vertex].resolution; }
 };
 
 // Runs the stages (above). Throws std::runtime_error with what is missing and how to make it
 // (a damaged or old bundle, a bundle without its capture, a missing matrix file).
 ExplainData explain_prepare(const ExplainOptions& options);
 
+// The same for the page's triangle and then each of options.triangles (one capture, one
+// CalcVisibility): the first is the index page's, the others triangle-T.html's.
+std::vector<ExplainData> explain_prepare_all(const ExplainOptions& options);
+
 // Writes DIR/index.html, DIR/explain.json (the numbers the pictures show) and DIR/img/*.png,
 // replacing DIR whole (Temporary): DIR must be absent, empty or an earlier explain folder.
 void write_explain_page(const ExplainData& data, const std::filesystem::path& dir);
+// Every page of explain_prepare_all into one folder: the first as above, each other as
+// DIR/triangle-T.html, DIR/triangle-T.json and DIR/img/triangle-T/*.png.
+void write_explain_pages(const std::vector<ExplainData>& pages, const std::filesystem::path& dir);
 
 // Writes DIR/index.html saying why no page could be made (never a blank page), under the same
 // rule for DIR; returns false when DIR may not be written.

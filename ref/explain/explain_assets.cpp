@@ -127,6 +127,11 @@ figure.thumb figcaption,.passes figcaption{min-width:0}
 .lm-tables{display:flex;flex-wrap:wrap;gap:16px}
 .lm-trace{max-height:420px;overflow:auto;border:1px solid var(--line);padding:4px}
 .warn{color:#8a2a10}
+svg.diagram.off{display:none}
+.prepared{margin:2px 0 4px;font-size:14px}
+.prepared a{margin:0 2px}
+p.pick{margin:4px 0 0;font-size:13px;color:var(--accent);max-width:440px;min-height:1em}
+#wireframe{cursor:pointer}
 )css";
 
 const char* const kExplainScript = R"js(
@@ -141,7 +146,7 @@ const char* const kExplainScript = R"js(
     steps.forEach(function (s) { s.classList.toggle('current', +s.dataset.step === k); });
     document.querySelectorAll('#stepbar a').forEach(function (a) { a.classList.toggle('current', +a.dataset.step === k); });
     document.body.setAttribute('data-current', k);
-    var play = document.querySelector('#step-' + k + ' svg.diagram');
+    var play = document.querySelector('#step-' + k + ' svg.diagram:not(.off)');
     if (play) { play.classList.remove('play'); void play.getBoundingClientRect(); play.classList.add('play'); }
     if (!navigated) return;
     var h = '#step-' + k;
@@ -154,6 +159,8 @@ const char* const kExplainScript = R"js(
     return m ? +m[1] : 1;
   }
   document.addEventListener('click', function (e) {
+    var pg = e.target.closest ? e.target.closest('a[data-page]') : null;
+    if (pg) { e.preventDefault(); window.lfmExplain.navigate(pg.getAttribute('data-page') + '?step=' + cur); return; }
     var a = e.target.closest ? e.target.closest('a[data-go]') : null;
     if (!a) return;
     e.preventDefault();
@@ -165,7 +172,7 @@ const char* const kExplainScript = R"js(
   });
 
   // Step 2: the wireframe and the rig, turned with W S A D and zoomed with = and -.
-  var mesh = null, yaw = 0, pitch = 0, zoom = 1;
+  var mesh = null, yaw = 0, pitch = 0, zoom = 1, wire = null;
   var md = document.getElementById('mesh-data');
   if (md) { try { mesh = JSON.parse(md.textContent); } catch (e) { mesh = null; } }
   function rotate(q) {  // yaw about the second axis, then pitch about the first
@@ -177,7 +184,7 @@ const char* const kExplainScript = R"js(
   function dot(a, b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
   function cross(a, b) { return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]; }
   function f(x) { return x.toFixed(1); }
-  function drawWire() {
+  function project() {  // the wireframe's projection at the current turn (drawWire, the click)
     var c = mesh.cam, R = c.R, o = mesh.centroid;
     var oc = [dot(R.slice(0, 3), o) + c.t[0], dot(R.slice(3, 6), o) + c.t[1], dot(R.slice(6, 9), o) + c.t[2]];
     var cam = mesh.v.map(function (X) {
@@ -192,7 +199,11 @@ const char* const kExplainScript = R"js(
       var n = cross(sub(b, a), sub(d, a)), m = [(a[0] + b[0] + d[0]) / 3, (a[1] + b[1] + d[1]) / 3, (a[2] + b[2] + d[2]) / 3];
       return -dot(m, n) > 0;
     }
-    var seen = {}, path = [];
+    wire = { px: px, cam: cam, facing: facing };
+    return wire;
+  }
+  function drawWire() {
+    var w = project(), px = w.px, facing = w.facing, seen = {}, path = [];
     mesh.t.forEach(function (t) {
       if (!facing(t)) return;
       for (var e = 0; e < 3; ++e) {
@@ -222,6 +233,49 @@ const char* const kExplainScript = R"js(
     bg.setAttribute('width', f(side)); bg.setAttribute('height', f(side));
     vd.setAttribute('r', f(side / 110));
   }
+  // Step 2: clicking a triangle of the wireframe makes it the page's triangle: the front-most
+  // facing triangle under the pointer (nearest centroid depth); a triangle the run prepared
+  // (--triangles) opens its page at this step, another is named with the command that makes it.
+  function pickTriangle(x, y) {
+    if (!wire) project();
+    var best = -1, depth = Infinity;
+    mesh.t.forEach(function (t, i) {
+      if (!wire.facing(t)) return;
+      var a = wire.px[t[0]], b = wire.px[t[1]], c = wire.px[t[2]];
+      var d0 = (b[0] - a[0]) * (y - a[1]) - (b[1] - a[1]) * (x - a[0]);
+      var d1 = (c[0] - b[0]) * (y - b[1]) - (c[1] - b[1]) * (x - b[0]);
+      var d2 = (a[0] - c[0]) * (y - c[1]) - (a[1] - c[1]) * (x - c[0]);
+      if (!((d0 >= 0 && d1 >= 0 && d2 >= 0) || (d0 <= 0 && d1 <= 0 && d2 <= 0))) return;
+      var z = wire.cam[t[0]][2] + wire.cam[t[1]][2] + wire.cam[t[2]][2];
+      if (z < depth) { depth = z; best = i; }
+    });
+    return best;
+  }
+  function triangleCentre(i) {  // client coordinates of triangle i's centroid on the wireframe
+    var svg = document.getElementById('wireframe');
+    if (!wire) project();
+    if (!svg || !wire.facing(mesh.t[i])) return null;
+    var t = mesh.t[i], pt = svg.createSVGPoint();
+    pt.x = (wire.px[t[0]][0] + wire.px[t[1]][0] + wire.px[t[2]][0]) / 3;
+    pt.y = (wire.px[t[0]][1] + wire.px[t[1]][1] + wire.px[t[2]][1]) / 3;
+    var q = pt.matrixTransform(svg.getScreenCTM());
+    return [q.x, q.y];
+  }
+  var wf = document.getElementById('wireframe');
+  if (wf && mesh) {
+    wf.addEventListener('click', function (e) {
+      var pt = wf.createSVGPoint();
+      pt.x = e.clientX; pt.y = e.clientY;
+      var q = pt.matrixTransform(wf.getScreenCTM().inverse()), t = pickTriangle(q.x, q.y);
+      var note = document.getElementById('wf-pick');
+      if (t < 0) return;
+      if (t === mesh.T) { note.textContent = 'Triangle ' + t + ' is this page\'s triangle.'; return; }
+      var page = mesh.pages ? mesh.pages[String(t)] : null;
+      if (page) { window.lfmExplain.navigate(page + '?step=' + cur); return; }
+      note.textContent = 'Triangle ' + t + ' was not prepared by this run: ' + mesh.remake.replace('TRIANGLE', t) +
+        (mesh.pages ? ' (prepared here: ' + Object.keys(mesh.pages).join(', ') + ')' : '') + '.';
+    });
+  }
   function drawRig() {
     var g = mesh.rig, toward = cross(g.right, g.up), s = g.scale * zoom;
     function local(X) { var d = sub(X, g.o); return rotate([dot(d, g.right), dot(d, g.up), dot(d, toward)]); }
@@ -248,11 +302,31 @@ const char* const kExplainScript = R"js(
     document.getElementById('rig-cams').innerHTML = html;
     document.getElementById('rig-horizon').style.display = (yaw === 0 && pitch === 0) ? '' : 'none';
   }
+  // Step 1: W S A D show the drawing from the next direction it was made from (explain_svg.cpp
+  // svg_parameters), = and - zoom it about its centre.
+  var dyaw = 0, dpitch = 0, dzoom = 1;
+  function turnDiagram(e) {
+    var k = e.key.toLowerCase(), all = document.querySelectorAll('#step-1 svg.diagram');
+    if (!all.length) return;
+    var ys = 0, ps = 0;
+    all.forEach(function (s) { ys = Math.max(ys, +s.dataset.yaw); ps = Math.max(ps, +s.dataset.pitch); });
+    if (k === 'w') dpitch = Math.min(ps, dpitch + 1); else if (k === 's') dpitch = Math.max(-ps, dpitch - 1);
+    else if (k === 'a') dyaw = Math.max(-ys, dyaw - 1); else if (k === 'd') dyaw = Math.min(ys, dyaw + 1);
+    else if (k === '=' || k === '+') dzoom *= 1.25; else if (k === '-') dzoom /= 1.25;
+    else return;
+    e.preventDefault();
+    var w = 600 / dzoom, h = 420 / dzoom;
+    all.forEach(function (s) {
+      s.classList.toggle('off', !(+s.dataset.yaw === dyaw && +s.dataset.pitch === dpitch));
+      s.setAttribute('viewBox', [300 - w / 2, 210 - h / 2, w, h].map(f).join(' '));
+    });
+  }
   document.addEventListener('keydown', function (e) {
     if (e.altKey || e.ctrlKey || e.metaKey) return;
     if (e.key === 'ArrowRight') { show(cur + 1, true); e.preventDefault(); return; }
     if (e.key === 'ArrowLeft') { show(cur - 1, true); e.preventDefault(); return; }
     if (e.key === 'Home') { show(1, true); e.preventDefault(); return; }
+    if (cur === 1) { turnDiagram(e); return; }
     if (!mesh || cur !== 2) return;
     var k = e.key.toLowerCase(), step = Math.PI / 18;
     if (k === 'w') pitch -= step; else if (k === 's') pitch += step;
@@ -316,7 +390,8 @@ const char* const kExplainScript = R"js(
   }
 
   window.addEventListener('hashchange', function () { if (fromHash() !== cur) show(fromHash(), true); });
-  window.lfmExplain = { show: show, current: function () { return cur; }, count: count };
+  window.lfmExplain = { show: show, current: function () { return cur; }, count: count, pick: pickTriangle,
+                        triangleCentre: triangleCentre, navigate: function (url) { location.href = url; } };
   show(fromHash());
 })();
 )js";

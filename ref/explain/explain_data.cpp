@@ -118,20 +118,21 @@ void size_rule(ExplainData& d) {
   }
 }
 
-void choose_triangle(ExplainData& d, int requested) {
+// `option` names where a requested triangle came from (--triangle or --triangles).
+void choose_triangle(ExplainData& d, int requested, const std::string& option) {
   const int nt = static_cast<int>(d.in.mesh.triangles.size());
   const std::vector<int> views = d.vis.views_per_triangle();
   if (requested >= 0) {
     if (requested >= nt)
-      throw std::runtime_error("--triangle " + std::to_string(requested) + ": the mesh has " +
+      throw std::runtime_error(option + " " + std::to_string(requested) + ": the mesh has " +
                                std::to_string(nt) + " triangles (0 .. " + std::to_string(nt - 1) + ")");
     if (views[requested] == 0)
-      throw std::runtime_error("--triangle " + std::to_string(requested) + " is seen fully unoccluded "
+      throw std::runtime_error(option + " " + std::to_string(requested) + " is seen fully unoccluded "
                                "by no view: the light field has no data there; leave --triangle out "
                                "for a well-observed one");
     d.triangle = requested;
     d.default_triangle = false;
-    d.why = "chosen with --triangle; seen fully unoccluded by " + std::to_string(views[requested]) +
+    d.why = "chosen on the command line; seen fully unoccluded by " + std::to_string(views[requested]) +
             " of " + std::to_string(d.vis.views) + " views, size class " +
             std::to_string(d.size_class[requested]);
     return;
@@ -249,7 +250,7 @@ int cell_column(const ExplainData& d) {
   int best = 0;
   double dist = std::numeric_limits<double>::infinity();
   for (std::size_t c = 0; c < d.matrix.columns.size(); ++c) {
-    const double e = (view_cell_center(d.matrix.columns[c], d.view_resolution) - p).squaredNorm();
+    const double e = (view_cell_center(d.matrix.columns[c], d.map_resolution()) - p).squaredNorm();
     if (e < dist) { dist = e; best = static_cast<int>(c); }
   }
   return best;
@@ -291,8 +292,11 @@ ImageU8 photograph_u8(const ExplainData& d, int view) {
   return out;
 }
 
-ExplainData explain_prepare(const ExplainOptions& o) {
-  ExplainData d;
+namespace {
+
+// The stages every triangle of the run shares (the input, CalcVisibility, the size rule), then
+// the triangle's own (prepare_triangle), so that --triangles costs one capture.
+void prepare_common(ExplainData& d, const ExplainOptions& o, std::unique_ptr<Temporary>& temp_capture) {
   d.input = o.input;
   Stages st{d, o.progress};
   const bool bars = o.progress && stderr_is_terminal();
@@ -306,7 +310,6 @@ ExplainData explain_prepare(const ExplainOptions& o) {
                                "through): point --matrices at the folder holding " + kExplainGoodMatrix +
                                " and " + kExplainBadMatrix + " (the project's cases/matrices)");
 
-  std::unique_ptr<Temporary> temp_capture;
   if (is_case_file(o.input)) {
     d.input_kind = "case";
     fs::path cap = o.capture_dir;
@@ -354,8 +357,15 @@ ExplainData explain_prepare(const ExplainOptions& o) {
   d.vis = CalcVisibility(d.in.mesh, d.in.frames, d.in.calibration, vo);
   st.end("visibility");
   size_rule(d);
-  choose_triangle(d, o.triangle);
+}
+
+void prepare_triangle(ExplainData& d, int requested, const std::string& option, const ExplainOptions& o) {
+  Stages st{d, o.progress};
+  const bool bars = o.progress && stderr_is_terminal();
+  const int threads = std::max(1, o.threads);
+  choose_triangle(d, requested, option);
   choose_neighbourhood(d);
+  if (o.progress) std::fprintf(stderr, "explain: triangle %d\n", d.triangle);
 
   st.begin("ResampleLF on the triangle's region (vertex-centred and triangle-centred)");
   const Region r = make_region(d);
@@ -466,7 +476,47 @@ ExplainData explain_prepare(const ExplainOptions& o) {
   explain_render(d, eb, threads);
   d.largest_photo = photograph_u8(d, d.texture().largest_view);
   st.end("tile and render");
-  return d;
+}
+
+}  // namespace
+
+std::vector<ExplainData> explain_prepare_all(const ExplainOptions& o) {
+  std::unique_ptr<Temporary> temp_capture;  // a case's capture, kept until every triangle is run
+  ExplainData base;
+  prepare_common(base, o, temp_capture);
+  // The page's triangle first (--triangle, or the default), then --triangles in their order.
+  std::vector<int> asked{o.triangle};
+  for (int t : o.triangles) {
+    if (t < 0) throw std::runtime_error("--triangles " + std::to_string(t) + ": a triangle index is 0 or more");
+    asked.push_back(t);
+  }
+  std::vector<ExplainData> out;
+  std::vector<int> done;
+  for (std::size_t i = 0; i < asked.size(); ++i) {
+    const int t = asked[i];
+    if (std::find(done.begin(), done.end(), t) != done.end()) continue;
+    ExplainData d = base;
+    prepare_triangle(d, t, i == 0 ? "--triangle" : "--triangles", o);
+    if (std::find(done.begin(), done.end(), d.triangle) == done.end()) {  // --triangles naming the default
+      done.push_back(d.triangle);
+      out.push_back(std::move(d));
+    }
+    done.push_back(t);
+  }
+  // Each page's file and the list every page links to.
+  for (std::size_t i = 0; i < out.size(); ++i)
+    out[i].page_file = i == 0 ? std::string("index.html") : "triangle-" + std::to_string(out[i].triangle) + ".html";
+  std::vector<std::pair<int, std::string>> pages;
+  for (const ExplainData& d : out) pages.emplace_back(d.triangle, d.page_file);
+  if (out.size() > 1)
+    for (ExplainData& d : out) d.pages = pages;
+  return out;
+}
+
+ExplainData explain_prepare(const ExplainOptions& o) {
+  ExplainOptions one = o;
+  one.triangles.clear();
+  return std::move(explain_prepare_all(one).front());
 }
 
 }  // namespace lfm

@@ -22,8 +22,9 @@ ImageU8 blank(int w, int h, int channels, std::uint8_t fill = 0) {
 }  // namespace
 
 PictureFile Pictures::add(const std::string& name, const ImageU8& image) {
-  const std::string file = "img/" + name + ".png";
-  std::filesystem::create_directories(dir_ / "img");
+  const std::string folder = sub_.empty() ? std::string("img") : "img/" + sub_;
+  const std::string file = folder + "/" + name + ".png";
+  std::filesystem::create_directories(dir_ / folder);
   write_image((dir_ / file).string(), image);
   ++count_;
   return {file, image.width, image.height};

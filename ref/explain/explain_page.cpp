@@ -49,12 +49,21 @@ std::string settings_source(const ExplainData& d) {
   const bool defaults = d.view_resolution == kProcessViewResolution && d.view_interpolation == kProcessViewInterpolation;
   std::string s = d.input_kind == "bundle" ? "Method, rank, view-map resolution and size classes are the bundle's manifest's; "
                                            : "Method and rank are the golden images' (svd, K = 3) unless given; ";
-  s += "the view blend is " + std::string(d.view_interpolation == kExplainViewInterpolation ? "lfm explain's default" : "the one asked for") +
-       " (<code>--view-interp</code>). ";
-  s += defaults ? "These are <code>lfm process</code>'s defaults for the views."
-                : "<code>lfm process</code>'s defaults differ: view maps " + view_resolution_label(kProcessViewResolution) +
-                      ", blended by " + std::string(to_string(kProcessViewInterpolation)) + ".";
+  s += defaults ? "the view maps' resolution and blend are <code>lfm process</code>'s defaults (a resolution per vertex, "
+                  "the MLS fit; <code>--view-res</code>, <code>--view-interp</code> change them)."
+                : "the view maps' resolution and blend are the ones asked for (<code>--view-res</code>, "
+                  "<code>--view-interp</code>); <code>lfm process</code>'s defaults differ: view maps " +
+                      view_resolution_label(kProcessViewResolution) + ", blended by " +
+                      std::string(to_string(kProcessViewInterpolation)) + ".";
   return s;
+}
+
+// The resolution the page shows: one N, or per vertex with the shown vertex's own.
+std::string resolution_text(const ExplainData& d) {
+  const int n = d.map_resolution();
+  if (d.view_resolution != kViewResolutionAuto) return view_resolution_label(d.view_resolution);
+  return "per vertex</b> (each map at the resolution its views can fill; vertex " + std::to_string(d.vertex) + "'s: <b>" +
+         std::to_string(n) + "&times;" + std::to_string(n) + "</b>)<b>";
 }
 
 std::string input_line(const ExplainData& d) {
@@ -72,9 +81,20 @@ std::string input_line(const ExplainData& d) {
   std::string times;
   for (const auto& [name, s] : d.stage_seconds) times += (times.empty() ? "" : ", ") + name + " " + num(s, 2) + " s";
   return "Input: <code>" + html_escape(d.input) + "</code> (" + what + ") &middot; method <b>" + d.method +
-         "</b>, K = <b>" + std::to_string(d.rank) + "</b> &middot; view maps <b>" + view_resolution_label(d.view_resolution) +
+         "</b>, K = <b>" + std::to_string(d.rank) + "</b> &middot; view maps <b>" + resolution_text(d) +
          "</b>, the views blended by <b>" + interpolation_name(d.view_interpolation) + "</b> &middot; size classes " + sizes +
          " &middot; exact raster profile. " + settings_source(d) + " Time: " + times + ".";
+}
+
+// The triangles this run prepared (--triangles), a page each: a link to every other page.
+std::string prepared_html(const ExplainData& d) {
+  if (d.pages.empty()) return "";
+  std::string s = "<p class=\"prepared\">Triangles this run prepared (click one on the model in step 2, or here):";
+  for (const auto& [t, file] : d.pages)
+    s += t == d.triangle ? " <b>" + std::to_string(t) + "</b>"
+                         : " <a href=\"" + html_escape(file) + "\" data-page=\"" + html_escape(file) + "\">" +
+                               std::to_string(t) + "</a>";
+  return s + "</p>";
 }
 
 std::string try_box(const ExplainData& d) {
@@ -85,6 +105,8 @@ std::string try_box(const ExplainData& d) {
          " --out explain-" + other + "</code>; the default is printed with the reason it was chosen.</li>"
          "<li>Another method: <code>--method nmf</code> (non-negative terms: no subtracting passes in step 9, an error "
          "curve in step 6) or <code>--method power</code> (the LFM paper's power iteration with deflation).</li>"
+         "<li>The paper's view blend on one grid: <code>--view-interp delaunay --view-res 16</code> (step 4 then shows "
+         "the Delaunay blend, every map 16&times;16).</li>"
          "<li>Another rank: <code>--rank 1</code> (one term: the triangle-centred seams of step 7 are clearest) or "
          "<code>--rank 4</code>.</li>"
          "<li>The small matrices of step 6 by hand: <code>build/lfm factor cases/matrices/bad.txt --method power "
@@ -108,7 +130,9 @@ nlohmann::json numbers(const ExplainData& d) {
   json stages = json::object();
   for (const auto& [n, s] : d.stage_seconds) stages[n] = s;
   const ViewMap& m = d.lf.view_maps[d.vertex];
-  return {{"format", "lfm-explain 1"},
+  json pages = json::array();
+  for (const auto& [t, file] : d.pages) pages.push_back({{"triangle", t}, {"page", file}});
+  return {{"format", "lfm-explain 1"}, {"page", d.page_file}, {"pages", pages},
           {"input", d.input}, {"input_kind", d.input_kind}, {"name", d.name},
           {"method", d.method}, {"rank", d.rank}, {"view_resolution", d.view_resolution},
           {"view_interpolation", std::string(to_string(d.view_interpolation))}, {"sizes", d.sizes},
@@ -163,7 +187,7 @@ std::string document(const ExplainData& d, Pictures& pictures) {
          "Grzeszczuk, <i>Light Field Mapping</i>, SIGGRAPH 2002) did at one triangle, in the order the data flows: every "
          "picture is an intermediate result of a real run, drawn from that stage's numbers. Triangle " +
          std::to_string(d.triangle) + ": " + html_escape(d.why) + ".</p><p class=\"settings\">" + input_line(d) +
-         "</p><nav id=\"stepbar\">" + bar +
+         "</p>" + prepared_html(d) + "<nav id=\"stepbar\">" + bar +
          "</nav></header>\n<main>\n" + sections + "</main>\n" + try_box(d) +
          "\n<script type=\"application/json\" id=\"mesh-data\">" + mesh_json(d) + "</script>\n<script>" +
          kExplainScript + "</script>\n" + module_script(d.factor_module) + "<script>" + kLearnerScript +
@@ -193,13 +217,30 @@ const char* explain_step_title(int step) { return kTitles[step - 1]; }
 
 void check_explain_out(const fs::path& dir) { check_output_folder(dir, explain_folder_rule()); }
 
-void write_explain_page(const ExplainData& d, const fs::path& dir) {
+namespace {
+
+// The pages of one run into one folder (the first is index.html with explain.json).
+void write_pages(const std::vector<const ExplainData*>& all, const fs::path& dir) {
   Temporary staging(dir, explain_folder_rule());
-  Pictures pictures(staging.path());
-  const std::string html = document(d, pictures);
-  write_file_atomic(staging.path() / "index.html", html);
-  write_file_atomic(staging.path() / kExplainDataFile, lfm::json_text(numbers(d), 2) + "\n");
+  for (const ExplainData* d : all) {
+    const bool first = d == all.front();
+    const std::string stem = first ? "" : "triangle-" + std::to_string(d->triangle);
+    Pictures pictures(staging.path(), stem);
+    write_file_atomic(staging.path() / d->page_file, document(*d, pictures));
+    write_file_atomic(staging.path() / (first ? std::string(kExplainDataFile) : stem + ".json"),
+                      lfm::json_text(numbers(*d), 2) + "\n");
+  }
   staging.commit();
+}
+
+}  // namespace
+
+void write_explain_page(const ExplainData& d, const fs::path& dir) { write_pages({&d}, dir); }
+
+void write_explain_pages(const std::vector<ExplainData>& pages, const fs::path& dir) {
+  std::vector<const ExplainData*> all;
+  for (const ExplainData& d : pages) all.push_back(&d);
+  write_pages(all, dir);
 }
 
 bool write_explain_error_page(const std::string& message, const fs::path& dir) {

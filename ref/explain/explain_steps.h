@@ -55,12 +55,15 @@ struct PictureFile {
 };
 class Pictures {
  public:
-  explicit Pictures(std::filesystem::path page_dir) : dir_(std::move(page_dir)) {}
+  // Pictures go to page_dir/img/SUB/ (SUB empty: page_dir/img/).
+  explicit Pictures(std::filesystem::path page_dir, std::string sub = "")
+      : dir_(std::move(page_dir)), sub_(std::move(sub)) {}
   PictureFile add(const std::string& name, const ImageU8& image);
   int count() const { return count_; }
 
  private:
   std::filesystem::path dir_;
+  std::string sub_;
   int count_ = 0;
 };
 
@@ -99,7 +102,13 @@ struct LightFieldParameters {
 LightFieldParameters light_field_parameters(const ExplainData& d);
 
 // Drawings (explain_svg.cpp): inline SVG from the stages' numbers.
+// Step 1: the drawing from every direction the keys reach (one shown, the others class "off"):
+// kDiagramYawSteps steps of kDiagramYawStep degrees either way about the normal, and
+// kDiagramPitchSteps of kDiagramPitchStep up and down (about 3 KB of page each).
+inline constexpr int kDiagramYawSteps = 4, kDiagramPitchSteps = 2;
+inline constexpr double kDiagramYawStep = 20, kDiagramPitchStep = 12;
 std::string svg_parameters(const ExplainData& d);       // step 1
+std::string svg_parameters_at(const ExplainData& d, int yaw, int pitch);
 std::string svg_wireframe(const ExplainData& d);        // step 2: the model, T blinking
 std::string svg_rig(const ExplainData& d);              // step 2: the cameras that see T
 std::string svg_view_map(const ExplainData& d, int stage);  // step 4: 0 points, 1 Delaunay, 2 grid

@@ -29,7 +29,7 @@ std::string step1(const ExplainData& d) {
       "it makes &theta; = " + num(p.theta_deg, 3) + "&deg; with the normal and &phi; = " + num(p.phi_deg, 4) +
       "&deg; with the tangent. The view map (step 4) indexes directions by (x, y) = (sin &theta; cos &phi;, sin &theta; sin "
       " &phi;) in a vertex's frame; from vertex " + S(d.vertex) + " (in its own frame) this camera is at (" + num(p.view_map_xy.x(), 3) + ", " +
-      num(p.view_map_xy.y(), 3) + ").";
+      num(p.view_map_xy.y(), 3) + "). W S A D turn the drawing, = and &minus; zoom.";
   return "<p class=\"intro\">The seed's first animation: the surface, a point on it, a camera, the coordinates on the "
          "surface, the vector to the camera, then (r, s) and (&theta;, &phi;) appear one after another. Here they are drawn "
          "from the chosen triangle's real corners, its frame and one real camera of the rig.</p><div class=\"figs\">" +
@@ -49,7 +49,8 @@ std::string step2(const ExplainData& d) {
       S(d.triangle) + "</b> blinks; the other " + S(d.neighbourhood.size() - 1) +
       " triangles of its three vertex rings (its neighbourhood) are orange; the blue dot is vertex " + S(d.vertex) +
       " (corner " + S(d.corner) + "), whose matrix steps 4 to 6 show. With the script: W S A D turn the model about the "
-      "triangle, = and &minus; zoom.";
+      "triangle, = and &minus; zoom; click a triangle to make it the page's triangle (one this run prepared with "
+      "<code>--triangles</code> opens its page at this step; another is named with the command that makes its page).";
   const std::string rig =
       "The " + S(d.vis.views) + " cameras of the rig, seen from beside the triangle with its normal up (dashed: its "
       "plane). <b>Filled: the " + S(seen) + " cameras that see it fully unoccluded</b>: in front, front-facing, all three "
@@ -154,7 +155,7 @@ std::string step3(const ExplainData& d, Pictures& pics) {
 
 std::string step4(const ExplainData& d) {
   const ViewMap& m = d.lf.view_maps[d.vertex];
-  const int N = d.view_resolution;
+  const int N = d.map_resolution();
   const std::string fallback =
       m.fallback == ViewMapFallback::delaunay
           ? "No fallback: " + S(m.views.size()) + " views (" + S(m.duplicate_views) + " duplicate points), " +
@@ -162,6 +163,19 @@ std::string step4(const ExplainData& d) {
           : "<b>Fallback taken: " + std::string(to_string(m.fallback)) + "</b> (" + S(m.views.size()) +
                 (m.views.size() == 1 ? " view, " : " views, ") + S(m.duplicate_views) + " duplicates): too few distinct directions for a triangulation, so "
                 "every cell is filled by the rule of that fallback (ref/resampling/README.md \"View maps\").";
+  // Under a per-vertex resolution (lfm process's default) the map's N is the stage's choice.
+  std::string resolution;
+  if (d.view_resolution == kViewResolutionAuto) {
+    std::string classes;
+    for (int r : kViewResolutions) classes += (classes.empty() ? "" : ", ") + S(r);
+    resolution = " <b>Its resolution, " + S(N) + "&times;" + S(N) + ", is this vertex's own</b> (a resolution per vertex): " +
+                 (m.views.size() <= 1 || N == kSingleViewResolution
+                      ? "one distinct view makes a constant map, stored as the single cell of a 1&times;1 grid."
+                      : "the median spacing of its view points is d = " + num(view_spacing(m.points), 3) +
+                            ", and N is the smallest of " + classes + " with cells at most d / " +
+                            num(kViewCellsPerSpacing, 2) + " wide (2/N &le; d/" + num(kViewCellsPerSpacing, 2) +
+                            "), else the largest (<code>choose_view_resolution</code>).");
+  }
   std::array<int, kViewMapFallbackCount> region{};
   std::set<int> verts;
   for (int t : d.neighbourhood)
@@ -205,7 +219,7 @@ std::string step4(const ExplainData& d) {
   return "<p class=\"intro\">The views of vertex " + S(d.vertex) + " (the cameras that see every triangle of its ring) "
          "become points of the unit disk: the (x, y) of the unit direction to each camera in the vertex's frame. " + how +
          ": the view map, whose used cells are the matrix's columns (the seed's figure 20, in three pictures). " +
-         fallback + " Over the neighbourhood's " + S(verts.size()) + " vertices: " + others + ".</p><div class=\"figs\">" +
+         fallback + resolution + " Over the neighbourhood's " + S(verts.size()) + " vertices: " + others + ".</p><div class=\"figs\">" +
          figure_html(svg_view_map(d, 0),
                      "<b>1. The " + S(m.views.size()) + (m.views.size() == 1 ? " view direction" : " view directions") + "</b> of vertex " + S(d.vertex) +
                      ", coloured by what each photograph shows at texel (" + S(d.texel_i) + ", " + S(d.texel_j) +
@@ -225,7 +239,7 @@ std::string step5(const ExplainData& d, Pictures& pics) {
   const double sy = std::min(640.0 / R, 4.0);
   const int w = static_cast<int>(std::lround(C * sx)), h = static_cast<int>(std::lround(R * sy));
   const TriangleTexture& tex = d.texture();
-  const int Sz = tex.size, N = d.view_resolution;
+  const int Sz = tex.size, N = d.map_resolution();
   nlohmann::json rows = nlohmann::json::array(), cols = nlohmann::json::array();
   int start = -1;
   for (int r = 0; r < R; ++r) {

@@ -97,7 +97,7 @@ std::string worked_sentence(const ExplainData& d) {
 std::string step6(const ExplainData& d, Pictures& pics) {
   const OwnerFactors& of = d.factors.owners[d.vertex];
   const TriangleTexture& tex = d.texture();
-  const int Sz = tex.size, N = d.view_resolution, texels = tex.texels();
+  const int Sz = tex.size, N = d.map_resolution(), texels = tex.texels();
   int start = 0;
   while (start < static_cast<int>(d.matrix.rows.size()) && d.matrix.rows[start].triangle != d.sub_triangle) ++start;
   const bool nonneg = d.method == "nmf";

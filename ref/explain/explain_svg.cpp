@@ -52,8 +52,10 @@ std::array<double, 3> sample_at(const ExplainData& d, int view) {
 // An oblique view of a local frame (x, y in the tangent plane, z up): 2D drawing coordinates.
 struct Oblique {
   Eigen::Vector3d right, up;
-  Oblique() {
-    const double az = -62 * kPi / 180, el = 34 * kPi / 180;
+  // The drawing's direction: azimuth and elevation in the triangle's frame, turned by the keys
+  // in steps of kDiagramYawStep and kDiagramPitchStep degrees.
+  Oblique(int yaw = 0, int pitch = 0) {
+    const double az = (-62 + kDiagramYawStep * yaw) * kPi / 180, el = (34 + kDiagramPitchStep * pitch) * kPi / 180;
     const Eigen::Vector3d e(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
     right = Eigen::Vector3d(-e.y(), e.x(), 0).normalized();
     up = e.cross(right);
@@ -86,6 +88,13 @@ LightFieldParameters light_field_parameters(const ExplainData& d) {
 }
 
 std::string svg_parameters(const ExplainData& d) {
+  std::string s;
+  for (int pitch = -kDiagramPitchSteps; pitch <= kDiagramPitchSteps; ++pitch)
+    for (int yaw = -kDiagramYawSteps; yaw <= kDiagramYawSteps; ++yaw) s += svg_parameters_at(d, yaw, pitch);
+  return s;
+}
+
+std::string svg_parameters_at(const ExplainData& d, int yaw, int pitch) {
   const LightFieldParameters lp = light_field_parameters(d);
   const auto& T = d.in.mesh.triangles[d.triangle];
   std::array<Eigen::Vector3d, 3> q;
@@ -95,7 +104,8 @@ std::string svg_parameters(const ExplainData& d) {
     q[k] = {e.dot(lp.x), e.dot(lp.y), e.dot(lp.z)};
   }
   for (int k = 0; k < 3; ++k) L = std::max(L, (q[k] - q[(k + 1) % 3]).norm());
-  const Oblique view;
+  const Oblique view(yaw, pitch);
+  const std::string marker = "arrow_" + std::to_string(yaw + kDiagramYawSteps) + "_" + std::to_string(pitch + kDiagramPitchSteps);
   const Eigen::Vector3d cam3 = 1.3 * L * lp.local;
   const Eigen::Vector3d ax[3] = {{0.75 * L, 0, 0}, {0, 0.75 * L, 0}, {0, 0, 0.8 * L}};
   std::vector<Eigen::Vector2d> pts = {view(Eigen::Vector3d::Zero()), view(cam3)};
@@ -118,10 +128,12 @@ std::string svg_parameters(const ExplainData& d) {
   auto arrow = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const std::string& cls) {
     const Eigen::Vector2d A = P(a), B = P(b);
     return "<line x1=\"" + f1(A.x()) + "\" y1=\"" + f1(A.y()) + "\" x2=\"" + f1(B.x()) + "\" y2=\"" + f1(B.y()) +
-           "\" class=\"" + cls + "\" marker-end=\"url(#arrow)\"/>";
+           "\" class=\"" + cls + "\" marker-end=\"url(#" + marker + ")\"/>";
   };
-  std::string s = "<svg class=\"diagram\" viewBox=\"0 0 600 420\" width=\"600\" height=\"420\" role=\"img\" "
-                  "aria-label=\"the light field's parameters at one texel\"><defs><marker id=\"arrow\" "
+  const bool shown = yaw == 0 && pitch == 0;
+  std::string s = "<svg class=\"diagram" + std::string(shown ? "" : " off") + "\" data-yaw=\"" + std::to_string(yaw) +
+                  "\" data-pitch=\"" + std::to_string(pitch) + "\" viewBox=\"0 0 600 420\" width=\"600\" height=\"420\" "
+                  "role=\"img\" aria-label=\"the light field's parameters at one texel\"><defs><marker id=\"" + marker + "\" "
                   "viewBox=\"0 0 10 10\" refX=\"9\" refY=\"5\" markerWidth=\"7\" markerHeight=\"7\" "
                   "orient=\"auto-start-reverse\"><path d=\"M0,0L10,5L0,10z\" fill=\"context-stroke\"/></marker></defs>";
   // 1 the surface
@@ -196,7 +208,7 @@ std::string svg_parameters(const ExplainData& d) {
 
 std::string svg_view_map(const ExplainData& d, int stage) {
   const ViewMap& m = d.lf.view_maps[d.vertex];
-  const int N = d.view_resolution;
+  const int N = d.map_resolution();
   const double R = 125, c0 = 140;
   auto X = [&](double x) { return c0 + R * x; };
   auto Y = [&](double y) { return c0 - R * y; };
@@ -269,7 +281,7 @@ std::string svg_view_map(const ExplainData& d, int stage) {
 }
 
 std::string svg_cell_picker(const ExplainData& d) {
-  const int N = d.view_resolution;
+  const int N = d.map_resolution();
   const double R = 100, c0 = 104, side = 2 * R / N;
   std::string s = "<svg id=\"cell-picker\" class=\"picker\" viewBox=\"0 0 208 208\" width=\"208\" height=\"208\" role=\"img\">";
   s += "<circle cx=\"104\" cy=\"104\" r=\"100\" class=\"disk\"/>";

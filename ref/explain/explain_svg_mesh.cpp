@@ -93,7 +93,7 @@ std::string svg_wireframe(const ExplainData& d) {
   s += "\"/>" + polygon({px[T[0]], px[T[1]], px[T[2]]}, "chosen blink") ;
   s += "<circle id=\"wf-vertex\" cx=\"" + f1(px[d.vertex].x()) + "\" cy=\"" + f1(px[d.vertex].y()) + "\" r=\"" +
        f1(vb[2] / 110) + "\" class=\"vertexdot\"/>";
-  return s + "</svg>";
+  return s + "</svg><p id=\"wf-pick\" class=\"pick\"></p>";
 }
 
 std::string svg_rig(const ExplainData& d) {
@@ -163,6 +163,15 @@ std::string mesh_json(const ExplainData& d) {
             {"view", {vb[0], vb[1], vb[2]}},
             {"rig", {{"o", vec(a.origin)}, {"right", vec(a.right)}, {"up", vec(a.up)}, {"scale", a.scale},
                      {"cams", cams}, {"page", d.camera}}}};
+  // Step 2's click: the other pages of this run, and the command that makes any other triangle's.
+  json pages = nullptr;
+  for (const auto& [tri, file] : d.pages)
+    if (tri != d.triangle) {
+      if (pages.is_null()) pages = json::object();
+      pages[std::to_string(tri)] = file;
+    }
+  j["pages"] = pages;
+  j["remake"] = "make its page with lfm explain " + d.input + " --triangle TRIANGLE --out DIR, or name it in --triangles";
   std::string s = lfm::json_text(j);
   // Inside <script type="application/json">: a "</" would end the element.
   for (std::size_t p = s.find("</"); p != std::string::npos; p = s.find("</", p)) s.replace(p, 2, "<\\/");
