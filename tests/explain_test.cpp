@@ -171,7 +171,7 @@ void check_page(const fs::path& page, const std::string& name) {
   CHECK(r["other"] == json({2, 3, 2, 7, 1, 1}));
   CHECK(r["errors"] == json::array());
   CHECK(r["wire"] == json({true, true, true}));
-  CHECK(r["diagram"] == json::parse(R"([[0, 0, "0 0 600 420"], [2, 1, "0 0 600 420"], [1, -1, "60.0 42.0 480.0 336.0"]])"));
+  CHECK(r["diagram"] == json::parse(R"([[0, 0, "0 0 600 420"], [2, 1, "0.0 0.0 600.0 420.0"], [1, -1, "60.0 42.0 480.0 336.0"]])"));
   // Hovering: the point at 30% of the width and 60% of the height of the matrix picture.
   const json& mxs = numbers["matrix"];
   const int hover_row = static_cast<int>(0.6 * mxs["rows"].get<int>()), hover_col = static_cast<int>(0.3 * mxs["columns"].get<int>());
