@@ -9,6 +9,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <memory>
 
 namespace {
@@ -74,7 +75,7 @@ const lfm::cli::Command explain_cmd{
                      "more triangles, T1,T2,...: a page each (DIR/triangle-T.html), linked from every page and opened "
                      "by clicking the triangle in step 2")
           ->delimiter(',')
-          ->check(CLI::NonNegativeNumber);
+          ->check(CLI::Range(0, std::numeric_limits<int>::max()));
       app.add_option("--method", a->o.method, "svd, nmf or power (default: the bundle's, else svd)");
       app.add_option("--rank", a->o.rank, "K, the number of terms (default: the bundle's, else 3)")->check(CLI::Range(1, 16));
       app.add_option("--out", a->out, "the page's folder (DIR/index.html); replaced whole")->required();
