@@ -79,6 +79,10 @@ const lfm::cli::Command eval_cmd{
       app.add_flag("--triangle-centred", a->triangle_centred,
                    "runs, ceiling and budget on the triangle-centred partition (one matrix per "
                    "triangle) instead of the vertex-centred one");
+      app.add_option("--crease-angle", a->o.crease_angle_deg,
+                     "split vertices along creases above this angle (degrees) before resampling "
+                     "(lfm library's default, ref/scene/creases.h); 0: the mesh as read")
+          ->check(CLI::Range(0.0, 180.0))->capture_default_str();
       app.add_flag("--no-seams", a->no_seams, "skip the seam comparison with the other partition");
       app.add_flag("--no-float", a->no_float, "skip the float (unquantized) renders");
       app.add_option("--compress", a->o.compress,

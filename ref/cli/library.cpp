@@ -92,6 +92,10 @@ const lfm::cli::Command library_cmd{
           ->check(CLI::Range(16, 4096))->capture_default_str();
       app.add_option("--max-triangles", a->o.max_triangles, "larger meshes are skipped as too large")
           ->check(lfm::cli::integer_at_least(1))->capture_default_str();
+      app.add_option("--crease-angle", a->o.crease_angle_deg,
+                     "split vertices along creases above this angle (degrees) before resampling "
+                     "(ref/scene/creases.h); 0: the mesh as read")
+          ->check(CLI::Range(0.0, 180.0))->capture_default_str();
       app.add_option("--settings", a->settings, "METHOD:K settings (comma separated; default svd:1,svd:3)")
           ->delimiter(',');
       app.add_option("--threads", a->o.threads, "threads (outputs do not depend on it)")->check(lfm::cli::kThreadsCheck);

@@ -5,6 +5,7 @@
 #include "raster/parallel.h"
 #include "ref/base/framebuffer_image.h"
 #include "ref/bundle/tiling.h"
+#include "ref/resampling/unseen_surface.h"
 
 #include <algorithm>
 #include <map>
@@ -532,6 +533,7 @@ Image render_light_field(const Bundle& geometry, const ResampledLightField& lf,
         corner_point[(static_cast<std::size_t>(t) * slots + j) * 3 + c] = {d.dot(fr.x), d.dot(fr.y)};
       }
     }
+  const std::vector<std::vector<float>> fill = unseen_textures(lf);  // per triangle and slot
   return shade_visible_pixels(L, geometry.background, threads, [&](int t, const double* l, float* out) {
     const auto& tri = geometry.mesh.triangles[t];
     const TriangleTexture& tex = lf.textures[t];
@@ -565,7 +567,7 @@ Image render_light_field(const Bundle& geometry, const ResampledLightField& lf,
         taps[q] = {&map.blends[tile_src[static_cast<std::size_t>(vv) * tile + uu]],
                    ((q & 1) ? bu : 1 - bu) * ((q >> 1) ? bv : 1 - bv)};
       }
-      // The texture slots of the blended views (the map's views all see the triangle).
+      // The texture slots of the blended views (the map's views all see a seen triangle).
       for (int q = 0; q < 4; ++q) {
         const int ii = std::clamp(i0 + (q & 1), -1, S), jj = std::clamp(j0 + (q >> 1), -1, S);
         const double ws = ((q & 1) ? au : 1 - au) * ((q >> 1) ? av : 1 - av);
@@ -581,8 +583,10 @@ Image render_light_field(const Bundle& geometry, const ResampledLightField& lf,
             if (tp.w == 0) continue;
             for (int b = 0; b < tp.blend->size(); ++b) {
               if (tp.blend->weight[b] == 0) continue;
-              const int slot = tex.slot_of(map.views[tp.blend->slot[b]]);
-              const float* T = tex.texture(slot) + static_cast<std::size_t>(k) * kLightFieldChannels;
+              const std::vector<float>& fj = fill[3 * static_cast<std::size_t>(t) + j];
+              const float* T = (fj.empty() ? tex.texture(tex.slot_of(map.views[tp.blend->slot[b]]))
+                                          : fj.data() + std::size_t{1} * tp.blend->slot[b] * tex.texels() * 3) +
+                               static_cast<std::size_t>(k) * kLightFieldChannels;
               const double f = w * tp.w * tp.blend->weight[b];
               for (int c = 0; c < 3; ++c) acc[c] += f * static_cast<double>(T[c]);
             }

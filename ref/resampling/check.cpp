@@ -4,6 +4,7 @@
 #include "ref/base/files.h"
 #include "ref/resampling/decomposition.h"
 #include "ref/resampling/resample_io.h"
+#include "ref/resampling/unseen_surface.h"
 
 #include <nlohmann/json.hpp>
 
@@ -46,14 +47,17 @@ void merge(CheckReport& r, const Findings& f) {
 
 std::vector<int> expected_map_views(const ResampledLightField& lf, int owner) {
   if (lf.partition == Partition::triangle_centred) return lf.textures[owner].views;
-  const auto& ring = lf.rings[owner];
-  if (ring.empty()) return {};
-  std::vector<int> views = lf.textures[ring[0]].views;
-  for (std::size_t k = 1; k < ring.size(); ++k) {
+  // The views common to the ring's seen triangles (an unseen one is left out: unseen_surface.h).
+  std::vector<int> views;
+  bool first = true;
+  for (int t : lf.rings[owner]) {
+    const auto& other = lf.textures[t].views;
+    if (other.empty()) continue;
     std::vector<int> both;
-    const auto& other = lf.textures[ring[k]].views;
-    std::set_intersection(views.begin(), views.end(), other.begin(), other.end(),
-                          std::back_inserter(both));
+    if (first) both = other;
+    else std::set_intersection(views.begin(), views.end(), other.begin(), other.end(),
+                               std::back_inserter(both));
+    first = false;
     views.swap(both);
   }
   return views;
@@ -215,9 +219,12 @@ void check_matrix(const ResampledLightField& lf, const LightFieldMatrix& m, Find
     const auto& tri = lf.mesh.triangles[t];
     const int corner = lf.partition == Partition::triangle_centred ? -1
                        : tri[0] == o ? 0 : tri[1] == o ? 1 : 2;
+    // An unseen triangle's rows read unseen_texture's fill, in the map's slot order.
+    const std::vector<float> fill = tex.views.empty() && !map.views.empty() ? unseen_texture(lf, o, t) : std::vector<float>{};
+    auto texture = [&](int s) { return fill.empty() ? tex.texture(s) : fill.data() + s * kLightFieldChannels * tex.texels(); };
     std::vector<int> slot(map.views.size());
     for (std::size_t s = 0; s < map.views.size(); ++s) {
-      slot[s] = tex.slot_of(map.views[s]);
+      slot[s] = tex.views.empty() ? static_cast<int>(s) : tex.slot_of(map.views[s]);
       if (slot[s] < 0) {
         f.fail(name + ": view " + std::to_string(map.views[s]) + " of its map does not see triangle " +
                std::to_string(t));
@@ -238,7 +245,7 @@ void check_matrix(const ResampledLightField& lf, const LightFieldMatrix& m, Find
         for (int ch = 0; ch < kLightFieldChannels; ++ch) {
           double blend = 0;
           for (int q = 0; q < b.size(); ++q)
-            blend += b.weight[q] * tex.texture(slot[b.slot[q]])[k * kLightFieldChannels + ch];
+            blend += b.weight[q] * texture(slot[b.slot[q]])[k * kLightFieldChannels + ch];
           const double want = hat * blend;
           const double got = m.channel[ch](r, c);
           const double err = std::abs(got - want) / std::max(std::abs(want), static_cast<double>(FLT_MIN));

@@ -1,6 +1,7 @@
 #include "ref/resampling/decomposition.h"
 
 #include "raster/parallel.h"
+#include "ref/resampling/unseen_surface.h"
 
 #include <stdexcept>
 #include <string>
@@ -28,10 +29,11 @@ void check_owner(const ResampledLightField& lf, int owner) {
 }
 
 // The map's view slots as slots of triangle t's texture.
+// An unseen triangle's slots are the map's own (its texture is unseen_texture's, map order).
 std::vector<int> texture_slots(const ViewMap& map, const TriangleTexture& tex, int owner, int t) {
   std::vector<int> slot(map.views.size());
   for (std::size_t s = 0; s < map.views.size(); ++s) {
-    slot[s] = tex.slot_of(map.views[s]);
+    slot[s] = tex.views.empty() ? static_cast<int>(s) : tex.slot_of(map.views[s]);
     if (slot[s] < 0)
       throw std::logic_error("view map of owner " + std::to_string(owner) + " uses view " +
                              std::to_string(map.views[s]) + " that does not see triangle " +
@@ -86,11 +88,12 @@ LightFieldMatrix light_field_matrix(const ResampledLightField& lf, int owner) {
     hats.resize(nk);
     for (int k = 0; k < nk; ++k) hats[k] = corner < 0 ? 1.0 : corner_hat(tex, corner, k);
     const std::vector<int> slot = texture_slots(map, tex, owner, t);
+    const std::vector<float> fill = tex.views.empty() && !map.views.empty() ? unseen_texture(lf, owner, t) : std::vector<float>{};
     // The map's views of this texture, one plane per channel (planar[(s * 3 + ch) * nk + k]),
     // so that the loop over texels below reads and writes contiguous memory.
     planar.resize(map.views.size() * kLightFieldChannels * static_cast<std::size_t>(nk));
     for (std::size_t s = 0; s < map.views.size(); ++s) {
-      const float* src = tex.texture(slot[s]);
+      const float* src = fill.empty() ? tex.texture(slot[s]) : fill.data() + s * kLightFieldChannels * nk;
       for (int ch = 0; ch < kLightFieldChannels; ++ch) {
         float* dst = planar.data() + (s * kLightFieldChannels + ch) * nk;
         for (int k = 0; k < nk; ++k) dst[k] = src[k * kLightFieldChannels + ch];
@@ -156,8 +159,9 @@ LightFieldProduct light_field_product(const ResampledLightField& lf, int owner) 
     hats.resize(nk);
     for (int k = 0; k < nk; ++k) hats[k] = corner < 0 ? 1.0 : corner_hat(tex, corner, k);
     const std::vector<int> slot = texture_slots(map, tex, owner, t);
+    const std::vector<float> fill = tex.views.empty() && !map.views.empty() ? unseen_texture(lf, owner, t) : std::vector<float>{};
     for (Eigen::Index s = 0; s < nv; ++s) {
-      const float* src = tex.texture(slot[s]);
+      const float* src = fill.empty() ? tex.texture(slot[s]) : fill.data() + s * kLightFieldChannels * nk;
       for (int ch = 0; ch < kLightFieldChannels; ++ch) {
         double* dst = p.samples[ch].col(s).data() + row0;
         for (int k = 0; k < nk; ++k) dst[k] = hats[k] * src[k * kLightFieldChannels + ch];

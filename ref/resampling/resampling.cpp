@@ -2,6 +2,7 @@
 
 #include "raster/parallel.h"
 #include "ref/base/progress.h"
+#include "ref/resampling/unseen_surface.h"
 
 #include <algorithm>
 #include <atomic>
@@ -232,17 +233,7 @@ ResampledLightField ResampleLF(const Mesh& mesh, const VertexFrames& frames,
     std::vector<int> views;
     Eigen::Vector3d origin, x_axis, y_axis;
     if (by_vertex) {
-      const auto& ring = lf.rings[o];
-      if (!ring.empty()) {
-        views = lf.textures[ring[0]].views;
-        for (std::size_t k = 1; k < ring.size(); ++k) {
-          const auto& other = lf.textures[ring[k]].views;
-          std::vector<int> both;
-          std::set_intersection(views.begin(), views.end(), other.begin(), other.end(),
-                                std::back_inserter(both));
-          views.swap(both);
-        }
-      }
+      views = vertex_map_views(lf, o);  // the seen ring triangles' common views (unseen_surface.h)
       origin = mesh.vertices[o];
       x_axis = frames.tangents[o];
       y_axis = frames.bitangents[o];

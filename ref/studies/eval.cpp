@@ -9,6 +9,7 @@
 #include "ref/render/render.h"
 #include "ref/scanner/capture.h"
 #include "ref/scene/case.h"
+#include "ref/scene/creases.h"
 
 #include <algorithm>
 #include <cmath>
@@ -153,7 +154,11 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
     po.align = options.align;
     StageTimes times;
     log("capture and resample");
-    const PipelineInput in = capture_case(c, tmp / "capture", threads, options.progress, &times);
+    PipelineInput in = capture_case(c, tmp / "capture", threads, options.progress, &times);
+    if (options.crease_angle_deg > 0) {  // the photographs are of the mesh as read
+      in.mesh = split_creases(in.mesh, options.crease_angle_deg);
+      in.frames = GenVerInfo(in.mesh);
+    }
     ResampledLightField lf = resample_input(in, po.resample, &times);
     rep.capture_s = times.capture_s;
     rep.resample_s = times.visibility_s + times.resample_s;

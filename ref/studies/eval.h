@@ -94,6 +94,9 @@ struct EvalOptions {
   int photo_width = 0, photo_height = 0;  // photograph size; 0: the case's rig size
   int captured = kDefaultCapturedCameras;  // captured cameras scored against photographs
   Partition partition = Partition::vertex_centred;  // of the runs, the ceiling and the budget
+  // Above 0: the resampled mesh's vertices split along creases above this angle
+  // (ref/scene/creases.h) before visibility; 0: the pipeline's mesh as read.
+  double crease_angle_deg = 0;
   bool seams = true;
   bool with_float = true;         // the float renders (and so the budget's middle rows)
   std::string compress;           // the bundles' atlases compressed (ProcessOptions::compress)

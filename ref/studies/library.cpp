@@ -79,6 +79,7 @@ LibraryMesh run_mesh(const fs::path& file, int position, const LibraryOptions& o
     eo.sizes = library_size_classes();
     eo.captured = 0;
     eo.seams = false;
+    eo.crease_angle_deg = o.crease_angle_deg;
     eo.threads = o.threads;
     std::size_t next = 0;
     eo.on_bundle = [&](const Bundle& b, const StageTimes& t) {
@@ -208,6 +209,7 @@ LibraryResult run_library(const LibraryOptions& o) {
   if (o.count > 0 && static_cast<std::size_t>(o.count) < r.meshes.size()) r.meshes.resize(o.count);
   r.views = o.case_options.views;
   r.size = o.case_options.size;
+  r.crease_angle_deg = o.crease_angle_deg;
   r.material = auto_case_material(o.case_options);
   r.max_triangles = o.max_triangles;
   r.settings = o.settings;
@@ -267,7 +269,7 @@ LibraryResult merge_library(const std::vector<fs::path>& dirs, const fs::path& o
     } else if (library_run_identity(r) != library_run_identity(merged)) {
       throw std::runtime_error(file.string() + ": another library run than " +
                                (dirs[0] / "results.json").string() +
-                               " (mesh list, views, size, material, settings or shard count "
+                               " (mesh list, views, size, crease angle, material, settings or shard count "
                                "differ); merge the shards of one run");
     }
     if (!shard_dir.emplace(r.shard, dirs[i].string()).second)

@@ -31,6 +31,7 @@
 
 #include "ref/resampling/view_resampling.h"
 #include "ref/scene/auto_case.h"
+#include "ref/scene/creases.h"
 
 #include <nlohmann/json_fwd.hpp>
 
@@ -89,6 +90,9 @@ struct LibraryOptions {
   AutoCaseOptions case_options;  // views, size, material
   std::size_t max_triangles = kLibraryMaxTriangles;
   std::vector<LibrarySetting> settings = default_library_settings();
+  // Vertices split along creases above this angle before resampling (0: none); the library's
+  // default, measured in LIBRARY.md "Sharp edges".
+  double crease_angle_deg = kCreaseAngleDegrees;
   int threads = 1;
   bool progress = false;
 };
@@ -147,6 +151,7 @@ struct LibraryMesh {
 struct LibraryResult {
   std::vector<std::string> meshes;  // every mesh file in order (after --count)
   int views = 0, size = 0;
+  double crease_angle_deg = 0;      // LibraryOptions::crease_angle_deg
   std::string material;             // the material's JSON (compact text)
   std::size_t max_triangles = 0;
   std::vector<LibrarySetting> settings;

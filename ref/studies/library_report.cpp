@@ -22,7 +22,7 @@ using nlohmann::json;
 
 namespace {
 
-constexpr const char* kResultsFormat = "lfm-library 2";
+constexpr const char* kResultsFormat = "lfm-library 3";
 
 std::string fmt(const char* f, double v) {
   char b[64];
@@ -137,7 +137,10 @@ std::string fits_table(const std::vector<GrowthFit>& f, const char* what) {
 std::string describe_run(const LibraryResult& r) {
   std::ostringstream s;
   s << r.views << " views of " << r.size << "x" << r.size << " pixels per mesh, the pipeline's view "
-       "maps (a resolution per vertex, the MLS fit), size classes";
+       "maps (a resolution per vertex, the MLS fit), "
+    << (r.crease_angle_deg > 0 ? "vertices split along creases above " + fmt("%g", r.crease_angle_deg) + " degrees"
+                               : std::string("no crease split"))
+    << ", size classes";
   for (int c : library_size_classes()) s << " " << c;
   s << "; settings";
   for (const auto& st : r.settings) s << " " << setting_name(st) << (&st == &r.settings.back() ? "" : ",");
@@ -415,7 +418,8 @@ std::vector<GrowthFit> library_growth(const LibraryResult& r) { return fits(r, t
 json library_run_identity(const LibraryResult& r) {
   json settings = json::array();
   for (const auto& s : r.settings) settings.push_back({{"method", s.method}, {"rank", s.rank}});
-  return {{"meshes", r.meshes}, {"views", r.views}, {"size", r.size}, {"material", r.material},
+  return {{"meshes", r.meshes}, {"views", r.views}, {"size", r.size},
+          {"crease_angle_deg", r.crease_angle_deg}, {"material", r.material},
           {"max_triangles", r.max_triangles}, {"settings", settings}, {"shards", r.shards}};
 }
 
@@ -465,6 +469,7 @@ LibraryResult library_result_from_json(const json& j, const std::string& file) {
     r.meshes = j.at("meshes").get<std::vector<std::string>>();
     r.views = j.at("views");
     r.size = j.at("size");
+    r.crease_angle_deg = j.at("crease_angle_deg");
     r.material = j.at("material");
     r.max_triangles = j.at("max_triangles");
     for (const auto& s : j.at("settings")) r.settings.push_back({s.at("method"), s.at("rank")});

@@ -1,0 +1,30 @@
+// Surface no view saw (README "Surface no view saw"): which views a vertex map holds when its
+// ring has a triangle that no view sees whole, and what that triangle's rows of the vertex's
+// light-field matrix hold.
+#pragma once
+
+#include "ref/resampling/resampling.h"
+
+#include <vector>
+
+namespace lfm {
+
+// The views of vertex v's map: those that see every *seen* triangle of v's ring, ascending.
+// An unseen triangle (no views) is left out of the intersection: with it, one unseen ring
+// triangle would empty the map and the seen triangles around it would lose v's share of
+// their light field. Empty when every ring triangle is unseen.
+std::vector<int> vertex_map_views(const ResampledLightField& lf, int vertex);
+
+// Unseen triangle t of vertex v's ring as v's matrix reads it: one texture per view of v's
+// map (lf.view_maps[v].views.size() x texel_count(size) x 3, in map slot order), every texel
+// v's colour in that view, which is the mean over v's seen ring triangles (ascending) of their
+// texel at v's corner, in double and rounded once to float. The hat weights then blend t's
+// three corners' colours across t, view by view, from the terms of its corners' maps.
+std::vector<float> unseen_texture(const ResampledLightField& lf, int vertex, int triangle);
+
+// Every unseen triangle's unseen_texture for each corner whose map has views, at index
+// 3 t + corner; empty elsewhere and when triangle-centred (an unseen triangle's own map has no
+// views there).
+std::vector<std::vector<float>> unseen_textures(const ResampledLightField& lf);
+
+}  // namespace lfm

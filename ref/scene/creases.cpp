@@ -1,0 +1,106 @@
+#include "ref/scene/creases.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <numeric>
+#include <utility>
+#include <vector>
+
+namespace lfm {
+
+namespace {
+
+int find(std::vector<int>& parent, int x) {
+  while (parent[x] != x) x = parent[x] = parent[parent[x]];
+  return x;
+}
+
+// Whether triangle a runs the directed edge (p, q) (rather than (q, p)).
+bool runs(const std::array<int, 3>& t, int p, int q) {
+  for (int k = 0; k < 3; ++k)
+    if (t[k] == p && t[(k + 1) % 3] == q) return true;
+  return false;
+}
+
+}  // namespace
+
+Mesh split_creases(const Mesh& mesh, double angle_deg, CreaseReport* report) {
+  const std::size_t nt = mesh.triangles.size(), nv = mesh.vertices.size();
+  const double cos_limit = std::cos(angle_deg * std::numbers::pi / 180.0);
+  std::vector<Eigen::Vector3d> normal(nt, Eigen::Vector3d::Zero());
+  for (std::size_t i = 0; i < nt; ++i) {
+    const auto& t = mesh.triangles[i];
+    const Eigen::Vector3d c = (mesh.vertices[t[1]] - mesh.vertices[t[0]]).cross(mesh.vertices[t[2]] - mesh.vertices[t[0]]);
+    if (c.norm() > 0) normal[i] = c.normalized();  // a zero normal never makes a crease
+  }
+  // Edges as (lower vertex, higher vertex, triangle), sorted: the triangles of each edge.
+  std::vector<std::array<int, 3>> edges;
+  edges.reserve(nt * 3);
+  for (std::size_t i = 0; i < nt; ++i)
+    for (int k = 0; k < 3; ++k) {
+      const int p = mesh.triangles[i][k], q = mesh.triangles[i][(k + 1) % 3];
+      edges.push_back({std::min(p, q), std::max(p, q), static_cast<int>(i)});
+    }
+  std::sort(edges.begin(), edges.end());
+  auto crease = [&](int a, int b, int p, int q) {
+    const double sign = runs(mesh.triangles[a], p, q) == runs(mesh.triangles[b], p, q) ? -1.0 : 1.0;
+    if (normal[a].isZero() || normal[b].isZero()) return false;
+    return sign * normal[a].dot(normal[b]) < cos_limit;
+  };
+  CreaseReport r;
+  // Per vertex: its ring's triangles joined across its non-crease edges (union-find).
+  std::vector<std::vector<int>> ring(nv);
+  for (std::size_t i = 0; i < nt; ++i)
+    for (int v : mesh.triangles[i])
+      if (ring[v].empty() || ring[v].back() != static_cast<int>(i)) ring[v].push_back(static_cast<int>(i));
+  std::vector<int> parent(nt);
+  std::iota(parent.begin(), parent.end(), 0);
+  for (std::size_t e = 0; e < edges.size();) {
+    std::size_t f = e;
+    while (f < edges.size() && edges[f][0] == edges[e][0] && edges[f][1] == edges[e][1]) ++f;
+    for (std::size_t a = e; a < f; ++a)
+      for (std::size_t b = a + 1; b < f; ++b)
+        if (crease(edges[a][2], edges[b][2], edges[e][0], edges[e][1])) ++r.crease_edges;
+    e = f;
+  }
+  Mesh out = mesh;
+  int next = static_cast<int>(nv);
+  for (std::size_t v = 0; v < nv; ++v) {
+    const std::vector<int>& ts = ring[v];
+    if (ts.size() < 2) continue;
+    for (int t : ts) parent[t] = t;
+    for (int t : ts)
+      for (int w : mesh.triangles[t]) {
+        if (w == static_cast<int>(v)) continue;
+        const std::array<int, 3> lo{std::min<int>(v, w), std::max<int>(v, w), -1};
+        for (auto it = std::lower_bound(edges.begin(), edges.end(), lo);
+             it != edges.end() && (*it)[0] == lo[0] && (*it)[1] == lo[1]; ++it) {
+          const int u = (*it)[2];
+          if (u <= t || !std::binary_search(ts.begin(), ts.end(), u)) continue;
+          if (!crease(t, u, lo[0], lo[1])) parent[find(parent, t)] = find(parent, u);
+        }
+      }
+    // Sheets in order of their lowest triangle (ts is ascending): the first keeps v.
+    std::vector<std::pair<int, int>> sheet_vertex;  // (root, vertex index)
+    for (int t : ts) {
+      const int root = find(parent, t);
+      auto it = std::find_if(sheet_vertex.begin(), sheet_vertex.end(), [&](const auto& p) { return p.first == root; });
+      if (it == sheet_vertex.end()) {
+        sheet_vertex.emplace_back(root, sheet_vertex.empty() ? static_cast<int>(v) : next++);
+        if (sheet_vertex.size() > 1) out.vertices.push_back(mesh.vertices[v]);
+        it = sheet_vertex.end() - 1;
+      }
+      for (int& c : out.triangles[t])
+        if (c == static_cast<int>(v)) c = it->second;
+    }
+    if (sheet_vertex.size() > 1) {
+      ++r.vertices_split;
+      r.vertices_added += sheet_vertex.size() - 1;
+    }
+  }
+  if (report) *report = r;
+  return out;
+}
+
+}  // namespace lfm

@@ -1,0 +1,44 @@
+// Vertices split along creases, so that each smooth sheet of the surface owns its own vertex
+// ring, normal, frame and so view map (ref/studies/LIBRARY.md, "Sharp edges").
+//
+// Why: a vertex-centred view map is one function of the view direction in the vertex's frame
+// for every triangle of its ring. Across a sharp edge the ring's faces see the same direction
+// at very different angles to their normals, and only the few views that see every face of
+// the ring whole enter the map (a tetrahedron's corner: the views inside a narrow cone), so
+// the map fits none of them well. Splitting the vertex gives each sheet its own map.
+//
+// The rule: an edge shared by two triangles is a crease when the angle between their unit face
+// normals exceeds kCreaseAngleDegrees (the normals compared with the edge's orientation: where
+// the two triangles run the edge the same way, one is flipped first). At each vertex, the
+// triangles of its ring that are joined through non-crease edges at the vertex form one
+// sheet; a vertex with k > 1 sheets becomes k vertices at the same position: the sheet with the
+// lowest triangle index keeps the vertex's index, the others get new indices appended after
+// all the mesh's vertices, in vertex order and then sheet order. A crease that ends at a vertex
+// (one crease edge in its fan) does not split it. Triangles, their order and their corners'
+// positions are unchanged, so rasterization and visibility are unchanged; only the partition
+// (rings, frames, view maps, the bundle's owners) changes.
+#pragma once
+
+#include "ref/scene/mesh.h"
+
+#include <cstddef>
+
+namespace lfm {
+
+// The usual auto-smooth angles are 30-60 degrees (Blender's Auto Smooth default 30, Unity's
+// model importer smoothing angle 60). The larger one is taken, so that fewer vertices of
+// scanned, curved surfaces are split: it still splits the cube's (90), the octahedron's (70.5)
+// and the tetrahedron's (109.5) edges.
+inline constexpr double kCreaseAngleDegrees = 60.0;
+
+struct CreaseReport {
+  std::size_t crease_edges = 0;     // edges whose normals differ by more than the angle
+  std::size_t vertices_split = 0;   // vertices with more than one sheet
+  std::size_t vertices_added = 0;   // new vertices (sheets beyond the first)
+};
+
+// `mesh` with its vertices split along the creases above `angle_deg` (see the rule above);
+// the identical mesh when nothing is split.
+Mesh split_creases(const Mesh& mesh, double angle_deg = kCreaseAngleDegrees, CreaseReport* report = nullptr);
+
+}  // namespace lfm
