@@ -23,6 +23,8 @@ using nlohmann::json;
 namespace {
 
 constexpr const char* kResultsFormat = "lfm-library 3";
+// Version 2 is read as a run without the crease split (it has no crease_angle_deg).
+constexpr const char* kResultsFormat2 = "lfm-library 2";
 
 std::string fmt(const char* f, double v) {
   char b[64];
@@ -138,9 +140,9 @@ std::string describe_run(const LibraryResult& r) {
   std::ostringstream s;
   s << r.views << " views of " << r.size << "x" << r.size << " pixels per mesh, the pipeline's view "
        "maps (a resolution per vertex, the MLS fit), "
-    << (r.crease_angle_deg > 0 ? "vertices split along creases above " + fmt("%g", r.crease_angle_deg) + " degrees"
-                               : std::string("no crease split"))
-    << ", size classes";
+    << (r.crease_angle_deg > 0 ? "vertices split along creases above " + fmt("%g", r.crease_angle_deg) + " degrees, "
+                               : std::string())
+    << "size classes";
   for (int c : library_size_classes()) s << " " << c;
   s << "; settings";
   for (const auto& st : r.settings) s << " " << setting_name(st) << (&st == &r.settings.back() ? "" : ",");
@@ -464,12 +466,13 @@ json library_result_json(const LibraryResult& r) {
 LibraryResult library_result_from_json(const json& j, const std::string& file) {
   LibraryResult r;
   try {
-    if (j.at("format") != kResultsFormat)
-      throw std::runtime_error("format is not \"" + std::string(kResultsFormat) + "\"");
+    const bool v2 = j.at("format") == kResultsFormat2;
+    if (j.at("format") != kResultsFormat && !v2)
+      throw std::runtime_error("format is not \"" + std::string(kResultsFormat) + "\" (or \"" + kResultsFormat2 + "\")");
     r.meshes = j.at("meshes").get<std::vector<std::string>>();
     r.views = j.at("views");
     r.size = j.at("size");
-    r.crease_angle_deg = j.at("crease_angle_deg");
+    r.crease_angle_deg = v2 ? 0.0 : j.at("crease_angle_deg").get<double>();
     r.material = j.at("material");
     r.max_triangles = j.at("max_triangles");
     for (const auto& s : j.at("settings")) r.settings.push_back({s.at("method"), s.at("rank")});
