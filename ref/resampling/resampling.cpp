@@ -2,7 +2,6 @@
 
 #include "raster/parallel.h"
 #include "ref/base/progress.h"
-#include "ref/resampling/unseen_surface.h"
 
 #include <algorithm>
 #include <atomic>
@@ -233,7 +232,19 @@ ResampledLightField ResampleLF(const Mesh& mesh, const VertexFrames& frames,
     std::vector<int> views;
     Eigen::Vector3d origin, x_axis, y_axis;
     if (by_vertex) {
-      views = vertex_map_views(lf, o);  // the seen ring triangles' common views (unseen_surface.h)
+      // The views common to the ring's seen triangles: an unseen one is left out (README,
+      // "Surface no view saw"; the same rule as unseen_surface.h's vertex_map_views).
+      bool first = true;
+      for (int t : lf.rings[o]) {
+        const auto& other = lf.textures[t].views;
+        if (other.empty()) continue;
+        std::vector<int> both;
+        if (first) both = other;
+        else std::set_intersection(views.begin(), views.end(), other.begin(), other.end(),
+                                   std::back_inserter(both));
+        first = false;
+        views.swap(both);
+      }
       origin = mesh.vertices[o];
       x_axis = frames.tangents[o];
       y_axis = frames.bitangents[o];
