@@ -232,16 +232,18 @@ ResampledLightField ResampleLF(const Mesh& mesh, const VertexFrames& frames,
     std::vector<int> views;
     Eigen::Vector3d origin, x_axis, y_axis;
     if (by_vertex) {
-      const auto& ring = lf.rings[o];
-      if (!ring.empty()) {
-        views = lf.textures[ring[0]].views;
-        for (std::size_t k = 1; k < ring.size(); ++k) {
-          const auto& other = lf.textures[ring[k]].views;
-          std::vector<int> both;
-          std::set_intersection(views.begin(), views.end(), other.begin(), other.end(),
-                                std::back_inserter(both));
-          views.swap(both);
-        }
+      // The views common to the ring's seen triangles: an unseen one is left out (README,
+      // "Surface no view saw"; the same rule as unseen_surface.h's vertex_map_views).
+      bool first = true;
+      for (int t : lf.rings[o]) {
+        const auto& other = lf.textures[t].views;
+        if (other.empty()) continue;
+        std::vector<int> both;
+        if (first) both = other;
+        else std::set_intersection(views.begin(), views.end(), other.begin(), other.end(),
+                                   std::back_inserter(both));
+        first = false;
+        views.swap(both);
       }
       origin = mesh.vertices[o];
       x_axis = frames.tangents[o];
