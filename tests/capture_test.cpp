@@ -1,6 +1,7 @@
 // The emulated scanner (capture.h), its materials (material.h) and case files (case.h).
 #include "ref/base/files.h"
 #include "ref/base/image_io.h"
+#include "ref/pipeline/pipeline.h"
 #include "ref/scanner/capture.h"
 #include "ref/scene/calibration.h"
 #include "ref/scene/case.h"
@@ -13,6 +14,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -76,6 +78,46 @@ TEST_CASE("capture is byte-identical across runs and thread counts - the folder 
   const lfm::Mesh m1 = lfm::ParseSDF((a.path / "mesh.obj").string());
   CHECK(m0.vertices == m1.vertices);
   CHECK(m0.triangles == m1.triangles);
+}
+
+TEST_CASE("the photographs a capture keeps equal its PNGs read back, bit for bit") {
+  // Every 8-bit value: photograph_values is read_image's conversion (OpenImageIO's k * (1/255)).
+  TempDir d("keep");
+  lfm::ImageU8 all{256, 1, 3, {}};
+  for (int k = 0; k < 256; ++k)
+    for (int c = 0; c < 3; ++c) all.pixels.push_back(static_cast<std::uint8_t>(k));
+  lfm::write_image((d.path / "all.png").string(), all);
+  const lfm::Image back = lfm::read_image((d.path / "all.png").string());
+  const lfm::Image mine = lfm::photograph_values(all);
+  REQUIRE(back.pixels.size() == mine.pixels.size());
+  CHECK(std::memcmp(back.pixels.data(), mine.pixels.data(), back.pixels.size() * sizeof(float)) == 0);
+  // The cube's kept photographs against their files.
+  const lfm::Case c = lfm::read_case(case_path("cube.json"));
+  std::vector<lfm::ImageU8> kept;
+  lfm::capture(lfm::make_scene(c), c, (d.path / "cap").string(), 2, false, &kept);
+  const lfm::Calibration calib = lfm::ReadCalibFile((d.path / "cap/calibration.txt").string());
+  REQUIRE(kept.size() == calib.views.size());
+  for (std::size_t i = 0; i < kept.size(); ++i) {
+    const lfm::Image file = lfm::read_image((d.path / "cap" / calib.views[i].image).string());
+    const lfm::Image held = lfm::photograph_values(kept[i]);
+    CHECK(file.width == held.width);
+    CHECK(file.channels == held.channels);
+    REQUIRE(file.pixels.size() == held.pixels.size());
+    CHECK(std::memcmp(file.pixels.data(), held.pixels.data(), file.pixels.size() * sizeof(float)) == 0);
+  }
+  // The pipeline: a case resampled from the photographs it kept, and the same capture folder
+  // read from its files, give the same samples.
+  const lfm::PipelineInput in = lfm::read_input(case_path("cube.json"), d.path / "p", 2, false);
+  REQUIRE(in.photographs);
+  lfm::ResampleOptions o;
+  o.threads = 2;
+  const lfm::ResampledLightField held = lfm::resample_input(in, o);
+  CHECK(in.photographs->take(0).pixels.empty());  // taken by the resampling
+  const lfm::ResampledLightField read = lfm::resample_input(lfm::read_capture(d.path / "p"), o);
+  REQUIRE(held.textures.size() == read.textures.size());
+  for (std::size_t t = 0; t < held.textures.size(); ++t) CHECK(held.textures[t].samples == read.textures[t].samples);
+  CHECK(held.value_min == read.value_min);
+  CHECK(held.value_max == read.value_max);
 }
 
 TEST_CASE("the CLI capture and truth of a rig camera reproduce the captured image exactly") {

@@ -9,9 +9,12 @@
 #include <doctest/doctest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
-
+#include <cstring>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -126,6 +129,58 @@ TEST_CASE("bunny: independent of the thread count - every triangle seen, occlusi
     }
   CHECK(visible < front);
   CHECK(visible > 0.7 * front);
+}
+
+TEST_CASE("the surface-id buffer equals the coverage rule evaluated sample by sample, bit for bit") {
+  // The rule of surface_ids.h written out pixel by pixel (inclusive edge functions, perspective-
+  // correct depth, nearest wins, ties to the lower index): render_surface_ids, whose loops
+  // visit the samples in another order, must give the same ids and depths at every sample.
+  lfm::Case c = lfm::read_case(case_path("bunny.json"));
+  c.rig.count = 6;
+  c.rig.width = c.rig.height = 96;
+  const lfm::Mesh m = lfm::ParseSDF(c.mesh_path);
+  for (const lfm::CameraView& view : lfm::rig_cameras(c, m)) {
+    const std::span<const std::array<double, 2>> pattern(lfm::kSupersamplePattern);
+    const lfm::SurfaceIdBuffer got = lfm::render_surface_ids(m, view, pattern);
+    const int ns = static_cast<int>(pattern.size());
+    const std::size_t n = static_cast<std::size_t>(view.width) * view.height * ns;
+    std::vector<std::int32_t> id(n, -1);
+    std::vector<double> depth(n, std::numeric_limits<double>::infinity());
+    const std::vector<lfm::ScreenVertex> sv = lfm::project_vertices(m, view);
+    for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+      const lfm::ScreenVertex &a = sv[m.triangles[t][0]], &b = sv[m.triangles[t][1]], &cc = sv[m.triangles[t][2]];
+      double area = (b.u - a.u) * (cc.v - a.v) - (b.v - a.v) * (cc.u - a.u);
+      if (!a.in_front || !b.in_front || !cc.in_front || area == 0) continue;
+      const double sign = area > 0 ? 1.0 : -1.0;
+      area *= sign;
+      // The triangle's box of pixels (its samples' offsets are within 0.375 of the centre).
+      const double u0 = std::min({a.u, b.u, cc.u}), u1 = std::max({a.u, b.u, cc.u});
+      const double v0 = std::min({a.v, b.v, cc.v}), v1 = std::max({a.v, b.v, cc.v});
+      const int x0 = std::max(0, static_cast<int>(std::floor(u0)) - 1);
+      const int x1 = std::min(view.width - 1, static_cast<int>(std::ceil(u1)) + 1);
+      const int y0 = std::max(0, static_cast<int>(std::floor(v0)) - 1);
+      const int y1 = std::min(view.height - 1, static_cast<int>(std::ceil(v1)) + 1);
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x)
+          for (int s = 0; s < ns; ++s) {
+            const double px = x + pattern[s][0], py = y + pattern[s][1];
+            const double wa = sign * ((cc.u - b.u) * (py - b.v) - (cc.v - b.v) * (px - b.u));
+            const double wb = sign * ((a.u - cc.u) * (py - cc.v) - (a.v - cc.v) * (px - cc.u));
+            const double wc = sign * ((b.u - a.u) * (py - a.v) - (b.v - a.v) * (px - a.u));
+            if (wa < 0 || wb < 0 || wc < 0) continue;
+            const double z = area / (wa * (1 / a.z) + wb * (1 / b.z) + wc * (1 / cc.z));
+            const std::size_t i = (static_cast<std::size_t>(y) * view.width + x) * ns + s;
+            if (z < depth[i]) {
+              depth[i] = z;
+              id[i] = static_cast<std::int32_t>(t);
+            }
+          }
+    }
+    CHECK(got.triangle == id);
+    REQUIRE(got.depth.size() == depth.size());
+    CHECK(std::memcmp(got.depth.data(), depth.data(), depth.size() * sizeof(double)) == 0);
+    CHECK(std::count_if(id.begin(), id.end(), [](std::int32_t t) { return t >= 0; }) > 1000);
+  }
 }
 
 TEST_CASE("lfm visibility --json on the occluder case reports the hand-computed counts") {

@@ -112,14 +112,14 @@ json run_resample_bench(const ResampleBenchOptions& a) {
   check_view_resolution_option(o.view_resolution);
   ScratchFolder tmp("lfm_bench_resample_");
   json runs = json::array();
-  runs.push_back(resample_run("original", capture_case(c, tmp.path / "base", a.threads, o.progress), o));
+  runs.push_back(resample_run("original", capture_case(c, tmp.path / "base", a.threads, o.progress, nullptr, true), o));
   if (a.subdivided) {
     Case sub = c;
     const Mesh fine = subdivide_midpoint(ParseSDF(c.mesh_path));
     fs::create_directories(tmp.path);
     sub.mesh_path = (tmp.path / "subdivided.obj").string();
     write_obj(fine, sub.mesh_path);
-    runs.push_back(resample_run("subdivided", capture_case(sub, tmp.path / "fine", a.threads, o.progress), o));
+    runs.push_back(resample_run("subdivided", capture_case(sub, tmp.path / "fine", a.threads, o.progress, nullptr, true), o));
   }
   return {{"bench", "resample"}, {"case", c.name}, {"threads", a.threads},
           {"view_resolution", o.view_resolution == kViewResolutionAuto ? json("auto") : json(o.view_resolution)},

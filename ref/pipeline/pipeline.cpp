@@ -15,6 +15,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace lfm {
@@ -57,15 +58,23 @@ bool is_case_file(const std::string& input) {
 
 fs::path default_capture_dir(const fs::path& out) { return out / "capture"; }
 
+ImageU8 CapturedPhotographs::take(int view) {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  if (view < 0 || static_cast<std::size_t>(view) >= images_.size()) return {};
+  return std::exchange(images_[view], ImageU8{});
+}
+
 PipelineInput capture_case(Case c, const fs::path& capture_dir, int threads, bool progress,
-                           StageTimes* times) {
+                           StageTimes* times, bool keep_photographs) {
   auto t0 = Clock::now();
   // The scanner's scene already holds the cleaned mesh and its frames; mesh.obj is written
   // from that mesh exactly (write_obj: %.17g), so reading it back would give the same.
   MeshReport report;
   Scene scene = make_scene(c, &report);
   warn_mesh(report);
-  capture(scene, c, capture_dir.string(), std::max(1, threads), progress);
+  std::vector<ImageU8> photographs;
+  capture(scene, c, capture_dir.string(), std::max(1, threads), progress,
+          keep_photographs ? &photographs : nullptr);
   if (times) times->capture_s = since(t0);
   t0 = Clock::now();
   PipelineInput in;
@@ -74,6 +83,7 @@ PipelineInput capture_case(Case c, const fs::path& capture_dir, int threads, boo
   in.scene_case = std::move(c);
   in.capture_dir = capture_dir;
   in.calibration = ReadCalibFile((capture_dir / kCaptureCalibration).string());
+  if (keep_photographs) in.photographs = std::make_shared<CapturedPhotographs>(std::move(photographs));
   if (times) times->load_s = since(t0);
   return in;
 }
@@ -139,7 +149,7 @@ PipelineInput read_geometry(const std::string& input) {
 
 PipelineInput read_input(const std::string& input, const fs::path& capture_dir, int threads,
                          bool progress, StageTimes* times) {
-  if (is_case_file(input)) return capture_case(read_case(input), capture_dir, threads, progress, times);
+  if (is_case_file(input)) return capture_case(read_case(input), capture_dir, threads, progress, times, true);
   if (fs::is_directory(input)) {
     PipelineInput in = read_capture(input, times);
     // Every photograph up front: resampling reads them only as it reaches them, and a missing
@@ -166,6 +176,10 @@ ResampledLightField resample_input(const PipelineInput& in, const ResampleOption
   if (times) times->visibility_s = since(t0);
   t0 = Clock::now();
   const ImageSource images = [&](int u) {
+    if (in.photographs) {
+      const ImageU8 q = in.photographs->take(u);
+      if (!q.pixels.empty()) return photograph_values(q);
+    }
     return read_image((in.capture_dir / in.calibration.views[u].image).string());
   };
   ResampledLightField lf = ResampleLF(in.mesh, in.frames, in.calibration, vis, images, options);

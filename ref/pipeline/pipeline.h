@@ -28,6 +28,8 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include <filesystem>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 
@@ -118,6 +120,19 @@ struct StageTimes {
 // "total_s"}: `lfm process --json` (times) and `lfm bench process`.
 nlohmann::json stage_times_json(const StageTimes& t);
 
+// A case's photographs as its capture wrote them (8-bit, one per view), held from the capture
+// until the resampling takes each one (and frees it): the capture's PNGs need not be decoded
+// again. A view taken (or never kept) comes back empty and is read from its file instead, with
+// the same values (photograph_values in scanner/capture.h).
+class CapturedPhotographs {
+ public:
+  explicit CapturedPhotographs(std::vector<ImageU8> images) : images_(std::move(images)) {}
+  ImageU8 take(int view);  // thread-safe; empty when taken already or out of range
+ private:
+  std::mutex mutex_;
+  std::vector<ImageU8> images_;
+};
+
 // What the stages after reading need, computed once per run.
 struct PipelineInput {
   std::optional<Case> scene_case;    // set when the input was a case file
@@ -125,6 +140,9 @@ struct PipelineInput {
   Mesh mesh;                         // ParseSDF
   VertexFrames frames;               // GenVerInfo: visibility, resampling and tiling use these
   Calibration calibration;           // ReadCalibFile
+  // Set by read_input on a case: the capture's photographs for the first resample_input (a
+  // copy of this input shares them; a later resampling reads the files).
+  std::shared_ptr<CapturedPhotographs> photographs;
 };
 
 // True when `input` names a case file (*.json) rather than a capture folder.
@@ -154,9 +172,11 @@ std::filesystem::path default_capture_dir(const std::filesystem::path& out);
 // naming the file when a capture folder's calibration names a photograph it does not hold.
 PipelineInput read_input(const std::string& input, const std::filesystem::path& capture_dir,
                          int threads, bool progress, StageTimes* times = nullptr);
-// read_input's two branches: the emulated scanner on a case, and a capture folder read.
+// read_input's two branches: the emulated scanner on a case, and a capture folder read. With
+// keep_photographs, the input holds the capture's photographs (PipelineInput::photographs),
+// about 3 bytes per pixel and view until resample_input takes them: read_input keeps them.
 PipelineInput capture_case(Case c, const std::filesystem::path& capture_dir, int threads,
-                           bool progress, StageTimes* times = nullptr);
+                           bool progress, StageTimes* times = nullptr, bool keep_photographs = false);
 PipelineInput read_capture(const std::filesystem::path& capture_dir, StageTimes* times = nullptr);
 // A case's geometry without photographs: its mesh, frames and rig cameras (capture_dir stays
 // empty), for stages that need no images (`lfm visibility CASE`).
@@ -164,7 +184,8 @@ PipelineInput case_geometry(const Case& c);
 // A case file's geometry (case_geometry) or a capture folder (read_capture): `lfm visibility`.
 PipelineInput read_geometry(const std::string& input);
 
-// CalcVisibility and ResampleLF; photographs are read as they are needed.
+// CalcVisibility and ResampleLF; photographs are taken from in.photographs or read from their
+// files as they are needed.
 ResampledLightField resample_input(const PipelineInput& in, const ResampleOptions& options,
                                    StageTimes* times = nullptr);
 

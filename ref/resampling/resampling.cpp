@@ -87,21 +87,35 @@ Eigen::Vector2d view_map_point(const Eigen::Vector3d& origin, const Eigen::Vecto
   return {d.dot(x_axis), d.dot(y_axis)};
 }
 
-std::array<float, 3> sample_bilinear(const Image& image, double u, double v) {
+namespace {
+
+// sample_bilinear into out[0..2]; inline in the texture loop (one call per texel sample).
+inline void bilinear_into(const Image& image, double u, double v, float* out) {
   u = std::clamp(u, 0.0, image.width - 1.0);
   v = std::clamp(v, 0.0, image.height - 1.0);
   const int x0 = std::min(static_cast<int>(u), image.width - 2 < 0 ? 0 : image.width - 2);
   const int y0 = std::min(static_cast<int>(v), image.height - 2 < 0 ? 0 : image.height - 2);
   const int x1 = std::min(x0 + 1, image.width - 1), y1 = std::min(y0 + 1, image.height - 1);
   const double fx = u - x0, fy = v - y0;
-  std::array<float, 3> out{};
+  const std::size_t n = static_cast<std::size_t>(image.channels);
+  const float* p00 = image.pixels.data() + (static_cast<std::size_t>(y0) * image.width + x0) * n;
+  const float* p10 = image.pixels.data() + (static_cast<std::size_t>(y0) * image.width + x1) * n;
+  const float* p01 = image.pixels.data() + (static_cast<std::size_t>(y1) * image.width + x0) * n;
+  const float* p11 = image.pixels.data() + (static_cast<std::size_t>(y1) * image.width + x1) * n;
   for (int c = 0; c < 3; ++c) {
     const int ch = image.channels >= 3 ? c : 0;
-    const double a = image.at(x0, y0, ch), b = image.at(x1, y0, ch);
-    const double d = image.at(x0, y1, ch), e = image.at(x1, y1, ch);
+    const double a = p00[ch], b = p10[ch];
+    const double d = p01[ch], e = p11[ch];
     const double top = a + fx * (b - a), bottom = d + fx * (e - d);
     out[c] = static_cast<float>(top + fy * (bottom - top));
   }
+}
+
+}  // namespace
+
+std::array<float, 3> sample_bilinear(const Image& image, double u, double v) {
+  std::array<float, 3> out{};
+  bilinear_into(image, u, v, out.data());
   return out;
 }
 
@@ -174,6 +188,22 @@ ResampledLightField ResampleLF(const Mesh& mesh, const VertexFrames& frames,
                 options.sizes.begin()];
   };
 
+  // Every texel's surface point, per triangle: the same in every view that sees it, so computed
+  // once instead of once per (view, texel) (the same expression, so the same bits).
+  std::vector<std::vector<Eigen::Vector3d>> texel_points(nt);
+  parallel_for(nt, options.threads, [&](int t) {
+    const TriangleTexture& tex = lf.textures[t];
+    if (tex.views.empty()) return;
+    const auto& tri = mesh.triangles[t];
+    const Eigen::Vector3d& a = mesh.vertices[tri[0]];
+    const Eigen::Vector3d& b = mesh.vertices[tri[1]];
+    const Eigen::Vector3d& c = mesh.vertices[tri[2]];
+    const std::vector<double>& w = hat_of(tex.size);
+    std::vector<Eigen::Vector3d>& pts = texel_points[t];
+    pts.resize(tex.texels());
+    for (int k = 0; k < tex.texels(); ++k) pts[k] = w[3 * k] * a + w[3 * k + 1] * b + w[3 * k + 2] * c;
+  });
+
   // Textures: one photograph at a time; each (view, triangle) pair writes its own slot.
   std::vector<float> view_min(nv, std::numeric_limits<float>::infinity());
   std::vector<float> view_max(nv, -std::numeric_limits<float>::infinity());
@@ -198,23 +228,18 @@ ResampledLightField ResampleLF(const Mesh& mesh, const VertexFrames& frames,
       if (!vis(u, t)) continue;
       TriangleTexture& tex = lf.textures[t];
       const int slot = tex.slot_of(u);
-      const auto& tri = mesh.triangles[t];
-      const Eigen::Vector3d& a = mesh.vertices[tri[0]];
-      const Eigen::Vector3d& b = mesh.vertices[tri[1]];
-      const Eigen::Vector3d& c = mesh.vertices[tri[2]];
-      const std::vector<double>& w = hat_of(tex.size);
+      const std::vector<Eigen::Vector3d>& pts = texel_points[t];
       float* out = tex.samples.data() +
                    static_cast<std::size_t>(slot) * tex.texels() * kLightFieldChannels;
       for (int k = 0; k < tex.texels(); ++k) {
-        const Eigen::Vector3d p = w[3 * k] * a + w[3 * k + 1] * b + w[3 * k + 2] * c;
-        const auto uv = cam.project(p);
+        const auto uv = cam.project(pts[k]);
         if (!uv) throw std::runtime_error("ResampleLF: a texel of triangle " + std::to_string(t) +
                                           " is behind camera " + std::to_string(u));
-        const auto s = sample_bilinear(img, uv->x(), uv->y());
-        for (int ch = 0; ch < kLightFieldChannels; ++ch) out[k * kLightFieldChannels + ch] = s[ch];
+        bilinear_into(img, uv->x(), uv->y(), out + k * kLightFieldChannels);
       }
     }
   }, [&](int d) { progress.update(d); });
+  std::vector<std::vector<Eigen::Vector3d>>().swap(texel_points);
   lf.diag.texture_seconds = seconds_since(t0);
   lf.value_min = std::numeric_limits<float>::infinity();
   lf.value_max = -std::numeric_limits<float>::infinity();

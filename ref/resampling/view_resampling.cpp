@@ -8,6 +8,7 @@
 #include <Eigen/Cholesky>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -61,15 +62,37 @@ std::array<double, 3> barycentric(const Eigen::Vector2d& a, const Eigen::Vector2
   return w;
 }
 
+// The kMlsNeighbours nearest distinct points of c, nearest first, ties by lower slot: the
+// smallest (squared distance, slot) pairs in ascending order. The pairs are distinct, so this
+// order is unique: an insertion into a short sorted list gives exactly what a partial sort of
+// all the pairs gives, without touching the far points more than once (most of a map's
+// points are beyond the current 12th and cost one comparison).
+struct Nearest {
+  std::array<std::pair<double, int>, kMlsNeighbours> pair;
+  std::size_t count = 0;
+};
+void nearest_points(const std::vector<Eigen::Vector2d>& points, const std::vector<int>& distinct,
+                    const Eigen::Vector2d& c, Nearest& near) {
+  near.count = 0;
+  for (int s : distinct) {
+    const std::pair<double, int> p{(points[s] - c).squaredNorm(), s};
+    if (near.count == near.pair.size()) {
+      if (!(p < near.pair.back())) continue;
+      --near.count;  // the last one drops out
+    }
+    std::size_t k = near.count++;
+    for (; k > 0 && p < near.pair[k - 1]; --k) near.pair[k] = near.pair[k - 1];
+    near.pair[k] = p;
+  }
+}
+
 // The MLS rule (header): the blend of cell centre c from the distinct points `distinct`, or
 // false when the fit is ill-posed (the caller keeps the Delaunay blend).
 bool mls_blend(const std::vector<Eigen::Vector2d>& points, const std::vector<int>& distinct,
-               const Eigen::Vector2d& c, std::vector<std::pair<double, int>>& near, CellBlend& out) {
-  near.clear();
-  for (int s : distinct) near.push_back({(points[s] - c).squaredNorm(), s});
-  const std::size_t m = std::min<std::size_t>(kMlsNeighbours, near.size());
-  std::partial_sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(m), near.end());
-  const double R = kMlsSupportScale * std::sqrt(near[m - 1].first);
+               const Eigen::Vector2d& c, Nearest& near, CellBlend& out) {
+  nearest_points(points, distinct, c, near);
+  const std::size_t m = near.count;
+  const double R = kMlsSupportScale * std::sqrt(near.pair[m - 1].first);
   if (!(R > 0)) return false;
   using Vec6 = Eigen::Matrix<double, 6, 1>;
   using Mat6 = Eigen::Matrix<double, 6, 6>;
@@ -77,7 +100,7 @@ bool mls_blend(const std::vector<Eigen::Vector2d>& points, const std::vector<int
   std::array<double, kMlsNeighbours> w{};
   Mat6 M = Mat6::Zero();
   for (std::size_t i = 0; i < m; ++i) {
-    const Eigen::Vector2d q = (points[near[i].second] - c) / R;
+    const Eigen::Vector2d q = (points[near.pair[i].second] - c) / R;
     const double r = q.norm();
     const double t = 1 - r, t2 = t * t;  // products, not pow: the same bits with any libm
     w[i] = r < 1 ? t2 * t2 * (4 * r + 1) : 0.0;
@@ -98,13 +121,16 @@ bool mls_blend(const std::vector<Eigen::Vector2d>& points, const std::vector<int
   }
   if (kept != m || !std::isfinite(l1) || l1 > kMlsMaxWeightSum) return false;
   // The weights sum to 1 up to the solve's rounding; dividing by their sum makes constants
-  // exact to double rounding (the blend rule every map follows).
-  out.slot.resize(m);
-  out.weight.resize(m);
+  // exact to double rounding (the blend rule every map follows). Built at their size: one
+  // allocation per vector, not a 3-slot blend grown to 12.
+  std::vector<int> slot(m);
+  std::vector<double> weight(m);
   for (std::size_t i = 0; i < m; ++i) {
-    out.slot[i] = near[i].second;
-    out.weight[i] = a[i] / sum;
+    slot[i] = near.pair[i].second;
+    weight[i] = a[i] / sum;
   }
+  out.slot = std::move(slot);
+  out.weight = std::move(weight);
   return true;
 }
 
@@ -323,8 +349,7 @@ ViewMap build_view_map(const std::vector<int>& views, const std::vector<Eigen::V
   }
   const bool fit = interpolation == ViewInterpolation::mls &&
                    distinct.size() >= static_cast<std::size_t>(kMlsNeighbours);
-  std::vector<std::pair<double, int>> near;  // the MLS rule's scratch
-  near.reserve(distinct.size());
+  Nearest near;  // the MLS rule's scratch
   Delaunay::Face_handle hint;
   for (int cell : m.cells) {
     const Eigen::Vector2d c = view_cell_center(cell, resolution);
@@ -334,11 +359,14 @@ ViewMap build_view_map(const std::vector<int>& views, const std::vector<Eigen::V
     if (lt != Delaunay::OUTSIDE_CONVEX_HULL && lt != Delaunay::OUTSIDE_AFFINE_HULL &&
         !dt.is_infinite(f)) {
       hint = f;
-      CellBlend b;
-      b.slot = {f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()};
-      const auto bw = barycentric(points[b.slot[0]], points[b.slot[1]], points[b.slot[2]], c);
-      b.weight.assign(bw.begin(), bw.end());
-      if (fit && mls_blend(points, distinct, c, near, b)) ++m.cells_mls;
+      CellBlend b{{}, {}};  // no default 3-slot vectors: each rule below sets both
+      if (fit && mls_blend(points, distinct, c, near, b)) {
+        ++m.cells_mls;
+      } else {
+        b.slot = {f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()};
+        const auto bw = barycentric(points[b.slot[0]], points[b.slot[1]], points[b.slot[2]], c);
+        b.weight.assign(bw.begin(), bw.end());
+      }
       m.blends.push_back(std::move(b));
       ++m.cells_inside_hull;
       continue;

@@ -15,6 +15,7 @@
 #include <limits>
 #include <new>
 #include <stdexcept>
+#include <utility>
 
 namespace lfm {
 namespace {
@@ -247,8 +248,16 @@ CaptureStats capture(const Case& c, const std::string& out_dir, int threads, boo
   return capture(make_scene(c), c, out_dir, threads, progress);
 }
 
+Image photograph_values(const ImageU8& q) {
+  constexpr float kScale = 1.0f / 255;  // OpenImageIO's 8-bit to float conversion
+  Image f{q.width, q.height, q.channels, {}};
+  f.pixels.resize(q.pixels.size());
+  for (std::size_t i = 0; i < q.pixels.size(); ++i) f.pixels[i] = static_cast<float>(q.pixels[i]) * kScale;
+  return f;
+}
+
 CaptureStats capture(const Scene& scene, const Case& c, const std::string& out_dir, int threads,
-                     bool progress) {
+                     bool progress, std::vector<ImageU8>* photographs) {
   namespace fs = std::filesystem;
   const auto start = std::chrono::steady_clock::now();
   if (threads < 1) throw std::invalid_argument("capture: --threads must be at least 1");
@@ -263,11 +272,13 @@ CaptureStats capture(const Scene& scene, const Case& c, const std::string& out_d
     fs::remove(dir / kCaptureCalibrationFile);
     fs::create_directories(dir / "images");
     write_obj(scene.mesh, (dir / "mesh.obj").string());
+    if (photographs) photographs->assign(views.size(), ImageU8{});
     Progress bar("capture", static_cast<long>(views.size()), "views", progress);
     parallel_for(static_cast<int>(views.size()), threads, [&](int i) {
       try {
-        const EncodedImage img = render_view(scene, views[i]);
-        write_image((dir / views[i].image).string(), img.to_u8());
+        ImageU8 q = render_view(scene, views[i]).to_u8();
+        write_image((dir / views[i].image).string(), q);
+        if (photographs) (*photographs)[i] = std::move(q);  // each view its own slot
       } catch (const std::bad_alloc&) {
         const CameraView& v = views[i];
         const double mb = static_cast<double>(v.width) * v.height * kViewBytesPerPixel / (1 << 20);

@@ -111,9 +111,16 @@ struct CaptureStats {
 CaptureStats capture(const Case& c, const std::string& out_dir, int threads,
                      bool progress = false);
 // The same for a scene already made from `c` (make_scene), so that a caller that goes on with
-// the scene's mesh and frames (pipeline.h read_input) computes them once.
+// the scene's mesh and frames (pipeline.h read_input) computes them once. With `photographs`,
+// each view's 8-bit image (the bytes of its PNG) is also kept there, indexed by view, so that
+// the resampling that follows need not decode the PNGs it was just given.
 CaptureStats capture(const Scene& scene, const Case& c, const std::string& out_dir, int threads,
-                     bool progress = false);
+                     bool progress = false, std::vector<ImageU8>* photographs = nullptr);
+
+// The float values read_image gives for the PNG of `q`: OpenImageIO scales 8-bit values by the
+// float reciprocal, k * (1.0f / 255) (not k / 255.0f, which differs for 126 of the 256 values;
+// tests/capture_test.cpp compares all 256 with read_image).
+Image photograph_values(const ImageU8& q);
 
 // Writes the ground-truth image of `view`: 8-bit sRGB for PNG/BMP/JPEG..., encoded floats for
 // EXR/TIFF (image_io.h).
