@@ -133,8 +133,8 @@ TEST_CASE("bunny: independent of the thread count - every triangle seen, occlusi
 
 TEST_CASE("the surface-id buffer equals the coverage rule evaluated sample by sample, bit for bit") {
   // The rule of surface_ids.h written out pixel by pixel (inclusive edge functions, perspective-
-  // correct depth, nearest wins, ties to the lower index): render_surface_ids, whose loops
-  // visit the samples in another order, must give the same ids and depths at every sample.
+  // correct depth, nearest wins, ties to the lower index): render_surface_ids must give the
+  // same ids and depths at every sample (a faster loop there must keep every bit).
   lfm::Case c = lfm::read_case(case_path("bunny.json"));
   c.rig.count = 6;
   c.rig.width = c.rig.height = 96;

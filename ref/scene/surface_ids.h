@@ -76,26 +76,18 @@ void rasterize_triangle(const ScreenVertex& a, const ScreenVertex& b, const Scre
   const int y1 = static_cast<int>(std::min(height - 1.0, std::floor(vmax - omin)));
   const double iza = 1 / a.z, izb = 1 / b.z, izc = 1 / c.z;
   const int ns = static_cast<int>(offsets.size());
-  // Edge functions (Pineda 1988): twice the signed areas opposite each corner,
-  //   wa = sign * ((c.u - b.u) * (py - b.v) - (c.v - b.v) * (px - b.u))   (wb, wc alike),
-  // evaluated exactly so at every sample. Samples are visited row, offset, column, so that the
-  // products with (py - .) are formed once per row and offset; every sample is visited once
-  // and each callback decides for its own sample, so the order does not change any result.
   for (int y = y0; y <= y1; ++y)
-    for (int s = 0; s < ns; ++s) {
-      const double py = y + offsets[s][1];
-      const double ra = (c.u - b.u) * (py - b.v), rb = (a.u - c.u) * (py - c.v),
-                   rc = (b.u - a.u) * (py - a.v);
-      for (int x = x0; x <= x1; ++x) {
-        const double px = x + offsets[s][0];
-        const double wa = sign * (ra - (c.v - b.v) * (px - b.u));
-        const double wb = sign * (rb - (a.v - c.v) * (px - c.u));
-        const double wc = sign * (rc - (b.v - a.v) * (px - a.u));
+    for (int x = x0; x <= x1; ++x)
+      for (int s = 0; s < ns; ++s) {
+        const double px = x + offsets[s][0], py = y + offsets[s][1];
+        // Edge functions (Pineda 1988): twice the signed areas opposite each corner.
+        const double wa = sign * ((c.u - b.u) * (py - b.v) - (c.v - b.v) * (px - b.u));
+        const double wb = sign * ((a.u - c.u) * (py - c.v) - (a.v - c.v) * (px - c.u));
+        const double wc = sign * ((b.u - a.u) * (py - a.v) - (b.v - a.v) * (px - a.u));
         if (wa < 0 || wb < 0 || wc < 0) continue;
         // 1/z is affine in screen space (perspective-correct depth).
         f(x, y, s, area / (wa * iza + wb * izb + wc * izc));
       }
-    }
 }
 
 // Rasterizes every triangle (both sides) of `mesh` for `view` (distortion ignored: callers
