@@ -359,6 +359,25 @@ TEST_CASE("OFF meshes: counts the file does not back are refused before CGAL siz
       CHECK(o.kind == Outcome::accepted);
     }
   }
+  SUBCASE("a count or an index that is not written as an integer (found by fuzzing)") {
+    // CGAL's integer read stops at the '.' of "0." and reads the rest of the line as the first
+    // vertex: with no values there it read a colour from an empty list (UBSan).
+    const fs::path f = dir.path / "point.off";
+    for (const char* counts : {"3 1 0.", "3. 1 0", "3 1e0 0", "3 1 -0", "+3 1 0"}) {
+      spit(f, std::string("COFF\n") + counts + "\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+      const Outcome o = read_capped(parse(f));
+      INFO(counts << ": " << o.message);
+      REQUIRE(o.kind == Outcome::refused);
+      CHECK(contains(o.message, "line 2: expected the counts 'vertices faces edges'"));
+    }
+    for (const char* face : {"3. 0 1 2", "3 0 1. 2", "3 0 1 2e0", "3 +0 1 2"}) {
+      spit(f, std::string("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n") + face + "\n");
+      const Outcome o = read_capped(parse(f));
+      INFO(face << ": " << o.message);
+      REQUIRE(o.kind == Outcome::refused);
+      CHECK(contains(o.message, "line 6: face 0 "));
+    }
+  }
   SUBCASE("the same file with true counts reads") {
     const fs::path f = dir.path / "ok.off";
     spit(f, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");

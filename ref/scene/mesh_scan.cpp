@@ -20,6 +20,19 @@ bool parse_mesh_number(std::string_view tok, double& v) {
   return ec == std::errc() && p == e;
 }
 
+namespace {
+
+// A count or an index as CGAL's integer read takes it whole: digits only. A token such as "0."
+// or "1e2" would be a number to parse_mesh_number, but CGAL's read stops inside it and takes
+// the rest for the next value (and it rejects a count written "+3": measured).
+bool parse_mesh_count(std::string_view tok, double& v) {
+  if (tok.empty() || !std::all_of(tok.begin(), tok.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    return false;
+  return parse_mesh_number(tok, v);
+}
+
+}  // namespace
+
 std::vector<std::string_view> split_whitespace(std::string_view line) {
   std::vector<std::string_view> out;
   std::size_t i = 0;
@@ -89,13 +102,13 @@ std::optional<std::string> text_off_problem(const std::string& path) {
     if (!next_tokens(toks, line)) return "missing the vertex/face counts line";
     t = 0;
   }
-  // All three counts, alone: CGAL reads the edge count as an int and doubles it (2 * edges
-  // overflows above 2^30), without it would read the first coordinate as the edge count, and it
-  // reads what follows the counts on their line as the first vertex.
+  // All three counts, alone, each written as an integer: CGAL reads the edge count as an int
+  // and doubles it (2 * edges overflows above 2^30), without it would read the first coordinate
+  // as the edge count, and it reads what follows the counts on their line as the first vertex,
+  // including the rest of a count its integer read stops in ("0." leaves "."; found by fuzzing).
   double nvd = 0, nfd = 0, ned = 0;
-  if (toks.size() != t + 3 || !parse_mesh_number(toks[t], nvd) || !parse_mesh_number(toks[t + 1], nfd) ||
-      !parse_mesh_number(toks[t + 2], ned) || nvd < 0 || nfd < 0 || ned < 0 || nvd != std::floor(nvd) ||
-      nfd != std::floor(nfd) || ned != std::floor(ned))
+  if (toks.size() != t + 3 || !parse_mesh_count(toks[t], nvd) || !parse_mesh_count(toks[t + 1], nfd) ||
+      !parse_mesh_count(toks[t + 2], ned))
     return "line " + std::to_string(line_no) + ": expected the counts 'vertices faces edges'";
   if (nvd > static_cast<double>(kMaxMeshElements) || nfd > static_cast<double>(kMaxMeshElements) ||
       ned > static_cast<double>(kMaxMeshElements))
@@ -142,13 +155,13 @@ std::optional<std::string> text_off_problem(const std::string& path) {
       return "file ends after " + std::to_string(i) + " of " + std::to_string(nf) +
              " faces (header line promises more)";
     double nd;
-    if (!parse_mesh_number(toks[0], nd) || nd < 0 || nd > static_cast<double>(kMaxFaceCorners) ||
-        nd != std::floor(nd) || toks.size() < 1 + static_cast<std::size_t>(nd))
+    if (!parse_mesh_count(toks[0], nd) || nd > static_cast<double>(kMaxFaceCorners) ||
+        toks.size() < 1 + static_cast<std::size_t>(nd))
       return "line " + std::to_string(line_no) + ": face " + std::to_string(i) +
              " does not list as many corner indices as it declares";
     for (std::size_t k = 0; k < static_cast<std::size_t>(nd); ++k) {
       double idx;
-      if (!parse_mesh_number(toks[1 + k], idx) || idx < 0 || idx >= nvd || idx != std::floor(idx))
+      if (!parse_mesh_count(toks[1 + k], idx) || idx >= nvd)
         return "line " + std::to_string(line_no) + ": face " + std::to_string(i) + " corner " +
                std::to_string(k) + " index '" + std::string(toks[1 + k]) +
                "' is not a vertex index in [0, " + std::to_string(nv) + ")";
