@@ -47,7 +47,9 @@ void merge(CheckReport& r, const Findings& f) {
 
 std::vector<int> expected_map_views(const ResampledLightField& lf, int owner) {
   if (lf.partition == Partition::triangle_centred) return lf.textures[owner].views;
-  // The views common to the ring's seen triangles (an unseen one is left out: unseen_surface.h).
+  // The views common to the ring's seen triangles (an unseen one is left out), stated again
+  // here: the check re-derives each rule rather than calling the code it checks
+  // (resampling.h vertex_map_views).
   std::vector<int> views;
   bool first = true;
   for (int t : lf.rings[owner]) {

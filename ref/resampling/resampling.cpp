@@ -71,6 +71,25 @@ int TriangleTexture::slot_of(int view) const {
   return it != views.end() && *it == view ? static_cast<int>(it - views.begin()) : -1;
 }
 
+std::vector<int> vertex_map_views(const ResampledLightField& lf, int vertex) {
+  std::vector<int> views;
+  bool first = true;
+  for (int t : lf.rings[vertex]) {
+    const std::vector<int>& other = lf.textures[t].views;
+    if (other.empty()) continue;  // unseen: not part of the intersection
+    if (first) {
+      views = other;
+      first = false;
+      continue;
+    }
+    std::vector<int> both;
+    std::set_intersection(views.begin(), views.end(), other.begin(), other.end(),
+                          std::back_inserter(both));
+    views.swap(both);
+  }
+  return views;
+}
+
 std::vector<std::vector<int>> vertex_rings(const Mesh& mesh) {
   std::vector<std::vector<int>> rings(mesh.vertices.size());
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
@@ -257,19 +276,7 @@ ResampledLightField ResampleLF(const Mesh& mesh, const VertexFrames& frames,
     std::vector<int> views;
     Eigen::Vector3d origin, x_axis, y_axis;
     if (by_vertex) {
-      // The views common to the ring's seen triangles: an unseen one is left out (README,
-      // "Surface no view saw"; the same rule as unseen_surface.h's vertex_map_views).
-      bool first = true;
-      for (int t : lf.rings[o]) {
-        const auto& other = lf.textures[t].views;
-        if (other.empty()) continue;
-        std::vector<int> both;
-        if (first) both = other;
-        else std::set_intersection(views.begin(), views.end(), other.begin(), other.end(),
-                                   std::back_inserter(both));
-        first = false;
-        views.swap(both);
-      }
+      views = vertex_map_views(lf, o);
       origin = mesh.vertices[o];
       x_axis = frames.tangents[o];
       y_axis = frames.bitangents[o];

@@ -149,6 +149,13 @@ using ImageSource = std::function<Image(int view)>;
 // The triangles of each vertex, ascending.
 std::vector<std::vector<int>> vertex_rings(const Mesh& mesh);
 
+// The views of vertex v's map: those that see every *seen* triangle of v's ring, ascending
+// (README "Surface no view saw"). An unseen triangle (no views) is left out of the
+// intersection: with it, one unseen ring triangle would empty the map and the seen triangles
+// around it would lose v's share of their light field. Empty when every ring triangle is
+// unseen. Reads lf.rings and lf.textures[].views.
+std::vector<int> vertex_map_views(const ResampledLightField& lf, int vertex);
+
 // View-map point of a view seen from `origin` in the frame (x, y, z): the unit direction to the
 // camera centre, its (x, y) components.
 Eigen::Vector2d view_map_point(const Eigen::Vector3d& origin, const Eigen::Vector3d& camera_center,
@@ -157,8 +164,8 @@ Eigen::Vector2d view_map_point(const Eigen::Vector3d& origin, const Eigen::Vecto
 // Bilinear lookup of channel values (clamped to the rectangle of pixel centres).
 std::array<float, 3> sample_bilinear(const Image& image, double u, double v);
 
-// Resamples the light field. Vertex-centred: vertex v's view map holds the views that see every
-// triangle of its ring, at directions from the vertex, in the vertex frame (frames.h).
+// Resamples the light field. Vertex-centred: vertex v's view map holds vertex_map_views(v), at
+// directions from the vertex, in the vertex frame (frames.h).
 // Triangle-centred: triangle t's holds the views that see t, at directions from its centroid,
 // in the frame of its face normal (tangent rule of frames.h with the mesh's reference axis).
 // Throws std::runtime_error naming the view on an image whose size differs from its

@@ -7,25 +7,6 @@
 
 namespace lfm {
 
-std::vector<int> vertex_map_views(const ResampledLightField& lf, int vertex) {
-  std::vector<int> views;
-  bool first = true;
-  for (int t : lf.rings[vertex]) {
-    const std::vector<int>& other = lf.textures[t].views;
-    if (other.empty()) continue;  // unseen: not part of the intersection
-    if (first) {
-      views = other;
-      first = false;
-      continue;
-    }
-    std::vector<int> both;
-    std::set_intersection(views.begin(), views.end(), other.begin(), other.end(),
-                          std::back_inserter(both));
-    views.swap(both);
-  }
-  return views;
-}
-
 std::vector<float> unseen_texture(const ResampledLightField& lf, int vertex, int triangle) {
   const TriangleTexture& tex = lf.textures[triangle];
   if (!tex.views.empty())

@@ -9,11 +9,7 @@
 
 namespace lfm {
 
-// The views of vertex v's map: those that see every *seen* triangle of v's ring, ascending.
-// An unseen triangle (no views) is left out of the intersection: with it, one unseen ring
-// triangle would empty the map and the seen triangles around it would lose v's share of
-// their light field. Empty when every ring triangle is unseen.
-std::vector<int> vertex_map_views(const ResampledLightField& lf, int vertex);
+// The views of a vertex map with an unseen ring triangle: vertex_map_views (resampling.h).
 
 // Unseen triangle t of vertex v's ring as v's matrix reads it: one texture per view of v's
 // map (lf.view_maps[v].views.size() x texel_count(size) x 3, in map slot order), every texel
