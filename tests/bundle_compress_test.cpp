@@ -12,7 +12,7 @@
 #include "ref/render/render.h"
 #include "ref/scene/calibration.h"
 #include "ref/scene/frames.h"
-#include "synthetic_light_field.h"
+#include "grid_bundle.h"
 #include "temp_dir.h"
 
 #include <doctest/doctest.h>
@@ -29,23 +29,9 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-lfm::Bundle make_bundle(int rank = 2) {
-  const lfm::ResampledLightField lf = lfm::test::grid_field(lfm::Partition::vertex_centred, 1.0, 31, true);
-  const lfm::LightFieldFactors f = lfm::test::factor_field(lf, lfm::factor::Method::svd, rank);
-  lfm::Bundle b = lfm::TileToImage(lf, lfm::GenVerInfo(lf.mesh), f);
-  b.name = "grid";
-  b.cameras = {{"front", lfm::look_at_camera({1.5, -3, 4}, {1.5, 1, 0}, {0, 0, 1}, 45, 40, 30)}};
-  return b;
-}
+lfm::Bundle make_bundle(int rank = 2) { return lfm::test::grid_bundle(rank); }
 
-std::string read_error(const fs::path& dir) {
-  try {
-    lfm::read_bundle(dir);
-  } catch (const std::runtime_error& e) {
-    return e.what();
-  }
-  return "";
-}
+using lfm::test::bundle_read_error;
 
 std::vector<std::uint8_t> random_rgb(int w, int h, std::uint32_t seed) {
   std::mt19937 rng(seed);
@@ -171,25 +157,25 @@ TEST_CASE("read_bundle: a damaged KTX atlas or compression field is refused nami
     std::string bad = good;
     bad[d.at] = static_cast<char>(bad[d.at] ^ 0x11);
     lfm::write_file_atomic(dir / file, bad);
-    const std::string e = read_error(dir);
+    const std::string e = bundle_read_error(dir);
     CAPTURE(d.field);
     CAPTURE(e);
     CHECK(e.find(file) != std::string::npos);
     CHECK(e.find(d.field) != std::string::npos);
   }
   lfm::write_file_atomic(dir / file, good.substr(0, good.size() - 1));
-  CHECK(read_error(dir).find("size") != std::string::npos);
+  CHECK(bundle_read_error(dir).find("size") != std::string::npos);
   lfm::write_file_atomic(dir / file, good + std::string(1 << 17, 'x'));
-  CHECK(read_error(dir).find("more than") != std::string::npos);
+  CHECK(bundle_read_error(dir).find("more than") != std::string::npos);
   lfm::write_file_atomic(dir / file, good.substr(0, 20));
-  CHECK(read_error(dir).find("header") != std::string::npos);
+  CHECK(bundle_read_error(dir).find("header") != std::string::npos);
   lfm::write_file_atomic(dir / file, good);
-  CHECK(read_error(dir).empty());
+  CHECK(bundle_read_error(dir).empty());
 
   // The manifest: version 3 needs its compression; an unknown mode is refused; a version-1
   // manifest naming a .ktx atlas is refused (it would otherwise be decoded as a PNG).
   json m = json::parse(manifest);
-  auto with = [&](const json& j) { lfm::write_file_atomic(dir / "manifest.json", j.dump()); return read_error(dir); };
+  auto with = [&](const json& j) { lfm::write_file_atomic(dir / "manifest.json", j.dump()); return bundle_read_error(dir); };
   json no_comp = m;
   no_comp.erase("compression");
   CHECK(with(no_comp).find("compression") != std::string::npos);
@@ -204,7 +190,7 @@ TEST_CASE("read_bundle: a damaged KTX atlas or compression field is refused nami
   v4["version"] = 4;
   CHECK(with(v4).find("version") != std::string::npos);
   lfm::write_file_atomic(dir / "manifest.json", manifest);
-  CHECK(read_error(dir).empty());
+  CHECK(bundle_read_error(dir).empty());
 }
 
 TEST_CASE("build_draw_list: BC1 atlases go in as blocks, and under exact they render as their ext_spec texels") {
@@ -319,7 +305,7 @@ TEST_CASE("vq and vq+bc1 bundles: exact integer texels read back, any thread cou
     std::string bad = good;
     bad[at] = static_cast<char>(bad[at] ^ 0x40);
     lfm::write_file_atomic(t.path / "vb1" / file, bad);
-    const std::string e = read_error(t.path / "vb1");
+    const std::string e = bundle_read_error(t.path / "vb1");
     CAPTURE(field);
     CAPTURE(e);
     CHECK(e.find(file) != std::string::npos);
@@ -328,9 +314,9 @@ TEST_CASE("vq and vq+bc1 bundles: exact integer texels read back, any thread cou
   std::string bad = good;
   bad.back() = static_cast<char>(0xFF);  // an index past the 16 codewords
   lfm::write_file_atomic(t.path / "vb1" / file, bad);
-  CHECK(read_error(t.path / "vb1").find("indices[") != std::string::npos);
+  CHECK(bundle_read_error(t.path / "vb1").find("indices[") != std::string::npos);
   lfm::write_file_atomic(t.path / "vb1" / file, good);
-  CHECK(read_error(t.path / "vb1").empty());
+  CHECK(bundle_read_error(t.path / "vb1").empty());
   lfm::CompressOptions wrong;
   wrong.mode = "vq+bc1";
   wrong.vq.block = 2;

@@ -305,6 +305,8 @@ TEST_CASE("case errors name the file and the key") {
   e = case_error(R"({"mesh": "cube.obj", "material": {}, "rig": {"count": 3, "distance": 5, "fov_deg": 40, "width": 8, "height": 8}, "render_cameras": [{"position": [1, 2, 3]}]})");
   CHECK(contains(e, "render_cameras[0].name"));
   CHECK(contains(case_error("{ not json"), "not valid JSON"));
+  // A number beyond double is nlohmann's out_of_range (406), not a parse_error (found by fuzzing).
+  CHECK(contains(case_error(R"({"mesh": "cube.obj", "background": [9.99e50001, 0, 0]})"), "not valid JSON"));
   // Every shipped case reads.
   for (const char* name : {"bunny.json", "cube.json", "single-triangle.json", "occluder.json"})
     CHECK_NOTHROW(lfm::read_case(case_path(name)));

@@ -11,7 +11,7 @@
 #include "ref/bundle/tiling.h"
 #include "ref/scene/calibration.h"
 #include "ref/scene/frames.h"
-#include "synthetic_light_field.h"
+#include "grid_bundle.h"
 #include "temp_dir.h"
 
 #include <doctest/doctest.h>
@@ -27,23 +27,12 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 lfm::Bundle make_bundle(int rank, const char* mode) {
-  const lfm::ResampledLightField lf = lfm::test::grid_field(lfm::Partition::vertex_centred, 1.0, 31, true);
-  const lfm::LightFieldFactors f = lfm::test::factor_field(lf, lfm::factor::Method::svd, rank);
-  lfm::Bundle b = lfm::TileToImage(lf, lfm::GenVerInfo(lf.mesh), f);
-  b.name = "grid";
-  b.cameras = {{"front", lfm::look_at_camera({1.5, -3, 4}, {1.5, 1, 0}, {0, 0, 1}, 45, 40, 30)}};
+  lfm::Bundle b = lfm::test::grid_bundle(rank);
   lfm::compress_bundle(b, mode, 1);
   return b;
 }
 
-std::string read_error(const fs::path& dir) {
-  try {
-    lfm::read_bundle(dir);
-  } catch (const std::runtime_error& e) {
-    return e.what();
-  }
-  return "";
-}
+using lfm::test::bundle_read_error;
 
 }  // namespace
 
@@ -101,10 +90,10 @@ TEST_CASE("compact manifest: a damaged sidecar or arrays object is refused namin
   lfm::write_bundle_compact_manifest(b, dir, 1);
   const std::string manifest = lfm::read_file(dir / "manifest.json");
   const std::string side = lfm::read_file(dir / "manifest_arrays.bin");
-  REQUIRE(read_error(dir).empty());
+  REQUIRE(bundle_read_error(dir).empty());
   auto with_side = [&](const std::string& bytes) {
     lfm::write_file_atomic(dir / "manifest_arrays.bin", bytes);
-    return read_error(dir);
+    return bundle_read_error(dir);
   };
   CHECK(with_side(side.substr(0, 10)).find("manifest_arrays.bin") != std::string::npos);
   std::string bad = side;
@@ -125,12 +114,12 @@ TEST_CASE("compact manifest: a damaged sidecar or arrays object is refused namin
     (void)with_side(bad);
   }
   lfm::write_file_atomic(dir / "manifest_arrays.bin", side);
-  REQUIRE(read_error(dir).empty());
+  REQUIRE(bundle_read_error(dir).empty());
 
   const json m = json::parse(manifest);
   auto with = [&](const json& j) {
     lfm::write_file_atomic(dir / "manifest.json", lfm::json_text(j));
-    return read_error(dir);
+    return bundle_read_error(dir);
   };
   json j = m;
   j["arrays"]["file"] = "../manifest_arrays.bin";

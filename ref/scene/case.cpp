@@ -101,7 +101,7 @@ Case read_case(const std::string& path) {
   json j;
   try {
     j = json::parse(read_file(path));
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // a syntax error, or a number beyond double (out_of_range 406)
     throw std::runtime_error(path + ": not valid JSON: " + e.what());
   }
   r.only_keys(j, "", {"name", "mesh", "background", "material", "rig", "render_cameras",
