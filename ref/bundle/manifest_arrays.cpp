@@ -4,8 +4,9 @@
 #include "ref/base/byte_order.h"
 #include "ref/base/files.h"
 #include "ref/base/json_text.h"
+#include "ref/base/zlib_bytes.h"
 
-#include <zlib.h>
+#include <zlib.h>  // compressBound: the largest stream a file may hold
 
 #include <algorithm>
 #include <array>
@@ -115,12 +116,7 @@ std::string split_manifest_arrays(json& m) {
     fields.push_back({{"field", field_name(f)}, {"type", f.f64 ? "f64" : "i32"}, {"shape", shape}});
     holder.erase(f.key);
   }
-  uLongf packed_size = compressBound(static_cast<uLong>(plain.size()));
-  std::string packed(packed_size, '\0');
-  if (compress2(reinterpret_cast<Bytef*>(packed.data()), &packed_size, reinterpret_cast<const Bytef*>(plain.data()),
-                static_cast<uLong>(plain.size()), kDeflateLevel) != Z_OK)
-    throw std::runtime_error("split_manifest_arrays: zlib could not compress the arrays (out of memory?)");
-  packed.resize(packed_size);
+  const std::string packed = deflate_bytes(plain, kDeflateLevel, "split_manifest_arrays");
   std::string out(kManifestArraysMagic, 8);
   put_le32(out, static_cast<std::uint32_t>(plain.size()));
   put_le32(out, static_cast<std::uint32_t>(packed.size()));
@@ -203,11 +199,8 @@ void join_manifest_arrays(json& m, const fs::path& dir, const std::string& manif
   if (bytes.size() != kHeaderBytes + std::uint64_t(payload))
     throw std::runtime_error(what + ": payload_bytes: the header says " + std::to_string(payload) + " bytes follow it, the file has " +
                              std::to_string(bytes.size() - kHeaderBytes));
-  std::string plain(static_cast<std::size_t>(plain_bytes), '\0');
-  uLongf got = static_cast<uLongf>(plain_bytes);
-  const int z = uncompress(reinterpret_cast<Bytef*>(plain.data()), &got,
-                           reinterpret_cast<const Bytef*>(bytes.data() + kHeaderBytes), payload);
-  if (z != Z_OK || got != static_cast<uLongf>(plain_bytes))
+  std::string plain;
+  if (!inflate_exact(std::string_view(bytes).substr(kHeaderBytes, payload), static_cast<std::size_t>(plain_bytes), plain))
     throw std::runtime_error(what + ": payload: not a zlib stream of exactly " + std::to_string(plain_bytes) + " bytes");
   std::size_t at = 0;
   auto value = [&](const ArrayField& f) -> json {

@@ -6,11 +6,11 @@
 #include "raster/parallel.h"
 
 #include "ref/base/byte_order.h"
+#include "ref/base/zlib_bytes.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <zlib.h>
 #include <limits>
 #include <random>
 #include <stdexcept>
@@ -269,12 +269,7 @@ std::string vq_serialize(const VqCode& code) {
     plain.push_back(static_cast<char>(i & 0xff));
     if (index_bytes == 2) plain.push_back(static_cast<char>(i >> 8));
   }
-  uLongf packed_size = compressBound(static_cast<uLong>(plain.size()));
-  std::string packed(packed_size, '\0');
-  if (compress2(reinterpret_cast<Bytef*>(packed.data()), &packed_size, reinterpret_cast<const Bytef*>(plain.data()),
-                static_cast<uLong>(plain.size()), kVqDeflateLevel) != Z_OK)
-    throw std::runtime_error("vq_serialize: zlib could not compress the code (out of memory?)");
-  packed.resize(packed_size);
+  const std::string packed = deflate_bytes(plain, kVqDeflateLevel, "vq_serialize");
   std::string out(kVqMagic, 8);
   put_le32(out, static_cast<std::uint32_t>(code.width));
   put_le32(out, static_cast<std::uint32_t>(code.height));
@@ -319,11 +314,8 @@ VqCode vq_parse(const std::string& bytes, const std::string& file) {
   if (plain_size > kVqMaxInflateRatio * payload + 64)
     parse_error(file, "payload_bytes", std::to_string(payload) + " bytes cannot inflate to the " +
                                            std::to_string(plain_size) + " the header needs");
-  std::string plain(plain_size, '\0');
-  uLongf got = static_cast<uLongf>(plain_size);
-  const int z = uncompress(reinterpret_cast<Bytef*>(plain.data()), &got,
-                           reinterpret_cast<const Bytef*>(bytes.data() + kVqHeaderBytes), payload);
-  if (z != Z_OK || got != plain_size)
+  std::string plain;
+  if (!inflate_exact(std::string_view(bytes).substr(kVqHeaderBytes, payload), plain_size, plain))
     parse_error(file, "payload", "not a zlib stream of exactly the header's " + std::to_string(plain_size) +
                                      " bytes (codebook and indices)");
   VqCode code;
