@@ -68,7 +68,7 @@ void read_back_rows(const Profile& profile, const std::vector<float>& color_floa
 // The frame of `list` under `profile`: the cleared framebuffer, the set-up primitives, and
 // what the profile adds (softpipe's float colour buffer and its tile cache, the planes of
 // plane interpolation).
-Frame make_frame(const DrawList& list, const Profile& profile, int threads) {
+Frame make_frame(const DrawList& list, const Profile& profile, int threads, DecodedTextures* cache) {
   // Clearing the framebuffer first touches ~10 MB of fresh memory at 1024x1024, a large share
   // of a frame's serial time: with a second thread, that one clears the colour buffer while
   // this one clears depth and write counts and sets the triangles up.
@@ -104,7 +104,7 @@ Frame make_frame(const DrawList& list, const Profile& profile, int threads) {
     }
     fill_pattern(frame.color_float, frame.fb.color.size() / 4, clear);
   }
-  resolve_textures(list, profile, frame.decoded, frame.textures, threads);
+  resolve_textures(list, profile, frame.decoded, frame.textures, threads, cache);
   if (profile.interpolation != Interpolation::exact_double) setup_texcoord_planes(frame);
   frame.tile_cache = make_softpipe_tile_cache(profile, list.width, list.height);
   return frame;
@@ -112,24 +112,34 @@ Frame make_frame(const DrawList& list, const Profile& profile, int threads) {
 
 }  // namespace
 
-void resolve_textures(const DrawList& list, const Profile& profile, std::vector<Texture>& decoded,
-                      std::vector<const Texture*>& textures, int threads) {
+void resolve_textures(const DrawList& list, const Profile& profile,
+                      std::vector<std::shared_ptr<const Texture>>& decoded, std::vector<const Texture*>& textures,
+                      int threads, DecodedTextures* cache) {
   std::vector<std::size_t> bc1;  // indices of the list's bc1 textures
   for (std::size_t t = 0; t < list.textures.size(); ++t)
     if (list.textures[t].format == TextureFormat::bc1) bc1.push_back(t);
-  decoded.assign(bc1.size(), Texture{});
+  decoded.assign(bc1.size(), nullptr);
+  std::vector<int> missing;  // indices into bc1 of those the cache does not hold
+  for (std::size_t d = 0; d < bc1.size(); ++d) {
+    if (cache != nullptr) decoded[d] = cache->find(list.textures[bc1[d]], profile.bc1_decode);
+    if (decoded[d] == nullptr) missing.push_back(static_cast<int>(d));
+  }
   // Each texture decodes into a slot of its own: the same texels for any thread count.
-  parallel_for(static_cast<int>(bc1.size()), threads, [&](int d) {
-    const Texture& t = list.textures[bc1[d]];
-    decoded[d] = Texture{.width = t.width,
-                         .height = t.height,
-                         .format = TextureFormat::rgb8,
-                         .filter = t.filter,
-                         .texels = decode_bc1(t.texels.data(), t.width, t.height, profile.bc1_decode)};
+  parallel_for(static_cast<int>(missing.size()), threads, [&](int m) {
+    const Texture& t = list.textures[bc1[missing[m]]];
+    decoded[missing[m]] = std::make_shared<const Texture>(
+        Texture{.width = t.width,
+                .height = t.height,
+                .format = TextureFormat::rgb8,
+                .filter = t.filter,
+                .texels = decode_bc1(t.texels.data(), t.width, t.height, profile.bc1_decode)});
   });
+  if (cache != nullptr)
+    for (int d : missing) decoded[d] = cache->add(list.textures[bc1[d]], profile.bc1_decode, decoded[d]);
   textures.clear();
-  std::size_t next = 0;  // `decoded` is complete: pointers into it stay valid
-  for (const Texture& t : list.textures) textures.push_back(t.format == TextureFormat::bc1 ? &decoded[next++] : &t);
+  std::size_t next = 0;
+  for (const Texture& t : list.textures)
+    textures.push_back(t.format == TextureFormat::bc1 ? decoded[next++].get() : &t);
 }
 
 Framebuffer execute(const DrawList& list, const Profile& profile, const ExecuteOptions& options) {
@@ -138,7 +148,7 @@ Framebuffer execute(const DrawList& list, const Profile& profile, const ExecuteO
     throw std::invalid_argument("profile " + profile.name + ": " + error);
   int threads = options.threads > 0 ? options.threads
                                     : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  Frame frame = make_frame(list, profile, threads);
+  Frame frame = make_frame(list, profile, threads, options.decoded);
   // With the tile cache emulated, the whole frame is one band: fragments in submission order.
   const int band_rows = frame.tile_cache.emulated ? list.height : kBandRows;
   const int bands = (list.height + band_rows - 1) / band_rows;

@@ -20,9 +20,14 @@ namespace lfm::raster {
 
 enum class Executor : std::uint8_t { plain, fused };
 
+class DecodedTextures;  // raster/decoded_textures.h
+
 struct ExecuteOptions {
   Executor executor = Executor::fused;
   int threads = 0;  // 0: all hardware threads
+  // Where the bc1 textures' decodes are kept from frame to frame (owned by the caller, shared
+  // by any number of executions at once); null: each execution decodes its own.
+  DecodedTextures* decoded = nullptr;
 };
 
 // Throws std::invalid_argument with validate()'s message if the draw list is invalid.

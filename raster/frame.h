@@ -7,6 +7,7 @@
 // softpipe_tile_cache.h).
 #pragma once
 
+#include "raster/decoded_textures.h"
 #include "raster/draw_list.h"
 #include "raster/framebuffer.h"
 #include "raster/interpolate.h"
@@ -15,6 +16,7 @@
 #include "raster/softpipe_tile_cache.h"
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace lfm::raster {
@@ -41,14 +43,17 @@ struct Frame {
   SoftpipeTileCache tile_cache{};
   // The textures as the kernels sample them, one per draw-list texture: the list's own, and
   // for each bc1 texture its rgb8 decode under profile.bc1_decode (held in `decoded`, made
-  // once per execution, as GL decodes a block and then filters the texels).
-  std::vector<Texture> decoded{};
+  // once per execution, or found in the caller's DecodedTextures, as GL decodes a block and
+  // then filters the texels).
+  std::vector<std::shared_ptr<const Texture>> decoded{};
   std::vector<const Texture*> textures{};
 };
 
 // The textures of `list` as `profile` samples them (Frame::textures, pointing into `decoded`
-// or the list); bc1 textures are decoded on up to `threads` threads.
-void resolve_textures(const DrawList& list, const Profile& profile, std::vector<Texture>& decoded,
-                      std::vector<const Texture*>& textures, int threads = 1);
+// or the list); bc1 textures are found in `cache` where it holds them, the others decoded on up
+// to `threads` threads (and added to `cache` when there is one).
+void resolve_textures(const DrawList& list, const Profile& profile,
+                      std::vector<std::shared_ptr<const Texture>>& decoded, std::vector<const Texture*>& textures,
+                      int threads = 1, DecodedTextures* cache = nullptr);
 
 }  // namespace lfm::raster

@@ -5,6 +5,7 @@
 // (the 2/3 colour rounded the wrong way, the 3-colour mode ignored, blocks addressed
 // transposed) are tests/mutants/mutants.txt lines that these checks catch.
 #include "raster/bc1.h"
+#include "raster/decoded_textures.h"
 #include "raster/draw_list_io.h"
 #include "raster/execute.h"
 #include "raster/profile.h"
@@ -20,6 +21,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 using namespace lfm::raster;
@@ -294,6 +296,54 @@ TEST_CASE("a bc1 texture renders as the rgb8 texture of its decode, in every pro
         }
       }
     }
+}
+
+TEST_CASE("decodes kept in a DecodedTextures render as fresh ones, found by content, never stale") {
+  DecodedTextures cache;
+  std::size_t expected_entries = 0;
+  for (const Profile* profile : all_profiles())
+    for (Filter filter : {Filter::nearest, Filter::bilinear}) {
+      const DrawList list = aligned_quad(bc1_texture(13, 9, filter, 7));
+      const Framebuffer fresh = execute(list, *profile, {Executor::fused, 1});
+      for (int frame = 0; frame < 2; ++frame)  // the first decodes, the second finds the decode
+        for (int threads : {1, 2}) CHECK_MESSAGE(same(execute(list, *profile, {Executor::fused, threads, &cache}), fresh), profile->name);
+      // One entry per decode rule and filter: profiles that share a rule share the entry.
+      bool seen = false;
+      for (const Profile* q : all_profiles()) {
+        if (q == profile) break;
+        seen = seen || q->bc1_decode == profile->bc1_decode;
+      }
+      expected_entries += !seen;
+      CHECK(cache.entries() == expected_entries);
+    }
+  // The same list with one block byte changed in place (same vector, same address): the new
+  // content's decode, a new entry.
+  const Profile& exact = *all_profiles()[0];
+  DrawList list = aligned_quad(bc1_texture(13, 9, Filter::bilinear, 8));
+  const Framebuffer before = execute(list, exact, {Executor::plain, 1, &cache});
+  const std::size_t n = cache.entries();
+  list.textures[0].texels[0] ^= 0x80;  // color0's low byte: the first block's palette changes
+  const Framebuffer after = execute(list, exact, {Executor::plain, 1, &cache});
+  CHECK(same(after, execute(list, exact, {Executor::plain, 1})));
+  CHECK_FALSE(same(after, before));
+  CHECK(cache.entries() == n + 1);
+  // Two frames at once on one cache.
+  std::vector<Framebuffer> out(2);
+  std::thread other([&] { out[0] = execute(list, exact, {Executor::fused, 1, &cache}); });
+  out[1] = execute(list, exact, {Executor::fused, 1, &cache});
+  other.join();
+  CHECK(same(out[0], after));
+  CHECK(same(out[1], after));
+  // Beyond its capacity a cache keeps the entry in use only, and still renders each frame right.
+  DecodedTextures small(1);
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    const DrawList l = aligned_quad(bc1_texture(8, 8, Filter::nearest, seed));
+    CHECK(same(execute(l, exact, {Executor::plain, 1, &small}), execute(l, exact, {Executor::plain, 1})));
+    CHECK(small.entries() == 1);
+  }
+  small.clear();
+  CHECK(small.entries() == 0);
+  CHECK(small.bytes() == 0);
 }
 
 #ifdef LFM_WITH_GL

@@ -2,6 +2,7 @@
 // llvmpipe and softpipe on the same LFM-like draw list, side by side in one run
 // (ref/bench/raster_bench.h, ref/gl/gl_bench.h); --bc1 adds the same frame with its textures
 // stored as BC1. Exit 1 when fused and plain differ.
+#include "raster/decoded_textures.h"
 #include "raster/execute.h"
 #include "raster/profile.h"
 #include "ref/base/json_text.h"
@@ -31,8 +32,10 @@ struct Options {
 
 // The frame with every texture stored as bc1 blocks of its size, timed with the fused executor
 // as the uncompressed frame is: bc1_fused_s and ratio_bc1 (bc1 / uncompressed). The blocks are
-// random (fixed seed): a bc1 texture costs its decode, once per frame, and then rgb8 sampling
-// of texels of the same size, whatever they hold.
+// random (fixed seed). The decodes are kept from frame to frame (raster/decoded_textures.h), as
+// a renderer drawing many frames keeps them, so the timed frames are the steady ones: rgb8
+// sampling of texels of the same size, whatever they hold, plus finding each texture's decode
+// by its content. bc1_first_frame_s is a frame that decodes every texture (a cache of its own).
 void add_bc1_timing(nlohmann::json& out, const lfm::bench::RasterBench& b, const Options& a) {
   lfm::raster::DrawList list = b.list;
   std::mt19937_64 rng(24);
@@ -42,10 +45,16 @@ void add_bc1_timing(nlohmann::json& out, const lfm::bench::RasterBench& b, const
     for (auto& byte : t.texels) byte = static_cast<std::uint8_t>(rng() >> 56);
   }
   const lfm::raster::Profile profile = lfm::raster::parse_profile(a.o.profile);
+  lfm::raster::DecodedTextures decoded;
   const double s = lfm::bench::median(lfm::bench::time_runs(a.o.frames, [&] {
-    lfm::raster::execute(list, profile, {lfm::raster::Executor::fused, a.o.threads});
+    lfm::raster::execute(list, profile, {lfm::raster::Executor::fused, a.o.threads, &decoded});
+  }));
+  const double first = lfm::bench::median(lfm::bench::time_runs(a.o.frames, [&] {
+    lfm::raster::DecodedTextures fresh;
+    lfm::raster::execute(list, profile, {lfm::raster::Executor::fused, a.o.threads, &fresh});
   }));
   out["bc1_fused_s"] = s;
+  out["bc1_first_frame_s"] = first;
   out["ratio_bc1"] = b.fused_s > 0 ? s / b.fused_s : 0.0;
 }
 
@@ -77,7 +86,7 @@ const lfm::cli::Command reg{
         } else {
           std::printf("frame %dx%d, %zu triangles, %zu passes, median of %d frames\n", a->o.size,
                       a->o.size, b.list.triangles.size(), b.list.passes.size(), a->o.frames);
-          for (const char* k : {"fused_s", "plain_s", "bc1_fused_s", "ratio_bc1", "llvmpipe_s", "softpipe_s",
+          for (const char* k : {"fused_s", "plain_s", "bc1_fused_s", "bc1_first_frame_s", "ratio_bc1", "llvmpipe_s", "softpipe_s",
                               "ratio_llvmpipe", "ratio_softpipe"})
             if (out.contains(k)) std::printf("  %-15s %.4f\n", k, out[k].get<double>());
           std::printf("  fused == plain: %s\n", b.fused_equals_plain ? "yes" : "NO");
