@@ -6,6 +6,7 @@
 
 #include <immintrin.h>
 
+#include <cstddef>
 #include <cstdlib>
 #include <cstring>
 
@@ -57,26 +58,92 @@ namespace {
   const __m128i stride = _mm_loadu_si128(reinterpret_cast<const __m128i*>(ep.stride4));
   const __m128i o0 = _mm_mullo_epi32(_mm256_cvttpd_epi32(I0), stride);
   const __m128i o1 = _mm_mullo_epi32(_mm256_cvttpd_epi32(I1), stride);
+  // The taps, written as vectors: pointers (texels + j0 row + i0 texel, texels + j1 row + i0
+  // texel) from one horizontal add of (i0, j0) and (i0, j1) offsets, and (i1 - i0 bytes, wu,
+  // wv); the same integers address_exact computes (offsets below 2^31: a texture's size).
+  static_assert(offsetof(Tap, p1) == offsetof(Tap, p0) + 8 && offsetof(Tap, wu) == offsetof(Tap, di) + 4 &&
+                offsetof(Tap, wv) == offsetof(Tap, di) + 8 && sizeof(Tap) >= offsetof(Tap, di) + 16);
+  const __m128i off = _mm_hadd_epi32(o0, _mm_blend_epi32(o0, o1, 0b1010));  // p0 a, p0 b, p1 a, p1 b
+  const __m256i base = _mm256_setr_epi64x(reinterpret_cast<long long>(ep.tex0.texels),
+                                          reinterpret_cast<long long>(ep.tex1.texels),
+                                          reinterpret_cast<long long>(ep.tex0.texels),
+                                          reinterpret_cast<long long>(ep.tex1.texels));
+  const __m256i ptr = _mm256_permute4x64_epi64(_mm256_add_epi64(base, _mm256_cvtepi32_epi64(off)),
+                                               _MM_SHUFFLE(3, 1, 2, 0));  // p0 a, p1 a, p0 b, p1 b
+  const __m128i d = _mm_sub_epi32(o1, o0);                               // di a, -, di b, -
+  const __m128i da = _mm_blend_epi32(_mm_shuffle_epi32(w, _MM_SHUFFLE(3, 1, 0, 0)), d, 0b0001);
+  const __m128i db = _mm_blend_epi32(_mm_shuffle_epi32(w, _MM_SHUFFLE(3, 3, 2, 0)),
+                                     _mm_shuffle_epi32(d, _MM_SHUFFLE(3, 3, 3, 2)), 0b0001);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&taps[0].p0), _mm256_castsi256_si128(ptr));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&taps[1].p0), _mm256_extracti128_si256(ptr, 1));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&taps[0].di), da);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&taps[1].di), db);
   const TexView* tv[2] = {&ep.tex0, &ep.tex1};
-  const int x0[2] = {_mm_extract_epi32(o0, 0), _mm_extract_epi32(o0, 2)};
-  const int y0[2] = {_mm_extract_epi32(o0, 1), _mm_extract_epi32(o0, 3)};
-  const int x1[2] = {_mm_extract_epi32(o1, 0), _mm_extract_epi32(o1, 2)};
-  const int y1[2] = {_mm_extract_epi32(o1, 1), _mm_extract_epi32(o1, 3)};
-  const int wu[2] = {_mm_extract_epi32(w, 0), _mm_extract_epi32(w, 2)};
-  const int wv[2] = {_mm_extract_epi32(w, 1), _mm_extract_epi32(w, 3)};
   for (int t = 0; t < 2; ++t) {
-    if (!tv[t]->bilinear) {  // nearest: address_exact on this lookup's (s, t)
-      double v[4];
-      _mm256_storeu_pd(v, st);
-      taps[t] = address_exact(*tv[t], v[2 * t], v[2 * t + 1], g.f, g.n);
-      continue;
-    }
-    taps[t].p0 = tv[t]->texels + y0[t] + x0[t];
-    taps[t].p1 = tv[t]->texels + y1[t] + x0[t];
-    taps[t].di = static_cast<std::uint32_t>(x1[t] - x0[t]);
-    taps[t].wu = wu[t];
-    taps[t].wv = wv[t];
+    if (tv[t]->bilinear) continue;  // nearest: address_exact on this lookup's (s, t)
+    double v[4];
+    _mm256_storeu_pd(v, st);
+    taps[t] = address_exact(*tv[t], v[2 * t], v[2 * t + 1], g.f, g.n);
   }
+}
+
+// Two texel rows, 8 bytes each, in the low halves of the two 128-bit lanes (lambdas would not
+// inherit the avx2 target).
+[[gnu::target("avx2")]] inline __m256i rows_avx2(const std::uint8_t* lo, const std::uint8_t* hi) {
+  return _mm256_inserti128_si256(_mm256_castsi128_si256(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(lo))),
+                                 _mm_loadl_epi64(reinterpret_cast<const __m128i*>(hi)), 1);
+}
+
+// texel_pair on both lanes: each row shifted by its own texel step (`shift`: 8 di bits).
+[[gnu::target("avx2")]] inline __m256i pairs_avx2(__m256i v, __m256i shift) {
+  return _mm256_unpacklo_epi8(_mm256_unpacklo_epi8(v, _mm256_srlv_epi64(v, shift)), _mm256_setzero_si256());
+}
+
+// filter_vec for both lookups of a MODULATE pass at once: texture 0's rows in the low 128-bit
+// lane, texture 1's in the high one (AVX2's byte unpacks, pmaddwd and conversions work per
+// lane), every lane step filter_vec's: so a and b are filter_vec's results bit for bit. The
+// caller checks what filter_vec checks: n <= 8, and both rows of both lookups loadable.
+[[gnu::target("avx2")]] inline void filter_pair_avx2(const ExactPass& ep, const Tap taps[2], const TexelGrid& g,
+                                                     __m128i& a, __m128i& b) {
+  const Tap &ta = taps[0], &tb = taps[1];
+  const __m256i shift = _mm256_setr_epi64x(8 * ta.di, 0, 8 * tb.di, 0);
+  // The weights (wu, wv) of both lookups, adjacent in Tap, as (wu_a, wv_a, wu_b, wv_b), then
+  // spread over each lookup's lane; integers below 2^24 convert to float exactly, as
+  // filter_vec's static_cast<float> does.
+  static_assert(offsetof(Tap, wv) == offsetof(Tap, wu) + sizeof(int));
+  const __m128i w = _mm_unpacklo_epi64(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(&ta.wu)),
+                                       _mm_loadl_epi64(reinterpret_cast<const __m128i*>(&tb.wu)));
+  const __m256i wu = _mm256_permutevar8x32_epi32(_mm256_castsi128_si256(w), _mm256_setr_epi32(0, 0, 0, 0, 2, 2, 2, 2));
+  const __m256i wv = _mm256_permutevar8x32_epi32(_mm256_castsi128_si256(w), _mm256_setr_epi32(1, 1, 1, 1, 3, 3, 3, 3));
+  const __m256i one = _mm256_set1_epi32(1 << g.n);
+  const __m256i wh = _mm256_or_si256(_mm256_slli_epi32(wu, 16), _mm256_sub_epi32(one, wu));
+  const __m256i r0 = _mm256_madd_epi16(pairs_avx2(rows_avx2(ta.p0, tb.p0), shift), wh);
+  const __m256i r1 = _mm256_madd_epi16(pairs_avx2(rows_avx2(ta.p1, tb.p1), shift), wh);
+  const __m256 sum = _mm256_add_ps(_mm256_mul_ps(_mm256_cvtepi32_ps(r0), _mm256_cvtepi32_ps(_mm256_sub_epi32(one, wv))),
+                                   _mm256_mul_ps(_mm256_cvtepi32_ps(r1), _mm256_cvtepi32_ps(wv)));
+  const __m256i q = _mm256_srl_epi32(_mm256_add_epi32(_mm256_cvttps_epi32(sum), _mm256_set1_epi32(1 << (2 * g.n - 1))),
+                                     _mm_cvtsi32_si128(2 * g.n));
+  const __m256i v = _mm256_packs_epi32(q, q);
+  a = _mm256_castsi256_si128(v);
+  b = _mm256_extracti128_si256(v, 1);
+  if (!ep.tex0.rgba) a = _mm_insert_epi16(a, 255, 3);  // RGB8: alpha 255 (see filter_exact)
+  if (!ep.tex1.rgba) b = _mm_insert_epi16(b, 255, 3);
+}
+
+// shade_taps for a MODULATE pass whose lookups filter_pair_avx2 can filter; false otherwise.
+[[gnu::target("avx2")]] inline bool shade_modulate_avx2(const ExactPass& ep, const Tap taps[2], const TexelGrid& g,
+                                                        PixelColor& c) {
+  if (!ep.modulate || !g.vector_filter || taps[0].p1 - ep.tex0.texels > ep.tex0.last_load ||
+      taps[1].p1 - ep.tex1.texels > ep.tex1.last_load)
+    return false;
+  __m128i a, b;
+  filter_pair_avx2(ep, taps, g, a, b);
+  switch (ep.blend) {
+    case Blend::none: combine_blend<true, Blend::none>(ep, a, b, c); break;
+    case Blend::add: combine_blend<true, Blend::add>(ep, a, b, c); break;
+    default: combine_blend<true, Blend::reverse_subtract>(ep, a, b, c); break;
+  }
+  return true;
 }
 
 }  // namespace
@@ -100,7 +167,7 @@ namespace {
   unsigned shaded = 0;
   for (std::size_t p = 0; p < npass; ++p) {
     if (!act[p]) continue;
-    shade_taps(passes[p], taps + 2 * p, g, c);
+    if (!shade_modulate_avx2(passes[p], taps + 2 * p, g, c)) shade_taps(passes[p], taps + 2 * p, g, c);
     shaded += p > 0;  // pass 0's write was counted with its depth test
   }
   store_color(c, d);

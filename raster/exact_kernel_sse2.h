@@ -163,10 +163,11 @@ inline __m128i texel_pair(const std::uint8_t* p, std::uint32_t di) {
 //   round_div255(x) = (x + 127) / 255 is ((x + 127) * 0x8081) >> 23 for x + 127 < 2^16
 //   (checked for all 2^16 values). Where the product times the scale, plus 127, saturates,
 //   the exact quotient is at least 257 and the computed one 257: both clamp to 255.
+// combine_blend is the part after filtering (a, b: the filtered texels in 16-bit lanes 0..3;
+// b is read for MODULATE only), shared with the AVX2 variant that filters both lookups at once.
 template <bool Modulate, Blend Mode>
-inline void shade_taps_mode(const ExactPass& ep, const Tap taps[2], const TexelGrid& g, PixelColor& dst) {
-  const __m128i a = filter_vec(taps[0], ep.tex0, g);
-  __m128i x = Modulate ? _mm_mullo_epi16(a, filter_vec(taps[1], ep.tex1, g)) : a;
+[[gnu::always_inline]] inline void combine_blend(const ExactPass& ep, __m128i a, __m128i b, PixelColor& dst) {
+  __m128i x = Modulate ? _mm_mullo_epi16(a, b) : a;
   const __m128i rgb = _mm_setr_epi16(-1, -1, -1, 0, 0, 0, 0, 0);
   for (std::uint32_t sc = ep.rgb_scale; sc > 1; sc >>= 1) x = _mm_adds_epu16(x, _mm_and_si128(x, rgb));
   if (Modulate)
@@ -177,6 +178,12 @@ inline void shade_taps_mode(const ExactPass& ep, const Tap taps[2], const TexelG
   if (Mode == Blend::add) dst = _mm_min_epi16(_mm_adds_epu16(dst, src), _mm_set1_epi16(255));
   else if (Mode == Blend::reverse_subtract) dst = _mm_subs_epu16(dst, src);
   else dst = src;
+}
+
+template <bool Modulate, Blend Mode>
+inline void shade_taps_mode(const ExactPass& ep, const Tap taps[2], const TexelGrid& g, PixelColor& dst) {
+  const __m128i a = filter_vec(taps[0], ep.tex0, g);
+  combine_blend<Modulate, Mode>(ep, a, Modulate ? filter_vec(taps[1], ep.tex1, g) : a, dst);
 }
 
 }  // namespace lfm::raster

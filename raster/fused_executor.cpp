@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <cstring>
 
 namespace lfm::raster {
 
@@ -193,15 +194,27 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
 #endif
   ScratchVector<std::size_t>& entries = scratch.entries;
   entries.resize(npass);
+  // Which passes draw the pixel's winner and at which entries depends only on its primitive
+  // and pass-0 entry: worked out again only where those change from the previous pixel
+  // (neighbouring pixels mostly share them), else the previous pixel's flags are copied.
+  std::uint32_t last_prim = ~0u, last_k = 0;
+  const std::uint8_t* last_act = nullptr;
   auto address_pixel = [&](std::uint32_t j, Tap* t, std::uint8_t* act) {
-    const std::uint32_t tri = frame.setup.primitives[winner_prim[j]].triangle;
-    const std::int32_t* entry = entry_by_triangle.data() + tri * (npass - 1);
-    act[0] = defer_first;
-    entries[0] = winner[j].k;
-    for (std::size_t p = 1; p < npass; ++p) {
-      act[p] = entry[p - 1] >= 0;
-      entries[p] = static_cast<std::size_t>(entry[p - 1]);
+    if (winner_prim[j] == last_prim && winner[j].k == last_k) {
+      std::memcpy(act, last_act, npass);
+    } else {
+      last_prim = winner_prim[j];
+      last_k = winner[j].k;
+      const std::uint32_t tri = frame.setup.primitives[winner_prim[j]].triangle;
+      const std::int32_t* entry = entry_by_triangle.data() + tri * (npass - 1);
+      act[0] = defer_first;
+      entries[0] = winner[j].k;
+      for (std::size_t p = 1; p < npass; ++p) {
+        act[p] = entry[p - 1] >= 0;
+        entries[p] = static_cast<std::size_t>(entry[p - 1]);
+      }
     }
+    last_act = act;
 #if defined(LFM_RASTER_AVX2)
     if (avx2) {
       address_pixel_avx2(passes.data(), npass, act, entries.data(), winner_weights(j), g, t);

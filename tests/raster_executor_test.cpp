@@ -1,13 +1,18 @@
 // The plain and fused executors agree byte for byte on every glcheck scene (uncompressed and
 // bc1), under every profile and thread count; invalid draw lists are refused with a message, degenerate
 // geometry is dropped, never a crash.
+#include "raster/exact_kernel_avx2.h"
+#include "raster/exact_kernel_pixel.h"
 #include "raster/execute.h"
+#include "raster/profile.h"
 #include "ref/gl/random_scenes.h"
 
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <random>
 #include <stdexcept>
 #include <string>
 
@@ -161,3 +166,79 @@ TEST_CASE("degenerate geometry is dropped, never a crash, in every profile") {
     CHECK(covered(execute(ok, *profile)) > 50);
   }
 }
+
+#if defined(LFM_RASTER_AVX2)
+TEST_CASE("the exact kernel's AVX2 shading equals its SSE2 shading on random lookups") {
+  // shade_pixel_avx2 (MODULATE passes filtered two lookups at once) against shade_taps, the
+  // SSE2 path that LFM_RASTER_ISA=sse2 runs (and the executor test compares with the plain
+  // executor): random textures down to 1x1, RGB8 and RGBA8, both filters, coordinates far
+  // outside [0, 1], every combine, blend and RGB_SCALE, one to three passes a pixel.
+  if (!use_avx2()) {
+    MESSAGE("no AVX2, or LFM_RASTER_ISA=sse2: nothing to compare");
+    return;
+  }
+  std::mt19937_64 rng(26);
+  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
+  std::vector<Texture> textures;
+  for (int w : {1, 2, 3, 8, 17})
+    for (int h : {1, 2, 5, 8})
+      for (TextureFormat f : {TextureFormat::rgb8, TextureFormat::rgba8}) {
+        Texture t;
+        t.width = w;
+        t.height = h;
+        t.format = f;
+        t.texels.resize(t.texel_bytes());
+        for (auto& b : t.texels) b = static_cast<std::uint8_t>(rng() >> 56);
+        textures.push_back(t);
+      }
+  int compared = 0, modulate_bilinear = 0, mismatches = 0;
+  for (const char* name : {"exact", "exact:bilinear_weight_bits=4", "exact:texcoord_frac_bits=12,bilinear_weight_bits=10"}) {
+    const Profile profile = parse_profile(name);
+    const TexelGrid g(profile);
+    for (int i = 0; i < 8000; ++i) {
+      const std::size_t npass = 1 + rng() % 3;
+      ExactPass ep[3];
+      Tap taps[6];
+      std::uint8_t act[3];
+      for (std::size_t p = 0; p < npass; ++p) {
+        Texture* t[2];
+        for (int u = 0; u < 2; ++u) {
+          t[u] = &textures[rng() % textures.size()];
+          t[u]->filter = rng() % 4 == 0 ? Filter::nearest : Filter::bilinear;
+        }
+        ep[p].tex0 = tex_view(*t[0]);
+        ep[p].tex1 = tex_view(*t[1]);
+        ep[p].modulate = rng() % 4 != 0;
+        ep[p].rgb_scale = 1u << (rng() % 3);
+        ep[p].blend = static_cast<Blend>(rng() % 3);
+        ep[p].mode = 3 * ep[p].modulate + static_cast<int>(ep[p].blend);
+        act[p] = rng() % 5 != 0;
+        const TexView* tv[2] = {&ep[p].tex0, &ep[p].tex1};
+        for (int u = 0; u < 2; ++u) {
+          const bool far = rng() % 8 == 0;
+          const double s = far ? uniform(-40, 40) : uniform(-0.2, 1.2), tt = far ? uniform(-40, 40) : uniform(-0.2, 1.2);
+          taps[2 * p + u] = address_exact(*tv[u], s, tt, g.f, g.n);
+        }
+        modulate_bilinear += act[p] && ep[p].modulate && ep[p].tex0.bilinear && ep[p].tex1.bilinear;
+      }
+      std::uint8_t ref[4], out[4];
+      for (auto& b : ref) b = static_cast<std::uint8_t>(rng() >> 56);
+      std::memcpy(out, ref, 4);
+      PixelColor c = load_color(ref);
+      unsigned shaded = 0;
+      for (std::size_t p = 0; p < npass; ++p)
+        if (act[p]) {
+          shade_taps(ep[p], taps + 2 * p, g, c);
+          shaded += p > 0;
+        }
+      store_color(c, ref);
+      const unsigned shaded_avx2 = shade_pixel_avx2(ep, npass, act, taps, g, out);
+      mismatches += std::memcmp(ref, out, 4) != 0 || shaded != shaded_avx2;
+      ++compared;
+    }
+  }
+  CHECK(mismatches == 0);
+  CHECK(compared == 24000);
+  CHECK(modulate_bilinear > 10000);
+}
+#endif
