@@ -116,6 +116,27 @@ window.addEventListener('load', function () {
     clientX: box.left + box.width * 0.3, clientY: box.top + box.height * 0.6 }));
   r.hover = [+document.getElementById('mx-row').getAttribute('data-row'), +document.getElementById('mx-col').getAttribute('data-col'),
              document.getElementById('mx-readout').textContent.split('\n')[0]];
+  // Steps 7 and 9: W S A D show every picture from the next direction the run rendered (one
+  // frame of each picture at a time; the photograph's note where the rig has none), = enlarges;
+  // the two steps share the direction.
+  function turned(step) {
+    var out = [];
+    document.querySelectorAll('#step-' + step + ' .turnset').forEach(function (s) {
+      var on = Array.prototype.filter.call(s.querySelectorAll('img.turn, .turn-none'), function (e) { return getComputedStyle(e).display !== 'none'; });
+      if (on.length !== 1) { out.push([on.length]); return; }
+      var e = on[0], w = Math.round(e.getBoundingClientRect().width);
+      out.push(e.tagName === 'IMG' ? [+e.dataset.yaw, +e.dataset.pitch, e.naturalWidth, w, e.getAttribute('src')] : ['none', w]);
+    });
+    return out;
+  }
+  function readout(step) { return document.querySelector('#step-' + step + ' .turn-readout').textContent; }
+  window.lfmExplain.show(7);
+  r.turn = [turned(7)];
+  key('d'); key('d'); key('d'); key('w'); r.turn.push(turned(7)); r.readout = [readout(7)];
+  key('='); r.turn.push(turned(7));
+  window.lfmExplain.show(9); r.turn.push(turned(9));
+  key('a'); key('a'); key('a'); key('a'); key('a'); key('s'); key('s'); key('s'); r.turn.push(turned(9));
+  key('d'); key('d'); key('w'); key('-'); r.turn.push(turned(9)); r.readout.push(readout(9));
   window.lfmExplain.show(1);
   r.errors = window.__errors;
   r.passes = [document.querySelectorAll('img.pass-frame').length, +document.getElementById('pass-frames').dataset.passes];
@@ -148,6 +169,53 @@ json probe(const fs::path& page, const char* script = kProbe, const std::string&
            {"&quot;", "\""}, {"&lt;", "<"}, {"&gt;", ">"}, {"&amp;", "&"}})
     for (std::size_t p = text.find(from); p != std::string::npos; p = text.find(from, p + 1)) text.replace(p, from.size(), to);
   return json::parse(text);
+}
+
+// Steps 7 and 9 turned by the keys (kProbe's r.turn): each picture shows one frame, the one of
+// the direction the keys reached (clamped to the directions in explain.json), loaded, under
+// its own file; the photograph's note where the rig has no photograph; = and - resize.
+void check_turns(const fs::path& page, const json& numbers, const json& r) {
+  std::vector<std::array<int, 2>> dirs;
+  for (const json& d : numbers["turned"]["directions"]) dirs.push_back({d[0].get<int>(), d[1].get<int>()});
+  REQUIRE(dirs.size() == static_cast<std::size_t>((2 * lfm::kTurnYawSteps + 1) * (2 * lfm::kTurnPitchSteps + 1) - 1));
+  const int Y = lfm::kTurnYawSteps, P = lfm::kTurnPitchSteps;
+  // Expected direction at each record: start, d d d w, =, step 9, a x5 s x3, d d w -.
+  const std::array<std::array<int, 2>, 6> want = {{{0, 0}, {Y, -1}, {Y, -1}, {Y, -1}, {-Y, P}, {2 - Y, P - 1}}};
+  REQUIRE(r["turn"].size() == want.size());
+  std::vector<double> base_width;
+  for (std::size_t k = 0; k < want.size(); ++k) {
+    const json& sets = r["turn"][k];
+    INFO("record " << k << ": " << sets.dump());
+    REQUIRE(sets.size() >= 4);
+    for (std::size_t i = 0; i < sets.size(); ++i) {
+      const json& e = sets[i];
+      REQUIRE(e.size() >= 2);
+      const bool centre = want[k][0] == 0 && want[k][1] == 0;
+      if (e[0] == "none") {  // the photograph, turned
+        CHECK_FALSE(centre);
+        CHECK(e[1].get<int>() > 0);
+        continue;
+      }
+      CHECK(e[0].get<int>() == want[k][0]);
+      CHECK(e[1].get<int>() == want[k][1]);
+      CHECK(e[2].get<int>() > 0);  // loaded
+      const std::string src = e[4];
+      CHECK(fs::exists(page / src));
+      const std::string suffix = "-y" + std::to_string(want[k][0]) + "p" + std::to_string(want[k][1]) + ".png";
+      CHECK((centre ? src.find("-y") == std::string::npos : src.size() > suffix.size() &&
+                                                              src.compare(src.size() - suffix.size(), suffix.size(), suffix) == 0));
+    }
+  }
+  // The photograph shows no turned frame: its note, in both steps; every other picture turns.
+  CHECK(r["turn"][1][0][0] == "none");
+  CHECK(r["turn"][3][1][0] == "none");
+  // = enlarges by 1.25 and - undoes it (a picture's width, within a pixel of rounding).
+  const double w0 = r["turn"][1][1][3].get<double>(), w1 = r["turn"][2][1][3].get<double>();
+  CHECK(std::abs(w1 - w0 * 1.25) <= 1.5);
+  const double w3 = r["turn"][3][0][3].get<double>(), w5 = r["turn"][5][0][3].get<double>();
+  CHECK(std::abs(w3 - w5 * 1.25) <= 1.5);
+  CHECK(r["readout"][0].get<std::string>().find("turned " + std::to_string(static_cast<int>(Y * lfm::kTurnStepDeg)) + "\u00b0") !=
+        std::string::npos);
 }
 
 // Every browser check of issue 13 on one page; returns nothing, fails where the page is wrong.
@@ -193,6 +261,7 @@ void check_page(const fs::path& page, const std::string& name) {
   CHECK(numbers["texel"]["index"] == mx["row_texel"]);
   // One frame per pass of the plan.
   CHECK(r["passes"] == json({numbers["passes"], numbers["passes"]}));
+  check_turns(page, numbers, r);
   // A screenshot of each step (the README shows two of them).
   const fs::path shots = kOut / "screenshots";
   fs::create_directories(shots);
@@ -228,6 +297,37 @@ TEST_CASE("explain on the cube: the region matrix equals the whole mesh matrix b
   const lfm::ExplainData d = lfm::explain_prepare(options(kSource + "/cases/cube.json"));
   fs::create_directories(kOut);
   lfm::write_explain_page(d, kOut / "cube");
+  // Steps 7 and 9 turned: each turned camera is the page camera turned about T's centroid (the
+  // centroid stays at its pixel and at its distance, the camera moves by the turn's angle), and
+  // its frames differ from the page camera's. The final frame is the vertex-centred K render
+  // (explain_render.cpp reuses it): the page camera's two pictures are the same bytes.
+  {
+    const auto& T = d.in.mesh.triangles[d.triangle];
+    const Eigen::Vector3d o = (d.in.mesh.vertices[T[0]] + d.in.mesh.vertices[T[1]] + d.in.mesh.vertices[T[2]]) / 3.0;
+    const lfm::CameraView& page_cam = d.in.calibration.views[d.camera];
+    REQUIRE(d.turned.size() == 14);
+    for (const lfm::TurnedFrames& t : d.turned) {
+      const lfm::CameraView c = lfm::turned_camera(d, t.yaw, t.pitch);
+      INFO("yaw " << t.yaw << " pitch " << t.pitch);
+      CHECK((*c.project(o) - *page_cam.project(o)).norm() < 1e-9);
+      CHECK(std::abs((c.center() - o).norm() - (page_cam.center() - o).norm()) < 1e-9);
+      const double step = lfm::kTurnStepDeg * M_PI / 180;
+      const Eigen::Vector3d a = c.center() - o, b = page_cam.center() - o;
+      const double angle = std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0));
+      CHECK(angle > 0);
+      CHECK(angle <= (std::abs(t.yaw) + std::abs(t.pitch)) * step + 1e-9);
+      if (t.pitch == 0) {  // a yaw alone turns about the page camera's vertical axis by yaw steps
+        const Eigen::Vector3d up = page_cam.R.transpose() * Eigen::Vector3d::UnitY();
+        CHECK(std::abs(a.dot(up) - b.dot(up)) < 1e-9);
+        const Eigen::Vector3d pa = a - a.dot(up) * up, pb = b - b.dot(up) * up;
+        CHECK(std::abs(std::acos(std::clamp(pa.normalized().dot(pb.normalized()), -1.0, 1.0)) - std::abs(t.yaw) * step) < 1e-9);
+      }
+      REQUIRE(t.partitions.size() == d.partitions.size());
+      const lfm::ImageU8 centre = lfm::crop_picture(d.partitions.back().image, d.crop);
+      CHECK(t.partitions.back().pixels != centre.pixels);
+    }
+    CHECK(read_text(kOut / "cube" / "img" / "step9-final.png") == read_text(kOut / "cube" / "img" / "step7-vertex-centred-3.png"));
+  }
   // The same stages on the whole mesh (what lfm process runs).
   lfm::Temporary capture(kOut / "cube-capture");
   const lfm::PipelineInput in = lfm::read_input(kSource + "/cases/cube.json", capture.path(), 2, false);

@@ -116,6 +116,22 @@ struct PartitionRender {
   long long seam_pairs = 0, interior_pairs = 0;
 };
 
+// Steps 7 and 9 from turned cameras (the keys W S A D step through them): the page camera
+// turned about T's centroid by yaw steps (about its vertical axis) and pitch steps (about its
+// horizontal axis) of kTurnStepDeg, step 2's key step, with step 2's rotation, so a key turns
+// these frames as it turns the wireframe. kTurnYawSteps either way and kTurnPitchSteps up and
+// down: 15 directions, the page camera's frames at (0, 0) and 14 turned sets of 5 renders (the
+// four partitions and the seed's formula; the final frame is the vertex-centred K one, or a
+// 6th render when a bundle is explained with its own plan). More directions cost page size
+// and time linearly (ref/explain/README.md, "Turning steps 7 and 9").
+inline constexpr int kTurnYawSteps = 2, kTurnPitchSteps = 1;
+inline constexpr double kTurnStepDeg = 10;
+struct TurnedFrames {
+  int yaw = 0, pitch = 0;             // in steps of kTurnStepDeg
+  std::vector<ImageU8> partitions;    // as ExplainData::partitions, cropped to ExplainData::crop
+  ImageU8 final_image, seed_form;     // cropped
+};
+
 struct ExplainData {
   // What was explained.
   std::string input, input_kind;  // "case" | "bundle" | "capture"
@@ -167,6 +183,7 @@ struct ExplainData {
   double mean_seed_diff = 0;
   std::vector<PartitionRender> partitions;
   std::array<int, 4> crop{0, 0, 0, 0};  // x, y, width, height in the page camera
+  std::vector<TurnedFrames> turned;     // every direction but (0, 0), yaw-major
 
   // The page's factorization module (ref/explain/wasm/factor_module.h: the program passes it;
   // empty: the page says its step 6 grid cannot factorize).

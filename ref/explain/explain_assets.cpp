@@ -132,6 +132,10 @@ svg.diagram.off{display:none}
 .prepared a{margin:0 2px}
 p.pick{margin:4px 0 0;font-size:13px;color:var(--accent);max-width:440px;min-height:1em}
 #wireframe{cursor:pointer}
+.turnset{display:inline-block;line-height:0}
+.turnset .off{display:none}
+.turn-none{display:inline-flex;align-items:center;justify-content:center;text-align:center;line-height:1.3;padding:8px;font-size:13px;color:var(--muted);background:#eeebe3;border:1px dashed #aaa}
+.turn-readout{margin:4px 0 8px;font-size:14px;color:#1a5fb4}
 )css";
 
 const char* const kExplainScript = R"js(
@@ -321,12 +325,54 @@ const char* const kExplainScript = R"js(
       s.setAttribute('viewBox', [300 - w / 2, 210 - h / 2, w, h].map(f).join(' '));
     });
   }
+  // Steps 7 and 9: W S A D show the frames from the next direction lfm explain rendered them
+  // from (the page camera turned about the triangle by step 2's key step, with step 2's signs:
+  // explain_render.cpp turned_camera), = and - enlarge them. The two steps share the direction.
+  var tyaw = 0, tpitch = 0, tzoom = 1;
+  function applyTurn() {
+    document.querySelectorAll('.turnset').forEach(function (set) {
+      var found = false;
+      set.querySelectorAll('img.turn').forEach(function (im) {
+        var on = +im.dataset.yaw === tyaw && +im.dataset.pitch === tpitch;
+        im.classList.toggle('off', !on);
+        found = found || on;
+        if (!im.dataset.w) { im.dataset.w = im.getAttribute('width'); im.dataset.h = im.getAttribute('height'); }
+        im.setAttribute('width', Math.round(im.dataset.w * tzoom));
+        im.setAttribute('height', Math.round(im.dataset.h * tzoom));
+      });
+      var none = set.querySelector('.turn-none');
+      if (none) {
+        none.classList.toggle('off', found);
+        if (!none.dataset.w) { none.dataset.w = parseFloat(none.style.width); none.dataset.h = parseFloat(none.style.height); }
+        none.style.width = Math.round(none.dataset.w * tzoom) + 'px';
+        none.style.height = Math.round(none.dataset.h * tzoom) + 'px';
+      }
+    });
+    document.querySelectorAll('.turn-readout').forEach(function (p) {
+      var d = +p.dataset.deg;
+      p.textContent = tyaw === 0 && tpitch === 0 ? 'Camera: the page camera.' :
+        'Camera: the page camera, the model turned ' + (tyaw * d) + '\u00b0 about its vertical axis and ' + (tpitch * d) +
+        '\u00b0 about its horizontal axis through the triangle (no photograph from here; the numbers are the page camera\'s).';
+    });
+  }
+  function turnFrames(e) {
+    var k = e.key.toLowerCase(), all = document.querySelectorAll('img.turn'), ys = 0, ps = 0;
+    if (!all.length) return;
+    all.forEach(function (im) { ys = Math.max(ys, +im.dataset.yaw); ps = Math.max(ps, +im.dataset.pitch); });
+    if (k === 'w') tpitch = Math.max(-ps, tpitch - 1); else if (k === 's') tpitch = Math.min(ps, tpitch + 1);
+    else if (k === 'a') tyaw = Math.max(-ys, tyaw - 1); else if (k === 'd') tyaw = Math.min(ys, tyaw + 1);
+    else if (k === '=' || k === '+') tzoom *= 1.25; else if (k === '-') tzoom /= 1.25;
+    else return;
+    e.preventDefault();
+    applyTurn();
+  }
   document.addEventListener('keydown', function (e) {
     if (e.altKey || e.ctrlKey || e.metaKey) return;
     if (e.key === 'ArrowRight') { show(cur + 1, true); e.preventDefault(); return; }
     if (e.key === 'ArrowLeft') { show(cur - 1, true); e.preventDefault(); return; }
     if (e.key === 'Home') { show(1, true); e.preventDefault(); return; }
     if (cur === 1) { turnDiagram(e); return; }
+    if (cur === 7 || cur === 9) { turnFrames(e); return; }
     if (!mesh || cur !== 2) return;
     var k = e.key.toLowerCase(), step = Math.PI / 18;
     if (k === 'w') pitch -= step; else if (k === 's') pitch += step;
@@ -391,7 +437,7 @@ const char* const kExplainScript = R"js(
 
   window.addEventListener('hashchange', function () { if (fromHash() !== cur) show(fromHash(), true); });
   window.lfmExplain = { show: show, current: function () { return cur; }, count: count, pick: pickTriangle,
-                        triangleCentre: triangleCentre, navigate: function (url) { location.href = url; } };
+                        triangleCentre: triangleCentre, turn: function () { return [tyaw, tpitch]; }, navigate: function (url) { location.href = url; } };
   show(fromHash());
 })();
 )js";

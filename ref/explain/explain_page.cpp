@@ -113,7 +113,7 @@ std::string try_box(const ExplainData& d) {
          "--rank 2 --trace</code>.</li>"
          "<li>A bundle: <code>build/lfm process cases/cube.json --out cube-bundle</code>, then "
          "<code>build/lfm explain cube-bundle --out explain-cube</code> renders that bundle's own pass plan.</li>"
-         "<li>Keys: &larr; &rarr; previous / next, Home the start; in step 2 W S A D turn the model and = &minus; zoom. "
+         "<li>Keys: &larr; &rarr; previous / next, Home the start; in steps 1, 2, 7 and 9 W S A D turn the model and = &minus; zoom (step 1's drawing and the frames of steps 7 and 9 from the directions this run drew them from). "
          "In step 5 move the mouse over the matrix, the texture or the view grid.</li></ul></aside>";
 }
 
@@ -127,6 +127,9 @@ nlohmann::json numbers(const ExplainData& d) {
                           {"interior_pairs", p.interior_pairs}, {"psnr_db", p.psnr_db}});
   json labels = json::array();
   for (const ExplainFrame& f : d.passes) labels.push_back(f.label);
+  // Steps 7 and 9's directions (explain.h TurnedFrames), in steps of turn_step_deg.
+  json turned = {{"turn_step_deg", kTurnStepDeg}, {"directions", json::array()}};
+  for (const TurnedFrames& t : d.turned) turned["directions"].push_back({t.yaw, t.pitch});
   json stages = json::object();
   for (const auto& [n, s] : d.stage_seconds) stages[n] = s;
   const ViewMap& m = d.lf.view_maps[d.vertex];
@@ -154,7 +157,7 @@ nlohmann::json numbers(const ExplainData& d) {
           {"passes", d.passes.size()}, {"pass_labels", labels}, {"bundle_is_input", d.bundle_is_input},
           {"psnr_final_db", d.psnr_final}, {"psnr_seed_db", d.psnr_seed},
           {"max_seed_difference", d.max_seed_diff}, {"mean_seed_difference", d.mean_seed_diff},
-          {"partitions", partitions}, {"crop", d.crop}, {"stage_seconds", stages}};
+          {"partitions", partitions}, {"crop", d.crop}, {"turned", turned}, {"stage_seconds", stages}};
 }
 
 // The factorization module inline (one self-contained page); emscripten's output never holds

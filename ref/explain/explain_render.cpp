@@ -19,8 +19,7 @@ using raster::Pass;
 // The plan's draw list from the page camera. For a region bundle, term passes shade only the
 // neighbourhood D (their matrices are complete), and the rest of the whole mesh joins the depth
 // pre-pass, so the frame shows D occluded exactly as in the photograph.
-DrawList page_list(const ExplainData& d, const Bundle& b, bool region_bundle) {
-  const CameraView& cam = d.in.calibration.views[d.camera];
+DrawList page_list(const ExplainData& d, const Bundle& b, bool region_bundle, const CameraView& cam) {
   DrawList L = build_draw_list(b, cam);
   L.clear_color = {d.bundle.background[0], d.bundle.background[1], d.bundle.background[2], 0};
   if (L.passes.size() != b.passes.size() || L.passes.empty() || L.passes[0].depth != raster::DepthMode::less_write)
@@ -75,6 +74,10 @@ DrawList seed_list(const Bundle& b, const DrawList& plan) {
     L.passes.push_back(std::move(g));
   }
   return L;
+}
+
+DrawList page_list(const ExplainData& d, const Bundle& b, bool region_bundle) {
+  return page_list(d, b, region_bundle, d.in.calibration.views[d.camera]);
 }
 
 struct Run {
@@ -189,8 +192,10 @@ void explain_render(ExplainData& d, const ExplainBundles& bundles, int threads) 
 
   // Step 7: both partitions, the page's rank and K = 1.
   d.partitions.clear();
+  std::vector<const Bundle*> partition_bundles;  // per d.partitions entry
   auto add = [&](const Bundle* b, const char* partition, int rank) {
     if (!b) return;
+    partition_bundles.push_back(b);
     PartitionRender pr;
     pr.partition = partition;
     pr.rank = rank;
@@ -217,6 +222,47 @@ void explain_render(ExplainData& d, const ExplainBundles& bundles, int threads) 
   const int s = std::min({W, H, static_cast<int>(std::ceil(side))});
   const int cx = static_cast<int>(std::lround((x0 + x1) / 2)), cy = static_cast<int>(std::lround((y0 + y1) / 2));
   d.crop = {std::clamp(cx - s / 2, 0, W - s), std::clamp(cy - s / 2, 0, H - s), s, s};
+
+  // Steps 7 and 9 turned: the same draw lists from each turned camera, cropped as above (the
+  // turn is about T's centroid, which stays at its pixel, so the crop keeps the neighbourhood).
+  d.turned.clear();
+  for (int yaw = -kTurnYawSteps; yaw <= kTurnYawSteps; ++yaw)
+    for (int pitch = -kTurnPitchSteps; pitch <= kTurnPitchSteps; ++pitch) {
+      if (yaw == 0 && pitch == 0) continue;
+      const CameraView tc = turned_camera(d, yaw, pitch);
+      TurnedFrames tf;
+      tf.yaw = yaw;
+      tf.pitch = pitch;
+      const DrawList turned_plan = page_list(d, d.bundle, region, tc);
+      const ImageU8 final_turned = execute(turned_plan, threads).image;
+      for (const Bundle* b : partition_bundles) {
+        // A case's plan is the vertex-centred K bundle's (explain_data.cpp): the same draw list.
+        const bool same_as_final = region && b == bundles.vertex_k;
+        tf.partitions.push_back(crop_picture(same_as_final ? final_turned : execute(page_list(d, *b, true, tc), threads).image,
+                                             d.crop));
+      }
+      tf.seed_form = crop_picture(execute(seed_list(d.bundle, turned_plan), threads).image, d.crop);
+      tf.final_image = crop_picture(final_turned, d.crop);
+      d.turned.push_back(std::move(tf));
+    }
+}
+
+CameraView turned_camera(const ExplainData& d, int yaw_steps, int pitch_steps) {
+  // The wireframe script's rotate() (explain_assets.cpp): yaw about the camera's second axis,
+  // then pitch about its first, applied to camera coordinates about T's centroid o.
+  const double kRad = 3.14159265358979323846 / 180;
+  const double yaw = yaw_steps * kTurnStepDeg * kRad, pitch = pitch_steps * kTurnStepDeg * kRad;
+  Eigen::Matrix3d Ry, Rx;
+  Ry << std::cos(yaw), 0, std::sin(yaw), 0, 1, 0, -std::sin(yaw), 0, std::cos(yaw);
+  Rx << 1, 0, 0, 0, std::cos(pitch), -std::sin(pitch), 0, std::sin(pitch), std::cos(pitch);
+  const Eigen::Matrix3d Q = Rx * Ry;
+  const auto& T = d.in.mesh.triangles[d.triangle];
+  const Eigen::Vector3d o = (d.in.mesh.vertices[T[0]] + d.in.mesh.vertices[T[1]] + d.in.mesh.vertices[T[2]]) / 3.0;
+  CameraView c = d.in.calibration.views[d.camera];
+  const Eigen::Vector3d ro = c.R * o;
+  c.t = ro + c.t - Q * ro;  // X_cam' = Q R (X - o) + (R o + t)
+  c.R = Q * c.R;
+  return c;
 }
 
 }  // namespace lfm

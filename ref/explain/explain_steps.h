@@ -28,6 +28,10 @@ struct ExplainBundles {
 };
 void explain_render(ExplainData& data, const ExplainBundles& bundles, int threads);
 
+// The page camera turned by yaw and pitch steps of kTurnStepDeg about T's centroid (the
+// cameras of ExplainData::turned).
+CameraView turned_camera(const ExplainData& data, int yaw_steps, int pitch_steps);
+
 // An 8-bit copy of a photograph (round(v * 255), as the scanner wrote it).
 ImageU8 photograph_u8(const ExplainData& data, int view);
 

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 
 namespace lfm {
 
@@ -15,6 +16,42 @@ namespace {
 
 std::string S(int x) { return std::to_string(x); }
 std::string S(std::size_t x) { return std::to_string(x); }
+
+// One picture of steps 7 and 9 from every direction the keys reach (explain.h TurnedFrames):
+// the page camera's `centre` shown, each turned frame class "off" until W S A D reach it; a
+// picture with no turned frames (the photograph: the rig has none from a turned camera) shows
+// a note of its size there instead.
+template <class Pick>
+std::string turn_set(Pictures& pics, const ExplainData& d, const std::string& name, const PictureFile& centre,
+                     double scale, const std::string& alt, Pick pick) {
+  std::string h = "<span class=\"turnset\">" + img_html(centre, scale, alt, "data-yaw=\"0\" data-pitch=\"0\"", "turn");
+  bool any = false;
+  for (const TurnedFrames& t : d.turned) {
+    const ImageU8* image = pick(t);
+    if (!image) continue;
+    any = true;
+    const PictureFile f = pics.add(name + "-y" + S(t.yaw) + "p" + S(t.pitch), *image);
+    h += img_html(f, scale, alt + " (turned)", "data-yaw=\"" + S(t.yaw) + "\" data-pitch=\"" + S(t.pitch) + "\"", "turn off");
+  }
+  if (!any && !d.turned.empty())
+    h += "<span class=\"turn-none off\" style=\"width:" + S(static_cast<int>(std::lround(centre.width * scale))) +
+         "px;height:" + S(static_cast<int>(std::lround(centre.height * scale))) + "px\">No photograph from this direction: "
+         "the rig has none. W S A D back to the page camera.</span>";
+  return h + "</span>";
+}
+
+// What the keys do on steps 7 and 9, and which camera is shown (the script fills it in).
+std::string turn_help(const ExplainData& d) {
+  if (d.turned.empty()) return "";
+  return " <b>W S A D</b> turn the model about triangle " + S(d.triangle) + "'s centre by " + num(kTurnStepDeg, 3) +
+         "&deg; a key, as in step 2 (up to " + num(kTurnYawSteps * kTurnStepDeg, 3) + "&deg; either way and " +
+         num(kTurnPitchSteps * kTurnStepDeg, 3) + "&deg; up and down: the " + S(d.turned.size() + 1) +
+         " directions this run rendered the frames from), = and &minus; enlarge them; the photograph and the numbers "
+         "are the page camera's.";
+}
+std::string turn_readout() {
+  return "<p class=\"turn-readout\" data-deg=\"" + num(kTurnStepDeg, 6) + "\">Camera: the page camera.</p>";
+}
 
 std::string table(const Eigen::MatrixXd& m) {
   std::string s = "<table class=\"mtab\">";
@@ -149,14 +186,16 @@ std::string step6(const ExplainData& d, Pictures& pics) {
 std::string step7(const ExplainData& d, Pictures& pics) {
   const double scale = std::max(1.0, 240.0 / d.crop[2]);
   const PictureFile truth = pics.add("step7-photograph", crop_picture(dim_outside(d.truth, d.mask), d.crop));
-  std::string figs = figure_html(img_html(truth, scale, "photograph"),
+  std::string figs = figure_html(turn_set(pics, d, "step7-photograph", truth, scale, "photograph",
+                                          [](const TurnedFrames&) { return static_cast<const ImageU8*>(nullptr); }),
                                  "<b>The photograph</b> of the page camera " + S(d.camera) + " (the ground truth), "
                                  "the neighbourhood bright.", "the capture");
   std::string rows;
   for (std::size_t i = 0; i < d.partitions.size(); ++i) {
     const PartitionRender& p = d.partitions[i];
     const PictureFile f = pics.add("step7-" + p.partition + "-" + S(p.rank), crop_picture(p.image, d.crop));
-    figs += figure_html(img_html(f, scale, p.partition),
+    figs += figure_html(turn_set(pics, d, "step7-" + p.partition + "-" + S(p.rank), f, scale, p.partition,
+                                 [i](const TurnedFrames& t) { return &t.partitions[i]; }),
                         "<b>" + p.partition + ", K = " + S(p.rank) + "</b>: jumps between neighbouring pixels off from the "
                         "photograph's by " + num(p.seam_rmse, 3) + " (RMSE, 8-bit units) across triangle edges, " +
                             num(p.interior_rmse, 3) + " inside triangles.",
@@ -171,7 +210,8 @@ std::string step7(const ExplainData& d, Pictures& pics) {
          "Vertex-centred, every texel is the sum of three vertex matrices blended by hat functions that are continuous "
          "across edges, like Gouraud shading (LFM paper, section 3.1, figure 3). The neighbourhood from the page camera, "
          "both ways; the seam is measured as in <code>lfm eval</code>: for 4-adjacent pixel pairs of the neighbourhood, the "
-         "jump between them minus the photograph's, across edges and inside triangles.</p><div class=\"figs\">" + figs +
+         "jump between them minus the photograph's, across edges and inside triangles." + turn_help(d) + "</p>" +
+         turn_readout() + "<div class=\"figs\">" + figs +
          "</div><table class=\"numbers\"><tr><th>partition</th><th>K</th><th>seam RMSE</th><th>interior RMSE</th>"
          "<th>pairs across / inside</th><th>PSNR dB (neighbourhood)</th></tr>" + rows + "</table>";
 }
@@ -233,24 +273,33 @@ std::string step9(const ExplainData& d, Pictures& pics) {
                                                "rest of the mesh is drawn in the depth pre-pass, so it hides what it hides in "
                                                "the photograph";
   const int slots = d.bundle.slots;
+  std::deque<ImageU8> turned_difference;  // the turned frames' |seed's - ours| x 4 (stable addresses)
   return "<p class=\"intro\">The viewer turns the bundle into " + S(d.passes.size()) + " passes of fixed-function "
          "texturing (" + what + "): a depth pre-pass, then for every term and slot (the triangle's " + S(slots) +
          " corners) the product of a surface atlas and a view atlas, MODULATE with the term's RGB_SCALE, blended ONE/ONE; "
          "the additions (pos&times;pos, neg&times;neg) of every term first, then the subtractions (pos&times;neg, neg&times;pos), "
          "because the framebuffer saturates after every pass. The framebuffer after each pass, from the page camera " +
          S(d.camera) + " with the exact profile:</p><div class=\"passes\" id=\"pass-frames\" data-passes=\"" + S(d.passes.size()) +
-         "\">" + frames + "</div><h3>The result, the photograph, and the seed's formula</h3><div class=\"figs\">" +
-         figure_html(img_html(fin, big, "final frame"), "<b>Ours</b>, after all " + S(d.passes.size()) + " passes (" +
+         "\">" + frames + "</div><h3>The result, the photograph, and the seed's formula</h3><p class=\"intro\">The frames after every pass are the "
+         "page camera's; the final frame, the seed's formula and their difference below turn." + turn_help(d) + "</p>" + turn_readout() + "<div class=\"figs\">" +
+         figure_html(turn_set(pics, d, "step9-final", fin, big, "final frame",
+                              [](const TurnedFrames& t) { return &t.final_image; }), "<b>Ours</b>, after all " + S(d.passes.size()) + " passes (" +
                      S(term_passes) + " term passes): " + num(d.psnr_final, 4) + " dB PSNR against the photograph over the "
                      "neighbourhood's pixels.", "the viewer: <code>build_draw_list</code> (<code>ref/render/render.h</code>) "
                      "executed by <code>raster::execute</code>, pass by pass") +
-         figure_html(img_html(tru, big, "photograph"), "<b>The photograph</b> of camera " + S(d.camera) + " (the ground truth; "
+         figure_html(turn_set(pics, d, "step9-photograph", tru, big, "photograph",
+                              [](const TurnedFrames&) { return static_cast<const ImageU8*>(nullptr); }), "<b>The photograph</b> of camera " + S(d.camera) + " (the ground truth; "
                      "<code>lfm truth CASE --camera " + S(d.camera) + "</code> gives it byte for byte).", "the capture") +
-         figure_html(img_html(seed, big, "seed's formula"), "<b>The seed's formula</b> g<sub>1</sub> + g<sub>1</sub>h<sub>1</sub> + "
+         figure_html(turn_set(pics, d, "step9-seed-form", seed, big, "seed's formula",
+                              [](const TurnedFrames& t) { return &t.seed_form; }), "<b>The seed's formula</b> g<sub>1</sub> + g<sub>1</sub>h<sub>1</sub> + "
                      "&hellip; + g<sub>K</sub>h<sub>K</sub>: the same passes, then term 1's surface atlas drawn alone "
                      "(texture 0, no view map) for every slot: " + num(d.psnr_seed, 4) + " dB.", "the same draw list plus "
                      "those passes, <code>raster::execute</code>") +
-         figure_html(img_html(diff, big, "difference"), "|seed's &minus; ours| &times; 4: largest " + S(d.max_seed_diff) +
+         figure_html(turn_set(pics, d, "step9-seed-difference", diff, big, "difference",
+                              [&](const TurnedFrames& t) {
+                                turned_difference.push_back(difference_picture(t.seed_form, t.final_image, 4));
+                                return &turned_difference.back();
+                              }), "|seed's &minus; ours| &times; 4: largest " + S(d.max_seed_diff) +
                      ", mean " + num(d.mean_seed_diff, 3) + " (8-bit units, neighbourhood pixels).", "") +
          "</div><p class=\"note\" id=\"seed-note\">What the reference renders: f &asymp; &Sigma;<sub>k=1..K</sub> "
          "g<sub>k</sub>&middot;h<sub>k</sub> for each of the triangle's three vertices (3K products per triangle, each "
