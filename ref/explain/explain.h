@@ -128,8 +128,8 @@ inline constexpr int kTurnYawSteps = 2, kTurnPitchSteps = 1;
 inline constexpr double kTurnStepDeg = 10;
 struct TurnedFrames {
   int yaw = 0, pitch = 0;             // in steps of kTurnStepDeg
-  std::vector<ImageU8> partitions;    // as ExplainData::partitions, cropped to ExplainData::crop
-  ImageU8 final_image, seed_form;     // cropped
+  std::vector<ImageU8> partitions;    // as ExplainData::partitions, ExplainData::crop's size
+  ImageU8 final_image, seed_form;     // the same size
 };
 
 struct ExplainData {

@@ -223,13 +223,19 @@ void explain_render(ExplainData& d, const ExplainBundles& bundles, int threads) 
   const int cx = static_cast<int>(std::lround((x0 + x1) / 2)), cy = static_cast<int>(std::lround((y0 + y1) / 2));
   d.crop = {std::clamp(cx - s / 2, 0, W - s), std::clamp(cy - s / 2, 0, H - s), s, s};
 
-  // Steps 7 and 9 turned: the same draw lists from each turned camera, cropped as above (the
-  // turn is about T's centroid, which stays at its pixel, so the crop keeps the neighbourhood).
+  // Steps 7 and 9 turned: the same draw lists from each turned camera, whose image is the crop
+  // above (its principal point shifted by the crop's corner: only the crop's pixels are
+  // rasterized). The turn is about T's centroid, which stays at its pixel, so the crop keeps the
+  // neighbourhood.
   d.turned.clear();
   for (int yaw = -kTurnYawSteps; yaw <= kTurnYawSteps; ++yaw)
     for (int pitch = -kTurnPitchSteps; pitch <= kTurnPitchSteps; ++pitch) {
       if (yaw == 0 && pitch == 0) continue;
-      const CameraView tc = turned_camera(d, yaw, pitch);
+      CameraView tc = turned_camera(d, yaw, pitch);
+      tc.width = d.crop[2];
+      tc.height = d.crop[3];
+      tc.cx -= d.crop[0];
+      tc.cy -= d.crop[1];
       TurnedFrames tf;
       tf.yaw = yaw;
       tf.pitch = pitch;
@@ -238,11 +244,10 @@ void explain_render(ExplainData& d, const ExplainBundles& bundles, int threads) 
       for (const Bundle* b : partition_bundles) {
         // A case's plan is the vertex-centred K bundle's (explain_data.cpp): the same draw list.
         const bool same_as_final = region && b == bundles.vertex_k;
-        tf.partitions.push_back(crop_picture(same_as_final ? final_turned : execute(page_list(d, *b, true, tc), threads).image,
-                                             d.crop));
+        tf.partitions.push_back(same_as_final ? final_turned : execute(page_list(d, *b, true, tc), threads).image);
       }
-      tf.seed_form = crop_picture(execute(seed_list(d.bundle, turned_plan), threads).image, d.crop);
-      tf.final_image = crop_picture(final_turned, d.crop);
+      tf.seed_form = execute(seed_list(d.bundle, turned_plan), threads).image;
+      tf.final_image = final_turned;
       d.turned.push_back(std::move(tf));
     }
 }
