@@ -100,9 +100,13 @@ window.addEventListener('load', function () {
   window.lfmExplain.show(2);
   var before = document.getElementById('wf-edges').getAttribute('d'), vb = document.getElementById('wireframe').getAttribute('viewBox');
   var rig = document.getElementById('rig-mesh').getAttribute('d');
+  var frame = +document.getElementById('wf-overview-frame').getAttribute('width');
   key('d'); key('w'); key('=');
+  var frame2 = +document.getElementById('wf-overview-frame').getAttribute('width');
   r.wire = [before !== document.getElementById('wf-edges').getAttribute('d'), vb !== document.getElementById('wireframe').getAttribute('viewBox'),
-            rig !== document.getElementById('rig-mesh').getAttribute('d')];
+            rig !== document.getElementById('rig-mesh').getAttribute('d'),
+            // the overview: the view's frame zoomed with the view (= is 1.25)
+            Math.abs(frame / frame2 - 1.25) < 0.01];
   // Step 1: the keys turn and zoom the drawing (one direction shown at a time).
   window.lfmExplain.show(1);
   function diagram() { var s = document.querySelectorAll('#step-1 svg.diagram:not(.off)'); return s.length === 1 && s[0].getBoundingClientRect().width > 0 ? [+s[0].dataset.yaw, +s[0].dataset.pitch, s[0].getAttribute('viewBox')] : [s.length]; }
@@ -238,7 +242,7 @@ void check_page(const fs::path& page, const std::string& name) {
   CHECK(r["back"] == json({8, 7, 6, 5, 4, 3, 2, 1, 1}));
   CHECK(r["other"] == json({2, 3, 2, 7, 1, 1}));
   CHECK(r["errors"] == json::array());
-  CHECK(r["wire"] == json({true, true, true}));
+  CHECK(r["wire"] == json({true, true, true, true}));
   CHECK(r["diagram"] == json::parse(R"([[0, 0, "0 0 600 420"], [2, 1, "0.0 0.0 600.0 420.0"], [1, -1, "60.0 42.0 480.0 336.0"]])"));
   // Hovering: the point at 30% of the width and 60% of the height of the matrix picture.
   const json& mxs = numbers["matrix"];

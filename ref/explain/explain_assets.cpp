@@ -132,6 +132,11 @@ svg.diagram.off{display:none}
 .prepared a{margin:0 2px}
 p.pick{margin:4px 0 0;font-size:13px;color:var(--accent);max-width:440px;min-height:1em}
 #wireframe{cursor:pointer}
+.wirebox{position:relative;line-height:0;width:min-content}
+.wirebox .overview{position:absolute;right:4px;top:4px;border:1px solid #999;background:#fff;pointer-events:none}
+.overview .obg{fill:#fff}
+.overview .dot{fill:var(--accent)}
+.overview .frame{fill:none;stroke:var(--accent);stroke-width:1.5;vector-effect:non-scaling-stroke}
 .turnset{display:inline-block;line-height:0}
 .turnset .off{display:none}
 .turn-none{display:inline-flex;align-items:center;justify-content:center;text-align:center;line-height:1.3;padding:8px;font-size:13px;color:var(--muted);background:#eeebe3;border:1px dashed #aaa}
@@ -236,6 +241,26 @@ const char* const kExplainScript = R"js(
     bg.setAttribute('x', f(cx - side / 2)); bg.setAttribute('y', f(cy - side / 2));
     bg.setAttribute('width', f(side)); bg.setAttribute('height', f(side));
     vd.setAttribute('r', f(side / 110));
+    // The overview: the whole model at this turn (the facing triangles' corners), the view framed.
+    var ov = document.getElementById('wf-overview');
+    if (!ov) return;
+    var x0 = v[0], y0 = v[1], x1 = v[0] + v[2], y1 = v[1] + v[2];
+    mesh.t.forEach(function (t) {
+      if (!facing(t)) return;
+      t.forEach(function (i) { x0 = Math.min(x0, px[i][0]); y0 = Math.min(y0, px[i][1]); x1 = Math.max(x1, px[i][0]); y1 = Math.max(y1, px[i][1]); });
+    });
+    var os = Math.max(x1 - x0, y1 - y0) * (1 + 2 * 0.04), ox = (x0 + x1) / 2 - os / 2, oy = (y0 + y1) / 2 - os / 2;
+    ov.setAttribute('viewBox', [ox, oy, os, os].map(f).join(' '));
+    var ob = document.getElementById('wf-overview-bg');
+    document.getElementById('wf-overview-edges').setAttribute('stroke-width', f(os / ov.width.baseVal.value));
+    ob.setAttribute('x', f(ox)); ob.setAttribute('y', f(oy)); ob.setAttribute('width', f(os)); ob.setAttribute('height', f(os));
+    var T = mesh.t[mesh.T], dot = document.getElementById('wf-overview-dot');
+    dot.setAttribute('cx', f((px[T[0]][0] + px[T[1]][0] + px[T[2]][0]) / 3));
+    dot.setAttribute('cy', f((px[T[0]][1] + px[T[1]][1] + px[T[2]][1]) / 3));
+    dot.setAttribute('r', f(os / 40));
+    var fr = document.getElementById('wf-overview-frame');
+    fr.setAttribute('x', f(cx - side / 2)); fr.setAttribute('y', f(cy - side / 2));
+    fr.setAttribute('width', f(side)); fr.setAttribute('height', f(side));
   }
   // Step 2: clicking a triangle of the wireframe makes it the page's triangle: the front-most
   // facing triangle under the pointer (nearest centroid depth); a triangle the run prepared

@@ -30,6 +30,11 @@ std::string polygon(const std::array<Eigen::Vector2d, 3>& p, const std::string& 
 }
 
 // The wireframe's view box: the crop around D, widened for context.
+// The wireframe's overview of the whole model (its corner): its size in CSS pixels, and the
+// margin around the model's extent, relative to it (the script uses the same 0.04).
+constexpr int kOverviewPx = 110;
+constexpr double kOverviewMargin = 0.04;
+
 std::array<double, 3> wire_view(const ExplainData& d) {
   const double side = d.crop[2] * 3.5;
   return {d.crop[0] + d.crop[2] / 2.0 - side / 2, d.crop[1] + d.crop[3] / 2.0 - side / 2, side};
@@ -80,7 +85,14 @@ std::string svg_wireframe(const ExplainData& d) {
         edges.insert({std::min(a, b), std::max(a, b)});
       }
   const auto vb = wire_view(d);
-  std::string s = "<svg id=\"wireframe\" class=\"wire\" viewBox=\"" + f1(vb[0]) + " " + f1(vb[1]) + " " + f1(vb[2]) +
+  // The whole model, for the overview in the panel's corner: the facing triangles' corners.
+  double x0 = vb[0], y0 = vb[1], x1 = vb[0] + vb[2], y1 = vb[1] + vb[2];
+  for (const auto& [a, b] : edges)
+    for (int v : {a, b})
+      x0 = std::min(x0, px[v].x()), y0 = std::min(y0, px[v].y()), x1 = std::max(x1, px[v].x()), y1 = std::max(y1, px[v].y());
+  const double side = std::max(x1 - x0, y1 - y0) * (1 + 2 * kOverviewMargin);
+  const double ox = (x0 + x1) / 2 - side / 2, oy = (y0 + y1) / 2 - side / 2;
+  std::string s = "<div class=\"wirebox\"><svg id=\"wireframe\" class=\"wire\" viewBox=\"" + f1(vb[0]) + " " + f1(vb[1]) + " " + f1(vb[2]) +
                   " " + f1(vb[2]) + "\" width=\"440\" height=\"440\" role=\"img\" aria-label=\"wireframe\">";
   s += "<rect x=\"" + f1(vb[0]) + "\" y=\"" + f1(vb[1]) + "\" width=\"" + f1(vb[2]) + "\" height=\"" + f1(vb[2]) +
        "\" class=\"wirebg\"/><g id=\"wf-ring\">";
@@ -93,7 +105,18 @@ std::string svg_wireframe(const ExplainData& d) {
   s += "\"/>" + polygon({px[T[0]], px[T[1]], px[T[2]]}, "chosen blink") ;
   s += "<circle id=\"wf-vertex\" cx=\"" + f1(px[d.vertex].x()) + "\" cy=\"" + f1(px[d.vertex].y()) + "\" r=\"" +
        f1(vb[2] / 110) + "\" class=\"vertexdot\"/>";
-  return s + "</svg><p id=\"wf-pick\" class=\"pick\"></p>";
+  s += "</svg>";
+  // The overview: the same drawing (<use>), the whole model, the panel's view framed; the script
+  // keeps both in step when the keys turn or zoom. It takes no clicks (the wireframe does).
+  const Eigen::Vector2d c = (px[T[0]] + px[T[1]] + px[T[2]]) / 3.0;
+  s += "<svg id=\"wf-overview\" class=\"overview\" viewBox=\"" + f1(ox) + " " + f1(oy) + " " + f1(side) + " " + f1(side) +
+       "\" width=\"" + std::to_string(kOverviewPx) + "\" height=\"" + std::to_string(kOverviewPx) +
+       "\" aria-label=\"the whole model\"><rect id=\"wf-overview-bg\" x=\"" + f1(ox) + "\" y=\"" + f1(oy) + "\" width=\"" +
+       f1(side) + "\" height=\"" + f1(side) + "\" class=\"obg\"/><use id=\"wf-overview-edges\" href=\"#wf-edges\" fill=\"none\" stroke=\"#777\" stroke-width=\"" +
+       f1(side / kOverviewPx) + "\"/><circle id=\"wf-overview-dot\" cx=\"" +
+       f1(c.x()) + "\" cy=\"" + f1(c.y()) + "\" r=\"" + f1(side / 40) + "\" class=\"dot\"/><rect id=\"wf-overview-frame\" x=\"" +
+       f1(vb[0]) + "\" y=\"" + f1(vb[1]) + "\" width=\"" + f1(vb[2]) + "\" height=\"" + f1(vb[2]) + "\" class=\"frame\"/></svg>";
+  return s + "</div><p id=\"wf-pick\" class=\"pick\"></p>";
 }
 
 std::string svg_rig(const ExplainData& d) {
