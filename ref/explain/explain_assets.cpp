@@ -132,6 +132,15 @@ svg.diagram.off{display:none}
 .prepared a{margin:0 2px}
 p.pick{margin:4px 0 0;font-size:13px;color:var(--accent);max-width:440px;min-height:1em}
 #wireframe{cursor:pointer}
+.wirebox{position:relative;line-height:0;width:min-content}
+.wirebox .overview{position:absolute;right:4px;top:4px;border:1px solid #999;background:#fff;pointer-events:none}
+.overview .obg{fill:#fff}
+.overview .dot{fill:var(--accent)}
+.overview .frame{fill:none;stroke:var(--accent);stroke-width:1.5;vector-effect:non-scaling-stroke}
+.turnset{display:inline-block;line-height:0}
+.turnset .off{display:none}
+.turn-none{display:inline-flex;align-items:center;justify-content:center;text-align:center;line-height:1.3;padding:8px;font-size:13px;color:var(--muted);background:#eeebe3;border:1px dashed #aaa}
+.turn-readout{margin:4px 0 8px;font-size:14px;color:#1a5fb4}
 )css";
 
 const char* const kExplainScript = R"js(
@@ -232,6 +241,26 @@ const char* const kExplainScript = R"js(
     bg.setAttribute('x', f(cx - side / 2)); bg.setAttribute('y', f(cy - side / 2));
     bg.setAttribute('width', f(side)); bg.setAttribute('height', f(side));
     vd.setAttribute('r', f(side / 110));
+    // The overview: the whole model at this turn (the facing triangles' corners), the view framed.
+    var ov = document.getElementById('wf-overview');
+    if (!ov) return;
+    var x0 = v[0], y0 = v[1], x1 = v[0] + v[2], y1 = v[1] + v[2];
+    mesh.t.forEach(function (t) {
+      if (!facing(t)) return;
+      t.forEach(function (i) { x0 = Math.min(x0, px[i][0]); y0 = Math.min(y0, px[i][1]); x1 = Math.max(x1, px[i][0]); y1 = Math.max(y1, px[i][1]); });
+    });
+    var os = Math.max(x1 - x0, y1 - y0) * (1 + 2 * 0.04), ox = (x0 + x1) / 2 - os / 2, oy = (y0 + y1) / 2 - os / 2;
+    ov.setAttribute('viewBox', [ox, oy, os, os].map(f).join(' '));
+    var ob = document.getElementById('wf-overview-bg');
+    document.getElementById('wf-overview-edges').setAttribute('stroke-width', f(os / ov.width.baseVal.value));
+    ob.setAttribute('x', f(ox)); ob.setAttribute('y', f(oy)); ob.setAttribute('width', f(os)); ob.setAttribute('height', f(os));
+    var T = mesh.t[mesh.T], dot = document.getElementById('wf-overview-dot');
+    dot.setAttribute('cx', f((px[T[0]][0] + px[T[1]][0] + px[T[2]][0]) / 3));
+    dot.setAttribute('cy', f((px[T[0]][1] + px[T[1]][1] + px[T[2]][1]) / 3));
+    dot.setAttribute('r', f(os / 40));
+    var fr = document.getElementById('wf-overview-frame');
+    fr.setAttribute('x', f(cx - side / 2)); fr.setAttribute('y', f(cy - side / 2));
+    fr.setAttribute('width', f(side)); fr.setAttribute('height', f(side));
   }
   // Step 2: clicking a triangle of the wireframe makes it the page's triangle: the front-most
   // facing triangle under the pointer (nearest centroid depth); a triangle the run prepared
@@ -321,12 +350,54 @@ const char* const kExplainScript = R"js(
       s.setAttribute('viewBox', [300 - w / 2, 210 - h / 2, w, h].map(f).join(' '));
     });
   }
+  // Steps 7 and 9: W S A D show the frames from the next direction lfm explain rendered them
+  // from (the page camera turned about the triangle by step 2's key step, with step 2's signs:
+  // explain_render.cpp turned_camera), = and - enlarge them. The two steps share the direction.
+  var tyaw = 0, tpitch = 0, tzoom = 1;
+  function applyTurn() {
+    document.querySelectorAll('.turnset').forEach(function (set) {
+      var found = false;
+      set.querySelectorAll('img.turn').forEach(function (im) {
+        var on = +im.dataset.yaw === tyaw && +im.dataset.pitch === tpitch;
+        im.classList.toggle('off', !on);
+        found = found || on;
+        if (!im.dataset.w) { im.dataset.w = im.getAttribute('width'); im.dataset.h = im.getAttribute('height'); }
+        im.setAttribute('width', Math.round(im.dataset.w * tzoom));
+        im.setAttribute('height', Math.round(im.dataset.h * tzoom));
+      });
+      var none = set.querySelector('.turn-none');
+      if (none) {
+        none.classList.toggle('off', found);
+        if (!none.dataset.w) { none.dataset.w = parseFloat(none.style.width); none.dataset.h = parseFloat(none.style.height); }
+        none.style.width = Math.round(none.dataset.w * tzoom) + 'px';
+        none.style.height = Math.round(none.dataset.h * tzoom) + 'px';
+      }
+    });
+    document.querySelectorAll('.turn-readout').forEach(function (p) {
+      var d = +p.dataset.deg;
+      p.textContent = tyaw === 0 && tpitch === 0 ? 'Camera: the page camera.' :
+        'Camera: the page camera, the model turned ' + (tyaw * d) + '\u00b0 about its vertical axis and ' + (tpitch * d) +
+        '\u00b0 about its horizontal axis through the triangle (no photograph from here; the numbers are the page camera\'s).';
+    });
+  }
+  function turnFrames(e) {
+    var k = e.key.toLowerCase(), all = document.querySelectorAll('img.turn'), ys = 0, ps = 0;
+    if (!all.length) return;
+    all.forEach(function (im) { ys = Math.max(ys, +im.dataset.yaw); ps = Math.max(ps, +im.dataset.pitch); });
+    if (k === 'w') tpitch = Math.max(-ps, tpitch - 1); else if (k === 's') tpitch = Math.min(ps, tpitch + 1);
+    else if (k === 'a') tyaw = Math.max(-ys, tyaw - 1); else if (k === 'd') tyaw = Math.min(ys, tyaw + 1);
+    else if (k === '=' || k === '+') tzoom *= 1.25; else if (k === '-') tzoom /= 1.25;
+    else return;
+    e.preventDefault();
+    applyTurn();
+  }
   document.addEventListener('keydown', function (e) {
     if (e.altKey || e.ctrlKey || e.metaKey) return;
     if (e.key === 'ArrowRight') { show(cur + 1, true); e.preventDefault(); return; }
     if (e.key === 'ArrowLeft') { show(cur - 1, true); e.preventDefault(); return; }
     if (e.key === 'Home') { show(1, true); e.preventDefault(); return; }
     if (cur === 1) { turnDiagram(e); return; }
+    if (cur === 7 || cur === 9) { turnFrames(e); return; }
     if (!mesh || cur !== 2) return;
     var k = e.key.toLowerCase(), step = Math.PI / 18;
     if (k === 'w') pitch -= step; else if (k === 's') pitch += step;
@@ -391,7 +462,7 @@ const char* const kExplainScript = R"js(
 
   window.addEventListener('hashchange', function () { if (fromHash() !== cur) show(fromHash(), true); });
   window.lfmExplain = { show: show, current: function () { return cur; }, count: count, pick: pickTriangle,
-                        triangleCentre: triangleCentre, navigate: function (url) { location.href = url; } };
+                        triangleCentre: triangleCentre, turn: function () { return [tyaw, tpitch]; }, navigate: function (url) { location.href = url; } };
   show(fromHash());
 })();
 )js";
