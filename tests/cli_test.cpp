@@ -5,6 +5,7 @@
 // and no partial output after a refusal, a failure or an interrupt. Every test runs build/lfm.
 #include "ref/base/files.h"
 #include "ref/base/image_io.h"
+#include "ref/bundle/manifest_arrays.h"
 
 #include <doctest/doctest.h>
 
@@ -135,6 +136,8 @@ TEST_CASE("out-of-range and contradictory options are refused naming the option,
       {"process " + cube + " --out b --view-res 7", "--view-res"},
       {"process " + cube + " --out b --compress dxt9", "--compress: 'dxt9' is not a compression"},
       {"process " + cube + " --out b --compress vq+bc1 --vq-block 2", "--compress: vq+bc1 needs VQ blocks of 4"},
+      {"compress B --out C --compress bc1 --full-manifest=maybe", "--full-manifest"},
+      {"compress B --out C --compress bc1 --full-manifest --compact-manifest", "excludes"},
       {"render nowhere --camera c --out x.png --threads -3", "--threads: expected an integer >= 0, got -3"},
       {"render nowhere --camera c --out x.exr --float --profile llvmpipe", "--float renders without a profile"},
       {"render nowhere --camera c --out x.exr --float --fault drop-pass", "--fault"},
@@ -256,6 +259,26 @@ TEST_CASE("a bundle folder is replaced whole: process --rank 1 over K = 3 leaves
   const Run inside = run_lfm(t, "process " + case_path("cube.json") + " --out B --capture-dir B/cap");
   CHECK(inside.status == kError);
   CHECK(contains(inside.err, "inside the bundle folder"));
+}
+
+TEST_CASE("process --compress and compress write the compact manifest; compress --full-manifest the JSON form") {
+  TempDir t("compact_default");
+  REQUIRE(run_lfm(t, "process " + case_path("cube.json") + " --out P --threads 2 --no-float-atlases").status == kOk);
+  REQUIRE(run_lfm(t, "process " + case_path("cube.json") + " --out Q --threads 2 --no-float-atlases --compress bc1")
+              .status == kOk);
+  REQUIRE(run_lfm(t, "compress P --compress bc1 --out C --threads 2").status == kOk);
+  REQUIRE(run_lfm(t, "compress P --compress bc1 --full-manifest --out F --threads 2").status == kOk);
+  CHECK_FALSE(fs::exists(t.path / "P/manifest_arrays.bin"));  // uncompressed: the JSON form
+  CHECK(fs::exists(t.path / "Q/manifest_arrays.bin"));
+  CHECK(fs::exists(t.path / "C/manifest_arrays.bin"));
+  CHECK_FALSE(fs::exists(t.path / "F/manifest_arrays.bin"));
+  // lfm compress gives the bytes lfm process --compress writes; the full form the same text.
+  for (const char* f : {"manifest.json", "manifest_arrays.bin", "surface_0_pos.ktx"})
+    CHECK(lfm::read_file(t.path / "Q" / f) == lfm::read_file(t.path / "C" / f));
+  CHECK(lfm::manifest_json_text(t.path / "C/manifest.json") == lfm::read_file(t.path / "F/manifest.json"));
+  REQUIRE(run_lfm(t, "render C --camera corner --out c.png").status == kOk);
+  REQUIRE(run_lfm(t, "render F --camera corner --out f.png").status == kOk);
+  CHECK(lfm::read_file(t.path / "c.png") == lfm::read_file(t.path / "f.png"));
 }
 
 TEST_CASE("verify: images of another size than the bundle camera's viewport fail (exit 1), both sizes named") {

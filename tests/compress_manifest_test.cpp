@@ -83,6 +83,34 @@ TEST_CASE("compact manifest: the arrays move to manifest_arrays.bin, the bundle 
   CHECK_THROWS_AS(lfm::write_bundle_compact_manifest(plain, t.path / "plain", 1), std::logic_error);
 }
 
+TEST_CASE("compact manifest: the bytes counted without writing equal the files, and compressed_layout's equal the coded bundle's") {
+  TempDir t("compact_count");
+  const lfm::Bundle plain = lfm::test::grid_bundle(2);
+  lfm::write_bundle(plain, t.path / "plain", false, 1);
+  CHECK(lfm::manifest_bytes_as_written(plain, false) == lfm::bundle_bytes(t.path / "plain").manifest);
+  CHECK_THROWS_AS(lfm::manifest_bytes_as_written(plain, true), std::logic_error);
+  for (const char* mode : {"bc1", "vq", "vq+bc1"}) {
+    CAPTURE(mode);
+    lfm::CompressOptions o;
+    o.mode = mode;
+    const lfm::Bundle layout = lfm::compressed_layout(plain, o);
+    lfm::Bundle b = plain;
+    lfm::compress_bundle(b, o, 1);
+    CHECK(layout.surface_atlas_width == b.surface_atlas_width);
+    CHECK(layout.terms[0].view[0].file == b.terms[0].view[0].file);
+    for (const bool compact : {false, true}) {
+      CAPTURE(compact);
+      const fs::path dir = t.path / (std::string(compact ? "c" : "f") + (mode[0] == 'b' ? "bc1" : mode[2] ? "vqb" : "vq"));
+      if (compact) lfm::write_processed_bundle(b, dir, false, 1);  // lfm process's form
+      else lfm::write_bundle(b, dir, false, 1);
+      CHECK(fs::exists(dir / lfm::kManifestArraysFile) == compact);
+      const long long on_disk = lfm::bundle_bytes(dir).manifest;
+      CHECK(lfm::manifest_bytes_as_written(b, compact) == on_disk);
+      CHECK(lfm::manifest_bytes_as_written(layout, compact) == on_disk);
+    }
+  }
+}
+
 TEST_CASE("compact manifest: a damaged sidecar or arrays object is refused naming the file and the field") {
   TempDir t("compact_bad");
   const lfm::Bundle b = make_bundle(1, "bc1");

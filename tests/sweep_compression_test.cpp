@@ -73,7 +73,11 @@ TEST_CASE("sweep with compression: compressed rows share the factorization, byte
     // The same factors and tiling.
     CHECK(c.rel_error == none.rel_error);
     CHECK(c.term_passes == none.term_passes);
-    CHECK(c.manifest_bytes == none.manifest_bytes);
+    // The manifest counted as the compressed bundle is written: compact (the uncompressed
+    // row's is manifest.json as JSON text).
+    CHECK(c.manifest_form == "compact");
+    CHECK(c.manifest_bytes > 0);
+    CHECK(c.manifest_bytes != none.manifest_bytes);
     CHECK(c.shared.find("+factor+tile") != std::string::npos);
     // VQ atlases decoded to RGB8: the same texture memory as the PNG atlases (RGBA8).
     CHECK(c.gpu_bytes == none.gpu_bytes);
@@ -87,6 +91,7 @@ TEST_CASE("sweep with compression: compressed rows share the factorization, byte
   // vq1x8: 8 colours per atlas cost accuracy that vq4x16 (16 blocks of 4x4) need not: both
   // below the uncompressed row.
   CHECK(r.rows[2].psnr_interior < none.psnr_interior);
+  CHECK(none.manifest_form == "full");
   CHECK(none.gpu_bytes > 0);
   CHECK(none.light_field_bytes > 0);
   // The cube's 24 photographs at its rig size, three bytes a pixel.
@@ -107,6 +112,39 @@ TEST_CASE("sweep with compression: compressed rows share the factorization, byte
   REQUIRE(added.rows.size() == 4);
   CHECK(added.rows[3].setting.compression == "vq2x4");
   CHECK(without_times({added.rows[0], added.rows[1], added.rows[2]}) == without_times(r.rows));
+}
+
+TEST_CASE("sweep: kept compressed rows that counted the full manifest are recounted, nothing coded again") {
+  for (const bool keep : {false, true}) {
+    CAPTURE(keep);
+    TempDir dir(keep ? "sweep_recount_kept" : "sweep_recount");
+    lfm::SweepOptions o = cube_options(2);
+    o.compressions = {"none", "vq4x16"};
+    o.keep_bundles = keep;
+    const lfm::SweepResult r = lfm::run_sweep(kCube, o, dir.path);
+    REQUIRE(r.rows.size() == 2);
+    // The file an earlier version wrote: no `manifest` column, the compressed row's manifest
+    // the uncompressed bundle's JSON.
+    std::vector<lfm::SweepRow> old = r.rows;
+    old[1].manifest_bytes = old[0].manifest_bytes;
+    old[1].bundle_bytes = old[1].surface_bytes + old[1].view_bytes + old[1].manifest_bytes;
+    old[1].compress_s = 1e6;  // a kept row keeps its time columns: not coded again
+    std::istringstream in(lfm::sweep_csv(old));
+    std::string text;
+    for (std::string line; std::getline(in, line);) text += line.substr(0, line.rfind(',')) + "\n";
+    spit(dir.path / "sweep.csv", text);
+    const std::vector<lfm::SweepRow> read = lfm::read_sweep_csv(dir.path / "sweep.csv");
+    REQUIRE(read.size() == 2);
+    CHECK(read[1].manifest_form == "full");
+    const lfm::SweepResult again = lfm::run_sweep(kCube, o, dir.path);
+    CHECK(again.computed == 0);
+    // From the kept bundle nothing is captured or tiled (no held-out camera rendered).
+    CHECK(again.cameras.empty() == keep);
+    REQUIRE(again.rows.size() == 2);
+    CHECK(again.rows[1].manifest_form == "compact");
+    CHECK(again.rows[1].compress_s == 1e6);
+    CHECK(without_times(again.rows) == without_times(r.rows));
+  }
 }
 
 TEST_CASE("sweep.csv written before the compression columns reads as uncompressed rows") {

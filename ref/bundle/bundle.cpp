@@ -200,26 +200,9 @@ void check_bundle_folder(const fs::path& dir_in) { check_output_folder(folder_na
 
 namespace {
 
-void write_bundle_files(const Bundle& b, const fs::path& dir, bool float_atlases, int threads, bool compact) {
-  if (float_atlases) fs::create_directories(dir / "float");
-  // Every atlas file is independent of the others (PNG and EXR encoding is most of the
-  // writing time), so they are written in parallel; the bytes do not depend on the order.
-  std::vector<std::pair<const Atlas*, bool>> files;
-  for (const BundleTerm& t : b.terms)
-    for (int s = 0; s < 2; ++s)
-      for (const Atlas* a : {&t.surface[s], &t.view[s]})
-        if (a->present())
-          for (int f = 0; f < (float_atlases ? 2 : 1); ++f) files.push_back({a, f == 1});
-  // Largest first (the bytes to deflate: 12 per texel for an EXR, 3 for a PNG), so that the
-  // last file a thread takes is a small one and the threads finish together (the bunny's
-  // surface EXRs are 11 times its view PNGs).
-  auto bytes = [](const std::pair<const Atlas*, bool>& f) {
-    return static_cast<double>(f.first->width) * f.first->height * (f.second ? 12 : 3);
-  };
-  std::stable_sort(files.begin(), files.end(),
-                   [&](const auto& x, const auto& y) { return bytes(x) > bytes(y); });
-  parallel_for(static_cast<int>(files.size()), threads,
-               [&](int i) { write_atlas_file(*files[i].first, dir, files[i].second); });
+// The manifest as write_bundle_files writes it (before a compact manifest splits its arrays):
+// one builder, so that the bytes manifest_bytes_as_written counts are the bytes written.
+json manifest_json(const Bundle& b, bool float_atlases) {
   json terms = json::array();
   for (const BundleTerm& t : b.terms) {
     auto names = [](const std::array<Atlas, 2>& a) {
@@ -313,6 +296,30 @@ void write_bundle_files(const Bundle& b, const fs::path& dir, bool float_atlases
         {"clamped_extrapolated", b.clamped_extrapolated}}},
   };
   if (b.compression.active()) m["compression"] = compression_json(b.compression);
+  return m;
+}
+
+void write_bundle_files(const Bundle& b, const fs::path& dir, bool float_atlases, int threads, bool compact) {
+  if (float_atlases) fs::create_directories(dir / "float");
+  // Every atlas file is independent of the others (PNG and EXR encoding is most of the
+  // writing time), so they are written in parallel; the bytes do not depend on the order.
+  std::vector<std::pair<const Atlas*, bool>> files;
+  for (const BundleTerm& t : b.terms)
+    for (int s = 0; s < 2; ++s)
+      for (const Atlas* a : {&t.surface[s], &t.view[s]})
+        if (a->present())
+          for (int f = 0; f < (float_atlases ? 2 : 1); ++f) files.push_back({a, f == 1});
+  // Largest first (the bytes to deflate: 12 per texel for an EXR, 3 for a PNG), so that the
+  // last file a thread takes is a small one and the threads finish together (the bunny's
+  // surface EXRs are 11 times its view PNGs).
+  auto bytes = [](const std::pair<const Atlas*, bool>& f) {
+    return static_cast<double>(f.first->width) * f.first->height * (f.second ? 12 : 3);
+  };
+  std::stable_sort(files.begin(), files.end(),
+                   [&](const auto& x, const auto& y) { return bytes(x) > bytes(y); });
+  parallel_for(static_cast<int>(files.size()), threads,
+               [&](int i) { write_atlas_file(*files[i].first, dir, files[i].second); });
+  json m = manifest_json(b, float_atlases);
   if (compact && !b.compression.active())
     throw std::logic_error("write_bundle: a compact manifest is a compressed bundle's (version 3)");
   if (compact) write_file_atomic((dir / kManifestArraysFile).string(), split_manifest_arrays(m));
@@ -343,8 +350,14 @@ void write_bundle_in(const Bundle& b, const fs::path& dir_in, bool float_atlases
 void write_bundle(const Bundle& b, const fs::path& dir, bool float_atlases, int threads) {
   write_bundle_in(b, dir, float_atlases, threads, false);
 }
-void write_bundle_compact_manifest(const Bundle& b, const fs::path& dir, int threads) {
-  write_bundle_in(b, dir, false, threads, true);
+void write_bundle_compact_manifest(const Bundle& b, const fs::path& dir, int threads, bool float_atlases) {
+  write_bundle_in(b, dir, float_atlases, threads, true);
+}
+long long manifest_bytes_as_written(const Bundle& b, bool compact) {
+  json m = manifest_json(b, false);
+  if (compact && !b.compression.active()) throw std::logic_error("manifest_bytes_as_written: not a compressed bundle");
+  const long long arrays = compact ? static_cast<long long>(split_manifest_arrays(m).size()) : 0;
+  return arrays + static_cast<long long>(json_text(m, 1).size()) + 1;  // + the text's newline
 }
 
 Bundle read_bundle(const fs::path& dir, bool load_float, bool load_texels) {

@@ -5,6 +5,7 @@
 
 #include "ref/base/byte_order.h"
 #include "ref/base/files.h"
+#include "ref/bundle/manifest_arrays.h"
 
 #include <nlohmann/json.hpp>
 #include <squish.h>
@@ -115,15 +116,35 @@ std::vector<std::uint8_t> encode_bc1(const std::uint8_t* rgb, int width, int hei
 
 namespace {
 
-// bc1 and vq+bc1: every atlas padded to multiples of 4, then BC1 blocks (vq+bc1: through VQ).
-void compress_bc1_atlases(Bundle& b, const CompressOptions& options, int threads) {
+// The bundle's and the terms' atlas sizes padded to multiples of 4 (the BC1 modes).
+void pad_bundle_sizes(Bundle& b) {
   b.surface_atlas_width = bc1_padded(b.surface_atlas_width);
   b.surface_atlas_height = bc1_padded(b.surface_atlas_height);
   b.view_atlas_width = bc1_padded(b.view_atlas_width);
   b.view_atlas_height = bc1_padded(b.view_atlas_height);
+  for (BundleTerm& t : b.terms)
+    for (auto* size : {&t.surface_size, &t.view_size}) *size = {bc1_padded((*size)[0]), bc1_padded((*size)[1])};
+}
+
+// The manifest's record of the compression (`compression` object).
+BundleCompression compression_record(const CompressOptions& options) {
+  const std::string& mode = options.mode;
+  BundleCompression c = mode == kCompressVq ? BundleCompression{} : bc1_compression();
+  c.mode = mode;
+  if (mode == kCompressVq || mode == kCompressVqBc1) {
+    c.vq_block = options.vq.block;
+    c.vq_codebook_size = options.vq.codebook_size;
+    c.vq_iterations = options.vq.iterations;
+    c.vq_training_vectors = options.vq.training_vectors;
+    c.vq_seed = options.vq.seed;
+  }
+  return c;
+}
+
+// bc1 and vq+bc1: every atlas padded to multiples of 4, then BC1 blocks (vq+bc1: through VQ).
+void compress_bc1_atlases(Bundle& b, const CompressOptions& options, int threads) {
+  pad_bundle_sizes(b);
   for (BundleTerm& t : b.terms) {
-    for (auto* size : {&t.surface_size, &t.view_size})
-      *size = {bc1_padded((*size)[0]), bc1_padded((*size)[1])};
     for (int s = 0; s < 2; ++s)
       for (Atlas* a : {&t.surface[s], &t.view[s]}) {
         if (!a->present()) continue;
@@ -152,7 +173,6 @@ void compress_bundle(Bundle& b, const CompressOptions& options, int threads) {
   const std::string& mode = options.mode;
   if (mode.empty()) return;
   if (b.compression.active()) throw std::logic_error("compress_bundle: the bundle is already compressed");
-  const bool vq = mode == kCompressVq || mode == kCompressVqBc1;
   if (mode == kCompressVq) {  // the atlas keeps its sizes: VQ pads internally (vq.h)
     for (BundleTerm& t : b.terms)
       for (int s = 0; s < 2; ++s)
@@ -161,15 +181,37 @@ void compress_bundle(Bundle& b, const CompressOptions& options, int threads) {
   } else {
     compress_bc1_atlases(b, options, threads);
   }
-  b.compression = mode == kCompressVq ? BundleCompression{} : bc1_compression();
-  b.compression.mode = mode;
-  if (vq) {
-    b.compression.vq_block = options.vq.block;
-    b.compression.vq_codebook_size = options.vq.codebook_size;
-    b.compression.vq_iterations = options.vq.iterations;
-    b.compression.vq_training_vectors = options.vq.training_vectors;
-    b.compression.vq_seed = options.vq.seed;
-  }
+  b.compression = compression_record(options);
+}
+
+Bundle compressed_layout(const Bundle& b, const CompressOptions& options) {
+  check_compress_options(options);
+  if (b.compression.active()) throw std::logic_error("compressed_layout: the bundle is already compressed");
+  Bundle out = b;
+  const std::string& mode = options.mode;
+  if (mode.empty()) return out;
+  if (mode != kCompressVq) pad_bundle_sizes(out);
+  const char* ext = mode == kCompressVq ? ".vq" : mode == kCompressVqBc1 ? ".vqbc1" : ".ktx";
+  for (BundleTerm& t : out.terms)
+    for (int s = 0; s < 2; ++s)
+      for (Atlas* a : {&t.surface[s], &t.view[s]}) {
+        if (!a->present()) continue;
+        if (mode != kCompressVq) {
+          a->width = bc1_padded(a->width);
+          a->height = bc1_padded(a->height);
+        }
+        a->rgb.clear();
+        a->values.clear();
+        a->file = with_extension(a->file, ext);
+      }
+  out.compression = compression_record(options);
+  return out;
+}
+
+void write_processed_bundle(const Bundle& b, const std::filesystem::path& dir, bool float_atlases,
+                            int threads) {
+  if (b.compression.active()) write_bundle_compact_manifest(b, dir, threads, float_atlases);
+  else write_bundle(b, dir, float_atlases, threads);
 }
 
 std::string ktx_bc1_bytes(int width, int height, const std::vector<std::uint8_t>& blocks) {

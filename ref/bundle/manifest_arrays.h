@@ -16,11 +16,32 @@
 
 namespace lfm {
 
-struct Bundle;  // bundle.h
+struct Bundle;          // bundle.h
+struct CompressOptions; // compress.h
 
 // write_bundle (bundle.h) for a compressed bundle, with a compact manifest: the arrays in
-// kManifestArraysFile, written before manifest.json (still written last). No float atlases.
-void write_bundle_compact_manifest(const Bundle& b, const std::filesystem::path& dir, int threads);
+// kManifestArraysFile, written before manifest.json (still written last).
+void write_bundle_compact_manifest(const Bundle& b, const std::filesystem::path& dir, int threads,
+                                   bool float_atlases = false);
+// How `lfm process` writes its bundle: a compressed one with a compact manifest (the form
+// `lfm compress` writes unless told --full-manifest), because the full JSON manifest (the
+// bunny's 1.14 MB) outweighs the compressed atlases it describes; an uncompressed one as
+// write_bundle does. `lfm golden` and the kit call write_bundle: their files keep the full form.
+// Defined in compress.cpp.
+void write_processed_bundle(const Bundle& b, const std::filesystem::path& dir, bool float_atlases, int threads);
+
+// The bytes write_bundle (compact false) or write_bundle_compact_manifest (true) writes for
+// the manifest of `b` (manifest.json and, compact, manifest_arrays.bin), without writing: what
+// `lfm sweep` counts for a compressed row. Float atlases are not counted (the manifest's
+// `float_atlases` is false).
+long long manifest_bytes_as_written(const Bundle& b, bool compact);
+
+// What compress_bundle (compress.h) does to `b`'s manifest (the padded sizes, the atlas file
+// names, the `compression` object) without coding an atlas: its atlases keep no texels. The
+// manifest of the result is, byte for byte, the compressed bundle's
+// (tests/compress_manifest_test.cpp), so `lfm sweep` counts a compressed row's manifest
+// without compressing again. Defined in compress.cpp.
+Bundle compressed_layout(const Bundle& b, const CompressOptions& options);
 
 inline constexpr const char* kManifestArraysFile = "manifest_arrays.bin";
 inline constexpr char kManifestArraysMagic[9] = "LFMARR1\n";

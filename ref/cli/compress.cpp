@@ -24,7 +24,7 @@ struct CompressArgs {
   std::string bundle, out, mode;
   int vq_block = lfm::kVqDefaultBlock, vq_codebook = lfm::kVqDefaultCodebookSize;
   int threads = lfm::cli::default_threads();
-  bool errors = false, compact = false;
+  bool errors = false, full_manifest = false, compact_manifest = false;  // compact: the default
 };
 
 // --errors: where the compression's texel error is, per atlas and by the size of the source
@@ -96,9 +96,12 @@ const lfm::cli::Command compress_cmd{
       app.add_option("--vq-codebook", a->vq_codebook, "VQ codebook size, 1 to 65536 codewords")->capture_default_str();
       app.add_option("--threads", a->threads, "worker threads (the files do not depend on it)")
           ->check(lfm::cli::kThreadsCheck);
-      app.add_flag("--compact-manifest", a->compact,
-                   "move the manifest's per-vertex and per-triangle arrays into a deflated binary file, "
-                   "manifest_arrays.bin (ref/bundle/README.md \"Compact manifest\")");
+      auto* compact = app.add_flag("--compact-manifest", a->compact_manifest, "the default: the manifest's per-vertex and per-triangle "
+                                   "arrays in a deflated binary file, manifest_arrays.bin (ref/bundle/README.md "
+                                   "\"Compact manifest\"), as lfm process --compress writes them");
+      app.add_flag("--full-manifest", a->full_manifest,
+                   "keep those arrays in manifest.json as JSON text instead")
+          ->excludes(compact);
       app.add_flag("--errors", a->errors,
                    "also print each atlas's texel error (compressed against the 8-bit source) by the size of the "
                    "source texels' values");
@@ -140,7 +143,7 @@ const lfm::cli::Command compress_cmd{
                 errors.push_back(atlas_error(sources[i], sizes[i][0], sizes[i][1], x->rgb, x->width));
                 ++i;
               }
-        if (a->compact) lfm::write_bundle_compact_manifest(b, a->out, a->threads);
+        if (!a->full_manifest) lfm::write_bundle_compact_manifest(b, a->out, a->threads);
         else lfm::write_bundle(b, a->out, false, a->threads);
         const lfm::BundleBytes before = lfm::bundle_bytes(a->bundle), after = lfm::bundle_bytes(a->out);
         std::printf("bundle %s: %s, %lld bytes (atlases %lld, manifest %lld), from %lld bytes (atlases %lld)\n",

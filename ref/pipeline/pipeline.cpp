@@ -2,6 +2,7 @@
 
 #include "ref/base/files.h"
 #include "ref/base/image_io.h"
+#include "ref/bundle/manifest_arrays.h"
 #include "ref/bundle/tiling.h"
 #include "ref/resampling/visibility.h"
 #include "ref/scanner/capture.h"
@@ -267,7 +268,7 @@ ProcessResult process(const std::string& input, const fs::path& capture_dir, con
   ResampledLightField lf = resample_input(in, options.resample, &r.times);
   r.bundle = bundle_light_field(lf, in, options, &r.times, nullptr, true);
   const auto t0 = Clock::now();
-  write_bundle(r.bundle, out, options.float_atlases, std::max(1, options.resample.threads));
+  write_processed_bundle(r.bundle, out, options.float_atlases, std::max(1, options.resample.threads));
   r.times.write_s = since(t0);
   return r;
 }

@@ -3,6 +3,7 @@
 #include "ref/studies/budget_compression.h"
 
 #include "ref/bundle/compress.h"
+#include "ref/bundle/manifest_arrays.h"
 #include "ref/pipeline/pipeline.h"
 #include "ref/render/render.h"
 #include "ref/studies/eval.h"
@@ -43,6 +44,11 @@ constexpr long long kBc1BytesPerBlock = 8;
 long long rgba8_bytes(const Atlas& a) { return kRgba8BytesPerTexel * a.width * a.height; }
 long long bc1_bytes(const Atlas& a) {
   return kBc1BytesPerBlock * ((a.width + 3) / 4) * ((a.height + 3) / 4);
+}
+
+// compress.h's mode of a setting.
+std::string compress_mode(const CompressionSetting& s) {
+  return s.vq && s.bc1 ? kCompressVqBc1 : s.vq ? kCompressVq : kCompressBc1;
 }
 
 bool parse_int(const std::string& s, int& v) {
@@ -105,7 +111,7 @@ Bundle compressed_bundle(const Bundle& b, const CompressionSetting& s, int threa
   if (stored) *stored = {};
   if (s.none()) return out;
   CompressOptions o;
-  o.mode = s.vq && s.bc1 ? kCompressVqBc1 : s.vq ? kCompressVq : kCompressBc1;
+  o.mode = compress_mode(s);
   o.vq = s.vq_options;
   compress_bundle(out, o, threads);
   if (stored)
@@ -120,7 +126,7 @@ Bundle compressed_bundle(const Bundle& b, const CompressionSetting& s, int threa
 }
 
 CompressionBytes compression_bytes(const Bundle& b, const CompressionSetting& s, const fs::path& written_dir,
-                                   const BundleBytes& stored) {
+                                   const BundleBytes& stored, long long compressed_manifest) {
   CompressionBytes out;
   const BundleBytes on_disk = bundle_bytes(written_dir);
   const std::vector<const Atlas*> in = atlases(b);
@@ -130,9 +136,17 @@ CompressionBytes compression_bytes(const Bundle& b, const CompressionSetting& s,
     out.gpu = out.gpu_rgba8;
     return out;
   }
-  out.file = on_disk.manifest + stored.total;
+  out.file = compressed_manifest + stored.total;
   for (const Atlas* a : in) out.gpu += s.bc1 ? bc1_bytes(*a) : rgba8_bytes(*a);
   return out;
+}
+
+long long compressed_manifest_bytes(const Bundle& b, const CompressionSetting& s) {
+  if (s.none()) throw std::logic_error("compressed_manifest_bytes: not a compression");
+  CompressOptions o;
+  o.mode = compress_mode(s);
+  o.vq = s.vq_options;
+  return manifest_bytes_as_written(compressed_layout(b, o), true);
 }
 
 long long light_field_bytes(const ResampledLightField& lf) {

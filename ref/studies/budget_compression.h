@@ -65,9 +65,16 @@ struct CompressionBytes {
   long long gpu_rgba8 = 0; // the same atlases uploaded as RGBA8
 };
 // `written_dir`: the bundle `b` (uncompressed) written there, whose manifest and PNG sizes are
-// measured; a compressed setting's atlas files are compressed_bundle's `stored`.
+// measured; a compressed setting's atlas files are compressed_bundle's `stored`, and its
+// manifest `compressed_manifest` bytes (compressed_manifest_bytes: as `lfm process --compress`
+// writes it).
 CompressionBytes compression_bytes(const Bundle& b, const CompressionSetting& s,
-                                   const std::filesystem::path& written_dir, const BundleBytes& stored);
+                                   const std::filesystem::path& written_dir, const BundleBytes& stored,
+                                   long long compressed_manifest);
+// The bytes of the manifest `lfm process --compress` writes for bundle `b` (uncompressed)
+// compressed as `s`: the compact manifest (manifest_arrays.h write_processed_bundle), counted
+// from compressed_layout without coding an atlas.
+long long compressed_manifest_bytes(const Bundle& b, const CompressionSetting& s);
 
 // The raw resampled light field: every owner's matrix (surface texels x view cells x 3
 // channels) at one byte a value; and the photographs at one byte a channel.

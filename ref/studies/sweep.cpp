@@ -346,11 +346,34 @@ SweepResult run_sweep(const std::string& case_file, const SweepOptions& options,
     write_file_atomic(out / "sweep.json", json_text(sweep_json(res), 1) + "\n");
   };
 
+  // A kept compressed row that counted the full manifest (a sweep.csv from before the
+  // `manifest` column): recounted with the compact manifest its bundle is written with.
+  auto stale = [&](const std::string& k) {
+    const auto it = kept.find(k);
+    return it != kept.end() && it->second.setting.compression != "none" && it->second.manifest_form != "compact";
+  };
+  auto needed = [&](const std::string& k) { return !kept.count(k) || stale(k); };
+  // Recounts stale row `r` from its setting's uncompressed bundle `b`.
+  auto recount = [](SweepRow& r, const Bundle& b) {
+    r.manifest_bytes = compressed_manifest_bytes(b, parse_compression_setting(r.setting.compression));
+    r.bundle_bytes = r.manifest_bytes + r.surface_bytes + r.view_bytes;
+    r.manifest_form = "compact";
+  };
+  // A stale row whose uncompressed bundle a --keep-bundles run kept in DIR/bundles/ is
+  // recounted from that bundle's manifest (the setting's own): nothing is tiled or coded.
+  for (const Group& g : groups)
+    for (const SweepSetting& s : g.settings) {
+      if (!stale(s.key())) continue;
+      SweepSetting uncompressed = s;
+      uncompressed.compression = "none";
+      const fs::path kept_dir = out / "bundles" / folder_name(uncompressed);
+      if (fs::exists(kept_dir / kBundleManifest)) recount(kept.at(s.key()), read_bundle(kept_dir, false, false));
+    }
   long missing = 0;
   for (const Group& g : groups)
     for (const SweepSetting& s : g.settings) {
       if (kept.count(s.key())) ++res.reused;
-      else ++missing;
+      if (needed(s.key())) ++missing;
     }
 
   if (options.stability && !fs::exists(out / "stability.json")) {
@@ -383,7 +406,7 @@ SweepResult run_sweep(const std::string& case_file, const SweepOptions& options,
 
       for (const Group& g : groups) {
         bool any = false;
-        for (const SweepSetting& s : g.settings) any = any || !kept.count(s.key());
+        for (const SweepSetting& s : g.settings) any = any || needed(s.key());
         if (!any) continue;
         ProcessOptions po;
         po.resample.threads = threads;
@@ -401,7 +424,7 @@ SweepResult run_sweep(const std::string& case_file, const SweepOptions& options,
           std::size_t end = first + 1;
           while (end < g.settings.size() && g.settings[end].factor_key() == g.settings[first].factor_key()) ++end;
           bool any_missing = false;
-          for (std::size_t i = first; i < end; ++i) any_missing = any_missing || !kept.count(g.settings[i].key());
+          for (std::size_t i = first; i < end; ++i) any_missing = any_missing || needed(g.settings[i].key());
           if (!any_missing) {
             first = end;
             continue;
@@ -456,22 +479,33 @@ SweepResult run_sweep(const std::string& case_file, const SweepOptions& options,
           }
           for (std::size_t i = first; i < end; ++i) {
             const SweepSetting& sc = g.settings[i];
-            if (kept.count(sc.key())) continue;
+            if (!needed(sc.key())) continue;
+            const CompressionSetting cs = parse_compression_setting(sc.compression);
+            if (kept.count(sc.key())) {  // stale: only its manifest recounted
+              SweepRow row = kept.at(sc.key());
+              recount(row, b);
+              done[sc.key()] = row;
+              write_files();
+              progress.add(1);
+              continue;
+            }
             SweepRow row = base;
             row.setting = sc;
             if (i > first) row.shared += "+factor+tile";
-            const CompressionSetting cs = parse_compression_setting(sc.compression);
             const Clock::time_point tc = Clock::now();
             BundleBytes stored;
             const Bundle c = cs.none() ? Bundle{} : compressed_bundle(b, cs, threads, &stored);
             row.compress_s = cs.none() ? 0 : seconds_since(tc);
-            const CompressionBytes cb = compression_bytes(b, cs, dir, stored);
+            const long long manifest = cs.none() ? 0 : compressed_manifest_bytes(b, cs);
+            const CompressionBytes cb = compression_bytes(b, cs, dir, stored, manifest);
             row.bundle_bytes = cb.file;
             row.gpu_bytes = cb.gpu;
             if (!cs.none()) {
-              // The atlas files are the compressed ones.
+              // The atlas files are the compressed ones, the manifest compact.
               row.surface_bytes = stored.surface;
               row.view_bytes = stored.view;
+              row.manifest_bytes = manifest;
+              row.manifest_form = "compact";
             }
             score_frames(cs.none() ? b : c, held, captured, profile, threads, row);
             done[sc.key()] = row;

@@ -87,6 +87,11 @@ struct SweepRow {
   // (light_field_bytes, photograph_bytes). -1: unknown (rows of a sweep.csv without them).
   long long gpu_bytes = -1, light_field_bytes = -1, photo_bytes = -1;
   double compress_s = 0;  // compressing the atlases (VQ, BC1), seconds
+  // manifest_bytes counts "full" (manifest.json) or "compact" (manifest.json and
+  // manifest_arrays.bin: a compressed row, as `lfm process --compress` writes it). A kept
+  // compressed row read as "full" (a sweep.csv written before the column) is recounted by a
+  // rerun: its setting re-tiled, its manifest counted from compressed_layout, nothing coded.
+  std::string manifest_form = "full";
   double fragments_per_frame = 0;  // frame_stats.h, mean over the held-out cameras
   double frame_ms = 0;             // render_frame (exact profile), mean over the held-out cameras
   // PSNR (dB) against the like-for-like truth at the held-out cameras, per region, and the

@@ -125,6 +125,10 @@ const std::vector<Column>& columns() {
       {"light_field_bytes", Type::optional_integer, LFM_OPTIONAL_INT(light_field_bytes)},
       {"photo_bytes", Type::optional_integer, LFM_OPTIONAL_INT(photo_bytes)},
       {"compress_s", Type::real, LFM_REAL(compress_s), true},
+      // How manifest_bytes counts the manifest: "full" (manifest.json as JSON text) or
+      // "compact" (manifest.json and manifest_arrays.bin, what a compressed bundle is written
+      // with); a sweep.csv without the column is read as "full".
+      {"manifest", Type::text, LFM_TEXT(manifest_form)},
   };
   return cols;
 }
@@ -137,6 +141,8 @@ const std::vector<Column>& columns() {
 // The first column of the compression columns: a header that ends before it is a sweep.csv
 // written without them (its rows uncompressed, their bytes unknown).
 constexpr const char* kFirstCompressionColumn = "compression";
+// The last column: a header without it is a sweep.csv whose rows count the full manifest.
+constexpr const char* kManifestFormColumn = "manifest";
 
 }  // namespace
 
@@ -199,12 +205,16 @@ std::vector<SweepRow> read_sweep_csv(const std::filesystem::path& csv) {
   // uncompressed, their GPU and raw bytes unknown); or of the one before the view_interp
   // column too (its rows were made with the Delaunay blend, the only interpolation then).
   const auto& all = columns();
-  std::vector<const Column*> cols, uncompressed, before;
-  std::string header, header_uncompressed, header_before;
+  std::vector<const Column*> cols, uncompressed, before, full;
+  std::string header, header_uncompressed, header_before, header_full;
   bool compression_columns = false;
   for (const Column& c : all) {
     header += std::string(cols.empty() ? "" : ",") + c.name;
     cols.push_back(&c);
+    if (std::string(c.name) != kManifestFormColumn) {
+      header_full += std::string(full.empty() ? "" : ",") + c.name;
+      full.push_back(&c);
+    }
     compression_columns = compression_columns || std::string(c.name) == kFirstCompressionColumn;
     if (compression_columns) continue;
     header_uncompressed += std::string(uncompressed.empty() ? "" : ",") + c.name;
@@ -217,6 +227,7 @@ std::vector<SweepRow> read_sweep_csv(const std::filesystem::path& csv) {
   if (!line.empty() && line.back() == '\r') line.pop_back();
   if (line == header_before) cols = before;
   else if (line == header_uncompressed) cols = uncompressed;
+  else if (line == header_full) cols = full;
   else if (line != header)
     throw std::runtime_error(csv.string() + ": line 1: not a sweep.csv header of this version (expected '" +
                              header + "'); move the file away or choose another --out");
