@@ -261,7 +261,7 @@ TEST_CASE("a bundle folder is replaced whole: process --rank 1 over K = 3 leaves
   CHECK(contains(inside.err, "inside the bundle folder"));
 }
 
-TEST_CASE("process --compress and compress write the compact manifest; compress --full-manifest the JSON form") {
+TEST_CASE("process --compress and compress write the compact manifest, compress --full-manifest the JSON form") {
   TempDir t("compact_default");
   REQUIRE(run_lfm(t, "process " + case_path("cube.json") + " --out P --threads 2 --no-float-atlases").status == kOk);
   REQUIRE(run_lfm(t, "process " + case_path("cube.json") + " --out Q --threads 2 --no-float-atlases --compress bc1")
