@@ -136,9 +136,9 @@ TEST_CASE("the committed library tables and sweep.csv files keep their bytes thr
     CHECK(slurp(dir.path / f) == slurp(lib / f));
   }
   // The committed sweep.csv files predate the view_interp column (read as delaunay) and the
-  // compression columns (read as uncompressed, bytes unknown): written again they are the same
-  // bytes with view_interp put in after view_res and the compression columns at the end,
-  // nothing quoted.
+  // compression columns (read as uncompressed, bytes unknown, the manifest counted in full):
+  // written again they are the same bytes with view_interp put in after view_res and the
+  // compression columns at the end, nothing quoted.
   for (const char* c : {"bunny", "bunny-60"}) {
     const fs::path csv = fs::path(kSource) / "cases/sweep" / c / "sweep.csv";
     INFO(csv);
@@ -148,7 +148,8 @@ TEST_CASE("the committed library tables and sweep.csv files keep their bytes thr
       std::size_t at = 0;
       for (int k = 0; k < 5; ++k) at = l.find(',', at) + 1;  // after method,...,view_res,
       expected += l.substr(0, at) + (header ? "view_interp," : "delaunay,") + l.substr(at) +
-                  (header ? ",compression,gpu_bytes,light_field_bytes,photo_bytes,compress_s" : ",none,,,,0") + "\n";
+                  (header ? ",compression,gpu_bytes,light_field_bytes,photo_bytes,compress_s,manifest" : ",none,,,,0,full") +
+                  "\n";
       header = false;
     }
     CHECK(lfm::sweep_csv(lfm::read_sweep_csv(csv)) == expected);
