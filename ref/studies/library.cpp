@@ -32,13 +32,6 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-long long folder_bytes(const fs::path& dir) {
-  long long n = 0;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file()) n += static_cast<long long>(e.file_size());
-  return n;
-}
-
 // Error messages of a mesh's run go into the table: the per-process work folder is replaced
 // by a fixed word so that a shard's table equals the local run's.
 std::string without(std::string text, const std::string& path, const std::string& word) {
@@ -93,7 +86,7 @@ LibraryMesh run_mesh(const fs::path& file, int position, const LibraryOptions& o
       const auto t0 = std::chrono::steady_clock::now();
       write_bundle(b, bundle_dir, false, o.threads);
       run.write_s = seconds_since(t0);
-      run.bundle_bytes = folder_bytes(bundle_dir);
+      run.bundle_bytes = static_cast<long long>(folder_bytes(bundle_dir));
       fs::remove_all(bundle_dir);
       m.runs.push_back(run);
     };

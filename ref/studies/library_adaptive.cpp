@@ -4,6 +4,7 @@
 // bundle of fewest bytes that reaches an interior PSNR.
 #include "ref/studies/library.h"
 
+#include "ref/base/files.h"
 #include "ref/bundle/bundle.h"
 #include "ref/factorization/truncate.h"
 #include "ref/pipeline/pipeline.h"
@@ -15,17 +16,6 @@
 namespace lfm {
 
 namespace fs = std::filesystem;
-
-namespace {
-
-long long bundle_folder_bytes(const fs::path& dir) {
-  long long n = 0;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file()) n += static_cast<long long>(e.file_size());
-  return n;
-}
-
-}  // namespace
 
 std::vector<LibraryAdaptive> library_adaptive_ladder_run(const EvalContext& cx, const fs::path& scratch,
                                                          int threads) {
@@ -52,7 +42,7 @@ std::vector<LibraryAdaptive> library_adaptive_ladder_run(const EvalContext& cx, 
     }
     if (!f.owners.empty()) a.mean_rank /= static_cast<double>(f.owners.size());
     write_bundle(b, scratch, false, threads);
-    a.bytes = bundle_folder_bytes(scratch);
+    a.bytes = static_cast<long long>(folder_bytes(scratch));
     fs::remove_all(scratch);
     const EvalScore s = cx.score(b);
     a.like = s.like.db;
