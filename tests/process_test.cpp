@@ -207,3 +207,56 @@ TEST_CASE("lfm process's summary line says how the bundle models the light field
   f.view_resolution = 32;
   CHECK(lfm::bundle_model_text(f) == "nmf K=4, view maps 32x32");
 }
+
+namespace {
+
+void check_same_factors(const lfm::LightFieldFactors& a, const lfm::LightFieldFactors& b) {
+  REQUIRE(a.owners.size() == b.owners.size());
+  CHECK(a.rel_error == b.rel_error);
+  CHECK(a.flops == b.flops);
+  CHECK(a.not_converged == b.not_converged);
+  CHECK(a.fallbacks == b.fallbacks);
+  for (std::size_t o = 0; o < a.owners.size(); ++o) {
+    CHECK(a.owners[o].rank == b.owners[o].rank);
+    for (int c = 0; c < lfm::kLightFieldChannels; ++c) {
+      CHECK(a.owners[o].surface[c] == b.owners[o].surface[c]);
+      CHECK(a.owners[o].view[c] == b.owners[o].view[c]);
+      CHECK(a.owners[o].error[c] == b.owners[o].error[c]);
+    }
+  }
+}
+
+}  // namespace
+
+TEST_CASE("resample_and_factor in chunks of one owner gives the factors and bundle of resample_input then factor_light_field") {
+  TempDir t("stream");
+  lfm::ProcessOptions po;
+  po.factor.rank = 2;
+  po.resample.threads = 2;
+  // The reference: the whole light field resampled, then factorized (from the capture's files).
+  const lfm::PipelineInput in = lfm::read_input(kCube, t.path / "cap", 2, false);
+  REQUIRE(in.photographs);
+  lfm::ResampledLightField whole = lfm::resample_input(lfm::read_capture(t.path / "cap"), po.resample);
+  const lfm::LightFieldFactors expected = lfm::factor_light_field(whole, po);
+  // Streamed from the held photographs, one owner per chunk (a budget of one byte), on 2 and 1
+  // threads.
+  const lfm::ResampledFactors streamed = lfm::resample_and_factor(in, po, nullptr, 1);
+  check_same_factors(expected, streamed.factors);
+  CHECK(streamed.lf.value_min == whole.value_min);
+  CHECK(streamed.lf.value_max == whole.value_max);
+  for (const lfm::TriangleTexture& tex : streamed.lf.textures) CHECK(tex.samples.empty());
+  CHECK(in.photographs->values(0).pixels.empty());  // released after the last chunk
+  po.resample.threads = 1;
+  const lfm::ResampledFactors one = lfm::resample_and_factor(lfm::read_capture(t.path / "cap"), po);
+  check_same_factors(expected, one.factors);
+  // The tiled bundles are the same too.
+  const lfm::Bundle a = lfm::tile_light_field(whole, in, expected, po);
+  const lfm::Bundle b = lfm::tile_light_field(streamed.lf, in, streamed.factors, po);
+  REQUIRE(a.terms.size() == b.terms.size());
+  for (std::size_t k = 0; k < a.terms.size(); ++k)
+    for (int s = 0; s < 2; ++s) {
+      CHECK(a.terms[k].surface[s].rgb == b.terms[k].surface[s].rgb);
+      CHECK(a.terms[k].surface[s].values == b.terms[k].surface[s].values);
+      CHECK(a.terms[k].view[s].rgb == b.terms[k].view[s].rgb);
+    }
+}

@@ -93,32 +93,39 @@ Image read_image(const std::string& path) {
   return img;
 }
 
-void write_image(const std::string& path, const Image& image) {
-  for (float v : image.pixels)
-    if (!std::isfinite(v)) throw std::runtime_error("cannot write " + path + ": image has NaN/Inf");
+void write_image(const std::string& path, int width, int height, int channels, const float* pixels) {
+  const std::size_t n = static_cast<std::size_t>(width) * height * channels;
+  for (std::size_t i = 0; i < n; ++i)
+    if (!std::isfinite(pixels[i])) throw std::runtime_error("cannot write " + path + ": image has NaN/Inf");
   if (float_format(path)) {
-    write_pixels(path, image.width, image.height, image.channels, OIIO::TypeDesc::FLOAT,
-                 image.pixels.data());
+    write_pixels(path, width, height, channels, OIIO::TypeDesc::FLOAT, pixels);
     return;
   }
-  ImageU8 q{image.width, image.height, image.channels, {}};
-  q.pixels.resize(image.pixels.size());
-  for (std::size_t i = 0; i < q.pixels.size(); ++i)
+  ImageU8 q{width, height, channels, {}};
+  q.pixels.resize(n);
+  for (std::size_t i = 0; i < n; ++i)
     q.pixels[i] = static_cast<std::uint8_t>(
-        std::lround(std::clamp(static_cast<double>(image.pixels[i]), 0.0, 1.0) * 255.0));
+        std::lround(std::clamp(static_cast<double>(pixels[i]), 0.0, 1.0) * 255.0));
   write_image(path, q);
 }
 
-void write_image(const std::string& path, const ImageU8& image) {
+void write_image(const std::string& path, int width, int height, int channels, const std::uint8_t* pixels) {
   if (float_format(path)) {
-    Image f{image.width, image.height, image.channels, {}};
-    f.pixels.resize(image.pixels.size());
-    for (std::size_t i = 0; i < f.pixels.size(); ++i) f.pixels[i] = image.pixels[i] / 255.0f;
-    write_pixels(path, f.width, f.height, f.channels, OIIO::TypeDesc::FLOAT, f.pixels.data());
+    const std::size_t n = static_cast<std::size_t>(width) * height * channels;
+    std::vector<float> f(n);
+    for (std::size_t i = 0; i < n; ++i) f[i] = pixels[i] / 255.0f;
+    write_pixels(path, width, height, channels, OIIO::TypeDesc::FLOAT, f.data());
     return;
   }
-  write_pixels(path, image.width, image.height, image.channels, OIIO::TypeDesc::UINT8,
-               image.pixels.data());
+  write_pixels(path, width, height, channels, OIIO::TypeDesc::UINT8, pixels);
+}
+
+void write_image(const std::string& path, const Image& image) {
+  write_image(path, image.width, image.height, image.channels, image.pixels.data());
+}
+
+void write_image(const std::string& path, const ImageU8& image) {
+  write_image(path, image.width, image.height, image.channels, image.pixels.data());
 }
 
 }  // namespace lfm

@@ -45,6 +45,11 @@ Image read_image(const std::string& path);
 // the extension of `path`; .exr/.hdr/.tif/.tiff keep floats, every other format gets 8 bits.
 void write_image(const std::string& path, const Image& image);
 void write_image(const std::string& path, const ImageU8& image);
+// The same from pixels held elsewhere (width * height * channels values, the layout of Image),
+// without copying them: the bundle writer's atlases (ref/bundle/bundle.cpp), the largest
+// images the project writes (74 MB of floats for the bunny's surface EXRs).
+void write_image(const std::string& path, int width, int height, int channels, const float* pixels);
+void write_image(const std::string& path, int width, int height, int channels, const std::uint8_t* pixels);
 
 // sRGB transfer function (IEC 61966-2-1), linear [0, 1] -> encoded [0, 1], and its inverse.
 double srgb_encode(double linear);

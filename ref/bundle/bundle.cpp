@@ -57,23 +57,14 @@ void write_atlas_file(const Atlas& a, const fs::path& dir, bool float_file) {
     write_file_atomic(dir / a.file, a.format == AtlasFormat::bc1 ? ktx_bc1_bytes(a.width, a.height, a.bc1) : a.stored);
     return;
   }
+  // The atlas's own texels, not a copy (the surface atlases are the largest images written).
   if (!float_file) {
-    ImageU8 img;
-    img.width = a.width;
-    img.height = a.height;
-    img.channels = 3;
-    img.pixels = a.rgb;
-    write_image((dir / a.file).string(), img);
+    write_image((dir / a.file).string(), a.width, a.height, 3, a.rgb.data());
     return;
   }
   if (a.values.empty())
     throw std::runtime_error("write_bundle: " + a.file + " has no float values to write");
-  Image f;
-  f.width = a.width;
-  f.height = a.height;
-  f.channels = 3;
-  f.pixels = a.values;
-  write_image((dir / float_name(a.file)).string(), f);
+  write_image((dir / float_name(a.file)).string(), a.width, a.height, 3, a.values.data());
 }
 
 // Reading with the manifest's name in every message.

@@ -1,6 +1,7 @@
 #include "ref/bundle/tiling.h"
 
 #include "raster/draw_list.h"
+#include "raster/parallel.h"
 #include "ref/factorization/adaptive_rank.h"
 #include "ref/resampling/view_resampling.h"
 
@@ -335,8 +336,12 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
       }
   }
 
-  // Fill the atlases.
+  // Fill the atlases. Every triangle slot's block and every owner's tile are texels of their
+  // own (the packing never overlaps them), so the triangles and the owners are filled in
+  // parallel; the clip counts are kept per triangle (owner) and summed in order.
   int clamped = 0, clamped_extrapolated = 0;
+  const int threads = std::max(1, options.threads);
+  std::vector<std::array<int, 2>> counts(static_cast<std::size_t>(std::max(nt, owners)));
   std::map<int, std::vector<int>> tile_src;  // per N: view_tile_sources
   for (int n : res)
     if (!tile_src.count(n)) tile_src[n] = view_tile_sources(n);
@@ -351,10 +356,10 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
     // What a stored value is: a factor value, a hypotenuse extrapolation, or a copy of one of
     // those (a copy's clipping was already counted with its source).
     enum class Kind { own, extrapolated, copy };
-    auto store = [&](Atlas* parts, int w, int x, int y, int c, double v, Kind kind) {
+    auto store = [&](std::array<int, 2>& clips, Atlas* parts, int w, int x, int y, int c, double v, Kind kind) {
       if (v > 1 + kClipSlack || v < -1 - kClipSlack) {
-        if (kind == Kind::own) ++clamped;
-        else if (kind == Kind::extrapolated) ++clamped_extrapolated;
+        if (kind == Kind::own) ++clips[0];
+        else if (kind == Kind::extrapolated) ++clips[1];
       }
       const std::size_t idx = (static_cast<std::size_t>(y) * w + x) * 3 + c;
       const double pos = std::max(v, 0.0), neg = std::max(-v, 0.0);
@@ -363,7 +368,15 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
       parts[0].rgb[idx] = quantize(pos);
       parts[1].rgb[idx] = quantize(neg);
     };
-    for (int t = 0; t < nt; ++t) {
+    auto sum_counts = [&](int n) {
+      for (int i = 0; i < n; ++i) {
+        clamped += counts[i][0];
+        clamped_extrapolated += counts[i][1];
+      }
+    };
+    parallel_for(nt, threads, [&](int t) {
+      std::array<int, 2>& clips = counts[t];
+      clips = {0, 0};
       const int S = b.triangle_size[t];
       for (int j = 0; j < b.slots; ++j) {
         const int o = slot_owner[t][j], r0 = slot_row[t][j];
@@ -381,15 +394,18 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
                   v += src.weight[q] * static_cast<double>(of.surface[c](r0 + src.texel[q], k));
               const bool own = ii >= 0 && jj >= 0 && ii + jj <= S - 1;
               const bool beyond = ii > S || jj > S;
-              store(term.surface.data(), b.surface_atlas_width, bx + ii, by + jj, c,
+              store(clips, term.surface.data(), b.surface_atlas_width, bx + ii, by + jj, c,
                     (factors.method == factor::Method::nmf ? std::max(v, 0.0) : v) * alpha[at(o, k, c)],
                     own ? Kind::own : src.count > 1 && !beyond ? Kind::extrapolated : Kind::copy);
             }
           }
       }
-    }
-    for (int o = 0; o < owners; ++o) {
-      if (rank[o] <= k) continue;
+    });
+    sum_counts(nt);
+    parallel_for(owners, threads, [&](int o) {
+      std::array<int, 2>& clips = counts[o];
+      clips = {0, 0};
+      if (rank[o] <= k) return;
       const auto& of = factors.owners[o];
       const auto [tx, ty] = b.view_tiles[o];
       const int N = res[o], side = tile[o];
@@ -406,9 +422,10 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
             const int i = u - 1, j = v - 1;
             const bool own = u < side && v < side && i >= 0 && j >= 0 && i < N && j < N &&
                              view_cell_used(j * N + i, N);
-            store(term.view.data(), b.view_atlas_width, tx + u, ty + v, c, val, own ? Kind::own : Kind::copy);
+            store(clips, term.view.data(), b.view_atlas_width, tx + u, ty + v, c, val, own ? Kind::own : Kind::copy);
           }
-    }
+    });
+    sum_counts(owners);
     const char* sign_name[2] = {"pos", "neg"};
     for (int sg = 0; sg < 2; ++sg) {
       for (Atlas* a : {&term.surface[sg], &term.view[sg]}) {

@@ -72,6 +72,8 @@ struct TilingOptions {
   // side (the texels beyond it copy its last row and column), so that with 4 (and an atlas
   // padded to 4, compress.h) no BC1 block holds two owners' data. 1: packed tight.
   int align = 1;
+  // Threads filling the atlases (raster/parallel.h); the atlases do not depend on it.
+  int threads = 1;
 };
 
 // Throws std::invalid_argument when the factors do not belong to the light field, and

@@ -1,5 +1,6 @@
 #include "ref/factorization/factor_light_field.h"
 
+#include "raster/parallel.h"
 #include "ref/base/progress.h"
 #include "ref/factorization/adaptive_rank.h"
 
@@ -10,6 +11,12 @@ namespace lfm {
 
 LightFieldFactors FactorLightField(const ResampledLightField& lf,
                                    const FactorLightFieldOptions& options) {
+  return FactorLightField(lf, options, nullptr);
+}
+
+LightFieldFactors FactorLightField(const ResampledLightField& lf,
+                                   const FactorLightFieldOptions& options,
+                                   const OwnerChunks* chunks) {
   if (options.factor.rank < 1)
     throw std::invalid_argument("factorization rank must be at least 1 (got " +
                                 std::to_string(options.factor.rank) + ")");
@@ -28,7 +35,7 @@ LightFieldFactors FactorLightField(const ResampledLightField& lf,
   const RankTarget& target = options.target;
   // Factored form (decomposition.h): the fast svd multiplies by the samples and the blend and
   // never forms F; the adaptive rank's exact truncation errors take the assembled matrix.
-  for_each_product(lf, options.threads, [&](const LightFieldProduct& m) {
+  auto visit = [&](const LightFieldProduct& m) {
     const LightFieldMatrix dense =
         target.active() ? light_field_matrix(lf, m.owner) : LightFieldMatrix{};
     OwnerFactors& of = out.owners[m.owner];
@@ -93,7 +100,25 @@ LightFieldFactors FactorLightField(const ResampledLightField& lf,
       }
     }
     bar.add();
-  });
+  };
+  if (!chunks) {
+    for_each_product(lf, options.threads, visit);
+  } else {
+    std::vector<char> done(count, 0);
+    for (std::size_t i = 0; i < chunks->owners.size(); ++i) {
+      const std::vector<int>& owners = chunks->owners[i];
+      for (int o : owners)
+        if (o < 0 || o >= count || done[o]++)
+          throw std::invalid_argument("FactorLightField: owner " + std::to_string(o) +
+                                      " is out of range or in two chunks");
+      if (chunks->prepare) chunks->prepare(static_cast<int>(i));
+      parallel_for(static_cast<int>(owners.size()), options.threads,
+                   [&](int j) { visit(light_field_product(lf, owners[j])); });
+      if (chunks->release) chunks->release(static_cast<int>(i));
+    }
+    for (int o = 0; o < count; ++o)
+      if (!done[o]) throw std::invalid_argument("FactorLightField: owner " + std::to_string(o) + " is in no chunk");
+  }
   // Ordered reductions (owner order), so the totals do not depend on the thread count.
   double norm2 = 0, err2 = 0, bound2 = 0;
   bool have_bound = fo.compute_bound;

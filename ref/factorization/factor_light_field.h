@@ -71,6 +71,21 @@ struct FactorLightFieldOptions {
 LightFieldFactors FactorLightField(const ResampledLightField& lf,
                                    const FactorLightFieldOptions& options);
 
+// The same factors, bit for bit, with the owners taken in chunks, so that the light field
+// need hold the samples of one chunk's owners only (the pipeline's streaming,
+// ref/pipeline/pipeline.h): prepare(i) runs before chunk i's owners are factorized (it fills
+// the textures they read: resampling.h ResampleTextures), release(i) after them (it frees what
+// no later chunk reads). Each owner is factorized by itself and the totals are reduced in owner
+// order, so neither the chunks nor the thread count change a bit. Every owner must be in
+// exactly one chunk (std::invalid_argument otherwise).
+struct OwnerChunks {
+  std::vector<std::vector<int>> owners;
+  std::function<void(int chunk)> prepare, release;
+};
+LightFieldFactors FactorLightField(const ResampledLightField& lf,
+                                   const FactorLightFieldOptions& options,
+                                   const OwnerChunks* chunks);
+
 // One owner's adaptive cut (RankTarget's rule): `full` holds nested factors (svd, power) of at
 // least max_rank terms and errors[c][k] the exact error of their first k terms, k = 0 .. at
 // least max_rank (truncation_errors; k = 0: the norm). `out` (which may be `full`) gets rank k,

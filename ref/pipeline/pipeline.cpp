@@ -64,6 +64,21 @@ ImageU8 CapturedPhotographs::take(int view) {
   return std::exchange(images_[view], ImageU8{});
 }
 
+Image CapturedPhotographs::values(int view) {
+  const ImageU8* q = nullptr;
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (view < 0 || static_cast<std::size_t>(view) >= images_.size()) return {};
+    q = &images_[view];  // the vector is never resized, and release() waits for no reader:
+  }                      // resample_and_factor releases only after its last chunk
+  return q->pixels.empty() ? Image{} : photograph_values(*q);
+}
+
+void CapturedPhotographs::release() {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  for (ImageU8& q : images_) ImageU8().pixels.swap(q.pixels);
+}
+
 PipelineInput capture_case(Case c, const fs::path& capture_dir, int threads, bool progress,
                            StageTimes* times, bool keep_photographs) {
   auto t0 = Clock::now();
@@ -187,9 +202,10 @@ ResampledLightField resample_input(const PipelineInput& in, const ResampleOption
   return lf;
 }
 
-LightFieldFactors factor_light_field(const ResampledLightField& lf, const ProcessOptions& options,
-                                     StageTimes* times) {
-  const auto t0 = Clock::now();
+namespace {
+
+// The factorization's options inside the pipeline (its stopping rules, threads, progress).
+FactorLightFieldOptions pipeline_factor_options(const ProcessOptions& options) {
   FactorLightFieldOptions fo;
   fo.factor = options.factor;
   fo.target = options.rank_target;
@@ -201,9 +217,92 @@ LightFieldFactors factor_light_field(const ResampledLightField& lf, const Proces
   if (fo.factor.method == factor::Method::svd && fo.factor.tol == 0) fo.factor.tol = kProcessSvdTol;
   fo.threads = std::max(1, options.resample.threads);
   fo.progress = options.resample.progress;
-  LightFieldFactors factors = FactorLightField(lf, fo);
+  return fo;
+}
+
+// The triangles whose samples owner o's matrix reads (decomposition.h: its ring, or itself).
+const std::vector<int>& owner_triangles(const ResampledLightField& lf, int owner, std::vector<int>& single) {
+  if (lf.partition == Partition::vertex_centred) return lf.rings[owner];
+  single.assign(1, owner);
+  return single;
+}
+
+}  // namespace
+
+LightFieldFactors factor_light_field(const ResampledLightField& lf, const ProcessOptions& options,
+                                     StageTimes* times) {
+  const auto t0 = Clock::now();
+  LightFieldFactors factors = FactorLightField(lf, pipeline_factor_options(options));
   if (times) times->factor_s = since(t0);
   return factors;
+}
+
+ResampledFactors resample_and_factor(const PipelineInput& in, const ProcessOptions& options,
+                                     StageTimes* times, std::size_t chunk_bytes) {
+  const ResampleOptions& ro = options.resample;
+  auto t0 = Clock::now();
+  VisibilityOptions vo;
+  vo.threads = ro.threads;
+  vo.progress = ro.progress;
+  const Visibility vis = CalcVisibility(in.mesh, in.frames, in.calibration, vo);
+  if (times) times->visibility_s = since(t0);
+  t0 = Clock::now();
+  ResampledFactors r;
+  ResampledLightField& lf = r.lf;
+  lf = ResampleLayout(in.mesh, in.frames, in.calibration, vis, ro);
+  const int owners = matrix_count(lf), nt = static_cast<int>(lf.textures.size());
+  // Chunks of owners in index order; first[t] / last[t]: the chunks that resample and free t.
+  const bool held = in.photographs != nullptr;
+  std::vector<int> first(nt, -1), last(nt, -1), single;
+  OwnerChunks chunks;
+  std::size_t bytes = 0;
+  for (int o = 0; o < owners; ++o) {
+    std::size_t add = 0;
+    for (int t : owner_triangles(lf, o, single))
+      if (first[t] < 0) add += lf.textures[t].views.size() * lf.textures[t].texels() * kLightFieldChannels * sizeof(float);
+    if (chunks.owners.empty() || (held && bytes > 0 && bytes + add > chunk_bytes)) {
+      chunks.owners.emplace_back();
+      bytes = 0;
+    }
+    const int c = static_cast<int>(chunks.owners.size()) - 1;
+    chunks.owners.back().push_back(o);
+    bytes += add;
+    for (int t : owner_triangles(lf, o, single)) {
+      if (first[t] < 0) first[t] = c;
+      last[t] = c;
+    }
+  }
+  const int count = static_cast<int>(chunks.owners.size());
+  const ImageSource images = [&](int u) {
+    if (held) {
+      const Image q = in.photographs->values(u);
+      if (!q.pixels.empty()) return q;
+    }
+    return read_image((in.capture_dir / in.calibration.views[u].image).string());
+  };
+  std::vector<char> wanted(nt, 0);
+  // The first chunk reads every photograph (the value range and the photographs' checks are
+  // over all of them); a light field without owners still has its range.
+  if (count == 0) ResampleTextures(lf, in.calibration, vis, images, wanted, ro, true);
+  double layout_s = since(t0), textures_s = 0;
+  chunks.prepare = [&](int c) {
+    const auto tc = Clock::now();
+    for (int t = 0; t < nt; ++t) wanted[t] = first[t] == c;
+    ResampleTextures(lf, in.calibration, vis, images, wanted, ro, c == 0);
+    if (held && c == count - 1) in.photographs->release();
+    textures_s += since(tc);
+  };
+  chunks.release = [&](int c) {
+    for (int t = 0; t < nt; ++t)
+      if (last[t] == c) std::vector<float>().swap(lf.textures[t].samples);
+  };
+  const auto tf = Clock::now();
+  r.factors = FactorLightField(lf, pipeline_factor_options(options), &chunks);
+  if (times) {
+    times->resample_s = layout_s + textures_s;
+    times->factor_s = since(tf) - textures_s;
+  }
+  return r;
 }
 
 Bundle tile_light_field(const ResampledLightField& lf, const PipelineInput& in,
@@ -213,6 +312,7 @@ Bundle tile_light_field(const ResampledLightField& lf, const PipelineInput& in,
   TilingOptions to;
   to.keep_float = options.float_atlases;
   to.align = options.align;
+  to.threads = std::max(1, options.resample.threads);
   Bundle b = TileToImage(lf, in.frames, factors, to);
   std::optional<Case> named;
   if (!in.scene_case && !options.capture_case.empty()) named = read_case(options.capture_case);
@@ -264,8 +364,11 @@ ProcessResult process(const std::string& input, const fs::path& capture_dir, con
   ProcessResult r;
   const PipelineInput in =
       read_input(input, capture_dir, options.resample.threads, options.resample.progress, &r.times);
-  ResampledLightField lf = resample_input(in, options.resample, &r.times);
-  r.bundle = bundle_light_field(lf, in, options, &r.times, nullptr, true);
+  {
+    // Scoped: the light field's layout and the factors are freed before the writing.
+    const ResampledFactors rf = resample_and_factor(in, options, &r.times);
+    r.bundle = tile_light_field(rf.lf, in, rf.factors, options, &r.times);
+  }
   const auto t0 = Clock::now();
   write_bundle(r.bundle, out, options.float_atlases, std::max(1, options.resample.threads));
   r.times.write_s = since(t0);

@@ -56,6 +56,11 @@ inline constexpr int kProcessNmfMaxIter = 100;
 // 7e-10 above the Eckart-Young bound on average, 1.7e-7 at worst, with 2.25 power steps
 // instead of 3.98 (the two-step minimum of factor_options.h still holds).
 inline constexpr double kProcessSvdTol = 1e-4;
+// Samples resampled per chunk of resample_and_factor (bytes of floats that no earlier chunk
+// resampled): the bunny's 1.19 GB of samples in 5 chunks, so that the pipeline's peak memory
+// is a fifth of them plus the photographs, while each chunk is large enough that reading its
+// photographs again (each chunk reads those that see its triangles) costs little.
+inline constexpr std::size_t kStreamChunkSampleBytes = std::size_t{256} << 20;
 // View-map resolution of the pipeline (lfm process, eval, golden) unless --view-res says
 // otherwise: per vertex, the N its views can fill (kViewResolutionAuto, view_resampling.h).
 // Measured (ref/studies/SWEEP.md): on the bunny's 300 cameras every
@@ -128,6 +133,10 @@ class CapturedPhotographs {
  public:
   explicit CapturedPhotographs(std::vector<ImageU8> images) : images_(std::move(images)) {}
   ImageU8 take(int view);  // thread-safe; empty when taken already or out of range
+  // Photograph `view`'s values (photograph_values) without taking it, for a resampling that
+  // reads each photograph more than once (resample_and_factor); empty when not held.
+  Image values(int view);
+  void release();  // frees every photograph (thread-safe)
  private:
   std::mutex mutex_;
   std::vector<ImageU8> images_;
@@ -192,6 +201,26 @@ ResampledLightField resample_input(const PipelineInput& in, const ResampleOption
 // CalcDecomp over every matrix with the pipeline's stopping rules (kProcessNmf*, kProcessSvdTol).
 LightFieldFactors factor_light_field(const ResampledLightField& lf, const ProcessOptions& options,
                                      StageTimes* times = nullptr);
+
+// resample_input and factor_light_field interleaved, so that the resampled samples are never
+// all held (`lfm process`, `lfm bench process`): the owners are taken in chunks in index order,
+// each holding at most kStreamChunkSampleBytes of samples that no earlier chunk resampled; a
+// chunk's triangles are resampled (ResampleTextures) just before its owners are factorized,
+// and each triangle's samples are freed after the last chunk whose owners read them
+// (FactorLightField's OwnerChunks). The result is the same, bit for bit, as resample_input then
+// factor_light_field: every sample comes from its own view and texel, every owner is
+// factorized by itself. With the input's photographs held in memory (a case), each chunk reads
+// only the photographs that see its triangles, and they are released after the last chunk; a
+// capture folder's photographs are files, so they are decoded once, in one chunk of every
+// owner. The returned light field holds no samples (what tile_light_field needs). chunk_bytes
+// other than the default is for the tests (tests/process_test.cpp: one owner per chunk).
+struct ResampledFactors {
+  ResampledLightField lf;
+  LightFieldFactors factors;
+};
+ResampledFactors resample_and_factor(const PipelineInput& in, const ProcessOptions& options,
+                                     StageTimes* times = nullptr,
+                                     std::size_t chunk_bytes = kStreamChunkSampleBytes);
 
 // TileToImage, named after the case, with its render cameras and background when the input
 // was a case (or options.capture_case names one); a capture folder's bundle also carries the

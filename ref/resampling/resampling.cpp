@@ -138,9 +138,9 @@ std::array<float, 3> sample_bilinear(const Image& image, double u, double v) {
   return out;
 }
 
-ResampledLightField ResampleLF(const Mesh& mesh, const VertexFrames& frames,
-                               const Calibration& calib, const Visibility& vis,
-                               const ImageSource& images, const ResampleOptions& options) {
+ResampledLightField ResampleLayout(const Mesh& mesh, const VertexFrames& frames,
+                                   const Calibration& calib, const Visibility& vis,
+                                   const ResampleOptions& options) {
   check_size_classes(options.sizes);
   check_view_resolution_option(options.view_resolution);
   const int nv = static_cast<int>(calib.views.size());
@@ -170,7 +170,6 @@ ResampledLightField ResampleLF(const Mesh& mesh, const VertexFrames& frames,
     for (int t = 0; t < nt; ++t)
       if (vis(u, t)) lf.textures[t].views.push_back(u);
 
-  const auto t0 = std::chrono::steady_clock::now();
   // Size classes (each triangle independently).
   parallel_for(nt, options.threads, [&](int t) {
     TriangleTexture& tex = lf.textures[t];
@@ -195,80 +194,9 @@ ResampledLightField ResampleLF(const Mesh& mesh, const VertexFrames& frames,
     }
     tex.size = tex.views.empty() ? options.sizes.front()
                                  : size_class_for(tex.longest_edge_px, options.sizes);
-    tex.samples.assign(tex.views.size() * static_cast<std::size_t>(tex.texels()) *
-                           kLightFieldChannels,
-                       0.0f);
   });
 
-  std::vector<std::vector<double>> hats(options.sizes.size());
-  for (std::size_t k = 0; k < options.sizes.size(); ++k) hats[k] = hat_table(options.sizes[k]);
-  auto hat_of = [&](int size) -> const std::vector<double>& {
-    return hats[std::lower_bound(options.sizes.begin(), options.sizes.end(), size) -
-                options.sizes.begin()];
-  };
-
-  // Every texel's surface point, per triangle: the same in every view that sees it, so computed
-  // once instead of once per (view, texel) (the same expression, so the same bits).
-  std::vector<std::vector<Eigen::Vector3d>> texel_points(nt);
-  parallel_for(nt, options.threads, [&](int t) {
-    const TriangleTexture& tex = lf.textures[t];
-    if (tex.views.empty()) return;
-    const auto& tri = mesh.triangles[t];
-    const Eigen::Vector3d& a = mesh.vertices[tri[0]];
-    const Eigen::Vector3d& b = mesh.vertices[tri[1]];
-    const Eigen::Vector3d& c = mesh.vertices[tri[2]];
-    const std::vector<double>& w = hat_of(tex.size);
-    std::vector<Eigen::Vector3d>& pts = texel_points[t];
-    pts.resize(tex.texels());
-    for (int k = 0; k < tex.texels(); ++k) pts[k] = w[3 * k] * a + w[3 * k + 1] * b + w[3 * k + 2] * c;
-  });
-
-  // Textures: one photograph at a time; each (view, triangle) pair writes its own slot.
-  std::vector<float> view_min(nv, std::numeric_limits<float>::infinity());
-  std::vector<float> view_max(nv, -std::numeric_limits<float>::infinity());
-  Progress progress("resample", nv, "photographs", options.progress);
-  parallel_for(nv, options.threads, [&](int u) {
-    const CameraView& cam = calib.views[u];
-    const Image img = images(u);
-    if (img.width != cam.width || img.height != cam.height || img.channels < 1)
-      throw std::runtime_error("ResampleLF: image of view " + std::to_string(u) + " ('" +
-                               cam.image + "') is " + std::to_string(img.width) + "x" +
-                               std::to_string(img.height) + " with " +
-                               std::to_string(img.channels) + " channels, but the calibration says " +
-                               std::to_string(cam.width) + "x" + std::to_string(cam.height));
-    for (float x : img.pixels) {
-      if (!std::isfinite(x))
-        throw std::runtime_error("ResampleLF: image of view " + std::to_string(u) + " ('" +
-                                 cam.image + "') has a non-finite pixel");
-      view_min[u] = std::min(view_min[u], x);
-      view_max[u] = std::max(view_max[u], x);
-    }
-    for (int t = 0; t < nt; ++t) {
-      if (!vis(u, t)) continue;
-      TriangleTexture& tex = lf.textures[t];
-      const int slot = tex.slot_of(u);
-      const std::vector<Eigen::Vector3d>& pts = texel_points[t];
-      float* out = tex.samples.data() +
-                   static_cast<std::size_t>(slot) * tex.texels() * kLightFieldChannels;
-      for (int k = 0; k < tex.texels(); ++k) {
-        const auto uv = cam.project(pts[k]);
-        if (!uv) throw std::runtime_error("ResampleLF: a texel of triangle " + std::to_string(t) +
-                                          " is behind camera " + std::to_string(u));
-        bilinear_into(img, uv->x(), uv->y(), out + k * kLightFieldChannels);
-      }
-    }
-  }, [&](int d) { progress.update(d); });
-  std::vector<std::vector<Eigen::Vector3d>>().swap(texel_points);
-  lf.diag.texture_seconds = seconds_since(t0);
-  lf.value_min = std::numeric_limits<float>::infinity();
-  lf.value_max = -std::numeric_limits<float>::infinity();
-  for (int u = 0; u < nv; ++u) {
-    lf.value_min = std::min(lf.value_min, view_min[u]);
-    lf.value_max = std::max(lf.value_max, view_max[u]);
-  }
-  if (nv == 0) lf.value_min = lf.value_max = 0;
-
-  // View maps.
+  // View maps: they need only each triangle's views, not its samples.
   const auto t1 = std::chrono::steady_clock::now();
   const bool by_vertex = options.partition == Partition::vertex_centred;
   lf.view_maps.resize(by_vertex ? nverts : nt);
@@ -322,6 +250,102 @@ ResampledLightField ResampleLF(const Mesh& mesh, const VertexFrames& frames,
     d.views_per_map_max = std::max(d.views_per_map_max, n);
   }
   d.views_per_map_mean = lf.view_maps.empty() ? 0 : sum / lf.view_maps.size();
+  return lf;
+}
+
+void ResampleTextures(ResampledLightField& lf, const Calibration& calib, const Visibility& vis,
+                      const ImageSource& images, const std::vector<char>& wanted,
+                      const ResampleOptions& options, bool every_view) {
+  const Mesh& mesh = lf.mesh;
+  const int nv = static_cast<int>(calib.views.size());
+  const int nt = static_cast<int>(mesh.triangles.size());
+  if (static_cast<int>(wanted.size()) != nt || static_cast<int>(lf.textures.size()) != nt || lf.views != nv)
+    throw std::invalid_argument("ResampleTextures: the triangle set does not belong to this light field");
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<std::vector<double>> hats(lf.sizes.size());
+  for (std::size_t k = 0; k < lf.sizes.size(); ++k) hats[k] = hat_table(lf.sizes[k]);
+  auto hat_of = [&](int size) -> const std::vector<double>& {
+    return hats[std::lower_bound(lf.sizes.begin(), lf.sizes.end(), size) - lf.sizes.begin()];
+  };
+
+  // Every wanted texel's surface point, per triangle: the same in every view that sees it, so
+  // computed once instead of once per (view, texel) (the same expression, so the same bits).
+  std::vector<std::vector<Eigen::Vector3d>> texel_points(nt);
+  parallel_for(nt, options.threads, [&](int t) {
+    TriangleTexture& tex = lf.textures[t];
+    if (!wanted[t] || tex.views.empty()) return;
+    tex.samples.assign(tex.views.size() * static_cast<std::size_t>(tex.texels()) *
+                           kLightFieldChannels,
+                       0.0f);
+    const auto& tri = mesh.triangles[t];
+    const Eigen::Vector3d& a = mesh.vertices[tri[0]];
+    const Eigen::Vector3d& b = mesh.vertices[tri[1]];
+    const Eigen::Vector3d& c = mesh.vertices[tri[2]];
+    const std::vector<double>& w = hat_of(tex.size);
+    std::vector<Eigen::Vector3d>& pts = texel_points[t];
+    pts.resize(tex.texels());
+    for (int k = 0; k < tex.texels(); ++k) pts[k] = w[3 * k] * a + w[3 * k + 1] * b + w[3 * k + 2] * c;
+  });
+
+  // Which views see a wanted triangle (the only ones read unless every_view).
+  std::vector<char> needed(nv, every_view ? 1 : 0);
+  if (!every_view)
+    parallel_for(nv, options.threads, [&](int u) {
+      for (int t = 0; t < nt && !needed[u]; ++t) needed[u] = wanted[t] && vis(u, t);
+    });
+
+  // Textures: one photograph at a time; each (view, triangle) pair writes its own slot.
+  std::vector<float> view_min(nv, std::numeric_limits<float>::infinity());
+  std::vector<float> view_max(nv, -std::numeric_limits<float>::infinity());
+  Progress progress("resample", nv, "photographs", options.progress);
+  parallel_for(nv, options.threads, [&](int u) {
+    if (!needed[u]) return;
+    const CameraView& cam = calib.views[u];
+    const Image img = images(u);
+    if (img.width != cam.width || img.height != cam.height || img.channels < 1)
+      throw std::runtime_error("ResampleLF: image of view " + std::to_string(u) + " ('" +
+                               cam.image + "') is " + std::to_string(img.width) + "x" +
+                               std::to_string(img.height) + " with " +
+                               std::to_string(img.channels) + " channels, but the calibration says " +
+                               std::to_string(cam.width) + "x" + std::to_string(cam.height));
+    for (float x : every_view ? std::span<const float>(img.pixels) : std::span<const float>()) {
+      if (!std::isfinite(x))
+        throw std::runtime_error("ResampleLF: image of view " + std::to_string(u) + " ('" +
+                                 cam.image + "') has a non-finite pixel");
+      view_min[u] = std::min(view_min[u], x);
+      view_max[u] = std::max(view_max[u], x);
+    }
+    for (int t = 0; t < nt; ++t) {
+      if (!wanted[t] || !vis(u, t)) continue;
+      TriangleTexture& tex = lf.textures[t];
+      const int slot = tex.slot_of(u);
+      const std::vector<Eigen::Vector3d>& pts = texel_points[t];
+      float* out = tex.samples.data() +
+                   static_cast<std::size_t>(slot) * tex.texels() * kLightFieldChannels;
+      for (int k = 0; k < tex.texels(); ++k) {
+        const auto uv = cam.project(pts[k]);
+        if (!uv) throw std::runtime_error("ResampleLF: a texel of triangle " + std::to_string(t) +
+                                          " is behind camera " + std::to_string(u));
+        bilinear_into(img, uv->x(), uv->y(), out + k * kLightFieldChannels);
+      }
+    }
+  }, [&](int d) { progress.update(d); });
+  lf.diag.texture_seconds += seconds_since(t0);
+  if (!every_view) return;  // the range of a call that read every view stands
+  lf.value_min = std::numeric_limits<float>::infinity();
+  lf.value_max = -std::numeric_limits<float>::infinity();
+  for (int u = 0; u < nv; ++u) {
+    lf.value_min = std::min(lf.value_min, view_min[u]);
+    lf.value_max = std::max(lf.value_max, view_max[u]);
+  }
+  if (nv == 0) lf.value_min = lf.value_max = 0;
+}
+
+ResampledLightField ResampleLF(const Mesh& mesh, const VertexFrames& frames,
+                               const Calibration& calib, const Visibility& vis,
+                               const ImageSource& images, const ResampleOptions& options) {
+  ResampledLightField lf = ResampleLayout(mesh, frames, calib, vis, options);
+  ResampleTextures(lf, calib, vis, images, std::vector<char>(mesh.triangles.size(), 1), options);
   return lf;
 }
 

@@ -174,4 +174,21 @@ ResampledLightField ResampleLF(const Mesh& mesh, const VertexFrames& frames,
                                const Calibration& calib, const Visibility& vis,
                                const ImageSource& images, const ResampleOptions& options = {});
 
+// ResampleLF in two steps, so that a caller can hold the samples of only some triangles at a
+// time (the pipeline's streaming, ref/pipeline/pipeline.h): ResampleLayout is everything but
+// the samples and the value range (the textures' views, size classes, view maps and
+// diagnostics; every sample vector empty); ResampleTextures then fills the samples of the
+// triangles with wanted[t] != 0 (leaving the others as they are). With every_view it reads
+// every view, checks its size and pixels and sets the value range; without, it reads only the
+// views that see a wanted triangle and leaves the range (and the checks) to an earlier call
+// with every_view, on the same images. The samples of a triangle are the same bits whichever set it is filled
+// with: each comes from its own view and texel alone. ResampleLF is the layout, then every
+// triangle's textures.
+ResampledLightField ResampleLayout(const Mesh& mesh, const VertexFrames& frames,
+                                   const Calibration& calib, const Visibility& vis,
+                                   const ResampleOptions& options = {});
+void ResampleTextures(ResampledLightField& lf, const Calibration& calib, const Visibility& vis,
+                      const ImageSource& images, const std::vector<char>& wanted,
+                      const ResampleOptions& options = {}, bool every_view = true);
+
 }  // namespace lfm
