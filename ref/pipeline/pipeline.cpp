@@ -8,6 +8,10 @@
 
 #include <nlohmann/json.hpp>
 
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
+
 #include <algorithm>
 #include <cctype>
 #include <chrono>
@@ -27,6 +31,18 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// Hands the heap's free memory back to the system between stages. glibc keeps what a stage
+// freed (its arenas are trimmed only at their top, and its dynamic mmap threshold moves blocks
+// up to 32 MB into them), so without this the peak resident memory of a run is the sum of the
+// stages' peaks rather than the largest: on the bunny the visibility pass's buffers and each
+// chunk's samples would stay resident through the tiling. Only the resident pages change,
+// never a value.
+void release_free_memory() {
+#ifdef __GLIBC__
+  malloc_trim(0);
+#endif
 }
 
 // The mesh file names a capture folder may use, in the order the error lists them.
@@ -91,6 +107,7 @@ PipelineInput capture_case(Case c, const fs::path& capture_dir, int threads, boo
   capture(scene, c, capture_dir.string(), std::max(1, threads), progress,
           keep_photographs ? &photographs : nullptr);
   if (times) times->capture_s = since(t0);
+  release_free_memory();  // the renderer's buffers
   t0 = Clock::now();
   PipelineInput in;
   in.mesh = std::move(scene.mesh);
@@ -227,6 +244,39 @@ const std::vector<int>& owner_triangles(const ResampledLightField& lf, int owner
   return single;
 }
 
+// The owners in breadth-first order over the mesh (owners sharing a triangle are neighbours),
+// each component from its lowest owner, neighbours in ascending order: a triangle's owners
+// then lie close together in the order, so that the chunks of resample_and_factor free each
+// triangle's samples soon after resampling them. A mesh's own vertex order need not be local
+// (a scan's is not): in index order most of the bunny's triangles are read by chunks far apart.
+std::vector<int> owner_order(const ResampledLightField& lf) {
+  const int owners = matrix_count(lf);
+  const bool by_vertex = lf.partition == Partition::vertex_centred;
+  std::vector<char> seen(owners, 0);
+  std::vector<int> order, next, single;
+  order.reserve(owners);
+  for (int start = 0; start < owners; ++start) {
+    if (seen[start]) continue;
+    seen[start] = 1;
+    order.push_back(start);
+    for (std::size_t head = order.size() - 1; head < order.size(); ++head) {
+      next.clear();
+      for (int t : owner_triangles(lf, order[head], single))
+        for (int v : lf.mesh.triangles[t]) {
+          if (by_vertex) next.push_back(v);
+          else next.insert(next.end(), lf.rings[v].begin(), lf.rings[v].end());
+        }
+      std::sort(next.begin(), next.end());
+      for (int o : next)
+        if (o >= 0 && o < owners && !seen[o]) {
+          seen[o] = 1;
+          order.push_back(o);
+        }
+    }
+  }
+  return order;
+}
+
 }  // namespace
 
 LightFieldFactors factor_light_field(const ResampledLightField& lf, const ProcessOptions& options,
@@ -246,17 +296,18 @@ ResampledFactors resample_and_factor(const PipelineInput& in, const ProcessOptio
   vo.progress = ro.progress;
   const Visibility vis = CalcVisibility(in.mesh, in.frames, in.calibration, vo);
   if (times) times->visibility_s = since(t0);
+  release_free_memory();  // the depth buffers of every view
   t0 = Clock::now();
   ResampledFactors r;
   ResampledLightField& lf = r.lf;
   lf = ResampleLayout(in.mesh, in.frames, in.calibration, vis, ro);
-  const int owners = matrix_count(lf), nt = static_cast<int>(lf.textures.size());
-  // Chunks of owners in index order; first[t] / last[t]: the chunks that resample and free t.
+  const int nt = static_cast<int>(lf.textures.size());
+  // Chunks of owners in owner_order; first[t] / last[t]: the chunks that resample and free t.
   const bool held = in.photographs != nullptr;
   std::vector<int> first(nt, -1), last(nt, -1), single;
   OwnerChunks chunks;
   std::size_t bytes = 0;
-  for (int o = 0; o < owners; ++o) {
+  for (int o : owner_order(lf)) {
     std::size_t add = 0;
     for (int t : owner_triangles(lf, o, single))
       if (first[t] < 0) add += lf.textures[t].views.size() * lf.textures[t].texels() * kLightFieldChannels * sizeof(float);
@@ -295,6 +346,7 @@ ResampledFactors resample_and_factor(const PipelineInput& in, const ProcessOptio
   chunks.release = [&](int c) {
     for (int t = 0; t < nt; ++t)
       if (last[t] == c) std::vector<float>().swap(lf.textures[t].samples);
+    release_free_memory();
   };
   const auto tf = Clock::now();
   r.factors = FactorLightField(lf, pipeline_factor_options(options), &chunks);
@@ -369,6 +421,7 @@ ProcessResult process(const std::string& input, const fs::path& capture_dir, con
     const ResampledFactors rf = resample_and_factor(in, options, &r.times);
     r.bundle = tile_light_field(rf.lf, in, rf.factors, options, &r.times);
   }
+  release_free_memory();
   const auto t0 = Clock::now();
   write_bundle(r.bundle, out, options.float_atlases, std::max(1, options.resample.threads));
   r.times.write_s = since(t0);
