@@ -346,6 +346,9 @@ ResampledFactors resample_and_factor(const PipelineInput& in, const ProcessOptio
   chunks.release = [&](int c) {
     for (int t = 0; t < nt; ++t)
       if (last[t] == c) std::vector<float>().swap(lf.textures[t].samples);
+    // A factorized owner's cell blends (1.49 M cells of up to 12 slots on the bunny, more than
+    // a chunk's samples) are read by nothing after it: the tiling needs its map's cells only.
+    for (int o : chunks.owners[c]) std::vector<CellBlend>().swap(lf.view_maps[o].blends);
     release_free_memory();
   };
   const auto tf = Clock::now();
