@@ -203,16 +203,18 @@ LightFieldFactors factor_light_field(const ResampledLightField& lf, const Proces
                                      StageTimes* times = nullptr);
 
 // resample_input and factor_light_field interleaved, so that the resampled samples are never
-// all held (`lfm process`, `lfm bench process`): the owners are taken in chunks in index order,
-// each holding at most kStreamChunkSampleBytes of samples that no earlier chunk resampled; a
-// chunk's triangles are resampled (ResampleTextures) just before its owners are factorized,
-// and each triangle's samples are freed after the last chunk whose owners read them
-// (FactorLightField's OwnerChunks). The result is the same, bit for bit, as resample_input then
+// all held (`lfm process`, `lfm bench process`): the owners are taken in chunks in
+// breadth-first order over the mesh (owner_order in pipeline.cpp), each holding at most
+// kStreamChunkSampleBytes of samples that no earlier chunk resampled; a chunk's triangles are
+// resampled (ResampleTextures) just before its owners are factorized, and each triangle's
+// samples are freed after the last chunk whose owners read them (FactorLightField's
+// OwnerChunks), with the chunk's view-map cell blends. The result is the same, bit for bit, as resample_input then
 // factor_light_field: every sample comes from its own view and texel, every owner is
 // factorized by itself. With the input's photographs held in memory (a case), each chunk reads
 // only the photographs that see its triangles, and they are released after the last chunk; a
 // capture folder's photographs are files, so they are decoded once, in one chunk of every
-// owner. The returned light field holds no samples (what tile_light_field needs). chunk_bytes
+// owner. The returned light field holds no samples and no cell blends (what tile_light_field
+// needs). chunk_bytes
 // other than the default is for the tests (tests/process_test.cpp: one owner per chunk).
 struct ResampledFactors {
   ResampledLightField lf;
