@@ -558,7 +558,8 @@ TEST_CASE("PLY: element and list counts are checked against the maxima and the f
     const Outcome o = parse_capped(f);
     INFO(o.message);
     REQUIRE(o.kind == Outcome::refused);
-    CHECK(contains(o.message, f.string() + ": element 'face' item 0 property 'vertex_indices': the list count '-1'"));
+    CHECK(contains(o.message,
+                   f.string() + ": line 13: element 'face' item 0 property 'vertex_indices': the list count '-1'"));
     CHECK(contains(o.message, "kMaxFaceCorners"));
   }
   SUBCASE("a binary face list claiming 2^31 - 1 entries, and one claiming 4 in a file that holds 3") {
@@ -603,6 +604,46 @@ TEST_CASE("PLY: element and list counts are checked against the maxima and the f
       REQUIRE(o.kind == Outcome::refused);
       CHECK(contains(o.message, "line 6: vertex property 'z' must be a float or double"));
     }
+  }
+  SUBCASE("an ASCII value that is not one of its type (CGAL would read every later value uninitialized; found by fuzzing)") {
+    // The regression input: a face index written 2x. CGAL's stream read takes the 2, fails at
+    // the x and sets badbit; every later read leaves its variable uninitialized, and a list
+    // count read so sized a 4.69 GB buffer under the fuzzer.
+    const fs::path regression = fs::path(LFM_SOURCE_DIR) / "ref/fuzz/regressions/mesh_ply/index-not-a-number.ply";
+    Outcome o = parse_capped(regression);
+    INFO(o.message);
+    REQUIRE(o.kind == Outcome::refused);
+    CHECK(contains(o.message, regression.string() + ": line 17: element 'face' item 1 property 'vertex_indices' entry 1: "
+                                                    "'2x' is not an integer of the signed 32-bit range"));
+    // Each kind of token CGAL's read does not take whole: a count, an index and a coordinate.
+    const std::string faces = "3 0 1 2\n";
+    struct Case {
+      std::string list_types, vertices, face, expected;
+    };
+    const Case cases[] = {
+        {"uchar int", ascii_data, "300 0 1 2\n", "line 13: element 'face' item 0 property 'vertex_indices': the list count "
+                                                "'300' is not an integer of the unsigned 8-bit range"},
+        {"int int", ascii_data, "+3 0 1 2\n", "the list count '+3' is not an integer of the signed 32-bit range"},
+        {"uchar uint", ascii_data, "3 0 -1 2\n", "entry 1: '-1' is not an integer of the unsigned 32-bit range"},
+        {"uchar int", ascii_data, "3 0 1 2147483648\n", "entry 2: '2147483648' is not an integer of the signed 32-bit"},
+        {"uchar int", "0 0 0\n1 0 nan\n0 1 0\n", faces,
+         "line 11: element 'vertex' item 1 property 'z': 'nan' is not a finite float"},
+        {"uchar int", "0 0 0\n1 0 0\n0 1e39 0\n", faces, "item 2 property 'y': '1e39' is not a finite float"},
+        {"uchar int", "0 0 0\n1 0 0\n0 1 0.5.\n", faces, "item 2 property 'z': '0.5.' is not a finite float"},
+        {"uchar int", std::string("0 0 0\n1 0 0\n0 1 0") + '\0' + "\n", faces, "item 2 property 'z': '0"},
+    };
+    for (const Case& c : cases) {
+      spit(f, ply_header("ascii", 3, 1, c.list_types) + c.vertices + c.face);
+      o = parse_capped(f);
+      INFO(c.expected << ": " << o.message);
+      REQUIRE(o.kind == Outcome::refused);
+      CHECK(contains(o.message, c.expected));
+    }
+    // The values that are one of their type still read: signs, exponents, a point alone.
+    spit(f, ply_header("ascii", 3, 1, "uchar uint") + "-0 +0 .0\n1e0 0. -0.0\n0 1.0E+0 0\n" + "3 0 1 2\n");
+    o = parse_capped(f);
+    INFO(o.message);
+    CHECK(o.kind == Outcome::accepted);
   }
   SUBCASE("a property type CGAL does not know (it would skip it and misread every later byte)") {
     std::string text = ply_header("ascii", 3, 1, "uchar int") + ascii_data + "3 0 1 2\n";

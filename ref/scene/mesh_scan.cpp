@@ -269,6 +269,8 @@ namespace {
 struct PlyProperty {
   bool list = false;
   int size = 0;
+  bool is_signed = false;
+  bool is_integer = false;
   int count_size = 0;
   bool count_signed = false;
   std::string name;
@@ -300,6 +302,56 @@ int ply_type_size(std::string_view t, bool* is_signed = nullptr, bool* is_intege
       return ty.size;
     }
   return 0;
+}
+
+// Whether CGAL's ASCII read of a value of this type takes `tok` whole. It reads with the
+// stream's operator>> (PLY_reader.h PLY_read_number::read_ascii); on a token that is not such a
+// value it sets badbit and goes on, every later read then fails and returns its variable
+// uninitialized: a list count that sizes m_buffer (a 4.69 GB allocation, fuzz-found). So each
+// token must be one value: an integer type's digits (a '-' for a signed type) within the
+// type's range, a float type's finite number within its range. The type's range, for the
+// 1-byte types too (CGAL reads them as a short and casts).
+bool ply_ascii_value_fits(std::string_view tok, int size, bool is_signed, bool is_integer) {
+  if (tok.empty()) return false;
+  if (!is_integer) {
+    const char* b = tok.data();
+    const char* e = tok.data() + tok.size();
+    if (*b == '+') ++b;
+    if (b == e || !(std::isdigit(static_cast<unsigned char>(*b)) || *b == '-' || *b == '.')) return false;
+    if (size == 4) {
+      float f = 0;
+      const auto [p, ec] = std::from_chars(b, e, f);
+      return ec == std::errc() && p == e && std::isfinite(f);
+    }
+    double d = 0;
+    const auto [p, ec] = std::from_chars(b, e, d);
+    return ec == std::errc() && p == e && std::isfinite(d);
+  }
+  const std::size_t digits_from = (is_signed && tok[0] == '-') ? 1 : 0;
+  if (digits_from == tok.size() ||
+      !std::all_of(tok.begin() + static_cast<std::ptrdiff_t>(digits_from), tok.end(),
+                   [](char c) { return c >= '0' && c <= '9'; }))
+    return false;
+  long long v = 0;
+  const auto [p, ec] = std::from_chars(tok.data(), tok.data() + tok.size(), v);
+  if (ec != std::errc() || p != tok.data() + tok.size()) return false;
+  const int bits = 8 * size;
+  const long long lo = is_signed ? -(1LL << (bits - 1)) : 0;
+  const long long hi = is_signed ? (1LL << (bits - 1)) - 1 : (1LL << bits) - 1;
+  return v >= lo && v <= hi;
+}
+
+// A token as a message quotes it: its first 40 bytes (a damaged file's token may be long).
+std::string shown_token(std::string_view tok) {
+  constexpr std::size_t kShown = 40;
+  return "'" + std::string(tok.substr(0, kShown)) + (tok.size() > kShown ? "...'" : "'");
+}
+
+// The type a problem message names for a token that does not fit it.
+std::string ply_type_words(int size, bool is_signed, bool is_integer) {
+  if (!is_integer) return size == 4 ? "a finite float" : "a finite double";
+  return std::string("an integer of ") + (is_signed ? "the signed " : "the unsigned ") + std::to_string(8 * size) +
+         "-bit range (digits" + (is_signed ? ", an optional '-')" : " only)");
 }
 
 std::int64_t read_count(std::string_view b, std::size_t at, int size, bool is_signed, bool big_endian) {
@@ -356,7 +408,7 @@ std::optional<std::string> ply_problem(std::string_view b) {
         if (t.size() < 5) return where + "expected 'property list COUNT_TYPE ENTRY_TYPE NAME'";
         p.list = true;
         p.count_size = ply_type_size(t[2], &p.count_signed, &is_integer);
-        p.size = ply_type_size(t[3]);
+        p.size = ply_type_size(t[3], &p.is_signed, &p.is_integer);
         if (p.count_size == 0 || !is_integer || p.size == 0)
           return where + "list types '" + std::string(t[2]) + " " + std::string(t[3]) +
                  "': the count must be an integer type and both types known (char, uchar, short, ushort, int, "
@@ -364,7 +416,7 @@ std::optional<std::string> ply_problem(std::string_view b) {
         p.name = std::string(t[4]);
       } else {
         if (t.size() < 3) return where + "expected 'property TYPE NAME'";
-        p.size = ply_type_size(t[1]);
+        p.size = ply_type_size(t[1], &p.is_signed, &p.is_integer);
         if (p.size == 0) return where + "unknown property type '" + std::string(t[1]) + "'";
         p.name = std::string(t[2]);
       }
@@ -390,28 +442,46 @@ std::optional<std::string> ply_problem(std::string_view b) {
     return "element '" + e.name + "' item " + std::to_string(i) + " property '" + p.name + "'";
   };
   if (format == Format::ascii) {
+    // The data begin on the line after end_header; `data_line` counts the line of each token.
+    std::size_t data_line = line_no + 1;
     const auto next_token = [&](std::string_view& tok) {
-      while (at < b.size() && std::isspace(static_cast<unsigned char>(b[at]))) ++at;
+      while (at < b.size() && std::isspace(static_cast<unsigned char>(b[at]))) {
+        if (b[at] == '\n') ++data_line;
+        ++at;
+      }
       const std::size_t start = at;
       while (at < b.size() && !std::isspace(static_cast<unsigned char>(b[at]))) ++at;
       tok = b.substr(start, at - start);
       return !tok.empty();
     };
+    const auto at_line = [&] { return "line " + std::to_string(data_line) + ": "; };
     std::string_view tok;
     for (const PlyElement& e : elements)
       for (long long i = 0; i < e.count; ++i)
         for (const PlyProperty& p : e.properties) {
           if (!next_token(tok)) return "the file ends inside " + item_name(e, i, p) + " (truncated?)";
-          if (!p.list) continue;
+          if (!p.list) {
+            if (!ply_ascii_value_fits(tok, p.size, p.is_signed, p.is_integer))
+              return at_line() + item_name(e, i, p) + ": " + shown_token(tok) + " is not " +
+                     ply_type_words(p.size, p.is_signed, p.is_integer);
+            continue;
+          }
+          if (!ply_ascii_value_fits(tok, p.count_size, p.count_signed, true))
+            return at_line() + item_name(e, i, p) + ": the list count " + shown_token(tok) + " is not " +
+                   ply_type_words(p.count_size, p.count_signed, true);
           long long n = -1;
-          const auto [end, ec] = std::from_chars(tok.data(), tok.data() + tok.size(), n);
-          if (ec != std::errc() || end != tok.data() + tok.size() || n < 0 || n > kMaxFaceCorners)
-            return item_name(e, i, p) + ": the list count '" + std::string(tok) + "' is not an integer in [0, " +
+          std::from_chars(tok.data(), tok.data() + tok.size(), n);
+          if (n < 0 || n > kMaxFaceCorners)
+            return at_line() + item_name(e, i, p) + ": the list count " + shown_token(tok) + " is not in [0, " +
                    std::to_string(kMaxFaceCorners) + "] (kMaxFaceCorners)";
-          for (long long k = 0; k < n; ++k)
+          for (long long k = 0; k < n; ++k) {
             if (!next_token(tok))
               return item_name(e, i, p) + " claims " + std::to_string(n) + " entries, the file ends after " +
                      std::to_string(k) + " (truncated or damaged?)";
+            if (!ply_ascii_value_fits(tok, p.size, p.is_signed, p.is_integer))
+              return at_line() + item_name(e, i, p) + " entry " + std::to_string(k) + ": " + shown_token(tok) +
+                     " is not " + ply_type_words(p.size, p.is_signed, p.is_integer);
+          }
         }
     return std::nullopt;
   }
