@@ -7,6 +7,9 @@
 
 #include <cstdlib>
 #include <cstring>
+#if defined(__SSE2__)
+#include <cpuid.h>
+#endif
 
 namespace lfm::raster {
 
@@ -23,7 +26,10 @@ WideIsa wide_kernel_isa() {
 #if defined(__SSE2__)
   if (isa && std::strcmp(isa, "sse2") == 0) return WideIsa::sse2;
 #if defined(LFM_RASTER_AVX2)
-  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("f16c")) return WideIsa::f16c;
+  // F16C through cpuid (leaf 1, ecx): clang before 15 has no "f16c" for __builtin_cpu_supports.
+  unsigned eax = 0, ebx = 0, ecx = 0, edx = 0;
+  if (__builtin_cpu_supports("avx2") && __get_cpuid(1, &eax, &ebx, &ecx, &edx) && (ecx & bit_F16C) != 0)
+    return WideIsa::f16c;
 #endif
   return WideIsa::sse2;
 #else
