@@ -10,6 +10,7 @@
 #include "raster/atomic_file.h"
 #include "ref/base/matrix_io.h"
 #include "ref/bundle/bundle.h"
+#include "ref/bundle/manifest_arrays.h"
 #include "ref/conform/conform_kit.h"
 #include "ref/fuzz/fuzz_draw_list.h"
 #include "ref/resampling/resample_io.h"
@@ -24,6 +25,7 @@
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <system_error>
 
 namespace fs = std::filesystem;
@@ -46,10 +48,12 @@ void touch(const fs::path& p) {
 }
 
 void make_fixtures(const fs::path& root) {
+  // Each term's atlases as a plain bundle (PNG) and a compressed one (BC1 in KTX, VQ) names them.
   for (int k = 0; k < kFixtureTerms; ++k)
     for (const char* map : {"surface", "view"})
       for (const char* sign : {"pos", "neg"})
-        touch(root / "bundle" / (std::string(map) + "_" + std::to_string(k) + "_" + sign + ".png"));
+        for (const char* ext : {".png", ".ktx", ".vq"})
+          touch(root / "bundle" / (std::string(map) + "_" + std::to_string(k) + "_" + sign + ext));
   for (const char* c : kFixtureCases) {
     touch(root / "kit" / "cases" / c / "bundle" / kBundleManifest);
     for (const std::string& profile : kit_profiles())
@@ -126,6 +130,19 @@ void run_case_json(const std::uint8_t* d, std::size_t n) {
 }
 
 void run_bundle_manifest(const std::uint8_t* d, std::size_t n) {
+  // A compact manifest (version 3) comes with its arrays file: the input's bytes from the
+  // file's magic on, which no JSON text holds (a raw newline). Both are mutated together, so
+  // the arrays file's header, sizes and deflated bytes are fuzzed with the fields naming them.
+  const std::string_view bytes(reinterpret_cast<const char*>(d), n);
+  const std::size_t split = bytes.find(std::string_view(kManifestArraysMagic, sizeof kManifestArraysMagic - 1));
+  const fs::path arrays = scratch_folder() / "bundle" / kManifestArraysFile;
+  if (split == std::string_view::npos) {
+    std::error_code ec;
+    fs::remove(arrays, ec);
+  } else {
+    write_file_atomic(arrays, bytes.substr(split));
+    n = split;
+  }
   const fs::path f = input_file(std::string("bundle/") + kBundleManifest, d, n);
   read_or_refuse(f.string(), [&] {
     const Bundle b = read_bundle(f.parent_path(), false, false);
@@ -204,7 +221,9 @@ const std::vector<Target>& targets() {
       {"mesh_ply", "ParseSDF on a .ply file (ASCII and binary PLY)", run_mesh_ply},
       {"calibration", "parse_calibration (ref/scene/calibration.h), what ReadCalibFile reads", run_calibration},
       {"case_json", "read_case (ref/scene/case.h)", run_case_json},
-      {"bundle_manifest", "read_bundle (ref/bundle/bundle.h), versions 1 and 2, atlases named, not decoded",
+      {"bundle_manifest",
+       "read_bundle (ref/bundle/bundle.h), versions 1 to 3 and the compact manifest's arrays file, atlases named, not "
+       "decoded",
        run_bundle_manifest},
       {"lfr", "read_resampled (ref/resampling/resample_io.h)", run_lfr},
       {"lfmat", "read_light_field_matrix (ref/resampling/resample_io.h)", run_lfmat},

@@ -59,10 +59,17 @@ cp "$ROOT"/cases/single-triangle.json "$ROOT"/cases/cube.json "$ROOT"/cases/cube
 cp "$WORK/cap/calibration.txt" "$SEEDS/calibration/single-triangle.txt"
 head -n 8 "$WORK/cap/calibration.txt" > "$SEEDS/calibration/one-camera.txt"
 
-# Bundle manifests: version 1 (single-triangle, cube) and version 2 (cube-adaptive).
+# Bundle manifests: version 1 (single-triangle, cube) and version 2 (cube-adaptive); version 3
+# (single-triangle compressed, BC1 and VQ) as compact manifests, each followed by its arrays
+# file, manifest_arrays.bin: the target splits an input at that file's magic.
 for c in single-triangle cube cube-adaptive; do
   "$LFM" process "$ROOT/cases/$c.json" --out "$WORK/b-$c" > /dev/null
   cp "$WORK/b-$c/manifest.json" "$SEEDS/bundle_manifest/$c.json"
+done
+"$LFM" compress "$WORK/b-single-triangle" --compress bc1 --compact-manifest --out "$WORK/c-bc1" > /dev/null
+"$LFM" compress "$WORK/b-single-triangle" --compress vq --vq-codebook 4 --compact-manifest --out "$WORK/c-vq" > /dev/null
+for m in bc1 vq; do
+  cat "$WORK/c-$m/manifest.json" "$WORK/c-$m/manifest_arrays.bin" > "$SEEDS/bundle_manifest/single-triangle-$m-compact"
 done
 
 # A resampled light field and two of its matrices (single-triangle, small maps: 8x8 views).
