@@ -9,6 +9,7 @@
 #include <doctest/doctest.h>
 
 #include "temp_dir.h"
+#include "temporaries.h"
 #include <fcntl.h>
 #include <nlohmann/json.hpp>
 #include <spawn.h>
@@ -71,15 +72,6 @@ std::string cube_case(const TempDir& t, const std::string& name, F&& edit) {
   const std::string path = t.file(name);
   std::ofstream(path) << c.dump(1);
   return path;
-}
-
-// Files under `dir` whose name has an lfm temporary's ".tmp." in it.
-std::vector<std::string> temporaries_under(const fs::path& dir) {
-  std::vector<std::string> found;
-  if (!fs::exists(dir)) return found;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (contains(e.path().filename().string(), ".tmp.")) found.push_back(e.path().string());
-  return found;
 }
 
 constexpr int kOk = 0, kFailure = 1, kUsage = 2, kError = 3;

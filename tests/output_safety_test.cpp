@@ -14,6 +14,7 @@
 #include <doctest/doctest.h>
 
 #include "temp_dir.h"
+#include "temporaries.h"
 #include <fcntl.h>
 #include <nlohmann/json.hpp>
 #include <signal.h>
@@ -94,13 +95,6 @@ bool wait_for(F&& ready) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   return false;
-}
-
-std::vector<std::string> temporaries_under(const fs::path& dir) {
-  std::vector<std::string> found;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (contains(e.path().filename().string(), ".tmp.")) found.push_back(e.path().string());
-  return found;
 }
 
 // Every file under `dir` with its bytes: a folder's whole state, to compare after a refusal.

@@ -7,6 +7,7 @@
 #include <doctest/doctest.h>
 
 #include "temp_dir.h"
+#include "temporaries.h"
 
 #include <signal.h>
 #include <sys/wait.h>
@@ -23,18 +24,6 @@
 #include <vector>
 
 namespace fs = std::filesystem;
-
-namespace {
-
-// Files under `dir` whose name contains ".tmp." (a temporary left behind).
-int temporaries_under(const fs::path& dir) {
-  int n = 0;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    n += e.path().filename().string().find(".tmp.") != std::string::npos;
-  return n;
-}
-
-}  // namespace
 
 TEST_CASE("parallel_for runs every item once, for any thread count, and reports progress in order") {
   for (int threads : {0, 1, 2, 3, 8, 100}) {
@@ -71,11 +60,11 @@ TEST_CASE("write_file_atomic replaces the whole file or nothing, and names the p
   lfm::write_file_atomic(f, "first version, long");
   lfm::write_file_atomic(f, "second");
   CHECK(slurp(f) == "second");
-  CHECK(temporaries_under(d.path) == 0);
+  CHECK(temporaries_under(d.path).empty());
   const fs::path missing = d.path / "no-such-folder" / "x.txt";
   CHECK_THROWS_WITH_AS(lfm::write_file_atomic(missing, "x"), doctest::Contains(missing.string().c_str()),
                        std::runtime_error);
-  CHECK(temporaries_under(d.path) == 0);
+  CHECK(temporaries_under(d.path).empty());
 }
 
 TEST_CASE("Temporary: removed unless committed, a folder replaces a folder whole") {
@@ -91,7 +80,7 @@ TEST_CASE("Temporary: removed unless committed, a folder replaces a folder whole
     std::ofstream(t.path() / "both.txt") << "new";
   }
   CHECK(slurp(target / "both.txt") == "old");
-  CHECK(temporaries_under(d.path) == 0);
+  CHECK(temporaries_under(d.path).empty());
   CHECK(fs::directory_iterator(d.path) != fs::directory_iterator());
   {
     lfm::Temporary t(target, rule);
