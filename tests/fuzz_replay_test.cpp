@@ -2,6 +2,7 @@
 // with the replay main, runs its LLVMFuzzerTestOneInput over the committed corpus and over the
 // regression inputs of its fixed findings; none may abort. The corpus stays small, and every
 // target of the table has a program, a corpus and a row in the README's table.
+#include "ref/conform/conform_kit.h"
 #include "ref/fuzz/fuzz_targets.h"
 #include "temp_dir.h"
 
@@ -135,4 +136,15 @@ TEST_CASE("the parser targets refuse damaged inputs without a finding, and read 
   CHECK_NOTHROW(feed("calibration", "lfm-calibration 1\ncamera a.png\nsize 0 1\n"));
   CHECK_NOTHROW(feed("bundle_manifest", "{\"format\": \"lfm-bundle\", \"version\": 1}"));
   CHECK_NOTHROW(feed("kit_manifest", "[]"));
+}
+
+TEST_CASE("a kit manifest whose format is not a string is refused by field (a fuzz finding: nlohmann's type_error escaped)") {
+  const std::string bytes = slurp(kFuzzDir / "regressions" / "kit_manifest" / "format-not-a-string.json");
+  const lfm::fuzz::Target* t = lfm::fuzz::find_target("kit_manifest");
+  REQUIRE(t != nullptr);
+  CHECK_NOTHROW(t->run(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()));
+  TempDir d("kit_format");
+  spit(d.path / lfm::kKitManifestFile, bytes);
+  const std::string expected = (d.path / lfm::kKitManifestFile).string() + ": format: expected \"lfm-conformance-kit\"";
+  CHECK_THROWS_WITH_AS(lfm::read_kit(d.path), doctest::Contains(expected.c_str()), std::runtime_error);
 }

@@ -252,7 +252,10 @@ Kit read_kit(const fs::path& dir) {
   auto fail = [&](const std::string& field, const std::string& what) {
     throw std::runtime_error(mpath.string() + ": " + field + ": " + what);
   };
-  if (!m.is_object() || m.value("format", "") != kKitFormat) fail("format", std::string("expected \"") + kKitFormat + "\"");
+  // A comparison, not value("format", ""): that throws nlohmann's type_error 302, unnamed, when
+  // the field is not a string (a fuzz finding).
+  if (!m.is_object() || !m.contains("format") || m["format"] != kKitFormat)
+    fail("format", std::string("expected \"") + kKitFormat + "\"");
   if (!m.contains("version") || !m["version"].is_number_integer() || m["version"].get<int>() != kKitVersion) {
     const std::string made_by = m.contains("lfm_version") && m["lfm_version"].is_string()
                                     ? "lfm " + m["lfm_version"].get<std::string>()
