@@ -344,7 +344,10 @@ bool ply_ascii_value_fits(std::string_view tok, int size, bool is_signed, bool i
 // A token as a message quotes it: its first 40 bytes (a damaged file's token may be long).
 std::string shown_token(std::string_view tok) {
   constexpr std::size_t kShown = 40;
-  return "'" + std::string(tok.substr(0, kShown)) + (tok.size() > kShown ? "...'" : "'");
+  std::string shown = "'";
+  shown.append(tok.substr(0, kShown));
+  shown.append(tok.size() > kShown ? "...'" : "'");
+  return shown;
 }
 
 // The type a problem message names for a token that does not fit it.
