@@ -199,15 +199,26 @@ PipelineInput read_input(const std::string& input, const fs::path& capture_dir, 
                            kCaptureFolderText);
 }
 
-ResampledLightField resample_input(const PipelineInput& in, const ResampleOptions& options,
-                                   StageTimes* times) {
-  auto t0 = Clock::now();
+namespace {
+
+// CalcVisibility of the input's views, timed into times->visibility_s: the first step of both
+// resample_input and resample_and_factor.
+Visibility timed_visibility(const PipelineInput& in, const ResampleOptions& options, StageTimes* times) {
+  const auto t0 = Clock::now();
   VisibilityOptions vo;
   vo.threads = options.threads;
   vo.progress = options.progress;
-  const Visibility vis = CalcVisibility(in.mesh, in.frames, in.calibration, vo);
+  Visibility vis = CalcVisibility(in.mesh, in.frames, in.calibration, vo);
   if (times) times->visibility_s = since(t0);
-  t0 = Clock::now();
+  return vis;
+}
+
+}  // namespace
+
+ResampledLightField resample_input(const PipelineInput& in, const ResampleOptions& options,
+                                   StageTimes* times) {
+  const Visibility vis = timed_visibility(in, options, times);
+  auto t0 = Clock::now();
   const ImageSource images = [&](int u) {
     if (in.photographs) {
       const ImageU8 q = in.photographs->take(u);
@@ -291,14 +302,9 @@ LightFieldFactors factor_light_field(const ResampledLightField& lf, const Proces
 ResampledFactors resample_and_factor(const PipelineInput& in, const ProcessOptions& options,
                                      StageTimes* times, std::size_t chunk_bytes) {
   const ResampleOptions& ro = options.resample;
-  auto t0 = Clock::now();
-  VisibilityOptions vo;
-  vo.threads = ro.threads;
-  vo.progress = ro.progress;
-  const Visibility vis = CalcVisibility(in.mesh, in.frames, in.calibration, vo);
-  if (times) times->visibility_s = since(t0);
+  const Visibility vis = timed_visibility(in, ro, times);
   release_free_memory();  // the depth buffers of every view
-  t0 = Clock::now();
+  auto t0 = Clock::now();
   ResampledFactors r;
   ResampledLightField& lf = r.lf;
   lf = ResampleLayout(in.mesh, in.frames, in.calibration, vis, ro);
