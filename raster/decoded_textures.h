@@ -1,8 +1,8 @@
 // The decoded texels of bc1 textures, kept from one execution to the next. A GL driver decodes
 // (or transcodes) a compressed texture's blocks when they are uploaded and keeps the result with
 // the texture object; a draw list is a plain value with no upload step, so the caller that owns
-// its textures from frame to frame (a renderer drawing many frames of one bundle, `lfm bench
-// raster --bc1`) owns a DecodedTextures and passes it to execute() (ExecuteOptions::decoded).
+// its textures from frame to frame (`lfm bench raster --bc1`, render_frame's pass-by-pass
+// frames, the kit's reference renderer) owns a DecodedTextures and passes it to execute() (ExecuteOptions::decoded).
 // Each frame then finds its bc1 textures' decodes there instead of decoding every block again.
 //
 // An entry is found by the texture's content, never by its address: the decode rule, width,

@@ -1,5 +1,6 @@
 #include "ref/conform/conform_run.h"
 
+#include "raster/decoded_textures.h"
 #include "raster/execute.h"
 #include "ref/base/files.h"
 #include "ref/base/framebuffer_image.h"
@@ -10,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <memory>
 #include <stdexcept>
 
 namespace lfm {
@@ -145,9 +147,13 @@ raster::DrawList kit_draw_list(const Bundle& b, const CameraView& cam, RenderFau
 }
 
 KitRenderer reference_renderer(const raster::Profile& profile, int threads) {
-  return [&profile, threads](const raster::DrawList& list) {
+  // A kit's tests draw each bundle from several cameras: its BC1 textures are decoded once
+  // for all of them (raster/decoded_textures.h; the cache is thread-safe and found by content).
+  auto decoded = std::make_shared<raster::DecodedTextures>();
+  return [&profile, threads, decoded](const raster::DrawList& list) {
     raster::ExecuteOptions eo;
     eo.threads = threads;
+    eo.decoded = decoded.get();
     return framebuffer_to_image(raster::execute(list, profile, eo), true);
   };
 }

@@ -2,6 +2,7 @@
 
 #include "ref/render/bc1_faults.h"
 
+#include "raster/decoded_textures.h"
 #include "raster/parallel.h"
 #include "ref/base/framebuffer_image.h"
 #include "ref/bundle/tiling.h"
@@ -417,8 +418,12 @@ CameraView resize_camera(const CameraView& c, int width, int height) {
 ImageU8 render_frame(const Bundle& bundle, const CameraView& camera, const raster::Profile& profile,
                      RenderFault fault, int threads, std::vector<ImageU8>* after_each_pass) {
   BuiltList built = build(bundle, camera, fault);
+  // The pass-by-pass frames and the final one share the list's textures: a BC1 texture is
+  // decoded once for all of them (raster/decoded_textures.h).
+  raster::DecodedTextures decoded;
   raster::ExecuteOptions eo;
   eo.threads = threads;
+  eo.decoded = &decoded;
   if (after_each_pass) {
     after_each_pass->clear();
     DrawList partial = built.list;
