@@ -418,12 +418,8 @@ CameraView resize_camera(const CameraView& c, int width, int height) {
 ImageU8 render_frame(const Bundle& bundle, const CameraView& camera, const raster::Profile& profile,
                      RenderFault fault, int threads, std::vector<ImageU8>* after_each_pass) {
   BuiltList built = build(bundle, camera, fault);
-  // The pass-by-pass frames and the final one share the list's textures: a BC1 texture is
-  // decoded once for all of them (raster/decoded_textures.h).
-  raster::DecodedTextures decoded;
-  raster::ExecuteOptions eo;
-  eo.threads = threads;
-  eo.decoded = &decoded;
+  raster::DecodedTextures decoded;  // BC1 decoded once for every pass-by-pass frame
+  raster::ExecuteOptions eo{.threads = threads, .decoded = &decoded};
   if (after_each_pass) {
     after_each_pass->clear();
     DrawList partial = built.list;
