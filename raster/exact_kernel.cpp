@@ -30,6 +30,7 @@ std::vector<ExactPass> exact_passes(const DrawList& list, const std::vector<cons
     ep.tex0 = tex_view(*textures[pass.texture0]);
     ep.modulate = pass.combine == Combine::modulate;
     if (ep.modulate) ep.tex1 = tex_view(*textures[pass.texture1]);
+    ep.bilinear_pair = ep.modulate && ep.tex0.bilinear && ep.tex1.bilinear;
     ep.tc0 = pass.texcoord0.data();
     ep.tc1 = pass.texcoord1.data();
     ep.rgb_scale = static_cast<std::uint32_t>(pass.rgb_scale);

@@ -45,6 +45,7 @@ struct ExactPass {
   const TexCoord* tc0 = nullptr;  // the pass's texcoord0, three per entry
   const TexCoord* tc1 = nullptr;
   bool modulate = false;
+  bool bilinear_pair = false;  // MODULATE with both textures bilinear: the AVX2 two-pixel path
   std::uint32_t rgb_scale = 1;
   Blend blend = Blend::none;
   int mode = 0;  // 3 * modulate + blend: selects shade_taps_mode

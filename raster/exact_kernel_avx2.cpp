@@ -99,17 +99,17 @@ namespace {
   return _mm256_unpacklo_epi8(_mm256_unpacklo_epi8(v, _mm256_srlv_epi64(v, shift)), _mm256_setzero_si256());
 }
 
-// filter_vec for both lookups of a MODULATE pass at once: texture 0's rows in the low 128-bit
-// lane, texture 1's in the high one (AVX2's byte unpacks, pmaddwd and conversions work per
-// lane), every lane step filter_vec's: so a and b are filter_vec's results bit for bit. The
-// caller checks what filter_vec checks: n <= 8, and both rows of both lookups loadable.
-[[gnu::target("avx2")]] inline void filter_pair_avx2(const ExactPass& ep, const Tap taps[2], const TexelGrid& g,
-                                                     __m128i& a, __m128i& b) {
+// filter_vec's sums for both lookups of a MODULATE pass at once: texture 0's rows in the low
+// 128-bit lane, texture 1's in the high one (AVX2's byte unpacks, pmaddwd and shifts work per
+// lane), the four channels of each as 32-bit integers, rounded and shifted as filter_vec's.
+// The column step is in 32-bit integers where filter_vec's is in float: the same integer,
+// because filter_vec's float products and sum are integers below 2^24, exact in float (the
+// caller checks what filter_vec checks: n <= 8, and both rows of both lookups loadable).
+[[gnu::target("avx2")]] inline __m256i filter_sums_avx2(const Tap taps[2], const TexelGrid& g) {
   const Tap &ta = taps[0], &tb = taps[1];
   const __m256i shift = _mm256_setr_epi64x(8 * ta.di, 0, 8 * tb.di, 0);
   // The weights (wu, wv) of both lookups, adjacent in Tap, as (wu_a, wv_a, wu_b, wv_b), then
-  // spread over each lookup's lane; integers below 2^24 convert to float exactly, as
-  // filter_vec's static_cast<float> does.
+  // spread over each lookup's lane.
   static_assert(offsetof(Tap, wv) == offsetof(Tap, wu) + sizeof(int));
   const __m128i w = _mm_unpacklo_epi64(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(&ta.wu)),
                                        _mm_loadl_epi64(reinterpret_cast<const __m128i*>(&tb.wu)));
@@ -119,10 +119,15 @@ namespace {
   const __m256i wh = _mm256_or_si256(_mm256_slli_epi32(wu, 16), _mm256_sub_epi32(one, wu));
   const __m256i r0 = _mm256_madd_epi16(pairs_avx2(rows_avx2(ta.p0, tb.p0), shift), wh);
   const __m256i r1 = _mm256_madd_epi16(pairs_avx2(rows_avx2(ta.p1, tb.p1), shift), wh);
-  const __m256 sum = _mm256_add_ps(_mm256_mul_ps(_mm256_cvtepi32_ps(r0), _mm256_cvtepi32_ps(_mm256_sub_epi32(one, wv))),
-                                   _mm256_mul_ps(_mm256_cvtepi32_ps(r1), _mm256_cvtepi32_ps(wv)));
-  const __m256i q = _mm256_srl_epi32(_mm256_add_epi32(_mm256_cvttps_epi32(sum), _mm256_set1_epi32(1 << (2 * g.n - 1))),
-                                     _mm_cvtsi32_si128(2 * g.n));
+  const __m256i sum = _mm256_add_epi32(_mm256_mullo_epi32(r0, _mm256_sub_epi32(one, wv)), _mm256_mullo_epi32(r1, wv));
+  return _mm256_srl_epi32(_mm256_add_epi32(sum, _mm256_set1_epi32(1 << (2 * g.n - 1))), _mm_cvtsi32_si128(2 * g.n));
+}
+
+// filter_vec for both lookups of a MODULATE pass at once: a and b are filter_vec's results bit
+// for bit (filter_sums_avx2).
+[[gnu::target("avx2")]] inline void filter_pair_avx2(const ExactPass& ep, const Tap taps[2], const TexelGrid& g,
+                                                     __m128i& a, __m128i& b) {
+  const __m256i q = filter_sums_avx2(taps, g);
   const __m256i v = _mm256_packs_epi32(q, q);
   a = _mm256_castsi256_si128(v);
   b = _mm256_extracti128_si256(v, 1);
@@ -144,6 +149,119 @@ namespace {
     default: combine_blend<true, Blend::reverse_subtract>(ep, a, b, c); break;
   }
   return true;
+}
+
+// address_pair_avx2's texture coordinates and fixed-point grid position y = (x * size - 1/2)
+// * 2^f + 1/2 for one pixel's corner weights `l`, the corners `c` given.
+[[gnu::target("avx2")]] inline __m256d grid_avx2(const __m256d l[3], const __m256d c[3], __m256d size,
+                                                 const TexelGrid& g, __m256d& st) {
+  st = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(l[0], c[0]), _mm256_mul_pd(l[1], c[1])), _mm256_mul_pd(l[2], c[2]));
+  const __m256d lim = _mm256_set1_pd(kTexcoordClamp);
+  const __m256d x = _mm256_min_pd(lim, _mm256_max_pd(_mm256_sub_pd(_mm256_setzero_pd(), lim), st));
+  const __m256d u = _mm256_sub_pd(_mm256_mul_pd(x, size), _mm256_set1_pd(0.5));
+  return _mm256_add_pd(_mm256_mul_pd(u, _mm256_set1_pd(g.scale)), _mm256_set1_pd(0.5));
+}
+
+// address_pair_avx2's steps from y to the texel indices (i0, j0, ...), (i1, j1, ...) and the
+// weights, as 32-bit integers.
+[[gnu::target("avx2")]] inline void indices_avx2(__m256d y, __m256d hi, const TexelGrid& g, __m128i& i0,
+                                                 __m128i& i1, __m128i& w) {
+  const __m256d U = _mm256_floor_pd(y);
+  const __m256d I = _mm256_floor_pd(_mm256_mul_pd(U, _mm256_set1_pd(g.inv_scale)));
+  const __m256d frac = _mm256_sub_pd(U, _mm256_mul_pd(I, _mm256_set1_pd(g.scale)));
+  w = _mm256_cvttpd_epi32(_mm256_mul_pd(frac, _mm256_set1_pd(g.inv_weight_step)));
+  const __m256d zero = _mm256_setzero_pd();
+  i0 = _mm256_cvttpd_epi32(_mm256_min_pd(hi, _mm256_max_pd(zero, I)));
+  i1 = _mm256_cvttpd_epi32(_mm256_min_pd(hi, _mm256_max_pd(zero, _mm256_add_pd(I, _mm256_set1_pd(1.0)))));
+}
+
+[[gnu::target("avx2")]] inline __m256i halves(__m128i lo, __m128i hi) {
+  return _mm256_inserti128_si256(_mm256_castsi128_si256(lo), hi, 1);
+}
+
+// address_pair_avx2 at two pixels A and B of the same pass entry (both textures bilinear): the
+// corners are loaded once, each pixel's doubles are address_pair_avx2's, and the integer steps
+// of both pixels share one register, A in the low 128-bit lane and B in the high one (every
+// step lane by lane, so each lane's integers are address_pair_avx2's).
+[[gnu::target("avx2")]] inline void address_two_pass_avx2(const ExactPass& ep, std::size_t k, const __m256d la[3],
+                                                          const __m256d lb[3], const TexelGrid& g, Tap ta[2],
+                                                          Tap tb[2]) {
+  const TexCoord* c0 = ep.tc0 + 3 * k;
+  const TexCoord* c1 = ep.tc1 + 3 * k;
+  __m256d c[3];
+  for (int i = 0; i < 3; ++i) {
+    const __m128i a = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(c0 + i));
+    const __m128i b = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(c1 + i));
+    c[i] = _mm256_cvtps_pd(_mm_castsi128_ps(_mm_unpacklo_epi64(a, b)));
+  }
+  const __m256d size = _mm256_loadu_pd(ep.size4);
+  __m256d sta, stb;
+  const __m256d ya = grid_avx2(la, c, size, g, sta), yb = grid_avx2(lb, c, size, g, stb);
+  if (_mm256_movemask_pd(_mm256_or_pd(_mm256_cmp_pd(ya, ya, _CMP_UNORD_Q), _mm256_cmp_pd(yb, yb, _CMP_UNORD_Q)))) {
+    address_pair_avx2(ep, k, la, g, ta);  // NaN: pixel by pixel (the scalar path)
+    address_pair_avx2(ep, k, lb, g, tb);
+    return;
+  }
+  const __m256d hi = _mm256_loadu_pd(ep.max4);
+  __m128i i0a, i1a, wa, i0b, i1b, wb;
+  indices_avx2(ya, hi, g, i0a, i1a, wa);
+  indices_avx2(yb, hi, g, i0b, i1b, wb);
+  const __m256i stride = _mm256_broadcastsi128_si256(_mm_loadu_si128(reinterpret_cast<const __m128i*>(ep.stride4)));
+  const __m256i o0 = _mm256_mullo_epi32(halves(i0a, i0b), stride);
+  const __m256i o1 = _mm256_mullo_epi32(halves(i1a, i1b), stride);
+  const __m256i w = halves(wa, wb);
+  const __m256i off = _mm256_hadd_epi32(o0, _mm256_blend_epi32(o0, o1, 0b10101010));
+  const __m256i base = _mm256_setr_epi64x(reinterpret_cast<long long>(ep.tex0.texels),
+                                          reinterpret_cast<long long>(ep.tex1.texels),
+                                          reinterpret_cast<long long>(ep.tex0.texels),
+                                          reinterpret_cast<long long>(ep.tex1.texels));
+  const __m256i pa = _mm256_permute4x64_epi64(_mm256_add_epi64(base, _mm256_cvtepi32_epi64(_mm256_castsi256_si128(off))),
+                                              _MM_SHUFFLE(3, 1, 2, 0));
+  const __m256i pb = _mm256_permute4x64_epi64(_mm256_add_epi64(base, _mm256_cvtepi32_epi64(_mm256_extracti128_si256(off, 1))),
+                                              _MM_SHUFFLE(3, 1, 2, 0));
+  const __m256i d = _mm256_sub_epi32(o1, o0);
+  const __m256i da = _mm256_blend_epi32(_mm256_shuffle_epi32(w, _MM_SHUFFLE(3, 1, 0, 0)), d, 0b00010001);
+  const __m256i db = _mm256_blend_epi32(_mm256_shuffle_epi32(w, _MM_SHUFFLE(3, 3, 2, 0)),
+                                        _mm256_shuffle_epi32(d, _MM_SHUFFLE(3, 3, 3, 2)), 0b00010001);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&ta[0].p0), _mm256_castsi256_si128(pa));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&ta[1].p0), _mm256_extracti128_si256(pa, 1));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&tb[0].p0), _mm256_castsi256_si128(pb));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&tb[1].p0), _mm256_extracti128_si256(pb, 1));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&ta[0].di), _mm256_castsi256_si128(da));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&ta[1].di), _mm256_castsi256_si128(db));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&tb[0].di), _mm256_extracti128_si256(da, 1));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&tb[1].di), _mm256_extracti128_si256(db, 1));
+}
+
+// Whether filter_sums_avx2 may filter a MODULATE pass's two lookups (see shade_modulate_avx2).
+inline bool pair_loadable(const ExactPass& ep, const Tap taps[2]) {
+  return taps[0].p1 - ep.tex0.texels <= ep.tex0.last_load && taps[1].p1 - ep.tex1.texels <= ep.tex1.last_load;
+}
+
+// One pass at two pixels whose colours are `c`, A in 16-bit lanes 0..3 and B in 4..7: both
+// pixels' filter sums packed into one register per texture (packssdw works per lane, so the
+// low lane holds A's and B's texture 0, the high lane their texture 1), then combine_blend on
+// both at once.
+[[gnu::target("avx2")]] inline void shade_two_pass_avx2(const ExactPass& ep, const Tap ta[2], const Tap tb[2],
+                                                        const TexelGrid& g, __m128i& c) {
+  if (ep.bilinear_pair && g.vector_filter && pair_loadable(ep, ta) && pair_loadable(ep, tb)) {
+    const __m256i v = _mm256_packs_epi32(filter_sums_avx2(ta, g), filter_sums_avx2(tb, g));
+    __m128i a = _mm256_castsi256_si128(v), b = _mm256_extracti128_si256(v, 1);
+    const __m128i opaque = _mm_set1_epi16(255);  // RGB8: alpha 255 (see filter_exact)
+    if (!ep.tex0.rgba) a = _mm_blend_epi16(a, opaque, 0b10001000);
+    if (!ep.tex1.rgba) b = _mm_blend_epi16(b, opaque, 0b10001000);
+    switch (ep.blend) {
+      case Blend::none: combine_blend<true, Blend::none>(ep, a, b, c); break;
+      case Blend::add: combine_blend<true, Blend::add>(ep, a, b, c); break;
+      default: combine_blend<true, Blend::reverse_subtract>(ep, a, b, c); break;
+    }
+    return;
+  }
+  // Pixel by pixel, each in lanes 0..3 of its own register.
+  PixelColor ca = c, cb = _mm_srli_si128(c, 8);
+  if (!shade_modulate_avx2(ep, ta, g, ca)) shade_taps(ep, ta, g, ca);
+  if (!shade_modulate_avx2(ep, tb, g, cb)) shade_taps(ep, tb, g, cb);
+  c = _mm_unpacklo_epi64(ca, cb);
 }
 
 }  // namespace
@@ -171,6 +289,41 @@ namespace {
     shaded += p > 0;  // pass 0's write was counted with its depth test
   }
   store_color(c, d);
+  return shaded;
+}
+
+[[gnu::target("avx2")]] void address_two_avx2(const ExactPass* passes, std::size_t npass, const std::uint8_t* act,
+                                             const std::size_t* entry, const CornerWeights& a,
+                                             const CornerWeights& b, const TexelGrid& g, Tap* ta, Tap* tb) {
+  const __m256d la[3] = {_mm256_set1_pd(a.l[0]), _mm256_set1_pd(a.l[1]), _mm256_set1_pd(a.l[2])};
+  const __m256d lb[3] = {_mm256_set1_pd(b.l[0]), _mm256_set1_pd(b.l[1]), _mm256_set1_pd(b.l[2])};
+  for (std::size_t p = 0; p < npass; ++p) {
+    if (!act[p]) continue;
+    const ExactPass& ep = passes[p];
+    if (ep.bilinear_pair) {
+      address_two_pass_avx2(ep, entry[p], la, lb, g, ta + 2 * p, tb + 2 * p);
+    } else if (ep.modulate) {
+      address_pair_avx2(ep, entry[p], la, g, ta + 2 * p);
+      address_pair_avx2(ep, entry[p], lb, g, tb + 2 * p);
+    } else {
+      address_pass(ep, entry[p], PixelWeights(a), g, ta + 2 * p);
+      address_pass(ep, entry[p], PixelWeights(b), g, tb + 2 * p);
+    }
+  }
+}
+
+[[gnu::target("avx2")]] unsigned shade_two_avx2(const ExactPass* passes, std::size_t npass, const std::uint8_t* act,
+                                               const Tap* ta, const Tap* tb, const TexelGrid& g, std::uint8_t* da,
+                                               std::uint8_t* db) {
+  __m128i c = _mm_unpacklo_epi64(load_color(da), load_color(db));
+  unsigned shaded = 0;
+  for (std::size_t p = 0; p < npass; ++p) {
+    if (!act[p]) continue;
+    shade_two_pass_avx2(passes[p], ta + 2 * p, tb + 2 * p, g, c);
+    shaded += p > 0;  // pass 0's write was counted with its depth test
+  }
+  store_color(c, da);
+  store_color(_mm_srli_si128(c, 8), db);
   return shaded;
 }
 

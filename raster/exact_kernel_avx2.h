@@ -42,5 +42,18 @@ bool use_avx2();
                                                   const std::uint8_t* act, const Tap* taps,
                                                   const TexelGrid& g, std::uint8_t* d);
 
+// address_pixel_avx2 and shade_pixel_avx2 at two pixels A and B with the same winner (the
+// same passes and entries, `act` and `entry`) and their own corner weights `a` and `b`, into
+// and from their own taps `ta` and `tb` and colours `da` and `db`: a bilinear MODULATE pass's
+// corners are loaded once for both, the integer addressing of both pixels shares one register,
+// and their filtered texels, combine and blend share 16-bit lanes (A in 0..3, B in 4..7). Each
+// pixel's results are the one-pixel functions' bit for bit.
+[[gnu::target("avx2")]] void address_two_avx2(const ExactPass* passes, std::size_t npass, const std::uint8_t* act,
+                                             const std::size_t* entry, const CornerWeights& a,
+                                             const CornerWeights& b, const TexelGrid& g, Tap* ta, Tap* tb);
+[[gnu::target("avx2")]] unsigned shade_two_avx2(const ExactPass* passes, std::size_t npass, const std::uint8_t* act,
+                                               const Tap* ta, const Tap* tb, const TexelGrid& g, std::uint8_t* da,
+                                               std::uint8_t* db);
+
 }  // namespace lfm::raster
 #endif  // LFM_RASTER_AVX2

@@ -164,11 +164,14 @@ inline __m128i texel_pair(const std::uint8_t* p, std::uint32_t di) {
 //   (checked for all 2^16 values). Where the product times the scale, plus 127, saturates,
 //   the exact quotient is at least 257 and the computed one 257: both clamp to 255.
 // combine_blend is the part after filtering (a, b: the filtered texels in 16-bit lanes 0..3;
-// b is read for MODULATE only), shared with the AVX2 variant that filters both lookups at once.
+// b is read for MODULATE only), shared with the AVX2 variants that filter both lookups at once
+// and that blend two pixels at once (the second in lanes 4..7: every step is lane by lane).
 template <bool Modulate, Blend Mode>
 [[gnu::always_inline]] inline void combine_blend(const ExactPass& ep, __m128i a, __m128i b, PixelColor& dst) {
   __m128i x = Modulate ? _mm_mullo_epi16(a, b) : a;
-  const __m128i rgb = _mm_setr_epi16(-1, -1, -1, 0, 0, 0, 0, 0);
+  // RGB_SCALE applies to lanes 0..2 and 4..6: the AVX2 kernel keeps two pixels in lanes 0..3
+  // and 4..7 (one pixel's lanes 4..7 are never stored).
+  const __m128i rgb = _mm_setr_epi16(-1, -1, -1, 0, -1, -1, -1, 0);
   for (std::uint32_t sc = ep.rgb_scale; sc > 1; sc >>= 1) x = _mm_adds_epu16(x, _mm_and_si128(x, rgb));
   if (Modulate)
     x = _mm_srli_epi16(_mm_mulhi_epu16(_mm_adds_epu16(x, _mm_set1_epi16(127)),

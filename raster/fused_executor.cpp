@@ -104,6 +104,7 @@ struct BandScratch {
   ScratchVector<Tap> taps;
   ScratchVector<std::uint8_t> active;
   ScratchVector<std::size_t> entries;
+  ScratchVector<std::uint32_t> groups;
 };
 
 // Rasterizes pass 0 over rows [row0, row1] with its depth test (exact_double interpolation
@@ -199,7 +200,7 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
   // (neighbouring pixels mostly share them), else the previous pixel's flags are copied.
   std::uint32_t last_prim = ~0u, last_k = 0;
   const std::uint8_t* last_act = nullptr;
-  auto address_pixel = [&](std::uint32_t j, Tap* t, std::uint8_t* act) {
+  auto pass_flags = [&](std::uint32_t j, std::uint8_t* act) {
     if (winner_prim[j] == last_prim && winner[j].k == last_k) {
       std::memcpy(act, last_act, npass);
     } else {
@@ -215,21 +216,73 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
       }
     }
     last_act = act;
-#if defined(LFM_RASTER_AVX2)
-    if (avx2) {
-      address_pixel_avx2(passes.data(), npass, act, entries.data(), winner_weights(j), g, t);
-    } else
-#endif
-    {
-      const PixelWeights pw(winner_weights(j));
-      for (std::size_t p = 0; p < npass; ++p)
-        if (act[p]) address_pass(passes[p], entries[p], pw, g, t + 2 * p);
-    }
+  };
+  auto prefetch_pixel = [&](const Tap* t, const std::uint8_t* act) {
     for (std::size_t p = 0; p < npass; ++p) {
       if (!act[p]) continue;
       prefetch_tap(t[2 * p]);
       if (passes[p].modulate) prefetch_tap(t[2 * p + 1]);
     }
+  };
+  auto count_writes = [&](std::size_t i, unsigned shaded) {
+    std::uint8_t& nw = frame.fb.writes[i];
+    nw = static_cast<std::uint8_t>(std::min(255u, nw + shaded));
+  };
+#if defined(LFM_RASTER_AVX2)
+  if (avx2) {
+    // The AVX2 kernel shades two covered pixels at once where they have the same winner
+    // (the same primitive and pass-0 entry, so the same passes and entries): a group is one
+    // or two consecutive covered pixels, and the pipelining above runs over groups. Bit 31 of
+    // a group marks a pair (a band has fewer than 2^31 pixels).
+    ScratchVector<std::uint32_t>& group = scratch.groups;
+    group.clear();
+    constexpr std::uint32_t kPair = 1u << 31;
+    for (std::size_t m = 0; m < covered.size();) {
+      const bool pair = m + 1 < covered.size() && winner_prim[covered[m]] == winner_prim[covered[m + 1]] &&
+                        winner[covered[m]].k == winner[covered[m + 1]].k;
+      group.push_back(static_cast<std::uint32_t>(m) | (pair ? kPair : 0u));
+      m += pair ? 2 : 1;
+    }
+    taps.resize(8 * npass);  // two groups' lookups: two pixels, two per pass
+    auto address_group = [&](std::uint32_t gr, Tap* t, std::uint8_t* act) {
+      const std::uint32_t m = gr & ~kPair, j = covered[m];
+      pass_flags(j, act);
+      if (gr & kPair) {
+        address_two_avx2(passes.data(), npass, act, entries.data(), winner_weights(j),
+                         winner_weights(covered[m + 1]), g, t, t + 2 * npass);
+        prefetch_pixel(t + 2 * npass, act);
+      } else {
+        address_pixel_avx2(passes.data(), npass, act, entries.data(), winner_weights(j), g, t);
+      }
+      prefetch_pixel(t, act);
+    };
+    if (!group.empty()) address_group(group[0], taps.data(), active.data());
+    for (std::size_t q = 0; q < group.size(); ++q) {
+      const std::size_t cur = q & 1, nxt = cur ^ 1;
+      if (q + 1 < group.size()) address_group(group[q + 1], taps.data() + 4 * npass * nxt, active.data() + npass * nxt);
+      const Tap* t = taps.data() + 4 * npass * cur;
+      const std::uint8_t* act = active.data() + npass * cur;
+      const std::uint32_t m = group[q] & ~kPair;
+      const std::size_t i = base + covered[m];
+      if (group[q] & kPair) {
+        const std::size_t ib = base + covered[m + 1];
+        const unsigned shaded =
+            shade_two_avx2(passes.data(), npass, act, t, t + 2 * npass, g, &frame.fb.color[i * 4], &frame.fb.color[ib * 4]);
+        count_writes(i, shaded);
+        count_writes(ib, shaded);
+      } else {
+        count_writes(i, shade_pixel_avx2(passes.data(), npass, act, t, g, &frame.fb.color[i * 4]));
+      }
+    }
+    return;
+  }
+#endif
+  auto address_pixel = [&](std::uint32_t j, Tap* t, std::uint8_t* act) {
+    pass_flags(j, act);
+    const PixelWeights pw(winner_weights(j));
+    for (std::size_t p = 0; p < npass; ++p)
+      if (act[p]) address_pass(passes[p], entries[p], pw, g, t + 2 * p);
+    prefetch_pixel(t, act);
   };
   if (!covered.empty()) address_pixel(covered[0], taps.data(), active.data());
   for (std::size_t m = 0; m < covered.size(); ++m) {
@@ -241,22 +294,14 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
     const std::size_t i = base + covered[m];
     std::uint8_t* d = &frame.fb.color[i * 4];
     unsigned shaded = 0;
-#if defined(LFM_RASTER_AVX2)
-    if (avx2) {
-      shaded = shade_pixel_avx2(passes.data(), npass, act, t, g, d);
-    } else
-#endif
-    {
-      PixelColor c = load_color(d);
-      for (std::size_t p = 0; p < npass; ++p) {
-        if (!act[p]) continue;
-        shade_taps(passes[p], t + 2 * p, g, c);
-        shaded += p > 0;  // pass 0's write was counted with its depth test
-      }
-      store_color(c, d);
+    PixelColor c = load_color(d);
+    for (std::size_t p = 0; p < npass; ++p) {
+      if (!act[p]) continue;
+      shade_taps(passes[p], t + 2 * p, g, c);
+      shaded += p > 0;  // pass 0's write was counted with its depth test
     }
-    std::uint8_t& nw = frame.fb.writes[i];
-    nw = static_cast<std::uint8_t>(std::min(255u, nw + shaded));
+    store_color(c, d);
+    count_writes(i, shaded);
   }
 }
 

@@ -1,6 +1,6 @@
 // The plain and fused executors agree byte for byte on every glcheck scene (uncompressed and
 // bc1), under every profile and thread count; invalid draw lists are refused with a message, degenerate
-// geometry is dropped, never a crash.
+// geometry is dropped, never a crash; the AVX2 kernels equal the SSE2 kernels on random lookups.
 #include "raster/exact_kernel_avx2.h"
 #include "raster/exact_kernel_pixel.h"
 #include "raster/execute.h"
@@ -240,5 +240,105 @@ TEST_CASE("the exact kernel's AVX2 shading equals its SSE2 shading on random loo
   CHECK(mismatches == 0);
   CHECK(compared == 24000);
   CHECK(modulate_bilinear > 10000);
+}
+
+TEST_CASE("the exact kernel's AVX2 two-pixel path equals its SSE2 path pixel by pixel") {
+  // address_two_avx2 and shade_two_avx2 (two pixels of one winner: corners loaded once, both
+  // pixels' integers in one register, both blended in one) against address_pass and
+  // shade_taps at each pixel on its own: the taps and the colours. Random textures down to
+  // 1x1, RGB8 and RGBA8, both filters, coordinates far outside [0, 1], corner weights outside
+  // [0, 1] and NaN, the two pixels' weights sometimes equal, every combine, blend and
+  // RGB_SCALE, one to four passes.
+  if (!use_avx2()) {
+    MESSAGE("no AVX2, or LFM_RASTER_ISA=sse2: nothing to compare");
+    return;
+  }
+  std::mt19937_64 rng(2626);
+  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
+  std::vector<Texture> pool;
+  for (int w : {1, 2, 3, 8, 17})
+    for (int h : {1, 2, 5, 8})
+      for (TextureFormat f : {TextureFormat::rgb8, TextureFormat::rgba8}) {
+        Texture t;
+        t.width = w;
+        t.height = h;
+        t.format = f;
+        t.texels.resize(t.texel_bytes());
+        for (auto& b : t.texels) b = static_cast<std::uint8_t>(rng() >> 56);
+        pool.push_back(t);
+      }
+  auto same_tap = [](const Tap& x, const Tap& y) {
+    return x.p0 == y.p0 && x.p1 == y.p1 && x.di == y.di && x.wu == y.wu && x.wv == y.wv;
+  };
+  constexpr std::size_t kEntries = 3;
+  int compared = 0, paired = 0, tap_mismatches = 0, mismatches = 0;
+  for (const char* name : {"exact", "exact:bilinear_weight_bits=4", "exact:texcoord_frac_bits=12,bilinear_weight_bits=10"}) {
+    const Profile profile = parse_profile(name);
+    const TexelGrid g(profile);
+    for (int i = 0; i < 3000; ++i) {
+      const std::size_t npass = 1 + rng() % 4;
+      DrawList list;
+      std::vector<const Texture*> textures;
+      for (std::size_t u = 0; u < 2 * npass; ++u) {
+        list.textures.push_back(pool[rng() % pool.size()]);
+        list.textures.back().filter = rng() % 4 == 0 ? Filter::nearest : Filter::bilinear;
+      }
+      for (const Texture& t : list.textures) textures.push_back(&t);
+      std::uint8_t act[4];
+      std::size_t entry[4];
+      for (std::size_t p = 0; p < npass; ++p) {
+        Pass pass;
+        pass.texture0 = static_cast<int>(2 * p);
+        pass.texture1 = static_cast<int>(2 * p + 1);
+        pass.combine = rng() % 4 != 0 ? Combine::modulate : Combine::texture0;
+        pass.rgb_scale = 1 << (rng() % 3);
+        pass.blend = static_cast<Blend>(rng() % 3);
+        for (auto* tc : {&pass.texcoord0, &pass.texcoord1})
+          for (std::size_t c = 0; c < 3 * kEntries; ++c) {
+            const bool far = rng() % 8 == 0;
+            tc->push_back({static_cast<float>(far ? uniform(-40, 40) : uniform(-0.2, 1.2)),
+                           static_cast<float>(far ? uniform(-40, 40) : uniform(-0.2, 1.2))});
+          }
+        list.passes.push_back(pass);
+        act[p] = rng() % 5 != 0;
+        entry[p] = rng() % kEntries;
+      }
+      const std::vector<ExactPass> ep = exact_passes(list, textures);
+      CornerWeights cw[2];
+      for (CornerWeights& w : cw)
+        for (double& l : w.l) l = rng() % 64 == 0 ? std::numeric_limits<double>::quiet_NaN() : uniform(-0.2, 1.2);
+      if (rng() % 8 == 0) cw[1] = cw[0];
+      Tap ref[2][8], two[2][8];
+      std::uint8_t want[2][4], got[2][4];
+      unsigned shaded = 0;
+      for (int x = 0; x < 2; ++x) {
+        for (auto& b : want[x]) b = static_cast<std::uint8_t>(rng() >> 56);
+        std::memcpy(got[x], want[x], 4);
+        PixelColor c = load_color(want[x]);
+        shaded = 0;
+        for (std::size_t p = 0; p < npass; ++p)
+          if (act[p]) {
+            address_pass(ep[p], entry[p], PixelWeights(cw[x]), g, ref[x] + 2 * p);
+            shade_taps(ep[p], ref[x] + 2 * p, g, c);
+            shaded += p > 0;
+          }
+        store_color(c, want[x]);
+      }
+      address_two_avx2(ep.data(), npass, act, entry, cw[0], cw[1], g, two[0], two[1]);
+      for (int x = 0; x < 2; ++x)
+        for (std::size_t p = 0; p < npass; ++p)
+          if (act[p])
+            tap_mismatches += !same_tap(ref[x][2 * p], two[x][2 * p]) ||
+                              (ep[p].modulate && !same_tap(ref[x][2 * p + 1], two[x][2 * p + 1]));
+      const unsigned shaded_two = shade_two_avx2(ep.data(), npass, act, two[0], two[1], g, got[0], got[1]);
+      mismatches += std::memcmp(want, got, sizeof want) != 0 || shaded != shaded_two;
+      for (std::size_t p = 0; p < npass; ++p) paired += act[p] && ep[p].bilinear_pair;
+      ++compared;
+    }
+  }
+  CHECK(tap_mismatches == 0);
+  CHECK(mismatches == 0);
+  CHECK(compared == 9000);
+  CHECK(paired > 6000);
 }
 #endif
