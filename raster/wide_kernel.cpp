@@ -51,6 +51,11 @@ std::vector<WidePass> wide_passes(const DrawList& list, const std::vector<const 
       wp.size4[2 * u + 1] = static_cast<float>(wp.tex[u]->height);
       wp.isize4[2 * u] = wp.tex[u]->width;
       wp.isize4[2 * u + 1] = wp.tex[u]->height;
+      wp.max4[2 * u] = wp.tex[u]->width - 1;
+      wp.max4[2 * u + 1] = wp.tex[u]->height - 1;
+      wp.stride4[2 * u] = wp.view[u].rgba ? 4 : 3;
+      wp.stride4[2 * u + 1] = wp.tex[u]->width * wp.stride4[2 * u];
+      wp.last4[u] = static_cast<std::int32_t>(wp.view[u].last_load + 4);
     }
     wp.tc[0] = pass.texcoord0.data();
     wp.tc[1] = modulate ? pass.texcoord1.data() : pass.texcoord0.data();

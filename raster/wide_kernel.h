@@ -55,6 +55,12 @@ struct WidePass {
   // them, and the same as integers.
   float size4[4] = {0, 0, 0, 0};
   std::int32_t isize4[4] = {0, 0, 0, 0};
+  // For the f16c path's vector addressing: the largest indices (width0 - 1, height0 - 1, ...),
+  // (bytes per texel, bytes per row) of each unit, and the last byte offset of each unit from
+  // which 4 bytes can be loaded.
+  std::int32_t max4[4] = {0, 0, 0, 0};
+  std::int32_t stride4[4] = {0, 0, 0, 0};
+  std::int32_t last4[2] = {0, 0};
 };
 
 // The passes of `list` as the wide kernel reads them, sampling `textures` (Frame::textures).

@@ -11,6 +11,9 @@
 
 #include <immintrin.h>
 
+#include <cstdint>
+#include <cstring>
+
 namespace lfm::raster {
 
 namespace {
@@ -19,12 +22,105 @@ struct HalfF16c {
     return r == HalfRounding::toward_zero ? _mm_cvtph_ps(_mm_cvtps_ph(v, 3)) : _mm_cvtph_ps(_mm_cvtps_ph(v, 0));
   }
 };
+
+// Two texels of one unit, at byte offsets `x` and `y` (both loadable as 4 bytes), as 8 floats:
+// texel_float on each, x in the low 128-bit lane and y in the high one.
+[[gnu::target("avx2,f16c")]] inline __m256 texel_pair_float(const TexView& tv, std::int32_t x, std::int32_t y) {
+  std::int32_t a, b;
+  std::memcpy(&a, tv.texels + x, 4);
+  std::memcpy(&b, tv.texels + y, 4);
+  __m256i v = _mm256_cvtepu8_epi32(_mm_insert_epi32(_mm_cvtsi32_si128(a), b, 1));
+  if (!tv.rgba)  // an RGB8 texel's alpha is 255, as fetch_texel makes it
+    v = _mm256_or_si256(_mm256_and_si256(v, _mm256_setr_epi32(-1, -1, -1, 0, -1, -1, -1, 0)),
+                        _mm256_setr_epi32(0, 0, 0, 255, 0, 0, 0, 255));
+  return _mm256_mul_ps(_mm256_cvtepi32_ps(v), _mm256_set1_ps(1.0f / 255.0f));
+}
+
+// wide_lanes::lookup for a bilinear unit whose four texels (offsets o[0..3]: (x0, y0), (x1, y0),
+// (x0, y1), (x1, y1)) are loadable: both rows' lerps a + xw (b - a) in one register (row y0 in
+// the low lane, y1 in the high one), then the vertical lerp; every lane lookup's operation.
+[[gnu::target("avx2,f16c")]] inline __m128 lookup_avx2(const TexView& tv, const std::int32_t* o, float xw, float yw) {
+  const __m256 left = texel_pair_float(tv, o[0], o[2]), right = texel_pair_float(tv, o[1], o[3]);
+  const __m256 r = _mm256_add_ps(left, _mm256_mul_ps(_mm256_set1_ps(xw), _mm256_sub_ps(right, left)));
+  const __m128 r0 = _mm256_castps256_ps128(r), r1 = _mm256_extractf128_ps(r, 1);
+  return _mm_add_ps(r0, _mm_mul_ps(_mm_set1_ps(yw), _mm_sub_ps(r1, r0)));
+}
+
+// wide_lanes::shade_pass for a MODULATE pass with both units bilinear: both units' texture
+// coordinates in one 256-bit register of doubles (the same operations lane by lane as
+// texcoord_pd), the wrap as shade_pass's, the texel indices and byte offsets of both units as
+// 32-bit integer lanes (the clamps of lookup: x0 = max(x, 0), x1 = min(x + 1, width - 1), the
+// same integers), then lookup_avx2. Where a texel is not loadable as 4 bytes: shade_pass.
+[[gnu::target("avx2,f16c")]] inline void shade_pass_avx2(const WidePass& wp, std::size_t k, const __m256d l[3],
+                                                         const __m128d l2[3], HalfRounding r, __m128& c) {
+  const TexCoord* c0 = wp.tc[0] + 3 * k;
+  const TexCoord* c1 = wp.tc[1] + 3 * k;
+  __m256d cc[3];
+  for (int i = 0; i < 3; ++i) {  // (s0, t0, s1, t1) of corner i, as doubles
+    const __m128i a = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(c0 + i));
+    const __m128i b = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(c1 + i));
+    cc[i] = _mm256_cvtps_pd(_mm_castsi128_ps(_mm_unpacklo_epi64(a, b)));
+  }
+  const __m128 st = _mm256_cvtpd_ps(
+      _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(l[0], cc[0]), _mm256_mul_pd(l[1], cc[1])), _mm256_mul_pd(l[2], cc[2])));
+  const __m128 size = _mm_loadu_ps(wp.size4);
+  __m128 u = _mm_mul_ps(_mm_and_ps(st, _mm_cmpord_ps(st, st)), size);
+  u = _mm_min_ps(size, _mm_max_ps(_mm_setzero_ps(), u));
+  u = _mm_sub_ps(u, _mm_set1_ps(0.5f));
+  const __m128 f = wide_lanes::floor_ps(u);
+  const __m128i fl = _mm_cvttps_epi32(f);
+  const __m128i stride = _mm_loadu_si128(reinterpret_cast<const __m128i*>(wp.stride4));
+  const __m128i i0 = _mm_max_epi32(fl, _mm_setzero_si128());
+  const __m128i i1 = _mm_min_epi32(_mm_add_epi32(fl, _mm_set1_epi32(1)),
+                                   _mm_loadu_si128(reinterpret_cast<const __m128i*>(wp.max4)));
+  // (x0 texel bytes, y0 row bytes, ...) of both units, then (x1 ..., y1 ...): the offsets of
+  // (x0, y0), (x1, y0), (x0, y1), (x1, y1) of unit 0, then of unit 1.
+  const __m256i o = _mm256_inserti128_si256(_mm256_castsi128_si256(_mm_mullo_epi32(i0, stride)),
+                                            _mm_mullo_epi32(i1, stride), 1);
+  const __m256i off = _mm256_add_epi32(_mm256_permutevar8x32_epi32(o, _mm256_setr_epi32(0, 4, 0, 4, 2, 6, 2, 6)),
+                                       _mm256_permutevar8x32_epi32(o, _mm256_setr_epi32(1, 1, 5, 5, 3, 3, 7, 7)));
+  const __m256i last = _mm256_setr_epi32(wp.last4[0], wp.last4[0], wp.last4[0], wp.last4[0], wp.last4[1],
+                                         wp.last4[1], wp.last4[1], wp.last4[1]);
+  if (_mm256_movemask_epi8(_mm256_cmpgt_epi32(off, last))) {
+    wide_lanes::shade_pass<HalfF16c>(wp, k, l2, r, c);
+    return;
+  }
+  alignas(32) std::int32_t ofs[8];
+  alignas(16) float w[4];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(ofs), off);
+  _mm_store_ps(w, _mm_sub_ps(u, f));
+  __m128 v = _mm_mul_ps(lookup_avx2(wp.view[0], ofs, w[0], w[1]), lookup_avx2(wp.view[1], ofs + 4, w[2], w[3]));
+  if (wp.rgb_scale != 1) {
+    const float sc = static_cast<float>(wp.rgb_scale);
+    v = wide_lanes::saturate_ps(_mm_mul_ps(v, _mm_setr_ps(sc, sc, sc, 1.0f)));
+  }
+  v = wide_lanes::saturate_ps(v);
+  if (wp.blend == Blend::add) v = _mm_add_ps(c, v);
+  else if (wp.blend == Blend::reverse_subtract) v = _mm_sub_ps(c, v);
+  c = HalfF16c::round(v, r);
+}
 }  // namespace
 
+// shade_pixel_wide_lanes with shade_pass_avx2 for the passes it takes.
 [[gnu::target("avx2,f16c")]] unsigned shade_pixel_wide_f16c(const WideShading& ws, const std::uint8_t* act,
                                                            const std::size_t* entry, const CornerWeights& cw,
                                                            float* dst) {
-  return wide_lanes::shade_pixel_wide_lanes<HalfF16c>(ws, act, entry, cw, dst);
+  const __m128d l2[3] = {_mm_set1_pd(cw.l[0]), _mm_set1_pd(cw.l[1]), _mm_set1_pd(cw.l[2])};
+  const __m256d l[3] = {_mm256_set1_pd(cw.l[0]), _mm256_set1_pd(cw.l[1]), _mm256_set1_pd(cw.l[2])};
+  const HalfRounding r = ws.profile->to_half;
+  __m128 c = _mm_loadu_ps(dst);
+  unsigned shaded = 0;
+  for (std::size_t p = 0; p < ws.npass; ++p) {
+    if (!act[p]) continue;
+    const WidePass& wp = ws.passes[p];
+    if (wp.combine == Combine::modulate && wp.view[0].bilinear && wp.view[1].bilinear)
+      shade_pass_avx2(wp, entry[p], l, l2, r, c);
+    else
+      wide_lanes::shade_pass<HalfF16c>(wp, entry[p], l2, r, c);
+    shaded += p > 0;  // pass 0's write was counted with its depth test
+  }
+  _mm_storeu_ps(dst, c);
+  return shaded;
 }
 
 }  // namespace lfm::raster
