@@ -336,14 +336,19 @@ void run_fused_band_wide_kernel(Frame& frame, const WideShading& shading,
   ScratchVector<std::size_t>& entries = scratch.entries;
   act.resize(npass);
   entries.resize(npass);
+  std::uint32_t last_prim = ~0u, last_k = 0;  // the flags are the previous pixel's where these are
   for (const std::uint32_t j : scratch.covered) {
-    const std::uint32_t tri = frame.setup.primitives[scratch.prim[j]].triangle;
-    const std::int32_t* entry = entry_by_triangle.data() + tri * (npass - 1);
-    act[0] = defer_first;
-    entries[0] = scratch.winner[j].k;
-    for (std::size_t p = 1; p < npass; ++p) {
-      act[p] = entry[p - 1] >= 0;
-      entries[p] = static_cast<std::size_t>(entry[p - 1]);
+    if (scratch.prim[j] != last_prim || scratch.winner[j].k != last_k) {
+      last_prim = scratch.prim[j];
+      last_k = scratch.winner[j].k;
+      const std::uint32_t tri = frame.setup.primitives[scratch.prim[j]].triangle;
+      const std::int32_t* entry = entry_by_triangle.data() + tri * (npass - 1);
+      act[0] = defer_first;
+      entries[0] = scratch.winner[j].k;
+      for (std::size_t p = 1; p < npass; ++p) {
+        act[p] = entry[p - 1] >= 0;
+        entries[p] = static_cast<std::size_t>(entry[p - 1]);
+      }
     }
     const std::size_t i = base + j;
     const unsigned shaded =

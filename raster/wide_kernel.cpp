@@ -57,6 +57,7 @@ std::vector<WidePass> wide_passes(const DrawList& list, const std::vector<const 
       wp.stride4[2 * u + 1] = wp.tex[u]->width * wp.stride4[2 * u];
       wp.last4[u] = static_cast<std::int32_t>(wp.view[u].last_load + 4);
     }
+    wp.bilinear_pair = modulate && wp.view[0].bilinear && wp.view[1].bilinear;
     wp.tc[0] = pass.texcoord0.data();
     wp.tc[1] = modulate ? pass.texcoord1.data() : pass.texcoord0.data();
     wp.rgb_scale = pass.rgb_scale;

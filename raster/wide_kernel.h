@@ -61,6 +61,7 @@ struct WidePass {
   std::int32_t max4[4] = {0, 0, 0, 0};
   std::int32_t stride4[4] = {0, 0, 0, 0};
   std::int32_t last4[2] = {0, 0};
+  bool bilinear_pair = false;  // MODULATE with both units bilinear: the f16c path's vector pass
 };
 
 // The passes of `list` as the wide kernel reads them, sampling `textures` (Frame::textures).

@@ -1,7 +1,9 @@
 // The wide kernel's f16c implementation: wide_kernel_sse2.h's lanes compiled for AVX2 CPUs
 // with F16C (function-level target attributes: the build stays portable, and
 // wide_kernel_isa chooses this only where the CPU has both), rounding 4 lanes to half with
-// vcvtps2ph (immediate 0: nearest, ties to even; 3: toward zero), as float_to_half does.
+// vcvtps2ph (immediate 0: nearest, ties to even; 3: toward zero), as float_to_half does; a
+// bilinear MODULATE pass also uses 256-bit registers (shade_pass_avx2: both units' coordinates,
+// indices and offsets at once, two texels per conversion), each lane step the SSE lanes' one.
 #include "raster/exact_kernel_avx2.h"
 #include "raster/wide_kernel.h"
 
@@ -113,7 +115,7 @@ struct HalfF16c {
   for (std::size_t p = 0; p < ws.npass; ++p) {
     if (!act[p]) continue;
     const WidePass& wp = ws.passes[p];
-    if (wp.combine == Combine::modulate && wp.view[0].bilinear && wp.view[1].bilinear)
+    if (wp.bilinear_pair)
       shade_pass_avx2(wp, entry[p], l, l2, r, c);
     else
       wide_lanes::shade_pass<HalfF16c>(wp, entry[p], l2, r, c);
