@@ -128,6 +128,7 @@ TEST_CASE("out-of-range and contradictory options are refused naming the option,
       {"process " + cube + " --out b --view-res 7", "--view-res"},
       {"process " + cube + " --out b --compress dxt9", "--compress: 'dxt9' is not a compression"},
       {"process " + cube + " --out b --compress vq+bc1 --vq-block 2", "--compress: vq+bc1 needs VQ blocks of 4"},
+      {"process " + cube + " --out b --compress bc1 --full-manifest=maybe", "--full-manifest"},
       {"compress B --out C --compress bc1 --full-manifest=maybe", "--full-manifest"},
       {"compress B --out C --compress bc1 --full-manifest --compact-manifest", "excludes"},
       {"render nowhere --camera c --out x.png --threads -3", "--threads: expected an integer >= 0, got -3"},
@@ -253,7 +254,7 @@ TEST_CASE("a bundle folder is replaced whole: process --rank 1 over K = 3 leaves
   CHECK(contains(inside.err, "inside the bundle folder"));
 }
 
-TEST_CASE("process --compress and compress write the compact manifest, compress --full-manifest the JSON form") {
+TEST_CASE("process --compress and compress write the compact manifest, --full-manifest the JSON form") {
   TempDir t("compact_default");
   REQUIRE(run_lfm(t, "process " + case_path("cube.json") + " --out P --threads 2 --no-float-atlases").status == kOk);
   REQUIRE(run_lfm(t, "process " + case_path("cube.json") + " --out Q --threads 2 --no-float-atlases --compress bc1")
@@ -268,6 +269,13 @@ TEST_CASE("process --compress and compress write the compact manifest, compress 
   for (const char* f : {"manifest.json", "manifest_arrays.bin", "surface_0_pos.ktx"})
     CHECK(lfm::read_file(t.path / "Q" / f) == lfm::read_file(t.path / "C" / f));
   CHECK(lfm::manifest_json_text(t.path / "C/manifest.json") == lfm::read_file(t.path / "F/manifest.json"));
+  // process --compress --full-manifest: the bytes of compress --full-manifest on the same bundle.
+  REQUIRE(run_lfm(t, "process " + case_path("cube.json") +
+                         " --out R --threads 2 --no-float-atlases --compress bc1 --full-manifest")
+              .status == kOk);
+  CHECK_FALSE(fs::exists(t.path / "R/manifest_arrays.bin"));
+  for (const char* f : {"manifest.json", "surface_0_pos.ktx", "view_0_pos.ktx"})
+    CHECK(lfm::read_file(t.path / "R" / f) == lfm::read_file(t.path / "F" / f));
   REQUIRE(run_lfm(t, "render C --camera corner --out c.png").status == kOk);
   REQUIRE(run_lfm(t, "render F --camera corner --out f.png").status == kOk);
   CHECK(lfm::read_file(t.path / "c.png") == lfm::read_file(t.path / "f.png"));

@@ -17,9 +17,12 @@
 #include <doctest/doctest.h>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <filesystem>
 #include <random>
 #include <string>
+#include <tuple>
+#include <utility>
 
 namespace {
 
@@ -170,4 +173,93 @@ TEST_CASE("compact manifest: a damaged sidecar or arrays object is refused namin
   CHECK(with(j).find("arrays") != std::string::npos);
   fs::remove(dir / "manifest_arrays.bin");
   CHECK(with(m).find("manifest_arrays.bin") != std::string::npos);
+}
+
+TEST_CASE("compact manifest: narrow integers, deltas, null rows and derived frames come back exactly") {
+  TempDir t("compact_codec");
+  lfm::write_bundle(make_bundle(2, "bc1"), t.path / "full", false, 1);
+  const json full = json::parse(lfm::read_file(t.path / "full" / "manifest.json"));
+  // Splits `m`, writes the sidecar, joins it back: the descriptions, and the joined manifest.
+  auto round_trip = [&](const json& m) {
+    json c = m;
+    lfm::write_file_atomic(t.path / "full" / lfm::kManifestArraysFile, lfm::split_manifest_arrays(c));
+    json d = c["arrays"]["fields"];
+    lfm::join_manifest_arrays(c, t.path / "full", "manifest.json");
+    return std::make_pair(d, c);
+  };
+  auto described = [](const json& fields, const std::string& name) {
+    for (const json& f : fields)
+      if (f["field"] == name) return f;
+    return json();
+  };
+  auto [fields, back] = round_trip(full);
+  CHECK(back == full);
+  // GenVerInfo's frames are not stored; the grid's small integers are bytes, the origins deltas.
+  CHECK(described(fields, "owners.frames")["derived"] == "GenVerInfo");
+  CHECK(described(fields, "mesh.triangles")["type"] == "u8");
+  CHECK(described(fields, "surface_maps.blocks")["delta"] == true);
+  CHECK(described(fields, "view_maps.tiles")["delta"] == true);
+  CHECK_FALSE(described(fields, "mesh.triangles").contains("delta"));
+
+  // Null rows and groups (rank-0 owners): no deltas, the null code, back as null.
+  json m = full;
+  m["view_maps"]["tiles"][1] = nullptr;
+  m["surface_maps"]["blocks"][0][1] = nullptr;
+  std::tie(fields, back) = round_trip(m);
+  CHECK(back == m);
+  CHECK_FALSE(described(fields, "view_maps.tiles").contains("delta"));
+  // A frame GenVerInfo does not give (one bit off): the frames are stored, and come back.
+  m = full;
+  m["owners"]["frames"][2][4] = std::nextafter(m["owners"]["frames"][2][4].get<double>(), 2.0);
+  std::tie(fields, back) = round_trip(m);
+  CHECK(back == m);
+  CHECK_FALSE(described(fields, "owners.frames").contains("derived"));
+  // Values beyond 16 bits, and negative ones: 32-bit integers.
+  m = full;
+  m["surface_maps"]["triangle_size"][0] = 70000;
+  m["surface_maps"]["blocks"][1][0][0] = -5;
+  std::tie(fields, back) = round_trip(m);
+  CHECK(back == m);
+  CHECK(described(fields, "surface_maps.triangle_size")["type"] == "i32");
+  CHECK(described(fields, "surface_maps.blocks")["type"] == "i32");
+  CHECK(described(fields, "mesh.triangles")["type"] == "u8");
+
+  // A damaged description is refused naming the field: a derivation for another array or by
+  // another rule, more frames than the mesh has owners, an unknown type, a delta on doubles,
+  // an unknown key; and the first form's file by its magic.
+  lfm::write_bundle_compact_manifest(make_bundle(2, "bc1"), t.path / "c", 1);
+  const json cm = json::parse(lfm::read_file(t.path / "c" / "manifest.json"));
+  auto with = [&](const json& j) {
+    lfm::write_file_atomic(t.path / "c" / "manifest.json", lfm::json_text(j));
+    return bundle_read_error(t.path / "c");
+  };
+  REQUIRE(with(cm).empty());
+  int frames_at = -1, vertices_at = -1;
+  for (std::size_t i = 0; i < cm["arrays"]["fields"].size(); ++i) {
+    if (cm["arrays"]["fields"][i]["field"] == "owners.frames") frames_at = static_cast<int>(i);
+    if (cm["arrays"]["fields"][i]["field"] == "mesh.vertices") vertices_at = static_cast<int>(i);
+  }
+  REQUIRE(frames_at >= 0);
+  REQUIRE(vertices_at >= 0);
+  const std::string fa = "arrays.fields[" + std::to_string(frames_at) + "]";
+  json j = cm;
+  j["arrays"]["fields"][frames_at]["derived"] = "cross";
+  CHECK(with(j).find(fa + ".derived") != std::string::npos);
+  j = cm;
+  j["arrays"]["fields"][frames_at]["shape"][0] = j["arrays"]["fields"][frames_at]["shape"][0].get<int>() + 1;
+  CHECK(with(j).find("frames described") != std::string::npos);
+  j = cm;
+  j["arrays"]["fields"][0]["type"] = "u64";
+  CHECK(with(j).find("arrays.fields[0].type") != std::string::npos);
+  j = cm;
+  j["arrays"]["fields"][vertices_at]["delta"] = true;
+  CHECK(with(j).find(".delta") != std::string::npos);
+  j = cm;
+  j["arrays"]["fields"][0]["order"] = "rows";
+  CHECK(with(j).find("arrays.fields[0].order") != std::string::npos);
+  REQUIRE(with(cm).empty());
+  std::string side = lfm::read_file(t.path / "c" / lfm::kManifestArraysFile);
+  side.replace(0, 8, lfm::kManifestArraysMagicV1, 8);
+  lfm::write_file_atomic(t.path / "c" / lfm::kManifestArraysFile, side);
+  CHECK(bundle_read_error(t.path / "c").find("LFMARR1") != std::string::npos);
 }

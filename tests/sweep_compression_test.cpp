@@ -75,7 +75,7 @@ TEST_CASE("sweep with compression: compressed rows share the factorization, byte
     CHECK(c.term_passes == none.term_passes);
     // The manifest counted as the compressed bundle is written: compact (the uncompressed
     // row's is manifest.json as JSON text).
-    CHECK(c.manifest_form == "compact");
+    CHECK(c.manifest_form == lfm::kManifestCompact);
     CHECK(c.manifest_bytes > 0);
     CHECK(c.manifest_bytes != none.manifest_bytes);
     CHECK(c.shared.find("+factor+tile") != std::string::npos);
@@ -141,10 +141,28 @@ TEST_CASE("sweep: kept compressed rows that counted the full manifest are recoun
     // From the kept bundle nothing is captured or tiled (no held-out camera rendered).
     CHECK(again.cameras.empty() == keep);
     REQUIRE(again.rows.size() == 2);
-    CHECK(again.rows[1].manifest_form == "compact");
+    CHECK(again.rows[1].manifest_form == lfm::kManifestCompact);
     CHECK(again.rows[1].compress_s == 1e6);
     CHECK(without_times(again.rows) == without_times(r.rows));
   }
+}
+
+TEST_CASE("sweep: a kept row counted with the compact manifest's first form keeps its bytes") {
+  TempDir dir("sweep_compact1");
+  lfm::SweepOptions o = cube_options(2);
+  o.compressions = {"none", "vq4x16"};
+  const lfm::SweepResult r = lfm::run_sweep(kCube, o, dir.path);
+  REQUIRE(r.rows.size() == 2);
+  std::vector<lfm::SweepRow> old = r.rows;
+  old[1].manifest_form = "compact";
+  old[1].manifest_bytes += 1000;  // the first form's count, as a sweep.csv holds it
+  old[1].bundle_bytes += 1000;
+  spit(dir.path / "sweep.csv", lfm::sweep_csv(old));
+  const lfm::SweepResult again = lfm::run_sweep(kCube, o, dir.path);
+  CHECK(again.computed == 0);
+  REQUIRE(again.rows.size() == 2);
+  CHECK(again.rows[1].manifest_form == "compact");
+  CHECK(again.rows[1].manifest_bytes == r.rows[1].manifest_bytes + 1000);
 }
 
 TEST_CASE("sweep.csv written before the compression columns reads as uncompressed rows") {

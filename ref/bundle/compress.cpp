@@ -209,8 +209,8 @@ Bundle compressed_layout(const Bundle& b, const CompressOptions& options) {
 }
 
 void write_processed_bundle(const Bundle& b, const std::filesystem::path& dir, bool float_atlases,
-                            int threads) {
-  if (b.compression.active()) write_bundle_compact_manifest(b, dir, threads, float_atlases);
+                            int threads, bool full_manifest) {
+  if (b.compression.active() && !full_manifest) write_bundle_compact_manifest(b, dir, threads, float_atlases);
   else write_bundle(b, dir, float_atlases, threads);
 }
 

@@ -43,6 +43,9 @@ inline constexpr const char* kCompressModes = "bc1, vq or vq+bc1";
 struct CompressOptions {
   std::string mode;
   VqOptions vq;
+  // How `lfm process` writes the compressed bundle (write_processed_bundle): the compact
+  // manifest by default, the full JSON form when set (`--full-manifest`, as `lfm compress`).
+  bool full_manifest = false;
 };
 // Throws std::invalid_argument listing the modes unless `mode` is "" or one of them.
 void check_compress_mode(const std::string& mode);

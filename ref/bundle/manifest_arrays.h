@@ -25,10 +25,12 @@ void write_bundle_compact_manifest(const Bundle& b, const std::filesystem::path&
                                    bool float_atlases = false);
 // How `lfm process` writes its bundle: a compressed one with a compact manifest (the form
 // `lfm compress` writes unless told --full-manifest), because the full JSON manifest (the
-// bunny's 1.14 MB) outweighs the compressed atlases it describes; an uncompressed one as
+// bunny's 1.14 MB) outweighs the compressed atlases it describes; an uncompressed one, or any
+// with `full_manifest` (CompressOptions::full_manifest, `lfm process --full-manifest`), as
 // write_bundle does. `lfm golden` and the kit call write_bundle: their files keep the full form.
 // Defined in compress.cpp.
-void write_processed_bundle(const Bundle& b, const std::filesystem::path& dir, bool float_atlases, int threads);
+void write_processed_bundle(const Bundle& b, const std::filesystem::path& dir, bool float_atlases, int threads,
+                            bool full_manifest = false);
 
 // The bytes write_bundle (compact false) or write_bundle_compact_manifest (true) writes for
 // the manifest of `b` (manifest.json and, compact, manifest_arrays.bin), without writing: what
@@ -44,7 +46,10 @@ long long manifest_bytes_as_written(const Bundle& b, bool compact);
 Bundle compressed_layout(const Bundle& b, const CompressOptions& options);
 
 inline constexpr const char* kManifestArraysFile = "manifest_arrays.bin";
-inline constexpr char kManifestArraysMagic[9] = "LFMARR1\n";
+// The file's second form (column-major byte planes, narrow integers, deltas, derived frames;
+// ref/bundle/README.md "Compact manifest"); the first form's magic is refused by name.
+inline constexpr char kManifestArraysMagic[9] = "LFMARR2\n";
+inline constexpr char kManifestArraysMagicV1[9] = "LFMARR1\n";
 
 // Moves the arrays out of manifest `m` (a version-3 manifest as bundle.cpp builds it): `m`
 // gets the `arrays` object instead; returns the sidecar file's bytes.

@@ -35,7 +35,7 @@ struct ProcessArgs {
   int rank = lfm::kProcessRank, view_res = lfm::kProcessViewResolution, threads = default_threads();
   lfm::ViewInterpolation view_interp = lfm::kProcessViewInterpolation;
   std::vector<int> sizes = lfm::default_size_classes();
-  bool triangle_centred = false, no_float = false, json = false;
+  bool triangle_centred = false, no_float = false, json = false, full_manifest = false;
 };
 
 void add_common(CLI::App& app, ProcessArgs& a) {
@@ -66,6 +66,9 @@ void add_common(CLI::App& app, ProcessArgs& a) {
                      "bundle; ref/bundle/README.md)");
   app.add_option("--vq-block", a.vq_block, "VQ block side in texels (1, 2, 4 or 8; vq+bc1: 4)")->capture_default_str();
   app.add_option("--vq-codebook", a.vq_codebook, "VQ codebook size, 1 to 65536 codewords")->capture_default_str();
+  app.add_flag("--full-manifest", a.full_manifest,
+               "a compressed bundle's manifest as full JSON text (default: the compact manifest, its arrays in "
+               "manifest_arrays.bin; ref/bundle/README.md), as lfm compress --full-manifest writes it");
   app.add_option("--align", a.align,
                  "layout grain of view tiles and surface blocks: 1 (packed) or 4 (whole BC1 blocks)")
       ->check(CLI::IsMember({1, 4}))
@@ -104,6 +107,7 @@ lfm::ProcessOptions options_of(const ProcessArgs& a) {
   o.compress.mode = a.compress;
   o.compress.vq.block = a.vq_block;
   o.compress.vq.codebook_size = a.vq_codebook;
+  o.compress.full_manifest = a.full_manifest;
   option_value("--compress", [&] { lfm::check_compress_options(o.compress); return 0; });
   return o;
 }

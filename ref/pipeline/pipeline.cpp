@@ -433,7 +433,8 @@ ProcessResult process(const std::string& input, const fs::path& capture_dir, con
   }
   release_free_memory();
   const auto t0 = Clock::now();
-  write_processed_bundle(r.bundle, out, options.float_atlases, std::max(1, options.resample.threads));
+  write_processed_bundle(r.bundle, out, options.float_atlases, std::max(1, options.resample.threads),
+                         options.compress.full_manifest);
   r.times.write_s = since(t0);
   return r;
 }

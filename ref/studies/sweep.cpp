@@ -347,17 +347,18 @@ SweepResult run_sweep(const std::string& case_file, const SweepOptions& options,
   };
 
   // A kept compressed row that counted the full manifest (a sweep.csv from before the
-  // `manifest` column): recounted with the compact manifest its bundle is written with.
+  // `manifest` column): recounted with the compact manifest its bundle is written with. A row
+  // that counted a compact form (either) keeps its bytes.
   auto stale = [&](const std::string& k) {
     const auto it = kept.find(k);
-    return it != kept.end() && it->second.setting.compression != "none" && it->second.manifest_form != "compact";
+    return it != kept.end() && it->second.setting.compression != "none" && it->second.manifest_form == "full";
   };
   auto needed = [&](const std::string& k) { return !kept.count(k) || stale(k); };
   // Recounts stale row `r` from its setting's uncompressed bundle `b`.
   auto recount = [](SweepRow& r, const Bundle& b) {
     r.manifest_bytes = compressed_manifest_bytes(b, parse_compression_setting(r.setting.compression));
     r.bundle_bytes = r.manifest_bytes + r.surface_bytes + r.view_bytes;
-    r.manifest_form = "compact";
+    r.manifest_form = kManifestCompact;
   };
   // A stale row whose uncompressed bundle a --keep-bundles run kept in DIR/bundles/ is
   // recounted from that bundle's manifest (the setting's own): nothing is tiled or coded.
@@ -505,7 +506,7 @@ SweepResult run_sweep(const std::string& case_file, const SweepOptions& options,
               row.surface_bytes = stored.surface;
               row.view_bytes = stored.view;
               row.manifest_bytes = manifest;
-              row.manifest_form = "compact";
+              row.manifest_form = kManifestCompact;
             }
             score_frames(cs.none() ? b : c, held, captured, profile, threads, row);
             done[sc.key()] = row;

@@ -66,6 +66,10 @@ struct SweepSetting {
   std::string label() const;  // short, for charts: "svd K=2 N=16", "nmf e<=0.02 N=16 mls vq4x256"
 };
 
+// The `manifest` column of a compressed row counted as this build writes it (ref/bundle/README.md
+// "Compact manifest": manifest_arrays.bin's second form).
+inline constexpr const char* kManifestCompact = "compact2";
+
 struct SweepRow {
   SweepSetting setting;
   double mean_rank = 0;  // owners' mean rank (the fixed rank unless a target chose)
@@ -87,8 +91,9 @@ struct SweepRow {
   // (light_field_bytes, photograph_bytes). -1: unknown (rows of a sweep.csv without them).
   long long gpu_bytes = -1, light_field_bytes = -1, photo_bytes = -1;
   double compress_s = 0;  // compressing the atlases (VQ, BC1), seconds
-  // manifest_bytes counts "full" (manifest.json) or "compact" (manifest.json and
-  // manifest_arrays.bin: a compressed row, as `lfm process --compress` writes it). A kept
+  // manifest_bytes counts "full" (manifest.json), kManifestCompact (manifest.json and
+  // manifest_arrays.bin in the form `lfm process --compress` writes, LFMARR2) or "compact"
+  // (the compact manifest's first form, LFMARR1: rows kept as they were counted). A kept
   // compressed row read as "full" (a sweep.csv written before the column) is recounted by a
   // rerun: its setting re-tiled, its manifest counted from compressed_layout, nothing coded.
   std::string manifest_form = "full";

@@ -125,9 +125,10 @@ const std::vector<Column>& columns() {
       {"light_field_bytes", Type::optional_integer, LFM_OPTIONAL_INT(light_field_bytes)},
       {"photo_bytes", Type::optional_integer, LFM_OPTIONAL_INT(photo_bytes)},
       {"compress_s", Type::real, LFM_REAL(compress_s), true},
-      // How manifest_bytes counts the manifest: "full" (manifest.json as JSON text) or
-      // "compact" (manifest.json and manifest_arrays.bin, what a compressed bundle is written
-      // with); a sweep.csv without the column is read as "full".
+      // How manifest_bytes counts the manifest: "full" (manifest.json as JSON text),
+      // "compact2" (manifest.json and manifest_arrays.bin, what a compressed bundle is written
+      // with) or "compact" (the arrays file's first form); a sweep.csv without the column is
+      // read as "full".
       {"manifest", Type::text, LFM_TEXT(manifest_form)},
   };
   return cols;
