@@ -60,7 +60,7 @@ cp "$WORK/cap/calibration.txt" "$SEEDS/calibration/single-triangle.txt"
 head -n 8 "$WORK/cap/calibration.txt" > "$SEEDS/calibration/one-camera.txt"
 
 # Bundle manifests: version 1 (single-triangle, cube) and version 2 (cube-adaptive); version 3
-# (single-triangle compressed, BC1 and VQ) as compact manifests, each followed by its arrays
+# (single-triangle compressed, BC1 and VQ; cube-adaptive, BC1) as compact manifests, each followed by its arrays
 # file, manifest_arrays.bin: the target splits an input at that file's magic.
 for c in single-triangle cube cube-adaptive; do
   "$LFM" process "$ROOT/cases/$c.json" --out "$WORK/b-$c" > /dev/null
@@ -71,6 +71,9 @@ done
 for m in bc1 vq; do
   cat "$WORK/c-$m/manifest.json" "$WORK/c-$m/manifest_arrays.bin" > "$SEEDS/bundle_manifest/single-triangle-$m-compact"
 done
+# An adaptive one: per-owner ranks, one-byte arrays, frames derived.
+"$LFM" compress "$WORK/b-cube-adaptive" --compress bc1 --out "$WORK/c-adaptive" > /dev/null
+cat "$WORK/c-adaptive/manifest.json" "$WORK/c-adaptive/manifest_arrays.bin" > "$SEEDS/bundle_manifest/cube-adaptive-bc1-compact"
 
 # A resampled light field and two of its matrices (single-triangle, small maps: 8x8 views).
 "$LFM" resample "$ROOT/cases/single-triangle.json" --out "$WORK/r" --keep-intermediate --sizes 8 --view-res 8 > /dev/null
