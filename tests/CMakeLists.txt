@@ -76,3 +76,7 @@ set_tests_properties(raster_executor_test_sse2 PROPERTIES ENVIRONMENT LFM_RASTER
 # the portable one (the SSE2 run above covers its SSE2 path).
 add_test(NAME raster_executor_test_portable COMMAND raster_executor_test)
 set_tests_properties(raster_executor_test_portable PROPERTIES ENVIRONMENT LFM_RASTER_ISA=portable TIMEOUT 900)
+
+# The frame counter callgrind runs (ref/bench/count_frame/), tested as a program.
+add_dependencies(count_frame_test lfm_count_frame)
+target_compile_definitions(count_frame_test PRIVATE LFM_COUNT_FRAME_EXE="$<TARGET_FILE:lfm_count_frame>")
