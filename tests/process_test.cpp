@@ -245,7 +245,7 @@ TEST_CASE("resample_and_factor in chunks of one owner gives the factors and bund
   CHECK(streamed.lf.value_min == whole.value_min);
   CHECK(streamed.lf.value_max == whole.value_max);
   for (const lfm::TriangleTexture& tex : streamed.lf.textures) CHECK(tex.samples.empty());
-  CHECK(in.photographs->values(0).pixels.empty());  // released after the last chunk
+  CHECK(!in.photographs->held(0));  // released after the last chunk
   po.resample.threads = 1;
   const lfm::ResampledFactors one = lfm::resample_and_factor(lfm::read_capture(t.path / "cap"), po);
   check_same_factors(expected, one.factors);

@@ -36,6 +36,11 @@ struct ImageU8 {
   std::vector<std::uint8_t> pixels;  // row-major, interleaved, row 0 = top
 };
 
+// The float value of an 8-bit value k as read_image gives it: k * kByteValueScale (float),
+// OpenImageIO's conversion by the float reciprocal (not k / 255.0f, which differs for 126 of
+// the 256 values; tests/capture_test.cpp compares all 256 with read_image).
+inline constexpr float kByteValueScale = 1.0f / 255;
+
 // Reads any format OpenImageIO reads; 8/16-bit integer formats are scaled to [0, 1], float
 // formats are kept. Throws std::runtime_error naming the file. Non-finite float values are
 // rejected (they would poison the factorization).

@@ -349,10 +349,14 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
     BundleTerm& term = b.terms[k];
     term.surface_size = {b.surface_atlas_width, adaptive ? surface_height[k] : b.surface_atlas_height};
     term.view_size = {b.view_atlas_width, adaptive ? view_height[k] : b.view_atlas_height};
-    for (int sg = 0; sg < 2; ++sg) {
-      term.surface[sg] = make_atlas(term.surface_size[0], term.surface_size[1], true);
-      term.view[sg] = make_atlas(term.view_size[0], term.view_size[1], true);
-    }
+    // The term's four atlases made (zero-filled) on every thread: the zeroing is the first
+    // touch of fresh pages (about 250 MB a term on the bunny, 0.3 s of page faults on one
+    // thread).
+    parallel_for(4, threads, [&](int i) {
+      const int sg = i % 2;
+      if (i < 2) term.surface[sg] = make_atlas(term.surface_size[0], term.surface_size[1], true);
+      else term.view[sg] = make_atlas(term.view_size[0], term.view_size[1], true);
+    });
     // What a stored value is: a factor value, a hypotenuse extrapolation, or a copy of one of
     // those (a copy's clipping was already counted with its source).
     enum class Kind { own, extrapolated, copy };

@@ -81,14 +81,12 @@ ImageU8 CapturedPhotographs::take(int view) {
   return std::exchange(images_[view], ImageU8{});
 }
 
-Image CapturedPhotographs::values(int view) {
-  const ImageU8* q = nullptr;
-  {
-    const std::lock_guard<std::mutex> lock(mutex_);
-    if (view < 0 || static_cast<std::size_t>(view) >= images_.size()) return {};
-    q = &images_[view];  // the vector is never resized, and release() waits for no reader:
-  }                      // resample_and_factor releases only after its last chunk
-  return q->pixels.empty() ? Image{} : photograph_values(*q);
+std::shared_ptr<const ImageU8> CapturedPhotographs::held(int view) {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  if (view < 0 || static_cast<std::size_t>(view) >= images_.size() || images_[view].pixels.empty()) return {};
+  // Not owning (the aliasing constructor with no owner): the vector is never resized, and
+  // release() waits for no reader, so resample_and_factor releases only after its last chunk.
+  return std::shared_ptr<const ImageU8>(std::shared_ptr<const ImageU8>(), &images_[view]);
 }
 
 void CapturedPhotographs::release() {
@@ -221,10 +219,10 @@ ResampledLightField resample_input(const PipelineInput& in, const ResampleOption
   auto t0 = Clock::now();
   const ImageSource images = [&](int u) {
     if (in.photographs) {
-      const ImageU8 q = in.photographs->take(u);
-      if (!q.pixels.empty()) return photograph_values(q);
+      ImageU8 q = in.photographs->take(u);  // read as bytes, freed after its view is resampled
+      if (!q.pixels.empty()) return Photograph(std::make_shared<const ImageU8>(std::move(q)));
     }
-    return read_image((in.capture_dir / in.calibration.views[u].image).string());
+    return Photograph(read_image((in.capture_dir / in.calibration.views[u].image).string()));
   };
   ResampledLightField lf = ResampleLF(in.mesh, in.frames, in.calibration, vis, images, options);
   if (times) times->resample_s = since(t0);
@@ -332,11 +330,9 @@ ResampledFactors resample_and_factor(const PipelineInput& in, const ProcessOptio
   }
   const int count = static_cast<int>(chunks.owners.size());
   const ImageSource images = [&](int u) {
-    if (held) {
-      const Image q = in.photographs->values(u);
-      if (!q.pixels.empty()) return q;
-    }
-    return read_image((in.capture_dir / in.calibration.views[u].image).string());
+    if (held)
+      if (std::shared_ptr<const ImageU8> q = in.photographs->held(u)) return Photograph(std::move(q));
+    return Photograph(read_image((in.capture_dir / in.calibration.views[u].image).string()));
   };
   std::vector<char> wanted(nt, 0);
   // The first chunk reads every photograph (the value range and the photographs' checks are
@@ -356,7 +352,10 @@ ResampledFactors resample_and_factor(const PipelineInput& in, const ProcessOptio
     // A factorized owner's cell blends (1.49 M cells of up to 12 slots on the bunny, more than
     // a chunk's samples) are read by nothing after it: the tiling needs its map's cells only.
     for (int o : chunks.owners[c]) std::vector<CellBlend>().swap(lf.view_maps[o].blends);
-    release_free_memory();
+    // The heap keeps what a chunk freed for the next chunk's samples, which reuse it without
+    // faulting fresh pages in (trimming after every chunk made each chunk fault its samples in
+    // again: 5.3 us a page here); what the last chunk leaves goes back before the tiling.
+    if (c == count - 1) release_free_memory();
   };
   const auto tf = Clock::now();
   r.factors = FactorLightField(lf, pipeline_factor_options(options), &chunks);

@@ -57,10 +57,11 @@ inline constexpr int kProcessNmfMaxIter = 100;
 // instead of 3.98 (the two-step minimum of factor_options.h still holds).
 inline constexpr double kProcessSvdTol = 1e-4;
 // Samples resampled per chunk of resample_and_factor (bytes of floats that no earlier chunk
-// resampled): the bunny's 1.19 GB of samples in 5 chunks, so that the pipeline's peak memory
-// is a fifth of them plus the photographs, while each chunk is large enough that reading its
-// photographs again (each chunk reads those that see its triangles) costs little.
-inline constexpr std::size_t kStreamChunkSampleBytes = std::size_t{256} << 20;
+// resampled): the bunny's 1.19 GB of samples in 10 chunks, so that the chunks' peak memory
+// (a chunk's samples, the photographs, the view maps and the factors so far) stays below the
+// tiling's. A chunk reads the photographs that see its triangles as bytes, with no copy, so
+// more chunks cost little time (ref/pipeline/README.md "Memory").
+inline constexpr std::size_t kStreamChunkSampleBytes = std::size_t{128} << 20;
 // View-map resolution of the pipeline (lfm process, eval, golden) unless --view-res says
 // otherwise: per vertex, the N its views can fill (kViewResolutionAuto, view_resampling.h).
 // Measured (ref/studies/SWEEP.md): on the bunny's 300 cameras every
@@ -133,9 +134,10 @@ class CapturedPhotographs {
  public:
   explicit CapturedPhotographs(std::vector<ImageU8> images) : images_(std::move(images)) {}
   ImageU8 take(int view);  // thread-safe; empty when taken already or out of range
-  // Photograph `view`'s values (photograph_values) without taking it, for a resampling that
-  // reads each photograph more than once (resample_and_factor); empty when not held.
-  Image values(int view);
+  // Photograph `view` without taking it, for a resampling that reads each photograph more than
+  // once (resample_and_factor): it stays owned here and valid until release(); null when not
+  // held (taken, released or out of range).
+  std::shared_ptr<const ImageU8> held(int view);
   void release();  // frees every photograph (thread-safe)
  private:
   std::mutex mutex_;

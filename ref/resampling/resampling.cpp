@@ -109,25 +109,34 @@ Eigen::Vector2d view_map_point(const Eigen::Vector3d& origin, const Eigen::Vecto
 namespace {
 
 // sample_bilinear into out[0..2]; inline in the texture loop (one call per texel sample).
-inline void bilinear_into(const Image& image, double u, double v, float* out) {
-  u = std::clamp(u, 0.0, image.width - 1.0);
-  v = std::clamp(v, 0.0, image.height - 1.0);
-  const int x0 = std::min(static_cast<int>(u), image.width - 2 < 0 ? 0 : image.width - 2);
-  const int y0 = std::min(static_cast<int>(v), image.height - 2 < 0 ? 0 : image.height - 2);
-  const int x1 = std::min(x0 + 1, image.width - 1), y1 = std::min(y0 + 1, image.height - 1);
+// `value(i)` is pixel value i as a float (the image's own, or an 8-bit value times
+// kByteValueScale: the same float either way, so the same bits).
+template <class Value>
+inline void bilinear_into(int width, int height, int channels, const Value& value, double u, double v,
+                          float* out) {
+  u = std::clamp(u, 0.0, width - 1.0);
+  v = std::clamp(v, 0.0, height - 1.0);
+  const int x0 = std::min(static_cast<int>(u), width - 2 < 0 ? 0 : width - 2);
+  const int y0 = std::min(static_cast<int>(v), height - 2 < 0 ? 0 : height - 2);
+  const int x1 = std::min(x0 + 1, width - 1), y1 = std::min(y0 + 1, height - 1);
   const double fx = u - x0, fy = v - y0;
-  const std::size_t n = static_cast<std::size_t>(image.channels);
-  const float* p00 = image.pixels.data() + (static_cast<std::size_t>(y0) * image.width + x0) * n;
-  const float* p10 = image.pixels.data() + (static_cast<std::size_t>(y0) * image.width + x1) * n;
-  const float* p01 = image.pixels.data() + (static_cast<std::size_t>(y1) * image.width + x0) * n;
-  const float* p11 = image.pixels.data() + (static_cast<std::size_t>(y1) * image.width + x1) * n;
+  const std::size_t n = static_cast<std::size_t>(channels);
+  const std::size_t p00 = (static_cast<std::size_t>(y0) * width + x0) * n;
+  const std::size_t p10 = (static_cast<std::size_t>(y0) * width + x1) * n;
+  const std::size_t p01 = (static_cast<std::size_t>(y1) * width + x0) * n;
+  const std::size_t p11 = (static_cast<std::size_t>(y1) * width + x1) * n;
   for (int c = 0; c < 3; ++c) {
-    const int ch = image.channels >= 3 ? c : 0;
-    const double a = p00[ch], b = p10[ch];
-    const double d = p01[ch], e = p11[ch];
+    const std::size_t ch = channels >= 3 ? c : 0;
+    const double a = value(p00 + ch), b = value(p10 + ch);
+    const double d = value(p01 + ch), e = value(p11 + ch);
     const double top = a + fx * (b - a), bottom = d + fx * (e - d);
     out[c] = static_cast<float>(top + fy * (bottom - top));
   }
+}
+
+inline void bilinear_into(const Image& image, double u, double v, float* out) {
+  const float* p = image.pixels.data();
+  bilinear_into(image.width, image.height, image.channels, [p](std::size_t i) { return p[i]; }, u, v, out);
 }
 
 }  // namespace
@@ -301,20 +310,35 @@ void ResampleTextures(ResampledLightField& lf, const Calibration& calib, const V
   parallel_for(nv, options.threads, [&](int u) {
     if (!needed[u]) return;
     const CameraView& cam = calib.views[u];
-    const Image img = images(u);
-    if (img.width != cam.width || img.height != cam.height || img.channels < 1)
+    const Photograph photo = images(u);
+    const ImageU8* bytes = photo.bytes.get();
+    const Image& img = photo.values;
+    const int width = bytes ? bytes->width : img.width, height = bytes ? bytes->height : img.height;
+    const int channels = bytes ? bytes->channels : img.channels;
+    if (width != cam.width || height != cam.height || channels < 1)
       throw std::runtime_error("ResampleLF: image of view " + std::to_string(u) + " ('" +
-                               cam.image + "') is " + std::to_string(img.width) + "x" +
-                               std::to_string(img.height) + " with " +
-                               std::to_string(img.channels) + " channels, but the calibration says " +
+                               cam.image + "') is " + std::to_string(width) + "x" +
+                               std::to_string(height) + " with " +
+                               std::to_string(channels) + " channels, but the calibration says " +
                                std::to_string(cam.width) + "x" + std::to_string(cam.height));
-    for (float x : every_view ? std::span<const float>(img.pixels) : std::span<const float>()) {
+    if (every_view && bytes && !bytes->pixels.empty()) {
+      // 8-bit values are finite, and k * kByteValueScale grows with k: the range of the floats
+      // is that of the bytes.
+      const auto [lo, hi] = std::minmax_element(bytes->pixels.begin(), bytes->pixels.end());
+      view_min[u] = static_cast<float>(*lo) * kByteValueScale;
+      view_max[u] = static_cast<float>(*hi) * kByteValueScale;
+    }
+    for (float x : every_view && !bytes ? std::span<const float>(img.pixels) : std::span<const float>()) {
       if (!std::isfinite(x))
         throw std::runtime_error("ResampleLF: image of view " + std::to_string(u) + " ('" +
                                  cam.image + "') has a non-finite pixel");
       view_min[u] = std::min(view_min[u], x);
       view_max[u] = std::max(view_max[u], x);
     }
+    const std::uint8_t* byte_pixels = bytes ? bytes->pixels.data() : nullptr;
+    const auto byte_value = [byte_pixels](std::size_t i) {
+      return static_cast<float>(byte_pixels[i]) * kByteValueScale;
+    };
     for (int t = 0; t < nt; ++t) {
       if (!wanted[t] || !vis(u, t)) continue;
       TriangleTexture& tex = lf.textures[t];
@@ -326,7 +350,8 @@ void ResampleTextures(ResampledLightField& lf, const Calibration& calib, const V
         const auto uv = cam.project(pts[k]);
         if (!uv) throw std::runtime_error("ResampleLF: a texel of triangle " + std::to_string(t) +
                                           " is behind camera " + std::to_string(u));
-        bilinear_into(img, uv->x(), uv->y(), out + k * kLightFieldChannels);
+        if (bytes) bilinear_into(width, height, channels, byte_value, uv->x(), uv->y(), out + k * kLightFieldChannels);
+        else bilinear_into(img, uv->x(), uv->y(), out + k * kLightFieldChannels);
       }
     }
   }, [&](int d) { progress.update(d); });

@@ -55,8 +55,10 @@
 #include <array>
 #include <cstddef>
 #include <functional>
+#include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace lfm {
@@ -143,8 +145,20 @@ struct ResampledLightField {
   ResampleDiagnostics diag;
 };
 
+// A photograph as the resampling reads it: its float values, or its 8-bit values (`bytes`, when
+// set), which each bilinear tap converts with kByteValueScale (ref/base/image_io.h), giving the
+// floats photograph_values would hold, without a float copy of the image (3 MB per view of
+// 512 x 512, made and faulted in again by every chunk of the pipeline that reads the view).
+struct Photograph {
+  Photograph() = default;
+  Photograph(Image v) : values(std::move(v)) {}  // NOLINT: implicit, a source may return an Image
+  Photograph(std::shared_ptr<const ImageU8> b) : bytes(std::move(b)) {}  // NOLINT
+  Image values;
+  std::shared_ptr<const ImageU8> bytes;
+};
+
 // Loads photograph `view` (called once per view, possibly from several threads at once).
-using ImageSource = std::function<Image(int view)>;
+using ImageSource = std::function<Photograph(int view)>;
 
 // The triangles of each vertex, ascending.
 std::vector<std::vector<int>> vertex_rings(const Mesh& mesh);

@@ -249,10 +249,9 @@ CaptureStats capture(const Case& c, const std::string& out_dir, int threads, boo
 }
 
 Image photograph_values(const ImageU8& q) {
-  constexpr float kScale = 1.0f / 255;  // OpenImageIO's 8-bit to float conversion
   Image f{q.width, q.height, q.channels, {}};
   f.pixels.resize(q.pixels.size());
-  for (std::size_t i = 0; i < q.pixels.size(); ++i) f.pixels[i] = static_cast<float>(q.pixels[i]) * kScale;
+  for (std::size_t i = 0; i < q.pixels.size(); ++i) f.pixels[i] = static_cast<float>(q.pixels[i]) * kByteValueScale;
   return f;
 }
 

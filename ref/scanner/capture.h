@@ -117,9 +117,8 @@ CaptureStats capture(const Case& c, const std::string& out_dir, int threads,
 CaptureStats capture(const Scene& scene, const Case& c, const std::string& out_dir, int threads,
                      bool progress = false, std::vector<ImageU8>* photographs = nullptr);
 
-// The float values read_image gives for the PNG of `q`: OpenImageIO scales 8-bit values by the
-// float reciprocal, k * (1.0f / 255) (not k / 255.0f, which differs for 126 of the 256 values;
-// tests/capture_test.cpp compares all 256 with read_image).
+// The float values read_image gives for the PNG of `q`: each 8-bit value k becomes
+// k * kByteValueScale (ref/base/image_io.h, OpenImageIO's conversion).
 Image photograph_values(const ImageU8& q);
 
 // Writes the ground-truth image of `view`: 8-bit sRGB for PNG/BMP/JPEG..., encoded floats for
