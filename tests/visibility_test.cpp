@@ -23,12 +23,13 @@ namespace {
 std::string case_path(const std::string& name) { return std::string(LFM_SOURCE_DIR) + "/cases/" + name; }
 
 lfm::Visibility visibility_of(const lfm::Mesh& m, const std::vector<lfm::CameraView>& views,
-                              bool exact_rays = true, int threads = 1) {
+                              bool exact_rays = true, int threads = 1, bool footprint = false) {
   lfm::Calibration c;
   c.views = views;
   lfm::VisibilityOptions o;
   o.exact_rays = exact_rays;
   o.threads = threads;
+  o.footprint = footprint;
   return lfm::CalcVisibility(m, lfm::GenVerInfo(m), c, o);
 }
 
@@ -103,6 +104,28 @@ TEST_CASE("an occluder thinner than the sample spacing is found by the exact ray
   CHECK(visibility_of(m, {v}, true).visible_triangles(0).empty());
   // The tiny triangle covers no sample: not visible (no pixel of it in the view).
   CHECK(!visibility_of(m, {v}, true)(0, 1));
+}
+
+TEST_CASE("rule 5: a triangle that covers no sample is seen at its footprint unless a surface lies in front") {
+  // The scene above with two more tiny triangles (1e-3 across): one 0.01 in front of the big
+  // triangle's plane (camera depth 7.99, the big triangle 8 at its footprint), one 1 behind it
+  // (depth 9: 1 further than the big triangle, beyond kSubSampleDepthPixels footprints, 4 * 9 /
+  // 87.9 = 0.41), the camera's fx being 32 / tan(20 degrees) = 87.9 pixels.
+  lfm::Mesh m;
+  m.vertices = {{-1, -1, 0}, {2, -1, 0}, {-1, 2, 0}, {-5e-4, -5e-4, 4}, {5e-4, -5e-4, 4}, {0, 5e-4, 4},
+                {0.3, 0.3, 0.01}, {0.301, 0.3, 0.01}, {0.3, 0.301, 0.01},
+                {-0.3, -0.3, -1}, {-0.299, -0.3, -1}, {-0.3, -0.299, -1}};
+  m.triangles = {{0, 1, 2}, {3, 4, 5}, {6, 7, 8}, {9, 10, 11}};
+  const lfm::CameraView v = lfm::look_at_camera({0, 0, 8}, {0, 0, 0}, {0, 1, 0}, 40, 64, 64);
+  for (bool rays : {false, true}) {
+    INFO("exact_rays " << rays);
+    CHECK(visibility_of(m, {v}, rays, 1, false).visible_triangles(0) ==
+          (rays ? std::vector<int>{} : std::vector<int>{0}));
+    // With the footprint: the tiny occluder and the triangle just in front of the plane are
+    // seen; the one behind the plane is not (the depth test, and the rays when on).
+    const std::vector<int> seen = visibility_of(m, {v}, rays, 1, true).visible_triangles(0);
+    CHECK(seen == (rays ? std::vector<int>{1, 2} : std::vector<int>{0, 1, 2}));
+  }
 }
 
 TEST_CASE("bunny: independent of the thread count - every triangle seen, occlusion happens") {

@@ -106,7 +106,7 @@ const lfm::cli::Command truth_cmd{
 struct VisOpts {
   std::string input;
   int threads = default_threads();
-  bool json = false, no_rays = false;
+  bool json = false, no_rays = false, footprint = false;
 };
 const lfm::cli::Command visibility_cmd{
     "", "visibility", "which views see which triangles (CalcVisibility) and summary counts",
@@ -117,11 +117,13 @@ const lfm::cli::Command visibility_cmd{
       app.add_option("--threads", o->threads, "worker threads")->check(lfm::cli::kThreadsCheck);
       app.add_flag("--json", o->json, "print one JSON object");
       app.add_flag("--no-exact-rays", o->no_rays, "skip rule 4b (AABB-tree rays), depth buffer only");
+      app.add_flag("--footprint", o->footprint, "rule 5: a triangle that covers no depth sample is tested at its footprint (lfm library's)");
       return [o] {
         const lfm::PipelineInput in = lfm::read_geometry(o->input);
         lfm::VisibilityOptions opt;
         opt.threads = o->threads;
         opt.exact_rays = !o->no_rays;
+        opt.footprint = o->footprint;
         opt.progress = lfm::stderr_is_terminal();
         const lfm::Visibility vis = lfm::CalcVisibility(in.mesh, in.frames, in.calibration, opt);
         if (o->json)

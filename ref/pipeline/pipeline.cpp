@@ -208,6 +208,7 @@ Visibility timed_visibility(const PipelineInput& in, const ResampleOptions& opti
   VisibilityOptions vo;
   vo.threads = options.threads;
   vo.progress = options.progress;
+  vo.footprint = options.footprint_visibility;
   Visibility vis = CalcVisibility(in.mesh, in.frames, in.calibration, vo);
   if (times) times->visibility_s = since(t0);
   return vis;

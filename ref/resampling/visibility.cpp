@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <numeric>
 
@@ -42,9 +43,35 @@ std::vector<int> Visibility::views_of_triangle(int triangle) const {
 
 namespace {
 
+// Rule 5 (visibility.h): a triangle that covers no depth sample, tested at the sample nearest
+// to each of its points.
+bool footprint_unoccluded(const SurfaceIdBuffer& ids, const CameraView& pinhole,
+                          const Eigen::Vector3d* pts, int count) {
+  for (int k = 0; k < count; ++k) {
+    const Eigen::Vector3d c = pinhole.to_camera(pts[k]);
+    if (!(c.z() > kNearPlaneZ)) return false;
+    const double u = pinhole.fx * c.x() / c.z() + pinhole.skew * c.y() / c.z() + pinhole.cx;
+    const double v = pinhole.fy * c.y() / c.z() + pinhole.cy;
+    const int x = std::clamp(static_cast<int>(std::lround(u)), 0, ids.width - 1);
+    const int y = std::clamp(static_cast<int>(std::lround(v)), 0, ids.height - 1);
+    int best = 0;
+    double best_d2 = 0;
+    for (int s = 0; s < ids.samples; ++s) {  // ties keep the lower sample index
+      const double du = x + kVisibilitySamples[s][0] - u, dv = y + kVisibilitySamples[s][1] - v;
+      const double d2 = du * du + dv * dv;
+      if (s == 0 || d2 < best_d2) best = s, best_d2 = d2;
+    }
+    const std::size_t i = ids.index(x, y, best);
+    if (ids.triangle[i] >= 0 && ids.depth[i] < c.z() - kSubSampleDepthPixels * c.z() / pinhole.fx)
+      return false;
+  }
+  return true;
+}
+
 // One view's visibility row (rules 1-4 of visibility.h).
 void view_visibility(const Mesh& mesh, const VertexFrames& frames, const CameraView& view,
-                     const OcclusionTester* rays, double ray_offset, std::uint8_t* row) {
+                     const OcclusionTester* rays, double ray_offset, bool footprint,
+                     std::uint8_t* row) {
   const std::size_t nt = mesh.triangles.size();
   const Eigen::Vector3d C = view.center();
   const std::vector<ScreenVertex> sv = project_vertices(mesh, view);
@@ -81,15 +108,16 @@ void view_visibility(const Mesh& mesh, const VertexFrames& frames, const CameraV
                              ids.depth[i] < z * (1 - kOcclusionDepthTolerance))
                            occluded = true;
                        });
-    if (!covered || occluded) continue;
+    if (occluded) continue;
+    const Eigen::Vector3d& a = mesh.vertices[tri[0]];
+    const Eigen::Vector3d& b = mesh.vertices[tri[1]];
+    const Eigen::Vector3d& c = mesh.vertices[tri[2]];
+    const Eigen::Vector3d g = (a + b + c) / 3.0;
+    const Eigen::Vector3d pts[4] = {a + kCornerInset * (g - a), b + kCornerInset * (g - b),
+                                    c + kCornerInset * (g - c), g};
+    if (!covered && !(footprint && footprint_unoccluded(ids, pinhole, pts, 4))) continue;  // rule 5
     // Rule 4b: exact rays from the inset corners and the centroid.
     if (rays) {
-      const Eigen::Vector3d& a = mesh.vertices[tri[0]];
-      const Eigen::Vector3d& b = mesh.vertices[tri[1]];
-      const Eigen::Vector3d& c = mesh.vertices[tri[2]];
-      const Eigen::Vector3d g = (a + b + c) / 3.0;
-      const Eigen::Vector3d pts[4] = {a + kCornerInset * (g - a), b + kCornerInset * (g - b),
-                                      c + kCornerInset * (g - c), g};
       for (const auto& p : pts) {
         const Eigen::Vector3d d = (C - p).normalized();
         if (rays->segment_blocked(p + ray_offset * d, C)) {
@@ -116,7 +144,7 @@ Visibility CalcVisibility(const Mesh& mesh, const VertexFrames& frames, const Ca
   const double offset = kRayStartOffset * bounds(mesh).diagonal();
   Progress bar("visibility", vis.views, "views", options.progress);
   parallel_for(vis.views, options.threads, [&](int v) {
-    view_visibility(mesh, frames, calib.views[v], rays.get(), offset,
+    view_visibility(mesh, frames, calib.views[v], rays.get(), offset, options.footprint,
                     vis.visible.data() + static_cast<std::size_t>(v) * vis.triangles);
   }, [&](int done) { bar.update(done); });
   return vis;

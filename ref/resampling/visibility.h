@@ -16,8 +16,15 @@
 //        its 3 corners pulled kCornerInset of the way to the centroid, and the centroid —
 //        starting kRayStartOffset * (bounding-box diagonal) off t toward the camera, must hit
 //        no triangle. This catches occluders thinner than the sample spacing at the corners.
-// A triangle smaller than the sample spacing (it covers no sample) is not visible in that view:
-// the view holds no pixel of it.
+//  5. with VisibilityOptions::footprint (the library's; off, such a triangle is not visible in
+//     that view: the pipeline's cases are made so), a triangle that covers no depth sample
+//     (smaller or thinner than the sample spacing: at 128 x 128 most of a 50,000-triangle
+//     mesh's) is tested at its footprint instead of rule 4a:
+//     its centroid and its 3 inset corners (rule 4b's points), each at the depth sample nearest
+//     to its projection, where the nearest surface must lie no nearer than the point's own
+//     depth minus kSubSampleDepthPixels pixel footprints (a neighbour, not an occluder); then
+//     rule 4b as for any triangle. Its pixels are its neighbours' (the photograph holds no
+//     pixel of it alone), which the bilinear lookup of its texels reads as any triangle's.
 //
 // Does not implement: partial visibility (a triangle is seen whole or not at all, as in the
 // seed), transparency, curved edges under strong lens distortion (rule 3 tests the corners).
@@ -43,6 +50,12 @@ namespace lfm {
 // covering, so an occluder wider than half a pixel is always found by rule 4a.
 inline constexpr std::array<std::array<double, 2>, 4> kVisibilitySamples = {
     {{-0.25, -0.25}, {0.25, -0.25}, {-0.25, 0.25}, {0.25, 0.25}}};
+// Rule 5's depth margin, in pixel footprints (depth / fx, the size of one pixel at that depth):
+// the nearest sample lies at most sqrt(2) / 4 = 0.354 pixel from the point (samples 0.5 pixel
+// apart), and a surface seen at up to 85 degrees from its normal changes depth by at most
+// 0.354 tan(85 degrees) = 4.0 footprints over that distance. A nearer surface is an occluder;
+// one within the margin is the triangle's neighbour, and rule 4b's rays still test the points.
+inline constexpr double kSubSampleDepthPixels = 4.0;
 // Depths agree within this relative amount on a shared edge: both triangles interpolate the
 // same two corners in double (error ~1e-15 relative); a real occluder is far in front of that.
 inline constexpr double kOcclusionDepthTolerance = 1e-9;
@@ -68,6 +81,7 @@ struct Visibility {
 struct VisibilityOptions {
   int threads = 1;
   bool exact_rays = true;  // rule 4b
+  bool footprint = false;  // rule 5
   bool progress = false;
 };
 

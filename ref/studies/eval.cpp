@@ -142,6 +142,7 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
     if (options.view_resolution != 0) po.resample.view_resolution = options.view_resolution;
     po.resample.view_interpolation = options.view_interpolation;
     po.resample.partition = options.partition;
+    po.resample.footprint_visibility = options.footprint_visibility;
     if (!options.sizes.empty()) {
       check_size_classes(options.sizes);
       po.resample.sizes = options.sizes;

@@ -73,6 +73,7 @@ LibraryMesh run_mesh(const fs::path& file, int position, const LibraryOptions& o
     eo.captured = 0;
     eo.seams = false;
     eo.crease_angle_deg = o.crease_angle_deg;
+    eo.footprint_visibility = true;  // sub-sample triangles (ref/studies/LIBRARY.md)
     eo.threads = o.threads;
     std::size_t next = 0;
     eo.on_bundle = [&](const Bundle& b, const StageTimes& t) {

@@ -142,7 +142,7 @@ std::string describe_run(const LibraryResult& r) {
        "maps (a resolution per vertex, the MLS fit), "
     << (r.crease_angle_deg > 0 ? "vertices split along creases above " + fmt("%g", r.crease_angle_deg) + " degrees, "
                                : std::string())
-    << "size classes";
+    << "triangles smaller than the depth samples seen at their footprint (visibility rule 5), size classes";
   for (int c : library_size_classes()) s << " " << c;
   s << "; settings";
   for (const auto& st : r.settings) s << " " << setting_name(st) << (&st == &r.settings.back() ? "" : ",");
