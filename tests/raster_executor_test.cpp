@@ -168,6 +168,26 @@ TEST_CASE("degenerate geometry is dropped, never a crash, in every profile") {
 }
 
 #if defined(LFM_RASTER_AVX2)
+// Random textures for the AVX2 kernels' comparisons: widths 1..17 by heights 1..8 (down to
+// 1x1, where every lookup clamps), RGB8 and RGBA8, random texels from `rng`.
+namespace {
+std::vector<Texture> random_texture_pool(std::mt19937_64& rng) {
+  std::vector<Texture> pool;
+  for (int w : {1, 2, 3, 8, 17})
+    for (int h : {1, 2, 5, 8})
+      for (TextureFormat f : {TextureFormat::rgb8, TextureFormat::rgba8}) {
+        Texture t;
+        t.width = w;
+        t.height = h;
+        t.format = f;
+        t.texels.resize(t.texel_bytes());
+        for (auto& b : t.texels) b = static_cast<std::uint8_t>(rng() >> 56);
+        pool.push_back(t);
+      }
+  return pool;
+}
+}  // namespace
+
 TEST_CASE("the exact kernel's AVX2 shading equals its SSE2 shading on random lookups") {
   // shade_pixel_avx2 (MODULATE passes filtered two lookups at once) against shade_taps, the
   // SSE2 path that LFM_RASTER_ISA=sse2 runs (and the executor test compares with the plain
@@ -179,18 +199,7 @@ TEST_CASE("the exact kernel's AVX2 shading equals its SSE2 shading on random loo
   }
   std::mt19937_64 rng(26);
   auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
-  std::vector<Texture> textures;
-  for (int w : {1, 2, 3, 8, 17})
-    for (int h : {1, 2, 5, 8})
-      for (TextureFormat f : {TextureFormat::rgb8, TextureFormat::rgba8}) {
-        Texture t;
-        t.width = w;
-        t.height = h;
-        t.format = f;
-        t.texels.resize(t.texel_bytes());
-        for (auto& b : t.texels) b = static_cast<std::uint8_t>(rng() >> 56);
-        textures.push_back(t);
-      }
+  std::vector<Texture> textures = random_texture_pool(rng);
   int compared = 0, modulate_bilinear = 0, mismatches = 0;
   for (const char* name : {"exact", "exact:bilinear_weight_bits=4", "exact:texcoord_frac_bits=12,bilinear_weight_bits=10"}) {
     const Profile profile = parse_profile(name);
@@ -255,18 +264,7 @@ TEST_CASE("the exact kernel's AVX2 two-pixel path equals its SSE2 path pixel by 
   }
   std::mt19937_64 rng(2626);
   auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
-  std::vector<Texture> pool;
-  for (int w : {1, 2, 3, 8, 17})
-    for (int h : {1, 2, 5, 8})
-      for (TextureFormat f : {TextureFormat::rgb8, TextureFormat::rgba8}) {
-        Texture t;
-        t.width = w;
-        t.height = h;
-        t.format = f;
-        t.texels.resize(t.texel_bytes());
-        for (auto& b : t.texels) b = static_cast<std::uint8_t>(rng() >> 56);
-        pool.push_back(t);
-      }
+  std::vector<Texture> pool = random_texture_pool(rng);
   auto same_tap = [](const Tap& x, const Tap& y) {
     return x.p0 == y.p0 && x.p1 == y.p1 && x.di == y.di && x.wu == y.wu && x.wv == y.wv;
   };
