@@ -5,6 +5,7 @@
 #include "ref/base/files.h"
 #include "ref/base/json_text.h"
 #include "ref/base/zlib_bytes.h"
+#include "ref/bundle/owner_frames.h"
 #include "ref/scene/frames.h"
 #include "ref/scene/mesh.h"
 
@@ -112,25 +113,15 @@ void collect_row(Numbers& n, const ArrayField& f, const json& row, int count) {
   }
 }
 
-// The frames TileToImage (tiling.cpp) stores for `mesh`: per vertex its GenVerInfo frame, or,
-// triangle-centred, per triangle its face normal with the tangent rule.
+// The frames TileToImage stores for `mesh` (owner_frames.h), as the bits of their doubles.
 std::vector<std::uint64_t> derived_frame_bits(const Mesh& mesh, bool vertex_centred) {
-  const VertexFrames vf = GenVerInfo(mesh);
-  std::vector<std::uint64_t> out;
   const std::size_t owners = vertex_centred ? mesh.vertices.size() : mesh.triangles.size();
+  std::vector<std::uint64_t> out;
   out.reserve(owners * 9);
+  const VertexFrames frames = GenVerInfo(mesh);
   for (std::size_t o = 0; o < owners; ++o) {
-    Eigen::Vector3d x, y, z;
-    if (vertex_centred) {
-      x = vf.tangents[o];
-      y = vf.bitangents[o];
-      z = vf.normals[o];
-    } else {
-      z = vf.face_normals[o];
-      x = tangent_for_normal(z, vf.reference_axis);
-      y = z.cross(x);
-    }
-    for (const Eigen::Vector3d* a : {&x, &y, &z})
+    const OwnerAxes f = owner_axes(frames, vertex_centred, o);
+    for (const Eigen::Vector3d* a : {&f.x, &f.y, &f.z})
       for (int k = 0; k < 3; ++k) out.push_back(double_bits((*a)[k]));
   }
   return out;

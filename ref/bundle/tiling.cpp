@@ -2,6 +2,7 @@
 
 #include "raster/draw_list.h"
 #include "raster/parallel.h"
+#include "ref/bundle/owner_frames.h"
 #include "ref/factorization/adaptive_rank.h"
 #include "ref/resampling/view_resampling.h"
 
@@ -181,16 +182,8 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
   // Frames per owner.
   b.frames.resize(owners);
   for (int o = 0; o < owners; ++o) {
-    OwnerFrame& f = b.frames[o];
-    if (vc) {
-      f.x = frames.tangents[o];
-      f.y = frames.bitangents[o];
-      f.z = frames.normals[o];
-    } else {
-      f.z = frames.face_normals[o];
-      f.x = tangent_for_normal(f.z, frames.reference_axis);
-      f.y = f.z.cross(f.x);
-    }
+    const OwnerAxes a = owner_axes(frames, vc, static_cast<std::size_t>(o));
+    b.frames[o] = {a.x, a.y, a.z};
   }
 
   // Owner ranks: K for every owner at a fixed rank, each owner's own when adaptive. In version 2

@@ -50,8 +50,8 @@ bool footprint_unoccluded(const SurfaceIdBuffer& ids, const CameraView& pinhole,
   for (int k = 0; k < count; ++k) {
     const Eigen::Vector3d c = pinhole.to_camera(pts[k]);
     if (!(c.z() > kNearPlaneZ)) return false;
-    const double u = pinhole.fx * c.x() / c.z() + pinhole.skew * c.y() / c.z() + pinhole.cx;
-    const double v = pinhole.fy * c.y() / c.z() + pinhole.cy;
+    const Eigen::Vector2d uv = pinhole.pixel_from_normalized({c.x() / c.z(), c.y() / c.z()});
+    const double u = uv.x(), v = uv.y();
     const int x = std::clamp(static_cast<int>(std::lround(u)), 0, ids.width - 1);
     const int y = std::clamp(static_cast<int>(std::lround(v)), 0, ids.height - 1);
     int best = 0;
