@@ -338,39 +338,53 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
   std::map<int, std::vector<int>> tile_src;  // per N: view_tile_sources
   for (int n : res)
     if (!tile_src.count(n)) tile_src[n] = view_tile_sources(n);
+  // What a stored value is: a factor value, a hypotenuse extrapolation, or a copy of one of
+  // those (a copy's clipping was already counted with its source).
+  enum class Kind { own, extrapolated, copy };
+  auto store = [&](std::array<int, 2>& clips, Atlas* parts, int w, int x, int y, int c, double v, Kind kind) {
+    if (v > 1 + kClipSlack || v < -1 - kClipSlack) {
+      if (kind == Kind::own) ++clips[0];
+      else if (kind == Kind::extrapolated) ++clips[1];
+    }
+    const std::size_t idx = (static_cast<std::size_t>(y) * w + x) * 3 + c;
+    const double pos = std::max(v, 0.0), neg = std::max(-v, 0.0);
+    parts[0].values[idx] = static_cast<float>(pos);
+    parts[1].values[idx] = static_cast<float>(neg);
+    parts[0].rgb[idx] = quantize(pos);
+    parts[1].rgb[idx] = quantize(neg);
+  };
+  auto sum_counts = [&](int n) {
+    for (int i = 0; i < n; ++i) {
+      clamped += counts[i][0];
+      clamped_extrapolated += counts[i][1];
+    }
+  };
+  // A filled atlas pair (positive, negative part): an all-zero part is dropped, the others
+  // named and, without keep_float, stripped of their float values.
+  const char* sign_name[2] = {"pos", "neg"};
+  auto finish_pair = [&](Atlas* pair, const char* kind, int k) {
+    for (int sg = 0; sg < 2; ++sg) {
+      Atlas& a = pair[sg];
+      if (a.height == 0 || all_zero(a)) {
+        a = Atlas{};
+        continue;
+      }
+      if (!options.keep_float) a.values.clear();
+      a.file = std::string(kind) + "_" + std::to_string(k) + "_" + sign_name[sg] + ".png";
+    }
+  };
+  // Every term's surface atlases first, then the view atlases: the surface factors, the
+  // largest of the factors, are read by the first loop only, so surface_factors_done can free
+  // them before the view atlases are made (ref/pipeline/README.md "Memory"). Each atlas's
+  // texels are the same whichever order the terms and atlases are filled in.
   for (int k = 0; k < K; ++k) {
     BundleTerm& term = b.terms[k];
     term.surface_size = {b.surface_atlas_width, adaptive ? surface_height[k] : b.surface_atlas_height};
-    term.view_size = {b.view_atlas_width, adaptive ? view_height[k] : b.view_atlas_height};
-    // The term's four atlases made (zero-filled) on every thread: the zeroing is the first
-    // touch of fresh pages (about 250 MB a term on the bunny, 0.3 s of page faults on one
-    // thread).
-    parallel_for(4, threads, [&](int i) {
-      const int sg = i % 2;
-      if (i < 2) term.surface[sg] = make_atlas(term.surface_size[0], term.surface_size[1], true);
-      else term.view[sg] = make_atlas(term.view_size[0], term.view_size[1], true);
+    // The term's atlases made (zero-filled) on every thread: the zeroing is the first touch of
+    // fresh pages (about 250 MB a term on the bunny, 0.3 s of page faults on one thread).
+    parallel_for(2, threads, [&](int sg) {
+      term.surface[sg] = make_atlas(term.surface_size[0], term.surface_size[1], true);
     });
-    // What a stored value is: a factor value, a hypotenuse extrapolation, or a copy of one of
-    // those (a copy's clipping was already counted with its source).
-    enum class Kind { own, extrapolated, copy };
-    auto store = [&](std::array<int, 2>& clips, Atlas* parts, int w, int x, int y, int c, double v, Kind kind) {
-      if (v > 1 + kClipSlack || v < -1 - kClipSlack) {
-        if (kind == Kind::own) ++clips[0];
-        else if (kind == Kind::extrapolated) ++clips[1];
-      }
-      const std::size_t idx = (static_cast<std::size_t>(y) * w + x) * 3 + c;
-      const double pos = std::max(v, 0.0), neg = std::max(-v, 0.0);
-      parts[0].values[idx] = static_cast<float>(pos);
-      parts[1].values[idx] = static_cast<float>(neg);
-      parts[0].rgb[idx] = quantize(pos);
-      parts[1].rgb[idx] = quantize(neg);
-    };
-    auto sum_counts = [&](int n) {
-      for (int i = 0; i < n; ++i) {
-        clamped += counts[i][0];
-        clamped_extrapolated += counts[i][1];
-      }
-    };
     parallel_for(nt, threads, [&](int t) {
       std::array<int, 2>& clips = counts[t];
       clips = {0, 0};
@@ -399,6 +413,15 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
       }
     });
     sum_counts(nt);
+    finish_pair(term.surface.data(), "surface", k);
+  }
+  if (options.surface_factors_done) options.surface_factors_done();
+  for (int k = 0; k < K; ++k) {
+    BundleTerm& term = b.terms[k];
+    term.view_size = {b.view_atlas_width, adaptive ? view_height[k] : b.view_atlas_height};
+    parallel_for(2, threads, [&](int sg) {
+      term.view[sg] = make_atlas(term.view_size[0], term.view_size[1], true);
+    });
     parallel_for(owners, threads, [&](int o) {
       std::array<int, 2>& clips = counts[o];
       clips = {0, 0};
@@ -423,20 +446,7 @@ Bundle TileToImage(const ResampledLightField& lf, const VertexFrames& frames,
           }
     });
     sum_counts(owners);
-    const char* sign_name[2] = {"pos", "neg"};
-    for (int sg = 0; sg < 2; ++sg) {
-      for (Atlas* a : {&term.surface[sg], &term.view[sg]}) {
-        if (a->height == 0 || all_zero(*a)) {
-          *a = Atlas{};
-          continue;
-        }
-        if (!options.keep_float) a->values.clear();
-      }
-      if (term.surface[sg].present())
-        term.surface[sg].file = "surface_" + std::to_string(k) + "_" + sign_name[sg] + ".png";
-      if (term.view[sg].present())
-        term.view[sg].file = "view_" + std::to_string(k) + "_" + sign_name[sg] + ".png";
-    }
+    finish_pair(term.view.data(), "view", k);
   }
   b.clamped_values = clamped;
   b.clamped_extrapolated = clamped_extrapolated;

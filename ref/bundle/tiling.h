@@ -60,6 +60,7 @@
 #include "ref/resampling/resampling.h"
 #include "ref/scene/frames.h"
 
+#include <functional>
 #include <vector>
 
 namespace lfm {
@@ -74,6 +75,11 @@ struct TilingOptions {
   int align = 1;
   // Threads filling the atlases (raster/parallel.h); the atlases do not depend on it.
   int threads = 1;
+  // Called once every term's surface atlases are filled, before any view atlas is made: from
+  // then on the tiling reads only the factors' view columns, so a caller that owns the factors
+  // may free their surface columns here (lfm process does: its peak memory, "Memory" in
+  // ref/pipeline/README.md). The atlases do not depend on it.
+  std::function<void()> surface_factors_done;
 };
 
 // Throws std::invalid_argument when the factors do not belong to the light field, and

@@ -17,6 +17,7 @@
 #include <cctype>
 #include <chrono>
 #include <cstdio>
+#include <functional>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -367,14 +368,19 @@ ResampledFactors resample_and_factor(const PipelineInput& in, const ProcessOptio
   return r;
 }
 
-Bundle tile_light_field(const ResampledLightField& lf, const PipelineInput& in,
-                        const LightFieldFactors& factors, const ProcessOptions& options,
-                        StageTimes* times) {
+namespace {
+
+// tile_light_field, with TilingOptions::surface_factors_done (process frees the surface
+// factors there).
+Bundle tile_light_field_with(const ResampledLightField& lf, const PipelineInput& in,
+                             const LightFieldFactors& factors, const ProcessOptions& options,
+                             StageTimes* times, std::function<void()> surface_factors_done) {
   const auto t0 = Clock::now();
   TilingOptions to;
   to.keep_float = options.float_atlases;
   to.align = options.align;
   to.threads = std::max(1, options.resample.threads);
+  to.surface_factors_done = std::move(surface_factors_done);
   Bundle b = TileToImage(lf, in.frames, factors, to);
   std::optional<Case> named;
   if (!in.scene_case && !options.capture_case.empty()) named = read_case(options.capture_case);
@@ -396,6 +402,14 @@ Bundle tile_light_field(const ResampledLightField& lf, const PipelineInput& in,
   compress_bundle(b, options.compress, std::max(1, options.resample.threads));
   if (times) times->tile_s = since(t0);
   return b;
+}
+
+}  // namespace
+
+Bundle tile_light_field(const ResampledLightField& lf, const PipelineInput& in,
+                        const LightFieldFactors& factors, const ProcessOptions& options,
+                        StageTimes* times) {
+  return tile_light_field_with(lf, in, factors, options, times, {});
 }
 
 Bundle bundle_light_field(ResampledLightField& lf, const PipelineInput& in,
@@ -428,8 +442,16 @@ ProcessResult process(const std::string& input, const fs::path& capture_dir, con
       read_input(input, capture_dir, options.resample.threads, options.resample.progress, &r.times);
   {
     // Scoped: the light field's layout and the factors are freed before the writing.
-    const ResampledFactors rf = resample_and_factor(in, options, &r.times);
-    r.bundle = tile_light_field(rf.lf, in, rf.factors, options, &r.times);
+    ResampledFactors rf = resample_and_factor(in, options, &r.times);
+    // The surface factors (rows x K floats per owner and channel: about 95 MB on the bunny)
+    // are freed before the view atlases are made, which lowers the run's peak memory, the end
+    // of the tiling ("Memory" in ref/pipeline/README.md).
+    auto free_surface_factors = [&rf] {
+      for (OwnerFactors& of : rf.factors.owners)
+        for (Eigen::MatrixXf& s : of.surface) Eigen::MatrixXf().swap(s);
+      release_free_memory();  // they lie in the heap, between blocks still in use
+    };
+    r.bundle = tile_light_field_with(rf.lf, in, rf.factors, options, &r.times, free_surface_factors);
   }
   release_free_memory();
   const auto t0 = Clock::now();
