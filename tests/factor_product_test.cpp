@@ -13,7 +13,6 @@
 
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <vector>
 
 using namespace lfm;
@@ -193,37 +192,4 @@ TEST_CASE("FactorLightField (factored matrices) matches factorizing every assemb
       CHECK(std::abs(of.error[c] - want.diag.rel_error * want.diag.norm) < 1e-5 * want.diag.norm);
     }
   }
-}
-
-TEST_CASE("sparse_times and sparse_transpose_times give the bits of Eigen's sparse products") {
-  // Weights of both signs, explicit zeros and negative zeros, empty columns, and a dense block
-  // with negative zeros: every element must match Eigen's b * x and b^T y bit for bit (the
-  // fast svd's products, factor_svd.cpp).
-  factor::detail::Rng rng(7);
-  const Eigen::Index views = 23, cells = 41, block = 9;
-  std::vector<Eigen::Triplet<double>> w;
-  for (Eigen::Index j = 0; j < cells; ++j) {
-    if (j % 7 == 3) continue;  // an empty column
-    for (Eigen::Index v = 0; v < views; ++v) {
-      const double u = rng.uniform();
-      if (u < 0.6) continue;
-      const double value = u < 0.63 ? 0.0 : u < 0.66 ? -0.0 : (rng.uniform() - 0.4) * 3;
-      w.emplace_back(static_cast<int>(v), static_cast<int>(j), value);
-    }
-  }
-  Eigen::SparseMatrix<double> b(views, cells);
-  b.setFromTriplets(w.begin(), w.end());
-  Eigen::MatrixXd x = rng.normal_matrix(cells, block), y = rng.normal_matrix(views, block);
-  x(0, 0) = -0.0;
-  y.row(2).setConstant(-0.0);
-  const Eigen::MatrixXd mine = factor::detail::sparse_times(b, x), eigen = b * x;
-  const Eigen::MatrixXd mine_t = factor::detail::sparse_transpose_times(b, y), eigen_t = b.transpose() * y;
-  REQUIRE(mine.rows() == eigen.rows());
-  REQUIRE(mine.cols() == eigen.cols());
-  REQUIRE(mine_t.rows() == eigen_t.rows());
-  REQUIRE(mine_t.cols() == eigen_t.cols());
-  for (Eigen::Index i = 0; i < mine.size(); ++i) CHECK(std::signbit(mine(i)) == std::signbit(eigen(i)));
-  for (Eigen::Index i = 0; i < mine_t.size(); ++i) CHECK(std::signbit(mine_t(i)) == std::signbit(eigen_t(i)));
-  CHECK(std::memcmp(mine.data(), eigen.data(), sizeof(double) * mine.size()) == 0);
-  CHECK(std::memcmp(mine_t.data(), eigen_t.data(), sizeof(double) * mine_t.size()) == 0);
 }

@@ -2,7 +2,6 @@
 
 #include <Eigen/QR>
 
-#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <vector>
@@ -44,43 +43,6 @@ Eigen::MatrixXd gaussian_start(std::uint64_t seed, Eigen::Index rows, Eigen::Ind
   const std::size_t need = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
   while (memo.draws.size() < need) memo.draws.push_back(memo.rng.normal());
   return Eigen::Map<const Eigen::MatrixXd>(memo.draws.data(), rows, cols);
-}
-
-namespace {
-using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-}
-
-Eigen::MatrixXd sparse_times(const Eigen::SparseMatrix<double>& b, const Eigen::MatrixXd& x) {
-  const Eigen::Index n = x.cols();
-  const RowMajorMatrix xr = x;  // row j: x's row j, contiguous
-  RowMajorMatrix out = RowMajorMatrix::Zero(b.rows(), n);
-  for (Eigen::Index j = 0; j < b.outerSize(); ++j) {
-    const double* xj = xr.row(j).data();
-    for (Eigen::SparseMatrix<double>::InnerIterator it(b, j); it; ++it) {
-      double* o = out.row(it.index()).data();
-      const double w = it.value();
-      for (Eigen::Index c = 0; c < n; ++c) o[c] += w * xj[c];
-    }
-  }
-  return out;
-}
-
-Eigen::MatrixXd sparse_transpose_times(const Eigen::SparseMatrix<double>& b, const Eigen::MatrixXd& y) {
-  const Eigen::Index n = y.cols();
-  const RowMajorMatrix yr = y;
-  RowMajorMatrix out = RowMajorMatrix::Zero(b.outerSize(), n);
-  std::vector<double> sum(static_cast<std::size_t>(n));
-  for (Eigen::Index j = 0; j < b.outerSize(); ++j) {
-    std::fill(sum.begin(), sum.end(), 0.0);
-    for (Eigen::SparseMatrix<double>::InnerIterator it(b, j); it; ++it) {
-      const double* yv = yr.row(it.index()).data();
-      const double w = it.value();
-      for (Eigen::Index c = 0; c < n; ++c) sum[c] += w * yv[c];
-    }
-    double* o = out.row(j).data();
-    for (Eigen::Index c = 0; c < n; ++c) o[c] += sum[c];  // Eigen's res += alpha * tmp, alpha 1
-  }
-  return out;
 }
 
 Eigen::MatrixXd orthonormal_basis(const Eigen::MatrixXd& y) {

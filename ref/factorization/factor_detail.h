@@ -11,7 +11,6 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <Eigen/SparseCore>
 
 #include <cstdint>
 #include <random>
@@ -58,15 +57,6 @@ Eigen::MatrixXd gaussian_start(std::uint64_t seed, Eigen::Index rows, Eigen::Ind
 // An orthonormal basis of the columns of y (thin Householder Q, rows x cols; rank-deficient
 // columns still give orthonormal columns, so no division by zero can occur).
 Eigen::MatrixXd orthonormal_basis(const Eigen::MatrixXd& y);
-
-// b x and b^T y for a sparse b (column-major, as the blend is) and a dense block, with the bits
-// of Eigen's own sparse-dense products (Eigen/src/SparseCore/SparseDenseProduct.h): element
-// (v, c) of b x is 0 + w_vj x_jc summed over j ascending, element (j, c) of b^T y is 0 + the
-// sum over column j's entries in stored order of w y. Eigen takes the block one column at a
-// time, a pass over b per column; these take every column of the block at once (the outputs
-// are independent: the same operations in the same order per element), one pass over b.
-Eigen::MatrixXd sparse_times(const Eigen::SparseMatrix<double>& b, const Eigen::MatrixXd& x);
-Eigen::MatrixXd sparse_transpose_times(const Eigen::SparseMatrix<double>& b, const Eigen::MatrixXd& y);
 
 // Energy below which a term counts as empty, relative to ||A||_F^2 (A scaled to max 1):
 // a few hundred ulps of a squared unit entry, i.e. pure rounding.

@@ -88,12 +88,12 @@ struct ProductOperator {
   Eigen::Index rows() const { return s.rows(); }
   Eigen::Index cols() const { return b.cols(); }
   Eigen::MatrixXd times(const Eigen::MatrixXd& x) const {
-    const Eigen::MatrixXd bx = sparse_times(b, x);  // b * x, bit for bit
+    const Eigen::MatrixXd bx = b * x;
     return s * bx;
   }
   Eigen::MatrixXd transpose_times(const Eigen::MatrixXd& y) const {
     const Eigen::MatrixXd sy = s.transpose() * y;
-    return sparse_transpose_times(b, sy);  // b.transpose() * sy, bit for bit
+    return b.transpose() * sy;
   }
   Eigen::MatrixXd dense() const { return s * b; }
   double product_flops(Eigen::Index block) const {

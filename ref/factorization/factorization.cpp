@@ -334,7 +334,7 @@ constexpr double kResidualExpansionFloor = 1e-6;
 double product_residual_norm(const Eigen::MatrixXd& s, const Eigen::SparseMatrix<double>& b,
                              double energy, const Eigen::MatrixXd& u, const Eigen::MatrixXd& w) {
   const Eigen::MatrixXd stu = s.transpose() * u;
-  const Eigen::MatrixXd atu = detail::sparse_transpose_times(b, stu);  // A^T U (b^T stu, bit for bit)
+  const Eigen::MatrixXd atu = b.transpose() * stu;  // A^T U
   const Eigen::MatrixXd uu = u.transpose() * u, ww = w.transpose() * w;
   const double r2 = energy - 2 * w.cwiseProduct(atu).sum() + uu.cwiseProduct(ww).sum();
   if (r2 >= kResidualExpansionFloor * energy) return std::sqrt(r2);
