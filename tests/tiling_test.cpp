@@ -771,3 +771,52 @@ TEST_CASE("TileToImage: factors of another light field are refused") {
   fewer.owners.pop_back();
   CHECK_THROWS_AS(lfm::TileToImage(vc, lfm::GenVerInfo(vc.mesh), fewer), std::invalid_argument);
 }
+
+TEST_CASE("TileToImage: surface_factors_done runs once between the surface and the view atlases, and freeing the surface factors there changes no texel") {
+  const lfm::ResampledLightField lf = grid_field(lfm::Partition::vertex_centred, 1.0, 13);
+  const lfm::LightFieldFactors f = factor_field(lf, lfm::factor::Method::svd, 3);
+  const lfm::VertexFrames frames = lfm::GenVerInfo(lf.mesh);
+  lfm::TilingOptions plain;
+  plain.threads = 2;
+  const lfm::Bundle a = lfm::TileToImage(lf, frames, f, plain);
+  // What lfm process does (ref/pipeline/pipeline.cpp): the surface columns freed in the hook.
+  lfm::LightFieldFactors g = f;
+  int calls = 0;
+  lfm::TilingOptions freeing = plain;
+  freeing.surface_factors_done = [&] {
+    ++calls;
+    for (lfm::OwnerFactors& of : g.owners)
+      for (Eigen::MatrixXf& s : of.surface) Eigen::MatrixXf().swap(s);
+  };
+  const lfm::Bundle b = lfm::TileToImage(lf, frames, g, freeing);
+  CHECK(calls == 1);
+  for (const lfm::OwnerFactors& of : g.owners) CHECK(of.surface[0].size() == 0);
+  REQUIRE(a.terms.size() == b.terms.size());
+  for (std::size_t k = 0; k < a.terms.size(); ++k)
+    for (int s = 0; s < 2; ++s)
+      for (const auto& [x, y] : {std::pair{&a.terms[k].surface[s], &b.terms[k].surface[s]},
+                                 std::pair{&a.terms[k].view[s], &b.terms[k].view[s]}}) {
+        INFO("term " << k << " sign " << s << " " << x->file);
+        CHECK(x->file == y->file);
+        CHECK(x->width == y->width);
+        CHECK(x->height == y->height);
+        CHECK(x->rgb == y->rgb);
+        CHECK(x->values == y->values);
+      }
+  CHECK(a.clamped_values == b.clamped_values);
+  CHECK(a.clamped_extrapolated == b.clamped_extrapolated);
+  CHECK(a.passes.size() == b.passes.size());
+  // A hook that zeroes the view factors: the surface atlases are the plain run's (every one
+  // filled before it), and every view atlas is zero, so dropped (none filled before it).
+  lfm::LightFieldFactors h = f;
+  lfm::TilingOptions zeroing = plain;
+  zeroing.surface_factors_done = [&] {
+    for (lfm::OwnerFactors& of : h.owners)
+      for (Eigen::MatrixXf& v : of.view) v.setZero();
+  };
+  const lfm::Bundle z = lfm::TileToImage(lf, frames, h, zeroing);
+  for (std::size_t k = 0; k < z.terms.size(); ++k) {
+    CHECK(z.terms[k].surface[0].rgb == a.terms[k].surface[0].rgb);
+    CHECK_FALSE(z.terms[k].view[0].present());  // every view value zero: the part is dropped
+  }
+}
