@@ -1,5 +1,8 @@
 #include "raster/exact_kernel.h"
 
+#include <algorithm>
+#include <limits>
+
 namespace lfm::raster {
 
 bool exact_kernel_applies(const Profile& p) {
@@ -44,6 +47,11 @@ std::vector<ExactPass> exact_passes(const DrawList& list, const std::vector<cons
       ep.max4[2 * u + 1] = tv[u]->max_index[1];
       ep.stride4[2 * u] = tv[u]->rgba ? 4 : 3;
       ep.stride4[2 * u + 1] = tv[u]->width * ep.stride4[2 * u];
+      // Offsets are below 2^31 (a texture's size); a negative last_load (under 8 bytes of
+      // texels) allows none of them.
+      const std::ptrdiff_t last = std::clamp<std::ptrdiff_t>(tv[u]->last_load, std::numeric_limits<std::int32_t>::min(),
+                                                             std::numeric_limits<std::int32_t>::max());
+      for (int q = 0; q < 4; ++q) ep.last8[2 * q + u] = static_cast<std::int32_t>(last);
     }
     out.push_back(ep);
   }

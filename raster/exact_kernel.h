@@ -55,6 +55,9 @@ struct ExactPass {
   double size4[4] = {0, 0, 0, 0};
   double max4[4] = {0, 0, 0, 0};
   std::int32_t stride4[4] = {0, 0, 0, 0};
+  // (last_load of texture 0, of texture 1) four times, clamped to 32 bits, for checking the
+  // four texel-row offsets of two pixels' lookups in one comparison (exact_kernel_avx2.cpp).
+  std::int32_t last8[8] = {0, 0, 0, 0, 0, 0, 0, 0};
 };
 
 TexView tex_view(const Texture& t);

@@ -175,6 +175,11 @@ namespace {
   i1 = _mm256_cvttpd_epi32(_mm256_min_pd(hi, _mm256_max_pd(zero, _mm256_add_pd(I, _mm256_set1_pd(1.0)))));
 }
 
+// Whether filter_sums_avx2 may filter a MODULATE pass's two lookups (see shade_modulate_avx2).
+inline bool pair_loadable(const ExactPass& ep, const Tap taps[2]) {
+  return taps[0].p1 - ep.tex0.texels <= ep.tex0.last_load && taps[1].p1 - ep.tex1.texels <= ep.tex1.last_load;
+}
+
 [[gnu::target("avx2")]] inline __m256i halves(__m128i lo, __m128i hi) {
   return _mm256_inserti128_si256(_mm256_castsi128_si256(lo), hi, 1);
 }
@@ -183,7 +188,8 @@ namespace {
 // corners are loaded once, each pixel's doubles are address_pair_avx2's, and the integer steps
 // of both pixels share one register, A in the low 128-bit lane and B in the high one (every
 // step lane by lane, so each lane's integers are address_pair_avx2's).
-[[gnu::target("avx2")]] inline void address_two_pass_avx2(const ExactPass& ep, std::size_t k, const __m256d la[3],
+// Returns pair_loadable(ep, ta) && pair_loadable(ep, tb) (below), from the offsets it has.
+[[gnu::target("avx2")]] inline bool address_two_pass_avx2(const ExactPass& ep, std::size_t k, const __m256d la[3],
                                                           const __m256d lb[3], const TexelGrid& g, Tap ta[2],
                                                           Tap tb[2]) {
   const TexCoord* c0 = ep.tc0 + 3 * k;
@@ -200,7 +206,7 @@ namespace {
   if (_mm256_movemask_pd(_mm256_or_pd(_mm256_cmp_pd(ya, ya, _CMP_UNORD_Q), _mm256_cmp_pd(yb, yb, _CMP_UNORD_Q)))) {
     address_pair_avx2(ep, k, la, g, ta);  // NaN: pixel by pixel (the scalar path)
     address_pair_avx2(ep, k, lb, g, tb);
-    return;
+    return pair_loadable(ep, ta) && pair_loadable(ep, tb);
   }
   const __m256d hi = _mm256_loadu_pd(ep.max4);
   __m128i i0a, i1a, wa, i0b, i1b, wb;
@@ -231,30 +237,34 @@ namespace {
   _mm_storeu_si128(reinterpret_cast<__m128i*>(&ta[1].di), _mm256_castsi256_si128(db));
   _mm_storeu_si128(reinterpret_cast<__m128i*>(&tb[0].di), _mm256_extracti128_si256(da, 1));
   _mm_storeu_si128(reinterpret_cast<__m128i*>(&tb[1].di), _mm256_extracti128_si256(db, 1));
-}
-
-// Whether filter_sums_avx2 may filter a MODULATE pass's two lookups (see shade_modulate_avx2).
-inline bool pair_loadable(const ExactPass& ep, const Tap taps[2]) {
-  return taps[0].p1 - ep.tex0.texels <= ep.tex0.last_load && taps[1].p1 - ep.tex1.texels <= ep.tex1.last_load;
+  // off holds every texel-row offset of both pixels (p0 and p1 of each texture); p0 <= p1
+  // (j0 <= j1), so all of them within last_load is pair_loadable for both.
+  const __m256i last = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ep.last8));
+  return _mm256_testz_si256(_mm256_cmpgt_epi32(off, last), _mm256_cmpgt_epi32(off, last)) != 0;
 }
 
 // One pass at two pixels whose colours are `c`, A in 16-bit lanes 0..3 and B in 4..7: both
 // pixels' filter sums packed into one register per texture (packssdw works per lane, so the
 // low lane holds A's and B's texture 0, the high lane their texture 1), then combine_blend on
 // both at once.
+[[gnu::target("avx2")]] inline void shade_two_pair_avx2(const ExactPass& ep, const Tap ta[2], const Tap tb[2],
+                                                        const TexelGrid& g, __m128i& c) {
+  const __m256i v = _mm256_packs_epi32(filter_sums_avx2(ta, g), filter_sums_avx2(tb, g));
+  __m128i a = _mm256_castsi256_si128(v), b = _mm256_extracti128_si256(v, 1);
+  const __m128i opaque = _mm_set1_epi16(255);  // RGB8: alpha 255 (see filter_exact)
+  if (!ep.tex0.rgba) a = _mm_blend_epi16(a, opaque, 0b10001000);
+  if (!ep.tex1.rgba) b = _mm_blend_epi16(b, opaque, 0b10001000);
+  switch (ep.blend) {
+    case Blend::none: combine_blend<true, Blend::none>(ep, a, b, c); break;
+    case Blend::add: combine_blend<true, Blend::add>(ep, a, b, c); break;
+    default: combine_blend<true, Blend::reverse_subtract>(ep, a, b, c); break;
+  }
+}
+
 [[gnu::target("avx2")]] inline void shade_two_pass_avx2(const ExactPass& ep, const Tap ta[2], const Tap tb[2],
                                                         const TexelGrid& g, __m128i& c) {
   if (ep.bilinear_pair && g.vector_filter && pair_loadable(ep, ta) && pair_loadable(ep, tb)) {
-    const __m256i v = _mm256_packs_epi32(filter_sums_avx2(ta, g), filter_sums_avx2(tb, g));
-    __m128i a = _mm256_castsi256_si128(v), b = _mm256_extracti128_si256(v, 1);
-    const __m128i opaque = _mm_set1_epi16(255);  // RGB8: alpha 255 (see filter_exact)
-    if (!ep.tex0.rgba) a = _mm_blend_epi16(a, opaque, 0b10001000);
-    if (!ep.tex1.rgba) b = _mm_blend_epi16(b, opaque, 0b10001000);
-    switch (ep.blend) {
-      case Blend::none: combine_blend<true, Blend::none>(ep, a, b, c); break;
-      case Blend::add: combine_blend<true, Blend::add>(ep, a, b, c); break;
-      default: combine_blend<true, Blend::reverse_subtract>(ep, a, b, c); break;
-    }
+    shade_two_pair_avx2(ep, ta, tb, g, c);
     return;
   }
   // Pixel by pixel, each in lanes 0..3 of its own register.
@@ -292,24 +302,31 @@ inline bool pair_loadable(const ExactPass& ep, const Tap taps[2]) {
   return shaded;
 }
 
-[[gnu::target("avx2")]] void address_two_avx2(const ExactPass* passes, std::size_t npass, const std::uint8_t* act,
-                                             const std::size_t* entry, const CornerWeights& a,
-                                             const CornerWeights& b, const TexelGrid& g, Tap* ta, Tap* tb) {
+[[gnu::target("avx2")]] TwoPixelShading address_two_avx2(const ExactPass* passes, std::size_t npass,
+                                                         const std::uint8_t* act, const std::size_t* entry,
+                                                         const CornerWeights& a, const CornerWeights& b,
+                                                         const TexelGrid& g, Tap* ta, Tap* tb) {
   const __m256d la[3] = {_mm256_set1_pd(a.l[0]), _mm256_set1_pd(a.l[1]), _mm256_set1_pd(a.l[2])};
   const __m256d lb[3] = {_mm256_set1_pd(b.l[0]), _mm256_set1_pd(b.l[1]), _mm256_set1_pd(b.l[2])};
+  bool pairs[2] = {true, true};  // pass 0, the passes after it: all shade_two_pair_avx2's
   for (std::size_t p = 0; p < npass; ++p) {
     if (!act[p]) continue;
     const ExactPass& ep = passes[p];
+    bool& ok = pairs[p > 0];
     if (ep.bilinear_pair) {
-      address_two_pass_avx2(ep, entry[p], la, lb, g, ta + 2 * p, tb + 2 * p);
+      ok &= address_two_pass_avx2(ep, entry[p], la, lb, g, ta + 2 * p, tb + 2 * p);
     } else if (ep.modulate) {
+      ok = false;
       address_pair_avx2(ep, entry[p], la, g, ta + 2 * p);
       address_pair_avx2(ep, entry[p], lb, g, tb + 2 * p);
     } else {
+      ok = false;
       address_pass(ep, entry[p], PixelWeights(a), g, ta + 2 * p);
       address_pass(ep, entry[p], PixelWeights(b), g, tb + 2 * p);
     }
   }
+  if (!g.vector_filter || !pairs[1]) return TwoPixelShading::checked;
+  return pairs[0] ? TwoPixelShading::pairs : TwoPixelShading::pairs_after_first;
 }
 
 [[gnu::target("avx2")]] unsigned shade_two_avx2(const ExactPass* passes, std::size_t npass, const std::uint8_t* act,
@@ -321,6 +338,26 @@ inline bool pair_loadable(const ExactPass& ep, const Tap taps[2]) {
     if (!act[p]) continue;
     shade_two_pass_avx2(passes[p], ta + 2 * p, tb + 2 * p, g, c);
     shaded += p > 0;  // pass 0's write was counted with its depth test
+  }
+  store_color(c, da);
+  store_color(_mm_srli_si128(c, 8), db);
+  return shaded;
+}
+
+[[gnu::target("avx2")]] unsigned shade_two_pairs_avx2(const ExactPass* passes, std::size_t npass,
+                                                     const std::uint8_t* act, const Tap* ta, const Tap* tb,
+                                                     const TexelGrid& g, bool first_pair, std::uint8_t* da,
+                                                     std::uint8_t* db) {
+  __m128i c = _mm_unpacklo_epi64(load_color(da), load_color(db));
+  if (npass > 0 && act[0]) {
+    if (first_pair) shade_two_pair_avx2(passes[0], ta, tb, g, c);
+    else shade_two_pass_avx2(passes[0], ta, tb, g, c);
+  }
+  unsigned shaded = 0;  // pass 0's write was counted with its depth test
+  for (std::size_t p = 1; p < npass; ++p) {
+    if (!act[p]) continue;
+    shade_two_pair_avx2(passes[p], ta + 2 * p, tb + 2 * p, g, c);
+    ++shaded;
   }
   store_color(c, da);
   store_color(_mm_srli_si128(c, 8), db);

@@ -47,13 +47,25 @@ bool use_avx2();
 // and from their own taps `ta` and `tb` and colours `da` and `db`: a bilinear MODULATE pass's
 // corners are loaded once for both, the integer addressing of both pixels shares one register,
 // and their filtered texels, combine and blend share 16-bit lanes (A in 0..3, B in 4..7). Each
-// pixel's results are the one-pixel functions' bit for bit.
-[[gnu::target("avx2")]] void address_two_avx2(const ExactPass* passes, std::size_t npass, const std::uint8_t* act,
-                                             const std::size_t* entry, const CornerWeights& a,
-                                             const CornerWeights& b, const TexelGrid& g, Tap* ta, Tap* tb);
+// pixel's results are the one-pixel functions' bit for bit. address_two_avx2 says how the two
+// pixels may be shaded: `pairs` where every active pass is a bilinear MODULATE pass whose four
+// texel rows at both pixels can be loaded 8 bytes at a time and whose weights filter in 32-bit
+// integers (TexelGrid's vector_filter), `pairs_after_first` where that holds for every pass
+// but pass 0, else `checked`. shade_two_pairs_avx2 (first_pair: `pairs`) does shade_two_avx2's
+// operations without its per-pass checks and fallbacks after pass 0, a loop without calls, so
+// the compiler keeps its constants in registers (the bunny's frame: 10% fewer instructions).
+enum class TwoPixelShading : std::uint8_t { checked, pairs_after_first, pairs };
+[[gnu::target("avx2")]] TwoPixelShading address_two_avx2(const ExactPass* passes, std::size_t npass,
+                                                         const std::uint8_t* act, const std::size_t* entry,
+                                                         const CornerWeights& a, const CornerWeights& b,
+                                                         const TexelGrid& g, Tap* ta, Tap* tb);
 [[gnu::target("avx2")]] unsigned shade_two_avx2(const ExactPass* passes, std::size_t npass, const std::uint8_t* act,
                                                const Tap* ta, const Tap* tb, const TexelGrid& g, std::uint8_t* da,
                                                std::uint8_t* db);
+[[gnu::target("avx2")]] unsigned shade_two_pairs_avx2(const ExactPass* passes, std::size_t npass,
+                                                     const std::uint8_t* act, const Tap* ta, const Tap* tb,
+                                                     const TexelGrid& g, bool first_pair, std::uint8_t* da,
+                                                     std::uint8_t* db);
 
 }  // namespace lfm::raster
 #endif  // LFM_RASTER_AVX2

@@ -244,30 +244,37 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
       m += pair ? 2 : 1;
     }
     taps.resize(8 * npass);  // two groups' lookups: two pixels, two per pass
-    auto address_group = [&](std::uint32_t gr, Tap* t, std::uint8_t* act) {
+    // Per group buffer: how address_two_avx2 says its pair may be shaded.
+    TwoPixelShading how[2] = {TwoPixelShading::checked, TwoPixelShading::checked};
+    auto address_group = [&](std::uint32_t gr, Tap* t, std::uint8_t* act, TwoPixelShading& shading) {
       const std::uint32_t m = gr & ~kPair, j = covered[m];
       pass_flags(j, act);
       if (gr & kPair) {
-        address_two_avx2(passes.data(), npass, act, entries.data(), winner_weights(j),
-                         winner_weights(covered[m + 1]), g, t, t + 2 * npass);
+        shading = address_two_avx2(passes.data(), npass, act, entries.data(), winner_weights(j),
+                                   winner_weights(covered[m + 1]), g, t, t + 2 * npass);
         prefetch_pixel(t + 2 * npass, act);
       } else {
         address_pixel_avx2(passes.data(), npass, act, entries.data(), winner_weights(j), g, t);
       }
       prefetch_pixel(t, act);
     };
-    if (!group.empty()) address_group(group[0], taps.data(), active.data());
+    if (!group.empty()) address_group(group[0], taps.data(), active.data(), how[0]);
     for (std::size_t q = 0; q < group.size(); ++q) {
       const std::size_t cur = q & 1, nxt = cur ^ 1;
-      if (q + 1 < group.size()) address_group(group[q + 1], taps.data() + 4 * npass * nxt, active.data() + npass * nxt);
+      if (q + 1 < group.size())
+        address_group(group[q + 1], taps.data() + 4 * npass * nxt, active.data() + npass * nxt, how[nxt]);
       const Tap* t = taps.data() + 4 * npass * cur;
       const std::uint8_t* act = active.data() + npass * cur;
       const std::uint32_t m = group[q] & ~kPair;
       const std::size_t i = base + covered[m];
       if (group[q] & kPair) {
         const std::size_t ib = base + covered[m + 1];
+        std::uint8_t *da = &frame.fb.color[i * 4], *db = &frame.fb.color[ib * 4];
         const unsigned shaded =
-            shade_two_avx2(passes.data(), npass, act, t, t + 2 * npass, g, &frame.fb.color[i * 4], &frame.fb.color[ib * 4]);
+            how[cur] == TwoPixelShading::checked
+                ? shade_two_avx2(passes.data(), npass, act, t, t + 2 * npass, g, da, db)
+                : shade_two_pairs_avx2(passes.data(), npass, act, t, t + 2 * npass, g,
+                                       how[cur] == TwoPixelShading::pairs, da, db);
         count_writes(i, shaded);
         count_writes(ib, shaded);
       } else {

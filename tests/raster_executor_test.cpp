@@ -252,7 +252,8 @@ TEST_CASE("the exact kernel's AVX2 shading equals its SSE2 shading on random loo
 }
 
 TEST_CASE("the exact kernel's AVX2 two-pixel path equals its SSE2 path pixel by pixel") {
-  // address_two_avx2 and shade_two_avx2 (two pixels of one winner: corners loaded once, both
+  // address_two_avx2 and shade_two_avx2, and shade_two_pairs_avx2 where address_two_avx2
+  // allows it (two pixels of one winner: corners loaded once, both
   // pixels' integers in one register, both blended in one) against address_pass and
   // shade_taps at each pixel on its own: the taps and the colours. Random textures down to
   // 1x1, RGB8 and RGBA8, both filters, coordinates far outside [0, 1], corner weights outside
@@ -269,7 +270,7 @@ TEST_CASE("the exact kernel's AVX2 two-pixel path equals its SSE2 path pixel by 
     return x.p0 == y.p0 && x.p1 == y.p1 && x.di == y.di && x.wu == y.wu && x.wv == y.wv;
   };
   constexpr std::size_t kEntries = 3;
-  int compared = 0, paired = 0, tap_mismatches = 0, mismatches = 0;
+  int compared = 0, paired = 0, tap_mismatches = 0, mismatches = 0, plan_mismatches = 0, plans[3] = {0, 0, 0};
   for (const char* name : {"exact", "exact:bilinear_weight_bits=4", "exact:texcoord_frac_bits=12,bilinear_weight_bits=10"}) {
     const Profile profile = parse_profile(name);
     const TexelGrid g(profile);
@@ -322,7 +323,31 @@ TEST_CASE("the exact kernel's AVX2 two-pixel path equals its SSE2 path pixel by 
           }
         store_color(c, want[x]);
       }
-      address_two_avx2(ep.data(), npass, act, entry, cw[0], cw[1], g, two[0], two[1]);
+      const TwoPixelShading how = address_two_avx2(ep.data(), npass, act, entry, cw[0], cw[1], g, two[0], two[1]);
+      // The plan, stated independently: a pass may skip shade_two_avx2's checks where it is a
+      // bilinear MODULATE pass whose texel rows at both pixels (the reference taps) leave 8
+      // loadable bytes, in a grid that filters in 32-bit integers.
+      bool pair_ok[2] = {true, true};
+      for (std::size_t p = 0; p < npass; ++p) {
+        if (!act[p]) continue;
+        bool ok = ep[p].bilinear_pair;
+        for (int x = 0; x < 2; ++x)
+          ok = ok && ref[x][2 * p].p1 - ep[p].tex0.texels <= ep[p].tex0.last_load &&
+               ref[x][2 * p + 1].p1 - ep[p].tex1.texels <= ep[p].tex1.last_load;
+        pair_ok[p > 0] = pair_ok[p > 0] && ok;
+      }
+      const TwoPixelShading expected = !g.vector_filter || !pair_ok[1] ? TwoPixelShading::checked
+                                       : pair_ok[0] ? TwoPixelShading::pairs
+                                                    : TwoPixelShading::pairs_after_first;
+      plan_mismatches += how != expected;
+      ++plans[static_cast<int>(how)];
+      if (how != TwoPixelShading::checked) {
+        std::uint8_t fast[2][4];
+        for (int x = 0; x < 2; ++x) std::memcpy(fast[x], got[x], 4);
+        const unsigned shaded_fast = shade_two_pairs_avx2(ep.data(), npass, act, two[0], two[1], g,
+                                                          how == TwoPixelShading::pairs, fast[0], fast[1]);
+        mismatches += std::memcmp(want, fast, sizeof want) != 0 || shaded != shaded_fast;
+      }
       for (int x = 0; x < 2; ++x)
         for (std::size_t p = 0; p < npass; ++p)
           if (act[p])
@@ -336,7 +361,13 @@ TEST_CASE("the exact kernel's AVX2 two-pixel path equals its SSE2 path pixel by 
   }
   CHECK(tap_mismatches == 0);
   CHECK(mismatches == 0);
+  CHECK(plan_mismatches == 0);
   CHECK(compared == 9000);
   CHECK(paired > 6000);
+  // Each plan is taken often enough to be compared (`pairs` and `pairs_after_first` against
+  // the SSE2 colours above, through shade_two_pairs_avx2).
+  MESSAGE("plans: checked " << plans[0] << ", pairs_after_first " << plans[1] << ", pairs " << plans[2]);
+  CHECK(plans[1] > 200);
+  CHECK(plans[2] > 200);
 }
 #endif
