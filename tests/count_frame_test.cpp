@@ -43,6 +43,13 @@ TEST_CASE("lfm_count_frame executes the bench frame, fused and plain alike, and 
   REQUIRE(wide.status == 0);
   CHECK(wide.out != fused.out);
 
+  // The bandwidth a frame's limit is stated against (raster/README.md "A frame's limit").
+  const Run copy = count_frame(t, "memcpy");
+  REQUIRE(copy.status == 0);
+  CHECK(copy.out.rfind("memcpy 256 MiB x 10: best ", 0) == 0);
+  CHECK(copy.out.find(" GB/s (bytes read + written)") != std::string::npos);
+  CHECK(count_frame(t, "memcpy 1").status == 2);
+
   CHECK(count_frame(t, "bench exact").status == 2);
   CHECK(count_frame(t, "bench exact 0").status == 2);
   CHECK(count_frame(t, "bench exact 2x").status == 2);

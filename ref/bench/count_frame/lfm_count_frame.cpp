@@ -5,6 +5,10 @@
 // decode), and the count must be of the rasterizer, not of a program around it.
 //
 //   lfm_count_frame bench|FILE.drawlist PROFILE FRAMES [fused|plain]
+//   lfm_count_frame memcpy
+//
+// `memcpy` measures the machine's side of a frame's limit (raster/README.md): 256 MiB copied
+// 10 times with memcpy, the best and the median rate in GB/s of bytes read plus bytes written.
 //
 // `bench` is `lfm bench raster`'s default frame (lfm_like_frame(1024, 3674, 9)); a .drawlist
 // comes from `lfm export-draws`. Exit 0 done, 2 usage error, 3 unreadable input.
@@ -13,10 +17,14 @@
 #include "raster/profile.h"
 #include "ref/bench/raster_frames.h"
 
+#include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <exception>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -26,7 +34,8 @@ constexpr int kMaxFrames = 1000;
 
 int usage(const char* why) {
   std::fprintf(stderr,
-               "lfm_count_frame: %s\nusage: lfm_count_frame bench|FILE.drawlist PROFILE FRAMES [fused|plain]\n",
+               "lfm_count_frame: %s\nusage: lfm_count_frame bench|FILE.drawlist PROFILE FRAMES [fused|plain]\n"
+               "       lfm_count_frame memcpy\n",
                why);
   return kUsage;
 }
@@ -39,9 +48,28 @@ std::uint64_t hash_of(const lfm::raster::Framebuffer& fb) {
   return h;
 }
 
+constexpr std::size_t kCopyBytes = std::size_t{256} << 20;  // far beyond any cache
+constexpr int kCopies = 10;
+
+int memcpy_rate() {
+  std::vector<char> a(kCopyBytes, 1), b(kCopyBytes, 2);  // written once: no page faults timed
+  std::vector<double> seconds;
+  for (int i = 0; i < kCopies; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::memcpy(i % 2 ? a.data() : b.data(), i % 2 ? b.data() : a.data(), kCopyBytes);
+    seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(seconds.begin(), seconds.end());
+  const double bytes = 2.0 * static_cast<double>(kCopyBytes);  // read and written
+  std::printf("memcpy %zu MiB x %d: best %.1f GB/s, median %.1f GB/s (bytes read + written)\n", kCopyBytes >> 20,
+              kCopies, bytes / seconds.front() / 1e9, bytes / seconds[kCopies / 2] / 1e9);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc == 2 && std::string(argv[1]) == "memcpy") return memcpy_rate();
   if (argc < 4 || argc > 5) return usage("expected 3 or 4 arguments");
   const std::string source = argv[1], executor = argc > 4 ? argv[4] : "fused";
   if (executor != "fused" && executor != "plain") return usage("the executor is fused or plain");
