@@ -55,7 +55,7 @@ std::vector<WidePass> wide_passes(const DrawList& list, const std::vector<const 
       wp.max4[2 * u + 1] = wp.tex[u]->height - 1;
       wp.stride4[2 * u] = wp.view[u].rgba ? 4 : 3;
       wp.stride4[2 * u + 1] = wp.tex[u]->width * wp.stride4[2 * u];
-      wp.last4[u] = static_cast<std::int32_t>(wp.view[u].last_load + 4);
+      for (int q = 0; q < 4; ++q) wp.last8[4 * u + q] = static_cast<std::int32_t>(wp.view[u].last_load + 4);
     }
     wp.bilinear_pair = modulate && wp.view[0].bilinear && wp.view[1].bilinear;
     wp.tc[0] = pass.texcoord0.data();

@@ -57,10 +57,11 @@ struct WidePass {
   std::int32_t isize4[4] = {0, 0, 0, 0};
   // For the f16c path's vector addressing: the largest indices (width0 - 1, height0 - 1, ...),
   // (bytes per texel, bytes per row) of each unit, and the last byte offset of each unit from
-  // which 4 bytes can be loaded.
+  // which 4 bytes can be loaded, four times for unit 0 then four times for unit 1 (the lanes
+  // of the offsets it is compared with).
   std::int32_t max4[4] = {0, 0, 0, 0};
   std::int32_t stride4[4] = {0, 0, 0, 0};
-  std::int32_t last4[2] = {0, 0};
+  std::int32_t last8[8] = {0, 0, 0, 0, 0, 0, 0, 0};
   bool bilinear_pair = false;  // MODULATE with both units bilinear: the f16c path's vector pass
 };
 

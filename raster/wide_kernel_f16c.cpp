@@ -81,8 +81,7 @@ struct HalfF16c {
                                             _mm_mullo_epi32(i1, stride), 1);
   const __m256i off = _mm256_add_epi32(_mm256_permutevar8x32_epi32(o, _mm256_setr_epi32(0, 4, 0, 4, 2, 6, 2, 6)),
                                        _mm256_permutevar8x32_epi32(o, _mm256_setr_epi32(1, 1, 5, 5, 3, 3, 7, 7)));
-  const __m256i last = _mm256_setr_epi32(wp.last4[0], wp.last4[0], wp.last4[0], wp.last4[0], wp.last4[1],
-                                         wp.last4[1], wp.last4[1], wp.last4[1]);
+  const __m256i last = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(wp.last8));
   if (_mm256_movemask_epi8(_mm256_cmpgt_epi32(off, last))) {
     wide_lanes::shade_pass<HalfF16c>(wp, k, l2, r, c);
     return;
