@@ -97,3 +97,54 @@ TEST_CASE("a fold along two spokes splits the centre and the spokes' ends at the
   CHECK(rf.crease_edges == r.crease_edges);
   CHECK(rf.vertices_added == r.vertices_added);
 }
+
+namespace {
+
+// A regular icosahedron (outward-facing): its 30 edges lie acos(sqrt(5) / 3) = 41.81 degrees
+// apart in normal.
+lfm::Mesh icosahedron() {
+  const double p = (1 + std::sqrt(5.0)) / 2;
+  lfm::Mesh m;
+  m.vertices = {{-1, p, 0}, {1, p, 0}, {-1, -p, 0}, {1, -p, 0}, {0, -1, p}, {0, 1, p},
+                {0, -1, -p}, {0, 1, -p}, {p, 0, -1}, {p, 0, 1}, {-p, 0, -1}, {-p, 0, 1}};
+  m.triangles = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+                 {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
+                 {3, 8, 9},  {4, 9, 5},  {2, 4, 11},  {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("count_edges_between: the cube's 12 edges at 90, its 6 diagonals flat, the icosahedron's 30 at 41.8") {
+  const lfm::Mesh ico = icosahedron();
+  const double angle = std::acos(std::sqrt(5.0) / 3) * 180 / M_PI;
+  CHECK(angle == doctest::Approx(41.81).epsilon(1e-3));
+  lfm::EdgeAngleCount c = lfm::count_edges_between(ico, 40, 60);
+  CHECK(c.edges == 30);
+  CHECK(c.two_faced == 30);
+  CHECK(c.between == 30);
+  CHECK(lfm::count_edges_between(ico, 41.9, 60).between == 0);
+  CHECK(lfm::count_edges_between(ico, 0, 41.7).between == 0);
+  // The count is what the crease angle splits: every edge a crease at 40, none at 60.
+  lfm::CreaseReport r40, r60;
+  lfm::split_creases(ico, 40, &r40);
+  lfm::split_creases(ico, 60, &r60);
+  CHECK(r40.crease_edges - r60.crease_edges == 30);
+  // A cube of two triangles per face: 12 edges at 90 degrees, 6 face diagonals at 0.
+  lfm::Mesh cube;
+  cube.vertices = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+  cube.triangles = {{0, 2, 1}, {0, 3, 2}, {4, 5, 6}, {4, 6, 7}, {0, 1, 5}, {0, 5, 4},
+                    {2, 3, 7}, {2, 7, 6}, {1, 2, 6}, {1, 6, 5}, {0, 4, 7}, {0, 7, 3}};
+  c = lfm::count_edges_between(cube, 60, 180);
+  CHECK(c.edges == 18);
+  CHECK(c.two_faced == 18);
+  CHECK(c.between == 12);
+  CHECK(lfm::count_edges_between(cube, 0, 60).between == 0);  // the diagonals: 0 is not above 0
+  CHECK(lfm::count_edges_between(cube, 89, 91).between == 12);
+  // A border edge (one face) is not counted among the two-faced ones.
+  cube.triangles.pop_back();
+  c = lfm::count_edges_between(cube, 60, 180);
+  CHECK(c.edges == 18);
+  CHECK(c.two_faced == 15);
+  CHECK(c.between == 10);
+}

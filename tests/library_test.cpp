@@ -5,6 +5,8 @@
 #include "ref/studies/eval_score.h"
 #include "ref/studies/library.h"
 
+#include <nlohmann/json.hpp>
+
 #include <doctest/doctest.h>
 
 #include "temp_dir.h"
@@ -337,4 +339,20 @@ TEST_CASE("lfm library: usage errors exit 2, a missing results file exits 3 nami
   CHECK(run(kExe + " library --meshes '" + (t.path / "none").string() + "' --out '" + (t.path / "o").string() +
             "' 2>'" + err + "'") == 3);
   CHECK(slurp(err).find("not a folder") != std::string::npos);
+}
+
+TEST_CASE("lfm library edges: the octahedron's 12 edges lie 70.5 degrees apart in normal") {
+  TempDir t("edges");
+  spit(t.path / "octahedron.off", kOctahedron);
+  const std::string mesh = (t.path / "octahedron.off").string(), out = (t.path / "e.json").string();
+  REQUIRE(run(kExe + " library edges '" + mesh + "' --between 60,90 --json > '" + out + "'") == 0);
+  const nlohmann::json j = nlohmann::json::parse(slurp(out));
+  CHECK(j["triangles"] == 8);
+  CHECK(j["edges"] == 12);
+  CHECK(j["two_faced"] == 12);
+  CHECK(j["count"] == 12);
+  REQUIRE(run(kExe + " library edges '" + mesh + "' --json > '" + out + "'") == 0);  // 40,60
+  CHECK(nlohmann::json::parse(slurp(out))["count"] == 0);
+  CHECK(run(kExe + " library edges '" + (t.path / "nosuch.off").string() + "' 2>/dev/null") == 3);
+  CHECK(run(kExe + " library edges '" + mesh + "' --between 60 2>/dev/null") == 2);
 }

@@ -281,7 +281,7 @@ TEST_CASE("every lfm command a documentation file shows exists and takes the opt
       std::string text = help(path, status);
       CHECK_MESSAGE(status == 0, "no command 'lfm " << path << "' (its --help fails)");
       if (status != 0) continue;
-      if (text.find(" SUBCOMMAND") != std::string::npos && w.size() > 1 && std::regex_match(w[1], name_re)) {
+      if (text.find("SUBCOMMAND") != std::string::npos && w.size() > 1 && std::regex_match(w[1], name_re)) {
         path += " " + w[1];
         text = help(path, status);
         CHECK_MESSAGE(status == 0, "no command 'lfm " << path << "' (its --help fails)");

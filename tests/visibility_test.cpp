@@ -1,10 +1,12 @@
 // CalcVisibility (visibility.h): the rule, on scenes whose answers are worked out by hand.
 #include "ref/base/files.h"
+#include "ref/resampling/unseen_surface.h"
 #include "ref/resampling/visibility.h"
 #include "ref/scanner/capture.h"
 #include "ref/scene/case.h"
 #include "ref/scene/frames.h"
 #include "ref/scene/mesh.h"
+#include "ref/scene/surface_ids.h"
 
 #include <doctest/doctest.h>
 #include <nlohmann/json.hpp>
@@ -128,6 +130,47 @@ TEST_CASE("rule 5: a triangle that covers no sample is seen at its footprint unl
   }
 }
 
+TEST_CASE("rule 5 leaves a larger triangle seen edge-on unseen: a sliver, not a small triangle") {
+  // Camera at z = 8 looking down -z (fx = 87.9 pixels). Triangles 0 and 1: the plane y = 0.1,
+  // from z = 0 to z = -1, both windings (one is front-facing), seen 89.3 degrees from its
+  // normal: 0.6 wide (about 6.6 pixels) and 0.12 pixels tall, between two rows of samples, so it
+  // covers none. Triangle 2: the tiny triangle of the tests above (0.02 pixels across).
+  lfm::Mesh m;
+  m.vertices = {{-0.3, 0.1, 0}, {0.3, 0.1, 0}, {0, 0.1, -1}, {-5e-4, -5e-4, 4}, {5e-4, -5e-4, 4}, {0, 5e-4, 4}};
+  m.triangles = {{0, 1, 2}, {0, 2, 1}, {3, 4, 5}};
+  const lfm::CameraView v = lfm::look_at_camera({0, 0, 8}, {0, 0, 0}, {0, 1, 0}, 40, 64, 64);
+  const std::vector<lfm::ScreenVertex> sv = lfm::project_vertices(m, v);
+  const double width = std::hypot(sv[1].u - sv[0].u, sv[1].v - sv[0].v);
+  CHECK(width > lfm::kFootprintMaxEdgePixels);  // an edge longer than the limit
+  CHECK(std::abs(sv[2].v - sv[0].v) < 0.5);     // thinner than the sample spacing
+  for (bool rays : {false, true}) {
+    INFO("exact_rays " << rays);
+    CHECK(visibility_of(m, {v}, rays, 1, false).visible_triangles(0).empty());  // no sample covered
+    CHECK(visibility_of(m, {v}, rays, 1, true).visible_triangles(0) == std::vector<int>{2});
+  }
+}
+
+TEST_CASE("ring_view_counts: the views of each vertex map and of the all-but-one rule, by hand") {
+  // Triangles 0 = (0, 1, 2) and 1 = (1, 3, 2) share the edge 1-2; triangle 2 = (4, 5, 6) is
+  // seen by no view. View 0 sees triangles 0 and 1, view 1 only 0, view 2 only 1.
+  lfm::Mesh m;
+  m.vertices.assign(7, Eigen::Vector3d::Zero());
+  m.triangles = {{0, 1, 2}, {1, 3, 2}, {4, 5, 6}};
+  lfm::Visibility vis;
+  vis.views = 3;
+  vis.triangles = 3;
+  vis.visible = {1, 1, 0, 1, 0, 0, 0, 1, 0};
+  const lfm::RingViewCounts r = lfm::ring_view_counts(m, vis);
+  CHECK(r.seen_ring == std::vector<int>{1, 2, 2, 1, 0, 0, 0});
+  // Vertex 0: views 0 and 1 see its one triangle; vertices 1 and 2: only view 0 sees both.
+  CHECK(r.map == std::vector<int>{2, 1, 1, 2, -1, -1, -1});
+  // All but one: every view that sees one of the two, each missing the other once.
+  CHECK(r.all_but_one == std::vector<int>{2, 3, 3, 2, 0, 0, 0});
+  CHECK(r.missing == std::vector<long long>{0, 2, 2, 0, 0, 0, 0});
+  vis.triangles = 2;
+  CHECK_THROWS_AS(lfm::ring_view_counts(m, vis), std::invalid_argument);
+}
+
 TEST_CASE("bunny: independent of the thread count - every triangle seen, occlusion happens") {
   lfm::Case c = lfm::read_case(case_path("bunny.json"));
   c.rig.count = 24;
@@ -218,4 +261,14 @@ TEST_CASE("lfm visibility --json on the occluder case reports the hand-computed 
   CHECK(j["views_per_triangle"]["counts"] ==
         nlohmann::json::array({4, 4, 2, 2, 1, 1, 0, 0, 3, 3}));  // A C D F; A C; C; -; A C D
   CHECK(j["views_per_triangle"]["unseen"] == 2);
+  // Rule 5 changes nothing here (every triangle is larger than the samples), and --rings adds
+  // the vertex maps' counts: every vertex has a seen ring triangle or is counted as having none.
+  REQUIRE(std::system((std::string(LFM_EXE) + " visibility " + case_path("occluder.json") +
+                       " --no-footprint-visibility --rings --json > " + out).c_str()) == 0);
+  const nlohmann::json k = nlohmann::json::parse(lfm::read_file(out));
+  std::remove(out.c_str());
+  CHECK(k["views_per_triangle"] == j["views_per_triangle"]);
+  CHECK(k["rings"]["vertices"] == lfm::ParseSDF(lfm::read_case(case_path("occluder.json")).mesh_path).vertices.size());
+  CHECK(k["rings"]["maps"].get<int>() + k["rings"]["no_seen_ring"].get<int>() == k["rings"]["vertices"].get<int>());
+  CHECK(k["rings"]["map"]["histogram"].size() == 8);
 }

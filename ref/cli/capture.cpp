@@ -1,6 +1,5 @@
-// lfm capture / truth / visibility / bench capture: the emulated scanner and visibility stage
-// (ref/scanner/capture.h, ref/resampling/visibility.h; the benchmark is
-// ref/bench/pipeline_bench.h's).
+// lfm capture / truth / bench capture: the emulated scanner (ref/scanner/capture.h; the
+// benchmark is ref/bench/pipeline_bench.h's). lfm visibility is ref/cli/visibility.cpp.
 #include "raster/atomic_file.h"
 #include "ref/base/json_text.h"
 #include "ref/base/progress.h"
@@ -24,23 +23,6 @@
 namespace {
 
 using lfm::cli::default_threads;
-
-void print_stats(const lfm::Visibility& vis) {
-  const lfm::VisibilityStats s = lfm::visibility_stats(vis);
-  std::printf("%d views, %d triangles\n", vis.views, vis.triangles);
-  std::printf("triangles per view: min %d, mean %.1f, max %d\n", s.min_per_view, s.mean_per_view,
-              s.max_per_view);
-  std::printf("views per triangle: min %d, mean %.1f, max %d; %d triangles seen by no view\n",
-              s.min_per_triangle, s.mean_per_triangle, s.max_per_triangle, s.triangles_unseen);
-  std::printf("histogram of views per triangle:\n");
-  for (std::size_t i = 0; i < s.histogram_counts.size(); ++i)
-    std::printf("  %4d..%-4d views: %d triangles\n", s.histogram_edges[i],
-                s.histogram_edges[i + 1] - 1, s.histogram_counts[i]);
-  const std::vector<int> pv = vis.triangles_per_view();
-  std::printf("triangles per view:");
-  for (int v = 0; v < vis.views; ++v) std::printf("%s%d", v % 20 ? " " : "\n  ", pv[v]);
-  std::printf("\n");
-}
 
 struct CaptureOpts {
   std::string case_file, out;
@@ -99,37 +81,6 @@ const lfm::cli::Command truth_cmd{
         const lfm::CameraView view = lfm::find_camera(c, scene.mesh, o->camera);
         lfm::write_truth(scene, view, o->out,
                          o->sampling == "centre" ? lfm::PixelSampling::centre : lfm::PixelSampling::supersampled);
-        return lfm::cli::kExitOk;
-      };
-    }};
-
-struct VisOpts {
-  std::string input;
-  int threads = default_threads();
-  bool json = false, no_rays = false, footprint = false;
-};
-const lfm::cli::Command visibility_cmd{
-    "", "visibility", "which views see which triangles (CalcVisibility) and summary counts",
-    [](CLI::App& app) -> lfm::cli::Command::Action {
-      auto o = std::make_shared<VisOpts>();
-      app.add_option("INPUT", o->input, "capture folder (calibration.txt and one mesh; lfm process --help) or case file")
-          ->required();
-      app.add_option("--threads", o->threads, "worker threads")->check(lfm::cli::kThreadsCheck);
-      app.add_flag("--json", o->json, "print one JSON object");
-      app.add_flag("--no-exact-rays", o->no_rays, "skip rule 4b (AABB-tree rays), depth buffer only");
-      app.add_flag("--footprint", o->footprint, "rule 5: a triangle that covers no depth sample is tested at its footprint (lfm library's)");
-      return [o] {
-        const lfm::PipelineInput in = lfm::read_geometry(o->input);
-        lfm::VisibilityOptions opt;
-        opt.threads = o->threads;
-        opt.exact_rays = !o->no_rays;
-        opt.footprint = o->footprint;
-        opt.progress = lfm::stderr_is_terminal();
-        const lfm::Visibility vis = lfm::CalcVisibility(in.mesh, in.frames, in.calibration, opt);
-        if (o->json)
-          std::cout << lfm::json_text(lfm::visibility_stats_json(vis)) << "\n";
-        else
-          print_stats(vis);
         return lfm::cli::kExitOk;
       };
     }};

@@ -84,9 +84,10 @@ const lfm::cli::Command eval_cmd{
                      "split vertices along creases above this angle (degrees) before resampling "
                      "(lfm library's default, ref/scene/creases.h); 0: the mesh as read")
           ->check(CLI::Range(0.0, 180.0))->capture_default_str();
-      app.add_flag("--footprint-visibility", a->o.footprint_visibility,
-                   "a triangle that covers no depth sample is tested at its footprint (lfm library's "
-                   "visibility, ref/resampling/visibility.h rule 5); default: unseen in that view");
+      app.add_flag("--footprint-visibility,!--no-footprint-visibility", a->o.footprint_visibility,
+                   "visibility rule 5 (ref/resampling/visibility.h; the default): a small triangle that "
+                   "covers no depth sample is tested at its footprint; --no-footprint-visibility: it is "
+                   "unseen in that view");
       app.add_flag("--no-seams", a->no_seams, "skip the seam comparison with the other partition");
       app.add_flag("--no-float", a->no_float, "skip the float (unquantized) renders");
       app.add_option("--compress", a->o.compress,

@@ -6,6 +6,7 @@
 #include "ref/cli/command.h"
 #include "ref/factorization/factor_options.h"
 #include "ref/scene/auto_case.h"
+#include "ref/scene/creases.h"
 #include "ref/studies/library.h"
 
 #include <nlohmann/json.hpp>
@@ -28,6 +29,9 @@ struct LibraryArgs {
   std::string merge_out;
   // case
   std::string case_mesh, case_out;
+  // edges
+  std::string edges_mesh;
+  std::vector<double> between{40, 60};
 };
 
 // "i/n" with 0 <= i < n.
@@ -119,7 +123,38 @@ const lfm::cli::Command library_cmd{
       one->add_option("--max-triangles", a->o.max_triangles, "larger meshes are refused")
           ->check(lfm::cli::integer_at_least(1))->capture_default_str();
 
-      return [a, merge, one] {
+      CLI::App* edges = app.add_subcommand("edges", "count the edges whose two faces' normals lie between two "
+                                                    "angles: the edges a crease angle of LO splits and HI does not");
+      edges->add_option("MESH", a->edges_mesh, "mesh file (read as lfm library reads it)")->required();
+      edges->add_option("--between", a->between, "LO,HI in degrees, 0 <= LO < HI <= 180")
+          ->delimiter(',')->expected(2)->check(CLI::Range(0.0, 180.0))->capture_default_str();
+      edges->add_option("--max-triangles", a->o.max_triangles, "larger meshes are refused")
+          ->check(lfm::cli::integer_at_least(1))->capture_default_str();
+      edges->add_flag("--json", a->json, "print one JSON object");
+
+      return [a, merge, one, edges] {
+        if (edges->parsed()) {
+          if (!(a->between[0] < a->between[1]))
+            throw lfm::cli::UsageError("--between: expected LO,HI with LO < HI (degrees)");
+          const lfm::MeshVerdict v = lfm::mesh_verdict(a->edges_mesh, a->o.max_triangles);
+          if (!v.usable) throw std::runtime_error(a->edges_mesh + ": not usable for the library: " + v.reason);
+          const lfm::EdgeAngleCount c = lfm::count_edges_between(v.mesh, a->between[0], a->between[1]);
+          if (a->json) {
+            json j;
+            j["mesh"] = a->edges_mesh;
+            j["triangles"] = v.mesh.triangles.size();
+            j["between"] = a->between;
+            j["edges"] = c.edges;
+            j["two_faced"] = c.two_faced;
+            j["count"] = c.between;
+            std::cout << lfm::json_text(j) << "\n";
+          } else {
+            std::printf("%s: %zu triangles, %zu edges (%zu shared by two faces): %zu between %g and %g degrees\n",
+                        a->edges_mesh.c_str(), v.mesh.triangles.size(), c.edges, c.two_faced, c.between,
+                        a->between[0], a->between[1]);
+          }
+          return lfm::cli::kExitOk;
+        }
         a->o.case_options.material_file = a->material;
         if (merge->parsed()) {
           std::vector<std::filesystem::path> dirs(a->merge_dirs.begin(), a->merge_dirs.end());
@@ -138,7 +173,7 @@ const lfm::cli::Command library_cmd{
                       v.notes.c_str());
           return lfm::cli::kExitOk;
         }
-        if (a->meshes.empty()) throw lfm::cli::UsageError("--meshes DIR is required (or: merge, case)");
+        if (a->meshes.empty()) throw lfm::cli::UsageError("--meshes DIR is required (or: merge, case, edges)");
         if (a->out.empty()) throw lfm::cli::UsageError("--out DIR is required");
         if (!a->shard.empty()) std::tie(a->o.shard, a->o.shards) = parse_shard(a->shard);
         if (!a->settings.empty()) a->o.settings = parse_settings(a->settings);

@@ -36,6 +36,7 @@ struct ProcessArgs {
   lfm::ViewInterpolation view_interp = lfm::kProcessViewInterpolation;
   std::vector<int> sizes = lfm::default_size_classes();
   bool triangle_centred = false, no_float = false, json = false, full_manifest = false;
+  bool footprint = true;  // --footprint-visibility, --no-footprint-visibility
 };
 
 void add_common(CLI::App& app, ProcessArgs& a) {
@@ -74,6 +75,7 @@ void add_common(CLI::App& app, ProcessArgs& a) {
       ->check(CLI::IsMember({1, 4}))
       ->capture_default_str();
   app.add_flag("--triangle-centred", a.triangle_centred, "one matrix per triangle instead of per vertex");
+  app.add_flag("--footprint-visibility,!--no-footprint-visibility", a.footprint, "visibility rule 5 (ref/resampling/visibility.h; the default): a small triangle that covers no depth sample is tested at its footprint; --no-footprint-visibility: it is unseen in that view");
   app.add_option("--threads", a.threads, "worker threads (outputs do not depend on it)")
       ->check(lfm::cli::kThreadsCheck);
   app.add_flag("--json", a.json, "print one JSON object");
@@ -88,6 +90,7 @@ lfm::ProcessOptions options_of(const ProcessArgs& a) {
   o.resample.partition =
       a.triangle_centred ? lfm::Partition::triangle_centred : lfm::Partition::vertex_centred;
   o.resample.threads = a.threads;
+  o.resample.footprint_visibility = a.footprint;
   o.resample.progress = lfm::stderr_is_terminal();
   option_value("--sizes", [&] { lfm::check_size_classes(o.resample.sizes); return 0; });
   option_value("--view-res", [&] { lfm::check_view_resolution_option(o.resample.view_resolution); return 0; });

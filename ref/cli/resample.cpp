@@ -36,6 +36,7 @@ struct ResampleArgs {
   lfm::ViewInterpolation view_interp = lfm::kProcessViewInterpolation;
   std::vector<int> sizes = lfm::default_size_classes();
   bool triangle_centred = false, keep = false, json = false;
+  bool footprint = true;  // --footprint-visibility, --no-footprint-visibility
   int threads = default_threads();
 };
 
@@ -46,6 +47,7 @@ lfm::ResampleOptions options_of(const ResampleArgs& a) {
   o.view_interpolation = a.view_interp;
   o.partition = a.triangle_centred ? lfm::Partition::triangle_centred : lfm::Partition::vertex_centred;
   o.threads = a.threads;
+  o.footprint_visibility = a.footprint;
   o.progress = lfm::stderr_is_terminal();
   lfm::cli::option_value("--sizes", [&] { lfm::check_size_classes(o.sizes); return 0; });
   lfm::cli::option_value("--view-res", [&] { lfm::check_view_resolution_option(o.view_resolution); return 0; });
@@ -115,6 +117,7 @@ const lfm::cli::Command resample_cmd{
           ->capture_default_str();
       app.add_flag("--triangle-centred", a->triangle_centred,
                    "one matrix per triangle (unweighted) instead of per vertex");
+      app.add_flag("--footprint-visibility,!--no-footprint-visibility", a->footprint, "visibility rule 5 (ref/resampling/visibility.h; the default): a small triangle that covers no depth sample is tested at its footprint; --no-footprint-visibility: it is unseen in that view");
       app.add_flag("--keep-intermediate", a->keep,
                    "also write every texture and matrix as .lfmat files (textures/, matrices/)");
       app.add_option("--threads", a->threads, "worker threads (outputs do not depend on it)")

@@ -92,7 +92,7 @@ struct ResampleOptions {
   int view_resolution = kDefaultViewResolution;  // or kViewResolutionAuto: per owner
   ViewInterpolation view_interpolation = ViewInterpolation::delaunay;  // inside the hull
   Partition partition = Partition::vertex_centred;
-  bool footprint_visibility = false;  // VisibilityOptions::footprint (visibility.h rule 5)
+  bool footprint_visibility = true;  // VisibilityOptions::footprint (visibility.h rule 5)
   int threads = 1;
   bool progress = false;  // stderr, one line per 10% of the views
 };

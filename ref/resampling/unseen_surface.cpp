@@ -7,6 +7,40 @@
 
 namespace lfm {
 
+RingViewCounts ring_view_counts(const Mesh& mesh, const Visibility& vis) {
+  if (vis.triangles != static_cast<int>(mesh.triangles.size()))
+    throw std::invalid_argument("ring_view_counts: the visibility's triangle count differs from the mesh's");
+  // vertex_map_views reads only the rings and each triangle's views.
+  ResampledLightField lf;
+  lf.rings = vertex_rings(mesh);
+  lf.textures.resize(mesh.triangles.size());
+  for (int t = 0; t < vis.triangles; ++t) lf.textures[t].views = vis.views_of_triangle(t);
+  const std::size_t nv = mesh.vertices.size();
+  RingViewCounts r;
+  r.seen_ring.assign(nv, 0);
+  r.map.assign(nv, -1);
+  r.all_but_one.assign(nv, 0);
+  r.missing.assign(nv, 0);
+  for (std::size_t v = 0; v < nv; ++v) {
+    std::vector<int> seen;
+    for (int t : lf.rings[v])
+      if (!lf.textures[t].views.empty()) seen.push_back(t);
+    if (seen.empty()) continue;
+    r.map[v] = static_cast<int>(vertex_map_views(lf, static_cast<int>(v)).size());
+    const int n = static_cast<int>(seen.size());
+    r.seen_ring[v] = n;
+    for (int u = 0; u < vis.views; ++u) {
+      int s = 0;
+      for (int t : seen) s += vis(u, t);
+      if (s > 0 && s >= n - 1) {
+        ++r.all_but_one[v];
+        r.missing[v] += n - s;
+      }
+    }
+  }
+  return r;
+}
+
 std::vector<float> unseen_texture(const ResampledLightField& lf, int vertex, int triangle) {
   const TriangleTexture& tex = lf.textures[triangle];
   if (!tex.views.empty())

@@ -23,4 +23,18 @@ std::vector<float> unseen_texture(const ResampledLightField& lf, int vertex, int
 // views there).
 std::vector<std::vector<float>> unseen_textures(const ResampledLightField& lf);
 
+// The views each vertex map would hold, counted from the visibility alone (`lfm visibility
+// --rings`, ref/studies/LIBRARY.md "Rings that share few views"), per vertex of `mesh`:
+//  - map: vertex_map_views' count (the views that see every seen triangle of the ring, the
+//    paper's rule), -1 where no ring triangle is seen (the map has no views and no seen surface);
+//  - all_but_one: the views that see all the ring's seen triangles but at most one (and at
+//    least one), the partial-ring rule the paper's is measured against, and `missing` the
+//    ring triangles those views do not see (matrix columns a partial rule leaves empty).
+struct RingViewCounts {
+  std::vector<int> seen_ring;  // the ring's seen triangles
+  std::vector<int> map, all_but_one;
+  std::vector<long long> missing;  // per vertex, summed over its all_but_one views
+};
+RingViewCounts ring_view_counts(const Mesh& mesh, const Visibility& vis);
+
 }  // namespace lfm

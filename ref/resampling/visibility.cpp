@@ -68,6 +68,15 @@ bool footprint_unoccluded(const SurfaceIdBuffer& ids, const CameraView& pinhole,
   return true;
 }
 
+// Rule 5's size test (visibility.h): every projected edge shorter than kFootprintMaxEdgePixels.
+bool footprint_small(const ScreenVertex& a, const ScreenVertex& b, const ScreenVertex& c) {
+  const auto shorter = [](const ScreenVertex& p, const ScreenVertex& q) {
+    const double du = p.u - q.u, dv = p.v - q.v;
+    return du * du + dv * dv < kFootprintMaxEdgePixels * kFootprintMaxEdgePixels;
+  };
+  return shorter(a, b) && shorter(b, c) && shorter(c, a);
+}
+
 // One view's visibility row (rules 1-4 of visibility.h).
 void view_visibility(const Mesh& mesh, const VertexFrames& frames, const CameraView& view,
                      const OcclusionTester* rays, double ray_offset, bool footprint,
@@ -115,7 +124,9 @@ void view_visibility(const Mesh& mesh, const VertexFrames& frames, const CameraV
     const Eigen::Vector3d g = (a + b + c) / 3.0;
     const Eigen::Vector3d pts[4] = {a + kCornerInset * (g - a), b + kCornerInset * (g - b),
                                     c + kCornerInset * (g - c), g};
-    if (!covered && !(footprint && footprint_unoccluded(ids, pinhole, pts, 4))) continue;  // rule 5
+    if (!covered && !(footprint && footprint_small(sv[tri[0]], sv[tri[1]], sv[tri[2]]) &&
+                      footprint_unoccluded(ids, pinhole, pts, 4)))
+      continue;  // rule 5
     // Rule 4b: exact rays from the inset corners and the centroid.
     if (rays) {
       for (const auto& p : pts) {

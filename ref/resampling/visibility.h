@@ -16,10 +16,11 @@
 //        its 3 corners pulled kCornerInset of the way to the centroid, and the centroid —
 //        starting kRayStartOffset * (bounding-box diagonal) off t toward the camera, must hit
 //        no triangle. This catches occluders thinner than the sample spacing at the corners.
-//  5. with VisibilityOptions::footprint (the library's; off, such a triangle is not visible in
-//     that view: the pipeline's cases are made so), a triangle that covers no depth sample
+//  5. with VisibilityOptions::footprint (the default; off, such a triangle is not visible in
+//     that view), a triangle that covers no depth sample
 //     (smaller or thinner than the sample spacing: at 128 x 128 most of a 50,000-triangle
-//     mesh's) is tested at its footprint instead of rule 4a:
+//     mesh's) and whose projected edges are all shorter than kFootprintMaxEdgePixels (small,
+//     not a larger triangle seen edge-on) is tested at its footprint instead of rule 4a:
 //     its centroid and its 3 inset corners (rule 4b's points), each at the depth sample nearest
 //     to its projection, where the nearest surface must lie no nearer than the point's own
 //     depth minus kSubSampleDepthPixels pixel footprints (a neighbour, not an occluder); then
@@ -56,6 +57,16 @@ inline constexpr std::array<std::array<double, 2>, 4> kVisibilitySamples = {
 // 0.354 tan(85 degrees) = 4.0 footprints over that distance. A nearer surface is an occluder;
 // one within the margin is the triangle's neighbour, and rule 4b's rays still test the points.
 inline constexpr double kSubSampleDepthPixels = 4.0;
+// Rule 5 admits only a triangle whose projected edges are all shorter than this (pixels, in the
+// view as rasterized for rule 4a). A triangle that covers no sample (0.5 pixel apart) while an
+// edge spans 4 sample spacings or more is a sliver: a larger face seen edge-on, whose pixels are
+// the silhouette's or the crease's. Measured (lfm visibility --footprint, 10-degree bins of the
+// angle between the view direction and the face normal): without this limit every view rule 5
+// added on the bunny (863), knot1 (1,322) and cube-meshed (195) lay 80-90 degrees from the
+// normal with a longest projected edge of 5.9-9.4 pixels (median), and those meshes lost
+// 0.17-0.39 dB; on armadillo at 128 x 128 the longest edge of 99.95% of the added views is
+// below 2 pixels (median 0.74) (ref/studies/LIBRARY.md, "Sub-pixel triangles").
+inline constexpr double kFootprintMaxEdgePixels = 2.0;
 // Depths agree within this relative amount on a shared edge: both triangles interpolate the
 // same two corners in double (error ~1e-15 relative); a real occluder is far in front of that.
 inline constexpr double kOcclusionDepthTolerance = 1e-9;
@@ -81,7 +92,7 @@ struct Visibility {
 struct VisibilityOptions {
   int threads = 1;
   bool exact_rays = true;  // rule 4b
-  bool footprint = false;  // rule 5
+  bool footprint = true;  // rule 5
   bool progress = false;
 };
 

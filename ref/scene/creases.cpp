@@ -23,30 +23,70 @@ bool runs(const std::array<int, 3>& t, int p, int q) {
   return false;
 }
 
-}  // namespace
-
-Mesh split_creases(const Mesh& mesh, double angle_deg, CreaseReport* report) {
-  const std::size_t nt = mesh.triangles.size(), nv = mesh.vertices.size();
-  const double cos_limit = std::cos(angle_deg * std::numbers::pi / 180.0);
-  std::vector<Eigen::Vector3d> normal(nt, Eigen::Vector3d::Zero());
-  for (std::size_t i = 0; i < nt; ++i) {
+// Unit face normals (zero for a degenerate triangle).
+std::vector<Eigen::Vector3d> unit_normals(const Mesh& mesh) {
+  std::vector<Eigen::Vector3d> normal(mesh.triangles.size(), Eigen::Vector3d::Zero());
+  for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
     const auto& t = mesh.triangles[i];
     const Eigen::Vector3d c = (mesh.vertices[t[1]] - mesh.vertices[t[0]]).cross(mesh.vertices[t[2]] - mesh.vertices[t[0]]);
     if (c.norm() > 0) normal[i] = c.normalized();  // a zero normal never makes a crease
   }
-  // Edges as (lower vertex, higher vertex, triangle), sorted: the triangles of each edge.
+  return normal;
+}
+
+// Edges as (lower vertex, higher vertex, triangle), sorted: the triangles of each edge.
+std::vector<std::array<int, 3>> sorted_edges(const Mesh& mesh) {
   std::vector<std::array<int, 3>> edges;
-  edges.reserve(nt * 3);
-  for (std::size_t i = 0; i < nt; ++i)
+  edges.reserve(mesh.triangles.size() * 3);
+  for (std::size_t i = 0; i < mesh.triangles.size(); ++i)
     for (int k = 0; k < 3; ++k) {
       const int p = mesh.triangles[i][k], q = mesh.triangles[i][(k + 1) % 3];
       edges.push_back({std::min(p, q), std::max(p, q), static_cast<int>(i)});
     }
   std::sort(edges.begin(), edges.end());
+  return edges;
+}
+
+// The cosine of the angle between triangles a's and b's normals across edge (p, q), with b's
+// flipped where both run the edge the same way.
+double edge_cosine(const Mesh& mesh, const std::vector<Eigen::Vector3d>& normal, int a, int b, int p, int q) {
+  const double sign = runs(mesh.triangles[a], p, q) == runs(mesh.triangles[b], p, q) ? -1.0 : 1.0;
+  return sign * normal[a].dot(normal[b]);
+}
+
+double cos_deg(double deg) { return std::cos(deg * std::numbers::pi / 180.0); }
+
+}  // namespace
+
+EdgeAngleCount count_edges_between(const Mesh& mesh, double lo_deg, double hi_deg) {
+  const std::vector<Eigen::Vector3d> normal = unit_normals(mesh);
+  const std::vector<std::array<int, 3>> edges = sorted_edges(mesh);
+  const double cos_lo = cos_deg(lo_deg), cos_hi = cos_deg(hi_deg);
+  EdgeAngleCount r;
+  for (std::size_t e = 0; e < edges.size();) {
+    std::size_t f = e;
+    while (f < edges.size() && edges[f][0] == edges[e][0] && edges[f][1] == edges[e][1]) ++f;
+    ++r.edges;
+    const int a = edges[e][2], b = edges[e + 1 < f ? e + 1 : e][2];
+    if (f - e == 2 && !normal[a].isZero() && !normal[b].isZero()) {
+      ++r.two_faced;
+      // split_creases' test: a crease above angle A when the cosine is below cos(A).
+      const double c = edge_cosine(mesh, normal, a, b, edges[e][0], edges[e][1]);
+      if (c < cos_lo && !(c < cos_hi)) ++r.between;
+    }
+    e = f;
+  }
+  return r;
+}
+
+Mesh split_creases(const Mesh& mesh, double angle_deg, CreaseReport* report) {
+  const std::size_t nt = mesh.triangles.size(), nv = mesh.vertices.size();
+  const double cos_limit = cos_deg(angle_deg);
+  const std::vector<Eigen::Vector3d> normal = unit_normals(mesh);
+  const std::vector<std::array<int, 3>> edges = sorted_edges(mesh);
   auto crease = [&](int a, int b, int p, int q) {
-    const double sign = runs(mesh.triangles[a], p, q) == runs(mesh.triangles[b], p, q) ? -1.0 : 1.0;
     if (normal[a].isZero() || normal[b].isZero()) return false;
-    return sign * normal[a].dot(normal[b]) < cos_limit;
+    return edge_cosine(mesh, normal, a, b, p, q) < cos_limit;
   };
   CreaseReport r;
   // Per vertex: its ring's triangles joined across its non-crease edges (union-find).

@@ -41,4 +41,15 @@ struct CreaseReport {
 // the identical mesh when nothing is split.
 Mesh split_creases(const Mesh& mesh, double angle_deg = kCreaseAngleDegrees, CreaseReport* report = nullptr);
 
+// The edges a crease angle of `lo_deg` splits and one of `hi_deg` does not (`lfm library
+// edges`): among the edges shared by exactly two triangles with non-zero normals, those whose
+// normals (compared as split_creases compares them) lie more than lo_deg and at most hi_deg
+// apart. An icosahedron's 30 edges lie 41.8 degrees apart: between 40 and 60, all 30.
+struct EdgeAngleCount {
+  std::size_t edges = 0;      // distinct edges of the mesh
+  std::size_t two_faced = 0;  // shared by exactly two triangles, both normals non-zero
+  std::size_t between = 0;    // of those, in (lo_deg, hi_deg]
+};
+EdgeAngleCount count_edges_between(const Mesh& mesh, double lo_deg, double hi_deg);
+
 }  // namespace lfm

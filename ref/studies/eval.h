@@ -97,9 +97,9 @@ struct EvalOptions {
   // Above 0: the resampled mesh's vertices split along creases above this angle
   // (ref/scene/creases.h) before visibility; 0: the pipeline's mesh as read.
   double crease_angle_deg = 0;
-  // Visibility rule 5 (ref/resampling/visibility.h): a triangle that covers no depth sample is
-  // tested at its footprint (the library's); off: it is unseen in that view (the pipeline's).
-  bool footprint_visibility = false;
+  // Visibility rule 5 (ref/resampling/visibility.h): a small triangle that covers no depth
+  // sample is tested at its footprint (the pipeline's default); off: it is unseen in that view.
+  bool footprint_visibility = true;
   bool seams = true;
   bool with_float = true;         // the float renders (and so the budget's middle rows)
   std::string compress;           // the bundles' atlases compressed (ProcessOptions::compress)
