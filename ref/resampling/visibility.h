@@ -60,12 +60,12 @@ inline constexpr double kSubSampleDepthPixels = 4.0;
 // Rule 5 admits only a triangle whose projected edges are all shorter than this (pixels, in the
 // view as rasterized for rule 4a). A triangle that covers no sample (0.5 pixel apart) while an
 // edge spans 4 sample spacings or more is a sliver: a larger face seen edge-on, whose pixels are
-// the silhouette's or the crease's. Measured (lfm visibility --footprint, 10-degree bins of the
-// angle between the view direction and the face normal): without this limit every view rule 5
-// added on the bunny (863), knot1 (1,322) and cube-meshed (195) lay 80-90 degrees from the
-// normal with a longest projected edge of 5.9-9.4 pixels (median), and those meshes lost
-// 0.17-0.39 dB; on armadillo at 128 x 128 the longest edge of 99.95% of the added views is
-// below 2 pixels (median 0.74) (ref/studies/LIBRARY.md, "Sub-pixel triangles").
+// the silhouette's or the crease's. Measured without this limit (the views rule 5 adds, in
+// 10-degree bins of the angle between the view direction and the face normal): on the bunny
+// all 863 lay 80-90 degrees from the normal (longest projected edge 9.2 pixels, median); on the
+// library's cases at 60 views of 128 x 128 all of cube-meshed's 677 (4.8 pixels) and 97% of
+// knot1's 4,464 (2.8 pixels), meshes that lost 0.17 and 0.39 dB with them; of armadillo's
+// 512,567, 275 reach 2 pixels (median 0.74) (ref/resampling/README.md, "Visibility rule").
 inline constexpr double kFootprintMaxEdgePixels = 2.0;
 // Depths agree within this relative amount on a shared edge: both triangles interpolate the
 // same two corners in double (error ~1e-15 relative); a real occluder is far in front of that.
