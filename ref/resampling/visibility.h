@@ -16,10 +16,11 @@
 //        its 3 corners pulled kCornerInset of the way to the centroid, and the centroid —
 //        starting kRayStartOffset * (bounding-box diagonal) off t toward the camera, must hit
 //        no triangle. This catches occluders thinner than the sample spacing at the corners.
-//  5. with VisibilityOptions::footprint (the library's; off, such a triangle is not visible in
-//     that view: the pipeline's cases are made so), a triangle that covers no depth sample
+//  5. with VisibilityOptions::footprint (the default; off, such a triangle is not visible in
+//     that view), a triangle that covers no depth sample
 //     (smaller or thinner than the sample spacing: at 128 x 128 most of a 50,000-triangle
-//     mesh's) is tested at its footprint instead of rule 4a:
+//     mesh's) and whose projected edges are all shorter than kFootprintMaxEdgePixels (small,
+//     not a larger triangle seen edge-on) is tested at its footprint instead of rule 4a:
 //     its centroid and its 3 inset corners (rule 4b's points), each at the depth sample nearest
 //     to its projection, where the nearest surface must lie no nearer than the point's own
 //     depth minus kSubSampleDepthPixels pixel footprints (a neighbour, not an occluder); then
@@ -56,6 +57,16 @@ inline constexpr std::array<std::array<double, 2>, 4> kVisibilitySamples = {
 // 0.354 tan(85 degrees) = 4.0 footprints over that distance. A nearer surface is an occluder;
 // one within the margin is the triangle's neighbour, and rule 4b's rays still test the points.
 inline constexpr double kSubSampleDepthPixels = 4.0;
+// Rule 5 admits only a triangle whose projected edges are all shorter than this (pixels, in the
+// view as rasterized for rule 4a). A triangle that covers no sample (0.5 pixel apart) while an
+// edge spans 4 sample spacings or more is a sliver: a larger face seen edge-on, whose pixels are
+// the silhouette's or the crease's. Measured without this limit (the views rule 5 adds, in
+// 10-degree bins of the angle between the view direction and the face normal): on the bunny
+// all 863 lay 80-90 degrees from the normal (longest projected edge 9.2 pixels, median); on the
+// library's cases at 60 views of 128 x 128 all of cube-meshed's 677 (4.8 pixels) and 97% of
+// knot1's 4,464 (2.8 pixels), meshes that lost 0.17 and 0.39 dB with them; of armadillo's
+// 512,567, 275 reach 2 pixels (median 0.74) (ref/resampling/README.md, "Visibility rule").
+inline constexpr double kFootprintMaxEdgePixels = 2.0;
 // Depths agree within this relative amount on a shared edge: both triangles interpolate the
 // same two corners in double (error ~1e-15 relative); a real occluder is far in front of that.
 inline constexpr double kOcclusionDepthTolerance = 1e-9;
@@ -81,7 +92,7 @@ struct Visibility {
 struct VisibilityOptions {
   int threads = 1;
   bool exact_rays = true;  // rule 4b
-  bool footprint = false;  // rule 5
+  bool footprint = true;  // rule 5
   bool progress = false;
 };
 
