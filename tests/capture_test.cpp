@@ -44,6 +44,13 @@ std::string case_error(const std::string& json) {
   return "";
 }
 
+// The floats of an 8-bit image as the resampling converts a held photograph's bytes.
+lfm::Image byte_values(const lfm::ImageU8& q) {
+  lfm::Image f{q.width, q.height, q.channels, {}};
+  for (std::uint8_t k : q.pixels) f.pixels.push_back(static_cast<float>(k) * lfm::kByteValueScale);
+  return f;
+}
+
 }  // namespace
 
 TEST_CASE("capture is byte-identical across runs and thread counts - the folder is complete") {
@@ -81,14 +88,15 @@ TEST_CASE("capture is byte-identical across runs and thread counts - the folder 
 }
 
 TEST_CASE("the photographs a capture keeps equal its PNGs read back, bit for bit") {
-  // Every 8-bit value: photograph_values is read_image's conversion (OpenImageIO's k * (1/255)).
+  // Every 8-bit value: k * kByteValueScale, the resampling's conversion of a held photograph,
+  // is read_image's (OpenImageIO's k * (1/255)).
   TempDir d("keep");
   lfm::ImageU8 all{256, 1, 3, {}};
   for (int k = 0; k < 256; ++k)
     for (int c = 0; c < 3; ++c) all.pixels.push_back(static_cast<std::uint8_t>(k));
   lfm::write_image((d.path / "all.png").string(), all);
   const lfm::Image back = lfm::read_image((d.path / "all.png").string());
-  const lfm::Image mine = lfm::photograph_values(all);
+  const lfm::Image mine = byte_values(all);
   REQUIRE(back.pixels.size() == mine.pixels.size());
   CHECK(std::memcmp(back.pixels.data(), mine.pixels.data(), back.pixels.size() * sizeof(float)) == 0);
   // The cube's kept photographs against their files.
@@ -99,7 +107,7 @@ TEST_CASE("the photographs a capture keeps equal its PNGs read back, bit for bit
   REQUIRE(kept.size() == calib.views.size());
   for (std::size_t i = 0; i < kept.size(); ++i) {
     const lfm::Image file = lfm::read_image((d.path / "cap" / calib.views[i].image).string());
-    const lfm::Image held = lfm::photograph_values(kept[i]);
+    const lfm::Image held = byte_values(kept[i]);
     CHECK(file.width == held.width);
     CHECK(file.channels == held.channels);
     REQUIRE(file.pixels.size() == held.pixels.size());

@@ -7,8 +7,6 @@
 #include "ref/pipeline/pipeline.h"
 #include "ref/resampling/unseen_surface.h"
 #include "ref/resampling/visibility.h"
-#include "ref/scene/creases.h"
-#include "ref/scene/frames.h"
 
 #include <nlohmann/json.hpp>
 
@@ -108,10 +106,7 @@ const lfm::cli::Command visibility_cmd{
           ->check(CLI::Range(0.0, 180.0))->capture_default_str();
       return [o] {
         lfm::PipelineInput in = lfm::read_geometry(o->input);
-        if (o->crease_angle > 0) {  // the partition only: triangles and their normals unchanged
-          in.mesh = lfm::split_creases(in.mesh, o->crease_angle);
-          in.frames = lfm::GenVerInfo(in.mesh);
-        }
+        lfm::split_input_creases(in, o->crease_angle);  // the partition only
         lfm::VisibilityOptions opt;
         opt.threads = o->threads;
         opt.exact_rays = !o->no_rays;

@@ -6,6 +6,7 @@
 #include "ref/bundle/tiling.h"
 #include "ref/resampling/visibility.h"
 #include "ref/scanner/capture.h"
+#include "ref/scene/creases.h"
 
 #include <nlohmann/json.hpp>
 
@@ -177,6 +178,12 @@ PipelineInput case_geometry(const Case& c) {
 
 PipelineInput read_geometry(const std::string& input) {
   return is_case_file(input) ? case_geometry(read_case(input)) : read_capture(input);
+}
+
+void split_input_creases(PipelineInput& in, double angle_deg) {
+  if (angle_deg <= 0) return;
+  in.mesh = split_creases(in.mesh, angle_deg);
+  in.frames = GenVerInfo(in.mesh);
 }
 
 PipelineInput read_input(const std::string& input, const fs::path& capture_dir, int threads,

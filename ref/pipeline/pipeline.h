@@ -129,7 +129,7 @@ nlohmann::json stage_times_json(const StageTimes& t);
 // A case's photographs as its capture wrote them (8-bit, one per view), held from the capture
 // until the resampling takes each one (and frees it): the capture's PNGs need not be decoded
 // again. A view taken (or never kept) comes back empty and is read from its file instead, with
-// the same values (photograph_values in scanner/capture.h).
+// the same values (kByteValueScale in ref/base/image_io.h).
 class CapturedPhotographs {
  public:
   explicit CapturedPhotographs(std::vector<ImageU8> images) : images_(std::move(images)) {}
@@ -194,6 +194,11 @@ PipelineInput read_capture(const std::filesystem::path& capture_dir, StageTimes*
 PipelineInput case_geometry(const Case& c);
 // A case file's geometry (case_geometry) or a capture folder (read_capture): `lfm visibility`.
 PipelineInput read_geometry(const std::string& input);
+// The input's mesh split along creases above `angle_deg` (split_creases, ref/scene/creases.h)
+// and its frames made again (GenVerInfo), after any capture: the photographs stay those of the
+// mesh as read, and only the partition changes (`lfm eval --crease-angle`, `lfm visibility
+// --crease-angle`, lfm library). 0 leaves the input as it is.
+void split_input_creases(PipelineInput& in, double angle_deg);
 
 // CalcVisibility and ResampleLF; photographs are taken from in.photographs or read from their
 // files as they are needed.

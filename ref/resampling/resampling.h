@@ -148,7 +148,7 @@ struct ResampledLightField {
 
 // A photograph as the resampling reads it: its float values, or its 8-bit values (`bytes`, when
 // set), which each bilinear tap converts with kByteValueScale (ref/base/image_io.h), giving the
-// floats photograph_values would hold, without a float copy of the image (3 MB per view of
+// floats read_image gives for its file, without a float copy of the image (3 MB per view of
 // 512 x 512, made and faulted in again by every chunk of the pipeline that reads the view).
 struct Photograph {
   Photograph() = default;

@@ -248,13 +248,6 @@ CaptureStats capture(const Case& c, const std::string& out_dir, int threads, boo
   return capture(make_scene(c), c, out_dir, threads, progress);
 }
 
-Image photograph_values(const ImageU8& q) {
-  Image f{q.width, q.height, q.channels, {}};
-  f.pixels.resize(q.pixels.size());
-  for (std::size_t i = 0; i < q.pixels.size(); ++i) f.pixels[i] = static_cast<float>(q.pixels[i]) * kByteValueScale;
-  return f;
-}
-
 CaptureStats capture(const Scene& scene, const Case& c, const std::string& out_dir, int threads,
                      bool progress, std::vector<ImageU8>* photographs) {
   namespace fs = std::filesystem;

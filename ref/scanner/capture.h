@@ -117,10 +117,6 @@ CaptureStats capture(const Case& c, const std::string& out_dir, int threads,
 CaptureStats capture(const Scene& scene, const Case& c, const std::string& out_dir, int threads,
                      bool progress = false, std::vector<ImageU8>* photographs = nullptr);
 
-// The float values read_image gives for the PNG of `q`: each 8-bit value k becomes
-// k * kByteValueScale (ref/base/image_io.h, OpenImageIO's conversion).
-Image photograph_values(const ImageU8& q);
-
 // Writes the ground-truth image of `view`: 8-bit sRGB for PNG/BMP/JPEG..., encoded floats for
 // EXR/TIFF (image_io.h).
 void write_truth(const Scene& scene, const CameraView& view, const std::string& path,

@@ -9,7 +9,6 @@
 #include "ref/render/render.h"
 #include "ref/scanner/capture.h"
 #include "ref/scene/case.h"
-#include "ref/scene/creases.h"
 
 #include <algorithm>
 #include <cmath>
@@ -156,10 +155,7 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
     StageTimes times;
     log("capture and resample");
     PipelineInput in = capture_case(c, tmp / "capture", threads, options.progress, &times);
-    if (options.crease_angle_deg > 0) {  // the photographs are of the mesh as read
-      in.mesh = split_creases(in.mesh, options.crease_angle_deg);
-      in.frames = GenVerInfo(in.mesh);
-    }
+    split_input_creases(in, options.crease_angle_deg);  // the photographs are of the mesh as read
     ResampledLightField lf = resample_input(in, po.resample, &times);
     rep.capture_s = times.capture_s;
     rep.resample_s = times.visibility_s + times.resample_s;
