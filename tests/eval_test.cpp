@@ -3,6 +3,7 @@
 #include "ref/studies/eval.h"
 
 #include <doctest/doctest.h>
+#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <cstdint>
@@ -200,4 +201,34 @@ TEST_CASE("eval --triangle-centred: the runs, the ceiling and the budget on the 
   const int in = static_cast<int>(lfm::Region::interior);
   for (std::size_t i = 1; i < rows.size(); ++i) CHECK(worst.cost_db[in] >= rows[i].cost_db[in]);
   CHECK(worst.stage != "photographs");
+}
+
+TEST_CASE("eval --ring-split: the cube's corners split after the visibility, the report counts "
+          "them, and the bundles and ceiling are of the split mesh") {
+  lfm::EvalOptions o;
+  o.settings = {{"svd", 1}};
+  o.threads = 2;
+  o.captured = 0;
+  o.seams = false;
+  o.with_float = false;
+  const std::string cube = std::string(LFM_SOURCE_DIR) + "/cases/cube.json";
+  const lfm::EvalReport plain = lfm::evaluate_case(cube, o);
+  CHECK(plain.ring_share == 0);
+  CHECK(plain.ring_split.vertices_added == 0);
+  o.ring_share = lfm::kRingShareFraction;
+  std::size_t owners = 0;
+  o.on_bundle = [&](const lfm::Bundle& b, const lfm::StageTimes&) { owners = b.frames.size(); };
+  const lfm::EvalReport split = lfm::evaluate_case(cube, o);
+  CHECK(split.ring_share == lfm::kRingShareFraction);
+  // Each corner of the cube joins three faces at 90 degrees: the views that see all three are
+  // under half of those that see one, so corners split.
+  CHECK(split.ring_split.rings_poor > 0);
+  CHECK(split.ring_split.vertices_added > 0);
+  CHECK(split.vertices == plain.vertices + static_cast<int>(split.ring_split.vertices_added));
+  CHECK(owners == static_cast<std::size_t>(split.vertices));  // one view map per vertex of the split mesh
+  const nlohmann::json j = lfm::eval_report_json(split, o);
+  CHECK(j.at("ring_split").at("vertices_added") == split.ring_split.vertices_added);
+  CHECK(j.at("vertices") == split.vertices);
+  REQUIRE(split.runs.size() == 1);
+  CHECK(std::isfinite(split.runs[0].like[lfm::Region::interior]));
 }

@@ -260,3 +260,38 @@ TEST_CASE("resample_and_factor in chunks of one owner gives the factors and bund
       CHECK(a.terms[k].view[s].rgb == b.terms[k].view[s].rgb);
     }
 }
+
+TEST_CASE("process --crease-angle and --ring-split: the bundle of the split mesh, whose visibility is computed once") {
+  TempDir t("splits");
+  lfm::ProcessOptions po;
+  po.factor.rank = 2;
+  po.resample.threads = 2;
+  po.float_atlases = false;
+  po.ring_share = lfm::kRingShareFraction;
+  const lfm::ProcessResult r = lfm::process(kCube, t.path / "cap", t.path / "out", po);
+  // By hand from the capture it wrote: the same split, then the stages with the visibility
+  // computed again on the split mesh (the triangles are the same, so it must be the same).
+  lfm::PipelineInput in = lfm::read_capture(t.path / "cap");
+  const std::size_t as_read = in.mesh.vertices.size();
+  lfm::RingSplitReport rep;
+  (void)lfm::split_input_ring_views(in, po.resample, po.ring_share, nullptr, &rep);
+  CHECK(rep.vertices_added > 0);  // the cube's corners: three faces at 90 degrees share few views
+  lfm::ProcessOptions plain = po;
+  plain.ring_share = 0;
+  const lfm::ResampledFactors rf = lfm::resample_and_factor(in, plain);
+  const lfm::Bundle b = lfm::tile_light_field(rf.lf, in, rf.factors, plain);
+  REQUIRE(r.bundle.frames.size() == as_read + rep.vertices_added);
+  CHECK(b.frames.size() == r.bundle.frames.size());
+  CHECK(r.bundle.mesh.triangles == b.mesh.triangles);
+  REQUIRE(b.terms.size() == r.bundle.terms.size());
+  for (std::size_t k = 0; k < b.terms.size(); ++k)
+    for (int s = 0; s < 2; ++s) {
+      CHECK(b.terms[k].surface[s].rgb == r.bundle.terms[k].surface[s].rgb);
+      CHECK(b.terms[k].view[s].rgb == r.bundle.terms[k].view[s].rgb);
+    }
+  // The crease split at 60 degrees gives each of the cube's 8 corners one vertex per face.
+  po.ring_share = 0;
+  po.crease_angle_deg = 60;
+  const lfm::ProcessResult c = lfm::process(kCube, t.path / "cap60", t.path / "out60", po);
+  CHECK(c.bundle.frames.size() == 24);
+}

@@ -84,6 +84,11 @@ const lfm::cli::Command eval_cmd{
                      "split vertices along creases above this angle (degrees) before resampling "
                      "(lfm library's default, ref/scene/creases.h); 0: the mesh as read")
           ->check(CLI::Range(0.0, 180.0))->capture_default_str();
+      app.add_option("--ring-split", a->o.ring_share,
+                     "after the visibility, split vertices whose ring's triangles share fewer than this "
+                     "fraction of the views of the least-seen one (lfm library's default 0.5, "
+                     "ref/resampling/ring_split.h); 0: none")
+          ->check(CLI::Range(0.0, 1.0))->capture_default_str();
       app.add_flag("--footprint-visibility,!--no-footprint-visibility", a->o.footprint_visibility,
                    "visibility rule 5 (ref/resampling/visibility.h; the default): a small triangle that "
                    "covers no depth sample is tested at its footprint; --no-footprint-visibility: it is "
@@ -160,6 +165,11 @@ const lfm::cli::Command eval_cmd{
                       r.partition.c_str(), r.ceiling[lfm::Region::all], r.ceiling[lfm::Region::interior],
                       r.ceiling[lfm::Region::band], r.ceiling[lfm::Region::highlights],
                       r.photographs[lfm::Region::all]);
+          if (r.ring_share > 0)
+            std::printf("  ring split (%g of the least-seen face's views): %zu of the rings share fewer, "
+                        "%zu vertices split into %zu more; %d vertices\n",
+                        r.ring_share, r.ring_split.rings_poor, r.ring_split.vertices_split,
+                        r.ring_split.vertices_added, r.vertices);
           if (r.triangles_unseen > 0) {
             std::printf("  unseen surface: %d triangles no view saw, %lld pixels of the frames; there "
                         "the ceiling %.2f dB", r.triangles_unseen, r.unseen_pixels, r.ceiling_unseen_db);

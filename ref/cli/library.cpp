@@ -100,6 +100,10 @@ const lfm::cli::Command library_cmd{
                      "split vertices along creases above this angle (degrees) before resampling "
                      "(ref/scene/creases.h); 0: the mesh as read")
           ->check(CLI::Range(0.0, 180.0))->capture_default_str();
+      app.add_option("--ring-split", a->o.ring_share,
+                     "after the visibility, split vertices whose ring's triangles share fewer than this "
+                     "fraction of the views of the least-seen one (ref/resampling/ring_split.h); 0: none")
+          ->check(CLI::Range(0.0, 1.0))->capture_default_str();
       app.add_option("--settings", a->settings, "METHOD:K settings (comma separated; default svd:1,svd:3)")
           ->delimiter(',');
       app.add_option("--threads", a->o.threads, "threads (outputs do not depend on it)")->check(lfm::cli::kThreadsCheck);

@@ -37,6 +37,7 @@ struct ProcessArgs {
   std::vector<int> sizes = lfm::default_size_classes();
   bool triangle_centred = false, no_float = false, json = false, full_manifest = false;
   bool footprint = true;  // --footprint-visibility, --no-footprint-visibility
+  double crease_angle = 0, ring_share = 0;
 };
 
 void add_common(CLI::App& app, ProcessArgs& a) {
@@ -76,6 +77,15 @@ void add_common(CLI::App& app, ProcessArgs& a) {
       ->capture_default_str();
   app.add_flag("--triangle-centred", a.triangle_centred, "one matrix per triangle instead of per vertex");
   app.add_flag("--footprint-visibility,!--no-footprint-visibility", a.footprint, "visibility rule 5 (ref/resampling/visibility.h; the default): a small triangle that covers no depth sample is tested at its footprint; --no-footprint-visibility: it is unseen in that view");
+  app.add_option("--crease-angle", a.crease_angle,
+                 "split vertices along creases above this angle (degrees) before the visibility "
+                 "(ref/scene/creases.h; lfm library's 60); 0: the mesh as read")
+      ->check(CLI::Range(0.0, 180.0))->capture_default_str();
+  app.add_option("--ring-split", a.ring_share,
+                 "after the visibility, split vertices whose ring's triangles share fewer than this "
+                 "fraction of the views of the least-seen one (ref/resampling/ring_split.h; lfm "
+                 "library's 0.5); 0: none")
+      ->check(CLI::Range(0.0, 1.0))->capture_default_str();
   app.add_option("--threads", a.threads, "worker threads (outputs do not depend on it)")
       ->check(lfm::cli::kThreadsCheck);
   app.add_flag("--json", a.json, "print one JSON object");
@@ -91,6 +101,8 @@ lfm::ProcessOptions options_of(const ProcessArgs& a) {
       a.triangle_centred ? lfm::Partition::triangle_centred : lfm::Partition::vertex_centred;
   o.resample.threads = a.threads;
   o.resample.footprint_visibility = a.footprint;
+  o.crease_angle_deg = a.crease_angle;
+  o.ring_share = a.ring_share;
   o.resample.progress = lfm::stderr_is_terminal();
   option_value("--sizes", [&] { lfm::check_size_classes(o.resample.sizes); return 0; });
   option_value("--view-res", [&] { lfm::check_view_resolution_option(o.resample.view_resolution); return 0; });

@@ -222,9 +222,21 @@ Visibility timed_visibility(const PipelineInput& in, const ResampleOptions& opti
 
 }  // namespace
 
+Visibility split_input_ring_views(PipelineInput& in, const ResampleOptions& options, double share,
+                                  StageTimes* times, RingSplitReport* report) {
+  Visibility vis = timed_visibility(in, options, times);
+  in.mesh = split_unshared_rings(in.mesh, vis, share, report);
+  in.frames = GenVerInfo(in.mesh);
+  return vis;
+}
+
 ResampledLightField resample_input(const PipelineInput& in, const ResampleOptions& options,
-                                   StageTimes* times) {
-  const Visibility vis = timed_visibility(in, options, times);
+                                   StageTimes* times, const Visibility* visibility) {
+  if (visibility && visibility->triangles != static_cast<int>(in.mesh.triangles.size()))
+    throw std::invalid_argument("resample_input: the visibility given is not of this mesh's triangles");
+  std::optional<Visibility> computed;
+  if (!visibility) visibility = &computed.emplace(timed_visibility(in, options, times));
+  const Visibility& vis = *visibility;
   auto t0 = Clock::now();
   const ImageSource images = [&](int u) {
     if (in.photographs) {
@@ -307,9 +319,13 @@ LightFieldFactors factor_light_field(const ResampledLightField& lf, const Proces
 }
 
 ResampledFactors resample_and_factor(const PipelineInput& in, const ProcessOptions& options,
-                                     StageTimes* times, std::size_t chunk_bytes) {
+                                     StageTimes* times, std::size_t chunk_bytes, const Visibility* visibility) {
   const ResampleOptions& ro = options.resample;
-  const Visibility vis = timed_visibility(in, ro, times);
+  if (visibility && visibility->triangles != static_cast<int>(in.mesh.triangles.size()))
+    throw std::invalid_argument("resample_and_factor: the visibility given is not of this mesh's triangles");
+  std::optional<Visibility> computed;
+  if (!visibility) visibility = &computed.emplace(timed_visibility(in, ro, times));
+  const Visibility& vis = *visibility;
   release_free_memory();  // the depth buffers of every view
   auto t0 = Clock::now();
   ResampledFactors r;
@@ -445,11 +461,14 @@ ProcessResult process(const std::string& input, const fs::path& capture_dir, con
                              out.string() + ", which is replaced whole: use " +
                              (out / kBundleCaptureFolder).string() + " or a folder outside it");
   ProcessResult r;
-  const PipelineInput in =
-      read_input(input, capture_dir, options.resample.threads, options.resample.progress, &r.times);
+  PipelineInput in = read_input(input, capture_dir, options.resample.threads, options.resample.progress, &r.times);
+  split_input_creases(in, options.crease_angle_deg);  // the photographs are of the mesh as read
   {
+    std::optional<Visibility> vis;
+    if (options.ring_share > 0) vis = split_input_ring_views(in, options.resample, options.ring_share, &r.times);
     // Scoped: the light field's layout and the factors are freed before the writing.
-    ResampledFactors rf = resample_and_factor(in, options, &r.times);
+    ResampledFactors rf = resample_and_factor(in, options, &r.times, kStreamChunkSampleBytes, vis ? &*vis : nullptr);
+    vis.reset();
     // The surface factors (rows x K floats per owner and channel: about 95 MB on the bunny)
     // are freed before the view atlases are made, which lowers the run's peak memory, the end
     // of the tiling ("Memory" in ref/pipeline/README.md).

@@ -20,6 +20,8 @@
 #include "ref/factorization/factor_light_field.h"
 #include "ref/factorization/factorization.h"
 #include "ref/resampling/resampling.h"
+#include "ref/resampling/ring_split.h"
+#include "ref/resampling/visibility.h"
 #include "ref/scene/calibration.h"
 #include "ref/scene/case.h"
 #include "ref/scene/frames.h"
@@ -111,6 +113,12 @@ struct ProcessOptions {
   // The tiling's layout grain (TilingOptions::align): 1 packs tiles and blocks tight; 4 puts
   // each on whole BC1 blocks.
   int align = 1;
+  // The partition's two splits, which `process` applies (the model library's defaults, not the
+  // pipeline's: ref/studies/LIBRARY.md): vertices split along creases above this angle after
+  // reading (split_input_creases; 0: none), then where their rings share fewer than this
+  // fraction of their least-seen face's views (split_input_ring_views; 0: none).
+  double crease_angle_deg = 0;
+  double ring_share = 0;
 };
 
 // Seconds per stage; a stage that did not run stays 0.
@@ -199,11 +207,19 @@ PipelineInput read_geometry(const std::string& input);
 // mesh as read, and only the partition changes (`lfm eval --crease-angle`, `lfm visibility
 // --crease-angle`, lfm library). 0 leaves the input as it is.
 void split_input_creases(PipelineInput& in, double angle_deg);
+// CalcVisibility of the input's views (timed into times->visibility_s), then the input's mesh
+// split where its rings share too few of those views (split_unshared_rings,
+// ref/resampling/ring_split.h, fraction `share`) and its frames made again (GenVerInfo): the
+// triangles are unchanged, so the visibility returned is the split mesh's too and goes to
+// resample_input. `lfm eval --ring-split`, lfm library.
+Visibility split_input_ring_views(PipelineInput& in, const ResampleOptions& options, double share,
+                                  StageTimes* times = nullptr, RingSplitReport* report = nullptr);
 
 // CalcVisibility and ResampleLF; photographs are taken from in.photographs or read from their
-// files as they are needed.
+// files as they are needed. With `visibility` (split_input_ring_views'), that one is used
+// instead of computing it again.
 ResampledLightField resample_input(const PipelineInput& in, const ResampleOptions& options,
-                                   StageTimes* times = nullptr);
+                                   StageTimes* times = nullptr, const Visibility* visibility = nullptr);
 
 // CalcDecomp over every matrix with the pipeline's stopping rules (kProcessNmf*, kProcessSvdTol).
 LightFieldFactors factor_light_field(const ResampledLightField& lf, const ProcessOptions& options,
@@ -227,9 +243,11 @@ struct ResampledFactors {
   ResampledLightField lf;
   LightFieldFactors factors;
 };
+// With `visibility` (split_input_ring_views'), that one is used instead of computing it again.
 ResampledFactors resample_and_factor(const PipelineInput& in, const ProcessOptions& options,
                                      StageTimes* times = nullptr,
-                                     std::size_t chunk_bytes = kStreamChunkSampleBytes);
+                                     std::size_t chunk_bytes = kStreamChunkSampleBytes,
+                                     const Visibility* visibility = nullptr);
 
 // TileToImage, named after the case, with its render cameras and background when the input
 // was a case (or options.capture_case names one); a capture folder's bundle also carries the

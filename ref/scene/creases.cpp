@@ -79,59 +79,32 @@ EdgeAngleCount count_edges_between(const Mesh& mesh, double lo_deg, double hi_de
   return r;
 }
 
-Mesh split_creases(const Mesh& mesh, double angle_deg, CreaseReport* report) {
+Mesh split_sheets(const Mesh& mesh, const SheetLabeller& sheets, CreaseReport* report) {
   const std::size_t nt = mesh.triangles.size(), nv = mesh.vertices.size();
-  const double cos_limit = cos_deg(angle_deg);
-  const std::vector<Eigen::Vector3d> normal = unit_normals(mesh);
-  const std::vector<std::array<int, 3>> edges = sorted_edges(mesh);
-  auto crease = [&](int a, int b, int p, int q) {
-    if (normal[a].isZero() || normal[b].isZero()) return false;
-    return edge_cosine(mesh, normal, a, b, p, q) < cos_limit;
-  };
-  CreaseReport r;
-  // Per vertex: its ring's triangles joined across its non-crease edges (union-find).
   std::vector<std::vector<int>> ring(nv);
   for (std::size_t i = 0; i < nt; ++i)
     for (int v : mesh.triangles[i])
       if (ring[v].empty() || ring[v].back() != static_cast<int>(i)) ring[v].push_back(static_cast<int>(i));
-  std::vector<int> parent(nt);
-  std::iota(parent.begin(), parent.end(), 0);
-  for (std::size_t e = 0; e < edges.size();) {
-    std::size_t f = e;
-    while (f < edges.size() && edges[f][0] == edges[e][0] && edges[f][1] == edges[e][1]) ++f;
-    for (std::size_t a = e; a < f; ++a)
-      for (std::size_t b = a + 1; b < f; ++b)
-        if (crease(edges[a][2], edges[b][2], edges[e][0], edges[e][1])) ++r.crease_edges;
-    e = f;
-  }
+  CreaseReport r = report ? *report : CreaseReport{};
+  r.vertices_split = r.vertices_added = 0;
   Mesh out = mesh;
   int next = static_cast<int>(nv);
+  std::vector<int> label;
   for (std::size_t v = 0; v < nv; ++v) {
     const std::vector<int>& ts = ring[v];
     if (ts.size() < 2) continue;
-    for (int t : ts) parent[t] = t;
-    for (int t : ts)
-      for (int w : mesh.triangles[t]) {
-        if (w == static_cast<int>(v)) continue;
-        const std::array<int, 3> lo{std::min<int>(v, w), std::max<int>(v, w), -1};
-        for (auto it = std::lower_bound(edges.begin(), edges.end(), lo);
-             it != edges.end() && (*it)[0] == lo[0] && (*it)[1] == lo[1]; ++it) {
-          const int u = (*it)[2];
-          if (u <= t || !std::binary_search(ts.begin(), ts.end(), u)) continue;
-          if (!crease(t, u, lo[0], lo[1])) parent[find(parent, t)] = find(parent, u);
-        }
-      }
+    label.assign(ts.size(), 0);
+    sheets(static_cast<int>(v), ts, label);
     // Sheets in order of their lowest triangle (ts is ascending): the first keeps v.
-    std::vector<std::pair<int, int>> sheet_vertex;  // (root, vertex index)
-    for (int t : ts) {
-      const int root = find(parent, t);
-      auto it = std::find_if(sheet_vertex.begin(), sheet_vertex.end(), [&](const auto& p) { return p.first == root; });
+    std::vector<std::pair<int, int>> sheet_vertex;  // (label, vertex index)
+    for (std::size_t i = 0; i < ts.size(); ++i) {
+      auto it = std::find_if(sheet_vertex.begin(), sheet_vertex.end(), [&](const auto& p) { return p.first == label[i]; });
       if (it == sheet_vertex.end()) {
-        sheet_vertex.emplace_back(root, sheet_vertex.empty() ? static_cast<int>(v) : next++);
+        sheet_vertex.emplace_back(label[i], sheet_vertex.empty() ? static_cast<int>(v) : next++);
         if (sheet_vertex.size() > 1) out.vertices.push_back(mesh.vertices[v]);
         it = sheet_vertex.end() - 1;
       }
-      for (int& c : out.triangles[t])
+      for (int& c : out.triangles[ts[i]])
         if (c == static_cast<int>(v)) c = it->second;
     }
     if (sheet_vertex.size() > 1) {
@@ -141,6 +114,45 @@ Mesh split_creases(const Mesh& mesh, double angle_deg, CreaseReport* report) {
   }
   if (report) *report = r;
   return out;
+}
+
+Mesh split_creases(const Mesh& mesh, double angle_deg, CreaseReport* report) {
+  const std::size_t nt = mesh.triangles.size();
+  const double cos_limit = cos_deg(angle_deg);
+  const std::vector<Eigen::Vector3d> normal = unit_normals(mesh);
+  const std::vector<std::array<int, 3>> edges = sorted_edges(mesh);
+  auto crease = [&](int a, int b, int p, int q) {
+    if (normal[a].isZero() || normal[b].isZero()) return false;
+    return edge_cosine(mesh, normal, a, b, p, q) < cos_limit;
+  };
+  CreaseReport r;
+  for (std::size_t e = 0; e < edges.size();) {
+    std::size_t f = e;
+    while (f < edges.size() && edges[f][0] == edges[e][0] && edges[f][1] == edges[e][1]) ++f;
+    for (std::size_t a = e; a < f; ++a)
+      for (std::size_t b = a + 1; b < f; ++b)
+        if (crease(edges[a][2], edges[b][2], edges[e][0], edges[e][1])) ++r.crease_edges;
+    e = f;
+  }
+  // Per vertex: its ring's triangles joined across its non-crease edges (union-find).
+  std::vector<int> parent(nt);
+  std::iota(parent.begin(), parent.end(), 0);
+  const SheetLabeller sheets = [&](int v, const std::vector<int>& ts, std::vector<int>& label) {
+    for (int t : ts) parent[t] = t;
+    for (int t : ts)
+      for (int w : mesh.triangles[t]) {
+        if (w == v) continue;
+        const std::array<int, 3> lo{std::min(v, w), std::max(v, w), -1};
+        for (auto it = std::lower_bound(edges.begin(), edges.end(), lo);
+             it != edges.end() && (*it)[0] == lo[0] && (*it)[1] == lo[1]; ++it) {
+          const int u = (*it)[2];
+          if (u <= t || !std::binary_search(ts.begin(), ts.end(), u)) continue;
+          if (!crease(t, u, lo[0], lo[1])) parent[find(parent, t)] = find(parent, u);
+        }
+      }
+    for (std::size_t i = 0; i < ts.size(); ++i) label[i] = find(parent, ts[i]);
+  };
+  return split_sheets(mesh, sheets, report ? (*report = r, report) : nullptr);
 }
 
 }  // namespace lfm

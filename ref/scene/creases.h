@@ -22,6 +22,8 @@
 #include "ref/scene/mesh.h"
 
 #include <cstddef>
+#include <functional>
+#include <vector>
 
 namespace lfm {
 
@@ -36,6 +38,17 @@ struct CreaseReport {
   std::size_t vertices_split = 0;   // vertices with more than one sheet
   std::size_t vertices_added = 0;   // new vertices (sheets beyond the first)
 };
+
+// The mechanism under split_creases and split_unshared_rings (ref/resampling/ring_split.h): each
+// vertex v with at least two ring triangles is handed its ring (the triangles containing v,
+// ascending) and a label per ring triangle, all 0; the labeller gives triangles of one sheet
+// one label. The sheet whose lowest triangle is lowest keeps v's index; every other sheet gets
+// a new vertex at v's position, appended after all the mesh's vertices in vertex order and then
+// in order of the sheets' lowest triangles. Triangles and their corners' positions are
+// unchanged. The report's vertices_split and vertices_added count the splits (its crease_edges
+// is kept as passed in).
+using SheetLabeller = std::function<void(int vertex, const std::vector<int>& ring, std::vector<int>& label)>;
+Mesh split_sheets(const Mesh& mesh, const SheetLabeller& sheets, CreaseReport* report = nullptr);
 
 // `mesh` with its vertices split along the creases above `angle_deg` (see the rule above);
 // the identical mesh when nothing is split.

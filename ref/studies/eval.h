@@ -97,6 +97,9 @@ struct EvalOptions {
   // Above 0: the resampled mesh's vertices split along creases above this angle
   // (ref/scene/creases.h) before visibility; 0: the pipeline's mesh as read.
   double crease_angle_deg = 0;
+  // Above 0: after the visibility, vertices whose rings share fewer than this fraction of
+  // their least-seen face's views split (ref/resampling/ring_split.h); 0: none.
+  double ring_share = 0;
   // Visibility rule 5 (ref/resampling/visibility.h): a small triangle that covers no depth
   // sample is tested at its footprint (the pipeline's default); off: it is unseen in that view.
   bool footprint_visibility = true;
@@ -177,6 +180,9 @@ struct EvalReport {
   StageTimes times;           // capture, load, visibility, resample of the case
   long long texels = 0;       // resampled surface texels (ResampleDiagnostics)
   int triangles_unseen = 0;   // triangles no view saw
+  int vertices = 0;           // of the resampled mesh, after any split
+  double ring_share = 0;      // EvalOptions::ring_share
+  RingSplitReport ring_split;
   long long unseen_pixels = 0;        // frame pixels on those triangles, over the held-out cameras
   double ceiling_unseen_db = kInfinitePsnr;  // the ceiling there, against `like`
   RegionPsnr photographs;     // the truth as photographed against the like-for-like truth
@@ -191,7 +197,8 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
 
 // `lfm eval --json`: {"case", "cameras", "captured_cameras", "profile", "view_resolution",
 // "view_interpolation", "partition", "sizes", "photo_size", "capture_s", "resample_s", "texels",
-// "triangles_unseen", "unseen": {"pixels", "ceiling_db"}, "photographs", "ceiling",
+// "triangles_unseen", "vertices", "ring_split": {"share", "rings_poor", "vertices_split",
+// "vertices_added"}, "unseen": {"pixels", "ceiling_db"}, "photographs", "ceiling",
 // "ceiling_truth", "runs": [... "unseen_db" ...], "seams": [...]}; a region set is {"all", "interior", "band",
 // "highlights"} in dB plus "pixels" (ref/studies/ACCURACY.md).
 nlohmann::json eval_report_json(const EvalReport& report, const EvalOptions& options);

@@ -73,6 +73,7 @@ LibraryMesh run_mesh(const fs::path& file, int position, const LibraryOptions& o
     eo.captured = 0;
     eo.seams = false;
     eo.crease_angle_deg = o.crease_angle_deg;
+    eo.ring_share = o.ring_share;
     eo.footprint_visibility = true;  // sub-sample triangles (ref/studies/LIBRARY.md)
     eo.threads = o.threads;
     std::size_t next = 0;
@@ -104,6 +105,7 @@ LibraryMesh run_mesh(const fs::path& file, int position, const LibraryOptions& o
     m.resample_s = rep.times.resample_s;
     m.texels = rep.texels;
     m.triangles_unseen = rep.triangles_unseen;
+    m.ring_vertices_added = static_cast<long long>(rep.ring_split.vertices_added);
     m.unseen_pixels = rep.unseen_pixels;
     m.photographs = rep.photographs.db;
     m.ceiling = rep.ceiling.db;
@@ -204,6 +206,7 @@ LibraryResult run_library(const LibraryOptions& o) {
   r.views = o.case_options.views;
   r.size = o.case_options.size;
   r.crease_angle_deg = o.crease_angle_deg;
+  r.ring_share = o.ring_share;
   r.material = auto_case_material(o.case_options);
   r.max_triangles = o.max_triangles;
   r.settings = o.settings;

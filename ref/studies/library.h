@@ -29,6 +29,7 @@
 // cover every mesh once, and writes the outputs as one run would.
 #pragma once
 
+#include "ref/resampling/ring_split.h"
 #include "ref/resampling/view_resampling.h"
 #include "ref/scene/auto_case.h"
 #include "ref/scene/creases.h"
@@ -93,6 +94,10 @@ struct LibraryOptions {
   // Vertices split along creases above this angle before resampling (0: none); the library's
   // default, measured in LIBRARY.md "Sharp edges".
   double crease_angle_deg = kCreaseAngleDegrees;
+  // After the visibility, vertices whose rings share fewer than this fraction of their
+  // least-seen face's views split (ref/resampling/ring_split.h; 0: none); the library's
+  // default, measured in LIBRARY.md "Rings that share few views".
+  double ring_share = kRingShareFraction;
   int threads = 1;
   bool progress = false;
 };
@@ -136,6 +141,7 @@ struct LibraryMesh {
   int views = 0, size = 0;
   long long texels = 0;           // surface texels of the resampled light field
   int triangles_unseen = 0;
+  long long ring_vertices_added = 0;  // vertices the ring split added (ring_split.h)
   long long unseen_pixels = 0;    // frame pixels on unseen triangles, over the held-out cameras
   RegionDb photographs{};         // the photographs against the like-for-like truth (budget row 1)
   RegionDb ceiling{};             // the resampled light field unfactorized (budget row 2)
@@ -152,6 +158,7 @@ struct LibraryResult {
   std::vector<std::string> meshes;  // every mesh file in order (after --count)
   int views = 0, size = 0;
   double crease_angle_deg = 0;      // LibraryOptions::crease_angle_deg
+  double ring_share = 0;            // LibraryOptions::ring_share
   std::string material;             // the material's JSON (compact text)
   std::size_t max_triangles = 0;
   std::vector<LibrarySetting> settings;

@@ -22,8 +22,10 @@ using nlohmann::json;
 
 namespace {
 
-constexpr const char* kResultsFormat = "lfm-library 3";
-// Version 2 is read as a run without the crease split (it has no crease_angle_deg).
+constexpr const char* kResultsFormat = "lfm-library 4";
+// Version 3 is read as a run without the ring split (it has no ring_share), version 2 also
+// without the crease split (no crease_angle_deg).
+constexpr const char* kResultsFormat3 = "lfm-library 3";
 constexpr const char* kResultsFormat2 = "lfm-library 2";
 
 std::string fmt(const char* f, double v) {
@@ -142,7 +144,11 @@ std::string describe_run(const LibraryResult& r) {
        "maps (a resolution per vertex, the MLS fit), "
     << (r.crease_angle_deg > 0 ? "vertices split along creases above " + fmt("%g", r.crease_angle_deg) + " degrees, "
                                : std::string())
-    << "triangles smaller than the depth samples seen at their footprint (visibility rule 5), size classes";
+    << "triangles smaller than the depth samples seen at their footprint (visibility rule 5), "
+    << (r.ring_share > 0 ? "vertices split where their rings share fewer than " + fmt("%g", r.ring_share) +
+                               " of their least-seen face's views, "
+                         : std::string())
+    << "size classes";
   for (int c : library_size_classes()) s << " " << c;
   s << "; settings";
   for (const auto& st : r.settings) s << " " << setting_name(st) << (&st == &r.settings.back() ? "" : ",");
@@ -290,8 +296,10 @@ std::string library_md(const LibraryResult& r) {
        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const LibraryMesh* m : u) {
     const LibraryAdaptive* need = library_needed(*m, kLibraryTargetInteriorDb);
-    const std::string notes = md(m->notes) + (m->triangles_unseen ? (m->notes.empty() ? "" : "; ") +
-                              std::to_string(m->triangles_unseen) + " triangles seen by no view" : "");
+    std::string notes = md(m->notes);
+    auto note = [&notes](const std::string& n) { notes += (notes.empty() ? "" : "; ") + n; };
+    if (m->ring_vertices_added) note(std::to_string(m->ring_vertices_added) + " vertices added by the ring split");
+    if (m->triangles_unseen) note(std::to_string(m->triangles_unseen) + " triangles seen by no view");
     for (const LibraryRun& run : m->runs)
       s << "| " << md(m->file) << " | " << m->triangles << " | " << m->texels << " | " << run.method
         << " K=" << run.rank << " | " << db(run.like[kAll]) << " | " << db(run.like[kInterior]) << " | "
@@ -421,7 +429,7 @@ json library_run_identity(const LibraryResult& r) {
   json settings = json::array();
   for (const auto& s : r.settings) settings.push_back({{"method", s.method}, {"rank", s.rank}});
   return {{"meshes", r.meshes}, {"views", r.views}, {"size", r.size},
-          {"crease_angle_deg", r.crease_angle_deg}, {"material", r.material},
+          {"crease_angle_deg", r.crease_angle_deg}, {"ring_share", r.ring_share}, {"material", r.material},
           {"max_triangles", r.max_triangles}, {"settings", settings}, {"shards", r.shards}};
 }
 
@@ -451,6 +459,7 @@ json library_result_json(const LibraryResult& r) {
                        {"reason", m.reason}, {"notes", m.notes}, {"triangles", m.triangles},
                        {"vertices", m.vertices}, {"views", m.views}, {"size", m.size},
                        {"texels", m.texels}, {"triangles_unseen", m.triangles_unseen},
+                       {"ring_vertices_added", m.ring_vertices_added},
                        {"capture_s", m.capture_s}, {"load_s", m.load_s},
                        {"visibility_s", m.visibility_s}, {"resample_s", m.resample_s},
                        {"unseen_pixels", m.unseen_pixels}, {"photographs", m.photographs},
@@ -466,13 +475,15 @@ json library_result_json(const LibraryResult& r) {
 LibraryResult library_result_from_json(const json& j, const std::string& file) {
   LibraryResult r;
   try {
-    const bool v2 = j.at("format") == kResultsFormat2;
-    if (j.at("format") != kResultsFormat && !v2)
-      throw std::runtime_error("format is not \"" + std::string(kResultsFormat) + "\" (or \"" + kResultsFormat2 + "\")");
+    const bool v2 = j.at("format") == kResultsFormat2, v3 = j.at("format") == kResultsFormat3;
+    if (j.at("format") != kResultsFormat && !v2 && !v3)
+      throw std::runtime_error("format is not \"" + std::string(kResultsFormat) + "\" (or \"" + kResultsFormat3 +
+                               "\" or \"" + kResultsFormat2 + "\")");
     r.meshes = j.at("meshes").get<std::vector<std::string>>();
     r.views = j.at("views");
     r.size = j.at("size");
     r.crease_angle_deg = v2 ? 0.0 : j.at("crease_angle_deg").get<double>();
+    r.ring_share = v2 || v3 ? 0.0 : j.at("ring_share").get<double>();
     r.material = j.at("material");
     r.max_triangles = j.at("max_triangles");
     for (const auto& s : j.at("settings")) r.settings.push_back({s.at("method"), s.at("rank")});
@@ -491,6 +502,7 @@ LibraryResult library_result_from_json(const json& j, const std::string& file) {
       x.size = m.at("size");
       x.texels = m.at("texels");
       x.triangles_unseen = m.at("triangles_unseen");
+      x.ring_vertices_added = v2 || v3 ? 0 : m.at("ring_vertices_added").get<long long>();
       x.capture_s = m.at("capture_s");
       x.load_s = m.at("load_s");
       x.visibility_s = m.at("visibility_s");
