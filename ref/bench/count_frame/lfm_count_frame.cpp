@@ -5,7 +5,13 @@
 // decode), and the count must be of the rasterizer, not of a program around it.
 //
 //   lfm_count_frame bench|FILE.drawlist PROFILE FRAMES [fused|plain]
+//   lfm_count_frame lines bench|FILE.drawlist PROFILE [--json]
 //   lfm_count_frame memcpy
+//
+// `lines` counts the bytes the frame must touch (texel_lines.h): the distinct 64-byte lines of
+// the texels that the exact kernel's lookups filter, the lines its loads touch where the
+// textures lie, and the framebuffer's bytes; exit 1 when its pass did not visit exactly the
+// fragments execute() shades.
 //
 // `memcpy` measures the machine's side of a frame's limit (raster/README.md): 256 MiB copied
 // 10 times with memcpy, the best and the median rate in GB/s of bytes read plus bytes written.
@@ -13,8 +19,11 @@
 // `bench` is `lfm bench raster`'s default frame (lfm_like_frame(1024, 3674, 9)); a .drawlist
 // comes from `lfm export-draws`. Exit 0 done, 2 usage error, 3 unreadable input.
 #include "raster/draw_list_io.h"
+#include "raster/exact_kernel.h"
 #include "raster/execute.h"
 #include "raster/profile.h"
+#include "ref/base/json_text.h"
+#include "ref/bench/count_frame/texel_lines.h"
 #include "ref/bench/raster_frames.h"
 
 #include <algorithm>
@@ -28,13 +37,14 @@
 
 namespace {
 
-constexpr int kUsage = 2, kBadInput = 3;
+constexpr int kFailedCheck = 1, kUsage = 2, kBadInput = 3;
 constexpr int kBenchSize = 1024, kBenchTriangles = 3674, kBenchPasses = 9;  // bench raster's defaults
 constexpr int kMaxFrames = 1000;
 
 int usage(const char* why) {
   std::fprintf(stderr,
                "lfm_count_frame: %s\nusage: lfm_count_frame bench|FILE.drawlist PROFILE FRAMES [fused|plain]\n"
+               "       lfm_count_frame lines bench|FILE.drawlist PROFILE [--json]\n"
                "       lfm_count_frame memcpy\n",
                why);
   return kUsage;
@@ -66,10 +76,86 @@ int memcpy_rate() {
   return 0;
 }
 
+// The frame `source` names: bench raster's default, or a .drawlist file.
+lfm::raster::DrawList frame_of(const std::string& source) {
+  return source == "bench" ? lfm::bench::lfm_like_frame(kBenchSize, kBenchTriangles, kBenchPasses)
+                           : lfm::raster::read_draw_list(source);
+}
+
+int texel_lines(const std::string& source, const std::string& profile_spec, bool json) {
+  lfm::raster::Profile profile;
+  try {
+    profile = lfm::raster::parse_profile(profile_spec);
+  } catch (const std::exception& e) {
+    return usage(e.what());
+  }
+  if (!lfm::raster::exact_kernel_applies(profile))
+    return usage("lines counts the exact kernel's lookups: name a profile it runs (exact, or a variant that keeps "
+                 "its arithmetic)");
+  lfm::raster::DrawList list;
+  try {
+    list = frame_of(source);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "lfm_count_frame: %s\n", e.what());
+    return kBadInput;
+  }
+  lfm::bench::TexelLines n;
+  try {
+    n = lfm::bench::count_texel_lines(list, profile);
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "lfm_count_frame: %s: %s\n", source.c_str(), e.what());
+    return kBadInput;
+  }
+  const std::size_t line_bytes = n.lines * lfm::bench::kCacheLineBytes;
+  if (json) {
+    const nlohmann::json j = {{"source", source},
+                              {"profile", profile.name},
+                              {"covered_pixels", n.covered_pixels},
+                              {"pixel_passes", n.pixel_passes},
+                              {"lookups", n.lookups},
+                              {"texels_filtered", n.texels},
+                              {"texel_lines", n.lines},
+                              {"line_bytes", lfm::bench::kCacheLineBytes},
+                              {"texel_line_bytes", line_bytes},
+                              {"load_lines", n.load_lines},
+                              {"textures_read", n.textures_read},
+                              {"textures", list.textures.size()},
+                              {"texture_bytes", n.texture_bytes},
+                              {"framebuffer_bytes", n.framebuffer_bytes},
+                              {"bytes", line_bytes + n.framebuffer_bytes},
+                              {"tied_bands", n.tied_bands},
+                              {"write_mismatches", n.write_mismatches}};
+    std::printf("%s\n", lfm::json_text(j).c_str());
+  } else {
+    std::printf("%zu covered pixels, %zu pixel-passes, %zu lookups, %zu texels filtered\n", n.covered_pixels,
+                n.pixel_passes, n.lookups, n.texels);
+    std::printf("texel lines %zu of %zu bytes: %zu bytes (%.1f MB) of %zu in %zu of %zu textures\n", n.lines,
+                lfm::bench::kCacheLineBytes, line_bytes, line_bytes / 1e6, n.texture_bytes, n.textures_read,
+                list.textures.size());
+    std::printf("lines the x86-64 kernels' loads touch, at these textures' addresses: %zu (%.1f MB)\n", n.load_lines,
+                n.load_lines * lfm::bench::kCacheLineBytes / 1e6);
+    std::printf("framebuffer %zu bytes (%.1f MB); both %.1f MB\n", n.framebuffer_bytes, n.framebuffer_bytes / 1e6,
+                (line_bytes + n.framebuffer_bytes) / 1e6);
+    std::printf("bands run pass by pass (depth ties) %zu; pixels whose fragment count differs from execute's %zu\n",
+                n.tied_bands, n.write_mismatches);
+  }
+  if (n.write_mismatches != 0) {
+    std::fprintf(stderr, "lfm_count_frame: the count visited other fragments than execute() shades at %zu pixels\n",
+                 n.write_mismatches);
+    return kFailedCheck;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc == 2 && std::string(argv[1]) == "memcpy") return memcpy_rate();
+  if (argc >= 2 && std::string(argv[1]) == "lines") {
+    const bool json = argc == 5 && std::string(argv[4]) == "--json";
+    if (argc != 4 && !json) return usage("lines takes bench|FILE.drawlist, PROFILE and optionally --json");
+    return texel_lines(argv[2], argv[3], json);
+  }
   if (argc < 4 || argc > 5) return usage("expected 3 or 4 arguments");
   const std::string source = argv[1], executor = argc > 4 ? argv[4] : "fused";
   if (executor != "fused" && executor != "plain") return usage("the executor is fused or plain");
@@ -89,8 +175,7 @@ int main(int argc, char** argv) {
     return usage(e.what());
   }
   try {
-    list = source == "bench" ? lfm::bench::lfm_like_frame(kBenchSize, kBenchTriangles, kBenchPasses)
-                             : lfm::raster::read_draw_list(source);
+    list = frame_of(source);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lfm_count_frame: %s\n", e.what());
     return kBadInput;
