@@ -12,11 +12,13 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -150,6 +152,57 @@ TEST_CASE("rule 5 leaves a larger triangle seen edge-on unseen: a sliver, not a 
   }
 }
 
+TEST_CASE("rule 5's trace: the pairs it admits with and without the edge limit, by angle and longest edge") {
+  // The scene above: the sliver (one winding front-facing, 89.3 degrees from its normal, an
+  // edge of about 6.6 pixels) and the tiny triangle (facing the camera, 0 degrees).
+  lfm::Mesh m;
+  m.vertices = {{-0.3, 0.1, 0}, {0.3, 0.1, 0}, {0, 0.1, -1}, {-5e-4, -5e-4, 4}, {5e-4, -5e-4, 4}, {0, 5e-4, 4}};
+  m.triangles = {{0, 1, 2}, {0, 2, 1}, {3, 4, 5}};
+  lfm::Calibration c;
+  c.views = {lfm::look_at_camera({0, 0, 8}, {0, 0, 0}, {0, 1, 0}, 40, 64, 64)};
+  const lfm::VertexFrames frames = lfm::GenVerInfo(m);
+  const std::vector<lfm::ScreenVertex> sv = lfm::project_vertices(m, c.views[0]);
+  const auto longest = [&](int t) {
+    double e = 0;
+    for (int k = 0; k < 3; ++k) {
+      const lfm::ScreenVertex &a = sv[m.triangles[t][k]], &b = sv[m.triangles[t][(k + 1) % 3]];
+      e = std::max(e, std::hypot(a.u - b.u, a.v - b.v));
+    }
+    return e;
+  };
+  lfm::VisibilityOptions off, limited, unlimited;
+  off.footprint = false;
+  unlimited.footprint_max_edge_pixels = std::numeric_limits<double>::infinity();
+  CHECK(limited.footprint_max_edge_pixels == lfm::kFootprintMaxEdgePixels);  // the default
+  const lfm::Visibility without = lfm::CalcVisibility(m, frames, c, off);
+  const lfm::Visibility with = lfm::CalcVisibility(m, frames, c, limited);
+  const lfm::Visibility all = lfm::CalcVisibility(m, frames, c, unlimited);
+  REQUIRE(without.visible_triangles(0).empty());
+  REQUIRE(with.visible_triangles(0) == std::vector<int>{2});
+  const std::vector<int> seen = all.visible_triangles(0);
+  REQUIRE(seen.size() == 2);  // the front-facing winding of the sliver and the tiny triangle
+  CHECK(seen[1] == 2);
+  const int sliver = seen[0];
+
+  const lfm::FootprintAdmitted a = lfm::footprint_admitted(m, frames, c, with, without);
+  CHECK(a.pairs == 1);
+  CHECK(a.angle_histogram == std::array<long long, lfm::kFootprintTraceBins>{1, 0, 0, 0, 0, 0, 0, 0, 0});
+  CHECK(a.median_longest_edge == doctest::Approx(longest(2)).epsilon(1e-12));
+  CHECK(a.median_longest_edge < 0.05);
+  const lfm::FootprintAdmitted b = lfm::footprint_admitted(m, frames, c, all, without);
+  CHECK(b.pairs == 2);
+  CHECK(b.angle_histogram == std::array<long long, lfm::kFootprintTraceBins>{1, 0, 0, 0, 0, 0, 0, 0, 1});
+  CHECK(longest(sliver) > lfm::kFootprintMaxEdgePixels);
+  CHECK(b.median_longest_edge == doctest::Approx((longest(2) + longest(sliver)) / 2).epsilon(1e-12));
+  // Nothing admitted: no pairs, median 0; visibilities of another scene are refused.
+  const lfm::FootprintAdmitted none = lfm::footprint_admitted(m, frames, c, without, without);
+  CHECK(none.pairs == 0);
+  CHECK(none.median_longest_edge == 0);
+  lfm::Calibration two = c;
+  two.views.push_back(c.views[0]);
+  CHECK_THROWS_AS(lfm::footprint_admitted(m, frames, two, with, without), std::invalid_argument);
+}
+
 TEST_CASE("ring_view_counts: the views of each vertex map and of the all-but-one rule, by hand") {
   // Triangles 0 = (0, 1, 2) and 1 = (1, 3, 2) share the edge 1-2; triangle 2 = (4, 5, 6) is
   // seen by no view. View 0 sees triangles 0 and 1, view 1 only 0, view 2 only 1.
@@ -271,4 +324,18 @@ TEST_CASE("lfm visibility --json on the occluder case reports the hand-computed 
   CHECK(k["rings"]["vertices"] == lfm::ParseSDF(lfm::read_case(case_path("occluder.json")).mesh_path).vertices.size());
   CHECK(k["rings"]["maps"].get<int>() + k["rings"]["no_seen_ring"].get<int>() == k["rings"]["vertices"].get<int>());
   CHECK(k["rings"]["map"]["histogram"].size() == 8);
+  // --footprint-trace: rule 5 admits nothing on this case, with its edge limit or without.
+  REQUIRE(std::system((std::string(LFM_EXE) + " visibility " + case_path("occluder.json") +
+                       " --footprint-trace --json > " + out).c_str()) == 0);
+  const nlohmann::json f = nlohmann::json::parse(lfm::read_file(out));
+  std::remove(out.c_str());
+  CHECK(f["views_per_triangle"] == j["views_per_triangle"]);
+  const nlohmann::json& trace = f["footprint_trace"];
+  CHECK(trace["with_limit"]["max_edge_pixels"] == lfm::kFootprintMaxEdgePixels);
+  CHECK(trace["without_limit"]["max_edge_pixels"].is_null());
+  for (const char* key : {"with_limit", "without_limit"}) {
+    CHECK(trace[key]["pairs"] == 0);
+    CHECK(trace[key]["angle_histogram"] == nlohmann::json(std::vector<int>(lfm::kFootprintTraceBins, 0)));
+    CHECK(trace[key]["median_longest_edge"] == 0);
+  }
 }

@@ -1,5 +1,6 @@
-// lfm visibility: the visibility stage on its own (ref/resampling/visibility.h) and the views
-// each vertex map would hold (--rings, ref/resampling/unseen_surface.h ring_view_counts).
+// lfm visibility: the visibility stage on its own (ref/resampling/visibility.h), the views
+// each vertex map would hold (--rings, ref/resampling/unseen_surface.h ring_view_counts) and
+// what rule 5 admits with and without its edge limit (--footprint-trace, footprint_admitted).
 #include "ref/base/json_text.h"
 #include "ref/base/progress.h"
 #include "ref/cli/cli_util.h"
@@ -11,8 +12,10 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <limits>
 #include <memory>
 
 namespace {
@@ -79,10 +82,39 @@ void print_rings(const nlohmann::json& j) {
               100 * j["all_but_one"]["missing_fraction"].get<double>());
 }
 
+// --footprint-trace as JSON: {"with_limit": {"max_edge_pixels", "pairs", "angle_histogram"
+// (kFootprintTraceBins counts, bin b from 10 b to 10 (b + 1) degrees), "median_longest_edge"},
+// "without_limit": the same with "max_edge_pixels" null}.
+nlohmann::json admitted_json(const lfm::FootprintAdmitted& a, double max_edge) {
+  nlohmann::json j;
+  j["max_edge_pixels"] = std::isfinite(max_edge) ? nlohmann::json(max_edge) : nlohmann::json();
+  j["pairs"] = a.pairs;
+  j["angle_histogram"] = a.angle_histogram;
+  j["median_longest_edge"] = a.median_longest_edge;
+  return j;
+}
+
+void print_trace(const nlohmann::json& j) {
+  std::printf("rule 5's footprint trace: (view, triangle) pairs visible with rule 5 and not without it\n");
+  std::printf("  angle between the view direction and the face normal, bins of %d degrees from 0 to 90\n",
+              lfm::kFootprintTraceBinDegrees);
+  for (const char* key : {"with_limit", "without_limit"}) {
+    const nlohmann::json& a = j[key];
+    if (a["max_edge_pixels"].is_null())
+      std::printf("  no edge limit:");
+    else
+      std::printf("  edge limit %g pixels:", a["max_edge_pixels"].get<double>());
+    std::printf(" %lld pairs, median longest projected edge %.2f pixels; by angle:", a["pairs"].get<long long>(),
+                a["median_longest_edge"].get<double>());
+    for (const auto& h : a["angle_histogram"]) std::printf(" %lld", h.get<long long>());
+    std::printf("\n");
+  }
+}
+
 struct VisOpts {
   std::string input;
   int threads = lfm::cli::default_threads();
-  bool json = false, no_rays = false, footprint = true, rings = false;
+  bool json = false, no_rays = false, footprint = true, rings = false, trace = false;
   double crease_angle = 0;
 };
 const lfm::cli::Command visibility_cmd{
@@ -100,11 +132,18 @@ const lfm::cli::Command visibility_cmd{
       app.add_flag("--rings", o->rings,
                    "also count, per vertex, the views its map would hold (the views that see every seen "
                    "triangle of its ring, and all but one)");
+      app.add_flag("--footprint-trace", o->trace,
+                   "also report the (view, triangle) pairs rule 5 admits (seen with it, not without it), with "
+                   "its edge limit and without: by angle to the face normal, and their median longest edge "
+                   "(three visibility runs)");
       app.add_option("--crease-angle", o->crease_angle,
                      "--rings on the mesh split along creases above this angle (degrees; lfm library's 60, "
                      "ref/scene/creases.h); 0: the mesh as read")
           ->check(CLI::Range(0.0, 180.0))->capture_default_str();
       return [o] {
+        if (o->trace && !o->footprint)
+          throw lfm::cli::UsageError(
+              "--footprint-trace compares rule 5 on and off: drop --no-footprint-visibility");
         lfm::PipelineInput in = lfm::read_geometry(o->input);
         lfm::split_input_creases(in, o->crease_angle);  // the partition only
         lfm::VisibilityOptions opt;
@@ -115,12 +154,25 @@ const lfm::cli::Command visibility_cmd{
         const lfm::Visibility vis = lfm::CalcVisibility(in.mesh, in.frames, in.calibration, opt);
         nlohmann::json j = lfm::visibility_stats_json(vis);
         if (o->rings) j["rings"] = rings_json(lfm::ring_view_counts(in.mesh, vis));
+        if (o->trace) {
+          lfm::VisibilityOptions off = opt, unlimited = opt;
+          off.footprint = false;
+          unlimited.footprint_max_edge_pixels = std::numeric_limits<double>::infinity();
+          const lfm::Visibility without = lfm::CalcVisibility(in.mesh, in.frames, in.calibration, off);
+          const lfm::Visibility all = lfm::CalcVisibility(in.mesh, in.frames, in.calibration, unlimited);
+          j["footprint_trace"] = {
+              {"with_limit", admitted_json(lfm::footprint_admitted(in.mesh, in.frames, in.calibration, vis, without),
+                                           opt.footprint_max_edge_pixels)},
+              {"without_limit", admitted_json(lfm::footprint_admitted(in.mesh, in.frames, in.calibration, all, without),
+                                              unlimited.footprint_max_edge_pixels)}};
+        }
         if (o->json) {
           std::cout << lfm::json_text(j) << "\n";
           return lfm::cli::kExitOk;
         }
         print_stats(vis);
         if (o->rings) print_rings(j["rings"]);
+        if (o->trace) print_trace(j["footprint_trace"]);
         return lfm::cli::kExitOk;
       };
     }};

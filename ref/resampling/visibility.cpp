@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numeric>
+#include <stdexcept>
 
 namespace lfm {
 
@@ -68,11 +69,18 @@ bool footprint_unoccluded(const SurfaceIdBuffer& ids, const CameraView& pinhole,
   return true;
 }
 
-// Rule 5's size test (visibility.h): every projected edge shorter than kFootprintMaxEdgePixels.
-bool footprint_small(const ScreenVertex& a, const ScreenVertex& b, const ScreenVertex& c) {
-  const auto shorter = [](const ScreenVertex& p, const ScreenVertex& q) {
+// The longest of a projected triangle's three edges, in pixels.
+double longest_edge(const ScreenVertex& a, const ScreenVertex& b, const ScreenVertex& c) {
+  const auto length = [](const ScreenVertex& p, const ScreenVertex& q) { return std::hypot(p.u - q.u, p.v - q.v); };
+  return std::max({length(a, b), length(b, c), length(c, a)});
+}
+
+// Rule 5's size test (visibility.h): every projected edge shorter than `max_edge` pixels
+// (kFootprintMaxEdgePixels unless the options change it).
+bool footprint_small(const ScreenVertex& a, const ScreenVertex& b, const ScreenVertex& c, double max_edge) {
+  const auto shorter = [max_edge](const ScreenVertex& p, const ScreenVertex& q) {
     const double du = p.u - q.u, dv = p.v - q.v;
-    return du * du + dv * dv < kFootprintMaxEdgePixels * kFootprintMaxEdgePixels;
+    return du * du + dv * dv < max_edge * max_edge;
   };
   return shorter(a, b) && shorter(b, c) && shorter(c, a);
 }
@@ -80,7 +88,7 @@ bool footprint_small(const ScreenVertex& a, const ScreenVertex& b, const ScreenV
 // One view's visibility row (rules 1-4 of visibility.h).
 void view_visibility(const Mesh& mesh, const VertexFrames& frames, const CameraView& view,
                      const OcclusionTester* rays, double ray_offset, bool footprint,
-                     std::uint8_t* row) {
+                     double footprint_max_edge, std::uint8_t* row) {
   const std::size_t nt = mesh.triangles.size();
   const Eigen::Vector3d C = view.center();
   const std::vector<ScreenVertex> sv = project_vertices(mesh, view);
@@ -124,7 +132,7 @@ void view_visibility(const Mesh& mesh, const VertexFrames& frames, const CameraV
     const Eigen::Vector3d g = (a + b + c) / 3.0;
     const Eigen::Vector3d pts[4] = {a + kCornerInset * (g - a), b + kCornerInset * (g - b),
                                     c + kCornerInset * (g - c), g};
-    if (!covered && !(footprint && footprint_small(sv[tri[0]], sv[tri[1]], sv[tri[2]]) &&
+    if (!covered && !(footprint && footprint_small(sv[tri[0]], sv[tri[1]], sv[tri[2]], footprint_max_edge) &&
                       footprint_unoccluded(ids, pinhole, pts, 4)))
       continue;  // rule 5
     // Rule 4b: exact rays from the inset corners and the centroid.
@@ -156,9 +164,43 @@ Visibility CalcVisibility(const Mesh& mesh, const VertexFrames& frames, const Ca
   Progress bar("visibility", vis.views, "views", options.progress);
   parallel_for(vis.views, options.threads, [&](int v) {
     view_visibility(mesh, frames, calib.views[v], rays.get(), offset, options.footprint,
-                    vis.visible.data() + static_cast<std::size_t>(v) * vis.triangles);
+                    options.footprint_max_edge_pixels, vis.visible.data() + static_cast<std::size_t>(v) * vis.triangles);
   }, [&](int done) { bar.update(done); });
   return vis;
+}
+
+FootprintAdmitted footprint_admitted(const Mesh& mesh, const VertexFrames& frames, const Calibration& calib,
+                                     const Visibility& with_rule, const Visibility& without_rule) {
+  if (with_rule.views != without_rule.views || with_rule.triangles != without_rule.triangles ||
+      with_rule.views != static_cast<int>(calib.views.size()) ||
+      with_rule.triangles != static_cast<int>(mesh.triangles.size()))
+    throw std::invalid_argument("footprint_admitted: the two visibilities are not of this mesh and calibration");
+  FootprintAdmitted out;
+  std::vector<double> edges;
+  constexpr double kDegrees = 180.0 / 3.14159265358979323846;
+  for (int v = 0; v < with_rule.views; ++v) {
+    const CameraView& view = calib.views[v];
+    const Eigen::Vector3d C = view.center();
+    std::vector<ScreenVertex> sv;  // projected only for views that add a pair
+    for (int t = 0; t < with_rule.triangles; ++t) {
+      if (!with_rule(v, t) || without_rule(v, t)) continue;
+      if (sv.empty()) sv = project_vertices(mesh, view);
+      const auto& tri = mesh.triangles[t];
+      const Eigen::Vector3d centroid = (mesh.vertices[tri[0]] + mesh.vertices[tri[1]] + mesh.vertices[tri[2]]) / 3.0;
+      const Eigen::Vector3d n = frames.face_normals[t].normalized(), d = (C - centroid).normalized();
+      const double angle = std::acos(std::clamp(n.dot(d), -1.0, 1.0)) * kDegrees;
+      const int bin = std::clamp(static_cast<int>(angle / kFootprintTraceBinDegrees), 0, kFootprintTraceBins - 1);
+      ++out.angle_histogram[bin];
+      ++out.pairs;
+      edges.push_back(longest_edge(sv[tri[0]], sv[tri[1]], sv[tri[2]]));
+    }
+  }
+  if (!edges.empty()) {
+    std::sort(edges.begin(), edges.end());
+    const std::size_t m = edges.size() / 2;
+    out.median_longest_edge = edges.size() % 2 ? edges[m] : (edges[m - 1] + edges[m]) / 2;
+  }
+  return out;
 }
 
 VisibilityStats visibility_stats(const Visibility& vis) {

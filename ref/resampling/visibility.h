@@ -19,8 +19,8 @@
 //  5. with VisibilityOptions::footprint (the default; off, such a triangle is not visible in
 //     that view), a triangle that covers no depth sample
 //     (smaller or thinner than the sample spacing: at 128 x 128 most of a 50,000-triangle
-//     mesh's) and whose projected edges are all shorter than kFootprintMaxEdgePixels (small,
-//     not a larger triangle seen edge-on) is tested at its footprint instead of rule 4a:
+//     mesh's) and whose projected edges are all shorter than kFootprintMaxEdgePixels
+//     (VisibilityOptions::footprint_max_edge_pixels; small, not a larger triangle seen edge-on) is tested at its footprint instead of rule 4a:
 //     its centroid and its 3 inset corners (rule 4b's points), each at the depth sample nearest
 //     to its projection, where the nearest surface must lie no nearer than the point's own
 //     depth minus kSubSampleDepthPixels pixel footprints (a neighbour, not an occluder); then
@@ -61,11 +61,12 @@ inline constexpr double kSubSampleDepthPixels = 4.0;
 // view as rasterized for rule 4a). A triangle that covers no sample (0.5 pixel apart) while an
 // edge spans 4 sample spacings or more is a sliver: a larger face seen edge-on, whose pixels are
 // the silhouette's or the crease's. Measured without this limit (the views rule 5 adds, in
-// 10-degree bins of the angle between the view direction and the face normal): on the bunny
-// all 863 lay 80-90 degrees from the normal (longest projected edge 9.2 pixels, median); on the
-// library's cases at 60 views of 128 x 128 all of cube-meshed's 677 (4.8 pixels) and 97% of
-// knot1's 4,464 (2.8 pixels), meshes that lost 0.17 and 0.39 dB with them; of armadillo's
-// 512,567, 275 reach 2 pixels (median 0.74) (ref/resampling/README.md, "Visibility rule").
+// 10-degree bins of the angle between the view direction and the face normal: `lfm visibility
+// CASE --footprint-trace`, footprint_admitted below): on the bunny all 863 lay 80-90 degrees
+// from the normal (longest projected edge 9.2 pixels, median); on the library's cases at 60
+// views of 128 x 128 all of cube-meshed's 677 (4.8 pixels) and 97% of knot1's 4,464 (2.8
+// pixels), meshes that lost 0.17 and 0.39 dB with them; of armadillo's 512,567, 275 reach 2
+// pixels (median 0.74) (ref/resampling/README.md, "Visibility rule").
 inline constexpr double kFootprintMaxEdgePixels = 2.0;
 // Depths agree within this relative amount on a shared edge: both triangles interpolate the
 // same two corners in double (error ~1e-15 relative); a real occluder is far in front of that.
@@ -93,11 +94,30 @@ struct VisibilityOptions {
   int threads = 1;
   bool exact_rays = true;  // rule 4b
   bool footprint = true;  // rule 5
+  // Rule 5's edge limit (kFootprintMaxEdgePixels); infinity admits slivers too, which only the
+  // trace of what the limit removes asks for (lfm visibility --footprint-trace).
+  double footprint_max_edge_pixels = kFootprintMaxEdgePixels;
   bool progress = false;
 };
 
 Visibility CalcVisibility(const Mesh& mesh, const VertexFrames& frames, const Calibration& calib,
                           const VisibilityOptions& options = {});
+
+// Rule 5's trace: the (view, triangle) pairs visible in `with_rule` (CalcVisibility with
+// rule 5) and not in `without_rule` (the same options, footprint off), binned by the angle
+// between the view direction (from the triangle's centroid to the camera centre) and the face
+// normal, with the median over the pairs of the longest projected edge (pixels, the projection
+// rule 5's edge limit measures). Bins are kFootprintTraceBinDegrees wide from 0 to 90 degrees
+// (rule 2 keeps the angle below 90).
+inline constexpr int kFootprintTraceBinDegrees = 10;
+inline constexpr int kFootprintTraceBins = 90 / kFootprintTraceBinDegrees;
+struct FootprintAdmitted {
+  long long pairs = 0;
+  std::array<long long, kFootprintTraceBins> angle_histogram{};  // bin b: [10 b, 10 (b + 1)) degrees
+  double median_longest_edge = 0;  // pixels; the mean of the middle two for an even count; 0 without pairs
+};
+FootprintAdmitted footprint_admitted(const Mesh& mesh, const VertexFrames& frames, const Calibration& calib,
+                                     const Visibility& with_rule, const Visibility& without_rule);
 
 // Summary for reports: per-view triangle counts and per-triangle view counts.
 struct VisibilityStats {
