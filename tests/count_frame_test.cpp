@@ -105,6 +105,23 @@ TEST_CASE("lfm_count_frame lines counts the texel lines of a quad's three passes
   const Run missing = count_frame(t, "lines " + t.file("none.drawlist") + " exact");
   CHECK(missing.status == 3);
   CHECK(missing.err.find("none.drawlist") != std::string::npos);
+  // The quad drawn twice in pass 0 at one depth: a depth tie, so the executor runs the later
+  // passes of the band pass by pass; the same fragments shaded, the same lines.
+  lfm::raster::DrawList tied = quad_with_three_passes();
+  tied.triangles.push_back(tied.triangles[0]);
+  tied.triangles.push_back(tied.triangles[1]);
+  tied.passes[0].triangles = {0, 1, 2, 3};
+  for (int k = 0; k < 6; ++k) tied.passes[0].texcoord0.push_back(tied.passes[0].texcoord0[k]);
+  REQUIRE(lfm::raster::validate(tied).empty());
+  lfm::raster::write_draw_list(tied, t.file("tied.drawlist"));
+  const Run tie = count_frame(t, "lines " + t.file("tied.drawlist") + " exact --json");
+  REQUIRE(tie.status == 0);
+  const nlohmann::json k = nlohmann::json::parse(tie.out);
+  CHECK(k["tied_bands"] == 1);
+  CHECK(k["write_mismatches"] == 0);
+  CHECK(k["texel_lines"] == 25);
+  CHECK(k["pixel_passes"] == 192);
+
   // A list the fused executor does not take (pass 1 without depth EQUAL): bad input, named.
   lfm::raster::DrawList plain = quad_with_three_passes();
   plain.passes[1].depth = lfm::raster::DepthMode::off;

@@ -164,7 +164,8 @@ Visibility CalcVisibility(const Mesh& mesh, const VertexFrames& frames, const Ca
   Progress bar("visibility", vis.views, "views", options.progress);
   parallel_for(vis.views, options.threads, [&](int v) {
     view_visibility(mesh, frames, calib.views[v], rays.get(), offset, options.footprint,
-                    options.footprint_max_edge_pixels, vis.visible.data() + static_cast<std::size_t>(v) * vis.triangles);
+                    options.footprint_max_edge_pixels,
+                    vis.visible.data() + static_cast<std::size_t>(v) * vis.triangles);
   }, [&](int done) { bar.update(done); });
   return vis;
 }

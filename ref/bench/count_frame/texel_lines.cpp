@@ -40,7 +40,8 @@ class LineSet {
   }
   // The bytes [offset, offset + size) of texture t.
   void mark(std::size_t t, std::size_t offset, std::size_t size) {
-    const std::size_t first = (origin_[t] + offset) / kCacheLineBytes, last = (origin_[t] + offset + size - 1) / kCacheLineBytes;
+    const std::size_t first = (origin_[t] + offset) / kCacheLineBytes;
+    const std::size_t last = (origin_[t] + offset + size - 1) / kCacheLineBytes;
     for (std::size_t line = first; line <= last; ++line) bits_[t][line / 64] |= std::uint64_t{1} << (line % 64);
   }
   std::size_t lines(std::size_t t) const {
@@ -73,10 +74,11 @@ struct Counter {
   // The texels one lookup filters: (i0, j0) alone for nearest (address_exact puts every weight
   // there), else (i0, j0), (i1, j0), (i0, j1), (i1, j1); and what the x86-64 kernels load for
   // it: both rows 8 bytes at a time where filter_vec does (weights of at most 8 bits, the
-  // second row within last_load; nearest taps too, as one row twice), else the four texels.
-  void mark_tap(const Tap& tap, const TexView& tex, std::size_t texture) {
+  // second row within last_load; nearest taps too, as one row twice), else the four texels,
+  // as the shared kernels of a band run pass by pass (`row_loads` false) always read them.
+  void mark_tap(const Tap& tap, const TexView& tex, std::size_t texture, bool row_loads) {
     const std::size_t ch = tex.rgba ? 4 : 3;
-    const std::size_t o0 = static_cast<std::size_t>(tap.p0 - tex.texels), o1 = static_cast<std::size_t>(tap.p1 - tex.texels);
+    const auto o0 = static_cast<std::size_t>(tap.p0 - tex.texels), o1 = static_cast<std::size_t>(tap.p1 - tex.texels);
     ++out.lookups;
     out.texels += tex.bilinear ? 4 : 1;
     const auto four = [&](LineSet& set) {
@@ -89,7 +91,7 @@ struct Counter {
       four(lines);
     else
       lines.mark(texture, o0, ch);
-    if (g.vector_filter && tap.p1 - tex.texels <= tex.last_load) {
+    if (row_loads && g.vector_filter && tap.p1 - tex.texels <= tex.last_load) {
       loads.mark(texture, o0, kRowLoadBytes);
       loads.mark(texture, o1, kRowLoadBytes);
     } else {
@@ -97,14 +99,15 @@ struct Counter {
     }
   }
 
-  // Pass p's entry k shaded at corner weights cw: its lookups, as the kernel addresses them.
-  void shade(std::size_t p, std::size_t k, const CornerWeights& cw) {
+  // Pass p's entry k shaded at corner weights cw: its lookups, as the kernel addresses them
+  // (the shared kernels address the same texels, texture_sample.h).
+  void shade(std::size_t p, std::size_t k, const CornerWeights& cw, bool row_loads = true) {
     Tap taps[2];
     const ExactPass& ep = passes[p];
     address_pass(ep, k, PixelWeights(cw), g, taps);
     ++out.pixel_passes;
-    mark_tap(taps[0], ep.tex0, static_cast<std::size_t>(list.passes[p].texture0));
-    if (ep.modulate) mark_tap(taps[1], ep.tex1, static_cast<std::size_t>(list.passes[p].texture1));
+    mark_tap(taps[0], ep.tex0, static_cast<std::size_t>(list.passes[p].texture0), row_loads);
+    if (ep.modulate) mark_tap(taps[1], ep.tex1, static_cast<std::size_t>(list.passes[p].texture1), row_loads);
   }
 };
 
@@ -135,8 +138,13 @@ TexelLines count_texel_lines(const DrawList& list, const Profile& profile) {
 
   const int width = list.width;
   const std::size_t np = list.passes.size(), pixels = static_cast<std::size_t>(width) * list.height;
-  Counter c{.list = list, .passes = plan.exact_passes, .g = TexelGrid(profile), .lines = LineSet(textures, false), .loads = LineSet(textures, true),
-            .writes = std::vector<std::uint8_t>(pixels, 0), .out = {}};
+  Counter c{.list = list,
+            .passes = plan.exact_passes,
+            .g = TexelGrid(profile),
+            .lines = LineSet(textures, false),
+            .loads = LineSet(textures, true),
+            .writes = std::vector<std::uint8_t>(pixels, 0),
+            .out = {}};
   std::vector<std::uint32_t> depth(pixels, depth_to_unorm(list.clear_depth));
   const bool defer_first = list.passes[0].blend == Blend::none;
   std::vector<Winner> winner;
@@ -180,7 +188,7 @@ TexelLines count_texel_lines(const DrawList& list, const Profile& profile) {
               const std::size_t i = static_cast<std::size_t>(py) * width + px;
               if (!depth_test(pass.depth, fragment_depth(profile, prim, e, px, py), depth[i])) return;
               c.count_write(i);
-              c.shade(p, k, corner_weights(prim, e));
+              c.shade(p, k, corner_weights(prim, e), false);
             });
           }
         }

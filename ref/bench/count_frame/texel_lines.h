@@ -46,9 +46,9 @@ struct TexelLines {
 // std::invalid_argument saying which. `lines` counts a texture's lines from its first byte as
 // if it began a line (its bytes' offsets divided by kCacheLineBytes), so it does not depend on
 // where an allocator put the texture; `load_lines` counts the lines of the memory the texture
-// lies in (the loads' addresses divided by kCacheLineBytes), which does. The frame is also executed once (fused, one thread)
-// and its per-pixel fragment counts compared with the pass's own: write_mismatches is 0 when
-// the pass visited exactly the executor's fragments.
+// lies in (the loads' addresses divided by kCacheLineBytes), which does. The frame is also
+// executed once (fused, one thread) and its per-pixel fragment counts compared with the
+// pass's own: write_mismatches is 0 when the pass visited exactly the executor's fragments.
 TexelLines count_texel_lines(const raster::DrawList& list, const raster::Profile& profile);
 
 }  // namespace lfm::bench
