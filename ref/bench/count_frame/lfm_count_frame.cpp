@@ -182,14 +182,8 @@ int main(int argc, char** argv) {
   }
   const lfm::raster::ExecuteOptions options{
       executor == "plain" ? lfm::raster::Executor::plain : lfm::raster::Executor::fused, 1};
-  // Each frame's framebuffer is freed before the next is made, as a renderer that draws frame
-  // after frame holds one at a time: where the allocator reuses that memory, a later frame
-  // touches no fresh page (raster/README.md "A frame's limit").
-  std::uint64_t hash = 0;
-  for (int f = 0; f < frames; ++f) {
-    const lfm::raster::Framebuffer fb = lfm::raster::execute(list, profile, options);
-    if (f + 1 == frames) hash = hash_of(fb);
-  }
-  std::printf("hash %016llx\n", static_cast<unsigned long long>(hash));
+  lfm::raster::Framebuffer fb;
+  for (int f = 0; f < frames; ++f) fb = lfm::raster::execute(list, profile, options);
+  std::printf("hash %016llx\n", static_cast<unsigned long long>(hash_of(fb)));
   return 0;
 }
