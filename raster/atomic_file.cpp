@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 #include <sys/syscall.h>
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <array>
@@ -36,6 +37,17 @@ char g_slot_path[kRegistrySlots][kRegistryPathBytes];
 
 constexpr int kChildSlots = 64;
 std::array<std::atomic<pid_t>, kChildSlots> g_children{};
+
+// Set by the interrupt handler before it removes anything: a thread that registers a temporary
+// afterwards waits for the process to end instead of creating it.
+std::atomic<bool> g_dying{false};
+// Other threads keep running while the handler works, and one that registered its temporary
+// just before the signal may create the file after the handler's first pass (seen at a load
+// of 12 on two cores: a thread descheduled between registering and opening). The handler
+// therefore passes over the registry again every kInterruptRescanNs for kInterruptRescans
+// passes (200 ms in all, which an interrupt may take) before the process ends.
+constexpr long kInterruptRescanNs = 2'000'000;
+constexpr int kInterruptRescans = 100;
 
 // getdents64's record (linux/dirent.h, which glibc does not expose as a type).
 struct Dirent64 {
@@ -80,8 +92,14 @@ void remove_tree_signal_safe(int dir_fd, const char* name, int depth) {
   ::unlinkat(dir_fd, name, AT_REMOVEDIR);
 }
 
+void remove_live_temporaries() {
+  for (int i = 0; i < kRegistrySlots; ++i)
+    if (g_slot_state[i].load() == kSlotLive) remove_tree_signal_safe(AT_FDCWD, g_slot_path[i], 0);
+}
+
 extern "C" void remove_temporaries_and_reraise(int sig) {
   const int saved = errno;
+  g_dying.store(true);
   for (int i = 0; i < kChildSlots; ++i) {
     const pid_t pid = g_children[i].load();
     if (pid <= 0) continue;
@@ -89,8 +107,12 @@ extern "C" void remove_temporaries_and_reraise(int sig) {
     int status = 0;
     ::waitpid(pid, &status, 0);
   }
-  for (int i = 0; i < kRegistrySlots; ++i)
-    if (g_slot_state[i].load() == kSlotLive) remove_tree_signal_safe(AT_FDCWD, g_slot_path[i], 0);
+  remove_live_temporaries();
+  for (int pass = 0; pass < kInterruptRescans; ++pass) {
+    const timespec pause_ns{0, kInterruptRescanNs};
+    ::nanosleep(&pause_ns, nullptr);  // async-signal-safe
+    remove_live_temporaries();
+  }
   errno = saved;
   std::signal(sig, SIG_DFL);
   std::raise(sig);
@@ -99,6 +121,8 @@ extern "C" void remove_temporaries_and_reraise(int sig) {
 }  // namespace
 
 int register_temporary(const std::filesystem::path& path_in) {
+  // The interrupt handler is at work on another thread: create nothing more, end with it.
+  while (g_dying.load()) ::pause();
   std::error_code ec;
   // Absolute, so that the handler removes the right path whatever the current folder.
   const fs::path abs = fs::absolute(path_in, ec);

@@ -108,7 +108,9 @@ std::string gnuplot_script(const Chart& chart, const std::filesystem::path& svg_
     g << "set terminal svg size " << chart.panel_width * static_cast<int>(n) << "," << chart.height
       << " dynamic noenhanced font 'sans,11' background rgb 'white'\n";
   g << "set output " << quoted_path(svg_path) << "\n";
-  g << "set encoding utf8\nset grid\nset key outside right top vertical box\n";
+  g << "set encoding utf8\nset grid\n"
+    << (chart.key_inside_top_left ? "set key inside left top vertical box opaque\n"
+                                  : "set key outside right top vertical box\n");
   g << "set multiplot layout 1," << n << " title \"" << clean_text(chart.title) << "\"\n";
   for (std::size_t p = 0; p < n; ++p) {
     const ChartPanel& panel = chart.panels[p];

@@ -35,6 +35,10 @@ struct Chart {
   std::string title;
   std::vector<ChartPanel> panels;  // side by side, left to right
   int panel_width = 560, height = 440;  // pixels of the SVG canvas per panel / in all
+  // The legend right of each panel (the default), or inside it at the top left, which leaves
+  // the panel its whole width: for long series names beside a log axis whose labels would
+  // otherwise collide, where the data leave that corner empty.
+  bool key_inside_top_left = false;
 };
 
 // How some series and axes are drawn, beside the chart (a chart without it draws every series

@@ -75,10 +75,11 @@ inline constexpr std::size_t kLibraryMaxTriangles = 60000;
 inline constexpr int kLibraryAdaptiveMaxRank = 6;
 inline std::vector<double> library_adaptive_ladder() { return {32, 38, 44}; }
 // The common target: the interior PSNR (like-for-like truth) every mesh's adaptive bundle is
-// asked to reach: the library's median interior at svd K = 3 (26.77 dB, cases/library),
-// rounded down, so that the meshes whose resampling reaches the median say what they need
-// (LIBRARY.md, "What each mesh needs").
-inline constexpr double kLibraryTargetInteriorDb = 26;
+// asked to reach: 3 dB under the library's median interior at svd K = 3 (32.95 dB,
+// cases/library), rounded down, so that every mesh whose resampling allows it says what it
+// needs: 31 of the 33 reach 30 dB (the two whose ceilings lie below it do not), 23 would reach
+// 32 (LIBRARY.md, "What each mesh needs").
+inline constexpr double kLibraryTargetInteriorDb = 30;
 // Growth exponents are also fitted over the meshes of at least this many triangles, where the
 // fixed cost per view (capture of empty pixels, reading photographs) no longer dominates.
 inline constexpr int kGrowthFitMinTriangles = 2000;

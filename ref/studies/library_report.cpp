@@ -398,6 +398,7 @@ void write_charts(const LibraryResult& r, const fs::path& out) {
       if (const LibraryAdaptive* a = library_needed(*m, kLibraryTargetInteriorDb))
         need.points.push_back({triangles_x_views(*m), double(a->bytes), ""});
   }
+  bytes.key_inside_top_left = true;  // the panel keeps its width for the log axis; bytes grow up and right
   auto m = time_measures(r);
   std::vector<Measure> once(m.begin(), m.begin() + 3), per(m.begin() + 3, m.end());
   Chart times{"lfm library: seconds per stage (" + n + ")",
