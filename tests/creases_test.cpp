@@ -2,6 +2,8 @@
 #include "ref/scene/creases.h"
 #include "ref/scene/frames.h"
 
+#include "same_geometry.h"
+
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -27,12 +29,6 @@ lfm::Mesh cone(int n, double height) {
   }
   for (int k = 0; k < n; ++k) m.triangles.push_back({0, 1 + k, 1 + (k + 1) % n});
   return m;
-}
-
-void check_same_geometry(const lfm::Mesh& a, const lfm::Mesh& b) {
-  REQUIRE(a.triangles.size() == b.triangles.size());
-  for (std::size_t t = 0; t < a.triangles.size(); ++t)
-    for (int k = 0; k < 3; ++k) CHECK(a.vertices[a.triangles[t][k]] == b.vertices[b.triangles[t][k]]);
 }
 
 }  // namespace

@@ -4,9 +4,12 @@
 #include "ref/scene/case.h"
 #include "ref/scene/creases.h"
 
+#include "same_geometry.h"
+
 #include <doctest/doctest.h>
 
 #include <array>
+#include <optional>
 #include <stdexcept>
 #include <vector>
 
@@ -33,12 +36,6 @@ lfm::Visibility visibility(const std::vector<std::vector<int>>& views_of) {
 }
 
 const std::vector<int> kFirstSix = {0, 1, 2, 3, 4, 5}, kLastSix = {4, 5, 6, 7, 8, 9};
-
-void check_same_geometry(const lfm::Mesh& a, const lfm::Mesh& b) {
-  REQUIRE(a.triangles.size() == b.triangles.size());
-  for (std::size_t t = 0; t < a.triangles.size(); ++t)
-    for (int k = 0; k < 3; ++k) CHECK(a.vertices[a.triangles[t][k]] == b.vertices[b.triangles[t][k]]);
-}
 
 }  // namespace
 
@@ -104,10 +101,15 @@ TEST_CASE("split_input_ring_views splits the cube's corners and returns the visi
   const lfm::Mesh as_read = in.mesh;
   lfm::ResampleOptions ro;
   lfm::RingSplitReport r;
-  const lfm::Visibility vis = lfm::split_input_ring_views(in, ro, lfm::kRingShareFraction, nullptr, &r);
-  CHECK(vis.triangles == static_cast<int>(in.mesh.triangles.size()));
+  const std::optional<lfm::Visibility> vis = lfm::split_input_ring_views(in, ro, lfm::kRingShareFraction, nullptr, &r);
+  REQUIRE(vis);
+  CHECK(vis->triangles == static_cast<int>(in.mesh.triangles.size()));
   CHECK(in.mesh.vertices.size() == before + r.vertices_added);
   CHECK(r.vertices_added > 0);
   CHECK(in.frames.normals.size() == in.mesh.vertices.size());
   check_same_geometry(as_read, in.mesh);
+  // Share 0: nothing split, no visibility computed.
+  lfm::PipelineInput plain = lfm::case_geometry(lfm::read_case(LFM_SOURCE_DIR "/cases/cube.json"));
+  CHECK_FALSE(lfm::split_input_ring_views(plain, ro, 0));
+  CHECK(plain.mesh.vertices.size() == before);
 }

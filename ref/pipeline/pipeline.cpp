@@ -220,10 +220,21 @@ Visibility timed_visibility(const PipelineInput& in, const ResampleOptions& opti
   return vis;
 }
 
+// The visibility a resampling uses: `given` (split_input_ring_views'), checked against the
+// input's mesh, or else CalcVisibility's, computed into `computed`.
+const Visibility& visibility_for(const PipelineInput& in, const ResampleOptions& options, StageTimes* times,
+                                 const Visibility* given, std::optional<Visibility>& computed, const char* who) {
+  if (!given) return computed.emplace(timed_visibility(in, options, times));
+  if (given->triangles != static_cast<int>(in.mesh.triangles.size()))
+    throw std::invalid_argument(std::string(who) + ": the visibility given is not of this mesh's triangles");
+  return *given;
+}
+
 }  // namespace
 
-Visibility split_input_ring_views(PipelineInput& in, const ResampleOptions& options, double share,
-                                  StageTimes* times, RingSplitReport* report) {
+std::optional<Visibility> split_input_ring_views(PipelineInput& in, const ResampleOptions& options, double share,
+                                                 StageTimes* times, RingSplitReport* report) {
+  if (share <= 0) return std::nullopt;
   Visibility vis = timed_visibility(in, options, times);
   in.mesh = split_unshared_rings(in.mesh, vis, share, report);
   in.frames = GenVerInfo(in.mesh);
@@ -232,11 +243,8 @@ Visibility split_input_ring_views(PipelineInput& in, const ResampleOptions& opti
 
 ResampledLightField resample_input(const PipelineInput& in, const ResampleOptions& options,
                                    StageTimes* times, const Visibility* visibility) {
-  if (visibility && visibility->triangles != static_cast<int>(in.mesh.triangles.size()))
-    throw std::invalid_argument("resample_input: the visibility given is not of this mesh's triangles");
   std::optional<Visibility> computed;
-  if (!visibility) visibility = &computed.emplace(timed_visibility(in, options, times));
-  const Visibility& vis = *visibility;
+  const Visibility& vis = visibility_for(in, options, times, visibility, computed, "resample_input");
   auto t0 = Clock::now();
   const ImageSource images = [&](int u) {
     if (in.photographs) {
@@ -321,11 +329,8 @@ LightFieldFactors factor_light_field(const ResampledLightField& lf, const Proces
 ResampledFactors resample_and_factor(const PipelineInput& in, const ProcessOptions& options,
                                      StageTimes* times, std::size_t chunk_bytes, const Visibility* visibility) {
   const ResampleOptions& ro = options.resample;
-  if (visibility && visibility->triangles != static_cast<int>(in.mesh.triangles.size()))
-    throw std::invalid_argument("resample_and_factor: the visibility given is not of this mesh's triangles");
   std::optional<Visibility> computed;
-  if (!visibility) visibility = &computed.emplace(timed_visibility(in, ro, times));
-  const Visibility& vis = *visibility;
+  const Visibility& vis = visibility_for(in, ro, times, visibility, computed, "resample_and_factor");
   release_free_memory();  // the depth buffers of every view
   auto t0 = Clock::now();
   ResampledFactors r;
@@ -464,8 +469,7 @@ ProcessResult process(const std::string& input, const fs::path& capture_dir, con
   PipelineInput in = read_input(input, capture_dir, options.resample.threads, options.resample.progress, &r.times);
   split_input_creases(in, options.crease_angle_deg);  // the photographs are of the mesh as read
   {
-    std::optional<Visibility> vis;
-    if (options.ring_share > 0) vis = split_input_ring_views(in, options.resample, options.ring_share, &r.times);
+    std::optional<Visibility> vis = split_input_ring_views(in, options.resample, options.ring_share, &r.times);
     // Scoped: the light field's layout and the factors are freed before the writing.
     ResampledFactors rf = resample_and_factor(in, options, &r.times, kStreamChunkSampleBytes, vis ? &*vis : nullptr);
     vis.reset();

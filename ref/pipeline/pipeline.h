@@ -211,9 +211,10 @@ void split_input_creases(PipelineInput& in, double angle_deg);
 // split where its rings share too few of those views (split_unshared_rings,
 // ref/resampling/ring_split.h, fraction `share`) and its frames made again (GenVerInfo): the
 // triangles are unchanged, so the visibility returned is the split mesh's too and goes to
-// resample_input. `lfm eval --ring-split`, lfm library.
-Visibility split_input_ring_views(PipelineInput& in, const ResampleOptions& options, double share,
-                                  StageTimes* times = nullptr, RingSplitReport* report = nullptr);
+// resample_input. `lfm eval --ring-split`, lfm library. A share of 0 or less leaves the input as
+// it is and returns nothing (the resampling then computes the visibility itself).
+std::optional<Visibility> split_input_ring_views(PipelineInput& in, const ResampleOptions& options, double share,
+                                                 StageTimes* times = nullptr, RingSplitReport* report = nullptr);
 
 // CalcVisibility and ResampleLF; photographs are taken from in.photographs or read from their
 // files as they are needed. With `visibility` (split_input_ring_views'), that one is used

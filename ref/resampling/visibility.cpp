@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <numeric>
 #include <stdexcept>
 
@@ -178,7 +179,7 @@ FootprintAdmitted footprint_admitted(const Mesh& mesh, const VertexFrames& frame
     throw std::invalid_argument("footprint_admitted: the two visibilities are not of this mesh and calibration");
   FootprintAdmitted out;
   std::vector<double> edges;
-  constexpr double kDegrees = 180.0 / 3.14159265358979323846;
+  constexpr double kDegrees = 180.0 / std::numbers::pi;
   for (int v = 0; v < with_rule.views; ++v) {
     const CameraView& view = calib.views[v];
     const Eigen::Vector3d C = view.center();

@@ -157,9 +157,8 @@ EvalReport evaluate_case(const std::string& case_file, const EvalOptions& option
     log("capture and resample");
     PipelineInput in = capture_case(c, tmp / "capture", threads, options.progress, &times);
     split_input_creases(in, options.crease_angle_deg);  // the photographs are of the mesh as read
-    std::optional<Visibility> vis;
     rep.ring_share = options.ring_share;
-    if (options.ring_share > 0) vis = split_input_ring_views(in, po.resample, options.ring_share, &times, &rep.ring_split);
+    std::optional<Visibility> vis = split_input_ring_views(in, po.resample, options.ring_share, &times, &rep.ring_split);
     ResampledLightField lf = resample_input(in, po.resample, &times, vis ? &*vis : nullptr);
     vis.reset();
     rep.vertices = static_cast<int>(in.mesh.vertices.size());
