@@ -1,6 +1,7 @@
 #include "raster/exact_kernel.h"
 
 #include <algorithm>
+#include <cstring>
 #include <limits>
 
 namespace lfm::raster {
@@ -56,6 +57,95 @@ std::vector<ExactPass> exact_passes(const DrawList& list, const std::vector<cons
     out.push_back(ep);
   }
   return out;
+}
+
+namespace {
+
+// A lookup of a pass as link_reused_lookups compares them: its texture and, per triangle of
+// the list, an order-independent hash of the triangles it draws with their texture
+// coordinates (only lookups with equal hashes are compared corner by corner).
+struct LookupKey {
+  int texture;
+  std::uint64_t hash;
+};
+
+std::uint64_t mix64(std::uint64_t x) {  // splitmix64's finalizer
+  x ^= x >> 30;
+  x *= 0xbf58476d1ce4e5b9ull;
+  x ^= x >> 27;
+  x *= 0x94d049bb133111ebull;
+  return x ^ (x >> 31);
+}
+
+LookupKey lookup_key(const Pass& pass, int u) {
+  const std::vector<TexCoord>& tc = u ? pass.texcoord1 : pass.texcoord0;
+  std::uint64_t h = 0;
+  for (std::size_t k = 0; k < pass.triangles.size(); ++k) {
+    std::uint64_t v = mix64(pass.triangles[k] + 1);
+    for (int i = 0; i < 3; ++i) {
+      std::uint32_t s, t;
+      std::memcpy(&s, &tc[3 * k + i].s, 4);
+      std::memcpy(&t, &tc[3 * k + i].t, 4);
+      v = mix64(v ^ ((static_cast<std::uint64_t>(s) << 32) | t));
+    }
+    h += v;  // a sum: the same for any order of the triangles
+  }
+  return {u ? pass.texture1 : pass.texture0, h};
+}
+
+// Whether lookup u of pass p equals lookup v of pass q at every triangle p draws: q draws it
+// too, and the three texture coordinates are the same bits.
+bool same_lookup(const DrawList& list, const std::vector<std::vector<std::int32_t>>& entry_of, std::size_t p, int u,
+                 std::size_t q, int v) {
+  const Pass& a = list.passes[p];
+  const Pass& b = list.passes[q];
+  const std::vector<TexCoord>& ta = u ? a.texcoord1 : a.texcoord0;
+  const std::vector<TexCoord>& tb = v ? b.texcoord1 : b.texcoord0;
+  for (std::size_t k = 0; k < a.triangles.size(); ++k) {
+    const std::int32_t kq = entry_of[q][a.triangles[k]];
+    if (kq < 0 || std::memcmp(&ta[3 * k], &tb[3 * static_cast<std::size_t>(kq)], 3 * sizeof(TexCoord)) != 0)
+      return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+void link_reused_lookups(const DrawList& list, const std::vector<std::vector<std::int32_t>>& entry_of,
+                         std::vector<ExactPass>& passes) {
+  std::vector<LookupKey> key(2 * passes.size());
+  for (std::size_t p = 1; p < passes.size(); ++p)
+    if (passes[p].bilinear_pair)
+      for (int u = 0; u < 2; ++u) key[2 * p + u] = lookup_key(list.passes[p], u);
+  int slots = 0;
+  for (std::size_t p = 2; p < passes.size(); ++p) {
+    if (!passes[p].bilinear_pair) continue;
+    int from[2][2] = {{-1, 0}, {-1, 0}};  // (pass, lookup) per lookup of p
+    for (int u = 0; u < 2; ++u)
+      for (std::size_t q = 1; q < p && from[u][0] < 0; ++q) {
+        if (!passes[q].bilinear_pair || passes[q].reuses) continue;  // a source makes its lookups
+        for (int v = 0; v < 2 && from[u][0] < 0; ++v)
+          if (key[2 * q + v].texture == key[2 * p + u].texture && key[2 * q + v].hash == key[2 * p + u].hash &&
+              same_lookup(list, entry_of, p, u, q, v)) {
+            from[u][0] = static_cast<int>(q);
+            from[u][1] = v;
+          }
+      }
+    if (from[0][0] < 0 || from[1][0] < 0) continue;
+    // Slots for the sources not kept yet; none left: this pass makes its own lookups.
+    int need = 0;
+    for (int u = 0; u < 2; ++u) need += passes[from[u][0]].keep_slot[from[u][1]] < 0;
+    if (slots + need > kMaxKeptLookups) continue;
+    ExactPass& ep = passes[p];
+    ep.reuses = true;
+    for (int u = 0; u < 2; ++u) {
+      std::int8_t& slot = passes[from[u][0]].keep_slot[from[u][1]];
+      if (slot < 0) slot = static_cast<std::int8_t>(slots++);
+      ep.from_pass[u] = from[u][0];
+      ep.from_lookup[u] = from[u][1];
+      ep.from_slot[u] = slot;
+    }
+  }
 }
 
 }  // namespace lfm::raster

@@ -58,13 +58,36 @@ struct ExactPass {
   // (last_load of texture 0, of texture 1) four times, clamped to 32 bits, for checking the
   // four texel-row offsets of two pixels' lookups in one comparison (exact_kernel_avx2.cpp).
   std::int32_t last8[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  // Lookups another pass already made (link_reused_lookups): where `reuses`, both lookups of
+  // this pass are, at every pixel it draws, those of earlier passes (the same texture and the
+  // same texture coordinates at every corner of every triangle, so the same tap and the same
+  // filtered texel): lookup u is lookup from_lookup[u] of pass from_pass[u], whose filtered
+  // value the AVX2 pair shading keeps in slot from_slot[u]. keep_slot[u] >= 0: this pass's
+  // lookup u is such a source, kept in that slot.
+  bool reuses = false;
+  int from_pass[2] = {-1, -1};
+  int from_lookup[2] = {0, 0};
+  std::int8_t from_slot[2] = {-1, -1};
+  std::int8_t keep_slot[2] = {-1, -1};
 };
+
+// The most lookups a pixel keeps for later passes to reuse (slots of ExactPass::keep_slot).
+inline constexpr int kMaxKeptLookups = 64;
 
 TexView tex_view(const Texture& t);
 
 // The passes of `list` as the exact kernel reads them, sampling `textures` (Frame::textures:
 // bc1 textures already decoded).
 std::vector<ExactPass> exact_passes(const DrawList& list, const std::vector<const Texture*>& textures);
+
+// Finds the bilinear MODULATE passes after pass 0 whose two lookups both repeat lookups of
+// earlier such passes (LFM's sign products: each term's surface and view maps are read by two
+// passes each) and links them (ExactPass::reuses and its fields). entry_of is FusedPlan's:
+// entry_of[p][t], triangle t's entry in pass p >= 1 or -1. A pass reuses a lookup only where
+// the earlier pass draws the same triangles, so it is drawn, and its lookup made, at every
+// pixel the later pass draws.
+void link_reused_lookups(const DrawList& list, const std::vector<std::vector<std::int32_t>>& entry_of,
+                         std::vector<ExactPass>& passes);
 
 // The fixed-point texel grid: texcoord_frac_bits f and bilinear_weight_bits n, with the
 // powers of two the vectorized addressing multiplies by (all exact).

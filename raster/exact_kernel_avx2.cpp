@@ -247,13 +247,26 @@ inline bool pair_loadable(const ExactPass& ep, const Tap taps[2]) {
 // pixels' filter sums packed into one register per texture (packssdw works per lane, so the
 // low lane holds A's and B's texture 0, the high lane their texture 1), then combine_blend on
 // both at once.
+// With `kept` (shade_two_pairs_avx2's slots, see ExactPass::reuses): a pass that reuses
+// lookups reads their filtered texels from it, and a source keeps its own there.
 [[gnu::target("avx2")]] inline void shade_two_pair_avx2(const ExactPass& ep, const Tap ta[2], const Tap tb[2],
-                                                        const TexelGrid& g, __m128i& c) {
-  const __m256i v = _mm256_packs_epi32(filter_sums_avx2(ta, g), filter_sums_avx2(tb, g));
-  __m128i a = _mm256_castsi256_si128(v), b = _mm256_extracti128_si256(v, 1);
-  const __m128i opaque = _mm_set1_epi16(255);  // RGB8: alpha 255 (see filter_exact)
-  if (!ep.tex0.rgba) a = _mm_blend_epi16(a, opaque, 0b10001000);
-  if (!ep.tex1.rgba) b = _mm_blend_epi16(b, opaque, 0b10001000);
+                                                        const TexelGrid& g, __m128i& c, __m128i* kept = nullptr) {
+  __m128i a, b;
+  if (kept && ep.reuses) {
+    a = kept[ep.from_slot[0]];
+    b = kept[ep.from_slot[1]];
+  } else {
+    const __m256i v = _mm256_packs_epi32(filter_sums_avx2(ta, g), filter_sums_avx2(tb, g));
+    a = _mm256_castsi256_si128(v);
+    b = _mm256_extracti128_si256(v, 1);
+    const __m128i opaque = _mm_set1_epi16(255);  // RGB8: alpha 255 (see filter_exact)
+    if (!ep.tex0.rgba) a = _mm_blend_epi16(a, opaque, 0b10001000);
+    if (!ep.tex1.rgba) b = _mm_blend_epi16(b, opaque, 0b10001000);
+    if (kept) {
+      if (ep.keep_slot[0] >= 0) kept[ep.keep_slot[0]] = a;
+      if (ep.keep_slot[1] >= 0) kept[ep.keep_slot[1]] = b;
+    }
+  }
   switch (ep.blend) {
     case Blend::none: combine_blend<true, Blend::none>(ep, a, b, c); break;
     case Blend::add: combine_blend<true, Blend::add>(ep, a, b, c); break;
@@ -313,6 +326,11 @@ inline bool pair_loadable(const ExactPass& ep, const Tap taps[2]) {
     if (!act[p]) continue;
     const ExactPass& ep = passes[p];
     bool& ok = pairs[p > 0];
+    if (ep.reuses) {
+      // Not addressed: its lookups are its sources' (passes after pass 0, whose verdict is in
+      // pairs[1]); shade_two_pairs_avx2 reads their filtered texels, shade_two_avx2 their taps.
+      continue;
+    }
     if (ep.bilinear_pair) {
       ok &= address_two_pass_avx2(ep, entry[p], la, lb, g, ta + 2 * p, tb + 2 * p);
     } else if (ep.modulate) {
@@ -336,7 +354,17 @@ inline bool pair_loadable(const ExactPass& ep, const Tap taps[2]) {
   unsigned shaded = 0;
   for (std::size_t p = 0; p < npass; ++p) {
     if (!act[p]) continue;
-    shade_two_pass_avx2(passes[p], ta + 2 * p, tb + 2 * p, g, c);
+    const ExactPass& ep = passes[p];
+    if (ep.reuses) {  // address_two_avx2 left its taps to its sources': gather them
+      Tap sa[2], sb[2];
+      for (int u = 0; u < 2; ++u) {
+        sa[u] = ta[2 * ep.from_pass[u] + ep.from_lookup[u]];
+        sb[u] = tb[2 * ep.from_pass[u] + ep.from_lookup[u]];
+      }
+      shade_two_pass_avx2(ep, sa, sb, g, c);
+    } else {
+      shade_two_pass_avx2(ep, ta + 2 * p, tb + 2 * p, g, c);
+    }
     shaded += p > 0;  // pass 0's write was counted with its depth test
   }
   store_color(c, da);
@@ -354,9 +382,12 @@ inline bool pair_loadable(const ExactPass& ep, const Tap taps[2]) {
     else shade_two_pass_avx2(passes[0], ta, tb, g, c);
   }
   unsigned shaded = 0;  // pass 0's write was counted with its depth test
+  // Every pass after pass 0 is shaded here, so each reused lookup's source (a pass after pass
+  // 0, drawn wherever the reusing pass is) has kept its filtered texels before they are read.
+  __m128i kept[kMaxKeptLookups];
   for (std::size_t p = 1; p < npass; ++p) {
     if (!act[p]) continue;
-    shade_two_pair_avx2(passes[p], ta + 2 * p, tb + 2 * p, g, c);
+    shade_two_pair_avx2(passes[p], ta + 2 * p, tb + 2 * p, g, c, kept);
     ++shaded;
   }
   store_color(c, da);

@@ -54,6 +54,10 @@ bool use_avx2();
 // but pass 0, else `checked`. shade_two_pairs_avx2 (first_pair: `pairs`) does shade_two_avx2's
 // operations without its per-pass checks and fallbacks after pass 0, a loop without calls, so
 // the compiler keeps its constants in registers (the bunny's frame: 10% fewer instructions).
+// A pass that reuses earlier lookups (ExactPass::reuses, link_reused_lookups) is not
+// addressed: address_two_avx2 leaves its taps unwritten, shade_two_avx2 reads its sources'
+// taps, and shade_two_pairs_avx2 their filtered texels, kept as it shades them (the bunny's
+// frame: 12 of its 31 passes, 17% fewer instructions).
 enum class TwoPixelShading : std::uint8_t { checked, pairs_after_first, pairs };
 [[gnu::target("avx2")]] TwoPixelShading address_two_avx2(const ExactPass* passes, std::size_t npass,
                                                          const std::uint8_t* act, const std::size_t* entry,

@@ -37,7 +37,10 @@ bool plan_fused(const DrawList& list, const Profile& profile,
   plan.exact_kernel = exact_kernel_applies(profile);
   plan.wide_kernel = wide_kernel_applies(profile);
   if (plan.exact_kernel || plan.wide_kernel) {
-    if (plan.exact_kernel) plan.exact_passes = exact_passes(list, textures);
+    if (plan.exact_kernel) {
+      plan.exact_passes = exact_passes(list, textures);
+      link_reused_lookups(list, plan.entry_of, plan.exact_passes);
+    }
     if (plan.wide_kernel) {
       plan.wide_passes = wide_passes(list, textures);
       plan.wide_isa = wide_kernel_isa();
@@ -92,11 +95,13 @@ void run_fused_band_shared_kernels(Frame& frame, const std::vector<std::vector<s
 namespace {
 
 // Per pixel of a band: the primitive that won pass 0 (~0u for none), its pass-0 entry and its
-// corner weights there; and the kernels' per-pixel buffers. Kept per thread from band to band
-// (no allocation per band).
+// edge values there; and the kernels' per-pixel buffers. Kept per thread from band to band
+// (no allocation per band). A fragment's corner weights (six divisions) are worked out from
+// its edge values only once it has won its pixel (winner_weights), the same function of the
+// same values, instead of for every fragment that passes pass 0's depth test.
 struct Winner {
   std::uint32_t k;
-  CornerWeights cw;
+  std::int64_t e[3];
 };
 struct BandScratch {
   ScratchVector<std::uint32_t> prim, covered;
@@ -131,14 +136,19 @@ bool resolve_winners(Frame& frame, int row0, int row1, bool defer_first, BandScr
         if (!depth_test(DepthMode::less_write, z, stored)) return;
         const std::size_t j = static_cast<std::size_t>(py - row0) * width + px;
         s.prim[j] = p;
-        s.winner[j] = Winner{static_cast<std::uint32_t>(k), corner_weights(prim, e)};
+        s.winner[j] = Winner{static_cast<std::uint32_t>(k), {e[0], e[1], e[2]}};
         std::uint8_t& nw = frame.fb.writes[i];
         if (nw < 255) ++nw;
-        if (!defer_first) shade_now(k, s.winner[j].cw, i);
+        if (!defer_first) shade_now(k, corner_weights(prim, e), i);
       });
     }
   }
   return tie;
+}
+
+// The corner weights of band pixel j's winner (resolve_winners kept its edge values).
+inline CornerWeights winner_weights(const Frame& frame, const BandScratch& s, std::size_t j) {
+  return corner_weights(frame.setup.primitives[s.prim[j]], s.winner[j].e);
 }
 
 BandScratch& band_scratch() {
@@ -171,9 +181,7 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
                                      shade_exact(passes[0], k, cw, g, &frame.fb.color[i * 4]);
                                    });
   const std::size_t base = static_cast<std::size_t>(row0) * width;
-  auto winner_weights = [&](std::size_t j) {
-    return winner[j].cw;
-  };
+  auto winner_weights = [&](std::size_t j) { return lfm::raster::winner_weights(frame, scratch, j); };
   if (tie) {
     if (defer_first)
       for (std::size_t j = 0; j < count; ++j)
@@ -219,7 +227,7 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
   };
   auto prefetch_pixel = [&](const Tap* t, const std::uint8_t* act) {
     for (std::size_t p = 0; p < npass; ++p) {
-      if (!act[p]) continue;
+      if (!act[p] || passes[p].reuses) continue;  // a reused lookup's texels are its source's
       prefetch_tap(t[2 * p]);
       if (passes[p].modulate) prefetch_tap(t[2 * p + 1]);
     }
@@ -333,7 +341,7 @@ void run_fused_band_wide_kernel(Frame& frame, const WideShading& shading,
       for (std::size_t j = 0; j < count; ++j)
         if (scratch.prim[j] != ~0u) {
           const std::size_t k = scratch.winner[j].k;
-          shade_pixel_wide(first, &first_active, &k, scratch.winner[j].cw, &frame.color_float[(base + j) * 4]);
+          shade_pixel_wide(first, &first_active, &k, winner_weights(frame, scratch, j), &frame.color_float[(base + j) * 4]);
         }
     for (std::size_t p = 1; p < npass; ++p) run_pass(frame, list.passes[p], row0, row1);
     return;
@@ -359,7 +367,7 @@ void run_fused_band_wide_kernel(Frame& frame, const WideShading& shading,
     }
     const std::size_t i = base + j;
     const unsigned shaded =
-        shade_pixel_wide(shading, act.data(), entries.data(), scratch.winner[j].cw, &frame.color_float[i * 4]);
+        shade_pixel_wide(shading, act.data(), entries.data(), winner_weights(frame, scratch, j), &frame.color_float[i * 4]);
     std::uint8_t& nw = frame.fb.writes[i];
     nw = static_cast<std::uint8_t>(std::min(255u, nw + shaded));
   }

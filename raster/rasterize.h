@@ -34,13 +34,27 @@ void rasterize_edges(const Profile& profile, const Primitive& prim, int row0, in
   const std::int64_t X0 = sample_point(profile, prim.x0);
   std::int64_t step[3];
   for (int i = 0; i < 3; ++i) step[i] = prim.edge[i].a * one;
+  const std::int64_t width = prim.x1 - prim.x0;  // the last column's offset from x0
   for (int py = y0; py <= y1; ++py) {
     const std::int64_t Y = sample_point(profile, py);
     std::int64_t e[3];
     for (int i = 0; i < 3; ++i) e[i] = edge_value(prim.edge[i], X0, Y);
-    for (int px = prim.x0; px <= prim.x1; ++px) {
-      if (e[0] >= prim.edge[0].bias && e[1] >= prim.edge[1].bias && e[2] >= prim.edge[2].bias)
-        visit(px, py, e);
+    // A row's covered pixels are one run (the inside of three half-planes is convex). Its
+    // first column is the least n >= 0 with e[i] + n * step[i] >= bias for every edge whose
+    // value grows along the row (an exact integer division each); from there the row is
+    // stepped as before and ends at the first pixel outside, where an edge whose value falls
+    // along the row has dropped below its bias (or at once if a flat one is outside). The
+    // visited pixels and their edge values are those of stepping the whole bounding box.
+    std::int64_t first = 0;
+    for (int i = 0; i < 3; ++i) {
+      const std::int64_t need = prim.edge[i].bias - e[i];
+      if (step[i] > 0 && need > 0) first = std::max(first, (need + step[i] - 1) / step[i]);
+    }
+    if (first > width) continue;
+    for (int i = 0; i < 3; ++i) e[i] += first * step[i];
+    for (int px = prim.x0 + static_cast<int>(first); px <= prim.x1; ++px) {
+      if (!(e[0] >= prim.edge[0].bias && e[1] >= prim.edge[1].bias && e[2] >= prim.edge[2].bias)) break;
+      visit(px, py, e);
       for (int i = 0; i < 3; ++i) e[i] += step[i];
     }
   }

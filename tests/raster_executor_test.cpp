@@ -4,11 +4,13 @@
 #include "raster/exact_kernel_avx2.h"
 #include "raster/exact_kernel_pixel.h"
 #include "raster/execute.h"
+#include "raster/fused_executor.h"
 #include "raster/profile.h"
 #include "ref/gl/random_scenes.h"
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -371,3 +373,166 @@ TEST_CASE("the exact kernel's AVX2 two-pixel path equals its SSE2 path pixel by 
   CHECK(plans[2] > 200);
 }
 #endif
+
+namespace {
+
+// Pass q's lookup v copied into pass p's lookup u (texture and every texture coordinate).
+void copy_lookup(DrawList& list, std::size_t q, int v, std::size_t p, int u) {
+  const Pass& from = list.passes[q];
+  Pass& to = list.passes[p];
+  (u ? to.texture1 : to.texture0) = v ? from.texture1 : from.texture0;
+  (u ? to.texcoord1 : to.texcoord0) = v ? from.texcoord1 : from.texcoord0;
+}
+
+std::vector<std::vector<std::int32_t>> entries_of(const DrawList& list) {
+  std::vector<std::vector<std::int32_t>> entry_of(list.passes.size());
+  REQUIRE(fused_applies(list, entry_of));
+  return entry_of;
+}
+
+}  // namespace
+
+TEST_CASE("link_reused_lookups links a pass whose two lookups earlier passes made, and no other") {
+  // Four bilinear MODULATE passes after pass 0 over the same three triangles (the sign
+  // products' layout): pass 3 repeats lookup 1 of pass 1 and lookup 0 of pass 2; pass 4
+  // repeats both lookups of pass 1 but one corner of one triangle differs in one bit; pass 5
+  // repeats pass 2's lookups in another triangle order (the same lookup at every pixel);
+  // pass 6 draws one triangle fewer than its sources (still drawn wherever it is).
+  std::mt19937_64 rng(3);
+  DrawList list = lfm::gl::random_scene(kSeed, 0);
+  list.triangles.resize(3);
+  list.passes.resize(1);
+  list.passes[0].triangles = {0, 1, 2};
+  list.passes[0].depth = DepthMode::less_write;
+  list.passes[0].combine = Combine::texture0;
+  list.passes[0].texture0 = 0;
+  list.passes[0].texcoord0.assign(9, TexCoord{0.5f, 0.5f});
+  list.textures.resize(1);
+  for (int i = 0; i < 4; ++i) {
+    Texture t;
+    t.width = t.height = 4 + i;
+    t.format = TextureFormat::rgba8;
+    t.filter = Filter::bilinear;
+    t.texels.resize(static_cast<std::size_t>(t.width) * t.height * 4);
+    for (auto& b : t.texels) b = static_cast<std::uint8_t>(rng());
+    list.textures.push_back(t);
+  }
+  auto pass = [&](int t0, int t1) {
+    Pass p;
+    p.triangles = {0, 1, 2};
+    p.texture0 = t0;
+    p.texture1 = t1;
+    p.combine = Combine::modulate;
+    p.blend = Blend::add;
+    p.depth = DepthMode::equal;
+    for (auto* tc : {&p.texcoord0, &p.texcoord1})
+      for (int c = 0; c < 9; ++c)
+        tc->push_back({static_cast<float>(rng() % 1000) / 999.0f, static_cast<float>(rng() % 1000) / 999.0f});
+    return p;
+  };
+  list.passes.push_back(pass(1, 2));  // 1
+  list.passes.push_back(pass(3, 4));  // 2
+  for (int i = 0; i < 4; ++i) list.passes.push_back(pass(1, 1));
+  copy_lookup(list, 1, 1, 3, 0);
+  copy_lookup(list, 2, 0, 3, 1);
+  copy_lookup(list, 1, 0, 4, 0);
+  copy_lookup(list, 1, 1, 4, 1);
+  std::uint32_t bits;
+  std::memcpy(&bits, &list.passes[4].texcoord1[4].t, 4);
+  bits ^= 1;
+  std::memcpy(&list.passes[4].texcoord1[4].t, &bits, 4);
+  copy_lookup(list, 2, 0, 5, 0);
+  copy_lookup(list, 2, 1, 5, 1);
+  Pass& reordered = list.passes[5];
+  reordered.triangles = {2, 0, 1};
+  for (auto* tc : {&reordered.texcoord0, &reordered.texcoord1}) std::rotate(tc->begin(), tc->begin() + 6, tc->end());
+  copy_lookup(list, 1, 0, 6, 0);
+  copy_lookup(list, 2, 1, 6, 1);
+  list.passes[6].triangles = {0, 1};
+  list.passes[6].texcoord0.resize(6);
+  list.passes[6].texcoord1.resize(6);
+  REQUIRE(validate(list).empty());
+  std::vector<const Texture*> textures;
+  for (const Texture& t : list.textures) textures.push_back(&t);
+  std::vector<ExactPass> ep = exact_passes(list, textures);
+  link_reused_lookups(list, entries_of(list), ep);
+  CHECK(!ep[1].reuses);
+  CHECK(!ep[2].reuses);
+  REQUIRE(ep[3].reuses);
+  CHECK(ep[3].from_pass[0] == 1);
+  CHECK(ep[3].from_lookup[0] == 1);
+  CHECK(ep[3].from_pass[1] == 2);
+  CHECK(ep[3].from_lookup[1] == 0);
+  CHECK(!ep[4].reuses);  // one bit of one coordinate differs
+  REQUIRE(ep[5].reuses);
+  CHECK(ep[5].from_pass[0] == 2);
+  CHECK(ep[5].from_lookup[0] == 0);
+  CHECK(ep[5].from_pass[1] == 2);
+  CHECK(ep[5].from_lookup[1] == 1);
+  CHECK(!ep[6].reuses);  // a subset of its sources' triangles: another hash, made again (safe)
+  // Each source lookup has one slot, and the readers read it.
+  CHECK(ep[1].keep_slot[1] == ep[3].from_slot[0]);
+  CHECK(ep[2].keep_slot[0] == ep[3].from_slot[1]);
+  CHECK(ep[2].keep_slot[0] == ep[5].from_slot[0]);
+  CHECK(ep[2].keep_slot[1] == ep[5].from_slot[1]);
+  CHECK(ep[1].keep_slot[0] < 0);
+  CHECK(ep[2].keep_slot[1] != ep[2].keep_slot[0]);
+  // The frame: fused (reusing where the CPU runs the AVX2 pairs) equals plain.
+  CHECK(same(execute(list, profile_exact(), {Executor::fused, 1}), execute(list, profile_exact(), {Executor::plain, 1})));
+}
+
+TEST_CASE("fused == plain on glcheck scenes with LFM's repeated lookups, every profile") {
+  // Each scene's passes after pass 0 made bilinear MODULATE passes over pass 0's triangles, as
+  // LFM's are, then as many again that repeat random earlier lookups (two per pass, the
+  // sign products' pattern) with their own blend and scale: the AVX2 pair shading then reads
+  // kept texels instead of filtering again (where the CPU has AVX2; LFM_RASTER_ISA=sse2 and
+  // the plain executor make every lookup).
+  std::mt19937_64 rng(2727);
+  int reusing = 0, scenes = 0;
+  for (const Profile* profile : all_profiles()) {
+    int mismatches = 0;
+    for (int i = 0; i < 60; ++i) {
+      DrawList list = lfm::gl::random_scene(kSeed, i);
+      if (list.passes.size() < 2 || list.passes[0].depth != DepthMode::less_write) continue;
+      const Pass first = list.passes[0];
+      for (Texture& t : list.textures) t.filter = Filter::bilinear;
+      std::vector<Pass> passes{first};
+      for (std::size_t p = 1; p < list.passes.size(); ++p) {
+        Pass q = list.passes[p];
+        q.triangles = first.triangles;
+        q.combine = Combine::modulate;
+        q.depth = DepthMode::equal;
+        if (q.texture1 < 0) q.texture1 = q.texture0;
+        for (auto* tc : {&q.texcoord0, &q.texcoord1}) {
+          tc->resize(3 * first.triangles.size());
+          for (TexCoord& c : *tc) c = {static_cast<float>(rng() % 4096) / 3000.0f - 0.1f, static_cast<float>(rng() % 4096) / 3000.0f - 0.1f};
+        }
+        passes.push_back(q);
+      }
+      const std::size_t made = passes.size();
+      list.passes = passes;
+      for (std::size_t r = 1; r < made; ++r) {
+        Pass q = list.passes[1 + rng() % (made - 1)];
+        q.blend = static_cast<Blend>(1 + rng() % 2);
+        q.rgb_scale = 1 << (rng() % 3);
+        list.passes.push_back(q);
+        for (int u = 0; u < 2; ++u) copy_lookup(list, 1 + rng() % (made - 1), static_cast<int>(rng() % 2), list.passes.size() - 1, u);
+      }
+      REQUIRE(validate(list).empty());
+      if (profile == all_profiles().front()) {
+        std::vector<const Texture*> textures;
+        for (const Texture& t : list.textures) textures.push_back(&t);
+        std::vector<ExactPass> ep = exact_passes(list, textures);
+        link_reused_lookups(list, entries_of(list), ep);
+        for (const ExactPass& e : ep) reusing += e.reuses;
+        ++scenes;
+      }
+      const Framebuffer plain = execute(list, *profile, {Executor::plain, 1});
+      mismatches += !same(plain, execute(list, *profile, {Executor::fused, 1})) +
+                    !same(plain, execute(list, *profile, {Executor::fused, 2}));
+    }
+    CHECK_MESSAGE(mismatches == 0, profile->name);
+  }
+  CHECK(scenes > 20);
+  CHECK(reusing > 2 * scenes);
+}
