@@ -35,6 +35,7 @@ std::vector<ExactPass> exact_passes(const DrawList& list, const std::vector<cons
     ep.modulate = pass.combine == Combine::modulate;
     if (ep.modulate) ep.tex1 = tex_view(*textures[pass.texture1]);
     ep.bilinear_pair = ep.modulate && ep.tex0.bilinear && ep.tex1.bilinear;
+    ep.addressing = ep.bilinear_pair ? PassAddressing::pair : PassAddressing::other;
     ep.tc0 = pass.texcoord0.data();
     ep.tc1 = pass.texcoord1.data();
     ep.rgb_scale = static_cast<std::uint32_t>(pass.rgb_scale);
@@ -61,34 +62,28 @@ std::vector<ExactPass> exact_passes(const DrawList& list, const std::vector<cons
 
 namespace {
 
-// A lookup of a pass as link_reused_lookups compares them: its texture and, per triangle of
-// the list, an order-independent hash of the triangles it draws with their texture
-// coordinates (only lookups with equal hashes are compared corner by corner).
+// A lookup of a pass as link_reused_lookups compares them: its texture and an
+// order-independent hash of the triangles it draws with their texture coordinates (a sum of
+// per-triangle terms; only lookups with equal hashes are compared corner by corner, so a
+// collision costs a comparison, never a wrong link).
 struct LookupKey {
   int texture;
   std::uint64_t hash;
 };
 
-std::uint64_t mix64(std::uint64_t x) {  // splitmix64's finalizer
-  x ^= x >> 30;
-  x *= 0xbf58476d1ce4e5b9ull;
-  x ^= x >> 27;
-  x *= 0x94d049bb133111ebull;
-  return x ^ (x >> 31);
-}
-
 LookupKey lookup_key(const Pass& pass, int u) {
   const std::vector<TexCoord>& tc = u ? pass.texcoord1 : pass.texcoord0;
+  static_assert(sizeof(TexCoord) == 8);
+  // Odd 64-bit constants (splitmix64's), one per word of a triangle's term.
+  constexpr std::uint64_t kMul[4] = {0x9e3779b97f4a7c15ull, 0xbf58476d1ce4e5b9ull, 0x94d049bb133111ebull,
+                                     0xd6e8feb86659fd93ull};
   std::uint64_t h = 0;
   for (std::size_t k = 0; k < pass.triangles.size(); ++k) {
-    std::uint64_t v = mix64(pass.triangles[k] + 1);
-    for (int i = 0; i < 3; ++i) {
-      std::uint32_t s, t;
-      std::memcpy(&s, &tc[3 * k + i].s, 4);
-      std::memcpy(&t, &tc[3 * k + i].t, 4);
-      v = mix64(v ^ ((static_cast<std::uint64_t>(s) << 32) | t));
-    }
-    h += v;  // a sum: the same for any order of the triangles
+    std::uint64_t w[3];
+    std::memcpy(w, &tc[3 * k], sizeof w);  // the corners' (s, t) bits
+    const std::uint64_t v = (pass.triangles[k] + 1ull) * kMul[0] + w[0] * kMul[1] + (w[1] ^ (w[1] >> 31)) * kMul[2] +
+                            (w[2] ^ (w[2] >> 29)) * kMul[3];
+    h += v ^ (v >> 32);
   }
   return {u ? pass.texture1 : pass.texture0, h};
 }
@@ -138,6 +133,7 @@ void link_reused_lookups(const DrawList& list, const std::vector<std::vector<std
     if (slots + need > kMaxKeptLookups) continue;
     ExactPass& ep = passes[p];
     ep.reuses = true;
+    ep.addressing = PassAddressing::reused;
     for (int u = 0; u < 2; ++u) {
       std::int8_t& slot = passes[from[u][0]].keep_slot[from[u][1]];
       if (slot < 0) slot = static_cast<std::int8_t>(slots++);

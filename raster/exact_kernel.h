@@ -39,6 +39,10 @@ struct TexView {
   std::ptrdiff_t last_load = -1;
 };
 
+// How the AVX2 two-pixel path addresses a pass: a bilinear MODULATE pair that makes its own
+// lookups, a pass that reuses earlier ones (ExactPass::reuses), or any other.
+enum class PassAddressing : std::uint8_t { other, pair, reused };
+
 // One pass as the exact kernel reads it.
 struct ExactPass {
   TexView tex0, tex1;
@@ -65,6 +69,7 @@ struct ExactPass {
   // value the AVX2 pair shading keeps in slot from_slot[u]. keep_slot[u] >= 0: this pass's
   // lookup u is such a source, kept in that slot.
   bool reuses = false;
+  PassAddressing addressing = PassAddressing::other;
   int from_pass[2] = {-1, -1};
   int from_lookup[2] = {0, 0};
   std::int8_t from_slot[2] = {-1, -1};

@@ -287,6 +287,22 @@ inline bool pair_loadable(const ExactPass& ep, const Tap taps[2]) {
   c = _mm_unpacklo_epi64(ca, cb);
 }
 
+// The passes after pass 0 of shade_two_pairs_avx2, each through shade_two_pair_avx2 (with
+// the slots where Reuse); returns their writes.
+template <bool Reuse>
+[[gnu::target("avx2")]] inline unsigned shade_pairs_after_first(const ExactPass* passes, std::size_t npass,
+                                                                const std::uint8_t* act, const Tap* ta,
+                                                                const Tap* tb, const TexelGrid& g, __m128i& c,
+                                                                __m128i* kept) {
+  unsigned shaded = 0;  // pass 0's write was counted with its depth test
+  for (std::size_t p = 1; p < npass; ++p) {
+    if (!act[p]) continue;
+    shade_two_pair_avx2(passes[p], ta + 2 * p, tb + 2 * p, g, c, Reuse ? kept : nullptr);
+    ++shaded;
+  }
+  return shaded;
+}
+
 }  // namespace
 
 [[gnu::target("avx2")]] void address_pixel_avx2(const ExactPass* passes, std::size_t npass,
@@ -326,13 +342,12 @@ inline bool pair_loadable(const ExactPass& ep, const Tap taps[2]) {
     if (!act[p]) continue;
     const ExactPass& ep = passes[p];
     bool& ok = pairs[p > 0];
-    if (ep.reuses) {
+    // One test for the common case: a bilinear pair that makes its own lookups.
+    if (ep.addressing == PassAddressing::pair) {
+      ok &= address_two_pass_avx2(ep, entry[p], la, lb, g, ta + 2 * p, tb + 2 * p);
+    } else if (ep.addressing == PassAddressing::reused) {
       // Not addressed: its lookups are its sources' (passes after pass 0, whose verdict is in
       // pairs[1]); shade_two_pairs_avx2 reads their filtered texels, shade_two_avx2 their taps.
-      continue;
-    }
-    if (ep.bilinear_pair) {
-      ok &= address_two_pass_avx2(ep, entry[p], la, lb, g, ta + 2 * p, tb + 2 * p);
     } else if (ep.modulate) {
       ok = false;
       address_pair_avx2(ep, entry[p], la, g, ta + 2 * p);
@@ -374,22 +389,19 @@ inline bool pair_loadable(const ExactPass& ep, const Tap taps[2]) {
 
 [[gnu::target("avx2")]] unsigned shade_two_pairs_avx2(const ExactPass* passes, std::size_t npass,
                                                      const std::uint8_t* act, const Tap* ta, const Tap* tb,
-                                                     const TexelGrid& g, bool first_pair, std::uint8_t* da,
-                                                     std::uint8_t* db) {
+                                                     const TexelGrid& g, bool first_pair, bool reuse,
+                                                     std::uint8_t* da, std::uint8_t* db) {
   __m128i c = _mm_unpacklo_epi64(load_color(da), load_color(db));
   if (npass > 0 && act[0]) {
     if (first_pair) shade_two_pair_avx2(passes[0], ta, tb, g, c);
     else shade_two_pass_avx2(passes[0], ta, tb, g, c);
   }
-  unsigned shaded = 0;  // pass 0's write was counted with its depth test
   // Every pass after pass 0 is shaded here, so each reused lookup's source (a pass after pass
   // 0, drawn wherever the reusing pass is) has kept its filtered texels before they are read.
+  // Two loops: without reuse, the slots' checks compile away.
   __m128i kept[kMaxKeptLookups];
-  for (std::size_t p = 1; p < npass; ++p) {
-    if (!act[p]) continue;
-    shade_two_pair_avx2(passes[p], ta + 2 * p, tb + 2 * p, g, c, kept);
-    ++shaded;
-  }
+  const unsigned shaded = reuse ? shade_pairs_after_first<true>(passes, npass, act, ta, tb, g, c, kept)
+                                : shade_pairs_after_first<false>(passes, npass, act, ta, tb, g, c, nullptr);
   store_color(c, da);
   store_color(_mm_srli_si128(c, 8), db);
   return shaded;

@@ -56,8 +56,8 @@ bool use_avx2();
 // the compiler keeps its constants in registers (the bunny's frame: 10% fewer instructions).
 // A pass that reuses earlier lookups (ExactPass::reuses, link_reused_lookups) is not
 // addressed: address_two_avx2 leaves its taps unwritten, shade_two_avx2 reads its sources'
-// taps, and shade_two_pairs_avx2 their filtered texels, kept as it shades them (the bunny's
-// frame: 12 of its 31 passes, 17% fewer instructions).
+// taps, and shade_two_pairs_avx2 (`reuse`: some pass reuses) their filtered texels, kept as
+// it shades them (the bunny's frame: 12 of its 31 passes, 19% fewer instructions).
 enum class TwoPixelShading : std::uint8_t { checked, pairs_after_first, pairs };
 [[gnu::target("avx2")]] TwoPixelShading address_two_avx2(const ExactPass* passes, std::size_t npass,
                                                          const std::uint8_t* act, const std::size_t* entry,
@@ -68,8 +68,8 @@ enum class TwoPixelShading : std::uint8_t { checked, pairs_after_first, pairs };
                                                std::uint8_t* db);
 [[gnu::target("avx2")]] unsigned shade_two_pairs_avx2(const ExactPass* passes, std::size_t npass,
                                                      const std::uint8_t* act, const Tap* ta, const Tap* tb,
-                                                     const TexelGrid& g, bool first_pair, std::uint8_t* da,
-                                                     std::uint8_t* db);
+                                                     const TexelGrid& g, bool first_pair, bool reuse,
+                                                     std::uint8_t* da, std::uint8_t* db);
 
 }  // namespace lfm::raster
 #endif  // LFM_RASTER_AVX2

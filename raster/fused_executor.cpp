@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstring>
+#include <type_traits>
 
 namespace lfm::raster {
 
@@ -225,9 +226,11 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
     }
     last_act = act;
   };
-  auto prefetch_pixel = [&](const Tap* t, const std::uint8_t* act) {
+  // SkipReused: the AVX2 pair path, which leaves a reused lookup's taps unwritten (its texels
+  // are its source's); a constant, so that lists without reuse pay no test per pass.
+  auto prefetch_pixel = [&]<bool SkipReused>(std::bool_constant<SkipReused>, const Tap* t, const std::uint8_t* act) {
     for (std::size_t p = 0; p < npass; ++p) {
-      if (!act[p] || passes[p].reuses) continue;  // a reused lookup's texels are its source's
+      if (!act[p] || (SkipReused && passes[p].reuses)) continue;
       prefetch_tap(t[2 * p]);
       if (passes[p].modulate) prefetch_tap(t[2 * p + 1]);
     }
@@ -252,6 +255,7 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
       m += pair ? 2 : 1;
     }
     taps.resize(8 * npass);  // two groups' lookups: two pixels, two per pass
+    const bool reuse = std::any_of(passes.begin(), passes.end(), [](const ExactPass& ep) { return ep.reuses; });
     // Per group buffer: how address_two_avx2 says its pair may be shaded.
     TwoPixelShading how[2] = {TwoPixelShading::checked, TwoPixelShading::checked};
     auto address_group = [&](std::uint32_t gr, Tap* t, std::uint8_t* act, TwoPixelShading& shading) {
@@ -260,11 +264,17 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
       if (gr & kPair) {
         shading = address_two_avx2(passes.data(), npass, act, entries.data(), winner_weights(j),
                                    winner_weights(covered[m + 1]), g, t, t + 2 * npass);
-        prefetch_pixel(t + 2 * npass, act);
+        if (reuse) {
+          prefetch_pixel(std::true_type{}, t, act);
+          prefetch_pixel(std::true_type{}, t + 2 * npass, act);
+        } else {
+          prefetch_pixel(std::false_type{}, t, act);
+          prefetch_pixel(std::false_type{}, t + 2 * npass, act);
+        }
       } else {
         address_pixel_avx2(passes.data(), npass, act, entries.data(), winner_weights(j), g, t);
+        prefetch_pixel(std::false_type{}, t, act);
       }
-      prefetch_pixel(t, act);
     };
     if (!group.empty()) address_group(group[0], taps.data(), active.data(), how[0]);
     for (std::size_t q = 0; q < group.size(); ++q) {
@@ -282,7 +292,7 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
             how[cur] == TwoPixelShading::checked
                 ? shade_two_avx2(passes.data(), npass, act, t, t + 2 * npass, g, da, db)
                 : shade_two_pairs_avx2(passes.data(), npass, act, t, t + 2 * npass, g,
-                                       how[cur] == TwoPixelShading::pairs, da, db);
+                                       how[cur] == TwoPixelShading::pairs, reuse, da, db);
         count_writes(i, shaded);
         count_writes(ib, shaded);
       } else {
@@ -297,7 +307,7 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
     const PixelWeights pw(winner_weights(j));
     for (std::size_t p = 0; p < npass; ++p)
       if (act[p]) address_pass(passes[p], entries[p], pw, g, t + 2 * p);
-    prefetch_pixel(t, act);
+    prefetch_pixel(std::false_type{}, t, act);
   };
   if (!covered.empty()) address_pixel(covered[0], taps.data(), active.data());
   for (std::size_t m = 0; m < covered.size(); ++m) {

@@ -347,7 +347,7 @@ TEST_CASE("the exact kernel's AVX2 two-pixel path equals its SSE2 path pixel by 
         std::uint8_t fast[2][4];
         for (int x = 0; x < 2; ++x) std::memcpy(fast[x], got[x], 4);
         const unsigned shaded_fast = shade_two_pairs_avx2(ep.data(), npass, act, two[0], two[1], g,
-                                                          how == TwoPixelShading::pairs, fast[0], fast[1]);
+                                                          how == TwoPixelShading::pairs, false, fast[0], fast[1]);
         mismatches += std::memcmp(want, fast, sizeof want) != 0 || shaded != shaded_fast;
       }
       for (int x = 0; x < 2; ++x)
