@@ -31,8 +31,11 @@ namespace {
 // pattern, then copies of what is already there, doubling each time.
 template <typename T>
 void fill_pattern(std::vector<T>& v, std::size_t n, const T px[4]) {
-  v.resize(n * 4);
-  if (std::memcmp(px, std::array<T, 4>{}.data(), 4 * sizeof(T)) == 0) return;  // resize zeroed it
+  if (std::memcmp(px, std::array<T, 4>{}.data(), 4 * sizeof(T)) == 0) {
+    v.assign(n * 4, T{});  // one fill (also over a reused buffer's old contents)
+    return;
+  }
+  v.resize(n * 4);  // every element written below
   T* d = v.data();
   const std::size_t total = v.size();
   if (total > 0) std::memcpy(d, px, 4 * sizeof(T));
@@ -68,11 +71,13 @@ void read_back_rows(const Profile& profile, const std::vector<float>& color_floa
 // The frame of `list` under `profile`: the cleared framebuffer, the set-up primitives, and
 // what the profile adds (softpipe's float colour buffer and its tile cache, the planes of
 // plane interpolation).
-Frame make_frame(const DrawList& list, const Profile& profile, int threads, DecodedTextures* cache) {
+Frame make_frame(const DrawList& list, const Profile& profile, int threads, DecodedTextures* cache,
+                 Framebuffer&& storage) {
   // Clearing the framebuffer first touches ~10 MB of fresh memory at 1024x1024, a large share
   // of a frame's serial time: with a second thread, that one clears the colour buffer while
-  // this one clears depth and write counts and sets the triangles up.
-  Framebuffer fb;
+  // this one clears depth and write counts and sets the triangles up. `storage` is the
+  // caller's framebuffer, whose memory is cleared and reused (nothing of it is read).
+  Framebuffer fb = std::move(storage);
   SetupResult setup;
   if (threads > 1) {
     fb.width = list.width;
@@ -89,7 +94,7 @@ Frame make_frame(const DrawList& list, const Profile& profile, int threads, Deco
     }
     colour.join();
   } else {
-    fb = Framebuffer(list.width, list.height, list.clear_color.data(), depth_to_unorm(list.clear_depth));
+    fb.clear(list.width, list.height, list.clear_color.data(), depth_to_unorm(list.clear_depth));
     setup = setup_triangles(list, profile);
   }
   Frame frame{.list = list, .profile = profile, .setup = std::move(setup), .fb = std::move(fb)};
@@ -143,12 +148,18 @@ void resolve_textures(const DrawList& list, const Profile& profile,
 }
 
 Framebuffer execute(const DrawList& list, const Profile& profile, const ExecuteOptions& options) {
+  Framebuffer fb;
+  execute(list, profile, fb, options);
+  return fb;
+}
+
+void execute(const DrawList& list, const Profile& profile, Framebuffer& fb, const ExecuteOptions& options) {
   if (std::string error = validate(list); !error.empty()) throw std::invalid_argument(error);
   if (std::string error = check_profile(profile); !error.empty())
     throw std::invalid_argument("profile " + profile.name + ": " + error);
   int threads = options.threads > 0 ? options.threads
                                     : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  Frame frame = make_frame(list, profile, threads, options.decoded);
+  Frame frame = make_frame(list, profile, threads, options.decoded, std::move(fb));
   // With the tile cache emulated, the whole frame is one band: fragments in submission order.
   const int band_rows = frame.tile_cache.emulated ? list.height : kBandRows;
   const int bands = (list.height + band_rows - 1) / band_rows;
@@ -170,7 +181,7 @@ Framebuffer execute(const DrawList& list, const Profile& profile, const ExecuteO
       read_back_rows(profile, frame.color_float, frame.fb, row0, row1);
   });
   if (frame.tile_cache.emulated) flush_tile_cache(frame.tile_cache, profile, frame.color_float, frame.fb);
-  return std::move(frame.fb);
+  fb = std::move(frame.fb);
 }
 
 }  // namespace lfm::raster

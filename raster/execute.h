@@ -34,4 +34,9 @@ struct ExecuteOptions {
 Framebuffer execute(const DrawList& list, const Profile& profile,
                     const ExecuteOptions& options = {});
 
+// The same frame rendered into `fb`, whose storage is reused (its contents are replaced,
+// whatever its size was): for a caller that renders frame after frame, as a GL application
+// renders into the same window (Framebuffer::clear). The bytes are execute()'s.
+void execute(const DrawList& list, const Profile& profile, Framebuffer& fb, const ExecuteOptions& options = {});
+
 }  // namespace lfm::raster

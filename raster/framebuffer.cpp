@@ -5,8 +5,13 @@
 
 namespace lfm::raster {
 
-Framebuffer::Framebuffer(int w, int h, const std::uint8_t clear_rgba[4], std::uint32_t clear_depth)
-    : width(w), height(h) {
+Framebuffer::Framebuffer(int w, int h, const std::uint8_t clear_rgba[4], std::uint32_t clear_depth) {
+  clear(w, h, clear_rgba, clear_depth);
+}
+
+void Framebuffer::clear(int w, int h, const std::uint8_t clear_rgba[4], std::uint32_t clear_depth) {
+  width = w;
+  height = h;
   const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
   if (clear_rgba[0] == clear_rgba[1] && clear_rgba[0] == clear_rgba[2] &&
       clear_rgba[0] == clear_rgba[3]) {

@@ -22,6 +22,12 @@ struct Framebuffer {
   Framebuffer() = default;
   Framebuffer(int w, int h, const std::uint8_t clear_rgba[4], std::uint32_t clear_depth);
 
+  // Makes this a cleared w x h framebuffer in the storage it already has (glClear of colour,
+  // depth and the write counts): a frame rendered into the previous frame's framebuffer
+  // writes memory it already holds instead of faulting in fresh pages (raster/README.md "A
+  // frame's limit": about 11 us a 4 KiB page on this project's machine).
+  void clear(int w, int h, const std::uint8_t clear_rgba[4], std::uint32_t clear_depth);
+
   std::uint8_t* pixel(int x, int y) { return &color[(static_cast<std::size_t>(y) * width + x) * 4]; }
   const std::uint8_t* pixel(int x, int y) const {
     return &color[(static_cast<std::size_t>(y) * width + x) * 4];

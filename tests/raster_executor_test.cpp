@@ -536,3 +536,24 @@ TEST_CASE("fused == plain on glcheck scenes with LFM's repeated lookups, every p
   CHECK(scenes > 20);
   CHECK(reusing > 2 * scenes);
 }
+
+TEST_CASE("a frame rendered into a reused framebuffer equals a fresh one, whatever it held") {
+  // One framebuffer carried from scene to scene (other sizes, other clear colours, a black
+  // clear that is one fill and a coloured one that is a pattern), every profile, both
+  // executors: execute's overload replaces every byte of colour, depth and write counts.
+  for (const Profile* profile : all_profiles()) {
+    Framebuffer reused;
+    int mismatches = 0, sizes_changed = 0;
+    for (int i = 0; i < 40; ++i) {
+      DrawList list = lfm::gl::random_scene(kSeed, i);
+      if (i % 3 == 0) list.clear_color = {0, 0, 0, 0};
+      if (i % 3 == 1) list.clear_color = {9, 200, 31, 128};
+      const Executor ex = i % 2 ? Executor::plain : Executor::fused;
+      sizes_changed += reused.width != list.width || reused.height != list.height;
+      execute(list, *profile, reused, {ex, 1 + i % 2});
+      mismatches += !same(reused, execute(list, *profile, {ex, 1}));
+    }
+    CHECK_MESSAGE(mismatches == 0, profile->name);
+    CHECK(sizes_changed > 1);
+  }
+}

@@ -159,7 +159,7 @@ RenderBench run_render_bench(const RenderBenchOptions& a) {
   raster::Framebuffer fb;
   for (int i = 0; i < a.frames; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
-    fb = raster::execute(rb.list, profile, {raster::Executor::fused, a.threads});
+    raster::execute(rb.list, profile, fb, {raster::Executor::fused, a.threads});  // one framebuffer, as GL's
     ours.push_back(seconds_since(t0));
   }
   std::size_t covered = 0;

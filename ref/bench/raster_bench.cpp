@@ -19,12 +19,14 @@ RasterBench run_raster_bench(const RasterBenchOptions& o) {
   out["passes"] = b.list.passes.size();
   out["frames"] = o.frames;
   out["profile"] = profile.name;
+  // Each executor renders frame after frame into one framebuffer, as llvmpipe and softpipe
+  // render into one OSMesa buffer (raster::execute's overload that reuses the storage).
   raster::Framebuffer fused_fb, plain_fb;
   const double fused = median(time_runs(o.frames, [&] {
-    fused_fb = raster::execute(b.list, profile, {raster::Executor::fused, o.threads});
+    raster::execute(b.list, profile, fused_fb, {raster::Executor::fused, o.threads});
   }));
   const double plain = median(time_runs(o.frames, [&] {
-    plain_fb = raster::execute(b.list, profile, {raster::Executor::plain, o.threads});
+    raster::execute(b.list, profile, plain_fb, {raster::Executor::plain, o.threads});
   }));
   out["fused_s"] = fused;
   out["plain_s"] = plain;

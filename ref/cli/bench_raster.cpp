@@ -46,12 +46,13 @@ void add_bc1_timing(nlohmann::json& out, const lfm::bench::RasterBench& b, const
   }
   const lfm::raster::Profile profile = lfm::raster::parse_profile(a.o.profile);
   lfm::raster::DecodedTextures decoded;
+  lfm::raster::Framebuffer fb;  // one framebuffer for every frame, as the uncompressed frames'
   const double s = lfm::bench::median(lfm::bench::time_runs(a.o.frames, [&] {
-    lfm::raster::execute(list, profile, {lfm::raster::Executor::fused, a.o.threads, &decoded});
+    lfm::raster::execute(list, profile, fb, {lfm::raster::Executor::fused, a.o.threads, &decoded});
   }));
   const double first = lfm::bench::median(lfm::bench::time_runs(a.o.frames, [&] {
     lfm::raster::DecodedTextures fresh;
-    lfm::raster::execute(list, profile, {lfm::raster::Executor::fused, a.o.threads, &fresh});
+    lfm::raster::execute(list, profile, fb, {lfm::raster::Executor::fused, a.o.threads, &fresh});
   }));
   out["bc1_fused_s"] = s;
   out["bc1_first_frame_s"] = first;

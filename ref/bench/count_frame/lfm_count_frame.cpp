@@ -183,7 +183,7 @@ int main(int argc, char** argv) {
   const lfm::raster::ExecuteOptions options{
       executor == "plain" ? lfm::raster::Executor::plain : lfm::raster::Executor::fused, 1};
   lfm::raster::Framebuffer fb;
-  for (int f = 0; f < frames; ++f) fb = lfm::raster::execute(list, profile, options);
+  for (int f = 0; f < frames; ++f) lfm::raster::execute(list, profile, fb, options);  // one framebuffer
   std::printf("hash %016llx\n", static_cast<unsigned long long>(hash_of(fb)));
   return 0;
 }
