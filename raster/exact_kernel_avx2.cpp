@@ -305,30 +305,59 @@ template <bool Reuse>
 
 }  // namespace
 
-[[gnu::target("avx2")]] void address_pixel_avx2(const ExactPass* passes, std::size_t npass,
-                                               const std::uint8_t* act, const std::size_t* entry,
-                                               const CornerWeights& cw, const TexelGrid& g, Tap* taps) {
+namespace {
+
+// address_pixel_avx2 and shade_pixel_avx2; with Reuse, a pass that reuses earlier lookups is
+// not addressed, and is shaded from its sources' taps.
+template <bool Reuse>
+[[gnu::target("avx2")]] inline void address_pixel(const ExactPass* passes, std::size_t npass, const std::uint8_t* act,
+                                                 const std::size_t* entry, const CornerWeights& cw,
+                                                 const TexelGrid& g, Tap* taps) {
   const __m256d l[3] = {_mm256_set1_pd(cw.l[0]), _mm256_set1_pd(cw.l[1]), _mm256_set1_pd(cw.l[2])};
   const PixelWeights pw(cw);
   for (std::size_t p = 0; p < npass; ++p) {
-    if (!act[p]) continue;
+    if (!act[p] || (Reuse && passes[p].reuses)) continue;
     if (passes[p].modulate) address_pair_avx2(passes[p], entry[p], l, g, taps + 2 * p);
     else address_pass(passes[p], entry[p], pw, g, taps + 2 * p);
   }
 }
 
-[[gnu::target("avx2")]] unsigned shade_pixel_avx2(const ExactPass* passes, std::size_t npass,
-                                                  const std::uint8_t* act, const Tap* taps,
-                                                  const TexelGrid& g, std::uint8_t* d) {
+template <bool Reuse>
+[[gnu::target("avx2")]] inline unsigned shade_pixel(const ExactPass* passes, std::size_t npass,
+                                                   const std::uint8_t* act, const Tap* taps, const TexelGrid& g,
+                                                   std::uint8_t* d) {
   PixelColor c = load_color(d);
   unsigned shaded = 0;
   for (std::size_t p = 0; p < npass; ++p) {
     if (!act[p]) continue;
-    if (!shade_modulate_avx2(passes[p], taps + 2 * p, g, c)) shade_taps(passes[p], taps + 2 * p, g, c);
+    const ExactPass& ep = passes[p];
+    const Tap* t = taps + 2 * p;
+    Tap gathered[2];
+    if (Reuse && ep.reuses) {
+      for (int u = 0; u < 2; ++u) gathered[u] = taps[2 * ep.from_pass[u] + ep.from_lookup[u]];
+      t = gathered;
+    }
+    if (!shade_modulate_avx2(ep, t, g, c)) shade_taps(ep, t, g, c);
     shaded += p > 0;  // pass 0's write was counted with its depth test
   }
   store_color(c, d);
   return shaded;
+}
+
+}  // namespace
+
+[[gnu::target("avx2")]] void address_pixel_avx2(const ExactPass* passes, std::size_t npass,
+                                               const std::uint8_t* act, const std::size_t* entry,
+                                               const CornerWeights& cw, const TexelGrid& g, Tap* taps,
+                                               bool reuse) {
+  if (reuse) address_pixel<true>(passes, npass, act, entry, cw, g, taps);
+  else address_pixel<false>(passes, npass, act, entry, cw, g, taps);
+}
+
+[[gnu::target("avx2")]] unsigned shade_pixel_avx2(const ExactPass* passes, std::size_t npass,
+                                                  const std::uint8_t* act, const Tap* taps,
+                                                  const TexelGrid& g, std::uint8_t* d, bool reuse) {
+  return reuse ? shade_pixel<true>(passes, npass, act, taps, g, d) : shade_pixel<false>(passes, npass, act, taps, g, d);
 }
 
 [[gnu::target("avx2")]] TwoPixelShading address_two_avx2(const ExactPass* passes, std::size_t npass,

@@ -31,16 +31,19 @@ bool use_avx2();
 
 // The lookups of every pass at one pixel (address_pass for each active pass `p`, act[p] != 0,
 // at entry entry[p], into taps[2p] and taps[2p + 1]), with MODULATE passes addressed two
-// lookups at a time.
+// lookups at a time. `reuse` (some pass reuses earlier lookups, ExactPass::reuses): such a
+// pass is not addressed, its taps left unwritten.
 [[gnu::target("avx2")]] void address_pixel_avx2(const ExactPass* passes, std::size_t npass,
                                                const std::uint8_t* act, const std::size_t* entry,
-                                               const CornerWeights& cw, const TexelGrid& g, Tap* taps);
+                                               const CornerWeights& cw, const TexelGrid& g, Tap* taps,
+                                               bool reuse = false);
 
 // The passes of one pixel (shade_taps for each active pass), compiled for AVX2 CPUs; returns
-// the writes of passes after pass 0.
+// the writes of passes after pass 0. `reuse`: a pass that reuses earlier lookups is shaded
+// from its sources' taps (address_pixel_avx2 with `reuse` left its own unwritten).
 [[gnu::target("avx2")]] unsigned shade_pixel_avx2(const ExactPass* passes, std::size_t npass,
                                                   const std::uint8_t* act, const Tap* taps,
-                                                  const TexelGrid& g, std::uint8_t* d);
+                                                  const TexelGrid& g, std::uint8_t* d, bool reuse = false);
 
 // address_pixel_avx2 and shade_pixel_avx2 at two pixels A and B with the same winner (the
 // same passes and entries, `act` and `entry`) and their own corner weights `a` and `b`, into

@@ -226,8 +226,8 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
     }
     last_act = act;
   };
-  // SkipReused: the AVX2 pair path, which leaves a reused lookup's taps unwritten (its texels
-  // are its source's); a constant, so that lists without reuse pay no test per pass.
+  // SkipReused: the AVX2 paths, which leave a reused lookup's taps unwritten (its texels are
+  // its source's); a constant, so that lists without reuse pay no test per pass.
   auto prefetch_pixel = [&]<bool SkipReused>(std::bool_constant<SkipReused>, const Tap* t, const std::uint8_t* act) {
     for (std::size_t p = 0; p < npass; ++p) {
       if (!act[p] || (SkipReused && passes[p].reuses)) continue;
@@ -272,8 +272,9 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
           prefetch_pixel(std::false_type{}, t + 2 * npass, act);
         }
       } else {
-        address_pixel_avx2(passes.data(), npass, act, entries.data(), winner_weights(j), g, t);
-        prefetch_pixel(std::false_type{}, t, act);
+        address_pixel_avx2(passes.data(), npass, act, entries.data(), winner_weights(j), g, t, reuse);
+        if (reuse) prefetch_pixel(std::true_type{}, t, act);
+        else prefetch_pixel(std::false_type{}, t, act);
       }
     };
     if (!group.empty()) address_group(group[0], taps.data(), active.data(), how[0]);
@@ -296,7 +297,7 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
         count_writes(i, shaded);
         count_writes(ib, shaded);
       } else {
-        count_writes(i, shade_pixel_avx2(passes.data(), npass, act, t, g, &frame.fb.color[i * 4]));
+        count_writes(i, shade_pixel_avx2(passes.data(), npass, act, t, g, &frame.fb.color[i * 4], reuse));
       }
     }
     return;
