@@ -107,6 +107,7 @@ Frame make_frame(const DrawList& list, const Profile& profile, int threads, Deco
       const float v = static_cast<float>(list.clear_color[c]) / 255.0f;
       clear[c] = half ? round_to_half(v, profile.to_half) : v;
     }
+    frame.color_float = std::move(frame.fb.float_storage);  // the caller's, cleared here
     fill_pattern(frame.color_float, frame.fb.color.size() / 4, clear);
   }
   resolve_textures(list, profile, frame.decoded, frame.textures, threads, cache);
@@ -150,6 +151,7 @@ void resolve_textures(const DrawList& list, const Profile& profile,
 Framebuffer execute(const DrawList& list, const Profile& profile, const ExecuteOptions& options) {
   Framebuffer fb;
   execute(list, profile, fb, options);
+  fb.float_storage = {};  // a framebuffer returned by value holds no working storage
   return fb;
 }
 
@@ -181,6 +183,7 @@ void execute(const DrawList& list, const Profile& profile, Framebuffer& fb, cons
       read_back_rows(profile, frame.color_float, frame.fb, row0, row1);
   });
   if (frame.tile_cache.emulated) flush_tile_cache(frame.tile_cache, profile, frame.color_float, frame.fb);
+  frame.fb.float_storage = std::move(frame.color_float);  // for the caller's next frame
   fb = std::move(frame.fb);
 }
 

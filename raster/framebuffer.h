@@ -18,6 +18,11 @@ struct Framebuffer {
   std::vector<std::uint8_t> color;   // width * height * 4, RGBA, row 0 = bottom (y = 0)
   std::vector<std::uint32_t> depth;  // width * height, 0 .. kDepthMax
   std::vector<std::uint8_t> writes;  // width * height, fragments written, saturating at 255
+  // Storage only: the float colour buffer of the profiles that blend in float
+  // (has_float_colour_buffer: softpipe's tiles, the wide profile's RGBA16F), which a frame
+  // reads back into `color`. Kept here by execute()'s overload into a caller's framebuffer so
+  // that the next frame reuses its memory (cleared before it is read); empty otherwise.
+  std::vector<float> float_storage;
 
   Framebuffer() = default;
   Framebuffer(int w, int h, const std::uint8_t clear_rgba[4], std::uint32_t clear_depth);
