@@ -6,7 +6,10 @@
 #include "ref/factorization/adaptive_rank.h"
 #include "ref/resampling/view_resampling.h"
 
+#include <sys/mman.h>
+
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <functional>
 #include <map>
@@ -66,12 +69,22 @@ void check_atlas_size(const char* what, int w, int h) {
                              "; use smaller size classes (--sizes) or a lower --view-res");
 }
 
+template <class T>
+void assign_zero_huge(std::vector<T>& v, std::size_t n) {
+  v.reserve(n);
+  const std::uintptr_t huge = std::uintptr_t{1} << 21;
+  const std::uintptr_t begin = (reinterpret_cast<std::uintptr_t>(v.data()) + huge - 1) & ~(huge - 1);
+  const std::uintptr_t end = (reinterpret_cast<std::uintptr_t>(v.data() + n)) & ~(huge - 1);
+  if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+  v.assign(n, T{});
+}
+
 Atlas make_atlas(int w, int h, bool keep_float) {
   Atlas a;
   a.width = w;
   a.height = h;
-  a.rgb.assign(static_cast<std::size_t>(w) * h * 3, 0);
-  if (keep_float) a.values.assign(static_cast<std::size_t>(w) * h * 3, 0.0f);
+  assign_zero_huge(a.rgb, static_cast<std::size_t>(w) * h * 3);
+  if (keep_float) assign_zero_huge(a.values, static_cast<std::size_t>(w) * h * 3);
   return a;
 }
 

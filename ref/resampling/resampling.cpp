@@ -296,6 +296,11 @@ void ResampleTextures(ResampledLightField& lf, const Calibration& calib, const V
     for (int k = 0; k < tex.texels(); ++k) pts[k] = w[3 * k] * a + w[3 * k + 1] * b + w[3 * k + 2] * c;
   });
 
+  // The float of each 8-bit value (k * kByteValueScale, as read_image gives it), looked up
+  // instead of converted and scaled at each of a sample's 12 taps: the same floats.
+  std::array<float, 256> byte_values{};
+  for (int k = 0; k < 256; ++k) byte_values[k] = static_cast<float>(k) * kByteValueScale;
+
   // Which views see a wanted triangle (the only ones read unless every_view).
   std::vector<char> needed(nv, every_view ? 1 : 0);
   if (!every_view)
@@ -323,10 +328,15 @@ void ResampleTextures(ResampledLightField& lf, const Calibration& calib, const V
                                std::to_string(cam.width) + "x" + std::to_string(cam.height));
     if (every_view && bytes && !bytes->pixels.empty()) {
       // 8-bit values are finite, and k * kByteValueScale grows with k: the range of the floats
-      // is that of the bytes.
-      const auto [lo, hi] = std::minmax_element(bytes->pixels.begin(), bytes->pixels.end());
-      view_min[u] = static_cast<float>(*lo) * kByteValueScale;
-      view_max[u] = static_cast<float>(*hi) * kByteValueScale;
+      // is that of the bytes. Min and max in one branch-free pass (the compiler vectorizes it;
+      // std::minmax_element's positions cost a branch per byte).
+      std::uint8_t lo = 255, hi = 0;
+      for (const std::uint8_t v : bytes->pixels) {
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+      }
+      view_min[u] = byte_values[lo];
+      view_max[u] = byte_values[hi];
     }
     for (float x : every_view && !bytes ? std::span<const float>(img.pixels) : std::span<const float>()) {
       if (!std::isfinite(x))
@@ -336,8 +346,9 @@ void ResampleTextures(ResampledLightField& lf, const Calibration& calib, const V
       view_max[u] = std::max(view_max[u], x);
     }
     const std::uint8_t* byte_pixels = bytes ? bytes->pixels.data() : nullptr;
-    const auto byte_value = [byte_pixels](std::size_t i) {
-      return static_cast<float>(byte_pixels[i]) * kByteValueScale;
+    const float* values_of_bytes = byte_values.data();
+    const auto byte_value = [byte_pixels, values_of_bytes](std::size_t i) {
+      return values_of_bytes[byte_pixels[i]];
     };
     for (int t = 0; t < nt; ++t) {
       if (!wanted[t] || !vis(u, t)) continue;
