@@ -65,57 +65,32 @@ std::array<double, 3> barycentric(const Eigen::Vector2d& a, const Eigen::Vector2
 // The kMlsNeighbours nearest distinct points of c, nearest first, ties by lower slot: the
 // smallest (squared distance, slot) pairs in ascending order. The pairs are distinct, so this
 // order is unique: an insertion into a short sorted list gives exactly what a partial sort of
-// all the pairs gives, whatever order the points are offered in.
+// all the pairs gives, without touching the far points more than once (most of a map's
+// points are beyond the current 12th and cost one comparison).
 struct Nearest {
   std::array<std::pair<double, int>, kMlsNeighbours> pair;
   std::size_t count = 0;
 };
-// A map's distinct points in order of x (ties by lower slot), for nearest_points' walk.
-struct PointsByX {
-  std::vector<int> slot;
-  std::vector<double> x;
-};
-PointsByX points_by_x(const std::vector<Eigen::Vector2d>& points, const std::vector<int>& distinct) {
-  PointsByX b;
-  b.slot = distinct;
-  std::stable_sort(b.slot.begin(), b.slot.end(), [&](int p, int q) { return points[p].x() < points[q].x(); });
-  for (int s : b.slot) b.x.push_back(points[s].x());
-  return b;
-}
-// The points are offered walking out from c's x, right and then left, and a direction stops
-// at the first point whose x offset alone puts it beyond the current kMlsNeighbours-th: its
-// squared distance, rounded, is at least the rounded square of that offset (rounding is
-// monotone), and the offsets only grow along the walk, so no point left out could enter. Most
-// of a map's points are never looked at.
-void nearest_points(const std::vector<Eigen::Vector2d>& points, const PointsByX& by_x,
+void nearest_points(const std::vector<Eigen::Vector2d>& points, const std::vector<int>& distinct,
                     const Eigen::Vector2d& c, Nearest& near) {
   near.count = 0;
-  const auto beyond = [&](std::size_t i) {
-    const double dx = by_x.x[i] - c.x();  // (points[s] - c).x(), as squaredNorm rounds it
-    return near.count == near.pair.size() && dx * dx > near.pair.back().first;
-  };
-  const auto offer = [&](int s) {
+  for (int s : distinct) {
     const std::pair<double, int> p{(points[s] - c).squaredNorm(), s};
     if (near.count == near.pair.size()) {
-      if (!(p < near.pair.back())) return;
+      if (!(p < near.pair.back())) continue;
       --near.count;  // the last one drops out
     }
     std::size_t k = near.count++;
     for (; k > 0 && p < near.pair[k - 1]; --k) near.pair[k] = near.pair[k - 1];
     near.pair[k] = p;
-  };
-  const std::size_t n = by_x.x.size();
-  const std::size_t right = static_cast<std::size_t>(
-      std::lower_bound(by_x.x.begin(), by_x.x.end(), c.x()) - by_x.x.begin());
-  for (std::size_t i = right; i < n && !beyond(i); ++i) offer(by_x.slot[i]);
-  for (std::size_t i = right; i-- > 0 && !beyond(i);) offer(by_x.slot[i]);
+  }
 }
 
 // The MLS rule (header): the blend of cell centre c from the distinct points `distinct`, or
 // false when the fit is ill-posed (the caller keeps the Delaunay blend).
-bool mls_blend(const std::vector<Eigen::Vector2d>& points, const PointsByX& by_x,
+bool mls_blend(const std::vector<Eigen::Vector2d>& points, const std::vector<int>& distinct,
                const Eigen::Vector2d& c, Nearest& near, CellBlend& out) {
-  nearest_points(points, by_x, c, near);
+  nearest_points(points, distinct, c, near);
   const std::size_t m = near.count;
   const double R = kMlsSupportScale * std::sqrt(near.pair[m - 1].first);
   if (!(R > 0)) return false;
@@ -375,7 +350,6 @@ ViewMap build_view_map(const std::vector<int>& views, const std::vector<Eigen::V
   const bool fit = interpolation == ViewInterpolation::mls &&
                    distinct.size() >= static_cast<std::size_t>(kMlsNeighbours);
   Nearest near;  // the MLS rule's scratch
-  const PointsByX by_x = fit ? points_by_x(points, distinct) : PointsByX{};
   Delaunay::Face_handle hint;
   for (int cell : m.cells) {
     const Eigen::Vector2d c = view_cell_center(cell, resolution);
@@ -386,7 +360,7 @@ ViewMap build_view_map(const std::vector<int>& views, const std::vector<Eigen::V
         !dt.is_infinite(f)) {
       hint = f;
       CellBlend b{{}, {}};  // no default 3-slot vectors: each rule below sets both
-      if (fit && mls_blend(points, by_x, c, near, b)) {
+      if (fit && mls_blend(points, distinct, c, near, b)) {
         ++m.cells_mls;
       } else {
         b.slot = {f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()};
