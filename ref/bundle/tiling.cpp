@@ -69,13 +69,24 @@ void check_atlas_size(const char* what, int w, int h) {
                              "; use smaller size classes (--sizes) or a lower --view-res");
 }
 
+// The pages the atlases are made on (2 MiB: x86-64's transparent huge page). The atlases are
+// fresh memory (about 700 MB on the bunny), and on this project's virtual machines a fault is
+// dear (about 5 us a 4 KiB page, ref/pipeline/README.md "Memory"): asked for huge pages
+// (madvise MADV_HUGEPAGE, honoured where the kernel's transparent_hugepage setting is
+// "madvise" or "always"), the zero-fill takes 512 times fewer faults. Where the kernel
+// refuses, the pages are ordinary ones; the texels are the same either way.
+constexpr std::uintptr_t kAtlasHugePageBytes = std::uintptr_t{1} << 21;
+
+// v = n zeros, its whole huge pages advised before the first touch (the zero-fill).
 template <class T>
-void assign_zero_huge(std::vector<T>& v, std::size_t n) {
-  v.reserve(n);
-  const std::uintptr_t huge = std::uintptr_t{1} << 21;
-  const std::uintptr_t begin = (reinterpret_cast<std::uintptr_t>(v.data()) + huge - 1) & ~(huge - 1);
-  const std::uintptr_t end = (reinterpret_cast<std::uintptr_t>(v.data() + n)) & ~(huge - 1);
+void assign_zeros_on_huge_pages(std::vector<T>& v, std::size_t n) {
+  v.reserve(n);  // allocated, not yet touched
+  const std::uintptr_t first = reinterpret_cast<std::uintptr_t>(v.data());
+  const std::uintptr_t begin = (first + kAtlasHugePageBytes - 1) & ~(kAtlasHugePageBytes - 1);
+  const std::uintptr_t end = (first + n * sizeof(T)) & ~(kAtlasHugePageBytes - 1);
+#ifdef MADV_HUGEPAGE
   if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#endif
   v.assign(n, T{});
 }
 
@@ -83,8 +94,8 @@ Atlas make_atlas(int w, int h, bool keep_float) {
   Atlas a;
   a.width = w;
   a.height = h;
-  assign_zero_huge(a.rgb, static_cast<std::size_t>(w) * h * 3);
-  if (keep_float) assign_zero_huge(a.values, static_cast<std::size_t>(w) * h * 3);
+  assign_zeros_on_huge_pages(a.rgb, static_cast<std::size_t>(w) * h * 3);
+  if (keep_float) assign_zeros_on_huge_pages(a.values, static_cast<std::size_t>(w) * h * 3);
   return a;
 }
 
