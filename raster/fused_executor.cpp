@@ -107,6 +107,7 @@ struct Winner {
 struct BandScratch {
   ScratchVector<std::uint32_t> prim, covered;
   ScratchVector<Winner> winner;
+  ScratchVector<CornerWeights> weights;  // per covered pixel (list_covered), in order
   ScratchVector<Tap> taps;
   ScratchVector<std::uint8_t> active;
   ScratchVector<std::size_t> entries;
@@ -157,11 +158,15 @@ BandScratch& band_scratch() {
   return scratch;
 }
 
-// The covered pixels of a band, in order (indices into the band).
-void list_covered(BandScratch& s, std::size_t count) {
+// The covered pixels of a band, in order (indices into the band), and their winners' corner
+// weights: a loop of its own, where each pixel's six divisions are independent of the next
+// pixel's and overlap with them, instead of adding their latency to each pixel's shading.
+void list_covered(const Frame& frame, BandScratch& s, std::size_t count) {
   s.covered.clear();
   for (std::size_t j = 0; j < count; ++j)
     if (s.prim[j] != ~0u) s.covered.push_back(static_cast<std::uint32_t>(j));
+  s.weights.resize(s.covered.size());
+  for (std::size_t m = 0; m < s.covered.size(); ++m) s.weights[m] = winner_weights(frame, s, s.covered[m]);
 }
 
 }  // namespace
@@ -193,8 +198,9 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
   }
   // Software pipelining over the covered pixels: the lookups of pixel m + 1 are addressed
   // (and their texels prefetched) before pixel m is filtered, combined and blended.
-  list_covered(scratch, count);
+  list_covered(frame, scratch, count);
   const ScratchVector<std::uint32_t>& covered = scratch.covered;
+  const ScratchVector<CornerWeights>& weights = scratch.weights;
   ScratchVector<Tap>& taps = scratch.taps;  // two pixels' lookups, two per pass
   ScratchVector<std::uint8_t>& active = scratch.active;
   taps.resize(4 * npass);
@@ -262,8 +268,8 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
       const std::uint32_t m = gr & ~kPair, j = covered[m];
       pass_flags(j, act);
       if (gr & kPair) {
-        shading = address_two_avx2(passes.data(), npass, act, entries.data(), winner_weights(j),
-                                   winner_weights(covered[m + 1]), g, t, t + 2 * npass);
+        shading = address_two_avx2(passes.data(), npass, act, entries.data(), weights[m], weights[m + 1], g, t,
+                                   t + 2 * npass);
         if (reuse) {
           prefetch_pixel(std::true_type{}, t, act);
           prefetch_pixel(std::true_type{}, t + 2 * npass, act);
@@ -272,7 +278,7 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
           prefetch_pixel(std::false_type{}, t + 2 * npass, act);
         }
       } else {
-        address_pixel_avx2(passes.data(), npass, act, entries.data(), winner_weights(j), g, t, reuse);
+        address_pixel_avx2(passes.data(), npass, act, entries.data(), weights[m], g, t, reuse);
         if (reuse) prefetch_pixel(std::true_type{}, t, act);
         else prefetch_pixel(std::false_type{}, t, act);
       }
@@ -303,18 +309,18 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
     return;
   }
 #endif
-  auto address_pixel = [&](std::uint32_t j, Tap* t, std::uint8_t* act) {
-    pass_flags(j, act);
-    const PixelWeights pw(winner_weights(j));
+  auto address_pixel = [&](std::size_t m, Tap* t, std::uint8_t* act) {
+    pass_flags(covered[m], act);
+    const PixelWeights pw(weights[m]);
     for (std::size_t p = 0; p < npass; ++p)
       if (act[p]) address_pass(passes[p], entries[p], pw, g, t + 2 * p);
     prefetch_pixel(std::false_type{}, t, act);
   };
-  if (!covered.empty()) address_pixel(covered[0], taps.data(), active.data());
+  if (!covered.empty()) address_pixel(0, taps.data(), active.data());
   for (std::size_t m = 0; m < covered.size(); ++m) {
     const std::size_t cur = m & 1, nxt = cur ^ 1;
     if (m + 1 < covered.size())
-      address_pixel(covered[m + 1], taps.data() + 2 * npass * nxt, active.data() + npass * nxt);
+      address_pixel(m + 1, taps.data() + 2 * npass * nxt, active.data() + npass * nxt);
     const Tap* t = taps.data() + 2 * npass * cur;
     const std::uint8_t* act = active.data() + npass * cur;
     const std::size_t i = base + covered[m];
@@ -357,13 +363,14 @@ void run_fused_band_wide_kernel(Frame& frame, const WideShading& shading,
     for (std::size_t p = 1; p < npass; ++p) run_pass(frame, list.passes[p], row0, row1);
     return;
   }
-  list_covered(scratch, count);
+  list_covered(frame, scratch, count);
   ScratchVector<std::uint8_t>& act = scratch.active;
   ScratchVector<std::size_t>& entries = scratch.entries;
   act.resize(npass);
   entries.resize(npass);
   std::uint32_t last_prim = ~0u, last_k = 0;  // the flags are the previous pixel's where these are
-  for (const std::uint32_t j : scratch.covered) {
+  for (std::size_t m = 0; m < scratch.covered.size(); ++m) {
+    const std::uint32_t j = scratch.covered[m];
     if (scratch.prim[j] != last_prim || scratch.winner[j].k != last_k) {
       last_prim = scratch.prim[j];
       last_k = scratch.winner[j].k;
@@ -378,7 +385,7 @@ void run_fused_band_wide_kernel(Frame& frame, const WideShading& shading,
     }
     const std::size_t i = base + j;
     const unsigned shaded =
-        shade_pixel_wide(shading, act.data(), entries.data(), winner_weights(frame, scratch, j), &frame.color_float[i * 4]);
+        shade_pixel_wide(shading, act.data(), entries.data(), scratch.weights[m], &frame.color_float[i * 4]);
     std::uint8_t& nw = frame.fb.writes[i];
     nw = static_cast<std::uint8_t>(std::min(255u, nw + shaded));
   }
