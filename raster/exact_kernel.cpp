@@ -118,7 +118,7 @@ void link_reused_lookups(const DrawList& list, const std::vector<std::vector<std
     int from[2][2] = {{-1, 0}, {-1, 0}};  // (pass, lookup) per lookup of p
     for (int u = 0; u < 2; ++u)
       for (std::size_t q = 1; q < p && from[u][0] < 0; ++q) {
-        if (!passes[q].bilinear_pair || passes[q].reuses) continue;  // a source makes its lookups
+        if (!passes[q].bilinear_pair || passes[q].reuses()) continue;  // a source makes its lookups
         for (int v = 0; v < 2 && from[u][0] < 0; ++v)
           if (key[2 * q + v].texture == key[2 * p + u].texture && key[2 * q + v].hash == key[2 * p + u].hash &&
               same_lookup(list, entry_of, p, u, q, v)) {
@@ -132,7 +132,6 @@ void link_reused_lookups(const DrawList& list, const std::vector<std::vector<std
     for (int u = 0; u < 2; ++u) need += passes[from[u][0]].keep_slot[from[u][1]] < 0;
     if (slots + need > kMaxKeptLookups) continue;
     ExactPass& ep = passes[p];
-    ep.reuses = true;
     ep.addressing = PassAddressing::reused;
     for (int u = 0; u < 2; ++u) {
       std::int8_t& slot = passes[from[u][0]].keep_slot[from[u][1]];

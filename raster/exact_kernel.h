@@ -62,14 +62,14 @@ struct ExactPass {
   // (last_load of texture 0, of texture 1) four times, clamped to 32 bits, for checking the
   // four texel-row offsets of two pixels' lookups in one comparison (exact_kernel_avx2.cpp).
   std::int32_t last8[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-  // Lookups another pass already made (link_reused_lookups): where `reuses`, both lookups of
+  // Lookups another pass already made (link_reused_lookups): where reuses(), both lookups of
   // this pass are, at every pixel it draws, those of earlier passes (the same texture and the
   // same texture coordinates at every corner of every triangle, so the same tap and the same
   // filtered texel): lookup u is lookup from_lookup[u] of pass from_pass[u], whose filtered
   // value the AVX2 pair shading keeps in slot from_slot[u]. keep_slot[u] >= 0: this pass's
   // lookup u is such a source, kept in that slot.
-  bool reuses = false;
   PassAddressing addressing = PassAddressing::other;
+  bool reuses() const { return addressing == PassAddressing::reused; }
   int from_pass[2] = {-1, -1};
   int from_lookup[2] = {0, 0};
   std::int8_t from_slot[2] = {-1, -1};

@@ -252,7 +252,7 @@ inline bool pair_loadable(const ExactPass& ep, const Tap taps[2]) {
 [[gnu::target("avx2")]] inline void shade_two_pair_avx2(const ExactPass& ep, const Tap ta[2], const Tap tb[2],
                                                         const TexelGrid& g, __m128i& c, __m128i* kept = nullptr) {
   __m128i a, b;
-  if (kept && ep.reuses) {
+  if (kept && ep.reuses()) {
     a = kept[ep.from_slot[0]];
     b = kept[ep.from_slot[1]];
   } else {
@@ -316,7 +316,7 @@ template <bool Reuse>
   const __m256d l[3] = {_mm256_set1_pd(cw.l[0]), _mm256_set1_pd(cw.l[1]), _mm256_set1_pd(cw.l[2])};
   const PixelWeights pw(cw);
   for (std::size_t p = 0; p < npass; ++p) {
-    if (!act[p] || (Reuse && passes[p].reuses)) continue;
+    if (!act[p] || (Reuse && passes[p].reuses())) continue;
     if (passes[p].modulate) address_pair_avx2(passes[p], entry[p], l, g, taps + 2 * p);
     else address_pass(passes[p], entry[p], pw, g, taps + 2 * p);
   }
@@ -333,7 +333,7 @@ template <bool Reuse>
     const ExactPass& ep = passes[p];
     const Tap* t = taps + 2 * p;
     Tap gathered[2];
-    if (Reuse && ep.reuses) {
+    if (Reuse && ep.reuses()) {
       for (int u = 0; u < 2; ++u) gathered[u] = taps[2 * ep.from_pass[u] + ep.from_lookup[u]];
       t = gathered;
     }
@@ -399,7 +399,7 @@ template <bool Reuse>
   for (std::size_t p = 0; p < npass; ++p) {
     if (!act[p]) continue;
     const ExactPass& ep = passes[p];
-    if (ep.reuses) {  // address_two_avx2 left its taps to its sources': gather them
+    if (ep.reuses()) {  // address_two_avx2 left its taps to its sources': gather them
       Tap sa[2], sb[2];
       for (int u = 0; u < 2; ++u) {
         sa[u] = ta[2 * ep.from_pass[u] + ep.from_lookup[u]];

@@ -40,7 +40,10 @@ bool plan_fused(const DrawList& list, const Profile& profile,
   if (plan.exact_kernel || plan.wide_kernel) {
     if (plan.exact_kernel) {
       plan.exact_passes = exact_passes(list, textures);
-      link_reused_lookups(list, plan.entry_of, plan.exact_passes);
+#if defined(LFM_RASTER_AVX2)
+      // Only the AVX2 paths read the links (the SSE2 path makes every lookup).
+      if (use_avx2()) link_reused_lookups(list, plan.entry_of, plan.exact_passes);
+#endif
     }
     if (plan.wide_kernel) {
       plan.wide_passes = wide_passes(list, textures);
@@ -236,7 +239,7 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
   // its source's); a constant, so that lists without reuse pay no test per pass.
   auto prefetch_pixel = [&]<bool SkipReused>(std::bool_constant<SkipReused>, const Tap* t, const std::uint8_t* act) {
     for (std::size_t p = 0; p < npass; ++p) {
-      if (!act[p] || (SkipReused && passes[p].reuses)) continue;
+      if (!act[p] || (SkipReused && passes[p].reuses())) continue;
       prefetch_tap(t[2 * p]);
       if (passes[p].modulate) prefetch_tap(t[2 * p + 1]);
     }
@@ -261,7 +264,7 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
       m += pair ? 2 : 1;
     }
     taps.resize(8 * npass);  // two groups' lookups: two pixels, two per pass
-    const bool reuse = std::any_of(passes.begin(), passes.end(), [](const ExactPass& ep) { return ep.reuses; });
+    const bool reuse = std::any_of(passes.begin(), passes.end(), [](const ExactPass& ep) { return ep.reuses(); });
     // Per group buffer: how address_two_avx2 says its pair may be shaded.
     TwoPixelShading how[2] = {TwoPixelShading::checked, TwoPixelShading::checked};
     auto address_group = [&](std::uint32_t gr, Tap* t, std::uint8_t* act, TwoPixelShading& shading) {

@@ -456,20 +456,20 @@ TEST_CASE("link_reused_lookups links a pass whose two lookups earlier passes mad
   for (const Texture& t : list.textures) textures.push_back(&t);
   std::vector<ExactPass> ep = exact_passes(list, textures);
   link_reused_lookups(list, entries_of(list), ep);
-  CHECK(!ep[1].reuses);
-  CHECK(!ep[2].reuses);
-  REQUIRE(ep[3].reuses);
+  CHECK(!ep[1].reuses());
+  CHECK(!ep[2].reuses());
+  REQUIRE(ep[3].reuses());
   CHECK(ep[3].from_pass[0] == 1);
   CHECK(ep[3].from_lookup[0] == 1);
   CHECK(ep[3].from_pass[1] == 2);
   CHECK(ep[3].from_lookup[1] == 0);
-  CHECK(!ep[4].reuses);  // one bit of one coordinate differs
-  REQUIRE(ep[5].reuses);
+  CHECK(!ep[4].reuses());  // one bit of one coordinate differs
+  REQUIRE(ep[5].reuses());
   CHECK(ep[5].from_pass[0] == 2);
   CHECK(ep[5].from_lookup[0] == 0);
   CHECK(ep[5].from_pass[1] == 2);
   CHECK(ep[5].from_lookup[1] == 1);
-  CHECK(!ep[6].reuses);  // a subset of its sources' triangles: another hash, made again (safe)
+  CHECK(!ep[6].reuses());  // a subset of its sources' triangles: another hash, made again (safe)
   // Each source lookup has one slot, and the readers read it.
   CHECK(ep[1].keep_slot[1] == ep[3].from_slot[0]);
   CHECK(ep[2].keep_slot[0] == ep[3].from_slot[1]);
@@ -524,7 +524,7 @@ TEST_CASE("fused == plain on glcheck scenes with LFM's repeated lookups, every p
         for (const Texture& t : list.textures) textures.push_back(&t);
         std::vector<ExactPass> ep = exact_passes(list, textures);
         link_reused_lookups(list, entries_of(list), ep);
-        for (const ExactPass& e : ep) reusing += e.reuses;
+        for (const ExactPass& e : ep) reusing += e.reuses();
         ++scenes;
       }
       const Framebuffer plain = execute(list, *profile, {Executor::plain, 1});
