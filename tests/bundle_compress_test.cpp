@@ -21,6 +21,7 @@
 #include <cmath>
 #include <filesystem>
 #include <random>
+#include <tuple>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,16 @@ std::vector<std::uint8_t> random_rgb(int w, int h, std::uint32_t seed) {
   std::vector<std::uint8_t> v(static_cast<std::size_t>(w) * h * 3);
   for (auto& x : v) x = static_cast<std::uint8_t>(rng() & 0xFF);
   return v;
+}
+
+// Writes `one` to d1 on one thread and `three` to d3 on two: every file the same bytes.
+void check_written_alike(const lfm::Bundle& one, const lfm::Bundle& three, const fs::path& d1, const fs::path& d3) {
+  lfm::write_bundle(one, d1, false, 1);
+  lfm::write_bundle(three, d3, false, 2);
+  for (const auto& e : fs::directory_iterator(d1)) {
+    CAPTURE(e.path().string());
+    CHECK(lfm::read_file(e.path()) == lfm::read_file(d3 / e.path().filename()));
+  }
 }
 
 }  // namespace
@@ -269,12 +280,7 @@ TEST_CASE("vq and vq+bc1 bundles: exact integer texels read back, any thread cou
     lfm::compress_bundle(one, o, 1);
     lfm::compress_bundle(three, o, 3);
     const fs::path d1 = t.path / (std::string(mode) == "vq" ? "vq1" : "vb1"), d3 = t.path / (std::string(mode) == "vq" ? "vq3" : "vb3");
-    lfm::write_bundle(one, d1, false, 1);
-    lfm::write_bundle(three, d3, false, 2);
-    for (const auto& e : fs::directory_iterator(d1)) {
-      CAPTURE(e.path().string());
-      CHECK(lfm::read_file(e.path()) == lfm::read_file(d3 / e.path().filename()));
-    }
+    check_written_alike(one, three, d1, d3);
     const lfm::Bundle r = lfm::read_bundle(d1);
     CHECK(r.compression.mode == mode);
     CHECK(r.compression.vq_codebook_size == 16);
@@ -321,4 +327,112 @@ TEST_CASE("vq and vq+bc1 bundles: exact integer texels read back, any thread cou
   wrong.mode = "vq+bc1";
   wrong.vq.block = 2;
   CHECK_THROWS_AS(lfm::check_compress_options(wrong), std::invalid_argument);
+}
+
+TEST_CASE("quant_byte: every byte and step, the nearest multiple, ties to the even multiple, no bias over a period") {
+  for (int step = 1; step <= lfm::kQuantMaxStep; ++step) {
+    CAPTURE(step);
+    const int top = 255 / step * step;
+    long long bias = 0;
+    const int period = 2 * step, whole = 256 / period * period;  // the bytes of whole periods
+    for (int v = 0; v < 256; ++v) {
+      const int q = lfm::quant_byte(static_cast<std::uint8_t>(v), step);
+      REQUIRE(q % step == 0);
+      REQUIRE(q <= top);
+      if (v >= top) {
+        REQUIRE(q == top);  // above the largest multiple: clipped to it
+        continue;
+      }
+      const int r = v % step;
+      REQUIRE(std::abs(q - v) <= step / 2);
+      if (2 * r == step) REQUIRE((q / step) % 2 == 0);  // a tie: the even multiple
+      if (v < whole && whole <= top) bias += q - v;
+    }
+    CHECK(lfm::quant_byte(0, step) == 0);
+    if (2 * step <= top) CHECK(bias == 0);
+  }
+  // Step 1 leaves every byte.
+  for (int v = 0; v < 256; ++v) CHECK(lfm::quant_byte(static_cast<std::uint8_t>(v), 1) == v);
+  CHECK(lfm::quant_step({}, 3) == 1);
+  CHECK(lfm::quant_step({1, 16}, 0) == 1);
+  CHECK(lfm::quant_step({1, 16}, 1) == 16);
+  CHECK(lfm::quant_step({1, 16}, 5) == 16);
+  CHECK(lfm::quant_step({2, 8, 4}, 2) == 4);
+}
+
+TEST_CASE("quant bundles: each term's texels rounded to its step, PNG files any reader reads, any thread count, damage refused") {
+  TempDir t("compress_quant");
+  const lfm::Bundle plain = make_bundle(3);
+  lfm::CompressOptions o;
+  o.mode = "quant";
+  o.quant_steps = {1, 4, 16};
+  lfm::Bundle one = plain, three = plain;
+  lfm::compress_bundle(one, o, 1);
+  lfm::compress_bundle(three, o, 3);
+  CHECK(one.compression.mode == "quant");
+  CHECK(one.compression.quant_steps == std::vector<int>{1, 4, 16});
+  int changed = 0;
+  for (std::size_t k = 0; k < plain.terms.size(); ++k)
+    for (int s = 0; s < 2; ++s)
+      for (auto [p, q, q3] : {std::tuple{&plain.terms[k].surface[s], &one.terms[k].surface[s], &three.terms[k].surface[s]},
+                              std::tuple{&plain.terms[k].view[s], &one.terms[k].view[s], &three.terms[k].view[s]}}) {
+        if (!p->present()) continue;
+        CAPTURE(q->file);
+        CHECK(q->file == p->file);  // sizes and names kept: PNG
+        CHECK(q->width == p->width);
+        CHECK(q->format == lfm::AtlasFormat::png);
+        CHECK(q->stored == q3->stored);
+        CHECK(q->stored.substr(1, 3) == "PNG");
+        const int step = lfm::quant_step(o.quant_steps, static_cast<int>(k));
+        REQUIRE(q->rgb.size() == p->rgb.size());
+        for (std::size_t i = 0; i < p->rgb.size(); ++i) {
+          REQUIRE(q->rgb[i] == lfm::quant_byte(p->rgb[i], step));
+          changed += q->rgb[i] != p->rgb[i];
+        }
+      }
+  CHECK(changed > 0);
+  const fs::path d1 = t.path / "q1", d3 = t.path / "q3";
+  check_written_alike(one, three, d1, d3);
+  // Read back: the PNG texels, the record, version 3; the atlas files are the stored bytes.
+  const lfm::Bundle r = lfm::read_bundle(d1);
+  CHECK(r.compression.mode == "quant");
+  CHECK(r.compression.quant_steps == std::vector<int>{1, 4, 16});
+  CHECK(lfm::read_file(d1 / one.terms[1].surface[0].file) == one.terms[1].surface[0].stored);
+  for (std::size_t k = 0; k < one.terms.size(); ++k)
+    for (int s = 0; s < 2; ++s) {
+      CHECK(r.terms[k].surface[s].rgb == one.terms[k].surface[s].rgb);
+      CHECK(r.terms[k].view[s].rgb == one.terms[k].view[s].rgb);
+    }
+  const json m = json::parse(lfm::read_file(d1 / "manifest.json"));
+  CHECK(m["version"] == 3);
+  CHECK(m["compression"]["file_format"] == "PNG");
+  // A damaged record.
+  const std::string manifest = lfm::read_file(d1 / "manifest.json");
+  auto with = [&](const json& j) { lfm::write_file_atomic(d1 / "manifest.json", j.dump()); return bundle_read_error(d1); };
+  for (const json& steps : {json(), json::array(), json{0}, json{1, 129}, json{1.5}, json("1,16")}) {
+    json bad = m;
+    if (steps.is_null()) bad["compression"].erase("quant_steps");
+    else bad["compression"]["quant_steps"] = steps;
+    CAPTURE(steps.dump());
+    CHECK(with(bad).find("compression.quant_steps") != std::string::npos);
+  }
+  json png = m;
+  png["compression"]["file_format"] = "LFMVQ1";
+  CHECK(with(png).find("file_format") != std::string::npos);
+  lfm::write_file_atomic(d1 / "manifest.json", manifest);
+  CHECK(bundle_read_error(d1).empty());
+  // Options: steps only with quant, each 1 .. kQuantMaxStep; quant alone takes the defaults.
+  lfm::CompressOptions w;
+  w.mode = "vq";
+  w.quant_steps = {2};
+  CHECK_THROWS_AS(lfm::check_compress_options(w), std::invalid_argument);
+  w.mode = "quant";
+  for (int bad : {0, lfm::kQuantMaxStep + 1, -3}) {
+    w.quant_steps = {1, bad};
+    CHECK_THROWS_AS(lfm::check_compress_options(w), std::invalid_argument);
+  }
+  lfm::Bundle d = plain;
+  lfm::compress_bundle(d, "quant", 1);
+  CHECK(d.compression.quant_steps == lfm::kQuantDefaultSteps);
+  CHECK(d.terms[0].surface[0].rgb == plain.terms[0].surface[0].rgb);
 }

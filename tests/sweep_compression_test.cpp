@@ -112,6 +112,20 @@ TEST_CASE("sweep with compression: compressed rows share the factorization, byte
   REQUIRE(added.rows.size() == 4);
   CHECK(added.rows[3].setting.compression == "vq2x4");
   CHECK(without_times({added.rows[0], added.rows[1], added.rows[2]}) == without_times(r.rows));
+  // quant: PNG atlases of rounded texels, their bytes the PNG files (smaller than the
+  // uncompressed row's faster deflate with its JSON manifest), the same texture memory.
+  more.compressions.push_back("quant1-4");
+  const lfm::SweepResult q = lfm::run_sweep(kCube, more, dir.path);
+  CHECK(q.computed == 1);
+  REQUIRE(q.rows.size() == 5);
+  const lfm::SweepRow& qr = q.rows[4];
+  CHECK(qr.setting.compression == "quant1-4");
+  CHECK(qr.rel_error == none.rel_error);
+  CHECK(qr.gpu_bytes == none.gpu_bytes);
+  CHECK(qr.bundle_bytes == qr.surface_bytes + qr.view_bytes + qr.manifest_bytes);
+  CHECK(qr.bundle_bytes < none.bundle_bytes);
+  CHECK(std::isfinite(qr.psnr_interior));
+  CHECK(std::abs(qr.psnr_interior - none.psnr_interior) < 3);
 }
 
 TEST_CASE("sweep: kept compressed rows that counted the full manifest are recounted, nothing coded again") {
@@ -222,8 +236,13 @@ TEST_CASE("compression settings: spellings and names") {
   CHECK(lfm::parse_compression_setting("vq+bc1").name() == "vq4x256+bc1");
   CHECK(lfm::parse_compression_setting("bc1").name() == "bc1");
   CHECK(lfm::parse_compression_setting("vq8x65536").vq_options.codebook_size == 65536);
+  CHECK(lfm::parse_compression_setting("quant").name() == "quant1-16");
+  CHECK(lfm::parse_compression_setting("quant1-8-16").quant_steps == std::vector<int>{1, 8, 16});
+  CHECK(lfm::parse_compression_setting("quant2").name() == "quant2");
+  CHECK_FALSE(lfm::parse_compression_setting("quant4").none());
   for (const char* bad : {"", "vq4", "vq4x", "vqx256", "vq4x0", "vq4x65537", "vq5x16", "bc1+vq", "vq4x256+", "VQ",
-                          "vq-4x256", "vq4x256+bc2"})
+                          "vq-4x256", "vq4x256+bc2", "quant0", "quant1-", "quant-1", "quant1x2", "quant129",
+                          "quant1--2", "quant+bc1"})
     CHECK_THROWS_WITH(lfm::parse_compression_setting(bad), doctest::Contains("compression"));
 }
 
@@ -254,13 +273,40 @@ TEST_CASE("lfm chart draws the compression chart: file and GPU bytes, one front"
   CHECK(img.height == 600);
   const std::string svg = slurp(dir.path / "compression.svg");
   for (const char* series : {"none", "vq4x256", "vq2x256", "Pareto front", "knee", "GPU texture bytes",
-                             "svd K=3 N=16 vq4x256"})
+                             "svd K=3 N=16 S=8-16 vq4x256"})
     CHECK_MESSAGE(svg.find(series) != std::string::npos, "compression.svg lacks ", series);
   // Without a compressed row there is no compression chart.
   TempDir plain("chart_compress_plain");
   spit(plain.path / "sweep.csv", lfm::sweep_csv({rows[0]}));
   lfm::write_sweep_charts(plain.path);
   CHECK(!fs::exists(plain.path / "compression.png"));
+}
+
+TEST_CASE("a front point close to a labelled one is drawn unlabelled, far ones and the sizes in the label are kept") {
+  auto row = [](int rank, long long bytes, double psnr) {
+    lfm::SweepRow r;
+    r.setting.method = "svd";
+    r.setting.rank = rank;
+    r.setting.view_resolution = 16;
+    r.setting.sizes = {4, 8};
+    r.setting.compression = "quant1-16";
+    r.bundle_bytes = r.surface_bytes = bytes;
+    r.gpu_bytes = 4 * bytes;
+    r.frame_ms = 1;
+    r.psnr_interior = r.psnr_all = psnr;
+    return r;
+  };
+  // K=1 and K=2: 0.08 decades and 0.2 dB apart (one label); K=3 3.8 dB above; K=4 a decade right.
+  const std::vector<lfm::SweepRow> rows = {row(1, 1000000, 30.0), row(2, 1200000, 30.2), row(3, 5000000, 34.0),
+                                           row(4, 50000000, 36.0)};
+  TempDir dir("chart_labels");
+  spit(dir.path / "sweep.csv", lfm::sweep_csv(rows));
+  lfm::write_sweep_charts(dir.path);
+  const std::string svg = slurp(dir.path / "compression.svg");
+  auto has = [&](int k) { return svg.find("svd K=" + std::to_string(k) + " N=16 S=4-8 quant1-16") != std::string::npos; };
+  CHECK(has(1) != has(2));
+  CHECK(has(3));
+  CHECK(has(4));
 }
 
 TEST_CASE("the eval budget's compression rows cost the drop from the rasterization row") {

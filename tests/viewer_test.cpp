@@ -12,6 +12,7 @@
 #include "ref/base/base64.h"
 #include "ref/base/files.h"
 #include "ref/bundle/bundle.h"
+#include "ref/bundle/compress.h"
 #include "ref/compare/plan_tolerance.h"
 #include "ref/compare/verify.h"
 #include "ref/render/render.h"
@@ -238,6 +239,40 @@ TEST_CASE("the viewer decodes BC1 atlases by the EXT formula and passes, and upl
                 name, t->camera.c_str(), lfm::verify_status_name(v.status), v.max_diff, v.mean_abs_diff,
                 lfm::verify_status_name(g.status), g.max_diff, static_cast<long long>(g.over_threshold), g.mean_abs_diff);
     CHECK(g.over_threshold == 0);
+  }
+  fs::remove_all(tmp);
+}
+
+TEST_CASE("the viewer renders vq, vq+bc1 and quant bundles as lfm render does (exact, the kit's rule)") {
+  REQUIRE_MESSAGE(lfm::chromium_available(), "chromium is not installed (build.sh installs it)");
+  const lfm::Kit& kit = lfm::test::shared_kit();
+  const fs::path tmp = fs::temp_directory_path() / ("lfm-viewer-vq-" + std::to_string(::getpid()));
+  const lfm::KitTest* t = lfm::select_tests(kit, "cube").front();
+  const lfm::Bundle plain = lfm::read_bundle(kit.dir / t->bundle);
+  REQUIRE_FALSE(plain.compression.active());
+  for (const char* mode : {"vq", "vq+bc1", "quant"}) {
+    CAPTURE(mode);
+    lfm::CompressOptions o;
+    o.mode = mode;
+    o.vq.codebook_size = 8;  // few enough to change the cube's texels
+    if (std::string(mode) == "quant") o.quant_steps = {1, 8};
+    lfm::Bundle b = plain;
+    lfm::compress_bundle(b, o, 2);
+    const std::string name = std::string(mode) == "vq+bc1" ? "vqbc1" : mode;
+    lfm::write_bundle(b, tmp / name, false, 2);
+    lfm::write_viewer(tmp / name, tmp / (name + "-page"));
+    const lfm::Bundle r = lfm::read_bundle(tmp / name);
+    const lfm::CameraView cam = lfm::bundle_camera(r, t->camera);
+    const lfm::ToleranceMap map = lfm::plan_tolerance_map(r, cam, 2);
+    const lfm::ImageU8 expected = lfm::render_frame(r, cam, lfm::raster::profile_exact(), lfm::RenderFault::none, 2);
+    const lfm::ViewerRender page = lfm::render_viewer(tmp / (name + "-page") / "index.html", {t->camera});
+    CHECK(page.webgl.bc1 == (std::string(mode) == "vq+bc1" ? "decoded by the page" : "none"));
+    const lfm::VerifyResult v = lfm::test::verify_auto(expected, page.frames.at(0), map);
+    std::printf("viewer cube %-7s %-9s against lfm render: %s (max %d, mean %.3f)\n", mode, t->camera.c_str(),
+                lfm::verify_status_name(v.status), v.max_diff, v.mean_abs_diff);
+    CHECK(v.status == lfm::VerifyStatus::pass);
+    // The compression changed the frame: the page is not drawing the plain bundle.
+    CHECK(expected.pixels != lfm::render_frame(plain, cam, lfm::raster::profile_exact(), lfm::RenderFault::none, 2).pixels);
   }
   fs::remove_all(tmp);
 }

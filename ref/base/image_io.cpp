@@ -2,6 +2,7 @@
 
 #include "ref/base/files.h"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
@@ -49,6 +50,19 @@ void write_pixels(const std::string& path, int w, int h, int ch, OIIO::TypeDesc 
 }
 
 }  // namespace
+
+std::string png_bytes(int w, int h, int ch, const std::uint8_t* pixels, int level) {
+  std::vector<unsigned char> buffer;
+  OIIO::Filesystem::IOVecOutput proxy(buffer);
+  auto out = OIIO::ImageOutput::create("png");
+  if (!out) throw std::runtime_error("png_bytes: OpenImageIO has no PNG writer (" + OIIO::geterror() + ")");
+  OIIO::ImageSpec spec(w, h, ch, OIIO::TypeDesc::UINT8);
+  spec.attribute("png:compressionLevel", level);
+  if (!out->set_ioproxy(&proxy) || !out->open("memory.png", spec) ||
+      !out->write_image(OIIO::TypeDesc::UINT8, pixels) || !out->close())
+    throw std::runtime_error("png_bytes: " + out->geterror());
+  return std::string(buffer.begin(), buffer.end());
+}
 
 double srgb_encode(double l) {
   if (!(l > 0)) return 0.0;

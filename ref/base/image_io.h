@@ -56,6 +56,10 @@ void write_image(const std::string& path, const ImageU8& image);
 void write_image(const std::string& path, int width, int height, int channels, const float* pixels);
 void write_image(const std::string& path, int width, int height, int channels, const std::uint8_t* pixels);
 
+// An 8-bit PNG file's bytes, in memory, at deflate `level` (0-9); the bytes are a function of
+// the pixels and the level for a given zlib (compressed atlases, ref/bundle/compress.h quant).
+std::string png_bytes(int width, int height, int channels, const std::uint8_t* pixels, int level);
+
 // sRGB transfer function (IEC 61966-2-1), linear [0, 1] -> encoded [0, 1], and its inverse.
 double srgb_encode(double linear);
 double srgb_decode(double encoded);

@@ -51,9 +51,10 @@ json camera_json(const NamedCamera& c) {
 // float/NAME.exr for NAME.png, NAME.ktx, NAME.vq and NAME.vqbc1 alike.
 std::string float_name(const std::string& atlas) { return "float/" + with_extension(atlas, ".exr"); }
 
-// One file of an atlas: its PNG (float_file false) or its float/*.exr twin.
+// One file of an atlas: its PNG (float_file false) or its float/*.exr twin. The bytes of a
+// compressed atlas are written as they are (a quant atlas's PNG too, Atlas::stored).
 void write_atlas_file(const Atlas& a, const fs::path& dir, bool float_file) {
-  if (!float_file && a.format != AtlasFormat::png) {
+  if (!float_file && (a.format != AtlasFormat::png || !a.stored.empty())) {
     write_file_atomic(dir / a.file, a.format == AtlasFormat::bc1 ? ktx_bc1_bytes(a.width, a.height, a.bc1) : a.stored);
     return;
   }
@@ -112,14 +113,14 @@ Atlas read_atlas(const Reader& rd, const json& name, const std::string& field, c
   const fs::path path = path_inside(dir, a.file, rd.file + ": " + field + " (a file name inside the bundle)");
   if (!fs::exists(path)) rd.fail(field, a.file + " does not exist in the bundle folder");
   // Every atlas of a bundle has the extension of its compression (compress.h), and only that.
-  const std::string ext = mode.empty() ? ".png" : mode == "bc1" ? ".ktx" : mode == "vq" ? ".vq" : ".vqbc1";
+  const std::string ext = mode.empty() || mode == "quant" ? ".png" : mode == "bc1" ? ".ktx" : mode == "vq" ? ".vq" : ".vqbc1";
   if (with_extension(a.file, ext.c_str()) != a.file)
     rd.fail(field, a.file + ": the atlases of " +
                        (mode.empty() ? std::string("an uncompressed bundle") : "a " + mode + " bundle") + " are " + ext +
                        " files" + (mode.empty() ? " (a compressed one is version 3, with its compression)" : ""));
   a.width = w;
   a.height = h;
-  a.format = mode.empty() ? AtlasFormat::png : mode == "bc1" ? AtlasFormat::bc1
+  a.format = mode.empty() || mode == "quant" ? AtlasFormat::png : mode == "bc1" ? AtlasFormat::bc1
              : mode == "vq" ? AtlasFormat::vq : AtlasFormat::vq_bc1;
   if (!load_texels) return a;
   if (a.format == AtlasFormat::bc1) {

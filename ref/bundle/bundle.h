@@ -86,14 +86,14 @@ struct Atlas {
   // order (raster/draw_list.h TextureFormat::bc1), what a renderer uploads with
   // glCompressedTexImage2D.
   std::vector<std::uint8_t> bc1;
-  // VQ and VQ+BC1: the file's bytes (compress.h), written as they are.
+  // VQ and VQ+BC1: the file's bytes (compress.h), written as they are; quant: its PNG file.
   std::string stored;
   bool present() const { return width > 0; }
 };
 
 // A bundle's compression, as the manifest records it ("compression", ref/bundle/README.md).
 struct BundleCompression {
-  std::string mode;            // "" (none), "bc1", "vq" or "vq+bc1"
+  std::string mode;            // "" (none), "bc1", "vq", "vq+bc1" or "quant"
   std::string encoder;         // "libsquish"
   std::string encoder_version; // "1.15"
   std::vector<std::string> encoder_flags;  // squish's flag names ("kDxt1", ...)
@@ -102,6 +102,8 @@ struct BundleCompression {
   // vectors, seed; 0 when the mode has no VQ.
   int vq_block = 0, vq_codebook_size = 0, vq_iterations = 0, vq_training_vectors = 0;
   std::uint64_t vq_seed = 0;
+  // quant (compress.h): the steps of the terms, the last repeating; empty otherwise.
+  std::vector<int> quant_steps;
   bool active() const { return !mode.empty(); }
 };
 

@@ -5,6 +5,7 @@
 
 #include "ref/base/byte_order.h"
 #include "ref/base/files.h"
+#include "ref/base/image_io.h"
 #include "ref/bundle/manifest_arrays.h"
 
 #include <nlohmann/json.hpp>
@@ -62,13 +63,42 @@ std::string with_extension(const std::string& file, const char* ext) {
   return (dot == std::string::npos ? file : file.substr(0, dot)) + ext;
 }
 
+int quant_step(const std::vector<int>& steps, int k) {
+  if (steps.empty()) return 1;
+  return steps[static_cast<std::size_t>(std::min<int>(k, static_cast<int>(steps.size()) - 1))];
+}
+
+std::uint8_t quant_byte(std::uint8_t v, int step) {
+  if (step <= 1) return v;
+  int q = v / step;
+  const int r = v % step;
+  if (2 * r > step || (2 * r == step && q % 2 == 1)) ++q;
+  return static_cast<std::uint8_t>(std::min(q, 255 / step) * step);
+}
+
+std::string quant_steps_text(const std::vector<int>& steps, char sep) {
+  std::string t;
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    if (i) t.push_back(sep);
+    t.append(std::to_string(steps[i]));
+  }
+  return t;
+}
+
 void check_compress_mode(const std::string& mode) {
-  if (mode.empty() || mode == kCompressBc1 || mode == kCompressVq || mode == kCompressVqBc1) return;
+  if (mode.empty() || mode == kCompressBc1 || mode == kCompressVq || mode == kCompressVqBc1 || mode == kCompressQuant)
+    return;
   throw std::invalid_argument("'" + mode + "' is not a compression (expected " + kCompressModes + ")");
 }
 
 void check_compress_options(const CompressOptions& o) {
   check_compress_mode(o.mode);
+  if (!o.quant_steps.empty() && o.mode != kCompressQuant)
+    throw std::invalid_argument("quantization steps belong to --compress quant, not to '" + o.mode + "'");
+  for (int step : o.quant_steps)
+    if (step < 1 || step > kQuantMaxStep)
+      throw std::invalid_argument("quantization step " + std::to_string(step) + " outside 1.." +
+                                  std::to_string(kQuantMaxStep) + " (8-bit levels; 1 keeps a term's texels)");
   if (o.mode != kCompressVq && o.mode != kCompressVqBc1) return;
   validate_vq_options(o.vq);
   if (o.mode == kCompressVqBc1 && o.vq.block != kBc1BlockSide)
@@ -129,8 +159,9 @@ void pad_bundle_sizes(Bundle& b) {
 // The manifest's record of the compression (`compression` object).
 BundleCompression compression_record(const CompressOptions& options) {
   const std::string& mode = options.mode;
-  BundleCompression c = mode == kCompressVq ? BundleCompression{} : bc1_compression();
+  BundleCompression c = mode == kCompressVq || mode == kCompressQuant ? BundleCompression{} : bc1_compression();
   c.mode = mode;
+  if (mode == kCompressQuant) c.quant_steps = options.quant_steps.empty() ? kQuantDefaultSteps : options.quant_steps;
   if (mode == kCompressVq || mode == kCompressVqBc1) {
     c.vq_block = options.vq.block;
     c.vq_codebook_size = options.vq.codebook_size;
@@ -139,6 +170,12 @@ BundleCompression compression_record(const CompressOptions& options) {
     c.vq_seed = options.vq.seed;
   }
   return c;
+}
+
+// quant: the texels rounded (quant_byte) and the PNG file.
+void quant_atlas(Atlas& a, int step) {
+  for (std::uint8_t& v : a.rgb) v = quant_byte(v, step);
+  a.stored = png_bytes(a.width, a.height, 3, a.rgb.data(), kQuantPngLevel);
 }
 
 // bc1 and vq+bc1: every atlas padded to multiples of 4, then BC1 blocks (vq+bc1: through VQ).
@@ -173,7 +210,17 @@ void compress_bundle(Bundle& b, const CompressOptions& options, int threads) {
   const std::string& mode = options.mode;
   if (mode.empty()) return;
   if (b.compression.active()) throw std::logic_error("compress_bundle: the bundle is already compressed");
-  if (mode == kCompressVq) {  // the atlas keeps its sizes: VQ pads internally (vq.h)
+  if (mode == kCompressQuant) {  // sizes and files unchanged: the texels rounded, PNG bytes
+    const std::vector<int>& steps = options.quant_steps.empty() ? kQuantDefaultSteps : options.quant_steps;
+    std::vector<std::pair<Atlas*, int>> work;  // each atlas and its term's step
+    for (std::size_t k = 0; k < b.terms.size(); ++k)
+      for (int s = 0; s < 2; ++s)
+        for (Atlas* a : {&b.terms[k].surface[s], &b.terms[k].view[s]})
+          if (a->present()) work.push_back({a, quant_step(steps, static_cast<int>(k))});
+    // One atlas a thread (its deflate is the cost); each atlas's bytes are its own.
+    parallel_for(static_cast<int>(work.size()), std::max(1, threads),
+                 [&](int i) { quant_atlas(*work[i].first, work[i].second); });
+  } else if (mode == kCompressVq) {  // the atlas keeps its sizes: VQ pads internally (vq.h)
     for (BundleTerm& t : b.terms)
       for (int s = 0; s < 2; ++s)
         for (Atlas* a : {&t.surface[s], &t.view[s]})
@@ -190,13 +237,14 @@ Bundle compressed_layout(const Bundle& b, const CompressOptions& options) {
   Bundle out = b;
   const std::string& mode = options.mode;
   if (mode.empty()) return out;
-  if (mode != kCompressVq) pad_bundle_sizes(out);
-  const char* ext = mode == kCompressVq ? ".vq" : mode == kCompressVqBc1 ? ".vqbc1" : ".ktx";
+  const bool blocks = mode != kCompressVq && mode != kCompressQuant;  // the BC1 modes
+  if (blocks) pad_bundle_sizes(out);
+  const char* ext = mode == kCompressQuant ? ".png" : mode == kCompressVq ? ".vq" : mode == kCompressVqBc1 ? ".vqbc1" : ".ktx";
   for (BundleTerm& t : out.terms)
     for (int s = 0; s < 2; ++s)
       for (Atlas* a : {&t.surface[s], &t.view[s]}) {
         if (!a->present()) continue;
-        if (mode != kCompressVq) {
+        if (blocks) {
           a->width = bc1_padded(a->width);
           a->height = bc1_padded(a->height);
         }
@@ -292,11 +340,20 @@ std::vector<std::uint8_t> read_ktx_bc1(const std::string& s, const std::string& 
   return std::vector<std::uint8_t>(p, p + bytes);
 }
 
+namespace {
+bool bc1_mode(const std::string& mode) { return mode == kCompressBc1 || mode == kCompressVqBc1; }
+bool vq_mode(const std::string& mode) { return mode == kCompressVq || mode == kCompressVqBc1; }
+const char* file_format(const std::string& mode) {
+  return mode == kCompressBc1 ? "KTX 1" : mode == kCompressVq ? "LFMVQ1" : mode == kCompressQuant ? "PNG" : "LFMVQB1";
+}
+}  // namespace
+
 nlohmann::json compression_json(const BundleCompression& c) {
-  const bool bc1 = c.mode != kCompressVq, vq = c.mode != kCompressBc1;
+  const bool bc1 = bc1_mode(c.mode), vq = vq_mode(c.mode);
   nlohmann::json j = {{"mode", c.mode},
                       {"texture_format", bc1 ? "GL_COMPRESSED_RGB_S3TC_DXT1_EXT" : "GL_RGB8"},
-                      {"file_format", c.mode == kCompressBc1 ? "KTX 1" : c.mode == kCompressVq ? "LFMVQ1" : "LFMVQB1"}};
+                      {"file_format", file_format(c.mode)}};
+  if (c.mode == kCompressQuant) j["quant_steps"] = c.quant_steps;
   if (bc1) {
     j["padding"] = "atlas sizes rounded up to multiples of 4 (right and bottom)";
     j["encoder"] = c.encoder;
@@ -321,13 +378,22 @@ BundleCompression read_compression_json(const nlohmann::json& j, const std::stri
   };
   BundleCompression c;
   c.mode = text(j, "mode", "");
-  if (c.mode != kCompressBc1 && c.mode != kCompressVq && c.mode != kCompressVqBc1)
+  if (c.mode != kCompressBc1 && c.mode != kCompressVq && c.mode != kCompressVqBc1 && c.mode != kCompressQuant)
     fail("mode", "'" + c.mode + "': this lfm reads " + kCompressModes + " (a newer lfm wrote this bundle?)");
-  const bool bc1 = c.mode != kCompressVq, vq = c.mode != kCompressBc1;
+  const bool bc1 = bc1_mode(c.mode), vq = vq_mode(c.mode);
   const char* texture = bc1 ? "GL_COMPRESSED_RGB_S3TC_DXT1_EXT" : "GL_RGB8";
-  const char* format = c.mode == kCompressBc1 ? "KTX 1" : c.mode == kCompressVq ? "LFMVQ1" : "LFMVQB1";
+  const char* format = file_format(c.mode);
   if (text(j, "texture_format", "") != texture) fail("texture_format", std::string("expected ") + texture);
   if (text(j, "file_format", "") != format) fail("file_format", std::string("expected ") + format);
+  if (c.mode == kCompressQuant) {
+    const char* key = "quant_steps";
+    if (!j.contains(key) || !j.at(key).is_array() || j.at(key).empty()) fail(key, "expected an array of steps");
+    for (const auto& v : j.at(key)) {
+      if (!v.is_number_integer() || v.get<long long>() < 1 || v.get<long long>() > kQuantMaxStep)
+        fail(key, "expected integers in 1.." + std::to_string(kQuantMaxStep));
+      c.quant_steps.push_back(v.get<int>());
+    }
+  }
   if (bc1) {
     c.encoder = text(j, "encoder", "");
     c.encoder_version = text(j, "encoder_version", "");

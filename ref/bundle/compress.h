@@ -35,21 +35,52 @@ inline constexpr const char* kCompressNone = "";
 inline constexpr const char* kCompressBc1 = "bc1";
 inline constexpr const char* kCompressVq = "vq";
 inline constexpr const char* kCompressVqBc1 = "vq+bc1";
+inline constexpr const char* kCompressQuant = "quant";
 // The values of --compress and of a case's modelling.compress, for help texts.
-inline constexpr const char* kCompressModes = "bc1, vq or vq+bc1";
+inline constexpr const char* kCompressModes = "bc1, vq, vq+bc1 or quant";
+
+// Quant: each term's 8-bit texels rounded to multiples of the term's step, the atlases kept
+// as PNG files (every reader of an uncompressed bundle reads them). Why: a term's texels cost
+// the file the same bits whatever the term's weight in the image, but the terms after the
+// first carry small corrections (their factors peak at a few tens of levels, tiling.h
+// "Scales"), so a coarse step there costs the image little, while the first term's texels
+// are the image itself. Measured on the bunny (ref/studies/SWEEP.md "Compression": K = 3,
+// N = 16, sizes 4-8-16, the table there).
+//  - Step of term k: quant_steps[k], the last entry repeating for later terms; 1 leaves a
+//    term's texels as they are. Steps 1 .. kQuantMaxStep.
+//  - Rounding (quant_byte): the nearest multiple of the step, a tie (an even step, a byte
+//    halfway) to the even multiple so that ties do not all go one way (with every tie rounded
+//    up, step 2 biases half the texels by +1: measured -1.2 dB on the bunny's first term);
+//    at most the largest multiple not above 255. (With every tie rounded up, step 2 would raise
+//    every odd byte: a bias of half a level over the term.) Zero stays zero, so the positive
+//    and negative parts stay apart.
+//  - Files: PNG at deflate level kQuantPngLevel (the uncompressed bundle's are written at
+//    ref/base/image_io.cpp's faster level), the bytes held in Atlas::stored.
+inline constexpr int kQuantMaxStep = 128;
+inline constexpr int kQuantPngLevel = 9;
+inline const std::vector<int> kQuantDefaultSteps = {1, 16};
+// The step of term k (0-based) under `steps` (the last repeating; empty: 1).
+int quant_step(const std::vector<int>& steps, int k);
+// `v` rounded to a multiple of `step` (the rule above).
+std::uint8_t quant_byte(std::uint8_t v, int step);
+// "1,16,16" / "1-16-16" spellings: `steps` joined by `sep`.
+std::string quant_steps_text(const std::vector<int>& steps, char sep);
 
 // What compress_bundle does: the mode, and for the VQ modes the quantizer's options
 // (ref/bundle/vq.h; vq+bc1 needs block 4, one codeword per BC1 block).
 struct CompressOptions {
   std::string mode;
   VqOptions vq;
+  // quant: the steps of the terms (quant_step); empty takes kQuantDefaultSteps.
+  std::vector<int> quant_steps;
   // How `lfm process` writes the compressed bundle (write_processed_bundle): the compact
   // manifest by default, the full JSON form when set (`--full-manifest`, as `lfm compress`).
   bool full_manifest = false;
 };
 // Throws std::invalid_argument listing the modes unless `mode` is "" or one of them.
 void check_compress_mode(const std::string& mode);
-// check_compress_mode, and the VQ options (validate_vq_options; block 4 for vq+bc1).
+// check_compress_mode, the VQ options (validate_vq_options; block 4 for vq+bc1) and the quant
+// steps (each 1 .. kQuantMaxStep; steps only with quant).
 void check_compress_options(const CompressOptions& o);
 
 inline constexpr int kBc1BlockSide = 4;   // texels per block side
@@ -74,7 +105,9 @@ std::vector<std::uint8_t> encode_bc1(const std::uint8_t* rgb, int width, int hei
 // already compressed.
 void compress_bundle(Bundle& b, const CompressOptions& options, int threads);
 inline void compress_bundle(Bundle& b, const std::string& mode, int threads) {
-  compress_bundle(b, CompressOptions{mode, {}}, threads);
+  CompressOptions o;
+  o.mode = mode;
+  compress_bundle(b, o, threads);
 }
 
 // The VQ modes (compress_vq.cpp). vq: the atlas (sizes unchanged) coded by vq_encode;

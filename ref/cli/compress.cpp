@@ -23,6 +23,7 @@ namespace fs = std::filesystem;
 struct CompressArgs {
   std::string bundle, out, mode;
   int vq_block = lfm::kVqDefaultBlock, vq_codebook = lfm::kVqDefaultCodebookSize;
+  std::vector<int> quant_steps;
   int threads = lfm::cli::default_threads();
   bool errors = false, full_manifest = false, compact_manifest = false;  // compact: the default
 };
@@ -85,7 +86,7 @@ void print_errors(const std::vector<std::string>& names, const std::vector<Atlas
 
 const lfm::cli::Command compress_cmd{
     "", "compress",
-    "write a bundle's atlases compressed (bc1, vq, vq+bc1) as a new bundle, bytes before and after",
+    "write a bundle's atlases compressed (bc1, vq, vq+bc1, quant) as a new bundle, bytes before and after",
     [](CLI::App& app) -> lfm::cli::Command::Action {
       auto a = std::make_shared<CompressArgs>();
       app.add_option("BUNDLE", a->bundle, "an uncompressed bundle folder (lfm process)")->required();
@@ -94,6 +95,7 @@ const lfm::cli::Command compress_cmd{
                                       "holds a bundle)")->required();
       app.add_option("--vq-block", a->vq_block, "VQ block side in texels (1, 2, 4 or 8; vq+bc1: 4)")->capture_default_str();
       app.add_option("--vq-codebook", a->vq_codebook, "VQ codebook size, 1 to 65536 codewords")->capture_default_str();
+      lfm::cli::add_quant_steps_option(app, a->quant_steps);
       app.add_option("--threads", a->threads, "worker threads (the files do not depend on it)")
           ->check(lfm::cli::kThreadsCheck);
       auto* compact = app.add_flag("--compact-manifest", a->compact_manifest, "the default: the manifest's per-vertex and per-triangle "
@@ -110,6 +112,7 @@ const lfm::cli::Command compress_cmd{
         o.mode = a->mode;
         o.vq.block = a->vq_block;
         o.vq.codebook_size = a->vq_codebook;
+        o.quant_steps = a->quant_steps;
         lfm::cli::option_value("--compress", [&] {
           lfm::check_compress_options(o);
           if (o.mode.empty()) throw std::invalid_argument(std::string("expected ") + lfm::kCompressModes);

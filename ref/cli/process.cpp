@@ -32,6 +32,7 @@ struct ProcessArgs {
   double tol = 0, target_error = 0, target_psnr = 0;
   int max_iter = 0, max_rank = lfm::kDefaultMaxRank, align = 1;
   int vq_block = lfm::kVqDefaultBlock, vq_codebook = lfm::kVqDefaultCodebookSize;
+  std::vector<int> quant_steps;
   int rank = lfm::kProcessRank, view_res = lfm::kProcessViewResolution, threads = default_threads();
   lfm::ViewInterpolation view_interp = lfm::kProcessViewInterpolation;
   std::vector<int> sizes = lfm::default_size_classes();
@@ -64,10 +65,11 @@ void add_common(CLI::App& app, ProcessArgs& a) {
       ->capture_default_str();
   app.add_option("--compress", a.compress,
                  std::string("store the atlases compressed: ") + lfm::kCompressModes +
-                     " (BC1 blocks in KTX files, VQ codes, VQ indices into BC1 blocks: a version-3 "
-                     "bundle; ref/bundle/README.md)");
+                     " (BC1 blocks in KTX files, VQ codes, VQ indices into BC1 blocks, PNG files of rounded "
+                     "texels: a version-3 bundle; ref/bundle/README.md)");
   app.add_option("--vq-block", a.vq_block, "VQ block side in texels (1, 2, 4 or 8; vq+bc1: 4)")->capture_default_str();
   app.add_option("--vq-codebook", a.vq_codebook, "VQ codebook size, 1 to 65536 codewords")->capture_default_str();
+  lfm::cli::add_quant_steps_option(app, a.quant_steps);
   app.add_flag("--full-manifest", a.full_manifest,
                "a compressed bundle's manifest as full JSON text (default: the compact manifest, its arrays in "
                "manifest_arrays.bin; ref/bundle/README.md), as lfm compress --full-manifest writes it");
@@ -122,6 +124,7 @@ lfm::ProcessOptions options_of(const ProcessArgs& a) {
   o.compress.mode = a.compress;
   o.compress.vq.block = a.vq_block;
   o.compress.vq.codebook_size = a.vq_codebook;
+  o.compress.quant_steps = a.quant_steps;
   o.compress.full_manifest = a.full_manifest;
   option_value("--compress", [&] { lfm::check_compress_options(o.compress); return 0; });
   return o;

@@ -4,10 +4,13 @@
 #include "ref/base/base64.h"
 #include "ref/base/escape.h"
 #include "ref/base/files.h"
+#include "ref/base/image_io.h"
 #include "ref/bundle/bundle.h"
+#include "ref/bundle/compress.h"
 #include "ref/bundle/manifest_arrays.h"
 
 #include <fstream>
+#include <map>
 #include <set>
 #include <stdexcept>
 
@@ -31,6 +34,10 @@ const OutputFolderRule& viewer_folder_rule() {
   return rule;
 }
 
+// Deflate level of the PNG a VQ atlas's decoded texels travel in (zlib's default: the page's
+// size, not its writing time, is what a reader waits on).
+constexpr int kDecodedPngLevel = 6;
+
 ViewerStats write_viewer(const fs::path& bundle, const fs::path& out) {
   // Refused before any work; the Temporary below locks the folder while it is written.
   check_output_folder(out, viewer_folder_rule(), false);
@@ -40,11 +47,11 @@ ViewerStats write_viewer(const fs::path& bundle, const fs::path& out) {
   const Bundle b = read_bundle(bundle);
   // A compact manifest (manifest_arrays.h) travels as the full text: the page reads one JSON.
   const std::string manifest = manifest_json_text(bundle / kBundleManifest);
-  std::set<std::string> files;
+  std::map<std::string, const Atlas*> files;  // by name: the page's order
   for (const BundleTerm& t : b.terms)
     for (const auto* atlases : {&t.surface, &t.view})
       for (const Atlas& a : *atlases)
-        if (a.present()) files.insert(a.file);
+        if (a.present()) files[a.file] = &a;
   // The folder's name is the user's: written as an escaped string literal, it cannot end the
   // comment line and run as script.
   fs::path folder_name = bundle.lexically_normal();
@@ -53,13 +60,19 @@ ViewerStats write_viewer(const fs::path& bundle, const fs::path& out) {
   std::string js = "// lfm view: the bundle " + js_string(name.empty() ? bundle.string() : name) +
                    " (manifest.json and its atlases), written by lfm view.\nwindow.LFM_BUNDLE = " +
                    manifest + ";\nwindow.LFM_ATLASES = {\n";
-  for (const std::string& f : files)
-  {
-    const std::string bytes = read_file(path_inside(bundle, f, "atlas"));
-    // A BC1 atlas travels as its KTX file; the page uploads its blocks (viewer.h).
-    const bool ktx = f.size() > 4 && f.substr(f.size() - 4) == ".ktx";
-    js += "  " + js_string(f) + ": \"" +
-          (ktx ? "data:application/octet-stream;base64," + base64_encode(bytes) : png_data_url(bytes)) + "\",\n";
+  for (const auto& [f, a] : files) {
+    // A PNG atlas (uncompressed or quant) travels as its file, a BC1 atlas as its KTX file,
+    // whose blocks the page uploads (viewer.h). The VQ files are decoded here, by the reader
+    // that decoded them for lfm render: a vq atlas as a PNG of its texels, a vq+bc1 atlas as
+    // the KTX file of its assembled blocks; the page tells the two kinds by their data URL.
+    std::string url;
+    if (a->format == AtlasFormat::png) url = png_data_url(read_file(path_inside(bundle, f, "atlas")));
+    else if (a->format == AtlasFormat::vq) url = png_data_url(png_bytes(a->width, a->height, 3, a->rgb.data(), kDecodedPngLevel));
+    else
+      url = "data:application/octet-stream;base64," +
+            base64_encode(a->format == AtlasFormat::bc1 ? read_file(path_inside(bundle, f, "atlas"))
+                                                        : ktx_bc1_bytes(a->width, a->height, a->bc1));
+    js += "  " + js_string(f) + ": \"" + url + "\",\n";
   }
   js += "};\n";
   Temporary folder(out, viewer_folder_rule());  // built beside the target, swapped in whole

@@ -31,7 +31,12 @@
 // "WEBGL_compressed_texture_s3tc", "decoded by the page" or "none"; "s3tc": whether the
 // extension exists).
 //
-// Does not implement: VQ-compressed atlases, mipmapping, the float atlases.
+// VQ atlases are decoded by lfm view, with the bundle reader's decode (read_bundle, as lfm
+// render reads them): a vq atlas travels as a PNG of its texels, a vq+bc1 atlas as a KTX file
+// of its assembled BC1 blocks, which the page then takes as any BC1 atlas; a quant atlas is a
+// PNG file already. The page tells a KTX atlas from a PNG one by its data URL's media type.
+//
+// Does not implement: mipmapping, the float atlases.
 #pragma once
 
 #include "raster/atomic_file.h"

@@ -258,7 +258,7 @@ async function loadAtlases() {
     const tex = gl.createTexture();
     gl.bindTexture(gl.TEXTURE_2D, tex);
     gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
-    if (name.endsWith(".ktx")) {
+    if (url.startsWith("data:application/octet-stream")) {  // a KTX file of BC1 blocks
       const bin = atob(url.slice(url.indexOf(",") + 1)), bytes = new Uint8Array(bin.length);
       for (let i = 0; i < bin.length; ++i) bytes[i] = bin.charCodeAt(i);
       const {w, h, blocks} = ktxBlocks(name, bytes);

@@ -48,7 +48,17 @@ long long bc1_bytes(const Atlas& a) {
 
 // compress.h's mode of a setting.
 std::string compress_mode(const CompressionSetting& s) {
+  if (!s.quant_steps.empty()) return kCompressQuant;
   return s.vq && s.bc1 ? kCompressVqBc1 : s.vq ? kCompressVq : kCompressBc1;
+}
+
+// compress.h's options of a setting.
+CompressOptions compress_options(const CompressionSetting& s) {
+  CompressOptions o;
+  o.mode = compress_mode(s);
+  o.vq = s.vq_options;
+  o.quant_steps = s.quant_steps;
+  return o;
 }
 
 bool parse_int(const std::string& s, int& v) {
@@ -61,6 +71,7 @@ bool parse_int(const std::string& s, int& v) {
 
 std::string CompressionSetting::name() const {
   if (none()) return "none";
+  if (!quant_steps.empty()) return "quant" + quant_steps_text(quant_steps, '-');
   std::string s;
   if (vq) s = "vq" + std::to_string(vq_options.block) + "x" + std::to_string(vq_options.codebook_size);
   if (bc1) s += std::string(vq ? "+" : "") + "bc1";
@@ -73,6 +84,23 @@ CompressionSetting parse_compression_setting(const std::string& text) {
     return std::invalid_argument("compression '" + text + "': " + why + " (the forms: " + kCompressionForms + ")");
   };
   if (text == "none") return s;
+  if (text.rfind("quant", 0) == 0) {  // quant, quantA-B-...
+    const std::string steps = text.substr(5);
+    if (steps.empty()) {
+      s.quant_steps = kQuantDefaultSteps;
+      return s;
+    }
+    std::size_t at = 0;
+    while (at <= steps.size()) {
+      const std::size_t dash = std::min(steps.find('-', at), steps.size());
+      int step = 0;
+      if (!parse_int(steps.substr(at, dash - at), step) || step < 1 || step > kQuantMaxStep)
+        throw bad("expected quantA-B-..., steps 1.." + std::to_string(kQuantMaxStep) + ", e.g. quant1-16");
+      s.quant_steps.push_back(step);
+      at = dash + 1;
+    }
+    return s;
+  }
   std::string rest = text;
   const std::string plus_bc1 = "+bc1";
   if (rest == "bc1") {
@@ -110,10 +138,7 @@ Bundle compressed_bundle(const Bundle& b, const CompressionSetting& s, int threa
   for (Atlas* a : atlases(out)) a->values.clear();
   if (stored) *stored = {};
   if (s.none()) return out;
-  CompressOptions o;
-  o.mode = compress_mode(s);
-  o.vq = s.vq_options;
-  compress_bundle(out, o, threads);
+  compress_bundle(out, compress_options(s), threads);
   if (stored)
     for (const Atlas* a : atlases(out)) {
       const long long n = a->format == AtlasFormat::bc1
@@ -143,10 +168,7 @@ CompressionBytes compression_bytes(const Bundle& b, const CompressionSetting& s,
 
 long long compressed_manifest_bytes(const Bundle& b, const CompressionSetting& s) {
   if (s.none()) throw std::logic_error("compressed_manifest_bytes: not a compression");
-  CompressOptions o;
-  o.mode = compress_mode(s);
-  o.vq = s.vq_options;
-  return manifest_bytes_as_written(compressed_layout(b, o), true);
+  return manifest_bytes_as_written(compressed_layout(b, compress_options(s)), true);
 }
 
 long long light_field_bytes(const ResampledLightField& lf) {
@@ -176,7 +198,7 @@ long long photograph_bytes(const PipelineInput& in) {
 
 std::vector<CompressionSetting> budget_compression_settings() {
   std::vector<CompressionSetting> out;
-  for (const char* name : {"vq", "bc1", "vq+bc1"}) {
+  for (const char* name : {"vq", "bc1", "vq+bc1", "quant"}) {
     out.push_back(parse_compression_setting(name));
   }
   return out;
@@ -202,10 +224,11 @@ std::vector<CompressionRow> compression_rows(const Bundle& b, const std::functio
     CompressionRow row;
     row.stage = s.name();
     row.detail = "compressed atlases: " +
-                 (s.vq ? "VQ " + std::to_string(s.vq_options.block) + "x" + std::to_string(s.vq_options.block) +
-                             " blocks, " + std::to_string(s.vq_options.codebook_size) + " codewords" +
-                             (s.bc1 ? ", then BC1" : "")
-                       : std::string("BC1"));
+                 (!s.quant_steps.empty() ? "texels to multiples of " + quant_steps_text(s.quant_steps, ',') + " by term"
+                  : s.vq ? "VQ " + std::to_string(s.vq_options.block) + "x" + std::to_string(s.vq_options.block) +
+                               " blocks, " + std::to_string(s.vq_options.codebook_size) + " codewords" +
+                               (s.bc1 ? ", then BC1" : "")
+                         : std::string("BC1"));
     row.psnr = score(compressed_bundle(b, s, threads));
     rows.push_back(std::move(row));
   }

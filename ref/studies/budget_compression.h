@@ -12,6 +12,9 @@
 //   bc1            every atlas stored as BC1 blocks (ref/bundle/compress.h), sampled as the
 //                  profile decodes them
 //   vq+bc1, vqBxC+bc1   VQ, then the decoded atlas BC1-encoded: what a GPU holds is BC1
+//   quantA-B-...   each term's texels rounded to multiples of its step (A for term 1, B for
+//                  term 2, the last repeating; compress.h quant), PNG files; quant alone is
+//                  compress.h's default steps
 // The compressed bundle is made in memory from the tiled one (compressed_bundle), so every
 // setting of one factorization is compressed from the same atlases.
 //
@@ -41,21 +44,25 @@ struct BudgetRow;  // eval.h
 struct CompressionSetting {
   bool vq = false, bc1 = false;
   VqOptions vq_options;
-  bool none() const { return !vq && !bc1; }
-  // "none", "vq4x256", "bc1", "vq4x256+bc1": the canonical spelling (a sweep row's key).
+  std::vector<int> quant_steps;  // non-empty: quant (neither vq nor bc1)
+  bool none() const { return !vq && !bc1 && quant_steps.empty(); }
+  // "none", "vq4x256", "bc1", "vq4x256+bc1", "quant1-16": the canonical spelling (a sweep
+  // row's key).
   std::string name() const;
 };
 // Parses a setting ("none", "vq", "vq2x1024", "bc1", "vq+bc1", "vq4x64+bc1"); throws
 // std::invalid_argument naming the text and listing the forms.
 CompressionSetting parse_compression_setting(const std::string& text);
-inline constexpr const char* kCompressionForms = "none, vq, vqBxC (block B = 1, 2, 4, 8; codebook C), bc1, vq+bc1, vqBxC+bc1";
+inline constexpr const char* kCompressionForms =
+    "none, vq, vqBxC (block B = 1, 2, 4, 8; codebook C), bc1, vq+bc1, vqBxC+bc1, quant, quantA-B-... (the terms' steps)";
 
 // The bundle with its atlases compressed as `s` says (a copy; `b` is not changed). Atlas::rgb
 // holds the texels a renderer sees (VQ: the decoded codewords; BC1: as compress.h decodes);
 // the float atlases are dropped (they no longer describe the texels). Each atlas is coded
 // `threads` at a time; the result does not depend on it. `stored`, when given, gets the bytes
 // of the compressed atlases' files (VQ: vq_serialize of each atlas; BC1: its KTX file; none:
-// 0, the PNG files being measured on disk): total, surface and view (manifest 0).
+// 0, the PNG files being measured on disk; quant: each atlas's PNG, Atlas::stored): total,
+// surface and view (manifest 0).
 Bundle compressed_bundle(const Bundle& b, const CompressionSetting& s, int threads,
                          BundleBytes* stored = nullptr);
 
@@ -87,7 +94,7 @@ struct CompressionRow {
   std::string stage, detail;
   RegionPsnr psnr;
 };
-// The settings the budget measures: vq, bc1, vq+bc1.
+// The settings the budget measures: vq, bc1, vq+bc1, quant (compress.h defaults).
 std::vector<CompressionSetting> budget_compression_settings();
 // The rows for bundle `b` at the held-out targets (masks made) under `profile`.
 std::vector<CompressionRow> compression_rows(const Bundle& b, const std::vector<EvalTarget>& held,

@@ -4,6 +4,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
+#include <cmath>
 #include <map>
 #include <set>
 #include <sstream>
@@ -23,6 +25,13 @@ constexpr const char* kKneeColor = "#e377c2";
 // 6 open circle (the knee's ring, drawn large around its point).
 constexpr int kPointTypes[] = {7, 5, 9, 13};
 constexpr int kKneePoint = 6;
+// Label spacing on a front with a log x axis: a point within this many decades and this many
+// dB of the last labelled point is drawn unlabelled, its label would overlap that one (a label
+// runs to the right of its point: about 25 characters of 10-point type, 170 pixels, 0.6 of a
+// decade on a 900-pixel chart of about three and a half decades; 0.4 dB is a label's height on
+// a 12 dB axis).
+constexpr double kLabelMinDecades = 0.6;
+constexpr double kLabelMinDb = 0.4;
 constexpr double kKneePointSize = 3.5;  // a ring around the front's point
 
 int point_type_for(int view_resolution) {
@@ -50,8 +59,26 @@ void add_front(ChartPanel& p, ChartStyle& st, int panel, const std::vector<Sweep
   ChartSeries& front = series_named(p, "Pareto front");
   st.look(panel, front.name).color = kFrontColor;
   st.look(panel, front.name).style = Style::lines;
-  for (const std::size_t i : f.rows)
-    front.points.push_back({x_of(rows[i]), rows[i].psnr_interior, rows[i].setting.label()});
+  // The knee is labelled, then each front point in cost order unless it sits close to a
+  // point labelled before it (its label would overlap that one's): a crowded stretch of the
+  // front keeps labels that can be read. `lfm chart` prints every front setting (pareto_text).
+  std::vector<std::array<double, 2>> labelled;
+  auto near = [&](double x, double y) {
+    for (const auto& [lx, ly] : labelled) {
+      const double dx = p.log_x && x > 0 && lx > 0 ? std::abs(std::log10(x / lx)) : kLabelMinDecades;
+      if (dx < kLabelMinDecades && std::abs(y - ly) < kLabelMinDb) return true;
+    }
+    return false;
+  };
+  if (f.knee >= 0) labelled.push_back({x_of(rows[f.rows[f.knee]]), rows[f.rows[f.knee]].psnr_interior});
+  for (std::size_t n = 0; n < f.rows.size(); ++n) {
+    const SweepRow& r = rows[f.rows[n]];
+    const double x = x_of(r), y = r.psnr_interior;
+    const bool knee = static_cast<long>(n) == f.knee;
+    const bool label = knee || !near(x, y);
+    front.points.push_back({x, y, label ? r.setting.label() : ""});
+    if (label && !knee) labelled.push_back({x, y});
+  }
   if (f.knee >= 0) {
     ChartSeries& knee = series_named(p, "knee");
     ChartSeriesLook& l = st.look(panel, knee.name);
@@ -122,6 +149,7 @@ std::string compression_color(const std::string& compression) {
   if (vq && bc1) return "#9467bd";
   if (vq) return "#2ca02c";
   if (bc1) return "#d62728";
+  if (compression.rfind("quant", 0) == 0) return "#ff7f0e";
   return "#1f77b4";
 }
 

@@ -158,8 +158,10 @@ std::string SweepSetting::factor_key() const {
 }
 
 std::string SweepSetting::label() const {
+  // The size classes when they are not the pipeline's (rows of one N told apart).
   const std::string n = " N=" + view_resolution_name(view_resolution) +
                         (view_interpolation == ViewInterpolation::mls ? " mls" : "") +
+                        (sizes.empty() || sizes == default_size_classes() ? "" : " S=" + join_sizes(sizes)) +
                         (compression == "none" ? "" : " " + compression);
   if (target == "rel_error") return method + " e<=" + real(target_value) + n;
   if (target == "psnr") return method + " >=" + real(target_value) + "dB" + n;
@@ -366,8 +368,10 @@ std::string pareto_text(const std::vector<SweepRow>& rows, SweepCost cost) {
   std::string s = buf;
   for (std::size_t k = 0; k < f.rows.size(); ++k) {
     const SweepRow& r = rows[f.rows[k]];
-    std::snprintf(buf, sizeof buf, "  %-28s %12.6g %s %7.2f dB%s\n", r.setting.label().c_str(), sweep_cost(r, cost),
-                  bytes ? "bytes" : "ms   ", r.psnr_interior, static_cast<long>(k) == f.knee ? "  <- knee" : "");
+    // Bytes as whole numbers (a %g of 1,292,553 would print 1.29255e+06).
+    std::snprintf(buf, sizeof buf, bytes ? "  %-36s %12.0f %s %7.2f dB%s\n" : "  %-36s %12.6g %s %7.2f dB%s\n",
+                  r.setting.label().c_str(), sweep_cost(r, cost), bytes ? "bytes" : "ms   ", r.psnr_interior,
+                  static_cast<long>(k) == f.knee ? "  <- knee" : "");
     s += buf;
   }
   return s;
