@@ -374,8 +374,8 @@ TEST_CASE("the recommendation: the cheapest setting reaching the target, else th
     CHECK_FALSE(r.reached);
     CHECK(r.reaching == 0);
     CHECK(r.row == 2);
-    CHECK(lfm::recommendation_text(rows, r).find("No setting reaches interior PSNR 40.00 dB (the best, svd K=4 N=16, "
-                                                 "reaches 35.50 dB); the knee of the bytes front instead: svd K=3 N=16") !=
+    CHECK(lfm::recommendation_text(rows, r).find("No setting reaches interior PSNR 40.00 dB (the best, svd K=4 N=16 S=8-16, "
+                                                 "reaches 35.50 dB); the knee of the bytes front instead: svd K=3 N=16 S=8-16") !=
           std::string::npos);
     CHECK(lfm::recommendation_json(rows, r)["choice"] == "knee of the bytes front");
   }

@@ -50,10 +50,9 @@ inline constexpr const char* kCompressModes = "bc1, vq, vq+bc1 or quant";
 //    term's texels as they are. Steps 1 .. kQuantMaxStep.
 //  - Rounding (quant_byte): the nearest multiple of the step, a tie (an even step, a byte
 //    halfway) to the even multiple so that ties do not all go one way (with every tie rounded
-//    up, step 2 biases half the texels by +1: measured -1.2 dB on the bunny's first term);
-//    at most the largest multiple not above 255. (With every tie rounded up, step 2 would raise
-//    every odd byte: a bias of half a level over the term.) Zero stays zero, so the positive
-//    and negative parts stay apart.
+//    up, step 2 would raise every odd byte: a bias of half a level over the term); at most the
+//    largest multiple not above 255. Zero stays zero, so the positive and negative parts stay
+//    apart.
 //  - Files: PNG at deflate level kQuantPngLevel (the uncompressed bundle's are written at
 //    ref/base/image_io.cpp's faster level), the bytes held in Atlas::stored.
 inline constexpr int kQuantMaxStep = 128;

@@ -11,7 +11,6 @@
 
 #include <fstream>
 #include <map>
-#include <set>
 #include <stdexcept>
 
 namespace lfm {

@@ -26,7 +26,7 @@ constexpr const char* kKneeColor = "#e377c2";
 constexpr int kPointTypes[] = {7, 5, 9, 13};
 constexpr int kKneePoint = 6;
 // Label spacing on a front with a log x axis: a point within this many decades and this many
-// dB of the last labelled point is drawn unlabelled, its label would overlap that one (a label
+// dB of a labelled point is drawn unlabelled, its label would overlap that one (a label
 // runs to the right of its point: about 25 characters of 10-point type, 170 pixels, 0.6 of a
 // decade on a 900-pixel chart of about three and a half decades; 0.4 dB is a label's height on
 // a 12 dB axis).
