@@ -15,6 +15,13 @@ namespace lfm {
 
 struct Atlas;
 struct BundleCompression;
+enum class AtlasFormat : std::uint8_t;  // bundle.h
+
+// The atlas files' extension of a bundle compressed as `mode` (".png" uncompressed and for
+// quant, ".ktx", ".vq", ".vqbc1") and the format its atlases are read as: the one mapping
+// the reader (bundle.cpp) and compressed_layout (compress.cpp) share.
+const char* atlas_extension(const std::string& mode);
+AtlasFormat atlas_format(const std::string& mode);
 
 std::string with_extension(const std::string& file, const char* ext);
 std::string ktx_bc1_bytes(int width, int height, const std::vector<std::uint8_t>& blocks);

@@ -113,15 +113,14 @@ Atlas read_atlas(const Reader& rd, const json& name, const std::string& field, c
   const fs::path path = path_inside(dir, a.file, rd.file + ": " + field + " (a file name inside the bundle)");
   if (!fs::exists(path)) rd.fail(field, a.file + " does not exist in the bundle folder");
   // Every atlas of a bundle has the extension of its compression (compress.h), and only that.
-  const std::string ext = mode.empty() || mode == "quant" ? ".png" : mode == "bc1" ? ".ktx" : mode == "vq" ? ".vq" : ".vqbc1";
+  const std::string ext = atlas_extension(mode);
   if (with_extension(a.file, ext.c_str()) != a.file)
     rd.fail(field, a.file + ": the atlases of " +
                        (mode.empty() ? std::string("an uncompressed bundle") : "a " + mode + " bundle") + " are " + ext +
                        " files" + (mode.empty() ? " (a compressed one is version 3, with its compression)" : ""));
   a.width = w;
   a.height = h;
-  a.format = mode.empty() || mode == "quant" ? AtlasFormat::png : mode == "bc1" ? AtlasFormat::bc1
-             : mode == "vq" ? AtlasFormat::vq : AtlasFormat::vq_bc1;
+  a.format = atlas_format(mode);
   if (!load_texels) return a;
   if (a.format == AtlasFormat::bc1) {
     read_bc1_atlas(a, path, rd.file + ": " + field);

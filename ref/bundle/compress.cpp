@@ -6,6 +6,7 @@
 #include "ref/base/byte_order.h"
 #include "ref/base/files.h"
 #include "ref/base/image_io.h"
+#include "ref/bundle/atlas_files.h"
 #include "ref/bundle/manifest_arrays.h"
 
 #include <nlohmann/json.hpp>
@@ -85,6 +86,20 @@ std::string quant_steps_text(const std::vector<int>& steps, char sep) {
   return t;
 }
 
+const std::vector<int>& quant_steps_of(const CompressOptions& o) {
+  return o.quant_steps.empty() ? kQuantDefaultSteps : o.quant_steps;
+}
+
+const char* atlas_extension(const std::string& mode) {
+  if (mode.empty() || mode == kCompressQuant) return ".png";
+  return mode == kCompressBc1 ? ".ktx" : mode == kCompressVq ? ".vq" : ".vqbc1";
+}
+
+AtlasFormat atlas_format(const std::string& mode) {
+  if (mode.empty() || mode == kCompressQuant) return AtlasFormat::png;
+  return mode == kCompressBc1 ? AtlasFormat::bc1 : mode == kCompressVq ? AtlasFormat::vq : AtlasFormat::vq_bc1;
+}
+
 void check_compress_mode(const std::string& mode) {
   if (mode.empty() || mode == kCompressBc1 || mode == kCompressVq || mode == kCompressVqBc1 || mode == kCompressQuant)
     return;
@@ -161,7 +176,7 @@ BundleCompression compression_record(const CompressOptions& options) {
   const std::string& mode = options.mode;
   BundleCompression c = mode == kCompressVq || mode == kCompressQuant ? BundleCompression{} : bc1_compression();
   c.mode = mode;
-  if (mode == kCompressQuant) c.quant_steps = options.quant_steps.empty() ? kQuantDefaultSteps : options.quant_steps;
+  if (mode == kCompressQuant) c.quant_steps = quant_steps_of(options);
   if (mode == kCompressVq || mode == kCompressVqBc1) {
     c.vq_block = options.vq.block;
     c.vq_codebook_size = options.vq.codebook_size;
@@ -211,7 +226,7 @@ void compress_bundle(Bundle& b, const CompressOptions& options, int threads) {
   if (mode.empty()) return;
   if (b.compression.active()) throw std::logic_error("compress_bundle: the bundle is already compressed");
   if (mode == kCompressQuant) {  // sizes and files unchanged: the texels rounded, PNG bytes
-    const std::vector<int>& steps = options.quant_steps.empty() ? kQuantDefaultSteps : options.quant_steps;
+    const std::vector<int>& steps = quant_steps_of(options);
     std::vector<std::pair<Atlas*, int>> work;  // each atlas and its term's step
     for (std::size_t k = 0; k < b.terms.size(); ++k)
       for (int s = 0; s < 2; ++s)
@@ -239,7 +254,7 @@ Bundle compressed_layout(const Bundle& b, const CompressOptions& options) {
   if (mode.empty()) return out;
   const bool blocks = mode != kCompressVq && mode != kCompressQuant;  // the BC1 modes
   if (blocks) pad_bundle_sizes(out);
-  const char* ext = mode == kCompressQuant ? ".png" : mode == kCompressVq ? ".vq" : mode == kCompressVqBc1 ? ".vqbc1" : ".ktx";
+  const char* ext = atlas_extension(mode);
   for (BundleTerm& t : out.terms)
     for (int s = 0; s < 2; ++s)
       for (Atlas* a : {&t.surface[s], &t.view[s]}) {

@@ -76,8 +76,11 @@ struct CompressOptions {
   // manifest by default, the full JSON form when set (`--full-manifest`, as `lfm compress`).
   bool full_manifest = false;
 };
+// The steps compress_bundle applies: o.quant_steps, or kQuantDefaultSteps when empty.
+const std::vector<int>& quant_steps_of(const CompressOptions& o);
 // Throws std::invalid_argument listing the modes unless `mode` is "" or one of them.
 void check_compress_mode(const std::string& mode);
+// atlas_extension, atlas_format: ref/bundle/atlas_files.h.
 // check_compress_mode, the VQ options (validate_vq_options; block 4 for vq+bc1) and the quant
 // steps (each 1 .. kQuantMaxStep; steps only with quant).
 void check_compress_options(const CompressOptions& o);

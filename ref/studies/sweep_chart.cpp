@@ -64,10 +64,10 @@ void add_front(ChartPanel& p, ChartStyle& st, int panel, const std::vector<Sweep
   // front keeps labels that can be read. `lfm chart` prints every front setting (pareto_text).
   std::vector<std::array<double, 2>> labelled;
   auto near = [&](double x, double y) {
-    for (const auto& [lx, ly] : labelled) {
-      const double dx = p.log_x && x > 0 && lx > 0 ? std::abs(std::log10(x / lx)) : kLabelMinDecades;
-      if (dx < kLabelMinDecades && std::abs(y - ly) < kLabelMinDb) return true;
-    }
+    if (!p.log_x) return false;  // a linear axis (frame time): every point labelled
+    for (const auto& [lx, ly] : labelled)
+      if (x > 0 && lx > 0 && std::abs(std::log10(x / lx)) < kLabelMinDecades && std::abs(y - ly) < kLabelMinDb)
+        return true;
     return false;
   };
   if (f.knee >= 0) labelled.push_back({x_of(rows[f.rows[f.knee]]), rows[f.rows[f.knee]].psnr_interior});
