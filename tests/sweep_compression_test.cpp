@@ -126,6 +126,17 @@ TEST_CASE("sweep with compression: compressed rows share the factorization, byte
   CHECK(qr.bundle_bytes < none.bundle_bytes);
   CHECK(std::isfinite(qr.psnr_interior));
   CHECK(std::abs(qr.psnr_interior - none.psnr_interior) < 3);
+  // pack: the same steps' texels (but the hypotenuses) in fewer bytes, nearly the same PSNR.
+  more.compressions.push_back("pack1-4");
+  const lfm::SweepResult pk = lfm::run_sweep(kCube, more, dir.path);
+  CHECK(pk.computed == 1);
+  REQUIRE(pk.rows.size() == 6);
+  const lfm::SweepRow& pr = pk.rows[5];
+  CHECK(pr.setting.compression == "pack1-4");
+  CHECK(pr.gpu_bytes == none.gpu_bytes);
+  CHECK(pr.bundle_bytes == pr.surface_bytes + pr.view_bytes + pr.manifest_bytes);
+  CHECK(pr.surface_bytes + pr.view_bytes < qr.surface_bytes + qr.view_bytes);
+  CHECK(std::abs(pr.psnr_interior - qr.psnr_interior) < 0.1);
 }
 
 TEST_CASE("sweep: kept compressed rows that counted the full manifest are recounted, nothing coded again") {
@@ -240,9 +251,13 @@ TEST_CASE("compression settings: spellings and names") {
   CHECK(lfm::parse_compression_setting("quant1-8-16").quant_steps == std::vector<int>{1, 8, 16});
   CHECK(lfm::parse_compression_setting("quant2").name() == "quant2");
   CHECK_FALSE(lfm::parse_compression_setting("quant4").none());
+  CHECK(lfm::parse_compression_setting("pack").name() == "pack1-16");
+  CHECK(lfm::parse_compression_setting("pack2-16-32").name() == "pack2-16-32");
+  CHECK(lfm::parse_compression_setting("pack2-16-32").pack);
+  CHECK_FALSE(lfm::parse_compression_setting("quant2-16-32").pack);
   for (const char* bad : {"", "vq4", "vq4x", "vqx256", "vq4x0", "vq4x65537", "vq5x16", "bc1+vq", "vq4x256+", "VQ",
                           "vq-4x256", "vq4x256+bc2", "quant0", "quant1-", "quant-1", "quant1x2", "quant129",
-                          "quant1--2", "quant+bc1"})
+                          "quant1--2", "quant+bc1", "pack0", "pack1-", "pack129", "pack+bc1", "packquant1"})
     CHECK_THROWS_WITH(lfm::parse_compression_setting(bad), doctest::Contains("compression"));
 }
 

@@ -243,19 +243,19 @@ TEST_CASE("the viewer decodes BC1 atlases by the EXT formula and passes, and upl
   fs::remove_all(tmp);
 }
 
-TEST_CASE("the viewer renders vq, vq+bc1 and quant bundles as lfm render does (exact, the kit's rule)") {
+TEST_CASE("the viewer renders vq, vq+bc1, quant and pack bundles as lfm render does (exact, the kit's rule)") {
   REQUIRE_MESSAGE(lfm::chromium_available(), "chromium is not installed (build.sh installs it)");
   const lfm::Kit& kit = lfm::test::shared_kit();
   const fs::path tmp = fs::temp_directory_path() / ("lfm-viewer-vq-" + std::to_string(::getpid()));
   const lfm::KitTest* t = lfm::select_tests(kit, "cube").front();
   const lfm::Bundle plain = lfm::read_bundle(kit.dir / t->bundle);
   REQUIRE_FALSE(plain.compression.active());
-  for (const char* mode : {"vq", "vq+bc1", "quant"}) {
+  for (const char* mode : {"vq", "vq+bc1", "quant", "pack"}) {
     CAPTURE(mode);
     lfm::CompressOptions o;
     o.mode = mode;
     o.vq.codebook_size = 8;  // few enough to change the cube's texels
-    if (std::string(mode) == "quant") o.quant_steps = {1, 8};
+    if (std::string(mode) == "quant" || std::string(mode) == "pack") o.quant_steps = {1, 8};
     lfm::Bundle b = plain;
     lfm::compress_bundle(b, o, 2);
     const std::string name = std::string(mode) == "vq+bc1" ? "vqbc1" : mode;

@@ -17,6 +17,7 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -48,7 +49,7 @@ json camera_json(const NamedCamera& c) {
           {"rotation", r},  {"translation", {v.t.x(), v.t.y(), v.t.z()}}};
 }
 
-// float/NAME.exr for NAME.png, NAME.ktx, NAME.vq and NAME.vqbc1 alike.
+// float/NAME.exr for NAME.png, NAME.ktx, NAME.vq, NAME.vqbc1 and NAME.lfmp alike.
 std::string float_name(const std::string& atlas) { return "float/" + with_extension(atlas, ".exr"); }
 
 // One file of an atlas: its PNG (float_file false) or its float/*.exr twin. The bytes of a
@@ -124,6 +125,8 @@ Atlas read_atlas(const Reader& rd, const json& name, const std::string& field, c
   if (!load_texels) return a;
   if (a.format == AtlasFormat::bc1) {
     read_bc1_atlas(a, path, rd.file + ": " + field);
+  } else if (a.format == AtlasFormat::pack) {
+    a.stored = read_file(path);  // decoded once the layout is read (unpack_bundle_atlases)
   } else if (a.format != AtlasFormat::png) {
     read_vq_atlas(a, path, rd.file + ": " + field);
   } else {
@@ -166,7 +169,7 @@ bool bundle_entry(const std::string& name, bool is_dir) {
   if (name.find(".tmp.") != std::string::npos) return true;  // an lfm temporary, left by a crash
   if (is_dir) return name == "float" || name == kBundleCaptureFolder;
   if (name == kBundleManifest || name == kManifestArraysFile) return true;
-  static const std::regex atlas(R"((surface|view)_[0-9]+_(pos|neg)\.(png|ktx|vq|vqbc1))");
+  static const std::regex atlas(R"((surface|view)_[0-9]+_(pos|neg)\.(png|ktx|vq|vqbc1|lfmp))");
   return std::regex_match(name, atlas);
 }
 
@@ -535,6 +538,9 @@ Bundle read_bundle(const fs::path& dir, bool load_float, bool load_texels) {
       }
   }
 
+  // (every core: the texels do not depend on it)
+  if (load_texels) unpack_bundle_atlases(b, rd.file, static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+
   const json& passes = rd.array(rd.get(m, "passes", ""), "passes");
   for (std::size_t i = 0; i < passes.size(); ++i) {
     const std::string f = "passes[" + std::to_string(i) + "]";
@@ -634,7 +640,7 @@ BundleBytes bundle_bytes(const fs::path& dir) {
     const std::string name = e.path().filename().string();
     const long long size = static_cast<long long>(e.file_size());
     if (name == kBundleManifest || name == kManifestArraysFile) n.manifest += size;
-    else if (!std::regex_match(name, std::regex(R"((surface|view)_[0-9]+_(pos|neg)\.(png|ktx|vq|vqbc1))"))) continue;
+    else if (!std::regex_match(name, std::regex(R"((surface|view)_[0-9]+_(pos|neg)\.(png|ktx|vq|vqbc1|lfmp))"))) continue;
     else if (name.rfind("surface_", 0) == 0) n.surface += size;
     else if (name.rfind("view_", 0) == 0) n.view += size;
     else continue;

@@ -70,8 +70,9 @@ std::string_view to_string(Sign s);  // "pos", "neg"
 
 // How an atlas is stored (ref/bundle/compress.h): a PNG; BC1 blocks in a KTX 1 file
 // (GL_COMPRESSED_RGB_S3TC_DXT1_EXT, the sizes multiples of 4); VQ indices and codebook
-// (ref/bundle/vq.h, a .vq file); or VQ indices into a codebook of BC1 blocks (.vqbc1).
-enum class AtlasFormat : std::uint8_t { png, bc1, vq, vq_bc1 };
+// (ref/bundle/vq.h, a .vq file); VQ indices into a codebook of BC1 blocks (.vqbc1); or the
+// data texels range-coded by the layout (ref/bundle/pack.h, a .lfmp file).
+enum class AtlasFormat : std::uint8_t { png, bc1, vq, vq_bc1, pack };
 
 struct Atlas {
   std::string file;  // relative to the bundle ("surface_0_pos.png"); empty: the part is absent
@@ -86,14 +87,15 @@ struct Atlas {
   // order (raster/draw_list.h TextureFormat::bc1), what a renderer uploads with
   // glCompressedTexImage2D.
   std::vector<std::uint8_t> bc1;
-  // VQ and VQ+BC1: the file's bytes (compress.h), written as they are; quant: its PNG file.
+  // VQ, VQ+BC1 and pack: the file's bytes (compress.h), written as they are; quant: its PNG
+  // file.
   std::string stored;
   bool present() const { return width > 0; }
 };
 
 // A bundle's compression, as the manifest records it ("compression", ref/bundle/README.md).
 struct BundleCompression {
-  std::string mode;            // "" (none), "bc1", "vq", "vq+bc1" or "quant"
+  std::string mode;            // "" (none), "bc1", "vq", "vq+bc1", "quant" or "pack"
   std::string encoder;         // "libsquish"
   std::string encoder_version; // "1.15"
   std::vector<std::string> encoder_flags;  // squish's flag names ("kDxt1", ...)
@@ -102,7 +104,7 @@ struct BundleCompression {
   // vectors, seed; 0 when the mode has no VQ.
   int vq_block = 0, vq_codebook_size = 0, vq_iterations = 0, vq_training_vectors = 0;
   std::uint64_t vq_seed = 0;
-  // quant (compress.h): the steps of the terms, the last repeating; empty otherwise.
+  // quant and pack (compress.h): the steps of the terms, the last repeating; empty otherwise.
   std::vector<int> quant_steps;
   bool active() const { return !mode.empty(); }
 };

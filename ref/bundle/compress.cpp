@@ -92,24 +92,26 @@ const std::vector<int>& quant_steps_of(const CompressOptions& o) {
 
 const char* atlas_extension(const std::string& mode) {
   if (mode.empty() || mode == kCompressQuant) return ".png";
+  if (mode == kCompressPack) return ".lfmp";
   return mode == kCompressBc1 ? ".ktx" : mode == kCompressVq ? ".vq" : ".vqbc1";
 }
 
 AtlasFormat atlas_format(const std::string& mode) {
   if (mode.empty() || mode == kCompressQuant) return AtlasFormat::png;
+  if (mode == kCompressPack) return AtlasFormat::pack;
   return mode == kCompressBc1 ? AtlasFormat::bc1 : mode == kCompressVq ? AtlasFormat::vq : AtlasFormat::vq_bc1;
 }
 
 void check_compress_mode(const std::string& mode) {
-  if (mode.empty() || mode == kCompressBc1 || mode == kCompressVq || mode == kCompressVqBc1 || mode == kCompressQuant)
+  if (mode.empty() || mode == kCompressBc1 || mode == kCompressVq || mode == kCompressVqBc1 || quant_texels(mode))
     return;
   throw std::invalid_argument("'" + mode + "' is not a compression (expected " + kCompressModes + ")");
 }
 
 void check_compress_options(const CompressOptions& o) {
   check_compress_mode(o.mode);
-  if (!o.quant_steps.empty() && o.mode != kCompressQuant)
-    throw std::invalid_argument("quantization steps belong to --compress quant, not to '" + o.mode + "'");
+  if (!o.quant_steps.empty() && !quant_texels(o.mode))
+    throw std::invalid_argument("quantization steps belong to --compress quant and pack, not to '" + o.mode + "'");
   for (int step : o.quant_steps)
     if (step < 1 || step > kQuantMaxStep)
       throw std::invalid_argument("quantization step " + std::to_string(step) + " outside 1.." +
@@ -174,9 +176,9 @@ void pad_bundle_sizes(Bundle& b) {
 // The manifest's record of the compression (`compression` object).
 BundleCompression compression_record(const CompressOptions& options) {
   const std::string& mode = options.mode;
-  BundleCompression c = mode == kCompressVq || mode == kCompressQuant ? BundleCompression{} : bc1_compression();
+  BundleCompression c = mode == kCompressVq || quant_texels(mode) ? BundleCompression{} : bc1_compression();
   c.mode = mode;
-  if (mode == kCompressQuant) c.quant_steps = quant_steps_of(options);
+  if (quant_texels(mode)) c.quant_steps = quant_steps_of(options);
   if (mode == kCompressVq || mode == kCompressVqBc1) {
     c.vq_block = options.vq.block;
     c.vq_codebook_size = options.vq.codebook_size;
@@ -225,7 +227,7 @@ void compress_bundle(Bundle& b, const CompressOptions& options, int threads) {
   const std::string& mode = options.mode;
   if (mode.empty()) return;
   if (b.compression.active()) throw std::logic_error("compress_bundle: the bundle is already compressed");
-  if (mode == kCompressQuant) {  // sizes and files unchanged: the texels rounded, PNG bytes
+  if (quant_texels(mode)) {  // sizes unchanged: the texels rounded, PNG or .lfmp bytes
     const std::vector<int>& steps = quant_steps_of(options);
     std::vector<std::pair<Atlas*, int>> work;  // each atlas and its term's step
     for (std::size_t k = 0; k < b.terms.size(); ++k)
@@ -233,8 +235,12 @@ void compress_bundle(Bundle& b, const CompressOptions& options, int threads) {
         for (Atlas* a : {&b.terms[k].surface[s], &b.terms[k].view[s]})
           if (a->present()) work.push_back({a, quant_step(steps, static_cast<int>(k))});
     // One atlas a thread (its deflate is the cost); each atlas's bytes are its own.
-    parallel_for(static_cast<int>(work.size()), std::max(1, threads),
-                 [&](int i) { quant_atlas(*work[i].first, work[i].second); });
+    parallel_for(static_cast<int>(work.size()), std::max(1, threads), [&](int i) {
+      Atlas& a = *work[i].first;
+      if (mode == kCompressQuant) return quant_atlas(a, work[i].second);
+      for (std::uint8_t& v : a.rgb) v = quant_byte(v, work[i].second);  // pack codes them next
+    });
+    if (mode == kCompressPack) pack_bundle_atlases(b, steps, threads);
   } else if (mode == kCompressVq) {  // the atlas keeps its sizes: VQ pads internally (vq.h)
     for (BundleTerm& t : b.terms)
       for (int s = 0; s < 2; ++s)
@@ -252,7 +258,7 @@ Bundle compressed_layout(const Bundle& b, const CompressOptions& options) {
   Bundle out = b;
   const std::string& mode = options.mode;
   if (mode.empty()) return out;
-  const bool blocks = mode != kCompressVq && mode != kCompressQuant;  // the BC1 modes
+  const bool blocks = mode != kCompressVq && !quant_texels(mode);  // the BC1 modes
   if (blocks) pad_bundle_sizes(out);
   const char* ext = atlas_extension(mode);
   for (BundleTerm& t : out.terms)
@@ -359,7 +365,11 @@ namespace {
 bool bc1_mode(const std::string& mode) { return mode == kCompressBc1 || mode == kCompressVqBc1; }
 bool vq_mode(const std::string& mode) { return mode == kCompressVq || mode == kCompressVqBc1; }
 const char* file_format(const std::string& mode) {
-  return mode == kCompressBc1 ? "KTX 1" : mode == kCompressVq ? "LFMVQ1" : mode == kCompressQuant ? "PNG" : "LFMVQB1";
+  return mode == kCompressBc1    ? "KTX 1"
+         : mode == kCompressVq   ? "LFMVQ1"
+         : mode == kCompressQuant ? "PNG"
+         : mode == kCompressPack ? "LFMPAK1"
+                                 : "LFMVQB1";
 }
 }  // namespace
 
@@ -368,7 +378,7 @@ nlohmann::json compression_json(const BundleCompression& c) {
   nlohmann::json j = {{"mode", c.mode},
                       {"texture_format", bc1 ? "GL_COMPRESSED_RGB_S3TC_DXT1_EXT" : "GL_RGB8"},
                       {"file_format", file_format(c.mode)}};
-  if (c.mode == kCompressQuant) j["quant_steps"] = c.quant_steps;
+  if (quant_texels(c.mode)) j["quant_steps"] = c.quant_steps;
   if (bc1) {
     j["padding"] = "atlas sizes rounded up to multiples of 4 (right and bottom)";
     j["encoder"] = c.encoder;
@@ -393,14 +403,14 @@ BundleCompression read_compression_json(const nlohmann::json& j, const std::stri
   };
   BundleCompression c;
   c.mode = text(j, "mode", "");
-  if (c.mode != kCompressBc1 && c.mode != kCompressVq && c.mode != kCompressVqBc1 && c.mode != kCompressQuant)
+  if (c.mode != kCompressBc1 && c.mode != kCompressVq && c.mode != kCompressVqBc1 && !quant_texels(c.mode))
     fail("mode", "'" + c.mode + "': this lfm reads " + kCompressModes + " (a newer lfm wrote this bundle?)");
   const bool bc1 = bc1_mode(c.mode), vq = vq_mode(c.mode);
   const char* texture = bc1 ? "GL_COMPRESSED_RGB_S3TC_DXT1_EXT" : "GL_RGB8";
   const char* format = file_format(c.mode);
   if (text(j, "texture_format", "") != texture) fail("texture_format", std::string("expected ") + texture);
   if (text(j, "file_format", "") != format) fail("file_format", std::string("expected ") + format);
-  if (c.mode == kCompressQuant) {
+  if (quant_texels(c.mode)) {
     const char* key = "quant_steps";
     if (!j.contains(key) || !j.at(key).is_array() || j.at(key).empty()) fail(key, "expected an array of steps");
     for (const auto& v : j.at(key)) {

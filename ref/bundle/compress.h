@@ -36,8 +36,13 @@ inline constexpr const char* kCompressBc1 = "bc1";
 inline constexpr const char* kCompressVq = "vq";
 inline constexpr const char* kCompressVqBc1 = "vq+bc1";
 inline constexpr const char* kCompressQuant = "quant";
+// quant's texels (the hypotenuse texels extrapolated in integers), each atlas range-coded by
+// the layout (ref/bundle/pack.h, .lfmp files).
+inline constexpr const char* kCompressPack = "pack";
 // The values of --compress and of a case's modelling.compress, for help texts.
-inline constexpr const char* kCompressModes = "bc1, vq, vq+bc1 or quant";
+inline constexpr const char* kCompressModes = "bc1, vq, vq+bc1, quant or pack";
+// The modes whose texels are quant's rounded bytes (quant_steps apply): quant and pack.
+inline bool quant_texels(const std::string& mode) { return mode == kCompressQuant || mode == kCompressPack; }
 
 // Quant: each term's 8-bit texels rounded to multiples of the term's step, the atlases kept
 // as PNG files (every reader of an uncompressed bundle reads them). Why: a term's texels cost
@@ -70,7 +75,7 @@ std::string quant_steps_text(const std::vector<int>& steps, char sep);
 struct CompressOptions {
   std::string mode;
   VqOptions vq;
-  // quant: the steps of the terms (quant_step); empty takes kQuantDefaultSteps.
+  // quant and pack: the steps of the terms (quant_step); empty takes kQuantDefaultSteps.
   std::vector<int> quant_steps;
   // How `lfm process` writes the compressed bundle (write_processed_bundle): the compact
   // manifest by default, the full JSON form when set (`--full-manifest`, as `lfm compress`).
@@ -82,7 +87,7 @@ const std::vector<int>& quant_steps_of(const CompressOptions& o);
 void check_compress_mode(const std::string& mode);
 // atlas_extension, atlas_format: ref/bundle/atlas_files.h.
 // check_compress_mode, the VQ options (validate_vq_options; block 4 for vq+bc1) and the quant
-// steps (each 1 .. kQuantMaxStep; steps only with quant).
+// steps (each 1 .. kQuantMaxStep; steps only with quant and pack).
 void check_compress_options(const CompressOptions& o);
 
 inline constexpr int kBc1BlockSide = 4;   // texels per block side
@@ -111,6 +116,14 @@ inline void compress_bundle(Bundle& b, const std::string& mode, int threads) {
   o.mode = mode;
   compress_bundle(b, o, threads);
 }
+
+// pack: every atlas of `b`, its texels already quant's under `steps`: each term's pairs
+// derived (pack.h pack_derive: the hypotenuse texels from the signed levels, then the
+// copies), each atlas coded as its .lfmp file (pack_atlas_bytes; Atlas::stored, the file
+// name NAME.lfmp), `threads` at a time; the files then decoded and checked against the
+// atlases (std::logic_error when a texel differs: a bundle tiled with aligned blocks).
+void pack_bundle_atlases(Bundle& b, const std::vector<int>& steps, int threads);
+// unpack_bundle_atlases (the reader's decode): atlas_files.h.
 
 // The VQ modes (compress_vq.cpp). vq: the atlas (sizes unchanged) coded by vq_encode;
 // Atlas::stored its vq_serialize bytes (NAME.vq), Atlas::rgb vq_decode's texels. vq+bc1: the

@@ -122,12 +122,12 @@ inline CLI::Option* add_view_interp_option(CLI::App& app, std::vector<ViewInterp
       ->type_name("TEXT ...");
 }
 
-// `--quant-steps`: the terms' steps of --compress quant (ref/bundle/compress.h), comma
+// `--quant-steps`: the terms' steps of --compress quant and pack (ref/bundle/compress.h), comma
 // separated; checked with the compression (check_compress_options).
 inline CLI::Option* add_quant_steps_option(CLI::App& app, std::vector<int>& steps) {
   return app
       .add_option("--quant-steps", steps,
-                  "quant: each term's step in 8-bit levels, term 1 first, the last repeating (default 1,16: "
+                  "quant and pack: each term's step in 8-bit levels, term 1 first, the last repeating (default 1,16: "
                   "term 1 as it is, later terms to multiples of 16)")
       ->delimiter(',');
 }

@@ -86,7 +86,7 @@ void print_errors(const std::vector<std::string>& names, const std::vector<Atlas
 
 const lfm::cli::Command compress_cmd{
     "", "compress",
-    "write a bundle's atlases compressed (bc1, vq, vq+bc1, quant) as a new bundle, bytes before and after",
+    "write a bundle's atlases compressed (bc1, vq, vq+bc1, quant, pack) as a new bundle, bytes before and after",
     [](CLI::App& app) -> lfm::cli::Command::Action {
       auto a = std::make_shared<CompressArgs>();
       app.add_option("BUNDLE", a->bundle, "an uncompressed bundle folder (lfm process)")->required();

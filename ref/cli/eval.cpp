@@ -121,7 +121,7 @@ const lfm::cli::Command eval_cmd{
         if (a->o.view_resolution != 0)
           lfm::cli::option_value("--view-res", [&] { lfm::check_view_resolution_option(a->o.view_resolution); return 0; });
         // The budget's compression rows (ref/studies/budget_compression.h): each run's bundle
-        // compressed as vq, bc1, vq+bc1 and quant and scored by eval's own scorer. They are
+        // compressed as vq, bc1, vq+bc1, quant and pack and scored by eval's own scorer. They are
         // alternatives after rasterization, not stages: printed below the total, left out of
         // it, of the chart and of the costliest stage. A run already compressed has none.
         std::vector<lfm::Bundle> kept;

@@ -61,12 +61,14 @@ ViewerStats write_viewer(const fs::path& bundle, const fs::path& out) {
                    manifest + ";\nwindow.LFM_ATLASES = {\n";
   for (const auto& [f, a] : files) {
     // A PNG atlas (uncompressed or quant) travels as its file, a BC1 atlas as its KTX file,
-    // whose blocks the page uploads (viewer.h). The VQ files are decoded here, by the reader
-    // that decoded them for lfm render: a vq atlas as a PNG of its texels, a vq+bc1 atlas as
-    // the KTX file of its assembled blocks; the page tells the two kinds by their data URL.
+    // whose blocks the page uploads (viewer.h). The VQ and pack files are decoded here, by the
+    // reader that decoded them for lfm render: a vq or pack atlas as a PNG of its texels, a
+    // vq+bc1 atlas as the KTX file of its assembled blocks; the page tells the two kinds by
+    // their data URL.
     std::string url;
     if (a->format == AtlasFormat::png) url = png_data_url(read_file(path_inside(bundle, f, "atlas")));
-    else if (a->format == AtlasFormat::vq) url = png_data_url(png_bytes(a->width, a->height, 3, a->rgb.data(), kDecodedPngLevel));
+    else if (a->format == AtlasFormat::vq || a->format == AtlasFormat::pack)
+      url = png_data_url(png_bytes(a->width, a->height, 3, a->rgb.data(), kDecodedPngLevel));
     else
       url = "data:application/octet-stream;base64," +
             base64_encode(a->format == AtlasFormat::bc1 ? read_file(path_inside(bundle, f, "atlas"))

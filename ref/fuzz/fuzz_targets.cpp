@@ -52,7 +52,7 @@ void make_fixtures(const fs::path& root) {
   for (int k = 0; k < kFixtureTerms; ++k)
     for (const char* map : {"surface", "view"})
       for (const char* sign : {"pos", "neg"})
-        for (const char* ext : {".png", ".ktx", ".vq"})
+        for (const char* ext : {".png", ".ktx", ".vq", ".lfmp"})
           touch(root / "bundle" / (std::string(map) + "_" + std::to_string(k) + "_" + sign + ext));
   for (const char* c : kFixtureCases) {
     touch(root / "kit" / "cases" / c / "bundle" / kBundleManifest);

@@ -225,9 +225,10 @@ Case read_case(const std::string& path) {
     if (m.contains("compress")) {
       const json& v = m["compress"];
       // The modes of ref/bundle/compress.h (a later layer, so named here again; the VQ modes
-      // and quant with their defaults).
-      if (!v.is_string() || (v != "bc1" && v != "vq" && v != "vq+bc1" && v != "quant"))
-        r.fail("modelling.compress", "must be \"bc1\", \"vq\", \"vq+bc1\" or \"quant\" (lfm process --compress)");
+      // and quant and pack with their defaults).
+      if (!v.is_string() || (v != "bc1" && v != "vq" && v != "vq+bc1" && v != "quant" && v != "pack"))
+        r.fail("modelling.compress",
+               "must be \"bc1\", \"vq\", \"vq+bc1\", \"quant\" or \"pack\" (lfm process --compress)");
       c.modelling.compress = v.get<std::string>();
     }
     if (m.contains("target_psnr")) {

@@ -48,7 +48,7 @@ long long bc1_bytes(const Atlas& a) {
 
 // compress.h's mode of a setting.
 std::string compress_mode(const CompressionSetting& s) {
-  if (!s.quant_steps.empty()) return kCompressQuant;
+  if (!s.quant_steps.empty()) return s.pack ? kCompressPack : kCompressQuant;
   return s.vq && s.bc1 ? kCompressVqBc1 : s.vq ? kCompressVq : kCompressBc1;
 }
 
@@ -71,7 +71,7 @@ bool parse_int(const std::string& s, int& v) {
 
 std::string CompressionSetting::name() const {
   if (none()) return "none";
-  if (!quant_steps.empty()) return "quant" + quant_steps_text(quant_steps, '-');
+  if (!quant_steps.empty()) return (pack ? "pack" : "quant") + quant_steps_text(quant_steps, '-');
   std::string s;
   if (vq) s = "vq" + std::to_string(vq_options.block) + "x" + std::to_string(vq_options.codebook_size);
   if (bc1) s += std::string(vq ? "+" : "") + "bc1";
@@ -84,8 +84,11 @@ CompressionSetting parse_compression_setting(const std::string& text) {
     return std::invalid_argument("compression '" + text + "': " + why + " (the forms: " + kCompressionForms + ")");
   };
   if (text == "none") return s;
-  if (text.rfind("quant", 0) == 0) {  // quant, quantA-B-...
-    const std::string steps = text.substr(5);
+  const bool pack = text.rfind("pack", 0) == 0;
+  if (pack || text.rfind("quant", 0) == 0) {  // quant, quantA-B-..., pack, packA-B-...
+    s.pack = pack;
+    const std::string word = pack ? "pack" : "quant";
+    const std::string steps = text.substr(word.size());
     if (steps.empty()) {
       s.quant_steps = kQuantDefaultSteps;
       return s;
@@ -95,7 +98,7 @@ CompressionSetting parse_compression_setting(const std::string& text) {
       const std::size_t dash = std::min(steps.find('-', at), steps.size());
       int step = 0;
       if (!parse_int(steps.substr(at, dash - at), step) || step < 1 || step > kQuantMaxStep)
-        throw bad("expected quantA-B-..., steps 1.." + std::to_string(kQuantMaxStep) + ", e.g. quant1-16");
+        throw bad("expected " + word + "A-B-..., steps 1.." + std::to_string(kQuantMaxStep) + ", e.g. " + word + "1-16");
       s.quant_steps.push_back(step);
       at = dash + 1;
     }
@@ -198,7 +201,7 @@ long long photograph_bytes(const PipelineInput& in) {
 
 std::vector<CompressionSetting> budget_compression_settings() {
   std::vector<CompressionSetting> out;
-  for (const char* name : {"vq", "bc1", "vq+bc1", "quant"}) {
+  for (const char* name : {"vq", "bc1", "vq+bc1", "quant", "pack"}) {
     out.push_back(parse_compression_setting(name));
   }
   return out;
@@ -224,7 +227,8 @@ std::vector<CompressionRow> compression_rows(const Bundle& b, const std::functio
     CompressionRow row;
     row.stage = s.name();
     row.detail = "compressed atlases: " +
-                 (!s.quant_steps.empty() ? "texels to multiples of " + quant_steps_text(s.quant_steps, ',') + " by term"
+                 (!s.quant_steps.empty() ? "texels to multiples of " + quant_steps_text(s.quant_steps, ',') + " by term" +
+                                               (s.pack ? ", range-coded, hypotenuses derived" : "")
                   : s.vq ? "VQ " + std::to_string(s.vq_options.block) + "x" + std::to_string(s.vq_options.block) +
                                " blocks, " + std::to_string(s.vq_options.codebook_size) + " codewords" +
                                (s.bc1 ? ", then BC1" : "")

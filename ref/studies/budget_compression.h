@@ -15,6 +15,8 @@
 //   quantA-B-...   each term's texels rounded to multiples of its step (A for term 1, B for
 //                  term 2, the last repeating; compress.h quant), PNG files; quant alone is
 //                  compress.h's default steps
+//   pack, packA-B-...   quant's texels, each atlas range-coded by the layout (ref/bundle/pack.h,
+//                  .lfmp files): the quant setting's frames, fewer bytes
 // The compressed bundle is made in memory from the tiled one (compressed_bundle), so every
 // setting of one factorization is compressed from the same atlases.
 //
@@ -44,17 +46,18 @@ struct BudgetRow;  // eval.h
 struct CompressionSetting {
   bool vq = false, bc1 = false;
   VqOptions vq_options;
-  std::vector<int> quant_steps;  // non-empty: quant (neither vq nor bc1)
+  std::vector<int> quant_steps;  // non-empty: quant or pack (neither vq nor bc1)
+  bool pack = false;             // with quant_steps: pack's files
   bool none() const { return !vq && !bc1 && quant_steps.empty(); }
-  // "none", "vq4x256", "bc1", "vq4x256+bc1", "quant1-16": the canonical spelling (a sweep
-  // row's key).
+  // "none", "vq4x256", "bc1", "vq4x256+bc1", "quant1-16", "pack1-16": the canonical spelling
+  // (a sweep row's key).
   std::string name() const;
 };
 // Parses a setting ("none", "vq", "vq2x1024", "bc1", "vq+bc1", "vq4x64+bc1"); throws
 // std::invalid_argument naming the text and listing the forms.
 CompressionSetting parse_compression_setting(const std::string& text);
 inline constexpr const char* kCompressionForms =
-    "none, vq, vqBxC (block B = 1, 2, 4, 8; codebook C), bc1, vq+bc1, vqBxC+bc1, quant, quantA-B-... (the terms' steps)";
+    "none, vq, vqBxC (block B = 1, 2, 4, 8; codebook C), bc1, vq+bc1, vqBxC+bc1, quant, quantA-B-... (the terms' steps), pack, packA-B-...";
 
 // The bundle with its atlases compressed as `s` says (a copy; `b` is not changed). Atlas::rgb
 // holds the texels a renderer sees (VQ: the decoded codewords; BC1: as compress.h decodes);
@@ -94,7 +97,7 @@ struct CompressionRow {
   std::string stage, detail;
   RegionPsnr psnr;
 };
-// The settings the budget measures: vq, bc1, vq+bc1, quant (compress.h defaults).
+// The settings the budget measures: vq, bc1, vq+bc1, quant, pack (compress.h defaults).
 std::vector<CompressionSetting> budget_compression_settings();
 // The rows for bundle `b` at the held-out targets (masks made) under `profile`.
 std::vector<CompressionRow> compression_rows(const Bundle& b, const std::vector<EvalTarget>& held,

@@ -27,11 +27,11 @@ constexpr int kPointTypes[] = {7, 5, 9, 13};
 constexpr int kKneePoint = 6;
 // Label spacing on a front with a log x axis: a point within this many decades and this many
 // dB of a labelled point is drawn unlabelled, its label would overlap that one (a label
-// runs to the right of its point: about 25 characters of 10-point type, 170 pixels, 0.6 of a
-// decade on a 900-pixel chart of about three and a half decades; 0.4 dB is a label's height on
-// a 12 dB axis).
-constexpr double kLabelMinDecades = 0.6;
-constexpr double kLabelMinDb = 0.4;
+// runs to the right of its point: up to 35 characters of 10-point type, 240 pixels, 0.9 of a
+// decade on a 900-pixel chart of about three and a half decades; 0.6 dB is a label's height
+// and a half on a 14 dB axis of 450 pixels).
+constexpr double kLabelMinDecades = 0.9;
+constexpr double kLabelMinDb = 0.6;
 constexpr double kKneePointSize = 3.5;  // a ring around the front's point
 
 int point_type_for(int view_resolution) {
@@ -150,6 +150,7 @@ std::string compression_color(const std::string& compression) {
   if (vq) return "#2ca02c";
   if (bc1) return "#d62728";
   if (compression.rfind("quant", 0) == 0) return "#ff7f0e";
+  if (compression.rfind("pack", 0) == 0) return "#8c564b";
   return "#1f77b4";
 }
 
