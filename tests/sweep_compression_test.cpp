@@ -112,29 +112,28 @@ TEST_CASE("sweep with compression: compressed rows share the factorization, byte
   REQUIRE(added.rows.size() == 4);
   CHECK(added.rows[3].setting.compression == "vq2x4");
   CHECK(without_times({added.rows[0], added.rows[1], added.rows[2]}) == without_times(r.rows));
+  // A setting added to the resumed sweep: computed alone, its row last, the factorization
+  // and the texture memory the uncompressed row's, its bytes the files'.
+  auto add_setting = [&](const std::string& setting) {
+    more.compressions.push_back(setting);
+    const lfm::SweepResult res = lfm::run_sweep(kCube, more, dir.path);
+    CHECK(res.computed == 1);
+    REQUIRE(res.rows.size() == more.compressions.size());
+    const lfm::SweepRow row = res.rows.back();
+    CHECK(row.setting.compression == setting);
+    CHECK(row.rel_error == none.rel_error);
+    CHECK(row.gpu_bytes == none.gpu_bytes);
+    CHECK(row.bundle_bytes == row.surface_bytes + row.view_bytes + row.manifest_bytes);
+    CHECK(std::isfinite(row.psnr_interior));
+    return row;
+  };
   // quant: PNG atlases of rounded texels, their bytes the PNG files (smaller than the
-  // uncompressed row's faster deflate with its JSON manifest), the same texture memory.
-  more.compressions.push_back("quant1-4");
-  const lfm::SweepResult q = lfm::run_sweep(kCube, more, dir.path);
-  CHECK(q.computed == 1);
-  REQUIRE(q.rows.size() == 5);
-  const lfm::SweepRow& qr = q.rows[4];
-  CHECK(qr.setting.compression == "quant1-4");
-  CHECK(qr.rel_error == none.rel_error);
-  CHECK(qr.gpu_bytes == none.gpu_bytes);
-  CHECK(qr.bundle_bytes == qr.surface_bytes + qr.view_bytes + qr.manifest_bytes);
+  // uncompressed row's faster deflate with its JSON manifest).
+  const lfm::SweepRow qr = add_setting("quant1-4");
   CHECK(qr.bundle_bytes < none.bundle_bytes);
-  CHECK(std::isfinite(qr.psnr_interior));
   CHECK(std::abs(qr.psnr_interior - none.psnr_interior) < 3);
   // pack: the same steps' texels (but the hypotenuses) in fewer bytes, nearly the same PSNR.
-  more.compressions.push_back("pack1-4");
-  const lfm::SweepResult pk = lfm::run_sweep(kCube, more, dir.path);
-  CHECK(pk.computed == 1);
-  REQUIRE(pk.rows.size() == 6);
-  const lfm::SweepRow& pr = pk.rows[5];
-  CHECK(pr.setting.compression == "pack1-4");
-  CHECK(pr.gpu_bytes == none.gpu_bytes);
-  CHECK(pr.bundle_bytes == pr.surface_bytes + pr.view_bytes + pr.manifest_bytes);
+  const lfm::SweepRow pr = add_setting("pack1-4");
   CHECK(pr.surface_bytes + pr.view_bytes < qr.surface_bytes + qr.view_bytes);
   CHECK(std::abs(pr.psnr_interior - qr.psnr_interior) < 0.1);
 }
