@@ -115,7 +115,7 @@ TEST_CASE("range coder: random bits under random and skewed probabilities decode
   }
 }
 
-TEST_CASE("pack_predict: the median edge detector is the median of a, b and a + b - c; the fallbacks") {
+TEST_CASE("pack_predict: the median edge detector is the median of a, b and a + b - c, and the fallbacks") {
   for (int a = 0; a < 40; ++a)
     for (int b = 0; b < 40; ++b)
       for (int c = 0; c < 40; ++c) {
@@ -169,7 +169,7 @@ TEST_CASE("pack_layout: every texel of every block and tile is coded, extrapolat
   }
 }
 
-TEST_CASE("pack bundles: quant's texels but the hypotenuse's, extrapolated in levels; any thread count, read back, every layout") {
+TEST_CASE("pack bundles: quant's texels but the hypotenuses' (the signed extrapolation), any thread count, read back, every layout") {
   TempDir t("compress_pack");
   for (auto& [name, plain] : layouts()) {
     CAPTURE(name);
@@ -243,7 +243,7 @@ TEST_CASE("pack bundles: quant's texels but the hypotenuse's, extrapolated in le
   }
 }
 
-TEST_CASE("pack: damaged headers, payloads and records are refused naming the file; an aligned layout is not packed") {
+TEST_CASE("pack: damaged headers, payloads and records are refused naming the file, and an aligned layout is not packed") {
   TempDir t("compress_pack_damage");
   lfm::Bundle b = lfm::test::grid_bundle(2);
   lfm::CompressOptions p;
