@@ -13,13 +13,12 @@
 // What pack changes: only the hypotenuse texels. The tiling extrapolates the float factor
 // and then quantizes it; pack extrapolates the signed levels (the positive part's minus the
 // negative part's) and splits the result into the two parts as the tiling does. Coding the
-// tiling's hypotenuse texels instead cost 12% of the bunny's packed bytes (126 KB of 1.05 MB
-// at K = 6, steps 2-24-48: almost all of the first term's negative surface atlas, whose
-// other texels are nearly all 0), for texels that bilinear filtering reaches only within half
-// a texel of a hypotenuse. Extrapolating each part on its own, clamped at 0, cost 0.2 dB:
-// slot 0's hat weight is 0 on the hypotenuse, so its extrapolations straddle 0, and clamping
-// each part at 0 biases them upward. The measured cost of the signed rule: ref/studies/
-// SWEEP.md "Compression" (pack rows beside quant rows of the same steps).
+// tiling's hypotenuse texels instead would be most of the first term's negative surface
+// atlas, whose other texels are nearly all 0, for texels that bilinear filtering reaches only
+// within half a texel of a hypotenuse. Extrapolating each part on its own, clamped at 0,
+// would bias slot 0's hypotenuse upward (its hat weight is 0 there, so its extrapolations
+// straddle 0). The measured cost of the signed rule: ref/studies/SWEEP.md "Compression"
+// (pack rows beside quant rows of the same steps: 0.000-0.005 dB).
 //
 // The file (NAME.lfmp; ref/bundle/README.md "Packed atlases" is the specification):
 //   magic "LFMPAK1\n" (8 bytes), then little-endian uint32: width, height, kind (0 surface,
@@ -51,9 +50,8 @@ inline constexpr char kPackMagic[9] = "LFMPAK1\n";
 inline constexpr int kPackHeaderBytes = 8 + 8 * 4;
 // The header's flags (pack.cpp code_sites): bit 0, the smooth prediction (pack_predict_smooth
 // instead of pack_predict). The encoder codes the atlas both ways and keeps the smaller file
-// (without, on a tie): measured on the bunny, the first term's positive surface atlas codes
-// 16% smaller with it and every other atlas smaller without, their texels being noisier
-// (ref/bundle/README.md "Packed atlases").
+// (without, on a tie): on the bunny only the first term's positive surface atlas codes
+// smaller with it, the others' texels being noisier (ref/bundle/README.md "Packed atlases").
 inline constexpr std::uint32_t kPackSmoothPrediction = 1, kPackFlags = 1;
 
 enum class PackSiteKind : std::uint8_t { triangle = 0, view = 1 };

@@ -23,7 +23,7 @@ namespace lfm {
 inline constexpr int kRangeProbBits = 11;
 inline constexpr std::uint32_t kRangeProbOne = 1u << kRangeProbBits;
 // Adaptation shift: LZMA's kNumMoveBits is 5; 4 adapts faster and coded the bunny's packed
-// atlases about 3% smaller (their statistics change across an atlas: terms, blocks, tiles).
+// atlases smaller (their statistics change across an atlas, block by block and tile by tile).
 inline constexpr int kRangeAdapt = 4;
 inline constexpr std::uint32_t kRangeTop = 1u << 24;
 
