@@ -300,7 +300,7 @@ TEST_CASE("pack: damaged headers, payloads and records are refused naming the fi
   // follow the coder's rule: the encoder's own checks refuse them.
   lfm::Bundle plain = lfm::test::grid_bundle(2);
   lfm::Atlas odd = plain.terms[1].surface[0];
-  CHECK_THROWS_AS(lfm::pack_atlas_bytes(plain, 1, true, odd, 8), std::logic_error);
+  CHECK_THROWS_AS(lfm::pack_atlas_bytes(lfm::pack_layout(plain, 1, true), 1, true, odd, 8), std::logic_error);
   const lfm::ResampledLightField lf = lfm::test::grid_field(lfm::Partition::vertex_centred, 1.0, 31, true);
   lfm::TilingOptions to;
   to.align = 4;

@@ -120,8 +120,9 @@ inline void compress_bundle(Bundle& b, const std::string& mode, int threads) {
 // pack: every atlas of `b`, its texels already quant's under `steps`: each term's pairs
 // derived (pack.h pack_derive: the hypotenuse texels from the signed levels, then the
 // copies), each atlas coded as its .lfmp file (pack_atlas_bytes; Atlas::stored, the file
-// name NAME.lfmp), `threads` at a time; the files then decoded and checked against the
-// atlases (std::logic_error when a texel differs: a bundle tiled with aligned blocks).
+// name NAME.lfmp), a term's pair of atlases at a time on each of `threads`; the files then
+// decoded and checked against the atlases (std::logic_error when a texel differs: a bundle
+// tiled with aligned blocks).
 void pack_bundle_atlases(Bundle& b, const std::vector<int>& steps, int threads);
 // unpack_bundle_atlases (the reader's decode): atlas_files.h.
 

@@ -236,20 +236,17 @@ std::uint32_t get32(const std::string& s, std::size_t at) {
   return v;
 }
 
-PackLayout layout_of(const Bundle& b, int term, bool surface, int w, int h) {
-  PackLayout L;
-  L.width = w;
-  L.height = h;
-  if (surface) add_surface(L, b, term);
-  else add_view(L, b, term);
-  return L;
-}
 
 }  // namespace
 
 PackLayout pack_layout(const Bundle& b, int term, bool surface) {
   const auto size = surface ? b.surface_size(term) : b.view_size(term);
-  return layout_of(b, term, surface, size[0], size[1]);
+  PackLayout L;
+  L.width = size[0];
+  L.height = size[1];
+  if (surface) add_surface(L, b, term);
+  else add_view(L, b, term);
+  return L;
 }
 
 int pack_predict_smooth(int a, int b, int c, bool has_a, bool has_b, bool has_c, int a2, int b2, int dc,
@@ -293,8 +290,13 @@ void pack_derive(const PackLayout& L, int step, std::uint8_t* pos, std::uint8_t*
           rgb[static_cast<std::size_t>(dst) * 3 + ch] = rgb[static_cast<std::size_t>(src) * 3 + ch];
 }
 
-std::string pack_atlas_bytes(const Bundle& b, int term, bool surface, const Atlas& a, int step) {
-  const PackLayout L = layout_of(b, term, surface, a.width, a.height);
+std::string pack_atlas_bytes(const PackLayout& L, int term, bool surface, const Atlas& a, int step) {
+  if (L.width != a.width || L.height != a.height)
+    throw std::logic_error("pack: " + a.file + " is not the size of its layout");
+  for (const PackSite& s : L.sites)
+    for (int ch = 0; ch < 3; ++ch)
+      if (a.rgb[static_cast<std::size_t>(s.at) * 3 + ch] % step != 0)
+        throw std::logic_error("pack: " + a.file + ": a texel that is not a multiple of the step " + std::to_string(step));
   std::vector<std::uint8_t> rgb = a.rgb;
   // Every combination of the flags; the smallest payload (the lower flags on a tie).
   std::string payload;
@@ -315,17 +317,12 @@ std::string pack_atlas_bytes(const Bundle& b, int term, bool surface, const Atla
                           payload_crc(payload.data(), payload.size())})
     put32(out, v);
   out += payload;
-  // The encoder's own check: the file decodes to the atlas's site texels.
-  const std::vector<std::uint8_t> back = unpack_atlas(b, term, surface, a.width, a.height, step, out, a.file);
-  for (const PackSite& s : L.sites)
-    for (int ch = 0; ch < 3; ++ch)
-      if (back[static_cast<std::size_t>(s.at) * 3 + ch] != a.rgb[static_cast<std::size_t>(s.at) * 3 + ch])
-        throw std::logic_error("pack: " + a.file + ": a texel that is not a multiple of the step " + std::to_string(step));
   return out;
 }
 
-std::vector<std::uint8_t> unpack_atlas(const Bundle& b, int term, bool surface, int w, int h, int step,
-                                       const std::string& bytes, const std::string& file) {
+std::vector<std::uint8_t> unpack_atlas(const PackLayout& L, int term, bool surface, int step, const std::string& bytes,
+                                       const std::string& file) {
+  const int w = L.width, h = L.height;
   auto fail = [&](const std::string& what) { throw std::runtime_error(file + ": " + what); };
   if (bytes.size() < static_cast<std::size_t>(kPackHeaderBytes) || std::memcmp(bytes.data(), kPackMagic, 8) != 0)
     fail("not a packed atlas (no LFMPAK1 header)");
@@ -347,7 +344,6 @@ std::vector<std::uint8_t> unpack_atlas(const Bundle& b, int term, bool surface, 
          std::to_string(bytes.size() - kPackHeaderBytes) + " (truncated or damaged)");
   if (get32(bytes, 8 + 4 * 7) != payload_crc(bytes.data() + kPackHeaderBytes, payload))
     fail("the payload's CRC-32 does not match the header's (the file is damaged)");
-  const PackLayout L = layout_of(b, term, surface, w, h);
   std::vector<std::uint8_t> rgb(static_cast<std::size_t>(w) * h * 3, 0);
   DecodeIo io{RangeDecoder(reinterpret_cast<const std::uint8_t*>(bytes.data()) + kPackHeaderBytes, payload)};
   if (!code_sites<false>(io, L, step, flags, rgb.data()) || io.dec.overrun())

@@ -105,15 +105,16 @@ int pack_predict(int a, int b, int c, bool has_a, bool has_b, bool has_c, int dc
 int pack_predict_smooth(int a, int b, int c, bool has_a, bool has_b, bool has_c, int a2, int b2, int dc,
                         int max_level);
 
-// The .lfmp file of atlas `a` (term `term`, its site texels multiples of `step`) of bundle
-// `b`: the encoder decodes its output and checks the site texels (std::logic_error when one
-// is not a multiple of the step).
-std::string pack_atlas_bytes(const Bundle& b, int term, bool surface, const Atlas& a, int step);
-// Decodes a .lfmp file read from `file` into the site texels of term `term`'s surface or
-// view atlas of size w x h, every other texel 0 (pack_derive completes the pair): every header field is checked against the manifest's (width, height,
-// kind, term, step), the payload's size against the file's and its CRC-32 before anything is
-// decoded; a payload that decodes past its end or out of range is refused. Errors name `file`.
-std::vector<std::uint8_t> unpack_atlas(const Bundle& b, int term, bool surface, int w, int h, int step,
+// The .lfmp file of atlas `a` (term `term`, its site texels multiples of `step`), laid out as
+// `layout` (pack_layout of its bundle, term and kind). Throws std::logic_error when the atlas
+// is not the layout's size or a site texel is not a multiple of the step.
+std::string pack_atlas_bytes(const PackLayout& layout, int term, bool surface, const Atlas& a, int step);
+// Decodes a .lfmp file read from `file` into the site texels of the atlas laid out as `layout`
+// (term `term`, surface or view), every other texel 0 (pack_derive completes the pair): every
+// header field is checked against the manifest's (the layout's width and height, kind, term,
+// step), the payload's size against the file's and its CRC-32 before anything is decoded; a
+// payload that decodes past its end or out of range is refused. Errors name `file`.
+std::vector<std::uint8_t> unpack_atlas(const PackLayout& layout, int term, bool surface, int step,
                                        const std::string& bytes, const std::string& file);
 
 }  // namespace lfm
