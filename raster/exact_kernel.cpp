@@ -104,6 +104,23 @@ bool same_lookup(const DrawList& list, const std::vector<std::vector<std::int32_
   return true;
 }
 
+// Whether lookup u of pass p has the address of lookup v of pass 0 at every triangle p draws:
+// pass 0 draws each of them (fused_applies), at every one of its entries with the same bits of
+// the three texture coordinates (the winner's entry is any one of them).
+bool same_lookup_as_first(const DrawList& list, const std::vector<std::vector<std::int32_t>>& entry_of,
+                          std::size_t p, int u, int v) {
+  const Pass& a = list.passes[p];
+  const Pass& first = list.passes[0];
+  const std::vector<TexCoord>& ta = u ? a.texcoord1 : a.texcoord0;
+  const std::vector<TexCoord>& tf = v ? first.texcoord1 : first.texcoord0;
+  for (std::size_t k = 0; k < first.triangles.size(); ++k) {
+    const std::int32_t kp = entry_of[p][first.triangles[k]];
+    if (kp >= 0 && std::memcmp(&tf[3 * k], &ta[3 * static_cast<std::size_t>(kp)], 3 * sizeof(TexCoord)) != 0)
+      return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 void link_reused_lookups(const DrawList& list, const std::vector<std::vector<std::int32_t>>& entry_of,
@@ -139,6 +156,65 @@ void link_reused_lookups(const DrawList& list, const std::vector<std::vector<std
       ep.from_pass[u] = from[u][0];
       ep.from_lookup[u] = from[u][1];
       ep.from_slot[u] = slot;
+    }
+  }
+}
+
+std::vector<int> shared_address_sources(const DrawList& list, const std::vector<std::vector<std::int32_t>>& entry_of,
+                                        const std::vector<char>& source, const std::vector<char>& target) {
+  const std::size_t np = list.passes.size();
+  std::vector<int> from(2 * np, -1);
+  std::vector<LookupKey> key(2 * np);
+  for (std::size_t p = 0; p < np; ++p)
+    if (source[p] || target[p])
+      for (int u = 0; u < 2; ++u) key[2 * p + u] = lookup_key(list.passes[p], u);
+  // The same texels at the same offsets: width, height, bytes per texel (a bc1 texture is
+  // sampled decoded, as RGB8) and filter.
+  auto same_layout = [&](int a, int b) {
+    const Texture &x = list.textures[static_cast<std::size_t>(a)], &y = list.textures[static_cast<std::size_t>(b)];
+    return x.width == y.width && x.height == y.height && x.channels() == y.channels() && x.filter == y.filter;
+  };
+  for (std::size_t p = 1; p < np; ++p) {
+    if (!target[p]) continue;
+    for (int u = 0; u < 2; ++u)
+      // The earliest lookup with this address, before lookup u of pass p: one that makes its
+      // own (where an earlier one had it, that one would have been found first).
+      for (std::size_t q = 0; q <= p && from[2 * p + u] < 0; ++q) {
+        if (!source[q]) continue;
+        for (int v = 0; v < (q == p ? u : 2) && from[2 * p + u] < 0; ++v) {
+          if (key[2 * q + v].hash != key[2 * p + u].hash || !same_layout(key[2 * q + v].texture, key[2 * p + u].texture))
+            continue;
+          if (q == 0 ? same_lookup_as_first(list, entry_of, p, u, v) : same_lookup(list, entry_of, p, u, q, v))
+            from[2 * p + u] = static_cast<int>(2 * q) + v;
+        }
+      }
+  }
+  return from;
+}
+
+void link_shared_addresses(const DrawList& list, const std::vector<std::vector<std::int32_t>>& entry_of,
+                           std::vector<ExactPass>& passes) {
+  // A source makes its taps at every pixel its pass draws: a pair (or shared) pass after pass
+  // 0, or pass 0 where it is shaded with the others (not blended at once); reused passes make
+  // none.
+  std::vector<char> source(passes.size()), target(passes.size());
+  for (std::size_t p = 0; p < passes.size(); ++p) {
+    source[p] = passes[p].addressing == PassAddressing::pair && (p > 0 || list.passes[0].blend == Blend::none);
+    target[p] = passes[p].addressing == PassAddressing::pair && p > 0;
+  }
+  const std::vector<int> from = shared_address_sources(list, entry_of, source, target);
+  for (std::size_t p = 1; p < passes.size(); ++p) {
+    ExactPass& ep = passes[p];
+    for (int u = 0; u < 2; ++u) {
+      const int f = from[2 * p + u];
+      if (f < 0) continue;
+      const ExactPass& q = passes[static_cast<std::size_t>(f / 2)];
+      const TexView& tex = u ? ep.tex1 : ep.tex0;
+      ep.share_pass[u] = f / 2;
+      ep.share_lookup[u] = f % 2;
+      ep.share_shift[u] = reinterpret_cast<std::intptr_t>(tex.texels) -
+                          reinterpret_cast<std::intptr_t>((f % 2 ? q.tex1 : q.tex0).texels);
+      ep.addressing = PassAddressing::shared;
     }
   }
 }

@@ -40,8 +40,9 @@ struct TexView {
 };
 
 // How the AVX2 two-pixel path addresses a pass: a bilinear MODULATE pair that makes its own
-// lookups, a pass that reuses earlier ones (ExactPass::reuses), or any other.
-enum class PassAddressing : std::uint8_t { other, pair, reused };
+// lookups, such a pair whose lookups (one or both) are addressed where earlier lookups are
+// (ExactPass::shares), a pass that reuses earlier lookups (ExactPass::reuses), or any other.
+enum class PassAddressing : std::uint8_t { other, pair, shared, reused };
 
 // One pass as the exact kernel reads it.
 struct ExactPass {
@@ -74,6 +75,17 @@ struct ExactPass {
   int from_lookup[2] = {0, 0};
   std::int8_t from_slot[2] = {-1, -1};
   std::int8_t keep_slot[2] = {-1, -1};
+  // Addresses another lookup already made (link_shared_addresses): where shares(), lookup u
+  // with share_pass[u] >= 0 is, at every pixel the pass draws, at the texel offsets and with
+  // the weights of lookup share_lookup[u] of pass share_pass[u] (a texture of the same size and
+  // format, the same filter and the same bits of every texture coordinate, so the same
+  // integers): its tap is that lookup's with both texel pointers moved by share_shift[u] bytes,
+  // from that texture's texels to its own. LFM's terms tile every term's maps alike, so most
+  // of a frame's lookups share a few addresses.
+  bool shares() const { return addressing == PassAddressing::shared; }
+  int share_pass[2] = {-1, -1};
+  int share_lookup[2] = {0, 0};
+  std::ptrdiff_t share_shift[2] = {0, 0};
 };
 
 // The most lookups a pixel keeps for later passes to reuse (slots of ExactPass::keep_slot).
@@ -93,6 +105,24 @@ std::vector<ExactPass> exact_passes(const DrawList& list, const std::vector<cons
 // pixel the later pass draws.
 void link_reused_lookups(const DrawList& list, const std::vector<std::vector<std::int32_t>>& entry_of,
                          std::vector<ExactPass>& passes);
+
+// The address-sharing links of both kernels: for lookup u of each pass p >= 1 with target[p]
+// (index 2p + u), the earliest lookup 2q + v of a pass with source[q] (q < p, or q = p and
+// v < u) with the same address at every pixel p draws: a texture of the same width, height,
+// bytes per texel and filter, q drawing every triangle p draws with the same bits of its
+// three texture coordinates (pass 0 at every entry of such a triangle); -1 where none. As
+// link_reused_lookups', candidates are picked by hash and compared corner by corner.
+std::vector<int> shared_address_sources(const DrawList& list, const std::vector<std::vector<std::int32_t>>& entry_of,
+                                        const std::vector<char>& source, const std::vector<char>& target);
+
+// Finds the bilinear MODULATE passes (pass 0 too, where it is deferred: Blend::none) whose
+// lookups repeat the addresses of earlier lookups of such passes, in the same or another
+// texture of the same width, height and format, and links them (ExactPass::shares and its
+// fields); a pass that reuses its lookups (link_reused_lookups, run first) is left as it is,
+// and is no source. As there, only where the source's pass draws every triangle the pass
+// draws, with the same texture coordinates, so its tap is made at every pixel the pass draws.
+void link_shared_addresses(const DrawList& list, const std::vector<std::vector<std::int32_t>>& entry_of,
+                           std::vector<ExactPass>& passes);
 
 // The fixed-point texel grid: texcoord_frac_bits f and bilinear_weight_bits n, with the
 // powers of two the vectorized addressing multiplies by (all exact).

@@ -243,6 +243,81 @@ inline bool pair_loadable(const ExactPass& ep, const Tap taps[2]) {
   return _mm256_testz_si256(_mm256_cmpgt_epi32(off, last), _mm256_cmpgt_epi32(off, last)) != 0;
 }
 
+// Lookup U of a bilinear MODULATE pass at two pixels A and B in one register: A's (s, t) in
+// lanes 0 and 1, B's in lanes 2 and 3 (`l`: A's corner weights in lanes 0 and 1, B's in 2 and
+// 3), every lane's doubles and integers those of address_pair_avx2 for that lookup (the lanes
+// of the other lookup there hold pixel B's here). Returns whether both pixels' texel rows can
+// be loaded (pair_loadable's test for lookup U).
+template <int U>
+[[gnu::target("avx2")]] inline bool address_lookup_two_avx2(const ExactPass& ep, std::size_t k, const __m256d l[3],
+                                                            const TexelGrid& g, Tap& ta, Tap& tb) {
+  const TexCoord* tc = (U ? ep.tc1 : ep.tc0) + 3 * k;
+  const TexView& tex = U ? ep.tex1 : ep.tex0;
+  __m256d c[3];
+  for (int i = 0; i < 3; ++i) {
+    const __m128i a = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(tc + i));
+    c[i] = _mm256_cvtps_pd(_mm_castsi128_ps(_mm_unpacklo_epi64(a, a)));
+  }
+  const __m256d size = _mm256_broadcast_pd(reinterpret_cast<const __m128d*>(ep.size4 + 2 * U));
+  __m256d st;
+  const __m256d y = grid_avx2(l, c, size, g, st);
+  if (_mm256_movemask_pd(_mm256_cmp_pd(y, y, _CMP_UNORD_Q))) {  // NaN: the scalar path
+    double v[4];
+    _mm256_storeu_pd(v, st);
+    ta = address_exact(tex, v[0], v[1], g.f, g.n);
+    tb = address_exact(tex, v[2], v[3], g.f, g.n);
+    return ta.p1 - tex.texels <= tex.last_load && tb.p1 - tex.texels <= tex.last_load;
+  }
+  __m128i i0, i1, w;
+  indices_avx2(y, _mm256_broadcast_pd(reinterpret_cast<const __m128d*>(ep.max4 + 2 * U)), g, i0, i1, w);
+  const __m128i s2 = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(ep.stride4 + 2 * U));
+  const __m128i stride = _mm_unpacklo_epi64(s2, s2);
+  const __m128i o0 = _mm_mullo_epi32(i0, stride);
+  const __m128i o1 = _mm_mullo_epi32(i1, stride);
+  const __m128i off = _mm_hadd_epi32(o0, _mm_blend_epi32(o0, o1, 0b1010));  // p0 A, p0 B, p1 A, p1 B
+  const __m256i ptr = _mm256_permute4x64_epi64(
+      _mm256_add_epi64(_mm256_set1_epi64x(reinterpret_cast<long long>(tex.texels)), _mm256_cvtepi32_epi64(off)),
+      _MM_SHUFFLE(3, 1, 2, 0));  // p0 A, p1 A, p0 B, p1 B
+  const __m128i d = _mm_sub_epi32(o1, o0);  // di A, -, di B, -
+  const __m128i da = _mm_blend_epi32(_mm_shuffle_epi32(w, _MM_SHUFFLE(3, 1, 0, 0)), d, 0b0001);
+  const __m128i db = _mm_blend_epi32(_mm_shuffle_epi32(w, _MM_SHUFFLE(3, 3, 2, 0)),
+                                     _mm_shuffle_epi32(d, _MM_SHUFFLE(3, 3, 3, 2)), 0b0001);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&ta.p0), _mm256_castsi256_si128(ptr));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&tb.p0), _mm256_extracti128_si256(ptr, 1));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&ta.di), da);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&tb.di), db);
+  // off holds the four texel-row offsets; all within last_load is pair_loadable's test.
+  const __m128i over = _mm_cmpgt_epi32(off, _mm_set1_epi32(ep.last8[U]));
+  return _mm_testz_si128(over, over) != 0;
+}
+
+// A tap of another texture of the same size and format moved to this lookup's texture `tex`
+// (written as two 16-byte vectors: a copy of the struct went through the stack, and its
+// overlapping reloads stalled on the stores before them); returns whether its texel rows can
+// be loaded (pair_loadable's test for it).
+[[gnu::target("avx2")]] inline bool move_tap(const Tap& from, std::ptrdiff_t shift, const TexView& tex, Tap& to) {
+  const __m128i p = _mm_add_epi64(_mm_loadu_si128(reinterpret_cast<const __m128i*>(&from.p0)), _mm_set1_epi64x(shift));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&to.p0), p);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&to.di), _mm_loadu_si128(reinterpret_cast<const __m128i*>(&from.di)));
+  return _mm_extract_epi64(p, 1) - reinterpret_cast<std::intptr_t>(tex.texels) <= tex.last_load;
+}
+
+// Lookup U of a shared pass (ExactPass::shares) at two pixels: addressed by
+// address_lookup_two_avx2, or its source's taps (made before: an earlier pass, or lookup 0 of
+// this one) moved to its texture. Returns pair_loadable's test for lookup U at both pixels; a
+// moved tap's offsets and its texture's last_load are its source's, so its verdict is the
+// source's, tested here again because the source may be pass 0, whose verdict
+// address_two_avx2 keeps apart.
+template <int U>
+[[gnu::target("avx2")]] inline bool address_shared_avx2(const ExactPass& ep, std::size_t k, const __m256d l[3],
+                                                        const TexelGrid& g, Tap* ta, Tap* tb, std::size_t p) {
+  if (ep.share_pass[U] < 0) return address_lookup_two_avx2<U>(ep, k, l, g, ta[2 * p + U], tb[2 * p + U]);
+  const std::size_t from = 2 * static_cast<std::size_t>(ep.share_pass[U]) + ep.share_lookup[U];
+  const TexView& tex = U ? ep.tex1 : ep.tex0;
+  return move_tap(ta[from], ep.share_shift[U], tex, ta[2 * p + U]) &
+         move_tap(tb[from], ep.share_shift[U], tex, tb[2 * p + U]);
+}
+
 // One pass at two pixels whose colours are `c`, A in 16-bit lanes 0..3 and B in 4..7: both
 // pixels' filter sums packed into one register per texture (packssdw works per lane, so the
 // low lane holds A's and B's texture 0, the high lane their texture 1), then combine_blend on
@@ -305,59 +380,25 @@ template <bool Reuse>
 
 }  // namespace
 
-namespace {
-
-// address_pixel_avx2 and shade_pixel_avx2; with Reuse, a pass that reuses earlier lookups is
-// not addressed, and is shaded from its sources' taps.
-template <bool Reuse>
-[[gnu::target("avx2")]] inline void address_pixel(const ExactPass* passes, std::size_t npass, const std::uint8_t* act,
-                                                 const std::size_t* entry, const CornerWeights& cw,
-                                                 const TexelGrid& g, Tap* taps) {
-  const __m256d l[3] = {_mm256_set1_pd(cw.l[0]), _mm256_set1_pd(cw.l[1]), _mm256_set1_pd(cw.l[2])};
-  const PixelWeights pw(cw);
-  for (std::size_t p = 0; p < npass; ++p) {
-    if (!act[p] || (Reuse && passes[p].reuses())) continue;
-    if (passes[p].modulate) address_pair_avx2(passes[p], entry[p], l, g, taps + 2 * p);
-    else address_pass(passes[p], entry[p], pw, g, taps + 2 * p);
+[[gnu::target("avx2")]] void corner_weights_four_avx2(const Primitive& prim, const std::int64_t* const e[4],
+                                                      CornerWeights out[4]) {
+  const __m256d area = _mm256_set1_pd(static_cast<double>(prim.area2));
+  __m256d q[3];
+  for (int i = 0; i < 3; ++i) {
+    const __m256d ei = _mm256_setr_pd(static_cast<double>(e[0][i]), static_cast<double>(e[1][i]),
+                                      static_cast<double>(e[2][i]), static_cast<double>(e[3][i]));
+    q[i] = _mm256_mul_pd(_mm256_div_pd(ei, area), _mm256_set1_pd(static_cast<double>(prim.oow[i])));
   }
-}
-
-template <bool Reuse>
-[[gnu::target("avx2")]] inline unsigned shade_pixel(const ExactPass* passes, std::size_t npass,
-                                                   const std::uint8_t* act, const Tap* taps, const TexelGrid& g,
-                                                   std::uint8_t* d) {
-  PixelColor c = load_color(d);
-  unsigned shaded = 0;
-  for (std::size_t p = 0; p < npass; ++p) {
-    if (!act[p]) continue;
-    const ExactPass& ep = passes[p];
-    const Tap* t = taps + 2 * p;
-    Tap gathered[2];
-    if (Reuse && ep.reuses()) {
-      for (int u = 0; u < 2; ++u) gathered[u] = taps[2 * ep.from_pass[u] + ep.from_lookup[u]];
-      t = gathered;
-    }
-    if (!shade_modulate_avx2(ep, t, g, c)) shade_taps(ep, t, g, c);
-    shaded += p > 0;  // pass 0's write was counted with its depth test
+  const __m256d sum = _mm256_add_pd(_mm256_add_pd(q[0], q[1]), q[2]);
+  __m256d l[3] = {_mm256_setzero_pd(), _mm256_setzero_pd(), _mm256_setzero_pd()};  // 0 + ..., as there
+  for (int i = 0; i < 3; ++i) {
+    const __m256d li = _mm256_div_pd(q[i], sum);
+    for (int k = 0; k < 3; ++k) l[k] = _mm256_add_pd(l[k], _mm256_mul_pd(li, _mm256_set1_pd(prim.corner_weight[i][k])));
   }
-  store_color(c, d);
-  return shaded;
-}
-
-}  // namespace
-
-[[gnu::target("avx2")]] void address_pixel_avx2(const ExactPass* passes, std::size_t npass,
-                                               const std::uint8_t* act, const std::size_t* entry,
-                                               const CornerWeights& cw, const TexelGrid& g, Tap* taps,
-                                               bool reuse) {
-  if (reuse) address_pixel<true>(passes, npass, act, entry, cw, g, taps);
-  else address_pixel<false>(passes, npass, act, entry, cw, g, taps);
-}
-
-[[gnu::target("avx2")]] unsigned shade_pixel_avx2(const ExactPass* passes, std::size_t npass,
-                                                  const std::uint8_t* act, const Tap* taps,
-                                                  const TexelGrid& g, std::uint8_t* d, bool reuse) {
-  return reuse ? shade_pixel<true>(passes, npass, act, taps, g, d) : shade_pixel<false>(passes, npass, act, taps, g, d);
+  alignas(32) double v[3][4];
+  for (int k = 0; k < 3; ++k) _mm256_store_pd(v[k], l[k]);
+  for (int j = 0; j < 4; ++j)
+    for (int k = 0; k < 3; ++k) out[j].l[k] = v[k][j];
 }
 
 [[gnu::target("avx2")]] TwoPixelShading address_two_avx2(const ExactPass* passes, std::size_t npass,
@@ -366,6 +407,9 @@ template <bool Reuse>
                                                          const TexelGrid& g, Tap* ta, Tap* tb) {
   const __m256d la[3] = {_mm256_set1_pd(a.l[0]), _mm256_set1_pd(a.l[1]), _mm256_set1_pd(a.l[2])};
   const __m256d lb[3] = {_mm256_set1_pd(b.l[0]), _mm256_set1_pd(b.l[1]), _mm256_set1_pd(b.l[2])};
+  // A's weights in lanes 0 and 1, B's in 2 and 3: one lookup at both pixels (shared passes).
+  const __m256d lab[3] = {_mm256_blend_pd(la[0], lb[0], 0b1100), _mm256_blend_pd(la[1], lb[1], 0b1100),
+                          _mm256_blend_pd(la[2], lb[2], 0b1100)};
   bool pairs[2] = {true, true};  // pass 0, the passes after it: all shade_two_pair_avx2's
   for (std::size_t p = 0; p < npass; ++p) {
     if (!act[p]) continue;
@@ -374,6 +418,8 @@ template <bool Reuse>
     // One test for the common case: a bilinear pair that makes its own lookups.
     if (ep.addressing == PassAddressing::pair) {
       ok &= address_two_pass_avx2(ep, entry[p], la, lb, g, ta + 2 * p, tb + 2 * p);
+    } else if (ep.addressing == PassAddressing::shared) {
+      ok &= address_shared_avx2<0>(ep, entry[p], lab, g, ta, tb, p) & address_shared_avx2<1>(ep, entry[p], lab, g, ta, tb, p);
     } else if (ep.addressing == PassAddressing::reused) {
       // Not addressed: its lookups are its sources' (passes after pass 0, whose verdict is in
       // pairs[1]); shade_two_pairs_avx2 reads their filtered texels, shade_two_avx2 their taps.

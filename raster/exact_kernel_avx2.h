@@ -1,13 +1,14 @@
 // The exact kernel's AVX2 variants, chosen at run time: on a CPU with AVX2 the fused executor
-// addresses all passes of a pixel with address_pixel_avx2 (a MODULATE pass's two lookups in
-// one 256-bit register) and shades them with shade_pixel_avx2, unless the environment says
-// LFM_RASTER_ISA=sse2. The build stays portable: no -mavx2, only these functions are compiled
-// for AVX2 (function-level target attributes, all in exact_kernel_avx2.cpp, with the SSE2
-// code they inline), and the same double operations as the SSE2 path (floor is vroundpd,
-// exact; no FMA, so every multiply and add still rounds on its own) give the same bits.
+// addresses and shades the covered pixels two at a time (address_two_avx2, then
+// shade_two_pairs_avx2 or shade_two_avx2; a lone pixel as a pair with itself), unless the
+// environment says LFM_RASTER_ISA=sse2. The build stays portable: no -mavx2, only these
+// functions are compiled for AVX2 (function-level target attributes, all in
+// exact_kernel_avx2.cpp, with the SSE2 code they inline), and the same double operations as
+// the SSE2 path (floor is vroundpd, exact; no FMA, so every multiply and add still rounds on
+// its own) give the same bits.
 //
 // Implements, where LFM_RASTER_AVX2 is defined (x86-64 with GCC or Clang): the run-time
-// choice and the two per-pixel variants. Does not implement: anything for other builds (the
+// choice and the two-pixel variants. Does not implement: anything for other builds (the
 // fused executor then uses exact_kernel_pixel.h alone).
 #pragma once
 
@@ -29,28 +30,14 @@ namespace lfm::raster {
 // test both ways (tests/CMakeLists.txt) so the SSE2 path is exercised on AVX2 machines too.
 bool use_avx2();
 
-// The lookups of every pass at one pixel (address_pass for each active pass `p`, act[p] != 0,
-// at entry entry[p], into taps[2p] and taps[2p + 1]), with MODULATE passes addressed two
-// lookups at a time. `reuse` (some pass reuses earlier lookups, ExactPass::reuses): such a
-// pass is not addressed, its taps left unwritten.
-[[gnu::target("avx2")]] void address_pixel_avx2(const ExactPass* passes, std::size_t npass,
-                                               const std::uint8_t* act, const std::size_t* entry,
-                                               const CornerWeights& cw, const TexelGrid& g, Tap* taps,
-                                               bool reuse = false);
-
-// The passes of one pixel (shade_taps for each active pass), compiled for AVX2 CPUs; returns
-// the writes of passes after pass 0. `reuse`: a pass that reuses earlier lookups is shaded
-// from its sources' taps (address_pixel_avx2 with `reuse` left its own unwritten).
-[[gnu::target("avx2")]] unsigned shade_pixel_avx2(const ExactPass* passes, std::size_t npass,
-                                                  const std::uint8_t* act, const Tap* taps,
-                                                  const TexelGrid& g, std::uint8_t* d, bool reuse = false);
-
-// address_pixel_avx2 and shade_pixel_avx2 at two pixels A and B with the same winner (the
-// same passes and entries, `act` and `entry`) and their own corner weights `a` and `b`, into
-// and from their own taps `ta` and `tb` and colours `da` and `db`: a bilinear MODULATE pass's
-// corners are loaded once for both, the integer addressing of both pixels shares one register,
-// and their filtered texels, combine and blend share 16-bit lanes (A in 0..3, B in 4..7). Each
-// pixel's results are the one-pixel functions' bit for bit. address_two_avx2 says how the two
+// The lookups of every active pass (address_pass for each pass `p` with act[p] != 0, at entry
+// entry[p], into taps[2p] and taps[2p + 1]) and their shading (shade_taps in pass order) at two
+// pixels A and B with the same winner (the same passes and entries, `act` and `entry`) and
+// their own corner weights `a` and `b`, into and from their own taps `ta` and `tb` and colours
+// `da` and `db` (B = A, the same pixel, is allowed): a bilinear MODULATE pass's corners are
+// loaded once for both, the integer addressing of both pixels shares one register, and their
+// filtered texels, combine and blend share 16-bit lanes (A in 0..3, B in 4..7). Each pixel's
+// results are address_pass's and shade_taps' bit for bit. address_two_avx2 says how the two
 // pixels may be shaded: `pairs` where every active pass is a bilinear MODULATE pass whose four
 // texel rows at both pixels can be loaded 8 bytes at a time and whose weights filter in 32-bit
 // integers (TexelGrid's vector_filter), `pairs_after_first` where that holds for every pass
@@ -60,7 +47,16 @@ bool use_avx2();
 // A pass that reuses earlier lookups (ExactPass::reuses, link_reused_lookups) is not
 // addressed: address_two_avx2 leaves its taps unwritten, shade_two_avx2 reads its sources'
 // taps, and shade_two_pairs_avx2 (`reuse`: some pass reuses) their filtered texels, kept as
-// it shades them (the bunny's frame: 12 of its 31 passes, 19% fewer instructions).
+// it shades them (the bunny's frame: 12 of its 31 passes, 19% fewer instructions). A pass
+// whose lookups share earlier lookups' addresses (ExactPass::shares, link_shared_addresses)
+// addresses only its own, one lookup at both pixels in one register, and its shared ones'
+// taps are their sources' moved to its textures.
+// corner_weights at four fragments of one primitive (edge values e[0..3]), one fragment per
+// 64-bit lane: the same divisions, products and sums in the same order, so each fragment's
+// weights are corner_weights' bit for bit, with a quarter of its division instructions.
+[[gnu::target("avx2")]] void corner_weights_four_avx2(const Primitive& prim, const std::int64_t* const e[4],
+                                                      CornerWeights out[4]);
+
 enum class TwoPixelShading : std::uint8_t { checked, pairs_after_first, pairs };
 [[gnu::target("avx2")]] TwoPixelShading address_two_avx2(const ExactPass* passes, std::size_t npass,
                                                          const std::uint8_t* act, const std::size_t* entry,

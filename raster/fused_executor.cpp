@@ -42,12 +42,17 @@ bool plan_fused(const DrawList& list, const Profile& profile,
       plan.exact_passes = exact_passes(list, textures);
 #if defined(LFM_RASTER_AVX2)
       // Only the AVX2 paths read the links (the SSE2 path makes every lookup).
-      if (use_avx2()) link_reused_lookups(list, plan.entry_of, plan.exact_passes);
+      if (use_avx2()) {
+        link_reused_lookups(list, plan.entry_of, plan.exact_passes);
+        link_shared_addresses(list, plan.entry_of, plan.exact_passes);
+      }
 #endif
     }
     if (plan.wide_kernel) {
       plan.wide_passes = wide_passes(list, textures);
       plan.wide_isa = wide_kernel_isa();
+      // Only the f16c path reads the links.
+      if (plan.wide_isa == WideIsa::f16c) plan.wide_shares = link_shared_wide(list, plan.entry_of, plan.wide_passes);
     }
     const std::size_t np = list.passes.size();
     plan.entry_by_triangle.assign(list.triangles.size() * (np - 1), -1);
@@ -151,7 +156,6 @@ bool resolve_winners(Frame& frame, int row0, int row1, bool defer_first, BandScr
   return tie;
 }
 
-// The corner weights of band pixel j's winner (resolve_winners kept its edge values).
 inline CornerWeights winner_weights(const Frame& frame, const BandScratch& s, std::size_t j) {
   return corner_weights(frame.setup.primitives[s.prim[j]], s.winner[j].e);
 }
@@ -168,8 +172,28 @@ void list_covered(const Frame& frame, BandScratch& s, std::size_t count) {
   s.covered.clear();
   for (std::size_t j = 0; j < count; ++j)
     if (s.prim[j] != ~0u) s.covered.push_back(static_cast<std::uint32_t>(j));
-  s.weights.resize(s.covered.size());
-  for (std::size_t m = 0; m < s.covered.size(); ++m) s.weights[m] = winner_weights(frame, s, s.covered[m]);
+  const std::size_t n = s.covered.size();
+  s.weights.resize(n);
+  std::size_t m = 0;
+#if defined(LFM_RASTER_AVX2)
+  // Four at a time where four covered pixels in a row have one winning primitive (the same
+  // weights, corner_weights_four_avx2).
+  static const bool avx2 = use_avx2();
+  if (avx2)
+    while (m + 4 <= n) {
+      const std::uint32_t* c = &s.covered[m];
+      const std::uint32_t prim = s.prim[c[0]];
+      if (s.prim[c[1]] != prim || s.prim[c[2]] != prim || s.prim[c[3]] != prim) {
+        s.weights[m] = winner_weights(frame, s, c[0]);
+        ++m;
+        continue;
+      }
+      const std::int64_t* e[4] = {s.winner[c[0]].e, s.winner[c[1]].e, s.winner[c[2]].e, s.winner[c[3]].e};
+      corner_weights_four_avx2(frame.setup.primitives[prim], e, &s.weights[m]);
+      m += 4;
+    }
+#endif
+  for (; m < n; ++m) s.weights[m] = winner_weights(frame, s, s.covered[m]);
 }
 
 }  // namespace
@@ -270,20 +294,18 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
     auto address_group = [&](std::uint32_t gr, Tap* t, std::uint8_t* act, TwoPixelShading& shading) {
       const std::uint32_t m = gr & ~kPair, j = covered[m];
       pass_flags(j, act);
-      if (gr & kPair) {
-        shading = address_two_avx2(passes.data(), npass, act, entries.data(), weights[m], weights[m + 1], g, t,
-                                   t + 2 * npass);
-        if (reuse) {
-          prefetch_pixel(std::true_type{}, t, act);
-          prefetch_pixel(std::true_type{}, t + 2 * npass, act);
-        } else {
-          prefetch_pixel(std::false_type{}, t, act);
-          prefetch_pixel(std::false_type{}, t + 2 * npass, act);
-        }
+      // A lone pixel is shaded as a pair with itself (B = A: the same taps and colours in both
+      // halves, stored twice to the same pixel): the pair path's shared addresses and kept
+      // lookups cost less than the one-pixel path's.
+      const std::uint32_t mb = gr & kPair ? m + 1 : m;
+      shading = address_two_avx2(passes.data(), npass, act, entries.data(), weights[m], weights[mb], g, t,
+                                 t + 2 * npass);
+      if (reuse) {
+        prefetch_pixel(std::true_type{}, t, act);
+        if (gr & kPair) prefetch_pixel(std::true_type{}, t + 2 * npass, act);
       } else {
-        address_pixel_avx2(passes.data(), npass, act, entries.data(), weights[m], g, t, reuse);
-        if (reuse) prefetch_pixel(std::true_type{}, t, act);
-        else prefetch_pixel(std::false_type{}, t, act);
+        prefetch_pixel(std::false_type{}, t, act);
+        if (gr & kPair) prefetch_pixel(std::false_type{}, t + 2 * npass, act);
       }
     };
     if (!group.empty()) address_group(group[0], taps.data(), active.data(), how[0]);
@@ -295,19 +317,15 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
       const std::uint8_t* act = active.data() + npass * cur;
       const std::uint32_t m = group[q] & ~kPair;
       const std::size_t i = base + covered[m];
-      if (group[q] & kPair) {
-        const std::size_t ib = base + covered[m + 1];
-        std::uint8_t *da = &frame.fb.color[i * 4], *db = &frame.fb.color[ib * 4];
-        const unsigned shaded =
-            how[cur] == TwoPixelShading::checked
-                ? shade_two_avx2(passes.data(), npass, act, t, t + 2 * npass, g, da, db)
-                : shade_two_pairs_avx2(passes.data(), npass, act, t, t + 2 * npass, g,
-                                       how[cur] == TwoPixelShading::pairs, reuse, da, db);
-        count_writes(i, shaded);
-        count_writes(ib, shaded);
-      } else {
-        count_writes(i, shade_pixel_avx2(passes.data(), npass, act, t, g, &frame.fb.color[i * 4], reuse));
-      }
+      const std::size_t ib = group[q] & kPair ? base + covered[m + 1] : i;
+      std::uint8_t *da = &frame.fb.color[i * 4], *db = &frame.fb.color[ib * 4];
+      const unsigned shaded =
+          how[cur] == TwoPixelShading::checked
+              ? shade_two_avx2(passes.data(), npass, act, t, t + 2 * npass, g, da, db)
+              : shade_two_pairs_avx2(passes.data(), npass, act, t, t + 2 * npass, g,
+                                     how[cur] == TwoPixelShading::pairs, reuse, da, db);
+      count_writes(i, shaded);
+      if (ib != i) count_writes(ib, shaded);
     }
     return;
   }
@@ -350,6 +368,7 @@ void run_fused_band_wide_kernel(Frame& frame, const WideShading& shading,
   const bool defer_first = list.passes[0].blend == Blend::none;
   WideShading first = shading;  // pass 0 alone
   first.npass = 1;
+  first.shares = false;
   const std::uint8_t first_active = 1;
   const bool tie = resolve_winners(frame, row0, row1, defer_first, scratch,
                                    [&](std::size_t k, const CornerWeights& cw, std::size_t i) {
@@ -401,7 +420,8 @@ void run_fused_band(Frame& frame, const FusedPlan& plan, int row0, int row1) {
     const WideShading shading{.passes = plan.wide_passes.data(),
                               .npass = plan.wide_passes.size(),
                               .profile = &frame.profile,
-                              .isa = plan.wide_isa};
+                              .isa = plan.wide_isa,
+                              .shares = plan.wide_shares};
     run_fused_band_wide_kernel(frame, shading, plan.entry_by_triangle, row0, row1);
   } else
     run_fused_band_shared_kernels(frame, plan.entry_of, row0, row1);

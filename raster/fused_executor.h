@@ -43,6 +43,7 @@ struct FusedPlan {
   bool wide_kernel = false;
   std::vector<WidePass> wide_passes;
   WideIsa wide_isa = WideIsa::portable;
+  bool wide_shares = false;  // link_shared_wide found units to share (the f16c path only)
 };
 
 // True when the fused shortcut applies to `list` (see above); fills entry_of for the passes

@@ -99,4 +99,21 @@ unsigned shade_pixel_wide(const WideShading& ws, const std::uint8_t* act, const 
   }
 }
 
+bool link_shared_wide(const DrawList& list, const std::vector<std::vector<std::int32_t>>& entry_of,
+                      std::vector<WidePass>& passes) {
+  std::vector<char> source(passes.size()), target(passes.size());
+  for (std::size_t p = 0; p < passes.size(); ++p) {
+    source[p] = passes[p].bilinear_pair && (p > 0 || list.passes[0].blend == Blend::none);
+    target[p] = passes[p].bilinear_pair && p > 0;
+  }
+  const std::vector<int> from = shared_address_sources(list, entry_of, source, target);
+  bool any = false;
+  for (std::size_t p = 1; p < passes.size(); ++p)
+    for (int u = 0; u < 2; ++u) {
+      passes[p].share[u] = from[2 * p + u];
+      any |= from[2 * p + u] >= 0;
+    }
+  return any;
+}
+
 }  // namespace lfm::raster

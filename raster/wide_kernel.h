@@ -63,10 +63,20 @@ struct WidePass {
   std::int32_t stride4[4] = {0, 0, 0, 0};
   std::int32_t last8[8] = {0, 0, 0, 0, 0, 0, 0, 0};
   bool bilinear_pair = false;  // MODULATE with both units bilinear: the f16c path's vector pass
+  // Unit u's addressing is lookup share[u] (2q + v: unit v of pass q) of the same pixel's
+  // (link_shared_wide): the same texel offsets and weights, made once; -1: its own.
+  int share[2] = {-1, -1};
 };
 
 // The passes of `list` as the wide kernel reads them, sampling `textures` (Frame::textures).
 std::vector<WidePass> wide_passes(const DrawList& list, const std::vector<const Texture*>& textures);
+
+// Finds, for the f16c path, the bilinear MODULATE passes whose units repeat the addresses of
+// earlier units (shared_address_sources: a texture of the same layout, the same texture
+// coordinates wherever the pass draws; pass 0 a source only where it is shaded with the others,
+// Blend::none) and links them (WidePass::share). Returns whether any unit shares.
+bool link_shared_wide(const DrawList& list, const std::vector<std::vector<std::int32_t>>& entry_of,
+                      std::vector<WidePass>& passes);
 
 // What one frame's wide shading needs.
 struct WideShading {
@@ -74,6 +84,7 @@ struct WideShading {
   std::size_t npass = 0;
   const Profile* profile = nullptr;
   WideIsa isa = WideIsa::portable;
+  bool shares = false;  // some unit shares another's addressing (link_shared_wide)
 };
 
 // Shades every active pass p (act[p] != 0) of one pixel, at entry entry[p] with corner

@@ -100,6 +100,121 @@ struct HalfF16c {
   else if (wp.blend == Blend::reverse_subtract) v = _mm_sub_ps(c, v);
   c = HalfF16c::round(v, r);
 }
+
+// One bilinear lookup addressed as shade_pass_avx2 addresses it: the byte offsets of its four
+// texels (x0, y0), (x1, y0), (x0, y1), (x1, y1), its weights (x, y), and whether all four can
+// be loaded as 4 bytes.
+struct WideTap {
+  alignas(16) std::int32_t ofs[4];
+  float w[2];
+  bool loadable;
+};
+
+// 8 bytes at x, then 8 at y (lambdas would not inherit the avx2 target).
+[[gnu::target("avx2,f16c")]] inline __m128i two_halves(const void* x, const void* y) {
+  return _mm_unpacklo_epi64(_mm_loadl_epi64(static_cast<const __m128i*>(x)), _mm_loadl_epi64(static_cast<const __m128i*>(y)));
+}
+
+// Two lookups, unit ua of pass a at entry ka and unit ub of pass b at entry kb, addressed in one
+// register: lookup a in the lanes where shade_pass_avx2 has unit 0, b in those of unit 1, every
+// lane step shade_pass_avx2's (so each lookup's integers and weights are those it makes).
+[[gnu::target("avx2,f16c")]] inline void address_two_wide(const WidePass& a, int ua, std::size_t ka,
+                                                          const WidePass& b, int ub, std::size_t kb,
+                                                          const __m256d l[3], WideTap& ta, WideTap& tb) {
+  const TexCoord* c0 = a.tc[ua] + 3 * ka;
+  const TexCoord* c1 = b.tc[ub] + 3 * kb;
+  __m256d cc[3];
+  for (int i = 0; i < 3; ++i)  // (s, t) of a's corner i, then b's, as doubles
+    cc[i] = _mm256_cvtps_pd(_mm_castsi128_ps(two_halves(c0 + i, c1 + i)));
+  const __m128 st = _mm256_cvtpd_ps(
+      _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(l[0], cc[0]), _mm256_mul_pd(l[1], cc[1])), _mm256_mul_pd(l[2], cc[2])));
+  const __m128 size = _mm_castsi128_ps(two_halves(a.size4 + 2 * ua, b.size4 + 2 * ub));
+  __m128 u = _mm_mul_ps(_mm_and_ps(st, _mm_cmpord_ps(st, st)), size);
+  u = _mm_min_ps(size, _mm_max_ps(_mm_setzero_ps(), u));
+  u = _mm_sub_ps(u, _mm_set1_ps(0.5f));
+  const __m128 f = wide_lanes::floor_ps(u);
+  const __m128i fl = _mm_cvttps_epi32(f);
+  const __m128i stride = two_halves(a.stride4 + 2 * ua, b.stride4 + 2 * ub);
+  const __m128i i0 = _mm_max_epi32(fl, _mm_setzero_si128());
+  const __m128i i1 = _mm_min_epi32(_mm_add_epi32(fl, _mm_set1_epi32(1)), two_halves(a.max4 + 2 * ua, b.max4 + 2 * ub));
+  const __m256i o = _mm256_inserti128_si256(_mm256_castsi128_si256(_mm_mullo_epi32(i0, stride)),
+                                            _mm_mullo_epi32(i1, stride), 1);
+  const __m256i off = _mm256_add_epi32(_mm256_permutevar8x32_epi32(o, _mm256_setr_epi32(0, 4, 0, 4, 2, 6, 2, 6)),
+                                       _mm256_permutevar8x32_epi32(o, _mm256_setr_epi32(1, 1, 5, 5, 3, 3, 7, 7)));
+  const __m256i last = _mm256_inserti128_si256(_mm256_castsi128_si256(_mm_set1_epi32(a.last8[4 * ua])),
+                                               _mm_set1_epi32(b.last8[4 * ub]), 1);
+  const unsigned over = static_cast<unsigned>(_mm256_movemask_epi8(_mm256_cmpgt_epi32(off, last)));
+  _mm_store_si128(reinterpret_cast<__m128i*>(ta.ofs), _mm256_castsi256_si128(off));
+  _mm_store_si128(reinterpret_cast<__m128i*>(tb.ofs), _mm256_extracti128_si256(off, 1));
+  const __m128 w = _mm_sub_ps(u, f);
+  _mm_storel_pi(reinterpret_cast<__m64*>(ta.w), w);
+  _mm_storeh_pi(reinterpret_cast<__m64*>(tb.w), w);
+  ta.loadable = (over & 0xffffu) == 0;
+  tb.loadable = (over >> 16) == 0;
+}
+
+// The passes a pixel shades with shared addressing, at most (its lookups are on the stack).
+constexpr std::size_t kMaxSharedWidePasses = 128;
+
+// shade_pixel_wide_f16c where units share addressing (WideShading::shares): first every unit
+// that makes its own addressing, two per register (address_two_wide) in pass order, each
+// shared unit pointing at its source's; then each pass shades from them as shade_pass_avx2
+// does (the same offsets, weights and fallback where a texel is not loadable).
+[[gnu::target("avx2,f16c")]] unsigned shade_pixel_shared_f16c(const WideShading& ws, const std::uint8_t* act,
+                                                             const std::size_t* entry, const __m256d l[3],
+                                                             const __m128d l2[3], HalfRounding r, float* dst) {
+  WideTap taps[2 * kMaxSharedWidePasses];
+  const WideTap* look[2 * kMaxSharedWidePasses];
+  int pending = -1;  // a lookup waiting for a second one to share its register
+  for (std::size_t p = 0; p < ws.npass; ++p) {
+    const WidePass& wp = ws.passes[p];
+    if (!act[p] || !wp.bilinear_pair) continue;
+    for (int u = 0; u < 2; ++u) {
+      const int i = static_cast<int>(2 * p) + u;
+      if (wp.share[u] >= 0) {
+        look[i] = look[wp.share[u]];
+        continue;
+      }
+      look[i] = &taps[i];
+      if (pending < 0) {
+        pending = i;
+        continue;
+      }
+      const WidePass& pa = ws.passes[pending / 2];
+      address_two_wide(pa, pending % 2, entry[pending / 2], wp, u, entry[p], l, taps[pending], taps[i]);
+      pending = -1;
+    }
+  }
+  if (pending >= 0) {
+    WideTap spare;
+    const WidePass& pa = ws.passes[pending / 2];
+    address_two_wide(pa, pending % 2, entry[pending / 2], pa, pending % 2, entry[pending / 2], l, taps[pending], spare);
+  }
+  __m128 c = _mm_loadu_ps(dst);
+  unsigned shaded = 0;
+  for (std::size_t p = 0; p < ws.npass; ++p) {
+    if (!act[p]) continue;
+    const WidePass& wp = ws.passes[p];
+    shaded += p > 0;  // pass 0's write was counted with its depth test
+    if (!wp.bilinear_pair || !look[2 * p]->loadable || !look[2 * p + 1]->loadable) {
+      wide_lanes::shade_pass<HalfF16c>(wp, entry[p], l2, r, c);
+      continue;
+    }
+    const WideTap &t0 = *look[2 * p], &t1 = *look[2 * p + 1];
+    __m128 v = _mm_mul_ps(lookup_avx2(wp.view[0], t0.ofs, t0.w[0], t0.w[1]),
+                          lookup_avx2(wp.view[1], t1.ofs, t1.w[0], t1.w[1]));
+    if (wp.rgb_scale != 1) {
+      const float sc = static_cast<float>(wp.rgb_scale);
+      v = wide_lanes::saturate_ps(_mm_mul_ps(v, _mm_setr_ps(sc, sc, sc, 1.0f)));
+    }
+    v = wide_lanes::saturate_ps(v);
+    if (wp.blend == Blend::add) v = _mm_add_ps(c, v);
+    else if (wp.blend == Blend::reverse_subtract) v = _mm_sub_ps(c, v);
+    c = HalfF16c::round(v, r);
+  }
+  _mm_storeu_ps(dst, c);
+  return shaded;
+}
 }  // namespace
 
 // shade_pixel_wide_lanes with shade_pass_avx2 for the passes it takes.
@@ -109,6 +224,7 @@ struct HalfF16c {
   const __m128d l2[3] = {_mm_set1_pd(cw.l[0]), _mm_set1_pd(cw.l[1]), _mm_set1_pd(cw.l[2])};
   const __m256d l[3] = {_mm256_set1_pd(cw.l[0]), _mm256_set1_pd(cw.l[1]), _mm256_set1_pd(cw.l[2])};
   const HalfRounding r = ws.profile->to_half;
+  if (ws.shares && ws.npass <= kMaxSharedWidePasses) return shade_pixel_shared_f16c(ws, act, entry, l, l2, r, dst);
   __m128 c = _mm_loadu_ps(dst);
   unsigned shaded = 0;
   for (std::size_t p = 0; p < ws.npass; ++p) {

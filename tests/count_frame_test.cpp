@@ -96,6 +96,15 @@ TEST_CASE("lfm_count_frame lines counts the texel lines of a quad's three passes
   const Run bench = count_frame(t, "lines bench exact --json");
   REQUIRE(bench.status == 0);
   CHECK(nlohmann::json::parse(bench.out)["write_mismatches"] == 0);
+  // The bench frame's passes read nine surface atlases of one size at the same coordinates
+  // (each triangle's cell, ref/bench/raster_frames.cpp) and each its own view coordinates:
+  // pass 0 addresses both of its lookups, every later pass its view lookup only.
+  const nlohmann::json addressed = nlohmann::json::parse(bench.out)["passes_addressed"];
+  CHECK(addressed["own"] == 1);
+  CHECK(addressed["shared"] == 8);
+  CHECK(addressed["lookups_shared"] == 8);
+  CHECK(addressed["reused"] == 0);
+  CHECK(addressed["other"] == 0);
 
   // Usage errors: a profile the exact kernel does not run, missing or extra arguments.
   CHECK(count_frame(t, "lines " + file + " wide").status == 2);

@@ -190,69 +190,6 @@ std::vector<Texture> random_texture_pool(std::mt19937_64& rng) {
 }
 }  // namespace
 
-TEST_CASE("the exact kernel's AVX2 shading equals its SSE2 shading on random lookups") {
-  // shade_pixel_avx2 (MODULATE passes filtered two lookups at once) against shade_taps, the
-  // SSE2 path that LFM_RASTER_ISA=sse2 runs (and the executor test compares with the plain
-  // executor): random textures down to 1x1, RGB8 and RGBA8, both filters, coordinates far
-  // outside [0, 1], every combine, blend and RGB_SCALE, one to three passes a pixel.
-  if (!use_avx2()) {
-    MESSAGE("no AVX2, or LFM_RASTER_ISA=sse2: nothing to compare");
-    return;
-  }
-  std::mt19937_64 rng(26);
-  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
-  std::vector<Texture> textures = random_texture_pool(rng);
-  int compared = 0, modulate_bilinear = 0, mismatches = 0;
-  for (const char* name : {"exact", "exact:bilinear_weight_bits=4", "exact:texcoord_frac_bits=12,bilinear_weight_bits=10"}) {
-    const Profile profile = parse_profile(name);
-    const TexelGrid g(profile);
-    for (int i = 0; i < 8000; ++i) {
-      const std::size_t npass = 1 + rng() % 3;
-      ExactPass ep[3];
-      Tap taps[6];
-      std::uint8_t act[3];
-      for (std::size_t p = 0; p < npass; ++p) {
-        Texture* t[2];
-        for (int u = 0; u < 2; ++u) {
-          t[u] = &textures[rng() % textures.size()];
-          t[u]->filter = rng() % 4 == 0 ? Filter::nearest : Filter::bilinear;
-        }
-        ep[p].tex0 = tex_view(*t[0]);
-        ep[p].tex1 = tex_view(*t[1]);
-        ep[p].modulate = rng() % 4 != 0;
-        ep[p].rgb_scale = 1u << (rng() % 3);
-        ep[p].blend = static_cast<Blend>(rng() % 3);
-        ep[p].mode = 3 * ep[p].modulate + static_cast<int>(ep[p].blend);
-        act[p] = rng() % 5 != 0;
-        const TexView* tv[2] = {&ep[p].tex0, &ep[p].tex1};
-        for (int u = 0; u < 2; ++u) {
-          const bool far = rng() % 8 == 0;
-          const double s = far ? uniform(-40, 40) : uniform(-0.2, 1.2), tt = far ? uniform(-40, 40) : uniform(-0.2, 1.2);
-          taps[2 * p + u] = address_exact(*tv[u], s, tt, g.f, g.n);
-        }
-        modulate_bilinear += act[p] && ep[p].modulate && ep[p].tex0.bilinear && ep[p].tex1.bilinear;
-      }
-      std::uint8_t ref[4], out[4];
-      for (auto& b : ref) b = static_cast<std::uint8_t>(rng() >> 56);
-      std::memcpy(out, ref, 4);
-      PixelColor c = load_color(ref);
-      unsigned shaded = 0;
-      for (std::size_t p = 0; p < npass; ++p)
-        if (act[p]) {
-          shade_taps(ep[p], taps + 2 * p, g, c);
-          shaded += p > 0;
-        }
-      store_color(c, ref);
-      const unsigned shaded_avx2 = shade_pixel_avx2(ep, npass, act, taps, g, out);
-      mismatches += std::memcmp(ref, out, 4) != 0 || shaded != shaded_avx2;
-      ++compared;
-    }
-  }
-  CHECK(mismatches == 0);
-  CHECK(compared == 24000);
-  CHECK(modulate_bilinear > 10000);
-}
-
 TEST_CASE("the exact kernel's AVX2 two-pixel path equals its SSE2 path pixel by pixel") {
   // address_two_avx2 and shade_two_avx2, and shade_two_pairs_avx2 where address_two_avx2
   // allows it (two pixels of one winner: corners loaded once, both
@@ -260,7 +197,7 @@ TEST_CASE("the exact kernel's AVX2 two-pixel path equals its SSE2 path pixel by 
   // shade_taps at each pixel on its own: the taps and the colours. Random textures down to
   // 1x1, RGB8 and RGBA8, both filters, coordinates far outside [0, 1], corner weights outside
   // [0, 1] and NaN, the two pixels' weights sometimes equal, every combine, blend and
-  // RGB_SCALE, one to four passes.
+  // RGB_SCALE, one to four passes, shared addresses.
   if (!use_avx2()) {
     MESSAGE("no AVX2, or LFM_RASTER_ISA=sse2: nothing to compare");
     return;
@@ -272,7 +209,8 @@ TEST_CASE("the exact kernel's AVX2 two-pixel path equals its SSE2 path pixel by 
     return x.p0 == y.p0 && x.p1 == y.p1 && x.di == y.di && x.wu == y.wu && x.wv == y.wv;
   };
   constexpr std::size_t kEntries = 3;
-  int compared = 0, paired = 0, tap_mismatches = 0, mismatches = 0, plan_mismatches = 0, plans[3] = {0, 0, 0};
+  int compared = 0, paired = 0, shared = 0, tap_mismatches = 0, mismatches = 0, plan_mismatches = 0;
+  int plans[3] = {0, 0, 0};
   for (const char* name : {"exact", "exact:bilinear_weight_bits=4", "exact:texcoord_frac_bits=12,bilinear_weight_bits=10"}) {
     const Profile profile = parse_profile(name);
     const TexelGrid g(profile);
@@ -304,7 +242,41 @@ TEST_CASE("the exact kernel's AVX2 two-pixel path equals its SSE2 path pixel by 
         act[p] = rng() % 5 != 0;
         entry[p] = rng() % kEntries;
       }
-      const std::vector<ExactPass> ep = exact_passes(list, textures);
+      // Shared addresses (ExactPass::shares, set here by hand): half the lookups of a bilinear
+      // MODULATE pass after pass 0 repeat an earlier lookup of such an active pass (or lookup 0
+      // of their own) at its coordinates, in a twin of its texture (its layout, other texels).
+      int share[4][2] = {{-1, -1}, {-1, -1}, {-1, -1}, {-1, -1}};  // 2q + v
+      auto pair_pass = [&](std::size_t q) {
+        return list.passes[q].combine == Combine::modulate && list.textures[2 * q].filter == Filter::bilinear &&
+               list.textures[2 * q + 1].filter == Filter::bilinear;
+      };
+      for (std::size_t p = 1; p < npass; ++p)
+        for (int u = 0; u < 2 && pair_pass(p); ++u) {
+          std::vector<int> from;
+          for (std::size_t q = 0; q <= p; ++q)
+            for (int v = 0; v < (q == p ? u : 2); ++v)
+              if (pair_pass(q) && act[q]) from.push_back(static_cast<int>(2 * q) + v);
+          if (from.empty() || rng() % 2) continue;
+          const int f = from[rng() % from.size()];
+          Texture twin = list.textures[static_cast<std::size_t>(f)];
+          for (auto& b : twin.texels) b = static_cast<std::uint8_t>(rng() >> 56);
+          list.textures[2 * p + u] = std::move(twin);
+          const std::vector<TexCoord>& src = f % 2 ? list.passes[f / 2].texcoord1 : list.passes[f / 2].texcoord0;
+          std::vector<TexCoord>& dst = u ? list.passes[p].texcoord1 : list.passes[p].texcoord0;
+          for (std::size_t c = 0; c < 3; ++c) dst[3 * entry[p] + c] = src[3 * entry[f / 2] + c];
+          share[p][u] = f;
+        }
+      std::vector<ExactPass> ep = exact_passes(list, textures);
+      for (std::size_t p = 1; p < npass; ++p)
+        for (int u = 0; u < 2; ++u)
+          if (share[p][u] >= 0) {
+            const ExactPass& q = ep[static_cast<std::size_t>(share[p][u] / 2)];
+            ep[p].addressing = PassAddressing::shared;
+            ep[p].share_pass[u] = share[p][u] / 2;
+            ep[p].share_lookup[u] = share[p][u] % 2;
+            ep[p].share_shift[u] = (u ? ep[p].tex1 : ep[p].tex0).texels - (share[p][u] % 2 ? q.tex1 : q.tex0).texels;
+            ++shared;
+          }
       CornerWeights cw[2];
       for (CornerWeights& w : cw)
         for (double& l : w.l) l = rng() % 64 == 0 ? std::numeric_limits<double>::quiet_NaN() : uniform(-0.2, 1.2);
@@ -366,6 +338,7 @@ TEST_CASE("the exact kernel's AVX2 two-pixel path equals its SSE2 path pixel by 
   CHECK(plan_mismatches == 0);
   CHECK(compared == 9000);
   CHECK(paired > 6000);
+  CHECK(shared > 2000);
   // Each plan is taken often enough to be compared (`pairs` and `pairs_after_first` against
   // the SSE2 colours above, through shade_two_pairs_avx2).
   MESSAGE("plans: checked " << plans[0] << ", pairs_after_first " << plans[1] << ", pairs " << plans[2]);
@@ -481,14 +454,128 @@ TEST_CASE("link_reused_lookups links a pass whose two lookups earlier passes mad
   CHECK(same(execute(list, profile_exact(), {Executor::fused, 1}), execute(list, profile_exact(), {Executor::plain, 1})));
 }
 
+TEST_CASE("link_shared_addresses and link_shared_wide link a lookup at the same coordinates in a texture of the same layout, and no other") {
+  // Pass 1 samples A (6x6 RGBA) and B (5x5 RGB). Pass 2 samples A2 (A's layout, other texels)
+  // at pass 1's unit-0 coordinates: shared with (1, 0); its unit 1 its own. Pass 3 samples a
+  // 6x5 texture at those coordinates (another size: its own) and B2 (B's layout) at pass 1's
+  // unit-1 coordinates: shared with (1, 1). Pass 4's unit 1 samples A2 at its own unit 0's
+  // coordinates (A's layout): shared with (4, 0). Pass 5: A2 at pass 1's coordinates with one
+  // bit of one corner changed, and an RGB texture of A's size at them (another format): its own.
+  std::mt19937_64 rng(5);
+  DrawList list = lfm::gl::random_scene(kSeed, 0);
+  list.triangles.resize(3);
+  list.passes.resize(1);
+  Pass& first = list.passes[0];
+  first.triangles = {0, 1, 2};
+  first.depth = DepthMode::less_write;
+  first.combine = Combine::texture0;
+  first.blend = Blend::none;
+  first.texture0 = 0;
+  first.texcoord0.assign(9, TexCoord{0.5f, 0.5f});
+  list.textures.resize(1);
+  auto texture = [&](int w, int h, TextureFormat f) {
+    Texture t;
+    t.width = w;
+    t.height = h;
+    t.format = f;
+    t.filter = Filter::bilinear;
+    t.texels.resize(t.texel_bytes());
+    for (auto& b : t.texels) b = static_cast<std::uint8_t>(rng());
+    list.textures.push_back(t);
+    return static_cast<int>(list.textures.size()) - 1;
+  };
+  const int a = texture(6, 6, TextureFormat::rgba8), b = texture(5, 5, TextureFormat::rgb8);
+  const int a2 = texture(6, 6, TextureFormat::rgba8), b2 = texture(5, 5, TextureFormat::rgb8);
+  const int other_size = texture(6, 5, TextureFormat::rgba8), other_format = texture(6, 6, TextureFormat::rgb8);
+  auto pass = [&](int t0, int t1) {
+    Pass p;
+    p.triangles = {0, 1, 2};
+    p.texture0 = t0;
+    p.texture1 = t1;
+    p.combine = Combine::modulate;
+    p.blend = Blend::add;
+    p.depth = DepthMode::equal;
+    for (auto* tc : {&p.texcoord0, &p.texcoord1})
+      for (int c = 0; c < 9; ++c)
+        tc->push_back({static_cast<float>(rng() % 1000) / 999.0f, static_cast<float>(rng() % 1000) / 999.0f});
+    list.passes.push_back(p);
+    return &list.passes.back();
+  };
+  const Pass p1 = *pass(a, b);
+  pass(a2, b)->texcoord0 = p1.texcoord0;
+  Pass* p3 = pass(other_size, b2);
+  p3->texcoord0 = p1.texcoord0;
+  p3->texcoord1 = p1.texcoord1;
+  Pass* p4 = pass(a, a2);
+  p4->texcoord1 = p4->texcoord0;
+  Pass* p5 = pass(a2, other_format);
+  p5->texcoord0 = p1.texcoord0;
+  p5->texcoord1 = p1.texcoord0;
+  std::uint32_t bits;
+  std::memcpy(&bits, &p5->texcoord0[4].s, 4);
+  bits ^= 1;
+  std::memcpy(&p5->texcoord0[4].s, &bits, 4);
+  REQUIRE(validate(list).empty());
+  std::vector<const Texture*> textures;
+  for (const Texture& t : list.textures) textures.push_back(&t);
+  const std::vector<std::vector<std::int32_t>> entry_of = entries_of(list);
+  std::vector<ExactPass> ep = exact_passes(list, textures);
+  link_reused_lookups(list, entry_of, ep);
+  link_shared_addresses(list, entry_of, ep);
+  std::vector<WidePass> wp = wide_passes(list, textures);
+  CHECK(link_shared_wide(list, entry_of, wp));
+  const int expected[6][2] = {{-1, -1}, {-1, -1}, {2, -1}, {-1, 3}, {-1, 8}, {-1, -1}};  // 2q + v
+  for (std::size_t p = 0; p < 6; ++p) {
+    CAPTURE(p);
+    CHECK(ep[p].shares() == (expected[p][0] >= 0 || expected[p][1] >= 0));
+    for (int u = 0; u < 2; ++u) {
+      CHECK(wp[p].share[u] == expected[p][u]);
+      CHECK((ep[p].share_pass[u] < 0 ? -1 : 2 * ep[p].share_pass[u] + ep[p].share_lookup[u]) == expected[p][u]);
+    }
+  }
+  // The shift moves a tap from the source's texels to the pass's own.
+  CHECK(ep[2].share_shift[0] == list.textures[a2].texels.data() - list.textures[a].texels.data());
+  CHECK(ep[3].share_shift[1] == list.textures[b2].texels.data() - list.textures[b].texels.data());
+  CHECK(ep[4].share_shift[1] == list.textures[a2].texels.data() - list.textures[a].texels.data());
+  // Pass 0 a bilinear MODULATE pass at pass 1's lookups: a source where it is shaded with the
+  // others (Blend::none), none where it is blended at once.
+  DrawList with_first = list;
+  Pass& f0 = with_first.passes[0];
+  f0.combine = Combine::modulate;
+  f0.texture0 = a;
+  f0.texture1 = b;
+  f0.texcoord0 = p1.texcoord0;
+  f0.texcoord1 = p1.texcoord1;
+  DrawList blended = with_first;
+  blended.passes[0].blend = Blend::add;
+  for (const DrawList* l : {&with_first, &blended}) {
+    std::vector<const Texture*> t;
+    for (const Texture& x : l->textures) t.push_back(&x);
+    std::vector<WidePass> w = wide_passes(*l, t);
+    std::vector<ExactPass> e = exact_passes(*l, t);
+    link_shared_wide(*l, entries_of(*l), w);
+    link_shared_addresses(*l, entries_of(*l), e);
+    const bool deferred = l == &with_first;
+    CHECK(w[1].share[0] == (deferred ? 0 : -1));
+    CHECK(w[1].share[1] == (deferred ? 1 : -1));
+    CHECK(e[1].share_pass[0] == (deferred ? 0 : -1));
+    CHECK(w[2].share[0] == (deferred ? 0 : 2));  // the earliest source
+  }
+  // The frames: fused (sharing where the CPU runs the AVX2 and f16c paths) equals plain.
+  for (const Profile* profile : {&profile_exact(), &profile_wide()})
+    for (const DrawList* l : {&list, &with_first, &blended})
+      CHECK_MESSAGE(same(execute(*l, *profile, {Executor::fused, 1}), execute(*l, *profile, {Executor::plain, 1})),
+                    profile->name);
+}
+
 TEST_CASE("fused == plain on glcheck scenes with LFM's repeated lookups, every profile") {
   // Each scene's passes after pass 0 made bilinear MODULATE passes over pass 0's triangles, as
   // LFM's are, then as many again that repeat random earlier lookups (two per pass, the
   // sign products' pattern) with their own blend and scale: the AVX2 pair shading then reads
   // kept texels instead of filtering again (where the CPU has AVX2; LFM_RASTER_ISA=sse2 and
-  // the plain executor make every lookup).
+  // the plain executor make every lookup); then the shared addresses below.
   std::mt19937_64 rng(2727);
-  int reusing = 0, scenes = 0;
+  int reusing = 0, sharing = 0, sharing_wide = 0, scenes = 0;
   for (const Profile* profile : all_profiles()) {
     int mismatches = 0;
     for (int i = 0; i < 60; ++i) {
@@ -518,13 +605,35 @@ TEST_CASE("fused == plain on glcheck scenes with LFM's repeated lookups, every p
         list.passes.push_back(q);
         for (int u = 0; u < 2; ++u) copy_lookup(list, 1 + rng() % (made - 1), static_cast<int>(rng() % 2), list.passes.size() - 1, u);
       }
+      // As many again at earlier lookups' coordinates, most in a twin of the texture (its
+      // layout, other texels): the same address in another texture, which the AVX2 and f16c
+      // paths address once.
+      const std::size_t repeated = list.passes.size();
+      for (std::size_t r = 1; r < made; ++r) {
+        Pass q = list.passes[1 + rng() % (repeated - 1)];
+        q.blend = static_cast<Blend>(1 + rng() % 2);
+        list.passes.push_back(q);
+        for (int u = 0; u < 2; ++u) {
+          copy_lookup(list, 1 + rng() % (repeated - 1), static_cast<int>(rng() % 2), list.passes.size() - 1, u);
+          if (rng() % 4 == 0) continue;
+          int& t = u ? list.passes.back().texture1 : list.passes.back().texture0;
+          Texture twin = list.textures[static_cast<std::size_t>(t)];
+          for (auto& b : twin.texels) b = static_cast<std::uint8_t>(rng());
+          list.textures.push_back(std::move(twin));
+          t = static_cast<int>(list.textures.size()) - 1;
+        }
+      }
       REQUIRE(validate(list).empty());
       if (profile == all_profiles().front()) {
         std::vector<const Texture*> textures;
         for (const Texture& t : list.textures) textures.push_back(&t);
         std::vector<ExactPass> ep = exact_passes(list, textures);
         link_reused_lookups(list, entries_of(list), ep);
-        for (const ExactPass& e : ep) reusing += e.reuses();
+        link_shared_addresses(list, entries_of(list), ep);
+        for (const ExactPass& e : ep) reusing += e.reuses(), sharing += e.shares();
+        std::vector<WidePass> wp = wide_passes(list, textures);
+        link_shared_wide(list, entries_of(list), wp);
+        for (const WidePass& w : wp) sharing_wide += (w.share[0] >= 0) + (w.share[1] >= 0);
         ++scenes;
       }
       const Framebuffer plain = execute(list, *profile, {Executor::plain, 1});
@@ -535,6 +644,8 @@ TEST_CASE("fused == plain on glcheck scenes with LFM's repeated lookups, every p
   }
   CHECK(scenes > 20);
   CHECK(reusing > 2 * scenes);
+  CHECK(sharing > scenes);
+  CHECK(sharing_wide > 2 * scenes);
 }
 
 TEST_CASE("a frame rendered into a reused framebuffer equals a fresh one, whatever it held") {

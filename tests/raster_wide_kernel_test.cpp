@@ -11,6 +11,7 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include <random>
@@ -64,7 +65,7 @@ TEST_CASE("wide kernel: every implementation this CPU runs equals the portable o
   const std::vector<WideIsa> isas = isas_to_check();
   MESSAGE("implementations checked against portable: ", isas.size());
   std::mt19937_64 rng(26);
-  int compared = 0, mismatches = 0;
+  int compared = 0, mismatches = 0, shared_units = 0;
   for (int scene = 0; scene < 300; ++scene) {
     DrawList list;
     const int ntex = 1 + static_cast<int>(rng() % 4);
@@ -88,11 +89,35 @@ TEST_CASE("wide kernel: every implementation this CPU runs equals the portable o
     }
     std::vector<const Texture*> textures;
     for (const Texture& t : list.textures) textures.push_back(&t);
-    const std::vector<WidePass> passes = wide_passes(list, textures);
+    std::vector<WidePass> passes = wide_passes(list, textures);
+    // Every third scene shares addresses (WidePass::share, set here by hand): half the units of
+    // a bilinear MODULATE pass after pass 0 take the coordinates, entry for entry, of an
+    // earlier unit of such a pass (or unit 0 of their own) whose texture has the same layout;
+    // its pixels then use one entry for every pass and draw each source wherever its sharer.
+    const bool sharing = scene % 3 == 2;
+    if (sharing)
+      for (int p = 1; p < npass; ++p)
+        for (int u = 0; u < 2 && passes[p].bilinear_pair; ++u) {
+          std::vector<int> from;
+          for (int q = 0; q <= p; ++q)
+            for (int v = 0; v < (q == p ? u : 2); ++v) {
+              const Texture &a = *passes[p].tex[u], &b = *passes[q].tex[v];
+              if (passes[q].bilinear_pair && a.width == b.width && a.height == b.height &&
+                  a.channels() == b.channels())
+                from.push_back(2 * q + v);
+            }
+          if (from.empty() || rng() % 2) continue;
+          const int f = from[rng() % from.size()];
+          const std::vector<TexCoord>& src = f % 2 ? list.passes[f / 2].texcoord1 : list.passes[f / 2].texcoord0;
+          std::vector<TexCoord>& dst = u ? list.passes[p].texcoord1 : list.passes[p].texcoord0;
+          std::copy(src.begin(), src.end(), dst.begin());  // in place: passes[p].tc points there
+          passes[p].share[u] = f;
+          ++shared_units;
+        }
     Profile profile = profile_wide();
     profile.to_half = scene % 2 ? HalfRounding::toward_zero : HalfRounding::nearest_even;
     const WideShading ws{.passes = passes.data(), .npass = passes.size(), .profile = &profile,
-                         .isa = WideIsa::portable};
+                         .isa = WideIsa::portable, .shares = sharing};
     for (int pixel = 0; pixel < 64; ++pixel) {
       std::uniform_real_distribution<double> wd(-0.2, 1.2);
       CornerWeights cw{{wd(rng), wd(rng), 0}};
@@ -102,6 +127,12 @@ TEST_CASE("wide kernel: every implementation this CPU runs equals the portable o
       for (int p = 0; p < npass; ++p) {
         act[p] = rng() % 5 != 0;
         entry[p] = rng() % entries;
+      }
+      if (sharing) {
+        for (int p = 0; p < npass; ++p) entry[p] = entry[0];
+        for (int p = npass - 1; p >= 0; --p)  // a source is drawn wherever its sharer is
+          for (int u = 0; u < 2; ++u)
+            if (act[p] && passes[p].share[u] >= 0) act[passes[p].share[u] / 2] = 1;
       }
       float start[4];
       for (float& f : start) {
@@ -121,7 +152,8 @@ TEST_CASE("wide kernel: every implementation this CPU runs equals the portable o
     }
   }
   CHECK(mismatches == 0);
-  MESSAGE("pixels compared: ", compared);
+  CHECK(shared_units > 50);
+  MESSAGE("pixels compared: ", compared, ", units sharing addresses: ", shared_units);
 }
 
 TEST_CASE("wide kernel: the fused executor with each implementation forced equals the plain executor") {

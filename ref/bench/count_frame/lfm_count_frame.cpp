@@ -10,8 +10,9 @@
 //
 // `lines` counts the bytes the frame must touch (texel_lines.h): the distinct 64-byte lines of
 // the texels that the exact kernel's lookups filter, the lines its loads touch where the
-// textures lie, and the framebuffer's bytes; exit 1 when its pass did not visit exactly the
-// fragments execute() shades.
+// textures lie, and the framebuffer's bytes, and how the AVX2 kernel addresses the passes
+// (own, shared or reused lookups); exit 1 when its pass did not visit exactly the fragments
+// execute() shades.
 //
 // `memcpy` measures the machine's side of a frame's limit (raster/README.md): 256 MiB copied
 // 10 times with memcpy, the best and the median rate in GB/s of bytes read plus bytes written.
@@ -21,6 +22,7 @@
 #include "raster/draw_list_io.h"
 #include "raster/exact_kernel.h"
 #include "raster/execute.h"
+#include "raster/fused_executor.h"
 #include "raster/profile.h"
 #include "ref/base/json_text.h"
 #include "ref/bench/count_frame/texel_lines.h"
@@ -82,6 +84,40 @@ lfm::raster::DrawList frame_of(const std::string& source) {
                            : lfm::raster::read_draw_list(source);
 }
 
+// How the exact kernel's AVX2 two-pixel path addresses the list's passes (exact_kernel.h):
+// bilinear MODULATE pairs that make their own lookups, pairs that share some lookups'
+// addresses (link_shared_addresses), passes that reuse both lookups (link_reused_lookups), and
+// the rest.
+struct Addressing {
+  std::size_t own = 0, shared = 0, reused = 0, other = 0, lookups_shared = 0;
+};
+
+Addressing addressing_of(const lfm::raster::DrawList& list) {
+  Addressing a;
+  std::vector<std::vector<std::int32_t>> entry_of;
+  if (!lfm::raster::fused_applies(list, entry_of)) {
+    a.other = list.passes.size();
+    return a;
+  }
+  std::vector<const lfm::raster::Texture*> textures;
+  for (const lfm::raster::Texture& t : list.textures) textures.push_back(&t);
+  std::vector<lfm::raster::ExactPass> passes = lfm::raster::exact_passes(list, textures);
+  lfm::raster::link_reused_lookups(list, entry_of, passes);
+  lfm::raster::link_shared_addresses(list, entry_of, passes);
+  for (const lfm::raster::ExactPass& ep : passes) {
+    switch (ep.addressing) {
+      case lfm::raster::PassAddressing::pair: ++a.own; break;
+      case lfm::raster::PassAddressing::shared:
+        ++a.shared;
+        a.lookups_shared += (ep.share_pass[0] >= 0) + (ep.share_pass[1] >= 0);
+        break;
+      case lfm::raster::PassAddressing::reused: ++a.reused; break;
+      default: ++a.other;
+    }
+  }
+  return a;
+}
+
 int texel_lines(const std::string& source, const std::string& profile_spec, bool json) {
   lfm::raster::Profile profile;
   try {
@@ -107,6 +143,7 @@ int texel_lines(const std::string& source, const std::string& profile_spec, bool
     return kBadInput;
   }
   const std::size_t line_bytes = n.lines * lfm::bench::kCacheLineBytes;
+  const Addressing a = addressing_of(list);
   if (json) {
     const nlohmann::json j = {{"source", source},
                               {"profile", profile.name},
@@ -124,7 +161,9 @@ int texel_lines(const std::string& source, const std::string& profile_spec, bool
                               {"framebuffer_bytes", n.framebuffer_bytes},
                               {"bytes", line_bytes + n.framebuffer_bytes},
                               {"tied_bands", n.tied_bands},
-                              {"write_mismatches", n.write_mismatches}};
+                              {"write_mismatches", n.write_mismatches},
+                              {"passes_addressed", {{"own", a.own}, {"shared", a.shared}, {"reused", a.reused},
+                                                    {"other", a.other}, {"lookups_shared", a.lookups_shared}}}};
     std::printf("%s\n", lfm::json_text(j).c_str());
   } else {
     std::printf("%zu covered pixels, %zu pixel-passes, %zu lookups, %zu texels filtered\n", n.covered_pixels,
@@ -138,6 +177,9 @@ int texel_lines(const std::string& source, const std::string& profile_spec, bool
                 (line_bytes + n.framebuffer_bytes) / 1e6);
     std::printf("bands run pass by pass (depth ties) %zu; pixels whose fragment count differs from execute's %zu\n",
                 n.tied_bands, n.write_mismatches);
+    std::printf("passes as the AVX2 kernel addresses them: %zu own, %zu shared (%zu lookups at earlier lookups' "
+                "addresses), %zu reused, %zu other\n",
+                a.own, a.shared, a.lookups_shared, a.reused, a.other);
   }
   if (n.write_mismatches != 0) {
     std::fprintf(stderr, "lfm_count_frame: the count visited other fragments than execute() shades at %zu pixels\n",
