@@ -48,6 +48,19 @@ struct HalfF16c {
   return _mm_add_ps(r0, _mm_mul_ps(_mm_set1_ps(yw), _mm_sub_ps(r1, r0)));
 }
 
+// The rest of wide_lanes::shade_pass after a MODULATE pass's product `v`: RGB_SCALE and the
+// clamp, the blend into the colour `c`, the rounding to half.
+[[gnu::target("avx2,f16c")]] inline void blend_product(const WidePass& wp, __m128 v, HalfRounding r, __m128& c) {
+  if (wp.rgb_scale != 1) {
+    const float sc = static_cast<float>(wp.rgb_scale);
+    v = wide_lanes::saturate_ps(_mm_mul_ps(v, _mm_setr_ps(sc, sc, sc, 1.0f)));
+  }
+  v = wide_lanes::saturate_ps(v);
+  if (wp.blend == Blend::add) v = _mm_add_ps(c, v);
+  else if (wp.blend == Blend::reverse_subtract) v = _mm_sub_ps(c, v);
+  c = HalfF16c::round(v, r);
+}
+
 // wide_lanes::shade_pass for a MODULATE pass with both units bilinear: both units' texture
 // coordinates in one 256-bit register of doubles (the same operations lane by lane as
 // texcoord_pd), the wrap as shade_pass's, the texel indices and byte offsets of both units as
@@ -90,15 +103,8 @@ struct HalfF16c {
   alignas(16) float w[4];
   _mm256_store_si256(reinterpret_cast<__m256i*>(ofs), off);
   _mm_store_ps(w, _mm_sub_ps(u, f));
-  __m128 v = _mm_mul_ps(lookup_avx2(wp.view[0], ofs, w[0], w[1]), lookup_avx2(wp.view[1], ofs + 4, w[2], w[3]));
-  if (wp.rgb_scale != 1) {
-    const float sc = static_cast<float>(wp.rgb_scale);
-    v = wide_lanes::saturate_ps(_mm_mul_ps(v, _mm_setr_ps(sc, sc, sc, 1.0f)));
-  }
-  v = wide_lanes::saturate_ps(v);
-  if (wp.blend == Blend::add) v = _mm_add_ps(c, v);
-  else if (wp.blend == Blend::reverse_subtract) v = _mm_sub_ps(c, v);
-  c = HalfF16c::round(v, r);
+  blend_product(wp, _mm_mul_ps(lookup_avx2(wp.view[0], ofs, w[0], w[1]), lookup_avx2(wp.view[1], ofs + 4, w[2], w[3])),
+                r, c);
 }
 
 // One bilinear lookup addressed as shade_pass_avx2 addresses it: the byte offsets of its four
@@ -201,16 +207,10 @@ constexpr std::size_t kMaxSharedWidePasses = 128;
       continue;
     }
     const WideTap &t0 = *look[2 * p], &t1 = *look[2 * p + 1];
-    __m128 v = _mm_mul_ps(lookup_avx2(wp.view[0], t0.ofs, t0.w[0], t0.w[1]),
-                          lookup_avx2(wp.view[1], t1.ofs, t1.w[0], t1.w[1]));
-    if (wp.rgb_scale != 1) {
-      const float sc = static_cast<float>(wp.rgb_scale);
-      v = wide_lanes::saturate_ps(_mm_mul_ps(v, _mm_setr_ps(sc, sc, sc, 1.0f)));
-    }
-    v = wide_lanes::saturate_ps(v);
-    if (wp.blend == Blend::add) v = _mm_add_ps(c, v);
-    else if (wp.blend == Blend::reverse_subtract) v = _mm_sub_ps(c, v);
-    c = HalfF16c::round(v, r);
+    blend_product(wp,
+                  _mm_mul_ps(lookup_avx2(wp.view[0], t0.ofs, t0.w[0], t0.w[1]),
+                             lookup_avx2(wp.view[1], t1.ofs, t1.w[0], t1.w[1])),
+                  r, c);
   }
   _mm_storeu_ps(dst, c);
   return shaded;

@@ -357,6 +357,22 @@ void copy_lookup(DrawList& list, std::size_t q, int v, std::size_t p, int u) {
   (u ? to.texcoord1 : to.texcoord0) = v ? from.texcoord1 : from.texcoord0;
 }
 
+// A bilinear MODULATE pass after pass 0 over triangles 0, 1 and 2, added, at random texture
+// coordinates on a grid of 1/999.
+Pass added_pass_over_three(std::mt19937_64& rng, int t0, int t1) {
+  Pass p;
+  p.triangles = {0, 1, 2};
+  p.texture0 = t0;
+  p.texture1 = t1;
+  p.combine = Combine::modulate;
+  p.blend = Blend::add;
+  p.depth = DepthMode::equal;
+  for (auto* tc : {&p.texcoord0, &p.texcoord1})
+    for (int c = 0; c < 9; ++c)
+      tc->push_back({static_cast<float>(rng() % 1000) / 999.0f, static_cast<float>(rng() % 1000) / 999.0f});
+  return p;
+}
+
 std::vector<std::vector<std::int32_t>> entries_of(const DrawList& list) {
   std::vector<std::vector<std::int32_t>> entry_of(list.passes.size());
   REQUIRE(fused_applies(list, entry_of));
@@ -390,19 +406,7 @@ TEST_CASE("link_reused_lookups links a pass whose two lookups earlier passes mad
     for (auto& b : t.texels) b = static_cast<std::uint8_t>(rng());
     list.textures.push_back(t);
   }
-  auto pass = [&](int t0, int t1) {
-    Pass p;
-    p.triangles = {0, 1, 2};
-    p.texture0 = t0;
-    p.texture1 = t1;
-    p.combine = Combine::modulate;
-    p.blend = Blend::add;
-    p.depth = DepthMode::equal;
-    for (auto* tc : {&p.texcoord0, &p.texcoord1})
-      for (int c = 0; c < 9; ++c)
-        tc->push_back({static_cast<float>(rng() % 1000) / 999.0f, static_cast<float>(rng() % 1000) / 999.0f});
-    return p;
-  };
+  auto pass = [&](int t0, int t1) { return added_pass_over_three(rng, t0, t1); };
   list.passes.push_back(pass(1, 2));  // 1
   list.passes.push_back(pass(3, 4));  // 2
   for (int i = 0; i < 4; ++i) list.passes.push_back(pass(1, 1));
@@ -488,17 +492,7 @@ TEST_CASE("link_shared_addresses and link_shared_wide link a lookup at the same 
   const int a2 = texture(6, 6, TextureFormat::rgba8), b2 = texture(5, 5, TextureFormat::rgb8);
   const int other_size = texture(6, 5, TextureFormat::rgba8), other_format = texture(6, 6, TextureFormat::rgb8);
   auto pass = [&](int t0, int t1) {
-    Pass p;
-    p.triangles = {0, 1, 2};
-    p.texture0 = t0;
-    p.texture1 = t1;
-    p.combine = Combine::modulate;
-    p.blend = Blend::add;
-    p.depth = DepthMode::equal;
-    for (auto* tc : {&p.texcoord0, &p.texcoord1})
-      for (int c = 0; c < 9; ++c)
-        tc->push_back({static_cast<float>(rng() % 1000) / 999.0f, static_cast<float>(rng() % 1000) / 999.0f});
-    list.passes.push_back(p);
+    list.passes.push_back(added_pass_over_three(rng, t0, t1));
     return &list.passes.back();
   };
   const Pass p1 = *pass(a, b);
