@@ -156,6 +156,7 @@ bool resolve_winners(Frame& frame, int row0, int row1, bool defer_first, BandScr
   return tie;
 }
 
+// The corner weights of band pixel j's winner (resolve_winners kept its edge values).
 inline CornerWeights winner_weights(const Frame& frame, const BandScratch& s, std::size_t j) {
   return corner_weights(frame.setup.primitives[s.prim[j]], s.winner[j].e);
 }
