@@ -161,12 +161,15 @@ void link_reused_lookups(const DrawList& list, const std::vector<std::vector<std
 }
 
 std::vector<int> shared_address_sources(const DrawList& list, const std::vector<std::vector<std::int32_t>>& entry_of,
-                                        const std::vector<char>& source, const std::vector<char>& target) {
+                                        const std::vector<char>& pair) {
   const std::size_t np = list.passes.size();
   std::vector<int> from(2 * np, -1);
+  // A source makes its lookups at every pixel its pass draws: pass 0 only where it is shaded
+  // with the others (not blended at once).
+  auto source = [&](std::size_t q) { return pair[q] && (q > 0 || list.passes[0].blend == Blend::none); };
   std::vector<LookupKey> key(2 * np);
   for (std::size_t p = 0; p < np; ++p)
-    if (source[p] || target[p])
+    if (pair[p])
       for (int u = 0; u < 2; ++u) key[2 * p + u] = lookup_key(list.passes[p], u);
   // The same texels at the same offsets: width, height, bytes per texel (a bc1 texture is
   // sampled decoded, as RGB8) and filter.
@@ -175,12 +178,12 @@ std::vector<int> shared_address_sources(const DrawList& list, const std::vector<
     return x.width == y.width && x.height == y.height && x.channels() == y.channels() && x.filter == y.filter;
   };
   for (std::size_t p = 1; p < np; ++p) {
-    if (!target[p]) continue;
+    if (!pair[p]) continue;
     for (int u = 0; u < 2; ++u)
       // The earliest lookup with this address, before lookup u of pass p: one that makes its
       // own (where an earlier one had it, that one would have been found first).
       for (std::size_t q = 0; q <= p && from[2 * p + u] < 0; ++q) {
-        if (!source[q]) continue;
+        if (!source(q)) continue;
         for (int v = 0; v < (q == p ? u : 2) && from[2 * p + u] < 0; ++v) {
           if (key[2 * q + v].hash != key[2 * p + u].hash || !same_layout(key[2 * q + v].texture, key[2 * p + u].texture))
             continue;
@@ -194,25 +197,18 @@ std::vector<int> shared_address_sources(const DrawList& list, const std::vector<
 
 void link_shared_addresses(const DrawList& list, const std::vector<std::vector<std::int32_t>>& entry_of,
                            std::vector<ExactPass>& passes) {
-  // A source makes its taps at every pixel its pass draws: a pair (or shared) pass after pass
-  // 0, or pass 0 where it is shaded with the others (not blended at once); reused passes make
-  // none.
-  std::vector<char> source(passes.size()), target(passes.size());
-  for (std::size_t p = 0; p < passes.size(); ++p) {
-    source[p] = passes[p].addressing == PassAddressing::pair && (p > 0 || list.passes[0].blend == Blend::none);
-    target[p] = passes[p].addressing == PassAddressing::pair && p > 0;
-  }
-  const std::vector<int> from = shared_address_sources(list, entry_of, source, target);
+  // Reused passes make no lookups, so they share none and are no source.
+  std::vector<char> pair(passes.size());
+  for (std::size_t p = 0; p < passes.size(); ++p) pair[p] = passes[p].addressing == PassAddressing::pair;
+  const std::vector<int> from = shared_address_sources(list, entry_of, pair);
   for (std::size_t p = 1; p < passes.size(); ++p) {
     ExactPass& ep = passes[p];
     for (int u = 0; u < 2; ++u) {
       const int f = from[2 * p + u];
       if (f < 0) continue;
       const ExactPass& q = passes[static_cast<std::size_t>(f / 2)];
-      const TexView& tex = u ? ep.tex1 : ep.tex0;
-      ep.share_pass[u] = f / 2;
-      ep.share_lookup[u] = f % 2;
-      ep.share_shift[u] = reinterpret_cast<std::intptr_t>(tex.texels) -
+      ep.share[u] = f;
+      ep.share_shift[u] = reinterpret_cast<std::intptr_t>((u ? ep.tex1 : ep.tex0).texels) -
                           reinterpret_cast<std::intptr_t>((f % 2 ? q.tex1 : q.tex0).texels);
       ep.addressing = PassAddressing::shared;
     }

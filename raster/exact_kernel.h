@@ -76,15 +76,14 @@ struct ExactPass {
   std::int8_t from_slot[2] = {-1, -1};
   std::int8_t keep_slot[2] = {-1, -1};
   // Addresses another lookup already made (link_shared_addresses): where shares(), lookup u
-  // with share_pass[u] >= 0 is, at every pixel the pass draws, at the texel offsets and with
-  // the weights of lookup share_lookup[u] of pass share_pass[u] (a texture of the same size and
+  // with share[u] >= 0 is, at every pixel the pass draws, at the texel offsets and with the
+  // weights of lookup share[u] (2q + v: lookup v of pass q; a texture of the same size and
   // format, the same filter and the same bits of every texture coordinate, so the same
   // integers): its tap is that lookup's with both texel pointers moved by share_shift[u] bytes,
   // from that texture's texels to its own. LFM's terms tile every term's maps alike, so most
   // of a frame's lookups share a few addresses.
   bool shares() const { return addressing == PassAddressing::shared; }
-  int share_pass[2] = {-1, -1};
-  int share_lookup[2] = {0, 0};
+  int share[2] = {-1, -1};
   std::ptrdiff_t share_shift[2] = {0, 0};
 };
 
@@ -106,14 +105,16 @@ std::vector<ExactPass> exact_passes(const DrawList& list, const std::vector<cons
 void link_reused_lookups(const DrawList& list, const std::vector<std::vector<std::int32_t>>& entry_of,
                          std::vector<ExactPass>& passes);
 
-// The address-sharing links of both kernels: for lookup u of each pass p >= 1 with target[p]
-// (index 2p + u), the earliest lookup 2q + v of a pass with source[q] (q < p, or q = p and
-// v < u) with the same address at every pixel p draws: a texture of the same width, height,
-// bytes per texel and filter, q drawing every triangle p draws with the same bits of its
-// three texture coordinates (pass 0 at every entry of such a triangle); -1 where none. As
-// link_reused_lookups', candidates are picked by hash and compared corner by corner.
+// The address-sharing links of both kernels, among the passes with pair[p] (bilinear MODULATE
+// passes the kernel addresses as such): for lookup u of each such pass p >= 1 (index 2p + u),
+// the earliest lookup 2q + v of such a pass (q < p, or q = p and v < u; pass 0 only where it is
+// shaded with the others, Blend::none) with the same address at every pixel p draws: a texture
+// of the same width, height, bytes per texel and filter, q drawing every triangle p draws with
+// the same bits of its three texture coordinates (pass 0 at every entry of such a triangle);
+// -1 where none. As link_reused_lookups', candidates are picked by hash and compared corner by
+// corner.
 std::vector<int> shared_address_sources(const DrawList& list, const std::vector<std::vector<std::int32_t>>& entry_of,
-                                        const std::vector<char>& source, const std::vector<char>& target);
+                                        const std::vector<char>& pair);
 
 // Finds the bilinear MODULATE passes (pass 0 too, where it is deferred: Blend::none) whose
 // lookups repeat the addresses of earlier lookups of such passes, in the same or another

@@ -20,6 +20,29 @@ bool use_avx2() {
 
 namespace {
 
+// Two taps a and b written as vectors from their (i, j) offsets o0 = (i0 texel bytes, j0 row
+// bytes, ...) and o1 (the same of i1, j1), a's in lanes 0 and 1, b's in 2 and 3, their weights
+// w = (wu a, wv a, wu b, wv b) and their textures' first texels `base` (a, b, a, b): pointers
+// (texels + j0 row + i0 texel, texels + j1 row + i0 texel) from one horizontal add, and (i1 -
+// i0 bytes, wu, wv); the same integers address_exact computes (offsets below 2^31: a
+// texture's size). Returns the row offsets (p0 a, p0 b, p1 a, p1 b), for the loads' checks.
+[[gnu::target("avx2")]] inline __m128i write_taps(__m128i o0, __m128i o1, __m128i w, __m256i base, Tap& a, Tap& b) {
+  static_assert(offsetof(Tap, p1) == offsetof(Tap, p0) + 8 && offsetof(Tap, wu) == offsetof(Tap, di) + 4 &&
+                offsetof(Tap, wv) == offsetof(Tap, di) + 8 && sizeof(Tap) >= offsetof(Tap, di) + 16);
+  const __m128i off = _mm_hadd_epi32(o0, _mm_blend_epi32(o0, o1, 0b1010));  // p0 a, p0 b, p1 a, p1 b
+  const __m256i ptr = _mm256_permute4x64_epi64(_mm256_add_epi64(base, _mm256_cvtepi32_epi64(off)),
+                                               _MM_SHUFFLE(3, 1, 2, 0));  // p0 a, p1 a, p0 b, p1 b
+  const __m128i d = _mm_sub_epi32(o1, o0);                               // di a, -, di b, -
+  const __m128i da = _mm_blend_epi32(_mm_shuffle_epi32(w, _MM_SHUFFLE(3, 1, 0, 0)), d, 0b0001);
+  const __m128i db = _mm_blend_epi32(_mm_shuffle_epi32(w, _MM_SHUFFLE(3, 3, 2, 0)),
+                                     _mm_shuffle_epi32(d, _MM_SHUFFLE(3, 3, 3, 2)), 0b0001);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&a.p0), _mm256_castsi256_si128(ptr));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&b.p0), _mm256_extracti128_si256(ptr, 1));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&a.di), da);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&b.di), db);
+  return off;
+}
+
 // address_pd for both lookups of a bilinear MODULATE pass at once, (s0, t0, s1, t1) in one
 // AVX register; the same double operations (floor is vroundpd, exact), for CPUs with AVX2
 // (checked at run time; no FMA: every multiply and add still rounds on its own).
@@ -58,26 +81,11 @@ namespace {
   const __m128i stride = _mm_loadu_si128(reinterpret_cast<const __m128i*>(ep.stride4));
   const __m128i o0 = _mm_mullo_epi32(_mm256_cvttpd_epi32(I0), stride);
   const __m128i o1 = _mm_mullo_epi32(_mm256_cvttpd_epi32(I1), stride);
-  // The taps, written as vectors: pointers (texels + j0 row + i0 texel, texels + j1 row + i0
-  // texel) from one horizontal add of (i0, j0) and (i0, j1) offsets, and (i1 - i0 bytes, wu,
-  // wv); the same integers address_exact computes (offsets below 2^31: a texture's size).
-  static_assert(offsetof(Tap, p1) == offsetof(Tap, p0) + 8 && offsetof(Tap, wu) == offsetof(Tap, di) + 4 &&
-                offsetof(Tap, wv) == offsetof(Tap, di) + 8 && sizeof(Tap) >= offsetof(Tap, di) + 16);
-  const __m128i off = _mm_hadd_epi32(o0, _mm_blend_epi32(o0, o1, 0b1010));  // p0 a, p0 b, p1 a, p1 b
   const __m256i base = _mm256_setr_epi64x(reinterpret_cast<long long>(ep.tex0.texels),
                                           reinterpret_cast<long long>(ep.tex1.texels),
                                           reinterpret_cast<long long>(ep.tex0.texels),
                                           reinterpret_cast<long long>(ep.tex1.texels));
-  const __m256i ptr = _mm256_permute4x64_epi64(_mm256_add_epi64(base, _mm256_cvtepi32_epi64(off)),
-                                               _MM_SHUFFLE(3, 1, 2, 0));  // p0 a, p1 a, p0 b, p1 b
-  const __m128i d = _mm_sub_epi32(o1, o0);                               // di a, -, di b, -
-  const __m128i da = _mm_blend_epi32(_mm_shuffle_epi32(w, _MM_SHUFFLE(3, 1, 0, 0)), d, 0b0001);
-  const __m128i db = _mm_blend_epi32(_mm_shuffle_epi32(w, _MM_SHUFFLE(3, 3, 2, 0)),
-                                     _mm_shuffle_epi32(d, _MM_SHUFFLE(3, 3, 3, 2)), 0b0001);
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(&taps[0].p0), _mm256_castsi256_si128(ptr));
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(&taps[1].p0), _mm256_extracti128_si256(ptr, 1));
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(&taps[0].di), da);
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(&taps[1].di), db);
+  write_taps(o0, o1, w, base, taps[0], taps[1]);
   const TexView* tv[2] = {&ep.tex0, &ep.tex1};
   for (int t = 0; t < 2; ++t) {
     if (tv[t]->bilinear) continue;  // nearest: address_exact on this lookup's (s, t)
@@ -274,18 +282,8 @@ template <int U>
   const __m128i stride = _mm_unpacklo_epi64(s2, s2);
   const __m128i o0 = _mm_mullo_epi32(i0, stride);
   const __m128i o1 = _mm_mullo_epi32(i1, stride);
-  const __m128i off = _mm_hadd_epi32(o0, _mm_blend_epi32(o0, o1, 0b1010));  // p0 A, p0 B, p1 A, p1 B
-  const __m256i ptr = _mm256_permute4x64_epi64(
-      _mm256_add_epi64(_mm256_set1_epi64x(reinterpret_cast<long long>(tex.texels)), _mm256_cvtepi32_epi64(off)),
-      _MM_SHUFFLE(3, 1, 2, 0));  // p0 A, p1 A, p0 B, p1 B
-  const __m128i d = _mm_sub_epi32(o1, o0);  // di A, -, di B, -
-  const __m128i da = _mm_blend_epi32(_mm_shuffle_epi32(w, _MM_SHUFFLE(3, 1, 0, 0)), d, 0b0001);
-  const __m128i db = _mm_blend_epi32(_mm_shuffle_epi32(w, _MM_SHUFFLE(3, 3, 2, 0)),
-                                     _mm_shuffle_epi32(d, _MM_SHUFFLE(3, 3, 3, 2)), 0b0001);
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(&ta.p0), _mm256_castsi256_si128(ptr));
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(&tb.p0), _mm256_extracti128_si256(ptr, 1));
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(&ta.di), da);
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(&tb.di), db);
+  const __m128i off =
+      write_taps(o0, o1, w, _mm256_set1_epi64x(reinterpret_cast<long long>(tex.texels)), ta, tb);  // A, B
   // off holds the four texel-row offsets; all within last_load is pair_loadable's test.
   const __m128i over = _mm_cmpgt_epi32(off, _mm_set1_epi32(ep.last8[U]));
   return _mm_testz_si128(over, over) != 0;
@@ -311,8 +309,8 @@ template <int U>
 template <int U>
 [[gnu::target("avx2")]] inline bool address_shared_avx2(const ExactPass& ep, std::size_t k, const __m256d l[3],
                                                         const TexelGrid& g, Tap* ta, Tap* tb, std::size_t p) {
-  if (ep.share_pass[U] < 0) return address_lookup_two_avx2<U>(ep, k, l, g, ta[2 * p + U], tb[2 * p + U]);
-  const std::size_t from = 2 * static_cast<std::size_t>(ep.share_pass[U]) + ep.share_lookup[U];
+  if (ep.share[U] < 0) return address_lookup_two_avx2<U>(ep, k, l, g, ta[2 * p + U], tb[2 * p + U]);
+  const auto from = static_cast<std::size_t>(ep.share[U]);
   const TexView& tex = U ? ep.tex1 : ep.tex0;
   return move_tap(ta[from], ep.share_shift[U], tex, ta[2 * p + U]) &
          move_tap(tb[from], ep.share_shift[U], tex, tb[2 * p + U]);

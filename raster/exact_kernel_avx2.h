@@ -30,6 +30,12 @@ namespace lfm::raster {
 // test both ways (tests/CMakeLists.txt) so the SSE2 path is exercised on AVX2 machines too.
 bool use_avx2();
 
+// corner_weights at four fragments of one primitive (edge values e[0..3]), one fragment per
+// 64-bit lane: the same divisions, products and sums in the same order, so each fragment's
+// weights are corner_weights' bit for bit, with a quarter of its division instructions.
+[[gnu::target("avx2")]] void corner_weights_four_avx2(const Primitive& prim, const std::int64_t* const e[4],
+                                                      CornerWeights out[4]);
+
 // The lookups of every active pass (address_pass for each pass `p` with act[p] != 0, at entry
 // entry[p], into taps[2p] and taps[2p + 1]) and their shading (shade_taps in pass order) at two
 // pixels A and B with the same winner (the same passes and entries, `act` and `entry`) and
@@ -51,12 +57,6 @@ bool use_avx2();
 // whose lookups share earlier lookups' addresses (ExactPass::shares, link_shared_addresses)
 // addresses only its own, one lookup at both pixels in one register, and its shared ones'
 // taps are their sources' moved to its textures.
-// corner_weights at four fragments of one primitive (edge values e[0..3]), one fragment per
-// 64-bit lane: the same divisions, products and sums in the same order, so each fragment's
-// weights are corner_weights' bit for bit, with a quarter of its division instructions.
-[[gnu::target("avx2")]] void corner_weights_four_avx2(const Primitive& prim, const std::int64_t* const e[4],
-                                                      CornerWeights out[4]);
-
 enum class TwoPixelShading : std::uint8_t { checked, pairs_after_first, pairs };
 [[gnu::target("avx2")]] TwoPixelShading address_two_avx2(const ExactPass* passes, std::size_t npass,
                                                          const std::uint8_t* act, const std::size_t* entry,

@@ -101,12 +101,9 @@ unsigned shade_pixel_wide(const WideShading& ws, const std::uint8_t* act, const 
 
 bool link_shared_wide(const DrawList& list, const std::vector<std::vector<std::int32_t>>& entry_of,
                       std::vector<WidePass>& passes) {
-  std::vector<char> source(passes.size()), target(passes.size());
-  for (std::size_t p = 0; p < passes.size(); ++p) {
-    source[p] = passes[p].bilinear_pair && (p > 0 || list.passes[0].blend == Blend::none);
-    target[p] = passes[p].bilinear_pair && p > 0;
-  }
-  const std::vector<int> from = shared_address_sources(list, entry_of, source, target);
+  std::vector<char> pair(passes.size());
+  for (std::size_t p = 0; p < passes.size(); ++p) pair[p] = passes[p].bilinear_pair;
+  const std::vector<int> from = shared_address_sources(list, entry_of, pair);
   bool any = false;
   for (std::size_t p = 1; p < passes.size(); ++p)
     for (int u = 0; u < 2; ++u) {

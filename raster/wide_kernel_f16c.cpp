@@ -2,8 +2,9 @@
 // with F16C (function-level target attributes: the build stays portable, and
 // wide_kernel_isa chooses this only where the CPU has both), rounding 4 lanes to half with
 // vcvtps2ph (immediate 0: nearest, ties to even; 3: toward zero), as float_to_half does; a
-// bilinear MODULATE pass also uses 256-bit registers (shade_pass_avx2: both units' coordinates,
-// indices and offsets at once, two texels per conversion), each lane step the SSE lanes' one.
+// bilinear MODULATE pass also uses 256-bit registers (address_two_wide: two lookups'
+// coordinates, indices and offsets at once; lookup_avx2: two texels per conversion), each lane
+// step the SSE lanes' one.
 #include "raster/exact_kernel_avx2.h"
 #include "raster/wide_kernel.h"
 
@@ -48,68 +49,8 @@ struct HalfF16c {
   return _mm_add_ps(r0, _mm_mul_ps(_mm_set1_ps(yw), _mm_sub_ps(r1, r0)));
 }
 
-// The rest of wide_lanes::shade_pass after a MODULATE pass's product `v`: RGB_SCALE and the
-// clamp, the blend into the colour `c`, the rounding to half.
-[[gnu::target("avx2,f16c")]] inline void blend_product(const WidePass& wp, __m128 v, HalfRounding r, __m128& c) {
-  if (wp.rgb_scale != 1) {
-    const float sc = static_cast<float>(wp.rgb_scale);
-    v = wide_lanes::saturate_ps(_mm_mul_ps(v, _mm_setr_ps(sc, sc, sc, 1.0f)));
-  }
-  v = wide_lanes::saturate_ps(v);
-  if (wp.blend == Blend::add) v = _mm_add_ps(c, v);
-  else if (wp.blend == Blend::reverse_subtract) v = _mm_sub_ps(c, v);
-  c = HalfF16c::round(v, r);
-}
-
-// wide_lanes::shade_pass for a MODULATE pass with both units bilinear: both units' texture
-// coordinates in one 256-bit register of doubles (the same operations lane by lane as
-// texcoord_pd), the wrap as shade_pass's, the texel indices and byte offsets of both units as
-// 32-bit integer lanes (the clamps of lookup: x0 = max(x, 0), x1 = min(x + 1, width - 1), the
-// same integers), then lookup_avx2. Where a texel is not loadable as 4 bytes: shade_pass.
-[[gnu::target("avx2,f16c")]] inline void shade_pass_avx2(const WidePass& wp, std::size_t k, const __m256d l[3],
-                                                         const __m128d l2[3], HalfRounding r, __m128& c) {
-  const TexCoord* c0 = wp.tc[0] + 3 * k;
-  const TexCoord* c1 = wp.tc[1] + 3 * k;
-  __m256d cc[3];
-  for (int i = 0; i < 3; ++i) {  // (s0, t0, s1, t1) of corner i, as doubles
-    const __m128i a = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(c0 + i));
-    const __m128i b = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(c1 + i));
-    cc[i] = _mm256_cvtps_pd(_mm_castsi128_ps(_mm_unpacklo_epi64(a, b)));
-  }
-  const __m128 st = _mm256_cvtpd_ps(
-      _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(l[0], cc[0]), _mm256_mul_pd(l[1], cc[1])), _mm256_mul_pd(l[2], cc[2])));
-  const __m128 size = _mm_loadu_ps(wp.size4);
-  __m128 u = _mm_mul_ps(_mm_and_ps(st, _mm_cmpord_ps(st, st)), size);
-  u = _mm_min_ps(size, _mm_max_ps(_mm_setzero_ps(), u));
-  u = _mm_sub_ps(u, _mm_set1_ps(0.5f));
-  const __m128 f = wide_lanes::floor_ps(u);
-  const __m128i fl = _mm_cvttps_epi32(f);
-  const __m128i stride = _mm_loadu_si128(reinterpret_cast<const __m128i*>(wp.stride4));
-  const __m128i i0 = _mm_max_epi32(fl, _mm_setzero_si128());
-  const __m128i i1 = _mm_min_epi32(_mm_add_epi32(fl, _mm_set1_epi32(1)),
-                                   _mm_loadu_si128(reinterpret_cast<const __m128i*>(wp.max4)));
-  // (x0 texel bytes, y0 row bytes, ...) of both units, then (x1 ..., y1 ...): the offsets of
-  // (x0, y0), (x1, y0), (x0, y1), (x1, y1) of unit 0, then of unit 1.
-  const __m256i o = _mm256_inserti128_si256(_mm256_castsi128_si256(_mm_mullo_epi32(i0, stride)),
-                                            _mm_mullo_epi32(i1, stride), 1);
-  const __m256i off = _mm256_add_epi32(_mm256_permutevar8x32_epi32(o, _mm256_setr_epi32(0, 4, 0, 4, 2, 6, 2, 6)),
-                                       _mm256_permutevar8x32_epi32(o, _mm256_setr_epi32(1, 1, 5, 5, 3, 3, 7, 7)));
-  const __m256i last = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(wp.last8));
-  if (_mm256_movemask_epi8(_mm256_cmpgt_epi32(off, last))) {
-    wide_lanes::shade_pass<HalfF16c>(wp, k, l2, r, c);
-    return;
-  }
-  alignas(32) std::int32_t ofs[8];
-  alignas(16) float w[4];
-  _mm256_store_si256(reinterpret_cast<__m256i*>(ofs), off);
-  _mm_store_ps(w, _mm_sub_ps(u, f));
-  blend_product(wp, _mm_mul_ps(lookup_avx2(wp.view[0], ofs, w[0], w[1]), lookup_avx2(wp.view[1], ofs + 4, w[2], w[3])),
-                r, c);
-}
-
-// One bilinear lookup addressed as shade_pass_avx2 addresses it: the byte offsets of its four
-// texels (x0, y0), (x1, y0), (x0, y1), (x1, y1), its weights (x, y), and whether all four can
-// be loaded as 4 bytes.
+// One bilinear lookup's addressing: the byte offsets of its four texels (x0, y0), (x1, y0),
+// (x0, y1), (x1, y1), its weights (x, y), and whether all four can be loaded as 4 bytes.
 struct WideTap {
   alignas(16) std::int32_t ofs[4];
   float w[2];
@@ -121,9 +62,11 @@ struct WideTap {
   return _mm_unpacklo_epi64(_mm_loadl_epi64(static_cast<const __m128i*>(x)), _mm_loadl_epi64(static_cast<const __m128i*>(y)));
 }
 
-// Two lookups, unit ua of pass a at entry ka and unit ub of pass b at entry kb, addressed in one
-// register: lookup a in the lanes where shade_pass_avx2 has unit 0, b in those of unit 1, every
-// lane step shade_pass_avx2's (so each lookup's integers and weights are those it makes).
+// Two bilinear lookups, unit ua of pass a at entry ka and unit ub of pass b at entry kb, in one
+// register: both texture coordinates in one 256-bit register of doubles (the same operations
+// lane by lane as texcoord_pd), the wrap as wide_lanes::shade_pass's, the texel indices and
+// byte offsets as 32-bit integer lanes (the clamps of lookup: x0 = max(x, 0), x1 = min(x + 1,
+// width - 1), the same integers). A pass's own two units are (a, 0) and (a, 1).
 [[gnu::target("avx2,f16c")]] inline void address_two_wide(const WidePass& a, int ua, std::size_t ka,
                                                           const WidePass& b, int ub, std::size_t kb,
                                                           const __m256d l[3], WideTap& ta, WideTap& tb) {
@@ -143,6 +86,8 @@ struct WideTap {
   const __m128i stride = two_halves(a.stride4 + 2 * ua, b.stride4 + 2 * ub);
   const __m128i i0 = _mm_max_epi32(fl, _mm_setzero_si128());
   const __m128i i1 = _mm_min_epi32(_mm_add_epi32(fl, _mm_set1_epi32(1)), two_halves(a.max4 + 2 * ua, b.max4 + 2 * ub));
+  // (x0 texel bytes, y0 row bytes) of both lookups, then (x1 ..., y1 ...): the offsets of
+  // (x0, y0), (x1, y0), (x0, y1), (x1, y1) of lookup a, then of lookup b.
   const __m256i o = _mm256_inserti128_si256(_mm256_castsi128_si256(_mm_mullo_epi32(i0, stride)),
                                             _mm_mullo_epi32(i1, stride), 1);
   const __m256i off = _mm256_add_epi32(_mm256_permutevar8x32_epi32(o, _mm256_setr_epi32(0, 4, 0, 4, 2, 6, 2, 6)),
@@ -159,13 +104,34 @@ struct WideTap {
   tb.loadable = (over >> 16) == 0;
 }
 
+// wide_lanes::shade_pass for a MODULATE pass with both units bilinear, its units addressed as
+// t0 and t1: lookup_avx2 of each, the product, RGB_SCALE and the clamp, the blend into the
+// colour `c`, the rounding to half. Where a texel is not loadable as 4 bytes: shade_pass.
+[[gnu::target("avx2,f16c"), gnu::always_inline]] inline void shade_pass_avx2(const WidePass& wp, const WideTap& t0, const WideTap& t1,
+                                                         std::size_t k, const __m128d l2[3], HalfRounding r,
+                                                         __m128& c) {
+  if (!t0.loadable || !t1.loadable) {
+    wide_lanes::shade_pass<HalfF16c>(wp, k, l2, r, c);
+    return;
+  }
+  __m128 v =
+      _mm_mul_ps(lookup_avx2(wp.view[0], t0.ofs, t0.w[0], t0.w[1]), lookup_avx2(wp.view[1], t1.ofs, t1.w[0], t1.w[1]));
+  if (wp.rgb_scale != 1) {
+    const float sc = static_cast<float>(wp.rgb_scale);
+    v = wide_lanes::saturate_ps(_mm_mul_ps(v, _mm_setr_ps(sc, sc, sc, 1.0f)));
+  }
+  v = wide_lanes::saturate_ps(v);
+  if (wp.blend == Blend::add) v = _mm_add_ps(c, v);
+  else if (wp.blend == Blend::reverse_subtract) v = _mm_sub_ps(c, v);
+  c = HalfF16c::round(v, r);
+}
+
 // The passes a pixel shades with shared addressing, at most (its lookups are on the stack).
 constexpr std::size_t kMaxSharedWidePasses = 128;
 
 // shade_pixel_wide_f16c where units share addressing (WideShading::shares): first every unit
 // that makes its own addressing, two per register (address_two_wide) in pass order, each
-// shared unit pointing at its source's; then each pass shades from them as shade_pass_avx2
-// does (the same offsets, weights and fallback where a texel is not loadable).
+// shared unit pointing at its source's; then each pass shades from them (shade_pass_avx2).
 [[gnu::target("avx2,f16c")]] unsigned shade_pixel_shared_f16c(const WideShading& ws, const std::uint8_t* act,
                                                              const std::size_t* entry, const __m256d l[3],
                                                              const __m128d l2[3], HalfRounding r, float* dst) {
@@ -202,15 +168,8 @@ constexpr std::size_t kMaxSharedWidePasses = 128;
     if (!act[p]) continue;
     const WidePass& wp = ws.passes[p];
     shaded += p > 0;  // pass 0's write was counted with its depth test
-    if (!wp.bilinear_pair || !look[2 * p]->loadable || !look[2 * p + 1]->loadable) {
-      wide_lanes::shade_pass<HalfF16c>(wp, entry[p], l2, r, c);
-      continue;
-    }
-    const WideTap &t0 = *look[2 * p], &t1 = *look[2 * p + 1];
-    blend_product(wp,
-                  _mm_mul_ps(lookup_avx2(wp.view[0], t0.ofs, t0.w[0], t0.w[1]),
-                             lookup_avx2(wp.view[1], t1.ofs, t1.w[0], t1.w[1])),
-                  r, c);
+    if (wp.bilinear_pair) shade_pass_avx2(wp, *look[2 * p], *look[2 * p + 1], entry[p], l2, r, c);
+    else wide_lanes::shade_pass<HalfF16c>(wp, entry[p], l2, r, c);
   }
   _mm_storeu_ps(dst, c);
   return shaded;
@@ -230,9 +189,11 @@ constexpr std::size_t kMaxSharedWidePasses = 128;
   for (std::size_t p = 0; p < ws.npass; ++p) {
     if (!act[p]) continue;
     const WidePass& wp = ws.passes[p];
-    if (wp.bilinear_pair)
-      shade_pass_avx2(wp, entry[p], l, l2, r, c);
-    else
+    if (wp.bilinear_pair) {
+      WideTap t0, t1;
+      address_two_wide(wp, 0, entry[p], wp, 1, entry[p], l, t0, t1);
+      shade_pass_avx2(wp, t0, t1, entry[p], l2, r, c);
+    } else
       wide_lanes::shade_pass<HalfF16c>(wp, entry[p], l2, r, c);
     shaded += p > 0;  // pass 0's write was counted with its depth test
   }

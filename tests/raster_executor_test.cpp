@@ -272,8 +272,7 @@ TEST_CASE("the exact kernel's AVX2 two-pixel path equals its SSE2 path pixel by 
           if (share[p][u] >= 0) {
             const ExactPass& q = ep[static_cast<std::size_t>(share[p][u] / 2)];
             ep[p].addressing = PassAddressing::shared;
-            ep[p].share_pass[u] = share[p][u] / 2;
-            ep[p].share_lookup[u] = share[p][u] % 2;
+            ep[p].share[u] = share[p][u];
             ep[p].share_shift[u] = (u ? ep[p].tex1 : ep[p].tex0).texels - (share[p][u] % 2 ? q.tex1 : q.tex0).texels;
             ++shared;
           }
@@ -524,7 +523,7 @@ TEST_CASE("link_shared_addresses and link_shared_wide link a lookup at the same 
     CHECK(ep[p].shares() == (expected[p][0] >= 0 || expected[p][1] >= 0));
     for (int u = 0; u < 2; ++u) {
       CHECK(wp[p].share[u] == expected[p][u]);
-      CHECK((ep[p].share_pass[u] < 0 ? -1 : 2 * ep[p].share_pass[u] + ep[p].share_lookup[u]) == expected[p][u]);
+      CHECK(ep[p].share[u] == expected[p][u]);
     }
   }
   // The shift moves a tap from the source's texels to the pass's own.
@@ -552,7 +551,7 @@ TEST_CASE("link_shared_addresses and link_shared_wide link a lookup at the same 
     const bool deferred = l == &with_first;
     CHECK(w[1].share[0] == (deferred ? 0 : -1));
     CHECK(w[1].share[1] == (deferred ? 1 : -1));
-    CHECK(e[1].share_pass[0] == (deferred ? 0 : -1));
+    CHECK(e[1].share[0] == (deferred ? 0 : -1));
     CHECK(w[2].share[0] == (deferred ? 0 : 2));  // the earliest source
   }
   // The frames: fused (sharing where the CPU runs the AVX2 and f16c paths) equals plain.

@@ -109,7 +109,7 @@ Addressing addressing_of(const lfm::raster::DrawList& list) {
       case lfm::raster::PassAddressing::pair: ++a.own; break;
       case lfm::raster::PassAddressing::shared:
         ++a.shared;
-        a.lookups_shared += (ep.share_pass[0] >= 0) + (ep.share_pass[1] >= 0);
+        a.lookups_shared += (ep.share[0] >= 0) + (ep.share[1] >= 0);
         break;
       case lfm::raster::PassAddressing::reused: ++a.reused; break;
       default: ++a.other;
