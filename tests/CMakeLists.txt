@@ -67,6 +67,14 @@ add_test(NAME golden_check
   COMMAND $<TARGET_FILE:lfm> golden --check --out ${PROJECT_SOURCE_DIR}/golden
           --cases-dir ${PROJECT_SOURCE_DIR}/cases)
 set_tests_properties(golden_check PROPERTIES TIMEOUT 900 LABELS golden)
+# The same on an x86-64 machine without AVX2 and FMA, as far as one can be emulated here: glibc's
+# libm takes its SSE2 variants of log, cos, exp, pow (its FMA ones differ in the last bit for
+# some arguments), and the rasterizer its SSE2 path (README "Determinism").
+add_test(NAME golden_check_without_fma
+  COMMAND $<TARGET_FILE:lfm> golden --check --out ${PROJECT_SOURCE_DIR}/golden
+          --cases-dir ${PROJECT_SOURCE_DIR}/cases)
+set_tests_properties(golden_check_without_fma PROPERTIES TIMEOUT 900 LABELS golden
+  ENVIRONMENT "GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX2,-FMA,-FMA4;LFM_RASTER_ISA=sse2")
 
 # The fused exact kernel has AVX2 and SSE2 paths chosen at run time; run the executor test
 # (fused == plain on 300 cross-check scenes, every profile) once more on the SSE2 path.

@@ -2,6 +2,7 @@
 // and "Exit statuses" for what the program returns: every error is a message on stderr that names
 // the command and the option or file, never a CLI11 code.
 #include "raster/atomic_file.h"
+#include "ref/base/eigen_blocking.h"
 #include "ref/base/version.h"
 #include "ref/cli/command.h"
 
@@ -94,6 +95,9 @@ int main(int argc, char** argv) {
   using namespace lfm::cli;
   // SIGINT and SIGTERM remove the temporaries of files being written (raster/atomic_file.h).
   lfm::install_interrupt_cleanup();
+  // Every Eigen product in one summation order, whatever this machine's caches
+  // (ref/base/eigen_blocking.h).
+  lfm::pin_eigen_blocking();
   CLI::App app{"lfm: reference implementation of Light Field Mapping and an exact "
                "multi-pass rasterizer. Exit status, every command: 0 done or every check passed "
                "(warnings are printed), 1 a check failed, 2 usage error, 3 error."};

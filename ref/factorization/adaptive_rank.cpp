@@ -1,5 +1,7 @@
 #include "ref/factorization/adaptive_rank.h"
 
+#include "ref/base/eigen_blocking.h"
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -9,6 +11,7 @@ namespace lfm {
 
 std::vector<double> truncation_errors(const Eigen::MatrixXf& a, const Eigen::MatrixXf& surface,
                                       const Eigen::MatrixXf& view) {
+  pin_eigen_blocking();  // U^T U sums over the rows in blocks (ref/base/eigen_blocking.h)
   const Eigen::Index K = surface.cols();
   if (view.cols() != K || surface.rows() != a.rows() || view.rows() != a.cols())
     throw std::invalid_argument("truncation_errors: factors do not match the matrix");

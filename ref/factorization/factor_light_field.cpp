@@ -1,6 +1,7 @@
 #include "ref/factorization/factor_light_field.h"
 
 #include "raster/parallel.h"
+#include "ref/base/eigen_blocking.h"
 #include "ref/base/progress.h"
 #include "ref/factorization/adaptive_rank.h"
 
@@ -17,6 +18,7 @@ LightFieldFactors FactorLightField(const ResampledLightField& lf,
 LightFieldFactors FactorLightField(const ResampledLightField& lf,
                                    const FactorLightFieldOptions& options,
                                    const OwnerChunks* chunks) {
+  pin_eigen_blocking();  // before the threads: Eigen reads its cache sizes without a lock
   if (options.factor.rank < 1)
     throw std::invalid_argument("factorization rank must be at least 1 (got " +
                                 std::to_string(options.factor.rank) + ")");

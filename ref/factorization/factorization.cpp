@@ -3,6 +3,7 @@
 // view factor, terms by energy, kSignRule). See factorization.h.
 #include "ref/factorization/factorization.h"
 
+#include "ref/base/eigen_blocking.h"
 #include "ref/factorization/factor_detail.h"
 #include "ref/factorization/factor_nmf.h"
 #include "ref/factorization/factor_power.h"
@@ -266,6 +267,7 @@ Factorization finish(detail::RawFactors raw, const FactorOptions& opts, const Sc
 
 template <class Matrix>
 Factorization factorize_scaled(const Matrix& a_in, const FactorOptions& opts) {
+  pin_eigen_blocking();  // one summation order on every machine (ref/base/eigen_blocking.h)
   bool finite = false;
   const double max_abs = a_in.size() > 0 ? max_abs_checked(a_in, finite) : 0.0;
   if (!finite || opts.rank < 1 || a_in.size() == 0) check_input(a_in, opts.rank);  // throws
@@ -485,6 +487,7 @@ Eigen::MatrixXd all_rows(const Eigen::MatrixXd& m, const KeptProduct& kept, Eige
 
 Factorization factorize(const Eigen::MatrixXd& samples, const Eigen::SparseMatrix<double>& blend,
                         const FactorOptions& opts) {
+  pin_eigen_blocking();
   if (samples.cols() != blend.rows())
     throw std::invalid_argument("product input: samples have " + std::to_string(samples.cols()) +
                                 " columns but the blend has " + std::to_string(blend.rows()) +

@@ -1,5 +1,6 @@
 #include "ref/factorization/truncate.h"
 
+#include "ref/base/eigen_blocking.h"
 #include "ref/resampling/decomposition.h"
 
 #include <cmath>
@@ -61,6 +62,7 @@ LightFieldFactors shell(const LightFieldFactors& full, int rank, const RankTarge
 }  // namespace
 
 TruncationTable truncation_table(const ResampledLightField& lf, const LightFieldFactors& full, int threads) {
+  pin_eigen_blocking();  // before the threads (ref/base/eigen_blocking.h)
   check_full(full);
   const int count = matrix_count(lf);
   if (static_cast<int>(full.owners.size()) != count || full.partition != lf.partition)

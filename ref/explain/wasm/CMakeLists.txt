@@ -36,7 +36,8 @@ get_target_property(eigen_include Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
 set(stage ${PROJECT_SOURCE_DIR}/ref/factorization)
 set(sources ${CMAKE_CURRENT_SOURCE_DIR}/factor_wasm.cpp ${CMAKE_CURRENT_SOURCE_DIR}/native_libm.cpp
   ${stage}/factorization.cpp ${stage}/factor_svd.cpp ${stage}/factor_nmf.cpp ${stage}/factor_power.cpp
-  ${stage}/factor_detail.cpp ${stage}/factor_json.cpp ${stage}/factor_options.cpp)
+  ${stage}/factor_detail.cpp ${stage}/factor_json.cpp ${stage}/factor_options.cpp
+  ${PROJECT_SOURCE_DIR}/ref/base/eigen_blocking.cpp)
 file(GLOB stage_headers ${stage}/*.h)
 set(module ${CMAKE_CURRENT_BINARY_DIR}/lfm_factor.js)
 # Flags, each for a reason (ref/explain/README.md, "Bit for bit"):
@@ -58,7 +59,8 @@ add_custom_command(OUTPUT ${module}
           -sMODULARIZE=1 -sEXPORT_NAME=LfmFactorModule -sSINGLE_FILE=1 -sENVIRONMENT=web
           -sALLOW_MEMORY_GROWTH=1 -sWASM_ASYNC_COMPILATION=0 -sEXPORTED_FUNCTIONS=_lfm_factor_json,_lfm_libm_misses,_malloc,_free
           -sEXPORTED_RUNTIME_METHODS=ccall
-  DEPENDS ${sources} ${table} ${stage_headers} ${CMAKE_CURRENT_SOURCE_DIR}/include/mmintrin.h
+  DEPENDS ${sources} ${table} ${stage_headers} ${PROJECT_SOURCE_DIR}/ref/base/eigen_blocking.h
+          ${CMAKE_CURRENT_SOURCE_DIR}/include/mmintrin.h
   COMMENT "Compiling the explain page's factorization to WebAssembly (em++)" VERBATIM)
 
 set(embedded ${CMAKE_CURRENT_BINARY_DIR}/factor_module.cpp)
