@@ -13,7 +13,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
+#include <random>
 #include <set>
+#include <vector>
 
 namespace {
 
@@ -238,4 +241,67 @@ TEST_CASE("truncate_factors refuses what it cannot cut") {
   CHECK_THROWS_WITH(lfm::truncate_factors(cut, table, 1), doctest::Contains("already cut"));
   const lfm::ResampledLightField other = grid_field(lfm::Partition::vertex_centred, 0.8, 47, false, 4, 2);
   CHECK_THROWS_WITH(lfm::truncation_table(other, svd), doctest::Contains("another light field"));
+}
+
+TEST_CASE("light-field columns: MLS cells bit for bit the sum in slot order, and the truncation table's errors") {
+  for (lfm::Partition p : {lfm::Partition::vertex_centred, lfm::Partition::triangle_centred}) {
+    CAPTURE(static_cast<int>(p));
+    // Size-8 triangles have 36 texels: four register tiles of 8 and a tail of 4 (size 4: one
+    // tile and a tail of 2; size 2: the tail alone).
+    lfm::ResampledLightField lf = grid_field(p, 0.9, 17);
+    std::mt19937_64 g(29);
+    // Every other cell an MLS cell of 4 to 7 slots with weights of either sign.
+    for (lfm::ViewMap& map : lf.view_maps)
+      for (std::size_t c = 1; c < map.blends.size(); c += 2) {
+        lfm::CellBlend& b = map.blends[c];
+        const int slots = 4 + static_cast<int>(g() % 4);
+        b.slot.resize(slots);
+        b.weight.resize(slots);
+        for (int q = 0; q < slots; ++q) {
+          b.slot[q] = static_cast<int>(g() % map.views.size());
+          b.weight[q] = 2 * lfm::test::unit(g) - 0.5;
+        }
+      }
+    long mls_entries = 0;
+    for (int o = 0; o < lfm::matrix_count(lf); ++o) {
+      const lfm::LightFieldMatrix m = lfm::light_field_matrix(lf, o);
+      const lfm::LightFieldColumns columns(lf, o);
+      REQUIRE(columns.rows() == m.row_count());
+      REQUIRE(columns.cols() == m.column_count());
+      const lfm::ViewMap& map = lf.view_maps[o];
+      std::vector<float> col(static_cast<std::size_t>(columns.rows()));
+      for (int ch = 0; ch < 3; ++ch)
+        for (Eigen::Index c = 0; c < m.column_count(); ++c) {
+          columns.column(ch, c, col.data());
+          const lfm::CellBlend& b = map.blends[static_cast<std::size_t>(c)];
+          for (Eigen::Index r = 0; r < m.row_count(); ++r) {
+            const lfm::TriangleTexture& tex = lf.textures[m.rows[r].triangle];
+            const int k = m.rows[r].texel;
+            const double hat = p == lfm::Partition::vertex_centred
+                                   ? lfm::hat_weight(lf, o, m.rows[r].triangle, k)
+                                   : 1.0;
+            // The documented entry: hat x the weighted sum in slot order, in double.
+            double sum = 0;
+            for (int q = 0; q < b.size(); ++q)
+              sum += b.weight[q] * tex.texture(tex.slot_of(map.views[b.slot[q]]))[k * 3 + ch];
+            const float want = static_cast<float>(hat * sum);
+            CHECK(std::memcmp(&m.channel[ch](r, c), &want, sizeof(float)) == 0);
+            CHECK(std::memcmp(&col[static_cast<std::size_t>(r)], &want, sizeof(float)) == 0);
+            mls_entries += b.size() > 3;
+          }
+        }
+    }
+    CHECK(mls_entries > 1000);
+    // The table, computed column by column, against the errors of the formed matrices.
+    const lfm::LightFieldFactors full = factor_field(lf, lfm::factor::Method::svd, 3);
+    const lfm::TruncationTable table = lfm::truncation_table(lf, full, 2);
+    for (int o = 0; o < lfm::matrix_count(lf); ++o) {
+      const lfm::LightFieldMatrix m = lfm::light_field_matrix(lf, o);
+      for (int c = 0; c < 3; ++c) {
+        if (m.row_count() == 0 || m.column_count() == 0) continue;
+        CHECK(table.errors[o][c] ==
+              lfm::truncation_errors(m.channel[c], full.owners[o].surface[c], full.owners[o].view[c]));
+      }
+    }
+  }
 }

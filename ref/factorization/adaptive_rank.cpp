@@ -9,20 +9,28 @@
 
 namespace lfm {
 
-std::vector<double> truncation_errors(const Eigen::MatrixXf& a, const Eigen::MatrixXf& surface,
-                                      const Eigen::MatrixXf& view) {
+namespace {
+
+// truncation_errors over `cols` columns of `rows` entries; column(j, out) writes column j
+// (floats) to out.
+template <class Column>
+std::vector<double> errors_by_column(Eigen::Index rows, Eigen::Index cols, const Column& column,
+                                     const Eigen::MatrixXf& surface, const Eigen::MatrixXf& view) {
   pin_eigen_blocking();  // U^T U sums over the rows in blocks (ref/base/eigen_blocking.h)
   const Eigen::Index K = surface.cols();
-  if (view.cols() != K || surface.rows() != a.rows() || view.rows() != a.cols())
+  if (view.cols() != K || surface.rows() != rows || view.rows() != cols)
     throw std::invalid_argument("truncation_errors: factors do not match the matrix");
   const Eigen::MatrixXd U = surface.cast<double>(), V = view.cast<double>();
   // G = U^T A (K x cols), one column of A at a time, in double.
-  Eigen::MatrixXd G(K, a.cols());
+  Eigen::MatrixXd G(K, cols);
   double norm2 = 0;
-  for (Eigen::Index j = 0; j < a.cols(); ++j) {
-    const Eigen::VectorXd col = a.col(j).cast<double>();
+  Eigen::VectorXf entries(rows);
+  Eigen::VectorXd col(rows);
+  for (Eigen::Index j = 0; j < cols; ++j) {
+    column(j, entries.data());
+    col = entries.cast<double>();
     norm2 += col.squaredNorm();
-    G.col(j) = U.transpose() * col;
+    G.col(j).noalias() = U.transpose() * col;
   }
   const Eigen::MatrixXd UU = U.transpose() * U, VV = V.transpose() * V;
   std::vector<double> out(static_cast<std::size_t>(K) + 1);
@@ -35,6 +43,22 @@ std::vector<double> truncation_errors(const Eigen::MatrixXf& a, const Eigen::Mat
     out[static_cast<std::size_t>(k) + 1] = std::sqrt(std::max(0.0, norm2 - 2 * cross + self));
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<double> truncation_errors(const Eigen::MatrixXf& a, const Eigen::MatrixXf& surface,
+                                      const Eigen::MatrixXf& view) {
+  return errors_by_column(
+      a.rows(), a.cols(),
+      [&](Eigen::Index j, float* out) { Eigen::Map<Eigen::VectorXf>(out, a.rows()) = a.col(j); }, surface,
+      view);
+}
+
+std::vector<double> truncation_errors(const LightFieldColumns& a, int ch, const Eigen::MatrixXf& surface,
+                                      const Eigen::MatrixXf& view) {
+  return errors_by_column(
+      a.rows(), a.cols(), [&](Eigen::Index j, float* out) { a.column(ch, j, out); }, surface, view);
 }
 
 bool meets_target(const RankTarget& target, const std::array<double, kLightFieldChannels>& error,

@@ -13,6 +13,7 @@
 // target is met.
 #pragma once
 
+#include "ref/resampling/decomposition.h"
 #include "ref/resampling/resampling.h"
 
 #include <Eigen/Core>
@@ -49,6 +50,11 @@ inline constexpr int kDefaultMaxRank = 8;
 // ||A||^2 - 2 sum_{i<k} surface_i^T A view_i + sum_{i,l<k} (surface_i . surface_l)(view_i . view_l),
 // clamped at 0 (the three sums cancel to rounding when the factors reproduce A).
 std::vector<double> truncation_errors(const Eigen::MatrixXf& a, const Eigen::MatrixXf& surface,
+                                      const Eigen::MatrixXf& view);
+// The same for channel ch of a matrix given column by column (decomposition.h): bit for bit
+// truncation_errors(light_field_matrix(lf, o).channel[ch], surface, view), with one column in
+// memory at a time.
+std::vector<double> truncation_errors(const LightFieldColumns& a, int ch, const Eigen::MatrixXf& surface,
                                       const Eigen::MatrixXf& view);
 
 // Whether errors err_c (one per channel) of an owner whose matrices have `entries` values per

@@ -1,5 +1,6 @@
 #include "ref/factorization/truncate.h"
 
+#include "raster/parallel.h"
 #include "ref/base/eigen_blocking.h"
 #include "ref/resampling/decomposition.h"
 
@@ -72,20 +73,23 @@ TruncationTable truncation_table(const ResampledLightField& lf, const LightField
   TruncationTable table;
   table.rank = full.rank;
   table.errors.resize(static_cast<std::size_t>(count));
-  for_each_matrix(lf, threads, [&](const LightFieldMatrix& m) {
-    const OwnerFactors& of = full.owners[m.owner];
-    auto& errors = table.errors[m.owner];
+  // Column by column (LightFieldColumns): the errors of the assembled matrices bit for bit,
+  // without writing each owner's matrix to memory and reading it back.
+  parallel_for(count, threads, [&](int owner) {
+    const LightFieldColumns m(lf, owner);
+    const OwnerFactors& of = full.owners[owner];
+    auto& errors = table.errors[owner];
     for (int c = 0; c < kLightFieldChannels; ++c) {
-      if (m.row_count() == 0 || m.column_count() == 0) {
+      if (m.rows() == 0 || m.cols() == 0) {
         errors[c].assign(static_cast<std::size_t>(of.rank) + 1, 0.0);
         continue;
       }
-      if (of.surface[c].rows() != m.row_count() || of.view[c].rows() != m.column_count())
-        throw std::invalid_argument("truncation_table: owner " + std::to_string(m.owner) + "'s factors are " +
+      if (of.surface[c].rows() != m.rows() || of.view[c].rows() != m.cols())
+        throw std::invalid_argument("truncation_table: owner " + std::to_string(owner) + "'s factors are " +
                                     std::to_string(of.surface[c].rows()) + " x " +
                                     std::to_string(of.view[c].rows()) + ", its matrix " +
-                                    std::to_string(m.row_count()) + " x " + std::to_string(m.column_count()));
-      errors[c] = truncation_errors(m.channel[c], of.surface[c], of.view[c]);
+                                    std::to_string(m.rows()) + " x " + std::to_string(m.cols()));
+      errors[c] = truncation_errors(m, c, of.surface[c], of.view[c]);
     }
   });
   return table;

@@ -6,9 +6,18 @@
 #include <stdexcept>
 #include <string>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace lfm {
 
 namespace {
+
+// Texels whose MLS sums LightFieldColumns::column keeps in registers at once on SSE2 (8
+// doubles: four registers); the same products and sums, in the same order, as one texel at a
+// time, which is what the remaining texels and other machines take.
+constexpr int kColumnTile = 8;
 
 int corner_of(const Mesh& mesh, int vertex, int triangle) {
   const auto& tri = mesh.triangles[triangle];
@@ -65,9 +74,98 @@ std::vector<MatrixRow> matrix_rows(const ResampledLightField& lf, int owner) {
   return rows;
 }
 
-LightFieldMatrix light_field_matrix(const ResampledLightField& lf, int owner) {
+LightFieldColumns::LightFieldColumns(const ResampledLightField& lf, int owner) {
   check_owner(lf, owner);
   const bool by_vertex = lf.partition == Partition::vertex_centred;
+  const ViewMap& map = lf.view_maps[owner];
+  blends_ = &map.blends;
+  cols_ = static_cast<Eigen::Index>(map.cells.size());
+  const std::vector<int> single{owner};
+  for (int t : by_vertex ? lf.rings[owner] : single) {
+    const TriangleTexture& tex = lf.textures[t];
+    Block b;
+    b.row0 = rows_;
+    b.texels = tex.texels();
+    const int nk = b.texels;
+    const int corner = by_vertex ? corner_of(lf.mesh, owner, t) : -1;
+    b.hats.resize(nk);
+    for (int k = 0; k < nk; ++k) b.hats[k] = corner < 0 ? 1.0 : corner_hat(tex, corner, k);
+    const std::vector<int> slot = texture_slots(map, tex, owner, t);
+    const std::vector<float> fill = tex.views.empty() && !map.views.empty() ? unseen_texture(lf, owner, t) : std::vector<float>{};
+    // The map's views of this texture, one plane per channel (planar[(s * 3 + ch) * nk + k]),
+    // so that the loops over texels below read contiguous memory.
+    b.planar.resize(map.views.size() * kLightFieldChannels * static_cast<std::size_t>(nk));
+    for (std::size_t s = 0; s < map.views.size(); ++s) {
+      const float* src = fill.empty() ? tex.texture(slot[s]) : fill.data() + s * kLightFieldChannels * nk;
+      for (int ch = 0; ch < kLightFieldChannels; ++ch) {
+        float* dst = b.planar.data() + (s * kLightFieldChannels + ch) * nk;
+        for (int k = 0; k < nk; ++k) dst[k] = src[k * kLightFieldChannels + ch];
+      }
+    }
+    rows_ += nk;
+    blocks_.push_back(std::move(b));
+  }
+}
+
+void LightFieldColumns::column(int ch, Eigen::Index c, float* out) const {
+  const CellBlend& b = (*blends_)[static_cast<std::size_t>(c)];
+  for (const Block& blk : blocks_) {
+    const int nk = blk.texels;
+    const double* hats = blk.hats.data();
+    auto plane = [&](int s) {
+      return blk.planar.data() + (static_cast<std::size_t>(s) * kLightFieldChannels + ch) * nk;
+    };
+    float* col = out + blk.row0;
+    // The Delaunay, outside-hull and segment rules' three slots in one pass over the texels
+    // (the general loop below gives the same bits, (w0 t0 + w1 t1) + w2 t2 in double, in
+    // three passes).
+    if (b.size() == 3) {
+      const double w0 = b.weight[0], w1 = b.weight[1], w2 = b.weight[2];
+      const float* t0 = plane(b.slot[0]);
+      const float* t1 = plane(b.slot[1]);
+      const float* t2 = plane(b.slot[2]);
+      for (int k = 0; k < nk; ++k)
+        col[k] = static_cast<float>(hats[k] * (w0 * t0[k] + w1 * t1[k] + w2 * t2[k]));
+      continue;
+    }
+    // An MLS cell: the weighted sum in slot order, in double, kColumnTile texels at a time in
+    // registers (each texel's sum is the same sequence of products and additions).
+    const int slots = b.size();
+    planes_.resize(static_cast<std::size_t>(slots));
+    for (int q = 0; q < slots; ++q) planes_[q] = plane(b.slot[q]);
+    const double* w = b.weight.data();
+    int k = 0;
+#if defined(__SSE2__)
+    for (; k + kColumnTile <= nk; k += kColumnTile) {
+      __m128d a0 = _mm_setzero_pd(), a1 = a0, a2 = a0, a3 = a0;
+      for (int q = 0; q < slots; ++q) {
+        const float* tq = planes_[q] + k;
+        const __m128d wq = _mm_set1_pd(w[q]);
+        const __m128 lo = _mm_loadu_ps(tq), hi = _mm_loadu_ps(tq + 4);
+        a0 = _mm_add_pd(a0, _mm_mul_pd(wq, _mm_cvtps_pd(lo)));
+        a1 = _mm_add_pd(a1, _mm_mul_pd(wq, _mm_cvtps_pd(_mm_movehl_ps(lo, lo))));
+        a2 = _mm_add_pd(a2, _mm_mul_pd(wq, _mm_cvtps_pd(hi)));
+        a3 = _mm_add_pd(a3, _mm_mul_pd(wq, _mm_cvtps_pd(_mm_movehl_ps(hi, hi))));
+      }
+      const double* h = hats + k;
+      const __m128 f0 = _mm_movelh_ps(_mm_cvtpd_ps(_mm_mul_pd(_mm_loadu_pd(h), a0)),
+                                      _mm_cvtpd_ps(_mm_mul_pd(_mm_loadu_pd(h + 2), a1)));
+      const __m128 f1 = _mm_movelh_ps(_mm_cvtpd_ps(_mm_mul_pd(_mm_loadu_pd(h + 4), a2)),
+                                      _mm_cvtpd_ps(_mm_mul_pd(_mm_loadu_pd(h + 6), a3)));
+      _mm_storeu_ps(col + k, f0);
+      _mm_storeu_ps(col + k + 4, f1);
+    }
+#endif
+    for (; k < nk; ++k) {
+      double acc = 0;
+      for (int q = 0; q < slots; ++q) acc += w[q] * planes_[q][k];
+      col[k] = static_cast<float>(hats[k] * acc);
+    }
+  }
+}
+
+LightFieldMatrix light_field_matrix(const ResampledLightField& lf, int owner) {
+  const LightFieldColumns columns(lf, owner);
   const ViewMap& map = lf.view_maps[owner];
   LightFieldMatrix m;
   m.partition = lf.partition;
@@ -76,62 +174,9 @@ LightFieldMatrix light_field_matrix(const ResampledLightField& lf, int owner) {
   m.rows = matrix_rows(lf, owner);
   m.columns = map.cells;
   const Eigen::Index nr = m.row_count(), nc = m.column_count();
-  for (auto& ch : m.channel) ch.resize(nr, nc);
-  const std::vector<int> single{owner};
-  Eigen::Index row0 = 0;
-  std::vector<double> hats, acc;
-  std::vector<float> planar;
-  for (int t : by_vertex ? lf.rings[owner] : single) {
-    const TriangleTexture& tex = lf.textures[t];
-    const int nk = tex.texels();
-    const int corner = by_vertex ? corner_of(lf.mesh, owner, t) : -1;
-    hats.resize(nk);
-    for (int k = 0; k < nk; ++k) hats[k] = corner < 0 ? 1.0 : corner_hat(tex, corner, k);
-    const std::vector<int> slot = texture_slots(map, tex, owner, t);
-    const std::vector<float> fill = tex.views.empty() && !map.views.empty() ? unseen_texture(lf, owner, t) : std::vector<float>{};
-    // The map's views of this texture, one plane per channel (planar[(s * 3 + ch) * nk + k]),
-    // so that the loop over texels below reads and writes contiguous memory.
-    planar.resize(map.views.size() * kLightFieldChannels * static_cast<std::size_t>(nk));
-    for (std::size_t s = 0; s < map.views.size(); ++s) {
-      const float* src = fill.empty() ? tex.texture(slot[s]) : fill.data() + s * kLightFieldChannels * nk;
-      for (int ch = 0; ch < kLightFieldChannels; ++ch) {
-        float* dst = planar.data() + (s * kLightFieldChannels + ch) * nk;
-        for (int k = 0; k < nk; ++k) dst[k] = src[k * kLightFieldChannels + ch];
-      }
-    }
-    auto plane = [&](int s, int ch) {
-      return planar.data() + (static_cast<std::size_t>(s) * kLightFieldChannels + ch) * nk;
-    };
-    for (Eigen::Index c = 0; c < nc; ++c) {
-      const CellBlend& b = map.blends[c];
-      // The Delaunay, outside-hull and segment rules' three slots in one pass over the texels
-      // (the general loop below gives the same bits, (w0 t0 + w1 t1) + w2 t2 in double, in
-      // three passes).
-      if (b.size() == 3) {
-        const double w0 = b.weight[0], w1 = b.weight[1], w2 = b.weight[2];
-        for (int ch = 0; ch < kLightFieldChannels; ++ch) {
-          const float* t0 = plane(b.slot[0], ch);
-          const float* t1 = plane(b.slot[1], ch);
-          const float* t2 = plane(b.slot[2], ch);
-          float* col = m.channel[ch].data() + c * nr + row0;
-          for (int k = 0; k < nk; ++k)
-            col[k] = static_cast<float>(hats[k] * (w0 * t0[k] + w1 * t1[k] + w2 * t2[k]));
-        }
-        continue;
-      }
-      // An MLS cell: the weighted sum in slot order, in double.
-      for (int ch = 0; ch < kLightFieldChannels; ++ch) {
-        acc.assign(nk, 0.0);
-        for (int q = 0; q < b.size(); ++q) {
-          const float* tq = plane(b.slot[q], ch);
-          const double wq = b.weight[q];
-          for (int k = 0; k < nk; ++k) acc[k] += wq * tq[k];
-        }
-        float* col = m.channel[ch].data() + c * nr + row0;
-        for (int k = 0; k < nk; ++k) col[k] = static_cast<float>(hats[k] * acc[k]);
-      }
-    }
-    row0 += nk;
+  for (int ch = 0; ch < kLightFieldChannels; ++ch) {
+    m.channel[ch].resize(nr, nc);
+    for (Eigen::Index c = 0; c < nc; ++c) columns.column(ch, c, m.channel[ch].data() + c * nr);
   }
   return m;
 }

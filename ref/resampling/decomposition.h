@@ -83,6 +83,32 @@ std::vector<MatrixRow> matrix_rows(const ResampledLightField& lf, int owner);
 // Assembles owner o's matrix (the partition of lf decides which kind).
 LightFieldMatrix light_field_matrix(const ResampledLightField& lf, int owner);
 
+// Owner o's matrix a column at a time, without forming it: column(ch, c, out) writes the
+// entries of light_field_matrix's channel ch, column c, bit for bit (light_field_matrix is
+// assembled from it). It holds the map's views of every ring texture, one plane per channel,
+// about (map views x 3 x rows) floats; a consumer whose work goes column by column
+// (truncation_table) then touches one column instead of the whole matrix. One object per thread.
+class LightFieldColumns {
+ public:
+  LightFieldColumns(const ResampledLightField& lf, int owner);
+  Eigen::Index rows() const { return rows_; }
+  Eigen::Index cols() const { return cols_; }
+  // Column c (0 <= c < cols()) of channel ch into out[0 .. rows()).
+  void column(int ch, Eigen::Index c, float* out) const;
+
+ private:
+  struct Block {  // one ring triangle's rows
+    Eigen::Index row0 = 0;
+    int texels = 0;
+    std::vector<double> hats;  // the owner's hat weight of each texel (1 triangle-centred)
+    std::vector<float> planar;  // planar[(s * 3 + ch) * texels + k]: map view s's texel k
+  };
+  const std::vector<CellBlend>* blends_ = nullptr;
+  Eigen::Index rows_ = 0, cols_ = 0;
+  std::vector<Block> blocks_;
+  mutable std::vector<const float*> planes_;  // an MLS cell's slots' planes
+};
+
 // Owner o's matrix in factored form (see LightFieldProduct).
 LightFieldProduct light_field_product(const ResampledLightField& lf, int owner);
 
