@@ -164,15 +164,24 @@ void LightFieldColumns::column(int ch, Eigen::Index c, float* out) const {
   }
 }
 
-LightFieldMatrix light_field_matrix(const ResampledLightField& lf, int owner) {
-  const LightFieldColumns columns(lf, owner);
-  const ViewMap& map = lf.view_maps[owner];
-  LightFieldMatrix m;
+namespace {
+
+// What a matrix and its factored form say about their owner: partition, map, rows, columns.
+template <class Matrix>
+void describe(const ResampledLightField& lf, int owner, Matrix& m) {
   m.partition = lf.partition;
   m.owner = owner;
-  m.resolution = map.resolution;
+  m.resolution = lf.view_maps[owner].resolution;
   m.rows = matrix_rows(lf, owner);
-  m.columns = map.cells;
+  m.columns = lf.view_maps[owner].cells;
+}
+
+}  // namespace
+
+LightFieldMatrix light_field_matrix(const ResampledLightField& lf, int owner) {
+  const LightFieldColumns columns(lf, owner);
+  LightFieldMatrix m;
+  describe(lf, owner, m);
   const Eigen::Index nr = m.row_count(), nc = m.column_count();
   for (int ch = 0; ch < kLightFieldChannels; ++ch) {
     m.channel[ch].resize(nr, nc);
@@ -186,11 +195,7 @@ LightFieldProduct light_field_product(const ResampledLightField& lf, int owner) 
   const bool by_vertex = lf.partition == Partition::vertex_centred;
   const ViewMap& map = lf.view_maps[owner];
   LightFieldProduct p;
-  p.partition = lf.partition;
-  p.owner = owner;
-  p.resolution = map.resolution;
-  p.rows = matrix_rows(lf, owner);
-  p.columns = map.cells;
+  describe(lf, owner, p);
   const Eigen::Index nr = p.row_count(), nc = p.column_count();
   const Eigen::Index nv = static_cast<Eigen::Index>(map.views.size());
   for (auto& ch : p.samples) ch.resize(nr, nv);
