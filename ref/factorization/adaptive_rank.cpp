@@ -11,8 +11,8 @@ namespace lfm {
 
 namespace {
 
-// truncation_errors over `cols` columns of `rows` entries; column(j, out) writes column j
-// (floats) to out.
+// truncation_errors over `cols` columns of `rows` entries; column(j, col) sets the double
+// vector col to column j.
 template <class Column>
 std::vector<double> errors_by_column(Eigen::Index rows, Eigen::Index cols, const Column& column,
                                      const Eigen::MatrixXf& surface, const Eigen::MatrixXf& view) {
@@ -24,11 +24,9 @@ std::vector<double> errors_by_column(Eigen::Index rows, Eigen::Index cols, const
   // G = U^T A (K x cols), one column of A at a time, in double.
   Eigen::MatrixXd G(K, cols);
   double norm2 = 0;
-  Eigen::VectorXf entries(rows);
   Eigen::VectorXd col(rows);
   for (Eigen::Index j = 0; j < cols; ++j) {
-    column(j, entries.data());
-    col = entries.cast<double>();
+    column(j, col);
     norm2 += col.squaredNorm();
     G.col(j).noalias() = U.transpose() * col;
   }
@@ -50,15 +48,20 @@ std::vector<double> errors_by_column(Eigen::Index rows, Eigen::Index cols, const
 std::vector<double> truncation_errors(const Eigen::MatrixXf& a, const Eigen::MatrixXf& surface,
                                       const Eigen::MatrixXf& view) {
   return errors_by_column(
-      a.rows(), a.cols(),
-      [&](Eigen::Index j, float* out) { Eigen::Map<Eigen::VectorXf>(out, a.rows()) = a.col(j); }, surface,
+      a.rows(), a.cols(), [&](Eigen::Index j, Eigen::VectorXd& col) { col = a.col(j).cast<double>(); }, surface,
       view);
 }
 
 std::vector<double> truncation_errors(const LightFieldColumns& a, int ch, const Eigen::MatrixXf& surface,
                                       const Eigen::MatrixXf& view) {
+  Eigen::VectorXf entries(a.rows());
   return errors_by_column(
-      a.rows(), a.cols(), [&](Eigen::Index j, float* out) { a.column(ch, j, out); }, surface, view);
+      a.rows(), a.cols(),
+      [&](Eigen::Index j, Eigen::VectorXd& col) {
+        a.column(ch, j, entries.data());
+        col = entries.cast<double>();
+      },
+      surface, view);
 }
 
 bool meets_target(const RankTarget& target, const std::array<double, kLightFieldChannels>& error,
