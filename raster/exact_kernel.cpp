@@ -54,6 +54,7 @@ std::vector<ExactPass> exact_passes(const DrawList& list, const std::vector<cons
       const std::ptrdiff_t last = std::clamp<std::ptrdiff_t>(tv[u]->last_load, std::numeric_limits<std::int32_t>::min(),
                                                              std::numeric_limits<std::int32_t>::max());
       for (int q = 0; q < 4; ++q) ep.last8[2 * q + u] = static_cast<std::int32_t>(last);
+      ep.tap_index[u] = static_cast<int>(2 * out.size()) + u;
     }
     out.push_back(ep);
   }
@@ -201,18 +202,22 @@ void link_shared_addresses(const DrawList& list, const std::vector<std::vector<s
   std::vector<char> pair(passes.size());
   for (std::size_t p = 0; p < passes.size(); ++p) pair[p] = passes[p].addressing == PassAddressing::pair;
   const std::vector<int> from = shared_address_sources(list, entry_of, pair);
-  for (std::size_t p = 1; p < passes.size(); ++p) {
-    ExactPass& ep = passes[p];
-    for (int u = 0; u < 2; ++u) {
-      const int f = from[2 * p + u];
-      if (f < 0) continue;
-      const ExactPass& q = passes[static_cast<std::size_t>(f / 2)];
-      ep.share[u] = f;
-      ep.share_shift[u] = reinterpret_cast<std::intptr_t>((u ? ep.tex1 : ep.tex0).texels) -
-                          reinterpret_cast<std::intptr_t>((f % 2 ? q.tex1 : q.tex0).texels);
-      ep.addressing = PassAddressing::shared;
-    }
-  }
+  for (std::size_t p = 1; p < passes.size(); ++p)
+    for (int u = 0; u < 2; ++u)
+      if (from[2 * p + u] >= 0) share_address(passes, p, u, from[2 * p + u]);
+}
+
+void share_address(std::vector<ExactPass>& passes, std::size_t p, int u, int from) {
+  int root = from;  // where `from` shares an address, the lookup that makes it
+  while (passes[static_cast<std::size_t>(root / 2)].share[root % 2] >= 0)
+    root = passes[static_cast<std::size_t>(root / 2)].share[root % 2];
+  const ExactPass& r = passes[static_cast<std::size_t>(root / 2)];
+  ExactPass& ep = passes[p];
+  ep.share[u] = root;
+  ep.tap_index[u] = root;
+  ep.share_shift[u] = reinterpret_cast<std::intptr_t>((u ? ep.tex1 : ep.tex0).texels) -
+                      reinterpret_cast<std::intptr_t>((root % 2 ? r.tex1 : r.tex0).texels);
+  ep.addressing = PassAddressing::shared;
 }
 
 }  // namespace lfm::raster

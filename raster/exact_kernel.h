@@ -85,7 +85,24 @@ struct ExactPass {
   bool shares() const { return addressing == PassAddressing::shared; }
   int share[2] = {-1, -1};
   std::ptrdiff_t share_shift[2] = {0, 0};
+  // Where a pixel's lookup u of this pass is read from: tap tap_index[u] of the pixel's taps
+  // (2p + u, its own; share[u] where it shares an address, a lookup that makes its own), its
+  // texel pointers moved by share_shift[u] bytes (0 for its own). The AVX2 pair shading reads
+  // a shared lookup there, so its tap is not copied (address_two_avx2).
+  int tap_index[2] = {-1, -1};
 };
+
+// Links lookup u of pass p >= 1 to the address of lookup `from` (2q + v, q < p, or q = p and
+// v < u; ExactPass::shares): where `from` shares an address itself, to the lookup that makes
+// it, so every shared lookup's source makes its own.
+void share_address(std::vector<ExactPass>& passes, std::size_t p, int u, int from);
+
+// A texel row of a tap moved by `shift` bytes to another texture (ExactPass::share_shift: from
+// the texels of the lookup a shared lookup's tap is read from to its own).
+inline const std::uint8_t* moved_row(const std::uint8_t* row, std::ptrdiff_t shift) {
+  return reinterpret_cast<const std::uint8_t*>(reinterpret_cast<std::uintptr_t>(row) +
+                                               static_cast<std::uintptr_t>(shift));
+}
 
 // The most lookups a pixel keeps for later passes to reuse (slots of ExactPass::keep_slot).
 inline constexpr int kMaxKeptLookups = 64;
@@ -180,6 +197,13 @@ inline Tap address_exact(const TexView& tex, double s, double t, int f, int n) {
 inline void prefetch_tap(const Tap& tap) {
   __builtin_prefetch(tap.p0);
   __builtin_prefetch(tap.p1);
+}
+
+// The same for lookup u of pass `ep` at a pixel whose taps are `taps` (ExactPass::tap_index).
+inline void prefetch_lookup(const ExactPass& ep, int u, const Tap* taps) {
+  const Tap& t = taps[ep.tap_index[u]];
+  __builtin_prefetch(moved_row(t.p0, ep.share_shift[u]));
+  __builtin_prefetch(moved_row(t.p1, ep.share_shift[u]));
 }
 
 // The filtering half: exact_sum blending of the four texels, one rounding. An RGB8 texel's

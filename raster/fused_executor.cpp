@@ -234,7 +234,7 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
   taps.resize(4 * npass);
   active.resize(2 * npass);
 #if defined(LFM_RASTER_AVX2)
-  static const bool avx2 = use_avx2();
+  static const bool avx2 = use_avx2(), avx512 = use_avx512();
 #endif
   ScratchVector<std::size_t>& entries = scratch.entries;
   entries.resize(npass);
@@ -261,12 +261,14 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
     last_act = act;
   };
   // SkipReused: the AVX2 paths, which leave a reused lookup's taps unwritten (its texels are
-  // its source's); a constant, so that lists without reuse pay no test per pass.
+  // its source's); a constant, so that lists without reuse pay no test per pass. A shared
+  // lookup's rows are its source's tap's moved to its texture (ExactPass::tap_index; the SSE2
+  // path, which links none, reads every lookup's own tap there).
   auto prefetch_pixel = [&]<bool SkipReused>(std::bool_constant<SkipReused>, const Tap* t, const std::uint8_t* act) {
     for (std::size_t p = 0; p < npass; ++p) {
       if (!act[p] || (SkipReused && passes[p].reuses())) continue;
-      prefetch_tap(t[2 * p]);
-      if (passes[p].modulate) prefetch_tap(t[2 * p + 1]);
+      prefetch_lookup(passes[p], 0, t);
+      if (passes[p].modulate) prefetch_lookup(passes[p], 1, t);
     }
   };
   auto count_writes = [&](std::size_t i, unsigned shaded) {
@@ -299,8 +301,10 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
       // halves, stored twice to the same pixel): the pair path's shared addresses and kept
       // lookups cost less than the one-pixel path's.
       const std::uint32_t mb = gr & kPair ? m + 1 : m;
-      shading = address_two_avx2(passes.data(), npass, act, entries.data(), weights[m], weights[mb], g, t,
-                                 t + 2 * npass);
+      shading = avx512 ? address_two_avx512(passes.data(), npass, act, entries.data(), weights[m], weights[mb], g,
+                                            t, t + 2 * npass)
+                       : address_two_avx2(passes.data(), npass, act, entries.data(), weights[m], weights[mb], g, t,
+                                          t + 2 * npass);
       if (reuse) {
         prefetch_pixel(std::true_type{}, t, act);
         if (gr & kPair) prefetch_pixel(std::true_type{}, t + 2 * npass, act);
@@ -320,11 +324,12 @@ void run_fused_band_exact_kernel(Frame& frame, const std::vector<ExactPass>& pas
       const std::size_t i = base + covered[m];
       const std::size_t ib = group[q] & kPair ? base + covered[m + 1] : i;
       std::uint8_t *da = &frame.fb.color[i * 4], *db = &frame.fb.color[ib * 4];
+      const bool first_pair = how[cur] == TwoPixelShading::pairs;
       const unsigned shaded =
           how[cur] == TwoPixelShading::checked
               ? shade_two_avx2(passes.data(), npass, act, t, t + 2 * npass, g, da, db)
-              : shade_two_pairs_avx2(passes.data(), npass, act, t, t + 2 * npass, g,
-                                     how[cur] == TwoPixelShading::pairs, reuse, da, db);
+          : avx512 ? shade_two_pairs_avx512(passes.data(), npass, act, t, t + 2 * npass, g, first_pair, reuse, da, db)
+                   : shade_two_pairs_avx2(passes.data(), npass, act, t, t + 2 * npass, g, first_pair, reuse, da, db);
       count_writes(i, shaded);
       if (ib != i) count_writes(ib, shaded);
     }

@@ -80,6 +80,11 @@ set_tests_properties(golden_check_without_fma PROPERTIES TIMEOUT 900 LABELS gold
 # (fused == plain on 300 cross-check scenes, every profile) once more on the SSE2 path.
 add_test(NAME raster_executor_test_sse2 COMMAND raster_executor_test)
 set_tests_properties(raster_executor_test_sse2 PROPERTIES ENVIRONMENT LFM_RASTER_ISA=sse2 TIMEOUT 900)
+# On a CPU with AVX-512 the exact kernel's two-pixel path addresses and filters in 512-bit
+# registers (raster/exact_kernel_avx512.cpp): the exact kernel's tests once more on its AVX2 path.
+add_test(NAME raster_executor_test_avx2 COMMAND raster_executor_test
+  "--test-case=the exact kernel*,fused == plain on glcheck scenes with LFM's repeated lookups*,fused == plain on the bc1 glcheck scenes*")
+set_tests_properties(raster_executor_test_avx2 PROPERTIES ENVIRONMENT LFM_RASTER_ISA=avx2 TIMEOUT 900)
 # The fused wide kernel has portable, SSE2 and F16C paths (raster/wide_kernel.h): once more on
 # the portable one (the SSE2 run above covers its SSE2 path).
 add_test(NAME raster_executor_test_portable COMMAND raster_executor_test)

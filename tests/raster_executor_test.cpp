@@ -197,7 +197,9 @@ TEST_CASE("the exact kernel's AVX2 two-pixel path equals its SSE2 path pixel by 
   // shade_taps at each pixel on its own: the taps and the colours. Random textures down to
   // 1x1, RGB8 and RGBA8, both filters, coordinates far outside [0, 1], corner weights outside
   // [0, 1] and NaN, the two pixels' weights sometimes equal, every combine, blend and
-  // RGB_SCALE, one to four passes, shared addresses.
+  // RGB_SCALE, one to four passes, shared addresses. On a CPU with AVX-512, address_two_avx512
+  // against address_two_avx2 (the verdict and every tap) and shade_two_pairs_avx512 against
+  // the SSE2 colours.
   if (!use_avx2()) {
     MESSAGE("no AVX2, or LFM_RASTER_ISA=sse2: nothing to compare");
     return;
@@ -210,6 +212,8 @@ TEST_CASE("the exact kernel's AVX2 two-pixel path equals its SSE2 path pixel by 
   };
   constexpr std::size_t kEntries = 3;
   int compared = 0, paired = 0, shared = 0, tap_mismatches = 0, mismatches = 0, plan_mismatches = 0;
+  const bool avx512 = use_avx512();  // LFM_RASTER_ISA=avx2 (ctest's raster_executor_test_avx2) turns it off
+  int avx512_compared = 0, avx512_shaded = 0, avx512_mismatches = 0;
   int plans[3] = {0, 0, 0};
   for (const char* name : {"exact", "exact:bilinear_weight_bits=4", "exact:texcoord_frac_bits=12,bilinear_weight_bits=10"}) {
     const Profile profile = parse_profile(name);
@@ -266,14 +270,13 @@ TEST_CASE("the exact kernel's AVX2 two-pixel path equals its SSE2 path pixel by 
           for (std::size_t c = 0; c < 3; ++c) dst[3 * entry[p] + c] = src[3 * entry[f / 2] + c];
           share[p][u] = f;
         }
+      // A lookup may share one that shares an address itself: share_address links it to the
+      // lookup that makes it.
       std::vector<ExactPass> ep = exact_passes(list, textures);
       for (std::size_t p = 1; p < npass; ++p)
         for (int u = 0; u < 2; ++u)
           if (share[p][u] >= 0) {
-            const ExactPass& q = ep[static_cast<std::size_t>(share[p][u] / 2)];
-            ep[p].addressing = PassAddressing::shared;
-            ep[p].share[u] = share[p][u];
-            ep[p].share_shift[u] = (u ? ep[p].tex1 : ep[p].tex0).texels - (share[p][u] % 2 ? q.tex1 : q.tex0).texels;
+            share_address(ep, p, u, share[p][u]);
             ++shared;
           }
       CornerWeights cw[2];
@@ -315,17 +318,40 @@ TEST_CASE("the exact kernel's AVX2 two-pixel path equals its SSE2 path pixel by 
       plan_mismatches += how != expected;
       ++plans[static_cast<int>(how)];
       if (how != TwoPixelShading::checked) {
+        // The pair shading reads a shared lookup from its source's tap; its own is unwritten
+        // (null) until write_shared_taps, which the checked shading below needs.
         std::uint8_t fast[2][4];
         for (int x = 0; x < 2; ++x) std::memcpy(fast[x], got[x], 4);
         const unsigned shaded_fast = shade_two_pairs_avx2(ep.data(), npass, act, two[0], two[1], g,
                                                           how == TwoPixelShading::pairs, false, fast[0], fast[1]);
         mismatches += std::memcmp(want, fast, sizeof want) != 0 || shaded != shaded_fast;
+        if (avx512) {  // shade_two_pairs_avx512: the same colours
+          for (int x = 0; x < 2; ++x) std::memcpy(fast[x], got[x], 4);
+          const unsigned shaded_512 = shade_two_pairs_avx512(ep.data(), npass, act, two[0], two[1], g,
+                                                             how == TwoPixelShading::pairs, false, fast[0], fast[1]);
+          avx512_mismatches += std::memcmp(want, fast, sizeof want) != 0 || shaded != shaded_512;
+          ++avx512_shaded;
+        }
+        write_shared_taps(ep.data(), npass, act, two[0], two[1]);
       }
       for (int x = 0; x < 2; ++x)
         for (std::size_t p = 0; p < npass; ++p)
           if (act[p])
             tap_mismatches += !same_tap(ref[x][2 * p], two[x][2 * p]) ||
                               (ep[p].modulate && !same_tap(ref[x][2 * p + 1], two[x][2 * p + 1]));
+      if (avx512) {  // address_two_avx512: the same verdict and, once the shared ones are written, taps
+        Tap five[2][8];
+        const TwoPixelShading how5 = address_two_avx512(ep.data(), npass, act, entry, cw[0], cw[1], g, five[0], five[1]);
+        if (how5 != TwoPixelShading::checked) write_shared_taps(ep.data(), npass, act, five[0], five[1]);
+        bool same = how5 == how;
+        for (int x = 0; x < 2; ++x)
+          for (std::size_t p = 0; p < npass; ++p)
+            if (act[p])
+              same = same && same_tap(two[x][2 * p], five[x][2 * p]) &&
+                     (!ep[p].modulate || same_tap(two[x][2 * p + 1], five[x][2 * p + 1]));
+        avx512_mismatches += !same;
+        ++avx512_compared;
+      }
       const unsigned shaded_two = shade_two_avx2(ep.data(), npass, act, two[0], two[1], g, got[0], got[1]);
       mismatches += std::memcmp(want, got, sizeof want) != 0 || shaded != shaded_two;
       for (std::size_t p = 0; p < npass; ++p) paired += act[p] && ep[p].bilinear_pair;
@@ -336,6 +362,12 @@ TEST_CASE("the exact kernel's AVX2 two-pixel path equals its SSE2 path pixel by 
   CHECK(mismatches == 0);
   CHECK(plan_mismatches == 0);
   CHECK(compared == 9000);
+  CHECK(avx512_mismatches == 0);
+  if (avx512) {
+    CHECK(avx512_compared == 9000);
+    CHECK(avx512_shaded == plans[1] + plans[2]);
+  }
+  else MESSAGE("no AVX-512, or LFM_RASTER_ISA=avx2: address_two_avx512 not compared");
   CHECK(paired > 6000);
   CHECK(shared > 2000);
   // Each plan is taken often enough to be compared (`pairs` and `pairs_after_first` against

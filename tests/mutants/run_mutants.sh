@@ -13,8 +13,9 @@
 # FILE relative to the repository root; PATTERN a literal string that must occur exactly once
 # in FILE (else the mutant is STALE: the code moved, fix the line); REPLACEMENT the literal
 # text put in its place; TARGETS the test executables to build and run, each NAME or
-# NAME=FILTER (doctest -tc=FILTER), plus `lfm` when a test runs the program. No field may
-# hold a '|'.
+# NAME=FILTER (doctest -tc=FILTER), either followed by @VAR=VALUE to run that test with the
+# variable in its environment, plus `lfm` when a test runs the program. No field may hold a
+# '|'.
 #
 # The build folder must be configured already (cmake -S . -B build ...). Files are changed
 # in place and restored from a copy (uncommitted edits survive; an interrupt restores too),
@@ -62,13 +63,15 @@ build_targets() {
 }
 # run_tests TARGET...: 0 when every named test executable passes.
 run_tests() {
-  local w name filter
+  local w name filter var
   for w in "$@"; do
+    var=""
+    [[ "$w" == *@* ]] && var=${w#*@} && w=${w%%@*}
     name=${w%%=*}
     [ "$name" = lfm ] && continue
     filter=""
     [ "$w" != "$name" ] && filter=${w#*=}
-    (cd "$build" && timeout "$timeout" "$build/tests/$name" ${filter:+"-tc=$filter"}) || return 1
+    (cd "$build" && env ${var:+"$var"} timeout "$timeout" "$build/tests/$name" ${filter:+"-tc=$filter"}) || return 1
   done
 }
 
