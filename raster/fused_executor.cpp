@@ -433,4 +433,24 @@ void run_fused_band(Frame& frame, const FusedPlan& plan, int row0, int row1) {
     run_fused_band_shared_kernels(frame, plan.entry_of, row0, row1);
 }
 
+std::string fused_kernel_name(const Profile& profile) {
+  if (exact_kernel_applies(profile)) {
+#if defined(LFM_RASTER_AVX2)
+    return use_avx512() ? "exact avx512" : use_avx2() ? "exact avx2" : "exact sse2";
+#elif defined(__SSE2__)
+    return "exact sse2";
+#else
+    return "exact portable";
+#endif
+  }
+  if (wide_kernel_applies(profile)) {
+    switch (wide_kernel_isa()) {
+      case WideIsa::f16c: return "wide f16c";
+      case WideIsa::sse2: return "wide sse2";
+      default: return "wide portable";
+    }
+  }
+  return "shared";
+}
+
 }  // namespace lfm::raster

@@ -23,6 +23,7 @@
 #include "raster/wide_kernel.h"
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace lfm::raster {
@@ -74,5 +75,11 @@ void run_fused_band_wide_kernel(Frame& frame, const WideShading& shading,
 // The fused executor over rows [row0, row1] under `plan` (the exact or wide kernel where one
 // applies).
 void run_fused_band(Frame& frame, const FusedPlan& plan, int row0, int row1);
+
+// The kernel the fused executor takes for `profile` on this CPU (under LFM_RASTER_ISA), as the
+// benchmarks report it beside their times: "exact avx512", "exact avx2", "exact sse2" or
+// "exact portable" where exact_kernel_applies, "wide f16c", "wide sse2" or "wide portable"
+// where wide_kernel_applies, else "shared".
+std::string fused_kernel_name(const Profile& profile);
 
 }  // namespace lfm::raster

@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <random>
@@ -189,6 +190,30 @@ std::vector<Texture> random_texture_pool(std::mt19937_64& rng) {
   return pool;
 }
 }  // namespace
+
+TEST_CASE("the exact kernel's ISA, as fused_kernel_name reports it, follows the CPU and LFM_RASTER_ISA") {
+  // The rule stated from the CPU's features and the environment (ctest runs this under
+  // LFM_RASTER_ISA unset, sse2, avx2 and portable).
+  const char* env = std::getenv("LFM_RASTER_ISA");
+  const std::string isa = env ? env : "";
+  std::string want = "exact portable";
+#if defined(__SSE2__)
+  want = "exact sse2";
+#endif
+#if defined(LFM_RASTER_AVX2)
+  const bool avx2 = isa != "sse2" && __builtin_cpu_supports("avx2");
+  const bool avx512 = avx2 && isa != "avx2" && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw");
+  if (avx512) want = "exact avx512";
+  else if (avx2) want = "exact avx2";
+#endif
+  CHECK(fused_kernel_name(parse_profile("exact")) == want);
+  CHECK(fused_kernel_name(parse_profile("exact:bilinear_weight_bits=4")) == want);
+  CHECK(fused_kernel_name(parse_profile("llvmpipe")) == "shared");
+  CHECK(fused_kernel_name(parse_profile("softpipe")) == "shared");
+  const std::string wide = fused_kernel_name(parse_profile("wide"));
+  CHECK(wide.rfind("wide ", 0) == 0);
+  if (isa == "portable") CHECK(wide == "wide portable");
+}
 
 TEST_CASE("the exact kernel's AVX2 two-pixel path equals its SSE2 path pixel by pixel") {
   // address_two_avx2 and shade_two_avx2, and shade_two_pairs_avx2 where address_two_avx2

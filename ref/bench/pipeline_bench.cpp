@@ -1,6 +1,7 @@
 #include "ref/bench/pipeline_bench.h"
 
 #include "raster/execute.h"
+#include "raster/fused_executor.h"
 #include "raster/profile.h"
 #include "ref/bench/timing.h"
 #include "ref/bundle/bundle.h"
@@ -166,6 +167,7 @@ RenderBench run_render_bench(const RenderBenchOptions& a) {
   for (auto v : fb.writes) covered += v > 0;
   rb.ours_s = median(ours);
   rb.result = {{"bench", "render"}, {"width", a.width}, {"height", a.height}, {"profile", profile.name},
+               {"fused_kernel", raster::fused_kernel_name(profile)},
                {"triangles", rb.list.triangles.size()}, {"passes", rb.list.passes.size()},
                {"covered_pixels", covered}, {"frames", a.frames}, {"ours_s", rb.ours_s}};
   return rb;

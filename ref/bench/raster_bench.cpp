@@ -1,6 +1,7 @@
 #include "ref/bench/raster_bench.h"
 
 #include "raster/execute.h"
+#include "raster/fused_executor.h"
 #include "raster/profile.h"
 #include "ref/bench/raster_frames.h"
 #include "ref/bench/timing.h"
@@ -19,6 +20,7 @@ RasterBench run_raster_bench(const RasterBenchOptions& o) {
   out["passes"] = b.list.passes.size();
   out["frames"] = o.frames;
   out["profile"] = profile.name;
+  out["fused_kernel"] = raster::fused_kernel_name(profile);  // which ISA the times are of
   // Each executor renders frame after frame into one framebuffer, as llvmpipe and softpipe
   // render into one OSMesa buffer (raster::execute's overload that reuses the storage).
   raster::Framebuffer fused_fb, plain_fb;
