@@ -22,6 +22,12 @@
 #include <cstdint>
 #include <vector>
 
+// Where the exact kernel's AVX2 and AVX-512 variants are built (x86-64 with GCC or Clang;
+// chosen at run time, exact_kernel_avx2.h).
+#if defined(__SSE2__) && defined(__x86_64__) && defined(__GNUC__)
+#define LFM_RASTER_AVX2 1
+#endif
+
 namespace lfm::raster {
 
 // The exact kernel needs these profile fields; every other field only matters for setup,

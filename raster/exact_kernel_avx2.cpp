@@ -27,6 +27,36 @@ bool use_avx512() {
 
 using namespace avx2;
 
+namespace {
+
+// Whether the lookups of pass 0 that active passes after it share (ExactPass::share 0 or 1)
+// can be loaded at both pixels (pair_loadable's test for each).
+bool shared_first_loadable(const ExactPass* passes, std::size_t npass, const std::uint8_t* act, const Tap* ta,
+                           const Tap* tb) {
+  bool ok = true;
+  for (std::size_t p = 1; p < npass; ++p)
+    for (int u = 0; u < 2 && act[p] && passes[p].shares(); ++u) {
+      const int v = passes[p].share[u];
+      if (v < 0 || v > 1) continue;
+      const TexView& tex = v ? passes[0].tex1 : passes[0].tex0;
+      ok = ok && ta[v].p1 - tex.texels <= tex.last_load && tb[v].p1 - tex.texels <= tex.last_load;
+    }
+  return ok;
+}
+
+}  // namespace
+
+[[gnu::target("avx2")]] TwoPixelShading two_pixel_shading(const ExactPass* passes, std::size_t npass,
+                                                          const std::uint8_t* act, const TexelGrid& g, bool pairs[2],
+                                                          bool shares_first, Tap* ta, Tap* tb) {
+  if (shares_first && !pairs[0]) pairs[1] = pairs[1] && shared_first_loadable(passes, npass, act, ta, tb);
+  if (!g.vector_filter || !pairs[1]) {
+    write_shared_taps(passes, npass, act, ta, tb);  // the checked shading reads every pass's own
+    return TwoPixelShading::checked;
+  }
+  return pairs[0] ? TwoPixelShading::pairs : TwoPixelShading::pairs_after_first;
+}
+
 [[gnu::target("avx2")]] void corner_weights_four_avx2(const Primitive& prim, const std::int64_t* const e[4],
                                                       CornerWeights out[4]) {
   const __m256d area = _mm256_set1_pd(static_cast<double>(prim.area2));

@@ -21,10 +21,6 @@
 #include <cstddef>
 #include <cstdint>
 
-#if defined(__SSE2__) && defined(__x86_64__) && defined(__GNUC__)
-#define LFM_RASTER_AVX2 1
-#endif
-
 #if defined(LFM_RASTER_AVX2)
 namespace lfm::raster {
 
@@ -73,6 +69,13 @@ enum class TwoPixelShading : std::uint8_t { checked, pairs_after_first, pairs };
                                                          const std::uint8_t* act, const std::size_t* entry,
                                                          const CornerWeights& a, const CornerWeights& b,
                                                          const TexelGrid& g, Tap* ta, Tap* tb);
+// address_two_avx2's and address_two_avx512's verdict from the verdicts of pass 0 and of the
+// passes after it, `pairs` (pass 0's covers both of its lookups: where it failed and a later
+// pass shares one of them, those shared test their own, updating pairs[1]); writes the shared
+// lookups' taps (write_shared_taps) where it returns `checked`.
+[[gnu::target("avx2")]] TwoPixelShading two_pixel_shading(const ExactPass* passes, std::size_t npass,
+                                                          const std::uint8_t* act, const TexelGrid& g, bool pairs[2],
+                                                          bool shares_first, Tap* ta, Tap* tb);
 // The taps of the shared lookups of every active pass (ExactPass::shares) at both pixels:
 // their sources' taps moved to their textures.
 [[gnu::target("avx2")]] void write_shared_taps(const ExactPass* passes, std::size_t npass, const std::uint8_t* act,

@@ -2,14 +2,12 @@
 // exact_kernel_avx512.cpp only): the two-pixel addressing of a MODULATE pass or of one lookup,
 // the filter of both lookups of a pass in one register, and a pass's shading at two pixels.
 // Every function is compiled for AVX2 (function-level target attributes), so it may only be
-// called from code that runs where use_avx2() (exact_kernel_avx2.h).
+// called from code that runs where use_avx2() (exact_kernel_avx2.h, which it does not include).
 #pragma once
 
-#include "raster/exact_kernel_avx2.h"
+#include "raster/exact_kernel_pixel.h"
 
 #if defined(LFM_RASTER_AVX2)
-
-#include "raster/exact_kernel_pixel.h"
 
 #include <immintrin.h>
 
@@ -371,35 +369,6 @@ template <bool Reuse>
     ++shaded;
   }
   return shaded;
-}
-
-// Whether the lookups of pass 0 that active passes after it share (ExactPass::share 0 or 1)
-// can be loaded at both pixels (pair_loadable's test for each).
-inline bool shared_first_loadable(const ExactPass* passes, std::size_t npass, const std::uint8_t* act, const Tap* ta,
-                           const Tap* tb) {
-  bool ok = true;
-  for (std::size_t p = 1; p < npass; ++p)
-    for (int u = 0; u < 2 && act[p] && passes[p].shares(); ++u) {
-      const int v = passes[p].share[u];
-      if (v < 0 || v > 1) continue;
-      const TexView& tex = v ? passes[0].tex1 : passes[0].tex0;
-      ok = ok && ta[v].p1 - tex.texels <= tex.last_load && tb[v].p1 - tex.texels <= tex.last_load;
-    }
-  return ok;
-}
-
-// address_two_avx2's verdict from the verdicts of pass 0 and of the passes after it, `pairs`
-// (pass 0's covers both of its lookups: where it failed and a later pass shares one of them,
-// those shared test their own); writes the shared lookups' taps for the checked shading.
-[[gnu::target("avx2")]] inline TwoPixelShading two_pixel_shading(const ExactPass* passes, std::size_t npass,
-                                                                 const std::uint8_t* act, const TexelGrid& g,
-                                                                 bool pairs[2], bool shares_first, Tap* ta, Tap* tb) {
-  if (shares_first && !pairs[0]) pairs[1] = pairs[1] && shared_first_loadable(passes, npass, act, ta, tb);
-  if (!g.vector_filter || !pairs[1]) {
-    write_shared_taps(passes, npass, act, ta, tb);  // the checked shading reads every pass's own
-    return TwoPixelShading::checked;
-  }
-  return pairs[0] ? TwoPixelShading::pairs : TwoPixelShading::pairs_after_first;
 }
 
 }  // namespace lfm::raster::avx2
