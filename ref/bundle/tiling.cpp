@@ -2,11 +2,10 @@
 
 #include "raster/draw_list.h"
 #include "raster/parallel.h"
+#include "ref/base/huge_pages.h"
 #include "ref/bundle/owner_frames.h"
 #include "ref/factorization/adaptive_rank.h"
 #include "ref/resampling/view_resampling.h"
-
-#include <sys/mman.h>
 
 #include <algorithm>
 #include <cstdint>
@@ -69,27 +68,8 @@ void check_atlas_size(const char* what, int w, int h) {
                              "; use smaller size classes (--sizes) or a lower --view-res");
 }
 
-// The pages the atlases are made on (2 MiB: x86-64's transparent huge page). The atlases are
-// fresh memory (about 700 MB on the bunny), and on this project's virtual machines a fault is
-// dear (about 5 us a 4 KiB page, ref/pipeline/README.md "Memory"): asked for huge pages
-// (madvise MADV_HUGEPAGE, honoured where the kernel's transparent_hugepage setting is
-// "madvise" or "always"), the zero-fill takes 512 times fewer faults. Where the kernel
-// refuses, the pages are ordinary ones; the texels are the same either way.
-constexpr std::uintptr_t kAtlasHugePageBytes = std::uintptr_t{1} << 21;
-
-// v = n zeros, its whole huge pages advised before the first touch (the zero-fill).
-template <class T>
-void assign_zeros_on_huge_pages(std::vector<T>& v, std::size_t n) {
-  v.reserve(n);  // allocated, not yet touched
-  const std::uintptr_t first = reinterpret_cast<std::uintptr_t>(v.data());
-  const std::uintptr_t begin = (first + kAtlasHugePageBytes - 1) & ~(kAtlasHugePageBytes - 1);
-  const std::uintptr_t end = (first + n * sizeof(T)) & ~(kAtlasHugePageBytes - 1);
-#ifdef MADV_HUGEPAGE
-  if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
-#endif
-  v.assign(n, T{});
-}
-
+// The atlases are fresh memory (about 700 MB on the bunny), made on transparent huge pages
+// (ref/base/huge_pages.h): 512 times fewer page faults, the texels the same.
 Atlas make_atlas(int w, int h, bool keep_float) {
   Atlas a;
   a.width = w;

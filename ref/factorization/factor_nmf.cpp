@@ -16,6 +16,7 @@
 #include "ref/factorization/factor_nmf.h"
 
 #include "ref/factorization/factor_svd.h"
+#include "ref/factorization/packed_product.h"
 
 #include <algorithm>
 #include <cmath>
@@ -164,13 +165,16 @@ RawFactors nmf(const Eigen::MatrixXd& a, int k, const FactorOptions& opts, doubl
   double err = std::sqrt(residual2_direct(a, w, h));
   trace_nmf(opts, TraceStep::Kind::nmf_init, 0, w, h, err / a_norm, 0, scale);
   Eigen::MatrixXd ah(m, k), ata_w(n, k), hth(k, k), wtw(k, k);
+  // A and Aᵀ packed once for every sweep's A H and Aᵀ W: Eigen's products, bit for bit
+  // (packed_product.h).
+  const PackedLeftFactor a_lhs(a, false, k), at_lhs(a, true, k);
   hth.noalias() = h.transpose() * h;
   out.converged = false;
   int it = 0;
   if (err <= kExactNmf * a_norm) out.converged = true;
   while (!out.converged && it < max_iter) {
     ++it;
-    ah.noalias() = a * h;
+    a_lhs.multiply(h, ah);
     if (opts.nmf_algo == NmfAlgo::hals) {
       hals_sweeps(w, ah, hth);
     } else {
@@ -178,7 +182,7 @@ RawFactors nmf(const Eigen::MatrixXd& a, int k, const FactorOptions& opts, doubl
       const Eigen::MatrixXd den = (w * hth).array() + kMuEpsilon;
       w = w.cwiseProduct(num.cwiseQuotient(den));
     }
-    ata_w.noalias() = a.transpose() * w;
+    at_lhs.multiply(w, ata_w);
     wtw.noalias() = w.transpose() * w;
     if (opts.nmf_algo == NmfAlgo::hals) {
       hals_sweeps(h, ata_w, wtw);

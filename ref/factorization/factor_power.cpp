@@ -16,6 +16,8 @@
 // on as before. Matrices with more columns than rows are not accelerated.
 #include "ref/factorization/factor_power.h"
 
+#include "ref/base/huge_pages.h"
+
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -68,7 +70,10 @@ RawFactors power(const Eigen::MatrixXd& a, int k, const FactorOptions& opts, dou
   out.singular_values = Eigen::VectorXd::Zero(k);
   out.term_iterations.assign(static_cast<size_t>(k), 0);
   out.converged = true;
-  Eigen::MatrixXd r = a;
+  // The residual, a fresh copy of A: on huge pages (ref/base/huge_pages.h), the same entries.
+  Eigen::MatrixXd r(m, n);
+  advise_huge_pages(r.data(), sizeof(double) * static_cast<std::size_t>(r.size()));
+  r = a;
   Eigen::MatrixXd gram;  // R^T R once a term was slow (empty before; see the header comment)
   Rng rng(opts.seed);
   const double step_flops = 4.0 * static_cast<double>(m) * static_cast<double>(n);

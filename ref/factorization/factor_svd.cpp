@@ -7,12 +7,15 @@
 // Gram matrix loses singular values below ~1.5e-8 sigma_1 (FACTS.md), which graded spectra have.
 #include "ref/factorization/factor_svd.h"
 
+#include "ref/factorization/packed_product.h"
+
 #include <Eigen/QR>
 #include <Eigen/SVD>
 #include <Eigen/SparseCore>
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
 
 namespace lfm::factor::detail {
@@ -68,12 +71,36 @@ namespace {
 // The matrix as the subspace iteration sees it: A X and A^T Y, and A itself for the dense
 // fallbacks. Dense: the products themselves. Product A = S B (S dense, B sparse): each product
 // through the two factors, S (B X) and B^T (S^T Y), never forming A.
+// Every product of the iteration multiplies A (or S) and its transpose by a block of the same
+// width, so their panels are packed once, at the first product (packed_product.h: Eigen's
+// products, bit for bit).
+class PackedFactor {
+ public:
+  PackedFactor(const Eigen::MatrixXd& a, bool transposed) : a_(a), transposed_(transposed) {}
+  Eigen::MatrixXd times(const Eigen::MatrixXd& x) const {
+    if (!packed_ || packed_cols_ != x.cols()) {
+      packed_.emplace(a_, transposed_, x.cols());
+      packed_cols_ = x.cols();
+    }
+    Eigen::MatrixXd out(transposed_ ? a_.cols() : a_.rows(), x.cols());
+    packed_->multiply(x, out);
+    return out;
+  }
+
+ private:
+  const Eigen::MatrixXd& a_;
+  bool transposed_;
+  mutable std::optional<PackedLeftFactor> packed_;
+  mutable Eigen::Index packed_cols_ = 0;
+};
+
 struct DenseOperator {
   const Eigen::MatrixXd& a;
+  PackedFactor lhs{a, false}, lhs_t{a, true};
   Eigen::Index rows() const { return a.rows(); }
   Eigen::Index cols() const { return a.cols(); }
-  Eigen::MatrixXd times(const Eigen::MatrixXd& x) const { return a * x; }
-  Eigen::MatrixXd transpose_times(const Eigen::MatrixXd& y) const { return a.transpose() * y; }
+  Eigen::MatrixXd times(const Eigen::MatrixXd& x) const { return lhs.times(x); }
+  Eigen::MatrixXd transpose_times(const Eigen::MatrixXd& y) const { return lhs_t.times(y); }
   const Eigen::MatrixXd& dense() const { return a; }
   // Flops of one product with a block of `block` columns.
   double product_flops(Eigen::Index block) const {
@@ -85,14 +112,15 @@ struct DenseOperator {
 struct ProductOperator {
   const Eigen::MatrixXd& s;
   const Eigen::SparseMatrix<double>& b;
+  PackedFactor lhs{s, false}, lhs_t{s, true};
   Eigen::Index rows() const { return s.rows(); }
   Eigen::Index cols() const { return b.cols(); }
   Eigen::MatrixXd times(const Eigen::MatrixXd& x) const {
     const Eigen::MatrixXd bx = b * x;
-    return s * bx;
+    return lhs.times(bx);
   }
   Eigen::MatrixXd transpose_times(const Eigen::MatrixXd& y) const {
-    const Eigen::MatrixXd sy = s.transpose() * y;
+    const Eigen::MatrixXd sy = lhs_t.times(y);
     return b.transpose() * sy;
   }
   Eigen::MatrixXd dense() const { return s * b; }

@@ -4,6 +4,7 @@
 #include "ref/factorization/factorization.h"
 
 #include "ref/base/eigen_blocking.h"
+#include "ref/base/huge_pages.h"
 #include "ref/factorization/factor_detail.h"
 #include "ref/factorization/factor_nmf.h"
 #include "ref/factorization/factor_power.h"
@@ -265,17 +266,10 @@ Factorization finish(detail::RawFactors raw, const FactorOptions& opts, const Sc
   return f;
 }
 
-template <class Matrix>
-Factorization factorize_scaled(const Matrix& a_in, const FactorOptions& opts) {
-  pin_eigen_blocking();  // one summation order on every machine (ref/base/eigen_blocking.h)
-  bool finite = false;
-  const double max_abs = a_in.size() > 0 ? max_abs_checked(a_in, finite) : 0.0;
-  if (!finite || opts.rank < 1 || a_in.size() == 0) check_input(a_in, opts.rank);  // throws
+// The kernel and finish() on A already scaled (A_input = in.scale * a).
+Factorization factorize_prepared(const Eigen::MatrixXd& a, ScaledInput in,
+                                 const FactorOptions& opts) {
   const int k = opts.rank;
-  ScaledInput in;
-  in.scale = scale_for(max_abs);
-  // Exact: a power of two (subnormals aside); a multiply, as a division costs ten times more.
-  const Eigen::MatrixXd a = a_in.template cast<double>() * (1.0 / in.scale);
   in.energy = a.squaredNorm();
   detail::RawFactors raw;
   if (in.energy == 0) {
@@ -298,6 +292,34 @@ Factorization factorize_scaled(const Matrix& a_in, const FactorOptions& opts) {
             s, v);
       },
       [&] { return eckart_young_bound(a, k); });
+}
+
+// The input's checks and its power-of-two scale.
+template <class Matrix>
+ScaledInput scaled_input(const Matrix& a_in, const FactorOptions& opts) {
+  pin_eigen_blocking();  // one summation order on every machine (ref/base/eigen_blocking.h)
+  bool finite = false;
+  const double max_abs = a_in.size() > 0 ? max_abs_checked(a_in, finite) : 0.0;
+  if (!finite || opts.rank < 1 || a_in.size() == 0) check_input(a_in, opts.rank);  // throws
+  ScaledInput in;
+  in.scale = scale_for(max_abs);
+  return in;
+}
+
+template <class Matrix>
+Factorization factorize_scaled(const Matrix& a_in, const FactorOptions& opts) {
+  const ScaledInput in = scaled_input(a_in, opts);
+  // Exact: a power of two (subnormals aside); a multiply, as a division costs ten times more.
+  const Eigen::MatrixXd a = a_in.template cast<double>() * (1.0 / in.scale);
+  return factorize_prepared(a, in, opts);
+}
+
+// A matrix formed for the call (the product input's methods other than the fast svd): scaled
+// in place, each entry the same multiply as factorize_scaled's copy.
+Factorization factorize_formed(Eigen::MatrixXd& a, const FactorOptions& opts) {
+  const ScaledInput in = scaled_input(a, opts);
+  a *= 1.0 / in.scale;
+  return factorize_prepared(a, in, opts);
 }
 
 }  // namespace
@@ -506,8 +528,14 @@ Factorization factorize(const Eigen::MatrixXd& samples, const Eigen::SparseMatri
   // Only the fast svd multiplies by the factors; every other method, and input the checks
   // refuse, takes the formed matrix (so the results and messages are those of dense input).
   if (opts.method != Method::svd || opts.solver != SvdSolver::fast || !finite || opts.rank < 1 ||
-      samples.rows() == 0 || blend.cols() == 0)
-    return factorize_scaled(Eigen::MatrixXd(samples * blend), opts);
+      samples.rows() == 0 || blend.cols() == 0) {
+    // A = S B on fresh memory advised for huge pages before the product's zero-fill
+    // (ref/base/huge_pages.h): the same entries, far fewer page faults.
+    Eigen::MatrixXd a(samples.rows(), blend.cols());
+    advise_huge_pages(a.data(), sizeof(double) * static_cast<std::size_t>(a.size()));
+    a.noalias() = samples * blend;
+    return factorize_formed(a, opts);
+  }
   const int k = opts.rank;
   const Eigen::Index rows = samples.rows(), cols = blend.cols();
   ScaledInput in;

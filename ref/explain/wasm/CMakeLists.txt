@@ -37,7 +37,8 @@ set(stage ${PROJECT_SOURCE_DIR}/ref/factorization)
 set(sources ${CMAKE_CURRENT_SOURCE_DIR}/factor_wasm.cpp ${CMAKE_CURRENT_SOURCE_DIR}/native_libm.cpp
   ${stage}/factorization.cpp ${stage}/factor_svd.cpp ${stage}/factor_nmf.cpp ${stage}/factor_power.cpp
   ${stage}/factor_detail.cpp ${stage}/factor_json.cpp ${stage}/factor_options.cpp
-  ${PROJECT_SOURCE_DIR}/ref/base/eigen_blocking.cpp)
+  ${stage}/packed_product.cpp
+  ${PROJECT_SOURCE_DIR}/ref/base/eigen_blocking.cpp ${PROJECT_SOURCE_DIR}/ref/base/huge_pages.cpp)
 file(GLOB stage_headers ${stage}/*.h)
 set(module ${CMAKE_CURRENT_BINARY_DIR}/lfm_factor.js)
 # Flags, each for a reason (ref/explain/README.md, "Bit for bit"):
