@@ -71,9 +71,11 @@ namespace {
 // The matrix as the subspace iteration sees it: A X and A^T Y, and A itself for the dense
 // fallbacks. Dense: the products themselves. Product A = S B (S dense, B sparse): each product
 // through the two factors, S (B X) and B^T (S^T Y), never forming A.
-// Every product of the iteration multiplies A (or S) and its transpose by a block of the same
-// width, so their panels are packed once, at the first product (packed_product.h: Eigen's
-// products, bit for bit).
+// Every product of the iteration multiplies A and its transpose by a block of the same width,
+// so their panels are packed once, at the first product (packed_product.h: Eigen's products,
+// bit for bit). The factored form's S is left to Eigen: it is small (rows x kept views), its
+// packing cheap, and packing it once measured slower in `lfm bench process` (9.2 s against
+// 8.8 s of factorization).
 class PackedFactor {
  public:
   PackedFactor(const Eigen::MatrixXd& a, bool transposed) : a_(a), transposed_(transposed) {}
@@ -112,15 +114,14 @@ struct DenseOperator {
 struct ProductOperator {
   const Eigen::MatrixXd& s;
   const Eigen::SparseMatrix<double>& b;
-  PackedFactor lhs{s, false}, lhs_t{s, true};
   Eigen::Index rows() const { return s.rows(); }
   Eigen::Index cols() const { return b.cols(); }
   Eigen::MatrixXd times(const Eigen::MatrixXd& x) const {
     const Eigen::MatrixXd bx = b * x;
-    return lhs.times(bx);
+    return s * bx;
   }
   Eigen::MatrixXd transpose_times(const Eigen::MatrixXd& y) const {
-    const Eigen::MatrixXd sy = lhs_t.times(y);
+    const Eigen::MatrixXd sy = s.transpose() * y;
     return b.transpose() * sy;
   }
   Eigen::MatrixXd dense() const { return s * b; }
