@@ -80,10 +80,7 @@ class PackedFactor {
  public:
   PackedFactor(const Eigen::MatrixXd& a, bool transposed) : a_(a), transposed_(transposed) {}
   Eigen::MatrixXd times(const Eigen::MatrixXd& x) const {
-    if (!packed_ || packed_cols_ != x.cols()) {
-      packed_.emplace(a_, transposed_, x.cols());
-      packed_cols_ = x.cols();
-    }
+    if (!packed_ || packed_->cols() != x.cols()) packed_.emplace(a_, transposed_, x.cols());
     Eigen::MatrixXd out(transposed_ ? a_.cols() : a_.rows(), x.cols());
     packed_->multiply(x, out);
     return out;
@@ -93,7 +90,6 @@ class PackedFactor {
   const Eigen::MatrixXd& a_;
   bool transposed_;
   mutable std::optional<PackedLeftFactor> packed_;
-  mutable Eigen::Index packed_cols_ = 0;
 };
 
 struct DenseOperator {

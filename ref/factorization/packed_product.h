@@ -33,6 +33,8 @@ class PackedLeftFactor {
   // the columns given at construction and L's columns as rows.
   void multiply(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& dst) const;
 
+  // The right-hand sides' column count it was packed for.
+  Eigen::Index cols() const { return cols_; }
   // Whether the products run on the packed panels (false: Eigen's expression, see above).
   bool packed() const { return packed_; }
   // The panel blocking (Eigen's kc, mc, nc for this shape); 0 when not packed.
